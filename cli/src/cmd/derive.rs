@@ -1,0 +1,64 @@
+//! `sprung derive`: the exact equations of motion, or their numbers.
+
+use clap::ValueEnum;
+
+use crate::common::{evaluate, load_model, Failure, ModelArgs};
+
+/// Output formats of `derive`.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum Format {
+    /// Aligned matrices with row and column names.
+    Text,
+    /// JSON per DESIGN.md.
+    Json,
+    /// LaTeX `bmatrix` blocks.
+    Latex,
+    /// Markdown tables.
+    Markdown,
+}
+
+/// Arguments of `derive`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Evaluate at the parameter values instead of printing exact expressions.
+    #[arg(long)]
+    pub numeric: bool,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+}
+
+/// Runs `derive`.
+pub fn run(a: Args) -> Result<String, Failure> {
+    let (model, d, num) = if a.numeric {
+        let ev = evaluate(&a.model.model, &a.model.set)?;
+        (ev.model, ev.derivation, Some(ev.numeric))
+    } else {
+        let model = load_model(&a.model.model)?;
+        // Values are checked even for symbolic output, so `--set` typos are caught.
+        model.values_with(&a.model.set)?;
+        let d = codegen::derive(&model)?;
+        (model, d, None)
+    };
+    let ss = if num.is_none() {
+        d.symbolic_state_space()
+            .map_err(|e| Failure::input(format!("{}: error: {e}", model.file)))?
+    } else {
+        None
+    };
+    let n = num.as_ref();
+    Ok(match a.format {
+        Format::Text => codegen::print::text(&d, &model, ss.as_ref(), n),
+        Format::Json => {
+            let v = codegen::print::json(&d, &model, ss.as_ref(), n);
+            let mut s =
+                serde_json::to_string_pretty(&v).map_err(|e| Failure::input(e.to_string()))?;
+            s.push('\n');
+            s
+        }
+        Format::Latex => codegen::print::latex(&d, &model, ss.as_ref(), n),
+        Format::Markdown => codegen::print::markdown(&d, &model, ss.as_ref(), n),
+    })
+}

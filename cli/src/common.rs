@@ -1,0 +1,117 @@
+//! What every command shares: reading models, `--set`, formats, errors and output.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// A command's failure: the message for stderr and the exit code.
+#[derive(Debug)]
+pub struct Failure {
+    /// Rendered message.
+    pub message: String,
+    /// 1 for bad input, 2 for bad usage.
+    pub code: u8,
+}
+
+impl Failure {
+    /// Bad input (exit code 1).
+    pub fn input(message: impl Into<String>) -> Failure {
+        Failure {
+            message: message.into(),
+            code: 1,
+        }
+    }
+
+    /// Bad usage (exit code 2).
+    #[allow(dead_code)]
+    pub fn usage(message: impl Into<String>) -> Failure {
+        Failure {
+            message: message.into(),
+            code: 2,
+        }
+    }
+
+    /// Prints to stderr and returns the exit code.
+    pub fn report(self) -> ExitCode {
+        let mut err = std::io::stderr().lock();
+        let msg = self.message.trim_end();
+        let _ = writeln!(err, "{msg}");
+        ExitCode::from(self.code)
+    }
+}
+
+impl From<codegen::Error> for Failure {
+    fn from(e: codegen::Error) -> Self {
+        Failure::input(e.to_string())
+    }
+}
+
+impl From<model_dsl::Diagnostics> for Failure {
+    fn from(d: model_dsl::Diagnostics) -> Self {
+        Failure::input(d.render())
+    }
+}
+
+/// Writes a command's output to stdout (only after it fully succeeded).
+pub fn emit(out: String) -> ExitCode {
+    let mut so = std::io::stdout().lock();
+    if so
+        .write_all(out.as_bytes())
+        .and_then(|_| so.flush())
+        .is_err()
+    {
+        // A closed pipe (`| head`) is not an error of the model.
+        return ExitCode::SUCCESS;
+    }
+    ExitCode::SUCCESS
+}
+
+/// Parses one `--set name=value`.
+pub fn parse_set(s: &str) -> Result<(String, f64), String> {
+    let Some((name, value)) = s.split_once('=') else {
+        return Err(format!(
+            "expected NAME=VALUE (for example `ks=25000`), found `{s}`"
+        ));
+    };
+    let name = name.trim();
+    if name.is_empty() || !name.chars().all(|c| c.is_alphanumeric() || c == '_') {
+        return Err(format!(
+            "expected a parameter name before `=`, found `{name}`"
+        ));
+    }
+    let v: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{name}={value}`: expected a number after `=`, found `{value}`"))?;
+    if !v.is_finite() {
+        return Err(format!("`{name}={value}`: expected a finite number"));
+    }
+    Ok((name.to_string(), v))
+}
+
+/// Reads a model file and prints its warnings to stderr.
+pub fn load_model(path: &Path) -> Result<model_dsl::Model, Failure> {
+    let m = model_dsl::load(path)?;
+    if !m.warnings.is_empty() {
+        let mut d = model_dsl::Diagnostics::new(&m.file, &m.source);
+        d.items = m.warnings.clone();
+        let _ = write!(std::io::stderr().lock(), "{}", d.render());
+    }
+    Ok(m)
+}
+
+/// Loads, derives and evaluates a model with overrides.
+pub fn evaluate(path: &Path, set: &[(String, f64)]) -> Result<codegen::Evaluated, Failure> {
+    let m = load_model(path)?;
+    Ok(codegen::evaluate(m, set)?)
+}
+
+/// The model-file argument of every command.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ModelArgs {
+    /// The `.sprung` model file.
+    pub model: PathBuf,
+    /// Override a parameter, `name=value` (SI units); repeatable.
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_set)]
+    pub set: Vec<(String, f64)>,
+}

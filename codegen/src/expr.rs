@@ -1,0 +1,474 @@
+//! The exact expression type: sums of monomials in the parameters with rational
+//! coefficients, negative powers allowed (a Laurent polynomial), so that `kR/w^2` is exact.
+//!
+//! Written by hand rather than taken from a computer-algebra crate: the derivation needs
+//! only addition, multiplication and division by monomials of such sums, and a general
+//! CAS (symplex, say) costs three orders of magnitude more time and compile time for
+//! them. The representation is canonical, so equality is structural, and printing is
+//! deterministic:
+//! - a monomial is a list of `(parameter index, non-zero exponent)` sorted by index;
+//! - an expression is a list of `(monomial, non-zero coefficient)` sorted by monomial.
+//!
+//! Parameters are ordered as declared in the model file, so `kf + ktf + kR/w^2` prints
+//! in the order a reader of the file expects. All arithmetic is checked: on overflow of
+//! the `i128` coefficients an [`Overflow`] error comes back, never a panic.
+
+use std::fmt;
+
+use model_dsl::{PExpr, Rational};
+use smallvec::SmallVec;
+
+/// A monomial: `(parameter index, exponent)` sorted by index, exponents non-zero.
+pub type Mono = SmallVec<[(u16, i16); 4]>;
+
+/// An exact sum of monomials with rational coefficients. See the module docs.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Expr {
+    terms: Vec<(Mono, Rational)>,
+}
+
+/// Exact arithmetic overflowed (a coefficient or an exponent out of range).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Overflow;
+
+impl fmt::Display for Overflow {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(
+            "exact arithmetic overflowed (a coefficient beyond 1e38 or an exponent beyond 32767)",
+        )
+    }
+}
+
+impl std::error::Error for Overflow {}
+
+type R<T> = Result<T, Overflow>;
+
+fn mono_mul(a: &Mono, b: &Mono) -> R<Mono> {
+    let mut out = Mono::new();
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() || j < b.len() {
+        if j >= b.len() || (i < a.len() && a[i].0 < b[j].0) {
+            out.push(a[i]);
+            i += 1;
+        } else if i >= a.len() || b[j].0 < a[i].0 {
+            out.push(b[j]);
+            j += 1;
+        } else {
+            let e = a[i].1.checked_add(b[j].1).ok_or(Overflow)?;
+            if e != 0 {
+                out.push((a[i].0, e));
+            }
+            i += 1;
+            j += 1;
+        }
+    }
+    Ok(out)
+}
+
+impl Expr {
+    /// Zero.
+    pub fn zero() -> Expr {
+        Expr { terms: Vec::new() }
+    }
+
+    /// A rational constant.
+    pub fn constant(r: Rational) -> Expr {
+        if r.is_zero() {
+            return Expr::zero();
+        }
+        Expr {
+            terms: vec![(Mono::new(), r)],
+        }
+    }
+
+    /// One.
+    pub fn one() -> Expr {
+        Expr::constant(Rational::ONE)
+    }
+
+    /// The parameter with index `i`.
+    pub fn param(i: usize) -> R<Expr> {
+        let i = u16::try_from(i).map_err(|_| Overflow)?;
+        let mut m = Mono::new();
+        m.push((i, 1));
+        Ok(Expr {
+            terms: vec![(m, Rational::ONE)],
+        })
+    }
+
+    /// Whether this is zero.
+    pub fn is_zero(&self) -> bool {
+        self.terms.is_empty()
+    }
+
+    /// The terms, in canonical order.
+    pub fn terms(&self) -> &[(Mono, Rational)] {
+        &self.terms
+    }
+
+    /// The value when this is a constant.
+    pub fn as_constant(&self) -> Option<Rational> {
+        match self.terms.as_slice() {
+            [] => Some(Rational::ZERO),
+            [(m, c)] if m.is_empty() => Some(*c),
+            _ => None,
+        }
+    }
+
+    /// The single term when this is a non-zero monomial.
+    pub fn as_monomial(&self) -> Option<(&Mono, Rational)> {
+        match self.terms.as_slice() {
+            [(m, c)] => Some((m, *c)),
+            _ => None,
+        }
+    }
+
+    /// `self + o`.
+    pub fn add(&self, o: &Expr) -> R<Expr> {
+        let mut out = Vec::with_capacity(self.terms.len() + o.terms.len());
+        let (mut i, mut j) = (0, 0);
+        let (a, b) = (&self.terms, &o.terms);
+        while i < a.len() || j < b.len() {
+            if j >= b.len() || (i < a.len() && a[i].0 < b[j].0) {
+                out.push(a[i].clone());
+                i += 1;
+            } else if i >= a.len() || b[j].0 < a[i].0 {
+                out.push(b[j].clone());
+                j += 1;
+            } else {
+                let c = a[i].1.checked_add(b[j].1).ok_or(Overflow)?;
+                if !c.is_zero() {
+                    out.push((a[i].0.clone(), c));
+                }
+                i += 1;
+                j += 1;
+            }
+        }
+        Ok(Expr { terms: out })
+    }
+
+    /// `-self`.
+    pub fn neg(&self) -> R<Expr> {
+        self.scale(Rational::int(-1))
+    }
+
+    /// `self - o`.
+    pub fn sub(&self, o: &Expr) -> R<Expr> {
+        self.add(&o.neg()?)
+    }
+
+    /// `r * self`.
+    pub fn scale(&self, r: Rational) -> R<Expr> {
+        if r.is_zero() {
+            return Ok(Expr::zero());
+        }
+        let terms = self
+            .terms
+            .iter()
+            .map(|(m, c)| Ok((m.clone(), c.checked_mul(r).ok_or(Overflow)?)))
+            .collect::<R<Vec<_>>>()?;
+        Ok(Expr { terms })
+    }
+
+    /// `self * o`.
+    pub fn mul(&self, o: &Expr) -> R<Expr> {
+        if self.is_zero() || o.is_zero() {
+            return Ok(Expr::zero());
+        }
+        if let Some(c) = o.as_constant() {
+            return self.scale(c);
+        }
+        if let Some(c) = self.as_constant() {
+            return o.scale(c);
+        }
+        let mut prods = Vec::with_capacity(self.terms.len() * o.terms.len());
+        for (ma, ca) in &self.terms {
+            for (mb, cb) in &o.terms {
+                prods.push((mono_mul(ma, mb)?, ca.checked_mul(*cb).ok_or(Overflow)?));
+            }
+        }
+        prods.sort_by(|x, y| x.0.cmp(&y.0));
+        let mut terms: Vec<(Mono, Rational)> = Vec::with_capacity(prods.len());
+        for (m, c) in prods {
+            match terms.last_mut() {
+                Some((lm, lc)) if *lm == m => *lc = lc.checked_add(c).ok_or(Overflow)?,
+                _ => terms.push((m, c)),
+            }
+        }
+        terms.retain(|(_, c)| !c.is_zero());
+        Ok(Expr { terms })
+    }
+
+    /// `self / o` when `o` is a non-zero monomial; `None` when it is not.
+    pub fn div(&self, o: &Expr) -> R<Option<Expr>> {
+        let Some((m, c)) = o.as_monomial() else {
+            return Ok(None);
+        };
+        let inv: Mono = m
+            .iter()
+            .map(|&(i, e)| Ok((i, e.checked_neg().ok_or(Overflow)?)))
+            .collect::<R<_>>()?;
+        let inv = Expr {
+            terms: vec![(inv, c.checked_recip().ok_or(Overflow)?)],
+        };
+        self.mul(&inv).map(Some)
+    }
+
+    /// `self ^ n`; a negative `n` needs a monomial (else `None`).
+    pub fn pow(&self, n: i32) -> R<Option<Expr>> {
+        let base = if n < 0 {
+            match Expr::one().div(self)? {
+                Some(b) => b,
+                None => return Ok(None),
+            }
+        } else {
+            self.clone()
+        };
+        let mut acc = Expr::one();
+        for _ in 0..n.unsigned_abs() {
+            acc = acc.mul(&base)?;
+        }
+        Ok(Some(acc))
+    }
+
+    /// Converts a resolved parameter expression. `None` when it divides by a sum (the
+    /// validator refuses those where exactness is needed).
+    pub fn from_pexpr(p: &PExpr) -> R<Option<Expr>> {
+        Ok(Some(match p {
+            PExpr::Num(r) => Expr::constant(*r),
+            PExpr::Param(i) => Expr::param(*i)?,
+            PExpr::Neg(a) => match Expr::from_pexpr(a)? {
+                Some(a) => a.neg()?,
+                None => return Ok(None),
+            },
+            PExpr::Add(a, b) | PExpr::Sub(a, b) | PExpr::Mul(a, b) | PExpr::Div(a, b) => {
+                let (Some(x), Some(y)) = (Expr::from_pexpr(a)?, Expr::from_pexpr(b)?) else {
+                    return Ok(None);
+                };
+                match p {
+                    PExpr::Add(..) => x.add(&y)?,
+                    PExpr::Sub(..) => x.sub(&y)?,
+                    PExpr::Mul(..) => x.mul(&y)?,
+                    _ => match x.div(&y)? {
+                        Some(q) => q,
+                        None => return Ok(None),
+                    },
+                }
+            }
+            PExpr::Pow(a, n) => match Expr::from_pexpr(a)? {
+                Some(a) => match a.pow(*n)? {
+                    Some(x) => x,
+                    None => return Ok(None),
+                },
+                None => return Ok(None),
+            },
+        }))
+    }
+
+    /// Evaluates at parameter values.
+    pub fn eval(&self, v: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for (m, c) in &self.terms {
+            let mut t = c.to_f64();
+            for &(i, e) in m {
+                t *= v
+                    .get(i as usize)
+                    .copied()
+                    .unwrap_or(f64::NAN)
+                    .powi(i32::from(e));
+            }
+            s += t;
+        }
+        s
+    }
+
+    /// The parameters this expression uses, sorted.
+    pub fn params(&self) -> Vec<usize> {
+        let mut v: Vec<usize> = self
+            .terms
+            .iter()
+            .flat_map(|(m, _)| m.iter().map(|&(i, _)| i as usize))
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    }
+
+    /// Plain-text form with parameter names: `kf + ktf + kR/w^2`.
+    pub fn display<'a>(&'a self, names: &'a [&'a str]) -> Display<'a> {
+        Display {
+            e: self,
+            names,
+            latex: false,
+        }
+    }
+
+    /// LaTeX form: `k_{f} + k_{tf} + \frac{k_{R}}{w^{2}}`.
+    pub fn latex<'a>(&'a self, names: &'a [&'a str]) -> Display<'a> {
+        Display {
+            e: self,
+            names,
+            latex: true,
+        }
+    }
+}
+
+/// A printable view of an [`Expr`] with names.
+pub struct Display<'a> {
+    e: &'a Expr,
+    names: &'a [&'a str],
+    latex: bool,
+}
+
+/// The LaTeX spelling of a parameter or coordinate name: `kR` -> `k_{R}`, `phi` -> `\phi`.
+pub fn latex_name(name: &str) -> String {
+    const GREEK: &[&str] = &[
+        "alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "theta", "iota", "kappa",
+        "lambda", "mu", "nu", "xi", "pi", "rho", "sigma", "tau", "upsilon", "phi", "chi", "psi",
+        "omega",
+    ];
+    if GREEK.contains(&name) {
+        return format!("\\{name}");
+    }
+    let (head, tail) = match name.split_once('_') {
+        Some((h, t)) => (h.to_string(), t.to_string()),
+        None => {
+            let mut cs = name.chars();
+            let first: String = cs.next().map(String::from).unwrap_or_default();
+            (first, cs.collect())
+        }
+    };
+    let head = if GREEK.contains(&head.as_str()) {
+        format!("\\{head}")
+    } else {
+        head
+    };
+    if tail.is_empty() {
+        head
+    } else {
+        format!("{head}_{{{}}}", tail.replace('_', "\\_"))
+    }
+}
+
+impl fmt::Display for Display<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.e.terms.is_empty() {
+            return f.write_str("0");
+        }
+        for (k, (m, c)) in self.e.terms.iter().enumerate() {
+            let neg = c.numer() < 0;
+            match (k, neg) {
+                (0, true) => f.write_str("-")?,
+                (0, false) => {}
+                (_, true) => f.write_str(" - ")?,
+                (_, false) => f.write_str(" + ")?,
+            }
+            let c = c.abs();
+            let name = |i: u16| {
+                let n = self.names.get(i as usize).copied().unwrap_or("?");
+                if self.latex {
+                    latex_name(n)
+                } else {
+                    n.to_string()
+                }
+            };
+            let pow = |i: u16, e: i16| {
+                if e == 1 {
+                    name(i)
+                } else if self.latex {
+                    format!("{}^{{{e}}}", name(i))
+                } else {
+                    format!("{}^{e}", name(i))
+                }
+            };
+            let mut num: Vec<String> = Vec::new();
+            let mut den: Vec<String> = Vec::new();
+            if c.numer() != 1 || m.iter().all(|&(_, e)| e < 0) {
+                num.push(c.numer().to_string());
+            }
+            if c.denom() != 1 {
+                den.push(c.denom().to_string());
+            }
+            for &(i, e) in m {
+                if e > 0 {
+                    num.push(pow(i, e));
+                } else {
+                    den.push(pow(i, -e));
+                }
+            }
+            if self.latex {
+                let n = num.join(" ");
+                if den.is_empty() {
+                    f.write_str(&n)?;
+                } else {
+                    write!(f, "\\frac{{{n}}}{{{}}}", den.join(" "))?;
+                }
+            } else {
+                f.write_str(&num.join("*"))?;
+                match den.len() {
+                    0 => {}
+                    1 => write!(f, "/{}", den[0])?,
+                    _ => write!(f, "/({})", den.join("*"))?,
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(i: usize) -> Expr {
+        Expr::param(i).unwrap()
+    }
+
+    #[test]
+    fn canonical_and_exact() {
+        let names = ["kf", "ktf", "kR", "w"];
+        let w2 = p(3).pow(2).unwrap().unwrap();
+        let e = p(2)
+            .div(&w2)
+            .unwrap()
+            .unwrap()
+            .add(&p(1))
+            .unwrap()
+            .add(&p(0))
+            .unwrap();
+        assert_eq!(e.display(&names).to_string(), "kf + ktf + kR/w^2");
+        assert_eq!(
+            e.latex(&names).to_string(),
+            "k_{f} + k_{tf} + \\frac{k_{R}}{w^{2}}"
+        );
+        // (kf - ktf) * (kf + ktf) = kf^2 - ktf^2, the cross terms cancel exactly.
+        let d = p(0)
+            .sub(&p(1))
+            .unwrap()
+            .mul(&p(0).add(&p(1)).unwrap())
+            .unwrap();
+        assert_eq!(d.display(&names).to_string(), "kf^2 - ktf^2");
+        // Division by a sum is refused, by a monomial is exact.
+        assert!(p(0).div(&d).unwrap().is_none());
+        let half = Expr::constant(Rational::new(1, 2).unwrap());
+        let x = p(0).mul(&half).unwrap().div(&p(3)).unwrap().unwrap();
+        assert_eq!(x.display(&names).to_string(), "kf/(2*w)");
+        assert!(x.sub(&x).unwrap().is_zero());
+        assert_eq!(x.eval(&[4.0, 0.0, 0.0, 2.0]), 1.0);
+    }
+
+    #[test]
+    fn negative_and_constant_terms_print() {
+        let names = ["a1", "kf"];
+        let e = p(0)
+            .mul(&p(1))
+            .unwrap()
+            .neg()
+            .unwrap()
+            .add(&Expr::constant(Rational::int(3)))
+            .unwrap();
+        assert_eq!(e.display(&names).to_string(), "3 - a1*kf");
+        let inv = Expr::one().div(&p(1)).unwrap().unwrap().neg().unwrap();
+        assert_eq!(inv.display(&names).to_string(), "-1/kf");
+    }
+}

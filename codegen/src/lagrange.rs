@@ -1,0 +1,567 @@
+//! The Lagrange equations, applied exactly.
+//!
+//! From the typed model this builds the kinetic energy `T(q')`, the potential energy
+//! `V(q, u)` and the Rayleigh dissipation function `D(q', u')` as explicit quadratic
+//! forms with exact coefficients, then takes their second derivatives:
+//!
+//! ```text
+//! M = d2T/dq'dq'    C = d2D/dq'dq'    K = d2V/dqdq
+//! F = -d2V/dqdu     G = -d2D/dq'du'   E = d(stretch)/dq  (actuators)
+//! ```
+//!
+//! so that `M q'' + C q' + K q = F u + G u' + E f`, with `u` the road displacements and
+//! `f` the actuator forces. For linear elements these are exactly the Lagrange equations
+//! `d/dt dT/dq' - dT/dq + dD/dq' + dV/dq = Q`. Every element contributes `1/2 k s^2` (or
+//! `1/2 c s'^2`) where its stretch `s` is a linear form of coordinates and inputs; a body
+//! point at `(x, y)` moves by `z = heave + y*roll - x*pitch` (ISO 8855, DESIGN.md).
+
+use std::collections::BTreeMap;
+use std::fmt;
+
+use model_dsl::{DofKind, ElementKind, Model, OutputKind, Rational, Var};
+
+use crate::expr::{Expr, Overflow};
+
+/// A dense matrix of exact expressions, row-major.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SymMatrix {
+    /// Rows.
+    pub rows: usize,
+    /// Columns.
+    pub cols: usize,
+    /// Entries, row-major.
+    pub data: Vec<Expr>,
+}
+
+impl SymMatrix {
+    /// A zero matrix.
+    pub fn zeros(rows: usize, cols: usize) -> SymMatrix {
+        SymMatrix {
+            rows,
+            cols,
+            data: vec![Expr::zero(); rows * cols],
+        }
+    }
+
+    /// Entry `(i, j)`.
+    pub fn get(&self, i: usize, j: usize) -> &Expr {
+        &self.data[i * self.cols + j]
+    }
+
+    /// Mutable entry `(i, j)`.
+    pub fn at(&mut self, i: usize, j: usize) -> &mut Expr {
+        &mut self.data[i * self.cols + j]
+    }
+
+    /// Whether every off-diagonal entry is zero (square matrices).
+    pub fn is_diagonal(&self) -> bool {
+        (0..self.rows).all(|i| (0..self.cols).all(|j| i == j || self.get(i, j).is_zero()))
+    }
+
+    /// Whether it equals its transpose.
+    pub fn is_symmetric(&self) -> bool {
+        self.rows == self.cols
+            && (0..self.rows).all(|i| (0..i).all(|j| self.get(i, j) == self.get(j, i)))
+    }
+
+    /// Evaluates every entry.
+    pub fn eval(&self, v: &[f64]) -> nalgebra::DMatrix<f64> {
+        nalgebra::DMatrix::from_fn(self.rows, self.cols, |i, j| self.get(i, j).eval(v))
+    }
+
+    /// Number of non-zero entries.
+    pub fn nnz(&self) -> usize {
+        self.data.iter().filter(|e| !e.is_zero()).count()
+    }
+}
+
+/// A quadratic form `sum_{i<=j} c_ij v_i v_j` in named variables, kept for display.
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub struct Quadratic {
+    /// Variable names.
+    pub vars: Vec<String>,
+    /// Coefficients of `v_i v_j` for `i <= j`.
+    pub coef: BTreeMap<(usize, usize), Expr>,
+}
+
+impl Quadratic {
+    fn new(vars: Vec<String>) -> Quadratic {
+        Quadratic {
+            vars,
+            coef: BTreeMap::new(),
+        }
+    }
+
+    /// Adds `1/2 k (sum a_i v_i)^2`.
+    fn add_half_square(&mut self, k: &Expr, a: &[(usize, Expr)]) -> Result<(), Overflow> {
+        let half = Expr::constant(Rational::new(1, 2).ok_or(Overflow)?);
+        let hk = k.mul(&half)?;
+        for (x, (i, ai)) in a.iter().enumerate() {
+            let hkai = hk.mul(ai)?;
+            for (j, aj) in &a[x..] {
+                // 1/2 k (a_i a_j v_i v_j + a_j a_i v_j v_i) for i != j, once for i == j.
+                let mut t = hkai.mul(aj)?;
+                if i != j {
+                    t = t.scale(Rational::int(2))?;
+                }
+                let key = if i <= j { (*i, *j) } else { (*j, *i) };
+                let e = self.coef.entry(key).or_default();
+                *e = e.add(&t)?;
+            }
+        }
+        self.coef.retain(|_, e| !e.is_zero());
+        Ok(())
+    }
+
+    /// The Hessian entry `d2/dv_i dv_j`.
+    pub fn hessian(&self, i: usize, j: usize) -> Result<Expr, Overflow> {
+        let key = if i <= j { (i, j) } else { (j, i) };
+        match self.coef.get(&key) {
+            None => Ok(Expr::zero()),
+            Some(c) if i == j => c.scale(Rational::int(2)),
+            Some(c) => Ok(c.clone()),
+        }
+    }
+
+    /// Plain-text form, `1/2*m*x'^2 + ...` style (`c * v_i * v_j` terms).
+    pub fn display(&self, names: &[&str]) -> String {
+        let mut parts = Vec::new();
+        for ((i, j), c) in &self.coef {
+            let vars = if i == j {
+                format!("{}^2", self.vars[*i])
+            } else {
+                format!("{}*{}", self.vars[*i], self.vars[*j])
+            };
+            let c = c.display(names).to_string();
+            let c = if c.contains(" + ") || c.contains(" - ") {
+                format!("({c})")
+            } else {
+                c
+            };
+            parts.push(format!("{c}*{vars}"));
+        }
+        if parts.is_empty() {
+            "0".to_string()
+        } else {
+            parts.join(" + ").replace("+ -", "- ")
+        }
+    }
+}
+
+/// One named output as a linear combination of positions, velocities and accelerations
+/// of the coordinates, road displacements and velocities, and actuator forces.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct OutputRow {
+    /// Coefficients of `q`.
+    pub q: Vec<Expr>,
+    /// Coefficients of `q'`.
+    pub qd: Vec<Expr>,
+    /// Coefficients of `q''`.
+    pub qdd: Vec<Expr>,
+    /// Coefficients of the road displacements.
+    pub u: Vec<Expr>,
+    /// Coefficients of the road velocities.
+    pub ud: Vec<Expr>,
+}
+
+/// Something went wrong in the derivation.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DeriveError {
+    /// Exact arithmetic overflowed while deriving the named part.
+    Overflow(String),
+    /// A coefficient divides by a sum, which the exact algebra cannot hold.
+    NotLaurent(String),
+}
+
+impl fmt::Display for DeriveError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            DeriveError::Overflow(w) => write!(f, "{w}: {Overflow}"),
+            DeriveError::NotLaurent(w) => write!(
+                f,
+                "{w}: divides by a sum of parameters, which is not exact; declare a derived parameter and divide by it"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for DeriveError {}
+
+/// The exact equations of motion of a model: `M q'' + C q' + K q = F u + G u' + E f`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Derivation {
+    /// The model's name.
+    pub name: String,
+    /// Parameter names, indexed like the model's parameters.
+    pub params: Vec<String>,
+    /// Coordinate names (the order of `q`).
+    pub coords: Vec<String>,
+    /// Road input names (the order of `u`).
+    pub roads: Vec<String>,
+    /// Actuator names (the order of `f`).
+    pub actuators: Vec<String>,
+    /// Roads whose velocity is a state-space input (a damper touches them, or an output
+    /// reads their velocity), by road index.
+    pub vel_inputs: Vec<usize>,
+    /// Output names.
+    pub outputs: Vec<String>,
+    /// Kinetic energy in the coordinate rates.
+    pub t: Quadratic,
+    /// Potential energy in coordinates and road displacements.
+    pub v: Quadratic,
+    /// Rayleigh dissipation in coordinate rates and road velocities.
+    pub d: Quadratic,
+    /// Mass matrix.
+    pub m: SymMatrix,
+    /// Damping matrix.
+    pub c: SymMatrix,
+    /// Stiffness matrix.
+    pub k: SymMatrix,
+    /// Road displacement input matrix.
+    pub f: SymMatrix,
+    /// Road velocity input matrix (all roads; see `vel_inputs` for the state-space ones).
+    pub g: SymMatrix,
+    /// Actuator force input matrix.
+    pub e: SymMatrix,
+    /// Output rows.
+    pub out_rows: Vec<OutputRow>,
+    /// Generalised gravity load on each coordinate per unit `g` (minus the mass on
+    /// heave coordinates, zero on rotations about the centre of gravity).
+    pub gravity: Vec<Expr>,
+}
+
+/// State-space matrices in exact form (when `M` is diagonal with monomial entries).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SymStateSpace {
+    /// `A = [[0, I], [-M^-1 K, -M^-1 C]]`.
+    pub a: SymMatrix,
+    /// `B = [[0], [M^-1 F, M^-1 G_v, M^-1 E]]`.
+    pub b: SymMatrix,
+    /// Output matrix over the state `[q; q']`.
+    pub cy: SymMatrix,
+    /// Feed-through over the inputs.
+    pub dy: SymMatrix,
+}
+
+fn ctx<T>(r: Result<T, Overflow>, what: impl FnOnce() -> String) -> Result<T, DeriveError> {
+    r.map_err(|_| DeriveError::Overflow(what()))
+}
+
+/// A stretch as a dense list of `(variable index, coefficient)`: coordinates `0..n`, roads
+/// `n..n+r`, coefficients summed exactly and zeros dropped.
+fn stretch_coeffs(
+    model: &Model,
+    lin: &model_dsl::Lin,
+    what: &str,
+) -> Result<Vec<(usize, Expr)>, DeriveError> {
+    let n = model.coords.len();
+    let mut acc: BTreeMap<usize, Expr> = BTreeMap::new();
+    for (v, c) in &lin.terms {
+        let idx = match v {
+            Var::Coord(i) => *i,
+            Var::Road(r) => n + r,
+        };
+        let c = ctx(Expr::from_pexpr(c), || what.to_string())?
+            .ok_or_else(|| DeriveError::NotLaurent(what.to_string()))?;
+        let e = acc.entry(idx).or_default();
+        *e = ctx(e.add(&c), || what.to_string())?;
+    }
+    Ok(acc.into_iter().filter(|(_, e)| !e.is_zero()).collect())
+}
+
+fn coefficient(p: &model_dsl::PExpr, what: &str) -> Result<Expr, DeriveError> {
+    ctx(Expr::from_pexpr(p), || what.to_string())?
+        .ok_or_else(|| DeriveError::NotLaurent(what.to_string()))
+}
+
+impl Derivation {
+    /// Derives the equations of motion of a validated model.
+    ///
+    /// # Errors
+    /// Overflow of the exact arithmetic, or a coefficient that is not a Laurent
+    /// polynomial (both are refused by the validator in practice).
+    pub fn new(model: &Model) -> Result<Derivation, DeriveError> {
+        let n = model.coords.len();
+        let r = model.roads.len();
+        let coords: Vec<String> = model.coords.iter().map(|c| c.name.clone()).collect();
+        let roads: Vec<String> = model.roads.iter().map(|c| c.name.clone()).collect();
+        let dot = |v: &[String]| v.iter().map(|s| format!("{s}'")).collect::<Vec<_>>();
+        let mut t = Quadratic::new(dot(&coords));
+        let mut v = Quadratic::new(coords.iter().chain(&roads).cloned().collect());
+        let mut d = Quadratic::new(dot(&coords).into_iter().chain(dot(&roads)).collect());
+        let mut gravity = Vec::with_capacity(n);
+        for (i, c) in model.coords.iter().enumerate() {
+            let what = || format!("the inertia of `{}`", c.name);
+            let m = coefficient(&c.inertia, &what())?;
+            ctx(t.add_half_square(&m, &[(i, Expr::one())]), what)?;
+            gravity.push(if c.kind == DofKind::Heave {
+                ctx(m.neg(), what)?
+            } else {
+                Expr::zero()
+            });
+        }
+        let actuators: Vec<usize> = model.actuators();
+        let mut e = SymMatrix::zeros(n, actuators.len());
+        for el in &model.elements {
+            let what = format!("{} `{}`", el.kind.keyword(), el.name);
+            let s = stretch_coeffs(model, &el.stretch, &what)?;
+            if let Some(k) = &el.stiffness {
+                let k = coefficient(k, &what)?;
+                ctx(v.add_half_square(&k, &s), || what.clone())?;
+            }
+            if let Some(c) = &el.damping {
+                let c = coefficient(c, &what)?;
+                ctx(d.add_half_square(&c, &s), || what.clone())?;
+            }
+            if el.kind == ElementKind::Actuator {
+                let col = actuators
+                    .iter()
+                    .position(|&a| model.elements[a].name == el.name)
+                    .unwrap_or(0);
+                for (i, a) in &s {
+                    if *i < n {
+                        *e.at(*i, col) = a.clone();
+                    }
+                }
+            }
+        }
+        let hess = |qf: &Quadratic,
+                    rows: std::ops::Range<usize>,
+                    cols: std::ops::Range<usize>,
+                    neg: bool,
+                    what: &str| {
+            let mut m = SymMatrix::zeros(rows.len(), cols.len());
+            for (a, i) in rows.clone().enumerate() {
+                for (b, j) in cols.clone().enumerate() {
+                    let h = ctx(qf.hessian(i, j), || what.to_string())?;
+                    *m.at(a, b) = if neg {
+                        ctx(h.neg(), || what.to_string())?
+                    } else {
+                        h
+                    };
+                }
+            }
+            Ok::<_, DeriveError>(m)
+        };
+        let mm = hess(&t, 0..n, 0..n, false, "M")?;
+        let k = hess(&v, 0..n, 0..n, false, "K")?;
+        let f = hess(&v, 0..n, n..n + r, true, "F")?;
+        let c = hess(&d, 0..n, 0..n, false, "C")?;
+        let g = hess(&d, 0..n, n..n + r, true, "G")?;
+
+        // Outputs.
+        let mut out_rows = Vec::new();
+        for o in &model.outputs {
+            let what = format!("output `{}`", o.name);
+            let mut row = OutputRow {
+                q: vec![Expr::zero(); n],
+                qd: vec![Expr::zero(); n],
+                qdd: vec![Expr::zero(); n],
+                u: vec![Expr::zero(); r],
+                ud: vec![Expr::zero(); r],
+            };
+            let put = |coefs: &[(usize, Expr)],
+                       q: &mut Vec<Expr>,
+                       u: &mut Vec<Expr>,
+                       scale: &Expr|
+             -> Result<(), DeriveError> {
+                for (i, a) in coefs {
+                    let x = ctx(a.mul(scale), || what.clone())?;
+                    let slot = if *i < n { &mut q[*i] } else { &mut u[*i - n] };
+                    *slot = ctx(slot.add(&x), || what.clone())?;
+                }
+                Ok(())
+            };
+            let one = Expr::one();
+            let minus = ctx(one.neg(), || what.clone())?;
+            match &o.kind {
+                OutputKind::Disp(l) => put(
+                    &stretch_coeffs(model, l, &what)?,
+                    &mut row.q,
+                    &mut row.u,
+                    &one,
+                )?,
+                OutputKind::Vel(l) => put(
+                    &stretch_coeffs(model, l, &what)?,
+                    &mut row.qd,
+                    &mut row.ud,
+                    &one,
+                )?,
+                OutputKind::Accel(l) => {
+                    let mut dummy = vec![Expr::zero(); r];
+                    put(
+                        &stretch_coeffs(model, l, &what)?,
+                        &mut row.qdd,
+                        &mut dummy,
+                        &one,
+                    )?
+                }
+                OutputKind::Deflection(ei) => {
+                    let el = &model.elements[*ei];
+                    put(
+                        &stretch_coeffs(model, &el.stretch, &what)?,
+                        &mut row.q,
+                        &mut row.u,
+                        &minus,
+                    )?
+                }
+                OutputKind::Force(ei) => {
+                    let el = &model.elements[*ei];
+                    let s = stretch_coeffs(model, &el.stretch, &what)?;
+                    if let Some(k) = &el.stiffness {
+                        let k = ctx(coefficient(k, &what)?.neg(), || what.clone())?;
+                        put(&s, &mut row.q, &mut row.u, &k)?;
+                    }
+                    if let Some(c) = &el.damping {
+                        let c = ctx(coefficient(c, &what)?.neg(), || what.clone())?;
+                        put(&s, &mut row.qd, &mut row.ud, &c)?;
+                    }
+                }
+            }
+            out_rows.push(row);
+        }
+        let vel_inputs: Vec<usize> = (0..r)
+            .filter(|&j| {
+                (0..n).any(|i| !g.get(i, j).is_zero())
+                    || out_rows.iter().any(|o| !o.ud[j].is_zero())
+            })
+            .collect();
+        Ok(Derivation {
+            name: model.name.clone(),
+            params: model.params.iter().map(|p| p.name.clone()).collect(),
+            coords,
+            roads,
+            actuators: actuators
+                .iter()
+                .map(|&a| model.elements[a].name.clone())
+                .collect(),
+            vel_inputs,
+            outputs: model.outputs.iter().map(|o| o.name.clone()).collect(),
+            t,
+            v,
+            d,
+            m: mm,
+            c,
+            k,
+            f,
+            g,
+            e,
+            out_rows,
+            gravity,
+        })
+    }
+
+    /// Number of coordinates.
+    pub fn dof(&self) -> usize {
+        self.coords.len()
+    }
+
+    /// State names: the coordinates, then their rates (`x'`).
+    pub fn states(&self) -> Vec<String> {
+        self.coords
+            .iter()
+            .cloned()
+            .chain(self.coords.iter().map(|c| format!("{c}'")))
+            .collect()
+    }
+
+    /// State-space input names: road displacements, the road velocities in
+    /// [`Derivation::vel_inputs`] (as `y'`), then actuator forces.
+    pub fn inputs(&self) -> Vec<String> {
+        let mut v = self.roads.clone();
+        v.extend(
+            self.vel_inputs
+                .iter()
+                .map(|&j| format!("{}'", self.roads[j])),
+        );
+        v.extend(self.actuators.iter().cloned());
+        v
+    }
+
+    /// Parameter names as `&str`, for printing.
+    pub fn names(&self) -> Vec<&str> {
+        self.params.iter().map(String::as_str).collect()
+    }
+
+    /// The exact state space, when `M` is diagonal with monomial entries.
+    ///
+    /// # Errors
+    /// Overflow of the exact arithmetic.
+    pub fn symbolic_state_space(&self) -> Result<Option<SymStateSpace>, DeriveError> {
+        let n = self.dof();
+        if !self.m.is_diagonal() {
+            return Ok(None);
+        }
+        let mut minv = Vec::with_capacity(n);
+        for i in 0..n {
+            match ctx(Expr::one().div(self.m.get(i, i)), || "M^-1".to_string())? {
+                Some(x) => minv.push(x),
+                None => return Ok(None),
+            }
+        }
+        let ni = self.inputs().len();
+        let nr = self.roads.len();
+        let nv = self.vel_inputs.len();
+        // Rows of M^-1 [ -K | -C | F | G_v | E ].
+        let mut a = SymMatrix::zeros(2 * n, 2 * n);
+        let mut b = SymMatrix::zeros(2 * n, ni);
+        let err = |w: &str| DeriveError::Overflow(w.to_string());
+        for i in 0..n {
+            *a.at(i, n + i) = Expr::one();
+            for j in 0..n {
+                *a.at(n + i, j) = minv[i]
+                    .mul(self.k.get(i, j))
+                    .and_then(|x| x.neg())
+                    .map_err(|_| err("A"))?;
+                *a.at(n + i, n + j) = minv[i]
+                    .mul(self.c.get(i, j))
+                    .and_then(|x| x.neg())
+                    .map_err(|_| err("A"))?;
+            }
+            for j in 0..nr {
+                *b.at(n + i, j) = minv[i].mul(self.f.get(i, j)).map_err(|_| err("B"))?;
+            }
+            for (x, &j) in self.vel_inputs.iter().enumerate() {
+                *b.at(n + i, nr + x) = minv[i].mul(self.g.get(i, j)).map_err(|_| err("B"))?;
+            }
+            for j in 0..self.actuators.len() {
+                *b.at(n + i, nr + nv + j) = minv[i].mul(self.e.get(i, j)).map_err(|_| err("B"))?;
+            }
+        }
+        let no = self.out_rows.len();
+        let mut cy = SymMatrix::zeros(no, 2 * n);
+        let mut dy = SymMatrix::zeros(no, ni);
+        for (o, row) in self.out_rows.iter().enumerate() {
+            let w = || format!("output `{}`", self.outputs[o]);
+            for j in 0..2 * n {
+                let mut acc = if j < n {
+                    row.q[j].clone()
+                } else {
+                    row.qd[j - n].clone()
+                };
+                for (i, a_i) in row.qdd.iter().enumerate() {
+                    if !a_i.is_zero() {
+                        acc = ctx(acc.add(&ctx(a_i.mul(a.get(n + i, j)), w)?), w)?;
+                    }
+                }
+                *cy.at(o, j) = acc;
+            }
+            for j in 0..ni {
+                let mut acc = if j < nr {
+                    row.u[j].clone()
+                } else if j < nr + nv {
+                    row.ud[self.vel_inputs[j - nr]].clone()
+                } else {
+                    Expr::zero()
+                };
+                for (i, a_i) in row.qdd.iter().enumerate() {
+                    if !a_i.is_zero() {
+                        acc = ctx(acc.add(&ctx(a_i.mul(b.get(n + i, j)), w)?), w)?;
+                    }
+                }
+                *dy.at(o, j) = acc;
+            }
+        }
+        Ok(Some(SymStateSpace { a, b, cy, dy }))
+    }
+}

@@ -1,0 +1,453 @@
+//! Printers for `sprung derive`: aligned text for people, JSON (the contract of
+//! DESIGN.md), LaTeX and Markdown.
+
+use model_dsl::{Model, ParamKind};
+use serde_json::{json, Map, Value};
+
+use crate::lagrange::{Derivation, SymMatrix, SymStateSpace};
+use crate::numeric::Numeric;
+
+/// A named matrix ready to print: row names, column names, cells.
+pub struct Table {
+    /// Its name (`M`, `K`, ...).
+    pub name: &'static str,
+    /// What it is.
+    pub title: &'static str,
+    /// Row labels.
+    pub rows: Vec<String>,
+    /// Column labels.
+    pub cols: Vec<String>,
+    /// Cells, row-major.
+    pub cells: Vec<Vec<Cell>>,
+}
+
+/// One matrix entry, symbolic or numeric.
+#[derive(Clone, Debug)]
+pub enum Cell {
+    /// Exact expression text (plain) and LaTeX.
+    Sym(String, String),
+    /// A number.
+    Num(f64),
+}
+
+impl Cell {
+    fn text(&self) -> String {
+        match self {
+            Cell::Sym(s, _) => s.clone(),
+            Cell::Num(x) => fmt_num(*x),
+        }
+    }
+    fn latex(&self) -> String {
+        match self {
+            Cell::Sym(_, l) => l.clone(),
+            Cell::Num(x) => fmt_num(*x),
+        }
+    }
+    fn json(&self) -> Value {
+        match self {
+            Cell::Sym(s, _) => Value::String(s.clone()),
+            Cell::Num(x) => json!(x),
+        }
+    }
+}
+
+/// A number for people: integers as integers, others with up to 6 significant digits.
+pub fn fmt_num(x: f64) -> String {
+    if x == 0.0 {
+        return "0".to_string();
+    }
+    if !x.is_finite() {
+        return x.to_string();
+    }
+    let a = x.abs();
+    if x.fract() == 0.0 && a < 1e12 {
+        return format!("{x:.0}");
+    }
+    if (1e-3..1e7).contains(&a) {
+        let digits = (5 - a.log10().floor() as i32).clamp(0, 9) as usize;
+        let s = format!("{x:.digits$}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        return s.to_string();
+    }
+    format!("{x:.5e}")
+}
+
+fn sym_table(
+    name: &'static str,
+    title: &'static str,
+    m: &SymMatrix,
+    rows: &[String],
+    cols: &[String],
+    names: &[&str],
+) -> Table {
+    Table {
+        name,
+        title,
+        rows: rows.to_vec(),
+        cols: cols.to_vec(),
+        cells: (0..m.rows)
+            .map(|i| {
+                (0..m.cols)
+                    .map(|j| {
+                        let e = m.get(i, j);
+                        Cell::Sym(e.display(names).to_string(), e.latex(names).to_string())
+                    })
+                    .collect()
+            })
+            .collect(),
+    }
+}
+
+fn num_table(
+    name: &'static str,
+    title: &'static str,
+    m: &nalgebra::DMatrix<f64>,
+    rows: &[String],
+    cols: &[String],
+) -> Table {
+    Table {
+        name,
+        title,
+        rows: rows.to_vec(),
+        cols: cols.to_vec(),
+        cells: (0..m.nrows())
+            .map(|i| (0..m.ncols()).map(|j| Cell::Num(m[(i, j)])).collect())
+            .collect(),
+    }
+}
+
+/// The matrices of `derive`, symbolic or numeric. A and B (and the output matrices) are
+/// symbolic only when `ss` is given (a diagonal mass matrix); numeric always.
+pub fn tables(d: &Derivation, ss: Option<&SymStateSpace>, num: Option<&Numeric>) -> Vec<Table> {
+    let names = d.names();
+    let q = &d.coords;
+    let u = &d.roads;
+    let states = d.states();
+    let inputs = d.inputs();
+    let mut t = Vec::new();
+    let has_g = !d.g.data.iter().all(|e| e.is_zero());
+    match num {
+        Some(n) => {
+            t.push(num_table("M", "mass matrix", &n.m, q, q));
+            t.push(num_table("C", "damping matrix", &n.c, q, q));
+            t.push(num_table("K", "stiffness matrix", &n.k, q, q));
+            t.push(num_table("F", "road displacement input matrix", &n.f, q, u));
+            t.push(num_table("G", "road velocity input matrix", &n.g, q, u));
+            if !d.actuators.is_empty() {
+                t.push(num_table(
+                    "E",
+                    "actuator force input matrix",
+                    &n.e,
+                    q,
+                    &d.actuators,
+                ));
+            }
+            t.push(num_table("A", "state matrix", &n.a, &states, &states));
+            t.push(num_table("B", "input matrix", &n.b, &states, &inputs));
+            if !d.outputs.is_empty() {
+                t.push(num_table("Cy", "output matrix", &n.cy, &d.outputs, &states));
+                t.push(num_table(
+                    "Dy",
+                    "feed-through matrix",
+                    &n.dy,
+                    &d.outputs,
+                    &inputs,
+                ));
+            }
+        }
+        None => {
+            t.push(sym_table("M", "mass matrix", &d.m, q, q, &names));
+            t.push(sym_table("C", "damping matrix", &d.c, q, q, &names));
+            t.push(sym_table("K", "stiffness matrix", &d.k, q, q, &names));
+            t.push(sym_table(
+                "F",
+                "road displacement input matrix",
+                &d.f,
+                q,
+                u,
+                &names,
+            ));
+            t.push(sym_table(
+                "G",
+                "road velocity input matrix",
+                &d.g,
+                q,
+                u,
+                &names,
+            ));
+            if !d.actuators.is_empty() {
+                t.push(sym_table(
+                    "E",
+                    "actuator force input matrix",
+                    &d.e,
+                    q,
+                    &d.actuators,
+                    &names,
+                ));
+            }
+            if let Some(ss) = ss {
+                t.push(sym_table(
+                    "A",
+                    "state matrix",
+                    &ss.a,
+                    &states,
+                    &states,
+                    &names,
+                ));
+                t.push(sym_table(
+                    "B",
+                    "input matrix",
+                    &ss.b,
+                    &states,
+                    &inputs,
+                    &names,
+                ));
+                if !d.outputs.is_empty() {
+                    t.push(sym_table(
+                        "Cy",
+                        "output matrix",
+                        &ss.cy,
+                        &d.outputs,
+                        &states,
+                        &names,
+                    ));
+                    t.push(sym_table(
+                        "Dy",
+                        "feed-through matrix",
+                        &ss.dy,
+                        &d.outputs,
+                        &inputs,
+                        &names,
+                    ));
+                }
+            }
+        }
+    }
+    if !has_g {
+        // Keep G in JSON (contract) but it is all zeros; text formats skip it.
+        if let Some(g) = t.iter_mut().find(|x| x.name == "G") {
+            g.title = "road velocity input matrix (all zero: no damper touches a road)";
+        }
+    }
+    t
+}
+
+fn header(d: &Derivation, model: &Model, num: Option<&Numeric>) -> Vec<String> {
+    let mut lines = vec![format!("model {} ({})", d.name, model.file)];
+    if let Some(first) = model.doc.lines().next() {
+        lines.push(first.to_string());
+    }
+    let coords: Vec<String> = model
+        .coords
+        .iter()
+        .map(|c| format!("{} [{}]", c.name, c.unit()))
+        .collect();
+    lines.push(format!("coordinates q = [{}]", coords.join(", ")));
+    lines.push(format!("road inputs u = [{}]", d.roads.join(", ")));
+    if !d.actuators.is_empty() {
+        lines.push(format!("actuator forces f = [{}]", d.actuators.join(", ")));
+    }
+    lines.push(format!("state-space inputs = [{}]", d.inputs().join(", ")));
+    lines.push("equations of motion: M q'' + C q' + K q = F u + G u' + E f".to_string());
+    if let Some(n) = num {
+        let ps: Vec<String> = model
+            .params
+            .iter()
+            .zip(&n.values)
+            .map(|(p, v)| {
+                let derived = if matches!(p.kind, ParamKind::Derived { .. }) {
+                    " (derived)"
+                } else {
+                    ""
+                };
+                format!("{} = {} {}{derived}", p.name, fmt_num(*v), p.unit)
+            })
+            .collect();
+        lines.push(format!("parameters: {}", ps.join(", ")));
+    }
+    lines
+}
+
+/// Aligned text for people.
+pub fn text(
+    d: &Derivation,
+    model: &Model,
+    ss: Option<&SymStateSpace>,
+    num: Option<&Numeric>,
+) -> String {
+    let mut out = header(d, model, num).join("\n");
+    out.push('\n');
+    if num.is_none() {
+        let names = d.names();
+        out.push_str(&format!("\nT = {}\n", d.t.display(&names)));
+        out.push_str(&format!("V = {}\n", d.v.display(&names)));
+        out.push_str(&format!("D = {}\n", d.d.display(&names)));
+        if ss.is_none() {
+            out.push_str(
+                "\nA, B: the mass matrix is not diagonal; use --numeric for the state space.\n",
+            );
+        }
+    }
+    for t in tables(d, ss, num) {
+        if t.name == "G" && t.title.contains("all zero") {
+            out.push_str("\nG = 0 (road velocity input matrix: no damper touches a road)\n");
+            continue;
+        }
+        out.push_str(&format!("\n{} ({}) =\n", t.name, t.title));
+        out.push_str(&grid(&t));
+    }
+    out
+}
+
+fn grid(t: &Table) -> String {
+    let cells: Vec<Vec<String>> = t
+        .cells
+        .iter()
+        .map(|r| r.iter().map(Cell::text).collect())
+        .collect();
+    let rw = t.rows.iter().map(|r| r.chars().count()).max().unwrap_or(0);
+    let widths: Vec<usize> = (0..t.cols.len())
+        .map(|j| {
+            cells
+                .iter()
+                .map(|r| r[j].chars().count())
+                .chain(std::iter::once(t.cols[j].chars().count()))
+                .max()
+                .unwrap_or(1)
+        })
+        .collect();
+    let mut s = format!("  {:rw$}  ", "");
+    for (j, c) in t.cols.iter().enumerate() {
+        s.push_str(&format!("  {:>w$}", c, w = widths[j]));
+    }
+    s = s.trim_end().to_string();
+    s.push('\n');
+    for (i, r) in cells.iter().enumerate() {
+        let mut line = format!("  {:rw$}  ", t.rows[i]);
+        for (j, c) in r.iter().enumerate() {
+            line.push_str(&format!("  {:>w$}", c, w = widths[j]));
+        }
+        s.push_str(line.trim_end());
+        s.push('\n');
+    }
+    s
+}
+
+/// JSON per DESIGN.md: `model`, `coordinates`, `inputs`, `parameters`, then the matrices
+/// as arrays of rows (strings of exact expressions without `--numeric`).
+pub fn json(
+    d: &Derivation,
+    model: &Model,
+    ss: Option<&SymStateSpace>,
+    num: Option<&Numeric>,
+) -> Value {
+    let mut o = Map::new();
+    o.insert("model".into(), json!(d.name));
+    o.insert("coordinates".into(), json!(d.coords));
+    o.insert("inputs".into(), json!(d.roads));
+    o.insert("state_inputs".into(), json!(d.inputs()));
+    o.insert("states".into(), json!(d.states()));
+    o.insert("outputs".into(), json!(d.outputs));
+    let values = match num {
+        Some(n) => n.values.clone(),
+        None => model.defaults(),
+    };
+    let mut p = Map::new();
+    for (par, v) in model.params.iter().zip(&values) {
+        p.insert(par.name.clone(), json!(v));
+    }
+    o.insert("parameters".into(), Value::Object(p));
+    let units: Map<String, Value> = model
+        .params
+        .iter()
+        .map(|p| (p.name.clone(), json!(p.unit)))
+        .collect();
+    o.insert("units".into(), Value::Object(units));
+    if num.is_none() {
+        let names = d.names();
+        o.insert("T".into(), json!(d.t.display(&names)));
+        o.insert("V".into(), json!(d.v.display(&names)));
+        o.insert("D".into(), json!(d.d.display(&names)));
+    }
+    for t in tables(d, ss, num) {
+        let rows: Vec<Value> = t
+            .cells
+            .iter()
+            .map(|r| Value::Array(r.iter().map(Cell::json).collect()))
+            .collect();
+        o.insert(t.name.to_string(), Value::Array(rows));
+    }
+    Value::Object(o)
+}
+
+/// LaTeX: one `bmatrix` per matrix.
+pub fn latex(
+    d: &Derivation,
+    model: &Model,
+    ss: Option<&SymStateSpace>,
+    num: Option<&Numeric>,
+) -> String {
+    let mut out = format!("% sprung derive {} ({})\n", d.name, model.file);
+    let q: Vec<String> = d
+        .coords
+        .iter()
+        .map(|c| crate::expr::latex_name(c))
+        .collect();
+    out.push_str(&format!("% q = [{}]\n", q.join(", ")));
+    for t in tables(d, ss, num) {
+        let name = match t.name {
+            "Cy" => "C_y".to_string(),
+            "Dy" => "D_y".to_string(),
+            n => n.to_string(),
+        };
+        out.push_str(&format!("\\[\n\\mathbf{{{name}}} = \\begin{{bmatrix}}\n"));
+        let rows: Vec<String> = t
+            .cells
+            .iter()
+            .map(|r| {
+                format!(
+                    "  {}",
+                    r.iter().map(Cell::latex).collect::<Vec<_>>().join(" & ")
+                )
+            })
+            .collect();
+        out.push_str(&rows.join(" \\\\\n"));
+        out.push_str("\n\\end{bmatrix}\n\\]\n");
+    }
+    out
+}
+
+/// Markdown: one table per matrix, entries in code spans.
+pub fn markdown(
+    d: &Derivation,
+    model: &Model,
+    ss: Option<&SymStateSpace>,
+    num: Option<&Numeric>,
+) -> String {
+    let mut out = format!("# `{}`\n\n", d.name);
+    for l in header(d, model, num) {
+        out.push_str(&format!("- {l}\n"));
+    }
+    for t in tables(d, ss, num) {
+        out.push_str(&format!("\n## {}: {}\n\n| |", t.name, t.title));
+        for c in &t.cols {
+            out.push_str(&format!(" `{c}` |"));
+        }
+        out.push_str("\n|---|");
+        out.push_str(&"---|".repeat(t.cols.len()));
+        out.push('\n');
+        for (i, r) in t.cells.iter().enumerate() {
+            out.push_str(&format!("| `{}` |", t.rows[i]));
+            for c in r {
+                let s = c.text();
+                if s == "0" {
+                    out.push_str(" 0 |");
+                } else {
+                    out.push_str(&format!(" `{s}` |"));
+                }
+            }
+            out.push('\n');
+        }
+    }
+    out
+}

@@ -1,0 +1,581 @@
+//! The typed model: every name resolved to an index, every unit checked.
+//!
+//! This is what the rest of the workspace consumes. It is still exact and symbolic:
+//! coefficients are [`PExpr`] trees over parameter indices and exact rationals; nothing
+//! here is evaluated in floating point except parameter values themselves.
+
+use crate::ast::DofKind;
+use crate::diag::{Diagnostic, Diagnostics, Loc};
+use crate::num::Rational;
+use crate::units::Dim;
+
+/// An expression of parameters with exact rational numbers.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PExpr {
+    /// An exact number.
+    Num(Rational),
+    /// A parameter, by index into [`Model::params`].
+    Param(usize),
+    /// `-a`
+    Neg(Box<PExpr>),
+    /// `a + b`
+    Add(Box<PExpr>, Box<PExpr>),
+    /// `a - b`
+    Sub(Box<PExpr>, Box<PExpr>),
+    /// `a * b`
+    Mul(Box<PExpr>, Box<PExpr>),
+    /// `a / b`
+    Div(Box<PExpr>, Box<PExpr>),
+    /// `a ^ n`
+    Pow(Box<PExpr>, i32),
+}
+
+impl PExpr {
+    /// The number one.
+    pub fn one() -> PExpr {
+        PExpr::Num(Rational::ONE)
+    }
+
+    /// Evaluates at parameter values (indexed like [`Model::params`]).
+    pub fn eval(&self, v: &[f64]) -> f64 {
+        match self {
+            PExpr::Num(r) => r.to_f64(),
+            PExpr::Param(i) => v.get(*i).copied().unwrap_or(f64::NAN),
+            PExpr::Neg(a) => -a.eval(v),
+            PExpr::Add(a, b) => a.eval(v) + b.eval(v),
+            PExpr::Sub(a, b) => a.eval(v) - b.eval(v),
+            PExpr::Mul(a, b) => a.eval(v) * b.eval(v),
+            PExpr::Div(a, b) => a.eval(v) / b.eval(v),
+            PExpr::Pow(a, n) => a.eval(v).powi(*n),
+        }
+    }
+
+    /// Whether this is a monomial: a product or quotient of numbers and parameters
+    /// raised to integer powers (so that dividing by it stays exact).
+    pub fn is_monomial(&self) -> bool {
+        match self {
+            PExpr::Num(r) => !r.is_zero(),
+            PExpr::Param(_) => true,
+            PExpr::Neg(a) | PExpr::Pow(a, _) => a.is_monomial(),
+            PExpr::Mul(a, b) | PExpr::Div(a, b) => a.is_monomial() && b.is_monomial(),
+            PExpr::Add(..) | PExpr::Sub(..) => false,
+        }
+    }
+
+    /// The first sub-expression that makes this not a Laurent polynomial (a division by
+    /// a sum, or a sum raised to a negative power), if any.
+    pub fn non_laurent(&self) -> Option<&PExpr> {
+        match self {
+            PExpr::Num(_) | PExpr::Param(_) => None,
+            PExpr::Neg(a) => a.non_laurent(),
+            PExpr::Add(a, b) | PExpr::Sub(a, b) | PExpr::Mul(a, b) => {
+                a.non_laurent().or_else(|| b.non_laurent())
+            }
+            PExpr::Div(a, b) => a
+                .non_laurent()
+                .or(if b.is_monomial() { None } else { Some(b) }),
+            PExpr::Pow(a, n) => {
+                if *n < 0 && !a.is_monomial() {
+                    Some(a)
+                } else {
+                    a.non_laurent()
+                }
+            }
+        }
+    }
+
+    /// The parameters this expression uses, in order of first use.
+    pub fn params(&self, out: &mut Vec<usize>) {
+        match self {
+            PExpr::Num(_) => {}
+            PExpr::Param(i) => {
+                if !out.contains(i) {
+                    out.push(*i)
+                }
+            }
+            PExpr::Neg(a) | PExpr::Pow(a, _) => a.params(out),
+            PExpr::Add(a, b) | PExpr::Sub(a, b) | PExpr::Mul(a, b) | PExpr::Div(a, b) => {
+                a.params(out);
+                b.params(out)
+            }
+        }
+    }
+
+    /// Writes the expression with parameter names, fully parenthesised where needed.
+    pub fn show(&self, names: &[&str]) -> String {
+        fn prec(e: &PExpr) -> u8 {
+            match e {
+                PExpr::Add(..) | PExpr::Sub(..) => 1,
+                PExpr::Mul(..) | PExpr::Div(..) => 2,
+                PExpr::Neg(_) => 3,
+                PExpr::Pow(..) => 4,
+                PExpr::Num(r) if !r.is_integer() => 2,
+                _ => 5,
+            }
+        }
+        fn wrap(e: &PExpr, min: u8, names: &[&str]) -> String {
+            let s = e.show(names);
+            if prec(e) < min {
+                format!("({s})")
+            } else {
+                s
+            }
+        }
+        match self {
+            PExpr::Num(r) => r.to_string(),
+            PExpr::Param(i) => names.get(*i).copied().unwrap_or("?").to_string(),
+            PExpr::Neg(a) => format!("-{}", wrap(a, 3, names)),
+            PExpr::Add(a, b) => format!("{} + {}", wrap(a, 1, names), wrap(b, 2, names)),
+            PExpr::Sub(a, b) => format!("{} - {}", wrap(a, 1, names), wrap(b, 2, names)),
+            PExpr::Mul(a, b) => format!("{}*{}", wrap(a, 2, names), wrap(b, 3, names)),
+            PExpr::Div(a, b) => format!("{}/{}", wrap(a, 2, names), wrap(b, 3, names)),
+            PExpr::Pow(a, n) => format!("{}^{}", wrap(a, 5, names), n),
+        }
+    }
+}
+
+/// Whether a parameter has a value of its own or is defined by others.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ParamKind {
+    /// A value given in the file, overridable with `--set`.
+    Base {
+        /// The file's value.
+        default: f64,
+    },
+    /// Computed from other parameters (`param w: m = b1 + b2;`), never set directly.
+    Derived {
+        /// Its definition.
+        expr: PExpr,
+    },
+}
+
+/// A parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Param {
+    /// Its name.
+    pub name: String,
+    /// Its doc comment.
+    pub doc: String,
+    /// Its unit as written (normalised spelling).
+    pub unit: String,
+    /// Its dimension.
+    pub dim: Dim,
+    /// Base or derived.
+    pub kind: ParamKind,
+    /// Where it is declared.
+    pub loc: Loc,
+}
+
+/// Who a coordinate belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Owner {
+    /// A rigid body, by index.
+    Body(usize),
+    /// A point mass, by index.
+    Mass(usize),
+}
+
+/// A generalised coordinate (a degree of freedom).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Coord {
+    /// Its name.
+    pub name: String,
+    /// Its doc comment.
+    pub doc: String,
+    /// Heave (m), roll or pitch (rad).
+    pub kind: DofKind,
+    /// Its body or mass.
+    pub owner: Owner,
+    /// Its inertia: the mass for heave, the moment of inertia for roll and pitch.
+    pub inertia: PExpr,
+    /// Where it is declared.
+    pub loc: Loc,
+}
+
+impl Coord {
+    /// The dimension of the coordinate: m for heave, 1 (rad) for rotations.
+    pub fn dim(&self) -> Dim {
+        match self.kind {
+            DofKind::Heave => Dim::LENGTH,
+            DofKind::Roll | DofKind::Pitch => Dim::ONE,
+        }
+    }
+
+    /// Its SI unit, `m` or `rad`.
+    pub fn unit(&self) -> &'static str {
+        match self.kind {
+            DofKind::Heave => "m",
+            DofKind::Roll | DofKind::Pitch => "rad",
+        }
+    }
+}
+
+/// A named point of a rigid body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Point {
+    /// Its name.
+    pub name: String,
+    /// Its doc comment.
+    pub doc: String,
+    /// Longitudinal position from the centre of gravity, forward positive, m.
+    pub x: PExpr,
+    /// Lateral position, left positive, m.
+    pub y: PExpr,
+    /// Where it is declared.
+    pub loc: Loc,
+}
+
+/// A rigid body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Body {
+    /// Its name.
+    pub name: String,
+    /// Its doc comment.
+    pub doc: String,
+    /// Heave coordinate.
+    pub heave: Option<usize>,
+    /// Roll coordinate.
+    pub roll: Option<usize>,
+    /// Pitch coordinate.
+    pub pitch: Option<usize>,
+    /// Its points.
+    pub points: Vec<Point>,
+    /// Where it is declared.
+    pub loc: Loc,
+}
+
+/// A point mass with one heave coordinate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointMass {
+    /// Its name, which is also its coordinate's name.
+    pub name: String,
+    /// Its coordinate.
+    pub coord: usize,
+    /// Where it is declared.
+    pub loc: Loc,
+}
+
+/// A road displacement input.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Road {
+    /// Its name.
+    pub name: String,
+    /// Its doc comment.
+    pub doc: String,
+    /// Longitudinal position of the contact patch from the centre of gravity, m
+    /// (forward positive; used for the wheelbase delay).
+    pub x: PExpr,
+    /// Lateral position, left positive, m (used to choose the track).
+    pub y: PExpr,
+    /// Where it is declared.
+    pub loc: Loc,
+}
+
+/// A variable an element can act on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Var {
+    /// A coordinate, by index.
+    Coord(usize),
+    /// A road input, by index.
+    Road(usize),
+}
+
+/// A linear combination of coordinates and road inputs. Terms may repeat a variable;
+/// consumers sum them exactly.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Lin {
+    /// `(variable, coefficient)` pairs.
+    pub terms: Vec<(Var, PExpr)>,
+}
+
+/// What kind of element, as written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ElementKind {
+    /// `spring`
+    Spring,
+    /// `damper`
+    Damper,
+    /// `tyre` (spring and optional damper to a road input)
+    Tyre,
+    /// `antiroll` with `roll` only: potential `1/2 kR phi^2`.
+    AntiRollSimple,
+    /// `antiroll` with ends: potential `1/2 kR (phi - (zl - zr)/w)^2`.
+    AntiRoll,
+    /// `actuator`: a force input along its stretch.
+    Actuator,
+}
+
+impl ElementKind {
+    /// The keyword.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            ElementKind::Spring => "spring",
+            ElementKind::Damper => "damper",
+            ElementKind::Tyre => "tyre",
+            ElementKind::AntiRollSimple | ElementKind::AntiRoll => "antiroll",
+            ElementKind::Actuator => "actuator",
+        }
+    }
+}
+
+/// A force element. Every element acts along its *stretch* `s`, a linear expression of
+/// coordinates and road inputs (for `a -- b`, `s = z_a - z_b`): potential
+/// `1/2 k s^2`, dissipation `1/2 c s'^2`, or, for an actuator, virtual work `f ds`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Element {
+    /// Its name.
+    pub name: String,
+    /// Its doc comment.
+    pub doc: String,
+    /// As written.
+    pub kind: ElementKind,
+    /// What it acts on.
+    pub stretch: Lin,
+    /// The dimension of the stretch (m, or 1 for angles).
+    pub stretch_dim: Dim,
+    /// Stiffness.
+    pub stiffness: Option<PExpr>,
+    /// Damping coefficient.
+    pub damping: Option<PExpr>,
+    /// Track width of an anti-roll bar, to be checked non-zero.
+    pub track: Option<PExpr>,
+    /// Where it is declared.
+    pub loc: Loc,
+}
+
+/// What an output measures.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OutputKind {
+    /// A displacement (linear expression).
+    Disp(Lin),
+    /// A velocity.
+    Vel(Lin),
+    /// An acceleration (coordinates and points only).
+    Accel(Lin),
+    /// The compression of an element (minus its stretch), by element index.
+    Deflection(usize),
+    /// The compressive force of an element, `-(k s + c s')`, by element index.
+    Force(usize),
+}
+
+/// A named output.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Output {
+    /// Its name.
+    pub name: String,
+    /// Its doc comment.
+    pub doc: String,
+    /// What it measures.
+    pub kind: OutputKind,
+    /// Its SI unit.
+    pub unit: String,
+    /// Where it is declared.
+    pub loc: Loc,
+}
+
+/// A validated model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    /// Its name (`model NAME;`, or the file's stem).
+    pub name: String,
+    /// Its `//!` doc.
+    pub doc: String,
+    /// The file it came from, as given.
+    pub file: String,
+    /// The file's text (for messages about parameter values).
+    pub source: String,
+    /// Parameters, in declaration order.
+    pub params: Vec<Param>,
+    /// Derived parameters in an order where each comes after those it uses.
+    pub derived_order: Vec<usize>,
+    /// Coordinates, in declaration order: the order of `q`.
+    pub coords: Vec<Coord>,
+    /// Rigid bodies.
+    pub bodies: Vec<Body>,
+    /// Point masses.
+    pub masses: Vec<PointMass>,
+    /// Road inputs, in declaration order.
+    pub roads: Vec<Road>,
+    /// Force elements.
+    pub elements: Vec<Element>,
+    /// Named outputs.
+    pub outputs: Vec<Output>,
+    /// Sample time of the emitted discrete model, s (1 ms unless the file says).
+    pub sample_time: f64,
+    /// Warnings found while validating (rigid-body modes, ...).
+    pub warnings: Vec<Diagnostic>,
+}
+
+impl Model {
+    /// Parameter names, indexed like [`Model::params`].
+    pub fn param_names(&self) -> Vec<&str> {
+        self.params.iter().map(|p| p.name.as_str()).collect()
+    }
+
+    /// Index of a parameter by name.
+    pub fn param_index(&self, name: &str) -> Option<usize> {
+        self.params.iter().position(|p| p.name == name)
+    }
+
+    /// Index of a coordinate by name.
+    pub fn coord_index(&self, name: &str) -> Option<usize> {
+        self.coords.iter().position(|c| c.name == name)
+    }
+
+    /// Index of a road input by name.
+    pub fn road_index(&self, name: &str) -> Option<usize> {
+        self.roads.iter().position(|r| r.name == name)
+    }
+
+    /// The actuators, in declaration order, by element index.
+    pub fn actuators(&self) -> Vec<usize> {
+        (0..self.elements.len())
+            .filter(|&i| self.elements[i].kind == ElementKind::Actuator)
+            .collect()
+    }
+
+    /// The file's parameter values, derived ones computed.
+    pub fn defaults(&self) -> Vec<f64> {
+        let mut v: Vec<f64> = self
+            .params
+            .iter()
+            .map(|p| match p.kind {
+                ParamKind::Base { default } => default,
+                ParamKind::Derived { .. } => f64::NAN,
+            })
+            .collect();
+        self.recompute_derived(&mut v);
+        v
+    }
+
+    /// Recomputes the derived parameters in place.
+    pub fn recompute_derived(&self, v: &mut [f64]) {
+        for &i in &self.derived_order {
+            if let ParamKind::Derived { expr } = &self.params[i].kind {
+                let x = expr.eval(v);
+                if let Some(slot) = v.get_mut(i) {
+                    *slot = x;
+                }
+            }
+        }
+    }
+
+    /// Values with overrides applied (`--set name=value`), derived parameters recomputed,
+    /// and every value checked (see [`Model::check_values`]).
+    ///
+    /// # Errors
+    /// An unknown or derived parameter name, or values that are not physical.
+    pub fn values_with(&self, overrides: &[(String, f64)]) -> Result<Vec<f64>, Diagnostics> {
+        let mut v = self.defaults();
+        let mut diags = Diagnostics::new(&self.file, &self.source);
+        for (name, value) in overrides {
+            match self.param_index(name) {
+                None => diags.push(
+                    Diagnostic::global(format!(
+                        "--set {name}={value}: unknown parameter `{name}`; expected one of: {}",
+                        self.param_names().join(", ")
+                    ))
+                    .suggest(name, self.param_names()),
+                ),
+                Some(i) => match &self.params[i].kind {
+                    ParamKind::Derived { expr } => diags.push(
+                        Diagnostic::error(
+                            self.params[i].loc,
+                            format!(
+                                "--set {name}={value}: `{name}` is derived (`{name} = {}`); set the parameters it is computed from instead",
+                                expr.show(&self.param_names())
+                            ),
+                        ),
+                    ),
+                    ParamKind::Base { .. } => v[i] = *value,
+                },
+            }
+        }
+        if diags.has_errors() {
+            return Err(diags);
+        }
+        self.recompute_derived(&mut v);
+        self.check_values(&v)?;
+        Ok(v)
+    }
+
+    /// Checks parameter values before any number is produced: every value finite, every
+    /// mass and inertia positive, every anti-roll bar's track width non-zero.
+    ///
+    /// # Errors
+    /// All violations, each at the place in the file that needs the value.
+    pub fn check_values(&self, v: &[f64]) -> Result<(), Diagnostics> {
+        let mut diags = Diagnostics::new(&self.file, &self.source);
+        let names = self.param_names();
+        for (i, p) in self.params.iter().enumerate() {
+            if !v.get(i).is_some_and(|x| x.is_finite()) {
+                diags.push(Diagnostic::error(
+                    p.loc,
+                    format!(
+                        "parameter `{}` = {}: expected a finite number ({})",
+                        p.name,
+                        v.get(i).copied().unwrap_or(f64::NAN),
+                        p.unit
+                    ),
+                ));
+            }
+        }
+        if diags.has_errors() {
+            return Err(diags);
+        }
+        for c in &self.coords {
+            let x = c.inertia.eval(v);
+            let what = match c.kind {
+                DofKind::Heave => "mass",
+                DofKind::Roll => "roll moment of inertia",
+                DofKind::Pitch => "pitch moment of inertia",
+            };
+            if !(x > 0.0) || !x.is_finite() {
+                diags.push(Diagnostic::error(
+                    c.loc,
+                    format!(
+                        "the {what} of `{}` is `{}` = {x}: expected a positive value",
+                        c.name,
+                        c.inertia.show(&names)
+                    ),
+                ));
+            }
+        }
+        for e in &self.elements {
+            if let Some(t) = &e.track {
+                let x = t.eval(v);
+                if x == 0.0 || !x.is_finite() {
+                    diags.push(Diagnostic::error(
+                        e.loc,
+                        format!(
+                            "anti-roll bar `{}`: track width `{}` = {x}: expected a non-zero width (m)",
+                            e.name,
+                            t.show(&names)
+                        ),
+                    ));
+                }
+            }
+            for (what, k) in [("stiffness", &e.stiffness), ("damping", &e.damping)] {
+                if let Some(k) = k {
+                    let x = k.eval(v);
+                    if !x.is_finite() {
+                        diags.push(Diagnostic::error(
+                            e.loc,
+                            format!(
+                                "{} `{}`: {what} `{}` = {x}: expected a finite value",
+                                e.kind.keyword(),
+                                e.name,
+                                k.show(&names)
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        if diags.has_errors() {
+            Err(diags)
+        } else {
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,831 @@
+//! Parsing `.sprung` text into the syntax tree of [`crate::ast`], with `syn` over
+//! `proc_macro2` tokens.
+//!
+//! The file is tokenised once, then split into statements at top-level `;` and after
+//! top-level `{ ... }` blocks. Each statement is parsed on its own, so that one bad
+//! statement does not hide the errors of the next: every syntax error of the file is
+//! reported in one run. Expressions use a small precedence-climbing parser (syn's own
+//! expression grammar gives `^` the precedence of Rust's xor, which is not what a
+//! formula means). Nesting depth and expression length are bounded, so no input can
+//! exhaust the stack.
+
+use proc_macro2::{Delimiter, Span, TokenStream, TokenTree};
+use syn::ext::IdentExt;
+use syn::parse::{ParseStream, Parser};
+use syn::{token, Attribute, Ident, LitFloat, LitInt, Token};
+
+use crate::ast::*;
+use crate::diag::{did_you_mean, Diagnostic, Loc};
+use crate::num::Rational;
+use crate::units::{self, Dim};
+
+/// The statement keywords of the language.
+pub const KEYWORDS: &[&str] = &[
+    "model",
+    "sample_time",
+    "param",
+    "mass",
+    "body",
+    "road",
+    "spring",
+    "damper",
+    "tyre",
+    "antiroll",
+    "actuator",
+    "output",
+];
+
+/// The keywords inside a `body { ... }` block.
+pub const BODY_KEYWORDS: &[&str] = &["mass", "heave", "roll", "pitch", "point"];
+
+/// Deepest parenthesis nesting accepted in an expression.
+pub const MAX_DEPTH: u32 = 64;
+/// Most operators accepted in one expression.
+pub const MAX_OPERATORS: u32 = 4096;
+
+/// Parses a whole file; returns the statements that parsed and the errors of the rest.
+pub fn parse_file(source: &str) -> (Vec<Item>, Vec<Diagnostic>) {
+    let mut errors = Vec::new();
+    let tokens: TokenStream = match source.parse() {
+        Ok(t) => t,
+        Err(e) => {
+            let loc = Loc::of(e.span());
+            let msg = lex_message(source, loc);
+            errors.push(Diagnostic::error(loc, msg));
+            return (Vec::new(), errors);
+        }
+    };
+    let mut items = Vec::new();
+    for stmt in split_statements(tokens) {
+        match parse_statement(stmt, &mut errors) {
+            Some(item) => items.push(item),
+            None => continue,
+        }
+    }
+    (items, errors)
+}
+
+fn lex_message(source: &str, loc: Loc) -> String {
+    let ch = source
+        .lines()
+        .nth(loc.line.saturating_sub(1) as usize)
+        .and_then(|l| l.chars().nth(loc.col.saturating_sub(1) as usize));
+    match ch {
+        Some('"') => "unterminated string: expected a closing `\"`".to_string(),
+        Some('\'') => "unexpected `'`: quotes are not part of the language".to_string(),
+        Some(c @ ('(' | '[' | '{')) => format!("unclosed `{c}`: expected a matching closing delimiter"),
+        Some(c @ (')' | ']' | '}')) => format!("unexpected `{c}`: no matching opening delimiter"),
+        Some('/') => "unterminated block comment: expected `*/`".to_string(),
+        Some(c) => format!("cannot read the text here (at `{c}`): expected a statement such as `param k: N/m = 20000;`"),
+        None => "cannot read the text here: unbalanced delimiters or an unterminated comment or string".to_string(),
+    }
+}
+
+/// A statement's tokens, and whether it was closed by `;` or by a block.
+struct RawStmt {
+    tokens: TokenStream,
+    closed: bool,
+    last: Option<Span>,
+}
+
+fn split_statements(tokens: TokenStream) -> Vec<RawStmt> {
+    let mut out = Vec::new();
+    let mut cur: Vec<TokenTree> = Vec::new();
+    for tt in tokens {
+        match &tt {
+            TokenTree::Punct(p) if p.as_char() == ';' => {
+                let last = cur.last().map(|t| t.span());
+                out.push(RawStmt {
+                    tokens: std::mem::take(&mut cur).into_iter().collect(),
+                    closed: true,
+                    last,
+                });
+            }
+            TokenTree::Group(g) if g.delimiter() == Delimiter::Brace => {
+                cur.push(tt.clone());
+                let last = Some(g.span_close());
+                out.push(RawStmt {
+                    tokens: std::mem::take(&mut cur).into_iter().collect(),
+                    closed: true,
+                    last,
+                });
+            }
+            _ => cur.push(tt),
+        }
+    }
+    if !cur.is_empty() {
+        let last = cur.last().map(|t| t.span());
+        out.push(RawStmt {
+            tokens: cur.into_iter().collect(),
+            closed: false,
+            last,
+        });
+    }
+    out
+}
+
+fn push_syn(errors: &mut Vec<Diagnostic>, e: syn::Error) {
+    for e in e {
+        errors.push(Diagnostic::error(Loc::of(e.span()), e.to_string()));
+    }
+}
+
+enum Parsed {
+    Item(Item),
+    Body(Item, Vec<RawStmt>),
+    Empty,
+}
+
+fn parse_statement(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<Item> {
+    let closed = raw.closed;
+    let last = raw.last;
+    let parsed = (|input: ParseStream| {
+        let p = parse_item(input)?;
+        if !input.is_empty() {
+            return Err(input.error("unexpected token: expected `;` to end the statement"));
+        }
+        Ok(p)
+    })
+    .parse2(raw.tokens);
+    match parsed {
+        Err(e) => {
+            push_syn(errors, e);
+            None
+        }
+        Ok(Parsed::Empty) => None,
+        Ok(Parsed::Item(item)) => {
+            if !closed {
+                let loc = last.map(Loc::of).unwrap_or(item.kw);
+                errors.push(Diagnostic::error(loc, "expected `;` after this statement"));
+            }
+            Some(item)
+        }
+        Ok(Parsed::Body(mut item, inner)) => {
+            let mut lines = Vec::new();
+            for raw in inner {
+                let closed = raw.closed;
+                let last = raw.last;
+                let r = (|input: ParseStream| {
+                    let l = parse_body_line(input)?;
+                    if !input.is_empty() {
+                        return Err(input.error("unexpected token: expected `;` to end the line"));
+                    }
+                    Ok(l)
+                })
+                .parse2(raw.tokens);
+                match r {
+                    Ok(Some(line)) => {
+                        if !closed {
+                            let loc = last.map(Loc::of).unwrap_or_default();
+                            errors.push(Diagnostic::error(loc, "expected `;` after this line"));
+                        }
+                        lines.push(line)
+                    }
+                    Ok(None) => {}
+                    Err(e) => push_syn(errors, e),
+                }
+            }
+            if let Stmt::Body { lines: l, .. } = &mut item.stmt {
+                *l = lines;
+            }
+            Some(item)
+        }
+    }
+}
+
+fn docs(attrs: &[Attribute]) -> syn::Result<String> {
+    let mut out = Vec::new();
+    for a in attrs {
+        if !a.path().is_ident("doc") {
+            return Err(syn::Error::new_spanned(
+                a,
+                "unexpected attribute: only doc comments (`///` or `//!`) may precede a statement",
+            ));
+        }
+        if let syn::Meta::NameValue(nv) = &a.meta {
+            if let syn::Expr::Lit(syn::ExprLit {
+                lit: syn::Lit::Str(s),
+                ..
+            }) = &nv.value
+            {
+                out.push(s.value().trim().to_string());
+                continue;
+            }
+        }
+        return Err(syn::Error::new_spanned(a, "expected a doc comment"));
+    }
+    Ok(out.join("\n").trim().to_string())
+}
+
+fn name(input: ParseStream, what: &str) -> syn::Result<Name> {
+    if input.peek(Ident::peek_any) {
+        let id = Ident::parse_any(input)?;
+        Ok(Name {
+            text: id.to_string(),
+            loc: Loc::of(id.span()),
+        })
+    } else {
+        Err(input.error(format!("expected {what}")))
+    }
+}
+
+fn keyword(input: ParseStream, kw: &str) -> syn::Result<Loc> {
+    let n = name(input, &format!("`{kw}`"))?;
+    if n.text == kw {
+        Ok(n.loc)
+    } else {
+        Err(syn::Error::new(
+            span_at(input),
+            format!("expected `{kw}`, found `{}`", n.text),
+        ))
+    }
+}
+
+fn span_at(input: ParseStream) -> Span {
+    input.span()
+}
+
+fn path(input: ParseStream, what: &str) -> syn::Result<Path> {
+    let first = name(input, what)?;
+    let mut parts = vec![first];
+    if input.peek(Token![.]) && !input.peek(Token![..]) {
+        input.parse::<Token![.]>()?;
+        parts.push(name(input, "a point name after `.`")?);
+    }
+    Ok(Path { parts })
+}
+
+fn parse_item(input: ParseStream) -> syn::Result<Parsed> {
+    let inner = input.call(Attribute::parse_inner)?;
+    let outer = input.call(Attribute::parse_outer)?;
+    let inner_doc = docs(&inner)?;
+    let doc = docs(&outer)?;
+    if input.is_empty() {
+        if !inner_doc.is_empty() || !doc.is_empty() {
+            // A doc comment at the end of the file documents nothing; keep the model doc.
+            return Ok(Parsed::Item(Item {
+                doc,
+                inner_doc,
+                kw: Loc::default(),
+                stmt: Stmt::Model(Name {
+                    text: String::new(),
+                    loc: Loc::default(),
+                }),
+            }));
+        }
+        return Ok(Parsed::Empty);
+    }
+    let kw_span = input.span();
+    let kw = name(
+        input,
+        "a statement keyword (`param`, `body`, `mass`, `spring`, ...)",
+    )?;
+    let item = |stmt| Item {
+        doc: doc.clone(),
+        inner_doc: inner_doc.clone(),
+        kw: kw.loc,
+        stmt,
+    };
+    let stmt = match kw.text.as_str() {
+        "model" => Stmt::Model(name(input, "the model's name")?),
+        "sample_time" => {
+            if input.peek(Token![=]) {
+                input.parse::<Token![=]>()?;
+            }
+            Stmt::SampleTime(expr(input)?)
+        }
+        "param" => {
+            let n = name(input, "the parameter's name")?;
+            if !input.peek(Token![:]) {
+                return Err(input.error(format!(
+                    "expected `:` and a unit after `{}`, as in `param {}: N/m = 20000;`",
+                    n.text, n.text
+                )));
+            }
+            input.parse::<Token![:]>()?;
+            let unit = unit(input)?;
+            expect_eq(input, "the default value or the definition")?;
+            Stmt::Param {
+                name: n,
+                unit,
+                value: expr(input)?,
+            }
+        }
+        "mass" => {
+            let n = name(input, "the name of the mass's heave coordinate")?;
+            expect_eq(input, "the mass (kg)")?;
+            Stmt::Mass {
+                name: n,
+                value: expr(input)?,
+            }
+        }
+        "body" => {
+            let n = name(input, "the body's name")?;
+            if !input.peek(token::Brace) {
+                return Err(
+                    input.error("expected `{` and the body's lines (`mass m; heave x; ...`)")
+                );
+            }
+            let content;
+            syn::braced!(content in input);
+            let tokens: TokenStream = content.parse()?;
+            let inner = split_statements(tokens);
+            return Ok(Parsed::Body(
+                item(Stmt::Body {
+                    name: n,
+                    lines: Vec::new(),
+                }),
+                inner,
+            ));
+        }
+        "road" => {
+            let n = name(input, "the road input's name")?;
+            let at = if input.peek(Ident::peek_any) {
+                keyword(input, "at")?;
+                Some(pair(input)?)
+            } else {
+                None
+            };
+            Stmt::Road { name: n, at }
+        }
+        "spring" | "damper" => {
+            let n = name(input, "the element's name")?;
+            colon(input, &n)?;
+            let attach = attach(input)?;
+            expect_eq(
+                input,
+                if kw.text == "spring" {
+                    "the stiffness"
+                } else {
+                    "the damping coefficient"
+                },
+            )?;
+            Stmt::SpringOrDamper {
+                damper: kw.text == "damper",
+                name: n,
+                attach,
+                value: expr(input)?,
+            }
+        }
+        "tyre" => {
+            let n = name(input, "the tyre's name")?;
+            colon(input, &n)?;
+            let upper = path(input, "the wheel the tyre carries")?;
+            dashdash(input)?;
+            let road = path(input, "the road input under the tyre")?;
+            expect_eq(input, "the tyre stiffness")?;
+            let k = expr(input)?;
+            let c = if input.peek(Token![,]) {
+                input.parse::<Token![,]>()?;
+                keyword(input, "damping")?;
+                Some(expr(input)?)
+            } else {
+                None
+            };
+            Stmt::Tyre {
+                name: n,
+                upper,
+                road,
+                k,
+                c,
+            }
+        }
+        "antiroll" => {
+            let n = name(input, "the anti-roll bar's name")?;
+            colon(input, &n)?;
+            keyword(input, "roll")?;
+            let roll = path(input, "the roll coordinate")?;
+            let ends = if input.peek(Token![,]) {
+                input.parse::<Token![,]>()?;
+                let l = path(input, "the left end of the bar")?;
+                dashdash(input)?;
+                let r = path(input, "the right end of the bar")?;
+                if !input.peek(Token![,]) {
+                    return Err(input.error("expected `, track W` after the bar's ends"));
+                }
+                input.parse::<Token![,]>()?;
+                keyword(input, "track")?;
+                Some((l, r, expr(input)?))
+            } else {
+                None
+            };
+            expect_eq(input, "the torsional stiffness (N m/rad)")?;
+            Stmt::AntiRoll {
+                name: n,
+                roll,
+                ends,
+                k: expr(input)?,
+            }
+        }
+        "actuator" => {
+            let n = name(input, "the actuator's name")?;
+            colon(input, &n)?;
+            Stmt::Actuator {
+                name: n,
+                attach: attach(input)?,
+            }
+        }
+        "output" => {
+            let n = name(input, "the output's name")?;
+            expect_eq(
+                input,
+                "`disp(..)`, `vel(..)`, `accel(..)`, `deflection(..)` or `force(..)`",
+            )?;
+            let func = name(input, "`disp`, `vel`, `accel`, `deflection` or `force`")?;
+            if !input.peek(token::Paren) {
+                return Err(input.error(format!("expected `(` after `{}`", func.text)));
+            }
+            let content;
+            syn::parenthesized!(content in input);
+            let arg = expr(&content)?;
+            if !content.is_empty() {
+                return Err(content.error("expected `)`"));
+            }
+            Stmt::Output { name: n, func, arg }
+        }
+        other => {
+            let mut msg = format!(
+                "unknown statement `{other}`: expected one of {}",
+                KEYWORDS.join(", ")
+            );
+            if let Some(s) = did_you_mean(other, KEYWORDS.iter().copied()) {
+                msg.push_str(&format!("; did you mean `{s}`?"));
+            }
+            return Err(syn::Error::new(kw_span, msg));
+        }
+    };
+    Ok(Parsed::Item(item(stmt)))
+}
+
+fn parse_body_line(input: ParseStream) -> syn::Result<Option<BodyLine>> {
+    let outer = input.call(Attribute::parse_outer)?;
+    let doc = docs(&outer)?;
+    if input.is_empty() {
+        return Ok(None);
+    }
+    let kw_span = input.span();
+    let kw = name(
+        input,
+        "a body line (`mass`, `heave`, `roll`, `pitch` or `point`)",
+    )?;
+    let item = match kw.text.as_str() {
+        "mass" => {
+            if input.peek(Token![=]) {
+                input.parse::<Token![=]>()?;
+            }
+            BodyItem::Mass(expr(input)?, kw.loc)
+        }
+        "heave" | "roll" | "pitch" => {
+            let kind = match kw.text.as_str() {
+                "heave" => DofKind::Heave,
+                "roll" => DofKind::Roll,
+                _ => DofKind::Pitch,
+            };
+            let n = name(input, "the coordinate's name")?;
+            let inertia = if input.peek(Token![,]) {
+                input.parse::<Token![,]>()?;
+                keyword(input, "inertia")?;
+                Some(expr(input)?)
+            } else {
+                None
+            };
+            BodyItem::Dof {
+                kind,
+                name: n,
+                inertia,
+                kw: kw.loc,
+            }
+        }
+        "point" => {
+            let n = name(input, "the point's name")?;
+            if input.peek(Token![=]) {
+                input.parse::<Token![=]>()?;
+            } else {
+                keyword(input, "at")?;
+            }
+            let (x, y) = pair(input)?;
+            BodyItem::Point { name: n, x, y }
+        }
+        other => {
+            let mut msg = format!(
+                "unknown body line `{other}`: expected one of {}",
+                BODY_KEYWORDS.join(", ")
+            );
+            if let Some(s) = did_you_mean(other, BODY_KEYWORDS.iter().copied()) {
+                msg.push_str(&format!("; did you mean `{s}`?"));
+            }
+            return Err(syn::Error::new(kw_span, msg));
+        }
+    };
+    Ok(Some(BodyLine { doc, item }))
+}
+
+fn colon(input: ParseStream, n: &Name) -> syn::Result<()> {
+    if !input.peek(Token![:]) {
+        return Err(input.error(format!("expected `:` after `{}`", n.text)));
+    }
+    input.parse::<Token![:]>()?;
+    Ok(())
+}
+
+fn expect_eq(input: ParseStream, what: &str) -> syn::Result<()> {
+    if !input.peek(Token![=]) || input.peek(Token![==]) {
+        return Err(input.error(format!("expected `=` and {what}")));
+    }
+    input.parse::<Token![=]>()?;
+    Ok(())
+}
+
+fn dashdash(input: ParseStream) -> syn::Result<()> {
+    if input.peek(Token![-]) && input.peek2(Token![-]) {
+        input.parse::<Token![-]>()?;
+        input.parse::<Token![-]>()?;
+        Ok(())
+    } else {
+        Err(input.error("expected `--` between the two ends, as in `xs -- xu`"))
+    }
+}
+
+fn attach(input: ParseStream) -> syn::Result<Attach> {
+    if input.peek(token::Paren) {
+        let content;
+        syn::parenthesized!(content in input);
+        let e = expr(&content)?;
+        if !content.is_empty() {
+            return Err(content.error("expected `)`"));
+        }
+        return Ok(Attach::Lin(e));
+    }
+    let a = path(
+        input,
+        "an attachment: a mass, `body.point`, a road input, `ground`, or `(expression)`",
+    )?;
+    dashdash(input)?;
+    let b = path(input, "the second attachment")?;
+    Ok(Attach::Between(a, b))
+}
+
+fn pair(input: ParseStream) -> syn::Result<(Expr, Expr)> {
+    if !input.peek(token::Paren) {
+        return Err(input.error("expected `(x, y)`"));
+    }
+    let content;
+    syn::parenthesized!(content in input);
+    let x = expr(&content)?;
+    if !content.peek(Token![,]) {
+        return Err(content.error("expected `,` and the lateral position y"));
+    }
+    content.parse::<Token![,]>()?;
+    let y = expr(&content)?;
+    if !content.is_empty() {
+        return Err(content.error("expected `)` after `(x, y)`"));
+    }
+    Ok((x, y))
+}
+
+fn unit(input: ParseStream) -> syn::Result<Unit> {
+    let start = input.span();
+    let mut text = String::new();
+    let (dim, any) = unit_seq(input, &mut text, 0)?;
+    if !any {
+        return Err(syn::Error::new(
+            start,
+            "expected a unit after `:` (for example `N/m`, `N s/m`, `kg m^2`, `m`, or `1`)",
+        ));
+    }
+    Ok(Unit {
+        text: text.trim().to_string(),
+        dim,
+        loc: Loc::of(start),
+    })
+}
+
+fn unit_seq(input: ParseStream, text: &mut String, depth: u32) -> syn::Result<(Dim, bool)> {
+    if depth > 8 {
+        return Err(input.error("unit nested too deeply"));
+    }
+    let mut dim = Dim::ONE;
+    let mut invert = false;
+    let mut any = false;
+    loop {
+        if input.is_empty() || input.peek(Token![=]) {
+            break;
+        }
+        if input.peek(Token![*]) || input.peek(Token![.]) {
+            if input.peek(Token![*]) {
+                input.parse::<Token![*]>()?;
+            } else {
+                input.parse::<Token![.]>()?;
+            }
+            continue;
+        }
+        if input.peek(Token![/]) {
+            input.parse::<Token![/]>()?;
+            invert = true;
+            text.push('/');
+            continue;
+        }
+        let mut d = if input.peek(token::Paren) {
+            let content;
+            syn::parenthesized!(content in input);
+            text.push('(');
+            let (d, _) = unit_seq(&content, text, depth + 1)?;
+            text.push(')');
+            d
+        } else if input.peek(LitInt) {
+            let l: LitInt = input.parse()?;
+            if l.base10_digits() != "1" {
+                return Err(syn::Error::new(
+                    l.span(),
+                    "expected a unit symbol; the only number allowed in a unit is `1`",
+                ));
+            }
+            sep(text);
+            text.push('1');
+            Dim::ONE
+        } else if input.peek(Ident::peek_any) {
+            let id = Ident::parse_any(input)?;
+            let s = id.to_string();
+            match units::symbol(&s) {
+                Some(d) => {
+                    sep(text);
+                    text.push_str(&s);
+                    d
+                }
+                None => {
+                    let mut msg = format!(
+                        "unknown unit `{s}`: expected unscaled SI symbols (kg, m, s, N, J, W, Hz, rad), as in `N/m`, `N s/m`, `kg m^2`"
+                    );
+                    let names = units::UNIT_SYMBOLS.iter().map(|(n, _)| *n);
+                    if let Some(best) = did_you_mean(&s, names) {
+                        msg.push_str(&format!("; did you mean `{best}`?"));
+                    }
+                    return Err(syn::Error::new(id.span(), msg));
+                }
+            }
+        } else {
+            return Err(input.error("expected a unit symbol, `*`, `/`, `^` or `=`"));
+        };
+        if input.peek(Token![^]) {
+            input.parse::<Token![^]>()?;
+            let e = int_exponent(input)?;
+            text.push_str(&format!("^{e}"));
+            d = d.powi(e);
+        }
+        if invert {
+            d = d.powi(-1);
+            invert = false;
+        }
+        dim = dim.mul(d);
+        any = true;
+    }
+    Ok((dim, any))
+}
+
+fn sep(text: &mut String) {
+    if !text.is_empty() && !text.ends_with('/') && !text.ends_with('(') {
+        text.push(' ');
+    }
+}
+
+fn int_exponent(input: ParseStream) -> syn::Result<i32> {
+    let neg = if input.peek(Token![-]) {
+        input.parse::<Token![-]>()?;
+        true
+    } else {
+        false
+    };
+    if input.peek(token::Paren) && !neg {
+        let content;
+        syn::parenthesized!(content in input);
+        let e = int_exponent(&content)?;
+        if !content.is_empty() {
+            return Err(content.error("expected `)`"));
+        }
+        return Ok(e);
+    }
+    if !input.peek(LitInt) {
+        return Err(input.error("expected an integer exponent after `^`"));
+    }
+    let l: LitInt = input.parse()?;
+    if !l.suffix().is_empty() {
+        return Err(syn::Error::new(
+            l.span(),
+            "unexpected suffix on the exponent",
+        ));
+    }
+    let v: i32 = l
+        .base10_digits()
+        .parse()
+        .ok()
+        .filter(|v: &i32| *v <= 64)
+        .ok_or_else(|| syn::Error::new(l.span(), "exponent too large (at most 64)"))?;
+    Ok(if neg { -v } else { v })
+}
+
+/// Parses an expression.
+pub fn expr(input: ParseStream) -> syn::Result<Expr> {
+    let mut ops = 0;
+    binary(input, 0, 0, &mut ops)
+}
+
+fn binary(input: ParseStream, min_prec: u8, depth: u32, ops: &mut u32) -> syn::Result<Expr> {
+    let mut lhs = unary(input, depth, ops)?;
+    loop {
+        let (op, prec) = if input.peek(Token![+]) {
+            (BinOp::Add, 1)
+        } else if input.peek(Token![-]) && !input.peek(Token![->]) {
+            (BinOp::Sub, 1)
+        } else if input.peek(Token![*]) {
+            (BinOp::Mul, 2)
+        } else if input.peek(Token![/]) {
+            (BinOp::Div, 2)
+        } else {
+            break;
+        };
+        if prec < min_prec {
+            break;
+        }
+        *ops += 1;
+        if *ops > MAX_OPERATORS {
+            return Err(input.error(format!(
+                "expression too long: more than {MAX_OPERATORS} operators"
+            )));
+        }
+        match op {
+            BinOp::Add => drop(input.parse::<Token![+]>()?),
+            BinOp::Sub => drop(input.parse::<Token![-]>()?),
+            BinOp::Mul => drop(input.parse::<Token![*]>()?),
+            BinOp::Div => drop(input.parse::<Token![/]>()?),
+        }
+        let rhs = binary(input, prec + 1, depth + 1, ops)?;
+        lhs = Expr::Bin(op, Box::new(lhs), Box::new(rhs));
+    }
+    Ok(lhs)
+}
+
+fn unary(input: ParseStream, depth: u32, ops: &mut u32) -> syn::Result<Expr> {
+    if depth > MAX_DEPTH {
+        return Err(input.error(format!(
+            "expression nested too deeply: more than {MAX_DEPTH} levels"
+        )));
+    }
+    if input.peek(Token![-]) {
+        let m: Token![-] = input.parse()?;
+        *ops += 1;
+        let e = unary(input, depth + 1, ops)?;
+        return Ok(Expr::Neg(Box::new(e), Loc::of(m.span)));
+    }
+    let base = primary(input, depth, ops)?;
+    if input.peek(Token![^]) {
+        let caret: Token![^] = input.parse()?;
+        let e = int_exponent(input)?;
+        return Ok(Expr::Pow(Box::new(base), e, Loc::of(caret.span)));
+    }
+    Ok(base)
+}
+
+fn primary(input: ParseStream, depth: u32, ops: &mut u32) -> syn::Result<Expr> {
+    if input.peek(token::Paren) {
+        let content;
+        syn::parenthesized!(content in input);
+        let e = binary(&content, 0, depth + 1, ops)?;
+        if !content.is_empty() {
+            return Err(content.error("expected an operator or `)`"));
+        }
+        return Ok(e);
+    }
+    if input.peek(LitInt) {
+        let l: LitInt = input.parse()?;
+        return number(l.base10_digits(), l.suffix(), l.span());
+    }
+    if input.peek(LitFloat) {
+        let l: LitFloat = input.parse()?;
+        return number(l.base10_digits(), l.suffix(), l.span());
+    }
+    if input.peek(Ident::peek_any) {
+        return Ok(Expr::Path(path(input, "a name")?));
+    }
+    if input.is_empty() {
+        return Err(input.error(
+            "expected an expression (a number, a name or `(`), found the end of the statement",
+        ));
+    }
+    Err(input.error("expected an expression: a number, a name or `(`"))
+}
+
+fn number(digits: &str, suffix: &str, span: Span) -> syn::Result<Expr> {
+    if !suffix.is_empty() {
+        return Err(syn::Error::new(
+            span,
+            format!("unexpected suffix `{suffix}` on a number: write units in the parameter's declaration"),
+        ));
+    }
+    match Rational::parse_decimal(digits) {
+        Some(r) => Ok(Expr::Num(r, Loc::of(span))),
+        None => Err(syn::Error::new(
+            span,
+            "number out of range: expected a decimal with at most about 30 significant digits and a small exponent",
+        )),
+    }
+}

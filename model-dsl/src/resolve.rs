@@ -1,0 +1,1420 @@
+//! Resolution and validation: from the syntax tree to the typed [`Model`].
+//!
+//! Every check that spans several statements lives here: unknown and duplicate names,
+//! units that do not fit, degrees of freedom without inertia, elements joining a thing to
+//! itself, parameters defined in a cycle, coordinates with no spring path to the road.
+//! The resolver never stops at the first problem; it records each and goes on with a
+//! placeholder, so one run reports them all.
+
+use std::collections::HashMap;
+
+use crate::ast::{self, Attach, BinOp, BodyItem, DofKind, Path, Stmt};
+use crate::diag::{Diagnostic, Loc};
+use crate::model::*;
+use crate::num::Rational;
+use crate::units::Dim;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Sym {
+    Param(usize),
+    Coord(usize),
+    Body(usize),
+    Road(usize),
+    Element(usize),
+    Output(usize),
+}
+
+impl Sym {
+    fn what(self) -> &'static str {
+        match self {
+            Sym::Param(_) => "a parameter",
+            Sym::Coord(_) => "a coordinate",
+            Sym::Body(_) => "a body",
+            Sym::Road(_) => "a road input",
+            Sym::Element(_) => "an element",
+            Sym::Output(_) => "an output",
+        }
+    }
+}
+
+/// The result of resolving an expression in a linear context.
+#[derive(Clone, Debug)]
+struct LinR {
+    terms: Vec<(Var, PExpr)>,
+    konst: Option<PExpr>,
+    /// Dimension, when known (`ground` and `0` fit any).
+    dim: Option<Dim>,
+}
+
+impl LinR {
+    fn konst(e: PExpr, dim: Dim) -> LinR {
+        LinR {
+            terms: Vec::new(),
+            konst: Some(e),
+            dim: Some(dim),
+        }
+    }
+    fn is_const(&self) -> bool {
+        self.terms.is_empty()
+    }
+}
+
+struct Resolver<'a> {
+    file: &'a str,
+    errors: Vec<Diagnostic>,
+    warnings: Vec<Diagnostic>,
+    syms: HashMap<String, (Sym, Loc)>,
+    m: Model,
+}
+
+const RESERVED: &[&str] = &["ground", "disp", "vel", "accel", "deflection", "force"];
+
+/// Resolves parsed statements into a model, or returns every problem found.
+pub fn resolve(
+    items: Vec<ast::Item>,
+    file: &str,
+    source: &str,
+) -> (Option<Model>, Vec<Diagnostic>) {
+    let stem = std::path::Path::new(file)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "model".to_string());
+    let mut r = Resolver {
+        file,
+        errors: Vec::new(),
+        warnings: Vec::new(),
+        syms: HashMap::new(),
+        m: Model {
+            name: stem,
+            doc: String::new(),
+            file: file.to_string(),
+            source: source.to_string(),
+            params: Vec::new(),
+            derived_order: Vec::new(),
+            coords: Vec::new(),
+            bodies: Vec::new(),
+            masses: Vec::new(),
+            roads: Vec::new(),
+            elements: Vec::new(),
+            outputs: Vec::new(),
+            sample_time: 1e-3,
+            warnings: Vec::new(),
+        },
+    };
+    r.run(items);
+    let mut diags = r.errors;
+    diags.extend(r.warnings.iter().cloned());
+    if diags
+        .iter()
+        .any(|d| d.severity == crate::diag::Severity::Error)
+    {
+        (None, diags)
+    } else {
+        r.m.warnings = r.warnings;
+        (Some(r.m), diags)
+    }
+}
+
+impl Resolver<'_> {
+    fn err(&mut self, loc: Loc, msg: impl Into<String>) {
+        self.errors.push(Diagnostic::error(loc, msg));
+    }
+
+    fn declare(&mut self, name: &ast::Name, sym: Sym) -> bool {
+        if RESERVED.contains(&name.text.as_str()) {
+            self.err(
+                name.loc,
+                format!("`{}` is reserved: choose another name", name.text),
+            );
+            return false;
+        }
+        if let Some((prev, at)) = self.syms.get(&name.text) {
+            let d = Diagnostic::error(
+                name.loc,
+                format!(
+                    "duplicate name `{}`: already declared as {}",
+                    name.text,
+                    prev.what()
+                ),
+            )
+            .note(format!(
+                "first declared at {}:{}:{}",
+                self.file, at.line, at.col
+            ));
+            self.errors.push(d);
+            return false;
+        }
+        self.syms.insert(name.text.clone(), (sym, name.loc));
+        true
+    }
+
+    fn names_of(&self, pred: impl Fn(Sym) -> bool) -> Vec<String> {
+        let mut v: Vec<String> = self
+            .syms
+            .iter()
+            .filter(|(_, (s, _))| pred(*s))
+            .map(|(n, _)| n.clone())
+            .collect();
+        v.sort();
+        v
+    }
+
+    fn unknown(&mut self, name: &ast::Name, what: &str, pred: impl Fn(Sym) -> bool) {
+        let cands = self.names_of(pred);
+        let d = Diagnostic::error(
+            name.loc,
+            format!("unknown name `{}`: expected {what}", name.text),
+        )
+        .suggest(&name.text, cands.iter().map(String::as_str));
+        self.errors.push(d);
+    }
+
+    fn run(&mut self, items: Vec<ast::Item>) {
+        let mut seen_model = false;
+        // Pass 1: declare every name, so that order in the file does not matter for
+        // parameters, and collect the statements by kind.
+        let mut params = Vec::new();
+        let mut rest = Vec::new();
+        for it in items {
+            if !it.inner_doc.is_empty() {
+                if !self.m.doc.is_empty() {
+                    self.m.doc.push('\n');
+                }
+                self.m.doc.push_str(&it.inner_doc);
+            }
+            match it.stmt {
+                Stmt::Model(ref n) if n.text.is_empty() => {}
+                Stmt::Model(ref n) => {
+                    if seen_model {
+                        self.err(
+                            n.loc,
+                            "a second `model` statement: a file describes one model",
+                        );
+                    }
+                    seen_model = true;
+                    self.m.name = n.text.clone();
+                    if self.m.doc.is_empty() {
+                        self.m.doc = it.doc.clone();
+                    }
+                }
+                Stmt::Param { .. } => params.push(it),
+                _ => rest.push(it),
+            }
+        }
+        self.params(params);
+        for it in rest {
+            self.statement(it);
+        }
+        if self.m.coords.is_empty() && self.errors.is_empty() {
+            self.errors.push(Diagnostic::global(
+                "the model has no degree of freedom: expected a `mass NAME = m;` or a `body NAME { heave x; ... }`",
+            ));
+        }
+        self.check_outputs_and_paths();
+    }
+
+    fn params(&mut self, items: Vec<ast::Item>) {
+        let mut defs = Vec::new();
+        for it in &items {
+            if let Stmt::Param { name, unit, .. } = &it.stmt {
+                let idx = self.m.params.len();
+                if self.declare(name, Sym::Param(idx)) {
+                    self.m.params.push(Param {
+                        name: name.text.clone(),
+                        doc: it.doc.clone(),
+                        unit: unit.text.clone(),
+                        dim: unit.dim,
+                        kind: ParamKind::Base { default: 0.0 },
+                        loc: name.loc,
+                    });
+                    defs.push(Some(idx));
+                } else {
+                    defs.push(None);
+                }
+            }
+        }
+        let mut deps: Vec<Vec<usize>> = vec![Vec::new(); self.m.params.len()];
+        for (it, idx) in items.iter().zip(defs) {
+            let (Some(idx), Stmt::Param { value, unit, name }) = (idx, &it.stmt) else {
+                continue;
+            };
+            let Some((e, dim)) = self.pexpr(value, false) else {
+                continue;
+            };
+            let mut used = Vec::new();
+            e.params(&mut used);
+            if used.is_empty() {
+                let x = e.eval(&[]);
+                if !x.is_finite() {
+                    self.err(
+                        value.loc(),
+                        format!("the value of `{}` is not a finite number", name.text),
+                    );
+                }
+                self.m.params[idx].kind = ParamKind::Base { default: x };
+            } else {
+                if dim != unit.dim {
+                    self.err(
+                        value.loc(),
+                        format!(
+                            "the definition of `{}` has unit {}, but `{}` is declared in {}",
+                            name.text,
+                            dim.spell(),
+                            name.text,
+                            unit.text
+                        ),
+                    );
+                }
+                deps[idx] = used;
+                self.m.params[idx].kind = ParamKind::Derived { expr: e };
+            }
+        }
+        // Order derived parameters after the ones they use; report cycles.
+        let n = self.m.params.len();
+        let mut state = vec![0u8; n];
+        let mut order = Vec::new();
+        for start in 0..n {
+            if state[start] != 0 {
+                continue;
+            }
+            // Iterative depth-first search.
+            let mut stack = vec![(start, 0usize)];
+            state[start] = 1;
+            while let Some(&mut (v, ref mut k)) = stack.last_mut() {
+                if *k < deps[v].len() {
+                    let w = deps[v][*k];
+                    *k += 1;
+                    match state[w] {
+                        0 => {
+                            state[w] = 1;
+                            stack.push((w, 0));
+                        }
+                        1 => {
+                            let p = &self.m.params[w];
+                            let msg = format!(
+                                "parameter `{}` is defined in a cycle (through `{}`): expected a definition from other parameters or a number",
+                                p.name, self.m.params[v].name
+                            );
+                            let loc = p.loc;
+                            self.err(loc, msg);
+                            state[w] = 2;
+                        }
+                        _ => {}
+                    }
+                } else {
+                    state[v] = 2;
+                    if matches!(self.m.params[v].kind, ParamKind::Derived { .. }) {
+                        order.push(v);
+                    }
+                    stack.pop();
+                }
+            }
+        }
+        self.m.derived_order = order;
+    }
+
+    fn statement(&mut self, it: ast::Item) {
+        let doc = it.doc.clone();
+        match it.stmt {
+            Stmt::Model(_) | Stmt::Param { .. } => {}
+            Stmt::SampleTime(e) => {
+                if let Some((p, _)) = self.pexpr(&e, true) {
+                    let mut used = Vec::new();
+                    p.params(&mut used);
+                    let v = p.eval(&self.m.defaults());
+                    if !(v > 0.0 && v.is_finite()) {
+                        self.err(
+                            e.loc(),
+                            format!("sample time {v}: expected a positive time in s"),
+                        );
+                    } else {
+                        self.m.sample_time = v;
+                    }
+                }
+            }
+            Stmt::Mass { name, value } => {
+                let ci = self.m.coords.len();
+                let mi = self.m.masses.len();
+                if !self.declare(&name, Sym::Coord(ci)) {
+                    return;
+                }
+                let inertia = self
+                    .typed(&value, Dim::MASS, "a mass", "kg")
+                    .unwrap_or(PExpr::one());
+                self.m.coords.push(Coord {
+                    name: name.text.clone(),
+                    doc: doc.clone(),
+                    kind: DofKind::Heave,
+                    owner: Owner::Mass(mi),
+                    inertia,
+                    loc: name.loc,
+                });
+                self.m.masses.push(PointMass {
+                    name: name.text,
+                    coord: ci,
+                    loc: name.loc,
+                });
+            }
+            Stmt::Body { name, lines } => self.body(name, doc, lines),
+            Stmt::Road { name, at } => {
+                let ri = self.m.roads.len();
+                if !self.declare(&name, Sym::Road(ri)) {
+                    return;
+                }
+                let (x, y) = match at {
+                    Some((x, y)) => (
+                        self.typed(&x, Dim::LENGTH, "a position", "m")
+                            .unwrap_or(PExpr::Num(Rational::ZERO)),
+                        self.typed(&y, Dim::LENGTH, "a position", "m")
+                            .unwrap_or(PExpr::Num(Rational::ZERO)),
+                    ),
+                    None => (PExpr::Num(Rational::ZERO), PExpr::Num(Rational::ZERO)),
+                };
+                self.m.roads.push(Road {
+                    name: name.text,
+                    doc,
+                    x,
+                    y,
+                    loc: name.loc,
+                });
+            }
+            Stmt::SpringOrDamper {
+                damper,
+                name,
+                attach,
+                value,
+            } => {
+                let kind = if damper {
+                    ElementKind::Damper
+                } else {
+                    ElementKind::Spring
+                };
+                let Some((stretch, sdim)) = self.attach(&attach, &name) else {
+                    self.declare(&name, Sym::Element(usize::MAX));
+                    return;
+                };
+                let k = if damper {
+                    self.coefficient(&value, sdim.damping_for(), "damping", sdim)
+                } else {
+                    self.coefficient(&value, sdim.stiffness_for(), "stiffness", sdim)
+                };
+                let (stiffness, damping) = if damper { (None, k) } else { (k, None) };
+                self.element(name, doc, kind, stretch, sdim, stiffness, damping, None);
+            }
+            Stmt::Tyre {
+                name,
+                upper,
+                road,
+                k,
+                c,
+            } => {
+                let attach = Attach::Between(upper.clone(), road.clone());
+                match self.lookup_path(&road) {
+                    Some(Sym::Road(_)) | None => {}
+                    Some(other) => self.err(
+                        road.loc(),
+                        format!(
+                            "the second end of tyre `{}` must be a road input (`road {};`), but `{}` is {}",
+                            name.text,
+                            road.text(),
+                            road.text(),
+                            other.what()
+                        ),
+                    ),
+                }
+                if let Some(Sym::Road(_)) = self.lookup_path(&upper) {
+                    self.err(upper.loc(), format!("the first end of tyre `{}` must be the wheel it carries, not a road input", name.text));
+                }
+                let Some((stretch, sdim)) = self.attach(&attach, &name) else {
+                    self.declare(&name, Sym::Element(usize::MAX));
+                    return;
+                };
+                let ks = self.coefficient(&k, sdim.stiffness_for(), "stiffness", sdim);
+                let cs = c
+                    .as_ref()
+                    .and_then(|c| self.coefficient(c, sdim.damping_for(), "damping", sdim));
+                self.element(name, doc, ElementKind::Tyre, stretch, sdim, ks, cs, None);
+            }
+            Stmt::AntiRoll {
+                name,
+                roll,
+                ends,
+                k,
+            } => self.antiroll(name, doc, roll, ends, k),
+            Stmt::Actuator { name, attach } => {
+                let Some((stretch, sdim)) = self.attach(&attach, &name) else {
+                    self.declare(&name, Sym::Element(usize::MAX));
+                    return;
+                };
+                self.element(
+                    name,
+                    doc,
+                    ElementKind::Actuator,
+                    stretch,
+                    sdim,
+                    None,
+                    None,
+                    None,
+                );
+            }
+            Stmt::Output { name, func, arg } => self.output(name, doc, func, arg),
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn element(
+        &mut self,
+        name: ast::Name,
+        doc: String,
+        kind: ElementKind,
+        stretch: Lin,
+        stretch_dim: Dim,
+        stiffness: Option<PExpr>,
+        damping: Option<PExpr>,
+        track: Option<PExpr>,
+    ) {
+        let idx = self.m.elements.len();
+        if !self.declare(&name, Sym::Element(idx)) {
+            return;
+        }
+        if !stretch
+            .terms
+            .iter()
+            .any(|(v, _)| matches!(v, Var::Coord(_)))
+        {
+            self.err(
+                name.loc,
+                format!(
+                    "{} `{}` acts on no degree of freedom: expected at least one end on a mass or a body",
+                    kind.keyword(),
+                    name.text
+                ),
+            );
+        } else if self.identically_zero(&stretch) {
+            self.err(
+                name.loc,
+                format!(
+                    "{} `{}` joins a thing to itself: its stretch is identically zero",
+                    kind.keyword(),
+                    name.text
+                ),
+            );
+        }
+        self.m.elements.push(Element {
+            name: name.text,
+            doc,
+            kind,
+            stretch,
+            stretch_dim,
+            stiffness,
+            damping,
+            track,
+            loc: name.loc,
+        });
+    }
+
+    /// Whether every coefficient of the stretch sums to zero at generic parameter values.
+    fn identically_zero(&self, lin: &Lin) -> bool {
+        let generic: Vec<f64> = (0..self.m.params.len())
+            .map(|i| 1.0 + ((i as f64 + 2.0).sqrt() * 7.31).fract())
+            .collect();
+        let mut sums: Vec<(Var, f64)> = Vec::new();
+        for (v, c) in &lin.terms {
+            let x = c.eval(&generic);
+            match sums.iter_mut().find(|(w, _)| w == v) {
+                Some((_, s)) => *s += x,
+                None => sums.push((*v, x)),
+            }
+        }
+        sums.iter().all(|(_, s)| s.abs() < 1e-12)
+    }
+
+    fn body(&mut self, name: ast::Name, doc: String, lines: Vec<ast::BodyLine>) {
+        let bi = self.m.bodies.len();
+        if !self.declare(&name, Sym::Body(bi)) {
+            return;
+        }
+        let mut mass: Option<(PExpr, Loc)> = None;
+        let mut body = Body {
+            name: name.text.clone(),
+            doc,
+            heave: None,
+            roll: None,
+            pitch: None,
+            points: Vec::new(),
+            loc: name.loc,
+        };
+        let mut dofs = Vec::new();
+        for line in lines {
+            match line.item {
+                BodyItem::Mass(e, loc) => {
+                    if mass.is_some() {
+                        self.err(
+                            loc,
+                            format!("body `{}` has a second `mass` line", name.text),
+                        );
+                        continue;
+                    }
+                    if let Some(p) = self.typed(&e, Dim::MASS, "a mass", "kg") {
+                        mass = Some((p, loc));
+                    }
+                }
+                BodyItem::Dof {
+                    kind,
+                    name: cn,
+                    inertia,
+                    kw,
+                } => {
+                    let slot = match kind {
+                        DofKind::Heave => &mut body.heave,
+                        DofKind::Roll => &mut body.roll,
+                        DofKind::Pitch => &mut body.pitch,
+                    };
+                    if slot.is_some() {
+                        let what = match kind {
+                            DofKind::Heave => "heave",
+                            DofKind::Roll => "roll",
+                            DofKind::Pitch => "pitch",
+                        };
+                        self.errors.push(Diagnostic::error(
+                            kw,
+                            format!("body `{}` has a second `{what}` line", name.text),
+                        ));
+                        continue;
+                    }
+                    let ci = self.m.coords.len();
+                    if !self.declare(&cn, Sym::Coord(ci)) {
+                        continue;
+                    }
+                    *slot = Some(ci);
+                    let inertia = match (kind, inertia) {
+                        (DofKind::Heave, Some(e)) => {
+                            self.err(e.loc(), "heave takes the body's `mass` line, not an inertia: remove `, inertia ...`");
+                            None
+                        }
+                        (DofKind::Heave, None) => None,
+                        (_, Some(e)) => {
+                            self.typed(&e, Dim::INERTIA, "a moment of inertia", "kg m^2")
+                        }
+                        (_, None) => {
+                            let what = if kind == DofKind::Roll {
+                                "roll"
+                            } else {
+                                "pitch"
+                            };
+                            let ix = if kind == DofKind::Roll { "Ix" } else { "Iy" };
+                            self.err(
+                                cn.loc,
+                                format!(
+                                    "degree of freedom `{}` has no inertia: expected `{what} {}, inertia {ix};` with a moment of inertia in kg m^2",
+                                    cn.text, cn.text
+                                ),
+                            );
+                            None
+                        }
+                    };
+                    self.m.coords.push(Coord {
+                        name: cn.text.clone(),
+                        doc: line.doc.clone(),
+                        kind,
+                        owner: Owner::Body(bi),
+                        inertia: inertia.unwrap_or(PExpr::one()),
+                        loc: cn.loc,
+                    });
+                    dofs.push((ci, kind, cn));
+                }
+                BodyItem::Point { name: pn, x, y } => {
+                    if body.points.iter().any(|p| p.name == pn.text) {
+                        self.err(
+                            pn.loc,
+                            format!("duplicate point `{}` in body `{}`", pn.text, name.text),
+                        );
+                        continue;
+                    }
+                    let x = self.laurent_typed(&x, Dim::LENGTH, "a position", "m");
+                    let y = self.laurent_typed(&y, Dim::LENGTH, "a position", "m");
+                    body.points.push(Point {
+                        name: pn.text,
+                        doc: line.doc,
+                        x: x.unwrap_or(PExpr::Num(Rational::ZERO)),
+                        y: y.unwrap_or(PExpr::Num(Rational::ZERO)),
+                        loc: pn.loc,
+                    });
+                }
+            }
+        }
+        for (ci, kind, cn) in dofs {
+            if kind == DofKind::Heave {
+                match &mass {
+                    Some((m, _)) => self.m.coords[ci].inertia = m.clone(),
+                    None => self.err(
+                        cn.loc,
+                        format!(
+                            "degree of freedom `{}` has no inertia: body `{}` needs a `mass m;` line for heave",
+                            cn.text, name.text
+                        ),
+                    ),
+                }
+            }
+        }
+        if body.heave.is_none() && body.roll.is_none() && body.pitch.is_none() {
+            self.err(
+                name.loc,
+                format!(
+                    "body `{}` has no degree of freedom: expected `heave`, `roll` or `pitch` lines",
+                    name.text
+                ),
+            );
+        }
+        self.m.bodies.push(body);
+    }
+
+    fn antiroll(
+        &mut self,
+        name: ast::Name,
+        doc: String,
+        roll: Path,
+        ends: Option<(Path, Path, ast::Expr)>,
+        k: ast::Expr,
+    ) {
+        let roll_coord = match self.lookup_path(&roll) {
+            Some(Sym::Coord(c)) if self.m.coords[c].kind == DofKind::Roll => Some(c),
+            Some(other) => {
+                let what = match other {
+                    Sym::Coord(_) => "a coordinate that is not a roll".to_string(),
+                    s => s.what().to_string(),
+                };
+                self.err(
+                    roll.loc(),
+                    format!(
+                        "anti-roll bar `{}`: `{}` is {what}; expected a body's roll coordinate",
+                        name.text,
+                        roll.text()
+                    ),
+                );
+                None
+            }
+            None => {
+                if let Some(n) = roll.parts.first() {
+                    let n = n.clone();
+                    self.unknown(&n, "a roll coordinate", |s| matches!(s, Sym::Coord(_)));
+                }
+                None
+            }
+        };
+        let mut stretch = Lin::default();
+        let mut ok = roll_coord.is_some();
+        if let Some(c) = roll_coord {
+            stretch.terms.push((Var::Coord(c), PExpr::one()));
+        }
+        let mut track = None;
+        let kind = if let Some((l, r, w)) = ends {
+            let lw = self.laurent_typed(&w, Dim::LENGTH, "a track width", "m");
+            let ends = self.attach(&Attach::Between(l, r), &name);
+            match (lw, ends) {
+                (Some(w), Some((lin, d))) => {
+                    if d != Dim::LENGTH {
+                        self.err(
+                            name.loc,
+                            format!(
+                                "anti-roll bar `{}`: its ends must be displacements (m)",
+                                name.text
+                            ),
+                        );
+                    }
+                    for (v, c) in lin.terms {
+                        let c = PExpr::Neg(Box::new(PExpr::Div(Box::new(c), Box::new(w.clone()))));
+                        stretch.terms.push((v, c));
+                    }
+                    track = Some(w);
+                }
+                _ => ok = false,
+            }
+            ElementKind::AntiRoll
+        } else {
+            ElementKind::AntiRollSimple
+        };
+        let ks = self.coefficient(
+            &k,
+            Dim::ONE.stiffness_for(),
+            "torsional stiffness",
+            Dim::ONE,
+        );
+        if !ok {
+            self.declare(&name, Sym::Element(usize::MAX));
+            return;
+        }
+        self.element(name, doc, kind, stretch, Dim::ONE, ks, None, track);
+    }
+
+    fn output(&mut self, name: ast::Name, doc: String, func: ast::Name, arg: ast::Expr) {
+        let oi = self.m.outputs.len();
+        let kind_dim = match func.text.as_str() {
+            "disp" | "vel" | "accel" => {
+                let Some(l) = self.lin(&arg) else {
+                    self.declare(&name, Sym::Output(usize::MAX));
+                    return;
+                };
+                if l.terms.is_empty() {
+                    self.err(
+                        arg.loc(),
+                        format!(
+                            "output `{}`: expected coordinates, points or road inputs",
+                            name.text
+                        ),
+                    );
+                    return;
+                }
+                if l.konst.is_some() {
+                    self.err(
+                        arg.loc(),
+                        format!(
+                            "output `{}`: a constant offset is not allowed in a linear output",
+                            name.text
+                        ),
+                    );
+                    return;
+                }
+                let dim = l.dim.unwrap_or(Dim::LENGTH);
+                let lin = Lin { terms: l.terms };
+                match func.text.as_str() {
+                    "disp" => (OutputKind::Disp(lin), dim),
+                    "vel" => (OutputKind::Vel(lin), dim.div(Dim::TIME)),
+                    _ => {
+                        if lin.terms.iter().any(|(v, _)| matches!(v, Var::Road(_))) {
+                            self.err(
+                                arg.loc(),
+                                format!("output `{}`: the acceleration of a road input is not known to the model; expected coordinates or points", name.text),
+                            );
+                            return;
+                        }
+                        (OutputKind::Accel(lin), dim.div(Dim::TIME.powi(2)))
+                    }
+                }
+            }
+            "deflection" | "force" => {
+                let ast::Expr::Path(p) = &arg else {
+                    self.err(
+                        arg.loc(),
+                        format!("`{}(..)` takes the name of an element", func.text),
+                    );
+                    return;
+                };
+                let Some(n) = p.parts.first().cloned() else {
+                    return;
+                };
+                match self.syms.get(&n.text).map(|s| s.0) {
+                    Some(Sym::Element(e)) if e != usize::MAX && p.parts.len() == 1 => {
+                        let el = &self.m.elements[e];
+                        if el.kind == ElementKind::Actuator {
+                            self.err(n.loc, format!("`{}(..)` of actuator `{}`: its force is an input; expected a spring, damper, tyre or anti-roll bar", func.text, n.text));
+                            return;
+                        }
+                        if func.text == "deflection" {
+                            (OutputKind::Deflection(e), el.stretch_dim)
+                        } else {
+                            (OutputKind::Force(e), el.stretch_dim.force_for())
+                        }
+                    }
+                    Some(Sym::Element(_)) => return,
+                    Some(s) => {
+                        self.err(n.loc, format!("`{}` is {}; `{}(..)` expects an element (spring, damper, tyre, anti-roll bar)", n.text, s.what(), func.text));
+                        return;
+                    }
+                    None => {
+                        self.unknown(&n, "an element", |s| matches!(s, Sym::Element(_)));
+                        return;
+                    }
+                }
+            }
+            other => {
+                let d = Diagnostic::error(
+                    func.loc,
+                    format!("unknown output function `{other}`: expected disp, vel, accel, deflection or force"),
+                )
+                .suggest(other, ["disp", "vel", "accel", "deflection", "force"]);
+                self.errors.push(d);
+                return;
+            }
+        };
+        if !self.declare(&name, Sym::Output(oi)) {
+            return;
+        }
+        let (kind, dim) = kind_dim;
+        let unit = match (&kind, dim) {
+            (OutputKind::Force(_), d) if d == Dim::ENERGY => "N m".to_string(),
+            (_, d) if d == Dim::ONE => "rad".to_string(),
+            (_, d) if d == Dim::TIME.powi(-1) => "rad/s".to_string(),
+            (_, d) if d == Dim::TIME.powi(-2) => "rad/s^2".to_string(),
+            (_, d) => d.spell(),
+        };
+        self.m.outputs.push(Output {
+            name: name.text,
+            doc,
+            kind,
+            unit,
+            loc: name.loc,
+        });
+    }
+
+    fn lookup_path(&self, p: &Path) -> Option<Sym> {
+        self.syms.get(&p.parts.first()?.text).map(|s| s.0)
+    }
+
+    /// Resolves an attachment pair or a linear expression into a stretch.
+    fn attach(&mut self, a: &Attach, owner: &ast::Name) -> Option<(Lin, Dim)> {
+        let l = match a {
+            Attach::Between(x, y) => {
+                if x.text() == y.text() {
+                    self.err(
+                        x.loc().to(y.loc()),
+                        format!(
+                            "`{}` joins `{}` to itself: expected two different ends",
+                            owner.text,
+                            x.text()
+                        ),
+                    );
+                    return None;
+                }
+                let lx = self.end(x);
+                let ly = self.end(y);
+                let (lx, ly) = (lx?, ly?);
+                if let (Some(dx), Some(dy)) = (lx.dim, ly.dim) {
+                    if dx != dy {
+                        self.err(
+                            x.loc().to(y.loc()),
+                            format!("`{}` joins a {} to a {}: both ends must be displacements of one kind", owner.text, dim_word(dx), dim_word(dy)),
+                        );
+                        return None;
+                    }
+                }
+                let dim = lx.dim.or(ly.dim);
+                let mut terms = lx.terms;
+                for (v, c) in ly.terms {
+                    terms.push((v, PExpr::Neg(Box::new(c))));
+                }
+                LinR {
+                    terms,
+                    konst: None,
+                    dim,
+                }
+            }
+            Attach::Lin(e) => {
+                let l = self.lin(e)?;
+                if let Some(k) = &l.konst {
+                    if l.terms.is_empty() {
+                        self.err(e.loc(), format!("`{}` acts on a constant: expected coordinates, points or road inputs", owner.text));
+                    } else if k.eval(&self.m.defaults()) != 0.0 {
+                        self.err(
+                            e.loc(),
+                            format!("`{}` has a constant offset in its stretch: elements act on deviations from static equilibrium; remove the constant", owner.text),
+                        );
+                    }
+                    if l.terms.is_empty() {
+                        return None;
+                    }
+                }
+                l
+            }
+        };
+        Some((Lin { terms: l.terms }, l.dim.unwrap_or(Dim::LENGTH)))
+    }
+
+    /// One end of `a -- b`: a coordinate, a point, a road input or `ground`.
+    fn end(&mut self, p: &Path) -> Option<LinR> {
+        let first = p.parts.first()?;
+        if first.text == "ground" && p.parts.len() == 1 {
+            return Some(LinR {
+                terms: Vec::new(),
+                konst: None,
+                dim: None,
+            });
+        }
+        match self.lookup_path(p) {
+            Some(Sym::Param(_)) => {
+                self.err(
+                    p.loc(),
+                    format!("`{}` is a parameter; expected a mass, a point `body.point`, a road input or `ground`", first.text),
+                );
+                None
+            }
+            Some(Sym::Body(_)) if p.parts.len() == 1 => {
+                self.err(
+                    p.loc(),
+                    format!("`{}` is a body; expected one of its points, as in `{}.fl`, or one of its coordinates", first.text, first.text),
+                );
+                None
+            }
+            Some(Sym::Element(_)) | Some(Sym::Output(_)) => {
+                self.err(p.loc(), format!("`{}` is not a place an element can attach to; expected a mass, a point, a road input or `ground`", first.text));
+                None
+            }
+            _ => self.lin(&ast::Expr::Path(p.clone())),
+        }
+    }
+
+    /// A linear expression of coordinates, points and road inputs with parameter coefficients.
+    fn lin(&mut self, e: &ast::Expr) -> Option<LinR> {
+        match e {
+            ast::Expr::Num(r, _) => Some(LinR {
+                terms: Vec::new(),
+                konst: Some(PExpr::Num(*r)),
+                dim: if r.is_zero() { None } else { Some(Dim::ONE) },
+            }),
+            ast::Expr::Path(p) => self.lin_path(p),
+            ast::Expr::Neg(a, _) => {
+                let mut l = self.lin(a)?;
+                for t in &mut l.terms {
+                    t.1 = PExpr::Neg(Box::new(t.1.clone()));
+                }
+                l.konst = l.konst.map(|k| PExpr::Neg(Box::new(k)));
+                Some(l)
+            }
+            ast::Expr::Bin(op @ (BinOp::Add | BinOp::Sub), a, b) => {
+                let la = self.lin(a);
+                let lb = self.lin(b);
+                let (mut la, lb) = (la?, lb?);
+                if let (Some(da), Some(db)) = (la.dim, lb.dim) {
+                    if da != db {
+                        self.err(
+                            e.loc(),
+                            format!(
+                                "cannot add {} and {}: every term must have the same unit",
+                                da.spell(),
+                                db.spell()
+                            ),
+                        );
+                        return None;
+                    }
+                }
+                let neg = *op == BinOp::Sub;
+                for (v, c) in lb.terms {
+                    la.terms
+                        .push((v, if neg { PExpr::Neg(Box::new(c)) } else { c }));
+                }
+                la.konst = match (la.konst, lb.konst) {
+                    (None, None) => None,
+                    (Some(x), None) => Some(x),
+                    (None, Some(y)) => Some(if neg { PExpr::Neg(Box::new(y)) } else { y }),
+                    (Some(x), Some(y)) => Some(if neg {
+                        PExpr::Sub(Box::new(x), Box::new(y))
+                    } else {
+                        PExpr::Add(Box::new(x), Box::new(y))
+                    }),
+                };
+                la.dim = la.dim.or(lb.dim);
+                Some(la)
+            }
+            ast::Expr::Bin(op @ (BinOp::Mul | BinOp::Div), a, b) => {
+                let la = self.lin(a);
+                let lb = self.lin(b);
+                let (la, lb) = (la?, lb?);
+                let div = *op == BinOp::Div;
+                let (scale, other, scale_on_left) = if lb.is_const() {
+                    (lb, la, false)
+                } else if la.is_const() && !div {
+                    (la, lb, true)
+                } else {
+                    let msg = if div {
+                        "dividing by a coordinate is not linear: expected a parameter expression after `/`"
+                    } else {
+                        "a product of two coordinates is not linear: one factor must be a parameter expression"
+                    };
+                    self.err(e.loc(), msg);
+                    return None;
+                };
+                let _ = scale_on_left;
+                let s = scale.konst.unwrap_or(PExpr::Num(Rational::ZERO));
+                if div && !s.is_monomial() {
+                    self.err(
+                        b.loc(),
+                        "dividing by a sum is not exact in this algebra: declare it as a derived parameter (e.g. `param w: m = b1 + b2;`) and divide by that",
+                    );
+                    return None;
+                }
+                let sd = scale.dim.unwrap_or(Dim::ONE);
+                let apply = |c: PExpr| -> PExpr {
+                    if div {
+                        PExpr::Div(Box::new(c), Box::new(s.clone()))
+                    } else {
+                        PExpr::Mul(Box::new(s.clone()), Box::new(c))
+                    }
+                };
+                let terms = other
+                    .terms
+                    .into_iter()
+                    .map(|(v, c)| (v, apply(c)))
+                    .collect();
+                let konst = other.konst.map(apply);
+                let dim = other.dim.map(|d| if div { d.div(sd) } else { d.mul(sd) });
+                Some(LinR { terms, konst, dim })
+            }
+            ast::Expr::Pow(a, n, _) => {
+                let la = self.lin(a)?;
+                if !la.is_const() {
+                    self.err(e.loc(), "a power of a coordinate is not linear");
+                    return None;
+                }
+                let k = la.konst.unwrap_or(PExpr::Num(Rational::ZERO));
+                if *n < 0 && !k.is_monomial() {
+                    self.err(e.loc(), "a negative power of a sum is not exact in this algebra: declare a derived parameter");
+                    return None;
+                }
+                Some(LinR::konst(
+                    PExpr::Pow(Box::new(k), *n),
+                    la.dim.unwrap_or(Dim::ONE).powi(*n),
+                ))
+            }
+        }
+    }
+
+    fn lin_path(&mut self, p: &Path) -> Option<LinR> {
+        let first = p.parts.first()?.clone();
+        if first.text == "ground" && p.parts.len() == 1 {
+            return Some(LinR {
+                terms: Vec::new(),
+                konst: None,
+                dim: None,
+            });
+        }
+        let sym = self.syms.get(&first.text).map(|s| s.0);
+        if p.parts.len() == 2 {
+            let pn = &p.parts[1];
+            return match sym {
+                Some(Sym::Body(b)) if b != usize::MAX => {
+                    let Some(body) = self.m.bodies.get(b) else {
+                        return None;
+                    };
+                    match body.points.iter().find(|pt| pt.name == pn.text) {
+                        Some(pt) => Some(LinR {
+                            terms: point_terms(body, pt),
+                            konst: None,
+                            dim: Some(Dim::LENGTH),
+                        }),
+                        None => {
+                            let names: Vec<&str> =
+                                body.points.iter().map(|p| p.name.as_str()).collect();
+                            let d = Diagnostic::error(
+                                pn.loc,
+                                format!(
+                                    "body `{}` has no point `{}`: expected one of {}",
+                                    body.name,
+                                    pn.text,
+                                    if names.is_empty() {
+                                        "(none declared)".to_string()
+                                    } else {
+                                        names.join(", ")
+                                    }
+                                ),
+                            )
+                            .suggest(&pn.text, names.iter().copied());
+                            self.errors.push(d);
+                            None
+                        }
+                    }
+                }
+                Some(Sym::Body(_)) => None,
+                Some(s) => {
+                    self.err(
+                        first.loc,
+                        format!(
+                            "`{}` is {}, not a body: `a.b` names a point `b` of body `a`",
+                            first.text,
+                            s.what()
+                        ),
+                    );
+                    None
+                }
+                None => {
+                    self.unknown(&first, "a body", |s| matches!(s, Sym::Body(_)));
+                    None
+                }
+            };
+        }
+        match sym {
+            Some(Sym::Param(i)) => Some(LinR::konst(PExpr::Param(i), self.m.params[i].dim)),
+            Some(Sym::Coord(c)) if c != usize::MAX => Some(LinR {
+                terms: vec![(Var::Coord(c), PExpr::one())],
+                konst: None,
+                dim: Some(self.m.coords[c].dim()),
+            }),
+            Some(Sym::Road(r)) if r != usize::MAX => Some(LinR {
+                terms: vec![(Var::Road(r), PExpr::one())],
+                konst: None,
+                dim: Some(Dim::LENGTH),
+            }),
+            Some(Sym::Coord(_)) | Some(Sym::Road(_)) => None,
+            Some(Sym::Body(_)) => {
+                self.err(
+                    first.loc,
+                    format!(
+                        "`{}` is a body; expected one of its points (`{}.name`) or coordinates",
+                        first.text, first.text
+                    ),
+                );
+                None
+            }
+            Some(s) => {
+                self.err(
+                    first.loc,
+                    format!(
+                        "`{}` is {}; expected a coordinate, a point, a road input or a parameter",
+                        first.text,
+                        s.what()
+                    ),
+                );
+                None
+            }
+            None => {
+                self.unknown(
+                    &first,
+                    "a coordinate, a point, a road input or a parameter",
+                    |s| {
+                        matches!(
+                            s,
+                            Sym::Coord(_) | Sym::Road(_) | Sym::Param(_) | Sym::Body(_)
+                        )
+                    },
+                );
+                None
+            }
+        }
+    }
+
+    /// A parameter expression and its dimension. With `laurent`, division by sums is refused.
+    fn pexpr(&mut self, e: &ast::Expr, laurent: bool) -> Option<(PExpr, Dim)> {
+        match e {
+            ast::Expr::Num(r, _) => Some((PExpr::Num(*r), Dim::ONE)),
+            ast::Expr::Path(p) => {
+                let first = p.parts.first()?.clone();
+                match self.syms.get(&first.text).map(|s| s.0) {
+                    Some(Sym::Param(i)) if p.parts.len() == 1 => {
+                        Some((PExpr::Param(i), self.m.params[i].dim))
+                    }
+                    Some(s) => {
+                        self.err(
+                            p.loc(),
+                            format!(
+                                "`{}` is {}; expected a parameter or a number here",
+                                p.text(),
+                                s.what()
+                            ),
+                        );
+                        None
+                    }
+                    None => {
+                        self.unknown(&first, "a parameter", |s| matches!(s, Sym::Param(_)));
+                        None
+                    }
+                }
+            }
+            ast::Expr::Neg(a, _) => {
+                let (x, d) = self.pexpr(a, laurent)?;
+                Some((PExpr::Neg(Box::new(x)), d))
+            }
+            ast::Expr::Bin(op, a, b) => {
+                let ra = self.pexpr(a, laurent);
+                let rb = self.pexpr(b, laurent);
+                let ((x, da), (y, db)) = (ra?, rb?);
+                let (x, y) = (Box::new(x), Box::new(y));
+                match op {
+                    BinOp::Add | BinOp::Sub => {
+                        let numeric_zero = |p: &PExpr| matches!(p, PExpr::Num(r) if r.is_zero());
+                        if da != db && !numeric_zero(&x) && !numeric_zero(&y) {
+                            self.err(
+                                e.loc(),
+                                format!(
+                                    "cannot add {} and {}: both sides must have the same unit",
+                                    da.spell(),
+                                    db.spell()
+                                ),
+                            );
+                            return None;
+                        }
+                        Some((
+                            if *op == BinOp::Add {
+                                PExpr::Add(x, y)
+                            } else {
+                                PExpr::Sub(x, y)
+                            },
+                            da,
+                        ))
+                    }
+                    BinOp::Mul => Some((PExpr::Mul(x, y), da.mul(db))),
+                    BinOp::Div => {
+                        if laurent && !y.is_monomial() {
+                            self.err(
+                                b.loc(),
+                                "dividing by a sum is not exact in this algebra: declare it as a derived parameter (e.g. `param w: m = b1 + b2;`) and divide by that",
+                            );
+                            return None;
+                        }
+                        if let PExpr::Num(r) = *y {
+                            if r.is_zero() {
+                                self.err(b.loc(), "division by zero");
+                                return None;
+                            }
+                        }
+                        Some((PExpr::Div(x, y), da.div(db)))
+                    }
+                }
+            }
+            ast::Expr::Pow(a, n, _) => {
+                let (x, d) = self.pexpr(a, laurent)?;
+                if laurent && *n < 0 && !x.is_monomial() {
+                    self.err(e.loc(), "a negative power of a sum is not exact in this algebra: declare a derived parameter");
+                    return None;
+                }
+                Some((PExpr::Pow(Box::new(x), *n), d.powi(*n)))
+            }
+        }
+    }
+
+    /// A Laurent parameter expression of a required dimension.
+    fn laurent_typed(&mut self, e: &ast::Expr, dim: Dim, what: &str, unit: &str) -> Option<PExpr> {
+        let (p, d) = self.pexpr(e, true)?;
+        if d != dim && !is_plain_number(&p) {
+            self.err(
+                e.loc(),
+                format!(
+                    "expected {what} in {unit}, found an expression in {}",
+                    d.spell()
+                ),
+            );
+            return None;
+        }
+        Some(p)
+    }
+
+    /// Like [`Self::laurent_typed`]; used for masses and inertias.
+    fn typed(&mut self, e: &ast::Expr, dim: Dim, what: &str, unit: &str) -> Option<PExpr> {
+        self.laurent_typed(e, dim, what, unit)
+    }
+
+    fn coefficient(&mut self, e: &ast::Expr, dim: Dim, what: &str, stretch: Dim) -> Option<PExpr> {
+        let (p, d) = self.pexpr(e, true)?;
+        if d != dim && !is_plain_number(&p) {
+            let want = unit_word(dim, stretch);
+            let on = if stretch == Dim::ONE {
+                "an angle"
+            } else {
+                "a length"
+            };
+            self.err(
+                e.loc(),
+                format!(
+                    "expected a {what} in {want} (the element acts on {on}), found `{}` in {}",
+                    e_text(e),
+                    unit_word(d, stretch)
+                ),
+            );
+            return None;
+        }
+        Some(p)
+    }
+
+    fn check_outputs_and_paths(&mut self) {
+        if !self.errors.is_empty() {
+            return;
+        }
+        // Union-find over coordinates plus one node for the road and the ground.
+        let n = self.m.coords.len();
+        let mut parent: Vec<usize> = (0..=n).collect();
+        fn find(p: &mut [usize], mut x: usize) -> usize {
+            while p[x] != x {
+                p[x] = p[p[x]];
+                x = p[x];
+            }
+            x
+        }
+        for e in &self.m.elements {
+            if e.stiffness.is_none() {
+                continue;
+            }
+            let mut nodes: Vec<usize> = e
+                .stretch
+                .terms
+                .iter()
+                .map(|(v, _)| match v {
+                    Var::Coord(c) => *c,
+                    Var::Road(_) => n,
+                })
+                .collect();
+            // A spring with a single coordinate (to `ground` or a road) holds it.
+            let coords: Vec<_> = nodes.iter().copied().filter(|&x| x < n).collect();
+            if coords.len() == 1 || nodes.contains(&n) {
+                nodes.push(n);
+            }
+            if let Some(&first) = nodes.first() {
+                for &x in &nodes[1..] {
+                    let a = find(&mut parent, first);
+                    let b = find(&mut parent, x);
+                    parent[a] = b;
+                }
+            }
+        }
+        let ground = find(&mut parent, n);
+        for c in 0..n {
+            if find(&mut parent, c) != ground {
+                let co = &self.m.coords[c];
+                self.warnings.push(Diagnostic::warning(
+                    co.loc,
+                    format!(
+                        "`{}` has no spring path to the road or the ground: the model has a rigid-body mode (zero natural frequency)",
+                        co.name
+                    ),
+                ));
+            }
+        }
+    }
+}
+
+fn point_terms(body: &Body, pt: &Point) -> Vec<(Var, PExpr)> {
+    let mut t = Vec::new();
+    if let Some(h) = body.heave {
+        t.push((Var::Coord(h), PExpr::one()));
+    }
+    if let Some(r) = body.roll {
+        t.push((Var::Coord(r), pt.y.clone()));
+    }
+    if let Some(p) = body.pitch {
+        t.push((Var::Coord(p), PExpr::Neg(Box::new(pt.x.clone()))));
+    }
+    t
+}
+
+fn is_plain_number(p: &PExpr) -> bool {
+    let mut v = Vec::new();
+    p.params(&mut v);
+    v.is_empty()
+}
+
+fn dim_word(d: Dim) -> &'static str {
+    if d == Dim::LENGTH {
+        "displacement (m)"
+    } else if d == Dim::ONE {
+        "rotation (rad)"
+    } else {
+        "quantity"
+    }
+}
+
+fn unit_word(d: Dim, stretch: Dim) -> String {
+    if stretch == Dim::ONE {
+        if d == Dim::ENERGY {
+            return "N m/rad".to_string();
+        }
+        if d == Dim::ENERGY.mul(Dim::TIME) {
+            return "N m s/rad".to_string();
+        }
+    }
+    d.spell()
+}
+
+fn e_text(e: &ast::Expr) -> String {
+    match e {
+        ast::Expr::Path(p) => p.text(),
+        ast::Expr::Num(r, _) => r.to_string(),
+        _ => "expression".to_string(),
+    }
+}
