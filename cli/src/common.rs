@@ -1,8 +1,23 @@
 //! What every command shares: reading models, `--set`, formats, errors and output.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
+
+/// What a command may print besides its result: warnings, progress notes (stderr).
+#[derive(Debug, Default)]
+pub struct Ctx {
+    /// Text for stderr.
+    pub stderr: String,
+}
+
+impl Ctx {
+    /// Adds a warning or note for stderr.
+    pub fn warn(&mut self, s: &str) {
+        self.stderr.push_str(s);
+        if !s.ends_with('\n') {
+            self.stderr.push('\n');
+        }
+    }
+}
 
 /// A command's failure: the message for stderr and the exit code.
 #[derive(Debug)]
@@ -23,20 +38,11 @@ impl Failure {
     }
 
     /// Bad usage (exit code 2).
-    #[allow(dead_code)]
     pub fn usage(message: impl Into<String>) -> Failure {
         Failure {
             message: message.into(),
             code: 2,
         }
-    }
-
-    /// Prints to stderr and returns the exit code.
-    pub fn report(self) -> ExitCode {
-        let mut err = std::io::stderr().lock();
-        let msg = self.message.trim_end();
-        let _ = writeln!(err, "{msg}");
-        ExitCode::from(self.code)
     }
 }
 
@@ -50,20 +56,6 @@ impl From<model_dsl::Diagnostics> for Failure {
     fn from(d: model_dsl::Diagnostics) -> Self {
         Failure::input(d.render())
     }
-}
-
-/// Writes a command's output to stdout (only after it fully succeeded).
-pub fn emit(out: String) -> ExitCode {
-    let mut so = std::io::stdout().lock();
-    if so
-        .write_all(out.as_bytes())
-        .and_then(|_| so.flush())
-        .is_err()
-    {
-        // A closed pipe (`| head`) is not an error of the model.
-        return ExitCode::SUCCESS;
-    }
-    ExitCode::SUCCESS
 }
 
 /// Parses one `--set name=value`.
@@ -89,20 +81,24 @@ pub fn parse_set(s: &str) -> Result<(String, f64), String> {
     Ok((name.to_string(), v))
 }
 
-/// Reads a model file and prints its warnings to stderr.
-pub fn load_model(path: &Path) -> Result<model_dsl::Model, Failure> {
+/// Reads a model file; its warnings go to stderr.
+pub fn load_model(path: &Path, ctx: &mut Ctx) -> Result<model_dsl::Model, Failure> {
     let m = model_dsl::load(path)?;
     if !m.warnings.is_empty() {
         let mut d = model_dsl::Diagnostics::new(&m.file, &m.source);
         d.items = m.warnings.clone();
-        let _ = write!(std::io::stderr().lock(), "{}", d.render());
+        ctx.warn(&d.render());
     }
     Ok(m)
 }
 
 /// Loads, derives and evaluates a model with overrides.
-pub fn evaluate(path: &Path, set: &[(String, f64)]) -> Result<codegen::Evaluated, Failure> {
-    let m = load_model(path)?;
+pub fn evaluate(
+    path: &Path,
+    set: &[(String, f64)],
+    ctx: &mut Ctx,
+) -> Result<codegen::Evaluated, Failure> {
+    let m = load_model(path, ctx)?;
     Ok(codegen::evaluate(m, set)?)
 }
 

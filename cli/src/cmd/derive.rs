@@ -2,7 +2,7 @@
 
 use clap::ValueEnum;
 
-use crate::common::{evaluate, load_model, Failure, ModelArgs};
+use crate::common::{evaluate, load_model, Ctx, Failure, ModelArgs};
 
 /// Output formats of `derive`.
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -31,12 +31,12 @@ pub struct Args {
 }
 
 /// Runs `derive`.
-pub fn run(a: Args) -> Result<String, Failure> {
+pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let (model, d, num) = if a.numeric {
-        let ev = evaluate(&a.model.model, &a.model.set)?;
+        let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
         (ev.model, ev.derivation, Some(ev.numeric))
     } else {
-        let model = load_model(&a.model.model)?;
+        let model = load_model(&a.model.model, ctx)?;
         // Values are checked even for symbolic output, so `--set` typos are caught.
         model.values_with(&a.model.set)?;
         let d = codegen::derive(&model)?;

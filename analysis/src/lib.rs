@@ -1,0 +1,5 @@
+//! # analysis: what a suspension engineer runs every day
+//!
+//! Road profiles, time responses, step metrics, modes, frequency responses, ride
+//! comfort, parameter sweeps, plots and the thesis study report, all on the numeric
+//! state space of a model (the runtime path of `codegen`).

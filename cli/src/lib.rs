@@ -1,0 +1,90 @@
+//! # sprung-cli: the `sprung` command as a library
+//!
+//! [`run`] takes the command line and returns what the process prints and its exit
+//! code, so that the integration tests drive every command in-process. The binary
+//! (`src/main.rs`) only writes the result out.
+//!
+//! Every command takes a model file, `--set name=value` (repeatable) and `--format`.
+//! Errors go to stderr with `file:line:col`; the exit code is 1 for bad input and 2 for
+//! bad usage. Nothing is printed on stdout when a command fails.
+
+use clap::{Parser, Subcommand};
+
+pub mod cmd;
+pub mod common;
+
+pub use common::{Ctx, Failure};
+
+/// Lumped-parameter vehicle vibration models: exact derivation, code generation, analyses.
+#[derive(Parser, Debug)]
+#[command(name = "sprung", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Exact equations of motion M, C, K, F, G and the state space A, B.
+    Derive(cmd::derive::Args),
+}
+
+/// What a run of `sprung` prints, and its exit code.
+#[derive(Debug, Default, Clone, PartialEq, Eq)]
+pub struct Outcome {
+    /// Exit code: 0 success, 1 bad input, 2 bad usage.
+    pub code: u8,
+    /// Standard output.
+    pub stdout: String,
+    /// Standard error.
+    pub stderr: String,
+}
+
+/// Runs `sprung` with a command line (the first item is the program name).
+pub fn run<I, T>(args: I) -> Outcome
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let text = e.render().to_string();
+            return if code == 0 {
+                Outcome {
+                    code,
+                    stdout: text,
+                    stderr: String::new(),
+                }
+            } else {
+                Outcome {
+                    code,
+                    stdout: String::new(),
+                    stderr: text,
+                }
+            };
+        }
+    };
+    let mut ctx = Ctx::default();
+    let result = match cli.command {
+        Command::Derive(a) => cmd::derive::run(a, &mut ctx),
+    };
+    match result {
+        Ok(stdout) => Outcome {
+            code: 0,
+            stdout,
+            stderr: ctx.stderr,
+        },
+        Err(f) => {
+            let mut stderr = ctx.stderr;
+            stderr.push_str(f.message.trim_end());
+            stderr.push('\n');
+            Outcome {
+                code: f.code,
+                stdout: String::new(),
+                stderr,
+            }
+        }
+    }
+}

@@ -1,0 +1,38 @@
+//! Helpers shared by the integration tests.
+
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+/// The workspace root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// A file of `models/`.
+pub fn model_path(name: &str) -> PathBuf {
+    root().join("models").join(name)
+}
+
+/// Runs `sprung` in-process with arguments (without the program name).
+pub fn sprung(args: &[&str]) -> sprung_cli::Outcome {
+    let root = root();
+    let abs: Vec<String> = args
+        .iter()
+        .map(|a| {
+            if a.starts_with("models/") {
+                root.join(a).display().to_string()
+            } else {
+                a.to_string()
+            }
+        })
+        .collect();
+    sprung_cli::run(std::iter::once("sprung".to_string()).chain(abs))
+}
+
+/// Runs `sprung`, expects success, returns stdout.
+pub fn sprung_ok(args: &[&str]) -> String {
+    let out = sprung(args);
+    assert_eq!(out.code, 0, "sprung {args:?} failed: {}", out.stderr);
+    out.stdout
+}

@@ -1,0 +1,1 @@
+//! `sprung derive`: the numeric matrices against an independent derivation.
