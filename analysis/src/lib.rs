@@ -3,3 +3,6 @@
 //! Road profiles, time responses, step metrics, modes, frequency responses, ride
 //! comfort, parameter sweeps, plots and the thesis study report, all on the numeric
 //! state space of a model (the runtime path of `codegen`).
+
+pub mod labels;
+pub mod modes;

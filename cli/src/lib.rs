@@ -27,6 +27,8 @@ pub struct Cli {
 enum Command {
     /// Exact equations of motion M, C, K, F, G and the state space A, B.
     Derive(cmd::derive::Args),
+    /// Natural frequencies, damping ratios and mode shapes.
+    Modes(cmd::modes::Args),
 }
 
 /// What a run of `sprung` prints, and its exit code.
@@ -69,6 +71,7 @@ where
     let mut ctx = Ctx::default();
     let result = match cli.command {
         Command::Derive(a) => cmd::derive::run(a, &mut ctx),
+        Command::Modes(a) => cmd::modes::run(a, &mut ctx),
     };
     match result {
         Ok(stdout) => Outcome {

@@ -1,0 +1,212 @@
+//! What moves: names for coordinates and mode shapes that an engineer recognises.
+//!
+//! A coordinate of a rigid body is named after the body and its kind (`body heave`,
+//! `body pitch`); a point mass that stands on a tyre is a wheel, named after the mass
+//! and the position of the road under its tyre (`wheel hop x1 (front left)`); any
+//! other point mass is `NAME heave`. A mode is named after the coordinates that hold
+//! most of its kinetic energy, so that the label does not depend on the units of the
+//! coordinates (metres for heave, radians for rotations).
+
+use model_dsl::{DofKind, ElementKind, Model, Owner, Var};
+
+/// The part of a label that names a coordinate, kept in pieces so that labels of
+/// several coordinates can be joined without repeating the owner.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CoordLabel {
+    /// What it belongs to: `body`, `wheel hop`, or the mass's name.
+    pub group: String,
+    /// What moves within the group: `heave`, `pitch`, `x1 (front left)`.
+    pub what: String,
+}
+
+impl CoordLabel {
+    /// The full label, `group what`.
+    pub fn full(&self) -> String {
+        format!("{} {}", self.group, self.what)
+    }
+}
+
+/// Where a road contact lies, from its position relative to the centre of gravity:
+/// `front left`, `rear`, `right`, or empty for a contact at the centre.
+pub fn position_words(x: f64, y: f64) -> String {
+    let mut w = Vec::new();
+    if x > 0.0 {
+        w.push("front");
+    } else if x < 0.0 {
+        w.push("rear");
+    }
+    if y > 0.0 {
+        w.push("left");
+    } else if y < 0.0 {
+        w.push("right");
+    }
+    w.join(" ")
+}
+
+/// The road a point mass stands on: the first tyre whose stretch involves both the
+/// mass's coordinate and a road input.
+fn road_under(model: &Model, coord: usize) -> Option<usize> {
+    model
+        .elements
+        .iter()
+        .filter(|e| e.kind == ElementKind::Tyre)
+        .find_map(|e| {
+            let on = e.stretch.terms.iter().any(|(v, _)| *v == Var::Coord(coord));
+            let road = e.stretch.terms.iter().find_map(|(v, _)| match v {
+                Var::Road(r) => Some(*r),
+                Var::Coord(_) => None,
+            });
+            if on {
+                road
+            } else {
+                None
+            }
+        })
+}
+
+/// Labels of every coordinate of a model, in the order of `q`, at parameter values
+/// `values` (used only to place the wheels: front or rear, left or right).
+pub fn coord_labels(model: &Model, values: &[f64]) -> Vec<CoordLabel> {
+    model
+        .coords
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let kind = match c.kind {
+                DofKind::Heave => "heave",
+                DofKind::Roll => "roll",
+                DofKind::Pitch => "pitch",
+            };
+            match c.owner {
+                Owner::Body(b) => CoordLabel {
+                    group: model
+                        .bodies
+                        .get(b)
+                        .map_or_else(|| c.name.clone(), |b| b.name.clone()),
+                    what: kind.to_string(),
+                },
+                Owner::Mass(_) => match road_under(model, i) {
+                    Some(r) => {
+                        let road = &model.roads[r];
+                        let pos = position_words(road.x.eval(values), road.y.eval(values));
+                        CoordLabel {
+                            group: "wheel hop".to_string(),
+                            what: if pos.is_empty() {
+                                c.name.clone()
+                            } else {
+                                format!("{} ({pos})", c.name)
+                            },
+                        }
+                    }
+                    None => CoordLabel {
+                        group: c.name.clone(),
+                        what: kind.to_string(),
+                    },
+                },
+            }
+        })
+        .collect()
+}
+
+/// The label of a mode from the kinetic-energy share of each coordinate (shares sum to
+/// one): the dominant coordinate first, then every other coordinate with at least a
+/// third of the dominant share, in decreasing order, joined by ` + ` without repeating
+/// the group (`body heave + pitch`, `wheel hop x3 (rear left) + x4 (rear right)`).
+pub fn mode_label(labels: &[CoordLabel], energy: &[f64]) -> String {
+    let mut order: Vec<usize> = (0..energy.len().min(labels.len())).collect();
+    let top = energy.iter().fold(0.0f64, |s, &x| s.max(x));
+    // Shares equal to 1e-3 of the largest count as equal, so ties (left and right
+    // wheels of a symmetric car) are listed in coordinate order, not by rounding noise.
+    let rank = |x: f64| {
+        if top > 0.0 {
+            (x / top * 1000.0).round() as i64
+        } else {
+            0
+        }
+    };
+    order.sort_by(|&a, &b| rank(energy[b]).cmp(&rank(energy[a])).then(a.cmp(&b)));
+    let Some(&first) = order.first() else {
+        return String::new();
+    };
+    let mut out = labels[first].full();
+    let mut last_group = labels[first].group.clone();
+    for &i in &order[1..] {
+        if energy[i] < top / 3.0 || energy[i].is_nan() || energy[i] <= 0.0 {
+            break;
+        }
+        out.push_str(" + ");
+        if labels[i].group == last_group {
+            out.push_str(&labels[i].what);
+        } else {
+            out.push_str(&labels[i].full());
+            last_group = labels[i].group.clone();
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load(name: &str) -> Model {
+        let path = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
+        model_dsl::load(std::path::Path::new(&path)).expect("model loads")
+    }
+
+    #[test]
+    fn fcm_coordinates_are_named_by_what_moves() {
+        let m = load("fcm");
+        let l: Vec<String> = coord_labels(&m, &m.defaults())
+            .iter()
+            .map(CoordLabel::full)
+            .collect();
+        assert_eq!(
+            l,
+            [
+                "body heave",
+                "body roll",
+                "body pitch",
+                "wheel hop x1 (front left)",
+                "wheel hop x2 (front right)",
+                "wheel hop x3 (rear left)",
+                "wheel hop x4 (rear right)"
+            ]
+        );
+    }
+
+    #[test]
+    fn qcm_and_bcm_labels() {
+        let m = load("qcm");
+        let l: Vec<String> = coord_labels(&m, &m.defaults())
+            .iter()
+            .map(CoordLabel::full)
+            .collect();
+        assert_eq!(l, ["xs heave", "wheel hop xu"]);
+        let m = load("bcm");
+        let l: Vec<String> = coord_labels(&m, &m.defaults())
+            .iter()
+            .map(CoordLabel::full)
+            .collect();
+        assert_eq!(l[2], "wheel hop x1 (front)");
+        assert_eq!(l[3], "wheel hop x2 (rear)");
+    }
+
+    #[test]
+    fn mode_labels_join_without_repeating_the_group() {
+        let m = load("fcm");
+        let l = coord_labels(&m, &m.defaults());
+        assert_eq!(
+            mode_label(&l, &[0.6, 0.0, 0.3, 0.05, 0.05, 0.0, 0.0]),
+            "body heave + pitch"
+        );
+        assert_eq!(
+            mode_label(&l, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.5]),
+            "wheel hop x3 (rear left) + x4 (rear right)"
+        );
+        assert_eq!(
+            mode_label(&l, &[0.1, 0.8, 0.1, 0.0, 0.0, 0.0, 0.0]),
+            "body roll"
+        );
+    }
+}

@@ -1,0 +1,629 @@
+//! Modes: natural frequencies, damping ratios and mode shapes.
+//!
+//! **Damped modes** are the eigenvalues `lambda` of the state matrix `A` (nalgebra's real
+//! Schur form, [`nalgebra::linalg::Schur::try_new`]), one entry per complex-conjugate
+//! pair or real pole, with `frequency_hz = |lambda| / 2 pi` and
+//! `damping_ratio = -Re(lambda) / |lambda|` as MATLAB `damp` defines them.
+//!
+//! nalgebra has no eigenvector routine for general (non-symmetric) matrices, so each
+//! eigenvector is found by **inverse iteration** on the complex matrix `A - sigma I`, with
+//! the shift `sigma` a relative `1e-10` away from `lambda` (a complex LU factorisation
+//! per mode, three iterations from a fixed start vector, so the result is
+//! deterministic). The shift keeps the factorisation regular; the iteration converges in
+//! one or two steps because the shift is that close. The displacement part (the first
+//! `n` components of the state eigenvector) is the mode shape, normalised so that its
+//! largest component is `1` (real and positive).
+//!
+//! **Undamped modes** solve `K v = omega^2 M v` by the Cholesky factor of `M`,
+//! `M = L L^T`, and the symmetric eigenproblem of `L^-1 K L^-T` (nalgebra
+//! `SymmetricEigen`), then `v = L^-T u`.
+//!
+//! **Rigid-body modes** (a coordinate set that no spring holds) have zero stiffness:
+//! they are the eigenvalues of `L^-1 K L^-T` below `1e-9` of the largest. They are
+//! reported once each, with frequency `0`, no damping ratio and their undamped shape;
+//! the corresponding zero poles of `A` are left out of the damped list.
+//!
+//! Each mode is labelled by what moves ([`crate::labels`]), from the kinetic-energy share
+//! of each coordinate, `Re(conj(v_i) (M v)_i) / v^H M v`.
+
+use std::f64::consts::PI;
+use std::fmt;
+
+use nalgebra::{Complex, DMatrix, DVector};
+
+use crate::labels::{coord_labels, mode_label, CoordLabel};
+
+/// A mode of vibration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mode {
+    /// Natural frequency `|lambda| / 2 pi`, Hz (`0` for a rigid-body mode).
+    pub frequency_hz: f64,
+    /// Damping ratio `-Re(lambda) / |lambda|`; `None` for a rigid-body mode.
+    pub damping_ratio: Option<f64>,
+    /// The eigenvalue (for a pair, the one with positive imaginary part), 1/s.
+    pub eigenvalue: Complex<f64>,
+    /// Damped natural frequency `Im(lambda) / 2 pi`, Hz (`0` for real poles).
+    pub damped_frequency_hz: f64,
+    /// Whether this is a rigid-body mode (zero stiffness).
+    pub rigid: bool,
+    /// Whether this is a real pole (no oscillation).
+    pub real_pole: bool,
+    /// Mode shape over the coordinates, largest component `1`: the signed amplitude
+    /// `|v_i| sign(cos(arg v_i))`.
+    pub shape: Vec<f64>,
+    /// Phase of each component relative to the largest, degrees (all `0` or `180` for
+    /// classically damped and undamped modes).
+    pub phase_deg: Vec<f64>,
+    /// Share of the kinetic energy of each coordinate (sums to one).
+    pub energy: Vec<f64>,
+    /// What moves, e.g. `body pitch`, `wheel hop x1 (front left)`.
+    pub label: String,
+}
+
+/// The modes of a model at one set of parameter values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Modes {
+    /// Coordinate names (the order of every shape).
+    pub coordinates: Vec<String>,
+    /// Modes sorted by frequency (rigid-body modes first).
+    pub modes: Vec<Mode>,
+    /// Whether damping was left out (`K v = omega^2 M v`).
+    pub undamped: bool,
+}
+
+/// The eigenproblem could not be solved.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ModesError {
+    /// A matrix has a non-finite entry.
+    NonFinite(&'static str),
+    /// `M` is not positive definite.
+    MassNotPositiveDefinite,
+    /// The Schur iteration did not converge.
+    NoConvergence,
+}
+
+impl fmt::Display for ModesError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ModesError::NonFinite(w) => write!(f, "the {w} matrix has a non-finite entry"),
+            ModesError::MassNotPositiveDefinite => {
+                f.write_str("the mass matrix is not positive definite")
+            }
+            ModesError::NoConvergence => {
+                f.write_str("the eigenvalue iteration did not converge for this state matrix")
+            }
+        }
+    }
+}
+
+impl std::error::Error for ModesError {}
+
+type CMat = DMatrix<Complex<f64>>;
+type CVec = DVector<Complex<f64>>;
+
+/// Relative size below which an undamped eigenvalue `omega^2` counts as zero.
+const RIGID_TOL: f64 = 1e-9;
+
+fn finite(name: &'static str, m: &DMatrix<f64>) -> Result<(), ModesError> {
+    if m.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(ModesError::NonFinite(name))
+    }
+}
+
+/// Kinetic-energy shares `Re(conj(v_i) (M v)_i) / v^H M v`, clamped at zero.
+fn energy_shares(m: &DMatrix<f64>, v: &CVec) -> Vec<f64> {
+    let n = v.len();
+    let mv: CVec = m.map(|x| Complex::new(x, 0.0)) * v;
+    let e: Vec<f64> = (0..n).map(|i| (v[i].conj() * mv[i]).re.max(0.0)).collect();
+    let s: f64 = e.iter().sum();
+    if s > 0.0 {
+        e.iter().map(|x| x / s).collect()
+    } else {
+        vec![0.0; n]
+    }
+}
+
+/// Scales a shape so that its largest component is `1`, and returns the signed
+/// amplitudes and phases.
+fn normalise(v: &CVec) -> (CVec, Vec<f64>, Vec<f64>) {
+    let k = (0..v.len())
+        .max_by(|&a, &b| v[a].norm().total_cmp(&v[b].norm()).then(b.cmp(&a)))
+        .unwrap_or(0);
+    let pivot = if v.is_empty() || v[k].norm() == 0.0 {
+        Complex::new(1.0, 0.0)
+    } else {
+        v[k]
+    };
+    let w = v.map(|x| x / pivot);
+    let mut shape = Vec::with_capacity(w.len());
+    let mut phase = Vec::with_capacity(w.len());
+    for x in w.iter() {
+        let a = x.norm();
+        // Components below 1e-12 of the largest are rounding noise; call them zero.
+        if a < 1e-12 {
+            shape.push(0.0);
+            phase.push(0.0);
+        } else {
+            let p = x.arg();
+            shape.push(if p.cos() >= 0.0 { a } else { -a });
+            phase.push(p.to_degrees());
+        }
+    }
+    (w, shape, phase)
+}
+
+/// The undamped modes and the Cholesky factor of `M`: `(omega^2, shapes as columns)`.
+fn undamped_eigen(
+    m: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+) -> Result<(Vec<f64>, DMatrix<f64>), ModesError> {
+    finite("M", m)?;
+    finite("K", k)?;
+    let n = m.nrows();
+    let chol = m
+        .clone()
+        .cholesky()
+        .ok_or(ModesError::MassNotPositiveDefinite)?;
+    let l = chol.l();
+    // S = L^-1 K L^-T, symmetrised against rounding.
+    let y = l
+        .solve_lower_triangular(k)
+        .ok_or(ModesError::MassNotPositiveDefinite)?;
+    let s = l
+        .solve_lower_triangular(&y.transpose())
+        .ok_or(ModesError::MassNotPositiveDefinite)?;
+    let s = (&s + s.transpose()) * 0.5;
+    let eig = nalgebra::SymmetricEigen::try_new(s, f64::EPSILON, 10_000)
+        .ok_or(ModesError::NoConvergence)?;
+    let lt = l.transpose();
+    let v = lt
+        .solve_upper_triangular(&eig.eigenvectors)
+        .ok_or(ModesError::MassNotPositiveDefinite)?;
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    let w2: Vec<f64> = order.iter().map(|&i| eig.eigenvalues[i]).collect();
+    let mut shapes = DMatrix::zeros(n, n);
+    for (c, &i) in order.iter().enumerate() {
+        shapes.set_column(c, &v.column(i));
+    }
+    Ok((w2, shapes))
+}
+
+fn real_mode(
+    m: &DMatrix<f64>,
+    labels: &[CoordLabel],
+    w2: f64,
+    shape: DVector<f64>,
+    rigid: bool,
+) -> Mode {
+    let v: CVec = shape.map(|x| Complex::new(x, 0.0));
+    let (w, shape, phase) = normalise(&v);
+    let energy = energy_shares(m, &w);
+    let omega = if rigid { 0.0 } else { w2.max(0.0).sqrt() };
+    Mode {
+        frequency_hz: omega / (2.0 * PI),
+        damping_ratio: if rigid { None } else { Some(0.0) },
+        eigenvalue: Complex::new(0.0, omega),
+        damped_frequency_hz: omega / (2.0 * PI),
+        rigid,
+        real_pole: false,
+        shape,
+        phase_deg: phase,
+        label: mode_label(labels, &energy),
+        energy,
+    }
+}
+
+/// Inverse iteration for the eigenvector of `a` at eigenvalue `lambda`.
+fn eigenvector(a: &CMat, lambda: Complex<f64>, scale: f64) -> CVec {
+    let n = a.nrows();
+    let eps = 1e-10 * lambda.norm().max(scale * 1e-3).max(1e-300);
+    let sigma = lambda + Complex::new(eps, eps);
+    let shifted = a - CMat::identity(n, n) * sigma;
+    let lu = shifted.lu();
+    let mut x = CVec::from_fn(n, |i, _| Complex::new(1.0, 0.01 * (i as f64 + 1.0)));
+    for _ in 0..3 {
+        match lu.solve(&x) {
+            Some(y) => {
+                let nrm = y.norm();
+                if !(nrm.is_finite() && nrm > 0.0) {
+                    break;
+                }
+                x = y / Complex::new(nrm, 0.0);
+            }
+            None => break,
+        }
+    }
+    x
+}
+
+/// The modes of `(M, C, K)` with state matrix `A` (over `[q; q']`).
+///
+/// `labels` name the coordinates (see [`crate::labels::coord_labels`]). With `undamped`
+/// the damping is left out and the modes solve `K v = omega^2 M v`.
+///
+/// # Errors
+/// Non-finite matrices, a mass matrix that is not positive definite, or an eigenvalue
+/// iteration that does not converge.
+pub fn modes_of(
+    m: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    a: &DMatrix<f64>,
+    labels: &[CoordLabel],
+    undamped: bool,
+) -> Result<Vec<Mode>, ModesError> {
+    let n = m.nrows();
+    let (w2, shapes) = undamped_eigen(m, k)?;
+    let w2max = w2.iter().fold(0.0f64, |s, x| s.max(x.abs()));
+    let is_rigid = |x: f64| x.abs() <= RIGID_TOL * w2max || w2max == 0.0;
+    let mut out = Vec::new();
+    let mut rigid = 0usize;
+    for (i, &x) in w2.iter().enumerate() {
+        let r = is_rigid(x);
+        if r {
+            rigid += 1;
+        }
+        if r || undamped {
+            out.push(real_mode(m, labels, x, shapes.column(i).into_owned(), r));
+        }
+    }
+    if !undamped {
+        finite("A", a)?;
+        let schur = nalgebra::linalg::Schur::try_new(a.clone(), f64::EPSILON, 100_000)
+            .ok_or(ModesError::NoConvergence)?;
+        let mut ev: Vec<Complex<f64>> = schur.complex_eigenvalues().iter().copied().collect();
+        let scale = ev.iter().fold(0.0f64, |s, x| s.max(x.norm()));
+        // The rigid-body modes account for the poles closest to zero: drop as many of
+        // them as there are rigid coordinates sets with zero frequency, two per mode
+        // when no damper holds it either (a double pole at zero), else one.
+        ev.sort_by(|x, y| x.norm().total_cmp(&y.norm()));
+        let zero_tol = 1e-6 * scale;
+        let mut skip = 0;
+        while skip < ev.len() && skip < 2 * rigid && ev[skip].norm() <= zero_tol {
+            skip += 1;
+        }
+        let ac: CMat = a.map(|x| Complex::new(x, 0.0));
+        let mc = m;
+        for &lambda in &ev[skip..] {
+            let mag = lambda.norm();
+            let is_real = lambda.im.abs() <= 1e-9 * mag.max(scale * 1e-12);
+            if !is_real && lambda.im < 0.0 {
+                continue; // the conjugate of a pair already listed
+            }
+            let lambda = if is_real {
+                Complex::new(lambda.re, 0.0)
+            } else {
+                lambda
+            };
+            let x = eigenvector(&ac, lambda, scale);
+            let disp = CVec::from_fn(n, |i, _| x[i]);
+            let (w, shape, phase) = normalise(&disp);
+            let energy = energy_shares(mc, &w);
+            out.push(Mode {
+                frequency_hz: mag / (2.0 * PI),
+                damping_ratio: Some(if mag > 0.0 { -lambda.re / mag } else { 1.0 }),
+                eigenvalue: lambda,
+                damped_frequency_hz: lambda.im.abs() / (2.0 * PI),
+                rigid: false,
+                real_pole: is_real,
+                shape,
+                phase_deg: phase,
+                label: mode_label(labels, &energy),
+                energy,
+            });
+        }
+    }
+    out.sort_by(|x, y| {
+        y.rigid
+            .cmp(&x.rigid)
+            .then(x.frequency_hz.total_cmp(&y.frequency_hz))
+    });
+    Ok(out)
+}
+
+/// The modes of an evaluated model (damped, or undamped with `undamped`).
+///
+/// # Errors
+/// See [`modes_of`].
+pub fn modes(ev: &codegen::Evaluated, undamped: bool) -> Result<Modes, ModesError> {
+    let num = &ev.numeric;
+    let labels = coord_labels(&ev.model, &num.values);
+    let modes = modes_of(&num.m, &num.k, &num.a, &labels, undamped)?;
+    Ok(Modes {
+        coordinates: ev.model.coords.iter().map(|c| c.name.clone()).collect(),
+        modes,
+        undamped,
+    })
+}
+
+impl Modes {
+    /// JSON per DESIGN.md: `{"modes": [{"frequency_hz", "damping_ratio", "shape"}, ...]}`
+    /// with, in addition, the coordinates, each mode's label, phases, energy shares,
+    /// eigenvalue and whether it is rigid or a real pole. A rigid-body mode has
+    /// `"damping_ratio": null` and a `"note"` saying why.
+    pub fn to_json(&self) -> serde_json::Value {
+        use serde_json::json;
+        let r = |x: f64| if x.is_finite() { json!(x) } else { json!(null) };
+        let modes: Vec<serde_json::Value> = self
+            .modes
+            .iter()
+            .map(|m| {
+                let mut v = json!({
+                    "frequency_hz": r(m.frequency_hz),
+                    "damping_ratio": m.damping_ratio.map_or(json!(null), r),
+                    "shape": m.shape.iter().map(|&x| r(x)).collect::<Vec<_>>(),
+                    "label": m.label,
+                    "damped_frequency_hz": r(m.damped_frequency_hz),
+                    "eigenvalue": {"re": r(m.eigenvalue.re), "im": r(m.eigenvalue.im)},
+                    "phase_deg": m.phase_deg.iter().map(|&x| r(x)).collect::<Vec<_>>(),
+                    "energy": m.energy.iter().map(|&x| r(x)).collect::<Vec<_>>(),
+                    "rigid": m.rigid,
+                    "real_pole": m.real_pole,
+                });
+                if m.rigid {
+                    v["note"] = json!(
+                        "rigid-body mode: no stiffness holds it, so frequency 0 and no damping ratio"
+                    );
+                }
+                v
+            })
+            .collect();
+        json!({
+            "coordinates": self.coordinates,
+            "undamped": self.undamped,
+            "modes": modes,
+        })
+    }
+
+    /// A table: frequency, damping ratio, label, and the shape over the coordinates.
+    pub fn to_text(&self) -> String {
+        let mut s = String::new();
+        s.push_str(if self.undamped {
+            "undamped natural frequencies (K v = w^2 M v)\n"
+        } else {
+            "modes (eigenvalues of A; damping ratio as MATLAB damp)\n"
+        });
+        let lw = self
+            .modes
+            .iter()
+            .map(|m| m.label.len())
+            .max()
+            .unwrap_or(0)
+            .max(10);
+        s.push_str(&format!(
+            "{:>3}  {:>10}  {:>8}  {:<lw$}",
+            "#", "freq (Hz)", "damping", "what moves"
+        ));
+        for c in &self.coordinates {
+            s.push_str(&format!("  {c:>8}"));
+        }
+        s.push('\n');
+        for (i, m) in self.modes.iter().enumerate() {
+            let z = match m.damping_ratio {
+                None => "rigid".to_string(),
+                Some(_) if m.real_pole => format!("{:.4}*", m.damping_ratio.unwrap_or(1.0)),
+                Some(z) => format!("{z:.4}"),
+            };
+            s.push_str(&format!(
+                "{:>3}  {:>10.4}  {:>8}  {:<lw$}",
+                i + 1,
+                m.frequency_hz,
+                z,
+                m.label
+            ));
+            for x in &m.shape {
+                s.push_str(&format!("  {x:>8.4}"));
+            }
+            s.push('\n');
+        }
+        if self.modes.iter().any(|m| m.real_pole) {
+            s.push_str("* real pole (overdamped, no oscillation)\n");
+        }
+        if self.modes.iter().any(|m| m.rigid) {
+            s.push_str("rigid: rigid-body mode (no stiffness holds it; frequency 0)\n");
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn eval(name: &str, set: &[(&str, f64)]) -> codegen::Evaluated {
+        let path = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
+        let set: Vec<(String, f64)> = set.iter().map(|(n, v)| (n.to_string(), *v)).collect();
+        codegen::evaluate_file(std::path::Path::new(&path), &set).expect("model evaluates")
+    }
+
+    /// Roots of a real polynomial (coefficients highest power first) by the companion
+    /// matrix, an independent route from the state matrix.
+    fn poly_roots(c: &[f64]) -> Vec<Complex<f64>> {
+        let n = c.len() - 1;
+        let mut comp = DMatrix::<f64>::zeros(n, n);
+        for j in 0..n {
+            comp[(0, j)] = -c[j + 1] / c[0];
+        }
+        for i in 1..n {
+            comp[(i, i - 1)] = 1.0;
+        }
+        comp.complex_eigenvalues().iter().copied().collect()
+    }
+
+    #[test]
+    fn quarter_car_poles_are_the_roots_of_its_characteristic_equation() {
+        let ev = eval("qcm", &[]);
+        let (ms, mu, ks, cs, kt) = (500.0, 50.0, 21000.0, 1500.0, 150000.0);
+        // det([ms s^2 + cs s + ks, -(cs s + ks)]; [-(cs s + ks), mu s^2 + cs s + ks + kt]).
+        let c = [
+            ms * mu,
+            cs * (ms + mu),
+            ks * (ms + mu) + ms * kt,
+            cs * kt,
+            ks * kt,
+        ];
+        let roots = poly_roots(&c);
+        let md = modes(&ev, false).unwrap();
+        assert_eq!(md.modes.len(), 2);
+        for m in &md.modes {
+            let best = roots
+                .iter()
+                .map(|r| (r - m.eigenvalue).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(best < 1e-8 * m.eigenvalue.norm(), "{m:?} vs {roots:?}");
+            let l = m.eigenvalue;
+            assert_relative_eq!(m.damping_ratio.unwrap(), -l.re / l.norm(), epsilon = 1e-12);
+        }
+        assert_eq!(md.modes[0].label, "xs heave");
+        assert_eq!(md.modes[1].label, "wheel hop xu");
+        // The body mode moves the body most, in phase with the wheel.
+        assert_eq!(md.modes[0].shape[0], 1.0);
+        assert!(md.modes[0].shape[1] > 0.0 && md.modes[0].shape[1] < 0.5);
+    }
+
+    #[test]
+    fn eigenvectors_satisfy_the_quadratic_eigenproblem() {
+        let ev = eval("fcm", &[]);
+        let num = &ev.numeric;
+        let md = modes(&ev, false).unwrap();
+        assert_eq!(md.modes.len(), 7);
+        let c = |m: &DMatrix<f64>| m.map(|x| Complex::new(x, 0.0));
+        for m in &md.modes {
+            let l = m.eigenvalue;
+            let v = CVec::from_fn(7, |i, _| Complex::from_polar(m.shape[i].abs(), 0.0))
+                .zip_map(&DVector::from_vec(m.phase_deg.clone()), |a, p| {
+                    Complex::from_polar(a.re, p.to_radians())
+                });
+            let r = (c(&num.m) * (l * l) + c(&num.c) * l + c(&num.k)) * &v;
+            let scale = (c(&num.k) * &v).norm();
+            assert!(
+                r.norm() < 1e-6 * scale,
+                "{}: residual {}",
+                m.label,
+                r.norm()
+            );
+        }
+    }
+
+    #[test]
+    fn quarter_car_benchmarks_of_references_section_5() {
+        // TU Delft: 410/45 kg, ks 25.5 kN/m, kt 230 kN/m: about 1.19 and 12.0 Hz.
+        let ev = eval(
+            "qcm",
+            &[
+                ("ms", 410.0),
+                ("mu", 45.0),
+                ("ks", 25500.0),
+                ("kt", 230000.0),
+            ],
+        );
+        let md = modes(&ev, true).unwrap();
+        assert!((md.modes[0].frequency_hz - 1.19).abs() < 0.01);
+        assert!((md.modes[1].frequency_hz - 12.0).abs() < 0.2);
+        // MATLAB active suspension example: 300/60 kg, 16 and 190 kN/m: 1.12 / 9.33 Hz
+        // by the approximate formulas; the exact undamped ones lie close.
+        let ev = eval(
+            "qcm",
+            &[
+                ("ms", 300.0),
+                ("mu", 60.0),
+                ("ks", 16000.0),
+                ("kt", 190000.0),
+            ],
+        );
+        let md = modes(&ev, true).unwrap();
+        assert!((md.modes[0].frequency_hz - 1.12).abs() < 0.02);
+        assert!((md.modes[1].frequency_hz - 9.33).abs() < 0.15);
+        // Exact: the two roots of det(K - w^2 M) = 0.
+        let (ms, mu, ks, kt) = (300.0f64, 60.0, 16000.0, 190000.0);
+        let b = ks * (ms + mu) + ms * kt;
+        let disc = (b * b - 4.0 * ms * mu * ks * kt).sqrt();
+        let w_lo = ((b - disc) / (2.0 * ms * mu)).sqrt() / (2.0 * PI);
+        let w_hi = ((b + disc) / (2.0 * ms * mu)).sqrt() / (2.0 * PI);
+        assert_relative_eq!(md.modes[0].frequency_hz, w_lo, max_relative = 1e-10);
+        assert_relative_eq!(md.modes[1].frequency_hz, w_hi, max_relative = 1e-10);
+    }
+
+    #[test]
+    fn jazar_full_car_undamped_frequencies() {
+        // REFERENCES.md section 4: 0.99, 1.12, 1.46, 8.43, 8.43, 10.0, 10.2 Hz.
+        let ev = eval(
+            "fcm",
+            &[
+                ("m", 840.0),
+                ("Ix", 820.0),
+                ("Iy", 1100.0),
+                ("a1", 1.4),
+                ("a2", 1.47),
+                ("b1", 0.7),
+                ("b2", 0.75),
+                ("mf", 53.0),
+                ("mr", 76.0),
+                ("kf", 10000.0),
+                ("kr", 13000.0),
+                ("ktf", 200000.0),
+                ("ktr", 200000.0),
+                ("kR", 10000.0),
+            ],
+        );
+        let md = modes(&ev, true).unwrap();
+        let f: Vec<f64> = md.modes.iter().map(|m| m.frequency_hz).collect();
+        let want = [0.99, 1.12, 1.46, 8.43, 8.43, 10.0, 10.2];
+        for (g, w) in f.iter().zip(want) {
+            assert!((g - w).abs() < 0.006 * w.max(1.0), "{f:?}");
+        }
+        for m in &md.modes[..3] {
+            assert!(m.label.starts_with("body "), "{}", m.label);
+        }
+        for m in &md.modes[3..] {
+            assert!(m.label.starts_with("wheel hop "), "{}", m.label);
+        }
+    }
+
+    #[test]
+    fn undamped_agrees_with_the_characteristic_polynomial_of_bcm() {
+        // det(K - w^2 M) for bcm: compare every undamped frequency with the roots of the
+        // polynomial in w^2, by evaluating the determinant there.
+        let ev = eval("bcm", &[]);
+        let num = &ev.numeric;
+        let md = modes(&ev, true).unwrap();
+        for m in &md.modes {
+            let w2 = (2.0 * PI * m.frequency_hz).powi(2);
+            let d = (&num.k - &num.m * w2).determinant();
+            let d0 = num.k.determinant();
+            assert!(d.abs() < 1e-9 * d0.abs(), "{}: det {d}", m.frequency_hz);
+        }
+        assert_eq!(md.modes.len(), 4);
+        assert!(md.modes.iter().any(|m| m.label.starts_with("body pitch")));
+        assert!(md.modes.iter().any(|m| m.label == "wheel hop x1 (front)"));
+    }
+
+    #[test]
+    fn rigid_body_modes_are_reported_once_with_zero_frequency() {
+        let src = "model free; param m: kg = 10; param k: N/m = 1000; param c: N*s/m = 5;\n\
+                   mass a = m; mass b = m; spring s: a -- b = k; damper d: a -- b = c;\n";
+        let ev = codegen::evaluate_source(src, "free.sprung", &[]).expect("evaluates");
+        let md = modes(&ev, false).unwrap();
+        assert_eq!(md.modes.len(), 2, "{:?}", md.modes);
+        assert!(md.modes[0].rigid);
+        assert_eq!(md.modes[0].frequency_hz, 0.0);
+        assert_eq!(md.modes[0].damping_ratio, None);
+        assert_relative_eq!(md.modes[0].shape[1], 1.0, epsilon = 1e-9);
+        let w = (2.0f64 * 1000.0 / 10.0).sqrt();
+        assert_relative_eq!(
+            md.modes[1].frequency_hz,
+            w / (2.0 * PI),
+            max_relative = 1e-9
+        );
+        assert_relative_eq!(
+            md.modes[1].damping_ratio.unwrap(),
+            5.0 / (2.0 * (1000.0f64 * 10.0 / 2.0).sqrt()),
+            max_relative = 1e-6
+        );
+        let j = md.to_json();
+        assert!(j["modes"][0]["damping_ratio"].is_null());
+    }
+}
