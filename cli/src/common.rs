@@ -99,7 +99,19 @@ pub fn evaluate(
     ctx: &mut Ctx,
 ) -> Result<codegen::Evaluated, Failure> {
     let m = load_model(path, ctx)?;
-    Ok(codegen::evaluate(m, set)?)
+    let ev = codegen::evaluate(m, set)?;
+    warn_values(&ev.model, &ev.numeric.values, ctx);
+    Ok(ev)
+}
+
+/// Writes the warnings about parameter values (negative damping, ...) to stderr.
+pub fn warn_values(m: &model_dsl::Model, values: &[f64], ctx: &mut Ctx) {
+    let w = m.value_warnings(values);
+    if !w.is_empty() {
+        let mut d = model_dsl::Diagnostics::new(&m.file, &m.source);
+        d.items = w;
+        ctx.warn(&d.render());
+    }
 }
 
 /// The model-file argument of every command.

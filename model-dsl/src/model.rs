@@ -499,8 +499,34 @@ impl Model {
         Ok(v)
     }
 
+    /// Warnings about values that are allowed but deserve attention: a negative damping
+    /// coefficient (an active element, say) makes the model non-passive and possibly
+    /// unstable, which the time-domain commands report.
+    pub fn value_warnings(&self, v: &[f64]) -> Vec<Diagnostic> {
+        let names = self.param_names();
+        let mut out = Vec::new();
+        for e in &self.elements {
+            if let Some(c) = &e.damping {
+                let x = c.eval(v);
+                if x < 0.0 {
+                    out.push(Diagnostic::warning(
+                        e.loc,
+                        format!(
+                            "{} `{}`: damping `{}` = {x} is negative: the model is not passive and may be unstable",
+                            e.kind.keyword(),
+                            e.name,
+                            c.show(&names)
+                        ),
+                    ));
+                }
+            }
+        }
+        out
+    }
+
     /// Checks parameter values before any number is produced: every value finite, every
-    /// mass and inertia positive, every anti-roll bar's track width non-zero.
+    /// mass and inertia positive, every stiffness non-negative, every anti-roll bar's track
+    /// width non-zero.
     ///
     /// # Errors
     /// All violations, each at the place in the file that needs the value.
@@ -530,7 +556,8 @@ impl Model {
                 DofKind::Roll => "roll moment of inertia",
                 DofKind::Pitch => "pitch moment of inertia",
             };
-            if !(x > 0.0) || !x.is_finite() {
+            let positive = x.is_finite() && x > 0.0;
+            if !positive {
                 diags.push(Diagnostic::error(
                     c.loc,
                     format!(
@@ -558,6 +585,22 @@ impl Model {
             for (what, k) in [("stiffness", &e.stiffness), ("damping", &e.damping)] {
                 if let Some(k) = k {
                     let x = k.eval(v);
+                    if what == "stiffness" && x < 0.0 {
+                        let unit = if e.stretch_dim == crate::units::Dim::ONE {
+                            "N m/rad".to_string()
+                        } else {
+                            e.stretch_dim.stiffness_for().spell()
+                        };
+                        diags.push(Diagnostic::error(
+                            e.loc,
+                            format!(
+                                "{} `{}`: stiffness `{}` = {x}: expected a non-negative value ({unit}); a negative stiffness makes the model statically unstable",
+                                e.kind.keyword(),
+                                e.name,
+                                k.show(&names)
+                            ),
+                        ));
+                    }
                     if !x.is_finite() {
                         diags.push(Diagnostic::error(
                             e.loc,

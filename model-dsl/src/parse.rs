@@ -40,12 +40,26 @@ pub const BODY_KEYWORDS: &[&str] = &["mass", "heave", "roll", "pitch", "point"];
 
 /// Deepest parenthesis nesting accepted in an expression.
 pub const MAX_DEPTH: u32 = 64;
-/// Most operators accepted in one expression.
-pub const MAX_OPERATORS: u32 = 4096;
+/// Most operators accepted in one expression. Later stages walk expression trees
+/// recursively, so this also bounds their stack use.
+pub const MAX_OPERATORS: u32 = 256;
+/// Deepest nesting of `(`, `[` and `{` accepted anywhere in a file, checked on the raw
+/// text before tokenising, so that no input builds a token tree deep enough to exhaust
+/// the stack (a body block plus an expression at [`MAX_DEPTH`] fit well within it).
+pub const MAX_NESTING: u32 = MAX_DEPTH + 8;
 
 /// Parses a whole file; returns the statements that parsed and the errors of the rest.
 pub fn parse_file(source: &str) -> (Vec<Item>, Vec<Diagnostic>) {
     let mut errors = Vec::new();
+    if let Some(loc) = too_deep(source) {
+        errors.push(Diagnostic::error(
+            loc,
+            format!(
+                "nested too deeply: more than {MAX_NESTING} levels of `(`, `[` or `{{`; expected a flatter expression"
+            ),
+        ));
+        return (Vec::new(), errors);
+    }
     let tokens: TokenStream = match source.parse() {
         Ok(t) => t,
         Err(e) => {
@@ -63,6 +77,78 @@ pub fn parse_file(source: &str) -> (Vec<Item>, Vec<Diagnostic>) {
         }
     }
     (items, errors)
+}
+
+/// The place where delimiter nesting first exceeds [`MAX_NESTING`], skipping comments,
+/// strings and character literals the way the tokeniser does (approximately: the scan
+/// only has to be conservative about depth, the tokeniser reports the rest).
+fn too_deep(source: &str) -> Option<Loc> {
+    let b = source.as_bytes();
+    let (mut i, mut depth, mut line, mut line_start) = (0usize, 0u32, 1u32, 0usize);
+    let loc_at = |i: usize, line: u32, line_start: usize| Loc {
+        line,
+        col: u32::try_from(source[line_start..i].chars().count() + 1).unwrap_or(u32::MAX),
+        len: 1,
+    };
+    while i < b.len() {
+        match b[i] {
+            b'\n' => {
+                line += 1;
+                line_start = i + 1;
+            }
+            b'/' if b.get(i + 1) == Some(&b'/') => {
+                while i < b.len() && b[i] != b'\n' {
+                    i += 1;
+                }
+                continue;
+            }
+            b'/' if b.get(i + 1) == Some(&b'*') => {
+                let mut nest = 0u32;
+                while i < b.len() {
+                    if b[i] == b'/' && b.get(i + 1) == Some(&b'*') {
+                        nest += 1;
+                        i += 2;
+                    } else if b[i] == b'*' && b.get(i + 1) == Some(&b'/') {
+                        nest -= 1;
+                        i += 2;
+                        if nest == 0 {
+                            break;
+                        }
+                    } else {
+                        if b[i] == b'\n' {
+                            line += 1;
+                            line_start = i + 1;
+                        }
+                        i += 1;
+                    }
+                }
+                continue;
+            }
+            b'"' => {
+                i += 1;
+                while i < b.len() && b[i] != b'"' {
+                    if b[i] == b'\\' {
+                        i += 1;
+                    }
+                    if b.get(i) == Some(&b'\n') {
+                        line += 1;
+                        line_start = i + 1;
+                    }
+                    i += 1;
+                }
+            }
+            b'(' | b'[' | b'{' => {
+                depth += 1;
+                if depth > MAX_NESTING {
+                    return Some(loc_at(i, line, line_start));
+                }
+            }
+            b')' | b']' | b'}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        i += 1;
+    }
+    None
 }
 
 fn lex_message(source: &str, loc: Loc) -> String {
@@ -124,9 +210,22 @@ fn split_statements(tokens: TokenStream) -> Vec<RawStmt> {
     out
 }
 
-fn push_syn(errors: &mut Vec<Diagnostic>, e: syn::Error) {
+/// Records syn's errors. An error at the end of a statement's tokens has no span of its
+/// own (syn gives the call site, 1:1); it is put on the statement's last token instead,
+/// and syn's "unexpected end of input" prefix becomes part of a plainer sentence.
+fn push_syn(errors: &mut Vec<Diagnostic>, e: syn::Error, last: Option<Span>) {
     for e in e {
-        errors.push(Diagnostic::error(Loc::of(e.span()), e.to_string()));
+        let msg = e.to_string();
+        match (msg.strip_prefix("unexpected end of input, "), last) {
+            (Some(rest), Some(last)) => {
+                let rest = rest.replace(", found the end of the statement", "");
+                errors.push(Diagnostic::error(
+                    Loc::of(last),
+                    format!("the statement ends too early after this: {rest}"),
+                ));
+            }
+            _ => errors.push(Diagnostic::error(Loc::of(e.span()), msg)),
+        }
     }
 }
 
@@ -149,7 +248,7 @@ fn parse_statement(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<Item> {
     .parse2(raw.tokens);
     match parsed {
         Err(e) => {
-            push_syn(errors, e);
+            push_syn(errors, e, last);
             None
         }
         Ok(Parsed::Empty) => None,
@@ -182,7 +281,7 @@ fn parse_statement(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<Item> {
                         lines.push(line)
                     }
                     Ok(None) => {}
-                    Err(e) => push_syn(errors, e),
+                    Err(e) => push_syn(errors, e, last),
                 }
             }
             if let Stmt::Body { lines: l, .. } = &mut item.stmt {
@@ -635,10 +734,16 @@ fn unit_seq(input: ParseStream, text: &mut String, depth: u32) -> syn::Result<(D
         } else if input.peek(LitInt) {
             let l: LitInt = input.parse()?;
             if l.base10_digits() != "1" {
-                return Err(syn::Error::new(
-                    l.span(),
-                    "expected a unit symbol; the only number allowed in a unit is `1`",
-                ));
+                let msg = if any {
+                    format!(
+                        "expected `=` before the value, as in `param k: {} = {};`",
+                        text.trim(),
+                        l
+                    )
+                } else {
+                    "expected a unit symbol; the only number allowed in a unit is `1`".to_string()
+                };
+                return Err(syn::Error::new(l.span(), msg));
             }
             sep(text);
             text.push('1');
@@ -749,7 +854,7 @@ fn binary(input: ParseStream, min_prec: u8, depth: u32, ops: &mut u32) -> syn::R
         *ops += 1;
         if *ops > MAX_OPERATORS {
             return Err(input.error(format!(
-                "expression too long: more than {MAX_OPERATORS} operators"
+                "expression too long: more than {MAX_OPERATORS} operators; expected a shorter formula (split it with derived parameters, `param p: N/m = ...;`)"
             )));
         }
         match op {
@@ -795,13 +900,30 @@ fn primary(input: ParseStream, depth: u32, ops: &mut u32) -> syn::Result<Expr> {
         }
         return Ok(e);
     }
-    if input.peek(LitInt) {
-        let l: LitInt = input.parse()?;
-        return number(l.base10_digits(), l.suffix(), l.span());
-    }
-    if input.peek(LitFloat) {
-        let l: LitFloat = input.parse()?;
-        return number(l.base10_digits(), l.suffix(), l.span());
+    if input.peek(LitInt) || input.peek(LitFloat) {
+        let (digits, suffix, span) = if input.peek(LitInt) {
+            let l: LitInt = input.parse()?;
+            (
+                l.base10_digits().to_string(),
+                l.suffix().to_string(),
+                l.span(),
+            )
+        } else {
+            let l: LitFloat = input.parse()?;
+            (
+                l.base10_digits().to_string(),
+                l.suffix().to_string(),
+                l.span(),
+            )
+        };
+        let touching = input.span().start() == span.end();
+        if touching && (input.peek(Token![.]) || input.peek(LitInt) || input.peek(LitFloat)) {
+            return Err(syn::Error::new(
+                input.span(),
+                "malformed number: expected a decimal with one `.`, as in `0.75`, `20000` or `2.5e5`",
+            ));
+        }
+        return number(&digits, &suffix, span);
     }
     if input.peek(Ident::peek_any) {
         return Ok(Expr::Path(path(input, "a name")?));
@@ -815,6 +937,12 @@ fn primary(input: ParseStream, depth: u32, ops: &mut u32) -> syn::Result<Expr> {
 }
 
 fn number(digits: &str, suffix: &str, span: Span) -> syn::Result<Expr> {
+    if suffix.starts_with(['e', 'E']) {
+        return Err(syn::Error::new(
+            span,
+            format!("malformed number `{digits}{suffix}`: expected digits after the exponent, as in `1e-3` or `2.5e5`"),
+        ));
+    }
     if !suffix.is_empty() {
         return Err(syn::Error::new(
             span,

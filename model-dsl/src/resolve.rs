@@ -515,9 +515,7 @@ impl Resolver<'_> {
 
     /// Whether every coefficient of the stretch sums to zero at generic parameter values.
     fn identically_zero(&self, lin: &Lin) -> bool {
-        let generic: Vec<f64> = (0..self.m.params.len())
-            .map(|i| 1.0 + ((i as f64 + 2.0).sqrt() * 7.31).fract())
-            .collect();
+        let generic = generic_values(self.m.params.len());
         let mut sums: Vec<(Var, f64)> = Vec::new();
         for (v, c) in &lin.terms {
             let x = c.eval(&generic);
@@ -1082,9 +1080,7 @@ impl Resolver<'_> {
             let pn = &p.parts[1];
             return match sym {
                 Some(Sym::Body(b)) if b != usize::MAX => {
-                    let Some(body) = self.m.bodies.get(b) else {
-                        return None;
-                    };
+                    let body = self.m.bodies.get(b)?;
                     match body.points.iter().find(|pt| pt.name == pn.text) {
                         Some(pt) => Some(LinR {
                             terms: point_terms(body, pt),
@@ -1313,60 +1309,118 @@ impl Resolver<'_> {
         Some(p)
     }
 
+    /// Warns about rigid-body modes: motions of the coordinates that no spring resists.
+    ///
+    /// The stiffness matrix is `K = sum k_e s_e s_e^T` over the springs, tyres and bars,
+    /// with `s_e` the coordinate part of each stretch, so (for positive stiffnesses) its
+    /// null space is the null space of the matrix whose rows are the `s_e`. A coordinate
+    /// takes part in a rigid-body mode exactly when its unit vector is not in the row
+    /// space. A graph of "who is connected to whom" is not enough: one spring under a
+    /// body with heave and pitch connects both coordinates to the ground, yet holds only
+    /// one combination of them. The rows are evaluated at generic parameter values, so
+    /// the check is structural and does not depend on the file's numbers.
     fn check_outputs_and_paths(&mut self) {
         if !self.errors.is_empty() {
             return;
         }
-        // Union-find over coordinates plus one node for the road and the ground.
         let n = self.m.coords.len();
-        let mut parent: Vec<usize> = (0..=n).collect();
-        fn find(p: &mut [usize], mut x: usize) -> usize {
-            while p[x] != x {
-                p[x] = p[p[x]];
-                x = p[x];
-            }
-            x
-        }
+        let generic = generic_values(self.m.params.len());
+        let mut rows: Vec<Vec<f64>> = Vec::new();
         for e in &self.m.elements {
             if e.stiffness.is_none() {
                 continue;
             }
-            let mut nodes: Vec<usize> = e
-                .stretch
-                .terms
-                .iter()
-                .map(|(v, _)| match v {
-                    Var::Coord(c) => *c,
-                    Var::Road(_) => n,
-                })
-                .collect();
-            // A spring with a single coordinate (to `ground` or a road) holds it.
-            let coords: Vec<_> = nodes.iter().copied().filter(|&x| x < n).collect();
-            if coords.len() == 1 || nodes.contains(&n) {
-                nodes.push(n);
-            }
-            if let Some(&first) = nodes.first() {
-                for &x in &nodes[1..] {
-                    let a = find(&mut parent, first);
-                    let b = find(&mut parent, x);
-                    parent[a] = b;
+            let mut row = vec![0.0; n];
+            for (v, c) in &e.stretch.terms {
+                if let Var::Coord(i) = v {
+                    if let Some(slot) = row.get_mut(*i) {
+                        *slot += c.eval(&generic);
+                    }
                 }
             }
+            rows.push(row);
         }
-        let ground = find(&mut parent, n);
-        for c in 0..n {
-            if find(&mut parent, c) != ground {
-                let co = &self.m.coords[c];
-                self.warnings.push(Diagnostic::warning(
-                    co.loc,
-                    format!(
-                        "`{}` has no spring path to the road or the ground: the model has a rigid-body mode (zero natural frequency)",
-                        co.name
-                    ),
-                ));
+        let basis = echelon(rows);
+        let free: Vec<usize> = (0..n)
+            .filter(|&i| {
+                let mut unit = vec![0.0; n];
+                unit[i] = 1.0;
+                reduce(&basis, &mut unit) > 1e-9
+            })
+            .collect();
+        let Some(&first) = free.first() else {
+            return;
+        };
+        let modes = n - basis.len();
+        let names: Vec<String> = free
+            .iter()
+            .map(|&i| format!("`{}`", self.m.coords[i].name))
+            .collect();
+        let co = &self.m.coords[first];
+        let what = if modes == 1 {
+            "a rigid-body mode".to_string()
+        } else {
+            format!("{modes} rigid-body modes")
+        };
+        let d = Diagnostic::warning(
+            co.loc,
+            format!(
+                "{} {} no spring path to the road or the ground: the model has {what} (zero natural frequency)",
+                names.join(", "),
+                if names.len() == 1 { "has" } else { "have" },
+            ),
+        )
+        .note("rigid-body modes are allowed; add a spring or a tyre to hold them if they are not intended");
+        self.warnings.push(d);
+    }
+}
+
+/// Parameter values in general position, for structural checks (none is zero, none
+/// equals another, none is a simple ratio of another).
+fn generic_values(n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| 1.0 + ((i as f64 + 2.0).sqrt() * 7.31).fract())
+        .collect()
+}
+
+/// Row-echelon basis of the rows' span, by Gaussian elimination with partial pivoting;
+/// each basis row is normalised to a unit pivot and stored with its pivot column.
+fn echelon(rows: Vec<Vec<f64>>) -> Vec<(usize, Vec<f64>)> {
+    let mut basis: Vec<(usize, Vec<f64>)> = Vec::new();
+    for mut r in rows {
+        let scale = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let usable = scale.is_finite() && scale > 0.0;
+        if !usable {
+            continue;
+        }
+        r.iter_mut().for_each(|x| *x /= scale);
+        if reduce(&basis, &mut r) <= 1e-9 {
+            continue;
+        }
+        let (p, _) =
+            r.iter().enumerate().fold(
+                (0, 0.0f64),
+                |b, (i, x)| if x.abs() > b.1 { (i, x.abs()) } else { b },
+            );
+        let pv = r[p];
+        r.iter_mut().for_each(|x| *x /= pv);
+        basis.push((p, r));
+    }
+    basis
+}
+
+/// Subtracts from `r` its components along the basis rows (in order) and returns the
+/// largest remaining entry's magnitude.
+fn reduce(basis: &[(usize, Vec<f64>)], r: &mut [f64]) -> f64 {
+    for (p, b) in basis {
+        let f = r[*p];
+        if f != 0.0 {
+            for (x, y) in r.iter_mut().zip(b) {
+                *x -= f * y;
             }
         }
     }
+    r.iter().fold(0.0f64, |m, x| m.max(x.abs()))
 }
 
 fn point_terms(body: &Body, pt: &Point) -> Vec<(Var, PExpr)> {

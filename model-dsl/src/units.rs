@@ -34,7 +34,9 @@ impl Dim {
     /// Energy, J = N m.
     pub const ENERGY: Dim = Dim { kg: 1, m: 2, s: -2 };
 
-    /// `self * o`.
+    /// `self * o`. (A named method rather than `std::ops::Mul`, kept for the callers
+    /// that use it; the lint that asks for the trait is allowed here.)
+    #[allow(clippy::should_implement_trait)]
     pub fn mul(self, o: Dim) -> Dim {
         Dim {
             kg: self.kg.saturating_add(o.kg),
@@ -44,6 +46,7 @@ impl Dim {
     }
 
     /// `self / o`.
+    #[allow(clippy::should_implement_trait)]
     pub fn div(self, o: Dim) -> Dim {
         self.mul(o.powi(-1))
     }

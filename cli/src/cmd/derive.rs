@@ -38,7 +38,8 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     } else {
         let model = load_model(&a.model.model, ctx)?;
         // Values are checked even for symbolic output, so `--set` typos are caught.
-        model.values_with(&a.model.set)?;
+        let values = model.values_with(&a.model.set)?;
+        crate::common::warn_values(&model, &values, ctx);
         let d = codegen::derive(&model)?;
         (model, d, None)
     };
