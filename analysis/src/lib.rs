@@ -6,3 +6,6 @@
 
 pub mod labels;
 pub mod modes;
+
+pub mod lti;
+pub mod road;

@@ -1,0 +1,658 @@
+//! Continuous linear time-invariant state space of a model, and its exact discretisation.
+//!
+//! [`Lti`] holds `x' = A x + B u`, `y = C y x + D u` with names for states, inputs and
+//! outputs, built from a [`codegen::Evaluated`] (or from raw matrices, for tests and
+//! transfer functions). The outputs are, in this order (contract, DESIGN.md):
+//! 1. every coordinate under its own name, as its displacement (`xs`, `theta`, ...);
+//! 2. the model's named outputs (`body_acc`, `travel`, ...). A named output that has
+//!    the same name as a coordinate replaces the coordinate's row.
+//!
+//! The inputs are those of `Derivation::inputs`: road displacements, then road
+//! velocities (`y'`, only for roads a damper touches, e.g. tyre damping), then actuator
+//! forces.
+//!
+//! # Road velocity inputs
+//! A road velocity `u_v = u_d'` is not an independent signal. [`Lti::eliminate_velocity_inputs`]
+//! removes it exactly with the change of state `x~ = x - B_v u_d`:
+//! `x~' = A x~ + (B_d + A B_v) u_d`, `y = C x~ + (D_d + C B_v) u_d + D_v u_d'`. The states
+//! then never see a derivative of the road, so a step or a cleat edge (whose derivative
+//! is a Dirac impulse) is handled exactly: at a jump of height `h` the physical state
+//! jumps by `B_v h`. Only outputs that read the road velocity directly (`D_v != 0`, e.g.
+//! the force of a damped tyre) still carry the regular part of `u_d'`; their Dirac part
+//! cannot be sampled and is left out (documented in `sim` and `stepinfo`).
+//!
+//! # Discretisation
+//! [`Lti::zoh`] is the exact zero-order-hold map `Phi = e^(A dt)`,
+//! `Gamma = int_0^dt e^(A s) ds B`, both read off one exponential of the augmented matrix
+//! `[[A, B], [0, 0]] dt` (nalgebra's Padé `exp`). [`Lti::foh`] is the exact first-order
+//! hold (inputs linear between samples), from `[[A, B, 0], [0, 0, I/dt], [0, 0, 0]] dt`.
+//! [`Lti::rk4_step`] is the classical Runge-Kutta alternative.
+
+use std::fmt;
+
+use nalgebra::{DMatrix, DVector};
+
+/// A continuous linear state space with names.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lti {
+    /// State matrix (n x n).
+    pub a: DMatrix<f64>,
+    /// Input matrix (n x m).
+    pub b: DMatrix<f64>,
+    /// Output matrix (p x n).
+    pub c: DMatrix<f64>,
+    /// Feed-through matrix (p x m).
+    pub d: DMatrix<f64>,
+    /// State names (`xs`, `xu`, `xs'`, `xu'`).
+    pub states: Vec<String>,
+    /// Input names (`y`, `y'`, `u`).
+    pub inputs: Vec<String>,
+    /// SI unit of each input.
+    pub input_units: Vec<String>,
+    /// Output names: coordinates, then the model's named outputs.
+    pub outputs: Vec<String>,
+    /// SI unit of each output.
+    pub output_units: Vec<String>,
+    /// For each input: `Some(j)` when it is the velocity of displacement input `j`.
+    pub velocity_of: Vec<Option<usize>>,
+}
+
+/// Something is wrong with a state space or what is asked of it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LtiError {
+    /// Matrix sizes do not agree.
+    Shape(String),
+    /// An eigenvalue of `A` has a positive real part.
+    Unstable {
+        /// The largest real part, 1/s.
+        real_part: f64,
+    },
+    /// `A` is singular (a rigid-body mode or an integrator): no finite steady state.
+    Singular,
+    /// A name that is not an input or output.
+    UnknownName {
+        /// `input` or `output`.
+        what: &'static str,
+        /// The name asked for.
+        name: String,
+        /// The names there are.
+        expected: Vec<String>,
+    },
+    /// A time step or horizon that is not a positive finite number.
+    BadStep(f64),
+    /// A computed number is not finite.
+    NonFinite(String),
+}
+
+impl fmt::Display for LtiError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LtiError::Shape(s) => write!(f, "state-space shapes do not agree: {s}"),
+            LtiError::Unstable { real_part } => write!(
+                f,
+                "unstable: eigenvalue with real part {real_part:.6} > 0 (1/s); expected a stable model (check the signs of stiffness and damping parameters)"
+            ),
+            LtiError::Singular => f.write_str(
+                "the state matrix A is singular (a rigid-body mode or a free coordinate): the model has no finite steady state; expected every coordinate held by a spring",
+            ),
+            LtiError::UnknownName { what, name, expected } => write!(
+                f,
+                "unknown {what} `{name}`; expected one of: {}",
+                expected.join(", ")
+            ),
+            LtiError::BadStep(x) => {
+                write!(f, "time step or duration {x}: expected a positive finite number of seconds")
+            }
+            LtiError::NonFinite(w) => write!(f, "{w} is not finite"),
+        }
+    }
+}
+
+impl std::error::Error for LtiError {}
+
+/// An exact discrete map `x[k+1] = phi x[k] + gamma0 u[k] + gamma1 u[k+1]`.
+///
+/// For zero-order hold `gamma1` is zero.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Discrete {
+    /// Time step, s.
+    pub dt: f64,
+    /// `e^(A dt)`.
+    pub phi: DMatrix<f64>,
+    /// Weight of the input at the start of the step.
+    pub gamma0: DMatrix<f64>,
+    /// Weight of the input at the end of the step (first-order hold only).
+    pub gamma1: DMatrix<f64>,
+}
+
+/// Relative tolerance on the real part of eigenvalues for [`Lti::check_stable`].
+pub const STABILITY_TOL: f64 = 1e-9;
+
+impl Lti {
+    /// A state space from raw matrices, with generated names (`x1..`, `u1..`, `y1..`).
+    ///
+    /// # Errors
+    /// [`LtiError::Shape`] when the sizes disagree, [`LtiError::NonFinite`] for a
+    /// non-finite entry.
+    pub fn new(
+        a: DMatrix<f64>,
+        b: DMatrix<f64>,
+        c: DMatrix<f64>,
+        d: DMatrix<f64>,
+    ) -> Result<Lti, LtiError> {
+        let n = a.nrows();
+        if a.ncols() != n || b.nrows() != n || c.ncols() != n || d.nrows() != c.nrows() {
+            return Err(LtiError::Shape(format!(
+                "A {}x{}, B {}x{}, C {}x{}, D {}x{}",
+                a.nrows(),
+                a.ncols(),
+                b.nrows(),
+                b.ncols(),
+                c.nrows(),
+                c.ncols(),
+                d.nrows(),
+                d.ncols()
+            )));
+        }
+        if d.ncols() != b.ncols() {
+            return Err(LtiError::Shape(format!(
+                "B has {} inputs, D {}",
+                b.ncols(),
+                d.ncols()
+            )));
+        }
+        for (w, m) in [("A", &a), ("B", &b), ("C", &c), ("D", &d)] {
+            if m.iter().any(|x| !x.is_finite()) {
+                return Err(LtiError::NonFinite(format!("matrix {w}")));
+            }
+        }
+        let names = |p: &str, k: usize| (1..=k).map(|i| format!("{p}{i}")).collect::<Vec<_>>();
+        Ok(Lti {
+            states: names("x", n),
+            inputs: names("u", b.ncols()),
+            input_units: vec![String::new(); b.ncols()],
+            outputs: names("y", c.nrows()),
+            output_units: vec![String::new(); c.nrows()],
+            velocity_of: vec![None; b.ncols()],
+            a,
+            b,
+            c,
+            d,
+        })
+    }
+
+    /// The state space of an evaluated model: coordinates as outputs, then the named
+    /// outputs (see the module docs).
+    pub fn from_evaluated(ev: &codegen::Evaluated) -> Lti {
+        Lti::from_parts(&ev.model, &ev.derivation, &ev.numeric)
+    }
+
+    /// As [`Lti::from_evaluated`], from the parts (for sweeps that derive once and
+    /// evaluate many times).
+    pub fn from_parts(
+        model: &model_dsl::Model,
+        d: &codegen::Derivation,
+        num: &codegen::Numeric,
+    ) -> Lti {
+        let n = d.dof();
+        let ni = num.b.ncols();
+        let mut outputs: Vec<String> = Vec::new();
+        let mut output_units: Vec<String> = Vec::new();
+        let mut rows: Vec<(DVector<f64>, DVector<f64>)> = Vec::new();
+        for (i, c) in model.coords.iter().enumerate() {
+            if model.outputs.iter().any(|o| o.name == c.name) {
+                continue;
+            }
+            let mut cr = DVector::zeros(2 * n);
+            cr[i] = 1.0;
+            rows.push((cr, DVector::zeros(ni)));
+            outputs.push(c.name.clone());
+            output_units.push(c.unit().to_string());
+        }
+        for (o, out) in model.outputs.iter().enumerate() {
+            rows.push((
+                num.cy.row(o).transpose().into_owned(),
+                num.dy.row(o).transpose().into_owned(),
+            ));
+            outputs.push(out.name.clone());
+            output_units.push(out.unit.clone());
+        }
+        let p = rows.len();
+        let mut c = DMatrix::zeros(p, 2 * n);
+        let mut dd = DMatrix::zeros(p, ni);
+        for (k, (cr, dr)) in rows.iter().enumerate() {
+            c.set_row(k, &cr.transpose());
+            dd.set_row(k, &dr.transpose());
+        }
+        let nr = d.roads.len();
+        let nv = d.vel_inputs.len();
+        let mut velocity_of = vec![None; ni];
+        let mut input_units = Vec::with_capacity(ni);
+        for (j, slot) in velocity_of.iter_mut().enumerate() {
+            if j < nr {
+                input_units.push("m".to_string());
+            } else if j < nr + nv {
+                *slot = Some(d.vel_inputs[j - nr]);
+                input_units.push("m/s".to_string());
+            } else {
+                input_units.push("N".to_string());
+            }
+        }
+        Lti {
+            a: num.a.clone(),
+            b: num.b.clone(),
+            c,
+            d: dd,
+            states: d.states(),
+            inputs: d.inputs(),
+            input_units,
+            outputs,
+            output_units,
+            velocity_of,
+        }
+    }
+
+    /// Number of states.
+    pub fn n(&self) -> usize {
+        self.a.nrows()
+    }
+
+    /// Index of an input by name.
+    ///
+    /// # Errors
+    /// [`LtiError::UnknownName`] listing the inputs.
+    pub fn input_index(&self, name: &str) -> Result<usize, LtiError> {
+        self.inputs
+            .iter()
+            .position(|s| s == name)
+            .ok_or_else(|| LtiError::UnknownName {
+                what: "input",
+                name: name.to_string(),
+                expected: self.inputs.clone(),
+            })
+    }
+
+    /// Index of an output by name.
+    ///
+    /// # Errors
+    /// [`LtiError::UnknownName`] listing the outputs.
+    pub fn output_index(&self, name: &str) -> Result<usize, LtiError> {
+        self.outputs
+            .iter()
+            .position(|s| s == name)
+            .ok_or_else(|| LtiError::UnknownName {
+                what: "output",
+                name: name.to_string(),
+                expected: self.outputs.clone(),
+            })
+    }
+
+    /// Eigenvalues of `A` as `(re, im)` pairs.
+    pub fn eigenvalues(&self) -> Vec<(f64, f64)> {
+        if self.n() == 0 {
+            return Vec::new();
+        }
+        self.a
+            .complex_eigenvalues()
+            .iter()
+            .map(|z| (z.re, z.im))
+            .collect()
+    }
+
+    /// The largest real part of the eigenvalues of `A` (1/s); `-inf` without states.
+    pub fn max_real_part(&self) -> f64 {
+        self.eigenvalues()
+            .iter()
+            .map(|e| e.0)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Checks that no eigenvalue has a real part above `STABILITY_TOL` times the spectral
+    /// scale (marginal modes, e.g. rigid-body ones, pass).
+    ///
+    /// # Errors
+    /// [`LtiError::Unstable`] with the largest real part.
+    pub fn check_stable(&self) -> Result<(), LtiError> {
+        let ev = self.eigenvalues();
+        let scale = ev.iter().map(|(r, i)| r.hypot(*i)).fold(1.0, f64::max);
+        let worst = ev.iter().map(|e| e.0).fold(f64::NEG_INFINITY, f64::max);
+        if !worst.is_finite() && !ev.is_empty() {
+            return Err(LtiError::NonFinite("an eigenvalue of A".into()));
+        }
+        if worst > STABILITY_TOL * scale {
+            return Err(LtiError::Unstable { real_part: worst });
+        }
+        Ok(())
+    }
+
+    /// The DC gain `-C A^-1 B + D` (p x m).
+    ///
+    /// # Errors
+    /// [`LtiError::Singular`] when `A` is singular.
+    pub fn dc_gain(&self) -> Result<DMatrix<f64>, LtiError> {
+        let lu = self.a.clone().lu();
+        let x = lu.solve(&self.b).ok_or(LtiError::Singular)?;
+        let g = &self.d - &self.c * x;
+        // A nearly singular A gives huge, meaningless gains.
+        let scale = self.a.amax().max(1e-300);
+        let piv = lu
+            .u()
+            .diagonal()
+            .iter()
+            .map(|v| v.abs())
+            .fold(f64::INFINITY, f64::min);
+        if piv < scale * 1e-12 || g.iter().any(|v| !v.is_finite()) {
+            return Err(LtiError::Singular);
+        }
+        Ok(g)
+    }
+
+    /// Exact zero-order-hold discretisation at step `dt`.
+    ///
+    /// # Errors
+    /// [`LtiError::BadStep`] for a non-positive or non-finite `dt`.
+    pub fn zoh(&self, dt: f64) -> Result<Discrete, LtiError> {
+        check_dt(dt)?;
+        let n = self.n();
+        let m = self.b.ncols();
+        let mut aug = DMatrix::zeros(n + m, n + m);
+        aug.view_mut((0, 0), (n, n)).copy_from(&(&self.a * dt));
+        aug.view_mut((0, n), (n, m)).copy_from(&(&self.b * dt));
+        let e = aug.exp();
+        let phi = e.view((0, 0), (n, n)).into_owned();
+        let gamma0 = e.view((0, n), (n, m)).into_owned();
+        finite(&phi, "e^(A dt)")?;
+        finite(&gamma0, "the ZOH input matrix")?;
+        Ok(Discrete {
+            dt,
+            phi,
+            gamma0,
+            gamma1: DMatrix::zeros(n, m),
+        })
+    }
+
+    /// Exact first-order-hold (triangle-hold) discretisation: inputs linear between samples.
+    ///
+    /// # Errors
+    /// [`LtiError::BadStep`] for a non-positive or non-finite `dt`.
+    pub fn foh(&self, dt: f64) -> Result<Discrete, LtiError> {
+        check_dt(dt)?;
+        let n = self.n();
+        let m = self.b.ncols();
+        let mut aug = DMatrix::zeros(n + 2 * m, n + 2 * m);
+        aug.view_mut((0, 0), (n, n)).copy_from(&(&self.a * dt));
+        aug.view_mut((0, n), (n, m)).copy_from(&(&self.b * dt));
+        for i in 0..m {
+            aug[(n + i, n + m + i)] = 1.0;
+        }
+        let e = aug.exp();
+        let phi = e.view((0, 0), (n, n)).into_owned();
+        // e = [[Phi, G1, G2], ...]: x+ = Phi x + G1 u0 + G2 (u1 - u0).
+        let g1 = e.view((0, n), (n, m)).into_owned();
+        let g2 = e.view((0, n + m), (n, m)).into_owned();
+        let gamma0 = &g1 - &g2;
+        finite(&phi, "e^(A dt)")?;
+        finite(&gamma0, "the FOH input matrix")?;
+        finite(&g2, "the FOH input matrix")?;
+        Ok(Discrete {
+            dt,
+            phi,
+            gamma0,
+            gamma1: g2,
+        })
+    }
+
+    /// One classical Runge-Kutta step of `x' = A x + B u(t)` with the inputs at the
+    /// start, middle and end of the step.
+    pub fn rk4_step(
+        &self,
+        x: &DVector<f64>,
+        u0: &DVector<f64>,
+        um: &DVector<f64>,
+        u1: &DVector<f64>,
+        dt: f64,
+    ) -> DVector<f64> {
+        let f = |x: &DVector<f64>, u: &DVector<f64>| &self.a * x + &self.b * u;
+        let k1 = f(x, u0);
+        let k2 = f(&(x + &k1 * (dt / 2.0)), um);
+        let k3 = f(&(x + &k2 * (dt / 2.0)), um);
+        let k4 = f(&(x + &k3 * dt), u1);
+        x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0)
+    }
+
+    /// Whether any input is a road velocity.
+    pub fn has_velocity_inputs(&self) -> bool {
+        self.velocity_of.iter().any(Option::is_some)
+    }
+
+    /// Removes the road-velocity inputs exactly (module docs): returns the system over
+    /// the remaining inputs (in their original order) in the state `x~ = x - B_v u_d`,
+    /// and the matrix `D_v` (p x m') by which the outputs still read the derivative of
+    /// each remaining input (zero columns for inputs without a velocity).
+    ///
+    /// The returned system's [`Lti::states`] keep their names; its state is `x~`. Use
+    /// [`Lti::restore_state`] to get the physical state back.
+    pub fn eliminate_velocity_inputs(&self) -> (Lti, DMatrix<f64>) {
+        let keep: Vec<usize> = (0..self.inputs.len())
+            .filter(|&j| self.velocity_of[j].is_none())
+            .collect();
+        let pos = |j: usize| keep.iter().position(|&k| k == j);
+        let n = self.n();
+        let p = self.c.nrows();
+        let mut b = DMatrix::zeros(n, keep.len());
+        let mut d = DMatrix::zeros(p, keep.len());
+        let mut dv = DMatrix::zeros(p, keep.len());
+        for (new, &old) in keep.iter().enumerate() {
+            b.set_column(new, &self.b.column(old));
+            d.set_column(new, &self.d.column(old));
+        }
+        for (j, v) in self.velocity_of.iter().enumerate() {
+            if let Some(src) = v {
+                let Some(k) = pos(*src) else { continue };
+                let bv = self.b.column(j).into_owned();
+                let ab = &self.a * &bv;
+                let cb = &self.c * &bv;
+                for i in 0..n {
+                    b[(i, k)] += ab[i];
+                }
+                for i in 0..p {
+                    d[(i, k)] += cb[i];
+                    dv[(i, k)] += self.d[(i, j)];
+                }
+            }
+        }
+        let red = Lti {
+            a: self.a.clone(),
+            b,
+            c: self.c.clone(),
+            d,
+            states: self.states.clone(),
+            inputs: keep.iter().map(|&j| self.inputs[j].clone()).collect(),
+            input_units: keep.iter().map(|&j| self.input_units[j].clone()).collect(),
+            outputs: self.outputs.clone(),
+            output_units: self.output_units.clone(),
+            velocity_of: vec![None; keep.len()],
+        };
+        (red, dv)
+    }
+
+    /// The physical state `x = x~ + B_v u_d` from the state of
+    /// [`Lti::eliminate_velocity_inputs`] and the remaining inputs `u` (in their order).
+    pub fn restore_state(&self, xt: &DVector<f64>, u: &DVector<f64>) -> DVector<f64> {
+        let keep: Vec<usize> = (0..self.inputs.len())
+            .filter(|&j| self.velocity_of[j].is_none())
+            .collect();
+        let mut x = xt.clone();
+        for (j, v) in self.velocity_of.iter().enumerate() {
+            if let Some(src) = v {
+                if let Some(k) = keep.iter().position(|&q| q == *src) {
+                    x += self.b.column(j) * u[k];
+                }
+            }
+        }
+        x
+    }
+}
+
+fn check_dt(dt: f64) -> Result<(), LtiError> {
+    if dt > 0.0 && dt.is_finite() {
+        Ok(())
+    } else {
+        Err(LtiError::BadStep(dt))
+    }
+}
+
+fn finite(m: &DMatrix<f64>, what: &str) -> Result<(), LtiError> {
+    if m.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(LtiError::NonFinite(what.to_string()))
+    }
+}
+
+/// A state space in controllable canonical form for `num(s)/den(s)` (coefficients from
+/// the highest power; `den` monic or not, proper `num`): used to check metrics against
+/// MATLAB transfer functions.
+///
+/// # Errors
+/// [`LtiError::Shape`] when `num` has more coefficients than `den` or `den[0] == 0`.
+pub fn tf(num: &[f64], den: &[f64]) -> Result<Lti, LtiError> {
+    if den.is_empty() || den[0] == 0.0 || num.len() > den.len() {
+        return Err(LtiError::Shape(
+            "expected a proper transfer function with a non-zero leading denominator".into(),
+        ));
+    }
+    let n = den.len() - 1;
+    let a0 = den[0];
+    let den: Vec<f64> = den.iter().map(|v| v / a0).collect();
+    let mut num_full = vec![0.0; n + 1];
+    for (i, v) in num.iter().enumerate() {
+        num_full[n + 1 - num.len() + i] = v / a0;
+    }
+    let d0 = num_full[0];
+    // Strictly proper remainder: num - d0 * den.
+    let r: Vec<f64> = (0..=n).map(|i| num_full[i] - d0 * den[i]).collect();
+    let mut a = DMatrix::zeros(n, n);
+    for i in 0..n.saturating_sub(1) {
+        a[(i, i + 1)] = 1.0;
+    }
+    for j in 0..n {
+        a[(n - 1, j)] = -den[n - j];
+    }
+    let mut b = DMatrix::zeros(n, 1);
+    if n > 0 {
+        b[(n - 1, 0)] = 1.0;
+    }
+    let mut c = DMatrix::zeros(1, n);
+    for j in 0..n {
+        c[(0, j)] = r[n - j];
+    }
+    let d = DMatrix::from_element(1, 1, d0);
+    Lti::new(a, b, c, d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn qcm() -> codegen::Evaluated {
+        let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/qcm.sprung");
+        codegen::evaluate_file(std::path::Path::new(p), &[]).unwrap()
+    }
+
+    #[test]
+    fn outputs_are_coordinates_then_named() {
+        let l = Lti::from_evaluated(&qcm());
+        assert_eq!(
+            l.outputs,
+            ["xs", "xu", "body_acc", "travel", "tyre_defl", "tyre_force"]
+        );
+        assert_eq!(l.output_units[0], "m");
+        assert_eq!(l.inputs, ["y"]);
+        // DC gain of a road step: body and wheel follow the road, no static travel.
+        let g = l.dc_gain().unwrap();
+        assert_relative_eq!(g[(0, 0)], 1.0, epsilon = 1e-12);
+        assert_relative_eq!(g[(1, 0)], 1.0, epsilon = 1e-12);
+        assert_relative_eq!(g[(3, 0)], 0.0, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn zoh_matches_closed_form_first_order() {
+        // x' = -2 x + 3 u: Phi = e^-2dt, Gamma = 1.5 (1 - e^-2dt).
+        let l = Lti::new(
+            DMatrix::from_element(1, 1, -2.0),
+            DMatrix::from_element(1, 1, 3.0),
+            DMatrix::from_element(1, 1, 1.0),
+            DMatrix::zeros(1, 1),
+        )
+        .unwrap();
+        let dt = 0.1;
+        let z = l.zoh(dt).unwrap();
+        assert_relative_eq!(z.phi[(0, 0)], (-0.2f64).exp(), epsilon = 1e-14);
+        assert_relative_eq!(
+            z.gamma0[(0, 0)],
+            1.5 * (1.0 - (-0.2f64).exp()),
+            epsilon = 1e-14
+        );
+        // FOH with a ramp input u = t is exact: x(t) = 1.5 t - 0.75 (1 - e^-2t).
+        let f = l.foh(dt).unwrap();
+        let mut x = 0.0;
+        for k in 0..10 {
+            let (u0, u1) = (k as f64 * dt, (k + 1) as f64 * dt);
+            x = f.phi[(0, 0)] * x + f.gamma0[(0, 0)] * u0 + f.gamma1[(0, 0)] * u1;
+        }
+        let t: f64 = 1.0;
+        assert_relative_eq!(
+            x,
+            1.5 * t - 0.75 * (1.0 - (-2.0 * t).exp()),
+            epsilon = 1e-12
+        );
+    }
+
+    #[test]
+    fn negative_damping_is_unstable() {
+        let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/qcm.sprung");
+        let ev =
+            codegen::evaluate_file(std::path::Path::new(p), &[("cs".into(), -3000.0)]).unwrap();
+        let l = Lti::from_evaluated(&ev);
+        match l.check_stable() {
+            Err(LtiError::Unstable { real_part }) => assert!(real_part > 0.0),
+            other => panic!("expected unstable, got {other:?}"),
+        }
+        assert!(Lti::from_evaluated(&qcm()).check_stable().is_ok());
+    }
+
+    #[test]
+    fn tf_canonical_form_has_the_right_dc_gain() {
+        let l = tf(&[1.0, 5.0, 5.0], &[1.0, 1.65, 5.0, 6.5, 2.0]).unwrap();
+        assert_relative_eq!(l.dc_gain().unwrap()[(0, 0)], 2.5, epsilon = 1e-12);
+        let l = tf(&[8.0, 18.0, 32.0], &[1.0, 6.0, 14.0, 24.0]).unwrap();
+        assert_relative_eq!(l.dc_gain().unwrap()[(0, 0)], 32.0 / 24.0, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn velocity_inputs_are_eliminated_exactly() {
+        let p = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../models/qcm-tyre-damping.sprung"
+        );
+        let ev = codegen::evaluate_file(std::path::Path::new(p), &[]).unwrap();
+        let l = Lti::from_evaluated(&ev);
+        assert_eq!(l.inputs, ["y", "y'"]);
+        let (r, dv) = l.eliminate_velocity_inputs();
+        assert_eq!(r.inputs, ["y"]);
+        // Same DC gain (a constant road has no velocity).
+        let g = l.dc_gain().unwrap();
+        let gr = r.dc_gain().unwrap();
+        for i in 0..g.nrows() {
+            assert_relative_eq!(g[(i, 0)], gr[(i, 0)], epsilon = 1e-9, max_relative = 1e-9);
+        }
+        // The tyre force reads the road velocity directly: cu = 300.
+        let tf = l.output_index("tyre_force").unwrap();
+        assert_relative_eq!(dv[(tf, 0)], 300.0, epsilon = 1e-9);
+        // x(0+) = B_v h for a step of height h.
+        let x = l.restore_state(&DVector::zeros(4), &DVector::from_element(1, 0.1));
+        assert_relative_eq!(x[3], 0.1 * 300.0 / 50.0, epsilon = 1e-12);
+    }
+}
