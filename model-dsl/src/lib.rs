@@ -28,6 +28,7 @@
 
 pub mod ast;
 pub mod diag;
+mod docs;
 pub mod model;
 pub mod num;
 mod parse;
@@ -49,7 +50,23 @@ pub const MAX_FILE_BYTES: u64 = 1 << 20;
 /// Every problem found, in file order. Warnings alone do not fail; they are kept in
 /// [`Model::warnings`].
 pub fn parse(source: &str, file: &str) -> Result<Model, Diagnostics> {
-    let (items, mut errs) = parse::parse_file(source);
+    let r = parse_keep_spans(source, file);
+    // The model keeps plain locations, never spans: free the thread's source map, which
+    // `proc_macro2` otherwise grows by a copy of the text on every parse (a leak, and a
+    // slowdown of every later span lookup, in sweeps, benchmarks and fuzzing).
+    proc_macro2::extra::invalidate_current_thread_spans();
+    r
+}
+
+/// Like [`parse`], but leaves `proc_macro2`'s thread-local source map alone: use this
+/// inside a procedural macro, where invalidating spans is not allowed.
+///
+/// # Errors
+/// See [`parse`].
+pub fn parse_keep_spans(source: &str, file: &str) -> Result<Model, Diagnostics> {
+    let (stripped, docs) = docs::strip(source);
+    let (mut items, mut errs) = parse::parse_file(&stripped);
+    attach_docs(&mut items, &docs);
     let (model, more) = if errs.is_empty() {
         resolve::resolve(items, file, source)
     } else {
@@ -66,6 +83,38 @@ pub fn parse(source: &str, file: &str) -> Result<Model, Diagnostics> {
                 d.push(Diagnostic::global("the model could not be read"));
             }
             Err(d)
+        }
+    }
+}
+
+/// Gives each statement (and body line) the `///` lines directly above it, and the
+/// model the `//!` lines.
+fn attach_docs(items: &mut [ast::Item], docs: &docs::DocLines) {
+    for it in items.iter_mut() {
+        if it.doc.is_empty() {
+            it.doc = docs.before(it.kw.line);
+        }
+        if let ast::Stmt::Body { lines, .. } = &mut it.stmt {
+            for l in lines.iter_mut() {
+                let line = match &l.item {
+                    ast::BodyItem::Mass(_, loc) => loc.line,
+                    ast::BodyItem::Dof { kw, .. } => kw.line,
+                    ast::BodyItem::Point { name, .. } => name.loc.line,
+                };
+                if l.doc.is_empty() {
+                    l.doc = docs.before(line);
+                }
+            }
+        }
+    }
+    if !docs.inner.is_empty() {
+        if let Some(first) = items.first_mut() {
+            let inner = docs.inner.join("\n").trim().to_string();
+            first.inner_doc = if first.inner_doc.is_empty() {
+                inner
+            } else {
+                format!("{inner}\n{}", first.inner_doc)
+            };
         }
     }
 }

@@ -12,7 +12,7 @@
 use proc_macro2::{Delimiter, Span, TokenStream, TokenTree};
 use syn::ext::IdentExt;
 use syn::parse::{ParseStream, Parser};
-use syn::{token, Attribute, Ident, LitFloat, LitInt, Token};
+use syn::{token, Attribute, Ident, LitInt, Token};
 
 use crate::ast::*;
 use crate::diag::{did_you_mean, Diagnostic, Loc};
@@ -891,6 +891,11 @@ fn unary(input: ParseStream, depth: u32, ops: &mut u32) -> syn::Result<Expr> {
 }
 
 fn primary(input: ParseStream, depth: u32, ops: &mut u32) -> syn::Result<Expr> {
+    // Names first: they are the most common primary, and the cursor checks below are
+    // cheap, unlike `peek(LitInt)`, which parses a literal on a fork to answer.
+    if input.peek(Ident::peek_any) {
+        return Ok(Expr::Path(path(input, "a name")?));
+    }
     if input.peek(token::Paren) {
         let content;
         syn::parenthesized!(content in input);
@@ -900,24 +905,27 @@ fn primary(input: ParseStream, depth: u32, ops: &mut u32) -> syn::Result<Expr> {
         }
         return Ok(e);
     }
-    if input.peek(LitInt) || input.peek(LitFloat) {
-        let (digits, suffix, span) = if input.peek(LitInt) {
-            let l: LitInt = input.parse()?;
-            (
+    if input.cursor().literal().is_some() {
+        let (digits, suffix, span) = match input.parse::<syn::Lit>()? {
+            syn::Lit::Int(l) => (
                 l.base10_digits().to_string(),
                 l.suffix().to_string(),
                 l.span(),
-            )
-        } else {
-            let l: LitFloat = input.parse()?;
-            (
+            ),
+            syn::Lit::Float(l) => (
                 l.base10_digits().to_string(),
                 l.suffix().to_string(),
                 l.span(),
-            )
+            ),
+            other => {
+                return Err(syn::Error::new(
+                    other.span(),
+                    "expected a number: strings and characters are not part of the language",
+                ))
+            }
         };
         let touching = input.span().start() == span.end();
-        if touching && (input.peek(Token![.]) || input.peek(LitInt) || input.peek(LitFloat)) {
+        if touching && (input.peek(Token![.]) || input.cursor().literal().is_some()) {
             return Err(syn::Error::new(
                 input.span(),
                 "malformed number: expected a decimal with one `.`, as in `0.75`, `20000` or `2.5e5`",

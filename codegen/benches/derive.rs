@@ -1,0 +1,74 @@
+//! Derivation speed: from model text to the state space, for the thesis models and a
+//! chain of N masses (generated DSL). Run with `cargo bench -p codegen --bench derive`.
+
+use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
+
+fn model(name: &str) -> String {
+    std::fs::read_to_string(format!(
+        "{}/../models/{name}.sprung",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .expect("model file")
+}
+
+/// A chain of `n` masses: mass 1 on a spring and damper to the road, mass i on mass i-1
+/// (the peers' CHAIN(N), with the ground damper on the road so that G is non-zero).
+pub fn chain(n: usize) -> String {
+    let mut s = String::from("model chain;\n");
+    for i in 1..=n {
+        s.push_str(&format!(
+            "param m{i}: kg = 50;\nparam k{i}: N/m = 20000;\nparam c{i}: N*s/m = 1500;\nmass x{i} = m{i};\n"
+        ));
+    }
+    s.push_str("road y;\n");
+    for i in 1..=n {
+        let prev = if i == 1 {
+            "y".to_string()
+        } else {
+            format!("x{}", i - 1)
+        };
+        s.push_str(&format!(
+            "spring s{i}: x{i} -- {prev} = k{i};\ndamper d{i}: x{i} -- {prev} = c{i};\n"
+        ));
+    }
+    s
+}
+
+fn text_to_ab(src: &str) -> (codegen::SymStateSpace, codegen::Numeric) {
+    let m = model_dsl::parse(src, "bench.sprung").expect("model");
+    let d = codegen::Derivation::new(&m).expect("derivation");
+    let ss = d
+        .symbolic_state_space()
+        .expect("exact")
+        .expect("diagonal M");
+    let n = codegen::Numeric::new(&d, &m.defaults()).expect("numeric");
+    (ss, n)
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("derive");
+    for name in ["qcm", "fcm"] {
+        let src = model(name);
+        g.bench_function(BenchmarkId::new("parse", name), |b| {
+            b.iter(|| model_dsl::parse(black_box(&src), "bench.sprung").expect("model"))
+        });
+        let m = model_dsl::parse(&src, "bench.sprung").expect("model");
+        g.bench_function(BenchmarkId::new("lagrange_mckfg", name), |b| {
+            b.iter(|| codegen::Derivation::new(black_box(&m)).expect("derivation"))
+        });
+        g.bench_function(
+            BenchmarkId::new("text_to_symbolic_and_numeric_ab", name),
+            |b| b.iter(|| text_to_ab(black_box(&src))),
+        );
+    }
+    for n in [2usize, 4, 8, 16, 32, 64] {
+        let src = chain(n);
+        g.bench_function(BenchmarkId::new("chain_text_to_ab", n), |b| {
+            b.iter(|| text_to_ab(black_box(&src)))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
