@@ -9,3 +9,4 @@ pub mod modes;
 
 pub mod lti;
 pub mod road;
+pub mod sim;

@@ -1,0 +1,512 @@
+//! Time responses of a state space to road profiles or any input signals.
+//!
+//! The default method is the exact zero-order-hold map ([`Lti::zoh`]): exact for inputs
+//! held over each step (steps, cleats sampled at their edges). [`Method::Foh`] is exact
+//! for inputs linear between samples, the better choice for smooth roads (a ZOH input
+//! lags the road by half a step). [`Method::Rk4`] integrates with the road read at the
+//! start, middle and end of each step.
+//!
+//! Road velocity inputs (`y'`, tyre damping) are never fed to the states: they are
+//! eliminated exactly ([`Lti::eliminate_velocity_inputs`]), so the Dirac impulse of a
+//! step or cleat edge acts exactly (the state jumps by `B_v h`). Outputs that read the
+//! road velocity directly (the force of a damped tyre) get the analytic derivative of
+//! the profile (`v dz/dx`, zero on the flat parts of a step or cleat); the impulse of an
+//! edge itself cannot be sampled and is not in those samples.
+//!
+//! A model with an eigenvalue in the right half plane is an error, never a response
+//! growing to infinity; a response that is not finite is an error too.
+
+use std::fmt;
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::lti::{Lti, LtiError};
+use crate::road::{Placement, Realise, RoadError, RoadSpec, Tracks};
+
+/// Integration method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Method {
+    /// Exact zero-order hold (default).
+    #[default]
+    Zoh,
+    /// Exact first-order hold.
+    Foh,
+    /// Classical Runge-Kutta, 4th order.
+    Rk4,
+}
+
+impl Method {
+    /// Parses `zoh|foh|rk4`.
+    ///
+    /// # Errors
+    /// Any other word.
+    pub fn parse(s: &str) -> Result<Method, SimError> {
+        match s {
+            "zoh" => Ok(Method::Zoh),
+            "foh" => Ok(Method::Foh),
+            "rk4" => Ok(Method::Rk4),
+            _ => Err(SimError(format!("--method {s}: expected zoh, foh or rk4"))),
+        }
+    }
+}
+
+/// Why a simulation cannot be run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimError(pub String);
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for SimError {}
+
+impl From<LtiError> for SimError {
+    fn from(e: LtiError) -> Self {
+        SimError(e.to_string())
+    }
+}
+
+impl From<RoadError> for SimError {
+    fn from(e: RoadError) -> Self {
+        SimError(e.0)
+    }
+}
+
+/// Time grid and method.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Grid {
+    /// Time step, s.
+    pub dt: f64,
+    /// Duration, s (samples at `0, dt, .., duration`).
+    pub duration: f64,
+    /// Method.
+    pub method: Method,
+}
+
+/// Options of a road simulation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RoadRun {
+    /// Time grid and method.
+    pub grid: Grid,
+    /// Vehicle speed, m/s.
+    pub speed: f64,
+    /// Seed of random roads.
+    pub seed: u64,
+    /// Left/right track relation of random roads.
+    pub tracks: Tracks,
+}
+
+impl Default for RoadRun {
+    fn default() -> Self {
+        RoadRun {
+            grid: Grid {
+                dt: 1e-3,
+                duration: 5.0,
+                method: Method::Zoh,
+            },
+            speed: 10.0,
+            seed: 1,
+            tracks: Tracks::Identical,
+        }
+    }
+}
+
+/// Most samples times outputs one run may store.
+pub const MAX_VALUES: usize = 50_000_000;
+
+/// A sampled time response.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Response {
+    /// Sample times, s.
+    pub t: Vec<f64>,
+    /// Column names.
+    pub names: Vec<String>,
+    /// Column units.
+    pub units: Vec<String>,
+    /// Columns, one per name, each as long as `t`.
+    pub y: Vec<Vec<f64>>,
+}
+
+impl Response {
+    /// A column by name.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.y[i].as_slice())
+    }
+
+    /// Largest absolute value of a column.
+    pub fn peak(&self, name: &str) -> Option<f64> {
+        self.column(name)
+            .map(|c| c.iter().fold(0.0f64, |m, v| m.max(v.abs())))
+    }
+
+    /// Root mean square of a column.
+    pub fn rms(&self, name: &str) -> Option<f64> {
+        self.column(name)
+            .map(|c| (c.iter().map(|v| v * v).sum::<f64>() / c.len().max(1) as f64).sqrt())
+    }
+
+    /// CSV text: header `t,name,...`, then one line per sample (shortest round-trip
+    /// formatting of each number).
+    pub fn to_csv(&self) -> String {
+        let mut s = String::with_capacity(self.t.len() * (self.y.len() + 1) * 12);
+        s.push('t');
+        for n in &self.names {
+            s.push(',');
+            s.push_str(n);
+        }
+        s.push('\n');
+        for k in 0..self.t.len() {
+            push_num(&mut s, self.t[k]);
+            for c in &self.y {
+                s.push(',');
+                push_num(&mut s, c[k]);
+            }
+            s.push('\n');
+        }
+        s
+    }
+}
+
+fn push_num(s: &mut String, v: f64) {
+    use std::fmt::Write;
+    // Rounding to 12 significant digits keeps the file short and exact enough.
+    let r: f64 = format!("{v:.11e}").parse().unwrap_or(v);
+    let _ = write!(s, "{r}");
+}
+
+/// Input signals: `u(t, value, rate)` (see [`simulate`]).
+pub type Signals<'a> = &'a dyn Fn(f64, &mut [f64], &mut [f64]);
+
+/// Simulates `lti` from rest under input signals.
+///
+/// `u(t, value, rate)` writes every input that is not a road velocity (in the order of
+/// `lti.inputs` with the `y'` inputs left out) and its time derivative (used only where
+/// an output reads a road velocity directly). `outputs` are indices into `lti.outputs`.
+///
+/// # Errors
+/// An unstable model, a bad time grid, too many samples, a non-finite response.
+pub fn simulate(
+    lti: &Lti,
+    u: Signals<'_>,
+    outputs: &[usize],
+    grid: &Grid,
+) -> Result<Response, SimError> {
+    lti.check_stable()?;
+    let Grid {
+        dt,
+        duration,
+        method,
+    } = *grid;
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(SimError(format!(
+            "--dt {dt}: expected a positive time step (s)"
+        )));
+    }
+    if !(duration > 0.0 && duration.is_finite()) {
+        return Err(SimError(format!(
+            "--duration {duration}: expected a positive duration (s)"
+        )));
+    }
+    let steps = (duration / dt).round();
+    if steps < 1.0 || (steps + 1.0) * (outputs.len().max(1) as f64) > MAX_VALUES as f64 {
+        return Err(SimError(format!(
+            "--duration {duration} --dt {dt}: {steps} steps of {} outputs; expected at most {MAX_VALUES} values in all",
+            outputs.len()
+        )));
+    }
+    let steps = steps as usize;
+    let (red, dv) = lti.eliminate_velocity_inputs();
+    let m = red.b.ncols();
+    let n = red.n();
+    let pick = |mat: &DMatrix<f64>| {
+        let mut r = DMatrix::zeros(outputs.len(), mat.ncols());
+        for (k, &o) in outputs.iter().enumerate() {
+            r.set_row(k, &mat.row(o));
+        }
+        r
+    };
+    let (c, d, dv) = (pick(&red.c), pick(&red.d), pick(&dv));
+    let use_rate = dv.iter().any(|v| *v != 0.0);
+    let disc = match method {
+        Method::Zoh => Some(red.zoh(dt)?),
+        Method::Foh => Some(red.foh(dt)?),
+        Method::Rk4 => None,
+    };
+    let mut x = DVector::zeros(n);
+    let mut xn = DVector::zeros(n);
+    let (mut u0, mut r0) = (DVector::zeros(m), DVector::zeros(m));
+    let (mut u1, mut r1) = (DVector::zeros(m), DVector::zeros(m));
+    let (mut um, mut rm) = (DVector::zeros(m), DVector::zeros(m));
+    let mut y = vec![Vec::with_capacity(steps + 1); outputs.len()];
+    let mut yk = DVector::zeros(outputs.len());
+    let mut t = Vec::with_capacity(steps + 1);
+    u(0.0, u0.as_mut_slice(), r0.as_mut_slice());
+    for k in 0..=steps {
+        let tk = k as f64 * dt;
+        t.push(tk);
+        yk.gemv(1.0, &c, &x, 0.0);
+        yk.gemv(1.0, &d, &u0, 1.0);
+        if use_rate {
+            yk.gemv(1.0, &dv, &r0, 1.0);
+        }
+        for (col, v) in y.iter_mut().zip(yk.iter()) {
+            col.push(*v);
+        }
+        if k == steps {
+            break;
+        }
+        let t1 = (k + 1) as f64 * dt;
+        u(t1, u1.as_mut_slice(), r1.as_mut_slice());
+        match &disc {
+            Some(z) => {
+                xn.gemv(1.0, &z.phi, &x, 0.0);
+                xn.gemv(1.0, &z.gamma0, &u0, 1.0);
+                if method == Method::Foh {
+                    xn.gemv(1.0, &z.gamma1, &u1, 1.0);
+                }
+                std::mem::swap(&mut x, &mut xn);
+            }
+            None => {
+                u(tk + 0.5 * dt, um.as_mut_slice(), rm.as_mut_slice());
+                x = red.rk4_step(&x, &u0, &um, &u1, dt);
+            }
+        }
+        std::mem::swap(&mut u0, &mut u1);
+        std::mem::swap(&mut r0, &mut r1);
+        if k % 1024 == 0 && x.iter().any(|v| !v.is_finite()) {
+            return Err(SimError(format!(
+                "the response is not finite at t = {tk} s; expected a stable model and a finite road"
+            )));
+        }
+    }
+    if y.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(SimError(
+            "the response is not finite; expected a stable model and a finite road".into(),
+        ));
+    }
+    Ok(Response {
+        t,
+        names: outputs.iter().map(|&o| lti.outputs[o].clone()).collect(),
+        units: outputs
+            .iter()
+            .map(|&o| lti.output_units[o].clone())
+            .collect(),
+        y,
+    })
+}
+
+/// Indices of named outputs (all when `names` is empty).
+///
+/// # Errors
+/// An unknown name, with the list of outputs.
+pub fn output_indices(lti: &Lti, names: &[String]) -> Result<Vec<usize>, SimError> {
+    if names.is_empty() {
+        return Ok((0..lti.outputs.len()).collect());
+    }
+    names
+        .iter()
+        .map(|n| lti.output_index(n).map_err(SimError::from))
+        .collect()
+}
+
+/// Simulates a model driving over a road at constant speed: every road input sees the
+/// profile of its track delayed by its distance behind the front-most input; actuator
+/// forces are zero.
+///
+/// # Errors
+/// As [`simulate`], plus a non-positive speed and road realisation errors.
+pub fn simulate_road(
+    model: &model_dsl::Model,
+    values: &[f64],
+    lti: &Lti,
+    road: &RoadSpec,
+    outputs: &[usize],
+    run: &RoadRun,
+) -> Result<Response, SimError> {
+    let v = run.speed;
+    if !(v > 0.0 && v.is_finite()) {
+        return Err(SimError(format!(
+            "--speed {v}: expected a positive speed (m/s)"
+        )));
+    }
+    let place = Placement::of(model, values);
+    let nr = model.roads.len();
+    let wheelbase = place.delay.iter().copied().fold(0.0, f64::max);
+    let tracks = road.realise(&Realise {
+        seed: run.seed,
+        tracks: run.tracks,
+        dx: v * run.grid.dt,
+        length: v * run.grid.duration + wheelbase,
+    })?;
+    let u = |t: f64, val: &mut [f64], rate: &mut [f64]| {
+        val.iter_mut().for_each(|x| *x = 0.0);
+        rate.iter_mut().for_each(|x| *x = 0.0);
+        place.at(&tracks, v, t, &mut val[..nr], &mut rate[..nr]);
+    };
+    simulate(lti, &u, outputs, &run.grid)
+}
+
+/// The step response of one output to a step of `amplitude` on one input at `t = 0`, on
+/// a grid (for plots; [`crate::stepinfo`] computes metrics exactly).
+///
+/// # Errors
+/// As [`simulate`]; a road-velocity input cannot be stepped alone.
+pub fn step_response(
+    lti: &Lti,
+    input: usize,
+    amplitude: f64,
+    outputs: &[usize],
+    grid: &Grid,
+) -> Result<Response, SimError> {
+    if lti.velocity_of[input].is_some() {
+        return Err(SimError(format!(
+            "input `{}` is a road velocity; step the road displacement instead (its velocity impulse is included)",
+            lti.inputs[input]
+        )));
+    }
+    let k = (0..input).filter(|&j| lti.velocity_of[j].is_none()).count();
+    let u = |_t: f64, val: &mut [f64], rate: &mut [f64]| {
+        val.iter_mut().for_each(|x| *x = 0.0);
+        rate.iter_mut().for_each(|x| *x = 0.0);
+        val[k] = amplitude;
+    };
+    simulate(lti, &u, outputs, grid)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::road;
+
+    fn load(name: &str, set: &[(String, f64)]) -> codegen::Evaluated {
+        let p = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
+        codegen::evaluate_file(std::path::Path::new(&p), set).unwrap()
+    }
+
+    fn run_road(name: &str, spec: &str, method: Method, dt: f64) -> Response {
+        let ev = load(name, &[]);
+        let lti = Lti::from_evaluated(&ev);
+        let values = ev.model.values_with(&[]).unwrap();
+        let road = road::parse(spec).unwrap();
+        let outs = output_indices(&lti, &[]).unwrap();
+        let run = RoadRun {
+            grid: Grid {
+                dt,
+                duration: 2.0,
+                method,
+            },
+            ..RoadRun::default()
+        };
+        simulate_road(&ev.model, &values, &lti, &road, &outs, &run).unwrap()
+    }
+
+    #[test]
+    fn zoh_foh_and_rk4_agree_on_a_smooth_bump() {
+        let z = run_road("bcm", "harmonic:h=0.05,l=2", Method::Zoh, 2e-4);
+        let f = run_road("bcm", "harmonic:h=0.05,l=2", Method::Foh, 2e-4);
+        let r = run_road("bcm", "harmonic:h=0.05,l=2", Method::Rk4, 2e-4);
+        for name in ["x", "theta", "x1", "x2", "body_acc"] {
+            let (a, b, c) = (
+                z.column(name).unwrap(),
+                f.column(name).unwrap(),
+                r.column(name).unwrap(),
+            );
+            let scale = z.peak(name).unwrap();
+            let dzr = a
+                .iter()
+                .zip(c)
+                .map(|(p, q)| (p - q).abs())
+                .fold(0.0, f64::max);
+            let dfr = b
+                .iter()
+                .zip(c)
+                .map(|(p, q)| (p - q).abs())
+                .fold(0.0, f64::max);
+            // FOH and RK4 both treat the road as continuous: very close; ZOH lags the
+            // input by half a step.
+            assert!(dfr < 1e-4 * scale, "{name}: foh-rk4 {dfr} vs {scale}");
+            assert!(dzr < 2e-2 * scale, "{name}: zoh-rk4 {dzr} vs {scale}");
+        }
+    }
+
+    #[test]
+    fn step_response_settles_at_the_dc_gain() {
+        let ev = load("qcm", &[]);
+        let lti = Lti::from_evaluated(&ev);
+        let g = lti.dc_gain().unwrap();
+        let outs = output_indices(&lti, &[]).unwrap();
+        let grid = Grid {
+            dt: 1e-3,
+            duration: 10.0,
+            method: Method::Zoh,
+        };
+        let r = step_response(&lti, 0, 0.1, &outs, &grid).unwrap();
+        for (i, name) in lti.outputs.iter().enumerate() {
+            let last = *r.column(name).unwrap().last().unwrap();
+            let peak = r.peak(name).unwrap();
+            assert!(
+                (last - 0.1 * g[(i, 0)]).abs() < 1e-4 * peak,
+                "{name}: {last}"
+            );
+        }
+    }
+
+    #[test]
+    fn unstable_models_are_errors() {
+        let ev = load("qcm", &[("cs".into(), -3000.0)]);
+        let lti = Lti::from_evaluated(&ev);
+        let grid = Grid {
+            dt: 1e-3,
+            duration: 1.0,
+            method: Method::Zoh,
+        };
+        let e = step_response(&lti, 0, 0.1, &[0], &grid).unwrap_err().0;
+        assert!(e.starts_with("unstable: eigenvalue with real part"), "{e}");
+    }
+
+    #[test]
+    fn tyre_damping_step_jumps_the_wheel_velocity() {
+        let ev = load("qcm-tyre-damping", &[]);
+        let lti = Lti::from_evaluated(&ev);
+        let grid = Grid {
+            dt: 1e-5,
+            duration: 1e-3,
+            method: Method::Zoh,
+        };
+        // Wheel displacement: x(t) ~ (B_v h) t at first: 0.1 * 300/50 = 0.6 m/s.
+        let xu = lti.output_index("xu").unwrap();
+        let r = step_response(&lti, 0, 0.1, &[xu], &grid).unwrap();
+        let v0 = (r.y[0][1] - r.y[0][0]) / 1e-5;
+        assert!((v0 - 0.6).abs() < 0.01, "{v0}");
+        // RK4 and ZOH agree on a bump for the tyre-damped model, tyre force included.
+        let z = run_road("qcm-tyre-damping", "harmonic:h=0.05,l=2", Method::Zoh, 1e-4);
+        let k = run_road("qcm-tyre-damping", "harmonic:h=0.05,l=2", Method::Rk4, 1e-4);
+        let scale = z.peak("tyre_force").unwrap();
+        let d = z
+            .column("tyre_force")
+            .unwrap()
+            .iter()
+            .zip(k.column("tyre_force").unwrap())
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        assert!(d < 0.02 * scale, "{d} vs {scale}");
+    }
+
+    #[test]
+    fn csv_has_header_and_one_line_per_sample() {
+        let r = run_road("qcm", "irc", Method::Zoh, 1e-2);
+        let csv = r.to_csv();
+        let mut lines = csv.lines();
+        assert_eq!(
+            lines.next().unwrap(),
+            "t,xs,xu,body_acc,travel,tyre_defl,tyre_force"
+        );
+        assert_eq!(csv.lines().count(), 202);
+        assert!(csv.lines().skip(1).all(|l| l.split(',').count() == 7));
+    }
+}
