@@ -10,3 +10,4 @@ pub mod modes;
 pub mod lti;
 pub mod road;
 pub mod sim;
+pub mod frf;

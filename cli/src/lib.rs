@@ -29,6 +29,8 @@ enum Command {
     Derive(cmd::derive::Args),
     /// Natural frequencies, damping ratios and mode shapes.
     Modes(cmd::modes::Args),
+    /// Frequency response (Bode) from an input to an output.
+    Frf(cmd::frf::Args),
 }
 
 /// What a run of `sprung` prints, and its exit code.
@@ -72,6 +74,7 @@ where
     let result = match cli.command {
         Command::Derive(a) => cmd::derive::run(a, &mut ctx),
         Command::Modes(a) => cmd::modes::run(a, &mut ctx),
+        Command::Frf(a) => cmd::frf::run(a, &mut ctx),
     };
     match result {
         Ok(stdout) => Outcome {

@@ -1,0 +1,758 @@
+//! Frequency responses: `H(jw) = Cy (jw I - A)^-1 B + Dy` from any input to any output.
+//!
+//! At each frequency the state response is found by one complex LU solve of
+//! `(jw I - A) X = B U` (nalgebra over `Complex<f64>`), never by inverting the matrix.
+//! An input is a road displacement, an actuator force, or (listed separately in the state
+//! space) a road velocity `y'`. When a damper touches the road (tyre damping), the road
+//! velocity is a state-space input of its own; the response to the road *displacement*
+//! `y` then includes it, `U = e_y + jw e_y'`, so the transmissibility is that of the
+//! physical road and not of half of its inputs.
+//!
+//! Outputs ([`Probe`]) are the model's named outputs (rows of `Cy`, `Dy`), every
+//! coordinate under its own name (its displacement), and, for the comfort indices, the
+//! stretch and force of any element.
+//!
+//! Bode plots are drawn with `plotters` into an SVG kept in memory and written only when
+//! complete ([`write_atomically`]).
+
+use std::f64::consts::PI;
+use std::fmt;
+use std::path::Path;
+
+use codegen::Evaluated;
+use model_dsl::Var;
+use nalgebra::{Complex, DMatrix, DVector};
+
+/// A complex scalar.
+pub type C64 = Complex<f64>;
+
+/// Something about a frequency-domain request is wrong.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FreqError {
+    /// What is wrong and what was expected.
+    pub message: String,
+}
+
+impl FreqError {
+    /// A new error.
+    pub fn new(message: impl Into<String>) -> FreqError {
+        FreqError {
+            message: message.into(),
+        }
+    }
+}
+
+impl fmt::Display for FreqError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for FreqError {}
+
+/// An output as a row over the state `[q; q']` and the state-space inputs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Probe {
+    /// Its name.
+    pub name: String,
+    /// Its SI unit.
+    pub unit: String,
+    /// Coefficients of the state.
+    pub c: DVector<f64>,
+    /// Coefficients of the state-space inputs.
+    pub d: DVector<f64>,
+}
+
+/// An input: a state-space input, with the road velocity that goes with a road
+/// displacement when the model has it as an input of its own.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Excitation {
+    /// Its name.
+    pub name: String,
+    /// Its SI unit (`m` for roads, `N` for actuators, `m/s` for road velocities).
+    pub unit: String,
+    /// Index of the state-space input.
+    pub index: usize,
+    /// Index of the matching road-velocity input `y'`, if any.
+    pub velocity: Option<usize>,
+}
+
+impl Excitation {
+    /// The input vector `U(jw)` for a unit amplitude of this input.
+    pub fn vector(&self, ni: usize, w: f64) -> DVector<C64> {
+        let mut u = DVector::from_element(ni, C64::new(0.0, 0.0));
+        u[self.index] = C64::new(1.0, 0.0);
+        if let Some(v) = self.velocity {
+            u[v] = C64::new(0.0, w);
+        }
+        u
+    }
+}
+
+/// The names every output can be asked for: the model's outputs, then the coordinates
+/// not shadowed by an output of the same name.
+pub fn output_names(ev: &Evaluated) -> Vec<String> {
+    let mut v: Vec<String> = ev.model.outputs.iter().map(|o| o.name.clone()).collect();
+    for c in &ev.model.coords {
+        if !v.contains(&c.name) {
+            v.push(c.name.clone());
+        }
+    }
+    v
+}
+
+/// The input names: road displacements, road velocities `y'` (when the model has them),
+/// actuator forces.
+pub fn input_names(ev: &Evaluated) -> Vec<String> {
+    ev.derivation.inputs()
+}
+
+/// An output by name: a model output, or a coordinate (its displacement).
+///
+/// # Errors
+/// An unknown name; the message lists the known ones.
+pub fn probe(ev: &Evaluated, name: &str) -> Result<Probe, FreqError> {
+    let num = &ev.numeric;
+    let n = ev.model.coords.len();
+    if let Some(o) = ev.model.outputs.iter().position(|o| o.name == name) {
+        return Ok(Probe {
+            name: name.to_string(),
+            unit: ev.model.outputs[o].unit.clone(),
+            c: num.cy.row(o).transpose(),
+            d: num.dy.row(o).transpose(),
+        });
+    }
+    if let Some(i) = ev.model.coord_index(name) {
+        let mut c = DVector::zeros(2 * n);
+        c[i] = 1.0;
+        return Ok(Probe {
+            name: name.to_string(),
+            unit: ev.model.coords[i].unit().to_string(),
+            c,
+            d: DVector::zeros(num.b.ncols()),
+        });
+    }
+    Err(FreqError::new(format!(
+        "unknown output `{name}`; expected one of: {}",
+        output_names(ev).join(", ")
+    )))
+}
+
+/// The stretch of element `e` (`s = z_a - z_b`, extension positive) or, with `force`,
+/// its compressive force `-(k s + c s')`, as a probe named `name`.
+///
+/// # Errors
+/// A road-velocity term the state space does not carry as an input.
+pub fn element_probe(
+    ev: &Evaluated,
+    e: usize,
+    force: bool,
+    name: &str,
+) -> Result<Probe, FreqError> {
+    let el = &ev.model.elements[e];
+    let v = &ev.numeric.values;
+    let n = ev.model.coords.len();
+    let ni = ev.numeric.b.ncols();
+    let mut c = DVector::zeros(2 * n);
+    let mut d = DVector::zeros(ni);
+    let k = if force {
+        -el.stiffness.as_ref().map_or(0.0, |k| k.eval(v))
+    } else {
+        1.0
+    };
+    let damp = if force {
+        -el.damping.as_ref().map_or(0.0, |c| c.eval(v))
+    } else {
+        0.0
+    };
+    for (var, coef) in &el.stretch.terms {
+        let a = coef.eval(v);
+        match var {
+            Var::Coord(i) => {
+                c[*i] += k * a;
+                c[n + *i] += damp * a;
+            }
+            Var::Road(r) => {
+                d[*r] += k * a;
+                if damp != 0.0 {
+                    let Some(x) = ev.derivation.vel_inputs.iter().position(|j| j == r) else {
+                        return Err(FreqError::new(format!(
+                            "element `{}`: the velocity of road `{}` is not a state-space input",
+                            el.name, ev.model.roads[*r].name
+                        )));
+                    };
+                    d[ev.model.roads.len() + x] += damp * a;
+                }
+            }
+        }
+    }
+    Ok(Probe {
+        name: name.to_string(),
+        unit: if force {
+            "N".to_string()
+        } else if el.stretch_dim == model_dsl::units::Dim::ONE {
+            "rad".to_string()
+        } else {
+            "m".to_string()
+        },
+        c,
+        d,
+    })
+}
+
+/// An input by name: a road (with its velocity when the model has it), a road velocity
+/// `y'`, or an actuator.
+///
+/// # Errors
+/// An unknown name; the message lists the known ones.
+pub fn excitation(ev: &Evaluated, name: &str) -> Result<Excitation, FreqError> {
+    let names = input_names(ev);
+    let Some(index) = names.iter().position(|x| x == name) else {
+        return Err(FreqError::new(format!(
+            "unknown input `{name}`; expected one of: {}",
+            names.join(", ")
+        )));
+    };
+    let nr = ev.model.roads.len();
+    let nv = ev.derivation.vel_inputs.len();
+    let (unit, velocity) = if index < nr {
+        let v = ev
+            .derivation
+            .vel_inputs
+            .iter()
+            .position(|&j| j == index)
+            .map(|x| nr + x);
+        ("m", v)
+    } else if index < nr + nv {
+        ("m/s", None)
+    } else {
+        ("N", None)
+    };
+    Ok(Excitation {
+        name: name.to_string(),
+        unit: unit.to_string(),
+        index,
+        velocity,
+    })
+}
+
+/// `n` frequencies from `fmin` to `fmax`, evenly spaced on a log scale, Hz.
+///
+/// # Errors
+/// Bounds that are not finite and positive with `fmin < fmax`, or fewer than 2 points.
+pub fn log_grid(fmin: f64, fmax: f64, n: usize) -> Result<Vec<f64>, FreqError> {
+    if !(fmin.is_finite() && fmax.is_finite() && fmin > 0.0 && fmax > fmin) {
+        return Err(FreqError::new(format!(
+            "frequency range {fmin}..{fmax} Hz: expected 0 < fmin < fmax, both finite"
+        )));
+    }
+    if n < 2 {
+        return Err(FreqError::new(format!(
+            "{n} frequency points: expected at least 2"
+        )));
+    }
+    let (a, b) = (fmin.ln(), fmax.ln());
+    Ok((0..n)
+        .map(|i| {
+            if i == n - 1 {
+                fmax
+            } else {
+                (a + (b - a) * i as f64 / (n - 1) as f64).exp()
+            }
+        })
+        .collect())
+}
+
+/// The state response `X = (jw I - A)^-1 B U` for several input vectors (columns of `u`).
+///
+/// # Errors
+/// `jw` is an eigenvalue of `A` (an undamped resonance or a rigid-body mode at `w = 0`).
+pub fn state_response(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    u: &DMatrix<C64>,
+    w: f64,
+) -> Result<DMatrix<C64>, FreqError> {
+    let ns = a.nrows();
+    let m = DMatrix::from_fn(ns, ns, |i, j| {
+        let d = if i == j {
+            C64::new(0.0, w)
+        } else {
+            C64::new(0.0, 0.0)
+        };
+        d - C64::new(a[(i, j)], 0.0)
+    });
+    let bc = b.map(|x| C64::new(x, 0.0)) * u;
+    let x = m.lu().solve(&bc).ok_or_else(|| {
+        FreqError::new(format!(
+            "jw I - A is singular at {} Hz: an undamped mode sits exactly there",
+            w / (2.0 * PI)
+        ))
+    })?;
+    if x.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
+        return Err(FreqError::new(format!(
+            "the response is not finite at {} Hz (an undamped resonance)",
+            w / (2.0 * PI)
+        )));
+    }
+    Ok(x)
+}
+
+/// Frequency responses of several probes to several input vectors at one frequency:
+/// `H[p, k] = c_p X_k + d_p U_k`.
+///
+/// # Errors
+/// See [`state_response`].
+pub fn responses(
+    ev: &Evaluated,
+    probes: &[&Probe],
+    u: &DMatrix<C64>,
+    w: f64,
+) -> Result<DMatrix<C64>, FreqError> {
+    let num = &ev.numeric;
+    let x = state_response(&num.a, &num.b, u, w)?;
+    let mut h = DMatrix::from_element(probes.len(), u.ncols(), C64::new(0.0, 0.0));
+    for (p, pr) in probes.iter().enumerate() {
+        for k in 0..u.ncols() {
+            let mut acc = C64::new(0.0, 0.0);
+            for i in 0..x.nrows() {
+                acc += x[(i, k)] * pr.c[i];
+            }
+            for j in 0..u.nrows() {
+                acc += u[(j, k)] * pr.d[j];
+            }
+            h[(p, k)] = acc;
+        }
+    }
+    Ok(h)
+}
+
+/// A frequency response on a grid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frf {
+    /// Input name.
+    pub input: String,
+    /// Output name.
+    pub output: String,
+    /// Unit of the gain, `output unit / input unit`.
+    pub unit: String,
+    /// Frequencies, Hz.
+    pub freq_hz: Vec<f64>,
+    /// Complex response.
+    pub h: Vec<C64>,
+    /// `|H|`.
+    pub magnitude: Vec<f64>,
+    /// `20 log10 |H|` (`None` where `|H| = 0`).
+    pub db: Vec<Option<f64>>,
+    /// Phase, degrees, unwrapped along the grid.
+    pub phase_deg: Vec<f64>,
+}
+
+/// Unwraps a sequence of phases in degrees so that successive values differ by at most
+/// 180 degrees.
+pub fn unwrap_deg(p: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(p.len());
+    let mut offset = 0.0;
+    for (i, &x) in p.iter().enumerate() {
+        if i > 0 {
+            let prev = p[i - 1] + offset;
+            let mut y = x + offset;
+            while y - prev > 180.0 {
+                y -= 360.0;
+                offset -= 360.0;
+            }
+            while y - prev < -180.0 {
+                y += 360.0;
+                offset += 360.0;
+            }
+        }
+        out.push(x + offset);
+    }
+    out
+}
+
+/// The frequency response from `input` to `output` over `freq_hz`.
+///
+/// # Errors
+/// An unknown input or output name, or a singular `jw I - A` on the grid.
+pub fn frf(ev: &Evaluated, input: &str, output: &str, freq_hz: &[f64]) -> Result<Frf, FreqError> {
+    let ex = excitation(ev, input)?;
+    let pr = probe(ev, output)?;
+    let ni = ev.numeric.b.ncols();
+    let mut h = Vec::with_capacity(freq_hz.len());
+    for &f in freq_hz {
+        let w = 2.0 * PI * f;
+        let u = DMatrix::from_column_slice(ni, 1, ex.vector(ni, w).as_slice());
+        h.push(responses(ev, &[&pr], &u, w)?[(0, 0)]);
+    }
+    let magnitude: Vec<f64> = h.iter().map(|z| z.norm()).collect();
+    let db = magnitude
+        .iter()
+        .map(|&m| (m > 0.0).then(|| 20.0 * m.log10()))
+        .collect();
+    let raw: Vec<f64> = h.iter().map(|z| z.arg().to_degrees()).collect();
+    Ok(Frf {
+        input: ex.name.clone(),
+        output: pr.name.clone(),
+        unit: if ex.unit == pr.unit {
+            format!("{}/{} (transmissibility)", pr.unit, ex.unit)
+        } else {
+            format!("{}/{}", pr.unit, ex.unit)
+        },
+        freq_hz: freq_hz.to_vec(),
+        h,
+        magnitude,
+        db,
+        phase_deg: unwrap_deg(&raw),
+    })
+}
+
+impl Frf {
+    /// Interior local maxima of the magnitude, `(frequency Hz, magnitude)`, largest first.
+    pub fn peaks(&self) -> Vec<(f64, f64)> {
+        let m = &self.magnitude;
+        let mut p: Vec<(f64, f64)> = (1..m.len().saturating_sub(1))
+            .filter(|&i| m[i] > m[i - 1] && m[i] >= m[i + 1])
+            .map(|i| (self.freq_hz[i], m[i]))
+            .collect();
+        p.sort_by(|a, b| b.1.total_cmp(&a.1));
+        p
+    }
+
+    /// JSON: input, output, unit, the grid and the response, and the peaks.
+    pub fn to_json(&self) -> serde_json::Value {
+        use serde_json::json;
+        json!({
+            "input": self.input,
+            "output": self.output,
+            "unit": self.unit,
+            "freq_hz": self.freq_hz,
+            "magnitude": self.magnitude,
+            "db": self.db,
+            "phase_deg": self.phase_deg,
+            "re": self.h.iter().map(|z| z.re).collect::<Vec<_>>(),
+            "im": self.h.iter().map(|z| z.im).collect::<Vec<_>>(),
+            "peaks": self.peaks().iter().map(|(f, m)| json!({"freq_hz": f, "magnitude": m})).collect::<Vec<_>>(),
+        })
+    }
+
+    /// CSV with a header line: `freq_hz,magnitude,db,phase_deg` (empty `db` where the
+    /// gain is zero).
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from("freq_hz,magnitude,db,phase_deg\n");
+        for i in 0..self.freq_hz.len() {
+            let db = self.db[i].map_or(String::new(), |d| format!("{d}"));
+            s.push_str(&format!(
+                "{},{},{},{}\n",
+                self.freq_hz[i], self.magnitude[i], db, self.phase_deg[i]
+            ));
+        }
+        s
+    }
+
+    /// A readable table: the peaks, then every grid point.
+    pub fn to_text(&self) -> String {
+        let mut s = format!(
+            "frequency response {} -> {} ({})\n",
+            self.input, self.output, self.unit
+        );
+        let peaks = self.peaks();
+        if peaks.is_empty() {
+            s.push_str("no resonance peak inside the range\n");
+        }
+        for (f, m) in &peaks {
+            s.push_str(&format!("peak {m:.6} at {f:.4} Hz\n"));
+        }
+        s.push_str(&format!(
+            "{:>12}  {:>14}  {:>10}  {:>11}\n",
+            "freq (Hz)", "magnitude", "dB", "phase (deg)"
+        ));
+        for i in 0..self.freq_hz.len() {
+            let db = self.db[i].map_or("-inf".to_string(), |d| format!("{d:.3}"));
+            s.push_str(&format!(
+                "{:>12.5}  {:>14.6e}  {:>10}  {:>11.3}\n",
+                self.freq_hz[i], self.magnitude[i], db, self.phase_deg[i]
+            ));
+        }
+        s
+    }
+}
+
+/// Writes `contents` to `path` through a temporary file in the same folder and a rename,
+/// so that an error never leaves a half-written file.
+///
+/// # Errors
+/// The file cannot be written.
+pub fn write_atomically(path: &Path, contents: &str) -> Result<(), FreqError> {
+    let tmp = path.with_extension("svg.partial");
+    std::fs::write(&tmp, contents)
+        .and_then(|_| std::fs::rename(&tmp, path))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            FreqError::new(format!("cannot write `{}`: {e}", path.display()))
+        })
+}
+
+/// One curve of a Bode plot: a legend label and its response.
+pub struct Curve<'a> {
+    /// Legend text.
+    pub label: String,
+    /// The response.
+    pub frf: &'a Frf,
+}
+
+/// A Bode plot (magnitude on log-log axes above, unwrapped phase below) of one or more
+/// responses, as SVG text.
+///
+/// # Errors
+/// Drawing fails (no usable font, or a degenerate range).
+pub fn bode_svg(title: &str, curves: &[Curve<'_>]) -> Result<String, FreqError> {
+    use plotters::prelude::*;
+    let err = |e: &dyn fmt::Display| FreqError::new(format!("plot: {e}"));
+    let Some(first) = curves.first() else {
+        return Err(FreqError::new("plot: nothing to draw"));
+    };
+    let f0 = first.frf.freq_hz.first().copied().unwrap_or(0.1);
+    let f1 = first.frf.freq_hz.last().copied().unwrap_or(100.0);
+    let mags = curves
+        .iter()
+        .flat_map(|c| c.frf.magnitude.iter().copied())
+        .filter(|m| *m > 0.0 && m.is_finite());
+    let (mut lo, mut hi) = mags.fold((f64::INFINITY, 0.0f64), |(l, h), m| (l.min(m), h.max(m)));
+    if !(lo.is_finite() && hi > 0.0) {
+        lo = 1e-3;
+        hi = 1.0;
+    }
+    // Keep at most ten decades below the largest gain visible.
+    lo = lo.max(hi * 1e-10) / 1.5;
+    hi *= 1.5;
+    let ph = curves.iter().flat_map(|c| c.frf.phase_deg.iter().copied());
+    let (mut plo, mut phi) = ph.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+        (l.min(p), h.max(p))
+    });
+    if !(plo.is_finite() && phi.is_finite()) || phi - plo < 1.0 {
+        plo -= 10.0;
+        phi += 10.0;
+    }
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 720)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let root = root
+            .titled(title, ("sans-serif", 20))
+            .map_err(|e| err(&e))?;
+        let (top, bottom) = root.split_vertically(420);
+        let mut mag = ChartBuilder::on(&top)
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(70)
+            .build_cartesian_2d((f0..f1).log_scale(), (lo..hi).log_scale())
+            .map_err(|e| err(&e))?;
+        mag.configure_mesh()
+            .x_desc("frequency (Hz)")
+            .y_desc(format!("|H| ({})", first.frf.unit))
+            .draw()
+            .map_err(|e| err(&e))?;
+        for (i, c) in curves.iter().enumerate() {
+            let color = Palette99::pick(i).to_rgba();
+            mag.draw_series(LineSeries::new(
+                c.frf
+                    .freq_hz
+                    .iter()
+                    .zip(&c.frf.magnitude)
+                    .filter(|(_, m)| **m > 0.0)
+                    .map(|(f, m)| (*f, *m)),
+                color.stroke_width(2),
+            ))
+            .map_err(|e| err(&e))?
+            .label(c.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        }
+        mag.configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| err(&e))?;
+        let mut phase = ChartBuilder::on(&bottom)
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(70)
+            .build_cartesian_2d((f0..f1).log_scale(), plo..phi)
+            .map_err(|e| err(&e))?;
+        phase
+            .configure_mesh()
+            .x_desc("frequency (Hz)")
+            .y_desc("phase (deg)")
+            .draw()
+            .map_err(|e| err(&e))?;
+        for (i, c) in curves.iter().enumerate() {
+            let color = Palette99::pick(i).to_rgba();
+            phase
+                .draw_series(LineSeries::new(
+                    c.frf
+                        .freq_hz
+                        .iter()
+                        .zip(&c.frf.phase_deg)
+                        .map(|(f, p)| (*f, *p)),
+                    color.stroke_width(2),
+                ))
+                .map_err(|e| err(&e))?;
+        }
+        root.present().map_err(|e| err(&e))?;
+    }
+    Ok(svg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn eval(name: &str) -> Evaluated {
+        let path = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
+        codegen::evaluate_file(Path::new(&path), &[]).expect("model evaluates")
+    }
+
+    #[test]
+    fn one_dof_base_excitation_matches_the_closed_form() {
+        // A mass on a spring and damper to the road: |X/Y| = sqrt((k^2 + (c w)^2) /
+        // ((k - m w^2)^2 + (c w)^2)); the damper makes the road velocity an input.
+        let src = "model one; param m: kg = 100; param k: N/m = 40000; param c: N*s/m = 800;\n\
+                   mass x = m; road y; tyre t: x -- y = k, damping c;\n";
+        let ev = codegen::evaluate_source(src, "one.sprung", &[]).expect("evaluates");
+        assert_eq!(input_names(&ev), ["y", "y'"]);
+        let grid = log_grid(0.1, 100.0, 61).unwrap();
+        let r = frf(&ev, "y", "x", &grid).unwrap();
+        let (m, k, c) = (100.0, 40000.0, 800.0);
+        for (f, h) in grid.iter().zip(&r.h) {
+            let w = 2.0 * PI * f;
+            let want = C64::new(k, c * w) / C64::new(k - m * w * w, c * w);
+            assert_relative_eq!(h.re, want.re, epsilon = 1e-9 * want.norm());
+            assert_relative_eq!(h.im, want.im, epsilon = 1e-9 * want.norm());
+        }
+        let fn_hz = (k / m).sqrt() / (2.0 * PI);
+        let (fp, _) = r.peaks()[0];
+        assert!((fp - fn_hz).abs() < 0.15 * fn_hz, "peak {fp} vs {fn_hz}");
+    }
+
+    #[test]
+    fn quarter_car_transmissibility() {
+        let ev = eval("qcm");
+        let grid = log_grid(1e-3, 200.0, 400).unwrap();
+        let r = frf(&ev, "y", "xs", &grid).unwrap();
+        // Static: the body follows the road.
+        assert_relative_eq!(r.magnitude[0], 1.0, epsilon = 1e-5);
+        assert!(r.phase_deg[0].abs() < 0.1);
+        // Peaks near the damped natural frequencies of the modes.
+        let md = crate::modes::modes(&ev, false).unwrap();
+        let body = md.modes[0].frequency_hz;
+        let peaks = r.peaks();
+        assert!(
+            peaks.iter().any(|(f, _)| (f / body - 1.0).abs() < 0.15),
+            "{peaks:?} vs {body}"
+        );
+        // Roll-off: above the wheel hop the transmissibility falls as 1/f^3 or faster
+        // without tyre damping (body behind two spring-mass stages, damper in between).
+        let a = r.magnitude[r.magnitude.len() - 40];
+        let b = *r.magnitude.last().unwrap();
+        let ratio = grid[grid.len() - 1] / grid[grid.len() - 40];
+        let slope = (b / a).ln() / ratio.ln();
+        assert!(slope < -2.8 && slope > -4.2, "slope {slope}");
+        // The wheel sees its own hop: wheel transmissibility peaks near the wheel mode.
+        let rw = frf(&ev, "y", "xu", &grid).unwrap();
+        let wheel = md.modes[1].frequency_hz;
+        assert!(rw
+            .peaks()
+            .iter()
+            .any(|(f, _)| (f / wheel - 1.0).abs() < 0.15));
+    }
+
+    #[test]
+    fn outputs_with_feedthrough_and_actuators() {
+        let ev = eval("qcm");
+        // The tyre force at 0 Hz is zero (the body follows the road); the travel too.
+        let grid = [1e-4, 1.0];
+        let r = frf(&ev, "y", "tyre_force", &grid).unwrap();
+        assert!(r.magnitude[0] < 1e-3, "{}", r.magnitude[0]);
+        // Body acceleration = -w^2 times body displacement at every frequency.
+        let grid = log_grid(0.5, 50.0, 20).unwrap();
+        let a = frf(&ev, "y", "body_acc", &grid).unwrap();
+        let x = frf(&ev, "y", "xs", &grid).unwrap();
+        for (i, f) in grid.iter().enumerate() {
+            let w = 2.0 * PI * f;
+            let want = -x.h[i] * (w * w);
+            assert_relative_eq!(a.h[i].re, want.re, epsilon = 1e-8 * want.norm());
+            assert_relative_eq!(a.h[i].im, want.im, epsilon = 1e-8 * want.norm());
+        }
+        let act = eval("qcm-active");
+        let r = frf(&act, "u", "xs", &[1e-4]).unwrap();
+        // A static actuator force f acts between body and wheel, so the tyre carries no
+        // net change: the wheel stays and the body rises by f/ks.
+        assert_relative_eq!(r.magnitude[0], 1.0 / 21000.0, max_relative = 1e-4);
+        let w = frf(&act, "u", "xu", &[1e-4]).unwrap();
+        assert!(w.magnitude[0] < 1e-9, "{}", w.magnitude[0]);
+        assert!(frf(&ev, "nope", "xs", &grid).is_err());
+        let e = frf(&ev, "y", "nope", &grid).unwrap_err();
+        assert!(e.message.contains("body_acc"), "{}", e.message);
+    }
+
+    #[test]
+    fn element_probes_match_model_outputs() {
+        let ev = eval("fcm");
+        let ti = ev
+            .model
+            .elements
+            .iter()
+            .position(|e| e.name == "tyre_rl")
+            .unwrap();
+        let p = element_probe(&ev, ti, true, "f").unwrap();
+        let q = probe(&ev, "tyre_force_rl").unwrap();
+        assert!((&p.c - &q.c).norm() < 1e-9 * q.c.norm());
+        assert!((&p.d - &q.d).norm() < 1e-9 * q.d.norm().max(1.0));
+        let si = ev
+            .model
+            .elements
+            .iter()
+            .position(|e| e.name == "susp_fl")
+            .unwrap();
+        let p = element_probe(&ev, si, false, "s").unwrap();
+        let q = probe(&ev, "travel_fl").unwrap();
+        assert!((&p.c - &q.c).norm() < 1e-12);
+    }
+
+    #[test]
+    fn unwrap_and_grid() {
+        assert_eq!(unwrap_deg(&[170.0, -170.0, -10.0]), [170.0, 190.0, 350.0]);
+        let g = log_grid(0.1, 100.0, 4).unwrap();
+        assert_relative_eq!(g[1], 1.0, epsilon = 1e-12);
+        assert_eq!(g[3], 100.0);
+        assert!(log_grid(0.0, 1.0, 10).is_err());
+        assert!(log_grid(1.0, 1.0, 10).is_err());
+        assert!(log_grid(1.0, 2.0, 1).is_err());
+    }
+
+    #[test]
+    fn bode_plot_is_an_svg_with_every_curve() {
+        let ev = eval("qcm");
+        let grid = log_grid(0.1, 100.0, 50).unwrap();
+        let r = frf(&ev, "y", "xs", &grid).unwrap();
+        let r2 = frf(&ev, "y", "xu", &grid).unwrap();
+        let svg = bode_svg(
+            "qcm",
+            &[
+                Curve {
+                    label: "body".into(),
+                    frf: &r,
+                },
+                Curve {
+                    label: "wheel".into(),
+                    frf: &r2,
+                },
+            ],
+        )
+        .unwrap();
+        assert!(svg.starts_with("<svg"));
+        assert!(svg.contains("body") && svg.contains("wheel"));
+        assert!(svg.matches("<polyline").count() >= 4);
+    }
+}

@@ -1,0 +1,174 @@
+//! `sprung frf`: frequency response (Bode) from one input to one output.
+
+use std::path::PathBuf;
+
+use analysis::frf::{self, Curve, Frf};
+use clap::ValueEnum;
+
+use crate::common::{evaluate, Ctx, Failure, ModelArgs};
+
+/// Output formats of `frf`.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum Format {
+    /// Peaks, then a table of every frequency.
+    Text,
+    /// JSON: the grid, magnitude, dB, unwrapped phase, real and imaginary parts, peaks.
+    Json,
+    /// CSV with a header line.
+    Csv,
+}
+
+/// Arguments of `frf`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Input: a road (`y1`), a road velocity (`y1'`) or an actuator.
+    #[arg(long)]
+    pub input: String,
+    /// Output: a model output (`body_acc`) or a coordinate (`xs`, its displacement).
+    #[arg(long)]
+    pub output: String,
+    /// Lowest frequency, Hz.
+    #[arg(long, default_value_t = 0.1)]
+    pub fmin: f64,
+    /// Highest frequency, Hz.
+    #[arg(long, default_value_t = 100.0)]
+    pub fmax: f64,
+    /// Number of log-spaced frequencies.
+    #[arg(long, default_value_t = 200)]
+    pub points: usize,
+    /// One curve per value of a parameter, `name=v1,v2,...` (SI units).
+    #[arg(long, value_name = "NAME=V1,V2,...")]
+    pub vary: Option<String>,
+    /// Draw a Bode plot into this SVG file.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+}
+
+/// Parses `name=v1,v2,...`.
+fn parse_vary(s: &str) -> Result<(String, Vec<f64>), Failure> {
+    let usage = || {
+        Failure::usage(format!(
+            "--vary {s}: expected NAME=V1,V2,... (for example `ks=15000,21000,30000`)"
+        ))
+    };
+    let (name, vals) = s.split_once('=').ok_or_else(usage)?;
+    let name = name.trim();
+    if name.is_empty() {
+        return Err(usage());
+    }
+    let mut v = Vec::new();
+    for x in vals.split(',') {
+        let x: f64 = x.trim().parse().map_err(|_| usage())?;
+        if !x.is_finite() {
+            return Err(usage());
+        }
+        v.push(x);
+    }
+    Ok((name.to_string(), v))
+}
+
+/// Runs `frf`.
+pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
+    let grid = frf::log_grid(a.fmin, a.fmax, a.points).map_err(|e| Failure::usage(e.message))?;
+    if a.points > 100_000 {
+        return Err(Failure::usage(format!(
+            "--points {}: expected at most 100000",
+            a.points
+        )));
+    }
+    let runs: Vec<(String, Vec<(String, f64)>)> = match &a.vary {
+        None => vec![(String::new(), a.model.set.clone())],
+        Some(s) => {
+            let (name, vals) = parse_vary(s)?;
+            vals.iter()
+                .map(|v| {
+                    let mut set = a.model.set.clone();
+                    set.retain(|(n, _)| *n != name);
+                    set.push((name.clone(), *v));
+                    (format!("{name}={v}"), set)
+                })
+                .collect()
+        }
+    };
+    let mut curves: Vec<(String, Frf)> = Vec::new();
+    let mut title = String::new();
+    for (label, set) in runs {
+        let ev = evaluate(&a.model.model, &set, ctx)?;
+        let r = frf::frf(&ev, &a.input, &a.output, &grid)
+            .map_err(|e| Failure::input(format!("{}: error: {e}", ev.model.file)))?;
+        title = format!("{}: {} -> {}", ev.model.name, r.input, r.output);
+        curves.push((label, r));
+    }
+    if let Some(path) = &a.plot {
+        let cs: Vec<Curve<'_>> = curves
+            .iter()
+            .map(|(l, f)| Curve {
+                label: if l.is_empty() {
+                    f.output.clone()
+                } else {
+                    l.clone()
+                },
+                frf: f,
+            })
+            .collect();
+        let svg = frf::bode_svg(&title, &cs).map_err(|e| Failure::input(e.message))?;
+        frf::write_atomically(path, &svg).map_err(|e| Failure::input(e.message))?;
+    }
+    let single = a.vary.is_none();
+    Ok(match a.format {
+        Format::Text => curves
+            .iter()
+            .map(|(l, f)| {
+                if l.is_empty() {
+                    f.to_text()
+                } else {
+                    format!("[{l}]\n{}", f.to_text())
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n"),
+        Format::Json => {
+            let v = if single {
+                curves[0].1.to_json()
+            } else {
+                let list: Vec<serde_json::Value> = curves
+                    .iter()
+                    .map(|(l, f)| {
+                        let mut j = f.to_json();
+                        j["label"] = serde_json::json!(l);
+                        j
+                    })
+                    .collect();
+                serde_json::json!({ "curves": list })
+            };
+            let mut s =
+                serde_json::to_string_pretty(&v).map_err(|e| Failure::input(e.to_string()))?;
+            s.push('\n');
+            s
+        }
+        Format::Csv => {
+            if single {
+                curves[0].1.to_csv()
+            } else {
+                let mut s = String::from("freq_hz");
+                for (l, _) in &curves {
+                    s.push_str(&format!(",magnitude[{l}],phase_deg[{l}]"));
+                }
+                s.push('\n');
+                for (i, f) in grid.iter().enumerate() {
+                    s.push_str(&f.to_string());
+                    for (_, c) in &curves {
+                        s.push_str(&format!(",{},{}", c.magnitude[i], c.phase_deg[i]));
+                    }
+                    s.push('\n');
+                }
+                s
+            }
+        }
+    })
+}
