@@ -1,0 +1,84 @@
+//! Comparison helpers: a relative distance between matrices, the list of entries where two
+//! matrices differ, and a small deterministic random generator for generic parameters.
+
+use nalgebra::DMatrix;
+
+/// Largest absolute entry of a matrix, ignoring non-finite entries.
+pub fn max_abs(a: &DMatrix<f64>) -> f64 {
+    a.iter()
+        .filter(|x| x.is_finite())
+        .fold(0.0, |m, x| m.max(x.abs()))
+}
+
+/// `max |a - b| / max(max |b|, max |a|)`: the distance of `a` from `b` relative to the
+/// matrix norm (the max-entry norm). Zero when both are zero; infinite when the shapes
+/// differ or an entry is not finite.
+pub fn rel_dist(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
+    if a.shape() != b.shape() {
+        return f64::INFINITY;
+    }
+    let scale = max_abs(a).max(max_abs(b));
+    let mut d: f64 = 0.0;
+    for (x, y) in a.iter().zip(b.iter()) {
+        if !x.is_finite() || !y.is_finite() {
+            return f64::INFINITY;
+        }
+        d = d.max((x - y).abs());
+    }
+    if d == 0.0 {
+        0.0
+    } else {
+        d / scale
+    }
+}
+
+/// The entries (1-based `(row, column)`, as the thesis numbers them) where `printed`
+/// differs from `derived` by more than `1e-12` of the larger matrix norm. A non-finite
+/// entry (the marker of a symbol the thesis never defines) always differs.
+///
+/// # Panics
+/// If the shapes differ (a test bug, not an input).
+pub fn differing(printed: &DMatrix<f64>, derived: &DMatrix<f64>) -> Vec<(usize, usize)> {
+    assert_eq!(printed.shape(), derived.shape(), "shapes differ");
+    let tol = 1e-12 * max_abs(printed).max(max_abs(derived));
+    let mut out = Vec::new();
+    for i in 0..printed.nrows() {
+        for j in 0..printed.ncols() {
+            let (p, d) = (printed[(i, j)], derived[(i, j)]);
+            if !p.is_finite() || !d.is_finite() || (p - d).abs() > tol {
+                out.push((i + 1, j + 1));
+            }
+        }
+    }
+    out
+}
+
+/// A xorshift64* generator: deterministic generic parameter values for tests that must
+/// not depend on a seed file (the errata tests), without a dependency.
+#[derive(Clone, Debug)]
+pub struct Rng(u64);
+
+impl Rng {
+    /// A generator from a seed (zero is replaced by a fixed odd constant).
+    pub fn new(seed: u64) -> Rng {
+        Rng(if seed == 0 {
+            0x9E37_79B9_7F4A_7C15
+        } else {
+            seed
+        })
+    }
+
+    /// A uniform number in `[0, 1)`.
+    pub fn unit(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let x = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D);
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// A uniform number in `[lo, hi)`.
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+}
