@@ -11,3 +11,4 @@ pub mod lti;
 pub mod road;
 pub mod sim;
 pub mod frf;
+pub mod spectral;
