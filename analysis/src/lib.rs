@@ -12,3 +12,4 @@ pub mod road;
 pub mod sim;
 pub mod frf;
 pub mod spectral;
+pub mod stepinfo;

@@ -1,0 +1,938 @@
+//! Step-response metrics as MATLAB's `stepinfo` defines them (current documentation).
+//!
+//! For a step of `amplitude` on one input at `t = 0` from rest (`yinit = 0`):
+//! - **steady state** `yfinal`: the DC gain `-C A^-1 B + D` times the amplitude;
+//! - **rise time**: from the last 10 % crossing before the first 90 % crossing of
+//!   `yfinal - yinit` to that 90 % crossing;
+//! - **settling time**: the time after which `|y - yfinal|` stays within 2 % of
+//!   `|yfinal - yinit|` (the `settling_time_peak_error` key gives the older wording's
+//!   variant: within 2 % of the largest `|y - yfinal|`, defined even when `yfinal = 0`);
+//! - **overshoot** / **undershoot**: in percent of `|yfinal - yinit|`, the largest excursion
+//!   beyond `yfinal` / below `yinit` (opposite sign), never negative;
+//! - **peak**: the largest `|y|`; **peak time**: when it occurs;
+//! - **settling min / max**: the extremes of `y` after the 90 % crossing.
+//!
+//! # Exactness
+//! No time grid limits the figures. The response of a stable LTI system to a step is
+//! sampled exactly (zero-order hold is exact for a constant input) on a grid of about 20
+//! points per period of the fastest mode, over a horizon of several time constants of
+//! the slowest pole (extended until the response has settled well before its end). Every
+//! crossing and extremum is then located by root finding on the *exact* response between
+//! samples (`x(t_k + s) = e^(A s) x_k + int_0^s e^(A r) dr b`, one small matrix
+//! exponential per evaluation), so all figures are right to about 12 digits.
+//!
+//! # Road velocity inputs (tyre damping)
+//! The derivative of a road step is a Dirac impulse. It is applied exactly: the road
+//! velocity input is eliminated ([`Lti::eliminate_velocity_inputs`]), which makes the
+//! state jump to `x(0+) = B_v * amplitude`. An output that reads the road velocity
+//! directly (the force of a damped tyre) also has a Dirac impulse at `t = 0`; the metrics
+//! describe the regular part (`t > 0`) and a note says so.
+//!
+//! # Undefined figures
+//! When `yfinal = yinit` (e.g. suspension travel or body acceleration after a road step),
+//! rise time, settling time, overshoot and undershoot are undefined: they are `None`
+//! with a reason, never NaN. An unstable model is an error.
+
+use std::fmt;
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::lti::{Lti, LtiError};
+
+/// Options of [`stepinfo`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepOptions {
+    /// Step height, in the input's unit.
+    pub amplitude: f64,
+    /// Settling band, fraction of `|yfinal - yinit|` (MATLAB `SettlingTimeThreshold`).
+    pub settling_threshold: f64,
+    /// Rise-time limits, fractions (MATLAB `RiseTimeLimits`).
+    pub rise_limits: (f64, f64),
+}
+
+impl Default for StepOptions {
+    fn default() -> Self {
+        StepOptions {
+            amplitude: 1.0,
+            settling_threshold: 0.02,
+            rise_limits: (0.1, 0.9),
+        }
+    }
+}
+
+/// The metrics, by name (also the `--metric` names of `sprung sweep`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Metric {
+    /// Rise time, s.
+    RiseTime,
+    /// Settling time, s.
+    SettlingTime,
+    /// Settling time against the peak error, s.
+    SettlingTimePeakError,
+    /// Overshoot, %.
+    Overshoot,
+    /// Undershoot, %.
+    Undershoot,
+    /// Largest `|y|`.
+    Peak,
+    /// Time of the peak, s.
+    PeakTime,
+    /// `yfinal`.
+    SteadyState,
+    /// Smallest `y` after rising.
+    SettlingMin,
+    /// Largest `y` after rising.
+    SettlingMax,
+}
+
+impl Metric {
+    /// Every metric, in the order of the JSON keys.
+    pub const ALL: [Metric; 10] = [
+        Metric::RiseTime,
+        Metric::SettlingTime,
+        Metric::SettlingTimePeakError,
+        Metric::Overshoot,
+        Metric::Undershoot,
+        Metric::Peak,
+        Metric::PeakTime,
+        Metric::SteadyState,
+        Metric::SettlingMin,
+        Metric::SettlingMax,
+    ];
+
+    /// Its key (`rise_time`, ...).
+    pub fn key(self) -> &'static str {
+        match self {
+            Metric::RiseTime => "rise_time",
+            Metric::SettlingTime => "settling_time",
+            Metric::SettlingTimePeakError => "settling_time_peak_error",
+            Metric::Overshoot => "overshoot",
+            Metric::Undershoot => "undershoot",
+            Metric::Peak => "peak",
+            Metric::PeakTime => "peak_time",
+            Metric::SteadyState => "steady_state",
+            Metric::SettlingMin => "settling_min",
+            Metric::SettlingMax => "settling_max",
+        }
+    }
+
+    /// Its unit, given the output's unit.
+    pub fn unit(self, output_unit: &str) -> String {
+        match self {
+            Metric::RiseTime
+            | Metric::SettlingTime
+            | Metric::SettlingTimePeakError
+            | Metric::PeakTime => "s".into(),
+            Metric::Overshoot | Metric::Undershoot => "%".into(),
+            _ => output_unit.to_string(),
+        }
+    }
+
+    /// Parses a key (also MATLAB's names, `RiseTime`, and short forms).
+    ///
+    /// # Errors
+    /// The list of keys.
+    pub fn parse(s: &str) -> Result<Metric, String> {
+        let k = s.to_ascii_lowercase().replace(['-', ' '], "_");
+        let m = match k.as_str() {
+            "rise_time" | "risetime" | "rise" => Metric::RiseTime,
+            "settling_time" | "settlingtime" | "settling" => Metric::SettlingTime,
+            "settling_time_peak_error" => Metric::SettlingTimePeakError,
+            "overshoot" | "os" => Metric::Overshoot,
+            "undershoot" => Metric::Undershoot,
+            "peak" => Metric::Peak,
+            "peak_time" | "peaktime" => Metric::PeakTime,
+            "steady_state" | "steadystate" | "final" | "dc_gain" => Metric::SteadyState,
+            "settling_min" | "settlingmin" => Metric::SettlingMin,
+            "settling_max" | "settlingmax" => Metric::SettlingMax,
+            _ => {
+                return Err(format!(
+                    "metric `{s}`: expected one of {}",
+                    Metric::ALL.map(Metric::key).join(", ")
+                ))
+            }
+        };
+        Ok(m)
+    }
+}
+
+impl fmt::Display for Metric {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.key())
+    }
+}
+
+/// Step-response metrics of one output.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepInfo {
+    /// Rise time, s.
+    pub rise_time: Option<f64>,
+    /// Settling time (2 % of `|yfinal - yinit|`), s.
+    pub settling_time: Option<f64>,
+    /// Settling time (2 % of the largest `|y - yfinal|`), s.
+    pub settling_time_peak_error: Option<f64>,
+    /// Overshoot, %.
+    pub overshoot: Option<f64>,
+    /// Undershoot, %.
+    pub undershoot: Option<f64>,
+    /// Largest `|y|`.
+    pub peak: f64,
+    /// Time of the peak, s.
+    pub peak_time: f64,
+    /// Final value.
+    pub steady_state: f64,
+    /// Smallest `y` after the rise.
+    pub settling_min: Option<f64>,
+    /// Largest `y` after the rise.
+    pub settling_max: Option<f64>,
+    /// Why a figure is missing, by key; notes about the response.
+    pub notes: Vec<(String, String)>,
+    /// Horizon over which the response was examined, s.
+    pub horizon: f64,
+}
+
+impl StepInfo {
+    /// A metric's value (`None` when undefined).
+    pub fn get(&self, m: Metric) -> Option<f64> {
+        match m {
+            Metric::RiseTime => self.rise_time,
+            Metric::SettlingTime => self.settling_time,
+            Metric::SettlingTimePeakError => self.settling_time_peak_error,
+            Metric::Overshoot => self.overshoot,
+            Metric::Undershoot => self.undershoot,
+            Metric::Peak => Some(self.peak),
+            Metric::PeakTime => Some(self.peak_time),
+            Metric::SteadyState => Some(self.steady_state),
+            Metric::SettlingMin => self.settling_min,
+            Metric::SettlingMax => self.settling_max,
+        }
+    }
+
+    /// The reason a metric is missing.
+    pub fn reason(&self, m: Metric) -> Option<&str> {
+        self.notes
+            .iter()
+            .find(|(k, _)| k == m.key())
+            .map(|(_, v)| v.as_str())
+    }
+
+    /// JSON object: the DESIGN.md keys and the extras; `null` for undefined figures
+    /// with the reasons under `"notes"`.
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut o = serde_json::Map::new();
+        for m in Metric::ALL {
+            o.insert(
+                m.key().into(),
+                self.get(m)
+                    .map_or(serde_json::Value::Null, serde_json::Value::from),
+            );
+        }
+        o.insert("horizon".into(), self.horizon.into());
+        let notes: serde_json::Map<String, serde_json::Value> = self
+            .notes
+            .iter()
+            .map(|(k, v)| (k.clone(), serde_json::Value::from(v.clone())))
+            .collect();
+        o.insert("notes".into(), notes.into());
+        serde_json::Value::Object(o)
+    }
+}
+
+/// Why metrics cannot be computed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StepError {
+    /// From the state space (unstable, singular, unknown name).
+    Lti(LtiError),
+    /// Bad options or input.
+    Bad(String),
+}
+
+impl fmt::Display for StepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StepError::Lti(e) => write!(f, "{e}"),
+            StepError::Bad(s) => f.write_str(s),
+        }
+    }
+}
+
+impl std::error::Error for StepError {}
+
+impl From<LtiError> for StepError {
+    fn from(e: LtiError) -> Self {
+        StepError::Lti(e)
+    }
+}
+
+/// The exact step response of one output, evaluable anywhere.
+struct Exact {
+    /// `[[A, b], [0, 0]]`.
+    aug: DMatrix<f64>,
+    c: DVector<f64>,
+    a: DMatrix<f64>,
+    b: DVector<f64>,
+    d0: f64,
+    dt: f64,
+    /// States at the samples.
+    xs: Vec<DVector<f64>>,
+}
+
+impl Exact {
+    fn state(&self, t: f64) -> DVector<f64> {
+        let k = ((t / self.dt).floor() as usize).min(self.xs.len() - 1);
+        let s = t - k as f64 * self.dt;
+        if s <= 0.0 {
+            return self.xs[k].clone();
+        }
+        let n = self.b.len();
+        let e = (&self.aug * s).exp();
+        let phi = e.view((0, 0), (n, n));
+        let g = e.view((0, n), (n, 1));
+        phi * &self.xs[k] + g.column(0)
+    }
+
+    fn y(&self, t: f64) -> f64 {
+        self.c.dot(&self.state(t)) + self.d0
+    }
+
+    fn yd(&self, t: f64) -> f64 {
+        let x = self.state(t);
+        self.c.dot(&(&self.a * x + &self.b))
+    }
+
+    fn y_sample(&self, k: usize) -> f64 {
+        self.c.dot(&self.xs[k]) + self.d0
+    }
+
+    fn yd_sample(&self, k: usize) -> f64 {
+        self.c.dot(&(&self.a * &self.xs[k] + &self.b))
+    }
+}
+
+/// A root of `f` in `[a, b]` with `f(a)`, `f(b)` of opposite signs (Illinois method with
+/// bisection safeguard).
+fn root(f: &dyn Fn(f64) -> f64, mut a: f64, mut b: f64, mut fa: f64, mut fb: f64) -> f64 {
+    if fa == 0.0 {
+        return a;
+    }
+    if fb == 0.0 {
+        return b;
+    }
+    let tol = 1e-14 * b.abs().max(1e-9);
+    let mut side = 0i8;
+    for it in 0..200 {
+        if (b - a).abs() <= tol {
+            break;
+        }
+        let mut c = (a * fb - b * fa) / (fb - fa);
+        if it % 8 == 7 || !(c > a.min(b) && c < a.max(b)) {
+            c = 0.5 * (a + b);
+        }
+        let fc = f(c);
+        if fc == 0.0 {
+            return c;
+        }
+        if (fc > 0.0) == (fb > 0.0) {
+            b = c;
+            fb = fc;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = c;
+            fa = fc;
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    0.5 * (a + b)
+}
+
+/// Step-response metrics of output `output` for a step on input `input` (indices into
+/// `lti.outputs` / `lti.inputs`).
+///
+/// # Errors
+/// An unstable model, a singular `A` (no steady state), a road-velocity input, a bad
+/// amplitude or threshold.
+pub fn stepinfo(
+    lti: &Lti,
+    input: usize,
+    output: usize,
+    o: &StepOptions,
+) -> Result<StepInfo, StepError> {
+    if !(o.amplitude.is_finite() && o.amplitude != 0.0) {
+        return Err(StepError::Bad(format!(
+            "--amplitude {}: expected a finite non-zero step height",
+            o.amplitude
+        )));
+    }
+    let (lo, hi) = o.rise_limits;
+    if !(0.0 <= lo && lo < hi && hi <= 1.0)
+        || !(o.settling_threshold > 0.0 && o.settling_threshold < 1.0)
+    {
+        return Err(StepError::Bad(
+            "expected rise limits 0 <= lo < hi <= 1 and a settling threshold in (0, 1)".into(),
+        ));
+    }
+    if input >= lti.inputs.len() || output >= lti.outputs.len() {
+        return Err(StepError::Bad("input or output index out of range".into()));
+    }
+    if lti.velocity_of[input].is_some() {
+        return Err(StepError::Bad(format!(
+            "input `{}` is a road velocity; step the road displacement `{}` instead (its velocity impulse is included exactly)",
+            lti.inputs[input],
+            lti.inputs[lti.velocity_of[input].unwrap_or(0)]
+        )));
+    }
+    lti.check_stable()?;
+    let (red, dv) = lti.eliminate_velocity_inputs();
+    let k = (0..input).filter(|&j| lti.velocity_of[j].is_none()).count();
+    let amp = o.amplitude;
+    let n = red.n();
+    let b: DVector<f64> = red.b.column(k) * amp;
+    let c: DVector<f64> = red.c.row(output).transpose();
+    let d0 = red.d[(output, k)] * amp;
+    let yfinal = red.dc_gain()?[(output, k)] * amp;
+    let yinit = 0.0;
+    let mut notes: Vec<(String, String)> = Vec::new();
+    if dv[(output, k)] != 0.0 {
+        notes.push((
+            "impulse".into(),
+            format!(
+                "`{}` reads the road velocity directly: it has a Dirac impulse of weight {} at t = 0 (the derivative of the step), not included in the figures",
+                lti.outputs[output],
+                fmt_g(dv[(output, k)] * amp)
+            ),
+        ));
+    }
+    // Time scales from the poles.
+    let ev = red.eigenvalues();
+    let slow = ev
+        .iter()
+        .map(|e| -e.0)
+        .fold(f64::INFINITY, f64::min)
+        .max(1e-12);
+    let fast = ev
+        .iter()
+        .map(|e| e.0.hypot(e.1))
+        .fold(0.0, f64::max)
+        .max(slow);
+    let mut horizon = 12.0 / slow;
+    let span0 = yfinal - 0.0;
+    for attempt in 0..8 {
+        let dt = (0.3 / fast).min(horizon / 400.0).max(horizon / 400_000.0);
+        let steps = (horizon / dt).ceil() as usize;
+        let mut aug = DMatrix::zeros(n + 1, n + 1);
+        aug.view_mut((0, 0), (n, n)).copy_from(&red.a);
+        aug.view_mut((0, n), (n, 1)).copy_from(&b);
+        let e = (&aug * dt).exp();
+        let phi = e.view((0, 0), (n, n)).into_owned();
+        let gam: DVector<f64> = e.view((0, n), (n, 1)).column(0).into_owned();
+        let mut xs = Vec::with_capacity(steps + 1);
+        let mut x = DVector::zeros(n);
+        xs.push(x.clone());
+        for _ in 0..steps {
+            x = &phi * &x + &gam;
+            xs.push(x.clone());
+        }
+        if xs.iter().any(|x| x.iter().any(|v| !v.is_finite())) {
+            return Err(StepError::Lti(LtiError::NonFinite(
+                "the step response".into(),
+            )));
+        }
+        let ex = Exact {
+            aug,
+            c: c.clone(),
+            a: red.a.clone(),
+            b: b.clone(),
+            d0,
+            dt,
+            xs,
+        };
+        let ys: Vec<f64> = (0..=steps).map(|k| ex.y_sample(k)).collect();
+        let t_of = |k: usize| k as f64 * dt;
+        // Has it settled well before the end? Largest error in the last 30 %.
+        let peak_err = ys
+            .iter()
+            .map(|y| (y - yfinal).abs())
+            .fold((yinit - yfinal).abs(), f64::max);
+        let tail = ys[steps * 7 / 10..]
+            .iter()
+            .map(|y| (y - yfinal).abs())
+            .fold(0.0, f64::max);
+        let ref_span = if span0.abs() > 1e-9 * peak_err {
+            span0.abs()
+        } else {
+            peak_err
+        };
+        let need = 0.25 * o.settling_threshold * ref_span;
+        if tail > need && attempt < 7 {
+            horizon *= 2.0;
+            continue;
+        }
+        if tail > need {
+            return Err(StepError::Bad(format!(
+                "the step response of `{}` does not settle within {horizon:.3} s",
+                lti.outputs[output]
+            )));
+        }
+        let yfun = |t: f64| ex.y(t);
+        let ydfun = |t: f64| ex.yd(t);
+        // Refined extremum of sign `s` (+1 max, -1 min) around sample k.
+        let extremum = |k: usize, s: f64| -> (f64, f64) {
+            if k == 0 {
+                return (0.0, ys[0]);
+            }
+            if k == steps {
+                return (t_of(k), ys[k]);
+            }
+            let (d_l, d_m, d_r) = (ex.yd_sample(k - 1), ex.yd_sample(k), ex.yd_sample(k + 1));
+            let (a, fa, bb, fb) = if s * d_m >= 0.0 {
+                (t_of(k), d_m, t_of(k + 1), d_r)
+            } else {
+                (t_of(k - 1), d_l, t_of(k), d_m)
+            };
+            if fa * fb > 0.0 {
+                return (t_of(k), ys[k]);
+            }
+            let t = root(&ydfun, a, bb, fa, fb);
+            let y = yfun(t);
+            if s * y >= s * ys[k] {
+                (t, y)
+            } else {
+                (t_of(k), ys[k])
+            }
+        };
+        let argmax = |from: usize, s: f64| {
+            (from..=steps)
+                .max_by(|&i, &j| (s * ys[i]).total_cmp(&(s * ys[j])))
+                .unwrap_or(from)
+        };
+        let (t_max, y_max) = extremum(argmax(0, 1.0), 1.0);
+        let (t_min, y_min) = extremum(argmax(0, -1.0), -1.0);
+        let (peak, peak_time) = if y_max.abs() >= y_min.abs() {
+            (y_max.abs(), t_max)
+        } else {
+            (y_min.abs(), t_min)
+        };
+        let span = yfinal - yinit;
+        let mut info = StepInfo {
+            rise_time: None,
+            settling_time: None,
+            settling_time_peak_error: None,
+            overshoot: None,
+            undershoot: None,
+            peak,
+            peak_time,
+            steady_state: yfinal,
+            settling_min: None,
+            settling_max: None,
+            notes,
+            horizon,
+        };
+        // Settling against the peak error (defined unless the response is constant).
+        let pe = ys
+            .iter()
+            .map(|y| (y - yfinal).abs())
+            .fold((yinit - yfinal).abs(), f64::max)
+            .max((y_max - yfinal).abs())
+            .max((y_min - yfinal).abs());
+        let settle = |band: f64| -> f64 {
+            match (0..=steps).rev().find(|&k| (ys[k] - yfinal).abs() > band) {
+                None => 0.0,
+                Some(k) if k == steps => horizon,
+                Some(k) => {
+                    let f = |t: f64| (yfun(t) - yfinal).abs() - band;
+                    root(
+                        &f,
+                        t_of(k),
+                        t_of(k + 1),
+                        (ys[k] - yfinal).abs() - band,
+                        (ys[k + 1] - yfinal).abs() - band,
+                    )
+                }
+            }
+        };
+        if pe > 0.0 {
+            info.settling_time_peak_error = Some(settle(o.settling_threshold * pe));
+        }
+        let tiny = 1e-9 * peak.max(f64::MIN_POSITIVE);
+        if span.abs() <= tiny {
+            let why = format!(
+                "the final value is {} (= the initial value): undefined relative to |yfinal - yinit|",
+                fmt_g(yfinal)
+            );
+            for m in [
+                Metric::RiseTime,
+                Metric::SettlingTime,
+                Metric::Overshoot,
+                Metric::Undershoot,
+                Metric::SettlingMin,
+                Metric::SettlingMax,
+            ] {
+                info.notes.push((m.key().into(), why.clone()));
+            }
+            return Ok(info);
+        }
+        let sg = span.signum();
+        info.settling_time = Some(settle(o.settling_threshold * span.abs()));
+        let (ymax_s, ymin_s) = if sg > 0.0 {
+            (y_max, y_min)
+        } else {
+            (-y_min, -y_max)
+        };
+        info.overshoot = Some((100.0 * (ymax_s - sg * yfinal) / span.abs()).max(0.0));
+        info.undershoot = Some((100.0 * (sg * yinit - ymin_s) / span.abs()).max(0.0));
+        // Rise: normalised response r(t) = (y - yinit)/span.
+        let r = |y: f64| (y - yinit) / span;
+        let hi_k = (0..=steps).find(|&k| r(ys[k]) >= hi);
+        match hi_k {
+            None => info.notes.push((
+                "rise_time".into(),
+                format!(
+                    "the response never reaches {} % of its final value",
+                    hi * 100.0
+                ),
+            )),
+            Some(kh) => {
+                let fh = |t: f64| r(yfun(t)) - hi;
+                let t_hi = if kh == 0 {
+                    0.0
+                } else {
+                    root(
+                        &fh,
+                        t_of(kh - 1),
+                        t_of(kh),
+                        r(ys[kh - 1]) - hi,
+                        r(ys[kh]) - hi,
+                    )
+                };
+                let t_lo = match (0..kh).rev().find(|&k| r(ys[k]) < lo) {
+                    None => 0.0,
+                    Some(kl) => {
+                        let fl = |t: f64| r(yfun(t)) - lo;
+                        root(
+                            &fl,
+                            t_of(kl),
+                            t_of(kl + 1),
+                            r(ys[kl]) - lo,
+                            r(ys[kl + 1]) - lo,
+                        )
+                    }
+                };
+                info.rise_time = Some(t_hi - t_lo);
+                // Extremes after the rise.
+                let from = kh;
+                let (_, smax) = extremum(argmax(from, 1.0), 1.0);
+                let (_, smin) = extremum(argmax(from, -1.0), -1.0);
+                let y_hi = yinit + hi * span;
+                info.settling_max = Some(smax.max(y_hi));
+                info.settling_min = Some(smin.min(y_hi));
+            }
+        }
+        for v in [
+            info.rise_time,
+            info.settling_time,
+            info.overshoot,
+            info.undershoot,
+            info.settling_min,
+            info.settling_max,
+            Some(info.peak),
+            Some(info.peak_time),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            if !v.is_finite() {
+                return Err(StepError::Lti(LtiError::NonFinite("a step metric".into())));
+            }
+        }
+        return Ok(info);
+    }
+    Err(StepError::Bad("the step response does not settle".into()))
+}
+
+/// Shortest readable form of a number (6 significant digits).
+pub fn fmt_g(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if (1e-4..1e6).contains(&a) {
+        let digits = 5 - a.log10().floor() as i32;
+        let s = format!("{:.*}", digits.max(0) as usize, v);
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        format!("{v:.5e}")
+    }
+}
+
+/// Text rendering of metrics for one output.
+pub fn to_text(info: &StepInfo, input: &str, output: &str, unit: &str, amplitude: f64) -> String {
+    let mut s = format!(
+        "step of {} on `{input}` -> `{output}` ({unit})\n",
+        fmt_g(amplitude)
+    );
+    for m in Metric::ALL {
+        let v = match info.get(m) {
+            Some(v) => format!("{} {}", fmt_g(v), m.unit(unit)),
+            None => format!("undefined ({})", info.reason(m).unwrap_or("not computed")),
+        };
+        s.push_str(&format!("  {:<26}{}\n", m.key(), v));
+    }
+    for (k, v) in &info.notes {
+        if k == "impulse" {
+            s.push_str(&format!("  note: {v}\n"));
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lti::tf;
+
+    /// Rounds to 4 significant digits.
+    fn sig4(v: f64) -> String {
+        format!("{v:.3e}")
+    }
+
+    /// Brute force: the response on a fine ZOH grid, crossings by linear interpolation
+    /// (independent of the root finding above).
+    fn brute(l: &Lti, dt: f64, horizon: f64) -> (f64, f64, f64, f64) {
+        use crate::sim::{step_response, Grid, Method};
+        let g = Grid {
+            dt,
+            duration: horizon,
+            method: Method::Zoh,
+        };
+        let r = step_response(l, 0, 1.0, &[0], &g).unwrap();
+        let (t, y) = (&r.t, &r.y[0]);
+        let yf = l.dc_gain().unwrap()[(0, 0)];
+        let cross = |lvl: f64| {
+            let k = y.iter().position(|v| *v >= lvl).unwrap();
+            t[k - 1] + (lvl - y[k - 1]) / (y[k] - y[k - 1]) * dt
+        };
+        let rise = cross(0.9 * yf) - cross(0.1 * yf);
+        let k = y.iter().rposition(|v| (v - yf).abs() > 0.02 * yf).unwrap();
+        let (e0, e1) = (
+            (y[k] - yf).abs() - 0.02 * yf,
+            (y[k + 1] - yf).abs() - 0.02 * yf,
+        );
+        let settle = t[k] + e0 / (e0 - e1) * dt;
+        let (kp, peak) = y
+            .iter()
+            .enumerate()
+            .fold((0, 0.0), |a, (i, v)| if *v > a.1 { (i, *v) } else { a });
+        (rise, settle, peak, t[kp])
+    }
+
+    #[test]
+    fn matlab_reference_one() {
+        let l = tf(&[1.0, 5.0, 5.0], &[1.0, 1.65, 5.0, 6.5, 2.0]).unwrap();
+        let s = stepinfo(&l, 0, 0, &StepOptions::default()).unwrap();
+        // MATLAB's figures (REFERENCES.md §2) come from its own sample grid; the exact
+        // ones agree with them to 0.1 % (peak time 0.5 %: the peak is flat).
+        for (got, exp, tol) in [
+            (s.rise_time.unwrap(), 3.8456, 1e-3),
+            (s.settling_time.unwrap(), 27.9762, 1e-3),
+            (s.settling_min.unwrap(), 2.0689, 1e-3),
+            (s.settling_max.unwrap(), 2.6873, 1e-3),
+            (s.overshoot.unwrap(), 7.4915, 5e-3),
+            (s.peak, 2.6873, 1e-3),
+            (s.peak_time, 8.0530, 5e-3),
+        ] {
+            assert!((got - exp).abs() <= tol * exp, "{got} vs MATLAB {exp}");
+        }
+        // Four significant digits of the exact response: python-control at dt = 1e-4
+        // (3.8434, 27.980) and the brute-force grid here.
+        assert_eq!(sig4(s.rise_time.unwrap()), "3.843e0");
+        assert_eq!(sig4(s.settling_time.unwrap()), "2.798e1");
+        let (r, st, p, pt) = brute(&l, 1e-3, 40.0);
+        assert_eq!(sig4(s.rise_time.unwrap()), sig4(r));
+        assert_eq!(sig4(s.settling_time.unwrap()), sig4(st));
+        assert_eq!(sig4(s.peak), sig4(p));
+        assert!((s.peak_time - pt).abs() < 2e-3);
+        assert_eq!(s.undershoot, Some(0.0));
+        assert!((s.steady_state - 2.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn matlab_reference_two() {
+        let l = tf(&[8.0, 18.0, 32.0], &[1.0, 6.0, 14.0, 24.0]).unwrap();
+        let s = stepinfo(&l, 0, 0, &StepOptions::default()).unwrap();
+        for (got, exp) in [
+            (s.rise_time.unwrap(), 0.2087),
+            (s.settling_time.unwrap(), 3.4972),
+            (s.settling_min.unwrap(), 1.1956),
+            (s.overshoot.unwrap(), 26.5302),
+            (s.peak, 1.6871),
+        ] {
+            assert!((got - exp).abs() <= 1e-3 * exp, "{got} vs MATLAB {exp}");
+        }
+        assert_eq!(sig4(s.rise_time.unwrap()), "2.087e-1");
+        assert_eq!(sig4(s.settling_time.unwrap()), "3.497e0");
+        assert_eq!(sig4(s.settling_min.unwrap()), "1.196e0");
+        // MATLAB's 1.6871 @ 0.5987 s is its grid's sample; the exact peak is a hair
+        // higher and later (python-control at dt = 1e-4: 1.6872 @ 0.608 s).
+        assert_eq!(sig4(s.peak), "1.687e0");
+        assert!((s.peak_time - 0.608).abs() < 1e-3, "{}", s.peak_time);
+        let (r, st, p, pt) = brute(&l, 1e-4, 6.0);
+        assert_eq!(sig4(s.rise_time.unwrap()), sig4(r));
+        assert_eq!(sig4(s.settling_time.unwrap()), sig4(st));
+        assert_eq!(sig4(s.peak), sig4(p));
+        assert!((s.peak_time - pt).abs() < 2e-4);
+        assert_eq!(s.settling_max, Some(s.peak));
+        let o = StepOptions {
+            settling_threshold: 0.005,
+            ..StepOptions::default()
+        };
+        let s = stepinfo(&l, 0, 0, &o).unwrap();
+        assert_eq!(sig4(s.settling_time.unwrap()), "4.890e0");
+    }
+
+    #[test]
+    fn second_order_closed_forms() {
+        for &(zeta, wn) in &[(0.1, 2.0), (0.3, 5.0), (0.5, 1.0), (0.7, 10.0)] {
+            let l = tf(&[wn * wn], &[1.0, 2.0 * zeta * wn, wn * wn]).unwrap();
+            for amp in [1.0, -0.1] {
+                let o = StepOptions {
+                    amplitude: amp,
+                    ..StepOptions::default()
+                };
+                let s = stepinfo(&l, 0, 0, &o).unwrap();
+                let wd = wn * (1.0f64 - zeta * zeta).sqrt();
+                let os =
+                    100.0 * (-zeta * std::f64::consts::PI / (1.0f64 - zeta * zeta).sqrt()).exp();
+                assert!((s.overshoot.unwrap() - os).abs() < 1e-8 * os, "{zeta}");
+                assert!(
+                    (s.peak_time - std::f64::consts::PI / wd).abs() < 1e-9,
+                    "{zeta}"
+                );
+                assert!((s.peak - amp.abs() * (1.0 + os / 100.0)).abs() < 1e-9);
+                assert!((s.steady_state - amp).abs() < 1e-12);
+                // Settling: the envelope bound exp(-zeta wn t)/sqrt(1-zeta^2) = 0.02 is
+                // an upper bound, and the true time is within one half period of it.
+                let env = -(0.02 * (1.0 - zeta * zeta).sqrt()).ln() / (zeta * wn);
+                let ts = s.settling_time.unwrap();
+                assert!(
+                    ts <= env + 1e-9 && ts > env - std::f64::consts::PI / wd,
+                    "{ts} {env}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn first_order_rise_time_is_ln9_tau() {
+        let tau: f64 = 0.25;
+        let l = tf(&[1.0], &[tau, 1.0]).unwrap();
+        let s = stepinfo(&l, 0, 0, &StepOptions::default()).unwrap();
+        assert!((s.rise_time.unwrap() - tau * 9f64.ln()).abs() < 1e-10);
+        assert!((s.settling_time.unwrap() - tau * 50f64.ln()).abs() < 1e-10);
+        assert_eq!(s.overshoot, Some(0.0));
+    }
+
+    fn qcm(set: &[(String, f64)], file: &str) -> Lti {
+        let p = format!("{}/../models/{file}.sprung", env!("CARGO_MANIFEST_DIR"));
+        Lti::from_evaluated(&codegen::evaluate_file(std::path::Path::new(&p), set).unwrap())
+    }
+
+    #[test]
+    fn zero_final_value_is_reported_not_nan() {
+        let l = qcm(&[], "qcm");
+        let o = l.output_index("travel").unwrap();
+        let s = stepinfo(
+            &l,
+            0,
+            o,
+            &StepOptions {
+                amplitude: 0.1,
+                ..StepOptions::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(s.rise_time, None);
+        assert!(s.reason(Metric::RiseTime).unwrap().contains("final value"));
+        assert!(s.peak > 0.0 && s.settling_time_peak_error.unwrap() > 0.0);
+        let j = serde_json::to_string(&s.to_json()).unwrap();
+        assert!(j.contains("\"rise_time\":null") && !j.contains("NaN"));
+    }
+
+    #[test]
+    fn unstable_model_is_an_error() {
+        let l = qcm(&[("cs".into(), -3000.0)], "qcm");
+        let e = stepinfo(&l, 0, 0, &StepOptions::default()).unwrap_err();
+        assert!(e
+            .to_string()
+            .starts_with("unstable: eigenvalue with real part"));
+    }
+
+    #[test]
+    fn tyre_damping_impulse_is_exact() {
+        // With cu -> 0 the tyre-damped model tends to the plain one.
+        let a = stepinfo(
+            &qcm(&[("cu".into(), 1e-9)], "qcm-tyre-damping"),
+            0,
+            0,
+            &StepOptions::default(),
+        )
+        .unwrap();
+        let b = stepinfo(&qcm(&[], "qcm"), 0, 0, &StepOptions::default()).unwrap();
+        assert!(
+            (a.peak - b.peak).abs() < 1e-9
+                && (a.rise_time.unwrap() - b.rise_time.unwrap()).abs() < 1e-9
+        );
+        // With damping, the impulse of the road velocity acts at t = 0: compare with the
+        // full (not eliminated) system driven by a short ramp (velocity A/eps over eps),
+        // integrated by RK4, which tends to the step as eps -> 0.
+        let l = qcm(&[], "qcm-tyre-damping");
+        let xu = l.output_index("xu").unwrap();
+        let c = stepinfo(&l, 0, xu, &StepOptions::default()).unwrap();
+        let (eps, dt) = (1e-5, 1e-6);
+        let mut x = nalgebra::DVector::zeros(4);
+        let u = |t: f64| {
+            let (v, r) = if t < eps {
+                (t / eps, 1.0 / eps)
+            } else {
+                (1.0, 0.0)
+            };
+            nalgebra::DVector::from_vec(vec![v, r])
+        };
+        let mut t = 0.0;
+        let mut best = (0.0f64, 0.0f64);
+        while t < 0.06 {
+            x = l.rk4_step(&x, &u(t), &u(t + dt / 2.0), &u(t + dt), dt);
+            t += dt;
+            if x[1].abs() > best.0 {
+                best = (x[1].abs(), t);
+            }
+        }
+        // The wheel's first overshoot peak (the global peak of xu is the wheel hop).
+        assert!(
+            (c.peak - best.0).abs() < 1e-4 * c.peak,
+            "{} vs {}",
+            c.peak,
+            best.0
+        );
+        assert!(
+            (c.peak_time - best.1).abs() < 1e-4,
+            "{} vs {}",
+            c.peak_time,
+            best.1
+        );
+        let f = l.output_index("tyre_force").unwrap();
+        let s = stepinfo(&l, 0, f, &StepOptions::default()).unwrap();
+        assert!(s.notes.iter().any(|(k, _)| k == "impulse"));
+        // A velocity input alone cannot be stepped.
+        assert!(stepinfo(&l, 1, 0, &StepOptions::default()).is_err());
+    }
+}
