@@ -147,6 +147,29 @@ impl Expr {
         Ok(Expr { terms: out })
     }
 
+    /// `self += o`, in place (no new allocation when `o` is a single term, the common
+    /// case when energies are accumulated element by element).
+    pub fn add_assign(&mut self, o: &Expr) -> R<()> {
+        if let [(m, c)] = o.terms.as_slice() {
+            match self.terms.binary_search_by(|(x, _)| x.cmp(m)) {
+                Ok(i) => {
+                    let sum = self.terms[i].1.checked_add(*c).ok_or(Overflow)?;
+                    if sum.is_zero() {
+                        self.terms.remove(i);
+                    } else {
+                        self.terms[i].1 = sum;
+                    }
+                }
+                Err(i) => self.terms.insert(i, (m.clone(), *c)),
+            }
+            return Ok(());
+        }
+        if !o.terms.is_empty() {
+            *self = self.add(o)?;
+        }
+        Ok(())
+    }
+
     /// `-self`.
     pub fn neg(&self) -> R<Expr> {
         self.scale(Rational::int(-1))
@@ -180,6 +203,12 @@ impl Expr {
         }
         if let Some(c) = self.as_constant() {
             return o.scale(c);
+        }
+        if let ([(ma, ca)], [(mb, cb)]) = (self.terms.as_slice(), o.terms.as_slice()) {
+            let c = ca.checked_mul(*cb).ok_or(Overflow)?;
+            return Ok(Expr {
+                terms: vec![(mono_mul(ma, mb)?, c)],
+            });
         }
         let mut prods = Vec::with_capacity(self.terms.len() * o.terms.len());
         for (ma, ca) in &self.terms {

@@ -105,8 +105,7 @@ impl Quadratic {
                     t = t.scale(Rational::int(2))?;
                 }
                 let key = if i <= j { (*i, *j) } else { (*j, *i) };
-                let e = self.coef.entry(key).or_default();
-                *e = e.add(&t)?;
+                self.coef.entry(key).or_default().add_assign(&t)?;
             }
         }
         self.coef.retain(|_, e| !e.is_zero());

@@ -47,7 +47,28 @@ pub(crate) fn strip(source: &str) -> (String, DocLines) {
         let lineno = u32::try_from(i + 1).unwrap_or(u32::MAX);
         let bytes = line.as_bytes();
         let mut cut = None;
-        let mut j = 0;
+        // Fast path: no string, no block comment: only the first `//` matters.
+        if !in_string && block_depth == 0 && !bytes.contains(&b'"') && !line.contains("/*") {
+            match line.find("//") {
+                None => {
+                    out.push_str(line);
+                    continue;
+                }
+                Some(at) => {
+                    let third = bytes.get(at + 2).copied();
+                    let fourth = bytes.get(at + 3).copied();
+                    if third == Some(b'/') && fourth != Some(b'/') {
+                        cut = Some((at, false));
+                    } else if third == Some(b'!') {
+                        cut = Some((at, true));
+                    } else {
+                        out.push_str(line);
+                        continue;
+                    }
+                }
+            }
+        }
+        let mut j = if cut.is_some() { bytes.len() } else { 0 };
         while j < bytes.len() {
             let b = bytes[j];
             let next = bytes.get(j + 1).copied();
