@@ -134,7 +134,11 @@ pub fn did_you_mean<'a>(
         } else {
             strsim::jaro_winkler(name, c)
         };
-        let close = score >= 0.8 || strsim::damerau_levenshtein(name, c) <= 1.max(name.len() / 4);
+        // One edit is a likely typo in a name of three letters or more; in shorter
+        // names it would match almost anything.
+        let close = score >= 0.8
+            || (name.chars().count() >= 3
+                && strsim::damerau_levenshtein(name, c) <= 1.max(name.len() / 4));
         if close && best.map_or(true, |(s, _)| score > s) {
             best = Some((score, c));
         }
@@ -219,12 +223,20 @@ fn render_one(out: &mut String, file: &str, source: &str, d: &Diagnostic) {
                 l.line, l.col, d.message
             ));
             if let Some(text) = source.lines().nth(l.line.saturating_sub(1) as usize) {
-                let text: String = text.chars().take(200).collect();
+                // Long lines are cut to a window around the column, marked with `...`.
+                let col = l.col.saturating_sub(1) as usize;
+                let skip = col.saturating_sub(60);
+                let mut text: String = text.chars().skip(skip).take(120).collect();
+                let mut col = col - skip;
+                if skip > 0 {
+                    text.insert_str(0, "...");
+                    col += 3;
+                }
                 let num = l.line.to_string();
                 let pad = " ".repeat(num.len());
                 let lead: String = text
                     .chars()
-                    .take(l.col.saturating_sub(1) as usize)
+                    .take(col)
                     .map(|c| if c == '\t' { '\t' } else { ' ' })
                     .collect();
                 let carets = "^".repeat(l.len.clamp(1, 80) as usize);

@@ -138,9 +138,13 @@ pub fn read_source(path: &std::path::Path) -> Result<String, Diagnostics> {
     let file = path.display().to_string();
     let meta = std::fs::metadata(path).map_err(|e| {
         let why = match e.kind() {
-            std::io::ErrorKind::NotFound => "no such file".to_string(),
-            std::io::ErrorKind::PermissionDenied => "permission denied".to_string(),
-            _ => e.to_string(),
+            std::io::ErrorKind::NotFound => {
+                "no such file; expected the path of a `.sprung` model file".to_string()
+            }
+            std::io::ErrorKind::PermissionDenied => {
+                "permission denied; expected a readable file".to_string()
+            }
+            _ => format!("{e}; expected a readable `.sprung` model file"),
         };
         Diagnostics::single(&file, format!("cannot read the model file: {why}"))
     })?;
@@ -154,13 +158,17 @@ pub fn read_source(path: &std::path::Path) -> Result<String, Diagnostics> {
         return Err(Diagnostics::single(
             &file,
             format!(
-                "file too large ({} bytes): a model file may have at most {MAX_FILE_BYTES} bytes",
+                "file too large ({} bytes): expected a model file of at most {MAX_FILE_BYTES} bytes",
                 meta.len()
             ),
         ));
     }
-    let bytes = std::fs::read(path)
-        .map_err(|e| Diagnostics::single(&file, format!("cannot read the model file: {e}")))?;
+    let bytes = std::fs::read(path).map_err(|e| {
+        Diagnostics::single(
+            &file,
+            format!("cannot read the model file: {e}; expected a readable text file"),
+        )
+    })?;
     decode(&bytes, &file)
 }
 

@@ -482,8 +482,16 @@ impl Model {
                         Diagnostic::error(
                             self.params[i].loc,
                             format!(
-                                "--set {name}={value}: `{name}` is derived (`{name} = {}`); set the parameters it is computed from instead",
-                                expr.show(&self.param_names())
+                                "--set {name}={value}: `{name}` is derived (`{name} = {}`): expected one of the parameters it is computed from ({})",
+                                expr.show(&self.param_names()),
+                                {
+                                    let mut used = Vec::new();
+                                    expr.params(&mut used);
+                                    used.iter()
+                                        .map(|&j| self.params[j].name.as_str())
+                                        .collect::<Vec<_>>()
+                                        .join(", ")
+                                }
                             ),
                         ),
                     ),

@@ -158,9 +158,9 @@ fn lex_message(source: &str, loc: Loc) -> String {
         .and_then(|l| l.chars().nth(loc.col.saturating_sub(1) as usize));
     match ch {
         Some('"') => "unterminated string: expected a closing `\"`".to_string(),
-        Some('\'') => "unexpected `'`: quotes are not part of the language".to_string(),
-        Some(c @ ('(' | '[' | '{')) => format!("unclosed `{c}`: expected a matching closing delimiter"),
-        Some(c @ (')' | ']' | '}')) => format!("unexpected `{c}`: no matching opening delimiter"),
+        Some('\'') => "unexpected `'`: quotes are not part of the language; expected a name or a number".to_string(),
+        Some(c @ ('(' | '[' | '{')) => format!("unclosed `{c}`: expected a matching closing delimiter before the end of the file"),
+        Some(c @ (')' | ']' | '}')) => format!("unexpected `{c}`: no matching opening delimiter; expected balanced `(`, `[` and `{{`"),
         Some('/') => "unterminated block comment: expected `*/`".to_string(),
         Some(c) => format!("cannot read the text here (at `{c}`): expected a statement such as `param k: N/m = 20000;`"),
         None => "cannot read the text here: unbalanced delimiters or an unterminated comment or string".to_string(),
@@ -210,6 +210,24 @@ fn split_statements(tokens: TokenStream) -> Vec<RawStmt> {
     out
 }
 
+/// When a parse error falls on a statement keyword that begins a new line, the likely
+/// mistake is a missing `;` at the end of the line before: say so, at that place.
+fn missing_semicolon(toks: &[TokenTree], at: Span, keywords: &[&str]) -> Option<Diagnostic> {
+    let i = toks.iter().position(|t| t.span().start() == at.start())?;
+    let prev = toks.get(i.checked_sub(1)?)?;
+    let TokenTree::Ident(id) = &toks[i] else {
+        return None;
+    };
+    let kw = id.to_string();
+    if !keywords.contains(&kw.as_str()) || at.start().line <= prev.span().end().line {
+        return None;
+    }
+    Some(Diagnostic::error(
+        Loc::of(prev.span()),
+        format!("expected `;` after this: the next line starts a new `{kw}` statement"),
+    ))
+}
+
 /// Records syn's errors. An error at the end of a statement's tokens has no span of its
 /// own (syn gives the call site, 1:1); it is put on the statement's last token instead,
 /// and syn's "unexpected end of input" prefix becomes part of a plainer sentence.
@@ -238,6 +256,7 @@ enum Parsed {
 fn parse_statement(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<Item> {
     let closed = raw.closed;
     let last = raw.last;
+    let toks: Vec<TokenTree> = raw.tokens.clone().into_iter().collect();
     let parsed = (|input: ParseStream| {
         let p = parse_item(input)?;
         if !input.is_empty() {
@@ -248,7 +267,10 @@ fn parse_statement(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<Item> {
     .parse2(raw.tokens);
     match parsed {
         Err(e) => {
-            push_syn(errors, e, last);
+            match missing_semicolon(&toks, e.span(), KEYWORDS) {
+                Some(d) => errors.push(d),
+                None => push_syn(errors, e, last),
+            }
             None
         }
         Ok(Parsed::Empty) => None,
@@ -264,6 +286,7 @@ fn parse_statement(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<Item> {
             for raw in inner {
                 let closed = raw.closed;
                 let last = raw.last;
+                let toks: Vec<TokenTree> = raw.tokens.clone().into_iter().collect();
                 let r = (|input: ParseStream| {
                     let l = parse_body_line(input)?;
                     if !input.is_empty() {
@@ -281,7 +304,10 @@ fn parse_statement(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<Item> {
                         lines.push(line)
                     }
                     Ok(None) => {}
-                    Err(e) => push_syn(errors, e, last),
+                    Err(e) => match missing_semicolon(&toks, e.span(), BODY_KEYWORDS) {
+                        Some(d) => errors.push(d),
+                        None => push_syn(errors, e, last),
+                    },
                 }
             }
             if let Stmt::Body { lines: l, .. } = &mut item.stmt {
@@ -298,7 +324,7 @@ fn docs(attrs: &[Attribute]) -> syn::Result<String> {
         if !a.path().is_ident("doc") {
             return Err(syn::Error::new_spanned(
                 a,
-                "unexpected attribute: only doc comments (`///` or `//!`) may precede a statement",
+                "unexpected attribute: expected a statement, or a doc comment (`///` or `//!`) before one",
             ));
         }
         if let syn::Meta::NameValue(nv) = &a.meta {
@@ -701,7 +727,7 @@ fn unit(input: ParseStream) -> syn::Result<Unit> {
 
 fn unit_seq(input: ParseStream, text: &mut String, depth: u32) -> syn::Result<(Dim, bool)> {
     if depth > 8 {
-        return Err(input.error("unit nested too deeply"));
+        return Err(input.error("unit nested too deeply: expected a plain unit such as `N s/m`"));
     }
     let mut dim = Dim::ONE;
     let mut invert = false;
@@ -816,7 +842,7 @@ fn int_exponent(input: ParseStream) -> syn::Result<i32> {
     if !l.suffix().is_empty() {
         return Err(syn::Error::new(
             l.span(),
-            "unexpected suffix on the exponent",
+            "unexpected suffix on the exponent: expected a plain integer",
         ));
     }
     let v: i32 = l
@@ -824,7 +850,12 @@ fn int_exponent(input: ParseStream) -> syn::Result<i32> {
         .parse()
         .ok()
         .filter(|v: &i32| *v <= 64)
-        .ok_or_else(|| syn::Error::new(l.span(), "exponent too large (at most 64)"))?;
+        .ok_or_else(|| {
+            syn::Error::new(
+                l.span(),
+                "exponent too large: expected an integer of at most 64",
+            )
+        })?;
     Ok(if neg { -v } else { v })
 }
 
@@ -872,7 +903,7 @@ fn binary(input: ParseStream, min_prec: u8, depth: u32, ops: &mut u32) -> syn::R
 fn unary(input: ParseStream, depth: u32, ops: &mut u32) -> syn::Result<Expr> {
     if depth > MAX_DEPTH {
         return Err(input.error(format!(
-            "expression nested too deeply: more than {MAX_DEPTH} levels"
+            "expression nested too deeply: more than {MAX_DEPTH} levels; expected a flatter expression (use derived parameters)"
         )));
     }
     if input.peek(Token![-]) {
@@ -954,7 +985,7 @@ fn number(digits: &str, suffix: &str, span: Span) -> syn::Result<Expr> {
     if !suffix.is_empty() {
         return Err(syn::Error::new(
             span,
-            format!("unexpected suffix `{suffix}` on a number: write units in the parameter's declaration"),
+            format!("unexpected suffix `{suffix}` on a number: expected a plain number (units go in the parameter's declaration, `param m: kg = 500;`)"),
         ));
     }
     match Rational::parse_decimal(digits) {

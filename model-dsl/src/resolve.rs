@@ -124,7 +124,7 @@ impl Resolver<'_> {
         if RESERVED.contains(&name.text.as_str()) {
             self.err(
                 name.loc,
-                format!("`{}` is reserved: choose another name", name.text),
+                format!("`{}` is reserved: expected another name (`ground`, `disp`, `vel`, `accel`, `deflection` and `force` have a meaning of their own)", name.text),
             );
             return false;
         }
@@ -132,7 +132,7 @@ impl Resolver<'_> {
             let d = Diagnostic::error(
                 name.loc,
                 format!(
-                    "duplicate name `{}`: already declared as {}",
+                    "duplicate name `{}`: already declared as {}; expected a name not used before",
                     name.text,
                     prev.what()
                 ),
@@ -188,7 +188,7 @@ impl Resolver<'_> {
                     if seen_model {
                         self.err(
                             n.loc,
-                            "a second `model` statement: a file describes one model",
+                            "a second `model` statement: expected one model per file",
                         );
                     }
                     seen_model = true;
@@ -248,7 +248,10 @@ impl Resolver<'_> {
                 if !x.is_finite() {
                     self.err(
                         value.loc(),
-                        format!("the value of `{}` is not a finite number", name.text),
+                        format!(
+                            "the value of `{}` is not a finite number: expected a finite value",
+                            name.text
+                        ),
                     );
                 }
                 self.m.params[idx].kind = ParamKind::Base { default: x };
@@ -257,10 +260,11 @@ impl Resolver<'_> {
                     self.err(
                         value.loc(),
                         format!(
-                            "the definition of `{}` has unit {}, but `{}` is declared in {}",
+                            "the definition of `{}` has unit {}, but `{}` is declared in {}: expected a definition in {}",
                             name.text,
                             dim.spell(),
                             name.text,
+                            unit.text,
                             unit.text
                         ),
                     );
@@ -414,16 +418,14 @@ impl Resolver<'_> {
                     Some(other) => self.err(
                         road.loc(),
                         format!(
-                            "the second end of tyre `{}` must be a road input (`road {};`), but `{}` is {}",
+                            "the second end of tyre `{}` is {}: expected a road input (declared with `road NAME;`)",
                             name.text,
-                            road.text(),
-                            road.text(),
                             other.what()
                         ),
                     ),
                 }
                 if let Some(Sym::Road(_)) = self.lookup_path(&upper) {
-                    self.err(upper.loc(), format!("the first end of tyre `{}` must be the wheel it carries, not a road input", name.text));
+                    self.err(upper.loc(), format!("the first end of tyre `{}` is a road input: expected the wheel it carries (a mass or a body point)", name.text));
                 }
                 let Some((stretch, sdim)) = self.attach(&attach, &name) else {
                     self.declare(&name, Sym::Element(usize::MAX));
@@ -494,7 +496,7 @@ impl Resolver<'_> {
             self.err(
                 name.loc,
                 format!(
-                    "{} `{}` joins a thing to itself: its stretch is identically zero",
+                    "{} `{}` joins a thing to itself: its stretch is identically zero; expected two different ends",
                     kind.keyword(),
                     name.text
                 ),
@@ -549,7 +551,7 @@ impl Resolver<'_> {
                     if mass.is_some() {
                         self.err(
                             loc,
-                            format!("body `{}` has a second `mass` line", name.text),
+                            format!("body `{}` has a second `mass` line: expected one `mass` line per body", name.text),
                         );
                         continue;
                     }
@@ -576,7 +578,7 @@ impl Resolver<'_> {
                         };
                         self.errors.push(Diagnostic::error(
                             kw,
-                            format!("body `{}` has a second `{what}` line", name.text),
+                            format!("body `{}` has a second `{what}` line: expected at most one per body", name.text),
                         ));
                         continue;
                     }
@@ -587,7 +589,7 @@ impl Resolver<'_> {
                     *slot = Some(ci);
                     let inertia = match (kind, inertia) {
                         (DofKind::Heave, Some(e)) => {
-                            self.err(e.loc(), "heave takes the body's `mass` line, not an inertia: remove `, inertia ...`");
+                            self.err(e.loc(), "heave takes the body's `mass` line, not an inertia: expected `heave x;` without `, inertia ...`");
                             None
                         }
                         (DofKind::Heave, None) => None,
@@ -625,7 +627,10 @@ impl Resolver<'_> {
                     if body.points.iter().any(|p| p.name == pn.text) {
                         self.err(
                             pn.loc,
-                            format!("duplicate point `{}` in body `{}`", pn.text, name.text),
+                            format!(
+                                "duplicate point `{}` in body `{}`: expected a new point name",
+                                pn.text, name.text
+                            ),
                         );
                         continue;
                     }
@@ -648,7 +653,7 @@ impl Resolver<'_> {
                     None => self.err(
                         cn.loc,
                         format!(
-                            "degree of freedom `{}` has no inertia: body `{}` needs a `mass m;` line for heave",
+                            "degree of freedom `{}` has no inertia: expected a `mass m;` line in body `{}` for its heave",
                             cn.text, name.text
                         ),
                     ),
@@ -715,7 +720,7 @@ impl Resolver<'_> {
                         self.err(
                             name.loc,
                             format!(
-                                "anti-roll bar `{}`: its ends must be displacements (m)",
+                                "anti-roll bar `{}`: its ends are not displacements: expected two wheels or body points (m)",
                                 name.text
                             ),
                         );
@@ -794,7 +799,7 @@ impl Resolver<'_> {
                 let ast::Expr::Path(p) = &arg else {
                     self.err(
                         arg.loc(),
-                        format!("`{}(..)` takes the name of an element", func.text),
+                        format!("`{}(..)` takes the name of an element: expected a spring, damper, tyre or anti-roll bar name", func.text),
                     );
                     return;
                 };
@@ -816,7 +821,7 @@ impl Resolver<'_> {
                     }
                     Some(Sym::Element(_)) => return,
                     Some(s) => {
-                        self.err(n.loc, format!("`{}` is {}; `{}(..)` expects an element (spring, damper, tyre, anti-roll bar)", n.text, s.what(), func.text));
+                        self.err(n.loc, format!("`{}` is {}; `{}(..)` expected an element (spring, damper, tyre, anti-roll bar)", n.text, s.what(), func.text));
                         return;
                     }
                     None => {
@@ -881,7 +886,7 @@ impl Resolver<'_> {
                     if dx != dy {
                         self.err(
                             x.loc().to(y.loc()),
-                            format!("`{}` joins a {} to a {}: both ends must be displacements of one kind", owner.text, dim_word(dx), dim_word(dy)),
+                            format!("`{}` joins a {} to a {}: expected both ends of one kind (two displacements or two rotations)", owner.text, dim_word(dx), dim_word(dy)),
                         );
                         return None;
                     }
@@ -905,7 +910,7 @@ impl Resolver<'_> {
                     } else if k.eval(&self.m.defaults()) != 0.0 {
                         self.err(
                             e.loc(),
-                            format!("`{}` has a constant offset in its stretch: elements act on deviations from static equilibrium; remove the constant", owner.text),
+                            format!("`{}` has a constant offset in its stretch: elements act on deviations from static equilibrium; expected only coordinates, points and road inputs", owner.text),
                         );
                     }
                     if l.terms.is_empty() {
@@ -972,12 +977,24 @@ impl Resolver<'_> {
                 let la = self.lin(a);
                 let lb = self.lin(b);
                 let (mut la, lb) = (la?, lb?);
+                let nonzero = |l: &LinR| {
+                    l.is_const() && !matches!(&l.konst, Some(PExpr::Num(r)) if r.is_zero())
+                };
+                for (side, other, at) in [(&la, &lb, a), (&lb, &la, b)] {
+                    if nonzero(side) && !other.is_const() {
+                        self.err(
+                            at.loc(),
+                            "a constant term in a linear expression: elements and outputs act on deviations from static equilibrium; expected only coordinates, points and road inputs (with parameter factors)",
+                        );
+                        return None;
+                    }
+                }
                 if let (Some(da), Some(db)) = (la.dim, lb.dim) {
                     if da != db {
                         self.err(
                             e.loc(),
                             format!(
-                                "cannot add {} and {}: every term must have the same unit",
+                                "cannot add {} and {}: expected every term in the same unit",
                                 da.spell(),
                                 db.spell()
                             ),
@@ -1016,7 +1033,7 @@ impl Resolver<'_> {
                     let msg = if div {
                         "dividing by a coordinate is not linear: expected a parameter expression after `/`"
                     } else {
-                        "a product of two coordinates is not linear: one factor must be a parameter expression"
+                        "a product of two coordinates is not linear: expected one factor to be a parameter expression"
                     };
                     self.err(e.loc(), msg);
                     return None;
@@ -1026,7 +1043,7 @@ impl Resolver<'_> {
                 if div && !s.is_monomial() {
                     self.err(
                         b.loc(),
-                        "dividing by a sum is not exact in this algebra: declare it as a derived parameter (e.g. `param w: m = b1 + b2;`) and divide by that",
+                        "dividing by a sum is not exact in this algebra: expected a parameter or a product; declare the sum as a derived parameter (e.g. `param w: m = b1 + b2;`) and divide by that",
                     );
                     return None;
                 }
@@ -1050,12 +1067,12 @@ impl Resolver<'_> {
             ast::Expr::Pow(a, n, _) => {
                 let la = self.lin(a)?;
                 if !la.is_const() {
-                    self.err(e.loc(), "a power of a coordinate is not linear");
+                    self.err(e.loc(), "a power of a coordinate is not linear: expected a coordinate to the first power");
                     return None;
                 }
                 let k = la.konst.unwrap_or(PExpr::Num(Rational::ZERO));
                 if *n < 0 && !k.is_monomial() {
-                    self.err(e.loc(), "a negative power of a sum is not exact in this algebra: declare a derived parameter");
+                    self.err(e.loc(), "a negative power of a sum is not exact in this algebra: expected a monomial; declare the sum as a derived parameter");
                     return None;
                 }
                 Some(LinR::konst(
@@ -1114,7 +1131,7 @@ impl Resolver<'_> {
                     self.err(
                         first.loc,
                         format!(
-                            "`{}` is {}, not a body: `a.b` names a point `b` of body `a`",
+                            "`{}` is {}, not a body: `a.b` names a point `b` of body `a`; expected a body name before `.`",
                             first.text,
                             s.what()
                         ),
@@ -1220,7 +1237,7 @@ impl Resolver<'_> {
                             self.err(
                                 e.loc(),
                                 format!(
-                                    "cannot add {} and {}: both sides must have the same unit",
+                                    "cannot add {} and {}: expected both sides in the same unit",
                                     da.spell(),
                                     db.spell()
                                 ),
@@ -1238,18 +1255,16 @@ impl Resolver<'_> {
                     }
                     BinOp::Mul => Some((PExpr::Mul(x, y), da.mul(db))),
                     BinOp::Div => {
+                        if matches!(*y, PExpr::Num(r) if r.is_zero()) {
+                            self.err(b.loc(), "division by zero: expected a non-zero divisor");
+                            return None;
+                        }
                         if laurent && !y.is_monomial() {
                             self.err(
                                 b.loc(),
-                                "dividing by a sum is not exact in this algebra: declare it as a derived parameter (e.g. `param w: m = b1 + b2;`) and divide by that",
+                                "dividing by a sum is not exact in this algebra: expected a parameter or a product; declare the sum as a derived parameter (e.g. `param w: m = b1 + b2;`) and divide by that",
                             );
                             return None;
-                        }
-                        if let PExpr::Num(r) = *y {
-                            if r.is_zero() {
-                                self.err(b.loc(), "division by zero");
-                                return None;
-                            }
                         }
                         Some((PExpr::Div(x, y), da.div(db)))
                     }
@@ -1258,7 +1273,7 @@ impl Resolver<'_> {
             ast::Expr::Pow(a, n, _) => {
                 let (x, d) = self.pexpr(a, laurent)?;
                 if laurent && *n < 0 && !x.is_monomial() {
-                    self.err(e.loc(), "a negative power of a sum is not exact in this algebra: declare a derived parameter");
+                    self.err(e.loc(), "a negative power of a sum is not exact in this algebra: expected a monomial; declare the sum as a derived parameter");
                     return None;
                 }
                 Some((PExpr::Pow(Box::new(x), *n), d.powi(*n)))

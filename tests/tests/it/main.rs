@@ -1,4 +1,5 @@
 //! One integration-test binary for the workspace, split into modules.
 
+mod bad_input;
 mod common;
 mod derive;

@@ -1,0 +1,593 @@
+//! Bad input: every malformed model, parameter and command gets a clear message, and
+//! nothing panics.
+//!
+//! The corpus is data: the files of `tests/bad/*.sprung` (each run through every
+//! command that reads a model) and the command-line cases of [`cli_cases`]. One
+//! data-driven [`check`] asserts, for every case, the properties every bad input must
+//! have: the exit code (1 bad input, 2 bad usage, 0 for warnings only), nothing on
+//! stdout when there is an error, no partial output file, a message that names the
+//! file (with `line:col` where there is a place), says what was expected, and offers
+//! "did you mean" where the case has a near name. The rendered stderr of each case is
+//! snapshotted (`snapshots/it__bad_input__<case>.snap`).
+
+use std::path::{Path, PathBuf};
+
+use crate::common::{root, sprung};
+
+/// What a case must end with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Expect {
+    /// Exit code 1: the model, a parameter or a file is bad.
+    Input,
+    /// Exit code 2: the command line itself is malformed.
+    Usage,
+    /// Exit code 0 with a warning on stderr (rigid-body modes, negative damping).
+    Warning,
+}
+
+/// One bad input.
+#[derive(Clone, Debug)]
+struct Case {
+    /// Snapshot name.
+    name: String,
+    /// The command line after `sprung`.
+    args: Vec<String>,
+    /// Expected outcome.
+    expect: Expect,
+    /// The model file the message must name, if any.
+    file: Option<String>,
+    /// Whether the first message must carry `file:line:col`.
+    located: bool,
+    /// A name the message must offer as "did you mean".
+    suggest: Option<&'static str>,
+    /// Text the message must contain.
+    contains: Vec<&'static str>,
+    /// Output files that must not exist after the run.
+    outputs: Vec<PathBuf>,
+}
+
+impl Case {
+    fn new(name: &str, args: &[&str], expect: Expect) -> Case {
+        Case {
+            name: name.to_string(),
+            args: args.iter().map(|s| s.to_string()).collect(),
+            expect,
+            file: None,
+            located: false,
+            suggest: None,
+            contains: Vec::new(),
+            outputs: Vec::new(),
+        }
+    }
+    fn file(mut self, f: &str) -> Case {
+        self.file = Some(f.to_string());
+        self
+    }
+    fn located(mut self) -> Case {
+        self.located = true;
+        self
+    }
+    fn suggest(mut self, s: &'static str) -> Case {
+        self.suggest = Some(s);
+        self
+    }
+    fn contains(mut self, s: &'static str) -> Case {
+        self.contains.push(s);
+        self
+    }
+}
+
+/// A scratch directory for generated inputs and output files of this test run.
+fn scratch() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sprung-bad-input-{}", std::process::id()));
+    std::fs::create_dir_all(&d).expect("scratch directory");
+    d
+}
+
+/// Replaces machine-specific paths in a message by stable ones.
+fn normalise(s: &str, scratch: &Path) -> String {
+    let root = root();
+    let canon = std::fs::canonicalize(&root).unwrap_or(root.clone());
+    s.replace(&format!("{}/", scratch.display()), "<tmp>/")
+        .replace(&format!("{}/", root.display()), "")
+        .replace(&format!("{}/", canon.display()), "")
+}
+
+/// Asserts every property of a bad input and snapshots its message.
+fn check(case: &Case) {
+    let args: Vec<&str> = case.args.iter().map(String::as_str).collect();
+    let out = sprung(&args);
+    let ctx = format!(
+        "case `{}`: sprung {:?}\nstderr:\n{}",
+        case.name, args, out.stderr
+    );
+    let want = match case.expect {
+        Expect::Input => 1,
+        Expect::Usage => 2,
+        Expect::Warning => 0,
+    };
+    assert_eq!(out.code, want, "{ctx}");
+    assert!(!out.stderr.trim().is_empty(), "no message on stderr: {ctx}");
+    assert!(!out.stderr.contains("panicked"), "{ctx}");
+    if case.expect == Expect::Warning {
+        assert!(out.stderr.contains("warning:"), "{ctx}");
+        assert!(!out.stderr.contains("error:"), "{ctx}");
+        assert!(
+            !out.stdout.is_empty(),
+            "a warning must not stop the command: {ctx}"
+        );
+    } else {
+        assert!(
+            out.stdout.is_empty(),
+            "stdout must be empty on error: {ctx}"
+        );
+        // A usage error may be clap's help text (no command at all), which shows usage.
+        let usage = case.expect == Expect::Usage && out.stderr.contains("Usage:");
+        assert!(out.stderr.contains("error") || usage, "{ctx}");
+        // Every headline says what was expected (or, for usage, how to get help).
+        for line in out.stderr.lines().filter(|l| l.contains("error:")) {
+            if line.starts_with("error: ") && line.contains(" errors in ") {
+                continue;
+            }
+            let ok = line
+                .split(|c: char| !c.is_alphanumeric())
+                .any(|w| w == "expected")
+                || (case.expect == Expect::Usage && out.stderr.contains("--help"));
+            assert!(ok, "message does not say what was expected: {line}\n{ctx}");
+        }
+    }
+    let scratch = scratch();
+    let text = normalise(&out.stderr, &scratch);
+    if let Some(f) = &case.file {
+        assert!(
+            text.contains(f.as_str()),
+            "message does not name {f}: {ctx}"
+        );
+        let first = text
+            .lines()
+            .find(|l| l.contains("error:") || l.contains("warning:"))
+            .unwrap_or_default();
+        assert!(
+            first.starts_with(f.as_str()),
+            "headline must start with the file: {ctx}"
+        );
+        if case.located {
+            let rest = &first[f.len()..];
+            let mut parts = rest.splitn(4, ':');
+            let (empty, line, col) = (parts.next(), parts.next(), parts.next());
+            assert_eq!(empty, Some(""), "{ctx}");
+            let line: u32 = line.and_then(|l| l.parse().ok()).expect(&ctx);
+            let col: u32 = col.and_then(|c| c.parse().ok()).expect(&ctx);
+            assert!(line >= 1 && col >= 1, "{ctx}");
+            // The snippet shows the line with a caret under the place.
+            assert!(text.contains(&format!("{line} | ")), "{ctx}");
+            assert!(out.stderr.contains('^'), "{ctx}");
+        }
+    }
+    if let Some(s) = case.suggest {
+        assert!(
+            out.stderr.contains(&format!("did you mean `{s}`")),
+            "no suggestion `{s}`: {ctx}"
+        );
+    }
+    for c in &case.contains {
+        assert!(out.stderr.contains(c), "message lacks `{c}`: {ctx}");
+    }
+    for o in &case.outputs {
+        assert!(
+            !o.exists(),
+            "partial output {} left behind: {ctx}",
+            o.display()
+        );
+    }
+    // No result is ever a non-finite number.
+    for word in ["NaN", "inf"] {
+        assert!(
+            !out.stdout
+                .split(|c: char| !c.is_alphanumeric())
+                .any(|w| w == word),
+            "non-finite number printed: {ctx}\nstdout:\n{}",
+            out.stdout
+        );
+    }
+    let mut settings = insta::Settings::clone_current();
+    settings.set_description(format!(
+        "sprung {}",
+        normalise(&case.args.join(" "), &scratch)
+    ));
+    settings.set_omit_expression(true);
+    settings.set_prepend_module_to_snapshot(true);
+    settings.bind(|| {
+        insta::assert_snapshot!(case.name.clone(), format!("exit code {}\n{text}", out.code))
+    });
+}
+
+/// The files of `tests/bad`, sorted by name.
+fn bad_files() -> Vec<PathBuf> {
+    let dir = root().join("tests").join("bad");
+    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("tests/bad")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "sprung"))
+        .collect();
+    v.sort();
+    v
+}
+
+/// What each bad file is expected to do, beyond the common properties.
+fn file_case(path: &Path) -> Case {
+    let stem = path
+        .file_stem()
+        .unwrap_or_default()
+        .to_string_lossy()
+        .into_owned();
+    let shown = format!("tests/bad/{stem}.sprung");
+    let p = path.display().to_string();
+    let mut c = Case::new(&stem, &["derive", &p], Expect::Input)
+        .file(&shown)
+        .located();
+    match stem.as_str() {
+        "rigid_body_mode"
+        | "negative_damping"
+        | "body_held_by_one_spring"
+        | "two_rigid_body_modes" => c.expect = Expect::Warning,
+        "empty_model" | "only_comments" | "only_params" => c.located = false,
+        _ => {}
+    }
+    c.suggest = match stem.as_str() {
+        "unknown_keyword" => Some("param"),
+        "unknown_body_keyword" => Some("mass"),
+        "bad_unit" => Some("m"),
+        "unknown_param" => Some("mu"),
+        "unknown_attachment" => Some("xu"),
+        "unknown_point" => Some("front"),
+        "unknown_output_function" => Some("accel"),
+        "unknown_element_in_output" => Some("tyre"),
+        "many_errors" => Some("ms"),
+        "unknown_keyword_spring" => Some("spring"),
+        "unknown_roll_coordinate" => Some("phi"),
+        _ => None,
+    };
+    c
+}
+
+/// The commands that read a model, each with the extra arguments it needs to run, for
+/// the commands that exist in this build.
+fn model_commands() -> Vec<Vec<&'static str>> {
+    let mut v = vec![vec!["derive"], vec!["derive", "--numeric"]];
+    if sprung(&["modes", "--help"]).code == 0 {
+        v.push(vec!["modes"]);
+    }
+    v
+}
+
+#[test]
+fn bad_files_through_derive() {
+    let files = bad_files();
+    assert!(
+        files.len() >= 60,
+        "the corpus shrank: {} files",
+        files.len()
+    );
+    for f in &files {
+        check(&file_case(f));
+    }
+}
+
+/// Every command that reads a model reports a bad file exactly as `derive` does (they
+/// share the loader), and keeps stdout empty.
+#[test]
+fn bad_files_through_every_command() {
+    for f in bad_files() {
+        let c = file_case(&f);
+        let p = f.display().to_string();
+        let reference = sprung(&["derive", &p]);
+        for cmd in model_commands() {
+            let mut args = cmd.clone();
+            args.push(&p);
+            let out = sprung(&args);
+            assert_eq!(
+                out.code, reference.code,
+                "{} {args:?}: {}",
+                c.name, out.stderr
+            );
+            if c.expect != Expect::Warning {
+                assert!(out.stdout.is_empty(), "{args:?}");
+                assert_eq!(out.stderr, reference.stderr, "{args:?}");
+            } else {
+                assert!(out.stderr.contains("warning:"), "{args:?}: {}", out.stderr);
+            }
+        }
+    }
+}
+
+/// Inputs that are not written as files in `tests/bad` (too big, binary, generated) and
+/// the command-line cases.
+fn cli_cases(dir: &Path) -> Vec<Case> {
+    let write = |name: &str, bytes: &[u8]| {
+        let p = dir.join(name);
+        std::fs::write(&p, bytes).expect("write a generated case");
+        p.display().to_string()
+    };
+    let qcm = "models/qcm.sprung";
+    let hcm = "models/hcm.sprung";
+    let fcm = "models/fcm.sprung";
+    let mut v = Vec::new();
+
+    // Files that cannot be read as models.
+    let missing = dir.join("no-such-model.sprung").display().to_string();
+    v.push(
+        Case::new("missing_file", &["derive", &missing], Expect::Input)
+            .contains("no such file")
+            .contains("no-such-model.sprung"),
+    );
+    let sub = dir.join("a-directory.sprung");
+    std::fs::create_dir_all(&sub).expect("directory case");
+    let sub = sub.display().to_string();
+    v.push(
+        Case::new("directory", &["derive", &sub], Expect::Input)
+            .contains("directory")
+            .contains("a-directory.sprung"),
+    );
+    let garbage: Vec<u8> = (0..=255u8).cycle().take(4096).collect();
+    let p = write("garbage.sprung", &garbage);
+    v.push(Case::new("binary_garbage", &["derive", &p], Expect::Input).contains("binary"));
+    let p = write(
+        "latin1.sprung",
+        b"/// Masse \xe9lev\xe9e\nparam m: kg = 500;\n",
+    );
+    v.push(Case::new("non_utf8", &["derive", &p], Expect::Input).contains(":1:11:"));
+    let mut huge = String::from("param m: kg = 500;\nmass x = m;\nspring s: x -- ground = 1;\n");
+    while huge.len() <= (1 << 20) {
+        huge.push_str("// padding padding padding padding padding padding padding padding\n");
+    }
+    let p = write("huge.sprung", huge.as_bytes());
+    v.push(Case::new("huge_file", &["derive", &p], Expect::Input).contains("too large"));
+    let deep = format!(
+        "param a: m = {}1{};\n",
+        "(".repeat(100_000),
+        ")".repeat(100_000)
+    );
+    let p = write("deep.sprung", deep.as_bytes());
+    v.push(
+        Case::new("deep_nesting_100000", &["derive", &p], Expect::Input)
+            .contains("nested too deeply"),
+    );
+    let braces = format!("body b {}\n", "{".repeat(50_000));
+    let p = write("deep_braces.sprung", braces.as_bytes());
+    v.push(
+        Case::new("deep_braces_50000", &["derive", &p], Expect::Input)
+            .contains("nested too deeply"),
+    );
+    let chain = format!(
+        "param m: kg = 500;\nmass x = m;\nspring s: x -- ground = {};\n",
+        vec!["1"; 100_000].join(" + ")
+    );
+    let p = write("long_chain.sprung", chain.as_bytes());
+    v.push(
+        Case::new("long_expression_chain", &["derive", &p], Expect::Input)
+            .contains("expression too long"),
+    );
+    let negs = format!(
+        "param a: m = {}1;\nmass x = 5;\nspring s: x -- ground = 1;\n",
+        "-".repeat(100_000)
+    );
+    let p = write("many_minus.sprung", negs.as_bytes());
+    v.push(Case::new(
+        "long_unary_chain",
+        &["derive", &p],
+        Expect::Input,
+    ));
+
+    // `--set`: unknown, derived, malformed and non-physical values.
+    v.push(
+        Case::new(
+            "set_unknown_param",
+            &["derive", qcm, "--set", "kss=1"],
+            Expect::Input,
+        )
+        .suggest("ks")
+        .contains("unknown parameter"),
+    );
+    v.push(
+        Case::new(
+            "set_derived_param",
+            &["derive", fcm, "--set", "w=2"],
+            Expect::Input,
+        )
+        .contains("derived"),
+    );
+    v.push(
+        Case::new(
+            "set_nan",
+            &["derive", qcm, "--set", "ms=NaN"],
+            Expect::Usage,
+        )
+        .contains("finite"),
+    );
+    v.push(
+        Case::new(
+            "set_infinite",
+            &["derive", qcm, "--set", "kt=inf"],
+            Expect::Usage,
+        )
+        .contains("finite"),
+    );
+    v.push(
+        Case::new(
+            "set_overflow",
+            &["derive", qcm, "--set", "kt=1e999"],
+            Expect::Usage,
+        )
+        .contains("finite"),
+    );
+    v.push(
+        Case::new(
+            "set_not_a_number",
+            &["derive", qcm, "--set", "ms=heavy"],
+            Expect::Usage,
+        )
+        .contains("number"),
+    );
+    v.push(
+        Case::new(
+            "set_no_equals",
+            &["derive", qcm, "--set", "ms"],
+            Expect::Usage,
+        )
+        .contains("NAME=VALUE"),
+    );
+    v.push(
+        Case::new(
+            "set_empty_name",
+            &["derive", qcm, "--set", "=5"],
+            Expect::Usage,
+        )
+        .contains("parameter name"),
+    );
+    v.push(
+        Case::new(
+            "set_empty_value",
+            &["derive", qcm, "--set", "ms="],
+            Expect::Usage,
+        )
+        .contains("number"),
+    );
+    v.push(
+        Case::new(
+            "set_negative_mass",
+            &["derive", qcm, "--set", "ms=-500"],
+            Expect::Input,
+        )
+        .file("models/qcm.sprung")
+        .located()
+        .contains("positive"),
+    );
+    v.push(
+        Case::new(
+            "set_zero_mass",
+            &["derive", qcm, "--numeric", "--set", "mu=0"],
+            Expect::Input,
+        )
+        .file("models/qcm.sprung")
+        .located(),
+    );
+    v.push(
+        Case::new(
+            "set_negative_stiffness",
+            &["derive", qcm, "--set", "kt=-150000"],
+            Expect::Input,
+        )
+        .file("models/qcm.sprung")
+        .located()
+        .contains("non-negative"),
+    );
+    v.push(
+        Case::new(
+            "set_negative_inertia",
+            &["derive", fcm, "--set", "Iy=-2160"],
+            Expect::Input,
+        )
+        .file("models/fcm.sprung")
+        .located()
+        .contains("pitch moment of inertia"),
+    );
+    v.push(
+        Case::new(
+            "set_zero_track_width",
+            &["derive", hcm, "--set", "b2=-0.75"],
+            Expect::Input,
+        )
+        .file("models/hcm.sprung")
+        .located()
+        .contains("track width"),
+    );
+    v.push(
+        Case::new(
+            "set_singular_mass_matrix",
+            &["derive", qcm, "--numeric", "--set", "ms=1e-320"],
+            Expect::Input,
+        )
+        .contains("mass matrix"),
+    );
+    v.push(Case::new(
+        "set_overflowing_values",
+        &[
+            "derive",
+            qcm,
+            "--numeric",
+            "--set",
+            "ms=1e308",
+            "--set",
+            "kt=1e308",
+        ],
+        Expect::Input,
+    ));
+    v.push(
+        Case::new(
+            "set_negative_damping",
+            &["derive", qcm, "--numeric", "--set", "cs=-1500"],
+            Expect::Warning,
+        )
+        .contains("not passive"),
+    );
+    v.push(
+        Case::new(
+            "set_repeated_errors",
+            &["derive", qcm, "--set", "kss=1", "--set", "mss=2"],
+            Expect::Input,
+        )
+        .suggest("ms"),
+    );
+
+    // Usage.
+    v.push(Case::new("no_command", &[], Expect::Usage));
+    v.push(Case::new("unknown_command", &["derivee", qcm], Expect::Usage).contains("derive"));
+    v.push(Case::new("missing_model_argument", &["derive"], Expect::Usage).contains("MODEL"));
+    v.push(
+        Case::new("unknown_flag", &["derive", qcm, "--numerik"], Expect::Usage)
+            .contains("--numeric"),
+    );
+    v.push(
+        Case::new(
+            "bad_format",
+            &["derive", qcm, "--format", "yaml"],
+            Expect::Usage,
+        )
+        .contains("json"),
+    );
+    v
+}
+
+#[test]
+fn command_line_and_generated_cases() {
+    let dir = scratch();
+    let cases = cli_cases(&dir);
+    for c in &cases {
+        check(c);
+    }
+    let files = bad_files().len();
+    assert!(files + cases.len() >= 40, "{} cases", files + cases.len());
+}
+
+/// The largest inputs the limits accept still run, in a test thread's small stack:
+/// an expression with the most operators and the deepest parentheses allowed, through
+/// parsing, derivation and numeric evaluation.
+#[test]
+fn largest_accepted_inputs_run() {
+    let dir = scratch();
+    let sum = vec!["x"; 200].join(" + ");
+    let nested = format!("{}k{}", "(".repeat(60), ")".repeat(60));
+    let src = format!(
+        "param m: kg = 500;\nparam k: N/m = {};\nmass x = m;\nspring s: ({sum}) = {nested};\noutput o = disp({sum});\n",
+        vec!["1"; 250].join(" + ")
+    );
+    let p = dir.join("largest.sprung");
+    std::fs::write(&p, src).expect("write");
+    let p = p.display().to_string();
+    let out = sprung(&["derive", &p, "--numeric", "--format", "json"]);
+    assert_eq!(out.code, 0, "{}", out.stderr);
+    let v: serde_json::Value = serde_json::from_str(&out.stdout).expect("json");
+    // K = 200^2 * k with k = 250.
+    assert_eq!(v["K"][0][0].as_f64(), Some(200.0 * 200.0 * 250.0));
+}
