@@ -1,5 +1,15 @@
 //! Derivation speed: from model text to the state space, for the thesis models and a
-//! chain of N masses (generated DSL). Run with `cargo bench -p codegen --bench derive`.
+//! chain of N masses (generated DSL), phase by phase.
+//!
+//! Groups (ids are `derive/<phase>/<model or N>`):
+//! - `parse`: `model_dsl::parse` of the text (syn tokenising, resolving, units);
+//! - `lagrange_mckfg`: `codegen::Derivation::new` on a parsed model (exact M, C, K, F, G);
+//! - `state_space`: `symbolic_state_space` (exact A, B) and `Numeric::new` (float A, B) on
+//!   a finished derivation;
+//! - `text_to_symbolic_and_numeric_ab`, `chain_text_to_ab`: everything from text to both the
+//!   exact and the numeric A, B (the figure compared with SymPy's and symplex's totals).
+//!
+//! Run with `cargo bench -p codegen --bench derive` (see BENCHMARKS.md).
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
 
@@ -34,28 +44,52 @@ pub fn chain(n: usize) -> String {
     s
 }
 
-fn text_to_ab(src: &str) -> (codegen::SymStateSpace, codegen::Numeric) {
-    let m = model_dsl::parse(src, "bench.sprung").expect("model");
-    let d = codegen::Derivation::new(&m).expect("derivation");
+fn parse(src: &str) -> model_dsl::Model {
+    model_dsl::parse(src, "bench.sprung").expect("model")
+}
+
+fn state_space(
+    m: &model_dsl::Model,
+    d: &codegen::Derivation,
+) -> (codegen::SymStateSpace, codegen::Numeric) {
     let ss = d
         .symbolic_state_space()
         .expect("exact")
         .expect("diagonal M");
-    let n = codegen::Numeric::new(&d, &m.defaults()).expect("numeric");
+    let n = codegen::Numeric::new(d, &m.defaults()).expect("numeric");
     (ss, n)
+}
+
+fn text_to_ab(src: &str) -> (codegen::SymStateSpace, codegen::Numeric) {
+    let m = parse(src);
+    let d = codegen::Derivation::new(&m).expect("derivation");
+    state_space(&m, &d)
+}
+
+/// The phases of one model text, under `derive/<phase>/<id>`.
+fn phases(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    id: &str,
+    src: &str,
+) {
+    g.bench_function(BenchmarkId::new("parse", id), |b| {
+        b.iter(|| parse(black_box(src)))
+    });
+    let m = parse(src);
+    g.bench_function(BenchmarkId::new("lagrange_mckfg", id), |b| {
+        b.iter(|| codegen::Derivation::new(black_box(&m)).expect("derivation"))
+    });
+    let d = codegen::Derivation::new(&m).expect("derivation");
+    g.bench_function(BenchmarkId::new("state_space", id), |b| {
+        b.iter(|| state_space(black_box(&m), black_box(&d)))
+    });
 }
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("derive");
     for name in ["qcm", "fcm"] {
         let src = model(name);
-        g.bench_function(BenchmarkId::new("parse", name), |b| {
-            b.iter(|| model_dsl::parse(black_box(&src), "bench.sprung").expect("model"))
-        });
-        let m = model_dsl::parse(&src, "bench.sprung").expect("model");
-        g.bench_function(BenchmarkId::new("lagrange_mckfg", name), |b| {
-            b.iter(|| codegen::Derivation::new(black_box(&m)).expect("derivation"))
-        });
+        phases(&mut g, name, &src);
         g.bench_function(
             BenchmarkId::new("text_to_symbolic_and_numeric_ab", name),
             |b| b.iter(|| text_to_ab(black_box(&src))),
@@ -63,6 +97,7 @@ fn bench(c: &mut Criterion) {
     }
     for n in [2usize, 4, 8, 16, 32, 64] {
         let src = chain(n);
+        phases(&mut g, &format!("chain{n}"), &src);
         g.bench_function(BenchmarkId::new("chain_text_to_ab", n), |b| {
             b.iter(|| text_to_ab(black_box(&src)))
         });
