@@ -505,26 +505,26 @@ impl Derivation {
         let mut a = SymMatrix::zeros(2 * n, 2 * n);
         let mut b = SymMatrix::zeros(2 * n, ni);
         let err = |w: &str| DeriveError::Overflow(w.to_string());
-        for i in 0..n {
+        for (i, minv_i) in minv.iter().enumerate() {
             *a.at(i, n + i) = Expr::one();
             for j in 0..n {
-                *a.at(n + i, j) = minv[i]
+                *a.at(n + i, j) = minv_i
                     .mul(self.k.get(i, j))
                     .and_then(|x| x.neg())
                     .map_err(|_| err("A"))?;
-                *a.at(n + i, n + j) = minv[i]
+                *a.at(n + i, n + j) = minv_i
                     .mul(self.c.get(i, j))
                     .and_then(|x| x.neg())
                     .map_err(|_| err("A"))?;
             }
             for j in 0..nr {
-                *b.at(n + i, j) = minv[i].mul(self.f.get(i, j)).map_err(|_| err("B"))?;
+                *b.at(n + i, j) = minv_i.mul(self.f.get(i, j)).map_err(|_| err("B"))?;
             }
             for (x, &j) in self.vel_inputs.iter().enumerate() {
-                *b.at(n + i, nr + x) = minv[i].mul(self.g.get(i, j)).map_err(|_| err("B"))?;
+                *b.at(n + i, nr + x) = minv_i.mul(self.g.get(i, j)).map_err(|_| err("B"))?;
             }
             for j in 0..self.actuators.len() {
-                *b.at(n + i, nr + nv + j) = minv[i].mul(self.e.get(i, j)).map_err(|_| err("B"))?;
+                *b.at(n + i, nr + nv + j) = minv_i.mul(self.e.get(i, j)).map_err(|_| err("B"))?;
             }
         }
         let no = self.out_rows.len();

@@ -93,7 +93,7 @@ impl Numeric {
         let piv_min = (0..n)
             .map(|i| l[(i, i)] * l[(i, i)])
             .fold(f64::INFINITY, f64::min);
-        if !(piv_min > diag_max * 1e-14) {
+        if piv_min.is_nan() || piv_min <= diag_max * 1e-14 {
             return Err(NumericError::SingularMass);
         }
         let nr = d.roads.len();
