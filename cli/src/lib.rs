@@ -27,6 +27,8 @@ pub struct Cli {
 enum Command {
     /// Exact equations of motion M, C, K, F, G and the state space A, B.
     Derive(cmd::derive::Args),
+    /// The no_std Rust module that the `generated` crate compiles for a model.
+    Codegen(cmd::codegen::Args),
     /// Natural frequencies, damping ratios and mode shapes.
     Modes(cmd::modes::Args),
     /// Frequency response (Bode) from an input to an output.
@@ -73,6 +75,7 @@ where
     let mut ctx = Ctx::default();
     let result = match cli.command {
         Command::Derive(a) => cmd::derive::run(a, &mut ctx),
+        Command::Codegen(a) => cmd::codegen::run(a, &mut ctx),
         Command::Modes(a) => cmd::modes::run(a, &mut ctx),
         Command::Frf(a) => cmd::frf::run(a, &mut ctx),
     };

@@ -22,6 +22,7 @@
 //! [`Error`] gathers what can go wrong from text to numbers: model diagnostics,
 //! overflow of the exact arithmetic, and non-physical parameter values.
 
+pub mod emit;
 pub mod expr;
 pub mod lagrange;
 pub mod numeric;

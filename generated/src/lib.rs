@@ -1,2 +1,33 @@
-//! Generated, `#![no_std]` models (filled in by `build.rs` from `models/*.sprung`).
+//! # generated: the models of `models/*.sprung` as `#![no_std]` Rust
+//!
+//! `build.rs` runs [codegen](../codegen/index.html) over every model file and includes one
+//! module per model, named after the model (`generated::fcm`, `generated::qcm_tyre_damping`,
+//! ...). Each module is the text `sprung codegen models/<file>.sprung` prints, one
+//! self-contained file that needs nothing beyond `core`: no heap, no `unsafe`, no panics.
+//!
+//! Every model module has the sizes and names (`DOF`, `STATES`, `INPUTS`, `OUTPUTS`,
+//! `COORDINATES`, `INPUT_NAMES`, ...), `ParamError`, and two precisions, `f64` (re-exported
+//! at the top of the module) and `f32`, each with `Params`, `Model`, `Discrete` and the
+//! build-time `PHI`, `GAMMA` at the default parameters.
+//!
+//! ```
+//! use generated::fcm;
+//! let model = fcm::Model::new(&fcm::Params::default()).unwrap();
+//! let u = [0.01, 0.0, 0.0, 0.0]; // a 1 cm step under the front-left wheel
+//! let mut x = [0.0; fcm::STATES];
+//! let mut z = x;
+//! for _ in 0..100 {
+//!     x = model.rk4_step(&x, &u, fcm::SAMPLE_TIME);
+//!     z = fcm::DISCRETE.step(&z, &u);
+//! }
+//! // The exact discretisation and RK4 agree closely at 1 ms.
+//! assert!((x[3] - z[3]).abs() < 1e-6);
+//! // Parameters are checked before any number is produced.
+//! let bad = fcm::Params { m: -1.0, ..fcm::Params::DEFAULT };
+//! assert!(fcm::Model::new(&bad).is_err());
+//! ```
 #![no_std]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+::core::include!(::core::concat!(::core::env!("OUT_DIR"), "/models.rs"));

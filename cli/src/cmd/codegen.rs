@@ -1,0 +1,31 @@
+//! `sprung codegen`: the `no_std` Rust module that `generated/build.rs` emits for a model.
+//!
+//! Without `--set` the output is byte for byte the file the `generated` crate compiles. With
+//! `--set name=value` the overridden values become the module's defaults (`Params::DEFAULT`,
+//! and the build-time `PHI`, `GAMMA`), after the same validation as every other command.
+
+use crate::common::{load_model, Ctx, Failure, ModelArgs};
+
+/// Arguments of `codegen`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+/// Runs `codegen`.
+pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
+    let mut model = load_model(&a.model.model, ctx)?;
+    // Validates the overrides (unknown or derived names, non-physical values).
+    model.values_with(&a.model.set)?;
+    for (name, value) in &a.model.set {
+        if let Some(i) = model.param_index(name) {
+            if let model_dsl::ParamKind::Base { default } = &mut model.params[i].kind {
+                *default = *value;
+            }
+        }
+    }
+    let d = codegen::derive(&model)?;
+    codegen::emit::module(&model, &d)
+        .map_err(|e| Failure::input(format!("{}: error: {e}", model.file)))
+}
