@@ -13,3 +13,4 @@ pub mod sim;
 pub mod frf;
 pub mod spectral;
 pub mod stepinfo;
+pub mod comfort;

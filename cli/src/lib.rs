@@ -33,6 +33,8 @@ enum Command {
     Modes(cmd::modes::Args),
     /// Frequency response (Bode) from an input to an output.
     Frf(cmd::frf::Args),
+    /// ISO 2631-1 ride comfort, suspension travel and tyre load on a random road.
+    Comfort(cmd::comfort::Args),
 }
 
 /// What a run of `sprung` prints, and its exit code.
@@ -78,6 +80,7 @@ where
         Command::Codegen(a) => cmd::codegen::run(a, &mut ctx),
         Command::Modes(a) => cmd::modes::run(a, &mut ctx),
         Command::Frf(a) => cmd::frf::run(a, &mut ctx),
+        Command::Comfort(a) => cmd::comfort::run(a, &mut ctx),
     };
     match result {
         Ok(stdout) => Outcome {
