@@ -1,0 +1,1013 @@
+//! Ride comfort per ISO 2631-1, suspension working space and dynamic tyre load on a
+//! random road.
+//!
+//! # Frequency weightings
+//! `W = Hh Hl Ht Hs` with `s = j 2 pi f` (ISO 2631-1 / ISO 8041, constants in
+//! REFERENCES.md section 3): a high-pass `Hh` (`f1` = 0.4 Hz) and a low-pass `Hl` (`f2` =
+//! 100 Hz), both second-order Butterworth (`Q = 1/sqrt 2`), the acceleration-velocity
+//! transition `Ht = (1 + s/w3)/(1 + s/(Q4 w4) + s^2/w4^2)` and, for `Wk`, the upward step
+//! `Hs = (s^2 + w5 s/Q5 + w5^2)/(s^2 + w6 s/Q6 + w6^2)`. [`Weighting::Wk`] is the vertical
+//! (z, seat) weighting, [`Weighting::Wd`] the horizontal one.
+//!
+//! In the frequency domain the weighted r.m.s. is `a_w = sqrt(int |W|^2 S_a df)` with the
+//! acceleration PSD `S_a` of [`crate::spectral`]. In the time domain each of the four
+//! sections is a two-state system, written in time scaled by its own corner frequency
+//! (so the coefficients stay near one); the sections are joined in series into one
+//! continuous state space (8 states for `Wk`), discretised exactly for an input linear
+//! between samples ([`crate::lti::Lti::foh`]), which filters the simulated acceleration
+//! ([`crate::sim::simulate_road`]), and from the weighted signal come
+//! - `a_w` (r.m.s.), the crest factor `max |a_w(t)| / a_w`,
+//! - VDV `= (int a_w^4 dt)^(1/4)` (m/s^1.75) and
+//! - MTVV, the largest running r.m.s. with integration time `tau = 1 s` (linear
+//!   integration: `sqrt(1/tau int_{t-tau}^t a_w^2)`).
+//!
+//! The first [`WARM_UP`] seconds of a simulation (start from rest, road fade-in) are left
+//! out of every time-domain figure.
+//!
+//! # Comfort band
+//! ISO 2631-1 Annex C gives overlapping bands; every band that contains `a_w` is listed:
+//! < 0.315 m/s^2 not uncomfortable; 0.315-0.63 a little uncomfortable; 0.5-1 fairly
+//! uncomfortable; 0.8-1.6 uncomfortable; 1.25-2.5 very uncomfortable; > 2 extremely
+//! uncomfortable.
+//!
+//! # Suspension and tyres
+//! Suspension working space is the stretch of every `spring` element (r.m.s. from the
+//! spectrum, peak from the simulation). The dynamic tyre load is the force of every
+//! `tyre` element about static equilibrium; the static load is computed from the gravity
+//! loads of the derivation (`Derivation::gravity`, per unit `g` = [`G`]), by
+//! `K q0 = g * gravity` and the tyre's force at `q0` (so it holds for any model, and for
+//! a quarter car equals `(ms + mu) g`). When `K` is singular (a rigid-body mode) the
+//! static load is undefined and reported as such.
+
+use std::f64::consts::PI;
+use std::fmt;
+
+use codegen::Evaluated;
+use model_dsl::{ElementKind, OutputKind};
+use nalgebra::{DMatrix, DVector};
+
+use crate::frf::{element_probe, probe, FreqError, Probe, C64};
+use crate::lti::Lti;
+use crate::road::{RoadSpec, Tracks};
+use crate::sim::{simulate_road, Grid, Method, RoadRun};
+use crate::spectral::{grid, output_spectra, RandomRoad, POINTS_PER_DECADE};
+
+/// Standard gravity used for static loads, m/s^2.
+pub const G: f64 = 9.81;
+
+/// Seconds at the start of a simulation left out of the time-domain figures.
+pub const WARM_UP: f64 = 2.0;
+
+/// MTVV integration time, s.
+pub const MTVV_TAU: f64 = 1.0;
+
+/// An ISO 2631-1 frequency weighting.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Weighting {
+    /// Vertical acceleration (z axis, seated, standing, lying vertical).
+    Wk,
+    /// Horizontal acceleration (x, y axes).
+    Wd,
+}
+
+/// One section `num(s')/den(s')` in the scaled variable `s' = s/w0`, coefficients from
+/// the highest power.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Section {
+    w0: f64,
+    num: [f64; 3],
+    den: [f64; 3],
+}
+
+impl Section {
+    fn at(&self, f: f64) -> C64 {
+        let s = C64::new(0.0, 2.0 * PI * f / self.w0);
+        let p = |c: &[f64; 3]| s * s * c[0] + s * c[1] + c[2];
+        p(&self.num) / p(&self.den)
+    }
+}
+
+const Q_BUTTERWORTH: f64 = std::f64::consts::FRAC_1_SQRT_2;
+
+impl Weighting {
+    /// Parses `wk|wd` (either case).
+    ///
+    /// # Errors
+    /// Any other word.
+    pub fn parse(s: &str) -> Result<Weighting, FreqError> {
+        match s.to_ascii_lowercase().as_str() {
+            "wk" => Ok(Weighting::Wk),
+            "wd" => Ok(Weighting::Wd),
+            _ => Err(FreqError::new(format!(
+                "--weighting {s}: expected wk (vertical) or wd (horizontal)"
+            ))),
+        }
+    }
+
+    /// Its name, `Wk` or `Wd`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Weighting::Wk => "Wk",
+            Weighting::Wd => "Wd",
+        }
+    }
+
+    fn sections(self) -> Vec<Section> {
+        let w = |f: f64| 2.0 * PI * f;
+        let (f1, f2) = (0.4, 100.0);
+        let (f3, f4, q4) = match self {
+            Weighting::Wk => (12.5, 12.5, 0.63),
+            Weighting::Wd => (2.0, 2.0, 0.63),
+        };
+        let mut v = vec![
+            // Hh = s^2 / (s^2 + w1 s/Q1 + w1^2).
+            Section {
+                w0: w(f1),
+                num: [1.0, 0.0, 0.0],
+                den: [1.0, 1.0 / Q_BUTTERWORTH, 1.0],
+            },
+            // Hl = w2^2 / (s^2 + w2 s/Q2 + w2^2).
+            Section {
+                w0: w(f2),
+                num: [0.0, 0.0, 1.0],
+                den: [1.0, 1.0 / Q_BUTTERWORTH, 1.0],
+            },
+            // Ht = (1 + s/w3) / (1 + s/(Q4 w4) + s^2/w4^2), scaled by w4.
+            Section {
+                w0: w(f4),
+                num: [0.0, f4 / f3, 1.0],
+                den: [1.0, 1.0 / q4, 1.0],
+            },
+        ];
+        if self == Weighting::Wk {
+            let (f5, q5, f6, q6) = (2.37, 0.91, 3.35, 0.91);
+            // Hs = (s^2 + w5 s/Q5 + w5^2) / (s^2 + w6 s/Q6 + w6^2), scaled by w6.
+            let r = f5 / f6;
+            v.push(Section {
+                w0: w(f6),
+                num: [1.0, r / q5, r * r],
+                den: [1.0, 1.0 / q6, 1.0],
+            });
+        }
+        v
+    }
+
+    /// `W(j 2 pi f)`.
+    pub fn response(self, f: f64) -> C64 {
+        self.sections()
+            .iter()
+            .fold(C64::new(1.0, 0.0), |acc, s| acc * s.at(f))
+    }
+
+    /// `|W(j 2 pi f)|`.
+    pub fn magnitude(self, f: f64) -> f64 {
+        self.response(f).norm()
+    }
+
+    /// The weighting as one continuous state space: the four sections in series, each
+    /// realised in time scaled by its corner frequency.
+    ///
+    /// # Errors
+    /// Never for the built-in weightings (kept for the shape checks of [`Lti::new`]).
+    pub fn state_space(self) -> Result<Lti, FreqError> {
+        let e = |e: crate::lti::LtiError| FreqError::new(format!("weighting filter: {e}"));
+        let mut acc: Option<Lti> = None;
+        for s in self.sections() {
+            let mut sec = crate::lti::tf(&s.num, &s.den).map_err(e)?;
+            sec.a *= s.w0;
+            sec.b *= s.w0;
+            acc = Some(match acc {
+                None => sec,
+                Some(p) => {
+                    // Series connection: p first, then sec.
+                    let (n1, n2) = (p.a.nrows(), sec.a.nrows());
+                    let mut a = DMatrix::zeros(n1 + n2, n1 + n2);
+                    a.view_mut((0, 0), (n1, n1)).copy_from(&p.a);
+                    a.view_mut((n1, n1), (n2, n2)).copy_from(&sec.a);
+                    a.view_mut((n1, 0), (n2, n1)).copy_from(&(&sec.b * &p.c));
+                    let mut b = DMatrix::zeros(n1 + n2, 1);
+                    b.view_mut((0, 0), (n1, 1)).copy_from(&p.b);
+                    b.view_mut((n1, 0), (n2, 1)).copy_from(&(&sec.b * &p.d));
+                    let mut c = DMatrix::zeros(1, n1 + n2);
+                    c.view_mut((0, 0), (1, n1)).copy_from(&(&sec.d * &p.c));
+                    c.view_mut((0, n1), (1, n2)).copy_from(&sec.c);
+                    let d = &sec.d * &p.d;
+                    Lti::new(a, b, c, d).map_err(e)?
+                }
+            });
+        }
+        acc.ok_or_else(|| FreqError::new("weighting filter: no sections"))
+    }
+
+    /// Filters a signal sampled every `dt` seconds (from rest): the continuous cascade
+    /// ([`Weighting::state_space`]) discretised exactly for an input linear between
+    /// samples ([`Lti::foh`]).
+    ///
+    /// # Errors
+    /// A bad time step.
+    pub fn filter(self, x: &[f64], dt: f64) -> Result<Vec<f64>, FreqError> {
+        let lti = self.state_space()?;
+        let d = lti
+            .foh(dt)
+            .map_err(|e| FreqError::new(format!("weighting filter: {e}")))?;
+        let n = lti.a.nrows();
+        let mut st = DVector::<f64>::zeros(n);
+        let mut next = DVector::<f64>::zeros(n);
+        let (g0, g1) = (d.gamma0.column(0), d.gamma1.column(0));
+        let d0 = lti.d[(0, 0)];
+        let mut out = Vec::with_capacity(x.len());
+        for k in 0..x.len() {
+            let u0 = x[k];
+            out.push((&lti.c * &st)[0] + d0 * u0);
+            let u1 = x.get(k + 1).copied().unwrap_or(u0);
+            next.gemv(1.0, &d.phi, &st, 0.0);
+            next.axpy(u0, &g0, 1.0);
+            next.axpy(u1, &g1, 1.0);
+            std::mem::swap(&mut st, &mut next);
+        }
+        Ok(out)
+    }
+}
+
+/// The ISO 2631-1 Annex C bands that contain `a_w` (m/s^2), in increasing order.
+pub fn comfort_labels(a_w: f64) -> Vec<&'static str> {
+    const BANDS: [(f64, f64, &str); 6] = [
+        (0.0, 0.315, "not uncomfortable"),
+        (0.315, 0.63, "a little uncomfortable"),
+        (0.5, 1.0, "fairly uncomfortable"),
+        (0.8, 1.6, "uncomfortable"),
+        (1.25, 2.5, "very uncomfortable"),
+        (2.0, f64::INFINITY, "extremely uncomfortable"),
+    ];
+    BANDS
+        .iter()
+        .filter(|(lo, hi, _)| a_w >= *lo && a_w < *hi)
+        .map(|b| b.2)
+        .collect()
+}
+
+/// Time-domain comfort figures of a weighted acceleration signal.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TimeFigures {
+    /// Evaluation duration (after the warm-up), s.
+    pub duration: f64,
+    /// Weighted r.m.s., m/s^2.
+    pub a_w: f64,
+    /// Vibration dose value, m/s^1.75.
+    pub vdv: f64,
+    /// Maximum transient vibration value (running r.m.s., 1 s), m/s^2.
+    pub mtvv: f64,
+    /// Largest `|a_w(t)|`, m/s^2.
+    pub peak: f64,
+    /// `peak / a_w` (`None` when `a_w = 0`).
+    pub crest_factor: Option<f64>,
+}
+
+/// `a_w`, VDV, MTVV, peak and crest factor of a weighted signal sampled every `dt`.
+pub fn time_figures(aw: &[f64], dt: f64) -> TimeFigures {
+    let n = aw.len();
+    let duration = n as f64 * dt;
+    let ms = aw.iter().map(|v| v * v).sum::<f64>() / n.max(1) as f64;
+    let a_w = ms.sqrt();
+    let vdv = (aw.iter().map(|v| v.powi(4)).sum::<f64>() * dt).powf(0.25);
+    let win = ((MTVV_TAU / dt).round() as usize).clamp(1, n.max(1));
+    let mut acc = 0.0;
+    let mut mtvv: f64 = 0.0;
+    for k in 0..n {
+        acc += aw[k] * aw[k];
+        if k >= win {
+            acc -= aw[k - win] * aw[k - win];
+        }
+        if k + 1 >= win {
+            mtvv = mtvv.max((acc.max(0.0) / win as f64).sqrt());
+        }
+    }
+    let peak = aw.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    TimeFigures {
+        duration,
+        a_w,
+        vdv,
+        mtvv,
+        peak,
+        crest_factor: (a_w > 0.0).then(|| peak / a_w),
+    }
+}
+
+/// Options of a comfort evaluation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ComfortOptions {
+    /// Vehicle speed, m/s.
+    pub speed: f64,
+    /// The acceleration output to weight (default: see [`default_output`]).
+    pub output: Option<String>,
+    /// The weighting.
+    pub weighting: Weighting,
+    /// Left/right track relation.
+    pub tracks: Tracks,
+    /// Time simulation for VDV, MTVV, crest factor and peaks (`None`: none).
+    pub time: Option<TimeOptions>,
+}
+
+/// The time simulation of a comfort evaluation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeOptions {
+    /// Simulated duration, s (the first [`WARM_UP`] s are left out).
+    pub duration: f64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Seed of the random road.
+    pub seed: u64,
+}
+
+/// Suspension working space of one spring.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Travel {
+    /// The spring element.
+    pub element: String,
+    /// R.m.s. stretch (spectral), m.
+    pub rms: f64,
+    /// R.m.s. stretch of the simulation, m.
+    pub rms_time: Option<f64>,
+    /// Largest `|stretch|` of the simulation, m.
+    pub peak: Option<f64>,
+}
+
+/// Dynamic load of one tyre.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TyreLoad {
+    /// The tyre element.
+    pub element: String,
+    /// Static load (compression positive), N; `Err` says why it is undefined.
+    pub static_load: Result<f64, String>,
+    /// R.m.s. dynamic load (spectral), N.
+    pub rms: f64,
+    /// R.m.s. dynamic load of the simulation, N.
+    pub rms_time: Option<f64>,
+    /// Largest `|dynamic load|` of the simulation, N.
+    pub peak: Option<f64>,
+}
+
+impl TyreLoad {
+    /// `rms / static load`.
+    pub fn relative(&self) -> Option<f64> {
+        match self.static_load {
+            Ok(s) if s > 0.0 => Some(self.rms / s),
+            _ => None,
+        }
+    }
+}
+
+/// A comfort evaluation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Comfort {
+    /// Model name.
+    pub model: String,
+    /// Road spec.
+    pub road: String,
+    /// Speed, m/s.
+    pub speed: f64,
+    /// The weighted output.
+    pub output: String,
+    /// The weighting.
+    pub weighting: Weighting,
+    /// Track relation.
+    pub tracks: Tracks,
+    /// Frequency band of the road, Hz.
+    pub band_hz: (f64, f64),
+    /// Unweighted r.m.s. acceleration (spectral), m/s^2.
+    pub a_rms: f64,
+    /// Weighted r.m.s. acceleration (spectral), m/s^2.
+    pub a_w: f64,
+    /// Time-domain figures (`None` when not simulated).
+    pub time: Option<TimeFigures>,
+    /// Unweighted r.m.s. of the simulation, m/s^2.
+    pub a_rms_time: Option<f64>,
+    /// Suspension working space per spring.
+    pub travel: Vec<Travel>,
+    /// Dynamic tyre load per tyre.
+    pub tyres: Vec<TyreLoad>,
+    /// The acceleration PSD (for plots): frequencies, Hz.
+    pub psd_freq_hz: Vec<f64>,
+    /// The unweighted acceleration PSD, (m/s^2)^2/Hz.
+    pub psd: Vec<f64>,
+}
+
+/// The default output to weight: `body_acc` if the model has it, else its first
+/// acceleration output.
+///
+/// # Errors
+/// A model without acceleration outputs.
+pub fn default_output(ev: &Evaluated) -> Result<String, FreqError> {
+    let outs = &ev.model.outputs;
+    if let Some(o) = outs.iter().find(|o| o.name == "body_acc") {
+        return Ok(o.name.clone());
+    }
+    outs.iter()
+        .find(|o| matches!(o.kind, OutputKind::Accel(_)))
+        .map(|o| o.name.clone())
+        .ok_or_else(|| {
+            FreqError::new(format!(
+                "model `{}` has no acceleration output; expected `--output NAME` or an `output NAME = accel(...)` in the model",
+                ev.model.name
+            ))
+        })
+}
+
+/// Static loads of the tyres: `K q0 = g * gravity`, then each tyre's compressive force.
+fn static_loads(ev: &Evaluated, probes: &[Probe]) -> Vec<Result<f64, String>> {
+    let num = &ev.numeric;
+    let n = ev.model.coords.len();
+    let load = DVector::from_iterator(
+        n,
+        ev.derivation
+            .gravity
+            .iter()
+            .map(|g| g.eval(&num.values) * G),
+    );
+    let q0 = num.k.clone().lu().solve(&load).filter(|q| {
+        let r = &num.k * q - &load;
+        q.iter().all(|x| x.is_finite()) && r.norm() <= 1e-8 * load.norm().max(1.0)
+    });
+    probes
+        .iter()
+        .map(|p| match &q0 {
+            None => Err(
+                "static load undefined: K is singular (a rigid-body mode), no static equilibrium"
+                    .to_string(),
+            ),
+            Some(q) => {
+                let mut x = DVector::zeros(2 * n);
+                x.rows_mut(0, n).copy_from(q);
+                let f = p.c.dot(&x);
+                if f > 0.0 {
+                    Ok(f)
+                } else {
+                    Err(format!(
+                        "static load {f} N is not a compression: the tyre would lift off"
+                    ))
+                }
+            }
+        })
+        .collect()
+}
+
+/// The comfort evaluation of a model on a random road (module docs).
+///
+/// # Errors
+/// A road that is not random, an unknown output, a bad speed or time grid, an unstable
+/// model.
+pub fn comfort(
+    ev: &Evaluated,
+    spec: &RoadSpec,
+    opt: &ComfortOptions,
+) -> Result<Comfort, FreqError> {
+    let road = RandomRoad::from_spec(spec, opt.speed, opt.tracks)?;
+    let out = match &opt.output {
+        Some(o) => o.clone(),
+        None => default_output(ev)?,
+    };
+    let acc = probe(ev, &out)?;
+    let springs: Vec<usize> = (0..ev.model.elements.len())
+        .filter(|&e| ev.model.elements[e].kind == ElementKind::Spring)
+        .collect();
+    let tyres: Vec<usize> = (0..ev.model.elements.len())
+        .filter(|&e| ev.model.elements[e].kind == ElementKind::Tyre)
+        .collect();
+    let mut probes = vec![acc];
+    for &e in springs.iter().chain(&tyres) {
+        let el = &ev.model.elements[e];
+        let force = el.kind == ElementKind::Tyre;
+        probes.push(element_probe(ev, e, force, &format!("{}#", el.name))?);
+    }
+    let refs: Vec<&Probe> = probes.iter().collect();
+    let g = grid(&road, POINTS_PER_DECADE)?;
+    let sp = output_spectra(ev, &refs, &road, &g)?;
+    let w = opt.weighting;
+    let wf = move |f: f64| w.magnitude(f);
+    let a_rms = sp.rms(0, None);
+    let a_w = sp.rms(0, Some(&wf));
+    let statics = static_loads(ev, &probes[1 + springs.len()..]);
+
+    let mut time = None;
+    let mut a_rms_time = None;
+    let mut series: Vec<Option<(f64, f64)>> = vec![None; probes.len()];
+    if let Some(t) = &opt.time {
+        if !(t.duration > WARM_UP + MTVV_TAU && t.duration.is_finite()) {
+            return Err(FreqError::new(format!(
+                "--duration {}: expected more than {} s ({} s warm-up and one MTVV window)",
+                t.duration,
+                WARM_UP + MTVV_TAU,
+                WARM_UP
+            )));
+        }
+        let mut lti = Lti::from_evaluated(ev);
+        let base = lti.outputs.len();
+        let ns = lti.c.ncols();
+        let ni = lti.d.ncols();
+        let mut c = DMatrix::zeros(base + probes.len(), ns);
+        let mut d = DMatrix::zeros(base + probes.len(), ni);
+        c.rows_mut(0, base).copy_from(&lti.c);
+        d.rows_mut(0, base).copy_from(&lti.d);
+        for (k, p) in probes.iter().enumerate() {
+            c.set_row(base + k, &p.c.transpose());
+            d.set_row(base + k, &p.d.transpose());
+            lti.outputs.push(format!("#{k}"));
+            lti.output_units.push(p.unit.clone());
+        }
+        lti.c = c;
+        lti.d = d;
+        let idx: Vec<usize> = (base..base + probes.len()).collect();
+        let run = RoadRun {
+            grid: Grid {
+                dt: t.dt,
+                duration: t.duration,
+                method: Method::Foh,
+            },
+            speed: opt.speed,
+            seed: t.seed,
+            tracks: opt.tracks,
+        };
+        let r = simulate_road(&ev.model, &ev.numeric.values, &lti, spec, &idx, &run)
+            .map_err(|e| FreqError::new(e.0))?;
+        let k0 = ((WARM_UP / t.dt).round() as usize).min(r.t.len());
+        let rms_peak = |c: &[f64]| {
+            let c = &c[k0..];
+            let ms = c.iter().map(|v| v * v).sum::<f64>() / c.len().max(1) as f64;
+            (ms.sqrt(), c.iter().fold(0.0f64, |m, v| m.max(v.abs())))
+        };
+        for (k, s) in series.iter_mut().enumerate() {
+            *s = Some(rms_peak(&r.y[k]));
+        }
+        a_rms_time = series[0].map(|x| x.0);
+        let weighted = w.filter(&r.y[0], t.dt)?;
+        time = Some(time_figures(&weighted[k0..], t.dt));
+    }
+    let travel = springs
+        .iter()
+        .enumerate()
+        .map(|(i, &e)| Travel {
+            element: ev.model.elements[e].name.clone(),
+            rms: sp.rms(1 + i, None),
+            rms_time: series[1 + i].map(|x| x.0),
+            peak: series[1 + i].map(|x| x.1),
+        })
+        .collect();
+    let tyres = tyres
+        .iter()
+        .enumerate()
+        .map(|(i, &e)| {
+            let k = 1 + springs.len() + i;
+            TyreLoad {
+                element: ev.model.elements[e].name.clone(),
+                static_load: statics[i].clone(),
+                rms: sp.rms(k, None),
+                rms_time: series[k].map(|x| x.0),
+                peak: series[k].map(|x| x.1),
+            }
+        })
+        .collect();
+    Ok(Comfort {
+        model: ev.model.name.clone(),
+        road: spec.text.clone(),
+        speed: opt.speed,
+        output: out,
+        weighting: w,
+        tracks: opt.tracks,
+        band_hz: road.band_hz(),
+        a_rms,
+        a_w,
+        time,
+        a_rms_time,
+        travel,
+        tyres,
+        psd_freq_hz: sp.freq_hz.clone(),
+        psd: sp.psd[0].clone(),
+    })
+}
+
+fn num(x: f64) -> serde_json::Value {
+    if x.is_finite() {
+        serde_json::json!(x)
+    } else {
+        serde_json::Value::Null
+    }
+}
+
+fn opt(x: Option<f64>) -> serde_json::Value {
+    x.map_or(serde_json::Value::Null, num)
+}
+
+impl fmt::Display for Weighting {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+fn tracks_name(t: Tracks) -> &'static str {
+    match t {
+        Tracks::Identical => "identical",
+        Tracks::Independent => "independent",
+        Tracks::Coherent => "coherent",
+    }
+}
+
+impl Comfort {
+    /// The comfort labels of the (spectral) weighted r.m.s.
+    pub fn labels(&self) -> Vec<&'static str> {
+        comfort_labels(self.a_w)
+    }
+
+    /// JSON; every undefined figure is `null`, with a `*_note` saying why.
+    pub fn to_json(&self) -> serde_json::Value {
+        use serde_json::json;
+        let time = match &self.time {
+            None => json!(null),
+            Some(t) => json!({
+                "evaluated_s": num(t.duration),
+                "warm_up_s": WARM_UP,
+                "a_w": num(t.a_w),
+                "a_rms": opt(self.a_rms_time),
+                "vdv": num(t.vdv),
+                "mtvv": num(t.mtvv),
+                "peak": num(t.peak),
+                "crest_factor": opt(t.crest_factor),
+                "mtvv_over_a_w": opt((t.a_w > 0.0).then(|| t.mtvv / t.a_w)),
+            }),
+        };
+        let travel: Vec<_> = self
+            .travel
+            .iter()
+            .map(|s| {
+                json!({"element": s.element, "rms_m": num(s.rms), "rms_time_m": opt(s.rms_time), "peak_m": opt(s.peak)})
+            })
+            .collect();
+        let tyres: Vec<_> = self
+            .tyres
+            .iter()
+            .map(|t| {
+                let mut v = json!({
+                    "element": t.element,
+                    "static_load_n": t.static_load.as_ref().ok().map_or(json!(null), |x| num(*x)),
+                    "dynamic_rms_n": num(t.rms),
+                    "dynamic_rms_time_n": opt(t.rms_time),
+                    "dynamic_peak_n": opt(t.peak),
+                    "relative_rms": opt(t.relative()),
+                });
+                if let Err(e) = &t.static_load {
+                    v["static_load_note"] = json!(e);
+                }
+                v
+            })
+            .collect();
+        let mut v = json!({
+            "model": self.model,
+            "road": self.road,
+            "speed_mps": num(self.speed),
+            "tracks": tracks_name(self.tracks),
+            "output": self.output,
+            "weighting": self.weighting.name(),
+            "band_hz": [num(self.band_hz.0), num(self.band_hz.1)],
+            "a_rms": num(self.a_rms),
+            "a_w": num(self.a_w),
+            "comfort": self.labels(),
+            "time": time,
+            "suspension_travel": travel,
+            "tyre_load": tyres,
+        });
+        if self.time.is_none() {
+            v["time_note"] =
+                json!("no time simulation was run (VDV, MTVV, crest factor and peaks need one)");
+        }
+        v
+    }
+
+    /// A readable summary.
+    pub fn to_text(&self) -> String {
+        let mut s = format!(
+            "ride comfort (ISO 2631-1), model {} on {} at {} m/s ({} tracks), output {}\n",
+            self.model,
+            self.road,
+            self.speed,
+            tracks_name(self.tracks),
+            self.output
+        );
+        s.push_str(&format!(
+            "road band {:.3}-{:.3} Hz\n",
+            self.band_hz.0, self.band_hz.1
+        ));
+        s.push_str(&format!(
+            "r.m.s. acceleration            {:.4} m/s^2 (spectral)\n",
+            self.a_rms
+        ));
+        s.push_str(&format!(
+            "weighted r.m.s. a_w ({})       {:.4} m/s^2 (spectral): {}\n",
+            self.weighting,
+            self.a_w,
+            self.labels().join(" / ")
+        ));
+        match &self.time {
+            None => s.push_str("time domain: not simulated (VDV, MTVV, crest factor need it)\n"),
+            Some(t) => {
+                s.push_str(&format!(
+                    "time domain ({:.1} s after {WARM_UP} s warm-up):\n",
+                    t.duration
+                ));
+                s.push_str(&format!("  a_w              {:.4} m/s^2\n", t.a_w));
+                s.push_str(&format!("  VDV              {:.4} m/s^1.75\n", t.vdv));
+                s.push_str(&format!("  MTVV (1 s)       {:.4} m/s^2\n", t.mtvv));
+                s.push_str(&format!("  peak |a_w|       {:.4} m/s^2\n", t.peak));
+                match t.crest_factor {
+                    Some(c) => s.push_str(&format!("  crest factor     {c:.3}\n")),
+                    None => s.push_str("  crest factor     undefined (a_w = 0)\n"),
+                }
+            }
+        }
+        s.push_str("suspension working space (spring stretch):\n");
+        for t in &self.travel {
+            s.push_str(&format!("  {:<12} rms {:.5} m", t.element, t.rms));
+            if let Some(p) = t.peak {
+                s.push_str(&format!(", peak {p:.5} m"));
+            }
+            s.push('\n');
+        }
+        s.push_str("dynamic tyre load:\n");
+        for t in &self.tyres {
+            s.push_str(&format!("  {:<12} rms {:.1} N", t.element, t.rms));
+            if let Some(p) = t.peak {
+                s.push_str(&format!(", peak {p:.1} N"));
+            }
+            match (&t.static_load, t.relative()) {
+                (Ok(st), Some(r)) => s.push_str(&format!(", static {st:.1} N, rms/static {r:.4}")),
+                (Err(e), _) => s.push_str(&format!(", {e}")),
+                _ => {}
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    /// The PSD of the weighted output with and without the weighting, and the weighting
+    /// itself, as SVG.
+    ///
+    /// # Errors
+    /// Drawing fails.
+    pub fn psd_svg(&self) -> Result<String, FreqError> {
+        use plotters::prelude::*;
+        let err = |e: &dyn fmt::Display| FreqError::new(format!("plot: {e}"));
+        let f = &self.psd_freq_hz;
+        let (f0, f1) = (
+            f.first().copied().unwrap_or(0.1),
+            f.last().copied().unwrap_or(100.0),
+        );
+        let w: Vec<f64> = f.iter().map(|&x| self.weighting.magnitude(x)).collect();
+        let weighted: Vec<f64> = self.psd.iter().zip(&w).map(|(p, w)| p * w * w).collect();
+        let hi = self
+            .psd
+            .iter()
+            .chain(&weighted)
+            .fold(0.0f64, |m, &v| m.max(v));
+        let hi = if hi > 0.0 { hi * 2.0 } else { 1.0 };
+        let lo = hi * 1e-8;
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, (900, 720)).into_drawing_area();
+            root.fill(&WHITE).map_err(|e| err(&e))?;
+            let title = format!(
+                "{}: {} PSD on {} at {} m/s, a_w = {:.3} m/s^2",
+                self.model, self.output, self.road, self.speed, self.a_w
+            );
+            let root = root
+                .titled(&title, ("sans-serif", 18))
+                .map_err(|e| err(&e))?;
+            let (top, bottom) = root.split_vertically(460);
+            let mut ch = ChartBuilder::on(&top)
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(80)
+                .build_cartesian_2d((f0..f1).log_scale(), (lo..hi).log_scale())
+                .map_err(|e| err(&e))?;
+            ch.configure_mesh()
+                .x_desc("frequency (Hz)")
+                .y_desc("PSD ((m/s^2)^2/Hz)")
+                .draw()
+                .map_err(|e| err(&e))?;
+            let series = [
+                ("unweighted", &self.psd, BLUE),
+                ("weighted", &weighted, RED),
+            ];
+            for (name, data, color) in series {
+                ch.draw_series(LineSeries::new(
+                    f.iter()
+                        .zip(data.iter())
+                        .filter(|(_, p)| **p >= lo)
+                        .map(|(x, p)| (*x, *p)),
+                    color.stroke_width(2),
+                ))
+                .map_err(|e| err(&e))?
+                .label(format!("{name} {}", self.output))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            }
+            ch.configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|e| err(&e))?;
+            let mut wc = ChartBuilder::on(&bottom)
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(80)
+                .build_cartesian_2d((f0..f1).log_scale(), (0.01f64..2.0).log_scale())
+                .map_err(|e| err(&e))?;
+            wc.configure_mesh()
+                .x_desc("frequency (Hz)")
+                .y_desc(format!("|{}|", self.weighting))
+                .draw()
+                .map_err(|e| err(&e))?;
+            wc.draw_series(LineSeries::new(
+                f.iter().zip(&w).map(|(x, y)| (*x, y.max(0.01))),
+                BLACK.stroke_width(2),
+            ))
+            .map_err(|e| err(&e))?
+            .label(format!("ISO 2631-1 {}", self.weighting))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+            wc.configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|e| err(&e))?;
+            root.present().map_err(|e| err(&e))?;
+        }
+        Ok(svg)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::road::parse;
+
+    fn eval(name: &str) -> Evaluated {
+        let path = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
+        codegen::evaluate_file(std::path::Path::new(&path), &[]).expect("model evaluates")
+    }
+
+    #[test]
+    fn weightings_match_the_tabulated_factors() {
+        for (f, want) in [
+            (1.0, 0.482),
+            (2.0, 0.531),
+            (5.0, 1.039),
+            (6.3, 1.054),
+            (10.0, 0.988),
+            (80.0, 0.132),
+        ] {
+            let g = Weighting::Wk.magnitude(f);
+            assert!((g - want).abs() < 0.0015, "Wk({f}) = {g}, expected {want}");
+        }
+        for (f, want) in [(1.0, 1.011), (2.0, 0.890), (4.0, 0.512)] {
+            let g = Weighting::Wd.magnitude(f);
+            assert!((g - want).abs() < 0.0015, "Wd({f}) = {g}, expected {want}");
+        }
+    }
+
+    #[test]
+    fn time_domain_filter_has_the_weighting_gain() {
+        let dt = 1e-3;
+        for f in [0.8, 2.0, 6.3, 16.0, 50.0] {
+            for w in [Weighting::Wk, Weighting::Wd] {
+                let n = (12.0 / dt) as usize;
+                let x: Vec<f64> = (0..n)
+                    .map(|k| (2.0 * PI * f * k as f64 * dt).sin())
+                    .collect();
+                let y = w.filter(&x, dt).unwrap();
+                // Steady state: the last whole periods covering about 4 s.
+                let periods = (4.0 * f).ceil();
+                let tail = &y[n - (periods / f / dt).round() as usize..];
+                let rms = (tail.iter().map(|v| v * v).sum::<f64>() / tail.len() as f64).sqrt();
+                let gain = rms * 2f64.sqrt();
+                let want = w.magnitude(f);
+                assert!(
+                    (gain / want - 1.0).abs() < 0.01,
+                    "{w} at {f} Hz: {gain} vs {want}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn figures_of_known_signals() {
+        // A sine of amplitude 1: r.m.s. 1/sqrt 2, crest factor sqrt 2, MTVV = a_w,
+        // VDV^4 = 3/8 T.
+        let dt = 1e-3;
+        let t = 10.0;
+        let x: Vec<f64> = (0..(t / dt) as usize)
+            .map(|k| (2.0 * PI * 5.0 * k as f64 * dt).sin())
+            .collect();
+        let fig = time_figures(&x, dt);
+        assert!((fig.a_w - 0.5f64.sqrt()).abs() < 1e-6);
+        assert!((fig.crest_factor.unwrap() - 2f64.sqrt()).abs() < 1e-3);
+        assert!((fig.mtvv - fig.a_w).abs() < 1e-3);
+        assert!((fig.vdv - (0.375 * t).powf(0.25)).abs() < 1e-4);
+        // A single 1 s burst in 10 s of silence: MTVV sees it whole, a_w a tenth of it.
+        let y: Vec<f64> = (0..10_000)
+            .map(|k| if k < 1000 { 1.0 } else { 0.0 })
+            .collect();
+        let fig = time_figures(&y, dt);
+        assert!((fig.mtvv - 1.0).abs() < 1e-9);
+        assert!((fig.a_w - 0.1f64.sqrt()).abs() < 1e-9);
+        let z = time_figures(&[0.0; 100], dt);
+        assert_eq!(z.crest_factor, None);
+    }
+
+    #[test]
+    fn comfort_bands_overlap_as_in_annex_c() {
+        assert_eq!(comfort_labels(0.2), ["not uncomfortable"]);
+        assert_eq!(
+            comfort_labels(0.55),
+            ["a little uncomfortable", "fairly uncomfortable"]
+        );
+        assert_eq!(
+            comfort_labels(0.9),
+            ["fairly uncomfortable", "uncomfortable"]
+        );
+        assert_eq!(comfort_labels(3.0), ["extremely uncomfortable"]);
+    }
+
+    #[test]
+    fn quarter_car_comfort_spectral_and_time_agree() {
+        let ev = eval("qcm");
+        let spec = parse("iso8608:C,nmax=2").unwrap();
+        let c = comfort(
+            &ev,
+            &spec,
+            &ComfortOptions {
+                speed: 20.0,
+                output: None,
+                weighting: Weighting::Wk,
+                tracks: Tracks::Identical,
+                time: Some(TimeOptions {
+                    duration: 30.0,
+                    dt: 0.004,
+                    seed: 3,
+                }),
+            },
+        )
+        .unwrap();
+        assert_eq!(c.output, "body_acc");
+        // The weighting takes power away below 4 Hz, where the body mode lives.
+        assert!(c.a_w < c.a_rms);
+        let t = c.time.as_ref().unwrap();
+        // One realisation over 28 s: statistical agreement.
+        assert!((t.a_w / c.a_w - 1.0).abs() < 0.1, "{} vs {}", t.a_w, c.a_w);
+        assert!(t.mtvv >= t.a_w && t.crest_factor.unwrap() > 2.0);
+        // VDV of a Gaussian-like signal: about (3 a_w^4 T)^(1/4).
+        let vdv_gauss = (3.0 * t.a_w.powi(4) * t.duration).powf(0.25);
+        assert!(
+            (t.vdv / vdv_gauss - 1.0).abs() < 0.15,
+            "{} vs {vdv_gauss}",
+            t.vdv
+        );
+        // Static tyre load (ms + mu) g.
+        let st = *c.tyres[0].static_load.as_ref().unwrap();
+        assert!((st - 550.0 * G).abs() < 1e-6 * st, "{st}");
+        assert!(c.tyres[0].relative().unwrap() > 0.0);
+        assert_eq!(c.travel[0].element, "susp");
+        let tr = c.travel[0].rms_time.unwrap();
+        assert!((tr / c.travel[0].rms - 1.0).abs() < 0.15);
+        let j = c.to_json();
+        assert!(j["a_w"].is_f64() && j["time"]["vdv"].is_f64());
+        assert!(!j.to_string().contains("NaN"));
+        assert!(c.psd_svg().unwrap().starts_with("<svg"));
+    }
+
+    #[test]
+    fn static_loads_of_the_full_car_carry_its_weight() {
+        let ev = eval("fcm");
+        let spec = parse("iso8608:C").unwrap();
+        let c = comfort(
+            &ev,
+            &spec,
+            &ComfortOptions {
+                speed: 20.0,
+                output: None,
+                weighting: Weighting::Wk,
+                tracks: Tracks::Coherent,
+                time: None,
+            },
+        )
+        .unwrap();
+        let loads: Vec<f64> = c
+            .tyres
+            .iter()
+            .map(|t| *t.static_load.as_ref().unwrap())
+            .collect();
+        let total: f64 = loads.iter().sum();
+        assert!((total - (1500.0 + 200.0) * G).abs() < 1e-6 * total);
+        // The centre of gravity is nearer the front axle (a1 = 1.2 < a2 = 1.6): the front
+        // tyres carry more, by the lever rule for the body.
+        let front = 1500.0 * G * 1.6 / 2.8 / 2.0 + 50.0 * G;
+        assert!((loads[0] - front).abs() < 1e-6 * front, "{loads:?}");
+        assert!(c.time.is_none());
+        assert!(c.to_json()["time"].is_null());
+    }
+}

@@ -1,0 +1,99 @@
+//! `sprung comfort`: ISO 2631-1 ride comfort, suspension working space and dynamic tyre
+//! load on a random road.
+
+use std::path::PathBuf;
+
+use analysis::comfort::{self, ComfortOptions, TimeOptions, Weighting};
+use analysis::road::{self, Tracks};
+use clap::ValueEnum;
+
+use crate::common::{evaluate, Ctx, Failure, ModelArgs};
+
+/// Output formats of `comfort`.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum Format {
+    /// A readable summary.
+    Text,
+    /// JSON; undefined figures are `null` with a note.
+    Json,
+}
+
+/// Arguments of `comfort`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Random road, `iso8608:A..H[,nmin=..,nmax=..,nc=..]`.
+    #[arg(long)]
+    pub road: String,
+    /// Vehicle speed, m/s.
+    #[arg(long, default_value_t = 20.0)]
+    pub speed: f64,
+    /// Acceleration output to weight (default `body_acc`, else the first `accel` output).
+    #[arg(long)]
+    pub output: Option<String>,
+    /// ISO 2631-1 weighting: `wk` (vertical) or `wd` (horizontal).
+    #[arg(long, default_value = "wk")]
+    pub weighting: String,
+    /// Left/right tracks: identical, independent or coherent.
+    #[arg(long, default_value = "identical")]
+    pub tracks: String,
+    /// Simulated duration for VDV, MTVV, crest factor and peaks, s.
+    #[arg(long, default_value_t = 30.0)]
+    pub duration: f64,
+    /// Time step of the simulation, s.
+    #[arg(long, default_value_t = 0.002)]
+    pub dt: f64,
+    /// Seed of the random road of the simulation.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Spectral figures only: no time simulation (no VDV, MTVV, crest factor, peaks).
+    #[arg(long)]
+    pub no_time: bool,
+    /// Draw the acceleration PSD with the weighting into this SVG file.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+}
+
+/// Runs `comfort`.
+pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
+    let spec = road::parse(&a.road).map_err(|e| Failure::usage(e.0))?;
+    let weighting = Weighting::parse(&a.weighting).map_err(|e| Failure::usage(e.message))?;
+    let tracks = Tracks::parse(&a.tracks).map_err(|e| Failure::usage(e.0))?;
+    if !(a.speed > 0.0 && a.speed.is_finite()) {
+        return Err(Failure::usage(format!(
+            "--speed {}: expected a positive speed (m/s)",
+            a.speed
+        )));
+    }
+    let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
+    let opt = ComfortOptions {
+        speed: a.speed,
+        output: a.output.clone(),
+        weighting,
+        tracks,
+        time: (!a.no_time).then_some(TimeOptions {
+            duration: a.duration,
+            dt: a.dt,
+            seed: a.seed,
+        }),
+    };
+    let c = comfort::comfort(&ev, &spec, &opt)
+        .map_err(|e| Failure::input(format!("{}: error: {e}", ev.model.file)))?;
+    if let Some(path) = &a.plot {
+        let svg = c.psd_svg().map_err(|e| Failure::input(e.message))?;
+        analysis::frf::write_atomically(path, &svg).map_err(|e| Failure::input(e.message))?;
+    }
+    Ok(match a.format {
+        Format::Text => c.to_text(),
+        Format::Json => {
+            let mut s = serde_json::to_string_pretty(&c.to_json())
+                .map_err(|e| Failure::input(e.to_string()))?;
+            s.push('\n');
+            s
+        }
+    })
+}
