@@ -27,6 +27,14 @@ pub struct Cli {
 enum Command {
     /// Exact equations of motion M, C, K, F, G and the state space A, B.
     Derive(cmd::derive::Args),
+    /// A road profile as CSV `x,z`: ISO 8608 random roads, bumps, steps, potholes, files.
+    Road(cmd::road::Args),
+    /// Time response to a road at constant speed, as CSV (and a plot).
+    Simulate(cmd::simulate::Args),
+    /// Step-response metrics (rise, settling, overshoot, peak) as MATLAB's stepinfo.
+    Stepinfo(cmd::stepinfo::Args),
+    /// Step metrics over the Cartesian product of parameter lists.
+    Sweep(cmd::sweep::Args),
     /// The no_std Rust module that the `generated` crate compiles for a model.
     Codegen(cmd::codegen::Args),
     /// Natural frequencies, damping ratios and mode shapes.
@@ -77,6 +85,10 @@ where
     let mut ctx = Ctx::default();
     let result = match cli.command {
         Command::Derive(a) => cmd::derive::run(a, &mut ctx),
+        Command::Road(a) => cmd::road::run(a, &mut ctx),
+        Command::Simulate(a) => cmd::simulate::run(a, &mut ctx),
+        Command::Stepinfo(a) => cmd::stepinfo::run(a, &mut ctx),
+        Command::Sweep(a) => cmd::sweep::run(a, &mut ctx),
         Command::Codegen(a) => cmd::codegen::run(a, &mut ctx),
         Command::Modes(a) => cmd::modes::run(a, &mut ctx),
         Command::Frf(a) => cmd::frf::run(a, &mut ctx),

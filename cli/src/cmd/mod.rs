@@ -5,3 +5,7 @@ pub mod comfort;
 pub mod derive;
 pub mod frf;
 pub mod modes;
+pub mod road;
+pub mod simulate;
+pub mod stepinfo;
+pub mod sweep;

@@ -3,3 +3,4 @@
 mod bad_input;
 mod common;
 mod derive;
+mod random_models;
