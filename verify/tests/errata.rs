@@ -440,3 +440,110 @@ fn fcm_eq_3_32_3_38_misprints() {
         );
     }
 }
+
+/// E39: the rear bar of eq. 3.40, `phi - (x4 - x3)/omega_r`, against the project's
+/// `phi - (x3 - x4)/w` (x3 rear-left): the bar's stiffness contribution `kRr h h^T`
+/// differs exactly in the roll-wheel couplings.
+#[test]
+fn fcm_eq_3_40_rear_bar_misprint() {
+    for s in SEEDS {
+        let p = generic::fcm(&mut Rng::new(s), FcmVariant::TwoBars);
+        let w = p.b1 + p.b2;
+        let h = DMatrix::from_row_slice(7, 1, &printed::fcm_3_40_rear_bar(w));
+        let printed_bar = (&h * h.transpose()) * p.krr;
+        let without = verify::Fcm { krr: 0.0, ..p };
+        let derived_bar = p.matrices().k - without.matrices().k;
+        check(
+            "3.40 rear bar",
+            &printed_bar,
+            &derived_bar,
+            &[(2, 6), (2, 7), (6, 2), (7, 2)],
+        );
+    }
+}
+
+/// E19: "in a simpler model we may assume k_t1 = 2": read literally (2 N/m), the front
+/// wheel of the bicycle car would sink by hundreds of metres under gravity; the intended
+/// `k_t1 = k_t2` gives centimetres.
+#[test]
+fn bcm_kt1_equals_2_is_a_misprint_for_kt1_equals_kt2() {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/bcm.sprung");
+    let sink = |kt1: f64| {
+        let ev = codegen::evaluate_file(
+            std::path::Path::new(file),
+            &[("kt1".into(), kt1), ("kt2".into(), 200000.0)],
+        )
+        .unwrap();
+        let v = &ev.numeric.values;
+        let load = nalgebra::DVector::from_iterator(
+            4,
+            ev.derivation.gravity.iter().map(|e| e.eval(v) * 9.80665),
+        );
+        ev.numeric.k.clone().lu().solve(&load).unwrap()[2]
+    };
+    assert!(sink(2.0) < -100.0, "kt1 = 2 N/m: {}", sink(2.0));
+    let intended = sink(200000.0);
+    assert!((-0.1..0.0).contains(&intended), "kt1 = kt2: {intended}");
+}
+
+/// E7: the quarter-car output matrix printed after 3.12 is right (states, then the
+/// suspension travel `x_s - x_u`, the same row as `qcm.sprung`'s `travel`), but `D = [0]`
+/// must be the 5 x 1 zero matrix.
+#[test]
+fn qcm_output_matrix_is_correct() {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/qcm.sprung");
+    let ev = codegen::evaluate_file(std::path::Path::new(file), &[]).unwrap();
+    let travel = ev
+        .derivation
+        .outputs
+        .iter()
+        .position(|o| o == "travel")
+        .unwrap();
+    let printed_row5 = DMatrix::from_row_slice(1, 4, &[1.0, -1.0, 0.0, 0.0]);
+    check(
+        "QCM C row 5",
+        &printed_row5,
+        &ev.numeric.cy.rows(travel, 1).into_owned(),
+        &[],
+    );
+    assert_eq!(ev.numeric.dy.rows(travel, 1).amax(), 0.0);
+    assert_eq!(ev.numeric.dy.ncols(), 1);
+}
+
+/// E58-E60: eq. 4.2, the cosine bump, against the corrected harmonic bump.
+#[test]
+fn road_eq_4_2_cosine_bump_misprints() {
+    use verify::roads::{cosine_bump, cosine_bump_printed, rectangular_cleat};
+    let (h, l) = (0.1, 3.7);
+    // 4.1 is right: height H on the open interval, zero outside.
+    assert_eq!(rectangular_cleat(1.0, h, l), h);
+    assert_eq!(rectangular_cleat(-0.1, h, l), 0.0);
+    assert_eq!(rectangular_cleat(l + 0.1, h, l), 0.0);
+    // The corrected bump is continuous at both ends and peaks at H at L/2.
+    assert!(cosine_bump(1e-9, h, l).abs() < 1e-12);
+    assert!(cosine_bump(l - 1e-9, h, l).abs() < 1e-12);
+    assert!((cosine_bump(l / 2.0, h, l) - h).abs() < 1e-15);
+    // Printed: no H anywhere; with a = 1 the peak is 2 whatever the bump's height.
+    let peak = (0..=1000)
+        .map(|i| cosine_bump_printed(l / 2.0, i as f64 / 4000.0, 1.0, l))
+        .fold(0.0, f64::max);
+    assert!((peak - 2.0).abs() < 1e-12);
+    // Printed: written in t, so at one place x it still varies with time.
+    let x = l / 3.0;
+    assert!(
+        (cosine_bump_printed(x, 0.0, 1.0, l) - cosine_bump_printed(x, 0.125, 1.0, l)).abs() > 1.0
+    );
+    // Printed: for a != 1 it jumps by 1 - a at the entry x = 0+.
+    assert!((cosine_bump_printed(1e-9, 0.0, 0.5, l) - 0.5).abs() < 1e-12);
+    // Printed: 8 pi is a fixed frequency; in distance it matches the corrected shape only
+    // for one speed, v = 4 L (so that 8 pi t = 2 pi x / L), and only with a = 1, H = 2.
+    let v = 4.0 * l;
+    for i in 1..100 {
+        let x = l * i as f64 / 100.0;
+        let t = x / v;
+        assert!((cosine_bump_printed(x, t, 1.0, l) - cosine_bump(x, 2.0, l)).abs() < 1e-12);
+    }
+    let v = 6.94;
+    let x = l / 2.0;
+    assert!((cosine_bump_printed(x, x / v, 1.0, l) - cosine_bump(x, 2.0, l)).abs() > 0.1);
+}
