@@ -745,6 +745,7 @@ fn common_items(plan: &Plan) -> TokenStream {
         .collect();
     let pnames = str_list(&base.iter().map(|p| p.name.clone()).collect::<Vec<_>>());
     let punits = str_list(&base.iter().map(|p| p.unit.clone()).collect::<Vec<_>>());
+    let npar = base.len();
     let file = file_name(m);
     let name_doc = doc(&format!("The model's name, from `{file}`."));
     quote! {
@@ -772,6 +773,8 @@ fn common_items(plan: &Plan) -> TokenStream {
         pub const INPUT_NAMES: &[&str] = #inputs;
         /// Output names, the order of `y`.
         pub const OUTPUT_NAMES: &[&str] = #outputs;
+        /// Number of base parameters (the fields of `Params`).
+        pub const PARAMETERS: usize = #npar;
         /// Base parameter names, the order of the fields of `Params`.
         pub const PARAMETER_NAMES: &[&str] = #pnames;
         /// SI units of the base parameters, like `PARAMETER_NAMES`.
@@ -984,6 +987,13 @@ fn precision(
             });
         }
     }
+    let base_ids: Vec<&Ident> = m
+        .params
+        .iter()
+        .zip(&plan.pid)
+        .filter(|(q, _)| matches!(q.kind, ParamKind::Base { .. }))
+        .map(|(_, id)| id)
+        .collect();
     let all: BTreeSet<usize> = (0..m.params.len()).collect();
     let bind_all = plan.bind(&all, quote!(self), p);
 
@@ -1491,7 +1501,7 @@ fn precision(
     ));
     let validate_doc = docs("Checks the values before any number is produced: every parameter (base and derived) finite, every mass and moment of inertia positive, every anti-roll bar track width non-zero, every stiffness and damping finite.\n\n# Errors\nThe first violation found, as a `ParamError`.");
     Ok(quote! {
-        use super::{ParamError, ACTUATORS, DOF, INPUTS, OUTPUTS, ROADS, STATES};
+        use super::{ParamError, ACTUATORS, DOF, INPUTS, OUTPUTS, PARAMETERS, ROADS, STATES};
 
         /// The scalar type of this module.
         pub type Real = #real;
@@ -1516,6 +1526,19 @@ fn precision(
         impl Params {
             /// The values of the model file.
             pub const DEFAULT: Params = Params { #defaults };
+
+            /// The parameters from their values in the order of `PARAMETER_NAMES`.
+            #[must_use]
+            pub const fn from_array(values: [Real; PARAMETERS]) -> Params {
+                let [#(#base_ids),*] = values;
+                Params { #(#base_ids),* }
+            }
+
+            /// The values in the order of `PARAMETER_NAMES`.
+            #[must_use]
+            pub const fn to_array(&self) -> [Real; PARAMETERS] {
+                [#(self.#base_ids),*]
+            }
 
             #validate_doc
             pub fn validate(&self) -> ::core::result::Result<(), ParamError> {

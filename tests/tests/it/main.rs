@@ -3,4 +3,5 @@
 mod bad_input;
 mod common;
 mod derive;
+mod generated;
 mod random_models;

@@ -1,0 +1,349 @@
+//! The generated path (`generated::<model>`, compiled in) against the runtime path
+//! (`codegen::Numeric`, evaluated at run time), for every model and many random parameter
+//! sets; determinism of the emission; snapshots of every emitted module.
+//!
+//! Tolerances: matrices, derivative, outputs and RK4 agree to 1e-12 relative to the largest
+//! entry of the reference (the two paths round differently: the runtime path solves by
+//! Cholesky, the generated one multiplies by `1/m`). The zero-order hold agrees to 1e-10:
+//! the emitted Padé (6, 6) with scaling to norm 1/2 and nalgebra's `exp` square a different
+//! number of times, and each squaring doubles the rounding error.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::common::{model_path, sprung_ok};
+
+/// A small seeded generator (SplitMix64): the same parameter sets on every run.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in `[lo, hi)`.
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}
+
+/// Largest absolute difference relative to the reference's largest entry.
+fn rel_err(what: &str, got: &DMatrix<f64>, want: &DMatrix<f64>) -> f64 {
+    assert_eq!(got.shape(), want.shape(), "{what}: shape");
+    let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let diff = got
+        .iter()
+        .zip(want.iter())
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    if scale == 0.0 {
+        diff
+    } else {
+        diff / scale
+    }
+}
+
+fn close(what: &str, got: &DMatrix<f64>, want: &DMatrix<f64>, tol: f64) {
+    let e = rel_err(what, got, want);
+    assert!(
+        e <= tol,
+        "{what}: relative error {e:e} > {tol:e}\ngot {got}\nwant {want}"
+    );
+}
+
+/// A column-major nested array as a matrix.
+fn cm<const R: usize, const C: usize>(m: &[[f64; R]; C]) -> DMatrix<f64> {
+    DMatrix::from_fn(R, C, |i, j| m[j][i])
+}
+
+fn vec_of(v: &[f64]) -> DMatrix<f64> {
+    DMatrix::from_column_slice(v.len(), 1, v)
+}
+
+fn dm(v: &DVector<f64>) -> DMatrix<f64> {
+    vec_of(v.as_slice())
+}
+
+/// The classical RK4 step on the numeric A, B with the input held.
+fn rk4_reference(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    x: &DVector<f64>,
+    u: &DVector<f64>,
+    h: f64,
+) -> DVector<f64> {
+    let f = |x: &DVector<f64>| a * x + b * u;
+    let k1 = f(x);
+    let k2 = f(&(x + &k1 * (h / 2.0)));
+    let k3 = f(&(x + &k2 * (h / 2.0)));
+    let k4 = f(&(x + &k3 * h));
+    x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
+}
+
+/// Random physical values for the base parameters: each default scaled by 0.5 to 1.5
+/// (a zero default, an optional damper, becomes 0 to 1000).
+fn random_overrides(model: &model_dsl::Model, rng: &mut Rng) -> Vec<(String, f64)> {
+    model
+        .params
+        .iter()
+        .filter_map(|p| match p.kind {
+            model_dsl::ParamKind::Base { default } => {
+                let v = if default == 0.0 {
+                    rng.range(0.0, 1000.0)
+                } else {
+                    default * rng.range(0.5, 1.5)
+                };
+                Some((p.name.clone(), v))
+            }
+            model_dsl::ParamKind::Derived { .. } => None,
+        })
+        .collect()
+}
+
+macro_rules! check_model {
+    ($test:ident, $module:ident, $file:literal) => {
+        #[test]
+        fn $test() {
+            use generated::$module as g;
+            let model = model_dsl::load(&model_path($file)).unwrap();
+            let d = codegen::derive(&model).unwrap();
+            assert_eq!(g::NAME, model.name);
+            assert_eq!(g::DOF, d.dof());
+            assert_eq!(g::STATES, 2 * d.dof());
+            assert_eq!(g::INPUTS, d.inputs().len());
+            assert_eq!(g::OUTPUTS, d.outputs.len());
+            assert_eq!(g::COORDINATES, d.coords.as_slice());
+            assert_eq!(g::INPUT_NAMES, d.inputs().as_slice());
+            assert_eq!(g::OUTPUT_NAMES, d.outputs.as_slice());
+
+            // The defaults and the build-time discretisation, bit for bit (literals round-trip).
+            let defaults = model.defaults();
+            let num = codegen::Numeric::new(&d, &defaults).unwrap();
+            let base: Vec<f64> = model
+                .params
+                .iter()
+                .zip(&defaults)
+                .filter(|(p, _)| matches!(p.kind, model_dsl::ParamKind::Base { .. }))
+                .map(|(_, v)| *v)
+                .collect();
+            assert_eq!(g::Params::DEFAULT.to_array().as_slice(), base.as_slice());
+            assert_eq!(g::SAMPLE_TIME, model.sample_time);
+            let (phi, gamma) = codegen::emit::zoh(&num.a, &num.b, model.sample_time).unwrap();
+            assert_eq!(cm(&g::PHI), phi, "PHI is not the build-time value");
+            assert_eq!(cm(&g::GAMMA), gamma, "GAMMA is not the build-time value");
+            assert_eq!(g::DISCRETE.dt, model.sample_time);
+
+            let mut rng = Rng(0x5EED ^ (g::DOF as u64) << 8 ^ g::OUTPUTS as u64);
+            for trial in 0..60 {
+                let set = if trial == 0 {
+                    Vec::new()
+                } else {
+                    random_overrides(&model, &mut rng)
+                };
+                let values = model.values_with(&set).unwrap();
+                let num = codegen::Numeric::new(&d, &values).unwrap();
+                let arr: Vec<f64> = set.iter().map(|(_, v)| *v).collect();
+                let p = if trial == 0 {
+                    g::Params::DEFAULT
+                } else {
+                    g::Params::from_array(arr.as_slice().try_into().unwrap())
+                };
+                p.validate().unwrap();
+                let what = |m: &str| format!("{} trial {trial} {m}", $file);
+                close(&what("M"), &cm(&p.mass_matrix()), &num.m, 1e-12);
+                close(&what("C"), &cm(&p.damping_matrix()), &num.c, 1e-12);
+                close(&what("K"), &cm(&p.stiffness_matrix()), &num.k, 1e-12);
+                close(&what("F"), &cm(&p.road_matrix()), &num.f, 1e-12);
+                close(&what("G"), &cm(&p.road_rate_matrix()), &num.g, 1e-12);
+                close(&what("E"), &cm(&p.actuator_matrix()), &num.e, 1e-12);
+                let gm = g::Model::new(&p).unwrap();
+                assert_eq!(gm.params(), &p);
+                close(&what("A"), &cm(&gm.state_matrix()), &num.a, 1e-12);
+                close(&what("B"), &cm(&gm.input_matrix()), &num.b, 1e-12);
+                close(&what("Cy"), &cm(&gm.output_matrix()), &num.cy, 1e-12);
+                close(&what("Dy"), &cm(&gm.feedthrough_matrix()), &num.dy, 1e-12);
+
+                let mut x = [0.0; g::STATES];
+                let mut u = [0.0; g::INPUTS];
+                for v in x.iter_mut() {
+                    *v = rng.range(-0.05, 0.05);
+                }
+                for v in u.iter_mut() {
+                    *v = rng.range(-0.05, 0.05);
+                }
+                let (xv, uv) = (
+                    DVector::from_column_slice(&x),
+                    DVector::from_column_slice(&u),
+                );
+                let dx = &num.a * &xv + &num.b * &uv;
+                close(
+                    &what("derivative"),
+                    &vec_of(&gm.derivative(&x, &u)),
+                    &dm(&dx),
+                    1e-12,
+                );
+                let y = &num.cy * &xv + &num.dy * &uv;
+                close(
+                    &what("outputs"),
+                    &vec_of(&gm.outputs(&x, &u)),
+                    &dm(&y),
+                    1e-12,
+                );
+                let dt = rng.range(1e-4, 2e-3);
+                let want = rk4_reference(&num.a, &num.b, &xv, &uv, dt);
+                close(
+                    &what("rk4"),
+                    &vec_of(&gm.rk4_step(&x, &u, dt)),
+                    &dm(&want),
+                    1e-12,
+                );
+
+                let disc = gm.discretize(dt).unwrap();
+                let (phi, gamma) = codegen::emit::zoh(&num.a, &num.b, dt).unwrap();
+                close(&what("Phi"), &cm(&disc.phi), &phi, 1e-10);
+                close(&what("Gamma"), &cm(&disc.gamma), &gamma, 1e-10);
+                let step = &phi * &xv + &gamma * &uv;
+                close(
+                    &what("zoh step"),
+                    &vec_of(&disc.step(&x, &u)),
+                    &dm(&step),
+                    1e-10,
+                );
+
+                // Single precision follows the same path to f32 rounding.
+                let p32 = g::f32::Params::from_array(p.to_array().map(|v| v as f32));
+                let m32 = g::f32::Model::new(&p32).unwrap();
+                let x32 = x.map(|v| v as f32);
+                let u32_ = u.map(|v| v as f32);
+                let d32: Vec<f64> = m32
+                    .derivative(&x32, &u32_)
+                    .iter()
+                    .map(|&v| f64::from(v))
+                    .collect();
+                close(&what("f32 derivative"), &vec_of(&d32), &dm(&dx), 1e-5);
+                let z32 = m32.discretize(dt as f32).unwrap();
+                let phi32 = DMatrix::from_fn(g::STATES, g::STATES, |i, j| f64::from(z32.phi[j][i]));
+                close(&what("f32 Phi"), &phi32, &phi, 1e-4);
+            }
+
+            // Invalid values are refused before any number is produced.
+            let mut bad = g::Params::DEFAULT.to_array();
+            bad[0] = f64::NAN;
+            assert_eq!(
+                g::Model::new(&g::Params::from_array(bad)),
+                Err(g::ParamError::NonFinite {
+                    name: g::PARAMETER_NAMES[0]
+                })
+            );
+            let first_mass = model
+                .params
+                .iter()
+                .filter(|p| matches!(p.kind, model_dsl::ParamKind::Base { .. }))
+                .position(|p| p.unit == "kg")
+                .unwrap();
+            let mut bad = g::Params::DEFAULT.to_array();
+            bad[first_mass] = -1.0;
+            assert!(matches!(
+                g::Model::new(&g::Params::from_array(bad)),
+                Err(g::ParamError::NonPositiveInertia { .. })
+            ));
+            let gm = g::Model::new(&g::Params::DEFAULT).unwrap();
+            for dt in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
+                assert_eq!(gm.discretize(dt), Err(g::ParamError::InvalidSampleTime));
+            }
+            assert_eq!(gm.discretize(g::SAMPLE_TIME).unwrap().dt, g::SAMPLE_TIME);
+        }
+    };
+}
+
+check_model!(generated_bcm, bcm, "bcm.sprung");
+check_model!(generated_fcm, fcm, "fcm.sprung");
+check_model!(generated_fcm_no_bar, fcm_no_bar, "fcm-no-bar.sprung");
+check_model!(generated_fcm_two_bars, fcm_two_bars, "fcm-two-bars.sprung");
+check_model!(generated_hcm, hcm, "hcm.sprung");
+check_model!(
+    generated_hcm_simple_bar,
+    hcm_simple_bar,
+    "hcm-simple-bar.sprung"
+);
+check_model!(generated_qcm, qcm, "qcm.sprung");
+check_model!(generated_qcm_active, qcm_active, "qcm-active.sprung");
+check_model!(
+    generated_qcm_tyre_damping,
+    qcm_tyre_damping,
+    "qcm-tyre-damping.sprung"
+);
+
+/// Every model file has a generated module and a check above (a new file must be added).
+#[test]
+fn generated_covers_every_model() {
+    let mut files: Vec<String> = std::fs::read_dir(crate::common::root().join("models"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|f| f.ends_with(".sprung"))
+        .collect();
+    files.sort();
+    let checked = [
+        "bcm.sprung",
+        "fcm-no-bar.sprung",
+        "fcm-two-bars.sprung",
+        "fcm.sprung",
+        "hcm-simple-bar.sprung",
+        "hcm.sprung",
+        "qcm-active.sprung",
+        "qcm-tyre-damping.sprung",
+        "qcm.sprung",
+    ];
+    assert_eq!(files, checked);
+    assert_eq!(generated::SOURCES.len(), files.len());
+}
+
+/// Emission is deterministic, the compiled module is exactly what `emit::module` and
+/// `sprung codegen` produce, and every module is snapshotted for review.
+#[test]
+fn generated_emission_is_deterministic_and_snapshotted() {
+    for (name, compiled) in generated::SOURCES {
+        let file = format!("{}.sprung", name.replace('_', "-"));
+        let model = model_dsl::load(&model_path(&file)).unwrap();
+        let d = codegen::derive(&model).unwrap();
+        let first = codegen::emit::module(&model, &d).unwrap();
+        let again =
+            codegen::emit::module(&model_dsl::load(&model_path(&file)).unwrap(), &d).unwrap();
+        assert_eq!(first, again, "{file}: two emissions differ");
+        assert_eq!(
+            &first, compiled,
+            "{file}: OUT_DIR differs from emit::module"
+        );
+        let cli = sprung_ok(&["codegen", &format!("models/{file}")]);
+        assert_eq!(
+            &cli, compiled,
+            "{file}: `sprung codegen` differs from OUT_DIR"
+        );
+        assert!(first.starts_with(&format!(
+            "// @generated by sprung codegen from {file}: do not edit."
+        )));
+        for banned in [
+            "std::", "alloc::", "unsafe", "unwrap", "expect(", "panic!", "Vec<",
+        ] {
+            assert!(
+                !first.contains(banned),
+                "{file}: emitted code contains `{banned}`"
+            );
+        }
+        insta::assert_snapshot!(format!("generated_{name}"), first);
+    }
+}
+
+/// `--set` changes the emitted defaults and is validated like everywhere else.
+#[test]
+fn generated_codegen_set_overrides_defaults() {
+    let out = sprung_ok(&["codegen", "models/qcm.sprung", "--set", "ks=25000"]);
+    assert!(out.contains("ks: 25000.0,"), "{out}");
+    let bad = crate::common::sprung(&["codegen", "models/qcm.sprung", "--set", "ms=-5"]);
+    assert_eq!(bad.code, 1);
+    assert!(bad.stdout.is_empty());
+    assert!(bad.stderr.contains("qcm.sprung"), "{}", bad.stderr);
+}
