@@ -14,3 +14,5 @@ pub mod frf;
 pub mod spectral;
 pub mod stepinfo;
 pub mod comfort;
+pub mod plot;
+pub mod sweep;

@@ -173,10 +173,22 @@ impl Response {
 }
 
 fn push_num(s: &mut String, v: f64) {
-    use std::fmt::Write;
-    // Rounding to 12 significant digits keeps the file short and exact enough.
+    s.push_str(&fmt_csv(v));
+}
+
+/// A number for CSV: 12 significant digits, shortest form, exponent for very small or
+/// large magnitudes (`1.5e-6`), `0` for zero.
+pub fn fmt_csv(v: f64) -> String {
     let r: f64 = format!("{v:.11e}").parse().unwrap_or(v);
-    let _ = write!(s, "{r}");
+    if r == 0.0 {
+        return "0".into();
+    }
+    let a = r.abs();
+    if (1e-4..1e15).contains(&a) {
+        format!("{r}")
+    } else {
+        format!("{r:e}")
+    }
 }
 
 /// Input signals: `u(t, value, rate)` (see [`simulate`]).
@@ -349,6 +361,58 @@ pub fn simulate_road(
         place.at(&tracks, v, t, &mut val[..nr], &mut rate[..nr]);
     };
     simulate(lti, &u, outputs, &run.grid)
+}
+
+/// The road heights under each road input of a model over the run (columns named
+/// after the road inputs, unit m), for plots and checks.
+///
+/// # Errors
+/// A non-positive speed, a bad grid, road realisation errors.
+pub fn road_heights(
+    model: &model_dsl::Model,
+    values: &[f64],
+    road: &RoadSpec,
+    run: &RoadRun,
+) -> Result<Response, SimError> {
+    let v = run.speed;
+    let Grid { dt, duration, .. } = run.grid;
+    if !(v > 0.0 && v.is_finite()) {
+        return Err(SimError(format!(
+            "--speed {v}: expected a positive speed (m/s)"
+        )));
+    }
+    if !(dt > 0.0 && duration > 0.0 && (duration / dt) < MAX_VALUES as f64) {
+        return Err(SimError(format!(
+            "--duration {duration} --dt {dt}: expected positive values and at most {MAX_VALUES} samples"
+        )));
+    }
+    let place = Placement::of(model, values);
+    let nr = model.roads.len();
+    let wheelbase = place.delay.iter().copied().fold(0.0, f64::max);
+    let tracks = road.realise(&Realise {
+        seed: run.seed,
+        tracks: run.tracks,
+        dx: v * dt,
+        length: v * duration + wheelbase,
+    })?;
+    let steps = (duration / dt).round() as usize;
+    let mut y = vec![Vec::with_capacity(steps + 1); nr];
+    let (mut z, mut zd) = (vec![0.0; nr], vec![0.0; nr]);
+    let mut t = Vec::with_capacity(steps + 1);
+    for k in 0..=steps {
+        let tk = k as f64 * dt;
+        t.push(tk);
+        place.at(&tracks, v, tk, &mut z, &mut zd);
+        for (c, h) in y.iter_mut().zip(&z) {
+            c.push(*h);
+        }
+    }
+    Ok(Response {
+        t,
+        names: model.roads.iter().map(|r| r.name.clone()).collect(),
+        units: vec!["m".into(); nr],
+        y,
+    })
 }
 
 /// The step response of one output to a step of `amplitude` on one input at `t = 0`, on

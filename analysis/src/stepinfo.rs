@@ -370,9 +370,12 @@ pub fn stepinfo(
         )));
     }
     let (lo, hi) = o.rise_limits;
-    if !(0.0 <= lo && lo < hi && hi <= 1.0)
-        || !(o.settling_threshold > 0.0 && o.settling_threshold < 1.0)
-    {
+    let ok = (0.0..1.0).contains(&lo)
+        && lo < hi
+        && hi <= 1.0
+        && o.settling_threshold > 0.0
+        && o.settling_threshold < 1.0;
+    if !ok {
         return Err(StepError::Bad(
             "expected rise limits 0 <= lo < hi <= 1 and a settling threshold in (0, 1)".into(),
         ));
@@ -561,10 +564,9 @@ pub fn stepinfo(
         }
         let tiny = 1e-9 * peak.max(f64::MIN_POSITIVE);
         if span.abs() <= tiny {
-            let why = format!(
-                "the final value is {} (= the initial value): undefined relative to |yfinal - yinit|",
-                fmt_g(yfinal)
-            );
+            // Rounding of the DC gain: the final value is zero to working precision.
+            info.steady_state = 0.0;
+            let why = "the final value is 0 (= the initial value): undefined relative to |yfinal - yinit|".to_string();
             for m in [
                 Metric::RiseTime,
                 Metric::SettlingTime,

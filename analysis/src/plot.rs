@@ -1,0 +1,339 @@
+//! Line plots (SVG or PNG) with plotters: time responses, road profiles, sweep overlays.
+//!
+//! A [`Chart`] is a set of labelled series with axis labels (units included by the
+//! caller, e.g. `"t (s)"`, `"xs (m)"`); [`save`] writes one chart or a vertical stack
+//! of panels, by the file's extension (`.svg` or `.png`). Files are written to a
+//! temporary name in the same folder and renamed, so a failed plot leaves nothing
+//! half-written. Long series are thinned to at most [`MAX_POINTS`] points per line
+//! (a min/max pair per bucket, so peaks survive) to keep SVG files small.
+
+use std::fmt;
+use std::path::Path;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// Most points drawn per series.
+pub const MAX_POINTS: usize = 2000;
+
+/// One line.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// Abscissae.
+    pub x: Vec<f64>,
+    /// Ordinates.
+    pub y: Vec<f64>,
+}
+
+/// One panel.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Chart {
+    /// Title above the panel.
+    pub title: String,
+    /// X axis label with unit.
+    pub x_label: String,
+    /// Y axis label with unit.
+    pub y_label: String,
+    /// The lines.
+    pub series: Vec<Series>,
+}
+
+impl Chart {
+    /// A chart with labels and no series.
+    pub fn new(title: &str, x_label: &str, y_label: &str) -> Chart {
+        Chart {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            series: Vec::new(),
+        }
+    }
+
+    /// Adds a series.
+    pub fn line(mut self, label: &str, x: &[f64], y: &[f64]) -> Chart {
+        self.series.push(Series {
+            label: label.into(),
+            x: x.to_vec(),
+            y: y.to_vec(),
+        });
+        self
+    }
+}
+
+/// A plot that could not be drawn or written.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlotError(pub String);
+
+impl fmt::Display for PlotError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for PlotError {}
+
+fn perr<E: fmt::Display>(e: E) -> PlotError {
+    PlotError(format!("plot: {e}"))
+}
+
+const COLORS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
+];
+
+/// Thins a series to about `max` points, keeping each bucket's min and max.
+pub fn thin(x: &[f64], y: &[f64], max: usize) -> Vec<(f64, f64)> {
+    let n = x.len().min(y.len());
+    if n <= max || max < 4 {
+        return (0..n).map(|i| (x[i], y[i])).collect();
+    }
+    let buckets = max / 2;
+    let mut out = Vec::with_capacity(max + 2);
+    for b in 0..buckets {
+        let (s, e) = (b * n / buckets, ((b + 1) * n / buckets).min(n));
+        if s >= e {
+            continue;
+        }
+        let (mut imin, mut imax) = (s, s);
+        for i in s..e {
+            if y[i] < y[imin] {
+                imin = i;
+            }
+            if y[i] > y[imax] {
+                imax = i;
+            }
+        }
+        let (a, c) = if imin <= imax {
+            (imin, imax)
+        } else {
+            (imax, imin)
+        };
+        out.push((x[a], y[a]));
+        if c != a {
+            out.push((x[c], y[c]));
+        }
+    }
+    if let Some(&last) = out.last() {
+        if last.0 != x[n - 1] {
+            out.push((x[n - 1], y[n - 1]));
+        }
+    }
+    out
+}
+
+fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in vals.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo <= 1e-12 * hi.abs().max(lo.abs()).max(1e-300) {
+        let d = if hi == 0.0 { 1.0 } else { 0.1 * hi.abs() };
+        return (lo - d, hi + d);
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Result<(), PlotError>
+where
+    DB::ErrorType: 'static,
+{
+    for s in &chart.series {
+        if s.x.iter().chain(&s.y).any(|v| !v.is_finite()) {
+            return Err(PlotError(format!(
+                "plot: series `{}` has a non-finite value",
+                s.label
+            )));
+        }
+    }
+    let (x0, x1) = range(chart.series.iter().flat_map(|s| s.x.iter().copied()));
+    let (y0, y1) = range(chart.series.iter().flat_map(|s| s.y.iter().copied()));
+    let mut c = ChartBuilder::on(area)
+        .caption(&chart.title, ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(perr)?;
+    c.configure_mesh()
+        .x_desc(&chart.x_label)
+        .y_desc(&chart.y_label)
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(perr)?;
+    for (i, s) in chart.series.iter().enumerate() {
+        let col = COLORS[i % COLORS.len()];
+        let pts = thin(&s.x, &s.y, MAX_POINTS);
+        c.draw_series(LineSeries::new(pts, col.stroke_width(2)))
+            .map_err(perr)?
+            .label(s.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
+    }
+    if chart.series.len() > 1 || chart.series.iter().any(|s| !s.label.is_empty()) {
+        c.configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(180, 180, 180))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(perr)?;
+    }
+    Ok(())
+}
+
+fn draw_all<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    charts: &[Chart],
+) -> Result<(), PlotError>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(perr)?;
+    let areas = root.split_evenly((charts.len().max(1), 1));
+    for (a, ch) in areas.iter().zip(charts) {
+        draw(a, ch)?;
+    }
+    root.present().map_err(perr)
+}
+
+/// Pixel size of a stack of `panels`.
+fn size(panels: usize) -> (u32, u32) {
+    (900, 360 * panels.max(1) as u32)
+}
+
+/// The SVG text of a stack of panels.
+///
+/// # Errors
+/// A non-finite value, or a drawing failure.
+pub fn svg(charts: &[Chart]) -> Result<String, PlotError> {
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, size(charts.len())).into_drawing_area();
+        draw_all(root, charts)?;
+    }
+    Ok(s)
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename,
+/// so that a failure leaves no half-written file.
+///
+/// # Errors
+/// An I/O error, with the path.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path.file_name().and_then(|f| f.to_str()).unwrap_or("out");
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let res = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    res.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        PlotError(format!("{}: cannot write: {e}", path.display()))
+    })
+}
+
+/// Writes a stack of panels to `path` (`.svg` or `.png`), atomically.
+///
+/// # Errors
+/// An unknown extension, a drawing failure, or an I/O error.
+pub fn save(charts: &[Chart], path: &Path) -> Result<(), PlotError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let stem = path.file_name().and_then(|f| f.to_str()).unwrap_or("plot");
+    let tmp = dir.join(format!(".{stem}.tmp-{}.{ext}", std::process::id()));
+    let res = match ext.as_str() {
+        "svg" => svg(charts).and_then(|s| std::fs::write(&tmp, s).map_err(perr)),
+        "png" => {
+            let root = BitMapBackend::new(&tmp, size(charts.len())).into_drawing_area();
+            draw_all(root, charts)
+        }
+        _ => {
+            return Err(PlotError(format!(
+                "{}: expected a plot file ending in .svg or .png",
+                path.display()
+            )))
+        }
+    };
+    match res {
+        Ok(()) => std::fs::rename(&tmp, path)
+            .map_err(|e| PlotError(format!("{}: cannot write plot: {e}", path.display()))),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(PlotError(format!("{}: {}", path.display(), e.0)))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thinning_keeps_extremes() {
+        let x: Vec<f64> = (0..100_000).map(|i| i as f64).collect();
+        let mut y = vec![0.0; 100_000];
+        y[54_321] = 5.0;
+        y[7] = -3.0;
+        let t = thin(&x, &y, 1000);
+        assert!(t.len() <= 1002);
+        assert!(t.iter().any(|p| p.1 == 5.0) && t.iter().any(|p| p.1 == -3.0));
+        assert_eq!(t.last().unwrap().0, 99_999.0);
+    }
+
+    #[test]
+    fn svg_has_labels_and_lines() {
+        let x: Vec<f64> = (0..50).map(|i| i as f64 * 0.1).collect();
+        let y: Vec<f64> = x.iter().map(|t| t.sin()).collect();
+        let c = Chart::new("Body", "t (s)", "xs (m)").line("ms = 500 kg", &x, &y);
+        let s = svg(&[c.clone(), c]).unwrap();
+        assert!(s.starts_with("<svg"));
+        assert!(s.contains("t (s)") && s.contains("xs (m)") && s.contains("ms = 500 kg"));
+        assert!(s.contains("<polyline"));
+    }
+
+    #[test]
+    fn files_are_written_whole_or_not_at_all() {
+        let dir = std::env::temp_dir().join(format!("sprung-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let c = Chart::new("t", "x (m)", "z (m)").line("", &[0.0, 1.0], &[0.0, 1.0]);
+        let p = dir.join("a.svg");
+        save(std::slice::from_ref(&c), &p).unwrap();
+        assert!(std::fs::read_to_string(&p).unwrap().contains("</svg>"));
+        let png = dir.join("a.png");
+        save(std::slice::from_ref(&c), &png).unwrap();
+        assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
+        let bad = Chart::new("t", "x", "z").line("", &[0.0, 1.0], &[0.0, f64::NAN]);
+        let q = dir.join("b.svg");
+        assert!(save(&[bad], &q).is_err());
+        assert!(!q.exists());
+        assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .contains(".tmp-")));
+        assert!(save(&[c], &dir.join("c.pdf"))
+            .unwrap_err()
+            .0
+            .contains(".svg or .png"));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

@@ -1,0 +1,593 @@
+//! Parameter sweeps: step metrics over the Cartesian product of parameter lists.
+//!
+//! The model is derived once ([`codegen::Derivation::new`]); each combination only
+//! evaluates the numbers ([`codegen::Numeric::new`]) and computes the metrics. All
+//! combinations are checked for physical validity before any is computed (a bad value
+//! is an error for the whole sweep); an unstable combination is a result (its row says
+//! so), not an error. Combinations run in parallel (rayon) and come back in the
+//! Cartesian order of the `--vary` lists (the first list varies slowest), whatever the
+//! number of threads.
+
+use std::fmt;
+
+use rayon::prelude::*;
+
+use crate::lti::Lti;
+use crate::stepinfo::{fmt_g, stepinfo, Metric, StepOptions};
+
+/// One swept parameter and its values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Vary {
+    /// Parameter name.
+    pub name: String,
+    /// Values, SI.
+    pub values: Vec<f64>,
+}
+
+/// Most combinations one sweep may have.
+pub const MAX_COMBINATIONS: usize = 1_000_000;
+
+/// Parses `name=v1,v2,...`, where an item may be a range `from:to:count` (linspace,
+/// both ends included).
+///
+/// # Errors
+/// What was expected.
+pub fn parse_vary(s: &str) -> Result<Vary, String> {
+    let Some((name, list)) = s.split_once('=') else {
+        return Err(format!(
+            "--vary {s}: expected NAME=V1,V2,... or NAME=FROM:TO:COUNT (e.g. ms=500:1000:6)"
+        ));
+    };
+    let name = name.trim();
+    if name.is_empty() {
+        return Err(format!("--vary {s}: expected a parameter name before `=`"));
+    }
+    let mut values = Vec::new();
+    for item in list.split(',').map(str::trim) {
+        let num = |x: &str| -> Result<f64, String> {
+            match x.trim().parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => Err(format!("--vary {s}: `{x}`: expected a finite number")),
+            }
+        };
+        let parts: Vec<&str> = item.split(':').collect();
+        match parts.len() {
+            1 => values.push(num(parts[0])?),
+            3 => {
+                let (a, b) = (num(parts[0])?, num(parts[1])?);
+                let n = parts[2].trim().parse::<usize>().map_err(|_| {
+                    format!("--vary {s}: `{item}`: expected FROM:TO:COUNT with a whole COUNT >= 2")
+                })?;
+                if !(2..=MAX_COMBINATIONS).contains(&n) {
+                    return Err(format!(
+                        "--vary {s}: `{item}`: expected a COUNT from 2 to {MAX_COMBINATIONS}"
+                    ));
+                }
+                for k in 0..n {
+                    values.push(a + (b - a) * k as f64 / (n - 1) as f64);
+                }
+            }
+            _ => {
+                return Err(format!(
+                    "--vary {s}: `{item}`: expected a number or FROM:TO:COUNT"
+                ))
+            }
+        }
+    }
+    Ok(Vary {
+        name: name.to_string(),
+        values,
+    })
+}
+
+/// The Cartesian product of the lists, the first varying slowest.
+pub fn combinations(vary: &[Vary]) -> Vec<Vec<f64>> {
+    let mut out: Vec<Vec<f64>> = vec![Vec::new()];
+    for v in vary {
+        let mut next = Vec::with_capacity(out.len() * v.values.len());
+        for prefix in &out {
+            for &x in &v.values {
+                let mut p = prefix.clone();
+                p.push(x);
+                next.push(p);
+            }
+        }
+        out = next;
+    }
+    out
+}
+
+/// What to sweep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepSpec {
+    /// The swept parameters.
+    pub vary: Vec<Vary>,
+    /// Fixed overrides applied first (`--set`).
+    pub base: Vec<(String, f64)>,
+    /// Metrics to report.
+    pub metrics: Vec<Metric>,
+    /// Input stepped.
+    pub input: String,
+    /// Output measured.
+    pub output: String,
+    /// Step options (amplitude, thresholds).
+    pub options: StepOptions,
+}
+
+/// One combination's results.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// The swept values, in the order of [`SweepSpec::vary`].
+    pub values: Vec<f64>,
+    /// Each metric (`None`: undefined or failed).
+    pub metrics: Vec<Option<f64>>,
+    /// Why the combination has no metrics (e.g. unstable).
+    pub error: Option<String>,
+}
+
+/// A finished sweep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepResult {
+    /// Model name.
+    pub model: String,
+    /// Swept parameter names.
+    pub params: Vec<String>,
+    /// Units of the swept parameters.
+    pub param_units: Vec<String>,
+    /// Metrics reported.
+    pub metrics: Vec<Metric>,
+    /// Input and output names.
+    pub input: String,
+    /// Output name.
+    pub output: String,
+    /// Unit of the output.
+    pub output_unit: String,
+    /// Step amplitude.
+    pub amplitude: f64,
+    /// One row per combination, in Cartesian order.
+    pub rows: Vec<Row>,
+}
+
+/// A sweep that cannot run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepError(pub String);
+
+impl fmt::Display for SweepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for SweepError {}
+
+/// A progress bar on stderr for `total` combinations, only when stderr is a terminal
+/// and the sweep has at least `min` combinations.
+pub fn terminal_progress(total: usize, min: usize) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if total < min || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let pb = indicatif::ProgressBar::with_draw_target(
+        Some(total as u64),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} combinations, {eta} left")
+    {
+        pb.set_style(style);
+    }
+    Some(pb)
+}
+
+/// Runs a sweep. `progress` is ticked once per finished combination (pass `None` for
+/// silence).
+///
+/// # Errors
+/// No `--vary`, unknown or derived parameter names, physically invalid values, an
+/// unknown input or output, too many combinations.
+pub fn sweep(
+    model: &model_dsl::Model,
+    spec: &SweepSpec,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<SweepResult, SweepError> {
+    if spec.vary.is_empty() {
+        return Err(SweepError(
+            "expected at least one --vary NAME=V1,V2,...".into(),
+        ));
+    }
+    if spec.metrics.is_empty() {
+        return Err(SweepError("expected at least one --metric".into()));
+    }
+    let mut total: usize = 1;
+    for v in &spec.vary {
+        total = total.saturating_mul(v.values.len());
+        if spec.vary.iter().filter(|w| w.name == v.name).count() > 1 {
+            return Err(SweepError(format!(
+                "--vary {}: the parameter is varied twice; expected each once",
+                v.name
+            )));
+        }
+    }
+    if total > MAX_COMBINATIONS {
+        return Err(SweepError(format!(
+            "{total} combinations; expected at most {MAX_COMBINATIONS}"
+        )));
+    }
+    let d = codegen::derive(model).map_err(|e| SweepError(e.to_string()))?;
+    let combos = combinations(&spec.vary);
+    // Validate every combination first (names, physical values).
+    let mut all_values = Vec::with_capacity(combos.len());
+    for c in &combos {
+        let mut ov = spec.base.clone();
+        ov.extend(spec.vary.iter().zip(c).map(|(v, x)| (v.name.clone(), *x)));
+        let vals = model
+            .values_with(&ov)
+            .map_err(|e| SweepError(e.render().trim_end().to_string()))?;
+        all_values.push(vals);
+    }
+    let first = codegen::Numeric::new(&d, &all_values[0])
+        .map_err(|e| SweepError(format!("{}: error: {e}", model.file)))?;
+    let lti0 = Lti::from_parts(model, &d, &first);
+    let input = lti0
+        .input_index(&spec.input)
+        .map_err(|e| SweepError(format!("--input: {e}")))?;
+    let output = lti0
+        .output_index(&spec.output)
+        .map_err(|e| SweepError(format!("--output: {e}")))?;
+    let rows: Vec<Row> = combos
+        .par_iter()
+        .zip(all_values.par_iter())
+        .map(|(c, vals)| {
+            let row = one(model, &d, vals, input, output, spec, c);
+            if let Some(p) = progress {
+                p.inc(1);
+            }
+            row
+        })
+        .collect();
+    Ok(SweepResult {
+        model: model.name.clone(),
+        params: spec.vary.iter().map(|v| v.name.clone()).collect(),
+        param_units: spec
+            .vary
+            .iter()
+            .map(|v| {
+                model
+                    .param_index(&v.name)
+                    .map(|i| model.params[i].unit.clone())
+                    .unwrap_or_default()
+            })
+            .collect(),
+        metrics: spec.metrics.clone(),
+        input: spec.input.clone(),
+        output: spec.output.clone(),
+        output_unit: lti0.output_units[output].clone(),
+        amplitude: spec.options.amplitude,
+        rows,
+    })
+}
+
+fn one(
+    model: &model_dsl::Model,
+    d: &codegen::Derivation,
+    vals: &[f64],
+    input: usize,
+    output: usize,
+    spec: &SweepSpec,
+    c: &[f64],
+) -> Row {
+    let fail = |e: String| Row {
+        values: c.to_vec(),
+        metrics: vec![None; spec.metrics.len()],
+        error: Some(e),
+    };
+    let num = match codegen::Numeric::new(d, vals) {
+        Ok(n) => n,
+        Err(e) => return fail(e.to_string()),
+    };
+    let lti = Lti::from_parts(model, d, &num);
+    match stepinfo(&lti, input, output, &spec.options) {
+        Ok(s) => Row {
+            values: c.to_vec(),
+            metrics: spec.metrics.iter().map(|m| s.get(*m)).collect(),
+            error: None,
+        },
+        Err(e) => fail(e.to_string()),
+    }
+}
+
+impl SweepResult {
+    fn header(&self) -> Vec<String> {
+        let mut h: Vec<String> = self.params.clone();
+        h.extend(self.metrics.iter().map(|m| m.key().to_string()));
+        h
+    }
+
+    fn header_units(&self) -> Vec<String> {
+        let mut h: Vec<String> = self
+            .params
+            .iter()
+            .zip(&self.param_units)
+            .map(|(p, u)| {
+                if u.is_empty() {
+                    p.clone()
+                } else {
+                    format!("{p} ({u})")
+                }
+            })
+            .collect();
+        h.extend(
+            self.metrics
+                .iter()
+                .map(|m| format!("{} ({})", m.key(), m.unit(&self.output_unit))),
+        );
+        h
+    }
+
+    fn cells(&self, r: &Row, empty: &str) -> Vec<String> {
+        let mut v: Vec<String> = r.values.iter().map(|x| fmt_g(*x)).collect();
+        v.extend(r.metrics.iter().map(|m| match m {
+            Some(x) => fmt_g(*x),
+            None => empty.to_string(),
+        }));
+        v
+    }
+
+    fn has_errors(&self) -> bool {
+        self.rows.iter().any(|r| r.error.is_some())
+    }
+
+    /// An aligned text table.
+    pub fn to_text(&self) -> String {
+        let mut head = self.header_units();
+        if self.has_errors() {
+            head.push("note".into());
+        }
+        let mut rows: Vec<Vec<String>> = Vec::new();
+        for r in &self.rows {
+            let mut c = self.cells(r, "-");
+            if self.has_errors() {
+                c.push(r.error.clone().unwrap_or_default());
+            }
+            rows.push(c);
+        }
+        let w: Vec<usize> = (0..head.len())
+            .map(|j| {
+                rows.iter()
+                    .map(|r| r[j].chars().count())
+                    .chain([head[j].chars().count()])
+                    .max()
+                    .unwrap_or(0)
+            })
+            .collect();
+        let mut s = format!(
+            "sweep of {}: step of {} on `{}` -> `{}`\n",
+            self.model,
+            fmt_g(self.amplitude),
+            self.input,
+            self.output
+        );
+        let line = |cells: &[String]| {
+            let mut l = String::new();
+            for (j, c) in cells.iter().enumerate() {
+                if j > 0 {
+                    l.push_str("  ");
+                }
+                l.push_str(&format!("{c:>width$}", width = w[j]));
+            }
+            l.trim_end().to_string() + "\n"
+        };
+        s.push_str(&line(&head));
+        for r in &rows {
+            s.push_str(&line(r));
+        }
+        s
+    }
+
+    /// CSV with a header line; empty fields for undefined figures, an `error` column.
+    pub fn to_csv(&self) -> String {
+        let mut s = self.header().join(",");
+        s.push_str(",error\n");
+        for r in &self.rows {
+            let mut c: Vec<String> = r.values.iter().map(|x| x.to_string()).collect();
+            c.extend(
+                r.metrics
+                    .iter()
+                    .map(|m| m.map(|x| x.to_string()).unwrap_or_default()),
+            );
+            c.push(
+                r.error
+                    .as_deref()
+                    .map(|e| format!("\"{}\"", e.replace('"', "'")))
+                    .unwrap_or_default(),
+            );
+            s.push_str(&c.join(","));
+            s.push('\n');
+        }
+        s
+    }
+
+    /// JSON: model, input, output, amplitude, parameters, metrics and rows of objects
+    /// (`null` for undefined figures, `"error"` for failed combinations).
+    pub fn to_json(&self) -> serde_json::Value {
+        let rows: Vec<serde_json::Value> = self
+            .rows
+            .iter()
+            .map(|r| {
+                let mut o = serde_json::Map::new();
+                for (p, v) in self.params.iter().zip(&r.values) {
+                    o.insert(p.clone(), (*v).into());
+                }
+                for (m, v) in self.metrics.iter().zip(&r.metrics) {
+                    o.insert(
+                        m.key().into(),
+                        v.map_or(serde_json::Value::Null, serde_json::Value::from),
+                    );
+                }
+                o.insert(
+                    "error".into(),
+                    r.error
+                        .clone()
+                        .map_or(serde_json::Value::Null, serde_json::Value::from),
+                );
+                serde_json::Value::Object(o)
+            })
+            .collect();
+        serde_json::json!({
+            "model": self.model,
+            "input": self.input,
+            "output": self.output,
+            "output_unit": self.output_unit,
+            "amplitude": self.amplitude,
+            "parameters": self.params,
+            "metrics": self.metrics.iter().map(|m| m.key()).collect::<Vec<_>>(),
+            "rows": rows,
+        })
+    }
+
+    /// A Markdown table.
+    pub fn to_markdown(&self) -> String {
+        let mut head = self.header_units();
+        let errs = self.has_errors();
+        if errs {
+            head.push("note".into());
+        }
+        let mut s = format!("| {} |\n|", head.join(" | "));
+        for _ in &head {
+            s.push_str("---:|");
+        }
+        s.push('\n');
+        for r in &self.rows {
+            let mut c = self.cells(r, "—");
+            if errs {
+                c.push(r.error.clone().unwrap_or_default().replace('|', "/"));
+            }
+            s.push_str(&format!("| {} |\n", c.join(" | ")));
+        }
+        s
+    }
+
+    /// The column of one metric.
+    pub fn column(&self, m: Metric) -> Option<Vec<Option<f64>>> {
+        let j = self.metrics.iter().position(|x| *x == m)?;
+        Some(self.rows.iter().map(|r| r.metrics[j]).collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model(name: &str) -> model_dsl::Model {
+        let p = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
+        model_dsl::load(std::path::Path::new(&p)).unwrap()
+    }
+
+    #[test]
+    fn vary_lists_and_ranges() {
+        let v = parse_vary("ms=500:1000:6").unwrap();
+        assert_eq!(v.values, [500.0, 600.0, 700.0, 800.0, 900.0, 1000.0]);
+        let v = parse_vary("ks=1,2:3:3").unwrap();
+        assert_eq!(v.values, [1.0, 2.0, 2.5, 3.0]);
+        assert!(parse_vary("ms").unwrap_err().contains("expected NAME="));
+        assert!(parse_vary("ms=1:2").unwrap_err().contains("FROM:TO:COUNT"));
+        assert!(parse_vary("ms=a").unwrap_err().contains("finite number"));
+        assert!(parse_vary("ms=1:2:1").unwrap_err().contains("COUNT from 2"));
+    }
+
+    #[test]
+    fn cartesian_order_first_slowest() {
+        let c = combinations(&[
+            Vary {
+                name: "a".into(),
+                values: vec![1.0, 2.0],
+            },
+            Vary {
+                name: "b".into(),
+                values: vec![10.0, 20.0, 30.0],
+            },
+        ]);
+        assert_eq!(c.len(), 6);
+        assert_eq!(c[0], [1.0, 10.0]);
+        assert_eq!(c[2], [1.0, 30.0]);
+        assert_eq!(c[3], [2.0, 10.0]);
+    }
+
+    fn spec(vary: Vec<Vary>) -> SweepSpec {
+        SweepSpec {
+            vary,
+            base: vec![],
+            metrics: vec![Metric::Overshoot, Metric::PeakTime, Metric::SettlingTime],
+            input: "y".into(),
+            output: "xs".into(),
+            options: StepOptions::default(),
+        }
+    }
+
+    #[test]
+    fn rows_match_single_runs_in_order_and_are_deterministic() {
+        let m = model("qcm");
+        let s = spec(vec![
+            parse_vary("ms=500,1000").unwrap(),
+            parse_vary("cs=1000,3000").unwrap(),
+        ]);
+        let r = sweep(&m, &s, None).unwrap();
+        assert_eq!(r.rows.len(), 4);
+        for row in &r.rows {
+            let ev = codegen::evaluate(
+                m.clone(),
+                &[("ms".into(), row.values[0]), ("cs".into(), row.values[1])],
+            )
+            .unwrap();
+            let l = Lti::from_evaluated(&ev);
+            let si = stepinfo(&l, 0, 0, &StepOptions::default()).unwrap();
+            assert_eq!(row.metrics[0], si.overshoot);
+            assert_eq!(row.metrics[1], Some(si.peak_time));
+        }
+        // More damping, less overshoot; heavier body, later peak.
+        let os = r.column(Metric::Overshoot).unwrap();
+        assert!(os[1].unwrap() < os[0].unwrap());
+        let pt = r.column(Metric::PeakTime).unwrap();
+        assert!(pt[2].unwrap() > pt[0].unwrap());
+        let again = sweep(&m, &s, None).unwrap();
+        assert_eq!(r, again);
+        // Single-threaded gives the same rows.
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let single = pool.install(|| sweep(&m, &s, None).unwrap());
+        assert_eq!(r, single);
+    }
+
+    #[test]
+    fn unstable_rows_and_bad_values() {
+        let m = model("qcm");
+        let r = sweep(&m, &spec(vec![parse_vary("cs=-3000,1500").unwrap()]), None).unwrap();
+        assert!(r.rows[0].error.as_deref().unwrap().starts_with("unstable"));
+        assert!(r.rows[1].error.is_none());
+        assert!(r.to_text().contains("unstable"));
+        assert!(r.to_csv().lines().nth(1).unwrap().contains(",,"));
+        let e = sweep(&m, &spec(vec![parse_vary("ms=500,-1").unwrap()]), None).unwrap_err();
+        assert!(e.0.contains("expected a positive value"), "{e}");
+        let e = sweep(&m, &spec(vec![parse_vary("mss=1").unwrap()]), None).unwrap_err();
+        assert!(e.0.contains("unknown parameter"), "{e}");
+    }
+
+    #[test]
+    fn formats() {
+        let m = model("qcm");
+        let r = sweep(&m, &spec(vec![parse_vary("ms=500,600").unwrap()]), None).unwrap();
+        let csv = r.to_csv();
+        assert_eq!(
+            csv.lines().next().unwrap(),
+            "ms,overshoot,peak_time,settling_time,error"
+        );
+        assert_eq!(csv.lines().count(), 3);
+        let md = r.to_markdown();
+        assert!(md.starts_with("| ms (kg) | overshoot (%) |"));
+        let j = r.to_json();
+        assert_eq!(j["rows"][1]["ms"], 600.0);
+        assert!(j["rows"][0]["overshoot"].as_f64().unwrap() > 0.0);
+    }
+}

@@ -1,0 +1,48 @@
+//! `sprung road`: a road profile as CSV `x,z`, with an optional plot.
+
+use std::path::PathBuf;
+
+use crate::common::{Ctx, Failure};
+
+/// Arguments of `road`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Road spec, e.g. `iso8608:C`, `step:0.1`, `bump:h=0.1,l=3.7`, `irc`,
+    /// `pothole:d=0.05,l=0.5`, `file:PATH.csv` (see `analysis::road`).
+    pub spec: String,
+    /// Length of road to sample, m.
+    #[arg(long, default_value_t = 100.0)]
+    pub length: f64,
+    /// Sampling step, m (random roads keep only wavenumbers below 1/(2 dx)).
+    #[arg(long, default_value_t = 0.05)]
+    pub dx: f64,
+    /// Seed of the random phases.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Also plot the profile to this file (.svg or .png).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+/// Runs `road`.
+pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
+    let spec = analysis::road::parse(&a.spec).map_err(|e| Failure::input(format!("error: {e}")))?;
+    let (x, z) = analysis::road::profile_points(&spec, a.length, a.dx, a.seed)
+        .map_err(|e| Failure::input(format!("error: {e}")))?;
+    if let Some(p) = &a.plot {
+        let c = analysis::plot::Chart::new(&format!("road {}", a.spec), "x (m)", "z (m)")
+            .line(&a.spec, &x, &z);
+        analysis::plot::save(&[c], p).map_err(|e| Failure::input(format!("error: {e}")))?;
+        ctx.warn(&format!("wrote {}", p.display()));
+    }
+    let mut s = String::with_capacity(x.len() * 24);
+    s.push_str("x,z\n");
+    for (xi, zi) in x.iter().zip(&z) {
+        s.push_str(&format!(
+            "{},{}\n",
+            analysis::sim::fmt_csv(*xi),
+            analysis::sim::fmt_csv(*zi)
+        ));
+    }
+    Ok(s)
+}

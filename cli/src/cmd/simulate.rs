@@ -1,0 +1,160 @@
+//! `sprung simulate`: the time response to a road at constant speed, as CSV.
+
+use std::path::PathBuf;
+
+use clap::ValueEnum;
+
+use crate::common::{evaluate, Ctx, Failure, ModelArgs};
+use analysis::sim::{Grid, Method, RoadRun};
+
+/// Integration methods.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum MethodArg {
+    /// Exact zero-order hold (inputs held over each step).
+    Zoh,
+    /// Exact first-order hold (inputs linear over each step).
+    Foh,
+    /// Classical Runge-Kutta, 4th order.
+    Rk4,
+}
+
+/// Left/right track relation.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum TracksArg {
+    /// The same profile on both tracks.
+    Identical,
+    /// Independent random phases on the right track.
+    Independent,
+    /// Partially coherent tracks (coherent at long wavelengths).
+    Coherent,
+}
+
+impl From<TracksArg> for analysis::road::Tracks {
+    fn from(t: TracksArg) -> Self {
+        match t {
+            TracksArg::Identical => analysis::road::Tracks::Identical,
+            TracksArg::Independent => analysis::road::Tracks::Independent,
+            TracksArg::Coherent => analysis::road::Tracks::Coherent,
+        }
+    }
+}
+
+/// Arguments of `simulate`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Road spec, e.g. `irc`, `step:0.1`, `iso8608:C` (see `sprung road`).
+    #[arg(long)]
+    pub road: String,
+    /// Vehicle speed, m/s.
+    #[arg(long, default_value_t = 10.0)]
+    pub speed: f64,
+    /// Duration, s.
+    #[arg(long, default_value_t = 5.0)]
+    pub duration: f64,
+    /// Time step, s (default: the model's sample time).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Integration method.
+    #[arg(long, value_enum, default_value_t = MethodArg::Zoh)]
+    pub method: MethodArg,
+    /// An output to print (repeatable; default all: coordinates, then named outputs).
+    #[arg(long = "output", value_name = "NAME")]
+    pub outputs: Vec<String>,
+    /// Seed of random roads.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Left/right track relation of random roads.
+    #[arg(long, value_enum, default_value_t = TracksArg::Identical)]
+    pub tracks: TracksArg,
+    /// Write the CSV to this file instead of stdout.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Plot the response (and the road under each input) to this file (.svg or .png).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+/// Runs `simulate`.
+pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
+    let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
+    let file = ev.model.file.clone();
+    let fail = |e: String| Failure::input(format!("{file}: error: {e}"));
+    let road = analysis::road::parse(&a.road).map_err(|e| fail(e.0))?;
+    let lti = analysis::lti::Lti::from_evaluated(&ev);
+    let outs = analysis::sim::output_indices(&lti, &a.outputs).map_err(|e| fail(e.0))?;
+    let run = RoadRun {
+        grid: Grid {
+            dt: a.dt.unwrap_or(ev.model.sample_time),
+            duration: a.duration,
+            method: match a.method {
+                MethodArg::Zoh => Method::Zoh,
+                MethodArg::Foh => Method::Foh,
+                MethodArg::Rk4 => Method::Rk4,
+            },
+        },
+        speed: a.speed,
+        seed: a.seed,
+        tracks: a.tracks.into(),
+    };
+    let values = &ev.numeric.values;
+    let r = analysis::sim::simulate_road(&ev.model, values, &lti, &road, &outs, &run)
+        .map_err(|e| fail(e.0))?;
+    if let Some(p) = &a.plot {
+        let heights =
+            analysis::sim::road_heights(&ev.model, values, &road, &run).map_err(|e| fail(e.0))?;
+        let charts = response_charts(
+            &format!("{} on {} at {} m/s", ev.model.name, a.road, a.speed),
+            &r,
+            Some(&heights),
+        );
+        analysis::plot::save(&charts, p).map_err(|e| fail(e.0))?;
+        ctx.warn(&format!("wrote {}", p.display()));
+    }
+    let csv = r.to_csv();
+    match &a.out {
+        Some(p) => {
+            analysis::plot::write_atomic(p, csv.as_bytes()).map_err(|e| fail(e.0))?;
+            ctx.warn(&format!("wrote {}", p.display()));
+            Ok(String::new())
+        }
+        None => Ok(csv),
+    }
+}
+
+/// One panel per unit (outputs of the same unit overlaid), the road first when given.
+pub fn response_charts(
+    title: &str,
+    r: &analysis::sim::Response,
+    road: Option<&analysis::sim::Response>,
+) -> Vec<analysis::plot::Chart> {
+    use analysis::plot::Chart;
+    let mut charts = Vec::new();
+    if let Some(h) = road {
+        let mut c = Chart::new(&format!("{title}: road"), "t (s)", "road height (m)");
+        for (n, y) in h.names.iter().zip(&h.y) {
+            c = c.line(n, &h.t, y);
+        }
+        charts.push(c);
+    }
+    let mut units: Vec<&str> = Vec::new();
+    for u in &r.units {
+        if !units.contains(&u.as_str()) {
+            units.push(u);
+        }
+    }
+    for u in units {
+        let mut c = Chart::new(title, "t (s)", &format!("({u})"));
+        let mut names = Vec::new();
+        for ((n, unit), y) in r.names.iter().zip(&r.units).zip(&r.y) {
+            if unit == u {
+                c = c.line(n, &r.t, y);
+                names.push(n.as_str());
+            }
+        }
+        c.y_label = format!("{} ({u})", names.join(", "));
+        charts.push(c);
+    }
+    charts
+}
