@@ -21,6 +21,9 @@ use verify::{rel_dist, Rng};
 
 const TOL: f64 = 1e-12;
 
+/// A model file, its overrides, and its reference matrices.
+type Case = (&'static str, Vec<(String, f64)>, Mats, StateSpace);
+
 fn path(file: &str) -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../models")).join(file)
 }
@@ -154,7 +157,7 @@ proptest! {
         let f2 = generic::fcm(&mut r, FcmVariant::TwoBars);
         let f0 = generic::fcm(&mut r, FcmVariant::NoBar);
         let qd = verify::Qcm { cu: 0.0, ..q };
-        let cases: [(&'static str, Vec<(String, f64)>, Mats, StateSpace); 8] = [
+        let cases: [Case; 8] = [
             ("qcm.sprung", qd.overrides(false), qd.matrices(), qd.state_space(false)),
             ("qcm-tyre-damping.sprung", q.overrides(true), q.matrices(), q.state_space(true)),
             ("bcm.sprung", b.overrides(), b.matrices(), b.state_space()),
