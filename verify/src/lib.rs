@@ -3,7 +3,7 @@
 //! The point of this crate is that a user can trust a matrix produced by `codegen` more
 //! than one printed in a thesis or a textbook. It holds:
 //!
-//! - [`reference`]: the corrected matrices of the thesis models (quarter car, bicycle car,
+//! - [`reference`](mod@reference): the corrected matrices of the thesis models (quarter car, bicycle car,
 //!   half car with both anti-roll-bar models, full car with none, one or two bars) and
 //!   their state-space forms, written out entry by entry by hand as functions of the
 //!   parameters, independently of `codegen`;
