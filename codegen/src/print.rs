@@ -316,16 +316,26 @@ fn grid(t: &Table) -> String {
                 .unwrap_or(1)
         })
         .collect();
-    let mut s = format!("  {:rw$}  ", "");
+    // Padding by hand: `format!("{:>w$}")` panics for widths above u16::MAX, which a
+    // long expression (thousands of terms) reaches.
+    let pad = |text: &str, w: usize, right: bool| {
+        let fill = " ".repeat(w.saturating_sub(text.chars().count()));
+        if right {
+            format!("{fill}{text}")
+        } else {
+            format!("{text}{fill}")
+        }
+    };
+    let mut s = format!("  {}  ", pad("", rw, false));
     for (j, c) in t.cols.iter().enumerate() {
-        s.push_str(&format!("  {:>w$}", c, w = widths[j]));
+        s.push_str(&format!("  {}", pad(c, widths[j], true)));
     }
     s = s.trim_end().to_string();
     s.push('\n');
     for (i, r) in cells.iter().enumerate() {
-        let mut line = format!("  {:rw$}  ", t.rows[i]);
+        let mut line = format!("  {}  ", pad(&t.rows[i], rw, false));
         for (j, c) in r.iter().enumerate() {
-            line.push_str(&format!("  {:>w$}", c, w = widths[j]));
+            line.push_str(&format!("  {}", pad(c, widths[j], true)));
         }
         s.push_str(line.trim_end());
         s.push('\n');

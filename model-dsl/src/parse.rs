@@ -38,6 +38,8 @@ pub const KEYWORDS: &[&str] = &[
 /// The keywords inside a `body { ... }` block.
 pub const BODY_KEYWORDS: &[&str] = &["mass", "heave", "roll", "pitch", "point"];
 
+/// Longest name accepted, in characters (names end up in tables, code and plots).
+pub const MAX_NAME_CHARS: usize = 64;
 /// Deepest parenthesis nesting accepted in an expression.
 pub const MAX_DEPTH: u32 = 64;
 /// Most operators accepted in one expression. Later stages walk expression trees
@@ -345,6 +347,13 @@ fn docs(attrs: &[Attribute]) -> syn::Result<String> {
 fn name(input: ParseStream, what: &str) -> syn::Result<Name> {
     if input.peek(Ident::peek_any) {
         let id = Ident::parse_any(input)?;
+        let len = id.to_string().chars().count();
+        if len > MAX_NAME_CHARS {
+            return Err(syn::Error::new(
+                id.span(),
+                format!("name too long ({len} characters): expected at most {MAX_NAME_CHARS}"),
+            ));
+        }
         Ok(Name {
             text: id.to_string(),
             loc: Loc::of(id.span()),

@@ -920,6 +920,13 @@ impl Resolver<'_> {
                 l
             }
         };
+        let at = match a {
+            Attach::Between(x, y) => x.loc().to(y.loc()),
+            Attach::Lin(e) => e.loc(),
+        };
+        for (_, c) in &l.terms {
+            self.small_enough(c, at)?;
+        }
         Some((Lin { terms: l.terms }, l.dim.unwrap_or(Dim::LENGTH)))
     }
 
@@ -1281,9 +1288,28 @@ impl Resolver<'_> {
         }
     }
 
+    /// Refuses an exact coefficient whose expansion would be too large: the derivation
+    /// multiplies out every coefficient (a stiffness times two stretch coefficients), so
+    /// a power of a sum such as `((a + b + c + d + e)/a)^64` (814385 terms) would hang it.
+    fn small_enough(&mut self, p: &PExpr, at: Loc) -> Option<()> {
+        let n = expanded_terms(p);
+        if n > MAX_EXPANDED_TERMS {
+            self.err(
+                at,
+                format!(
+                    "this coefficient expands to {} terms: expected at most {MAX_EXPANDED_TERMS}; declare a derived parameter (`param p: N/m = ...;`) for the complicated part",
+                    if n == u64::MAX { "too many".to_string() } else { n.to_string() }
+                ),
+            );
+            return None;
+        }
+        Some(())
+    }
+
     /// A Laurent parameter expression of a required dimension.
     fn laurent_typed(&mut self, e: &ast::Expr, dim: Dim, what: &str, unit: &str) -> Option<PExpr> {
         let (p, d) = self.pexpr(e, true)?;
+        self.small_enough(&p, e.loc())?;
         if d != dim && !is_plain_number(&p) {
             self.err(
                 e.loc(),
@@ -1304,6 +1330,7 @@ impl Resolver<'_> {
 
     fn coefficient(&mut self, e: &ast::Expr, dim: Dim, what: &str, stretch: Dim) -> Option<PExpr> {
         let (p, d) = self.pexpr(e, true)?;
+        self.small_enough(&p, e.loc())?;
         if d != dim && !is_plain_number(&p) {
             let want = unit_word(dim, stretch);
             let on = if stretch == Dim::ONE {
@@ -1387,6 +1414,21 @@ impl Resolver<'_> {
         )
         .note("rigid-body modes are allowed; add a spring or a tyre to hold them if they are not intended");
         self.warnings.push(d);
+    }
+}
+
+/// Most terms an exact coefficient may have once multiplied out.
+const MAX_EXPANDED_TERMS: u64 = 64;
+
+/// An upper bound on the number of terms of `p` multiplied out (saturating).
+fn expanded_terms(p: &PExpr) -> u64 {
+    match p {
+        PExpr::Num(_) | PExpr::Param(_) => 1,
+        PExpr::Neg(a) => expanded_terms(a),
+        PExpr::Add(a, b) | PExpr::Sub(a, b) => expanded_terms(a).saturating_add(expanded_terms(b)),
+        PExpr::Mul(a, b) => expanded_terms(a).saturating_mul(expanded_terms(b)),
+        PExpr::Div(a, b) => expanded_terms(a).saturating_mul(expanded_terms(b)),
+        PExpr::Pow(a, n) => expanded_terms(a).saturating_pow(n.unsigned_abs()),
     }
 }
 

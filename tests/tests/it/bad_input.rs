@@ -379,6 +379,20 @@ fn cli_cases(dir: &Path) -> Vec<Case> {
         Expect::Input,
     ));
 
+    let long = format!("mass {} = 5;\n", "x".repeat(70_000));
+    let p = write("long_name.sprung", long.as_bytes());
+    v.push(Case::new("name_too_long", &["derive", &p], Expect::Input).contains("name too long"));
+    let blow = "param a: m = 1;\nparam b: m = 2;\nparam c: m = 3;\nparam d: m = 4;\nparam e: m = 5;\nparam k: N/m = 1;\nmass x = 5;\nspring s: x -- ground = k * ((a + b + c + d + e)/a)^64;\n";
+    let p = write("expansion.sprung", blow.as_bytes());
+    v.push(
+        Case::new(
+            "coefficient_expansion_too_large",
+            &["derive", &p],
+            Expect::Input,
+        )
+        .contains("expands to"),
+    );
+
     // `--set`: unknown, derived, malformed and non-physical values.
     v.push(
         Case::new(
@@ -590,4 +604,29 @@ fn largest_accepted_inputs_run() {
     let v: serde_json::Value = serde_json::from_str(&out.stdout).expect("json");
     // K = 200^2 * k with k = 250.
     assert_eq!(v["K"][0][0].as_f64(), Some(200.0 * 200.0 * 250.0));
+}
+
+/// A matrix entry longer than `u16::MAX` characters (thousands of springs on one
+/// coordinate) prints; `format!("{:>w$}")` used to panic on such widths.
+#[test]
+fn very_long_matrix_entries_print() {
+    let dir = scratch();
+    let n = 3000;
+    let mut src = String::from("param m: kg = 500;\nmass x = m;\n");
+    for i in 0..n {
+        src.push_str(&format!("param stiffness_of_spring_{i}: N/m = 1;\n"));
+    }
+    for i in 0..n {
+        src.push_str(&format!(
+            "spring s{i}: x -- ground = stiffness_of_spring_{i};\n"
+        ));
+    }
+    let p = dir.join("many_springs.sprung");
+    std::fs::write(&p, src).expect("write");
+    let p = p.display().to_string();
+    let out = sprung(&["derive", &p]);
+    assert_eq!(out.code, 0, "{}", out.stderr);
+    let longest = out.stdout.lines().map(str::len).max().unwrap_or(0);
+    assert!(longest > usize::from(u16::MAX), "{longest}");
+    assert!(out.stdout.contains("stiffness_of_spring_2999"));
 }
