@@ -420,6 +420,69 @@ impl Lti {
         x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0)
     }
 
+    /// A single-input system driven by `sum_i w_i u_i` over the given (non-velocity)
+    /// inputs, named `name`: e.g. all four roads of a full car stepped together. The
+    /// velocities of those inputs combine the same way (input `name'`). Other inputs are
+    /// dropped.
+    ///
+    /// # Errors
+    /// An index out of range or a velocity input in `inputs`.
+    pub fn combine_inputs(&self, inputs: &[(usize, f64)], name: &str) -> Result<Lti, LtiError> {
+        let m = self.inputs.len();
+        for &(i, _) in inputs {
+            if i >= m || self.velocity_of[i].is_some() {
+                return Err(LtiError::Shape(format!(
+                    "input {i}: expected a road displacement or actuator input"
+                )));
+            }
+        }
+        let has_vel = self
+            .velocity_of
+            .iter()
+            .any(|v| v.is_some_and(|src| inputs.iter().any(|&(i, _)| i == src)));
+        let cols = if has_vel { 2 } else { 1 };
+        let n = self.n();
+        let p = self.c.nrows();
+        let mut b = DMatrix::zeros(n, cols);
+        let mut d = DMatrix::zeros(p, cols);
+        for &(i, w) in inputs {
+            for r in 0..n {
+                b[(r, 0)] += w * self.b[(r, i)];
+            }
+            for r in 0..p {
+                d[(r, 0)] += w * self.d[(r, i)];
+            }
+            if let Some(j) = self.velocity_of.iter().position(|v| *v == Some(i)) {
+                for r in 0..n {
+                    b[(r, 1)] += w * self.b[(r, j)];
+                }
+                for r in 0..p {
+                    d[(r, 1)] += w * self.d[(r, j)];
+                }
+            }
+        }
+        let mut inputs_n = vec![name.to_string()];
+        let mut units = vec![self.input_units[inputs.first().map_or(0, |x| x.0)].clone()];
+        let mut vel = vec![None];
+        if has_vel {
+            inputs_n.push(format!("{name}'"));
+            units.push(format!("{}/s", units[0]));
+            vel.push(Some(0));
+        }
+        Ok(Lti {
+            a: self.a.clone(),
+            b,
+            c: self.c.clone(),
+            d,
+            states: self.states.clone(),
+            inputs: inputs_n,
+            input_units: units,
+            outputs: self.outputs.clone(),
+            output_units: self.output_units.clone(),
+            velocity_of: vel,
+        })
+    }
+
     /// Whether any input is a road velocity.
     pub fn has_velocity_inputs(&self) -> bool {
         self.velocity_of.iter().any(Option::is_some)
@@ -629,6 +692,23 @@ mod tests {
         assert_relative_eq!(l.dc_gain().unwrap()[(0, 0)], 2.5, epsilon = 1e-12);
         let l = tf(&[8.0, 18.0, 32.0], &[1.0, 6.0, 14.0, 24.0]).unwrap();
         assert_relative_eq!(l.dc_gain().unwrap()[(0, 0)], 32.0 / 24.0, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn combined_inputs_add_up() {
+        let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/bcm.sprung");
+        let ev = codegen::evaluate_file(std::path::Path::new(p), &[]).unwrap();
+        let l = Lti::from_evaluated(&ev);
+        let both = l.combine_inputs(&[(0, 1.0), (1, 1.0)], "y").unwrap();
+        let g = l.dc_gain().unwrap();
+        let gb = both.dc_gain().unwrap();
+        for r in 0..g.nrows() {
+            assert_relative_eq!(gb[(r, 0)], g[(r, 0)] + g[(r, 1)], epsilon = 1e-9);
+        }
+        // Both roads up by 1: the body heaves by 1 without pitch.
+        assert_relative_eq!(gb[(0, 0)], 1.0, epsilon = 1e-9);
+        assert_relative_eq!(gb[(1, 0)], 0.0, epsilon = 1e-9);
+        assert!(l.combine_inputs(&[(5, 1.0)], "y").is_err());
     }
 
     #[test]

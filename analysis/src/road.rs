@@ -892,6 +892,15 @@ impl Placement {
         }
     }
 
+    /// The profile that road input `i` runs on.
+    pub fn profile<'a>(&self, tracks: &'a TrackPair, i: usize) -> &'a Profile {
+        if self.right[i] {
+            &tracks.right
+        } else {
+            &tracks.left
+        }
+    }
+
     /// Height and velocity of each road input at time `t` and speed `v`.
     pub fn at(&self, tracks: &TrackPair, v: f64, t: f64, z: &mut [f64], zd: &mut [f64]) {
         for i in 0..self.delay.len() {

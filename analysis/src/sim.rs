@@ -355,10 +355,44 @@ pub fn simulate_road(
         dx: v * run.grid.dt,
         length: v * run.grid.duration + wheelbase,
     })?;
+    // Heights on a half-step grid (what ZOH, FOH and RK4 read), sampled fast; rates
+    // only where an output reads a road velocity.
+    let half = 0.5 * run.grid.dt;
+    let steps = (run.grid.duration / run.grid.dt).round();
+    if !(steps >= 1.0 && steps * (nr.max(1) as f64) < MAX_VALUES as f64) {
+        return Err(SimError(format!(
+            "--duration {} --dt {}: expected at least one and at most {MAX_VALUES} steps",
+            run.grid.duration, run.grid.dt
+        )));
+    }
+    let count = 2 * steps as usize + 1;
+    let heights: Vec<Vec<f64>> = (0..nr)
+        .map(|i| {
+            place
+                .profile(&tracks, i)
+                .sample(-place.delay[i], v * half, count)
+        })
+        .collect();
+    let rates: Option<Vec<Vec<f64>>> = lti.has_velocity_inputs().then(|| {
+        (0..nr)
+            .map(|i| {
+                let p = place.profile(&tracks, i);
+                (0..count)
+                    .map(|k| v * p.eval(v * k as f64 * half - place.delay[i]).1)
+                    .collect()
+            })
+            .collect()
+    });
     let u = |t: f64, val: &mut [f64], rate: &mut [f64]| {
         val.iter_mut().for_each(|x| *x = 0.0);
         rate.iter_mut().for_each(|x| *x = 0.0);
-        place.at(&tracks, v, t, &mut val[..nr], &mut rate[..nr]);
+        let k = ((t / half).round().max(0.0) as usize).min(count - 1);
+        for i in 0..nr {
+            val[i] = heights[i][k];
+            if let Some(r) = &rates {
+                rate[i] = r[i][k];
+            }
+        }
     };
     simulate(lti, &u, outputs, &run.grid)
 }
