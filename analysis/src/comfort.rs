@@ -467,6 +467,12 @@ pub fn comfort(
         None => default_output(ev)?,
     };
     let acc = probe(ev, &out)?;
+    if acc.unit != "m/s^2" {
+        return Err(FreqError::new(format!(
+            "output `{out}` is in {}; expected a translational acceleration (m/s^2) for the ISO 2631-1 weighting",
+            acc.unit
+        )));
+    }
     let springs: Vec<usize> = (0..ev.model.elements.len())
         .filter(|&e| ev.model.elements[e].kind == ElementKind::Spring)
         .collect();

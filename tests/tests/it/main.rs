@@ -5,3 +5,4 @@ mod common;
 mod derive;
 mod generated;
 mod random_models;
+mod frequency;
