@@ -547,3 +547,57 @@ fn road_eq_4_2_cosine_bump_misprints() {
     let x = l / 2.0;
     assert!((cosine_bump_printed(x, x / v, 1.0, l) - cosine_bump(x, 2.0, l)).abs() > 0.1);
 }
+
+/// The `c_ij` and `k_ij` formulas printed under eq. 3.44, each against the derived entry
+/// (independently of where the printed matrix places them): `c_11` is undefined,
+/// `c_12`, `c_23`, `k_12`, `k_23` have the rear roll signs reversed, `k_22` has `k_r` for
+/// `k_R`; the others are right.
+#[test]
+fn fcm_eq_3_44_cij_kij_formulas() {
+    for s in SEEDS {
+        let p = generic::fcm(&mut Rng::new(s), FcmVariant::FrontBar);
+        let d = p.matrices();
+        let c = printed::fcm_3_44_cij(&p);
+        let k = printed::fcm_3_44_kij(&p);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (a.abs() + b.abs());
+        let cs = [
+            ("c11", c.c11, d.c[(0, 0)], false),
+            ("c12", c.c12, d.c[(0, 1)], false),
+            ("c13", c.c13, d.c[(0, 2)], true),
+            ("c22", c.c22, d.c[(1, 1)], true),
+            ("c23", c.c23, d.c[(1, 2)], false),
+            ("c33", c.c33, d.c[(2, 2)], true),
+            ("k11", k.k11, d.k[(0, 0)], true),
+            ("k12", k.k12, d.k[(0, 1)], false),
+            ("k13", k.k13, d.k[(0, 2)], true),
+            ("k22", k.k22, d.k[(1, 1)], false),
+            ("k23", k.k23, d.k[(1, 2)], false),
+            ("k24", k.k24, d.k[(1, 3)], true),
+            ("k25", k.k25, d.k[(1, 4)], true),
+            ("k33", k.k33, d.k[(2, 2)], true),
+            ("k44", k.k44, d.k[(3, 3)], true),
+            ("k55", k.k55, d.k[(4, 4)], true),
+        ];
+        for (name, printed, derived, right) in cs {
+            assert_eq!(
+                close(printed, derived),
+                right,
+                "{name}: {printed} vs {derived}"
+            );
+        }
+    }
+}
+
+/// The ISO 8608 table of section 4.3.2 (Figure 4.5) is right: `G_d(Omega_0)` at
+/// `Omega_0 = 1 rad/m` follows from `G_d(n_0)` at `n_0 = 0.1 cycle/m` for `w = 2` as
+/// `G_d(n_0) (n_0 / (Omega_0 / 2 pi))^2 / (2 pi)`, and rounds to the printed limits.
+#[test]
+fn iso_8608_table_is_correct() {
+    let n_limits = [32.0, 128.0, 512.0, 2048.0, 8192.0, 32768.0, 131072.0];
+    let omega_limits = [2.0, 8.0, 32.0, 128.0, 512.0, 2048.0, 8192.0];
+    let tau = 2.0 * std::f64::consts::PI;
+    for (n, o) in n_limits.iter().zip(omega_limits) {
+        let g = n * (0.1 / (1.0 / tau)).powi(2) / tau;
+        assert!((g - o).abs() / o < 0.01, "{n} -> {g}, printed {o}");
+    }
+}
