@@ -825,9 +825,40 @@ pub fn fcm_3_44(p: &Fcm) -> Mats {
     }
 }
 
+/// One misprint class of eqs. 3.32-3.38, to be corrected by [`fcm_3_32_3_38_with`]
+/// (used by the tests to attribute each differing entry to its misprint).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FcmEomFix {
+    /// E-a: `b_{1phi}`, `b_{2phi}` in the damping brackets of 3.32-3.36 become
+    /// `b1 phi'`, `b2 phi'`.
+    PhiDot,
+    /// E-b: 3.32's last term `k_f(x - x_4 ...)` becomes `k_r(...)`.
+    Kr332,
+    /// E-c: the rear roll signs (x3 at `+b1`, x4 at `-b2`) in 3.32-3.38.
+    RearRoll,
+    /// E-d: 3.33's `b_1c_r(x - x_1 ...)` becomes `b_1k_f(...)`.
+    Kf333,
+    /// E-e: 3.33's `-b_1k_f(x - x_3 ...)` becomes `-b_1k_r(...)` (with E-c: `+b_1k_r`).
+    Kr333,
+    /// E-f: 3.33's bar term `k_r(phi - ...)` becomes `k_R(phi - ...)`.
+    Bar333,
+    /// E-g: 3.34's `-a_1(x' - x_1' ...)` becomes `-a_1c_f(...)`.
+    Cf334,
+    /// E-h: 3.34's `-a_1(x - x_1 ...)` becomes `-a_1k_f(...)`.
+    Kf334,
+    /// E-i: 3.34's `+a_2(x - x_3 ...)` becomes `+a_2k_r(...)`.
+    Kr334,
+}
+
 /// Eqs. 3.32-3.38 as printed, rows `[x, phi, theta, x1, x2, x3, x4]` (front bar
 /// `k_R` = `krf`, `\omega` = `w`; `b_{1\varphi}` read as `b1 phi`).
 pub fn fcm_3_32_3_38(p: &Fcm) -> Mats {
+    fcm_3_32_3_38_with(p, &[])
+}
+
+/// Eqs. 3.32-3.38 as printed, with the misprint classes in `fixes` corrected.
+pub fn fcm_3_32_3_38_with(p: &Fcm, fixes: &[FcmEomFix]) -> Mats {
+    use FcmEomFix as F;
     let Fcm {
         m,
         ix,
@@ -847,25 +878,40 @@ pub fn fcm_3_32_3_38(p: &Fcm) -> Mats {
         krf,
         ..
     } = *p;
+    let fixed = |f: F| fixes.contains(&f);
+    // Printed roll variable in damping brackets: a displacement unless corrected.
+    let rd = |i: usize| if fixed(F::PhiDot) { Qd(i) } else { Q(i) };
+    // Printed rear roll sign: -1 (x3 at -b1, x4 at +b2) unless corrected.
+    let rs = if fixed(F::RearRoll) { -1.0 } else { 1.0 };
     let w = b1 + b2;
     let (x, ph, th, x1, x2, x3, x4) = (0, 1, 2, 3, 4, 5, 6);
     // The brackets as printed in 3.32-3.34 (damping ones with `b_{1\varphi}`: no dot).
     // (x' - x_1' + b_{1phi} - a_1 theta')
-    let d1 = [(Qd(x), 1.0), (Qd(x1), -1.0), (Q(ph), b1), (Qd(th), -a1)];
+    let d1 = [(Qd(x), 1.0), (Qd(x1), -1.0), (rd(ph), b1), (Qd(th), -a1)];
     // (x' - x_2' - b_{2phi} - a_1 theta')
-    let d2 = [(Qd(x), 1.0), (Qd(x2), -1.0), (Q(ph), -b2), (Qd(th), -a1)];
+    let d2 = [(Qd(x), 1.0), (Qd(x2), -1.0), (rd(ph), -b2), (Qd(th), -a1)];
     // (x' - x_3' - b_{1phi} + a_2 theta')
-    let d3 = [(Qd(x), 1.0), (Qd(x3), -1.0), (Q(ph), -b1), (Qd(th), a2)];
+    let d3 = [
+        (Qd(x), 1.0),
+        (Qd(x3), -1.0),
+        (rd(ph), -b1 * rs),
+        (Qd(th), a2),
+    ];
     // (x' - x_4' + b_{2phi} + a_2 theta')
-    let d4 = [(Qd(x), 1.0), (Qd(x4), -1.0), (Q(ph), b2), (Qd(th), a2)];
+    let d4 = [
+        (Qd(x), 1.0),
+        (Qd(x4), -1.0),
+        (rd(ph), b2 * rs),
+        (Qd(th), a2),
+    ];
     // (x - x_1 + b_{1phi} - a_1 theta)
     let s1 = [(Q(x), 1.0), (Q(x1), -1.0), (Q(ph), b1), (Q(th), -a1)];
     // (x - x_2 - b_{2phi} - a_1 theta)
     let s2 = [(Q(x), 1.0), (Q(x2), -1.0), (Q(ph), -b2), (Q(th), -a1)];
     // (x - x_3 - b_{1phi} + a_2 theta)
-    let s3 = [(Q(x), 1.0), (Q(x3), -1.0), (Q(ph), -b1), (Q(th), a2)];
+    let s3 = [(Q(x), 1.0), (Q(x3), -1.0), (Q(ph), -b1 * rs), (Q(th), a2)];
     // (x - x_4 + b_{2phi} + a_2 theta)
-    let s4 = [(Q(x), 1.0), (Q(x4), -1.0), (Q(ph), b2), (Q(th), a2)];
+    let s4 = [(Q(x), 1.0), (Q(x4), -1.0), (Q(ph), b2 * rs), (Q(th), a2)];
     // (phi - (x_1 - x_2)/omega)
     let bar = [(Q(ph), 1.0), (Q(x1), -1.0 / w), (Q(x2), 1.0 / w)];
     let mut e = Eom::new(7, 4);
@@ -878,29 +924,29 @@ pub fn fcm_3_32_3_38(p: &Fcm) -> Mats {
         .lhs(0, kf, &s1)
         .lhs(0, kf, &s2)
         .lhs(0, kr, &s3)
-        .lhs(0, kf, &s4);
+        .lhs(0, if fixed(F::Kr332) { kr } else { kf }, &s4);
     // 3.33: I_x phi'' + b_1c_f d1 - b_2c_f d2 - b_1c_r d3 + b_2c_r d4
     //       + b_1c_r s1 - b_2k_f s2 - b_1k_f s3 + b_2k_r s4 + k_r(phi - (x_1 - x_2)/omega) = 0
     e.acc(1, ph, ix)
         .lhs(1, b1 * cf, &d1)
         .lhs(1, -b2 * cf, &d2)
-        .lhs(1, -b1 * cr, &d3)
-        .lhs(1, b2 * cr, &d4)
-        .lhs(1, b1 * cr, &s1)
+        .lhs(1, -b1 * cr * rs, &d3)
+        .lhs(1, b2 * cr * rs, &d4)
+        .lhs(1, b1 * if fixed(F::Kf333) { kf } else { cr }, &s1)
         .lhs(1, -b2 * kf, &s2)
-        .lhs(1, -b1 * kf, &s3)
-        .lhs(1, b2 * kr, &s4)
-        .lhs(1, kr, &bar);
+        .lhs(1, -b1 * rs * if fixed(F::Kr333) { kr } else { kf }, &s3)
+        .lhs(1, b2 * kr * rs, &s4)
+        .lhs(1, if fixed(F::Bar333) { krf } else { kr }, &bar);
     // 3.34: I_y theta'' - a_1 d1 - a_1c_f d2 + a_2c_r d3 + a_2c_r d4
     //       - a_1 s1 - a_1k_f s2 + a_2 s3 + a_2k_r s4 = 0
     e.acc(2, th, iy)
-        .lhs(2, -a1, &d1)
+        .lhs(2, -a1 * if fixed(F::Cf334) { cf } else { 1.0 }, &d1)
         .lhs(2, -a1 * cf, &d2)
         .lhs(2, a2 * cr, &d3)
         .lhs(2, a2 * cr, &d4)
-        .lhs(2, -a1, &s1)
+        .lhs(2, -a1 * if fixed(F::Kf334) { kf } else { 1.0 }, &s1)
         .lhs(2, -a1 * kf, &s2)
-        .lhs(2, a2, &s3)
+        .lhs(2, a2 * if fixed(F::Kr334) { kr } else { 1.0 }, &s3)
         .lhs(2, a2 * kr, &s4);
     // 3.35: m_f x_1'' - c_f d1 - k_f s1 - k_R (1/omega)(phi - (x_1 - x_2)/omega)
     //       + k_tf(x_1 - y_1) = 0
@@ -922,7 +968,12 @@ pub fn fcm_3_32_3_38(p: &Fcm) -> Mats {
         .lhs(
             5,
             -cr,
-            &[(Qd(x), 1.0), (Qd(x3), -1.0), (Qd(ph), -b1), (Qd(th), a2)],
+            &[
+                (Qd(x), 1.0),
+                (Qd(x3), -1.0),
+                (Qd(ph), -b1 * rs),
+                (Qd(th), a2),
+            ],
         )
         .lhs(5, -kr, &s3)
         .lhs(5, ktr, &[(Q(x3), 1.0), (U(2), -1.0)]);
@@ -932,7 +983,12 @@ pub fn fcm_3_32_3_38(p: &Fcm) -> Mats {
         .lhs(
             6,
             -cr,
-            &[(Qd(x), 1.0), (Qd(x4), -1.0), (Qd(ph), b2), (Qd(th), a2)],
+            &[
+                (Qd(x), 1.0),
+                (Qd(x4), -1.0),
+                (Qd(ph), b2 * rs),
+                (Qd(th), a2),
+            ],
         )
         .lhs(6, -kr, &s4)
         .lhs(6, ktr, &[(Q(x4), 1.0), (U(3), -1.0)]);

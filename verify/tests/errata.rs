@@ -601,3 +601,78 @@ fn iso_8608_table_is_correct() {
         assert!((g - o).abs() / o < 0.01, "{n} -> {g}, printed {o}");
     }
 }
+
+/// Attribution of every differing entry of 3.32-3.38 to its misprint: with *all* the
+/// listed corrections applied the printed equations equal the derived ones (the list is
+/// complete), and with all but one applied they differ exactly at that misprint's entries.
+#[test]
+fn fcm_eq_3_32_3_38_each_misprint_accounts_for_its_entries() {
+    use printed::FcmEomFix as F;
+    let all = [
+        F::PhiDot,
+        F::Kr332,
+        F::RearRoll,
+        F::Kf333,
+        F::Kr333,
+        F::Bar333,
+        F::Cf334,
+        F::Kf334,
+        F::Kr334,
+    ];
+    let cells: [(F, Entries, Entries); 9] = [
+        (
+            F::PhiDot,
+            &[(1, 2), (2, 2), (3, 2), (4, 2), (5, 2)],
+            &[(1, 2), (2, 2), (3, 2), (4, 2), (5, 2)],
+        ),
+        (F::Kr332, &[], &[(1, 1), (1, 2), (1, 3), (1, 7)]),
+        (
+            F::RearRoll,
+            &[
+                (1, 2),
+                (2, 1),
+                (2, 3),
+                (2, 6),
+                (2, 7),
+                (3, 2),
+                (6, 2),
+                (7, 2),
+            ],
+            &[
+                (1, 2),
+                (2, 1),
+                (2, 3),
+                (2, 6),
+                (2, 7),
+                (3, 2),
+                (6, 2),
+                (7, 2),
+            ],
+        ),
+        (F::Kf333, &[], &[(2, 1), (2, 2), (2, 3), (2, 4)]),
+        (F::Kr333, &[], &[(2, 1), (2, 2), (2, 3), (2, 6)]),
+        (F::Bar333, &[], &[(2, 2), (2, 4), (2, 5)]),
+        (F::Cf334, &[(3, 1), (3, 2), (3, 3), (3, 4)], &[]),
+        (F::Kf334, &[], &[(3, 1), (3, 2), (3, 3), (3, 4)]),
+        (F::Kr334, &[], &[(3, 1), (3, 2), (3, 3), (3, 6)]),
+    ];
+    for s in SEEDS {
+        let p = generic::fcm(&mut Rng::new(s), FcmVariant::FrontBar);
+        let d = p.matrices();
+        check_mats(
+            "3.32-3.38 all corrected",
+            &printed::fcm_3_32_3_38_with(&p, &all),
+            &d,
+            &NONE,
+        );
+        for (fix, c, k) in &cells {
+            let others: Vec<F> = all.iter().copied().filter(|f| f != fix).collect();
+            check_mats(
+                &format!("3.32-3.38 with only {fix:?} left"),
+                &printed::fcm_3_32_3_38_with(&p, &others),
+                &d,
+                &Diff { c, k, ..NONE },
+            );
+        }
+    }
+}
