@@ -605,6 +605,11 @@ fn direct_d(d: &Derivation, row: &crate::lagrange::OutputRow, j: usize) -> Expr 
     }
 }
 
+/// Model-file prose in a doc comment: brackets are not intra-doc links.
+fn escape_doc(s: &str) -> String {
+    s.replace('[', "\\[").replace(']', "\\]")
+}
+
 fn doc(s: &str) -> TokenStream {
     let s = format!(" {}", s.trim());
     quote!(#[doc = #s])
@@ -658,7 +663,7 @@ pub fn module(model: &Model, d: &Derivation) -> Result<String, Error> {
     let p64 = precision(&plan, Prec::F64, &phi, &gamma)?;
     let p32 = precision(&plan, Prec::F32, &phi, &gamma)?;
     let doc64 = docs(
-        "The model in double precision (`f64`).\n\nThe same code as [`f32`](self::f32) with `Real = f64`; its items are re-exported at the top of this module.",
+        "The model in double precision (`f64`).\n\nThe same code as `f32` with `Real = f64`; its items are re-exported at the top of this module.",
     );
     let doc32 = docs(
         "The model in single precision (`f32`), for microcontrollers with a single-precision FPU.\n\nLiterals are the `f32` roundings of the exact values; `PHI` and `GAMMA` are computed in `f64` at build time and rounded once.",
@@ -905,7 +910,7 @@ fn precision(
         let meaning = if prm.doc.trim().is_empty() {
             format!("Parameter `{name}`")
         } else {
-            prm.doc.trim().trim_end_matches('.').to_string()
+            escape_doc(prm.doc.trim().trim_end_matches('.'))
         };
         match &prm.kind {
             ParamKind::Base { default } => {
@@ -1984,7 +1989,7 @@ pub fn index(models: &[(String, String, String)]) -> Result<String, Error> {
         let dd = if d.trim().is_empty() {
             docs(&format!("The `{name}` model."))
         } else {
-            docs(d)
+            docs(&escape_doc(d))
         };
         items.extend(quote! {
             #dd
