@@ -27,6 +27,8 @@ pub struct Cli {
 enum Command {
     /// Exact equations of motion M, C, K, F, G and the state space A, B.
     Derive(cmd::derive::Args),
+    /// The thesis study: every model, road inputs, step metrics, sweeps, plots, into a folder.
+    Report(cmd::report::Args),
     /// A road profile as CSV `x,z`: ISO 8608 random roads, bumps, steps, potholes, files.
     Road(cmd::road::Args),
     /// Time response to a road at constant speed, as CSV (and a plot).
@@ -85,6 +87,7 @@ where
     let mut ctx = Ctx::default();
     let result = match cli.command {
         Command::Derive(a) => cmd::derive::run(a, &mut ctx),
+        Command::Report(a) => cmd::report::run(a, &mut ctx),
         Command::Road(a) => cmd::road::run(a, &mut ctx),
         Command::Simulate(a) => cmd::simulate::run(a, &mut ctx),
         Command::Stepinfo(a) => cmd::stepinfo::run(a, &mut ctx),

@@ -829,24 +829,24 @@ pub fn fcm_3_44(p: &Fcm) -> Mats {
 /// (used by the tests to attribute each differing entry to its misprint).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FcmEomFix {
-    /// E-a: `b_{1phi}`, `b_{2phi}` in the damping brackets of 3.32-3.36 become
+    /// D1 (ERRATA.md): `b_{1phi}`, `b_{2phi}` in the damping brackets of 3.32-3.36 become
     /// `b1 phi'`, `b2 phi'`.
     PhiDot,
-    /// E-b: 3.32's last term `k_f(x - x_4 ...)` becomes `k_r(...)`.
+    /// D2: 3.32's last term `k_f(x - x_4 ...)` becomes `k_r(...)`.
     Kr332,
-    /// E-c: the rear roll signs (x3 at `+b1`, x4 at `-b2`) in 3.32-3.38.
+    /// D3: the rear roll signs (x3 at `+b1`, x4 at `-b2`) in 3.32-3.38.
     RearRoll,
-    /// E-d: 3.33's `b_1c_r(x - x_1 ...)` becomes `b_1k_f(...)`.
+    /// D4: 3.33's `b_1c_r(x - x_1 ...)` becomes `b_1k_f(...)`.
     Kf333,
-    /// E-e: 3.33's `-b_1k_f(x - x_3 ...)` becomes `-b_1k_r(...)` (with E-c: `+b_1k_r`).
+    /// D5: 3.33's `-b_1k_f(x - x_3 ...)` becomes `-b_1k_r(...)` (with D3: `+b_1k_r`).
     Kr333,
-    /// E-f: 3.33's bar term `k_r(phi - ...)` becomes `k_R(phi - ...)`.
+    /// D6: 3.33's bar term `k_r(phi - ...)` becomes `k_R(phi - ...)`.
     Bar333,
-    /// E-g: 3.34's `-a_1(x' - x_1' ...)` becomes `-a_1c_f(...)`.
+    /// D7: 3.34's `-a_1(x' - x_1' ...)` becomes `-a_1c_f(...)`.
     Cf334,
-    /// E-h: 3.34's `-a_1(x - x_1 ...)` becomes `-a_1k_f(...)`.
+    /// D8: 3.34's `-a_1(x - x_1 ...)` becomes `-a_1k_f(...)`.
     Kf334,
-    /// E-i: 3.34's `+a_2(x - x_3 ...)` becomes `+a_2k_r(...)`.
+    /// D9: 3.34's `+a_2(x - x_3 ...)` becomes `+a_2k_r(...)`.
     Kr334,
 }
 

@@ -104,7 +104,7 @@ fn qcm_eq_3_10_3_11_are_correct() {
     }
 }
 
-/// E3: 3.12 is right in its own order `[xu, xs]`, but that order contradicts 3.9 and the
+/// A2: 3.12 is right in its own order `[xu, xs]`, but that order contradicts 3.9 and the
 /// state vector defined right after it; read in the order of 3.9, these entries differ.
 #[test]
 fn qcm_eq_3_12_is_correct_only_in_its_own_wheel_first_order() {
@@ -132,7 +132,7 @@ fn qcm_eq_3_12_is_correct_only_in_its_own_wheel_first_order() {
     }
 }
 
-/// E4, E5, E6: the quarter-car A (row 4) and B.
+/// A3, A4, A5: the quarter-car A (row 4) and B.
 #[test]
 fn qcm_state_space_misprints() {
     for s in SEEDS {
@@ -146,7 +146,7 @@ fn qcm_state_space_misprints() {
 
 // ---------------------------------------------------------------- bicycle car
 
-/// E8-E11: 3.13.
+/// B1-B4: 3.13.
 #[test]
 fn bcm_eq_3_13_misprints() {
     for s in SEEDS {
@@ -177,7 +177,7 @@ fn bcm_energies_3_14_3_16_are_correct() {
     }
 }
 
-/// E13-E15: 3.19-3.20 (theta for theta', and the sign of a1 in the front-wheel equation).
+/// B6-B8: 3.19-3.20 (theta for theta', and the sign of a1 in the front-wheel equation).
 #[test]
 fn bcm_eq_3_18_3_20_misprints() {
     for s in SEEDS {
@@ -195,7 +195,7 @@ fn bcm_eq_3_18_3_20_misprints() {
     }
 }
 
-/// E17-E23: the bicycle-car A and B.
+/// B11-B17, B19: the bicycle-car A and B.
 #[test]
 fn bcm_state_space_misprints() {
     for s in SEEDS {
@@ -214,7 +214,7 @@ fn bcm_state_space_misprints() {
 
 // ---------------------------------------------------------------- half car
 
-/// E27: 3.31 against the simple-bar model it actually is.
+/// C4: 3.31 against the simple-bar model it actually is.
 #[test]
 fn hcm_eq_3_31_misprints() {
     for s in SEEDS {
@@ -231,7 +231,7 @@ fn hcm_eq_3_31_misprints() {
     }
 }
 
-/// E28: 3.31 is the simple-bar model (3.25), not the better one (3.26) introduced just
+/// C5: 3.31 is the simple-bar model (3.25), not the better one (3.26) introduced just
 /// before it: against `hcm.sprung` it also misses every bar term.
 #[test]
 fn hcm_eq_3_31_lacks_the_better_bar_terms() {
@@ -259,7 +259,7 @@ fn hcm_eq_3_31_lacks_the_better_bar_terms() {
     }
 }
 
-/// E24: 3.24 (sign of b2 in the stiffness bracket).
+/// C1: 3.24 (sign of b2 in the stiffness bracket).
 #[test]
 fn hcm_eq_3_21_3_24_misprints() {
     for s in SEEDS {
@@ -276,7 +276,7 @@ fn hcm_eq_3_21_3_24_misprints() {
     }
 }
 
-/// E25: 3.28-3.29 use the opposite roll sign from 3.21-3.24.
+/// C2: 3.28-3.29 use the opposite roll sign from 3.21-3.24.
 #[test]
 fn hcm_energies_3_27_3_29_misprints() {
     const ROLL: Entries = &[(1, 2), (2, 1), (2, 3), (2, 4), (3, 2), (4, 2)];
@@ -297,7 +297,7 @@ fn hcm_energies_3_27_3_29_misprints() {
 
 // ---------------------------------------------------------------- full car
 
-/// E40-E57: 3.44 and its c_ij, k_ij.
+/// F1-F8, F11-F18: 3.44 and its c_ij, k_ij.
 #[test]
 fn fcm_eq_3_44_misprints() {
     for s in SEEDS {
@@ -347,7 +347,7 @@ fn fcm_eq_3_44_misprints() {
     }
 }
 
-/// E36-E38: 3.43, V and D.
+/// E2, E3: 3.43, V and D.
 #[test]
 fn fcm_energies_3_42_3_43_misprints() {
     for s in SEEDS {
@@ -387,7 +387,7 @@ fn fcm_energies_3_42_3_43_misprints() {
     }
 }
 
-/// E29-E35: 3.32-3.38 as rows of coefficients.
+/// D1-D9: 3.32-3.38 as rows of coefficients.
 #[test]
 fn fcm_eq_3_32_3_38_misprints() {
     for s in SEEDS {
@@ -441,7 +441,7 @@ fn fcm_eq_3_32_3_38_misprints() {
     }
 }
 
-/// E39: the rear bar of eq. 3.40, `phi - (x4 - x3)/omega_r`, against the project's
+/// E1: the rear bar of eq. 3.40, `phi - (x4 - x3)/omega_r`, against the project's
 /// `phi - (x3 - x4)/w` (x3 rear-left): the bar's stiffness contribution `kRr h h^T`
 /// differs exactly in the roll-wheel couplings.
 #[test]
@@ -462,7 +462,7 @@ fn fcm_eq_3_40_rear_bar_misprint() {
     }
 }
 
-/// E19: "in a simpler model we may assume k_t1 = 2": read literally (2 N/m), the front
+/// B5: "in a simpler model we may assume k_t1 = 2": read literally (2 N/m), the front
 /// wheel of the bicycle car would sink by hundreds of metres under gravity; the intended
 /// `k_t1 = k_t2` gives centimetres.
 #[test]
@@ -486,7 +486,7 @@ fn bcm_kt1_equals_2_is_a_misprint_for_kt1_equals_kt2() {
     assert!((-0.1..0.0).contains(&intended), "kt1 = kt2: {intended}");
 }
 
-/// E7: the quarter-car output matrix printed after 3.12 is right (states, then the
+/// A6: the quarter-car output matrix printed after 3.12 is right (states, then the
 /// suspension travel `x_s - x_u`, the same row as `qcm.sprung`'s `travel`), but `D = [0]`
 /// must be the 5 x 1 zero matrix.
 #[test]
@@ -510,7 +510,7 @@ fn qcm_output_matrix_is_correct() {
     assert_eq!(ev.numeric.dy.ncols(), 1);
 }
 
-/// E58-E60: eq. 4.2, the cosine bump, against the corrected harmonic bump.
+/// G1-G4: eq. 4.2, the cosine bump, against the corrected harmonic bump.
 #[test]
 fn road_eq_4_2_cosine_bump_misprints() {
     use verify::roads::{cosine_bump, cosine_bump_printed, rectangular_cleat};
@@ -548,7 +548,7 @@ fn road_eq_4_2_cosine_bump_misprints() {
     assert!((cosine_bump_printed(x, x / v, 1.0, l) - cosine_bump(x, 2.0, l)).abs() > 0.1);
 }
 
-/// The `c_ij` and `k_ij` formulas printed under eq. 3.44, each against the derived entry
+/// F1, F2, F9, F11-F13: the `c_ij` and `k_ij` formulas printed under eq. 3.44, each against the derived entry
 /// (independently of where the printed matrix places them): `c_11` is undefined,
 /// `c_12`, `c_23`, `k_12`, `k_23` have the rear roll signs reversed, `k_22` has `k_r` for
 /// `k_R`; the others are right.
@@ -602,7 +602,7 @@ fn iso_8608_table_is_correct() {
     }
 }
 
-/// Attribution of every differing entry of 3.32-3.38 to its misprint: with *all* the
+/// D1-D9: attribution of every differing entry of 3.32-3.38 to its misprint: with *all* the
 /// listed corrections applied the printed equations equal the derived ones (the list is
 /// complete), and with all but one applied they differ exactly at that misprint's entries.
 #[test]

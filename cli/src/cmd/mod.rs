@@ -9,3 +9,4 @@ pub mod road;
 pub mod simulate;
 pub mod stepinfo;
 pub mod sweep;
+pub mod report;
