@@ -46,7 +46,7 @@ use codegen::Evaluated;
 use model_dsl::{ElementKind, OutputKind};
 use nalgebra::{DMatrix, DVector};
 
-use crate::frf::{element_probe, probe, FreqError, Probe, C64};
+use crate::frf::{element_probe, probe, save_plot, tick, FreqError, Probe, C64, PLOT_SIZE};
 use crate::lti::Lti;
 use crate::road::{RoadSpec, Tracks};
 use crate::sim::{simulate_road, Grid, Method, RoadRun};
@@ -758,6 +758,30 @@ impl Comfort {
     /// # Errors
     /// Drawing fails.
     pub fn psd_svg(&self) -> Result<String, FreqError> {
+        let mut svg = String::new();
+        {
+            let root = plotters::prelude::SVGBackend::with_string(&mut svg, PLOT_SIZE);
+            self.draw_psd(root)?;
+        }
+        Ok(svg)
+    }
+
+    /// Writes the PSD plot to `path`, SVG or PNG by its extension, never half-written.
+    ///
+    /// # Errors
+    /// A bad extension, drawing or writing fails.
+    pub fn psd_plot(&self, path: &std::path::Path) -> Result<(), FreqError> {
+        save_plot(
+            path,
+            |svg| self.draw_psd(plotters::prelude::SVGBackend::with_string(svg, PLOT_SIZE)),
+            |png| self.draw_psd(plotters::prelude::BitMapBackend::new(png, PLOT_SIZE)),
+        )
+    }
+
+    fn draw_psd<DB: plotters::prelude::DrawingBackend>(
+        &self,
+        backend: DB,
+    ) -> Result<(), FreqError> {
         use plotters::prelude::*;
         let err = |e: &dyn fmt::Display| FreqError::new(format!("plot: {e}"));
         let f = &self.psd_freq_hz;
@@ -774,9 +798,8 @@ impl Comfort {
             .fold(0.0f64, |m, &v| m.max(v));
         let hi = if hi > 0.0 { hi * 2.0 } else { 1.0 };
         let lo = hi * 1e-8;
-        let mut svg = String::new();
         {
-            let root = SVGBackend::with_string(&mut svg, (900, 720)).into_drawing_area();
+            let root = backend.into_drawing_area();
             root.fill(&WHITE).map_err(|e| err(&e))?;
             let title = format!(
                 "{}: {} PSD on {} at {} m/s, a_w = {:.3} m/s^2",
@@ -795,6 +818,8 @@ impl Comfort {
             ch.configure_mesh()
                 .x_desc("frequency (Hz)")
                 .y_desc("PSD ((m/s^2)^2/Hz)")
+                .x_label_formatter(&|v| tick(*v))
+                .y_label_formatter(&|v| tick(*v))
                 .draw()
                 .map_err(|e| err(&e))?;
             let series = [
@@ -827,6 +852,8 @@ impl Comfort {
             wc.configure_mesh()
                 .x_desc("frequency (Hz)")
                 .y_desc(format!("|{}|", self.weighting))
+                .x_label_formatter(&|v| tick(*v))
+                .y_label_formatter(&|v| tick(*v))
                 .draw()
                 .map_err(|e| err(&e))?;
             wc.draw_series(LineSeries::new(
@@ -843,7 +870,7 @@ impl Comfort {
                 .map_err(|e| err(&e))?;
             root.present().map_err(|e| err(&e))?;
         }
-        Ok(svg)
+        Ok(())
     }
 }
 

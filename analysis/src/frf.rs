@@ -484,7 +484,7 @@ impl Frf {
 /// # Errors
 /// The file cannot be written.
 pub fn write_atomically(path: &Path, contents: &str) -> Result<(), FreqError> {
-    let tmp = path.with_extension("svg.partial");
+    let tmp = path.with_extension("partial.svg");
     std::fs::write(&tmp, contents)
         .and_then(|_| std::fs::rename(&tmp, path))
         .map_err(|e| {
@@ -507,6 +507,96 @@ pub struct Curve<'a> {
 /// # Errors
 /// Drawing fails (no usable font, or a degenerate range).
 pub fn bode_svg(title: &str, curves: &[Curve<'_>]) -> Result<String, FreqError> {
+    let mut svg = String::new();
+    {
+        let root = plotters::prelude::SVGBackend::with_string(&mut svg, PLOT_SIZE);
+        draw_bode(root, title, curves)?;
+    }
+    Ok(svg)
+}
+
+/// Writes a Bode plot to `path`, SVG or PNG by its extension, never half-written.
+///
+/// # Errors
+/// An extension other than `.svg` or `.png`, drawing or writing fails.
+pub fn bode_plot(path: &Path, title: &str, curves: &[Curve<'_>]) -> Result<(), FreqError> {
+    save_plot(
+        path,
+        |svg| {
+            draw_bode(
+                plotters::prelude::SVGBackend::with_string(svg, PLOT_SIZE),
+                title,
+                curves,
+            )
+        },
+        |png| {
+            draw_bode(
+                plotters::prelude::BitMapBackend::new(png, PLOT_SIZE),
+                title,
+                curves,
+            )
+        },
+    )
+}
+
+/// A tick label for a log axis: plain for 1e-3..1e4, else in exponent form.
+pub fn tick(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || (1e-3..1e4).contains(&a) {
+        let s = format!("{v:.4}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        s.to_string()
+    } else {
+        format!("{v:.0e}")
+    }
+}
+
+/// Size of every plot, pixels.
+pub const PLOT_SIZE: (u32, u32) = (900, 720);
+
+/// Saves a plot drawn by `svg` (into a string) or `png` (into a file), chosen by the
+/// extension of `path`, through a temporary file and a rename.
+///
+/// # Errors
+/// An extension other than `.svg` or `.png`, drawing or writing fails.
+pub fn save_plot(
+    path: &Path,
+    svg: impl FnOnce(&mut String) -> Result<(), FreqError>,
+    png: impl FnOnce(&Path) -> Result<(), FreqError>,
+) -> Result<(), FreqError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("svg") => {
+            let mut s = String::new();
+            svg(&mut s)?;
+            write_atomically(path, &s)
+        }
+        Some("png") => {
+            let tmp = path.with_extension("partial.png");
+            let r = png(&tmp).and_then(|_| {
+                std::fs::rename(&tmp, path)
+                    .map_err(|e| FreqError::new(format!("cannot write `{}`: {e}", path.display())))
+            });
+            if r.is_err() {
+                let _ = std::fs::remove_file(&tmp);
+            }
+            r
+        }
+        _ => Err(FreqError::new(format!(
+            "plot file `{}`: expected a name ending in .svg or .png",
+            path.display()
+        ))),
+    }
+}
+
+fn draw_bode<DB: plotters::prelude::DrawingBackend>(
+    backend: DB,
+    title: &str,
+    curves: &[Curve<'_>],
+) -> Result<(), FreqError> {
     use plotters::prelude::*;
     let err = |e: &dyn fmt::Display| FreqError::new(format!("plot: {e}"));
     let Some(first) = curves.first() else {
@@ -534,9 +624,8 @@ pub fn bode_svg(title: &str, curves: &[Curve<'_>]) -> Result<String, FreqError> 
         plo -= 10.0;
         phi += 10.0;
     }
-    let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (900, 720)).into_drawing_area();
+        let root = backend.into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&e))?;
         let root = root
             .titled(title, ("sans-serif", 20))
@@ -551,6 +640,8 @@ pub fn bode_svg(title: &str, curves: &[Curve<'_>]) -> Result<String, FreqError> 
         mag.configure_mesh()
             .x_desc("frequency (Hz)")
             .y_desc(format!("|H| ({})", first.frf.unit))
+            .x_label_formatter(&|v| tick(*v))
+            .y_label_formatter(&|v| tick(*v))
             .draw()
             .map_err(|e| err(&e))?;
         for (i, c) in curves.iter().enumerate() {
@@ -583,6 +674,7 @@ pub fn bode_svg(title: &str, curves: &[Curve<'_>]) -> Result<String, FreqError> 
             .configure_mesh()
             .x_desc("frequency (Hz)")
             .y_desc("phase (deg)")
+            .x_label_formatter(&|v| tick(*v))
             .draw()
             .map_err(|e| err(&e))?;
         for (i, c) in curves.iter().enumerate() {
@@ -600,7 +692,7 @@ pub fn bode_svg(title: &str, curves: &[Curve<'_>]) -> Result<String, FreqError> 
         }
         root.present().map_err(|e| err(&e))?;
     }
-    Ok(svg)
+    Ok(())
 }
 
 #[cfg(test)]

@@ -50,8 +50,8 @@ pub struct Args {
     /// Spectral figures only: no time simulation (no VDV, MTVV, crest factor, peaks).
     #[arg(long)]
     pub no_time: bool,
-    /// Draw the acceleration PSD with the weighting into this SVG file.
-    #[arg(long, value_name = "FILE.svg")]
+    /// Draw the acceleration PSD with the weighting into this file (`.svg` or `.png`).
+    #[arg(long, value_name = "FILE.svg|FILE.png")]
     pub plot: Option<PathBuf>,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
@@ -84,8 +84,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let c = comfort::comfort(&ev, &spec, &opt)
         .map_err(|e| Failure::input(format!("{}: error: {e}", ev.model.file)))?;
     if let Some(path) = &a.plot {
-        let svg = c.psd_svg().map_err(|e| Failure::input(e.message))?;
-        analysis::frf::write_atomically(path, &svg).map_err(|e| Failure::input(e.message))?;
+        c.psd_plot(path).map_err(|e| Failure::input(e.message))?;
     }
     Ok(match a.format {
         Format::Text => c.to_text(),

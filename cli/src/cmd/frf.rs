@@ -41,8 +41,8 @@ pub struct Args {
     /// One curve per value of a parameter, `name=v1,v2,...` (SI units).
     #[arg(long, value_name = "NAME=V1,V2,...")]
     pub vary: Option<String>,
-    /// Draw a Bode plot into this SVG file.
-    #[arg(long, value_name = "FILE.svg")]
+    /// Draw a Bode plot into this file (`.svg` or `.png`).
+    #[arg(long, value_name = "FILE.svg|FILE.png")]
     pub plot: Option<PathBuf>,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
@@ -116,8 +116,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
                 frf: f,
             })
             .collect();
-        let svg = frf::bode_svg(&title, &cs).map_err(|e| Failure::input(e.message))?;
-        frf::write_atomically(path, &svg).map_err(|e| Failure::input(e.message))?;
+        frf::bode_plot(path, &title, &cs).map_err(|e| Failure::input(e.message))?;
     }
     let single = a.vary.is_none();
     Ok(match a.format {

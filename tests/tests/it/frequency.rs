@@ -336,6 +336,48 @@ fn frf_errors() {
     assert_eq!(out.code, 1);
     assert!(out.stdout.is_empty());
     assert!(!bad.exists());
+    let out = sprung(&[
+        "frf",
+        "models/qcm.sprung",
+        "--input",
+        "y",
+        "--output",
+        "xs",
+        "--points",
+        "5",
+        "--plot",
+        "p.txt",
+    ]);
+    assert_eq!(out.code, 1);
+    assert!(out
+        .stderr
+        .contains("expected a name ending in .svg or .png"));
+}
+
+#[test]
+fn frf_png_plot() {
+    let dir = std::env::temp_dir().join(format!("sprung-png-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("b.png");
+    sprung_ok(&[
+        "frf",
+        "models/bcm.sprung",
+        "--input",
+        "y2",
+        "--output",
+        "pitch_acc",
+        "--points",
+        "30",
+        "--plot",
+        &png.display().to_string(),
+    ]);
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(
+        std::fs::read_dir(&dir).unwrap().count() == 1,
+        "a temporary file was left"
+    );
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
