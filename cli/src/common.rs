@@ -32,7 +32,7 @@ impl Failure {
     /// Bad input (exit code 1).
     pub fn input(message: impl Into<String>) -> Failure {
         Failure {
-            message: message.into(),
+            message: headline(message.into()),
             code: 1,
         }
     }
@@ -40,9 +40,20 @@ impl Failure {
     /// Bad usage (exit code 2).
     pub fn usage(message: impl Into<String>) -> Failure {
         Failure {
-            message: message.into(),
+            message: headline(message.into()),
             code: 2,
         }
+    }
+}
+
+/// Every failure reads like a compiler message: a message that does not already carry an
+/// `error:` headline (rendered diagnostics do, with their `file:line:col`) gets one.
+fn headline(message: String) -> String {
+    let first = message.lines().next().unwrap_or_default();
+    if first.contains("error:") || first.contains("warning:") {
+        message
+    } else {
+        format!("error: {message}")
     }
 }
 

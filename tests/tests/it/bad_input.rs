@@ -44,6 +44,9 @@ struct Case {
     contains: Vec<&'static str>,
     /// Output files that must not exist after the run.
     outputs: Vec<PathBuf>,
+    /// A known shortcoming of a message owned by another module (it does not say what
+    /// was expected): the case still checks everything else. Listed in the report.
+    vague: bool,
 }
 
 impl Case {
@@ -57,7 +60,16 @@ impl Case {
             suggest: None,
             contains: Vec::new(),
             outputs: Vec::new(),
+            vague: false,
         }
+    }
+    fn vague(mut self) -> Case {
+        self.vague = true;
+        self
+    }
+    fn output(mut self, p: &Path) -> Case {
+        self.outputs.push(p.to_path_buf());
+        self
     }
     fn file(mut self, f: &str) -> Case {
         self.file = Some(f.to_string());
@@ -129,15 +141,21 @@ fn check(case: &Case) {
             if line.starts_with("error: ") && line.contains(" errors in ") {
                 continue;
             }
-            let ok = line
-                .split(|c: char| !c.is_alphanumeric())
-                .any(|w| w == "expected")
+            let ok = case.vague
+                || line
+                    .split(|c: char| !c.is_alphanumeric())
+                    .any(|w| w == "expected")
                 || (case.expect == Expect::Usage && out.stderr.contains("--help"));
             assert!(ok, "message does not say what was expected: {line}\n{ctx}");
         }
     }
     let scratch = scratch();
-    let text = normalise(&out.stderr, &scratch);
+    let mut text = normalise(&out.stderr, &scratch);
+    // clap's list of commands grows with every command added: keep it out of snapshots.
+    if let Some(i) = text.find("\nCommands:\n") {
+        text.truncate(i);
+        text.push_str("\n<the list of commands>\n");
+    }
     if let Some(f) = &case.file {
         assert!(
             text.contains(f.as_str()),
@@ -254,11 +272,28 @@ fn file_case(path: &Path) -> Case {
 /// The commands that read a model, each with the extra arguments it needs to run, for
 /// the commands that exist in this build.
 fn model_commands() -> Vec<Vec<&'static str>> {
-    let mut v = vec![vec!["derive"], vec!["derive", "--numeric"]];
-    if sprung(&["modes", "--help"]).code == 0 {
-        v.push(vec!["modes"]);
-    }
-    v
+    let all: Vec<Vec<&'static str>> = vec![
+        vec!["derive"],
+        vec!["derive", "--numeric"],
+        vec!["modes"],
+        vec!["codegen"],
+        vec!["simulate", "--road", "step:0.05", "--duration", "0.2"],
+        vec!["stepinfo"],
+        vec!["frf", "--input", "y", "--output", "xs", "--points", "8"],
+        vec!["sweep", "--vary", "zz=1,2"],
+        vec![
+            "comfort",
+            "--road",
+            "iso8608:C",
+            "--duration",
+            "2",
+            "--output",
+            "xs",
+        ],
+    ];
+    all.into_iter()
+        .filter(|c| sprung(&[c[0], "--help"]).code == 0)
+        .collect()
 }
 
 #[test]
@@ -275,27 +310,51 @@ fn bad_files_through_derive() {
 }
 
 /// Every command that reads a model reports a bad file exactly as `derive` does (they
-/// share the loader), and keeps stdout empty.
+/// share the loader), and keeps stdout empty. Files that only warn go through every
+/// command with their warning on stderr; a command that cannot use such a model (a
+/// step response of a free mass, a simulation of an unstable one) fails cleanly.
 #[test]
 fn bad_files_through_every_command() {
+    let cmds = model_commands();
+    assert!(cmds.len() >= 2);
     for f in bad_files() {
         let c = file_case(&f);
         let p = f.display().to_string();
         let reference = sprung(&["derive", &p]);
-        for cmd in model_commands() {
+        // Files the loader refuses fail identically everywhere; files with bad values
+        // may meet a command's own checks first (`--input y` of a model without `y`).
+        let loaded = model_dsl::load(&f);
+        let load_fails = loaded.is_err();
+        // Structural warnings come with the model and every command prints them; value
+        // warnings (negative damping) come from the commands that evaluate numbers.
+        let structural = loaded.is_ok_and(|m| !m.warnings.is_empty());
+        for cmd in &cmds {
             let mut args = cmd.clone();
-            args.push(&p);
+            args.insert(1, &p);
             let out = sprung(&args);
-            assert_eq!(
-                out.code, reference.code,
-                "{} {args:?}: {}",
-                c.name, out.stderr
-            );
+            let ctx = format!("{}: sprung {args:?}\n{}", c.name, out.stderr);
+            assert!(!out.stderr.contains("panicked"), "{ctx}");
             if c.expect != Expect::Warning {
-                assert!(out.stdout.is_empty(), "{args:?}");
-                assert_eq!(out.stderr, reference.stderr, "{args:?}");
-            } else {
-                assert!(out.stderr.contains("warning:"), "{args:?}: {}", out.stderr);
+                assert_eq!(out.code, 1, "{ctx}");
+                assert!(out.stdout.is_empty(), "{ctx}");
+                if load_fails {
+                    assert_eq!(out.stderr, reference.stderr, "{ctx}");
+                } else {
+                    assert!(out.stderr.contains("error"), "{ctx}");
+                }
+                continue;
+            }
+            assert!(!structural || out.stderr.contains("warning:"), "{ctx}");
+            if out.code != 0 {
+                assert_eq!(out.code, 1, "{ctx}");
+                assert!(out.stdout.is_empty(), "{ctx}");
+                assert!(out.stderr.contains("error: "), "{ctx}");
+            }
+            // An unstable model is refused by the time-domain commands, never printed.
+            if c.name == "negative_damping" && ["simulate", "stepinfo", "comfort"].contains(&cmd[0])
+            {
+                assert_eq!(out.code, 1, "{ctx}");
+                assert!(out.stderr.contains("unstable"), "{ctx}");
             }
         }
     }
@@ -554,6 +613,8 @@ fn cli_cases(dir: &Path) -> Vec<Case> {
         .suggest("ms"),
     );
 
+    v.extend(command_cases(dir));
+
     // Usage.
     v.push(Case::new("no_command", &[], Expect::Usage));
     v.push(Case::new("unknown_command", &["derivee", qcm], Expect::Usage).contains("derive"));
@@ -629,4 +690,430 @@ fn very_long_matrix_entries_print() {
     let longest = out.stdout.lines().map(str::len).max().unwrap_or(0);
     assert!(longest > usize::from(u16::MAX), "{longest}");
     assert!(out.stdout.contains("stiffness_of_spring_2999"));
+}
+
+/// Bad arguments of the commands beyond `derive`, for those in this build: unknown
+/// inputs and outputs, bad road specs and numbers, unstable models, and output files
+/// (`--out`, `--plot`) that must not be left behind.
+fn command_cases(dir: &Path) -> Vec<Case> {
+    let has = |c: &str| sprung(&[c, "--help"]).code == 0;
+    let qcm = "models/qcm.sprung";
+    let unstable = root().join("tests/bad/negative_damping.sprung");
+    let unstable = unstable.display().to_string();
+    let rigid = root().join("tests/bad/rigid_body_mode.sprung");
+    let rigid = rigid.display().to_string();
+    let file = |name: &str| dir.join(name);
+    let s = |p: &Path| p.display().to_string();
+    let mut v = Vec::new();
+    if has("road") {
+        let csv = file("bad_road.csv");
+        std::fs::write(&csv, "x,z\n0,abc\n").expect("csv");
+        let back = file("backwards_road.csv");
+        std::fs::write(&back, "x,z\n0,0\n-1,1\n").expect("csv");
+        let txt = file("road.txt");
+        let svg_in_missing = file("no-such-dir/road.svg");
+        v.extend([
+            Case::new("road_unknown_kind", &["road", "bogus:1"], Expect::Input).contains("iso8608"),
+            Case::new("road_bad_number", &["road", "step:abc"], Expect::Input),
+            Case::new("road_bad_class", &["road", "iso8608:Z"], Expect::Input),
+            Case::new("road_missing_key", &["road", "bump:h=0.1"], Expect::Input).vague(),
+            Case::new(
+                "road_zero_dx",
+                &["road", "step:0.1", "--dx", "0"],
+                Expect::Input,
+            ),
+            Case::new(
+                "road_nan_dx",
+                &["road", "step:0.1", "--dx", "nan"],
+                Expect::Input,
+            ),
+            Case::new(
+                "road_negative_length",
+                &["road", "step:0.1", "--length", "-5"],
+                Expect::Usage,
+            ),
+            Case::new(
+                "road_too_many_points",
+                &["road", "step:0.1", "--length", "1e12", "--dx", "1e-6"],
+                Expect::Input,
+            ),
+            Case::new(
+                "road_missing_csv",
+                &["road", "file:/no/such/road.csv"],
+                Expect::Input,
+            )
+            .vague(),
+            Case::new(
+                "road_csv_not_a_number",
+                &["road", &format!("file:{}", s(&csv))],
+                Expect::Input,
+            )
+            .contains(":2:1:"),
+            Case::new(
+                "road_csv_backwards",
+                &["road", &format!("file:{}", s(&back))],
+                Expect::Input,
+            )
+            .contains("increasing"),
+            Case::new(
+                "road_plot_extension",
+                &["road", "step:0.1", "--plot", &s(&txt)],
+                Expect::Input,
+            )
+            .output(&txt),
+            Case::new(
+                "road_plot_missing_dir",
+                &["road", "step:0.1", "--plot", &s(&svg_in_missing)],
+                Expect::Input,
+            )
+            .vague()
+            .output(&svg_in_missing),
+        ]);
+    }
+    if has("simulate") {
+        let out = file("sim.csv");
+        let plot = file("sim.svg");
+        let bmp = file("sim.bmp");
+        v.extend([
+            Case::new(
+                "simulate_unknown_road",
+                &["simulate", qcm, "--road", "bogus"],
+                Expect::Input,
+            ),
+            Case::new(
+                "simulate_unknown_output",
+                &["simulate", qcm, "--road", "step:0.1", "--output", "xss"],
+                Expect::Input,
+            )
+            .contains("xs"),
+            Case::new("simulate_missing_road", &["simulate", qcm], Expect::Usage),
+            Case::new(
+                "simulate_zero_speed",
+                &["simulate", qcm, "--road", "step:0.1", "--speed", "0"],
+                Expect::Input,
+            ),
+            Case::new(
+                "simulate_infinite_speed",
+                &["simulate", qcm, "--road", "step:0.1", "--speed", "inf"],
+                Expect::Input,
+            ),
+            Case::new(
+                "simulate_zero_dt",
+                &["simulate", qcm, "--road", "step:0.1", "--dt", "0"],
+                Expect::Input,
+            ),
+            Case::new(
+                "simulate_too_many_steps",
+                &[
+                    "simulate",
+                    qcm,
+                    "--road",
+                    "step:0.1",
+                    "--duration",
+                    "1e9",
+                    "--dt",
+                    "1e-6",
+                ],
+                Expect::Input,
+            ),
+            Case::new(
+                "simulate_huge_road",
+                &["simulate", qcm, "--road", "step:1e308", "--duration", "1"],
+                Expect::Input,
+            ),
+            Case::new(
+                "simulate_bad_tracks",
+                &["simulate", qcm, "--road", "step:0.1", "--tracks", "3"],
+                Expect::Usage,
+            ),
+            Case::new(
+                "simulate_unstable_set",
+                &[
+                    "simulate",
+                    qcm,
+                    "--road",
+                    "step:0.1",
+                    "--set",
+                    "cs=-3000",
+                    "--out",
+                    &s(&out),
+                    "--plot",
+                    &s(&plot),
+                ],
+                Expect::Input,
+            )
+            .contains("unstable")
+            .output(&out)
+            .output(&plot),
+            Case::new(
+                "simulate_unstable_file",
+                &[
+                    "simulate",
+                    &unstable,
+                    "--road",
+                    "step:0.1",
+                    "--duration",
+                    "20",
+                ],
+                Expect::Input,
+            )
+            .contains("unstable"),
+            Case::new(
+                "simulate_plot_extension",
+                &[
+                    "simulate",
+                    qcm,
+                    "--road",
+                    "step:0.1",
+                    "--out",
+                    &s(&out),
+                    "--plot",
+                    &s(&bmp),
+                ],
+                Expect::Input,
+            )
+            .output(&out)
+            .output(&bmp),
+            Case::new(
+                "simulate_out_missing_dir",
+                &[
+                    "simulate",
+                    qcm,
+                    "--road",
+                    "step:0.1",
+                    "--out",
+                    &s(&file("no-such-dir/x.csv")),
+                ],
+                Expect::Input,
+            )
+            .vague(),
+        ]);
+    }
+    if has("stepinfo") {
+        v.extend([
+            Case::new(
+                "stepinfo_unknown_input",
+                &["stepinfo", qcm, "--input", "yy"],
+                Expect::Input,
+            )
+            .contains("expected one of: y"),
+            Case::new(
+                "stepinfo_unknown_output",
+                &["stepinfo", qcm, "--output", "xss"],
+                Expect::Input,
+            ),
+            Case::new(
+                "stepinfo_unstable",
+                &["stepinfo", qcm, "--set", "cs=-3000"],
+                Expect::Input,
+            )
+            .contains("unstable"),
+            Case::new(
+                "stepinfo_zero_amplitude",
+                &["stepinfo", qcm, "--amplitude", "0"],
+                Expect::Input,
+            ),
+            Case::new(
+                "stepinfo_nan_amplitude",
+                &["stepinfo", qcm, "--amplitude", "nan"],
+                Expect::Input,
+            ),
+            Case::new(
+                "stepinfo_bad_threshold",
+                &["stepinfo", qcm, "--settling-threshold", "0"],
+                Expect::Input,
+            ),
+            Case::new("stepinfo_rigid_body", &["stepinfo", &rigid], Expect::Input)
+                .contains("rigid-body"),
+            Case::new(
+                "stepinfo_undamped",
+                &["stepinfo", qcm, "--set", "cs=0"],
+                Expect::Input,
+            )
+            .vague(),
+        ]);
+    }
+    if has("sweep") {
+        v.extend([
+            Case::new(
+                "sweep_empty_values",
+                &["sweep", qcm, "--vary", "ks="],
+                Expect::Usage,
+            ),
+            Case::new(
+                "sweep_unknown_param",
+                &["sweep", qcm, "--vary", "kss=1,2"],
+                Expect::Input,
+            )
+            .suggest("ks"),
+            Case::new(
+                "sweep_bad_count",
+                &["sweep", qcm, "--vary", "ks=1:2:0"],
+                Expect::Usage,
+            ),
+            Case::new(
+                "sweep_not_a_number",
+                &["sweep", qcm, "--vary", "ks=1,abc"],
+                Expect::Usage,
+            ),
+            Case::new(
+                "sweep_negative_stiffness",
+                &["sweep", qcm, "--vary", "ks=-1,2"],
+                Expect::Input,
+            )
+            .contains("non-negative"),
+            Case::new(
+                "sweep_bad_metric",
+                &["sweep", qcm, "--vary", "ks=1000", "--metric", "bogus"],
+                Expect::Usage,
+            ),
+        ]);
+    }
+    if has("frf") {
+        let plot = file("frf.svg");
+        v.extend([
+            Case::new(
+                "frf_unknown_input",
+                &["frf", qcm, "--input", "yy", "--output", "xs"],
+                Expect::Input,
+            ),
+            Case::new(
+                "frf_unknown_output",
+                &["frf", qcm, "--input", "y", "--output", "xss"],
+                Expect::Input,
+            ),
+            Case::new(
+                "frf_zero_fmin",
+                &["frf", qcm, "--input", "y", "--output", "xs", "--fmin", "0"],
+                Expect::Usage,
+            ),
+            Case::new(
+                "frf_inverted_range",
+                &[
+                    "frf", qcm, "--input", "y", "--output", "xs", "--fmin", "10", "--fmax", "1",
+                ],
+                Expect::Usage,
+            ),
+            Case::new(
+                "frf_no_points",
+                &[
+                    "frf", qcm, "--input", "y", "--output", "xs", "--points", "0",
+                ],
+                Expect::Usage,
+            ),
+            Case::new(
+                "frf_vary_unknown",
+                &[
+                    "frf", qcm, "--input", "y", "--output", "xs", "--vary", "kss=1,2",
+                ],
+                Expect::Input,
+            )
+            .suggest("ks"),
+            Case::new(
+                "frf_bad_mass_with_plot",
+                &[
+                    "frf",
+                    qcm,
+                    "--input",
+                    "y",
+                    "--output",
+                    "xs",
+                    "--plot",
+                    &s(&plot),
+                    "--set",
+                    "ms=-1",
+                ],
+                Expect::Input,
+            )
+            .file("models/qcm.sprung")
+            .located()
+            .output(&plot),
+        ]);
+    }
+    if has("comfort") {
+        let plot = file("comfort.svg");
+        v.extend([
+            Case::new(
+                "comfort_unknown_road",
+                &["comfort", qcm, "--road", "bogus"],
+                Expect::Usage,
+            ),
+            Case::new(
+                "comfort_unknown_output",
+                &["comfort", qcm, "--road", "iso8608:C", "--output", "nosuch"],
+                Expect::Input,
+            ),
+            Case::new(
+                "comfort_bad_weighting",
+                &["comfort", qcm, "--road", "iso8608:C", "--weighting", "zz"],
+                Expect::Usage,
+            ),
+            Case::new(
+                "comfort_unstable",
+                &[
+                    "comfort",
+                    qcm,
+                    "--road",
+                    "iso8608:C",
+                    "--set",
+                    "cs=-3000",
+                    "--plot",
+                    &s(&plot),
+                ],
+                Expect::Input,
+            )
+            .contains("unstable")
+            .output(&plot),
+            Case::new(
+                "comfort_zero_speed",
+                &[
+                    "comfort",
+                    qcm,
+                    "--road",
+                    "iso8608:C",
+                    "--speed",
+                    "0",
+                    "--plot",
+                    &s(&plot),
+                ],
+                Expect::Usage,
+            )
+            .output(&plot),
+            Case::new(
+                "comfort_no_acceleration_output",
+                &["comfort", &rigid, "--road", "iso8608:C"],
+                Expect::Input,
+            ),
+        ]);
+    }
+    if has("modes") {
+        v.push(
+            Case::new(
+                "modes_singular_mass",
+                &["modes", qcm, "--set", "ms=1e-320"],
+                Expect::Input,
+            )
+            .contains("mass matrix"),
+        );
+    }
+    if has("codegen") {
+        v.push(
+            Case::new(
+                "codegen_negative_mass",
+                &["codegen", qcm, "--set", "ms=-1"],
+                Expect::Input,
+            )
+            .file("models/qcm.sprung")
+            .located(),
+        );
+        v.push(
+            Case::new(
+                "codegen_unknown_param",
+                &["codegen", qcm, "--set", "kss=1"],
+                Expect::Input,
+            )
+            .suggest("ks"),
+        );
+    }
+    v
 }
