@@ -278,10 +278,6 @@ fn undamped_models_conserve_energy_and_have_imaginary_eigenvalues() {
     }
 }
 
-fn qcm_file() -> PathBuf {
-    models_dir().join("qcm.sprung")
-}
-
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(1000))]
 
@@ -289,7 +285,12 @@ proptest! {
     #[test]
     fn qcm_natural_frequencies_match_the_closed_form(seed in any::<u64>()) {
         let p = verify::Qcm { cs: 0.0, ..generic::qcm(&mut Rng::new(seed), false) };
-        let ev = codegen::evaluate_file(&qcm_file(), &p.overrides(false)).unwrap();
+        for (file, td) in [
+            ("qcm.sprung", false),
+            ("qcm-tyre-damping.sprung", true),
+            ("qcm-active.sprung", false),
+        ] {
+        let ev = codegen::evaluate_file(&models_dir().join(file), &p.overrides(td)).unwrap();
         let mut w: Vec<f64> = ev
             .numeric
             .a
@@ -304,6 +305,7 @@ proptest! {
         for i in 0..2 {
             prop_assert!((w[i] - cf[i]).abs() <= 1e-9 * cf[i], "{:?} vs {:?}", w, cf);
         }
+        }
     }
 
     /// Static deflection: `K q = gravity * g`, closed form
@@ -311,7 +313,11 @@ proptest! {
     #[test]
     fn qcm_static_deflection_matches_the_closed_form(seed in any::<u64>()) {
         let p = generic::qcm(&mut Rng::new(seed), true);
-        for (file, td) in [("qcm.sprung", false), ("qcm-tyre-damping.sprung", true)] {
+        for (file, td) in [
+            ("qcm.sprung", false),
+            ("qcm-tyre-damping.sprung", true),
+            ("qcm-active.sprung", false),
+        ] {
             let ev = codegen::evaluate_file(&models_dir().join(file), &p.overrides(td)).unwrap();
             let v = &ev.numeric.values;
             let load = DVector::from_iterator(

@@ -7,7 +7,8 @@
 //! lever arms and half-tracks over realistic spans, left/right and front/rear distinct).
 //! The model file is parsed and derived once per model; each case then runs exactly
 //! what `codegen::evaluate` runs after parsing (`Model::values_with` with the overrides,
-//! then `Numeric::new`). `evaluate_file` itself is exercised per case in
+//! then `Numeric::new`), 2000 cases per model. `evaluate_file` itself (read, parse,
+//! derive, evaluate) runs at 500 more random sets for every model in
 //! `evaluate_file_matches_reference`.
 
 use std::path::PathBuf;
@@ -143,7 +144,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(ProptestConfig::with_cases(500))]
 
     /// The public entry point, file to numbers, at random parameters for every model.
     #[test]
