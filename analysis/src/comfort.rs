@@ -462,6 +462,10 @@ pub fn comfort(
     opt: &ComfortOptions,
 ) -> Result<Comfort, FreqError> {
     let road = RandomRoad::from_spec(spec, opt.speed, opt.tracks)?;
+    // A random-road r.m.s. exists only for a stable model.
+    Lti::from_evaluated(ev)
+        .check_stable()
+        .map_err(|e| FreqError::new(e.to_string()))?;
     let out = match &opt.output {
         Some(o) => o.clone(),
         None => default_output(ev)?,

@@ -99,6 +99,12 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let mut title = String::new();
     for (label, set) in runs {
         let ev = evaluate(&a.model.model, &set, ctx)?;
+        if let Err(e) = analysis::lti::Lti::from_evaluated(&ev).check_stable() {
+            ctx.warn(&format!(
+                "{}: warning: {e}; the frequency response then describes no steady state",
+                ev.model.file
+            ));
+        }
         let r = frf::frf(&ev, &a.input, &a.output, &grid)
             .map_err(|e| Failure::input(format!("{}: error: {e}", ev.model.file)))?;
         title = format!("{}: {} -> {}", ev.model.name, r.input, r.output);
