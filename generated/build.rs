@@ -48,4 +48,27 @@ fn main() {
     }
     let text = codegen::emit::index(&index).unwrap_or_else(|e| panic!("\n{e}"));
     write_if_changed(&out.join("models.rs"), &text);
+    if std::env::var_os("CARGO_FEATURE_FIXTURES").is_some() {
+        write_if_changed(
+            &out.join("fixture_coupled_fcm.rs"),
+            &coupled_fixture(&models),
+        );
+    }
+}
+
+/// The full car with a mass matrix that is not diagonal (`M[0][3] = M[3][0] = mf/10`), so
+/// that the tests exercise the emitted fixed-size Cholesky solve, which no model file needs
+/// yet (the DSL's bodies are described at their centres of gravity).
+fn coupled_fixture(models: &Path) -> String {
+    let model =
+        model_dsl::load(&models.join("fcm.sprung")).unwrap_or_else(|d| panic!("\n{}", d.render()));
+    let mut d = codegen::derive(&model).unwrap_or_else(|e| panic!("\n{e}"));
+    let mf = model.param_index("mf").expect("fcm has mf");
+    let tenth = model_dsl::Rational::new(1, 10).expect("1/10");
+    let e = codegen::Expr::param(mf)
+        .and_then(|x| x.scale(tenth))
+        .expect("mf/10");
+    *d.m.at(0, 3) = e.clone();
+    *d.m.at(3, 0) = e;
+    codegen::emit::module(&model, &d).unwrap_or_else(|e| panic!("\nfixture: {e}"))
 }

@@ -31,3 +31,11 @@
 #![deny(missing_docs)]
 
 ::core::include!(::core::concat!(::core::env!("OUT_DIR"), "/models.rs"));
+
+/// Test fixture (feature `fixtures`): the full car with a coupled, non-diagonal mass matrix,
+/// emitted like every model, so that the tests cover the fixed-size Cholesky path.
+#[cfg(feature = "fixtures")]
+#[doc(hidden)]
+pub mod fixture_coupled_fcm {
+    ::core::include!(::core::concat!(::core::env!("OUT_DIR"), "/fixture_coupled_fcm.rs"));
+}

@@ -347,3 +347,68 @@ fn generated_codegen_set_overrides_defaults() {
     assert!(bad.stdout.is_empty());
     assert!(bad.stderr.contains("qcm.sprung"), "{}", bad.stderr);
 }
+
+/// A mass matrix that is not diagonal (the full car with heave coupled to the front-left
+/// wheel by `mf/10`) goes through the emitted fixed-size Cholesky solve in `Model::new`; it
+/// agrees with the runtime path's nalgebra Cholesky, and a coupling that makes `M`
+/// indefinite is refused.
+#[test]
+fn generated_coupled_mass_matrix_uses_cholesky() {
+    use generated::fixture_coupled_fcm as g;
+    let model = model_dsl::load(&model_path("fcm.sprung")).unwrap();
+    let mut d = codegen::derive(&model).unwrap();
+    let mf = model.param_index("mf").unwrap();
+    let e = codegen::Expr::param(mf)
+        .unwrap()
+        .scale(model_dsl::Rational::new(1, 10).unwrap())
+        .unwrap();
+    *d.m.at(0, 3) = e.clone();
+    *d.m.at(3, 0) = e;
+    let mut rng = Rng(0xC0FFEE);
+    for trial in 0..30 {
+        let set = random_overrides(&model, &mut rng);
+        let values = model.values_with(&set).unwrap();
+        let num = codegen::Numeric::new(&d, &values).unwrap();
+        let arr: Vec<f64> = set.iter().map(|(_, v)| *v).collect();
+        let p = g::Params::from_array(arr.as_slice().try_into().unwrap());
+        close(
+            &format!("coupled {trial} M"),
+            &cm(&p.mass_matrix()),
+            &num.m,
+            1e-12,
+        );
+        let gm = g::Model::new(&p).unwrap();
+        close(
+            &format!("coupled {trial} A"),
+            &cm(&gm.state_matrix()),
+            &num.a,
+            1e-12,
+        );
+        close(
+            &format!("coupled {trial} B"),
+            &cm(&gm.input_matrix()),
+            &num.b,
+            1e-12,
+        );
+        close(
+            &format!("coupled {trial} C"),
+            &cm(&gm.output_matrix()),
+            &num.cy,
+            1e-12,
+        );
+        close(
+            &format!("coupled {trial} D"),
+            &cm(&gm.feedthrough_matrix()),
+            &num.dy,
+            1e-12,
+        );
+    }
+    // m = 1500 and mf/10 = 1e8: m * mf < (mf/10)^2, so M is not positive definite.
+    let bad = g::Params {
+        mf: 1e9,
+        ..g::Params::DEFAULT
+    };
+    assert_eq!(g::Model::new(&bad), Err(g::ParamError::SingularMass));
+    // The derivation with the coupling is not diagonal, so the Cholesky path was emitted.
+    assert!(!d.m.is_diagonal());
+}
