@@ -544,4 +544,14 @@ fn comfort_errors() {
     ]);
     assert_eq!(out.code, 1);
     assert!(out.stderr.contains("--duration"));
+    let out = sprung(&[
+        "comfort",
+        "models/qcm.sprung",
+        "--road",
+        "iso8608:C",
+        "--set",
+        "cs=-3000",
+    ]);
+    assert_eq!(out.code, 1);
+    assert!(out.stderr.contains("unstable"), "{}", out.stderr);
 }
