@@ -82,3 +82,44 @@ impl Rng {
         lo + (hi - lo) * self.unit()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn differing_lists_one_based_entries_and_undefined_symbols() {
+        let d = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 3.0, 4.0]);
+        let mut p = d.clone();
+        assert!(differing(&p, &d).is_empty());
+        p[(0, 1)] = -2.0;
+        p[(1, 1)] = f64::NAN;
+        assert_eq!(differing(&p, &d), vec![(1, 2), (2, 2)]);
+        // Rounding-level differences are not differences.
+        let mut q = d.clone();
+        q[(1, 0)] += 1e-15;
+        assert!(differing(&q, &d).is_empty());
+    }
+
+    #[test]
+    fn rel_dist_is_relative_to_the_matrix_norm() {
+        let a = DMatrix::from_row_slice(1, 2, &[100.0, 1.0]);
+        let b = DMatrix::from_row_slice(1, 2, &[100.0, 2.0]);
+        assert_eq!(rel_dist(&a, &b), 0.01);
+        assert_eq!(rel_dist(&a, &a), 0.0);
+        assert_eq!(rel_dist(&a, &DMatrix::zeros(2, 1)), f64::INFINITY);
+        let n = DMatrix::from_row_slice(1, 2, &[100.0, f64::NAN]);
+        assert_eq!(rel_dist(&n, &a), f64::INFINITY);
+    }
+
+    #[test]
+    fn rng_is_deterministic_and_in_range() {
+        let (mut a, mut b) = (Rng::new(42), Rng::new(42));
+        for _ in 0..1000 {
+            let x = a.range(2.0, 3.0);
+            assert_eq!(x, b.range(2.0, 3.0));
+            assert!((2.0..3.0).contains(&x));
+        }
+        assert_ne!(Rng::new(1).unit(), Rng::new(2).unit());
+    }
+}
