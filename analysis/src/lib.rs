@@ -16,3 +16,4 @@ pub mod stepinfo;
 pub mod comfort;
 pub mod plot;
 pub mod sweep;
+pub mod report;

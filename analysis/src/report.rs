@@ -1,0 +1,1936 @@
+//! The thesis study, reproduced on the corrected models: `sprung report`.
+//!
+//! [`run`] loads `qcm`, `qcm-tyre-damping`, `bcm`, `hcm` and `fcm` from a models folder,
+//! derives each once, and writes into a folder:
+//! - `index.md`: the study, section by section (quarter car, bicycle, roll half car,
+//!   full car), with every table inline and every figure linked, and a last section
+//!   that states the qualitative claims tested and what the numbers say about each;
+//! - `tables/*.md`: the tables (and the long sweep tables only linked from `index.md`);
+//! - `figures/*.svg`: step responses, road responses, overlays of sweeps.
+//!
+//! Every number in the text is computed in the run: the verdicts on the claims are
+//! decided by comparing computed figures, not written in advance. The whole folder is
+//! built in a temporary sibling folder and renamed into place at the end, so an error
+//! leaves the previous report (or nothing) and no partial output.
+//!
+//! Conventions of the study: road steps of 0.1 m; a vehicle speed of 10 m/s unless a
+//! speed is given; the IRC speed breaker at its design speed of 25 km/h (6.94 m/s);
+//! ISO 8608 roads at their class mean PSD with seed 1; time step 1 ms (exact ZOH).
+
+use std::fmt;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use crate::lti::Lti;
+use crate::plot::{self, Chart};
+use crate::road::{self, Tracks};
+use crate::sim::{self, Grid, Method, Response, RoadRun};
+use crate::stepinfo::{self, Metric, StepInfo, StepOptions};
+use crate::sweep::{self, SweepSpec, Vary};
+
+/// Options of the study.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReportOptions {
+    /// Folder with the model files.
+    pub models: PathBuf,
+    /// Folder to write (replaced as a whole).
+    pub out: PathBuf,
+    /// Time step of the simulations, s.
+    pub dt: f64,
+    /// Seed of the random roads.
+    pub seed: u64,
+}
+
+impl ReportOptions {
+    /// Defaults: 1 ms, seed 1.
+    pub fn new(models: impl Into<PathBuf>, out: impl Into<PathBuf>) -> ReportOptions {
+        ReportOptions {
+            models: models.into(),
+            out: out.into(),
+            dt: 1e-3,
+            seed: 1,
+        }
+    }
+}
+
+/// A failed report.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReportError(pub String);
+
+impl fmt::Display for ReportError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ReportError {}
+
+fn rerr<E: fmt::Display>(e: E) -> ReportError {
+    ReportError(e.to_string())
+}
+
+type R<T> = Result<T, ReportError>;
+
+/// What the numbers say about a claim.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// The corrected models agree.
+    Confirmed,
+    /// The corrected models disagree.
+    Contradicted,
+    /// Partly true: depends on the measure or the range.
+    Qualified,
+}
+
+impl Verdict {
+    fn word(self) -> &'static str {
+        match self {
+            Verdict::Confirmed => "**confirmed**",
+            Verdict::Contradicted => "**contradicted**",
+            Verdict::Qualified => "**qualified**",
+        }
+    }
+}
+
+/// One qualitative claim and the evidence.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Claim {
+    /// The claim as tested.
+    pub claim: String,
+    /// Where it comes from.
+    pub source: String,
+    /// The figures that decide it.
+    pub evidence: String,
+    /// The verdict.
+    pub verdict: Verdict,
+}
+
+/// What a run wrote.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReportSummary {
+    /// Files written, relative to the output folder.
+    pub files: Vec<String>,
+    /// The claims and verdicts.
+    pub claims: Vec<Claim>,
+}
+
+/// 4 significant digits, plain.
+pub fn sig(v: f64) -> String {
+    if !v.is_finite() {
+        return "—".into();
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if (1e-3..1e6).contains(&a) {
+        let digits = (3 - a.log10().floor() as i32).max(0) as usize;
+        format!("{v:.digits$}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or("—".into(), sig)
+}
+
+fn md_table(head: &[&str], rows: &[Vec<String>]) -> String {
+    let mut s = format!("| {} |\n|", head.join(" | "));
+    for _ in head {
+        s.push_str("---:|");
+    }
+    s.push('\n');
+    for r in rows {
+        let _ = writeln!(s, "| {} |", r.join(" | "));
+    }
+    s
+}
+
+struct Writer {
+    dir: PathBuf,
+    md: String,
+    files: Vec<String>,
+}
+
+impl Writer {
+    fn p(&mut self, s: &str) {
+        self.md.push_str(s.trim_end());
+        self.md.push_str("\n\n");
+    }
+
+    fn h(&mut self, level: usize, s: &str) {
+        let _ = writeln!(self.md, "{} {s}\n", "#".repeat(level));
+    }
+
+    fn figure(&mut self, name: &str, caption: &str, charts: &[Chart]) -> R<()> {
+        let rel = format!("figures/{name}.svg");
+        plot::save(charts, &self.dir.join(&rel)).map_err(rerr)?;
+        let _ = writeln!(self.md, "![{caption}]({rel})\n\n*{caption}*\n");
+        self.files.push(rel);
+        Ok(())
+    }
+
+    fn table(&mut self, name: &str, caption: &str, table: &str, inline: bool) -> R<()> {
+        let rel = format!("tables/{name}.md");
+        let text = format!("{caption}\n\n{table}");
+        plot::write_atomic(&self.dir.join(&rel), text.as_bytes()).map_err(rerr)?;
+        if inline {
+            let _ = writeln!(self.md, "*{caption}* ([{rel}]({rel}))\n\n{table}");
+        } else {
+            let _ = writeln!(self.md, "*{caption}*: [{rel}]({rel})\n");
+        }
+        self.files.push(rel);
+        Ok(())
+    }
+}
+
+/// A model derived once, evaluated at any overrides.
+struct Study {
+    model: model_dsl::Model,
+    d: codegen::Derivation,
+}
+
+impl Study {
+    fn load(dir: &Path, file: &str) -> R<Study> {
+        let path = dir.join(file);
+        let model = model_dsl::load(&path).map_err(|d| ReportError(d.render()))?;
+        let d = codegen::derive(&model).map_err(rerr)?;
+        Ok(Study { model, d })
+    }
+
+    fn at(&self, set: &[(&str, f64)]) -> R<(Vec<f64>, Lti)> {
+        let ov: Vec<(String, f64)> = set.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+        let values = self
+            .model
+            .values_with(&ov)
+            .map_err(|d| ReportError(d.render()))?;
+        let num = codegen::Numeric::new(&self.d, &values)
+            .map_err(|e| ReportError(format!("{}: {e}", self.model.file)))?;
+        Ok((values.clone(), Lti::from_parts(&self.model, &self.d, &num)))
+    }
+
+    fn defaults_table(&self) -> String {
+        let rows: Vec<Vec<String>> = self
+            .model
+            .params
+            .iter()
+            .zip(self.model.defaults())
+            .map(|(p, v)| {
+                vec![
+                    format!("`{}`", p.name),
+                    sig(v),
+                    p.unit.clone(),
+                    p.doc.clone(),
+                ]
+            })
+            .collect();
+        md_table(&["parameter", "value", "unit", "meaning"], &rows)
+    }
+}
+
+/// Damped natural frequencies (Hz) and damping ratios of the oscillatory modes,
+/// ascending (`|lambda|/2 pi`, `-Re/|lambda|`, as MATLAB `damp`).
+pub fn frequencies(lti: &Lti) -> Vec<(f64, f64)> {
+    let mut v: Vec<(f64, f64)> = lti
+        .eigenvalues()
+        .into_iter()
+        .filter(|e| e.1 > 1e-9)
+        .map(|(re, im)| {
+            let w = re.hypot(im);
+            (w / std::f64::consts::TAU, -re / w)
+        })
+        .collect();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    v
+}
+
+fn idx(lti: &Lti, names: &[&str]) -> R<Vec<usize>> {
+    names
+        .iter()
+        .map(|n| lti.output_index(n).map_err(rerr))
+        .collect()
+}
+
+fn combined(lti: &Lti, inputs: &[&str]) -> R<Lti> {
+    let ins: Vec<(usize, f64)> = inputs
+        .iter()
+        .map(|n| lti.input_index(n).map(|i| (i, 1.0)))
+        .collect::<Result<_, _>>()
+        .map_err(rerr)?;
+    lti.combine_inputs(&ins, &inputs.join("+")).map_err(rerr)
+}
+
+fn info(lti: &Lti, inputs: &[&str], amp: f64, out: &str) -> R<StepInfo> {
+    let c = combined(lti, inputs)?;
+    let o = c.output_index(out).map_err(rerr)?;
+    stepinfo::stepinfo(
+        &c,
+        0,
+        o,
+        &StepOptions {
+            amplitude: amp,
+            ..StepOptions::default()
+        },
+    )
+    .map_err(rerr)
+}
+
+fn step_resp(
+    lti: &Lti,
+    inputs: &[&str],
+    amp: f64,
+    outs: &[&str],
+    duration: f64,
+    dt: f64,
+) -> R<Response> {
+    let c = combined(lti, inputs)?;
+    let o = idx(&c, outs)?;
+    sim::step_response(
+        &c,
+        0,
+        amp,
+        &o,
+        &Grid {
+            dt,
+            duration,
+            method: Method::Zoh,
+        },
+    )
+    .map_err(rerr)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn road_resp(
+    st: &Study,
+    values: &[f64],
+    lti: &Lti,
+    spec: &str,
+    speed: f64,
+    duration: f64,
+    tracks: Tracks,
+    outs: &[&str],
+    o: &ReportOptions,
+) -> R<(Response, Response)> {
+    let r = road::parse(spec).map_err(rerr)?;
+    let run = RoadRun {
+        grid: Grid {
+            dt: o.dt,
+            duration,
+            method: Method::Zoh,
+        },
+        speed,
+        seed: o.seed,
+        tracks,
+    };
+    let oi = idx(lti, outs)?;
+    let resp = sim::simulate_road(&st.model, values, lti, &r, &oi, &run).map_err(rerr)?;
+    let h = sim::road_heights(&st.model, values, &r, &run).map_err(rerr)?;
+    Ok((resp, h))
+}
+
+fn peak(r: &Response, n: &str) -> f64 {
+    r.peak(n).unwrap_or(f64::NAN)
+}
+
+fn rms(r: &Response, n: &str) -> f64 {
+    r.rms(n).unwrap_or(f64::NAN)
+}
+
+fn chart_of(title: &str, ylabel: &str, r: &Response, names: &[&str]) -> Chart {
+    let mut c = Chart::new(title, "t (s)", ylabel);
+    for n in names {
+        if let Some(y) = r.column(n) {
+            c = c.line(n, &r.t, y);
+        }
+    }
+    c
+}
+
+fn road_chart(title: &str, h: &Response) -> Chart {
+    let mut c = Chart::new(title, "t (s)", "road height (m)");
+    for (n, y) in h.names.iter().zip(&h.y) {
+        c = c.line(n, &h.t, y);
+    }
+    c
+}
+
+/// Is the sequence strictly increasing (`up`) or decreasing?
+fn monotone(v: &[f64], up: bool) -> bool {
+    v.windows(2)
+        .all(|w| if up { w[1] > w[0] } else { w[1] < w[0] })
+}
+
+fn list(v: &[f64]) -> String {
+    v.iter().map(|x| sig(*x)).collect::<Vec<_>>().join(", ")
+}
+
+/// Runs the study and writes the folder.
+///
+/// # Errors
+/// A missing or invalid model, an I/O error; the output folder is then left as it was.
+pub fn run(o: &ReportOptions) -> Result<ReportSummary, ReportError> {
+    if !(o.dt > 0.0 && o.dt <= 0.01) {
+        return Err(ReportError(format!(
+            "time step {}: expected 0 < dt <= 0.01 s",
+            o.dt
+        )));
+    }
+    let out = &o.out;
+    let parent = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+        .to_path_buf();
+    std::fs::create_dir_all(&parent)
+        .map_err(|e| ReportError(format!("{}: cannot create: {e}", parent.display())))?;
+    let name = out
+        .file_name()
+        .and_then(|f| f.to_str())
+        .unwrap_or("report")
+        .to_string();
+    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    for sub in ["figures", "tables"] {
+        std::fs::create_dir_all(tmp.join(sub))
+            .map_err(|e| ReportError(format!("{}: cannot create: {e}", tmp.display())))?;
+    }
+    let mut w = Writer {
+        dir: tmp.clone(),
+        md: String::new(),
+        files: Vec::new(),
+    };
+    let res = build(&mut w, o);
+    let claims = match res {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = std::fs::remove_dir_all(&tmp);
+            return Err(e);
+        }
+    };
+    let write = plot::write_atomic(&tmp.join("index.md"), w.md.as_bytes());
+    if let Err(e) = write {
+        let _ = std::fs::remove_dir_all(&tmp);
+        return Err(rerr(e));
+    }
+    w.files.insert(0, "index.md".into());
+    // Swap into place: old folder aside, new one in, old one removed.
+    let old = parent.join(format!(".{name}.old-{}", std::process::id()));
+    let had_old = out.exists();
+    if had_old {
+        std::fs::rename(out, &old).map_err(|e| {
+            let _ = std::fs::remove_dir_all(&tmp);
+            ReportError(format!("{}: cannot replace: {e}", out.display()))
+        })?;
+    }
+    if let Err(e) = std::fs::rename(&tmp, out) {
+        if had_old {
+            let _ = std::fs::rename(&old, out);
+        }
+        let _ = std::fs::remove_dir_all(&tmp);
+        return Err(ReportError(format!("{}: cannot write: {e}", out.display())));
+    }
+    if had_old {
+        let _ = std::fs::remove_dir_all(&old);
+    }
+    Ok(ReportSummary {
+        files: w.files,
+        claims,
+    })
+}
+
+const STEP: f64 = 0.1;
+const G: f64 = 9.81;
+const V_IRC: f64 = 25.0 / 3.6;
+
+fn build(w: &mut Writer, o: &ReportOptions) -> R<Vec<Claim>> {
+    let qcm = Study::load(&o.models, "qcm.sprung")?;
+    let qtd = Study::load(&o.models, "qcm-tyre-damping.sprung")?;
+    let bcm = Study::load(&o.models, "bcm.sprung")?;
+    let hcm = Study::load(&o.models, "hcm.sprung")?;
+    let fcm = Study::load(&o.models, "fcm.sprung")?;
+    let mut claims = Vec::new();
+    w.h(
+        1,
+        "Vibration of vehicle suspension models: the thesis study on corrected models",
+    );
+    w.p(&format!(
+        "Generated by `sprung report` from the model files in `{}`: every number and figure \
+         below is computed in this run from the exact Lagrange derivation of each model \
+         (never from the thesis's printed matrices, which have misprints). Conventions: \
+         ISO 8855 axes (z up), displacements from static equilibrium, road steps of {STEP} m \
+         at t = 0 from rest, metrics as MATLAB `stepinfo` defines them (rise 10-90 %, \
+         settling within 2 % of the final value, overshoot in % of the final value, peak = \
+         max |y|), simulations by the exact zero-order-hold discretisation at dt = {} s, \
+         vehicle speed 10 m/s unless stated, the IRC:99 speed breaker (circular, 3.7 m long, \
+         0.1 m high) at its design speed 25 km/h, ISO 8608 roads at the class mean PSD with \
+         seed {}. Rear wheels see the road of the front wheels delayed by wheelbase / speed.",
+        o.models.display(),
+        o.dt,
+        o.seed
+    ));
+    w.p(
+        "Sections: [1 Quarter car](#1-quarter-car) · [2 Bicycle model](#2-bicycle-model) · \
+         [3 Roll half car](#3-roll-half-car) · [4 Full car](#4-full-car) · \
+         [5 The thesis's claims against the numbers](#5-the-thesiss-claims-against-the-numbers)",
+    );
+    quarter(w, o, &qcm, &qtd, &mut claims)?;
+    bicycle(w, o, &bcm, &mut claims)?;
+    half(w, o, &hcm, &mut claims)?;
+    full(w, o, &fcm, &mut claims)?;
+    w.h(2, "5 The thesis's claims against the numbers");
+    w.p(
+        "The thesis's chapter 5 (results) is not available; the claims tested are its \
+         general statements in chapters 1-4 and the common qualitative rules of ride \
+         analysis that its study sets out to show. Each verdict is decided in this run by \
+         comparing the figures quoted.",
+    );
+    let rows: Vec<Vec<String>> = claims
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            vec![
+                format!("C{}", i + 1),
+                c.claim.clone(),
+                c.source.clone(),
+                c.evidence.clone(),
+                c.verdict.word().to_string(),
+            ]
+        })
+        .collect();
+    let t = md_table(
+        &["#", "claim", "source", "evidence (this run)", "verdict"],
+        &rows,
+    );
+    w.table("claims", "Claims and verdicts", &t, true)?;
+    let n = |v: Verdict| claims.iter().filter(|c| c.verdict == v).count();
+    w.p(&format!(
+        "In all: {} confirmed, {} qualified, {} contradicted.",
+        n(Verdict::Confirmed),
+        n(Verdict::Qualified),
+        n(Verdict::Contradicted)
+    ));
+    Ok(claims)
+}
+
+#[allow(clippy::too_many_lines)]
+fn quarter(
+    w: &mut Writer,
+    o: &ReportOptions,
+    st: &Study,
+    qtd: &Study,
+    claims: &mut Vec<Claim>,
+) -> R<()> {
+    w.h(2, "1 Quarter car");
+    w.p(
+        "Model `qcm` (thesis section 3.1): sprung mass `ms` on the suspension spring `ks` and \
+         damper `cs`, unsprung mass `mu` on the tyre `kt`. Coordinates `xs` (body) and `xu` \
+         (wheel), input `y` (road). Parameters at the study's base values:",
+    );
+    w.p(&st.defaults_table());
+    let (_, l) = st.at(&[])?;
+    let f = frequencies(&l);
+    let rows: Vec<Vec<String>> = f
+        .iter()
+        .zip(["body (heave)", "wheel hop"])
+        .map(|((fr, z), n)| vec![n.to_string(), sig(*fr), sig(*z)])
+        .collect();
+    let t = md_table(&["mode", "frequency (Hz)", "damping ratio"], &rows);
+    w.table(
+        "qcm_modes",
+        "Quarter car: natural frequencies (MATLAB `damp` definitions)",
+        &t,
+        true,
+    )?;
+
+    // 1.1 Step response.
+    w.h(3, "1.1 Step response");
+    let outs = ["xs", "xu", "travel", "tyre_defl", "body_acc", "tyre_force"];
+    let r = step_resp(&l, &["y"], STEP, &outs, 3.0, o.dt)?;
+    w.figure(
+        "qcm_step",
+        "Quarter car, 0.1 m road step: sprung and unsprung mass, suspension travel and tyre deflection, body acceleration",
+        &[
+            chart_of("qcm: 0.1 m road step", "displacement (m)", &r, &["xs", "xu"]),
+            chart_of("qcm: deflections", "deflection (m)", &r, &["travel", "tyre_defl"]),
+            chart_of("qcm: body acceleration", "body_acc (m/s^2)", &r, &["body_acc"]),
+        ],
+    )?;
+    let mut rows = Vec::new();
+    for n in outs {
+        let s = info(&l, &["y"], STEP, n)?;
+        let unit = &l.output_units[l.output_index(n).map_err(rerr)?];
+        rows.push(vec![
+            format!("`{n}` ({unit})"),
+            opt(s.rise_time),
+            opt(s.settling_time),
+            opt(s.settling_time_peak_error),
+            opt(s.overshoot),
+            sig(s.peak),
+            sig(s.peak_time),
+            sig(s.steady_state),
+        ]);
+    }
+    let t = md_table(
+        &[
+            "output",
+            "rise (s)",
+            "settling (s)",
+            "settling, 2 % of peak error (s)",
+            "overshoot (%)",
+            "peak",
+            "peak time (s)",
+            "final",
+        ],
+        &rows,
+    );
+    w.table(
+        "qcm_step",
+        "Quarter car: step metrics for a 0.1 m road step (— : undefined, the final value is 0)",
+        &t,
+        true,
+    )?;
+    let static_load = (500.0 + 50.0) * G;
+    let tf_peak = info(&l, &["y"], STEP, "tyre_force")?.peak;
+    w.p(&format!(
+        "The dynamic tyre force peaks at {} N, {} times the static wheel load ({} N): a real \
+         tyre would leave the road during a 0.1 m step, which this linear model (like the \
+         thesis's) cannot show.",
+        sig(tf_peak),
+        sig(tf_peak / static_load),
+        sig(static_load)
+    ));
+
+    // 1.2 ms x mu sweep.
+    w.h(3, "1.2 Step metrics over sprung and unsprung mass");
+    let ms_v: Vec<f64> = (0..6).map(|i| 500.0 + 100.0 * i as f64).collect();
+    let mu_v: Vec<f64> = (0..7).map(|i| 50.0 + 50.0 * i as f64).collect();
+    let mk = |out: &str, metrics: Vec<Metric>| SweepSpec {
+        vary: vec![
+            Vary {
+                name: "ms".into(),
+                values: ms_v.clone(),
+            },
+            Vary {
+                name: "mu".into(),
+                values: mu_v.clone(),
+            },
+        ],
+        base: vec![],
+        metrics,
+        input: "y".into(),
+        output: out.into(),
+        options: StepOptions {
+            amplitude: STEP,
+            ..StepOptions::default()
+        },
+    };
+    let sx = sweep::sweep(
+        &st.model,
+        &mk(
+            "xs",
+            vec![
+                Metric::RiseTime,
+                Metric::SettlingTime,
+                Metric::Overshoot,
+                Metric::Peak,
+                Metric::PeakTime,
+            ],
+        ),
+        None,
+    )
+    .map_err(rerr)?;
+    w.table(
+        "qcm_sweep_ms_mu_xs",
+        "Quarter car: step metrics of `xs` over ms = 500..1000 kg x mu = 50..350 kg (42 combinations)",
+        &sx.to_markdown(),
+        false,
+    )?;
+    let sa = sweep::sweep(&st.model, &mk("body_acc", vec![Metric::Peak]), None).map_err(rerr)?;
+    let sf = sweep::sweep(&st.model, &mk("tyre_force", vec![Metric::Peak]), None).map_err(rerr)?;
+    let grid = |res: &sweep::SweepResult, m: Metric| -> String {
+        let col = res.column(m).unwrap_or_default();
+        let mut head: Vec<String> = vec!["ms \\ mu (kg)".into()];
+        head.extend(mu_v.iter().map(|v| sig(*v)));
+        let rows: Vec<Vec<String>> = ms_v
+            .iter()
+            .enumerate()
+            .map(|(i, ms)| {
+                let mut r = vec![sig(*ms)];
+                r.extend((0..mu_v.len()).map(|j| opt(col[i * mu_v.len() + j])));
+                r
+            })
+            .collect();
+        let h: Vec<&str> = head.iter().map(String::as_str).collect();
+        md_table(&h, &rows)
+    };
+    w.table(
+        "qcm_grid_overshoot",
+        "Overshoot of `xs` (%) over ms (rows) and mu (columns)",
+        &grid(&sx, Metric::Overshoot),
+        true,
+    )?;
+    w.table(
+        "qcm_grid_settling",
+        "Settling time of `xs` (s)",
+        &grid(&sx, Metric::SettlingTime),
+        true,
+    )?;
+    w.table(
+        "qcm_grid_peak_time",
+        "Peak time of `xs` (s)",
+        &grid(&sx, Metric::PeakTime),
+        true,
+    )?;
+    w.table(
+        "qcm_grid_body_acc",
+        "Peak body acceleration (m/s^2) after the 0.1 m step",
+        &grid(&sa, Metric::Peak),
+        true,
+    )?;
+    w.table(
+        "qcm_grid_tyre_force",
+        "Peak dynamic tyre force (N) after the 0.1 m step",
+        &grid(&sf, Metric::Peak),
+        true,
+    )?;
+    let mut ovl = Chart::new("qcm: xs after a 0.1 m step, mu = 50 kg", "t (s)", "xs (m)");
+    let mut ovl_u = Chart::new("qcm: xu after a 0.1 m step, ms = 500 kg", "t (s)", "xu (m)");
+    for ms in &ms_v {
+        let (_, lm) = st.at(&[("ms", *ms)])?;
+        let r = step_resp(&lm, &["y"], STEP, &["xs"], 4.0, o.dt)?;
+        ovl = ovl.line(&format!("ms = {} kg", sig(*ms)), &r.t, &r.y[0]);
+    }
+    for mu in mu_v.iter().step_by(2) {
+        let (_, lm) = st.at(&[("mu", *mu)])?;
+        let r = step_resp(&lm, &["y"], STEP, &["xu"], 1.0, o.dt)?;
+        ovl_u = ovl_u.line(&format!("mu = {} kg", sig(*mu)), &r.t, &r.y[0]);
+    }
+    w.figure(
+        "qcm_sweep_masses",
+        "Quarter car: step responses for several sprung and unsprung masses",
+        &[ovl, ovl_u],
+    )?;
+
+    // Claims on masses (mu = 50 column, j = 0; ms = 500 row, i = 0).
+    let fb: Vec<f64> = ms_v
+        .iter()
+        .map(|ms| st.at(&[("ms", *ms)]).map(|(_, l)| frequencies(&l)[0].0))
+        .collect::<R<_>>()?;
+    let acc_ms: Vec<f64> = (0..ms_v.len())
+        .map(|i| sa.rows[i * mu_v.len()].metrics[0].unwrap_or(f64::NAN))
+        .collect();
+    let rough = "iso8608:C";
+    let acc_rand: Vec<f64> = ms_v
+        .iter()
+        .map(|ms| {
+            let (v, l) = st.at(&[("ms", *ms)])?;
+            let (r, _) = road_resp(
+                st,
+                &v,
+                &l,
+                rough,
+                20.0,
+                20.0,
+                Tracks::Identical,
+                &["body_acc"],
+                o,
+            )?;
+            Ok(rms(&r, "body_acc"))
+        })
+        .collect::<R<_>>()?;
+    claims.push(Claim {
+        claim: "A heavier sprung mass lowers the body natural frequency".into(),
+        source: "common rule; thesis §1.6/§3.1".into(),
+        evidence: format!(
+            "body frequency (Hz) for ms = {}: {}",
+            list(&ms_v),
+            list(&fb)
+        ),
+        verdict: if monotone(&fb, false) {
+            Verdict::Confirmed
+        } else {
+            Verdict::Contradicted
+        },
+    });
+    let step_down = monotone(&acc_ms, false);
+    let rand_down = monotone(&acc_rand, false);
+    claims.push(Claim {
+        claim: "A heavier sprung mass gives less body acceleration (better comfort)".into(),
+        source: "common rule".into(),
+        evidence: format!(
+            "peak body acc. after the 0.1 m step (m/s^2): {}; r.m.s. on ISO class C at 20 m/s: {}",
+            list(&acc_ms),
+            list(&acc_rand)
+        ),
+        verdict: match (step_down, rand_down) {
+            (true, true) => Verdict::Confirmed,
+            (false, false) => Verdict::Contradicted,
+            _ => Verdict::Qualified,
+        },
+    });
+    let fw: Vec<f64> = mu_v
+        .iter()
+        .map(|mu| st.at(&[("mu", *mu)]).map(|(_, l)| frequencies(&l)[1].0))
+        .collect::<R<_>>()?;
+    let tf_mu: Vec<f64> = (0..mu_v.len())
+        .map(|j| sf.rows[j].metrics[0].unwrap_or(f64::NAN))
+        .collect();
+    let dyn_mu: Vec<f64> = mu_v
+        .iter()
+        .map(|mu| {
+            let (v, l) = st.at(&[("mu", *mu)])?;
+            let (r, _) = road_resp(
+                st,
+                &v,
+                &l,
+                rough,
+                20.0,
+                20.0,
+                Tracks::Identical,
+                &["tyre_force"],
+                o,
+            )?;
+            Ok(rms(&r, "tyre_force"))
+        })
+        .collect::<R<_>>()?;
+    claims.push(Claim {
+        claim: "A heavier unsprung mass lowers the wheel-hop frequency and raises the dynamic tyre load (worse road holding)".into(),
+        source: "common rule; thesis §1.4 (wheel contact)".into(),
+        evidence: format!(
+            "wheel-hop frequency (Hz) for mu = {}: {}; peak tyre force after the step (N): {}; r.m.s. tyre force on class C at 20 m/s (N): {}",
+            list(&mu_v),
+            list(&fw),
+            list(&tf_mu),
+            list(&dyn_mu)
+        ),
+        verdict: match (monotone(&fw, false), monotone(&dyn_mu, true), monotone(&tf_mu, true)) {
+            (true, true, true) => Verdict::Confirmed,
+            (true, true, false) | (true, false, true) => Verdict::Qualified,
+            _ => Verdict::Contradicted,
+        },
+    });
+
+    // 1.3 One at a time.
+    w.h(
+        3,
+        "1.3 Suspension stiffness, damping and tyre stiffness, one at a time",
+    );
+    w.p(
+        "Around ms = 500 kg, mu = 50 kg, ks = 21000 N/m, cs = 1500 N s/m, kt = 150000 N/m; \
+         0.1 m road step; the random-road column is the r.m.s. body acceleration on an ISO \
+         8608 class C road at 20 m/s.",
+    );
+    let cases: [(&str, &str, Vec<f64>); 3] = [
+        (
+            "ks",
+            "N/m",
+            vec![10500.0, 15750.0, 21000.0, 31500.0, 42000.0],
+        ),
+        ("cs", "N s/m", vec![500.0, 1000.0, 1500.0, 2500.0, 3500.0]),
+        (
+            "kt",
+            "N/m",
+            vec![75000.0, 112500.0, 150000.0, 225000.0, 300000.0],
+        ),
+    ];
+    let mut collected: Vec<(String, Vec<[f64; 8]>)> = Vec::new();
+    let mut charts = Vec::new();
+    for (p, unit, vals) in &cases {
+        let mut rows = Vec::new();
+        let mut nums = Vec::new();
+        let mut c = Chart::new(
+            &format!("qcm: xs after a 0.1 m step, several {p}"),
+            "t (s)",
+            "xs (m)",
+        );
+        for v in vals {
+            let (values, l) = st.at(&[(p, *v)])?;
+            let f = frequencies(&l);
+            let (fb, zb, fwh) = (f[0].0, f[0].1, f.last().map_or(f64::NAN, |x| x.0));
+            let sx = info(&l, &["y"], STEP, "xs")?;
+            let sa = info(&l, &["y"], STEP, "body_acc")?;
+            let stf = info(&l, &["y"], STEP, "tyre_force")?;
+            let str_ = info(&l, &["y"], STEP, "travel")?;
+            let (rr, _) = road_resp(
+                st,
+                &values,
+                &l,
+                rough,
+                20.0,
+                20.0,
+                Tracks::Identical,
+                &["body_acc"],
+                o,
+            )?;
+            let ra = rms(&rr, "body_acc");
+            let ov = sx.overshoot.unwrap_or(f64::NAN);
+            nums.push([fb, zb, fwh, ov, sa.peak, stf.peak, str_.peak, ra]);
+            rows.push(vec![
+                sig(*v),
+                sig(fb),
+                sig(zb),
+                sig(fwh),
+                opt(sx.overshoot),
+                opt(sx.settling_time),
+                sig(sa.peak),
+                sig(str_.peak),
+                sig(stf.peak),
+                sig(ra),
+            ]);
+            let r = step_resp(&l, &["y"], STEP, &["xs"], 3.0, o.dt)?;
+            c = c.line(&format!("{p} = {} {unit}", sig(*v)), &r.t, &r.y[0]);
+        }
+        let head = [
+            &format!("{p} ({unit})") as &str,
+            "body f (Hz)",
+            "body ζ",
+            "wheel f (Hz)",
+            "xs overshoot (%)",
+            "xs settling (s)",
+            "peak body acc. (m/s^2)",
+            "peak travel (m)",
+            "peak tyre force (N)",
+            "r.m.s. body acc., class C (m/s^2)",
+        ];
+        w.table(
+            &format!("qcm_vary_{p}"),
+            &format!("Quarter car: varying {p}"),
+            &md_table(&head, &rows),
+            true,
+        )?;
+        charts.push(c);
+        collected.push((p.to_string(), nums));
+    }
+    w.figure(
+        "qcm_vary",
+        "Quarter car: step responses of the body for several ks, cs, kt",
+        &charts,
+    )?;
+    let col = |p: &str, k: usize| -> Vec<f64> {
+        collected
+            .iter()
+            .find(|(n, _)| n == p)
+            .map(|(_, v)| v.iter().map(|r| r[k]).collect())
+            .unwrap_or_default()
+    };
+    claims.push(Claim {
+        claim: "More suspension damping gives less overshoot".into(),
+        source: "common rule; thesis §1.5 (dampers)".into(),
+        evidence: format!(
+            "xs overshoot (%) for cs = {}: {}",
+            list(&cases[1].2),
+            list(&col("cs", 3))
+        ),
+        verdict: if monotone(&col("cs", 3), false) {
+            Verdict::Confirmed
+        } else {
+            Verdict::Contradicted
+        },
+    });
+    let harsh_step = monotone(&col("cs", 4), true);
+    let harsh_rand = monotone(&col("cs", 7), true);
+    claims.push(Claim {
+        claim: "More damping makes the ride harsher (more body acceleration)".into(),
+        source: "common rule".into(),
+        evidence: format!(
+            "peak body acc. after the step (m/s^2): {}; r.m.s. on class C: {}",
+            list(&col("cs", 4)),
+            list(&col("cs", 7))
+        ),
+        verdict: match (harsh_step, harsh_rand) {
+            (true, true) => Verdict::Confirmed,
+            (false, false) => Verdict::Contradicted,
+            _ => Verdict::Qualified,
+        },
+    });
+    claims.push(Claim {
+        claim: "A stiffer tyre raises the wheel-hop frequency".into(),
+        source: "common rule".into(),
+        evidence: format!(
+            "wheel-hop frequency (Hz) for kt = {}: {}",
+            list(&cases[2].2),
+            list(&col("kt", 2))
+        ),
+        verdict: if monotone(&col("kt", 2), true) {
+            Verdict::Confirmed
+        } else {
+            Verdict::Contradicted
+        },
+    });
+    let ks_f = monotone(&col("ks", 0), true);
+    let ks_a = monotone(&col("ks", 7), true);
+    claims.push(Claim {
+        claim: "A stiffer suspension spring raises the body frequency and the body acceleration (harsher ride)".into(),
+        source: "common rule".into(),
+        evidence: format!(
+            "body frequency (Hz) for ks = {}: {}; r.m.s. body acc. on class C: {}",
+            list(&cases[0].2),
+            list(&col("ks", 0)),
+            list(&col("ks", 7))
+        ),
+        verdict: match (ks_f, ks_a) {
+            (true, true) => Verdict::Confirmed,
+            (false, false) => Verdict::Contradicted,
+            _ => Verdict::Qualified,
+        },
+    });
+
+    // 1.4 Road inputs.
+    w.h(
+        3,
+        "1.4 Road inputs: pulse, sine, random road, single and double bump",
+    );
+    let inputs: [(&str, &str, f64, f64); 6] = [
+        (
+            "pulse (cleat 0.05 m x 0.5 m)",
+            "cleat:h=0.05,l=0.5,x0=1",
+            10.0,
+            3.0,
+        ),
+        (
+            "sine 0.02 m, 10 m wavelength (1 Hz)",
+            "sine:a=0.02,wl=10",
+            10.0,
+            8.0,
+        ),
+        ("ISO 8608 class C", "iso8608:C", 20.0, 20.0),
+        ("IRC speed breaker", "irc:x0=1", V_IRC, 3.0),
+        (
+            "two harmonic bumps 0.1 m x 3.7 m, 10 m apart",
+            "bumps:n=2,spacing=10,h=0.1,l=3.7,x0=1",
+            V_IRC,
+            5.0,
+        ),
+        (
+            "pothole 0.05 m x 0.4 m",
+            "pothole:d=0.05,l=0.4,x0=1",
+            10.0,
+            3.0,
+        ),
+    ];
+    let (values, l) = st.at(&[])?;
+    let mut rows = Vec::new();
+    let mut charts = Vec::new();
+    for (label, spec, v, dur) in inputs {
+        let (r, h) = road_resp(
+            st,
+            &values,
+            &l,
+            spec,
+            v,
+            dur,
+            Tracks::Identical,
+            &["xs", "xu", "body_acc", "travel", "tyre_force"],
+            o,
+        )?;
+        rows.push(vec![
+            label.to_string(),
+            format!("`{spec}`"),
+            sig(v),
+            sig(peak(&r, "xs")),
+            sig(peak(&r, "xu")),
+            sig(peak(&r, "body_acc")),
+            sig(rms(&r, "body_acc")),
+            sig(peak(&r, "travel")),
+            sig(peak(&r, "tyre_force") / static_load),
+        ]);
+        let mut c = chart_of(
+            &format!("qcm: {label} at {} m/s", sig(v)),
+            "displacement (m)",
+            &r,
+            &["xs", "xu"],
+        );
+        c = c.line("road y", &h.t, &h.y[0]);
+        charts.push(c);
+    }
+    let t = md_table(
+        &[
+            "input",
+            "spec",
+            "speed (m/s)",
+            "peak xs (m)",
+            "peak xu (m)",
+            "peak body acc. (m/s^2)",
+            "r.m.s. body acc. (m/s^2)",
+            "peak travel (m)",
+            "peak tyre force / static load",
+        ],
+        &rows,
+    );
+    w.table(
+        "qcm_roads",
+        "Quarter car: response to road inputs",
+        &t,
+        true,
+    )?;
+    w.figure(
+        "qcm_roads",
+        "Quarter car: body and wheel over each road input",
+        &charts,
+    )?;
+
+    // Claims: classes scale, small bumps absorbed by the wheel, tyre damping negligible.
+    let cls: Vec<f64> = ["B", "C", "D"]
+        .iter()
+        .map(|c| {
+            let (r, _) = road_resp(
+                st,
+                &values,
+                &l,
+                &format!("iso8608:{c}"),
+                20.0,
+                20.0,
+                Tracks::Identical,
+                &["body_acc"],
+                o,
+            )?;
+            Ok(rms(&r, "body_acc"))
+        })
+        .collect::<R<_>>()?;
+    let ratios = [cls[1] / cls[0], cls[2] / cls[1]];
+    claims.push(Claim {
+        claim: "Rougher ISO 8608 classes give proportionally larger responses (each class has 4x the PSD, so 2x the r.m.s. response of a linear model)".into(),
+        source: "thesis §4.3.2 (classes A-H)".into(),
+        evidence: format!(
+            "r.m.s. body acc. on classes B, C, D at 20 m/s (m/s^2): {}; ratios {}",
+            list(&cls),
+            list(&ratios)
+        ),
+        verdict: if ratios.iter().all(|r| (r - 2.0).abs() < 0.02) { Verdict::Confirmed } else { Verdict::Contradicted },
+    });
+    let short = road_resp(
+        st,
+        &values,
+        &l,
+        "cleat:h=0.05,l=0.1,x0=1",
+        10.0,
+        3.0,
+        Tracks::Identical,
+        &["xs", "xu"],
+        o,
+    )?
+    .0;
+    let long = road_resp(
+        st,
+        &values,
+        &l,
+        "harmonic:h=0.05,l=10,x0=1",
+        10.0,
+        4.0,
+        Tracks::Identical,
+        &["xs", "xu"],
+        o,
+    )?
+    .0;
+    let (rs, rl) = (
+        peak(&short, "xs") / peak(&short, "xu"),
+        peak(&long, "xs") / peak(&long, "xu"),
+    );
+    claims.push(Claim {
+        claim: "Small (short) bumps are absorbed by the wheel; large (long) ones pass through the suspension to the body".into(),
+        source: "thesis §1.4".into(),
+        evidence: format!(
+            "peak xs / peak xu: 0.1 m long cleat {}, 10 m long harmonic bump {} (both 0.05 m high, 10 m/s)",
+            sig(rs),
+            sig(rl)
+        ),
+        verdict: if rs < 0.5 * rl { Verdict::Confirmed } else { Verdict::Contradicted },
+    });
+    let (_, ltd) = qtd.at(&[])?;
+    let mut diffs = Vec::new();
+    for n in ["xs", "body_acc"] {
+        let a = info(&l, &["y"], STEP, n)?;
+        let b = info(&ltd, &["y"], STEP, n)?;
+        diffs.push(100.0 * (b.peak - a.peak) / a.peak);
+    }
+    let (vtd, _) = qtd.at(&[])?;
+    let (rq, _) = road_resp(
+        st,
+        &values,
+        &l,
+        rough,
+        20.0,
+        20.0,
+        Tracks::Identical,
+        &["body_acc", "tyre_force"],
+        o,
+    )?;
+    let (rt, _) = road_resp(
+        qtd,
+        &vtd,
+        &ltd,
+        rough,
+        20.0,
+        20.0,
+        Tracks::Identical,
+        &["body_acc", "tyre_force"],
+        o,
+    )?;
+    let dr = 100.0 * (rms(&rt, "body_acc") - rms(&rq, "body_acc")) / rms(&rq, "body_acc");
+    let df = 100.0 * (rms(&rt, "tyre_force") - rms(&rq, "tyre_force")) / rms(&rq, "tyre_force");
+    w.p(&format!(
+        "Tyre damping (`qcm-tyre-damping`, cu = 300 N s/m, the road velocity fed exactly): peak \
+         `xs` after the step changes by {} %, peak body acceleration by {} %; on class C at \
+         20 m/s the r.m.s. body acceleration changes by {} % and the r.m.s. tyre force by {} %.",
+        sig(diffs[0]),
+        sig(diffs[1]),
+        sig(dr),
+        sig(df)
+    ));
+    let small = diffs[0].abs() < 5.0 && dr.abs() < 5.0;
+    claims.push(Claim {
+        claim: "Tyre damping is small compared with the shock absorber and can be ignored".into(),
+        source: "thesis §3.1 (eq. 3.10), §3.2".into(),
+        evidence: format!(
+            "cu = 300 N s/m changes peak xs by {} %, peak body acc. by {} %, r.m.s. body acc. on class C by {} %, r.m.s. tyre force by {} %",
+            sig(diffs[0]),
+            sig(diffs[1]),
+            sig(dr),
+            sig(df)
+        ),
+        verdict: if small && diffs[1].abs() < 5.0 && df.abs() < 5.0 {
+            Verdict::Confirmed
+        } else if small {
+            Verdict::Qualified
+        } else {
+            Verdict::Contradicted
+        },
+    });
+    Ok(())
+}
+
+#[allow(clippy::too_many_lines)]
+fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) -> R<()> {
+    w.h(2, "2 Bicycle model");
+    w.p(
+        "Model `bcm` (thesis section 3.2.1): half the body as a rigid bar with heave `x` and \
+         pitch `theta` (positive lifts the rear), front wheel `x1` on road `y1`, rear wheel \
+         `x2` on road `y2`, 2.8 m wheelbase. Parameters:",
+    );
+    w.p(&st.defaults_table());
+    let (values, l) = st.at(&[])?;
+    let f = frequencies(&l);
+    let rows: Vec<Vec<String>> = f.iter().map(|(fr, z)| vec![sig(*fr), sig(*z)]).collect();
+    w.table(
+        "bcm_modes",
+        "Bicycle model: natural frequencies",
+        &md_table(&["frequency (Hz)", "damping ratio"], &rows),
+        true,
+    )?;
+
+    w.h(3, "2.1 Symmetric and delayed steps");
+    let outs = ["x", "theta", "x1", "x2", "body_acc", "pitch_acc"];
+    let sym = step_resp(&l, &["y1", "y2"], STEP, &outs, 3.0, o.dt)?;
+    let (del, dh) = road_resp(
+        st,
+        &values,
+        &l,
+        "step:0.1",
+        10.0,
+        3.0,
+        Tracks::Identical,
+        &outs,
+        o,
+    )?;
+    w.figure(
+        "bcm_steps",
+        "Bicycle model: 0.1 m step under both wheels at once (symmetric), and a road step met at 10 m/s (rear delayed by 0.28 s)",
+        &[
+            chart_of("bcm: symmetric step", "x, x1, x2 (m)", &sym, &["x", "x1", "x2"]),
+            chart_of("bcm: symmetric step", "theta (rad)", &sym, &["theta"]),
+            road_chart("bcm: step at 10 m/s, road", &dh),
+            chart_of("bcm: step at 10 m/s", "x, x1, x2 (m)", &del, &["x", "x1", "x2"]),
+            chart_of("bcm: step at 10 m/s", "theta (rad)", &del, &["theta"]),
+        ],
+    )?;
+    let mut rows = Vec::new();
+    for (what, ins) in [
+        ("both wheels", vec!["y1", "y2"]),
+        ("front only", vec!["y1"]),
+        ("rear only", vec!["y2"]),
+    ] {
+        for n in ["x", "theta"] {
+            let s = info(&l, &ins, STEP, n)?;
+            rows.push(vec![
+                what.to_string(),
+                format!("`{n}`"),
+                opt(s.rise_time),
+                opt(s.settling_time),
+                opt(s.overshoot),
+                sig(s.peak),
+                sig(s.peak_time),
+                sig(s.steady_state),
+            ]);
+        }
+    }
+    let t = md_table(
+        &[
+            "step under",
+            "output",
+            "rise (s)",
+            "settling (s)",
+            "overshoot (%)",
+            "peak",
+            "peak time (s)",
+            "final",
+        ],
+        &rows,
+    );
+    w.table("bcm_step", "Bicycle model: step metrics (0.1 m)", &t, true)?;
+    w.p(&format!(
+        "Met at 10 m/s, the same step gives peak pitch {} rad and peak pitch acceleration {} \
+         rad/s^2, against {} rad and {} rad/s^2 when both wheels rise together.",
+        sig(peak(&del, "theta")),
+        sig(peak(&del, "pitch_acc")),
+        sig(peak(&sym, "theta")),
+        sig(peak(&sym, "pitch_acc"))
+    ));
+    claims.push(Claim {
+        claim: "The wheelbase delay between front and rear inputs excites pitch".into(),
+        source: "thesis §3.2.1, §4.1".into(),
+        evidence: format!(
+            "peak pitch: symmetric step {} rad, step met at 10 m/s {} rad",
+            sig(peak(&sym, "theta")),
+            sig(peak(&del, "theta"))
+        ),
+        verdict: if peak(&del, "theta") > 2.0 * peak(&sym, "theta") {
+            Verdict::Confirmed
+        } else {
+            Verdict::Contradicted
+        },
+    });
+
+    w.h(3, "2.2 Pulses, sines and random roads");
+    let cases: [(&str, &str, f64, f64); 4] = [
+        (
+            "pulse (cleat 0.05 m x 0.5 m)",
+            "cleat:h=0.05,l=0.5,x0=1",
+            10.0,
+            4.0,
+        ),
+        (
+            "sine 0.02 m, 10 m wavelength",
+            "sine:a=0.02,wl=10",
+            10.0,
+            8.0,
+        ),
+        ("ISO 8608 class C", "iso8608:C", 20.0, 20.0),
+        ("ISO 8608 class D", "iso8608:D", 20.0, 20.0),
+    ];
+    let outs = [
+        "x",
+        "theta",
+        "body_acc",
+        "pitch_acc",
+        "travel_f",
+        "travel_r",
+        "tyre_force_f",
+        "tyre_force_r",
+    ];
+    let mut rows = Vec::new();
+    let mut charts = Vec::new();
+    for (label, spec, v, dur) in cases {
+        let (r, _) = road_resp(st, &values, &l, spec, v, dur, Tracks::Identical, &outs, o)?;
+        rows.push(vec![
+            label.to_string(),
+            sig(v),
+            sig(peak(&r, "x")),
+            sig(peak(&r, "theta")),
+            sig(rms(&r, "body_acc")),
+            sig(rms(&r, "pitch_acc")),
+            sig(peak(&r, "travel_f")),
+            sig(peak(&r, "travel_r")),
+            sig(peak(&r, "tyre_force_f")),
+            sig(peak(&r, "tyre_force_r")),
+        ]);
+        charts.push(chart_of(
+            &format!("bcm: {label} at {} m/s", sig(v)),
+            "x (m), theta (rad)",
+            &r,
+            &["x", "theta"],
+        ));
+    }
+    let t = md_table(
+        &[
+            "input",
+            "speed (m/s)",
+            "peak x (m)",
+            "peak theta (rad)",
+            "r.m.s. body acc. (m/s^2)",
+            "r.m.s. pitch acc. (rad/s^2)",
+            "peak travel front (m)",
+            "peak travel rear (m)",
+            "peak tyre force front (N)",
+            "peak tyre force rear (N)",
+        ],
+        &rows,
+    );
+    w.table("bcm_roads", "Bicycle model: road inputs", &t, true)?;
+    w.figure(
+        "bcm_roads",
+        "Bicycle model: heave and pitch over the road inputs",
+        &charts,
+    )?;
+
+    w.h(3, "2.3 A bump at several speeds");
+    let speeds = [10.0 / 3.6, 25.0 / 3.6, 40.0 / 3.6, 60.0 / 3.6];
+    let mut rows = Vec::new();
+    let mut ca = Chart::new(
+        "bcm: body acceleration over the IRC breaker",
+        "t (s)",
+        "body_acc (m/s^2)",
+    );
+    let mut cp = Chart::new("bcm: pitch over the IRC breaker", "t (s)", "theta (rad)");
+    let mut acc = Vec::new();
+    for v in speeds {
+        let dur = (3.7 + 2.8 + 1.0) / v + 2.0;
+        let (r, _) = road_resp(
+            st,
+            &values,
+            &l,
+            "irc:x0=0.5",
+            v,
+            dur,
+            Tracks::Identical,
+            &[
+                "x",
+                "theta",
+                "body_acc",
+                "pitch_acc",
+                "tyre_force_f",
+                "tyre_force_r",
+            ],
+            o,
+        )?;
+        acc.push(peak(&r, "body_acc"));
+        rows.push(vec![
+            sig(v * 3.6),
+            sig(peak(&r, "x")),
+            sig(peak(&r, "theta")),
+            sig(peak(&r, "body_acc")),
+            sig(peak(&r, "pitch_acc")),
+            sig(peak(&r, "tyre_force_f")),
+            sig(peak(&r, "tyre_force_r")),
+        ]);
+        let lab = format!("{} km/h", sig(v * 3.6));
+        ca = ca.line(&lab, &r.t, r.column("body_acc").unwrap_or(&[]));
+        cp = cp.line(&lab, &r.t, r.column("theta").unwrap_or(&[]));
+    }
+    let t = md_table(
+        &[
+            "speed (km/h)",
+            "peak x (m)",
+            "peak theta (rad)",
+            "peak body acc. (m/s^2)",
+            "peak pitch acc. (rad/s^2)",
+            "peak tyre force front (N)",
+            "peak tyre force rear (N)",
+        ],
+        &rows,
+    );
+    w.table(
+        "bcm_speeds",
+        "Bicycle model: the IRC speed breaker at several speeds",
+        &t,
+        true,
+    )?;
+    w.figure(
+        "bcm_speeds",
+        "Bicycle model: the IRC speed breaker at 10, 25, 40, 60 km/h",
+        &[ca, cp],
+    )?;
+    claims.push(Claim {
+        claim: "Crossing a speed breaker faster gives larger body accelerations".into(),
+        source: "thesis §4.2.2 (IRC design speed 25 km/h), common rule".into(),
+        evidence: format!(
+            "peak body acc. (m/s^2) at 10, 25, 40, 60 km/h: {}",
+            list(&acc)
+        ),
+        verdict: if monotone(&acc, true) {
+            Verdict::Confirmed
+        } else {
+            Verdict::Qualified
+        },
+    });
+
+    w.h(3, "2.4 Step metrics over masses and front/rear suspension");
+    let step_spec = |vary: Vec<Vary>, out: &str| SweepSpec {
+        vary,
+        base: vec![],
+        metrics: vec![
+            Metric::RiseTime,
+            Metric::SettlingTime,
+            Metric::Overshoot,
+            Metric::Peak,
+            Metric::PeakTime,
+        ],
+        input: "y1".into(),
+        output: out.into(),
+        options: StepOptions {
+            amplitude: STEP,
+            ..StepOptions::default()
+        },
+    };
+    let v = |n: &str, vals: &[f64]| Vary {
+        name: n.into(),
+        values: vals.to_vec(),
+    };
+    let sets: [(&str, &str, Vec<Vary>, &str); 4] = [
+        ("bcm_sweep_masses_x", "Bicycle model: heave `x` after a 0.1 m step under the front wheel, over body mass m and wheel masses m1 = front, m2 = rear", vec![v("m", &[400.0, 500.0, 600.0, 700.0]), v("m1", &[30.0, 50.0, 70.0]), v("m2", &[30.0, 50.0, 70.0])], "x"),
+        ("bcm_sweep_front_rear_x", "Bicycle model: heave `x` after a 0.1 m front step, over front/rear stiffness and front damping (27 combinations)", vec![v("k1", &[15000.0, 20000.0, 25000.0]), v("k2", &[17000.0, 22000.0, 27000.0]), v("c1", &[1000.0, 1500.0, 2000.0])], "x"),
+        ("bcm_sweep_front_rear_theta", "Bicycle model: pitch `theta` after a 0.1 m front step, over front/rear stiffness and front damping", vec![v("k1", &[15000.0, 20000.0, 25000.0]), v("k2", &[17000.0, 22000.0, 27000.0]), v("c1", &[1000.0, 1500.0, 2000.0])], "theta"),
+        ("bcm_sweep_damping_theta", "Bicycle model: pitch `theta` after a 0.1 m front step, over front and rear damping", vec![v("c1", &[1000.0, 1500.0, 2000.0, 3000.0]), v("c2", &[1000.0, 1500.0, 2000.0, 3000.0])], "theta"),
+    ];
+    for (name, caption, vary, out) in sets {
+        let r = sweep::sweep(&st.model, &step_spec(vary, out), None).map_err(rerr)?;
+        w.table(name, caption, &r.to_markdown(), r.rows.len() <= 16)?;
+    }
+    let mut ch = Chart::new(
+        "bcm: heave after a front 0.1 m step, several body masses",
+        "t (s)",
+        "x (m)",
+    );
+    for m in [400.0, 500.0, 600.0, 700.0] {
+        let (_, lm) = st.at(&[("m", m)])?;
+        let r = step_resp(&lm, &["y1"], STEP, &["x"], 4.0, o.dt)?;
+        ch = ch.line(&format!("m = {} kg", sig(m)), &r.t, &r.y[0]);
+    }
+    w.figure(
+        "bcm_sweep_mass",
+        "Bicycle model: heave after a front step for several body masses",
+        &[ch],
+    )?;
+    Ok(())
+}
+
+#[allow(clippy::too_many_lines)]
+fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) -> R<()> {
+    w.h(2, "3 Roll half car");
+    w.p(
+        "Model `hcm` (thesis section 3.2.2, with the better anti-roll-bar model of eq. 3.26): \
+         body heave `x` and roll `phi` (positive lifts the left side), left wheel `x1` on \
+         `y1`, right wheel `x2` on `y2`. Parameters:",
+    );
+    w.p(&st.defaults_table());
+    let (values, l) = st.at(&[])?;
+    let f = frequencies(&l);
+    let rows: Vec<Vec<String>> = f.iter().map(|(fr, z)| vec![sig(*fr), sig(*z)]).collect();
+    w.table(
+        "hcm_modes",
+        "Roll half car: natural frequencies",
+        &md_table(&["frequency (Hz)", "damping ratio"], &rows),
+        true,
+    )?;
+    w.h(3, "3.1 Symmetric and one-sided steps");
+    let outs = ["x", "phi", "x1", "x2", "body_acc", "roll_acc"];
+    let sym = step_resp(&l, &["y1", "y2"], STEP, &outs, 3.0, o.dt)?;
+    let one = step_resp(&l, &["y1"], STEP, &outs, 3.0, o.dt)?;
+    w.figure(
+        "hcm_steps",
+        "Roll half car: 0.1 m step under both wheels, and under the left wheel only",
+        &[
+            chart_of(
+                "hcm: both wheels",
+                "x, x1, x2 (m)",
+                &sym,
+                &["x", "x1", "x2"],
+            ),
+            chart_of(
+                "hcm: left wheel only",
+                "x, x1, x2 (m)",
+                &one,
+                &["x", "x1", "x2"],
+            ),
+            chart_of("hcm: left wheel only", "phi (rad)", &one, &["phi"]),
+        ],
+    )?;
+    let mut rows = Vec::new();
+    for (what, ins) in [("both wheels", vec!["y1", "y2"]), ("left only", vec!["y1"])] {
+        for n in ["x", "phi", "x1", "x2"] {
+            let s = info(&l, &ins, STEP, n)?;
+            rows.push(vec![
+                what.to_string(),
+                format!("`{n}`"),
+                opt(s.rise_time),
+                opt(s.settling_time),
+                opt(s.overshoot),
+                sig(s.peak),
+                sig(s.peak_time),
+                sig(s.steady_state),
+            ]);
+        }
+    }
+    let t = md_table(
+        &[
+            "step under",
+            "output",
+            "rise (s)",
+            "settling (s)",
+            "overshoot (%)",
+            "peak",
+            "peak time (s)",
+            "final",
+        ],
+        &rows,
+    );
+    w.table("hcm_step", "Roll half car: step metrics (0.1 m)", &t, true)?;
+    w.h(3, "3.2 Anti-roll bar");
+    let mut rows = Vec::new();
+    let mut roll = Vec::new();
+    for kr in [0.0, 5000.0, 10000.0, 20000.0, 40000.0] {
+        let (_, lk) = st.at(&[("kR", kr)])?;
+        let s = info(&lk, &["y1"], STEP, "phi")?;
+        let fr = frequencies(&lk);
+        roll.push(s.steady_state.abs());
+        rows.push(vec![
+            sig(kr),
+            sig(fr[1].0),
+            sig(s.peak),
+            sig(s.steady_state),
+            opt(s.overshoot),
+            opt(s.settling_time),
+        ]);
+    }
+    let t = md_table(
+        &[
+            "kR (N m/rad)",
+            "roll frequency (Hz)",
+            "peak phi (rad)",
+            "final phi (rad)",
+            "overshoot (%)",
+            "settling (s)",
+        ],
+        &rows,
+    );
+    w.table(
+        "hcm_bar",
+        "Roll half car: roll after a 0.1 m step under the left wheel, several anti-roll bars",
+        &t,
+        true,
+    )?;
+    w.h(
+        3,
+        "3.3 Random road: identical, independent and coherent tracks",
+    );
+    let mut rows = Vec::new();
+    let mut rr = Vec::new();
+    for (n, t) in [
+        ("identical", Tracks::Identical),
+        ("coherent", Tracks::Coherent),
+        ("independent", Tracks::Independent),
+    ] {
+        let (r, _) = road_resp(
+            st,
+            &values,
+            &l,
+            "iso8608:C",
+            20.0,
+            20.0,
+            t,
+            &["x", "phi", "body_acc", "roll_acc"],
+            o,
+        )?;
+        rr.push(rms(&r, "roll_acc"));
+        rows.push(vec![
+            n.to_string(),
+            sig(rms(&r, "x")),
+            sig(rms(&r, "phi")),
+            sig(rms(&r, "body_acc")),
+            sig(rms(&r, "roll_acc")),
+        ]);
+    }
+    let t = md_table(
+        &[
+            "tracks",
+            "r.m.s. x (m)",
+            "r.m.s. phi (rad)",
+            "r.m.s. body acc. (m/s^2)",
+            "r.m.s. roll acc. (rad/s^2)",
+        ],
+        &rows,
+    );
+    w.table(
+        "hcm_tracks",
+        "Roll half car on ISO 8608 class C at 20 m/s",
+        &t,
+        true,
+    )?;
+    claims.push(Claim {
+        claim: "Taking the left and right tracks the same (single-track road) removes the roll excitation; real (partly coherent) roads excite roll".into(),
+        source: "thesis §4.1 (parallel-track model)".into(),
+        evidence: format!("r.m.s. roll acc. (rad/s^2): identical {}, coherent {}, independent {}", sig(rr[0]), sig(rr[1]), sig(rr[2])),
+        verdict: if rr[0] < 1e-6 * rr[2].max(1e-300) && rr[1] > 0.1 * rr[2] { Verdict::Confirmed } else { Verdict::Contradicted },
+    });
+    claims.push(Claim {
+        claim: "A stiffer anti-roll bar reduces body roll".into(),
+        source: "thesis §3.2.2 (eq. 3.25-3.26)".into(),
+        evidence: format!("final roll after a left 0.1 m step (rad) for kR = 0, 5000, 10000, 20000, 40000 N m/rad: {}", list(&roll)),
+        verdict: if monotone(&roll, false) { Verdict::Confirmed } else { Verdict::Contradicted },
+    });
+    Ok(())
+}
+
+#[allow(clippy::too_many_lines)]
+fn full(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) -> R<()> {
+    w.h(2, "4 Full car");
+    w.p(
+        "Model `fcm` (thesis section 3.3, front anti-roll bar with the better model): body \
+         heave `x`, roll `phi`, pitch `theta`; wheels `x1` front-left, `x2` front-right, \
+         `x3` rear-left, `x4` rear-right on roads `y1..y4`. Parameters:",
+    );
+    w.p(&st.defaults_table());
+    let (values, l) = st.at(&[])?;
+    let f = frequencies(&l);
+    let rows: Vec<Vec<String>> = f.iter().map(|(fr, z)| vec![sig(*fr), sig(*z)]).collect();
+    w.table(
+        "fcm_modes",
+        "Full car: natural frequencies",
+        &md_table(&["frequency (Hz)", "damping ratio"], &rows),
+        true,
+    )?;
+    let body = ["x", "phi", "theta"];
+    let wheels = ["x1", "x2", "x3", "x4"];
+    let all: Vec<&str> = body.iter().chain(&wheels).copied().collect();
+
+    w.h(3, "4.1 Symmetric and one-sided steps");
+    let sym = step_resp(&l, &["y1", "y2", "y3", "y4"], STEP, &all, 3.0, o.dt)?;
+    let left = step_resp(&l, &["y1", "y3"], STEP, &all, 3.0, o.dt)?;
+    let fl = step_resp(&l, &["y1"], STEP, &all, 3.0, o.dt)?;
+    w.figure(
+        "fcm_steps",
+        "Full car: 0.1 m step under all four wheels, under the left side, and under the front-left wheel",
+        &[
+            chart_of("fcm: all four wheels", "x (m)", &sym, &["x"]),
+            chart_of("fcm: left side", "x (m), phi, theta (rad)", &left, &body),
+            chart_of("fcm: left side", "wheels (m)", &left, &wheels),
+            chart_of("fcm: front-left wheel", "x (m), phi, theta (rad)", &fl, &body),
+        ],
+    )?;
+    let mut rows = Vec::new();
+    for (what, ins) in [
+        ("all four", vec!["y1", "y2", "y3", "y4"]),
+        ("left side", vec!["y1", "y3"]),
+        ("front-left", vec!["y1"]),
+    ] {
+        for n in &all {
+            let s = info(&l, &ins, STEP, n)?;
+            rows.push(vec![
+                what.to_string(),
+                format!("`{n}`"),
+                opt(s.rise_time),
+                opt(s.settling_time),
+                opt(s.overshoot),
+                sig(s.peak),
+                sig(s.peak_time),
+                sig(s.steady_state),
+            ]);
+        }
+    }
+    let t = md_table(
+        &[
+            "step under",
+            "output",
+            "rise (s)",
+            "settling (s)",
+            "overshoot (%)",
+            "peak",
+            "peak time (s)",
+            "final",
+        ],
+        &rows,
+    );
+    w.table(
+        "fcm_step",
+        "Full car: step metrics (0.1 m) of body heave, roll, pitch and every wheel",
+        &t,
+        true,
+    )?;
+
+    w.h(3, "4.2 Pulses, bumps and random roads");
+    let cases: [(&str, &str, f64, f64, Tracks); 5] = [
+        (
+            "pulse (cleat 0.05 m x 0.5 m), both sides",
+            "cleat:h=0.05,l=0.5,x0=1",
+            10.0,
+            4.0,
+            Tracks::Identical,
+        ),
+        (
+            "pulse under the left side only",
+            "cleat:h=0.05,l=0.5,x0=1,track=left",
+            10.0,
+            4.0,
+            Tracks::Identical,
+        ),
+        (
+            "IRC speed breaker",
+            "irc:x0=1",
+            V_IRC,
+            4.0,
+            Tracks::Identical,
+        ),
+        (
+            "ISO 8608 class C, coherent tracks",
+            "iso8608:C",
+            20.0,
+            20.0,
+            Tracks::Coherent,
+        ),
+        (
+            "ISO 8608 class C, independent tracks",
+            "iso8608:C",
+            20.0,
+            20.0,
+            Tracks::Independent,
+        ),
+    ];
+    let outs = [
+        "x",
+        "phi",
+        "theta",
+        "x1",
+        "x2",
+        "x3",
+        "x4",
+        "body_acc",
+        "roll_acc",
+        "pitch_acc",
+    ];
+    let mut rows = Vec::new();
+    let mut charts = Vec::new();
+    for (label, spec, v, dur, tr) in cases {
+        let (r, _) = road_resp(st, &values, &l, spec, v, dur, tr, &outs, o)?;
+        let mut row = vec![label.to_string(), sig(v)];
+        for n in ["x", "phi", "theta"] {
+            row.push(sig(peak(&r, n)));
+        }
+        for n in ["body_acc", "roll_acc", "pitch_acc"] {
+            row.push(sig(rms(&r, n)));
+        }
+        row.push(
+            wheels
+                .iter()
+                .map(|n| sig(peak(&r, n)))
+                .collect::<Vec<_>>()
+                .join(" / "),
+        );
+        rows.push(row);
+        charts.push(chart_of(
+            &format!("fcm: {label}"),
+            "x (m), phi, theta (rad)",
+            &r,
+            &body,
+        ));
+    }
+    let t = md_table(
+        &[
+            "input",
+            "speed (m/s)",
+            "peak x (m)",
+            "peak phi (rad)",
+            "peak theta (rad)",
+            "r.m.s. body acc. (m/s^2)",
+            "r.m.s. roll acc. (rad/s^2)",
+            "r.m.s. pitch acc. (rad/s^2)",
+            "peak x1 / x2 / x3 / x4 (m)",
+        ],
+        &rows,
+    );
+    w.table("fcm_roads", "Full car: road inputs", &t, true)?;
+    w.figure(
+        "fcm_roads",
+        "Full car: heave, roll and pitch over the road inputs",
+        &charts,
+    )?;
+
+    w.h(3, "4.3 A single bump at several speeds");
+    let speeds = [10.0 / 3.6, 25.0 / 3.6, 40.0 / 3.6, 60.0 / 3.6];
+    let mut rows = Vec::new();
+    let mut ch = Chart::new("fcm: pitch over the IRC breaker", "t (s)", "theta (rad)");
+    let mut pitch = Vec::new();
+    for v in speeds {
+        let dur = (3.7 + 2.8 + 1.0) / v + 2.0;
+        let (r, _) = road_resp(
+            st,
+            &values,
+            &l,
+            "irc:x0=0.5",
+            v,
+            dur,
+            Tracks::Identical,
+            &outs,
+            o,
+        )?;
+        pitch.push(peak(&r, "theta"));
+        let mut row = vec![sig(v * 3.6)];
+        for n in ["x", "theta", "body_acc", "pitch_acc"] {
+            row.push(sig(peak(&r, n)));
+        }
+        row.push(
+            wheels
+                .iter()
+                .map(|n| sig(peak(&r, n)))
+                .collect::<Vec<_>>()
+                .join(" / "),
+        );
+        rows.push(row);
+        ch = ch.line(
+            &format!("{} km/h", sig(v * 3.6)),
+            &r.t,
+            r.column("theta").unwrap_or(&[]),
+        );
+    }
+    let t = md_table(
+        &[
+            "speed (km/h)",
+            "peak x (m)",
+            "peak theta (rad)",
+            "peak body acc. (m/s^2)",
+            "peak pitch acc. (rad/s^2)",
+            "peak x1 / x2 / x3 / x4 (m)",
+        ],
+        &rows,
+    );
+    w.table(
+        "fcm_speeds",
+        "Full car: the IRC breaker at several speeds",
+        &t,
+        true,
+    )?;
+    w.figure(
+        "fcm_speeds",
+        "Full car: pitch over the IRC breaker at 10, 25, 40, 60 km/h",
+        &[ch],
+    )?;
+    // Rigid-body and geometry check: a symmetric step must not roll.
+    let s_roll = info(&l, &["y1", "y2", "y3", "y4"], STEP, "phi")?;
+    let s_heave = info(&l, &["y1", "y2", "y3", "y4"], STEP, "x")?;
+    claims.push(Claim {
+        claim: "A symmetric road input excites heave and pitch but no roll; a one-sided one excites roll".into(),
+        source: "thesis §3.3, §4.1".into(),
+        evidence: format!(
+            "step under all four wheels: peak heave {} m, peak roll {} rad; under the left side: peak roll {} rad",
+            sig(s_heave.peak),
+            sig(s_roll.peak),
+            sig(peak(&left, "phi"))
+        ),
+        verdict: if s_roll.peak < 1e-9 && peak(&left, "phi") > 1e-3 { Verdict::Confirmed } else { Verdict::Contradicted },
+    });
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn significant_digits() {
+        assert_eq!(sig(3.84342), "3.843");
+        assert_eq!(sig(27.98), "27.98");
+        assert_eq!(sig(0.000123456), "1.235e-4");
+        assert_eq!(sig(150000.0), "150000");
+        assert_eq!(sig(0.0), "0");
+        assert!(monotone(&[1.0, 2.0, 3.0], true) && !monotone(&[1.0, 3.0, 2.0], true));
+    }
+}

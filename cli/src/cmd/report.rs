@@ -1,0 +1,54 @@
+//! `sprung report`: the thesis study on the corrected models, into a folder.
+
+use std::path::PathBuf;
+
+use crate::common::{Ctx, Failure};
+
+/// Arguments of `report`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Folder to write (`index.md`, `tables/`, `figures/`); replaced as a whole.
+    #[arg(long, default_value = "report")]
+    pub out: PathBuf,
+    /// Folder with `qcm.sprung`, `qcm-tyre-damping.sprung`, `bcm.sprung`, `hcm.sprung`,
+    /// `fcm.sprung` (default `models/`, else the workspace's).
+    #[arg(long)]
+    pub models: Option<PathBuf>,
+    /// Time step of the simulations, s.
+    #[arg(long, default_value_t = 1e-3)]
+    pub dt: f64,
+    /// Seed of the random roads.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// Runs `report`.
+pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
+    let models = match a.models {
+        Some(m) => m,
+        None => {
+            let here = PathBuf::from("models");
+            if here.join("qcm.sprung").exists() {
+                here
+            } else {
+                PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../models"))
+            }
+        }
+    };
+    let mut o = analysis::report::ReportOptions::new(models, a.out.clone());
+    o.dt = a.dt;
+    o.seed = a.seed;
+    let t0 = std::time::Instant::now();
+    let s = analysis::report::run(&o).map_err(|e| Failure::input(format!("error: {e}")))?;
+    ctx.warn(&format!(
+        "wrote {} files to {} in {:.2} s",
+        s.files.len(),
+        a.out.display(),
+        t0.elapsed().as_secs_f64()
+    ));
+    let mut out = format!("{}/index.md\n", a.out.display());
+    for (i, c) in s.claims.iter().enumerate() {
+        out.push_str(&format!("C{}: {:?}: {}\n", i + 1, c.verdict, c.claim));
+    }
+    Ok(out)
+}
