@@ -111,8 +111,10 @@ pub fn coord_labels(model: &Model, values: &[f64]) -> Vec<CoordLabel> {
 /// The label of a mode from the kinetic-energy share of each coordinate (shares sum to
 /// one): the dominant coordinate first, then every other coordinate with at least a
 /// third of the dominant share, in decreasing order, joined by ` + ` without repeating
-/// the group (`body heave + pitch`, `wheel hop x3 (rear left) + x4 (rear right)`).
-pub fn mode_label(labels: &[CoordLabel], energy: &[f64]) -> String {
+/// the group (`body heave + pitch`, `wheel hop x3 (rear left) + x4 (rear right)`). When
+/// exactly two wheels move, `phase_deg` (the phase of each component) tells whether they
+/// hop `in phase` or in `anti-phase` (axle hop or axle tramp).
+pub fn mode_label(labels: &[CoordLabel], energy: &[f64], phase_deg: &[f64]) -> String {
     let mut order: Vec<usize> = (0..energy.len().min(labels.len())).collect();
     let top = energy.iter().fold(0.0f64, |s, &x| s.max(x));
     // Shares equal to 1e-3 of the largest count as equal, so ties (left and right
@@ -130,16 +132,30 @@ pub fn mode_label(labels: &[CoordLabel], energy: &[f64]) -> String {
     };
     let mut out = labels[first].full();
     let mut last_group = labels[first].group.clone();
+    let mut used = vec![first];
     for &i in &order[1..] {
         if energy[i] < top / 3.0 || energy[i].is_nan() || energy[i] <= 0.0 {
             break;
         }
+        used.push(i);
         out.push_str(" + ");
         if labels[i].group == last_group {
             out.push_str(&labels[i].what);
         } else {
             out.push_str(&labels[i].full());
             last_group = labels[i].group.clone();
+        }
+    }
+    if let [a, b] = used[..] {
+        if labels[a].group == "wheel hop" && labels[b].group == "wheel hop" {
+            if let (Some(pa), Some(pb)) = (phase_deg.get(a), phase_deg.get(b)) {
+                let d = (pa - pb).to_radians().cos();
+                out.push_str(if d >= 0.0 {
+                    ", in phase"
+                } else {
+                    ", anti-phase"
+                });
+            }
         }
     }
     out
@@ -197,16 +213,21 @@ mod tests {
         let m = load("fcm");
         let l = coord_labels(&m, &m.defaults());
         assert_eq!(
-            mode_label(&l, &[0.6, 0.0, 0.3, 0.05, 0.05, 0.0, 0.0]),
+            mode_label(&l, &[0.6, 0.0, 0.3, 0.05, 0.05, 0.0, 0.0], &[0.0; 7]),
             "body heave + pitch"
         );
         assert_eq!(
-            mode_label(&l, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.5]),
-            "wheel hop x3 (rear left) + x4 (rear right)"
+            mode_label(&l, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.5], &[0.0; 7]),
+            "wheel hop x3 (rear left) + x4 (rear right), in phase"
         );
         assert_eq!(
-            mode_label(&l, &[0.1, 0.8, 0.1, 0.0, 0.0, 0.0, 0.0]),
+            mode_label(&l, &[0.1, 0.8, 0.1, 0.0, 0.0, 0.0, 0.0], &[0.0; 7]),
             "body roll"
+        );
+        let anti = [0.0, 0.0, 0.0, 0.0, 0.0, 180.0, 0.0];
+        assert_eq!(
+            mode_label(&l, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.5], &anti),
+            "wheel hop x3 (rear left) + x4 (rear right), anti-phase"
         );
     }
 }

@@ -201,6 +201,7 @@ fn real_mode(
     let v: CVec = shape.map(|x| Complex::new(x, 0.0));
     let (w, shape, phase) = normalise(&v);
     let energy = energy_shares(m, &w);
+    let label = mode_label(labels, &energy, &phase);
     let omega = if rigid { 0.0 } else { w2.max(0.0).sqrt() };
     Mode {
         frequency_hz: omega / (2.0 * PI),
@@ -211,7 +212,7 @@ fn real_mode(
         real_pole: false,
         shape,
         phase_deg: phase,
-        label: mode_label(labels, &energy),
+        label,
         energy,
     }
 }
@@ -301,6 +302,7 @@ pub fn modes_of(
             let disp = CVec::from_fn(n, |i, _| x[i]);
             let (w, shape, phase) = normalise(&disp);
             let energy = energy_shares(mc, &w);
+            let label = mode_label(labels, &energy, &phase);
             out.push(Mode {
                 frequency_hz: mag / (2.0 * PI),
                 damping_ratio: Some(if mag > 0.0 { -lambda.re / mag } else { 1.0 }),
@@ -310,7 +312,7 @@ pub fn modes_of(
                 real_pole: is_real,
                 shape,
                 phase_deg: phase,
-                label: mode_label(labels, &energy),
+                label,
                 energy,
             });
         }
@@ -599,6 +601,23 @@ mod tests {
         assert_eq!(md.modes.len(), 4);
         assert!(md.modes.iter().any(|m| m.label.starts_with("body pitch")));
         assert!(md.modes.iter().any(|m| m.label == "wheel hop x1 (front)"));
+    }
+
+    #[test]
+    fn half_car_wheel_modes_are_in_phase_then_anti_phase() {
+        // The anti-roll bar stiffens only the anti-phase (tramp) wheel motion.
+        let ev = eval("hcm", &[]);
+        let md = modes(&ev, false).unwrap();
+        let l: Vec<&str> = md.modes.iter().map(|m| m.label.as_str()).collect();
+        assert_eq!(
+            l,
+            [
+                "body heave",
+                "body roll",
+                "wheel hop x1 (left) + x2 (right), in phase",
+                "wheel hop x1 (left) + x2 (right), anti-phase"
+            ]
+        );
     }
 
     #[test]
