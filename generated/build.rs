@@ -19,6 +19,7 @@ fn main() {
         PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR"));
     let out = PathBuf::from(std::env::var_os("OUT_DIR").expect("OUT_DIR"));
     let models = manifest.join("../models");
+    println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-changed={}", models.display());
     let mut files: Vec<PathBuf> = std::fs::read_dir(&models)
         .unwrap_or_else(|e| panic!("cannot read {}: {e}", models.display()))
@@ -53,6 +54,12 @@ fn main() {
             &out.join("fixture_coupled_fcm.rs"),
             &coupled_fixture(&models),
         );
+        let clash = manifest.join("fixtures/clash.sprung");
+        println!("cargo:rerun-if-changed={}", clash.display());
+        let model = model_dsl::load(&clash).unwrap_or_else(|d| panic!("\n{}", d.render()));
+        let d = codegen::derive(&model).unwrap_or_else(|e| panic!("\n{e}"));
+        let text = codegen::emit::module(&model, &d).unwrap_or_else(|e| panic!("\n{e}"));
+        write_if_changed(&out.join("fixture_clash.rs"), &text);
     }
 }
 

@@ -310,71 +310,80 @@ impl<'a> Plan<'a> {
         out
     }
 
-    /// A parameter expression as a complete expression (no redundant outer parentheses).
+    /// A parameter expression as a complete expression, parenthesised only where the
+    /// precedence needs it (the evaluation order is the file's).
     fn pexpr_top(&self, e: &PExpr, p: Prec) -> TokenStream {
-        let t = self.pexpr(e, p);
-        let mut it = t.clone().into_iter();
-        match (it.next(), it.next()) {
-            (Some(proc_macro2::TokenTree::Group(g)), None)
-                if g.delimiter() == proc_macro2::Delimiter::Parenthesis =>
-            {
-                g.stream()
-            }
-            _ => t,
-        }
+        self.pexpr(e, p).0
     }
 
-    /// A parameter expression usable as a method receiver or operand: one token, or in
-    /// parentheses.
+    /// A parameter expression usable as a method receiver: one token, or in parentheses.
     fn pexpr_atom(&self, e: &PExpr, p: Prec) -> TokenStream {
-        let t = self.pexpr_top(e, p);
-        if t.clone().into_iter().count() == 1 {
+        let (t, prec) = self.pexpr(e, p);
+        if prec >= ATOM && t.clone().into_iter().count() == 1 {
             t
         } else {
             quote!((#t))
         }
     }
 
-    /// A parameter expression as tokens over the bound parameter names.
-    fn pexpr(&self, e: &PExpr, p: Prec) -> TokenStream {
+    /// A parameter expression as tokens over the bound parameter names, with its
+    /// precedence: 1 sum, 2 product, 3 negation, 4 atom.
+    fn pexpr(&self, e: &PExpr, p: Prec) -> (TokenStream, u8) {
+        let wrap = |e: &PExpr, min: u8| {
+            let (t, prec) = self.pexpr(e, p);
+            if prec < min {
+                quote!((#t))
+            } else {
+                t
+            }
+        };
         match e {
-            PExpr::Num(r) => p.lit(r.to_f64()),
+            PExpr::Num(r) => {
+                let v = r.to_f64();
+                (p.lit(v), if v < 0.0 { 3 } else { ATOM })
+            }
             PExpr::Param(i) => {
                 let id = &self.pid[*i];
-                quote!(#id)
+                (quote!(#id), ATOM)
             }
             PExpr::Neg(a) => {
-                let a = self.pexpr(a, p);
-                quote!(-(#a))
+                let a = wrap(a, 3);
+                (quote!(-#a), 3)
             }
             PExpr::Add(a, b) => {
-                let (a, b) = (self.pexpr(a, p), self.pexpr(b, p));
-                quote!((#a + #b))
+                let (a, b) = (wrap(a, 1), wrap(b, 2));
+                (quote!(#a + #b), 1)
             }
             PExpr::Sub(a, b) => {
-                let (a, b) = (self.pexpr(a, p), self.pexpr(b, p));
-                quote!((#a - #b))
+                let (a, b) = (wrap(a, 1), wrap(b, 2));
+                (quote!(#a - #b), 1)
             }
             PExpr::Mul(a, b) => {
-                let (a, b) = (self.pexpr(a, p), self.pexpr(b, p));
-                quote!((#a * #b))
+                let (a, b) = (wrap(a, 2), wrap(b, 3));
+                (quote!(#a * #b), 2)
             }
             PExpr::Div(a, b) => {
-                let (a, b) = (self.pexpr(a, p), self.pexpr(b, p));
-                quote!((#a / #b))
+                let (a, b) = (wrap(a, 2), wrap(b, 3));
+                (quote!(#a / #b), 2)
             }
             PExpr::Pow(a, k) => {
-                let a = self.pexpr(a, p);
                 let one = p.lit(1.0);
-                if *k == 0 {
-                    return one;
-                }
-                let prod = (0..k.unsigned_abs()).map(|_| quote!((#a)));
-                let prod = interleave_mul(quote!(#(#prod)*));
-                if *k < 0 {
-                    quote!((#one / (#prod)))
-                } else {
-                    quote!((#prod))
+                match k.unsigned_abs() {
+                    0 => (one, ATOM),
+                    1 if *k > 0 => self.pexpr(a, p),
+                    n => {
+                        let f = wrap(a, 3);
+                        let fs = (0..n).map(|_| f.clone());
+                        let prod = quote!(#(#fs)*);
+                        let prod = interleave_mul(prod);
+                        if *k > 0 {
+                            (prod, 2)
+                        } else if n == 1 {
+                            (quote!(#one / #f), 2)
+                        } else {
+                            (quote!(#one / (#prod)), 2)
+                        }
+                    }
                 }
             }
         }
@@ -582,6 +591,9 @@ fn unsuffix(ts: TokenStream) -> TokenStream {
         })
         .collect()
 }
+
+/// Precedence of a single token or a parenthesised group.
+const ATOM: u8 = 4;
 
 /// Parenthesises the tokens of an expression with more than one term.
 fn paren_if_sum(e: &Expr, t: TokenStream) -> TokenStream {
@@ -1100,6 +1112,7 @@ fn precision(
         used: RefCell::new(BTreeSet::new()),
         names: RefCell::new(plan.names()),
     };
+    let arg = rec.fresh("params");
     let mut new_body = TokenStream::new();
     // Mass matrix and the lower block.
     let mut xid: BTreeMap<(usize, usize), Ident> = BTreeMap::new();
@@ -1325,10 +1338,10 @@ fn precision(
         if !(all_finite(&#va) && all_finite(&#vb) && all_finite(&#vc) && all_finite(&#vd)) {
             return ::core::result::Result::Err(ParamError::NonFiniteMatrix);
         }
-        ::core::result::Result::Ok(Model { params: *params, #(#fields_init),* })
+        ::core::result::Result::Ok(Model { params: *#arg, #(#fields_init),* })
     });
     let new_body = {
-        let bind = plan.bind(&rec.used.borrow(), quote!(params), p);
+        let bind = plan.bind(&rec.used.borrow(), quote!(#arg), p);
         let lets = rec.lets(plan, p);
         quote!(#bind #lets #new_body)
     };
@@ -1589,8 +1602,8 @@ fn precision(
             /// # Errors
             /// Invalid parameters (see `Params::validate`), a singular mass matrix, or a
             /// matrix entry that overflows.
-            pub fn new(params: &Params) -> ::core::result::Result<Model, ParamError> {
-                params.validate()?;
+            pub fn new(#arg: &Params) -> ::core::result::Result<Model, ParamError> {
+                #arg.validate()?;
                 #new_body
             }
 

@@ -37,5 +37,20 @@
 #[cfg(feature = "fixtures")]
 #[doc(hidden)]
 pub mod fixture_coupled_fcm {
-    ::core::include!(::core::concat!(::core::env!("OUT_DIR"), "/fixture_coupled_fcm.rs"));
+    ::core::include!(::core::concat!(
+        ::core::env!("OUT_DIR"),
+        "/fixture_coupled_fcm.rs"
+    ));
+}
+
+/// Test fixture (feature `fixtures`): `fixtures/clash.sprung`, whose parameter names clash
+/// with the emitter's own locals, with a derived parameter of powers and quotients, an
+/// anti-roll bar, an actuator and tyre damping.
+#[cfg(feature = "fixtures")]
+#[doc(hidden)]
+pub mod fixture_clash {
+    ::core::include!(::core::concat!(
+        ::core::env!("OUT_DIR"),
+        "/fixture_clash.rs"
+    ));
 }

@@ -105,10 +105,13 @@ fn random_overrides(model: &model_dsl::Model, rng: &mut Rng) -> Vec<(String, f64
 
 macro_rules! check_model {
     ($test:ident, $module:ident, $file:literal) => {
+        check_model!($test, $module, model_path($file), $file);
+    };
+    ($test:ident, $module:ident, $path:expr, $file:literal) => {
         #[test]
         fn $test() {
             use generated::$module as g;
-            let model = model_dsl::load(&model_path($file)).unwrap();
+            let model = model_dsl::load(&$path).unwrap();
             let d = codegen::derive(&model).unwrap();
             assert_eq!(g::NAME, model.name);
             assert_eq!(g::DOF, d.dof());
@@ -275,6 +278,13 @@ check_model!(
     generated_qcm_tyre_damping,
     qcm_tyre_damping,
     "qcm-tyre-damping.sprung"
+);
+// Parameter names that clash with the emitter's locals (`a`, `c`, `d`, `out`, `params`, ...).
+check_model!(
+    generated_fixture_clash,
+    fixture_clash,
+    crate::common::root().join("generated/fixtures/clash.sprung"),
+    "clash.sprung"
 );
 
 /// Every model file has a generated module and a check above (a new file must be added).
