@@ -604,6 +604,21 @@ mod tests {
     }
 
     #[test]
+    fn without_damping_the_poles_of_a_are_the_undamped_frequencies() {
+        // Two independent routes: the Schur form of the state matrix and the symmetric
+        // generalised eigenproblem K v = w^2 M v.
+        let ev = eval("fcm", &[("cf", 0.0), ("cr", 0.0)]);
+        let damped = modes(&ev, false).unwrap();
+        let undamped = modes(&ev, true).unwrap();
+        assert_eq!(damped.modes.len(), 7);
+        for (d, u) in damped.modes.iter().zip(&undamped.modes) {
+            assert_relative_eq!(d.frequency_hz, u.frequency_hz, max_relative = 1e-9);
+            assert!(d.damping_ratio.unwrap().abs() < 1e-9);
+            assert_eq!(d.label, u.label);
+        }
+    }
+
+    #[test]
     fn half_car_wheel_modes_are_in_phase_then_anti_phase() {
         // The anti-roll bar stiffens only the anti-phase (tramp) wheel motion.
         let ev = eval("hcm", &[]);
