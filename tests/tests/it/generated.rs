@@ -155,6 +155,18 @@ macro_rules! check_model {
                     g::Params::from_array(arr.as_slice().try_into().unwrap())
                 };
                 p.validate().unwrap();
+                // Setting by name gives the same parameters as the array.
+                let mut q = g::Params::DEFAULT;
+                for (name, v) in &set {
+                    q.set(name, *v).unwrap();
+                    assert_eq!(q.get(name), Some(*v));
+                }
+                assert_eq!(q, p);
+                assert_eq!(
+                    q.set("no_such_parameter", 1.0),
+                    Err(g::ParamError::UnknownParameter)
+                );
+                assert_eq!(q.get("no_such_parameter"), None);
                 let what = |m: &str| format!("{} trial {trial} {m}", $file);
                 close(&what("M"), &cm(&p.mass_matrix()), &num.m, 1e-12);
                 close(&what("C"), &cm(&p.damping_matrix()), &num.c, 1e-12);
@@ -356,6 +368,14 @@ fn generated_codegen_set_overrides_defaults() {
     assert_eq!(bad.code, 1);
     assert!(bad.stdout.is_empty());
     assert!(bad.stderr.contains("qcm.sprung"), "{}", bad.stderr);
+    let missing = crate::common::sprung(&["codegen", "models/no-such-model.sprung"]);
+    assert_eq!(missing.code, 1);
+    assert!(missing.stdout.is_empty());
+    assert!(
+        missing.stderr.contains("no-such-model.sprung"),
+        "{}",
+        missing.stderr
+    );
 }
 
 /// A mass matrix that is not diagonal (the full car with heave coupled to the front-left
