@@ -386,6 +386,8 @@ pub struct Comfort {
     pub travel: Vec<Travel>,
     /// Dynamic tyre load per tyre.
     pub tyres: Vec<TyreLoad>,
+    /// R.m.s. of every output and coordinate (spectral): `(name, unit, rms)`.
+    pub outputs: Vec<(String, String, f64)>,
     /// The acceleration PSD (for plots): frequencies, Hz.
     pub psd_freq_hz: Vec<f64>,
     /// The unweighted acceleration PSD, (m/s^2)^2/Hz.
@@ -489,7 +491,12 @@ pub fn comfort(
         let force = el.kind == ElementKind::Tyre;
         probes.push(element_probe(ev, e, force, &format!("{}#", el.name))?);
     }
-    let refs: Vec<&Probe> = probes.iter().collect();
+    // Every output of the model too, for the r.m.s. table (spectral only).
+    let extra: Vec<Probe> = crate::frf::output_names(ev)
+        .iter()
+        .map(|n| probe(ev, n))
+        .collect::<Result<_, _>>()?;
+    let refs: Vec<&Probe> = probes.iter().chain(&extra).collect();
     let g = grid(&road, POINTS_PER_DECADE)?;
     let sp = output_spectra(ev, &refs, &road, &g)?;
     let w = opt.weighting;
@@ -576,7 +583,19 @@ pub fn comfort(
             }
         })
         .collect();
+    let outputs = extra
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            (
+                p.name.clone(),
+                p.unit.clone(),
+                sp.rms(probes.len() + i, None),
+            )
+        })
+        .collect();
     Ok(Comfort {
+        outputs,
         model: ev.model.name.clone(),
         road: spec.text.clone(),
         speed: opt.speed,
@@ -683,6 +702,7 @@ impl Comfort {
             "time": time,
             "suspension_travel": travel,
             "tyre_load": tyres,
+            "output_rms": self.outputs.iter().map(|(n, u, r)| json!({"output": n, "unit": u, "rms": num(*r)})).collect::<Vec<_>>(),
         });
         if self.time.is_none() {
             v["time_note"] =
@@ -752,6 +772,10 @@ impl Comfort {
                 _ => {}
             }
             s.push('\n');
+        }
+        s.push_str("r.m.s. of every output (spectral):\n");
+        for (n, u, r) in &self.outputs {
+            s.push_str(&format!("  {n:<16} {r:.6e} {u}\n"));
         }
         s
     }
@@ -1046,5 +1070,9 @@ mod tests {
         assert!((loads[0] - front).abs() < 1e-6 * front, "{loads:?}");
         assert!(c.time.is_none());
         assert!(c.to_json()["time"].is_null());
+        // The model's travel output is the stretch of its spring, the same r.m.s.
+        let t = c.outputs.iter().find(|o| o.0 == "travel_fl").unwrap();
+        assert!((t.2 / c.travel[0].rms - 1.0).abs() < 1e-12);
+        assert_eq!(c.outputs.len(), 11 + 7);
     }
 }
