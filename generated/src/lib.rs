@@ -6,9 +6,25 @@
 //! self-contained file that needs nothing beyond `core`: no heap, no `unsafe`, no panics.
 //!
 //! Every model module has the sizes and names (`DOF`, `STATES`, `INPUTS`, `OUTPUTS`,
-//! `COORDINATES`, `INPUT_NAMES`, ...), `ParamError`, and two precisions, `f64` (re-exported
-//! at the top of the module) and `f32`, each with `Params`, `Model`, `Discrete` and the
-//! build-time `PHI`, `GAMMA` at the default parameters.
+//! `ROADS`, `ROAD_RATES`, `ACTUATORS`, `PARAMETERS`, `COORDINATES`, `STATE_NAMES`,
+//! `INPUT_NAMES`, `OUTPUT_NAMES`, `PARAMETER_NAMES`, `PARAMETER_UNITS`), `ParamError`, and
+//! two precisions, `f64` (re-exported at the top of the module) and `f32`, each with:
+//! - `Params`: one field per base parameter (SI units), `Params::DEFAULT`, `from_array`,
+//!   `to_array`, `set`/`get` by name, `validate`, one method per derived parameter, and the
+//!   matrices `mass_matrix`, `damping_matrix`, `stiffness_matrix`, `road_matrix` (F),
+//!   `road_rate_matrix` (G), `actuator_matrix` (E);
+//! - `Model::new(&Params)`: all parameter-only work once; then `derivative(x, u)`,
+//!   `outputs(x, u)`, `rk4_step(x, u, dt)`, `discretize(dt) -> Discrete`, and the dense
+//!   `state_matrix`, `input_matrix`, `output_matrix`, `feedthrough_matrix`;
+//! - `Discrete { phi, gamma, dt }` with `step(x, u)`; `PHI`, `GAMMA`, `DISCRETE` and
+//!   `SAMPLE_TIME`: the default parameters discretised at build time.
+//!
+//! Matrices are column-major nested arrays (`[[Real; ROWS]; COLS]`, entry (row `i`, column
+//! `j`) at `m[j][i]`), as nalgebra stores them.
+//!
+//! # Features
+//! - `fixtures`: also compiles two test models (a coupled mass matrix, clashing names); for
+//!   the workspace tests only.
 //!
 //! ```
 //! use generated::fcm;
