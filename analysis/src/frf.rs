@@ -450,7 +450,8 @@ impl Frf {
         s
     }
 
-    /// A readable table: the peaks, then every grid point.
+    /// A readable table: the peaks, then every grid point (`(zero)` in the dB column
+    /// where the gain is exactly zero, never an infinity).
     pub fn to_text(&self) -> String {
         let mut s = format!(
             "frequency response {} -> {} ({})\n",
@@ -468,7 +469,7 @@ impl Frf {
             "freq (Hz)", "magnitude", "dB", "phase (deg)"
         ));
         for i in 0..self.freq_hz.len() {
-            let db = self.db[i].map_or("-inf".to_string(), |d| format!("{d:.3}"));
+            let db = self.db[i].map_or("(zero)".to_string(), |d| format!("{d:.3}"));
             s.push_str(&format!(
                 "{:>12.5}  {:>14.6e}  {:>10}  {:>11.3}\n",
                 self.freq_hz[i], self.magnitude[i], db, self.phase_deg[i]
