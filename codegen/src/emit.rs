@@ -117,18 +117,31 @@ impl Prec {
     fn lit(self, x: f64) -> TokenStream {
         let neg = x < 0.0;
         let a = x.abs();
-        let text = match self {
-            Prec::F64 => format!("{a:?}"),
-            Prec::F32 => format!("{:?}", a as f32),
+        let (text, finite) = match self {
+            Prec::F64 => (format!("{a:?}"), a.is_finite()),
+            Prec::F32 => (format!("{:?}", a as f32), (a as f32).is_finite()),
         };
-        let text = if a == 0.0 { "0.0".to_string() } else { text };
-        let l = text
-            .parse::<proc_macro2::Literal>()
-            .unwrap_or_else(|_| proc_macro2::Literal::f64_unsuffixed(a));
-        if neg {
-            quote!(-#l)
-        } else {
+        // A value beyond the precision's range (a default of 1e39 in `f32`, say) becomes
+        // infinity, which `validate` then refuses at run time: never a panic here.
+        let body = if !finite {
+            if a.is_nan() {
+                quote!(Real::NAN)
+            } else {
+                quote!(Real::INFINITY)
+            }
+        } else if a == 0.0 {
+            let l = proc_macro2::Literal::f64_unsuffixed(0.0);
             quote!(#l)
+        } else {
+            match text.parse::<proc_macro2::Literal>() {
+                Ok(l) => quote!(#l),
+                Err(_) => quote!(Real::NAN),
+            }
+        };
+        if neg {
+            quote!(-#body)
+        } else {
+            body
         }
     }
 }
