@@ -154,7 +154,10 @@ struct Names {
 impl Names {
     fn fresh(&mut self, base: &str) -> Ident {
         let mut s = base.to_string();
-        while self.used.contains(&s) || syn::parse_str::<Ident>(&s).is_err() {
+        if syn::parse_str::<Ident>(&s).is_err() {
+            s = format!("local_{}", self.used.len());
+        }
+        while self.used.contains(&s) {
             s.push('_');
         }
         self.used.insert(s.clone());
