@@ -1592,7 +1592,7 @@ fn precision(
 
             /// The values in the order of `PARAMETER_NAMES`.
             #[must_use]
-            pub const fn to_array(&self) -> [Real; PARAMETERS] {
+            pub const fn to_array(self) -> [Real; PARAMETERS] {
                 [#(self.#base_ids),*]
             }
 
