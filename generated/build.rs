@@ -54,12 +54,14 @@ fn main() {
             &out.join("fixture_coupled_fcm.rs"),
             &coupled_fixture(&models),
         );
-        let clash = manifest.join("fixtures/clash.sprung");
-        println!("cargo:rerun-if-changed={}", clash.display());
-        let model = model_dsl::load(&clash).unwrap_or_else(|d| panic!("\n{}", d.render()));
-        let d = codegen::derive(&model).unwrap_or_else(|e| panic!("\n{e}"));
-        let text = codegen::emit::module(&model, &d).unwrap_or_else(|e| panic!("\n{e}"));
-        write_if_changed(&out.join("fixture_clash.rs"), &text);
+        for name in ["clash", "free"] {
+            let path = manifest.join(format!("fixtures/{name}.sprung"));
+            println!("cargo:rerun-if-changed={}", path.display());
+            let model = model_dsl::load(&path).unwrap_or_else(|d| panic!("\n{}", d.render()));
+            let d = codegen::derive(&model).unwrap_or_else(|e| panic!("\n{e}"));
+            let text = codegen::emit::module(&model, &d).unwrap_or_else(|e| panic!("\n{e}"));
+            write_if_changed(&out.join(format!("fixture_{name}.rs")), &text);
+        }
     }
 }
 

@@ -23,8 +23,8 @@
 //! `j`) at `m[j][i]`), as nalgebra stores them.
 //!
 //! # Features
-//! - `fixtures`: also compiles two test models (a coupled mass matrix, clashing names); for
-//!   the workspace tests only.
+//! - `fixtures`: also compiles three test models (a coupled mass matrix, clashing names, the
+//!   smallest shapes), for the workspace tests only.
 //!
 //! ```
 //! use generated::fcm;
@@ -69,4 +69,11 @@ pub mod fixture_clash {
         ::core::env!("OUT_DIR"),
         "/fixture_clash.rs"
     ));
+}
+
+/// Test fixture (feature `fixtures`): `fixtures/free.sprung`, one mass, no road, no outputs.
+#[cfg(feature = "fixtures")]
+#[doc(hidden)]
+pub mod fixture_free {
+    ::core::include!(::core::concat!(::core::env!("OUT_DIR"), "/fixture_free.rs"));
 }

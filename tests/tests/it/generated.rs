@@ -298,6 +298,13 @@ check_model!(
     crate::common::root().join("generated/fixtures/clash.sprung"),
     "clash.sprung"
 );
+// The smallest shapes: one mass, an actuator, no road, no outputs.
+check_model!(
+    generated_fixture_free,
+    fixture_free,
+    crate::common::root().join("generated/fixtures/free.sprung"),
+    "free.sprung"
+);
 
 /// Every model file has a generated module and a check above (a new file must be added).
 #[test]
