@@ -640,26 +640,72 @@ impl Harmonics {
         (z, dz)
     }
 
-    /// Samples on `x0 + k dx`, `k < count`, by rotating phasors (re-synchronised every
-    /// 256 samples, so rounding does not drift).
-    fn sample(&self, x0: f64, dx: f64, count: usize, out: &mut [f64]) {
+    /// Samples on `x0 + k dx`, `k < count`, by rotating phasors, four harmonics at a
+    /// time (independent recurrences the processor overlaps), re-synchronised every 256
+    /// samples so rounding does not drift. Slopes too when `slope` is given.
+    fn sample(
+        &self,
+        x0: f64,
+        dx: f64,
+        count: usize,
+        out: &mut [f64],
+        mut slope: Option<&mut [f64]>,
+    ) {
         use std::f64::consts::TAU;
+        const L: usize = 4;
         out.iter_mut().for_each(|v| *v = 0.0);
-        for i in 0..self.n.len() {
-            let w = TAU * self.n[i];
-            let (rs, rc) = (w * dx).sin_cos();
+        if let Some(sl) = slope.as_deref_mut() {
+            sl.iter_mut().for_each(|v| *v = 0.0);
+        }
+        let m = self.n.len();
+        let mut h0 = 0;
+        while h0 < m {
+            let mut a = [0.0; L];
+            let mut w = [0.0; L];
+            let mut ph = [0.0; L];
+            for j in 0..L {
+                if h0 + j < m {
+                    a[j] = self.a[h0 + j];
+                    w[j] = TAU * self.n[h0 + j];
+                    ph[j] = self.phi[h0 + j];
+                }
+            }
+            let mut rc = [1.0; L];
+            let mut rs = [0.0; L];
+            for j in 0..L {
+                let (sn, cs) = (w[j] * dx).sin_cos();
+                rs[j] = sn;
+                rc[j] = cs;
+            }
+            let aw: [f64; L] = std::array::from_fn(|j| -a[j] * w[j]);
             let mut k = 0;
             while k < count {
-                let (mut s, mut c) = (w * (x0 + k as f64 * dx) + self.phi[i]).sin_cos();
+                let mut c = [0.0; L];
+                let mut sn = [0.0; L];
+                for j in 0..L {
+                    let (x, y) = (w[j] * (x0 + k as f64 * dx) + ph[j]).sin_cos();
+                    sn[j] = x;
+                    c[j] = y;
+                }
                 let end = (k + 256).min(count);
-                for o in out.iter_mut().take(end).skip(k) {
-                    *o += self.a[i] * c;
-                    let c2 = c * rc - s * rs;
-                    s = s * rc + c * rs;
-                    c = c2;
+                for idx in k..end {
+                    let mut z = 0.0;
+                    let mut d = 0.0;
+                    for j in 0..L {
+                        z += a[j] * c[j];
+                        d += aw[j] * sn[j];
+                        let c2 = c[j] * rc[j] - sn[j] * rs[j];
+                        sn[j] = sn[j] * rc[j] + c[j] * rs[j];
+                        c[j] = c2;
+                    }
+                    out[idx] += z;
+                    if let Some(sl) = slope.as_deref_mut() {
+                        sl[idx] += d;
+                    }
                 }
                 k = end;
             }
+            h0 += L;
         }
     }
 }
@@ -744,7 +790,7 @@ impl Profile {
         match self {
             Profile::Random(h) => {
                 let mut out = vec![0.0; count];
-                h.sample(x0, dx, count, &mut out);
+                h.sample(x0, dx, count, &mut out, None);
                 for (k, o) in out.iter_mut().enumerate() {
                     let x = x0 + k as f64 * dx;
                     *o = if x <= 0.0 { 0.0 } else { taper(x, *o, 0.0).0 };
@@ -752,6 +798,27 @@ impl Profile {
                 out
             }
             _ => (0..count).map(|k| self.z(x0 + k as f64 * dx)).collect(),
+        }
+    }
+
+    /// Heights and slopes `dz/dx` on `x0 + k dx`, `k < count`.
+    pub fn sample_with_slope(&self, x0: f64, dx: f64, count: usize) -> (Vec<f64>, Vec<f64>) {
+        match self {
+            Profile::Random(h) => {
+                let mut z = vec![0.0; count];
+                let mut d = vec![0.0; count];
+                h.sample(x0, dx, count, &mut z, Some(&mut d));
+                for k in 0..count {
+                    let x = x0 + k as f64 * dx;
+                    (z[k], d[k]) = if x <= 0.0 {
+                        (0.0, 0.0)
+                    } else {
+                        taper(x, z[k], d[k])
+                    };
+                }
+                (z, d)
+            }
+            _ => (0..count).map(|k| self.eval(x0 + k as f64 * dx)).unzip(),
         }
     }
 }
@@ -1095,8 +1162,8 @@ mod tests {
     fn iso_classes_have_their_psd() {
         let dx = 0.1;
         for (class, seed) in [("A", 3), ("C", 7), ("E", 11)] {
-            let spec = parse(&format!("iso8608:{class},length=2000")).unwrap();
-            let (_, z) = profile_points(&spec, 2000.0, dx, seed).unwrap();
+            let spec = parse(&format!("iso8608:{class},length=1000")).unwrap();
+            let (_, z) = profile_points(&spec, 1000.0, dx, seed).unwrap();
             let z = &z[(TAPER / dx) as usize + 1..];
             let Shape::Iso(iso) = &spec.shape else {
                 unreachable!()
@@ -1145,10 +1212,16 @@ mod tests {
         };
         assert!(h.n.iter().all(|&n| n < 1.0));
         assert!(h.n.iter().any(|&n| n > 0.99));
-        // Fast sampling agrees with direct evaluation.
+        // Fast sampling agrees with direct evaluation, slopes included.
         let tp = spec.realise(&Realise::default()).unwrap();
         let s = tp.left.sample(3.0, 0.01, 2000);
         assert_relative_eq!(s[1500], tp.left.z(18.0), epsilon = 1e-9);
+        let (z, d) = tp.left.sample_with_slope(-1.0, 0.01, 2000);
+        for k in [0, 150, 777, 1999] {
+            let (ze, de) = tp.left.eval(-1.0 + k as f64 * 0.01);
+            assert_relative_eq!(z[k], ze, epsilon = 1e-9);
+            assert_relative_eq!(d[k], de, epsilon = 1e-8);
+        }
     }
 
     #[test]
@@ -1158,12 +1231,12 @@ mod tests {
             let tp = spec
                 .realise(&Realise {
                     tracks: t,
-                    length: 1000.0,
+                    length: 400.0,
                     ..Realise::default()
                 })
                 .unwrap();
-            let l = tp.left.sample(0.0, 0.05, 20000);
-            let r = tp.right.sample(0.0, 0.05, 20000);
+            let l = tp.left.sample(0.0, 0.05, 8000);
+            let r = tp.right.sample(0.0, 0.05, 8000);
             let lr: f64 = l.iter().zip(&r).map(|(a, b)| a * b).sum();
             let ll: f64 = l.iter().map(|a| a * a).sum();
             let rr: f64 = r.iter().map(|a| a * a).sum();

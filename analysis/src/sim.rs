@@ -18,6 +18,8 @@
 
 use std::fmt;
 
+use std::sync::{Arc, Mutex};
+
 use nalgebra::{DMatrix, DVector};
 
 use crate::lti::{Lti, LtiError};
@@ -326,6 +328,51 @@ pub fn output_indices(lti: &Lti, names: &[String]) -> Result<Vec<usize>, SimErro
         .collect()
 }
 
+/// Sampled random-road tables, most recent last: synthesising a random road (about a
+/// thousand harmonics at every sample) costs far more than simulating a model on it, and
+/// sweeps and reports drive many parameter sets over the same road.
+static TABLES: Mutex<Vec<(String, Arc<Vec<f64>>)>> = Mutex::new(Vec::new());
+
+/// Tables kept.
+const TABLES_KEPT: usize = 32;
+
+/// The samples of one input's profile, from the cache for random roads (the key holds
+/// every number they depend on, so a hit is the same table bit for bit).
+fn sampled(
+    road: &RoadSpec,
+    realise: &Realise,
+    right: bool,
+    delay: f64,
+    step: f64,
+    count: usize,
+    f: impl FnOnce() -> Vec<f64>,
+) -> Arc<Vec<f64>> {
+    if !matches!(road.shape, crate::road::Shape::Iso(_)) {
+        return Arc::new(f());
+    }
+    let key = format!(
+        "{:?}|{:?}|{:?}|{right}|{:?}|{:?}|{count}",
+        road.shape,
+        road.side,
+        realise,
+        delay.to_bits(),
+        step.to_bits()
+    );
+    if let Ok(c) = TABLES.lock() {
+        if let Some((_, t)) = c.iter().find(|(k, _)| *k == key) {
+            return Arc::clone(t);
+        }
+    }
+    let t = Arc::new(f());
+    if let Ok(mut c) = TABLES.lock() {
+        c.push((key, Arc::clone(&t)));
+        if c.len() > TABLES_KEPT {
+            c.remove(0);
+        }
+    }
+    t
+}
+
 /// Simulates a model driving over a road at constant speed: every road input sees the
 /// profile of its track delayed by its distance behind the front-most input; actuator
 /// forces are zero.
@@ -366,20 +413,37 @@ pub fn simulate_road(
         )));
     }
     let count = 2 * steps as usize + 1;
-    let heights: Vec<Vec<f64>> = (0..nr)
+    let realise = Realise {
+        seed: run.seed,
+        tracks: run.tracks,
+        dx: v * run.grid.dt,
+        length: v * run.grid.duration + wheelbase,
+    };
+    let heights: Vec<Arc<Vec<f64>>> = (0..nr)
         .map(|i| {
-            place
-                .profile(&tracks, i)
-                .sample(-place.delay[i], v * half, count)
+            sampled(
+                road,
+                &realise,
+                place.right[i],
+                place.delay[i],
+                v * half,
+                count,
+                || {
+                    place
+                        .profile(&tracks, i)
+                        .sample(-place.delay[i], v * half, count)
+                },
+            )
         })
         .collect();
     let rates: Option<Vec<Vec<f64>>> = lti.has_velocity_inputs().then(|| {
         (0..nr)
             .map(|i| {
-                let p = place.profile(&tracks, i);
-                (0..count)
-                    .map(|k| v * p.eval(v * k as f64 * half - place.delay[i]).1)
-                    .collect()
+                let (_, d) =
+                    place
+                        .profile(&tracks, i)
+                        .sample_with_slope(-place.delay[i], v * half, count);
+                d.into_iter().map(|x| v * x).collect()
             })
             .collect()
     });
@@ -430,17 +494,31 @@ pub fn road_heights(
         length: v * duration + wheelbase,
     })?;
     let steps = (duration / dt).round() as usize;
-    let mut y = vec![Vec::with_capacity(steps + 1); nr];
-    let (mut z, mut zd) = (vec![0.0; nr], vec![0.0; nr]);
-    let mut t = Vec::with_capacity(steps + 1);
-    for k in 0..=steps {
-        let tk = k as f64 * dt;
-        t.push(tk);
-        place.at(&tracks, v, tk, &mut z, &mut zd);
-        for (c, h) in y.iter_mut().zip(&z) {
-            c.push(*h);
-        }
-    }
+    let y: Vec<Vec<f64>> = (0..nr)
+        .map(|i| {
+            let realise = Realise {
+                seed: run.seed,
+                tracks: run.tracks,
+                dx: v * dt,
+                length: v * duration + wheelbase,
+            };
+            sampled(
+                road,
+                &realise,
+                place.right[i],
+                place.delay[i],
+                v * dt,
+                steps + 1,
+                || {
+                    place
+                        .profile(&tracks, i)
+                        .sample(-place.delay[i], v * dt, steps + 1)
+                },
+            )
+            .to_vec()
+        })
+        .collect();
+    let t: Vec<f64> = (0..=steps).map(|k| k as f64 * dt).collect();
     Ok(Response {
         t,
         names: model.roads.iter().map(|r| r.name.clone()).collect(),

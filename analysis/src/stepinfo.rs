@@ -457,6 +457,40 @@ pub fn stepinfo(
         };
         let ys: Vec<f64> = (0..=steps).map(|k| ex.y_sample(k)).collect();
         let t_of = |k: usize| k as f64 * dt;
+        // An output this input does not reach (e.g. roll after a symmetric step) is
+        // rounding noise: report it as zero, not as a response that never settles.
+        let c1: f64 = c.iter().map(|v| v.abs()).sum();
+        let state_scale = ex.xs.iter().map(|x| c1 * x.amax()).fold(d0.abs(), f64::max);
+        let y_scale = ys.iter().fold(0.0f64, |m, y| m.max(y.abs()));
+        if y_scale <= 1e-10 * state_scale || state_scale == 0.0 {
+            let why = "the output does not respond to this input (zero to rounding)".to_string();
+            let mut notes = notes;
+            for m in [
+                Metric::RiseTime,
+                Metric::SettlingTime,
+                Metric::SettlingTimePeakError,
+                Metric::Overshoot,
+                Metric::Undershoot,
+                Metric::SettlingMin,
+                Metric::SettlingMax,
+            ] {
+                notes.push((m.key().into(), why.clone()));
+            }
+            return Ok(StepInfo {
+                rise_time: None,
+                settling_time: None,
+                settling_time_peak_error: None,
+                overshoot: None,
+                undershoot: None,
+                peak: 0.0,
+                peak_time: 0.0,
+                steady_state: 0.0,
+                settling_min: None,
+                settling_max: None,
+                notes,
+                horizon,
+            });
+        }
         // Has it settled well before the end? Largest error in the last 30 %.
         let peak_err = ys
             .iter()
@@ -867,6 +901,21 @@ mod tests {
         assert!(s.peak > 0.0 && s.settling_time_peak_error.unwrap() > 0.0);
         let j = serde_json::to_string(&s.to_json()).unwrap();
         assert!(j.contains("\"rise_time\":null") && !j.contains("NaN"));
+    }
+
+    #[test]
+    fn an_output_the_input_does_not_reach_is_zero() {
+        let p = format!("{}/../models/hcm.sprung", env!("CARGO_MANIFEST_DIR"));
+        let l =
+            Lti::from_evaluated(&codegen::evaluate_file(std::path::Path::new(&p), &[]).unwrap());
+        let both = l.combine_inputs(&[(0, 1.0), (1, 1.0)], "y").unwrap();
+        let phi = l.output_index("phi").unwrap();
+        let s = stepinfo(&both, 0, phi, &StepOptions::default()).unwrap();
+        assert_eq!((s.peak, s.steady_state, s.rise_time), (0.0, 0.0, None));
+        assert!(s
+            .reason(Metric::SettlingTime)
+            .unwrap()
+            .contains("does not respond"));
     }
 
     #[test]
