@@ -122,9 +122,14 @@ pub fn sig(v: f64) -> String {
     if v == 0.0 {
         return "0".into();
     }
-    let a = v.abs();
-    if (1e-3..1e6).contains(&a) {
-        let digits = (3 - a.log10().floor() as i32).max(0) as usize;
+    // Round first, then choose the notation from the rounded exponent.
+    let e: i32 = format!("{v:.3e}")
+        .split('e')
+        .nth(1)
+        .and_then(|x| x.parse().ok())
+        .unwrap_or(0);
+    if (-3..6).contains(&e) {
+        let digits = (3 - e).max(0) as usize;
         format!("{v:.digits$}")
     } else {
         format!("{v:.3e}")
@@ -137,8 +142,8 @@ fn opt(v: Option<f64>) -> String {
 
 fn md_table(head: &[&str], rows: &[Vec<String>]) -> String {
     let mut s = format!("| {} |\n|", head.join(" | "));
-    for _ in head {
-        s.push_str("---:|");
+    for (i, _) in head.iter().enumerate() {
+        s.push_str(if i == 0 { ":---|" } else { "---:|" });
     }
     s.push('\n');
     for r in rows {
@@ -225,7 +230,11 @@ impl Study {
                 ]
             })
             .collect();
-        md_table(&["parameter", "value", "unit", "meaning"], &rows)
+        md_table(&["parameter", "value", "unit", "meaning"], &rows).replacen(
+            "|:---|---:|---:|---:|",
+            "|:---|---:|:---|:---|",
+            1,
+        )
     }
 }
 
@@ -501,6 +510,11 @@ fn build(w: &mut Writer, o: &ReportOptions) -> R<Vec<Claim>> {
     let t = md_table(
         &["#", "claim", "source", "evidence (this run)", "verdict"],
         &rows,
+    )
+    .replacen(
+        "|:---|---:|---:|---:|---:|",
+        "|:---|:---|:---|:---|:---|",
+        1,
     );
     w.table("claims", "Claims and verdicts", &t, true)?;
     let n = |v: Verdict| claims.iter().filter(|c| c.verdict == v).count();
@@ -647,9 +661,29 @@ fn quarter(
         false,
     )?;
     let sa = sweep::sweep(&st.model, &mk("body_acc", vec![Metric::Peak]), None).map_err(rerr)?;
-    let sf = sweep::sweep(&st.model, &mk("tyre_force", vec![Metric::Peak]), None).map_err(rerr)?;
-    let grid = |res: &sweep::SweepResult, m: Metric| -> String {
-        let col = res.column(m).unwrap_or_default();
+    let rough = "iso8608:C";
+    // r.m.s. body acceleration and tyre force on class C at 20 m/s, per (ms, mu).
+    let mut rand_acc = Vec::new();
+    let mut rand_tf = Vec::new();
+    for ms in &ms_v {
+        for mu in &mu_v {
+            let (v, l) = st.at(&[("ms", *ms), ("mu", *mu)])?;
+            let (r, _) = road_resp(
+                st,
+                &v,
+                &l,
+                rough,
+                20.0,
+                20.0,
+                Tracks::Identical,
+                &["body_acc", "tyre_force"],
+                o,
+            )?;
+            rand_acc.push(Some(rms(&r, "body_acc")));
+            rand_tf.push(Some(rms(&r, "tyre_force")));
+        }
+    }
+    let grid_of = |col: &[Option<f64>]| -> String {
         let mut head: Vec<String> = vec!["ms \\ mu (kg)".into()];
         head.extend(mu_v.iter().map(|v| sig(*v)));
         let rows: Vec<Vec<String>> = ms_v
@@ -664,6 +698,7 @@ fn quarter(
         let h: Vec<&str> = head.iter().map(String::as_str).collect();
         md_table(&h, &rows)
     };
+    let grid = |res: &sweep::SweepResult, m: Metric| grid_of(&res.column(m).unwrap_or_default());
     w.table(
         "qcm_grid_overshoot",
         "Overshoot of `xs` (%) over ms (rows) and mu (columns)",
@@ -689,9 +724,15 @@ fn quarter(
         true,
     )?;
     w.table(
-        "qcm_grid_tyre_force",
-        "Peak dynamic tyre force (N) after the 0.1 m step",
-        &grid(&sf, Metric::Peak),
+        "qcm_grid_rms_body_acc",
+        "r.m.s. body acceleration (m/s^2) on an ISO 8608 class C road at 20 m/s",
+        &grid_of(&rand_acc),
+        true,
+    )?;
+    w.table(
+        "qcm_grid_rms_tyre_force",
+        "r.m.s. dynamic tyre force (N) on an ISO 8608 class C road at 20 m/s (static load 5396 N at ms = 500, mu = 50)",
+        &grid_of(&rand_tf),
         true,
     )?;
     let mut ovl = Chart::new("qcm: xs after a 0.1 m step, mu = 50 kg", "t (s)", "xs (m)");
@@ -720,7 +761,6 @@ fn quarter(
     let acc_ms: Vec<f64> = (0..ms_v.len())
         .map(|i| sa.rows[i * mu_v.len()].metrics[0].unwrap_or(f64::NAN))
         .collect();
-    let rough = "iso8608:C";
     let acc_rand: Vec<f64> = ms_v
         .iter()
         .map(|ms| {
@@ -773,9 +813,24 @@ fn quarter(
         .iter()
         .map(|mu| st.at(&[("mu", *mu)]).map(|(_, l)| frequencies(&l)[1].0))
         .collect::<R<_>>()?;
-    let tf_mu: Vec<f64> = (0..mu_v.len())
-        .map(|j| sf.rows[j].metrics[0].unwrap_or(f64::NAN))
-        .collect();
+    let tf_mu: Vec<f64> = mu_v
+        .iter()
+        .map(|mu| {
+            let (v, l) = st.at(&[("mu", *mu)])?;
+            let (r, _) = road_resp(
+                st,
+                &v,
+                &l,
+                "irc:x0=1",
+                V_IRC,
+                4.0,
+                Tracks::Identical,
+                &["tyre_force"],
+                o,
+            )?;
+            Ok(peak(&r, "tyre_force"))
+        })
+        .collect::<R<_>>()?;
     let dyn_mu: Vec<f64> = mu_v
         .iter()
         .map(|mu| {
@@ -798,7 +853,7 @@ fn quarter(
         claim: "A heavier unsprung mass lowers the wheel-hop frequency and raises the dynamic tyre load (worse road holding)".into(),
         source: "common rule; thesis §1.4 (wheel contact)".into(),
         evidence: format!(
-            "wheel-hop frequency (Hz) for mu = {}: {}; peak tyre force after the step (N): {}; r.m.s. tyre force on class C at 20 m/s (N): {}",
+            "wheel-hop frequency (Hz) for mu = {}: {}; peak tyre force over the IRC breaker at 25 km/h (N): {}; r.m.s. tyre force on class C at 20 m/s (N): {}",
             list(&mu_v),
             list(&fw),
             list(&tf_mu),
@@ -850,7 +905,6 @@ fn quarter(
             let (fb, zb, fwh) = (f[0].0, f[0].1, f.last().map_or(f64::NAN, |x| x.0));
             let sx = info(&l, &["y"], STEP, "xs")?;
             let sa = info(&l, &["y"], STEP, "body_acc")?;
-            let stf = info(&l, &["y"], STEP, "tyre_force")?;
             let str_ = info(&l, &["y"], STEP, "travel")?;
             let (rr, _) = road_resp(
                 st,
@@ -860,12 +914,13 @@ fn quarter(
                 20.0,
                 20.0,
                 Tracks::Identical,
-                &["body_acc"],
+                &["body_acc", "tyre_force"],
                 o,
             )?;
             let ra = rms(&rr, "body_acc");
+            let rtf = rms(&rr, "tyre_force");
             let ov = sx.overshoot.unwrap_or(f64::NAN);
-            nums.push([fb, zb, fwh, ov, sa.peak, stf.peak, str_.peak, ra]);
+            nums.push([fb, zb, fwh, ov, sa.peak, rtf, str_.peak, ra]);
             rows.push(vec![
                 sig(*v),
                 sig(fb),
@@ -875,8 +930,8 @@ fn quarter(
                 opt(sx.settling_time),
                 sig(sa.peak),
                 sig(str_.peak),
-                sig(stf.peak),
                 sig(ra),
+                sig(rtf),
             ]);
             let r = step_resp(&l, &["y"], STEP, &["xs"], 3.0, o.dt)?;
             c = c.line(&format!("{p} = {} {unit}", sig(*v)), &r.t, &r.y[0]);
@@ -890,8 +945,8 @@ fn quarter(
             "xs settling (s)",
             "peak body acc. (m/s^2)",
             "peak travel (m)",
-            "peak tyre force (N)",
             "r.m.s. body acc., class C (m/s^2)",
+            "r.m.s. tyre force, class C (N)",
         ];
         w.table(
             &format!("qcm_vary_{p}"),
@@ -1578,11 +1633,27 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
     w.h(3, "3.2 Anti-roll bar");
     let mut rows = Vec::new();
     let mut roll = Vec::new();
-    for kr in [0.0, 5000.0, 10000.0, 20000.0, 40000.0] {
-        let (_, lk) = st.at(&[("kR", kr)])?;
+    let mut roll_rand = Vec::new();
+    let mut finals = Vec::new();
+    let krs = [0.0, 5000.0, 10000.0, 20000.0, 40000.0];
+    for kr in krs {
+        let (vk, lk) = st.at(&[("kR", kr)])?;
         let s = info(&lk, &["y1"], STEP, "phi")?;
         let fr = frequencies(&lk);
-        roll.push(s.steady_state.abs());
+        let (r, _) = road_resp(
+            st,
+            &vk,
+            &lk,
+            "iso8608:C",
+            20.0,
+            20.0,
+            Tracks::Independent,
+            &["phi", "roll_acc"],
+            o,
+        )?;
+        roll.push(s.peak);
+        finals.push(s.steady_state);
+        roll_rand.push(rms(&r, "phi"));
         rows.push(vec![
             sig(kr),
             sig(fr[1].0),
@@ -1590,6 +1661,8 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
             sig(s.steady_state),
             opt(s.overshoot),
             opt(s.settling_time),
+            sig(rms(&r, "phi")),
+            sig(rms(&r, "roll_acc")),
         ]);
     }
     let t = md_table(
@@ -1600,6 +1673,8 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
             "final phi (rad)",
             "overshoot (%)",
             "settling (s)",
+            "r.m.s. phi, class C independent tracks (rad)",
+            "r.m.s. roll acc., same (rad/s^2)",
         ],
         &rows,
     );
@@ -1663,10 +1738,20 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
         verdict: if rr[0] < 1e-6 * rr[2].max(1e-300) && rr[1] > 0.1 * rr[2] { Verdict::Confirmed } else { Verdict::Contradicted },
     });
     claims.push(Claim {
-        claim: "A stiffer anti-roll bar reduces body roll".into(),
+        claim: "A stiffer anti-roll bar (better model, eq. 3.26) reduces the body roll caused by one-sided road inputs".into(),
         source: "thesis §3.2.2 (eq. 3.25-3.26)".into(),
-        evidence: format!("final roll after a left 0.1 m step (rad) for kR = 0, 5000, 10000, 20000, 40000 N m/rad: {}", list(&roll)),
-        verdict: if monotone(&roll, false) { Verdict::Confirmed } else { Verdict::Contradicted },
+        evidence: format!(
+            "for kR = {} N m/rad: peak roll after a left 0.1 m step (rad) {}; r.m.s. roll on class C with independent tracks at 20 m/s (rad) {}; the final roll is the road's own tilt 0.1/w = {} rad whatever kR (the bar resists roll relative to the axle, eq. 3.26, not the road's tilt)",
+            list(&krs),
+            list(&roll),
+            list(&roll_rand),
+            sig(finals[0])
+        ),
+        verdict: match (monotone(&roll, false), monotone(&roll_rand, false)) {
+            (true, true) => Verdict::Confirmed,
+            (false, false) => Verdict::Contradicted,
+            _ => Verdict::Qualified,
+        },
     });
     Ok(())
 }
