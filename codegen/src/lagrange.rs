@@ -18,7 +18,7 @@
 use std::collections::BTreeMap;
 use std::fmt;
 
-use model_dsl::{DofKind, ElementKind, Model, OutputKind, Rational, Var};
+use model_dsl::{DofKind, ElementKind, Model, OutputKind, Owner, Rational, Var};
 
 use crate::expr::{Expr, Overflow};
 
@@ -224,8 +224,9 @@ pub struct Derivation {
     pub e: SymMatrix,
     /// Output rows.
     pub out_rows: Vec<OutputRow>,
-    /// Generalised gravity load on each coordinate per unit `g` (minus the mass on
-    /// heave coordinates, zero on rotations about the centre of gravity).
+    /// Generalised gravity load on each coordinate per unit `g`: `-m dz/dq` summed over
+    /// the masses (minus the mass on heave coordinates; on rotations, minus the mass times
+    /// the centre of gravity's lever arm when the body's `cg` is offset, else zero).
     pub gravity: Vec<Expr>,
 }
 
@@ -289,15 +290,36 @@ impl Derivation {
         let mut v = Quadratic::new(coords.iter().chain(&roads).cloned().collect());
         let mut d = Quadratic::new(dot(&coords).into_iter().chain(dot(&roads)).collect());
         let mut gravity = Vec::with_capacity(n);
+        gravity.resize(n, Expr::zero());
         for (i, c) in model.coords.iter().enumerate() {
             let what = || format!("the inertia of `{}`", c.name);
             let m = coefficient(&c.inertia, &what())?;
-            ctx(t.add_half_square(&m, &[(i, Expr::one())]), what)?;
-            gravity.push(if c.kind == DofKind::Heave {
-                ctx(m.neg(), what)?
-            } else {
-                Expr::zero()
-            });
+            // The heave coordinate of a body whose centre of gravity is offset from its
+            // reference point: the CG moves by z = heave + yc*roll - xc*pitch, so its
+            // kinetic energy 1/2 m z'^2 couples the three, and gravity acts along z.
+            let body_cg = match c.owner {
+                Owner::Body(b) if c.kind == DofKind::Heave => {
+                    let body = &model.bodies[b];
+                    body.cg.as_ref().map(|cg| (body, cg))
+                }
+                _ => None,
+            };
+            let mut lin = vec![(i, Expr::one())];
+            if let Some((body, (xc, yc))) = body_cg {
+                if let Some(r) = body.roll {
+                    lin.push((r, coefficient(yc, &what())?));
+                }
+                if let Some(p) = body.pitch {
+                    lin.push((p, ctx(coefficient(xc, &what())?.neg(), what)?));
+                }
+            }
+            ctx(t.add_half_square(&m, &lin), what)?;
+            if c.kind == DofKind::Heave {
+                let mg = ctx(m.neg(), what)?;
+                for (j, a) in &lin {
+                    gravity[*j] = ctx(gravity[*j].add(&ctx(mg.mul(a), what)?), what)?;
+                }
+            }
         }
         let actuators: Vec<usize> = model.actuators();
         let mut e = SymMatrix::zeros(n, actuators.len());

@@ -5,7 +5,7 @@
 //!    ([`lagrange`]), with the hand-written exact algebra of [`expr`];
 //! 2. evaluates the result at parameter values, forming the state space by a Cholesky
 //!    solve ([`numeric`]): the *runtime path*;
-//! 3. prints it for people and tools ([`print`]).
+//! 3. prints it for people and tools ([`print`](mod@print)).
 //!
 //! ```
 //! let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../models/fcm.sprung")).unwrap();

@@ -130,6 +130,15 @@ pub enum BodyItem {
         /// Place of the keyword.
         kw: Loc,
     },
+    /// `cg at (xc, yc);`: the centre of gravity, from the body's reference point.
+    Cg {
+        /// Longitudinal position, forward positive, m.
+        x: Expr,
+        /// Lateral position, left positive, m.
+        y: Expr,
+        /// Place of the keyword.
+        kw: Loc,
+    },
     /// `point fl at (a1, b1);`
     Point {
         /// Its name.

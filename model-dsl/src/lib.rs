@@ -98,7 +98,7 @@ fn attach_docs(items: &mut [ast::Item], docs: &docs::DocLines) {
             for l in lines.iter_mut() {
                 let line = match &l.item {
                     ast::BodyItem::Mass(_, loc) => loc.line,
-                    ast::BodyItem::Dof { kw, .. } => kw.line,
+                    ast::BodyItem::Dof { kw, .. } | ast::BodyItem::Cg { kw, .. } => kw.line,
                     ast::BodyItem::Point { name, .. } => name.loc.line,
                 };
                 if l.doc.is_empty() {

@@ -240,6 +240,10 @@ pub struct Body {
     pub pitch: Option<usize>,
     /// Its points.
     pub points: Vec<Point>,
+    /// Where the centre of gravity is, from the reference point (the origin of the
+    /// points, which the coordinates describe); `None` when they coincide. Inertias are
+    /// about the centre of gravity, so an offset couples heave with roll and pitch in `M`.
+    pub cg: Option<(PExpr, PExpr)>,
     /// Where it is declared.
     pub loc: Loc,
 }

@@ -36,7 +36,7 @@ pub const KEYWORDS: &[&str] = &[
 ];
 
 /// The keywords inside a `body { ... }` block.
-pub const BODY_KEYWORDS: &[&str] = &["mass", "heave", "roll", "pitch", "point"];
+pub const BODY_KEYWORDS: &[&str] = &["mass", "heave", "roll", "pitch", "point", "cg"];
 
 /// Longest name accepted, in characters (names end up in tables, code and plots).
 pub const MAX_NAME_CHARS: usize = 64;
@@ -639,6 +639,15 @@ fn parse_body_line(input: ParseStream) -> syn::Result<Option<BodyLine>> {
             }
             let (x, y) = pair(input)?;
             BodyItem::Point { name: n, x, y }
+        }
+        "cg" => {
+            if input.peek(Token![=]) {
+                input.parse::<Token![=]>()?;
+            } else {
+                keyword(input, "at")?;
+            }
+            let (x, y) = pair(input)?;
+            BodyItem::Cg { x, y, kw: kw.loc }
         }
         other => {
             let mut msg = format!(

@@ -542,6 +542,7 @@ impl Resolver<'_> {
             roll: None,
             pitch: None,
             points: Vec::new(),
+            cg: None,
             loc: name.loc,
         };
         let mut dofs = Vec::new();
@@ -623,6 +624,17 @@ impl Resolver<'_> {
                     });
                     dofs.push((ci, kind, cn));
                 }
+                BodyItem::Cg { x, y, kw } => {
+                    if body.cg.is_some() {
+                        self.err(kw, format!("body `{}` has a second `cg` line", name.text));
+                        continue;
+                    }
+                    let x = self.laurent_typed(&x, Dim::LENGTH, "a position", "m");
+                    let y = self.laurent_typed(&y, Dim::LENGTH, "a position", "m");
+                    if let (Some(x), Some(y)) = (x, y) {
+                        body.cg = Some((x, y));
+                    }
+                }
                 BodyItem::Point { name: pn, x, y } => {
                     if body.points.iter().any(|p| p.name == pn.text) {
                         self.err(
@@ -645,6 +657,15 @@ impl Resolver<'_> {
                     });
                 }
             }
+        }
+        if body.cg.is_some() && body.heave.is_none() {
+            self.err(
+                name.loc,
+                format!(
+                    "body `{}` has a `cg` offset but no `heave` line: expected `heave NAME;`",
+                    name.text
+                ),
+            );
         }
         for (ci, kind, cn) in dofs {
             if kind == DofKind::Heave {

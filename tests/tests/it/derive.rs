@@ -442,3 +442,68 @@ fn set_rejects_derived_and_unknown_parameters() {
     assert_eq!(out.code, 1);
     assert!(out.stderr.contains("did you mean `kf`?"), "{}", out.stderr);
 }
+
+fn sorted_eigenvalues(a: &DMatrix<f64>) -> Vec<(f64, f64)> {
+    let mut ev: Vec<(f64, f64)> = a
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| (z.re, z.im))
+        .collect();
+    ev.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.total_cmp(&y.1)));
+    ev
+}
+
+#[test]
+fn an_offset_centre_of_gravity_couples_the_mass_matrix_and_keeps_the_physics() {
+    let front = "models/bcm-front-reference.sprung";
+    let v: Value =
+        serde_json::from_str(&sprung_ok(&["derive", front, "--format", "json"])).expect("json");
+    assert_eq!(
+        v["M"][0][1], "m*a1",
+        "heave-pitch coupling from the CG offset"
+    );
+    assert_eq!(v["M"][1][1], "m*a1^2 + Iy", "parallel-axis theorem");
+    assert!(v.get("A").is_none(), "no exact A when M is not diagonal");
+    let text = sprung_ok(&["derive", front]);
+    assert!(text.contains("the mass matrix is not diagonal"), "{text}");
+    for set in [
+        vec![],
+        vec!["--set", "a1=0.9", "--set", "Iy=1300", "--set", "k2=30000"],
+    ] {
+        let mut a = vec!["derive", front, "--numeric", "--format", "json"];
+        a.extend(&set);
+        let vf: Value = serde_json::from_str(&sprung_ok(&a)).expect("json");
+        let mut b = vec![
+            "derive",
+            "models/bcm.sprung",
+            "--numeric",
+            "--format",
+            "json",
+        ];
+        b.extend(&set);
+        let vc: Value = serde_json::from_str(&sprung_ok(&b)).expect("json");
+        // The numeric A comes from a solve with the full M: M A_lower = [-K, -C].
+        let (m, k, c, af) = (
+            json_matrix(&vf, "M"),
+            json_matrix(&vf, "K"),
+            json_matrix(&vf, "C"),
+            json_matrix(&vf, "A"),
+        );
+        let n = m.nrows();
+        let lower = af.view((n, 0), (n, 2 * n)).into_owned();
+        let mut want = DMatrix::zeros(n, 2 * n);
+        want.view_mut((0, 0), (n, n)).copy_from(&(-&k));
+        want.view_mut((0, n), (n, n)).copy_from(&(-&c));
+        assert_close("M A_lower", &(&m * lower), &want, 1e-12);
+        // Same vehicle, other coordinates: the same poles.
+        let ef = sorted_eigenvalues(&af);
+        let ec = sorted_eigenvalues(&json_matrix(&vc, "A"));
+        for (x, y) in ef.iter().zip(&ec) {
+            let scale = (y.0 * y.0 + y.1 * y.1).sqrt();
+            assert!(
+                ((x.0 - y.0).powi(2) + (x.1 - y.1).powi(2)).sqrt() <= 1e-9 * scale,
+                "{ef:?} vs {ec:?}"
+            );
+        }
+    }
+}

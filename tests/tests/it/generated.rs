@@ -298,6 +298,13 @@ check_model!(
     crate::common::root().join("generated/fixtures/clash.sprung"),
     "clash.sprung"
 );
+// A mass matrix that couples heave and pitch (the body's centre of gravity is offset from
+// its reference point): the emitted Cholesky on a model of models/.
+check_model!(
+    generated_bcm_front_reference,
+    bcm_front_reference,
+    "bcm-front-reference.sprung"
+);
 // The smallest shapes: one mass, an actuator, no road, no outputs.
 check_model!(
     generated_fixture_free,
@@ -316,6 +323,7 @@ fn generated_covers_every_model() {
         .collect();
     files.sort();
     let checked = [
+        "bcm-front-reference.sprung",
         "bcm.sprung",
         "fcm-no-bar.sprung",
         "fcm-two-bars.sprung",
