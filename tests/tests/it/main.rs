@@ -1,5 +1,6 @@
 //! One integration-test binary for the workspace, split into modules.
 
+mod analysis;
 mod bad_input;
 mod common;
 mod derive;
