@@ -404,7 +404,13 @@ pub fn simulate_road(
     })?;
     // Heights on a half-step grid (what ZOH, FOH and RK4 read), sampled fast; rates
     // only where an output reads a road velocity.
-    let half = 0.5 * run.grid.dt;
+    let dt = run.grid.dt;
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(SimError(format!(
+            "--dt {dt}: expected a positive time step (s)"
+        )));
+    }
+    let half = 0.5 * dt;
     let steps = (run.grid.duration / run.grid.dt).round();
     if !(steps >= 1.0 && steps * (nr.max(1) as f64) < MAX_VALUES as f64) {
         return Err(SimError(format!(

@@ -48,13 +48,13 @@ pub struct Args {
     #[arg(long)]
     pub road: String,
     /// Vehicle speed, m/s.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     pub speed: f64,
     /// Duration, s.
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
     pub duration: f64,
     /// Time step, s (default: the model's sample time).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// Integration method.
     #[arg(long, value_enum, default_value_t = MethodArg::Zoh)]
