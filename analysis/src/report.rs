@@ -338,12 +338,24 @@ fn road_resp(
     Ok((resp, h))
 }
 
+/// Below this, a peak or r.m.s. value (m, rad, m/s^2, N) is the rounding of an exact
+/// zero (e.g. roll on a symmetric road) and is reported as 0.
+const ROUNDING: f64 = 1e-10;
+
+fn snap(v: f64) -> f64 {
+    if v.abs() < ROUNDING {
+        0.0
+    } else {
+        v
+    }
+}
+
 fn peak(r: &Response, n: &str) -> f64 {
-    r.peak(n).unwrap_or(f64::NAN)
+    snap(r.peak(n).unwrap_or(f64::NAN))
 }
 
 fn rms(r: &Response, n: &str) -> f64 {
-    r.rms(n).unwrap_or(f64::NAN)
+    snap(r.rms(n).unwrap_or(f64::NAN))
 }
 
 fn chart_of(title: &str, ylabel: &str, r: &Response, names: &[&str]) -> Chart {
@@ -473,7 +485,9 @@ fn build(w: &mut Writer, o: &ReportOptions) -> R<Vec<Claim>> {
          max |y|), simulations by the exact zero-order-hold discretisation at dt = {} s, \
          vehicle speed 10 m/s unless stated, the IRC:99 speed breaker (circular, 3.7 m long, \
          0.1 m high) at its design speed 25 km/h, ISO 8608 roads at the class mean PSD with \
-         seed {}. Rear wheels see the road of the front wheels delayed by wheelbase / speed.",
+         seed {}. Rear wheels see the road of the front wheels delayed by wheelbase / speed. \
+         Peaks and r.m.s. values below 1e-10 (the rounding of exact zeros, e.g. roll on a \
+         symmetric road) are shown as 0.",
         o.models.display(),
         o.dt,
         o.seed
