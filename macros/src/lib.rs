@@ -12,9 +12,12 @@
 //! is written at the line and column its span has in the invoking file (spaces and newlines
 //! fill the gaps; tokens without a usable position are separated by one space, and a joint
 //! punctuation such as the first `-` of `--` is glued to the next). Doc comments arrive as
-//! `#[doc = ".."]` and `#![doc = ".."]` attributes, which the language accepts. So the
+//! `#[doc = ".."]` and `#![doc = ".."]` attributes and are written back as the `///` and
+//! `//!` lines they came from (a doc text with a line break stays an attribute, which the
+//! language also accepts). So the text is the source, line for line, and the
 //! `file:line:col` of every message is the line and column in the invoking source file,
-//! with the file named `model!`.
+//! with the file named `model!`. Tokens passed on by a `macro_rules!` macro keep their
+//! places too.
 //!
 //! # Errors
 //! Every error of the model becomes one `compile_error!` carrying the compiler-style
@@ -23,7 +26,7 @@
 //! without a place (from the derivation or the emitter: default parameters that give no
 //! usable model, a name that is a Rust keyword) are spanned at the whole invocation. The
 //! macro never panics. Warnings of the model (unused parameters, say) are dropped: a
-//! procedural macro cannot emit warnings on stable Rust; run `sprung check` on the same
+//! procedural macro cannot emit warnings on stable Rust; run `sprung derive` on the same
 //! text in a file to see them.
 //!
 //! # Spans
