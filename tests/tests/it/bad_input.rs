@@ -1080,6 +1080,48 @@ fn command_cases(dir: &Path) -> Vec<Case> {
             ),
         ]);
     }
+    if has("report") {
+        let models = file("report-models");
+        std::fs::create_dir_all(&models).expect("models folder");
+        for e in std::fs::read_dir(root().join("models")).expect("models") {
+            let e = e.expect("entry").path();
+            std::fs::copy(&e, models.join(e.file_name().expect("name"))).expect("copy");
+        }
+        std::fs::copy(
+            root().join("tests/bad/missing_semicolon.sprung"),
+            models.join("hcm.sprung"),
+        )
+        .expect("bad hcm");
+        let (r1, r2, r3) = (file("report1"), file("report2"), file("report3"));
+        v.extend([
+            Case::new(
+                "report_missing_models",
+                &["report", "--models", "/no/such/dir", "--out", &s(&r1)],
+                Expect::Input,
+            )
+            .contains("no such file")
+            .output(&r1),
+            Case::new(
+                "report_bad_model",
+                &["report", "--models", &s(&models), "--out", &s(&r2)],
+                Expect::Input,
+            )
+            .contains("hcm.sprung:1:16:")
+            .output(&r2),
+            Case::new(
+                "report_zero_dt",
+                &["report", "--dt", "0", "--out", &s(&r3)],
+                Expect::Input,
+            )
+            .output(&r3),
+            Case::new(
+                "report_nan_dt",
+                &["report", "--dt", "nan", "--out", &s(&r3)],
+                Expect::Input,
+            )
+            .output(&r3),
+        ]);
+    }
     if has("modes") {
         v.push(
             Case::new(
