@@ -626,7 +626,13 @@ impl Resolver<'_> {
                 }
                 BodyItem::Cg { x, y, kw } => {
                     if body.cg.is_some() {
-                        self.err(kw, format!("body `{}` has a second `cg` line", name.text));
+                        self.err(
+                            kw,
+                            format!(
+                                "body `{}` has a second `cg` line: expected at most one per body",
+                                name.text
+                            ),
+                        );
                         continue;
                     }
                     let x = self.laurent_typed(&x, Dim::LENGTH, "a position", "m");

@@ -1,7 +1,8 @@
 //! Random valid models, written as DSL text, through the whole runtime path.
 //!
 //! Each case builds a model nobody has written: zero to two rigid bodies with a random
-//! non-empty subset of heave, roll and pitch and random points, point masses, road
+//! non-empty subset of heave, roll and pitch, random points and sometimes a centre of
+//! gravity away from the reference point (a coupled mass matrix), point masses, road
 //! inputs (some with a contact point), and springs, dampers, tyres (some damped),
 //! anti-roll bars (simple and with ends) and actuators between random attachments, with
 //! random outputs. For each it checks: no panic, the text parses and validates, the
@@ -79,6 +80,12 @@ fn model_text(v: &[u32]) -> String {
                 text: format!("h{b}"),
                 owner: name.clone(),
             });
+        }
+        if dofs & 1 != 0 && d.chance(30) {
+            // The centre of gravity away from the reference point: a coupled mass matrix.
+            let x = d.value(-1.0, 1.0);
+            let y = d.value(-0.5, 0.5);
+            body.push_str(&format!("    cg at ({x}, {y});\n"));
         }
         if dofs & 2 != 0 {
             let i = param(&mut d, "kg*m^2", 50.0, 3000.0);
@@ -362,12 +369,12 @@ fn generator_covers_every_statement() {
         let src = model_text(&v);
         for kw in [
             "body", "heave", "roll", "pitch", "point", "mass", "road", "spring", "damper", "tyre",
-            "antiroll", "actuator", "output", "track", "damping", " at (",
+            "antiroll", "actuator", "output", "track", "damping", " at (", "cg at",
         ] {
             if src.contains(kw) {
                 seen.insert(kw);
             }
         }
     }
-    assert_eq!(seen.len(), 16, "{seen:?}");
+    assert_eq!(seen.len(), 17, "{seen:?}");
 }
