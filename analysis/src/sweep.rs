@@ -13,7 +13,52 @@ use std::fmt;
 use rayon::prelude::*;
 
 use crate::lti::Lti;
+use crate::road::RoadSpec;
+use crate::sim::{simulate_road, RoadRun};
 use crate::stepinfo::{fmt_g, stepinfo, Metric, StepOptions};
+
+/// A metric of the response to a road (with [`RoadSweep`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum RoadMetric {
+    /// Largest `|y|` over the run.
+    Peak,
+    /// Root mean square over the run.
+    Rms,
+}
+
+impl RoadMetric {
+    /// Its key (`road_peak`, `road_rms`).
+    pub fn key(self) -> &'static str {
+        match self {
+            RoadMetric::Peak => "road_peak",
+            RoadMetric::Rms => "road_rms",
+        }
+    }
+
+    /// Parses `road_peak` / `road_rms` (also `rms`).
+    ///
+    /// # Errors
+    /// Any other word.
+    pub fn parse(s: &str) -> Result<RoadMetric, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "road_peak" => Ok(RoadMetric::Peak),
+            "road_rms" | "rms" => Ok(RoadMetric::Rms),
+            _ => Err(format!("metric `{s}`: expected road_peak or road_rms")),
+        }
+    }
+}
+
+/// Road-response metrics for every combination: the output's peak and r.m.s. value
+/// while driving over `road` (see [`crate::sim::simulate_road`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoadSweep {
+    /// The road.
+    pub road: RoadSpec,
+    /// Speed, grid, seed, tracks.
+    pub run: RoadRun,
+    /// Which metrics.
+    pub metrics: Vec<RoadMetric>,
+}
 
 /// One swept parameter and its values.
 #[derive(Clone, Debug, PartialEq)]
@@ -146,6 +191,10 @@ pub struct SweepResult {
     pub amplitude: f64,
     /// One row per combination, in Cartesian order.
     pub rows: Vec<Row>,
+    /// Road metrics, after the step metrics in each row.
+    pub road_metrics: Vec<RoadMetric>,
+    /// The road spec of the road metrics.
+    pub road: Option<String>,
 }
 
 /// A sweep that cannot run.
@@ -190,12 +239,26 @@ pub fn sweep(
     spec: &SweepSpec,
     progress: Option<&indicatif::ProgressBar>,
 ) -> Result<SweepResult, SweepError> {
+    sweep_with_road(model, spec, None, progress)
+}
+
+/// As [`sweep`], with road-response metrics too (`spec.metrics` may then be empty, and
+/// `spec.input` is only needed for step metrics).
+///
+/// # Errors
+/// As [`sweep`].
+pub fn sweep_with_road(
+    model: &model_dsl::Model,
+    spec: &SweepSpec,
+    road: Option<&RoadSweep>,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Result<SweepResult, SweepError> {
     if spec.vary.is_empty() {
         return Err(SweepError(
             "expected at least one --vary NAME=V1,V2,...".into(),
         ));
     }
-    if spec.metrics.is_empty() {
+    if spec.metrics.is_empty() && !matches!(road, Some(r) if !r.metrics.is_empty()) {
         return Err(SweepError("expected at least one --metric".into()));
     }
     let mut total: usize = 1;
@@ -228,9 +291,12 @@ pub fn sweep(
     let first = codegen::Numeric::new(&d, &all_values[0])
         .map_err(|e| SweepError(format!("{}: error: {e}", model.file)))?;
     let lti0 = Lti::from_parts(model, &d, &first);
-    let input = lti0
-        .input_index(&spec.input)
-        .map_err(|e| SweepError(format!("--input: {e}")))?;
+    let input = if spec.metrics.is_empty() {
+        0
+    } else {
+        lti0.input_index(&spec.input)
+            .map_err(|e| SweepError(format!("--input: {e}")))?
+    };
     let output = lti0
         .output_index(&spec.output)
         .map_err(|e| SweepError(format!("--output: {e}")))?;
@@ -238,7 +304,7 @@ pub fn sweep(
         .par_iter()
         .zip(all_values.par_iter())
         .map(|(c, vals)| {
-            let row = one(model, &d, vals, input, output, spec, c);
+            let row = one(model, &d, vals, input, output, spec, road, c);
             if let Some(p) = progress {
                 p.inc(1);
             }
@@ -264,9 +330,12 @@ pub fn sweep(
         output_unit: lti0.output_units[output].clone(),
         amplitude: spec.options.amplitude,
         rows,
+        road_metrics: road.map(|r| r.metrics.clone()).unwrap_or_default(),
+        road: road.map(|r| r.road.text.clone()),
     })
 }
 
+#[allow(clippy::too_many_arguments)]
 fn one(
     model: &model_dsl::Model,
     d: &codegen::Derivation,
@@ -274,11 +343,13 @@ fn one(
     input: usize,
     output: usize,
     spec: &SweepSpec,
+    road: Option<&RoadSweep>,
     c: &[f64],
 ) -> Row {
+    let nroad = road.map_or(0, |r| r.metrics.len());
     let fail = |e: String| Row {
         values: c.to_vec(),
-        metrics: vec![None; spec.metrics.len()],
+        metrics: vec![None; spec.metrics.len() + nroad],
         error: Some(e),
     };
     let num = match codegen::Numeric::new(d, vals) {
@@ -286,13 +357,29 @@ fn one(
         Err(e) => return fail(e.to_string()),
     };
     let lti = Lti::from_parts(model, d, &num);
-    match stepinfo(&lti, input, output, &spec.options) {
-        Ok(s) => Row {
-            values: c.to_vec(),
-            metrics: spec.metrics.iter().map(|m| s.get(*m)).collect(),
-            error: None,
-        },
-        Err(e) => fail(e.to_string()),
+    let mut metrics = Vec::with_capacity(spec.metrics.len() + nroad);
+    if !spec.metrics.is_empty() {
+        match stepinfo(&lti, input, output, &spec.options) {
+            Ok(s) => metrics.extend(spec.metrics.iter().map(|m| s.get(*m))),
+            Err(e) => return fail(e.to_string()),
+        }
+    }
+    if let Some(r) = road {
+        match simulate_road(model, vals, &lti, &r.road, &[output], &r.run) {
+            Ok(resp) => {
+                let name = &resp.names[0];
+                metrics.extend(r.metrics.iter().map(|m| match m {
+                    RoadMetric::Peak => resp.peak(name),
+                    RoadMetric::Rms => resp.rms(name),
+                }));
+            }
+            Err(e) => return fail(e.0),
+        }
+    }
+    Row {
+        values: c.to_vec(),
+        metrics,
+        error: None,
     }
 }
 
@@ -300,7 +387,16 @@ impl SweepResult {
     fn header(&self) -> Vec<String> {
         let mut h: Vec<String> = self.params.clone();
         h.extend(self.metrics.iter().map(|m| m.key().to_string()));
+        h.extend(self.road_metrics.iter().map(|m| m.key().to_string()));
         h
+    }
+
+    fn metric_keys(&self) -> Vec<&'static str> {
+        self.metrics
+            .iter()
+            .map(|m| m.key())
+            .chain(self.road_metrics.iter().map(|m| m.key()))
+            .collect()
     }
 
     fn header_units(&self) -> Vec<String> {
@@ -320,6 +416,11 @@ impl SweepResult {
             self.metrics
                 .iter()
                 .map(|m| format!("{} ({})", m.key(), m.unit(&self.output_unit))),
+        );
+        h.extend(
+            self.road_metrics
+                .iter()
+                .map(|m| format!("{} ({})", m.key(), self.output_unit)),
         );
         h
     }
@@ -361,11 +462,18 @@ impl SweepResult {
             })
             .collect();
         let mut s = format!(
-            "sweep of {}: step of {} on `{}` -> `{}`\n",
+            "sweep of {}: {}`{}`{}\n",
             self.model,
-            fmt_g(self.amplitude),
-            self.input,
-            self.output
+            if self.metrics.is_empty() {
+                String::new()
+            } else {
+                format!("step of {} on `{}` -> ", fmt_g(self.amplitude), self.input)
+            },
+            self.output,
+            self.road
+                .as_ref()
+                .map(|r| format!(" (road metrics over `{r}`)"))
+                .unwrap_or_default()
         );
         let line = |cells: &[String]| {
             let mut l = String::new();
@@ -418,9 +526,9 @@ impl SweepResult {
                 for (p, v) in self.params.iter().zip(&r.values) {
                     o.insert(p.clone(), (*v).into());
                 }
-                for (m, v) in self.metrics.iter().zip(&r.metrics) {
+                for (m, v) in self.metric_keys().into_iter().zip(&r.metrics) {
                     o.insert(
-                        m.key().into(),
+                        m.into(),
                         v.map_or(serde_json::Value::Null, serde_json::Value::from),
                     );
                 }
@@ -440,7 +548,8 @@ impl SweepResult {
             "output_unit": self.output_unit,
             "amplitude": self.amplitude,
             "parameters": self.params,
-            "metrics": self.metrics.iter().map(|m| m.key()).collect::<Vec<_>>(),
+            "metrics": self.metric_keys(),
+            "road": self.road,
             "rows": rows,
         })
     }
@@ -572,6 +681,47 @@ mod tests {
         assert!(e.0.contains("expected a positive value"), "{e}");
         let e = sweep(&m, &spec(vec![parse_vary("mss=1").unwrap()]), None).unwrap_err();
         assert!(e.0.contains("unknown parameter"), "{e}");
+    }
+
+    #[test]
+    fn road_metrics_match_single_simulations() {
+        use crate::sim::{output_indices, Grid, Method};
+        let m = model("qcm");
+        let mut s = spec(vec![parse_vary("cs=1000,2000").unwrap()]);
+        s.metrics = vec![Metric::Overshoot];
+        s.output = "body_acc".into();
+        let run = RoadRun {
+            grid: Grid {
+                dt: 1e-3,
+                duration: 2.0,
+                method: Method::Zoh,
+            },
+            ..RoadRun::default()
+        };
+        let road = RoadSweep {
+            road: crate::road::parse("irc").unwrap(),
+            run,
+            metrics: vec![RoadMetric::Peak, RoadMetric::Rms],
+        };
+        let r = sweep_with_road(&m, &s, Some(&road), None).unwrap();
+        assert!(r
+            .to_csv()
+            .starts_with("cs,overshoot,road_peak,road_rms,error\n"));
+        for row in &r.rows {
+            let ev = codegen::evaluate(m.clone(), &[("cs".into(), row.values[0])]).unwrap();
+            let l = Lti::from_evaluated(&ev);
+            let o = output_indices(&l, &["body_acc".into()]).unwrap();
+            let resp =
+                simulate_road(&ev.model, &ev.numeric.values, &l, &road.road, &o, &run).unwrap();
+            assert_eq!(row.metrics[1], resp.peak("body_acc"));
+            assert_eq!(row.metrics[2], resp.rms("body_acc"));
+        }
+        // Road metrics alone need no input.
+        s.metrics.clear();
+        s.input.clear();
+        let r = sweep_with_road(&m, &s, Some(&road), None).unwrap();
+        assert_eq!(r.rows[0].metrics.len(), 2);
+        assert!(r.to_text().contains("road_rms (m/s^2)"));
     }
 
     #[test]

@@ -4,7 +4,25 @@ use clap::ValueEnum;
 
 use crate::common::{load_model, Ctx, Failure, ModelArgs};
 use analysis::stepinfo::Metric;
-use analysis::sweep::{parse_vary, Vary};
+use analysis::sweep::{parse_vary, RoadMetric, Vary};
+
+/// A step metric or a road metric.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AnyMetric {
+    /// A `stepinfo` figure.
+    Step(Metric),
+    /// A road-response figure (needs `--road`).
+    Road(RoadMetric),
+}
+
+fn parse_metric(s: &str) -> Result<AnyMetric, String> {
+    match RoadMetric::parse(s) {
+        Ok(r) => Ok(AnyMetric::Road(r)),
+        Err(_) => Metric::parse(s)
+            .map(AnyMetric::Step)
+            .map_err(|e| format!("{e}, road_peak, road_rms")),
+    }
+}
 
 /// Output formats of `sweep`.
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -29,10 +47,29 @@ pub struct Args {
     #[arg(long = "vary", value_name = "NAME=VALUES", value_parser = parse_vary, required = true)]
     pub vary: Vec<Vary>,
     /// A metric: rise_time, settling_time, overshoot, undershoot, peak, peak_time,
-    /// steady_state, settling_min, settling_max, settling_time_peak_error (repeatable;
+    /// steady_state, settling_min, settling_max, settling_time_peak_error of the step
+    /// response, or road_peak, road_rms of the response to `--road` (repeatable;
     /// default rise_time, settling_time, overshoot, peak, peak_time).
-    #[arg(long = "metric", value_name = "METRIC", value_parser = Metric::parse)]
-    pub metrics: Vec<Metric>,
+    #[arg(long = "metric", value_name = "METRIC", value_parser = parse_metric)]
+    pub metrics: Vec<AnyMetric>,
+    /// Road for the road_peak / road_rms metrics (see `sprung road`).
+    #[arg(long)]
+    pub road: Option<String>,
+    /// Vehicle speed over the road, m/s.
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
+    pub speed: f64,
+    /// Duration of the road run, s.
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
+    pub duration: f64,
+    /// Time step of the road run, s (default: the model's sample time).
+    #[arg(long, allow_negative_numbers = true)]
+    pub dt: Option<f64>,
+    /// Seed of random roads.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Left/right track relation of random roads.
+    #[arg(long, value_enum, default_value_t = crate::cmd::simulate::TracksArg::Identical)]
+    pub tracks: crate::cmd::simulate::TracksArg,
     /// The input stepped (default the first input).
     #[arg(long)]
     pub input: Option<String>,
@@ -68,7 +105,51 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             .map(|c| c.name.clone())
             .unwrap_or_default(),
     };
-    let metrics = if a.metrics.is_empty() {
+    let road_metrics: Vec<RoadMetric> = a
+        .metrics
+        .iter()
+        .filter_map(|m| match m {
+            AnyMetric::Road(r) => Some(*r),
+            AnyMetric::Step(_) => None,
+        })
+        .collect();
+    let step_metrics: Vec<Metric> = a
+        .metrics
+        .iter()
+        .filter_map(|m| match m {
+            AnyMetric::Step(s) => Some(*s),
+            AnyMetric::Road(_) => None,
+        })
+        .collect();
+    if !road_metrics.is_empty() && a.road.is_none() {
+        return Err(Failure::usage(
+            "error: road_peak and road_rms need --road SPEC (e.g. --road iso8608:C)",
+        ));
+    }
+    let road = match &a.road {
+        None => None,
+        Some(spec) => Some(analysis::sweep::RoadSweep {
+            road: analysis::road::parse(spec).map_err(|e| fail(e.0))?,
+            run: analysis::sim::RoadRun {
+                grid: analysis::sim::Grid {
+                    dt: a.dt.unwrap_or(model.sample_time),
+                    duration: a.duration,
+                    method: analysis::sim::Method::Zoh,
+                },
+                speed: a.speed,
+                seed: a.seed,
+                tracks: a.tracks.into(),
+            },
+            metrics: if road_metrics.is_empty() {
+                vec![RoadMetric::Peak, RoadMetric::Rms]
+            } else {
+                road_metrics
+            },
+        }),
+    };
+    let metrics = if step_metrics.is_empty() && road.is_some() {
+        Vec::new()
+    } else if step_metrics.is_empty() {
         vec![
             Metric::RiseTime,
             Metric::SettlingTime,
@@ -77,7 +158,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             Metric::PeakTime,
         ]
     } else {
-        a.metrics
+        step_metrics
     };
     let spec = analysis::sweep::SweepSpec {
         vary: a.vary,
@@ -92,7 +173,8 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     };
     let total: usize = spec.vary.iter().map(|v| v.values.len()).product();
     let pb = analysis::sweep::terminal_progress(total, 200);
-    let r = analysis::sweep::sweep(&model, &spec, pb.as_ref()).map_err(|e| fail(e.0))?;
+    let r = analysis::sweep::sweep_with_road(&model, &spec, road.as_ref(), pb.as_ref())
+        .map_err(|e| fail(e.0))?;
     if let Some(p) = pb {
         p.finish_and_clear();
     }

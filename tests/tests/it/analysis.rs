@@ -448,3 +448,60 @@ fn report_writes_the_study() {
     assert_eq!(leftovers, [std::ffi::OsString::from("report")]);
     std::fs::remove_dir_all(&d).ok();
 }
+
+#[test]
+fn sweep_road_metrics() {
+    let out = sprung_ok(&[
+        "sweep",
+        "models/qcm.sprung",
+        "--vary",
+        "ms=500,1000",
+        "--road",
+        "iso8608:C",
+        "--speed",
+        "20",
+        "--duration",
+        "4",
+        "--metric",
+        "road_rms",
+        "--output",
+        "body_acc",
+        "--format",
+        "csv",
+    ]);
+    let rows: Vec<Vec<&str>> = out.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows[0], ["ms", "road_rms", "error"]);
+    let (a, b): (f64, f64) = (rows[1][1].parse().unwrap(), rows[2][1].parse().unwrap());
+    // A heavier body is accelerated less by the same road.
+    assert!(b < a && b > 0.0, "{a} {b}");
+    // The same number as one simulation.
+    let sim = sprung_ok(&[
+        "simulate",
+        "models/qcm.sprung",
+        "--road",
+        "iso8608:C",
+        "--speed",
+        "20",
+        "--duration",
+        "4",
+        "--output",
+        "body_acc",
+    ]);
+    let v: Vec<f64> = sim
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect();
+    let rms = (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
+    assert!((rms - a).abs() < 1e-9 * a, "{rms} vs {a}");
+    let o = sprung(&[
+        "sweep",
+        "models/qcm.sprung",
+        "--vary",
+        "ms=500",
+        "--metric",
+        "road_rms",
+    ]);
+    assert_eq!(o.code, 2);
+    assert!(o.stderr.contains("need --road"));
+}
