@@ -7,13 +7,13 @@
 pub mod labels;
 pub mod modes;
 
+pub mod comfort;
+pub mod frf;
 pub mod lti;
+pub mod plot;
+pub mod report;
 pub mod road;
 pub mod sim;
-pub mod frf;
 pub mod spectral;
 pub mod stepinfo;
-pub mod comfort;
-pub mod plot;
 pub mod sweep;
-pub mod report;
