@@ -347,7 +347,8 @@ fn sampled(
     count: usize,
     f: impl FnOnce() -> Vec<f64>,
 ) -> Arc<Vec<f64>> {
-    if !matches!(road.shape, crate::road::Shape::Iso(_)) {
+    // Only random roads are worth keeping, and only tables up to 8 MB each.
+    if !matches!(road.shape, crate::road::Shape::Iso(_)) || count > 1_000_000 {
         return Arc::new(f());
     }
     let key = format!(
