@@ -172,7 +172,12 @@ impl Expr {
 
     /// `-self`.
     pub fn neg(&self) -> R<Expr> {
-        self.scale(Rational::int(-1))
+        let terms = self
+            .terms
+            .iter()
+            .map(|(m, c)| Ok((m.clone(), c.checked_neg().ok_or(Overflow)?)))
+            .collect::<R<Vec<_>>>()?;
+        Ok(Expr { terms })
     }
 
     /// `self - o`.

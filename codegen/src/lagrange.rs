@@ -98,12 +98,10 @@ impl Quadratic {
         let hk = k.mul(&half)?;
         for (x, (i, ai)) in a.iter().enumerate() {
             let hkai = hk.mul(ai)?;
+            // 1/2 k (a_i a_j v_i v_j + a_j a_i v_j v_i) for i != j, once for i == j.
+            let kai = hkai.scale(Rational::int(2))?;
             for (j, aj) in &a[x..] {
-                // 1/2 k (a_i a_j v_i v_j + a_j a_i v_j v_i) for i != j, once for i == j.
-                let mut t = hkai.mul(aj)?;
-                if i != j {
-                    t = t.scale(Rational::int(2))?;
-                }
+                let t = if i == j { hkai.mul(aj)? } else { kai.mul(aj)? };
                 let key = if i <= j { (*i, *j) } else { (*j, *i) };
                 self.coef.entry(key).or_default().add_assign(&t)?;
             }
@@ -529,15 +527,10 @@ impl Derivation {
         let err = |w: &str| DeriveError::Overflow(w.to_string());
         for (i, minv_i) in minv.iter().enumerate() {
             *a.at(i, n + i) = Expr::one();
+            let neg_minv_i = minv_i.neg().map_err(|_| err("A"))?;
             for j in 0..n {
-                *a.at(n + i, j) = minv_i
-                    .mul(self.k.get(i, j))
-                    .and_then(|x| x.neg())
-                    .map_err(|_| err("A"))?;
-                *a.at(n + i, n + j) = minv_i
-                    .mul(self.c.get(i, j))
-                    .and_then(|x| x.neg())
-                    .map_err(|_| err("A"))?;
+                *a.at(n + i, j) = neg_minv_i.mul(self.k.get(i, j)).map_err(|_| err("A"))?;
+                *a.at(n + i, n + j) = neg_minv_i.mul(self.c.get(i, j)).map_err(|_| err("A"))?;
             }
             for j in 0..nr {
                 *b.at(n + i, j) = minv_i.mul(self.f.get(i, j)).map_err(|_| err("B"))?;
