@@ -132,9 +132,11 @@ pub fn probe(ev: &Evaluated, name: &str) -> Result<Probe, FreqError> {
             d: DVector::zeros(num.b.ncols()),
         });
     }
+    let names = output_names(ev);
     Err(FreqError::new(format!(
-        "unknown output `{name}`; expected one of: {}",
-        output_names(ev).join(", ")
+        "unknown output `{name}`; expected one of: {}{}",
+        names.join(", "),
+        suggestion(name, &names)
     )))
 }
 
@@ -209,8 +211,9 @@ pub fn excitation(ev: &Evaluated, name: &str) -> Result<Excitation, FreqError> {
     let names = input_names(ev);
     let Some(index) = names.iter().position(|x| x == name) else {
         return Err(FreqError::new(format!(
-            "unknown input `{name}`; expected one of: {}",
-            names.join(", ")
+            "unknown input `{name}`; expected one of: {}{}",
+            names.join(", "),
+            suggestion(name, &names)
         )));
     };
     let nr = ev.model.roads.len();
@@ -694,6 +697,14 @@ fn draw_bode<DB: plotters::prelude::DrawingBackend>(
         root.present().map_err(|e| err(&e))?;
     }
     Ok(())
+}
+
+/// `"; did you mean `x`?"` when a name is close to one of `names`, else empty.
+fn suggestion(name: &str, names: &[String]) -> String {
+    match model_dsl::diag::did_you_mean(name, names.iter().map(String::as_str)) {
+        Some(s) => format!("; did you mean `{s}`?"),
+        None => String::new(),
+    }
 }
 
 #[cfg(test)]

@@ -95,11 +95,13 @@ impl fmt::Display for LtiError {
             LtiError::Singular => f.write_str(
                 "the state matrix A is singular (a rigid-body mode or a free coordinate): the model has no finite steady state; expected every coordinate held by a spring",
             ),
-            LtiError::UnknownName { what, name, expected } => write!(
-                f,
-                "unknown {what} `{name}`; expected one of: {}",
-                expected.join(", ")
-            ),
+            LtiError::UnknownName { what, name, expected } => {
+                write!(f, "unknown {what} `{name}`; expected one of: {}", expected.join(", "))?;
+                match model_dsl::diag::did_you_mean(name, expected.iter().map(String::as_str)) {
+                    Some(s) => write!(f, "; did you mean `{s}`?"),
+                    None => Ok(()),
+                }
+            }
             LtiError::BadStep(x) => {
                 write!(f, "time step or duration {x}: expected a positive finite number of seconds")
             }

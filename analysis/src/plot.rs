@@ -240,7 +240,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
     let res = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
     res.map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
-        PlotError(format!("{}: cannot write: {e}", path.display()))
+        PlotError(format!(
+            "{}: cannot write ({e}): expected a path in an existing, writable folder",
+            path.display()
+        ))
     })
 }
 
@@ -258,6 +261,13 @@ pub fn save(charts: &[Chart], path: &Path) -> Result<(), PlotError> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
+    if !dir.is_dir() {
+        return Err(PlotError(format!(
+            "{}: cannot write the plot: expected an existing folder `{}`",
+            path.display(),
+            dir.display()
+        )));
+    }
     let stem = path.file_name().and_then(|f| f.to_str()).unwrap_or("plot");
     let tmp = dir.join(format!(".{stem}.tmp-{}.{ext}", std::process::id()));
     let res = match ext.as_str() {

@@ -342,8 +342,11 @@ impl<'a> Args<'a> {
             },
             None => default.ok_or_else(|| {
                 RoadError(format!(
-                    "road `{}`: missing `{}=`; {} needs it",
-                    self.spec, keys[0], self.kind
+                    "road `{}`: missing `{}=`: expected `{}` to give it, as in `{}`",
+                    self.spec,
+                    keys[0],
+                    self.kind,
+                    example(self.kind)
                 ))
             }),
         }
@@ -545,7 +548,10 @@ pub fn parse(spec: &str) -> Result<RoadSpec, RoadError> {
 /// A missing file, a bad number (with `file:line`), too few points, `x` not increasing.
 pub fn read_csv(path: &Path) -> Result<(Vec<f64>, Vec<f64>), RoadError> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| RoadError(format!("{}: cannot read road profile: {e}", path.display())))?;
+        .map_err(|e| RoadError(format!(
+            "{}: cannot read the road profile ({e}): expected a readable CSV file with `x,z` columns",
+            path.display()
+        )))?;
     let (mut xs, mut zs) = (Vec::new(), Vec::new());
     for (i, line) in text.lines().enumerate() {
         let line = line.trim();
@@ -1019,6 +1025,24 @@ pub fn profile_points(
     let z = p.sample(0.0, dx, count);
     let x = (0..count).map(|k| k as f64 * dx).collect();
     Ok((x, z))
+}
+
+/// A complete example of a road kind, for messages.
+fn example(kind: &str) -> &'static str {
+    match kind {
+        "step" => "step:0.1",
+        "cleat" | "pulse" => "cleat:h=0.05,l=0.5",
+        "halfsine" => "halfsine:h=0.05,l=2",
+        "harmonic" => "harmonic:h=0.05,l=2",
+        "bump" => "bump:h=0.1,l=3.7",
+        "cycloidal" => "cycloidal:h=0.1,l=3.7",
+        "pothole" => "pothole:d=0.05,l=0.5",
+        "sine" => "sine:a=0.01,wl=5",
+        "bumps" => "bumps:n=3,spacing=10,h=0.05,l=1",
+        "iso8608" => "iso8608:C",
+        "file" => "file:profile.csv",
+        _ => "bump:h=0.1,l=3.7",
+    }
 }
 
 #[cfg(test)]

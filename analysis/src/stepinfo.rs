@@ -423,6 +423,17 @@ pub fn stepinfo(
         .map(|e| e.0.hypot(e.1))
         .fold(0.0, f64::max)
         .max(slow);
+    // A pole on the imaginary axis (an undamped mode) never decays: say so at once
+    // rather than searching ever longer horizons for a settling that cannot come.
+    if let Some(e) = ev.iter().find(|e| -e.0 <= 1e-9 * fast && e.1 != 0.0) {
+        return Err(StepError::Bad(format!(
+            "marginally stable: an undamped mode at {:.4} Hz (eigenvalue {:.3e} {:+.4}i) never decays, so the step response of `{}` does not settle; expected damping on every mode",
+            e.1.abs() / (2.0 * std::f64::consts::PI),
+            e.0,
+            e.1,
+            lti.outputs[output]
+        )));
+    }
     let mut horizon = 12.0 / slow;
     let span0 = yfinal - 0.0;
     for attempt in 0..8 {

@@ -46,6 +46,17 @@ impl Failure {
     }
 }
 
+/// `file: error: message`, unless the message already has its own `error:` headline (a
+/// rendered diagnostic, or an error of a lower layer that names the file).
+pub fn in_file(file: &str, message: &str) -> String {
+    let first = message.lines().next().unwrap_or_default();
+    if first.contains("error:") {
+        message.to_string()
+    } else {
+        format!("{file}: error: {message}")
+    }
+}
+
 /// Every failure reads like a compiler message: a message that does not already carry an
 /// `error:` headline (rendered diagnostics do, with their `file:line:col`) gets one.
 fn headline(message: String) -> String {

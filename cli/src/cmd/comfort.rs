@@ -60,7 +60,7 @@ pub struct Args {
 
 /// Runs `comfort`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
-    let spec = road::parse(&a.road).map_err(|e| Failure::usage(e.0))?;
+    let spec = road::parse(&a.road).map_err(|e| Failure::input(e.0))?;
     let weighting = Weighting::parse(&a.weighting).map_err(|e| Failure::usage(e.message))?;
     let tracks = Tracks::parse(&a.tracks).map_err(|e| Failure::usage(e.0))?;
     if !(a.speed > 0.0 && a.speed.is_finite()) {

@@ -39,7 +39,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     o.dt = a.dt;
     o.seed = a.seed;
     let t0 = std::time::Instant::now();
-    let s = analysis::report::run(&o).map_err(|e| Failure::input(format!("error: {e}")))?;
+    let s = analysis::report::run(&o).map_err(|e| Failure::input(e.to_string()))?;
     ctx.warn(&format!(
         "wrote {} files to {} in {:.2} s",
         s.files.len(),

@@ -88,7 +88,7 @@ pub struct Args {
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let model = load_model(&a.model.model, ctx)?;
     let file = model.file.clone();
-    let fail = |e: String| Failure::input(format!("{file}: error: {e}"));
+    let fail = |e: String| Failure::input(crate::common::in_file(&file, &e));
     let input = match a.input {
         Some(i) => i,
         None => model

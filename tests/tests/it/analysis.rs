@@ -66,7 +66,7 @@ fn bad_road_specs_are_input_errors() {
         ("stp:1", "unknown kind `stp`"),
         ("iso8608:Q", "expected one letter A to H"),
         ("cleat:h=0.1", "missing `l=`"),
-        ("file:/no/such/file.csv", "cannot read road profile"),
+        ("file:/no/such/file.csv", "cannot read the road profile"),
     ] {
         let o = sprung(&["road", spec]);
         assert_eq!(o.code, 1, "{spec}");
@@ -504,4 +504,26 @@ fn sweep_road_metrics() {
     ]);
     assert_eq!(o.code, 2);
     assert!(o.stderr.contains("need --road"));
+}
+
+#[test]
+fn undamped_step_is_refused_at_once_as_marginally_stable() {
+    let o = sprung(&[
+        "stepinfo",
+        "models/qcm.sprung",
+        "--input",
+        "y",
+        "--output",
+        "xs",
+        "--set",
+        "cs=0",
+    ]);
+    assert_eq!(o.code, 1, "{}", o.stderr);
+    assert!(o.stdout.is_empty());
+    assert!(o.stderr.contains("marginally stable"), "{}", o.stderr);
+    assert!(
+        o.stderr.contains("expected damping on every mode"),
+        "{}",
+        o.stderr
+    );
 }

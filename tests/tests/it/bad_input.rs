@@ -1030,7 +1030,7 @@ fn command_cases(dir: &Path) -> Vec<Case> {
             Case::new(
                 "comfort_unknown_road",
                 &["comfort", qcm, "--road", "bogus"],
-                Expect::Usage,
+                Expect::Input,
             ),
             Case::new(
                 "comfort_unknown_output",

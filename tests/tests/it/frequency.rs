@@ -498,8 +498,9 @@ fn comfort_errors() {
         "{}",
         out.stderr
     );
+    // A bad road spec is bad input (exit 1), as for `simulate`.
     let out = sprung(&["comfort", "models/qcm.sprung", "--road", "iso8608:Z"]);
-    assert_eq!(out.code, 2);
+    assert_eq!(out.code, 1);
     let out = sprung(&[
         "comfort",
         "models/qcm.sprung",

@@ -4,6 +4,6 @@ mod analysis;
 mod bad_input;
 mod common;
 mod derive;
+mod frequency;
 mod generated;
 mod random_models;
-mod frequency;
