@@ -347,7 +347,8 @@ fn docs(attrs: &[Attribute]) -> syn::Result<String> {
 fn name(input: ParseStream, what: &str) -> syn::Result<Name> {
     if input.peek(Ident::peek_any) {
         let id = Ident::parse_any(input)?;
-        let len = id.to_string().chars().count();
+        let text = id.to_string();
+        let len = text.chars().count();
         if len > MAX_NAME_CHARS {
             return Err(syn::Error::new(
                 id.span(),
@@ -355,7 +356,7 @@ fn name(input: ParseStream, what: &str) -> syn::Result<Name> {
             ));
         }
         Ok(Name {
-            text: id.to_string(),
+            text,
             loc: Loc::of(id.span()),
         })
     } else {
