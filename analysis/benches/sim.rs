@@ -72,7 +72,23 @@ fn steps(c: &mut Criterion) {
     let n = lti.n();
     let z = lti.zoh(DT).expect("zoh");
     let u = DVector::from_element(lti.b.ncols(), AMP);
-    // The loops below settle on the static deflection: heave x = 0.1 m.
+    // Each step settles on the static deflection, heave x = 0.1 m (checked before timing, so
+    // that a filtered run checks it too).
+    {
+        let (mut x, mut xn) = (DVector::zeros(n), DVector::zeros(n));
+        let (mut y, mut w) = (DVector::zeros(n), DVector::zeros(n));
+        let mut rk = Rk4::new(n);
+        for _ in 0..STEPS {
+            xn.gemv(1.0, &z.phi, &x, 0.0);
+            xn.gemv(1.0, &z.gamma0, &u, 1.0);
+            std::mem::swap(&mut x, &mut xn);
+            y = lti.rk4_step(&y, &u, &u, &u, DT);
+            rk.step(&lti.a, &lti.b, &mut w, &u);
+        }
+        for (what, v) in [("ZOH", &x), ("Lti::rk4_step", &y), ("RK4", &w)] {
+            assert!((v[0] - AMP).abs() < 1e-6, "{what} did not settle: {}", v[0]);
+        }
+    }
     let mut g = c.benchmark_group("runtime_step");
     let (mut x, mut xn) = (DVector::zeros(n), DVector::zeros(n));
     g.bench_function("zoh_dmatrix", |b| {
@@ -82,18 +98,15 @@ fn steps(c: &mut Criterion) {
             std::mem::swap(&mut x, &mut xn);
         })
     });
-    assert!((x[0] - AMP).abs() < 1e-6, "ZOH did not settle: {}", x[0]);
     let mut x = DVector::zeros(n);
     g.bench_function("rk4_lti", |b| {
         b.iter(|| x = lti.rk4_step(black_box(&x), &u, &u, &u, DT))
     });
-    assert!((x[0] - AMP).abs() < 1e-6, "RK4 did not settle: {}", x[0]);
     let mut x = DVector::zeros(n);
     let mut rk = Rk4::new(n);
     g.bench_function("rk4_dmatrix_noalloc", |b| {
         b.iter(|| rk.step(&lti.a, &lti.b, black_box(&mut x), black_box(&u)))
     });
-    assert!((x[0] - AMP).abs() < 1e-6, "RK4 did not settle: {}", x[0]);
     g.finish();
 }
 

@@ -65,23 +65,35 @@ fn steps(c: &mut Criterion) {
     let d = m.discretize(black_box(DT)).expect("zoh");
     let p = fcm::Params::DEFAULT;
     let u = [AMP; fcm::INPUTS];
+    // Every stepped variant settles on the static deflection, heave x = 0.1 m (checked here,
+    // before timing, so that a filtered run checks them too).
+    let run = |f: &dyn Fn(&fcm::State) -> fcm::State| {
+        let mut x = [0.0; fcm::STATES];
+        for _ in 0..STEPS {
+            x = f(&x);
+        }
+        x
+    };
+    settled(&run(&|x| zoh(&d, x, &u)), "zoh");
+    settled(
+        &run(&|x| zoh(&fcm::DISCRETE, x, &u)),
+        "zoh (build-time constants)",
+    );
+    settled(&run(&|x| rk4(&m, x, &u)), "rk4");
+    settled(&run(&|x| rk4_new(&p, x, &u)), "rk4 with Model::new");
     let mut g = c.benchmark_group("generated_step");
     let mut x = [0.0; fcm::STATES];
     g.bench_function("zoh", |b| b.iter(|| x = zoh(&d, black_box(&x), &u)));
-    settled(&x, "zoh");
     let mut x = [0.0; fcm::STATES];
     g.bench_function("zoh_build_time_constants", |b| {
         b.iter(|| x = zoh(&fcm::DISCRETE, black_box(&x), &u))
     });
-    settled(&x, "zoh (build-time constants)");
     let mut x = [0.0; fcm::STATES];
     g.bench_function("rk4", |b| b.iter(|| x = rk4(&m, black_box(&x), &u)));
-    settled(&x, "rk4");
     let mut x = [0.0; fcm::STATES];
     g.bench_function("rk4_model_new_each_step", |b| {
         b.iter(|| x = rk4_new(black_box(&p), black_box(&x), &u))
     });
-    settled(&x, "rk4 with Model::new");
     let x = [0.01; fcm::STATES];
     g.bench_function("derivative", |b| {
         b.iter(|| m.derivative(black_box(&x), black_box(&u)))
