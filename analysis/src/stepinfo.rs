@@ -273,22 +273,48 @@ struct Exact {
     b: DVector<f64>,
     d0: f64,
     dt: f64,
-    /// States at the samples.
-    xs: Vec<DVector<f64>>,
+    /// States at the samples, one column each (one allocation for the whole run).
+    xs: DMatrix<f64>,
 }
 
 impl Exact {
     fn state(&self, t: f64) -> DVector<f64> {
-        let k = ((t / self.dt).floor() as usize).min(self.xs.len() - 1);
+        let k = ((t / self.dt).floor() as usize).min(self.xs.ncols() - 1);
         let s = t - k as f64 * self.dt;
         if s <= 0.0 {
-            return self.xs[k].clone();
+            return self.xs.column(k).into_owned();
+        }
+        // Between samples, x' = A x + b from x_k: the Taylor series of the exact
+        // solution, x(s) = x_k + sum_j s^j/j! A^(j-1) (A x_k + b). The sample step keeps
+        // s |lambda| below about 0.3, so a few terms reach rounding; this is the same
+        // exact response as the matrix exponential at a small fraction of its cost. If the
+        // series does not settle (a step chosen coarse for a stiff model), the
+        // exponential of the augmented matrix is used instead.
+        let x0 = self.xs.column(k);
+        let mut term = &self.a * x0 + &self.b;
+        let mut x = x0.into_owned();
+        let scale = x0.amax().max(term.amax() * s).max(f64::MIN_POSITIVE);
+        let mut coef = 1.0;
+        let mut small = 0;
+        for j in 1..=40 {
+            coef *= s / j as f64;
+            x.axpy(coef, &term, 1.0);
+            // Two terms in a row at rounding level: the rest of the series is below it.
+            small = if coef * term.amax() <= 1e-17 * scale {
+                small + 1
+            } else {
+                0
+            };
+            if small == 2 {
+                return x;
+            }
+            term = &self.a * &term;
         }
         let n = self.b.len();
         let e = (&self.aug * s).exp();
         let phi = e.view((0, 0), (n, n));
         let g = e.view((0, n), (n, 1));
-        phi * &self.xs[k] + g.column(0)
+        phi * x0 + g.column(0)
     }
 
     fn y(&self, t: f64) -> f64 {
@@ -301,11 +327,11 @@ impl Exact {
     }
 
     fn y_sample(&self, k: usize) -> f64 {
-        self.c.dot(&self.xs[k]) + self.d0
+        self.c.dot(&self.xs.column(k)) + self.d0
     }
 
     fn yd_sample(&self, k: usize) -> f64 {
-        self.c.dot(&(&self.a * &self.xs[k] + &self.b))
+        self.c.dot(&(&self.a * self.xs.column(k) + &self.b))
     }
 }
 
@@ -445,14 +471,16 @@ pub fn stepinfo(
         let e = (&aug * dt).exp();
         let phi = e.view((0, 0), (n, n)).into_owned();
         let gam: DVector<f64> = e.view((0, n), (n, 1)).column(0).into_owned();
-        let mut xs = Vec::with_capacity(steps + 1);
+        let mut xs = DMatrix::zeros(n, steps + 1);
         let mut x = DVector::zeros(n);
-        xs.push(x.clone());
-        for _ in 0..steps {
-            x = &phi * &x + &gam;
-            xs.push(x.clone());
+        let mut next = DVector::zeros(n);
+        for k in 1..=steps {
+            next.copy_from(&gam);
+            next.gemv(1.0, &phi, &x, 1.0);
+            std::mem::swap(&mut x, &mut next);
+            xs.column_mut(k).copy_from(&x);
         }
-        if xs.iter().any(|x| x.iter().any(|v| !v.is_finite())) {
+        if xs.iter().any(|v| !v.is_finite()) {
             return Err(StepError::Lti(LtiError::NonFinite(
                 "the step response".into(),
             )));
@@ -471,7 +499,11 @@ pub fn stepinfo(
         // An output this input does not reach (e.g. roll after a symmetric step) is
         // rounding noise: report it as zero, not as a response that never settles.
         let c1: f64 = c.iter().map(|v| v.abs()).sum();
-        let state_scale = ex.xs.iter().map(|x| c1 * x.amax()).fold(d0.abs(), f64::max);
+        let state_scale = ex
+            .xs
+            .column_iter()
+            .map(|x| c1 * x.amax())
+            .fold(d0.abs(), f64::max);
         let y_scale = ys.iter().fold(0.0f64, |m, y| m.max(y.abs()));
         if y_scale <= 1e-10 * state_scale || state_scale == 0.0 {
             let why = "the output does not respond to this input (zero to rounding)".to_string();
