@@ -1675,7 +1675,9 @@ fn precision(
             }
 
             /// The state derivative `x' = A x + B u`, straight-line over the non-zero entries.
-            #[inline]
+            /// Always inlined, so that the four stages of [`Model::rk4_step`] share the
+            /// input terms `B u` and keep the stage vectors in registers.
+            #[inline(always)]
             #[must_use]
             pub fn derivative(&self, x: &State, #u_arg: &Input) -> State {
                 #bind_a
