@@ -270,6 +270,40 @@ fn combined(lti: &Lti, inputs: &[&str]) -> R<Lti> {
     lti.combine_inputs(&ins, &inputs.join("+")).map_err(rerr)
 }
 
+/// The step-metrics table of a model: one row per (step case, output), each case a set of
+/// road inputs stepped together by [`STEP`].
+fn step_table(l: &Lti, cases: &[(&str, &[&str])], outputs: &[&str]) -> R<String> {
+    let mut rows = Vec::new();
+    for (what, ins) in cases {
+        for n in outputs {
+            let s = info(l, ins, STEP, n)?;
+            rows.push(vec![
+                what.to_string(),
+                format!("`{n}`"),
+                opt(s.rise_time),
+                opt(s.settling_time),
+                opt(s.overshoot),
+                sig(s.peak),
+                sig(s.peak_time),
+                sig(s.steady_state),
+            ]);
+        }
+    }
+    Ok(md_table(
+        &[
+            "step under",
+            "output",
+            "rise (s)",
+            "settling (s)",
+            "overshoot (%)",
+            "peak",
+            "peak time (s)",
+            "final",
+        ],
+        &rows,
+    ))
+}
+
 fn info(lti: &Lti, inputs: &[&str], amp: f64, out: &str) -> R<StepInfo> {
     let c = combined(lti, inputs)?;
     let o = c.output_index(out).map_err(rerr)?;
@@ -1313,39 +1347,15 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
             chart_of("bcm: step at 10 m/s", "theta (rad)", &del, &["theta"]),
         ],
     )?;
-    let mut rows = Vec::new();
-    for (what, ins) in [
-        ("both wheels", vec!["y1", "y2"]),
-        ("front only", vec!["y1"]),
-        ("rear only", vec!["y2"]),
-    ] {
-        for n in ["x", "theta"] {
-            let s = info(&l, &ins, STEP, n)?;
-            rows.push(vec![
-                what.to_string(),
-                format!("`{n}`"),
-                opt(s.rise_time),
-                opt(s.settling_time),
-                opt(s.overshoot),
-                sig(s.peak),
-                sig(s.peak_time),
-                sig(s.steady_state),
-            ]);
-        }
-    }
-    let t = md_table(
+    let t = step_table(
+        &l,
         &[
-            "step under",
-            "output",
-            "rise (s)",
-            "settling (s)",
-            "overshoot (%)",
-            "peak",
-            "peak time (s)",
-            "final",
+            ("both wheels", &["y1", "y2"]),
+            ("front only", &["y1"]),
+            ("rear only", &["y2"]),
         ],
-        &rows,
-    );
+        &["x", "theta"],
+    )?;
     w.table("bcm_step", "Bicycle model: step metrics (0.1 m)", &t, true)?;
     w.p(&format!(
         "Met at 10 m/s, the same step gives peak pitch {} rad and peak pitch acceleration {} \
@@ -1614,35 +1624,11 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
             chart_of("hcm: left wheel only", "phi (rad)", &one, &["phi"]),
         ],
     )?;
-    let mut rows = Vec::new();
-    for (what, ins) in [("both wheels", vec!["y1", "y2"]), ("left only", vec!["y1"])] {
-        for n in ["x", "phi", "x1", "x2"] {
-            let s = info(&l, &ins, STEP, n)?;
-            rows.push(vec![
-                what.to_string(),
-                format!("`{n}`"),
-                opt(s.rise_time),
-                opt(s.settling_time),
-                opt(s.overshoot),
-                sig(s.peak),
-                sig(s.peak_time),
-                sig(s.steady_state),
-            ]);
-        }
-    }
-    let t = md_table(
-        &[
-            "step under",
-            "output",
-            "rise (s)",
-            "settling (s)",
-            "overshoot (%)",
-            "peak",
-            "peak time (s)",
-            "final",
-        ],
-        &rows,
-    );
+    let t = step_table(
+        &l,
+        &[("both wheels", &["y1", "y2"]), ("left only", &["y1"])],
+        &["x", "phi", "x1", "x2"],
+    )?;
     w.table("hcm_step", "Roll half car: step metrics (0.1 m)", &t, true)?;
     w.h(3, "3.2 Anti-roll bar");
     let mut rows = Vec::new();
@@ -1806,39 +1792,15 @@ fn full(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
             chart_of("fcm: front-left wheel", "x (m), phi, theta (rad)", &fl, &body),
         ],
     )?;
-    let mut rows = Vec::new();
-    for (what, ins) in [
-        ("all four", vec!["y1", "y2", "y3", "y4"]),
-        ("left side", vec!["y1", "y3"]),
-        ("front-left", vec!["y1"]),
-    ] {
-        for n in &all {
-            let s = info(&l, &ins, STEP, n)?;
-            rows.push(vec![
-                what.to_string(),
-                format!("`{n}`"),
-                opt(s.rise_time),
-                opt(s.settling_time),
-                opt(s.overshoot),
-                sig(s.peak),
-                sig(s.peak_time),
-                sig(s.steady_state),
-            ]);
-        }
-    }
-    let t = md_table(
+    let t = step_table(
+        &l,
         &[
-            "step under",
-            "output",
-            "rise (s)",
-            "settling (s)",
-            "overshoot (%)",
-            "peak",
-            "peak time (s)",
-            "final",
+            ("all four", &["y1", "y2", "y3", "y4"]),
+            ("left side", &["y1", "y3"]),
+            ("front-left", &["y1"]),
         ],
-        &rows,
-    );
+        &all,
+    )?;
     w.table(
         "fcm_step",
         "Full car: step metrics (0.1 m) of body heave, roll, pitch and every wheel",
