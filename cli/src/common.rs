@@ -93,13 +93,12 @@ pub fn parse_set(s: &str) -> Result<(String, f64), String> {
             "expected a parameter name before `=`, found `{name}`"
         ));
     }
+    // NaN and infinities are numbers, so they pass here; they are bad values, not bad
+    // usage, and the model rejects them (exit 1) with the parameter's place and unit.
     let v: f64 = value
         .trim()
         .parse()
         .map_err(|_| format!("`{name}={value}`: expected a number after `=`, found `{value}`"))?;
-    if !v.is_finite() {
-        return Err(format!("`{name}={value}`: expected a finite number"));
-    }
     Ok((name.to_string(), v))
 }
 

@@ -499,6 +499,13 @@ impl Model {
                             ),
                         ),
                     ),
+                    ParamKind::Base { .. } if !value.is_finite() => diags.push(Diagnostic::error(
+                        self.params[i].loc,
+                        format!(
+                            "--set {name}={value}: expected a finite number ({})",
+                            self.params[i].unit
+                        ),
+                    )),
                     ParamKind::Base { .. } => v[i] = *value,
                 },
             }

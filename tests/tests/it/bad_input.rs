@@ -474,7 +474,7 @@ fn cli_cases(dir: &Path) -> Vec<Case> {
         Case::new(
             "set_nan",
             &["derive", qcm, "--set", "ms=NaN"],
-            Expect::Usage,
+            Expect::Input,
         )
         .contains("finite"),
     );
@@ -482,7 +482,7 @@ fn cli_cases(dir: &Path) -> Vec<Case> {
         Case::new(
             "set_infinite",
             &["derive", qcm, "--set", "kt=inf"],
-            Expect::Usage,
+            Expect::Input,
         )
         .contains("finite"),
     );
@@ -490,7 +490,7 @@ fn cli_cases(dir: &Path) -> Vec<Case> {
         Case::new(
             "set_overflow",
             &["derive", qcm, "--set", "kt=1e999"],
-            Expect::Usage,
+            Expect::Input,
         )
         .contains("finite"),
     );
