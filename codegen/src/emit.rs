@@ -1765,9 +1765,56 @@ fn precision(
                 }
                 ::core::result::Result::Ok(Discrete { phi, gamma, dt })
             }
+
+            /// The classical Runge-Kutta (RK4) step map at step `dt` (s), precomputed: for
+            /// a linear model with the input held over the step, one RK4 step is exactly
+            /// `x' = Phi x + Gamma u` with `[[Phi, Gamma], [0, I]] = T4([[A, B], [0, 0]] dt)`,
+            /// `T4(M) = I + M + M^2/2 + M^3/6 + M^4/24`. [`Discrete::step`] then gives the
+            /// same result as [`Model::rk4_step`] (to rounding) at the cost of one dense
+            /// matrix-vector product: the parameter and step-size work is done here, once.
+            ///
+            /// # Errors
+            /// `InvalidSampleTime` unless `dt` is finite and positive;
+            /// `NonFiniteDiscretisation` if the result overflows.
+            pub fn rk4_discretize(&self, dt: Real) -> ::core::result::Result<Discrete, ParamError> {
+                if !positive(dt) {
+                    return ::core::result::Result::Err(ParamError::InvalidSampleTime);
+                }
+                let a = self.state_matrix();
+                let b = self.input_matrix();
+                let mut m = [[0.0; AUG]; AUG];
+                for (dst, src) in m.iter_mut().zip(a.iter().chain(b.iter())) {
+                    for (x, y) in dst.iter_mut().zip(src) {
+                        *x = y * dt;
+                    }
+                }
+                // Horner: T4(M) = I + M (I + M/2 (I + M/3 (I + M/4))).
+                let mut t = [[0.0; AUG]; AUG];
+                add_identity(&mut t, 1.0);
+                for k in [4.0, 3.0, 2.0, 1.0] {
+                    let p = mat_mul(&m, &t);
+                    let mut next = [[0.0; AUG]; AUG];
+                    add_identity(&mut next, 1.0);
+                    mat_add_scaled(&mut next, 1.0 / k, &p);
+                    t = next;
+                }
+                let mut phi = [[0.0; STATES]; STATES];
+                let mut gamma = [[0.0; STATES]; INPUTS];
+                for (dst, src) in phi.iter_mut().chain(gamma.iter_mut()).zip(&t) {
+                    for (x, y) in dst.iter_mut().zip(src) {
+                        *x = *y;
+                    }
+                }
+                if !phi.iter().chain(gamma.iter()).all(|c| all_finite(c)) {
+                    return ::core::result::Result::Err(ParamError::NonFiniteDiscretisation);
+                }
+                ::core::result::Result::Ok(Discrete { phi, gamma, dt })
+            }
         }
 
-        /// A discrete-time model `x[k+1] = Phi x[k] + Gamma u[k]` (zero-order hold).
+        /// A discrete-time model `x[k+1] = Phi x[k] + Gamma u[k]`: the exact zero-order
+        /// hold from [`Model::discretize`], or the RK4 step map from
+        /// [`Model::rk4_discretize`].
         #[derive(Clone, Copy, Debug, PartialEq)]
         pub struct Discrete {
             /// `Phi = e^(A dt)`, column-major.

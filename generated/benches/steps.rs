@@ -151,11 +151,16 @@ fn sim(c: &mut Criterion) {
         }
         y
     };
+    // RK4 with run-time parameters and the step map precomputed once (Model::rk4_discretize):
+    // the same step as `rk4_step`, one dense product per step.
+    let r = m.rk4_discretize(black_box(DT)).expect("rk4 map");
     settled(&zoh_loop(&d), "zoh loop");
+    settled(&zoh_loop(&r), "rk4 step-map loop");
     settled(&rk4_loop(&m), "rk4 loop");
     assert_eq!(end_to_end(&fcm::Params::DEFAULT).len(), STEPS + 1);
     g.bench_function("zoh_loop", |b| b.iter(|| zoh_loop(black_box(&d))));
     g.bench_function("rk4_loop", |b| b.iter(|| rk4_loop(black_box(&m))));
+    g.bench_function("rk4_step_map_loop", |b| b.iter(|| zoh_loop(black_box(&r))));
     g.bench_function("zoh_end_to_end_all_outputs", |b| {
         b.iter(|| end_to_end(black_box(&fcm::Params::DEFAULT)))
     });

@@ -52,7 +52,8 @@ pub extern "C" fn fcm_discrete_step(
 
 /// Builds the model from the default parameters, discretises it at run time, and runs
 /// `steps` ZOH and RK4 steps of a front-left road step; writes the body heave of both
-/// (the ZOH one, and the RK4 one plus the front-left travel), NaN if refused.
+/// (the ZOH one plus the precomputed RK4 one, and the RK4 one plus the front-left travel),
+/// NaN if refused.
 #[no_mangle]
 pub extern "C" fn fcm_simulate(steps: u32, out: &mut [f64; 2]) {
     let Ok(model) = fcm::Model::new(&fcm::Params::default()) else {
@@ -63,15 +64,21 @@ pub extern "C" fn fcm_simulate(steps: u32, out: &mut [f64; 2]) {
         *out = [f64::NAN; 2];
         return;
     };
+    let Ok(rk4) = model.rk4_discretize(fcm::SAMPLE_TIME) else {
+        *out = [f64::NAN; 2];
+        return;
+    };
     let u = [0.01, 0.0, 0.0, 0.0];
     let mut z = [0.0; fcm::STATES];
     let mut x = [0.0; fcm::STATES];
+    let mut r = [0.0; fcm::STATES];
     for _ in 0..steps {
         z = disc.step(&z, &u);
         x = model.rk4_step(&x, &u, fcm::SAMPLE_TIME);
+        r = rk4.step(&r, &u);
     }
     let y = model.outputs(&x, &u);
-    *out = [z[0], x[0] + y[3]];
+    *out = [z[0] + r[0], x[0] + y[3]];
 }
 
 /// The same in single precision.

@@ -457,3 +457,46 @@ fn generated_coupled_mass_matrix_uses_cholesky() {
     // The derivation with the coupling is not diagonal, so the Cholesky path was emitted.
     assert!(!d.m.is_diagonal());
 }
+
+/// The precomputed RK4 step map equals the RK4 step, for models with diagonal and coupled
+/// mass matrices, road velocities and actuators.
+#[test]
+fn generated_rk4_step_map_equals_rk4_step() {
+    macro_rules! check {
+        ($m:ident) => {{
+            use generated::$m as g;
+            let model = g::Model::new(&g::Params::default()).unwrap();
+            for dt in [1e-4, 1e-3, 5e-3] {
+                let d = model.rk4_discretize(dt).unwrap();
+                let mut x = [0.0; g::STATES];
+                let mut u = [0.0; g::INPUTS];
+                for (i, v) in x.iter_mut().enumerate() {
+                    *v = 0.01 * ((i as f64) * 0.7).sin();
+                }
+                for (i, v) in u.iter_mut().enumerate() {
+                    *v = 0.02 * ((i as f64) * 1.3 + 0.5).cos();
+                }
+                for _ in 0..50 {
+                    let a = model.rk4_step(&x, &u, dt);
+                    let b = d.step(&x, &u);
+                    let scale = a.iter().fold(1e-12_f64, |m, v| m.max(v.abs()));
+                    for (p, q) in a.iter().zip(&b) {
+                        assert!(
+                            (p - q).abs() <= 1e-12 * scale,
+                            "{} dt={dt}: {p} vs {q}",
+                            stringify!($m)
+                        );
+                    }
+                    x = a;
+                }
+            }
+            assert!(model.rk4_discretize(0.0).is_err());
+            assert!(model.rk4_discretize(f64::NAN).is_err());
+        }};
+    }
+    check!(qcm);
+    check!(qcm_tyre_damping);
+    check!(qcm_active);
+    check!(fcm);
+    check!(bcm_front_reference);
+}
