@@ -139,7 +139,7 @@ pub fn did_you_mean<'a>(
         let close = score >= 0.8
             || (name.chars().count() >= 3
                 && strsim::damerau_levenshtein(name, c) <= 1.max(name.len() / 4));
-        if close && best.map_or(true, |(s, _)| score > s) {
+        if close && best.is_none_or(|(s, _)| score > s) {
             best = Some((score, c));
         }
     }
