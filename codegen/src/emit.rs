@@ -1747,6 +1747,12 @@ fn precision(
                 if !positive(dt) {
                     return ::core::result::Result::Err(ParamError::InvalidSampleTime);
                 }
+                let e = expm(&self.augmented(dt)).ok_or(ParamError::NonFiniteDiscretisation)?;
+                ::core::result::Result::Ok(Discrete::from_augmented(&e, dt))
+            }
+
+            /// `[[A, B], [0, 0]] dt`, column-major: the matrix both discretisations map.
+            fn augmented(&self, dt: Real) -> [[Real; AUG]; AUG] {
                 let a = self.state_matrix();
                 let b = self.input_matrix();
                 let mut aug = [[0.0; AUG]; AUG];
@@ -1755,15 +1761,7 @@ fn precision(
                         *x = y * dt;
                     }
                 }
-                let e = expm(&aug).ok_or(ParamError::NonFiniteDiscretisation)?;
-                let mut phi = [[0.0; STATES]; STATES];
-                let mut gamma = [[0.0; STATES]; INPUTS];
-                for (dst, src) in phi.iter_mut().chain(gamma.iter_mut()).zip(&e) {
-                    for (x, y) in dst.iter_mut().zip(src) {
-                        *x = *y;
-                    }
-                }
-                ::core::result::Result::Ok(Discrete { phi, gamma, dt })
+                aug
             }
 
             /// The classical Runge-Kutta (RK4) step map at step `dt` (s), precomputed: for
@@ -1780,14 +1778,7 @@ fn precision(
                 if !positive(dt) {
                     return ::core::result::Result::Err(ParamError::InvalidSampleTime);
                 }
-                let a = self.state_matrix();
-                let b = self.input_matrix();
-                let mut m = [[0.0; AUG]; AUG];
-                for (dst, src) in m.iter_mut().zip(a.iter().chain(b.iter())) {
-                    for (x, y) in dst.iter_mut().zip(src) {
-                        *x = y * dt;
-                    }
-                }
+                let m = self.augmented(dt);
                 // Horner: T4(M) = I + M (I + M/2 (I + M/3 (I + M/4))).
                 let mut t = [[0.0; AUG]; AUG];
                 add_identity(&mut t, 1.0);
@@ -1798,17 +1789,11 @@ fn precision(
                     mat_add_scaled(&mut next, 1.0 / k, &p);
                     t = next;
                 }
-                let mut phi = [[0.0; STATES]; STATES];
-                let mut gamma = [[0.0; STATES]; INPUTS];
-                for (dst, src) in phi.iter_mut().chain(gamma.iter_mut()).zip(&t) {
-                    for (x, y) in dst.iter_mut().zip(src) {
-                        *x = *y;
-                    }
-                }
-                if !phi.iter().chain(gamma.iter()).all(|c| all_finite(c)) {
+                let d = Discrete::from_augmented(&t, dt);
+                if !d.phi.iter().chain(d.gamma.iter()).all(|c| all_finite(c)) {
                     return ::core::result::Result::Err(ParamError::NonFiniteDiscretisation);
                 }
-                ::core::result::Result::Ok(Discrete { phi, gamma, dt })
+                ::core::result::Result::Ok(d)
             }
         }
 
@@ -1826,6 +1811,18 @@ fn precision(
         }
 
         impl Discrete {
+            /// `Phi` and `Gamma`, the top blocks of a map of the augmented matrix.
+            fn from_augmented(e: &[[Real; AUG]; AUG], dt: Real) -> Discrete {
+                let mut phi = [[0.0; STATES]; STATES];
+                let mut gamma = [[0.0; STATES]; INPUTS];
+                for (dst, src) in phi.iter_mut().chain(gamma.iter_mut()).zip(e) {
+                    for (x, y) in dst.iter_mut().zip(src) {
+                        *x = *y;
+                    }
+                }
+                Discrete { phi, gamma, dt }
+            }
+
             /// One step `x' = Phi x + Gamma u`, dense, as column `axpy`s.
             #[inline]
             #[must_use]

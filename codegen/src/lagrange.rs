@@ -287,8 +287,7 @@ impl Derivation {
         let mut t = Quadratic::new(dot(&coords));
         let mut v = Quadratic::new(coords.iter().chain(&roads).cloned().collect());
         let mut d = Quadratic::new(dot(&coords).into_iter().chain(dot(&roads)).collect());
-        let mut gravity = Vec::with_capacity(n);
-        gravity.resize(n, Expr::zero());
+        let mut gravity = vec![Expr::zero(); n];
         for (i, c) in model.coords.iter().enumerate() {
             let what = || format!("the inertia of `{}`", c.name);
             let m = coefficient(&c.inertia, &what())?;
