@@ -136,7 +136,7 @@ pub fn probe(ev: &Evaluated, name: &str) -> Result<Probe, FreqError> {
     Err(FreqError::new(format!(
         "unknown output `{name}`; expected one of: {}{}",
         names.join(", "),
-        suggestion(name, &names)
+        crate::lti::suggestion(name, &names)
     )))
 }
 
@@ -213,7 +213,7 @@ pub fn excitation(ev: &Evaluated, name: &str) -> Result<Excitation, FreqError> {
         return Err(FreqError::new(format!(
             "unknown input `{name}`; expected one of: {}{}",
             names.join(", "),
-            suggestion(name, &names)
+            crate::lti::suggestion(name, &names)
         )));
     };
     let nr = ev.model.roads.len();
@@ -697,14 +697,6 @@ fn draw_bode<DB: plotters::prelude::DrawingBackend>(
         root.present().map_err(|e| err(&e))?;
     }
     Ok(())
-}
-
-/// `"; did you mean `x`?"` when a name is close to one of `names`, else empty.
-fn suggestion(name: &str, names: &[String]) -> String {
-    match model_dsl::diag::did_you_mean(name, names.iter().map(String::as_str)) {
-        Some(s) => format!("; did you mean `{s}`?"),
-        None => String::new(),
-    }
 }
 
 #[cfg(test)]

@@ -95,13 +95,12 @@ impl fmt::Display for LtiError {
             LtiError::Singular => f.write_str(
                 "the state matrix A is singular (a rigid-body mode or a free coordinate): the model has no finite steady state; expected every coordinate held by a spring",
             ),
-            LtiError::UnknownName { what, name, expected } => {
-                write!(f, "unknown {what} `{name}`; expected one of: {}", expected.join(", "))?;
-                match model_dsl::diag::did_you_mean(name, expected.iter().map(String::as_str)) {
-                    Some(s) => write!(f, "; did you mean `{s}`?"),
-                    None => Ok(()),
-                }
-            }
+            LtiError::UnknownName { what, name, expected } => write!(
+                f,
+                "unknown {what} `{name}`; expected one of: {}{}",
+                expected.join(", "),
+                suggestion(name, expected)
+            ),
             LtiError::BadStep(x) => {
                 write!(f, "time step or duration {x}: expected a positive finite number of seconds")
             }
@@ -614,6 +613,15 @@ pub fn tf(num: &[f64], den: &[f64]) -> Result<Lti, LtiError> {
     }
     let d = DMatrix::from_element(1, 1, d0);
     Lti::new(a, b, c, d)
+}
+
+/// `"; did you mean `x`?"` when a name is close to one of `names`, else empty: the
+/// tail of every unknown-input and unknown-output message.
+pub(crate) fn suggestion(name: &str, names: &[String]) -> String {
+    match model_dsl::diag::did_you_mean(name, names.iter().map(String::as_str)) {
+        Some(s) => format!("; did you mean `{s}`?"),
+        None => String::new(),
+    }
 }
 
 #[cfg(test)]

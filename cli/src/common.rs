@@ -49,19 +49,23 @@ impl Failure {
 /// `file: error: message`, unless the message already has its own `error:` headline (a
 /// rendered diagnostic, or an error of a lower layer that names the file).
 pub fn in_file(file: &str, message: &str) -> String {
-    let first = message.lines().next().unwrap_or_default();
-    if first.contains("error:") {
+    if has_headline(message) {
         message.to_string()
     } else {
         format!("{file}: error: {message}")
     }
 }
 
+/// Whether a message's first line already reads like a compiler message.
+fn has_headline(message: &str) -> bool {
+    let first = message.lines().next().unwrap_or_default();
+    first.contains("error:") || first.contains("warning:")
+}
+
 /// Every failure reads like a compiler message: a message that does not already carry an
 /// `error:` headline (rendered diagnostics do, with their `file:line:col`) gets one.
 fn headline(message: String) -> String {
-    let first = message.lines().next().unwrap_or_default();
-    if first.contains("error:") || first.contains("warning:") {
+    if has_headline(&message) {
         message
     } else {
         format!("error: {message}")

@@ -27,5 +27,5 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     }
     let d = codegen::derive(&model)?;
     codegen::emit::module(&model, &d)
-        .map_err(|e| Failure::input(format!("{}: error: {e}", model.file)))
+        .map_err(|e| Failure::input(crate::common::in_file(&model.file, &e.to_string())))
 }

@@ -82,7 +82,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         }),
     };
     let c = comfort::comfort(&ev, &spec, &opt)
-        .map_err(|e| Failure::input(format!("{}: error: {e}", ev.model.file)))?;
+        .map_err(|e| Failure::input(crate::common::in_file(&ev.model.file, &e.to_string())))?;
     if let Some(path) = &a.plot {
         c.psd_plot(path).map_err(|e| Failure::input(e.message))?;
     }

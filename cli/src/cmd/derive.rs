@@ -45,7 +45,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     };
     let ss = if num.is_none() {
         d.symbolic_state_space()
-            .map_err(|e| Failure::input(format!("{}: error: {e}", model.file)))?
+            .map_err(|e| Failure::input(crate::common::in_file(&model.file, &e.to_string())))?
     } else {
         None
     };

@@ -106,7 +106,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             ));
         }
         let r = frf::frf(&ev, &a.input, &a.output, &grid)
-            .map_err(|e| Failure::input(format!("{}: error: {e}", ev.model.file)))?;
+            .map_err(|e| Failure::input(crate::common::in_file(&ev.model.file, &e.to_string())))?;
         title = format!("{}: {} -> {}", ev.model.name, r.input, r.output);
         curves.push((label, r));
     }

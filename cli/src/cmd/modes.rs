@@ -30,7 +30,7 @@ pub struct Args {
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
     let md = analysis::modes::modes(&ev, a.undamped)
-        .map_err(|e| Failure::input(format!("{}: error: {e}", ev.model.file)))?;
+        .map_err(|e| Failure::input(crate::common::in_file(&ev.model.file, &e.to_string())))?;
     Ok(match a.format {
         Format::Text => md.to_text(),
         Format::Json => {

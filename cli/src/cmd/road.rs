@@ -26,13 +26,13 @@ pub struct Args {
 
 /// Runs `road`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
-    let spec = analysis::road::parse(&a.spec).map_err(|e| Failure::input(format!("error: {e}")))?;
+    let spec = analysis::road::parse(&a.spec).map_err(|e| Failure::input(e.to_string()))?;
     let (x, z) = analysis::road::profile_points(&spec, a.length, a.dx, a.seed)
-        .map_err(|e| Failure::input(format!("error: {e}")))?;
+        .map_err(|e| Failure::input(e.to_string()))?;
     if let Some(p) = &a.plot {
         let c = analysis::plot::Chart::new(&format!("road {}", a.spec), "x (m)", "z (m)")
             .line(&a.spec, &x, &z);
-        analysis::plot::save(&[c], p).map_err(|e| Failure::input(format!("error: {e}")))?;
+        analysis::plot::save(&[c], p).map_err(|e| Failure::input(e.to_string()))?;
         ctx.warn(&format!("wrote {}", p.display()));
     }
     let mut s = String::with_capacity(x.len() * 24);

@@ -41,7 +41,7 @@ pub struct Args {
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
     let file = ev.model.file.clone();
-    let fail = |e: String| Failure::input(format!("{file}: error: {e}"));
+    let fail = |e: String| Failure::input(crate::common::in_file(&file, &e));
     let lti = analysis::lti::Lti::from_evaluated(&ev);
     let input = match &a.input {
         Some(n) => lti
