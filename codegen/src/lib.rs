@@ -27,6 +27,7 @@ pub mod expr;
 pub mod lagrange;
 pub mod numeric;
 pub mod print;
+pub mod symmetry;
 
 use std::fmt;
 
