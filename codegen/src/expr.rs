@@ -12,6 +12,13 @@
 //! Parameters are ordered as declared in the model file, so `kf + ktf + kR/w^2` prints
 //! in the order a reader of the file expects. All arithmetic is checked: on overflow of
 //! the `i128` coefficients an [`Overflow`] error comes back, never a panic.
+//!
+//! The derivation is dominated by small products (a stiffness times two lever arms) and
+//! by products with a monomial (`1/m_i` times a row of `K`), so those have short paths:
+//! a product with a single term is taken term by term and re-sorted (never merged: a
+//! monomial factor cannot make two monomials equal), and [`Expr::add_product`] adds
+//! `r * a * b` into a sum in place, without building the product first. The unit tests
+//! check both against the plain product.
 
 use std::fmt;
 
@@ -164,8 +171,55 @@ impl Expr {
             }
             return Ok(());
         }
-        if !o.terms.is_empty() {
+        if self.terms.is_empty() {
+            self.terms.clone_from(&o.terms);
+        } else if !o.terms.is_empty() {
             *self = self.add(o)?;
+        }
+        Ok(())
+    }
+
+    /// Adds the single term `c * m` in place (the sum stays canonical).
+    fn add_term(&mut self, m: Mono, c: Rational) -> R<()> {
+        match self.terms.binary_search_by(|(x, _)| x.cmp(&m)) {
+            Ok(i) => {
+                let sum = self.terms[i].1.checked_add(c).ok_or(Overflow)?;
+                if sum.is_zero() {
+                    self.terms.remove(i);
+                } else {
+                    self.terms[i].1 = sum;
+                }
+            }
+            Err(i) => self.terms.insert(i, (m, c)),
+        }
+        Ok(())
+    }
+
+    /// `self += r * a * b`, in place: the products go straight into the sum, with no
+    /// temporary expression, when they are few (the common case: an element's stiffness
+    /// times two lever arms); larger products take the general [`Expr::mul`].
+    pub fn add_product(&mut self, a: &Expr, b: &Expr, r: Rational) -> R<()> {
+        if a.is_zero() || b.is_zero() || r.is_zero() {
+            return Ok(());
+        }
+        if a.terms.len() * b.terms.len() > 8 {
+            let p = a.mul(b)?.scale(r)?;
+            return self.add_assign(&p);
+        }
+        for (ma, ca) in &a.terms {
+            let car = ca.checked_mul(r).ok_or(Overflow)?;
+            for (mb, cb) in &b.terms {
+                let c = car.checked_mul(*cb).ok_or(Overflow)?;
+                self.add_term(mono_mul(ma, mb)?, c)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// `self = -self`, in place.
+    pub fn neg_in_place(&mut self) -> R<()> {
+        for (_, c) in &mut self.terms {
+            *c = c.checked_neg().ok_or(Overflow)?;
         }
         Ok(())
     }
@@ -190,6 +244,9 @@ impl Expr {
         if r.is_zero() {
             return Ok(Expr::zero());
         }
+        if r.is_one() {
+            return Ok(self.clone());
+        }
         let terms = self
             .terms
             .iter()
@@ -209,27 +266,50 @@ impl Expr {
         if let Some(c) = self.as_constant() {
             return o.scale(c);
         }
-        if let ([(ma, ca)], [(mb, cb)]) = (self.terms.as_slice(), o.terms.as_slice()) {
-            let c = ca.checked_mul(*cb).ok_or(Overflow)?;
-            return Ok(Expr {
-                terms: vec![(mono_mul(ma, mb)?, c)],
-            });
+        if let [(m, c)] = o.terms.as_slice() {
+            return self.mul_monomial(m, *c);
         }
-        let mut prods = Vec::with_capacity(self.terms.len() * o.terms.len());
+        if let [(m, c)] = self.terms.as_slice() {
+            return o.mul_monomial(m, *c);
+        }
+        let mut terms = Vec::with_capacity(self.terms.len() * o.terms.len());
         for (ma, ca) in &self.terms {
             for (mb, cb) in &o.terms {
-                prods.push((mono_mul(ma, mb)?, ca.checked_mul(*cb).ok_or(Overflow)?));
+                terms.push((mono_mul(ma, mb)?, ca.checked_mul(*cb).ok_or(Overflow)?));
             }
         }
-        prods.sort_by(|x, y| x.0.cmp(&y.0));
-        let mut terms: Vec<(Mono, Rational)> = Vec::with_capacity(prods.len());
-        for (m, c) in prods {
-            match terms.last_mut() {
-                Some((lm, lc)) if *lm == m => *lc = lc.checked_add(c).ok_or(Overflow)?,
-                _ => terms.push((m, c)),
+        terms.sort_by(|x, y| x.0.cmp(&y.0));
+        // Merge equal monomials in place, dropping the ones that cancel.
+        let mut w = 0;
+        for k in 0..terms.len() {
+            if w > 0 && terms[w - 1].0 == terms[k].0 {
+                let c = terms[w - 1].1.checked_add(terms[k].1).ok_or(Overflow)?;
+                terms[w - 1].1 = c;
+            } else {
+                if w > 0 && terms[w - 1].1.is_zero() {
+                    w -= 1;
+                }
+                terms.swap(w, k);
+                w += 1;
             }
         }
-        terms.retain(|(_, c)| !c.is_zero());
+        if w > 0 && terms[w - 1].1.is_zero() {
+            w -= 1;
+        }
+        terms.truncate(w);
+        Ok(Expr { terms })
+    }
+
+    /// `self * c m` for one term: term by term, then re-sorted (multiplying by a
+    /// monomial can change the order of two monomials, never make two equal).
+    fn mul_monomial(&self, m: &Mono, c: Rational) -> R<Expr> {
+        let mut terms = Vec::with_capacity(self.terms.len());
+        for (ma, ca) in &self.terms {
+            terms.push((mono_mul(ma, m)?, ca.checked_mul(c).ok_or(Overflow)?));
+        }
+        if terms.len() > 1 {
+            terms.sort_unstable_by(|x, y| x.0.cmp(&y.0));
+        }
         Ok(Expr { terms })
     }
 
@@ -456,6 +536,98 @@ mod tests {
 
     fn p(i: usize) -> Expr {
         Expr::param(i).unwrap()
+    }
+
+    /// The textbook product: every pair of terms, sorted, equal monomials merged, zeros
+    /// dropped; the reference for the fast paths of [`Expr::mul`].
+    fn ref_mul(a: &Expr, b: &Expr) -> Expr {
+        let mut prods = Vec::new();
+        for (ma, ca) in &a.terms {
+            for (mb, cb) in &b.terms {
+                prods.push((mono_mul(ma, mb).unwrap(), ca.checked_mul(*cb).unwrap()));
+            }
+        }
+        prods.sort_by(|x, y| x.0.cmp(&y.0));
+        let mut terms: Vec<(Mono, Rational)> = Vec::new();
+        for (m, c) in prods {
+            match terms.last_mut() {
+                Some((lm, lc)) if *lm == m => *lc = lc.checked_add(c).unwrap(),
+                _ => terms.push((m, c)),
+            }
+        }
+        terms.retain(|(_, c)| !c.is_zero());
+        Expr { terms }
+    }
+
+    /// A handful of expressions: zero, constants, monomials with negative powers, sums
+    /// whose products cancel or reorder.
+    fn samples() -> Vec<Expr> {
+        let r = |n, d| Expr::constant(Rational::new(n, d).unwrap());
+        let a = p(0);
+        let b = p(1);
+        let c = p(2);
+        let inv_a = Expr::one().div(&a).unwrap().unwrap();
+        let ac = a.mul(&c).unwrap();
+        let a2 = a.mul(&a).unwrap();
+        vec![
+            Expr::zero(),
+            Expr::one(),
+            r(-3, 7),
+            a.clone(),
+            inv_a.clone(),
+            b.sub(&a).unwrap(),
+            a.add(&b).unwrap(),
+            ac.add(&a2).unwrap(),
+            ac.sub(&r(1, 2)).unwrap().add(&inv_a).unwrap(),
+            a.add(&b).unwrap().add(&c).unwrap().add(&r(5, 3)).unwrap(),
+            b.mul(&inv_a).unwrap().scale(Rational::int(-2)).unwrap(),
+        ]
+    }
+
+    #[test]
+    fn fast_products_match_the_textbook_product() {
+        let xs = samples();
+        for x in &xs {
+            for y in &xs {
+                let want = ref_mul(x, y);
+                assert_eq!(x.mul(y).unwrap(), want, "{x:?} * {y:?}");
+                for r in [
+                    Rational::ONE,
+                    Rational::int(-1),
+                    Rational::new(1, 2).unwrap(),
+                ] {
+                    for z in &xs {
+                        let mut acc = z.clone();
+                        acc.add_product(x, y, r).unwrap();
+                        assert_eq!(acc, z.add(&want.scale(r).unwrap()).unwrap());
+                    }
+                }
+            }
+        }
+        // Multiplying by a monomial can reorder terms: (a c + a^2) / a = c + a, sorted.
+        let names = ["a", "b", "c"];
+        let e = p(0)
+            .mul(&p(2))
+            .unwrap()
+            .add(&p(0).mul(&p(0)).unwrap())
+            .unwrap();
+        let q = e.div(&p(0)).unwrap().unwrap();
+        assert_eq!(q.display(&names).to_string(), "a + c");
+        // In-place sums cancel to the canonical zero.
+        let mut z = p(0).neg().unwrap();
+        z.add_product(&p(0), &Expr::one(), Rational::ONE).unwrap();
+        assert!(z.is_zero());
+        let mut n = p(0).sub(&p(1)).unwrap();
+        n.neg_in_place().unwrap();
+        assert_eq!(n.display(&names).to_string(), "-a + b");
+        // Overflow in place is an error, not a panic.
+        let big = Expr::constant(Rational::int(i128::MAX));
+        let mut acc = big.clone();
+        assert_eq!(
+            acc.add_product(&big, &Expr::one(), Rational::ONE),
+            Err(Overflow)
+        );
+        assert_eq!(big.mul(&big), Err(Overflow));
     }
 
     #[test]

@@ -15,7 +15,6 @@
 //! `1/2 c s'^2`) where its stretch `s` is a linear form of coordinates and inputs; a body
 //! point at `(x, y)` moves by `z = heave + y*roll - x*pitch` (ISO 8855, DESIGN.md).
 
-use std::collections::BTreeMap;
 use std::fmt;
 
 use model_dsl::{DofKind, ElementKind, Model, OutputKind, Owner, Rational, Var};
@@ -39,7 +38,7 @@ impl SymMatrix {
         SymMatrix {
             rows,
             cols,
-            data: vec![Expr::zero(); rows * cols],
+            data: zeros(rows * cols),
         }
     }
 
@@ -75,59 +74,99 @@ impl SymMatrix {
     }
 }
 
+/// `n` zero expressions (built directly: cloning an empty `Vec` costs more than making one).
+fn zeros(n: usize) -> Vec<Expr> {
+    std::iter::repeat_with(Expr::zero).take(n).collect()
+}
+
 /// A quadratic form `sum_{i<=j} c_ij v_i v_j` in named variables, kept for display.
 #[derive(Clone, Debug, PartialEq, Eq, Default)]
 pub struct Quadratic {
     /// Variable names.
     pub vars: Vec<String>,
-    /// Coefficients of `v_i v_j` for `i <= j`.
-    pub coef: BTreeMap<(usize, usize), Expr>,
+    /// Coefficients of `v_i v_j`, dense and row-major (`vars.len()` squared); only the
+    /// upper triangle `i <= j` is used, the rest stays zero. See [`Quadratic::coef`].
+    coef: Vec<Expr>,
 }
 
 impl Quadratic {
     fn new(vars: Vec<String>) -> Quadratic {
+        let n = vars.len();
         Quadratic {
             vars,
-            coef: BTreeMap::new(),
+            coef: zeros(n * n),
         }
     }
 
-    /// Adds `1/2 k (sum a_i v_i)^2`.
+    /// The coefficient of `v_i v_j` (the same for `(j, i)`).
+    pub fn coef(&self, i: usize, j: usize) -> &Expr {
+        let (i, j) = if i <= j { (i, j) } else { (j, i) };
+        &self.coef[i * self.vars.len() + j]
+    }
+
+    /// The non-zero coefficients `((i, j), c_ij)` with `i <= j`, in row-major order.
+    pub fn terms(&self) -> impl Iterator<Item = ((usize, usize), &Expr)> {
+        let n = self.vars.len();
+        self.coef
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| !c.is_zero())
+            .map(move |(x, c)| ((x / n, x % n), c))
+    }
+
+    /// Adds `1/2 k (sum a_i v_i)^2`: `1/2 k a_i^2` to `c_ii` and `k a_i a_j` to `c_ij`,
+    /// accumulated in place.
     fn add_half_square(&mut self, k: &Expr, a: &[(usize, Expr)]) -> Result<(), Overflow> {
-        let half = Expr::constant(Rational::new(1, 2).ok_or(Overflow)?);
-        let hk = k.mul(&half)?;
+        let half = Rational::new(1, 2).ok_or(Overflow)?;
+        let n = self.vars.len();
         for (x, (i, ai)) in a.iter().enumerate() {
-            let hkai = hk.mul(ai)?;
-            // 1/2 k (a_i a_j v_i v_j + a_j a_i v_j v_i) for i != j, once for i == j.
-            let kai = hkai.scale(Rational::int(2))?;
+            if ai.is_zero() {
+                continue;
+            }
+            // k a_i once, then times each a_j (a product of a sum and a lever arm).
+            let kai = k.mul(ai)?;
             for (j, aj) in &a[x..] {
-                let t = if i == j { hkai.mul(aj)? } else { kai.mul(aj)? };
-                let key = if i <= j { (*i, *j) } else { (*j, *i) };
-                self.coef.entry(key).or_default().add_assign(&t)?;
+                let (r, key) = if i == j {
+                    (half, i * n + j)
+                } else if i < j {
+                    (Rational::ONE, i * n + j)
+                } else {
+                    (Rational::ONE, j * n + i)
+                };
+                self.coef[key].add_product(&kai, aj, r)?;
             }
         }
-        self.coef.retain(|_, e| !e.is_zero());
         Ok(())
+    }
+
+    /// The Hessian entry `d2/dv_i dv_j`, negated when `neg`.
+    fn hessian_signed(&self, i: usize, j: usize, neg: bool) -> Result<Expr, Overflow> {
+        let c = self.coef(i, j);
+        if c.is_zero() {
+            return Ok(Expr::zero());
+        }
+        let r = match (i == j, neg) {
+            (true, false) => Rational::int(2),
+            (true, true) => Rational::int(-2),
+            (false, false) => return Ok(c.clone()),
+            (false, true) => Rational::int(-1),
+        };
+        c.scale(r)
     }
 
     /// The Hessian entry `d2/dv_i dv_j`.
     pub fn hessian(&self, i: usize, j: usize) -> Result<Expr, Overflow> {
-        let key = if i <= j { (i, j) } else { (j, i) };
-        match self.coef.get(&key) {
-            None => Ok(Expr::zero()),
-            Some(c) if i == j => c.scale(Rational::int(2)),
-            Some(c) => Ok(c.clone()),
-        }
+        self.hessian_signed(i, j, false)
     }
 
     /// Plain-text form, `1/2*m*x'^2 + ...` style (`c * v_i * v_j` terms).
     pub fn display(&self, names: &[&str]) -> String {
         let mut parts = Vec::new();
-        for ((i, j), c) in &self.coef {
+        for ((i, j), c) in self.terms() {
             let vars = if i == j {
-                format!("{}^2", self.vars[*i])
+                format!("{}^2", self.vars[i])
             } else {
-                format!("{}*{}", self.vars[*i], self.vars[*j])
+                format!("{}*{}", self.vars[i], self.vars[j])
             };
             let c = c.display(names).to_string();
             let c = if c.contains(" + ") || c.contains(" - ") {
@@ -246,30 +285,32 @@ fn ctx<T>(r: Result<T, Overflow>, what: impl FnOnce() -> String) -> Result<T, De
 }
 
 /// A stretch as a dense list of `(variable index, coefficient)`: coordinates `0..n`, roads
-/// `n..n+r`, coefficients summed exactly and zeros dropped.
+/// `n..n+r`, coefficients summed exactly and zeros dropped. `what` names the part in an
+/// error message (built only on error).
 fn stretch_coeffs(
     model: &Model,
     lin: &model_dsl::Lin,
-    what: &str,
+    what: impl Fn() -> String,
 ) -> Result<Vec<(usize, Expr)>, DeriveError> {
     let n = model.coords.len();
-    let mut acc: BTreeMap<usize, Expr> = BTreeMap::new();
+    let mut acc: Vec<(usize, Expr)> = Vec::with_capacity(lin.terms.len());
     for (v, c) in &lin.terms {
         let idx = match v {
             Var::Coord(i) => *i,
             Var::Road(r) => n + r,
         };
-        let c = ctx(Expr::from_pexpr(c), || what.to_string())?
-            .ok_or_else(|| DeriveError::NotLaurent(what.to_string()))?;
-        let e = acc.entry(idx).or_default();
-        *e = ctx(e.add(&c), || what.to_string())?;
+        let c = coefficient(c, &what)?;
+        match acc.binary_search_by_key(&idx, |(i, _)| *i) {
+            Ok(x) => ctx(acc[x].1.add_assign(&c), &what)?,
+            Err(x) => acc.insert(x, (idx, c)),
+        }
     }
-    Ok(acc.into_iter().filter(|(_, e)| !e.is_zero()).collect())
+    acc.retain(|(_, e)| !e.is_zero());
+    Ok(acc)
 }
 
-fn coefficient(p: &model_dsl::PExpr, what: &str) -> Result<Expr, DeriveError> {
-    ctx(Expr::from_pexpr(p), || what.to_string())?
-        .ok_or_else(|| DeriveError::NotLaurent(what.to_string()))
+fn coefficient(p: &model_dsl::PExpr, what: impl Fn() -> String) -> Result<Expr, DeriveError> {
+    ctx(Expr::from_pexpr(p), &what)?.ok_or_else(|| DeriveError::NotLaurent(what()))
 }
 
 impl Derivation {
@@ -287,10 +328,10 @@ impl Derivation {
         let mut t = Quadratic::new(dot(&coords));
         let mut v = Quadratic::new(coords.iter().chain(&roads).cloned().collect());
         let mut d = Quadratic::new(dot(&coords).into_iter().chain(dot(&roads)).collect());
-        let mut gravity = vec![Expr::zero(); n];
+        let mut gravity = zeros(n);
         for (i, c) in model.coords.iter().enumerate() {
             let what = || format!("the inertia of `{}`", c.name);
-            let m = coefficient(&c.inertia, &what())?;
+            let m = coefficient(&c.inertia, what)?;
             // The heave coordinate of a body whose centre of gravity is offset from its
             // reference point: the CG moves by z = heave + yc*roll - xc*pitch, so its
             // kinetic energy 1/2 m z'^2 couples the three, and gravity acts along z.
@@ -304,32 +345,31 @@ impl Derivation {
             let mut lin = vec![(i, Expr::one())];
             if let Some((body, (xc, yc))) = body_cg {
                 if let Some(r) = body.roll {
-                    lin.push((r, coefficient(yc, &what())?));
+                    lin.push((r, coefficient(yc, what)?));
                 }
                 if let Some(p) = body.pitch {
-                    lin.push((p, ctx(coefficient(xc, &what())?.neg(), what)?));
+                    lin.push((p, ctx(coefficient(xc, what)?.neg(), what)?));
                 }
             }
             ctx(t.add_half_square(&m, &lin), what)?;
             if c.kind == DofKind::Heave {
-                let mg = ctx(m.neg(), what)?;
                 for (j, a) in &lin {
-                    gravity[*j] = ctx(gravity[*j].add(&ctx(mg.mul(a), what)?), what)?;
+                    ctx(gravity[*j].add_product(&m, a, Rational::int(-1)), what)?;
                 }
             }
         }
         let actuators: Vec<usize> = model.actuators();
         let mut e = SymMatrix::zeros(n, actuators.len());
         for el in &model.elements {
-            let what = format!("{} `{}`", el.kind.keyword(), el.name);
-            let s = stretch_coeffs(model, &el.stretch, &what)?;
+            let what = || format!("{} `{}`", el.kind.keyword(), el.name);
+            let s = stretch_coeffs(model, &el.stretch, what)?;
             if let Some(k) = &el.stiffness {
-                let k = coefficient(k, &what)?;
-                ctx(v.add_half_square(&k, &s), || what.clone())?;
+                let k = coefficient(k, what)?;
+                ctx(v.add_half_square(&k, &s), what)?;
             }
             if let Some(c) = &el.damping {
-                let c = coefficient(c, &what)?;
-                ctx(d.add_half_square(&c, &s), || what.clone())?;
+                let c = coefficient(c, what)?;
+                ctx(d.add_half_square(&c, &s), what)?;
             }
             if el.kind == ElementKind::Actuator {
                 let col = actuators
@@ -351,12 +391,7 @@ impl Derivation {
             let mut m = SymMatrix::zeros(rows.len(), cols.len());
             for (a, i) in rows.clone().enumerate() {
                 for (b, j) in cols.clone().enumerate() {
-                    let h = ctx(qf.hessian(i, j), || what.to_string())?;
-                    *m.at(a, b) = if neg {
-                        ctx(h.neg(), || what.to_string())?
-                    } else {
-                        h
-                    };
+                    *m.at(a, b) = ctx(qf.hessian_signed(i, j, neg), || what.to_string())?;
                 }
             }
             Ok::<_, DeriveError>(m)
@@ -370,45 +405,45 @@ impl Derivation {
         // Outputs.
         let mut out_rows = Vec::new();
         for o in &model.outputs {
-            let what = format!("output `{}`", o.name);
+            let what = || format!("output `{}`", o.name);
             let mut row = OutputRow {
-                q: vec![Expr::zero(); n],
-                qd: vec![Expr::zero(); n],
-                qdd: vec![Expr::zero(); n],
-                u: vec![Expr::zero(); r],
-                ud: vec![Expr::zero(); r],
+                q: zeros(n),
+                qd: zeros(n),
+                qdd: zeros(n),
+                u: zeros(r),
+                ud: zeros(r),
             };
+            // Adds `scale * coefs` to the row's `q` (coordinates) and `u` (roads) parts.
             let put = |coefs: &[(usize, Expr)],
                        q: &mut Vec<Expr>,
                        u: &mut Vec<Expr>,
                        scale: &Expr|
              -> Result<(), DeriveError> {
                 for (i, a) in coefs {
-                    let x = ctx(a.mul(scale), || what.clone())?;
                     let slot = if *i < n { &mut q[*i] } else { &mut u[*i - n] };
-                    *slot = ctx(slot.add(&x), || what.clone())?;
+                    ctx(slot.add_product(a, scale, Rational::ONE), what)?;
                 }
                 Ok(())
             };
             let one = Expr::one();
-            let minus = ctx(one.neg(), || what.clone())?;
+            let minus = Expr::constant(Rational::int(-1));
             match &o.kind {
                 OutputKind::Disp(l) => put(
-                    &stretch_coeffs(model, l, &what)?,
+                    &stretch_coeffs(model, l, what)?,
                     &mut row.q,
                     &mut row.u,
                     &one,
                 )?,
                 OutputKind::Vel(l) => put(
-                    &stretch_coeffs(model, l, &what)?,
+                    &stretch_coeffs(model, l, what)?,
                     &mut row.qd,
                     &mut row.ud,
                     &one,
                 )?,
                 OutputKind::Accel(l) => {
-                    let mut dummy = vec![Expr::zero(); r];
+                    let mut dummy = zeros(r);
                     put(
-                        &stretch_coeffs(model, l, &what)?,
+                        &stretch_coeffs(model, l, what)?,
                         &mut row.qdd,
                         &mut dummy,
                         &one,
@@ -417,7 +452,7 @@ impl Derivation {
                 OutputKind::Deflection(ei) => {
                     let el = &model.elements[*ei];
                     put(
-                        &stretch_coeffs(model, &el.stretch, &what)?,
+                        &stretch_coeffs(model, &el.stretch, what)?,
                         &mut row.q,
                         &mut row.u,
                         &minus,
@@ -425,13 +460,13 @@ impl Derivation {
                 }
                 OutputKind::Force(ei) => {
                     let el = &model.elements[*ei];
-                    let s = stretch_coeffs(model, &el.stretch, &what)?;
+                    let s = stretch_coeffs(model, &el.stretch, what)?;
                     if let Some(k) = &el.stiffness {
-                        let k = ctx(coefficient(k, &what)?.neg(), || what.clone())?;
+                        let k = ctx(coefficient(k, what)?.neg(), what)?;
                         put(&s, &mut row.q, &mut row.u, &k)?;
                     }
                     if let Some(c) = &el.damping {
-                        let c = ctx(coefficient(c, &what)?.neg(), || what.clone())?;
+                        let c = ctx(coefficient(c, what)?.neg(), what)?;
                         put(&s, &mut row.qd, &mut row.ud, &c)?;
                     }
                 }
@@ -517,9 +552,9 @@ impl Derivation {
                 None => return Ok(None),
             }
         }
-        let ni = self.inputs().len();
         let nr = self.roads.len();
         let nv = self.vel_inputs.len();
+        let ni = nr + nv + self.actuators.len();
         // Rows of M^-1 [ -K | -C | F | G_v | E ].
         let mut a = SymMatrix::zeros(2 * n, 2 * n);
         let mut b = SymMatrix::zeros(2 * n, ni);
@@ -546,16 +581,20 @@ impl Derivation {
         let mut dy = SymMatrix::zeros(no, ni);
         for (o, row) in self.out_rows.iter().enumerate() {
             let w = || format!("output `{}`", self.outputs[o]);
+            let qdd: Vec<(usize, &Expr)> = row
+                .qdd
+                .iter()
+                .enumerate()
+                .filter(|(_, a)| !a.is_zero())
+                .collect();
             for j in 0..2 * n {
                 let mut acc = if j < n {
                     row.q[j].clone()
                 } else {
                     row.qd[j - n].clone()
                 };
-                for (i, a_i) in row.qdd.iter().enumerate() {
-                    if !a_i.is_zero() {
-                        acc = ctx(acc.add(&ctx(a_i.mul(a.get(n + i, j)), w)?), w)?;
-                    }
+                for &(i, a_i) in &qdd {
+                    ctx(acc.add_product(a_i, a.get(n + i, j), Rational::ONE), w)?;
                 }
                 *cy.at(o, j) = acc;
             }
@@ -567,14 +606,44 @@ impl Derivation {
                 } else {
                     Expr::zero()
                 };
-                for (i, a_i) in row.qdd.iter().enumerate() {
-                    if !a_i.is_zero() {
-                        acc = ctx(acc.add(&ctx(a_i.mul(b.get(n + i, j)), w)?), w)?;
-                    }
+                for &(i, a_i) in &qdd {
+                    ctx(acc.add_product(a_i, b.get(n + i, j), Rational::ONE), w)?;
                 }
                 *dy.at(o, j) = acc;
             }
         }
         Ok(Some(SymStateSpace { a, b, cy, dy }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn half_squares_accumulate_in_place() {
+        let names = ["k", "a"];
+        let k = Expr::param(0).unwrap();
+        let a = Expr::param(1).unwrap();
+        let mut q = Quadratic::new(vec!["x".into(), "y".into(), "z".into()]);
+        // 1/2 k (x - a y)^2, twice over: the coefficients add up.
+        let lin = [(0, Expr::one()), (1, a.neg().unwrap())];
+        q.add_half_square(&k, &lin).unwrap();
+        q.add_half_square(&k, &lin).unwrap();
+        let show = |e: &Expr| e.display(&names).to_string();
+        assert_eq!(show(q.coef(0, 0)), "k");
+        assert_eq!(show(q.coef(1, 0)), "-2*k*a");
+        assert_eq!(show(q.coef(1, 1)), "k*a^2");
+        assert!(q.coef(2, 2).is_zero());
+        assert_eq!(show(&q.hessian(1, 1).unwrap()), "2*k*a^2");
+        assert_eq!(show(&q.hessian_signed(0, 1, true).unwrap()), "2*k*a");
+        assert_eq!(show(&q.hessian_signed(0, 0, true).unwrap()), "-2*k");
+        assert_eq!(q.display(&names), "k*x^2 - 2*k*a*x*y + k*a^2*y^2");
+        // An opposite half square cancels to nothing.
+        let mut two_k = k.clone();
+        two_k.add_assign(&k).unwrap();
+        q.add_half_square(&two_k.neg().unwrap(), &lin).unwrap();
+        assert_eq!(q.terms().count(), 0);
+        assert_eq!(q.display(&names), "0");
     }
 }
