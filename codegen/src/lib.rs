@@ -27,7 +27,6 @@ pub mod expr;
 pub mod lagrange;
 pub mod numeric;
 pub mod print;
-pub mod symmetry;
 
 use std::fmt;
 
