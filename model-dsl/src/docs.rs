@@ -4,133 +4,326 @@
 //! string literal, a bracket group and three tokens, which syn then parses back with its
 //! full attribute and expression grammar and unescapes again. In a model file, where
 //! nearly every line has a doc comment, that round trip was two thirds of the parsing
-//! time. So doc comments are taken out here, line by line, and replaced by spaces of the
-//! same length (every other token keeps its line and column), then attached to the
-//! statement that starts on the next line. Explicit `#[doc = ".."]` attributes still go
-//! through syn.
+//! time. So doc comments are read here, in one pass over the text, and turned into plain
+//! comments by changing one byte (`/// text` becomes `//  text`, `//! text` becomes
+//! `//  text`): the tokeniser skips a plain comment in one scan, and every token keeps its
+//! byte offset, line and column. The text is attached to the statement that starts on
+//! the next line. Explicit `#[doc = ".."]` attributes still go through syn.
 
-use std::collections::BTreeMap;
-
-/// Doc comment text by line.
+/// Doc comment text by line, borrowed from the source.
 #[derive(Debug, Default)]
-pub(crate) struct DocLines {
-    /// `///` comments: line number -> text.
-    outer: BTreeMap<u32, String>,
+pub(crate) struct DocLines<'a> {
+    /// `///` comments: `(line number, text)`, sorted by line.
+    outer: Vec<(u32, &'a str)>,
     /// `//!` comments, in order.
-    pub(crate) inner: Vec<String>,
+    pub(crate) inner: Vec<&'a str>,
 }
 
-impl DocLines {
+impl DocLines<'_> {
     /// The doc comment lines directly above `line` (contiguous), joined.
     pub(crate) fn before(&self, line: u32) -> String {
-        let mut parts = Vec::new();
-        let mut l = line;
-        while l > 1 {
-            l -= 1;
-            match self.outer.get(&l) {
-                Some(t) => parts.push(t.as_str()),
-                None => break,
+        let end = self.outer.partition_point(|(l, _)| *l < line);
+        let mut start = end;
+        while start > 0 && self.outer[start - 1].0 + (end - start + 1) as u32 == line {
+            start -= 1;
+        }
+        match &self.outer[start..end] {
+            [] => String::new(),
+            [(_, one)] => one.trim().to_string(),
+            many => {
+                let mut joined = String::new();
+                for (k, (_, t)) in many.iter().enumerate() {
+                    if k > 0 {
+                        joined.push('\n');
+                    }
+                    joined.push_str(t);
+                }
+                let trimmed = joined.trim();
+                if trimmed.len() == joined.len() {
+                    joined
+                } else {
+                    trimmed.to_string()
+                }
             }
         }
-        parts.reverse();
-        parts.join("\n").trim().to_string()
     }
 }
 
-/// Returns the source with `///` and `//!` comments blanked out, and their text.
-pub(crate) fn strip(source: &str) -> (String, DocLines) {
+/// Returns the source with `///` and `//!` comments turned into plain comments, and
+/// their text.
+///
+/// One pass over the bytes, with the tokeniser's view of strings, block comments (which
+/// nest) and plain `//` comments (`////` is a plain comment): in each state the scan
+/// jumps to the next byte that can change it, and lines are counted only where a doc
+/// comment is found; the text is copied in runs, with the third byte of each doc
+/// comment replaced by a space.
+pub(crate) fn strip(source: &str) -> (String, DocLines<'_>) {
+    let b = source.as_bytes();
     let mut out = String::with_capacity(source.len());
     let mut docs = DocLines::default();
+    let mut copied = 0usize;
     let mut block_depth = 0usize;
     let mut in_string = false;
-    for (i, line) in source.split_inclusive('\n').enumerate() {
-        let lineno = u32::try_from(i + 1).unwrap_or(u32::MAX);
-        let bytes = line.as_bytes();
-        let mut cut = None;
-        // Fast path: no string, no block comment: only the first `//` matters.
-        if !in_string && block_depth == 0 && !bytes.contains(&b'"') && !line.contains("/*") {
-            match line.find("//") {
-                None => {
-                    out.push_str(line);
-                    continue;
-                }
-                Some(at) => {
-                    let third = bytes.get(at + 2).copied();
-                    let fourth = bytes.get(at + 3).copied();
-                    if third == Some(b'/') && fourth != Some(b'/') {
-                        cut = Some((at, false));
-                    } else if third == Some(b'!') {
-                        cut = Some((at, true));
-                    } else {
-                        out.push_str(line);
-                        continue;
-                    }
-                }
+    let (mut line, mut counted) = (1u32, 0usize);
+    let mut i = 0usize;
+    loop {
+        let found = if in_string {
+            b[i..].iter().position(|&x| x == b'"' || x == b'\\')
+        } else if block_depth > 0 {
+            b[i..].iter().position(|&x| x == b'*' || x == b'/')
+        } else {
+            b[i..].iter().position(|&x| x == b'"' || x == b'/')
+        };
+        let Some(p) = found else { break };
+        i += p;
+        let c = b[i];
+        let next = b.get(i + 1).copied();
+        if in_string {
+            match c {
+                b'\\' => i += 1,
+                _ => in_string = false,
             }
-        }
-        let mut j = if cut.is_some() { bytes.len() } else { 0 };
-        while j < bytes.len() {
-            let b = bytes[j];
-            let next = bytes.get(j + 1).copied();
-            if in_string {
-                match b {
-                    b'\\' => j += 1,
-                    b'"' => in_string = false,
-                    _ => {}
-                }
-            } else if block_depth > 0 {
-                if b == b'*' && next == Some(b'/') {
-                    block_depth -= 1;
-                    j += 1;
-                } else if b == b'/' && next == Some(b'*') {
-                    block_depth += 1;
-                    j += 1;
-                }
-            } else if b == b'"' {
-                in_string = true;
-            } else if b == b'/' && next == Some(b'*') {
+        } else if block_depth > 0 {
+            if c == b'*' && next == Some(b'/') {
+                block_depth -= 1;
+                i += 1;
+            } else if c == b'/' && next == Some(b'*') {
                 block_depth += 1;
-                j += 1;
-            } else if b == b'/' && next == Some(b'/') {
-                let third = bytes.get(j + 2).copied();
-                let fourth = bytes.get(j + 3).copied();
-                if third == Some(b'/') && fourth != Some(b'/') {
-                    cut = Some((j, false));
-                } else if third == Some(b'!') {
-                    cut = Some((j, true));
-                }
-                break;
+                i += 1;
             }
-            j += 1;
-        }
-        match cut {
-            Some((at, inner)) => {
-                let (code, comment) = line.split_at(at);
+        } else if c == b'"' {
+            in_string = true;
+        } else if next == Some(b'*') {
+            block_depth += 1;
+            i += 1;
+        } else if next == Some(b'/') {
+            let third = b.get(i + 2).copied();
+            let fourth = b.get(i + 3).copied();
+            let kind = if third == Some(b'/') && fourth != Some(b'/') {
+                Some(false)
+            } else if third == Some(b'!') {
+                Some(true)
+            } else {
+                None
+            };
+            // The comment runs to the end of the line.
+            let end = b[i..]
+                .iter()
+                .position(|&x| x == b'\n')
+                .map_or(b.len(), |p| i + p);
+            if let Some(inner) = kind {
+                let comment = &source[i..end];
                 let body = comment[3..].trim_end_matches(['\n', '\r']);
-                let text = body
-                    .strip_prefix(' ')
-                    .unwrap_or(body)
-                    .trim_end()
-                    .to_string();
+                let text = body.strip_prefix(' ').unwrap_or(body).trim_end();
                 if inner {
                     docs.inner.push(text);
                 } else {
-                    docs.outer.insert(lineno, text);
+                    let newlines = b[counted..i].iter().filter(|&&x| x == b'\n').count();
+                    line = line.saturating_add(u32::try_from(newlines).unwrap_or(u32::MAX));
+                    counted = i;
+                    docs.outer.push((line, text));
                 }
-                out.push_str(code);
-                for c in comment.chars() {
-                    out.push(if c == '\n' || c == '\r' { c } else { ' ' });
-                }
+                // `///` and `//!` become `// `: a plain comment, one byte changed.
+                out.push_str(&source[copied..i + 2]);
+                out.push(' ');
+                copied = i + 3;
             }
-            None => out.push_str(line),
+            i = end;
+            continue;
         }
+        i += 1;
     }
+    out.push_str(&source[copied..]);
     (out, docs)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The line-by-line version this module had before the one-pass scanner, kept as the
+    /// reference the scanner must agree with.
+    fn reference_strip(source: &str) -> (String, Vec<(u32, String)>, Vec<String>) {
+        let mut out = String::with_capacity(source.len());
+        let mut outer = Vec::new();
+        let mut inner_docs = Vec::new();
+        let mut block_depth = 0usize;
+        let mut in_string = false;
+        for (i, line) in source.split_inclusive('\n').enumerate() {
+            let lineno = u32::try_from(i + 1).unwrap_or(u32::MAX);
+            let bytes = line.as_bytes();
+            let mut cut = None;
+            // Fast path: no string, no block comment: only the first `//` matters.
+            if !in_string && block_depth == 0 && !bytes.contains(&b'"') && !line.contains("/*") {
+                match line.find("//") {
+                    None => {
+                        out.push_str(line);
+                        continue;
+                    }
+                    Some(at) => {
+                        let third = bytes.get(at + 2).copied();
+                        let fourth = bytes.get(at + 3).copied();
+                        if third == Some(b'/') && fourth != Some(b'/') {
+                            cut = Some((at, false));
+                        } else if third == Some(b'!') {
+                            cut = Some((at, true));
+                        } else {
+                            out.push_str(line);
+                            continue;
+                        }
+                    }
+                }
+            }
+            let mut j = if cut.is_some() { bytes.len() } else { 0 };
+            while j < bytes.len() {
+                let b = bytes[j];
+                let next = bytes.get(j + 1).copied();
+                if in_string {
+                    match b {
+                        b'\\' => j += 1,
+                        b'"' => in_string = false,
+                        _ => {}
+                    }
+                } else if block_depth > 0 {
+                    if b == b'*' && next == Some(b'/') {
+                        block_depth -= 1;
+                        j += 1;
+                    } else if b == b'/' && next == Some(b'*') {
+                        block_depth += 1;
+                        j += 1;
+                    }
+                } else if b == b'"' {
+                    in_string = true;
+                } else if b == b'/' && next == Some(b'*') {
+                    block_depth += 1;
+                    j += 1;
+                } else if b == b'/' && next == Some(b'/') {
+                    let third = bytes.get(j + 2).copied();
+                    let fourth = bytes.get(j + 3).copied();
+                    if third == Some(b'/') && fourth != Some(b'/') {
+                        cut = Some((j, false));
+                    } else if third == Some(b'!') {
+                        cut = Some((j, true));
+                    }
+                    break;
+                }
+                j += 1;
+            }
+            match cut {
+                Some((at, inner)) => {
+                    let (code, comment) = line.split_at(at);
+                    let body = comment[3..].trim_end_matches(['\n', '\r']);
+                    let text = body
+                        .strip_prefix(' ')
+                        .unwrap_or(body)
+                        .trim_end()
+                        .to_string();
+                    if inner {
+                        inner_docs.push(text);
+                    } else {
+                        outer.push((lineno, text));
+                    }
+                    out.push_str(code);
+                    for c in comment.chars() {
+                        out.push(if c == '\n' || c == '\r' { c } else { ' ' });
+                    }
+                }
+                None => out.push_str(line),
+            }
+        }
+        (out, outer, inner_docs)
+    }
+
+    /// Both texts tokenise to the same tokens at the same places (or fail at the same
+    /// place), and have the same lines, each of the same length in characters.
+    fn assert_same_tokens(a: &str, b: &str, src: &str) {
+        assert_eq!(a.split('\n').count(), b.split('\n').count(), "{src:?}");
+        for (x, y) in a.split('\n').zip(b.split('\n')) {
+            assert_eq!(x.chars().count(), y.chars().count(), "{src:?}");
+        }
+        fn flat(ts: proc_macro2::TokenStream, out: &mut Vec<String>) {
+            for t in ts {
+                let (s, e) = (t.span().start(), t.span().end());
+                out.push(format!("{}:{}-{}:{}", s.line, s.column, e.line, e.column));
+                match t {
+                    proc_macro2::TokenTree::Group(g) => {
+                        out.push(format!("{:?}", g.delimiter()));
+                        flat(g.stream(), out);
+                    }
+                    other => out.push(other.to_string()),
+                }
+            }
+        }
+        let lex = |t: &str| match t.parse::<proc_macro2::TokenStream>() {
+            Ok(ts) => {
+                let mut v = Vec::new();
+                flat(ts, &mut v);
+                Ok(v)
+            }
+            Err(e) => {
+                let s = e.span().start();
+                Err((s.line, s.column))
+            }
+        };
+        assert_eq!(lex(a), lex(b), "{src:?}");
+    }
+
+    #[test]
+    fn one_pass_scanner_matches_the_line_by_line_reference() {
+        let mut inputs: Vec<String> = vec![
+            "/// a\r\n/// b\r\nparam a: m = 1;\r\n".into(),
+            "/// caf\u{e9} \u{1f697}\nmass x = m; //! inner \u{e9}\n".into(),
+            "\"a \\\" /// not\" /// yes\n\"multi\nline /// no\" /// after\n".into(),
+            "\"esc at end \\\n/// still string\" /// doc\n".into(),
+            "/* /* nested */ /// in block */ /// out\n/* open\n/// in\n*/ /// out2\n".into(),
+            "//// four\n// plain /// not\n///\n///   spaced   \n//!\n".into(),
+            "/// bare\rcr\nx /// end without newline".into(),
+            "/// unterminated /* block\n\"unterminated string /// x\n".into(),
+            String::new(),
+            "/".into(),
+            "//".into(),
+            "///".into(),
+        ];
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+        for dir in ["models", "tests/bad"] {
+            let Ok(rd) = std::fs::read_dir(format!("{root}/{dir}")) else {
+                continue;
+            };
+            for e in rd.flatten() {
+                if let Ok(t) = std::fs::read_to_string(e.path()) {
+                    inputs.push(t);
+                }
+            }
+        }
+        assert!(inputs.len() > 20, "the model files were not found");
+        for src in &inputs {
+            let (s, d) = strip(src);
+            let (rs, outer, inner) = reference_strip(src);
+            assert_same_tokens(&s, &rs, src);
+            let got: Vec<(u32, String)> =
+                d.outer.iter().map(|(l, t)| (*l, t.to_string())).collect();
+            assert_eq!(got, outer, "{src:?}");
+            assert_eq!(d.inner, inner, "{src:?}");
+            let lines = u32::try_from(src.lines().count()).unwrap() + 2;
+            for line in 1..=lines {
+                let mut parts = Vec::new();
+                let mut l = line;
+                while l > 1 {
+                    l -= 1;
+                    match outer.iter().find(|(x, _)| *x == l) {
+                        Some((_, t)) => parts.push(t.as_str()),
+                        None => break,
+                    }
+                }
+                parts.reverse();
+                assert_eq!(
+                    d.before(line),
+                    parts.join("\n").trim(),
+                    "{src:?} line {line}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn strips_doc_comments_and_keeps_columns() {
@@ -146,5 +339,7 @@ mod tests {
         assert!(s.contains("//// not a doc"));
         assert_eq!(d.before(7), "late");
         assert!(s.contains("\"///\" /* /// */"));
+        assert!(s.starts_with("//  Model doc.\n//  First.\n"));
+        assert!(s.contains("mass x = a; //  late\n"));
     }
 }

@@ -9,6 +9,8 @@
 //! formula means). Nesting depth and expression length are bounded, so no input can
 //! exhaust the stack.
 
+use std::fmt::Write as _;
+
 use proc_macro2::{Delimiter, Span, TokenStream, TokenTree};
 use syn::ext::IdentExt;
 use syn::parse::{ParseStream, Parser};
@@ -212,6 +214,18 @@ fn split_statements(tokens: TokenStream) -> Vec<RawStmt> {
     out
 }
 
+/// The top-level tokens from `c` to the end of the statement. Only an error needs them:
+/// syn's own late error (a nested group not read to its end) falls inside a group, where
+/// [`missing_semicolon`] finds no top-level token anyway.
+fn tokens_from(mut c: syn::buffer::Cursor) -> Vec<TokenTree> {
+    let mut v = Vec::new();
+    while let Some((tt, next)) = c.token_tree() {
+        v.push(tt);
+        c = next;
+    }
+    v
+}
+
 /// When a parse error falls on a statement keyword that begins a new line, the likely
 /// mistake is a missing `;` at the end of the line before: say so, at that place.
 fn missing_semicolon(toks: &[TokenTree], at: Span, keywords: &[&str]) -> Option<Diagnostic> {
@@ -258,13 +272,22 @@ enum Parsed {
 fn parse_statement(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<Item> {
     let closed = raw.closed;
     let last = raw.last;
-    let toks: Vec<TokenTree> = raw.tokens.clone().into_iter().collect();
+    // The statement's tokens, for the missing-`;` check of an error: copied out only
+    // when there is an error.
+    let mut toks: Vec<TokenTree> = Vec::new();
     let parsed = (|input: ParseStream| {
-        let p = parse_item(input)?;
-        if !input.is_empty() {
-            return Err(input.error("unexpected token: expected `;` to end the statement"));
+        let begin = input.cursor();
+        let r = parse_item(input).and_then(|p| {
+            if input.is_empty() {
+                Ok(p)
+            } else {
+                Err(input.error("unexpected token: expected `;` to end the statement"))
+            }
+        });
+        if r.is_err() {
+            toks = tokens_from(begin);
         }
-        Ok(p)
+        r
     })
     .parse2(raw.tokens);
     match parsed {
@@ -288,13 +311,20 @@ fn parse_statement(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<Item> {
             for raw in inner {
                 let closed = raw.closed;
                 let last = raw.last;
-                let toks: Vec<TokenTree> = raw.tokens.clone().into_iter().collect();
+                let mut toks: Vec<TokenTree> = Vec::new();
                 let r = (|input: ParseStream| {
-                    let l = parse_body_line(input)?;
-                    if !input.is_empty() {
-                        return Err(input.error("unexpected token: expected `;` to end the line"));
+                    let begin = input.cursor();
+                    let r = parse_body_line(input).and_then(|l| {
+                        if input.is_empty() {
+                            Ok(l)
+                        } else {
+                            Err(input.error("unexpected token: expected `;` to end the line"))
+                        }
+                    });
+                    if r.is_err() {
+                        toks = tokens_from(begin);
                     }
-                    Ok(l)
+                    r
                 })
                 .parse2(raw.tokens);
                 match r {
@@ -776,24 +806,9 @@ fn unit_seq(input: ParseStream, text: &mut String, depth: u32) -> syn::Result<(D
             let (d, _) = unit_seq(&content, text, depth + 1)?;
             text.push(')');
             d
-        } else if input.peek(LitInt) {
-            let l: LitInt = input.parse()?;
-            if l.base10_digits() != "1" {
-                let msg = if any {
-                    format!(
-                        "expected `=` before the value, as in `param k: {} = {};`",
-                        text.trim(),
-                        l
-                    )
-                } else {
-                    "expected a unit symbol; the only number allowed in a unit is `1`".to_string()
-                };
-                return Err(syn::Error::new(l.span(), msg));
-            }
-            sep(text);
-            text.push('1');
-            Dim::ONE
         } else if input.peek(Ident::peek_any) {
+            // Names before numbers: an identifier is never a literal, and this check is
+            // cheap, unlike `peek(LitInt)`, which parses a literal on a fork to answer.
             let id = Ident::parse_any(input)?;
             let s = id.to_string();
             match units::symbol(&s) {
@@ -813,13 +828,31 @@ fn unit_seq(input: ParseStream, text: &mut String, depth: u32) -> syn::Result<(D
                     return Err(syn::Error::new(id.span(), msg));
                 }
             }
+        } else if input.peek(LitInt) {
+            let l: LitInt = input.parse()?;
+            if l.base10_digits() != "1" {
+                let msg = if any {
+                    format!(
+                        "expected `=` before the value, as in `param k: {} = {};`",
+                        text.trim(),
+                        l
+                    )
+                } else {
+                    "expected a unit symbol; the only number allowed in a unit is `1`".to_string()
+                };
+                return Err(syn::Error::new(l.span(), msg));
+            }
+            sep(text);
+            text.push('1');
+            Dim::ONE
         } else {
             return Err(input.error("expected a unit symbol, `*`, `/`, `^` or `=`"));
         };
         if input.peek(Token![^]) {
             input.parse::<Token![^]>()?;
             let e = int_exponent(input)?;
-            text.push_str(&format!("^{e}"));
+            // Writing to a `String` cannot fail.
+            let _ = write!(text, "^{e}");
             d = d.powi(e);
         }
         if invert {
@@ -956,17 +989,10 @@ fn primary(input: ParseStream, depth: u32, ops: &mut u32) -> syn::Result<Expr> {
         return Ok(e);
     }
     if input.cursor().literal().is_some() {
-        let (digits, suffix, span) = match input.parse::<syn::Lit>()? {
-            syn::Lit::Int(l) => (
-                l.base10_digits().to_string(),
-                l.suffix().to_string(),
-                l.span(),
-            ),
-            syn::Lit::Float(l) => (
-                l.base10_digits().to_string(),
-                l.suffix().to_string(),
-                l.span(),
-            ),
+        let lit = input.parse::<syn::Lit>()?;
+        let (digits, suffix, span) = match &lit {
+            syn::Lit::Int(l) => (l.base10_digits(), l.suffix(), l.span()),
+            syn::Lit::Float(l) => (l.base10_digits(), l.suffix(), l.span()),
             other => {
                 return Err(syn::Error::new(
                     other.span(),
@@ -981,7 +1007,7 @@ fn primary(input: ParseStream, depth: u32, ops: &mut u32) -> syn::Result<Expr> {
                 "malformed number: expected a decimal with one `.`, as in `0.75`, `20000` or `2.5e5`",
             ));
         }
-        return number(&digits, &suffix, span);
+        return number(digits, suffix, span);
     }
     if input.peek(Ident::peek_any) {
         return Ok(Expr::Path(path(input, "a name")?));
