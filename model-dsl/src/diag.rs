@@ -37,6 +37,17 @@ impl Loc {
         }
     }
 
+    /// The location of an identifier's span, `chars` characters long: the same as
+    /// [`Loc::of`] (an identifier is on one line), with one span lookup instead of two.
+    pub fn of_ident(span: proc_macro2::Span, chars: usize) -> Loc {
+        let s = span.start();
+        Loc {
+            line: u32::try_from(s.line).unwrap_or(u32::MAX),
+            col: u32::try_from(s.column + 1).unwrap_or(u32::MAX),
+            len: u32::try_from(chars).unwrap_or(1),
+        }
+    }
+
     /// The location spanning from `self` to the end of `other` when both are on one line.
     pub fn to(self, other: Loc) -> Loc {
         if other.line == self.line && other.col >= self.col {
@@ -259,3 +270,23 @@ impl fmt::Display for Diagnostics {
 }
 
 impl std::error::Error for Diagnostics {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn identifier_locations_match_span_locations() {
+        let src = "param  kf: N/m = 1;\n\tmass x\u{e9}t\u{e9} = r#type + caf\u{e9}_2;\n /* \u{1f697} */ a";
+        let tokens: proc_macro2::TokenStream = src.parse().unwrap();
+        let mut n = 0;
+        for t in tokens {
+            if let proc_macro2::TokenTree::Ident(id) = t {
+                let chars = id.to_string().chars().count();
+                assert_eq!(Loc::of_ident(id.span(), chars), Loc::of(id.span()), "{id}");
+                n += 1;
+            }
+        }
+        assert_eq!(n, 9);
+    }
+}

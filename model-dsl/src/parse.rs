@@ -180,38 +180,66 @@ struct RawStmt {
 
 fn split_statements(tokens: TokenStream) -> Vec<RawStmt> {
     let mut out = Vec::new();
-    let mut cur: Vec<TokenTree> = Vec::new();
-    for tt in tokens {
-        match &tt {
-            TokenTree::Punct(p) if p.as_char() == ';' => {
-                let last = cur.last().map(|t| t.span());
-                out.push(RawStmt {
-                    tokens: std::mem::take(&mut cur).into_iter().collect(),
-                    closed: true,
-                    last,
-                });
-            }
-            TokenTree::Group(g) if g.delimiter() == Delimiter::Brace => {
-                cur.push(tt.clone());
-                let last = Some(g.span_close());
-                out.push(RawStmt {
-                    tokens: std::mem::take(&mut cur).into_iter().collect(),
-                    closed: true,
-                    last,
-                });
-            }
-            _ => cur.push(tt),
+    let mut iter = tokens.into_iter().peekable();
+    while iter.peek().is_some() {
+        // One statement's tokens go straight into its stream, without a list between.
+        let mut end = StmtEnd::default();
+        let tokens: TokenStream = StmtTokens {
+            iter: &mut iter,
+            end: &mut end,
         }
-    }
-    if !cur.is_empty() {
-        let last = cur.last().map(|t| t.span());
+        .collect();
+        if tokens.is_empty() && !end.closed {
+            break;
+        }
         out.push(RawStmt {
-            tokens: cur.into_iter().collect(),
-            closed: false,
-            last,
+            tokens,
+            closed: end.closed,
+            last: end.last,
         });
     }
     out
+}
+
+/// How a statement ended: at a top-level `;` or after a `{ ... }` block (`closed`), or at
+/// the end of the text; and the span of its last token.
+#[derive(Default)]
+struct StmtEnd {
+    closed: bool,
+    last: Option<Span>,
+}
+
+/// The tokens of one statement, taken from the file's tokens up to a top-level `;`
+/// (dropped) or a brace group (kept), recording how it ended.
+struct StmtTokens<'a, I: Iterator<Item = TokenTree>> {
+    iter: &'a mut I,
+    end: &'a mut StmtEnd,
+}
+
+impl<I: Iterator<Item = TokenTree>> Iterator for StmtTokens<'_, I> {
+    type Item = TokenTree;
+
+    fn next(&mut self) -> Option<TokenTree> {
+        if self.end.closed {
+            return None;
+        }
+        let tt = self.iter.next()?;
+        match &tt {
+            TokenTree::Punct(p) if p.as_char() == ';' => {
+                self.end.closed = true;
+                None
+            }
+            TokenTree::Group(g) if g.delimiter() == Delimiter::Brace => {
+                self.end.closed = true;
+                self.end.last = Some(g.span_close());
+                Some(tt)
+            }
+            _ => {
+                self.end.last = Some(tt.span());
+                Some(tt)
+            }
+        }
+    }
 }
 
 /// The top-level tokens from `c` to the end of the statement. Only an error needs them:
@@ -374,36 +402,52 @@ fn docs(attrs: &[Attribute]) -> syn::Result<String> {
     Ok(out.join("\n").trim().to_string())
 }
 
+/// The next token when it is an identifier (raw or not, keywords included), taken;
+/// `None` (nothing taken) otherwise. One copy of the identifier, where `peek` then
+/// `parse` would make two.
+fn try_ident(input: ParseStream) -> syn::Result<Option<Ident>> {
+    input.step(|c| match c.ident() {
+        Some((id, rest)) => Ok((Some(id), rest)),
+        None => Ok((None, *c)),
+    })
+}
+
+/// A name from an identifier: its text, checked for length, and its place (an
+/// identifier is one line, so its end is its start plus its length).
+fn name_of(id: &Ident) -> syn::Result<Name> {
+    let text = id.to_string();
+    let len = text.chars().count();
+    if len > MAX_NAME_CHARS {
+        return Err(syn::Error::new(
+            id.span(),
+            format!("name too long ({len} characters): expected at most {MAX_NAME_CHARS}"),
+        ));
+    }
+    Ok(Name {
+        text,
+        loc: Loc::of_ident(id.span(), len),
+    })
+}
+
 fn name(input: ParseStream, what: &str) -> syn::Result<Name> {
-    if input.peek(Ident::peek_any) {
-        let id = Ident::parse_any(input)?;
-        let text = id.to_string();
-        let len = text.chars().count();
-        if len > MAX_NAME_CHARS {
-            return Err(syn::Error::new(
-                id.span(),
-                format!("name too long ({len} characters): expected at most {MAX_NAME_CHARS}"),
-            ));
-        }
-        Ok(Name {
-            text,
-            loc: Loc::of(id.span()),
-        })
-    } else {
-        Err(input.error(format!("expected {what}")))
+    match try_ident(input)? {
+        Some(id) => name_of(&id),
+        None => Err(input.error(format!("expected {what}"))),
     }
 }
 
 fn keyword(input: ParseStream, kw: &str) -> syn::Result<Loc> {
-    let n = name(input, &format!("`{kw}`"))?;
-    if n.text == kw {
-        Ok(n.loc)
-    } else {
-        Err(syn::Error::new(
-            span_at(input),
-            format!("expected `{kw}`, found `{}`", n.text),
-        ))
+    let Some(id) = try_ident(input)? else {
+        return Err(input.error(format!("expected `{kw}`")));
+    };
+    if id == kw {
+        return Ok(Loc::of_ident(id.span(), kw.chars().count()));
     }
+    let n = name_of(&id)?;
+    Err(syn::Error::new(
+        span_at(input),
+        format!("expected `{kw}`, found `{}`", n.text),
+    ))
 }
 
 fn span_at(input: ParseStream) -> Span {
@@ -412,6 +456,11 @@ fn span_at(input: ParseStream) -> Span {
 
 fn path(input: ParseStream, what: &str) -> syn::Result<Path> {
     let first = name(input, what)?;
+    path_from(input, first)
+}
+
+/// The rest of a path after its first name.
+fn path_from(input: ParseStream, first: Name) -> syn::Result<Path> {
     let mut parts = vec![first];
     if input.peek(Token![.]) && !input.peek(Token![..]) {
         input.parse::<Token![.]>()?;
@@ -806,10 +855,9 @@ fn unit_seq(input: ParseStream, text: &mut String, depth: u32) -> syn::Result<(D
             let (d, _) = unit_seq(&content, text, depth + 1)?;
             text.push(')');
             d
-        } else if input.peek(Ident::peek_any) {
+        } else if let Some(id) = try_ident(input)? {
             // Names before numbers: an identifier is never a literal, and this check is
             // cheap, unlike `peek(LitInt)`, which parses a literal on a fork to answer.
-            let id = Ident::parse_any(input)?;
             let s = id.to_string();
             match units::symbol(&s) {
                 Some(d) => {
@@ -976,8 +1024,8 @@ fn unary(input: ParseStream, depth: u32, ops: &mut u32) -> syn::Result<Expr> {
 fn primary(input: ParseStream, depth: u32, ops: &mut u32) -> syn::Result<Expr> {
     // Names first: they are the most common primary, and the cursor checks below are
     // cheap, unlike `peek(LitInt)`, which parses a literal on a fork to answer.
-    if input.peek(Ident::peek_any) {
-        return Ok(Expr::Path(path(input, "a name")?));
+    if let Some(id) = try_ident(input)? {
+        return Ok(Expr::Path(path_from(input, name_of(&id)?)?));
     }
     if input.peek(token::Paren) {
         let content;
