@@ -7,7 +7,16 @@
 //! 100 Hz), both second-order Butterworth (`Q = 1/sqrt 2`), the acceleration-velocity
 //! transition `Ht = (1 + s/w3)/(1 + s/(Q4 w4) + s^2/w4^2)` and, for `Wk`, the upward step
 //! `Hs = (s^2 + w5 s/Q5 + w5^2)/(s^2 + w6 s/Q6 + w6^2)`. [`Weighting::Wk`] is the vertical
-//! (z, seat) weighting, [`Weighting::Wd`] the horizontal one.
+//! (z, seat) weighting, [`Weighting::Wd`] the horizontal one, [`Weighting::We`] the
+//! rotational one (`f3 = f4 = 1` Hz, `Q4 = 0.63`, no upward step), for roll and pitch.
+//!
+//! # Rotational vibration and the total value
+//! When the weighted output belongs to one rigid body (its heave or a point on it) and that
+//! body rolls or pitches, its roll and pitch accelerations (rows of `A`, `B`: no output
+//! needs declaring) are weighted with `We` too, and the point vibration total value at the
+//! seat is `a_v = sqrt(a_w^2 + (0.63 a_w,roll)^2 + (0.4 a_w,pitch)^2)` (ISO 2631-1 comfort
+//! multiplying factors for rotation at the seat surface, m/rad, [`K_ROLL`], [`K_PITCH`]).
+//! The comfort bands are listed for `a_v` as well as for `a_w`. Spectral only.
 //!
 //! In the frequency domain the weighted r.m.s. is `a_w = sqrt(int |W|^2 S_a df)` with the
 //! acceleration PSD `S_a` of [`crate::spectral`]. In the time domain each of the four
@@ -61,6 +70,27 @@ pub const WARM_UP: f64 = 2.0;
 /// MTVV integration time, s.
 pub const MTVV_TAU: f64 = 1.0;
 
+/// ISO 2631-1 comfort multiplying factor for roll (rotation about x) at the seat, m/rad.
+pub const K_ROLL: f64 = 0.63;
+
+/// ISO 2631-1 comfort multiplying factor for pitch (rotation about y) at the seat, m/rad.
+pub const K_PITCH: f64 = 0.4;
+
+/// The weighted rotational acceleration of the body that carries the weighted output.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rotational {
+    /// The rotational coordinate.
+    pub coordinate: String,
+    /// `roll` or `pitch`.
+    pub axis: &'static str,
+    /// The multiplying factor for the total value, m/rad.
+    pub k: f64,
+    /// Unweighted r.m.s. angular acceleration (spectral), rad/s^2.
+    pub a_rms: f64,
+    /// `We`-weighted r.m.s. angular acceleration (spectral), rad/s^2.
+    pub a_w: f64,
+}
+
 /// An ISO 2631-1 frequency weighting.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Weighting {
@@ -68,6 +98,8 @@ pub enum Weighting {
     Wk,
     /// Horizontal acceleration (x, y axes).
     Wd,
+    /// Rotational acceleration (roll, pitch, yaw at the seat), rad/s^2.
+    We,
 }
 
 /// One section `num(s')/den(s')` in the scaled variable `s' = s/w0`, coefficients from
@@ -109,6 +141,7 @@ impl Weighting {
         match self {
             Weighting::Wk => "Wk",
             Weighting::Wd => "Wd",
+            Weighting::We => "We",
         }
     }
 
@@ -118,6 +151,7 @@ impl Weighting {
         let (f3, f4, q4) = match self {
             Weighting::Wk => (12.5, 12.5, 0.63),
             Weighting::Wd => (2.0, 2.0, 0.63),
+            Weighting::We => (1.0, 1.0, 0.63),
         };
         let mut v = vec![
             // Hh = s^2 / (s^2 + w1 s/Q1 + w1^2).
@@ -386,6 +420,10 @@ pub struct Comfort {
     pub travel: Vec<Travel>,
     /// Dynamic tyre load per tyre.
     pub tyres: Vec<TyreLoad>,
+    /// The body's weighted roll and pitch accelerations (empty when it has neither).
+    pub rotational: Vec<Rotational>,
+    /// Point vibration total value `sqrt(a_w^2 + sum (k a_w,rot)^2)`, m/s^2 (spectral).
+    pub a_v: f64,
     /// R.m.s. of every output and coordinate (spectral): `(name, unit, rms)`.
     pub outputs: Vec<(String, String, f64)>,
     /// The acceleration PSD (for plots): frequencies, Hz.
@@ -453,6 +491,49 @@ fn static_loads(ev: &Evaluated, probes: &[Probe]) -> Vec<Result<f64, String>> {
         .collect()
 }
 
+/// The roll and pitch accelerations of the one body that carries output `out` (its heave
+/// or points on it), as `(coordinate, axis, k, probe)`: rows `n + i` of `A` and `B`.
+fn rotational_probes(ev: &Evaluated, out: &str) -> Vec<(String, &'static str, f64, Probe)> {
+    let m = &ev.model;
+    let Some(OutputKind::Accel(lin)) = m.outputs.iter().find(|o| o.name == out).map(|o| &o.kind)
+    else {
+        return Vec::new();
+    };
+    let mut bodies: Vec<usize> = lin
+        .terms
+        .iter()
+        .filter_map(|(v, _)| match v {
+            model_dsl::Var::Coord(i) => match m.coords[*i].owner {
+                model_dsl::Owner::Body(b) => Some(b),
+                _ => None,
+            },
+            model_dsl::Var::Road(_) => None,
+        })
+        .collect();
+    bodies.sort_unstable();
+    bodies.dedup();
+    let [b] = bodies.as_slice() else {
+        return Vec::new();
+    };
+    let n = m.coords.len();
+    let num = &ev.numeric;
+    let body = &m.bodies[*b];
+    [(body.roll, "roll", K_ROLL), (body.pitch, "pitch", K_PITCH)]
+        .into_iter()
+        .filter_map(|(c, axis, k)| {
+            let i = c?;
+            let name = m.coords[i].name.clone();
+            let probe = Probe {
+                name: format!("{name}''"),
+                unit: "rad/s^2".to_string(),
+                c: num.a.row(n + i).transpose(),
+                d: num.b.row(n + i).transpose(),
+            };
+            Some((name, axis, k, probe))
+        })
+        .collect()
+}
+
 /// The comfort evaluation of a model on a random road (module docs).
 ///
 /// # Errors
@@ -496,13 +577,34 @@ pub fn comfort(
         .iter()
         .map(|n| probe(ev, n))
         .collect::<Result<_, _>>()?;
-    let refs: Vec<&Probe> = probes.iter().chain(&extra).collect();
+    let rot = rotational_probes(ev, &out);
+    let rot_probes: Vec<Probe> = rot.iter().map(|r| r.3.clone()).collect();
+    let refs: Vec<&Probe> = probes.iter().chain(&extra).chain(&rot_probes).collect();
     let g = grid(&road, POINTS_PER_DECADE)?;
     let sp = output_spectra(ev, &refs, &road, &g)?;
     let w = opt.weighting;
     let wf = move |f: f64| w.magnitude(f);
     let a_rms = sp.rms(0, None);
     let a_w = sp.rms(0, Some(&wf));
+    let we = |f: f64| Weighting::We.magnitude(f);
+    let base = probes.len() + extra.len();
+    let rotational: Vec<Rotational> = rot
+        .iter()
+        .enumerate()
+        .map(|(i, (coordinate, axis, k, _))| Rotational {
+            coordinate: coordinate.clone(),
+            axis,
+            k: *k,
+            a_rms: sp.rms(base + i, None),
+            a_w: sp.rms(base + i, Some(&we)),
+        })
+        .collect();
+    let a_v = (a_w * a_w
+        + rotational
+            .iter()
+            .map(|r| (r.k * r.a_w).powi(2))
+            .sum::<f64>())
+    .sqrt();
     let statics = static_loads(ev, &probes[1 + springs.len()..]);
 
     let mut time = None;
@@ -609,6 +711,8 @@ pub fn comfort(
         a_rms_time,
         travel,
         tyres,
+        rotational,
+        a_v,
         psd_freq_hz: sp.freq_hz.clone(),
         psd: sp.psd[0].clone(),
     })
@@ -699,6 +803,9 @@ impl Comfort {
             "a_rms": num(self.a_rms),
             "a_w": num(self.a_w),
             "comfort": self.labels(),
+            "rotational": self.rotational.iter().map(|r| json!({"coordinate": r.coordinate, "axis": r.axis, "k_m_per_rad": r.k, "a_rms_rad_s2": num(r.a_rms), "a_w_rad_s2": num(r.a_w)})).collect::<Vec<_>>(),
+            "a_v": num(self.a_v),
+            "comfort_a_v": comfort_labels(self.a_v),
             "time": time,
             "suspension_travel": travel,
             "tyre_load": tyres,
@@ -735,6 +842,25 @@ impl Comfort {
             self.a_w,
             self.labels().join(" / ")
         ));
+        for r in &self.rotational {
+            s.push_str(&format!(
+                "{:<31}{:.4} rad/s^2 (spectral; unweighted {:.4}), k {} m/rad\n",
+                format!("weighted {} ({}, We)", r.axis, r.coordinate),
+                r.a_w,
+                r.a_rms,
+                r.k
+            ));
+        }
+        if !self.rotational.is_empty() {
+            let axes: Vec<&str> = self.rotational.iter().map(|r| r.axis).collect();
+            s.push_str(&format!(
+                "{:<31}{:.4} m/s^2 (spectral; z, {}): {}\n",
+                "total value a_v",
+                self.a_v,
+                axes.join(", "),
+                comfort_labels(self.a_v).join(" / ")
+            ));
+        }
         match &self.time {
             None => s.push_str("time domain: not simulated (VDV, MTVV, crest factor need it)\n"),
             Some(t) => {
@@ -931,11 +1057,82 @@ mod tests {
         }
     }
 
+    /// `We` in closed form at 1 Hz: `|Ht| = |1 + j| / |j / Q4| = sqrt(2) Q4`, the
+    /// high-pass `1 / sqrt(1 + 0.4^4)`, the low-pass 1 (to 1e-8); and the a-v transition of
+    /// `We` at `f` is that of `Wd` at `2 f` (corner 1 Hz instead of 2 Hz).
+    #[test]
+    fn rotational_weighting_we_in_closed_form() {
+        let want = 2f64.sqrt() * 0.63 / (1.0 + 0.4f64.powi(4)).sqrt();
+        let got = Weighting::We.magnitude(1.0);
+        assert!((got - want).abs() < 1e-7, "We(1) = {got}, expected {want}");
+        let band = |f: f64| {
+            let h = f * f / (f.powi(4) + 0.4f64.powi(4)).sqrt();
+            let l = 1e4 / (f.powi(4) + 1e8).sqrt();
+            h * l
+        };
+        for f in [0.5, 1.0, 2.0, 4.0, 8.0] {
+            let ratio = Weighting::We.magnitude(f) / band(f);
+            let wd = Weighting::Wd.magnitude(2.0 * f) / band(2.0 * f);
+            assert!((ratio - wd).abs() < 1e-9, "We({f}) vs Wd({})", 2.0 * f);
+        }
+        assert_eq!(Weighting::We.name(), "We");
+    }
+
+    /// Roll and pitch of the body are weighted with `We` and enter the total value with
+    /// 0.63 and 0.4 m/rad; their unweighted r.m.s. equals that of the model's own
+    /// `roll_acc` / `pitch_acc` outputs (the probes are rows of `A`, `B`).
+    #[test]
+    fn total_value_adds_the_body_rotations() {
+        let spec = parse("iso8608:C,nmax=2").unwrap();
+        let opt = |tracks| ComfortOptions {
+            speed: 20.0,
+            output: None,
+            weighting: Weighting::Wk,
+            tracks,
+            time: None,
+        };
+        let ev = eval("fcm");
+        let c = comfort(&ev, &spec, &opt(Tracks::Independent)).unwrap();
+        let axes: Vec<(&str, &str, f64)> = c
+            .rotational
+            .iter()
+            .map(|r| (r.coordinate.as_str(), r.axis, r.k))
+            .collect();
+        assert_eq!(axes, vec![("phi", "roll", 0.63), ("theta", "pitch", 0.4)]);
+        let table = |name: &str| c.outputs.iter().find(|o| o.0 == name).unwrap().2;
+        assert!((c.rotational[0].a_rms / table("roll_acc") - 1.0).abs() < 1e-9);
+        assert!((c.rotational[1].a_rms / table("pitch_acc") - 1.0).abs() < 1e-9);
+        let want = (c.a_w.powi(2)
+            + (0.63 * c.rotational[0].a_w).powi(2)
+            + (0.4 * c.rotational[1].a_w).powi(2))
+        .sqrt();
+        assert!((c.a_v - want).abs() < 1e-12 * want);
+        assert!(c.a_v > c.a_w * 1.001, "rotations add to the total value");
+        // The same road under both tracks: no roll, so only pitch adds.
+        let same = comfort(&ev, &spec, &opt(Tracks::Identical)).unwrap();
+        assert!(same.rotational[0].a_w < 1e-6 * same.rotational[1].a_w);
+        let j = same.to_json();
+        assert_eq!(j["rotational"][1]["axis"], "pitch");
+        assert!(j["a_v"].is_f64() && j["comfort_a_v"].is_array());
+        assert!(same.to_text().contains("(spectral; z, roll, pitch)"));
+        // A half car rolls only, a bicycle car pitches only, a quarter car does neither.
+        let hcm = comfort(&eval("hcm"), &spec, &opt(Tracks::Independent)).unwrap();
+        assert_eq!(hcm.rotational.len(), 1);
+        assert_eq!(hcm.rotational[0].axis, "roll");
+        let bcm = comfort(&eval("bcm"), &spec, &opt(Tracks::Identical)).unwrap();
+        assert_eq!(bcm.rotational.len(), 1);
+        assert_eq!(bcm.rotational[0].axis, "pitch");
+        let qcm = comfort(&eval("qcm"), &spec, &opt(Tracks::Identical)).unwrap();
+        assert!(qcm.rotational.is_empty());
+        assert_eq!(qcm.a_v, qcm.a_w);
+        assert!(!qcm.to_text().contains("total value"));
+    }
+
     #[test]
     fn time_domain_filter_has_the_weighting_gain() {
         let dt = 1e-3;
         for f in [0.8, 2.0, 6.3, 16.0, 50.0] {
-            for w in [Weighting::Wk, Weighting::Wd] {
+            for w in [Weighting::Wk, Weighting::Wd, Weighting::We] {
                 let n = (12.0 / dt) as usize;
                 let x: Vec<f64> = (0..n)
                     .map(|k| (2.0 * PI * f * k as f64 * dt).sin())

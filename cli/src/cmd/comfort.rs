@@ -29,7 +29,8 @@ pub struct Args {
     /// Vehicle speed, m/s.
     #[arg(long, default_value_t = 20.0)]
     pub speed: f64,
-    /// Acceleration output to weight (default `body_acc`, else the first `accel` output).
+    /// Acceleration output to weight (default `body_acc`, else the first `accel` output);
+    /// the roll and pitch of its body are weighted with We for the total value a_v.
     #[arg(long)]
     pub output: Option<String>,
     /// ISO 2631-1 weighting: `wk` (vertical) or `wd` (horizontal).
