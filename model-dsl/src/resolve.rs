@@ -895,7 +895,10 @@ impl Resolver<'_> {
     fn attach(&mut self, a: &Attach, owner: &ast::Name) -> Option<(Lin, Dim)> {
         let l = match a {
             Attach::Between(x, y) => {
-                if x.text() == y.text() {
+                // Same text as `x.text() == y.text()` (names have no `.`), without building it.
+                let same = x.parts.len() == y.parts.len()
+                    && x.parts.iter().zip(&y.parts).all(|(a, b)| a.text == b.text);
+                if same {
                     self.err(
                         x.loc().to(y.loc()),
                         format!(
@@ -986,7 +989,7 @@ impl Resolver<'_> {
                 self.err(p.loc(), format!("`{}` is not a place an element can attach to; expected a mass, a point, a road input or `ground`", first.text));
                 None
             }
-            _ => self.lin(&ast::Expr::Path(p.clone())),
+            _ => self.lin_path(p),
         }
     }
 
@@ -1002,7 +1005,8 @@ impl Resolver<'_> {
             ast::Expr::Neg(a, _) => {
                 let mut l = self.lin(a)?;
                 for t in &mut l.terms {
-                    t.1 = PExpr::Neg(Box::new(t.1.clone()));
+                    let c = std::mem::replace(&mut t.1, PExpr::Num(Rational::ZERO));
+                    t.1 = PExpr::Neg(Box::new(c));
                 }
                 l.konst = l.konst.map(|k| PExpr::Neg(Box::new(k)));
                 Some(l)
@@ -1118,7 +1122,7 @@ impl Resolver<'_> {
     }
 
     fn lin_path(&mut self, p: &Path) -> Option<LinR> {
-        let first = p.parts.first()?.clone();
+        let first = p.parts.first()?;
         if first.text == "ground" && p.parts.len() == 1 {
             return Some(LinR {
                 terms: Vec::new(),
@@ -1173,7 +1177,7 @@ impl Resolver<'_> {
                     None
                 }
                 None => {
-                    self.unknown(&first, "a body", |s| matches!(s, Sym::Body(_)));
+                    self.unknown(first, "a body", |s| matches!(s, Sym::Body(_)));
                     None
                 }
             };
@@ -1214,7 +1218,7 @@ impl Resolver<'_> {
             }
             None => {
                 self.unknown(
-                    &first,
+                    first,
                     "a coordinate, a point, a road input or a parameter",
                     |s| {
                         matches!(
@@ -1233,7 +1237,7 @@ impl Resolver<'_> {
         match e {
             ast::Expr::Num(r, _) => Some((PExpr::Num(*r), Dim::ONE)),
             ast::Expr::Path(p) => {
-                let first = p.parts.first()?.clone();
+                let first = p.parts.first()?;
                 match self.syms.get(&first.text).map(|s| s.0) {
                     Some(Sym::Param(i)) if p.parts.len() == 1 => {
                         Some((PExpr::Param(i), self.m.params[i].dim))
@@ -1250,7 +1254,7 @@ impl Resolver<'_> {
                         None
                     }
                     None => {
-                        self.unknown(&first, "a parameter", |s| matches!(s, Sym::Param(_)));
+                        self.unknown(first, "a parameter", |s| matches!(s, Sym::Param(_)));
                         None
                     }
                 }
