@@ -67,12 +67,14 @@ pub(crate) fn strip(source: &str) -> (String, DocLines<'_>) {
     let (mut line, mut counted) = (1u32, 0usize);
     let mut i = 0usize;
     loop {
+        // `i` can pass the end by one, after an escape or a `*/` on the last byte.
+        let Some(rest) = b.get(i..) else { break };
         let found = if in_string {
-            b[i..].iter().position(|&x| x == b'"' || x == b'\\')
+            rest.iter().position(|&x| x == b'"' || x == b'\\')
         } else if block_depth > 0 {
-            b[i..].iter().position(|&x| x == b'*' || x == b'/')
+            rest.iter().position(|&x| x == b'*' || x == b'/')
         } else {
-            b[i..].iter().position(|&x| x == b'"' || x == b'/')
+            rest.iter().position(|&x| x == b'"' || x == b'/')
         };
         let Some(p) = found else { break };
         i += p;
@@ -283,6 +285,11 @@ mod tests {
             "/".into(),
             "//".into(),
             "///".into(),
+            "\"a\\".into(),
+            "\"\\".into(),
+            "/* a *".into(),
+            "/* a */".into(),
+            "\"é\\".into(),
         ];
         let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
         for dir in ["models", "tests/bad"] {
