@@ -66,9 +66,8 @@ pub(crate) fn strip(source: &str) -> (String, DocLines<'_>) {
     let mut in_string = false;
     let (mut line, mut counted) = (1u32, 0usize);
     let mut i = 0usize;
-    loop {
-        // `i` can pass the end by one, after an escape or a `*/` on the last byte.
-        let Some(rest) = b.get(i..) else { break };
+    // `i` can pass the end by one, after an escape or a `*/` on the last byte.
+    while let Some(rest) = b.get(i..) {
         let found = if in_string {
             rest.iter().position(|&x| x == b'"' || x == b'\\')
         } else if block_depth > 0 {
