@@ -1,10 +1,14 @@
 //! Parsing `.sprung` text into the syntax tree of [`crate::ast`], with `syn` over
 //! `proc_macro2` tokens.
 //!
-//! The file is tokenised once, then split into statements at top-level `;` and after
-//! top-level `{ ... }` blocks. Each statement is parsed on its own, so that one bad
+//! The file is tokenised once and read as statements ending at a top-level `;` or after
+//! a top-level `{ ... }` block. Each statement is parsed on its own, so that one bad
 //! statement does not hide the errors of the next: every syntax error of the file is
-//! reported in one run. Expressions use a small precedence-climbing parser (syn's own
+//! reported in one run. For speed, the well-formed statements are parsed in one pass
+//! over the whole file's syn stream (no stream and buffer of their own); a statement
+//! that does not parse there, or any doubt, goes to the statement-by-statement parser
+//! on its own tokens, which gives every message (see `quick_statement`). A unit test
+//! checks that both ways agree on the model, error and fuzz corpora. Expressions use a small precedence-climbing parser (syn's own
 //! expression grammar gives `^` the precedence of Rust's xor, which is not what a
 //! formula means). Nesting depth and expression length are bounded, so no input can
 //! exhaust the stack.
@@ -13,6 +17,7 @@ use std::fmt::Write as _;
 
 use proc_macro2::{Delimiter, Span, TokenStream, TokenTree};
 use syn::ext::IdentExt;
+use syn::parse::discouraged::Speculative;
 use syn::parse::{ParseStream, Parser};
 use syn::{token, Attribute, Ident, LitInt, Token};
 
@@ -73,14 +78,96 @@ pub fn parse_file(source: &str) -> (Vec<Item>, Vec<Diagnostic>) {
             return (Vec::new(), errors);
         }
     };
+    // One pass over the whole file; it hands any statement it is not sure of to the
+    // statement-by-statement parser, and gives up on the file (which then goes through
+    // that parser entirely) when syn reports a group not read to its end.
     let mut items = Vec::new();
+    let one_pass = (|input: ParseStream| {
+        while !input.is_empty() {
+            if let Some(item) = quick_statement(input, &mut errors) {
+                items.push(item);
+            }
+        }
+        Ok(())
+    })
+    .parse2(tokens);
+    if one_pass.is_ok() {
+        return (items, errors);
+    }
+    let mut items = Vec::new();
+    let mut errors = Vec::new();
+    let tokens: TokenStream = match source.parse() {
+        Ok(t) => t,
+        // Unreachable: the same text tokenised a moment ago.
+        Err(_) => return (items, errors),
+    };
     for stmt in split_statements(tokens) {
-        match parse_statement(stmt, &mut errors) {
-            Some(item) => items.push(item),
-            None => continue,
+        if let Some(item) = parse_statement(stmt, &mut errors) {
+            items.push(item);
         }
     }
     (items, errors)
+}
+
+/// Parses the statement at the head of the whole file's stream: `None` for an empty
+/// statement or one with errors (recorded in `errors`).
+///
+/// Statements are parsed where they stand, with no stream of their own (which would cost
+/// a copy of its tokens and a syn buffer per statement), on a fork that is kept only when
+/// the statement parsed and a `;` follows (or it was a body block): then it ends exactly
+/// where [`split_statements`] would have cut it, and parsed as it would have on its own,
+/// since no statement parser reads past what follows it. Anything else (an error, a
+/// missing `;`, an attribute, the end of the file) goes to [`parse_statement`] on the
+/// statement's own tokens, cut as [`split_statements`] cuts them, so that every message
+/// is the one the statement-by-statement parser gives.
+fn quick_statement(input: ParseStream, errors: &mut Vec<Diagnostic>) -> Option<Item> {
+    if !input.peek(Token![#]) {
+        let fork = input.fork();
+        match parse_item(&fork) {
+            Ok(Parsed::Item(item)) if fork.peek(Token![;]) && fork.parse::<Token![;]>().is_ok() => {
+                input.advance_to(&fork);
+                return Some(item);
+            }
+            Ok(Parsed::Body(item, inner)) => {
+                input.advance_to(&fork);
+                return Some(body_lines(item, inner, errors));
+            }
+            _ => {}
+        }
+    }
+    // The slow way: this statement's tokens, cut as `split_statements` cuts them.
+    let raw = input.step(|c| {
+        let mut c = *c;
+        let mut toks: Vec<TokenTree> = Vec::new();
+        let mut closed = false;
+        let mut last = None;
+        while let Some((tt, next)) = c.token_tree() {
+            c = next;
+            match &tt {
+                TokenTree::Punct(p) if p.as_char() == ';' => {
+                    closed = true;
+                    break;
+                }
+                TokenTree::Group(g) if g.delimiter() == Delimiter::Brace => {
+                    last = Some(g.span_close());
+                    toks.push(tt);
+                    closed = true;
+                    break;
+                }
+                _ => {
+                    last = Some(tt.span());
+                    toks.push(tt);
+                }
+            }
+        }
+        let raw = RawStmt {
+            tokens: toks.into_iter().collect(),
+            closed,
+            last,
+        };
+        Ok((raw, c))
+    });
+    raw.ok().and_then(|raw| parse_statement(raw, errors))
 }
 
 /// The place where delimiter nesting first exceeds [`MAX_NESTING`], skipping comments,
@@ -334,48 +421,51 @@ fn parse_statement(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<Item> {
             }
             Some(item)
         }
-        Ok(Parsed::Body(mut item, inner)) => {
-            let mut lines = Vec::new();
-            for raw in inner {
-                let closed = raw.closed;
-                let last = raw.last;
-                let mut toks: Vec<TokenTree> = Vec::new();
-                let r = (|input: ParseStream| {
-                    let begin = input.cursor();
-                    let r = parse_body_line(input).and_then(|l| {
-                        if input.is_empty() {
-                            Ok(l)
-                        } else {
-                            Err(input.error("unexpected token: expected `;` to end the line"))
-                        }
-                    });
-                    if r.is_err() {
-                        toks = tokens_from(begin);
-                    }
-                    r
-                })
-                .parse2(raw.tokens);
-                match r {
-                    Ok(Some(line)) => {
-                        if !closed {
-                            let loc = last.map(Loc::of).unwrap_or_default();
-                            errors.push(Diagnostic::error(loc, "expected `;` after this line"));
-                        }
-                        lines.push(line)
-                    }
-                    Ok(None) => {}
-                    Err(e) => match missing_semicolon(&toks, e.span(), BODY_KEYWORDS) {
-                        Some(d) => errors.push(d),
-                        None => push_syn(errors, e, last),
-                    },
+        Ok(Parsed::Body(item, inner)) => Some(body_lines(item, inner, errors)),
+    }
+}
+
+/// Parses the lines of a body block, each on its own, into the body's item.
+fn body_lines(mut item: Item, inner: Vec<RawStmt>, errors: &mut Vec<Diagnostic>) -> Item {
+    let mut lines = Vec::new();
+    for raw in inner {
+        let closed = raw.closed;
+        let last = raw.last;
+        let mut toks: Vec<TokenTree> = Vec::new();
+        let r = (|input: ParseStream| {
+            let begin = input.cursor();
+            let r = parse_body_line(input).and_then(|l| {
+                if input.is_empty() {
+                    Ok(l)
+                } else {
+                    Err(input.error("unexpected token: expected `;` to end the line"))
                 }
+            });
+            if r.is_err() {
+                toks = tokens_from(begin);
             }
-            if let Stmt::Body { lines: l, .. } = &mut item.stmt {
-                *l = lines;
+            r
+        })
+        .parse2(raw.tokens);
+        match r {
+            Ok(Some(line)) => {
+                if !closed {
+                    let loc = last.map(Loc::of).unwrap_or_default();
+                    errors.push(Diagnostic::error(loc, "expected `;` after this line"));
+                }
+                lines.push(line)
             }
-            Some(item)
+            Ok(None) => {}
+            Err(e) => match missing_semicolon(&toks, e.span(), BODY_KEYWORDS) {
+                Some(d) => errors.push(d),
+                None => push_syn(errors, e, last),
+            },
         }
     }
+    if let Stmt::Body { lines: l, .. } = &mut item.stmt {
+        *l = lines;
+    }
+    item
 }
 
 fn docs(attrs: &[Attribute]) -> syn::Result<String> {
@@ -1087,5 +1177,73 @@ fn number(digits: &str, suffix: &str, span: Span) -> syn::Result<Expr> {
             span,
             "number out of range: expected a decimal with at most about 30 significant digits and a small exponent",
         )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The statement-by-statement parser alone: the reference the one-pass parse of
+    /// [`parse_file`] must agree with, item for item and message for message.
+    fn statement_by_statement(source: &str) -> (Vec<Item>, Vec<Diagnostic>) {
+        let mut errors = Vec::new();
+        let mut items = Vec::new();
+        if too_deep(source).is_some() {
+            return parse_file(source);
+        }
+        let Ok(tokens) = source.parse::<TokenStream>() else {
+            return parse_file(source);
+        };
+        for stmt in split_statements(tokens) {
+            if let Some(item) = parse_statement(stmt, &mut errors) {
+                items.push(item);
+            }
+        }
+        (items, errors)
+    }
+
+    #[test]
+    fn one_pass_matches_statement_by_statement() {
+        let mut inputs: Vec<String> = [
+            "param a: m = 1; mass x = a",
+            "param a: m = 1\nmass x = a;\nroad y;",
+            "param a: kg(=) = 1; mass x = a;",
+            "#[doc = \"d\" x] param a: m = 1; #[foo] mass x = a;",
+            "#![doc = \"m\"] param a: m = 1;;; mass x = a;",
+            "param a: m = {1}; mass x = a {} ; body b { mass a; heave z } road y",
+            "body b { mass a; heave z; roll r, inertia a pitch p; point f at (1, 2) }",
+            "spring s: x -- y = k + (a * (b - c)) / d ^ 2; damper d: (x - y) = c;",
+            "output o = disp(x - y); output p = force(s) q; tyre t: x -- y = k, damping c;",
+            "antiroll bar: roll phi, a.l -- a.r, track w = kR; actuator f: x -- ground;",
+            "param",
+            "",
+            ";",
+            "model m; sample_time = 0.001; param a: m = 1e-3 + 2.5E5 - 0.75;",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+        for dir in ["models", "tests/bad", "fuzz/corpus/pipeline"] {
+            let Ok(rd) = std::fs::read_dir(format!("{root}/{dir}")) else {
+                continue;
+            };
+            for e in rd.flatten() {
+                if let Ok(t) = std::fs::read_to_string(e.path()) {
+                    if t.len() < 20_000 {
+                        inputs.push(t);
+                    }
+                }
+            }
+        }
+        assert!(inputs.len() > 50, "the model files were not found");
+        for src in &inputs {
+            let (stripped, _) = crate::docs::strip(src);
+            let fast = parse_file(&stripped);
+            let slow = statement_by_statement(&stripped);
+            assert_eq!(fast, slow, "{src:?}");
+        }
+        proc_macro2::extra::invalidate_current_thread_spans();
     }
 }
