@@ -4,11 +4,13 @@
 //! string literal, a bracket group and three tokens, which syn then parses back with its
 //! full attribute and expression grammar and unescapes again. In a model file, where
 //! nearly every line has a doc comment, that round trip was two thirds of the parsing
-//! time. So doc comments are read here, in one pass over the text, and turned into plain
-//! comments by changing one byte (`/// text` becomes `//  text`, `//! text` becomes
-//! `//  text`): the tokeniser skips a plain comment in one scan, and every token keeps its
-//! byte offset, line and column. The text is attached to the statement that starts on
-//! the next line. Explicit `#[doc = ".."]` attributes still go through syn.
+//! time. So doc comments are read here, in one pass over the text, and removed: a doc
+//! comment runs to the end of its line, so every token keeps its line and column (the
+//! tokeniser, and every message, counts columns from the start of the line). On the
+//! last line, with no line break after it, the comment becomes a plain one instead
+//! (`/// text` becomes `//  text`), so that the end of the text, where some errors are
+//! placed, does not move. The text is attached to the statement that starts on the
+//! next line. Explicit `#[doc = ".."]` attributes still go through syn.
 
 /// Doc comment text by line, borrowed from the source.
 #[derive(Debug, Default)]
@@ -49,14 +51,13 @@ impl DocLines<'_> {
     }
 }
 
-/// Returns the source with `///` and `//!` comments turned into plain comments, and
+/// Returns the source with `///` and `//!` comments removed (see the module docs), and
 /// their text.
 ///
 /// One pass over the bytes, with the tokeniser's view of strings, block comments (which
 /// nest) and plain `//` comments (`////` is a plain comment): in each state the scan
 /// jumps to the next byte that can change it, and lines are counted only where a doc
-/// comment is found; the text is copied in runs, with the third byte of each doc
-/// comment replaced by a space.
+/// comment is found; the text between doc comments is copied in runs.
 pub(crate) fn strip(source: &str) -> (String, DocLines<'_>) {
     let b = source.as_bytes();
     let mut out = String::with_capacity(source.len());
@@ -124,10 +125,18 @@ pub(crate) fn strip(source: &str) -> (String, DocLines<'_>) {
                     counted = i;
                     docs.outer.push((line, text));
                 }
-                // `///` and `//!` become `// `: a plain comment, one byte changed.
-                out.push_str(&source[copied..i + 2]);
-                out.push(' ');
-                copied = i + 3;
+                if end < b.len() {
+                    // A line break follows: drop the comment, which nothing follows on
+                    // its line, so that no later token changes line or column.
+                    out.push_str(&source[copied..i]);
+                    copied = end;
+                } else {
+                    // The last line: keep its length, which the place of an error at
+                    // the end of the text depends on; `// ` is a plain comment.
+                    out.push_str(&source[copied..i + 2]);
+                    out.push(' ');
+                    copied = i + 3;
+                }
             }
             i = end;
             continue;
@@ -236,12 +245,12 @@ mod tests {
     }
 
     /// Both texts tokenise to the same tokens at the same places (or fail at the same
-    /// place), and have the same lines, each of the same length in characters.
+    /// place), and have the same number of lines and the same last line length.
     fn assert_same_tokens(a: &str, b: &str, src: &str) {
         assert_eq!(a.split('\n').count(), b.split('\n').count(), "{src:?}");
-        for (x, y) in a.split('\n').zip(b.split('\n')) {
-            assert_eq!(x.chars().count(), y.chars().count(), "{src:?}");
-        }
+        let (la, lb) = (a.rsplit('\n').next(), b.rsplit('\n').next());
+        let chars = |l: Option<&str>| l.map(|l| l.chars().count());
+        assert_eq!(chars(la), chars(lb), "the last line {src:?}");
         fn flat(ts: proc_macro2::TokenStream, out: &mut Vec<String>) {
             for t in ts {
                 let (s, e) = (t.span().start(), t.span().end());
@@ -336,16 +345,15 @@ mod tests {
         let src = "//! Model doc.\n/// First.\n/// Second.\nparam a: m = 1; // plain\n//// not a doc\nmass x = a; /// late\n\"///\" /* /// */\n";
         let (s, d) = strip(src);
         assert_eq!(s.lines().count(), src.lines().count());
-        for (a, b) in s.lines().zip(src.lines()) {
-            assert_eq!(a.chars().count(), b.chars().count());
-        }
+        assert_same_tokens(&s, &reference_strip(src).0, src);
         assert_eq!(d.inner, vec!["Model doc."]);
         assert_eq!(d.before(4), "First.\nSecond.");
         assert!(s.contains("param a: m = 1; // plain"));
         assert!(s.contains("//// not a doc"));
         assert_eq!(d.before(7), "late");
         assert!(s.contains("\"///\" /* /// */"));
-        assert!(s.starts_with("//  Model doc.\n//  First.\n"));
-        assert!(s.contains("mass x = a; //  late\n"));
+        assert!(s.starts_with("\n\n\nparam a"));
+        assert!(s.contains("mass x = a; \n"));
+        assert_eq!(strip("x /// end").0, "x //  end");
     }
 }

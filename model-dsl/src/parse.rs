@@ -526,6 +526,31 @@ fn name(input: ParseStream, what: &str) -> syn::Result<Name> {
     }
 }
 
+/// A keyword as written, with its place: borrowed from the list when it is one of
+/// `words` (no copy of the identifier's text).
+struct Keyword {
+    text: std::borrow::Cow<'static, str>,
+    loc: Loc,
+}
+
+/// A statement or body-line keyword; like [`name`], but a known keyword is not copied.
+fn keyword_name(input: ParseStream, words: &[&'static str], what: &str) -> syn::Result<Keyword> {
+    let Some(id) = try_ident(input)? else {
+        return Err(input.error(format!("expected {what}")));
+    };
+    if let Some(w) = words.iter().find(|w| id == **w) {
+        return Ok(Keyword {
+            text: std::borrow::Cow::Borrowed(w),
+            loc: Loc::of_ident(id.span(), w.chars().count()),
+        });
+    }
+    let n = name_of(&id)?;
+    Ok(Keyword {
+        text: std::borrow::Cow::Owned(n.text),
+        loc: n.loc,
+    })
+}
+
 fn keyword(input: ParseStream, kw: &str) -> syn::Result<Loc> {
     let Some(id) = try_ident(input)? else {
         return Err(input.error(format!("expected `{kw}`")));
@@ -580,8 +605,9 @@ fn parse_item(input: ParseStream) -> syn::Result<Parsed> {
         return Ok(Parsed::Empty);
     }
     let kw_span = input.span();
-    let kw = name(
+    let kw = keyword_name(
         input,
+        KEYWORDS,
         "a statement keyword (`param`, `body`, `mass`, `spring`, ...)",
     )?;
     let item = |stmt| Item {
@@ -590,7 +616,7 @@ fn parse_item(input: ParseStream) -> syn::Result<Parsed> {
         kw: kw.loc,
         stmt,
     };
-    let stmt = match kw.text.as_str() {
+    let stmt = match &*kw.text {
         "model" => Stmt::Model(name(input, "the model's name")?),
         "sample_time" => {
             if input.peek(Token![=]) {
@@ -768,11 +794,12 @@ fn parse_body_line(input: ParseStream) -> syn::Result<Option<BodyLine>> {
         return Ok(None);
     }
     let kw_span = input.span();
-    let kw = name(
+    let kw = keyword_name(
         input,
+        BODY_KEYWORDS,
         "a body line (`mass`, `heave`, `roll`, `pitch` or `point`)",
     )?;
-    let item = match kw.text.as_str() {
+    let item = match &*kw.text {
         "mass" => {
             if input.peek(Token![=]) {
                 input.parse::<Token![=]>()?;
@@ -780,7 +807,7 @@ fn parse_body_line(input: ParseStream) -> syn::Result<Option<BodyLine>> {
             BodyItem::Mass(expr(input)?, kw.loc)
         }
         "heave" | "roll" | "pitch" => {
-            let kind = match kw.text.as_str() {
+            let kind = match &*kw.text {
                 "heave" => DofKind::Heave,
                 "roll" => DofKind::Roll,
                 _ => DofKind::Pitch,

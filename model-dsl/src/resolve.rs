@@ -213,15 +213,16 @@ impl Resolver<'_> {
         self.check_outputs_and_paths();
     }
 
-    fn params(&mut self, items: Vec<ast::Item>) {
+    fn params(&mut self, mut items: Vec<ast::Item>) {
         let mut defs = Vec::new();
-        for it in &items {
+        for it in &mut items {
             if let Stmt::Param { name, unit, .. } = &it.stmt {
                 let idx = self.m.params.len();
                 if self.declare(name, Sym::Param(idx)) {
                     self.m.params.push(Param {
                         name: name.text.clone(),
-                        doc: it.doc.clone(),
+                        // The doc is not read again: take it.
+                        doc: std::mem::take(&mut it.doc),
                         unit: unit.text.clone(),
                         dim: unit.dim,
                         kind: ParamKind::Base { default: 0.0 },
@@ -318,7 +319,7 @@ impl Resolver<'_> {
     }
 
     fn statement(&mut self, it: ast::Item) {
-        let doc = it.doc.clone();
+        let doc = it.doc;
         match it.stmt {
             Stmt::Model(_) | Stmt::Param { .. } => {}
             Stmt::SampleTime(e) => {
@@ -347,7 +348,7 @@ impl Resolver<'_> {
                     .unwrap_or(PExpr::one());
                 self.m.coords.push(Coord {
                     name: name.text.clone(),
-                    doc: doc.clone(),
+                    doc,
                     kind: DofKind::Heave,
                     owner: Owner::Mass(mi),
                     inertia,
