@@ -264,6 +264,161 @@ impl From<LtiError> for StepError {
     }
 }
 
+/// Calls `$f::<N>(args)` with `N` the number of states when it is at most 16 (so that
+/// the kernel, inlined into each instance, runs with a constant size the compiler unrolls
+/// and vectorises), else `$f::<0>(args)` (size taken at run time).
+macro_rules! by_size {
+    ($n:expr, $f:ident($($arg:expr),*)) => {
+        match $n {
+            1 => $f::<1>($($arg),*),
+            2 => $f::<2>($($arg),*),
+            3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*),
+            5 => $f::<5>($($arg),*),
+            6 => $f::<6>($($arg),*),
+            7 => $f::<7>($($arg),*),
+            8 => $f::<8>($($arg),*),
+            9 => $f::<9>($($arg),*),
+            10 => $f::<10>($($arg),*),
+            11 => $f::<11>($($arg),*),
+            12 => $f::<12>($($arg),*),
+            13 => $f::<13>($($arg),*),
+            14 => $f::<14>($($arg),*),
+            15 => $f::<15>($($arg),*),
+            16 => $f::<16>($($arg),*),
+            _ => $f::<0>($($arg),*),
+        }
+    };
+}
+
+/// Two scratch vectors of `n` values, on the stack for up to 16 states.
+struct Scratch {
+    stack: [f64; 32],
+    heap: Vec<f64>,
+}
+
+impl Scratch {
+    fn new() -> Scratch {
+        Scratch {
+            stack: [0.0; 32],
+            heap: Vec::new(),
+        }
+    }
+
+    fn pair(&mut self, n: usize) -> (&mut [f64], &mut [f64]) {
+        let buf: &mut [f64] = if n <= 16 {
+            &mut self.stack[..2 * n]
+        } else {
+            self.heap.clear();
+            self.heap.resize(2 * n, 0.0);
+            &mut self.heap
+        };
+        buf.split_at_mut(n)
+    }
+}
+
+/// `out = A v (+ add)` for column-major `A` of `n` columns.
+#[inline(always)]
+fn mat_vec(a: &[f64], n: usize, v: &[f64], add: Option<&[f64]>, out: &mut [f64]) {
+    match add {
+        Some(b) => out.copy_from_slice(b),
+        None => out.fill(0.0),
+    }
+    for (col, &vj) in a.chunks_exact(n).zip(v) {
+        for (o, aij) in out.iter_mut().zip(col) {
+            *o += aij * vj;
+        }
+    }
+}
+
+#[inline(always)]
+fn dot(u: &[f64], v: &[f64]) -> f64 {
+    u.iter().zip(v).map(|(a, b)| a * b).sum::<f64>()
+}
+
+#[inline(always)]
+fn amax(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+/// The sampled step response: `x_(k+1) = Phi x_k + gamma` from `x_0 = 0` for `steps`
+/// steps, every state appended to `xs` (`n` values per column, column-major, `x_0`
+/// included) and `y_k = c . x_k + d0` to `ys` for `k >= 1`; returns the largest `|x|`.
+/// A sweep runs this some thousands of steps per metric set on small systems, where the
+/// overhead of a general product would cost more than the arithmetic (see [`by_size`]).
+fn sample_run<const N: usize>(
+    phi: &[f64],
+    gam: &[f64],
+    c: &[f64],
+    d0: f64,
+    steps: usize,
+    xs: &mut Vec<f64>,
+    ys: &mut Vec<f64>,
+) -> f64 {
+    let n = if N == 0 { gam.len() } else { N };
+    let (phi, gam, c) = (
+        phi.get(..n * n).unwrap_or(phi),
+        gam.get(..n).unwrap_or(gam),
+        c.get(..n).unwrap_or(c),
+    );
+    let mut scratch = Scratch::new();
+    let (x, next) = scratch.pair(n);
+    xs.extend_from_slice(x);
+    let mut x_max = 0.0f64;
+    for _ in 0..steps {
+        mat_vec(phi, n, x, Some(gam), next);
+        x.copy_from_slice(next);
+        xs.extend_from_slice(x);
+        ys.push(dot(c, x) + d0);
+        x_max = x.iter().fold(x_max, |m, v| m.max(v.abs()));
+    }
+    x_max
+}
+
+/// The Taylor series of the exact response `s` after sample `x0` (see [`Exact::dots`]),
+/// summed into `(c . x, w . x)`; `None` when it does not settle in 40 terms.
+fn taylor_dots<const N: usize>(
+    a: &[f64],
+    b: &[f64],
+    c: &[f64],
+    w: &[f64],
+    x0: &[f64],
+    s: f64,
+) -> Option<(f64, f64)> {
+    let n = if N == 0 { x0.len() } else { N };
+    let (a, b, c, w, x0) = (
+        a.get(..n * n).unwrap_or(a),
+        b.get(..n).unwrap_or(b),
+        c.get(..n).unwrap_or(c),
+        w.get(..n).unwrap_or(w),
+        x0.get(..n).unwrap_or(x0),
+    );
+    let mut scratch = Scratch::new();
+    let (mut term, mut next) = scratch.pair(n);
+    mat_vec(a, n, x0, Some(b), term);
+    let (mut cy, mut wy) = (dot(c, x0), dot(w, x0));
+    let scale = amax(x0).max(amax(term) * s).max(f64::MIN_POSITIVE);
+    let mut coef = 1.0;
+    let mut small = 0;
+    for j in 1..=40 {
+        coef *= s / j as f64;
+        cy += coef * dot(c, term);
+        wy += coef * dot(w, term);
+        // Two terms in a row at rounding level: the rest of the series is below it.
+        small = if coef * amax(term) <= 1e-17 * scale {
+            small + 1
+        } else {
+            0
+        };
+        if small == 2 {
+            return Some((cy, wy));
+        }
+        mat_vec(a, n, term, None, next);
+        std::mem::swap(&mut term, &mut next);
+    }
+    None
+}
+
 /// The exact step response of one output, evaluable anywhere.
 struct Exact {
     /// `[[A, b], [0, 0]]`.
@@ -271,6 +426,9 @@ struct Exact {
     c: DVector<f64>,
     a: DMatrix<f64>,
     b: DVector<f64>,
+    /// `A^T c` and `c . b`: the output's rate is `y' = w . x + cb`, one dot product.
+    w: DVector<f64>,
+    cb: f64,
     d0: f64,
     dt: f64,
     /// States at the samples, one column each (one allocation for the whole run).
@@ -278,60 +436,46 @@ struct Exact {
 }
 
 impl Exact {
-    fn state(&self, t: f64) -> DVector<f64> {
+    /// `(c . x(t), w . x(t))`: the output without feed-through and its rate without `c . b`.
+    ///
+    /// Between samples, x' = A x + b from x_k: the Taylor series of the exact solution,
+    /// x(s) = x_k + sum_j s^j/j! A^(j-1) (A x_k + b), summed directly into the two dot
+    /// products that are wanted ([`taylor_dots`]; no state vector is built). The sample
+    /// step keeps s |lambda| below about 0.3, so a few terms reach rounding; this is the
+    /// same exact response as the matrix exponential at a small fraction of its cost. If
+    /// the series does not settle (a step chosen coarse for a stiff model), the
+    /// exponential of the augmented matrix is used instead.
+    fn dots(&self, t: f64) -> (f64, f64) {
         let k = ((t / self.dt).floor() as usize).min(self.xs.ncols() - 1);
         let s = t - k as f64 * self.dt;
-        if s <= 0.0 {
-            return self.xs.column(k).into_owned();
-        }
-        // Between samples, x' = A x + b from x_k: the Taylor series of the exact
-        // solution, x(s) = x_k + sum_j s^j/j! A^(j-1) (A x_k + b). The sample step keeps
-        // s |lambda| below about 0.3, so a few terms reach rounding; this is the same
-        // exact response as the matrix exponential at a small fraction of its cost. If the
-        // series does not settle (a step chosen coarse for a stiff model), the
-        // exponential of the augmented matrix is used instead.
         let x0 = self.xs.column(k);
-        let mut term = &self.a * x0 + &self.b;
-        let mut x = x0.into_owned();
-        let scale = x0.amax().max(term.amax() * s).max(f64::MIN_POSITIVE);
-        let mut coef = 1.0;
-        let mut small = 0;
-        for j in 1..=40 {
-            coef *= s / j as f64;
-            x.axpy(coef, &term, 1.0);
-            // Two terms in a row at rounding level: the rest of the series is below it.
-            small = if coef * term.amax() <= 1e-17 * scale {
-                small + 1
-            } else {
-                0
-            };
-            if small == 2 {
-                return x;
-            }
-            term = &self.a * &term;
+        let (c, w) = (self.c.as_slice(), self.w.as_slice());
+        let x0s = x0.as_slice();
+        if s <= 0.0 {
+            return (dot(c, x0s), dot(w, x0s));
         }
-        let n = self.b.len();
+        let (a, b) = (self.a.as_slice(), self.b.as_slice());
+        if let Some(d) = by_size!(x0s.len(), taylor_dots(a, b, c, w, x0s, s)) {
+            return d;
+        }
+        let n = x0s.len();
         let e = (&self.aug * s).exp();
         let phi = e.view((0, 0), (n, n));
         let g = e.view((0, n), (n, 1));
-        phi * x0 + g.column(0)
+        let x = phi * x0 + g.column(0);
+        (self.c.dot(&x), self.w.dot(&x))
     }
 
     fn y(&self, t: f64) -> f64 {
-        self.c.dot(&self.state(t)) + self.d0
+        self.dots(t).0 + self.d0
     }
 
     fn yd(&self, t: f64) -> f64 {
-        let x = self.state(t);
-        self.c.dot(&(&self.a * x + &self.b))
-    }
-
-    fn y_sample(&self, k: usize) -> f64 {
-        self.c.dot(&self.xs.column(k)) + self.d0
+        self.dots(t).1 + self.cb
     }
 
     fn yd_sample(&self, k: usize) -> f64 {
-        self.c.dot(&(&self.a * self.xs.column(k) + &self.b))
+        self.w.dot(&self.xs.column(k)) + self.cb
     }
 }
 
@@ -471,39 +615,47 @@ pub fn stepinfo(
         let e = (&aug * dt).exp();
         let phi = e.view((0, 0), (n, n)).into_owned();
         let gam: DVector<f64> = e.view((0, n), (n, 1)).column(0).into_owned();
-        let mut xs = DMatrix::zeros(n, steps + 1);
-        let mut x = DVector::zeros(n);
-        let mut next = DVector::zeros(n);
-        for k in 1..=steps {
-            next.copy_from(&gam);
-            next.gemv(1.0, &phi, &x, 1.0);
-            std::mem::swap(&mut x, &mut next);
-            xs.column_mut(k).copy_from(&x);
-        }
-        if xs.iter().any(|v| !v.is_finite()) {
+        // The samples x_(k+1) = Phi x_k + gamma from rest, written straight into the
+        // columns of `xs`, with y_k alongside (see `sample_run`).
+        let mut data = Vec::with_capacity(n * (steps + 1));
+        let mut ys: Vec<f64> = Vec::with_capacity(steps + 1);
+        ys.push(d0);
+        let x_max = by_size!(
+            n,
+            sample_run(
+                phi.as_slice(),
+                gam.as_slice(),
+                c.as_slice(),
+                d0,
+                steps,
+                &mut data,
+                &mut ys
+            )
+        );
+        let xs = DMatrix::from_vec(n, steps + 1, data);
+        if !xs.as_slice().iter().all(|v| v.is_finite()) {
             return Err(StepError::Lti(LtiError::NonFinite(
                 "the step response".into(),
             )));
         }
+        let w = red.a.tr_mul(&c);
+        let cb = c.dot(&b);
         let ex = Exact {
             aug,
             c: c.clone(),
             a: red.a.clone(),
             b: b.clone(),
+            w,
+            cb,
             d0,
             dt,
             xs,
         };
-        let ys: Vec<f64> = (0..=steps).map(|k| ex.y_sample(k)).collect();
         let t_of = |k: usize| k as f64 * dt;
         // An output this input does not reach (e.g. roll after a symmetric step) is
         // rounding noise: report it as zero, not as a response that never settles.
         let c1: f64 = c.iter().map(|v| v.abs()).sum();
-        let state_scale = ex
-            .xs
-            .column_iter()
-            .map(|x| c1 * x.amax())
-            .fold(d0.abs(), f64::max);
+        let state_scale = (c1 * x_max).max(d0.abs());
         let y_scale = ys.iter().fold(0.0f64, |m, y| m.max(y.abs()));
         if y_scale <= 1e-10 * state_scale || state_scale == 0.0 {
             let why = "the output does not respond to this input (zero to rounding)".to_string();
@@ -586,13 +738,27 @@ pub fn stepinfo(
                 (t_of(k), ys[k])
             }
         };
-        let argmax = |from: usize, s: f64| {
-            (from..=steps)
-                .max_by(|&i, &j| (s * ys[i]).total_cmp(&(s * ys[j])))
-                .unwrap_or(from)
+        // The last largest and the last smallest sample from `from` on (ties resolved like
+        // `Iterator::max_by`), in one pass of plain comparisons (the samples are finite).
+        let arg_extremes = |from: usize| {
+            let (mut kmax, mut kmin) = (from, from);
+            let tail = ys.get(from..).unwrap_or(&[]);
+            let (mut ymax, mut ymin) = (f64::NEG_INFINITY, f64::INFINITY);
+            for (k, &y) in (from..).zip(tail) {
+                if y >= ymax {
+                    ymax = y;
+                    kmax = k;
+                }
+                if y <= ymin {
+                    ymin = y;
+                    kmin = k;
+                }
+            }
+            (kmax, kmin)
         };
-        let (t_max, y_max) = extremum(argmax(0, 1.0), 1.0);
-        let (t_min, y_min) = extremum(argmax(0, -1.0), -1.0);
+        let (kmax, kmin) = arg_extremes(0);
+        let (t_max, y_max) = extremum(kmax, 1.0);
+        let (t_min, y_min) = extremum(kmin, -1.0);
         let (peak, peak_time) = if y_max.abs() >= y_min.abs() {
             (y_max.abs(), t_max)
         } else {
@@ -705,8 +871,9 @@ pub fn stepinfo(
                 info.rise_time = Some(t_hi - t_lo);
                 // Extremes after the rise.
                 let from = kh;
-                let (_, smax) = extremum(argmax(from, 1.0), 1.0);
-                let (_, smin) = extremum(argmax(from, -1.0), -1.0);
+                let (kmax, kmin) = arg_extremes(from);
+                let (_, smax) = extremum(kmax, 1.0);
+                let (_, smin) = extremum(kmin, -1.0);
                 let y_hi = yinit + hi * span;
                 info.settling_max = Some(smax.max(y_hi));
                 info.settling_min = Some(smin.min(y_hi));
