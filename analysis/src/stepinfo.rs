@@ -18,8 +18,16 @@
 //! points per period of the fastest mode, over a horizon of several time constants of
 //! the slowest pole (extended until the response has settled well before its end). Every
 //! crossing and extremum is then located by root finding on the *exact* response between
-//! samples (`x(t_k + s) = e^(A s) x_k + int_0^s e^(A r) dr b`, one small matrix
-//! exponential per evaluation), so all figures are right to about 12 digits.
+//! samples (`x(t_k + s) = e^(A s) x_k + int_0^s e^(A r) dr b`, evaluated as its Taylor
+//! series in `s`, summed to rounding, with the matrix exponential as the fallback), so all
+//! figures are right to about 12 digits.
+//!
+//! # Speed
+//! A sweep computes these metrics thousands of times, on small systems. The sampled run and
+//! the series therefore work on plain slices whose length is a compile-time constant for up
+//! to 16 states (one kernel, instantiated per size by `by_size!`), without allocation per
+//! sample or per evaluation; nalgebra is used for the one-off work (eigenvalues, DC gain,
+//! the exponential of the sample step).
 //!
 //! # Road velocity inputs (tyre damping)
 //! The derivative of a road step is a Dirac impulse. It is applied exactly: the road
