@@ -353,7 +353,7 @@ fn amax(v: &[f64]) -> f64 {
 /// steps, every state appended to `xs` (`n` values per column, column-major, `x_0`
 /// included) and `y_k = c . x_k + d0` to `ys` for `k >= 1`; returns the largest `|x|`.
 /// A sweep runs this some thousands of steps per metric set on small systems, where the
-/// overhead of a general product would cost more than the arithmetic (see [`by_size`]).
+/// overhead of a general product would cost more than the arithmetic (see `by_size!`).
 fn sample_run<const N: usize>(
     phi: &[f64],
     gam: &[f64],
@@ -383,7 +383,7 @@ fn sample_run<const N: usize>(
     x_max
 }
 
-/// The Taylor series of the exact response `s` after sample `x0` (see [`Exact::dots`]),
+/// The Taylor series of the exact response `s` after sample `x0` (see `Exact::dots`),
 /// summed into `(c . x, w . x)`; `None` when it does not settle in 40 terms.
 fn taylor_dots<const N: usize>(
     a: &[f64],
@@ -448,7 +448,7 @@ impl Exact {
     ///
     /// Between samples, x' = A x + b from x_k: the Taylor series of the exact solution,
     /// x(s) = x_k + sum_j s^j/j! A^(j-1) (A x_k + b), summed directly into the two dot
-    /// products that are wanted ([`taylor_dots`]; no state vector is built). The sample
+    /// products that are wanted (`taylor_dots`; no state vector is built). The sample
     /// step keeps s |lambda| below about 0.3, so a few terms reach rounding; this is the
     /// same exact response as the matrix exponential at a small fraction of its cost. If
     /// the series does not settle (a step chosen coarse for a stiff model), the
