@@ -15,7 +15,7 @@
 
 use std::fmt::Write as _;
 
-use proc_macro2::{Delimiter, Span, TokenStream, TokenTree};
+use proc_macro2::{Delimiter, Spacing, Span, TokenStream, TokenTree};
 use syn::ext::IdentExt;
 use syn::parse::discouraged::Speculative;
 use syn::parse::{ParseStream, Parser};
@@ -1082,20 +1082,27 @@ pub fn expr(input: ParseStream) -> syn::Result<Expr> {
     binary(input, 0, 0, &mut ops)
 }
 
+/// The binary operator next in the stream, with its precedence, from one look at the
+/// next token: as the `peek`s of `Token![+]`, `Token![-]` (but not `Token![->]`),
+/// `Token![*]` and `Token![/]` would see it, at a quarter of the cost.
+fn binop(input: ParseStream) -> Option<(BinOp, u8)> {
+    let (p, rest) = input.cursor().punct()?;
+    match p.as_char() {
+        '+' => Some((BinOp::Add, 1)),
+        '-' if !(p.spacing() == Spacing::Joint
+            && rest.punct().is_some_and(|(q, _)| q.as_char() == '>')) =>
+        {
+            Some((BinOp::Sub, 1))
+        }
+        '*' => Some((BinOp::Mul, 2)),
+        '/' => Some((BinOp::Div, 2)),
+        _ => None,
+    }
+}
+
 fn binary(input: ParseStream, min_prec: u8, depth: u32, ops: &mut u32) -> syn::Result<Expr> {
     let mut lhs = unary(input, depth, ops)?;
-    loop {
-        let (op, prec) = if input.peek(Token![+]) {
-            (BinOp::Add, 1)
-        } else if input.peek(Token![-]) && !input.peek(Token![->]) {
-            (BinOp::Sub, 1)
-        } else if input.peek(Token![*]) {
-            (BinOp::Mul, 2)
-        } else if input.peek(Token![/]) {
-            (BinOp::Div, 2)
-        } else {
-            break;
-        };
+    while let Some((op, prec)) = binop(input) {
         if prec < min_prec {
             break;
         }
@@ -1228,6 +1235,35 @@ mod tests {
             }
         }
         (items, errors)
+    }
+
+    #[test]
+    fn binop_matches_the_token_peeks() {
+        let src = "a + b - c * d / e -> f - > g -- h += i ^ j - -k ->> l -= m * / n +- o";
+        let tokens: TokenStream = src.parse().unwrap();
+        let checked = (|input: ParseStream| {
+            let mut n = 0;
+            while !input.is_empty() {
+                let want = if input.peek(Token![+]) {
+                    Some((BinOp::Add, 1))
+                } else if input.peek(Token![-]) && !input.peek(Token![->]) {
+                    Some((BinOp::Sub, 1))
+                } else if input.peek(Token![*]) {
+                    Some((BinOp::Mul, 2))
+                } else if input.peek(Token![/]) {
+                    Some((BinOp::Div, 2))
+                } else {
+                    None
+                };
+                assert_eq!(binop(input), want, "at token {n}");
+                input.step(|c| Ok(((), c.token_tree().map_or(*c, |(_, r)| r))))?;
+                n += 1;
+            }
+            Ok(n)
+        })
+        .parse2(tokens)
+        .unwrap();
+        assert!(checked > 30);
     }
 
     #[test]
