@@ -16,7 +16,8 @@
 //! needs declaring) are weighted with `We` too, and the point vibration total value at the
 //! seat is `a_v = sqrt(a_w^2 + (0.63 a_w,roll)^2 + (0.4 a_w,pitch)^2)` (ISO 2631-1 comfort
 //! multiplying factors for rotation at the seat surface, m/rad, [`K_ROLL`], [`K_PITCH`]).
-//! The comfort bands are listed for `a_v` as well as for `a_w`. Spectral only.
+//! The comfort bands are listed for `a_v` as well as for `a_w`; with a time simulation the
+//! rotations are filtered with `We` in the time domain too and `a_v` is given for it.
 //!
 //! In the frequency domain the weighted r.m.s. is `a_w = sqrt(int |W|^2 S_a df)` with the
 //! acceleration PSD `S_a` of [`crate::spectral`]. In the time domain each of the four
@@ -89,6 +90,8 @@ pub struct Rotational {
     pub a_rms: f64,
     /// `We`-weighted r.m.s. angular acceleration (spectral), rad/s^2.
     pub a_w: f64,
+    /// `We`-weighted r.m.s. of the time simulation, rad/s^2 (`None` without one).
+    pub a_w_time: Option<f64>,
 }
 
 /// An ISO 2631-1 frequency weighting.
@@ -424,6 +427,8 @@ pub struct Comfort {
     pub rotational: Vec<Rotational>,
     /// Point vibration total value `sqrt(a_w^2 + sum (k a_w,rot)^2)`, m/s^2 (spectral).
     pub a_v: f64,
+    /// The total value of the time simulation (`None` without one or without rotations).
+    pub a_v_time: Option<f64>,
     /// R.m.s. of every output and coordinate (spectral): `(name, unit, rms)`.
     pub outputs: Vec<(String, String, f64)>,
     /// The acceleration PSD (for plots): frequencies, Hz.
@@ -588,7 +593,7 @@ pub fn comfort(
     let a_w = sp.rms(0, Some(&wf));
     let we = |f: f64| Weighting::We.magnitude(f);
     let base = probes.len() + extra.len();
-    let rotational: Vec<Rotational> = rot
+    let mut rotational: Vec<Rotational> = rot
         .iter()
         .enumerate()
         .map(|(i, (coordinate, axis, k, _))| Rotational {
@@ -597,14 +602,9 @@ pub fn comfort(
             k: *k,
             a_rms: sp.rms(base + i, None),
             a_w: sp.rms(base + i, Some(&we)),
+            a_w_time: None,
         })
         .collect();
-    let a_v = (a_w * a_w
-        + rotational
-            .iter()
-            .map(|r| (r.k * r.a_w).powi(2))
-            .sum::<f64>())
-    .sqrt();
     let statics = static_loads(ev, &probes[1 + springs.len()..]);
 
     let mut time = None;
@@ -623,11 +623,12 @@ pub fn comfort(
         let base = lti.outputs.len();
         let ns = lti.c.ncols();
         let ni = lti.d.ncols();
-        let mut c = DMatrix::zeros(base + probes.len(), ns);
-        let mut d = DMatrix::zeros(base + probes.len(), ni);
+        let all = probes.len() + rot_probes.len();
+        let mut c = DMatrix::zeros(base + all, ns);
+        let mut d = DMatrix::zeros(base + all, ni);
         c.rows_mut(0, base).copy_from(&lti.c);
         d.rows_mut(0, base).copy_from(&lti.d);
-        for (k, p) in probes.iter().enumerate() {
+        for (k, p) in probes.iter().chain(&rot_probes).enumerate() {
             c.set_row(base + k, &p.c.transpose());
             d.set_row(base + k, &p.d.transpose());
             lti.outputs.push(format!("#{k}"));
@@ -635,7 +636,7 @@ pub fn comfort(
         }
         lti.c = c;
         lti.d = d;
-        let idx: Vec<usize> = (base..base + probes.len()).collect();
+        let idx: Vec<usize> = (base..base + all).collect();
         let run = RoadRun {
             grid: Grid {
                 dt: t.dt,
@@ -660,7 +661,29 @@ pub fn comfort(
         a_rms_time = series[0].map(|x| x.0);
         let weighted = w.filter(&r.y[0], t.dt)?;
         time = Some(time_figures(&weighted[k0..], t.dt));
+        for (i, rot) in rotational.iter_mut().enumerate() {
+            let we = Weighting::We.filter(&r.y[probes.len() + i], t.dt)?;
+            let tail = &we[k0.min(we.len())..];
+            let ms = tail.iter().map(|v| v * v).sum::<f64>() / tail.len().max(1) as f64;
+            rot.a_w_time = Some(ms.sqrt());
+        }
     }
+    let total = |a: f64, rot: &mut dyn Iterator<Item = (f64, f64)>| {
+        (a * a + rot.map(|(k, w)| (k * w).powi(2)).sum::<f64>()).sqrt()
+    };
+    let a_v = total(a_w, &mut rotational.iter().map(|r| (r.k, r.a_w)));
+    let a_v_time = match (
+        &time,
+        rotational
+            .iter()
+            .map(|r| r.a_w_time)
+            .collect::<Option<Vec<f64>>>(),
+    ) {
+        (Some(t), Some(rw)) if !rotational.is_empty() => {
+            Some(total(t.a_w, &mut rotational.iter().map(|r| r.k).zip(rw)))
+        }
+        _ => None,
+    };
     let travel = springs
         .iter()
         .enumerate()
@@ -713,6 +736,7 @@ pub fn comfort(
         tyres,
         rotational,
         a_v,
+        a_v_time,
         psd_freq_hz: sp.freq_hz.clone(),
         psd: sp.psd[0].clone(),
     })
@@ -765,6 +789,7 @@ impl Comfort {
                 "peak": num(t.peak),
                 "crest_factor": opt(t.crest_factor),
                 "mtvv_over_a_w": opt((t.a_w > 0.0).then(|| t.mtvv / t.a_w)),
+                "a_v": opt(self.a_v_time),
             }),
         };
         let travel: Vec<_> = self
@@ -803,7 +828,7 @@ impl Comfort {
             "a_rms": num(self.a_rms),
             "a_w": num(self.a_w),
             "comfort": self.labels(),
-            "rotational": self.rotational.iter().map(|r| json!({"coordinate": r.coordinate, "axis": r.axis, "k_m_per_rad": r.k, "a_rms_rad_s2": num(r.a_rms), "a_w_rad_s2": num(r.a_w)})).collect::<Vec<_>>(),
+            "rotational": self.rotational.iter().map(|r| json!({"coordinate": r.coordinate, "axis": r.axis, "k_m_per_rad": r.k, "a_rms_rad_s2": num(r.a_rms), "a_w_rad_s2": num(r.a_w), "a_w_time_rad_s2": opt(r.a_w_time)})).collect::<Vec<_>>(),
             "a_v": num(self.a_v),
             "comfort_a_v": comfort_labels(self.a_v),
             "time": time,
@@ -869,6 +894,9 @@ impl Comfort {
                     t.duration
                 ));
                 s.push_str(&format!("  a_w              {:.4} m/s^2\n", t.a_w));
+                if let Some(av) = self.a_v_time {
+                    s.push_str(&format!("  a_v              {av:.4} m/s^2\n"));
+                }
                 s.push_str(&format!("  VDV              {:.4} m/s^1.75\n", t.vdv));
                 s.push_str(&format!("  MTVV (1 s)       {:.4} m/s^2\n", t.mtvv));
                 s.push_str(&format!("  peak |a_w|       {:.4} m/s^2\n", t.peak));
@@ -1125,7 +1153,40 @@ mod tests {
         let qcm = comfort(&eval("qcm"), &spec, &opt(Tracks::Identical)).unwrap();
         assert!(qcm.rotational.is_empty());
         assert_eq!(qcm.a_v, qcm.a_w);
+        assert!(qcm.a_v_time.is_none());
         assert!(!qcm.to_text().contains("total value"));
+    }
+
+    /// With a time simulation, the half car's roll is weighted in the time domain too: one
+    /// realisation of 28 s agrees with the spectral figures statistically.
+    #[test]
+    fn total_value_in_the_time_domain() {
+        let spec = parse("iso8608:C,nmax=2").unwrap();
+        let c = comfort(
+            &eval("hcm"),
+            &spec,
+            &ComfortOptions {
+                speed: 20.0,
+                output: None,
+                weighting: Weighting::Wk,
+                tracks: Tracks::Independent,
+                time: Some(TimeOptions {
+                    duration: 30.0,
+                    dt: 0.004,
+                    seed: 5,
+                }),
+            },
+        )
+        .unwrap();
+        let roll = &c.rotational[0];
+        let rt = roll.a_w_time.unwrap();
+        assert!((rt / roll.a_w - 1.0).abs() < 0.15, "{rt} vs {}", roll.a_w);
+        let t = c.time.as_ref().unwrap();
+        let want = (t.a_w.powi(2) + (K_ROLL * rt).powi(2)).sqrt();
+        let got = c.a_v_time.unwrap();
+        assert!((got - want).abs() < 1e-12 * want);
+        assert!((got / c.a_v - 1.0).abs() < 0.15, "{got} vs {}", c.a_v);
+        assert!(c.to_json()["time"]["a_v"].is_f64());
     }
 
     #[test]
