@@ -128,46 +128,79 @@ fn quick_statement(input: ParseStream, errors: &mut Vec<Diagnostic>) -> Option<I
                 input.advance_to(&fork);
                 return Some(item);
             }
-            Ok(Parsed::Body(item, inner)) => {
+            Ok(Parsed::Body(item, line_errors)) => {
                 input.advance_to(&fork);
-                return Some(body_lines(item, inner, errors));
+                errors.extend(line_errors);
+                return Some(item);
             }
             _ => {}
         }
     }
     // The slow way: this statement's tokens, cut as `split_statements` cuts them.
-    let raw = input.step(|c| {
-        let mut c = *c;
-        let mut toks: Vec<TokenTree> = Vec::new();
-        let mut closed = false;
-        let mut last = None;
-        while let Some((tt, next)) = c.token_tree() {
-            c = next;
-            match &tt {
-                TokenTree::Punct(p) if p.as_char() == ';' => {
-                    closed = true;
-                    break;
-                }
-                TokenTree::Group(g) if g.delimiter() == Delimiter::Brace => {
-                    last = Some(g.span_close());
-                    toks.push(tt);
-                    closed = true;
-                    break;
-                }
-                _ => {
-                    last = Some(tt.span());
-                    toks.push(tt);
-                }
+    let raw = input.step(|c| Ok(raw_statement(*c)));
+    raw.ok().and_then(|raw| parse_statement(raw, errors))
+}
+
+/// The tokens of the statement (or body line) at `c`, cut as [`split_statements`] cuts
+/// them, and the cursor after it (and its `;`).
+fn raw_statement(mut c: syn::buffer::Cursor) -> (RawStmt, syn::buffer::Cursor) {
+    let mut toks: Vec<TokenTree> = Vec::new();
+    let mut closed = false;
+    let mut last = None;
+    while let Some((tt, next)) = c.token_tree() {
+        c = next;
+        match &tt {
+            TokenTree::Punct(p) if p.as_char() == ';' => {
+                closed = true;
+                break;
+            }
+            TokenTree::Group(g) if g.delimiter() == Delimiter::Brace => {
+                last = Some(g.span_close());
+                toks.push(tt);
+                closed = true;
+                break;
+            }
+            _ => {
+                last = Some(tt.span());
+                toks.push(tt);
             }
         }
-        let raw = RawStmt {
-            tokens: toks.into_iter().collect(),
-            closed,
-            last,
-        };
-        Ok((raw, c))
-    });
-    raw.ok().and_then(|raw| parse_statement(raw, errors))
+    }
+    let raw = RawStmt {
+        tokens: toks.into_iter().collect(),
+        closed,
+        last,
+    };
+    (raw, c)
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Tests only: parse body lines the statement-by-statement way only, the reference.
+    static SLOW_BODIES: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Whether body lines skip [`quick_body_line`] (only in the tests, for the reference).
+fn slow_bodies() -> bool {
+    #[cfg(test)]
+    return SLOW_BODIES.with(std::cell::Cell::get);
+    #[cfg(not(test))]
+    false
+}
+
+/// [`quick_statement`] for the lines of a body block, in its `{ ... }`.
+fn quick_body_line(content: ParseStream, errors: &mut Vec<Diagnostic>) -> Option<BodyLine> {
+    if !content.peek(Token![#]) {
+        let fork = content.fork();
+        if let Ok(Some(line)) = parse_body_line(&fork) {
+            if fork.peek(Token![;]) && fork.parse::<Token![;]>().is_ok() {
+                content.advance_to(&fork);
+                return Some(line);
+            }
+        }
+    }
+    let raw = content.step(|c| Ok(raw_statement(*c)));
+    raw.ok().and_then(|raw| body_line(raw, errors))
 }
 
 /// The place where delimiter nesting first exceeds [`MAX_NESTING`], skipping comments,
@@ -380,7 +413,8 @@ fn push_syn(errors: &mut Vec<Diagnostic>, e: syn::Error, last: Option<Span>) {
 
 enum Parsed {
     Item(Item),
-    Body(Item, Vec<RawStmt>),
+    /// A body block, its lines parsed, with the errors of its lines.
+    Body(Item, Vec<Diagnostic>),
     Empty,
 }
 
@@ -421,51 +455,50 @@ fn parse_statement(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<Item> {
             }
             Some(item)
         }
-        Ok(Parsed::Body(item, inner)) => Some(body_lines(item, inner, errors)),
+        Ok(Parsed::Body(item, line_errors)) => {
+            errors.extend(line_errors);
+            Some(item)
+        }
     }
 }
 
-/// Parses the lines of a body block, each on its own, into the body's item.
-fn body_lines(mut item: Item, inner: Vec<RawStmt>, errors: &mut Vec<Diagnostic>) -> Item {
-    let mut lines = Vec::new();
-    for raw in inner {
-        let closed = raw.closed;
-        let last = raw.last;
-        let mut toks: Vec<TokenTree> = Vec::new();
-        let r = (|input: ParseStream| {
-            let begin = input.cursor();
-            let r = parse_body_line(input).and_then(|l| {
-                if input.is_empty() {
-                    Ok(l)
-                } else {
-                    Err(input.error("unexpected token: expected `;` to end the line"))
-                }
-            });
-            if r.is_err() {
-                toks = tokens_from(begin);
+/// Parses one body line on its own tokens (the way of [`parse_statement`]).
+fn body_line(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<BodyLine> {
+    let closed = raw.closed;
+    let last = raw.last;
+    let mut toks: Vec<TokenTree> = Vec::new();
+    let r = (|input: ParseStream| {
+        let begin = input.cursor();
+        let r = parse_body_line(input).and_then(|l| {
+            if input.is_empty() {
+                Ok(l)
+            } else {
+                Err(input.error("unexpected token: expected `;` to end the line"))
             }
-            r
-        })
-        .parse2(raw.tokens);
-        match r {
-            Ok(Some(line)) => {
-                if !closed {
-                    let loc = last.map(Loc::of).unwrap_or_default();
-                    errors.push(Diagnostic::error(loc, "expected `;` after this line"));
-                }
-                lines.push(line)
+        });
+        if r.is_err() {
+            toks = tokens_from(begin);
+        }
+        r
+    })
+    .parse2(raw.tokens);
+    match r {
+        Ok(Some(line)) => {
+            if !closed {
+                let loc = last.map(Loc::of).unwrap_or_default();
+                errors.push(Diagnostic::error(loc, "expected `;` after this line"));
             }
-            Ok(None) => {}
-            Err(e) => match missing_semicolon(&toks, e.span(), BODY_KEYWORDS) {
+            Some(line)
+        }
+        Ok(None) => None,
+        Err(e) => {
+            match missing_semicolon(&toks, e.span(), BODY_KEYWORDS) {
                 Some(d) => errors.push(d),
                 None => push_syn(errors, e, last),
-            },
+            }
+            None
         }
     }
-    if let Stmt::Body { lines: l, .. } = &mut item.stmt {
-        *l = lines;
-    }
-    item
 }
 
 fn docs(attrs: &[Attribute]) -> syn::Result<String> {
@@ -658,14 +691,26 @@ fn parse_item(input: ParseStream) -> syn::Result<Parsed> {
             }
             let content;
             syn::braced!(content in input);
-            let tokens: TokenStream = content.parse()?;
-            let inner = split_statements(tokens);
+            // Each line on its own, as the statements of the file (see `quick_statement`).
+            let mut line_errors = Vec::new();
+            let mut lines = Vec::new();
+            if slow_bodies() {
+                let tokens: TokenStream = content.parse()?;
+                for raw in split_statements(tokens) {
+                    if let Some(line) = body_line(raw, &mut line_errors) {
+                        lines.push(line);
+                    }
+                }
+            } else {
+                while !content.is_empty() {
+                    if let Some(line) = quick_body_line(&content, &mut line_errors) {
+                        lines.push(line);
+                    }
+                }
+            }
             return Ok(Parsed::Body(
-                item(Stmt::Body {
-                    name: n,
-                    lines: Vec::new(),
-                }),
-                inner,
+                item(Stmt::Body { name: n, lines }),
+                line_errors,
             ));
         }
         "road" => {
@@ -1221,12 +1266,21 @@ mod tests {
     /// The statement-by-statement parser alone: the reference the one-pass parse of
     /// [`parse_file`] must agree with, item for item and message for message.
     fn statement_by_statement(source: &str) -> (Vec<Item>, Vec<Diagnostic>) {
+        SLOW_BODIES.with(|s| s.set(true));
+        let r = statement_by_statement_inner(source);
+        SLOW_BODIES.with(|s| s.set(false));
+        r
+    }
+
+    fn statement_by_statement_inner(source: &str) -> (Vec<Item>, Vec<Diagnostic>) {
         let mut errors = Vec::new();
         let mut items = Vec::new();
         if too_deep(source).is_some() {
+            SLOW_BODIES.with(|s| s.set(false));
             return parse_file(source);
         }
         let Ok(tokens) = source.parse::<TokenStream>() else {
+            SLOW_BODIES.with(|s| s.set(false));
             return parse_file(source);
         };
         for stmt in split_statements(tokens) {
@@ -1276,6 +1330,9 @@ mod tests {
             "#![doc = \"m\"] param a: m = 1;;; mass x = a;",
             "param a: m = {1}; mass x = a {} ; body b { mass a; heave z } road y",
             "body b { mass a; heave z; roll r, inertia a pitch p; point f at (1, 2) }",
+            "body b { #[doc = \"x\" y] mass a; ;; heave z roll r; cg at (1, 2 3); point p = (a, b) }",
+            "body b { mass a {} heave z; point q at (1, 2); bogus x; pitch p, inertia (a b) }",
+            "body b { mass = a; heave z; point p at (a, -b); cg = (0, 0) } mass x = m;",
             "spring s: x -- y = k + (a * (b - c)) / d ^ 2; damper d: (x - y) = c;",
             "output o = disp(x - y); output p = force(s) q; tyre t: x -- y = k, damping c;",
             "antiroll bar: roll phi, a.l -- a.r, track w = kR; actuator f: x -- ground;",
