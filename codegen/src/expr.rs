@@ -202,7 +202,7 @@ impl Expr {
         if a.is_zero() || b.is_zero() || r.is_zero() {
             return Ok(());
         }
-        if a.terms.len() * b.terms.len() > 8 {
+        if a.terms.len().saturating_mul(b.terms.len()) > 8 {
             let p = a.mul(b)?.scale(r)?;
             return self.add_assign(&p);
         }

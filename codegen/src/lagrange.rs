@@ -98,10 +98,15 @@ impl Quadratic {
         }
     }
 
-    /// The coefficient of `v_i v_j` (the same for `(j, i)`).
-    pub fn coef(&self, i: usize, j: usize) -> &Expr {
+    /// The coefficient of `v_i v_j` (the same for `(j, i)`); `None` when `i` or `j` is
+    /// not a variable of the form.
+    pub fn coef(&self, i: usize, j: usize) -> Option<&Expr> {
+        let n = self.vars.len();
         let (i, j) = if i <= j { (i, j) } else { (j, i) };
-        &self.coef[i * self.vars.len() + j]
+        if j >= n {
+            return None;
+        }
+        self.coef.get(i * n + j)
     }
 
     /// The non-zero coefficients `((i, j), c_ij)` with `i <= j`, in row-major order.
@@ -141,10 +146,9 @@ impl Quadratic {
 
     /// The Hessian entry `d2/dv_i dv_j`, negated when `neg`.
     fn hessian_signed(&self, i: usize, j: usize, neg: bool) -> Result<Expr, Overflow> {
-        let c = self.coef(i, j);
-        if c.is_zero() {
+        let Some(c) = self.coef(i, j).filter(|c| !c.is_zero()) else {
             return Ok(Expr::zero());
-        }
+        };
         let r = match (i == j, neg) {
             (true, false) => Rational::int(2),
             (true, true) => Rational::int(-2),
@@ -154,7 +158,7 @@ impl Quadratic {
         c.scale(r)
     }
 
-    /// The Hessian entry `d2/dv_i dv_j`.
+    /// The Hessian entry `d2/dv_i dv_j` (zero when `i` or `j` is not a variable).
     pub fn hessian(&self, i: usize, j: usize) -> Result<Expr, Overflow> {
         self.hessian_signed(i, j, false)
     }
@@ -631,10 +635,13 @@ mod tests {
         q.add_half_square(&k, &lin).unwrap();
         q.add_half_square(&k, &lin).unwrap();
         let show = |e: &Expr| e.display(&names).to_string();
-        assert_eq!(show(q.coef(0, 0)), "k");
-        assert_eq!(show(q.coef(1, 0)), "-2*k*a");
-        assert_eq!(show(q.coef(1, 1)), "k*a^2");
-        assert!(q.coef(2, 2).is_zero());
+        let coef = |i, j| q.coef(i, j).map(show);
+        assert_eq!(coef(0, 0).as_deref(), Some("k"));
+        assert_eq!(coef(1, 0).as_deref(), Some("-2*k*a"));
+        assert_eq!(coef(1, 1).as_deref(), Some("k*a^2"));
+        assert_eq!(coef(2, 2).as_deref(), Some("0"));
+        assert_eq!(coef(3, 0), None);
+        assert!(q.hessian(0, 3).unwrap().is_zero());
         assert_eq!(show(&q.hessian(1, 1).unwrap()), "2*k*a^2");
         assert_eq!(show(&q.hessian_signed(0, 1, true).unwrap()), "2*k*a");
         assert_eq!(show(&q.hessian_signed(0, 0, true).unwrap()), "-2*k");

@@ -26,7 +26,8 @@ impl DocLines<'_> {
     pub(crate) fn before(&self, line: u32) -> String {
         let end = self.outer.partition_point(|(l, _)| *l < line);
         let mut start = end;
-        while start > 0 && self.outer[start - 1].0 + (end - start + 1) as u32 == line {
+        // Lines `line - 1`, `line - 2`, ... for as long as they have a doc comment.
+        while start > 0 && self.outer[start - 1].0 as usize + (end - start + 1) == line as usize {
             start -= 1;
         }
         match &self.outer[start..end] {
