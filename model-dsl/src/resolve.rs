@@ -83,7 +83,17 @@ pub fn resolve(
         file,
         errors: Vec::new(),
         warnings: Vec::new(),
-        syms: HashMap::new(),
+        // Every statement and body line declares at most one name.
+        syms: HashMap::with_capacity(
+            items.len()
+                + items
+                    .iter()
+                    .map(|it| match &it.stmt {
+                        Stmt::Body { lines, .. } => lines.len(),
+                        _ => 0,
+                    })
+                    .sum::<usize>(),
+        ),
         m: Model {
             name: stem,
             doc: String::new(),
@@ -128,24 +138,29 @@ impl Resolver<'_> {
             );
             return false;
         }
-        if let Some((prev, at)) = self.syms.get(&name.text) {
-            let d = Diagnostic::error(
-                name.loc,
-                format!(
-                    "duplicate name `{}`: already declared as {}; expected a name not used before",
-                    name.text,
-                    prev.what()
-                ),
-            )
-            .note(format!(
-                "first declared at {}:{}:{}",
-                self.file, at.line, at.col
-            ));
-            self.errors.push(d);
-            return false;
+        match self.syms.entry(name.text.clone()) {
+            std::collections::hash_map::Entry::Occupied(e) => {
+                let (prev, at) = *e.get();
+                let d = Diagnostic::error(
+                    name.loc,
+                    format!(
+                        "duplicate name `{}`: already declared as {}; expected a name not used before",
+                        name.text,
+                        prev.what()
+                    ),
+                )
+                .note(format!(
+                    "first declared at {}:{}:{}",
+                    self.file, at.line, at.col
+                ));
+                self.errors.push(d);
+                false
+            }
+            std::collections::hash_map::Entry::Vacant(e) => {
+                e.insert((sym, name.loc));
+                true
+            }
         }
-        self.syms.insert(name.text.clone(), (sym, name.loc));
-        true
     }
 
     fn names_of(&self, pred: impl Fn(Sym) -> bool) -> Vec<String> {
