@@ -18,20 +18,25 @@
 //! a product with a single term is taken term by term and re-sorted (never merged: a
 //! monomial factor cannot make two monomials equal), and [`Expr::add_product`] adds
 //! `r * a * b` into a sum in place, without building the product first. The unit tests
-//! check both against the plain product.
+//! check both against the plain product. An expression of one term (most matrix entries)
+//! keeps it inline, with no allocation.
 
 use std::fmt;
 
 use model_dsl::{PExpr, Rational};
-use smallvec::SmallVec;
+use smallvec::{smallvec, SmallVec};
 
 /// A monomial: `(parameter index, exponent)` sorted by index, exponents non-zero.
 pub type Mono = SmallVec<[(u16, i16); 4]>;
 
+/// The terms of an expression: one term is kept inline (most entries of the matrices
+/// are a single monomial), more on the heap.
+type Terms = SmallVec<[(Mono, Rational); 1]>;
+
 /// An exact sum of monomials with rational coefficients. See the module docs.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Hash)]
 pub struct Expr {
-    terms: Vec<(Mono, Rational)>,
+    terms: Terms,
 }
 
 /// Exact arithmetic overflowed (a coefficient or an exponent out of range).
@@ -75,7 +80,9 @@ fn mono_mul(a: &Mono, b: &Mono) -> R<Mono> {
 impl Expr {
     /// Zero.
     pub fn zero() -> Expr {
-        Expr { terms: Vec::new() }
+        Expr {
+            terms: Terms::new(),
+        }
     }
 
     /// A rational constant.
@@ -84,7 +91,7 @@ impl Expr {
             return Expr::zero();
         }
         Expr {
-            terms: vec![(Mono::new(), r)],
+            terms: smallvec![(Mono::new(), r)],
         }
     }
 
@@ -99,7 +106,7 @@ impl Expr {
         let mut m = Mono::new();
         m.push((i, 1));
         Ok(Expr {
-            terms: vec![(m, Rational::ONE)],
+            terms: smallvec![(m, Rational::ONE)],
         })
     }
 
@@ -132,7 +139,7 @@ impl Expr {
 
     /// `self + o`.
     pub fn add(&self, o: &Expr) -> R<Expr> {
-        let mut out = Vec::with_capacity(self.terms.len() + o.terms.len());
+        let mut out = Terms::with_capacity(self.terms.len() + o.terms.len());
         let (mut i, mut j) = (0, 0);
         let (a, b) = (&self.terms, &o.terms);
         while i < a.len() || j < b.len() {
@@ -230,7 +237,7 @@ impl Expr {
             .terms
             .iter()
             .map(|(m, c)| Ok((m.clone(), c.checked_neg().ok_or(Overflow)?)))
-            .collect::<R<Vec<_>>>()?;
+            .collect::<R<Terms>>()?;
         Ok(Expr { terms })
     }
 
@@ -251,7 +258,7 @@ impl Expr {
             .terms
             .iter()
             .map(|(m, c)| Ok((m.clone(), c.checked_mul(r).ok_or(Overflow)?)))
-            .collect::<R<Vec<_>>>()?;
+            .collect::<R<Terms>>()?;
         Ok(Expr { terms })
     }
 
@@ -272,7 +279,7 @@ impl Expr {
         if let [(m, c)] = self.terms.as_slice() {
             return o.mul_monomial(m, *c);
         }
-        let mut terms = Vec::with_capacity(self.terms.len() * o.terms.len());
+        let mut terms = Terms::with_capacity(self.terms.len().saturating_mul(o.terms.len()));
         for (ma, ca) in &self.terms {
             for (mb, cb) in &o.terms {
                 terms.push((mono_mul(ma, mb)?, ca.checked_mul(*cb).ok_or(Overflow)?));
@@ -303,7 +310,7 @@ impl Expr {
     /// `self * c m` for one term: term by term, then re-sorted (multiplying by a
     /// monomial can change the order of two monomials, never make two equal).
     fn mul_monomial(&self, m: &Mono, c: Rational) -> R<Expr> {
-        let mut terms = Vec::with_capacity(self.terms.len());
+        let mut terms = Terms::with_capacity(self.terms.len());
         for (ma, ca) in &self.terms {
             terms.push((mono_mul(ma, m)?, ca.checked_mul(c).ok_or(Overflow)?));
         }
@@ -323,7 +330,7 @@ impl Expr {
             .map(|&(i, e)| Ok((i, e.checked_neg().ok_or(Overflow)?)))
             .collect::<R<_>>()?;
         let inv = Expr {
-            terms: vec![(inv, c.checked_recip().ok_or(Overflow)?)],
+            terms: smallvec![(inv, c.checked_recip().ok_or(Overflow)?)],
         };
         self.mul(&inv).map(Some)
     }
@@ -548,7 +555,7 @@ mod tests {
             }
         }
         prods.sort_by(|x, y| x.0.cmp(&y.0));
-        let mut terms: Vec<(Mono, Rational)> = Vec::new();
+        let mut terms = Terms::new();
         for (m, c) in prods {
             match terms.last_mut() {
                 Some((lm, lc)) if *lm == m => *lc = lc.checked_add(c).unwrap(),
