@@ -214,7 +214,11 @@ impl Expr {
             return self.add_assign(&p);
         }
         for (ma, ca) in &a.terms {
-            let car = ca.checked_mul(r).ok_or(Overflow)?;
+            let car = if r.is_one() {
+                *ca
+            } else {
+                ca.checked_mul(r).ok_or(Overflow)?
+            };
             for (mb, cb) in &b.terms {
                 let c = car.checked_mul(*cb).ok_or(Overflow)?;
                 self.add_term(mono_mul(ma, mb)?, c)?;

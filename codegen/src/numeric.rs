@@ -89,7 +89,8 @@ impl Numeric {
         let chol = m.clone().cholesky().ok_or(NumericError::SingularMass)?;
         // Relative conditioning guard: a positive definite but numerically singular M.
         let diag_max = (0..n).map(|i| m[(i, i)].abs()).fold(0.0, f64::max);
-        let l = chol.l();
+        // Only the diagonal is read: the factor in place, without a copy.
+        let l = chol.l_dirty();
         let piv_min = (0..n)
             .map(|i| l[(i, i)] * l[(i, i)])
             .fold(f64::INFINITY, f64::min);
@@ -102,15 +103,19 @@ impl Numeric {
         let ni = nr + nv + na;
         // rhs = [ -K | -C | F | G_v | E ]
         let mut rhs = DMatrix::<f64>::zeros(n, 2 * n + ni);
-        rhs.view_mut((0, 0), (n, n)).copy_from(&(-&k));
-        rhs.view_mut((0, n), (n, n)).copy_from(&(-&c));
+        // Copied then negated in place (no negated temporaries; the same values).
+        rhs.view_mut((0, 0), (n, n)).copy_from(&k);
+        rhs.view_mut((0, n), (n, n)).copy_from(&c);
+        rhs.view_mut((0, 0), (n, 2 * n)).neg_mut();
         rhs.view_mut((0, 2 * n), (n, nr)).copy_from(&f);
         for (x, &j) in d.vel_inputs.iter().enumerate() {
             rhs.view_mut((0, 2 * n + nr + x), (n, 1))
                 .copy_from(&g.column(j));
         }
         rhs.view_mut((0, 2 * n + nr + nv), (n, na)).copy_from(&e);
-        let sol = chol.solve(&rhs);
+        // Solved in place (what `solve` does on a copy).
+        chol.solve_mut(&mut rhs);
+        let sol = rhs;
         let mut a = DMatrix::<f64>::zeros(2 * n, 2 * n);
         let mut b = DMatrix::<f64>::zeros(2 * n, ni);
         for i in 0..n {

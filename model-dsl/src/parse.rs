@@ -609,7 +609,9 @@ fn path(input: ParseStream, what: &str) -> syn::Result<Path> {
 
 /// The rest of a path after its first name.
 fn path_from(input: ParseStream, first: Name) -> syn::Result<Path> {
-    let mut parts = vec![first];
+    // Room for `body.point` from the start.
+    let mut parts = Vec::with_capacity(2);
+    parts.push(first);
     if input.peek(Token![.]) && !input.peek(Token![..]) {
         input.parse::<Token![.]>()?;
         parts.push(name(input, "a point name after `.`")?);

@@ -111,6 +111,7 @@ pub fn resolve(
             warnings: Vec::new(),
         },
     };
+    r.reserve(&items);
     r.run(items);
     let mut diags = r.errors;
     diags.extend(r.warnings.iter().cloned());
@@ -184,12 +185,41 @@ impl Resolver<'_> {
         self.errors.push(d);
     }
 
+    /// Room for what the statements declare, so that the model's lists do not grow (and
+    /// move their large entries) one push at a time.
+    fn reserve(&mut self, items: &[ast::Item]) {
+        let (mut params, mut coords, mut roads, mut elements, mut outputs, mut bodies) =
+            (0, 0, 0, 0, 0, 0);
+        for it in items {
+            match &it.stmt {
+                Stmt::Param { .. } => params += 1,
+                Stmt::Mass { .. } => coords += 1,
+                Stmt::Body { .. } => {
+                    bodies += 1;
+                    coords += 3;
+                }
+                Stmt::Road { .. } => roads += 1,
+                Stmt::Output { .. } => outputs += 1,
+                Stmt::Model(_) | Stmt::SampleTime(_) => {}
+                _ => elements += 1,
+            }
+        }
+        let m = &mut self.m;
+        m.params.reserve(params);
+        m.coords.reserve(coords);
+        m.masses.reserve(coords);
+        m.roads.reserve(roads);
+        m.elements.reserve(elements);
+        m.outputs.reserve(outputs);
+        m.bodies.reserve(bodies);
+    }
+
     fn run(&mut self, items: Vec<ast::Item>) {
         let mut seen_model = false;
         // Pass 1: declare every name, so that order in the file does not matter for
         // parameters, and collect the statements by kind.
-        let mut params = Vec::new();
-        let mut rest = Vec::new();
+        let mut params = Vec::with_capacity(items.len());
+        let mut rest = Vec::with_capacity(items.len());
         for it in items {
             if !it.inner_doc.is_empty() {
                 if !self.m.doc.is_empty() {
