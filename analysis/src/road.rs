@@ -646,34 +646,46 @@ impl Harmonics {
         (z, dz)
     }
 
-    /// Samples on `x0 + k dx`, `k < count`, by rotating phasors, four harmonics at a
-    /// time (independent recurrences the processor overlaps), re-synchronised every 256
+    /// Samples on `x0 + k dx`, `k < count`, by rotating phasors, [`PHASORS`] harmonics at
+    /// a time (independent recurrences the processor overlaps), re-synchronised every 256
     /// samples so rounding does not drift. Slopes too when `slope` is given.
-    fn sample(
+    fn sample(&self, x0: f64, dx: f64, count: usize, out: &mut [f64], slope: Option<&mut [f64]>) {
+        out.iter_mut().for_each(|v| *v = 0.0);
+        match slope {
+            Some(sl) => {
+                sl.iter_mut().for_each(|v| *v = 0.0);
+                self.sample_into::<true>(x0, dx, count, out, sl);
+            }
+            None => self.sample_into::<false>(x0, dx, count, out, &mut []),
+        }
+    }
+
+    /// [`Harmonics::sample`], compiled once with and once without the slopes, so that the
+    /// inner loop of the common case (no damper on the road) carries no slope work and no
+    /// branch. `out` and `slope` (when `SLOPE`) hold `count` zeros on entry.
+    fn sample_into<const SLOPE: bool>(
         &self,
         x0: f64,
         dx: f64,
         count: usize,
         out: &mut [f64],
-        mut slope: Option<&mut [f64]>,
+        slope: &mut [f64],
     ) {
         use std::f64::consts::TAU;
-        const L: usize = 4;
-        out.iter_mut().for_each(|v| *v = 0.0);
-        if let Some(sl) = slope.as_deref_mut() {
-            sl.iter_mut().for_each(|v| *v = 0.0);
-        }
-        let m = self.n.len();
-        let mut h0 = 0;
-        while h0 < m {
+        const L: usize = PHASORS;
+        let count = count.min(out.len());
+        let out = &mut out[..count];
+        for h0 in (0..self.n.len()).step_by(L) {
             let mut a = [0.0; L];
             let mut w = [0.0; L];
             let mut ph = [0.0; L];
             for j in 0..L {
-                if h0 + j < m {
-                    a[j] = self.a[h0 + j];
-                    w[j] = TAU * self.n[h0 + j];
-                    ph[j] = self.phi[h0 + j];
+                if let (Some(&aj), Some(&nj), Some(&pj)) =
+                    (self.a.get(h0 + j), self.n.get(h0 + j), self.phi.get(h0 + j))
+                {
+                    a[j] = aj;
+                    w[j] = TAU * nj;
+                    ph[j] = pj;
                 }
             }
             let mut rc = [1.0; L];
@@ -684,8 +696,17 @@ impl Harmonics {
                 rc[j] = cs;
             }
             let aw: [f64; L] = std::array::from_fn(|j| -a[j] * w[j]);
-            let mut k = 0;
-            while k < count {
+            for (block, (zs, ds)) in out
+                .chunks_mut(256)
+                .zip(
+                    slope
+                        .chunks_mut(256)
+                        .map(Some)
+                        .chain(std::iter::repeat_with(|| None)),
+                )
+                .enumerate()
+            {
+                let k = block * 256;
                 let mut c = [0.0; L];
                 let mut sn = [0.0; L];
                 for j in 0..L {
@@ -693,28 +714,34 @@ impl Harmonics {
                     sn[j] = x;
                     c[j] = y;
                 }
-                let end = (k + 256).min(count);
-                for idx in k..end {
+                let mut ds = ds.unwrap_or(&mut []).iter_mut();
+                for zo in zs.iter_mut() {
                     let mut z = 0.0;
                     let mut d = 0.0;
                     for j in 0..L {
                         z += a[j] * c[j];
-                        d += aw[j] * sn[j];
+                        if SLOPE {
+                            d += aw[j] * sn[j];
+                        }
                         let c2 = c[j] * rc[j] - sn[j] * rs[j];
                         sn[j] = sn[j] * rc[j] + c[j] * rs[j];
                         c[j] = c2;
                     }
-                    out[idx] += z;
-                    if let Some(sl) = slope.as_deref_mut() {
-                        sl[idx] += d;
+                    *zo += z;
+                    if SLOPE {
+                        if let Some(dout) = ds.next() {
+                            *dout += d;
+                        }
                     }
                 }
-                k = end;
             }
-            h0 += L;
         }
     }
 }
+
+/// Harmonics summed per pass of [`Harmonics::sample`]: enough independent phasor
+/// recurrences to keep the floating-point units busy.
+const PHASORS: usize = 8;
 
 /// One realised track profile: height and slope at any distance.
 #[derive(Clone, Debug, PartialEq)]
