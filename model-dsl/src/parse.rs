@@ -84,7 +84,7 @@ pub fn parse_file(source: &str) -> (Vec<Item>, Vec<Diagnostic>) {
     let mut items = Vec::new();
     let one_pass = (|input: ParseStream| {
         while !input.is_empty() {
-            if let Some(item) = quick_statement(input, &mut errors) {
+            if let Some(item) = quick_statement(input, &mut errors)? {
                 items.push(item);
             }
         }
@@ -110,35 +110,54 @@ pub fn parse_file(source: &str) -> (Vec<Item>, Vec<Diagnostic>) {
 }
 
 /// Parses the statement at the head of the whole file's stream: `None` for an empty
-/// statement or one with errors (recorded in `errors`).
+/// statement or one with errors (recorded in `errors`); an error when the one pass must
+/// give up on the file.
 ///
 /// Statements are parsed where they stand, with no stream of their own (which would cost
-/// a copy of its tokens and a syn buffer per statement), on a fork that is kept only when
-/// the statement parsed and a `;` follows (or it was a body block): then it ends exactly
+/// a copy of its tokens and a syn buffer per statement); the result is kept only when the
+/// statement parsed and a `;` follows (or it was a body block): then it ends exactly
 /// where [`split_statements`] would have cut it, and parsed as it would have on its own,
 /// since no statement parser reads past what follows it. Anything else (an error, a
 /// missing `;`, an attribute, the end of the file) goes to [`parse_statement`] on the
 /// statement's own tokens, cut as [`split_statements`] cuts them, so that every message
-/// is the one the statement-by-statement parser gives.
-fn quick_statement(input: ParseStream, errors: &mut Vec<Diagnostic>) -> Option<Item> {
+/// is the one the statement-by-statement parser gives. (A group not read to its end in
+/// a statement that failed here makes syn refuse the whole pass at its end, and then the
+/// whole file goes the slow way.)
+fn quick_statement(input: ParseStream, errors: &mut Vec<Diagnostic>) -> syn::Result<Option<Item>> {
+    let start = input.cursor();
     if !input.peek(Token![#]) {
-        let fork = input.fork();
-        match parse_item(&fork) {
-            Ok(Parsed::Item(item)) if fork.peek(Token![;]) && fork.parse::<Token![;]>().is_ok() => {
-                input.advance_to(&fork);
-                return Some(item);
+        match parse_item(input) {
+            Ok(Parsed::Item(item))
+                if input.peek(Token![;]) && input.parse::<Token![;]>().is_ok() =>
+            {
+                return Ok(Some(item));
             }
             Ok(Parsed::Body(item, line_errors)) => {
-                input.advance_to(&fork);
                 errors.extend(line_errors);
-                return Some(item);
+                return Ok(Some(item));
             }
             _ => {}
         }
     }
-    // The slow way: this statement's tokens, cut as `split_statements` cuts them.
-    let raw = input.step(|c| Ok(raw_statement(*c)));
-    raw.ok().and_then(|raw| parse_statement(raw, errors))
+    // The slow way: this statement's tokens, cut as `split_statements` cuts them, and the
+    // stream moved on to its end. No statement parser reads a top-level `;` or reads on
+    // after a `{ ... }` block, so the stream is not past that end; were it ever, the
+    // whole file would go the slow way (the error below).
+    let (raw, after) = raw_statement(start);
+    if input.cursor() > after {
+        return Err(input.error("the one-pass parse went past a statement's end"));
+    }
+    input.step(|c| {
+        let mut c = *c;
+        while c != after {
+            match c.token_tree() {
+                Some((_, next)) => c = next,
+                None => break,
+            }
+        }
+        Ok(((), c))
+    })?;
+    Ok(parse_statement(raw, errors))
 }
 
 /// The tokens of the statement (or body line) at `c`, cut as [`split_statements`] cuts
