@@ -639,10 +639,14 @@ fn path_from(input: ParseStream, first: Name) -> syn::Result<Path> {
 }
 
 fn parse_item(input: ParseStream) -> syn::Result<Parsed> {
-    let inner = input.call(Attribute::parse_inner)?;
-    let outer = input.call(Attribute::parse_outer)?;
-    let inner_doc = docs(&inner)?;
-    let doc = docs(&outer)?;
+    // Attributes start with `#`; without one there are none to read.
+    let (inner_doc, doc) = if input.peek(Token![#]) {
+        let inner = input.call(Attribute::parse_inner)?;
+        let outer = input.call(Attribute::parse_outer)?;
+        (docs(&inner)?, docs(&outer)?)
+    } else {
+        (String::new(), String::new())
+    };
     if input.is_empty() {
         if !inner_doc.is_empty() || !doc.is_empty() {
             // A doc comment at the end of the file documents nothing; keep the model doc.
@@ -854,8 +858,11 @@ fn parse_item(input: ParseStream) -> syn::Result<Parsed> {
 }
 
 fn parse_body_line(input: ParseStream) -> syn::Result<Option<BodyLine>> {
-    let outer = input.call(Attribute::parse_outer)?;
-    let doc = docs(&outer)?;
+    let doc = if input.peek(Token![#]) {
+        docs(&input.call(Attribute::parse_outer)?)?
+    } else {
+        String::new()
+    };
     if input.is_empty() {
         return Ok(None);
     }
