@@ -24,6 +24,32 @@ pub struct Rational {
     d: i128,
 }
 
+/// The binary (Stein) gcd of two unsigned integers of one type: one body for `u64` and
+/// `u128`.
+macro_rules! stein {
+    ($a:expr, $b:expr) => {{
+        let (a, b) = ($a, $b);
+        if a == 0 {
+            return b;
+        }
+        if b == 0 {
+            return a;
+        }
+        let shift = (a | b).trailing_zeros();
+        let (mut a, mut b) = (a >> a.trailing_zeros(), b);
+        loop {
+            b >>= b.trailing_zeros();
+            if a > b {
+                std::mem::swap(&mut a, &mut b);
+            }
+            b -= a;
+            if b == 0 {
+                return a << shift;
+            }
+        }
+    }};
+}
+
 /// Greatest common divisor of `|a|` and `|b|` (`gcd(0, 0) == 0`), by the binary (Stein)
 /// algorithm: shifts and subtractions instead of `%`, which on `i128` is a library call
 /// costing tens of instructions per step. On `u64` when both fit (the common case: model
@@ -32,49 +58,12 @@ pub(crate) fn gcd_u128(a: u128, b: u128) -> u128 {
     if let (Ok(a), Ok(b)) = (u64::try_from(a), u64::try_from(b)) {
         return u128::from(gcd_u64(a, b));
     }
-    if a == 0 {
-        return b;
-    }
-    if b == 0 {
-        return a;
-    }
-    let shift = (a | b).trailing_zeros();
-    let (mut a, mut b) = (a >> a.trailing_zeros(), b);
-    loop {
-        b >>= b.trailing_zeros();
-        if a > b {
-            std::mem::swap(&mut a, &mut b);
-        }
-        b -= a;
-        if b == 0 {
-            return a << shift;
-        }
-        if let (Ok(x), Ok(y)) = (u64::try_from(a), u64::try_from(b)) {
-            return u128::from(gcd_u64(x, y)) << shift;
-        }
-    }
+    stein!(a, b)
 }
 
 /// [`gcd_u128`] on `u64`.
 fn gcd_u64(a: u64, b: u64) -> u64 {
-    if a == 0 {
-        return b;
-    }
-    if b == 0 {
-        return a;
-    }
-    let shift = (a | b).trailing_zeros();
-    let (mut a, mut b) = (a >> a.trailing_zeros(), b);
-    loop {
-        b >>= b.trailing_zeros();
-        if a > b {
-            std::mem::swap(&mut a, &mut b);
-        }
-        b -= a;
-        if b == 0 {
-            return a << shift;
-        }
-    }
+    stein!(a, b)
 }
 
 /// `a * b`, `None` on overflow; a plain 64-bit multiplication when both fit in `i64`.
