@@ -539,6 +539,17 @@ fn rotational_probes(ev: &Evaluated, out: &str) -> Vec<(String, &'static str, f6
         .collect()
 }
 
+/// The point vibration total value `sqrt(a_w^2 + sum (k a_w,rot)^2)` from `(k, a_w,rot)`
+/// pairs; `None` when one of them is missing.
+fn total_value(a_w: f64, rot: impl Iterator<Item = Option<(f64, f64)>>) -> Option<f64> {
+    let mut sum = a_w * a_w;
+    for r in rot {
+        let (k, w) = r?;
+        sum += (k * w).powi(2);
+    }
+    Some(sum.sqrt())
+}
+
 /// The comfort evaluation of a model on a random road (module docs).
 ///
 /// # Errors
@@ -663,25 +674,15 @@ pub fn comfort(
         time = Some(time_figures(&weighted[k0..], t.dt));
         for (i, rot) in rotational.iter_mut().enumerate() {
             let we = Weighting::We.filter(&r.y[probes.len() + i], t.dt)?;
-            let tail = &we[k0.min(we.len())..];
-            let ms = tail.iter().map(|v| v * v).sum::<f64>() / tail.len().max(1) as f64;
-            rot.a_w_time = Some(ms.sqrt());
+            rot.a_w_time = Some(rms_peak(&we).0);
         }
     }
-    let total = |a: f64, rot: &mut dyn Iterator<Item = (f64, f64)>| {
-        (a * a + rot.map(|(k, w)| (k * w).powi(2)).sum::<f64>()).sqrt()
-    };
-    let a_v = total(a_w, &mut rotational.iter().map(|r| (r.k, r.a_w)));
-    let a_v_time = match (
-        &time,
-        rotational
-            .iter()
-            .map(|r| r.a_w_time)
-            .collect::<Option<Vec<f64>>>(),
-    ) {
-        (Some(t), Some(rw)) if !rotational.is_empty() => {
-            Some(total(t.a_w, &mut rotational.iter().map(|r| r.k).zip(rw)))
-        }
+    let a_v = total_value(a_w, rotational.iter().map(|r| Some((r.k, r.a_w)))).unwrap_or(a_w);
+    let a_v_time = match &time {
+        Some(t) if !rotational.is_empty() => total_value(
+            t.a_w,
+            rotational.iter().map(|r| r.a_w_time.map(|w| (r.k, w))),
+        ),
         _ => None,
     };
     let travel = springs
