@@ -34,6 +34,11 @@
 //! the sampling are dropped, so there is no aliasing. The first `TAPER` metres are faded
 //! in by a half-cosine so that a vehicle at rest does not start on a step.
 //!
+//! Sampling a run evaluates the sum at every step: by rotating phasors for short runs, and
+//! for long ones (a thousand harmonics times tens of thousands of samples) by the chirp-z
+//! transform, one convolution done with `rustfft` (the FFT crate; an FFT is not worth
+//! writing by hand), which agrees with the direct sum to about 1e-10 of the amplitude.
+//!
 //! # Tracks
 //! Left (road `y > 0`), right (`y < 0`) and centre (`y = 0`, read as the left track).
 //! [`Tracks::Identical`]: both tracks the same profile (no roll input).
@@ -631,7 +636,13 @@ pub struct Harmonics {
     pub a: Vec<f64>,
     /// Phases, rad.
     pub phi: Vec<f64>,
+    /// A spacing of which every `n_i` is a whole multiple (`1/length` for a realised ISO
+    /// road), cycle/m; 0 when there is none. It lets long runs be sampled by FFT.
+    pub dn: f64,
 }
+
+/// Below this many harmonic-samples the phasors are cheaper than the FFTs.
+const CHIRP_MIN_WORK: usize = 1 << 18;
 
 impl Harmonics {
     fn eval(&self, x: f64) -> (f64, f64) {
@@ -649,7 +660,128 @@ impl Harmonics {
     /// Samples on `x0 + k dx`, `k < count`, by rotating phasors, [`PHASORS`] harmonics at
     /// a time (independent recurrences the processor overlaps), re-synchronised every 256
     /// samples so rounding does not drift. Slopes too when `slope` is given.
+    /// Long runs go to [`Harmonics::sample_chirp`] instead when the frequencies lie on a grid.
     fn sample(&self, x0: f64, dx: f64, count: usize, out: &mut [f64], slope: Option<&mut [f64]>) {
+        if self.n.len().saturating_mul(count) >= CHIRP_MIN_WORK {
+            if let Some((z, d)) = self.sample_chirp(x0, dx, count, slope.is_some()) {
+                for (o, v) in out.iter_mut().zip(z) {
+                    *o = v;
+                }
+                if let (Some(sl), Some(d)) = (slope, d) {
+                    for (o, v) in sl.iter_mut().zip(d) {
+                        *o = v;
+                    }
+                }
+                return;
+            }
+        }
+        self.sample_phasors(x0, dx, count, out, slope);
+    }
+
+    /// The sum on `x0 + k dx` for all `k < count` at once, by the chirp-z transform: with
+    /// `n_i = m_i dn` and `c = dn dx`, the sample `k` is `Re sum_m C_m e^(j 2 pi c m k)`
+    /// (`C_m` the harmonics of index `m` with their phase at `x0`), and Bluestein's
+    /// identity `m k = (m^2 + k^2 - (k - m)^2) / 2` turns that into one convolution, done
+    /// by FFT in `O((M + K) log(M + K))` instead of `O(M K)`. The chirp phases are reduced
+    /// to whole turns from exact integer squares, so the result agrees with the direct sum
+    /// to about 1e-10 of the road's amplitude (tested). `None` when the frequencies are not
+    /// on the grid of `dn`. Slopes too when `slope`.
+    #[allow(clippy::type_complexity)]
+    fn sample_chirp(
+        &self,
+        x0: f64,
+        dx: f64,
+        count: usize,
+        slope: bool,
+    ) -> Option<(Vec<f64>, Option<Vec<f64>>)> {
+        use rustfft::num_complex::Complex;
+        use std::f64::consts::TAU;
+        if !(self.dn > 0.0 && dx.is_finite() && x0.is_finite()) || self.n.is_empty() {
+            return None;
+        }
+        let m: Vec<i64> = self
+            .n
+            .iter()
+            .map(|&n| {
+                let q = n / self.dn;
+                let r = q.round();
+                ((q - r).abs() <= 1e-6 && r.abs() < 1e9).then_some(r as i64)
+            })
+            .collect::<Option<_>>()?;
+        let m0 = *m.iter().min()?;
+        let m1 = *m.iter().max()?;
+        let p = usize::try_from(m1 - m0).ok()? + 1;
+        let len = (p + count).checked_next_power_of_two()?;
+        // Coefficients at x0, summed per grid index.
+        let mut cz = vec![Complex::new(0.0, 0.0); len];
+        let mut cd = if slope {
+            vec![Complex::new(0.0, 0.0); len]
+        } else {
+            Vec::new()
+        };
+        for (i, &mi) in m.iter().enumerate() {
+            let k = usize::try_from(mi - m0).ok()?;
+            let w = TAU * self.n[i];
+            let e = Complex::from_polar(self.a[i], w * x0 + self.phi[i]);
+            cz[k] += e;
+            if slope {
+                cd[k] += e * Complex::new(0.0, w);
+            }
+        }
+        let c = self.dn * dx;
+        // e^(j pi c q^2) for a whole q, its phase reduced to turns first (q^2 exact in f64
+        // below 2^53, which `len` keeps).
+        let chirp = |q: f64, sign: f64| {
+            let turns = 0.5 * c * (q * q);
+            Complex::from_polar(1.0, sign * TAU * (turns - turns.floor()))
+        };
+        let mut planner = rustfft::FftPlanner::<f64>::new();
+        let fwd = planner.plan_fft_forward(len);
+        let inv = planner.plan_fft_inverse(len);
+        // The kernel e^(-j pi c q^2) for q in -(p-1)..count, wrapped.
+        let mut kern = vec![Complex::new(0.0, 0.0); len];
+        for (q, v) in kern.iter_mut().enumerate().take(count) {
+            *v = chirp(q as f64, -1.0);
+        }
+        for q in 1..p {
+            kern[len - q] = chirp(q as f64, -1.0);
+        }
+        fwd.process(&mut kern);
+        let scale = 1.0 / len as f64;
+        let run = |mut u: Vec<Complex<f64>>| -> Vec<f64> {
+            for (q, v) in u.iter_mut().enumerate().take(p) {
+                *v *= chirp(q as f64, 1.0);
+            }
+            fwd.process(&mut u);
+            for (v, k) in u.iter_mut().zip(&kern) {
+                *v *= k * scale;
+            }
+            inv.process(&mut u);
+            // Sample k: Re(e^(j pi c (k^2 + 2 m0 k)) y_k).
+            u.iter()
+                .take(count)
+                .enumerate()
+                .map(|(k, y)| {
+                    let kf = k as f64;
+                    let turns = 0.5 * c * (kf * kf) + c * (m0 as f64) * kf;
+                    (Complex::from_polar(1.0, TAU * (turns - turns.floor())) * y).re
+                })
+                .collect()
+        };
+        let z = run(cz);
+        let d = slope.then(|| run(cd));
+        Some((z, d))
+    }
+
+    /// [`Harmonics::sample`] by rotating phasors.
+    fn sample_phasors(
+        &self,
+        x0: f64,
+        dx: f64,
+        count: usize,
+        out: &mut [f64],
+        slope: Option<&mut [f64]>,
+    ) {
         out.iter_mut().for_each(|v| *v = 0.0);
         match slope {
             Some(sl) => {
@@ -925,6 +1057,7 @@ impl RoadSpec {
                     n: vec![],
                     a: vec![],
                     phi: vec![],
+                    dn,
                 };
                 let mut r = l.clone();
                 for i in i0..=i1 {
@@ -1273,6 +1406,53 @@ mod tests {
             assert_relative_eq!(z[k], ze, epsilon = 1e-9);
             assert_relative_eq!(d[k], de, epsilon = 1e-8);
         }
+    }
+
+    /// The FFT (chirp-z) sampling of a long run against the direct sum and against the
+    /// phasors, heights and slopes, on a coherent right track (two harmonics per index) with
+    /// a delay (a negative start, as for a rear axle).
+    #[test]
+    fn chirp_sampling_equals_the_direct_sum() {
+        let spec = parse("iso8608:D,nc=0.2").unwrap();
+        let tp = spec
+            .realise(&Realise {
+                tracks: Tracks::Coherent,
+                length: 600.0,
+                dx: 0.01,
+                ..Realise::default()
+            })
+            .unwrap();
+        let Profile::Random(h) = &tp.right else {
+            unreachable!()
+        };
+        assert!(h.dn > 0.0 && h.n.len() > 1000);
+        let (x0, dx, count) = (-2.7, 0.013, 40_000);
+        assert!(h.n.len() * count >= CHIRP_MIN_WORK);
+        let (z, d) = h.sample_chirp(x0, dx, count, true).expect("on the grid");
+        let d = d.expect("slopes");
+        let mut zp = vec![0.0; count];
+        let mut dp = vec![0.0; count];
+        h.sample_phasors(x0, dx, count, &mut zp, Some(&mut dp));
+        let amp = zp.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let damp = dp.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for k in (0..count).step_by(997).chain([count - 1]) {
+            let (ze, de) = h.eval(x0 + k as f64 * dx);
+            assert!((z[k] - ze).abs() <= 1e-10 * amp, "z[{k}]: {} vs {ze}", z[k]);
+            assert!(
+                (d[k] - de).abs() <= 1e-9 * damp,
+                "dz[{k}]: {} vs {de}",
+                d[k]
+            );
+        }
+        let worst = z
+            .iter()
+            .zip(&zp)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(worst <= 1e-10 * amp, "chirp vs phasors: {worst} of {amp}");
+        // Frequencies off the grid: no FFT, the phasors take over.
+        let mut off = h.clone();
+        off.n[0] += 0.25 * off.dn;
+        assert!(off.sample_chirp(x0, dx, count, false).is_none());
     }
 
     #[test]
