@@ -1449,6 +1449,41 @@ mod tests {
             .zip(&zp)
             .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
         assert!(worst <= 1e-10 * amp, "chirp vs phasors: {worst} of {amp}");
+        // Many other runs: lengths, steps, starts and sizes drawn from a seeded generator,
+        // every track kind, each against the direct sum.
+        let mut rng = SplitMix64::new(0x00C4_12B0);
+        for case in 0..12 {
+            let tracks = [Tracks::Identical, Tracks::Independent, Tracks::Coherent][case % 3];
+            let length = 250.0 + 900.0 * rng.next_f64();
+            let dx = 0.004 + 0.06 * rng.next_f64();
+            let tp = parse("iso8608:C")
+                .unwrap()
+                .realise(&Realise {
+                    tracks,
+                    length,
+                    dx,
+                    seed: case as u64,
+                })
+                .unwrap();
+            let Profile::Random(h) = &tp.right else {
+                unreachable!()
+            };
+            let x0 = -6.0 + 12.0 * rng.next_f64();
+            let count = 2000 + (60_000.0 * rng.next_f64()) as usize;
+            let (z, d) = h.sample_chirp(x0, dx, count, true).expect("on the grid");
+            let d = d.expect("slopes");
+            let amp: f64 = h.a.iter().sum();
+            let damp: f64 =
+                h.a.iter()
+                    .zip(&h.n)
+                    .map(|(a, n)| a * n * std::f64::consts::TAU)
+                    .sum();
+            for k in [0, 1, count / 3, count / 2 + 7, count - 1] {
+                let (ze, de) = h.eval(x0 + k as f64 * dx);
+                assert!((z[k] - ze).abs() <= 1e-10 * amp, "case {case} z[{k}]");
+                assert!((d[k] - de).abs() <= 1e-9 * damp, "case {case} dz[{k}]");
+            }
+        }
         // Frequencies off the grid: no FFT, the phasors take over.
         let mut off = h.clone();
         off.n[0] += 0.25 * off.dn;
