@@ -33,9 +33,9 @@ fn main() {
         // Errors name the file, line and column, like the CLI's.
         let model = model_dsl::load(path).unwrap_or_else(|d| panic!("\n{}", d.render()));
         let d = codegen::derive(&model).unwrap_or_else(|e| panic!("\n{e}"));
-        let text = codegen::emit::module(&model, &d)
+        let text = codegen::emit::module(&d, &codegen::emit::Options::default())
             .unwrap_or_else(|e| panic!("\n{}: error: {e}", path.display()));
-        let name = codegen::emit::module_name(&model).unwrap_or_else(|e| panic!("\n{e}"));
+        let name = codegen::emit::module_name(&d).unwrap_or_else(|e| panic!("\n{e}"));
         let file = format!("{name}.rs");
         write_if_changed(&out.join(&file), &text);
         index.push((name, model.doc.clone(), file));
@@ -59,7 +59,8 @@ fn main() {
             println!("cargo:rerun-if-changed={}", path.display());
             let model = model_dsl::load(&path).unwrap_or_else(|d| panic!("\n{}", d.render()));
             let d = codegen::derive(&model).unwrap_or_else(|e| panic!("\n{e}"));
-            let text = codegen::emit::module(&model, &d).unwrap_or_else(|e| panic!("\n{e}"));
+            let text = codegen::emit::module(&d, &codegen::emit::Options::default())
+                .unwrap_or_else(|e| panic!("\n{e}"));
             write_if_changed(&out.join(format!("fixture_{name}.rs")), &text);
         }
     }
@@ -79,5 +80,6 @@ fn coupled_fixture(models: &Path) -> String {
         .expect("mf/10");
     *d.m.at(0, 3) = e.clone();
     *d.m.at(3, 0) = e;
-    codegen::emit::module(&model, &d).unwrap_or_else(|e| panic!("\nfixture: {e}"))
+    codegen::emit::module(&d, &codegen::emit::Options::default())
+        .unwrap_or_else(|e| panic!("\nfixture: {e}"))
 }

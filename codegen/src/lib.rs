@@ -24,6 +24,7 @@
 
 pub mod emit;
 pub mod expr;
+pub mod info;
 pub mod lagrange;
 pub mod numeric;
 pub mod print;
@@ -31,6 +32,7 @@ pub mod print;
 use std::fmt;
 
 pub use expr::Expr;
+pub use info::ModelInfo;
 pub use lagrange::{Derivation, DeriveError, OutputRow, Quadratic, SymMatrix, SymStateSpace};
 pub use model_dsl::{Diagnostics, Model};
 pub use numeric::{Numeric, NumericError};

@@ -146,8 +146,9 @@ fn emit(text: &str) -> Result<(String, String, String), Vec<(Option<model_dsl::L
         ));
     }
     let d = codegen::derive(&model).map_err(|e| vec![(None, e.to_string())])?;
-    let name = codegen::emit::module_name(&model).map_err(|e| global(e.to_string()))?;
-    let text = codegen::emit::module(&model, &d).map_err(|e| global(e.to_string()))?;
+    let name = codegen::emit::module_name(&d).map_err(|e| global(e.to_string()))?;
+    let text = codegen::emit::module(&d, &codegen::emit::Options::default())
+        .map_err(|e| global(e.to_string()))?;
     Ok((name, model.doc.clone(), text))
 }
 

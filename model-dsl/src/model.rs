@@ -382,6 +382,8 @@ pub struct Output {
 pub struct Model {
     /// Its name (`model NAME;`, or the file's stem).
     pub name: String,
+    /// Where `model NAME;` names it (`None` when the name is the file's stem).
+    pub name_loc: Option<Loc>,
     /// Its `//!` doc.
     pub doc: String,
     /// The file it came from, as given.
@@ -516,6 +518,26 @@ impl Model {
         self.recompute_derived(&mut v);
         self.check_values(&v)?;
         Ok(v)
+    }
+
+    /// The model with new defaults for base parameters (`--set name=value`, or a build
+    /// script's overrides), checked like [`Model::values_with`]: the emitted `Params::DEFAULT`
+    /// and the build-time discretisation then use them. Derived parameters keep their
+    /// definitions and follow.
+    ///
+    /// # Errors
+    /// As [`Model::values_with`].
+    pub fn with_defaults(&self, overrides: &[(String, f64)]) -> Result<Model, Diagnostics> {
+        self.values_with(overrides)?;
+        let mut m = self.clone();
+        for (name, value) in overrides {
+            if let Some(i) = m.param_index(name) {
+                if let ParamKind::Base { default } = &mut m.params[i].kind {
+                    *default = *value;
+                }
+            }
+        }
+        Ok(m)
     }
 
     /// Warnings about values that are allowed but deserve attention: a negative damping

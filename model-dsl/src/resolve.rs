@@ -96,6 +96,7 @@ pub fn resolve(
         ),
         m: Model {
             name: stem,
+            name_loc: None,
             doc: String::new(),
             file: file.to_string(),
             source: source.to_string(),
@@ -238,6 +239,7 @@ impl Resolver<'_> {
                     }
                     seen_model = true;
                     self.m.name = n.text.clone();
+                    self.m.name_loc = Some(n.loc);
                     if self.m.doc.is_empty() {
                         self.m.doc = it.doc.clone();
                     }

@@ -15,17 +15,9 @@ pub struct Args {
 
 /// Runs `codegen`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
-    let mut model = load_model(&a.model.model, ctx)?;
     // Validates the overrides (unknown or derived names, non-physical values).
-    model.values_with(&a.model.set)?;
-    for (name, value) in &a.model.set {
-        if let Some(i) = model.param_index(name) {
-            if let model_dsl::ParamKind::Base { default } = &mut model.params[i].kind {
-                *default = *value;
-            }
-        }
-    }
+    let model = load_model(&a.model.model, ctx)?.with_defaults(&a.model.set)?;
     let d = codegen::derive(&model)?;
-    codegen::emit::module(&model, &d)
+    codegen::emit::module(&d, &codegen::emit::Options::default())
         .map_err(|e| Failure::input(crate::common::in_file(&model.file, &e.to_string())))
 }

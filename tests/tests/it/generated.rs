@@ -346,9 +346,13 @@ fn generated_emission_is_deterministic_and_snapshotted() {
         let file = format!("{}.sprung", name.replace('_', "-"));
         let model = model_dsl::load(&model_path(&file)).unwrap();
         let d = codegen::derive(&model).unwrap();
-        let first = codegen::emit::module(&model, &d).unwrap();
-        let again =
-            codegen::emit::module(&model_dsl::load(&model_path(&file)).unwrap(), &d).unwrap();
+        let opts = codegen::emit::Options::default();
+        let first = codegen::emit::module(&d, &opts).unwrap();
+        let again = codegen::emit::module(
+            &codegen::derive(&model_dsl::load(&model_path(&file)).unwrap()).unwrap(),
+            &opts,
+        )
+        .unwrap();
         assert_eq!(first, again, "{file}: two emissions differ");
         assert_eq!(
             &first, compiled,

@@ -1,0 +1,157 @@
+//! What a derivation carries of its model besides the equations: names, documentation,
+//! units, the parameters' definitions, the value checks and where each name was declared.
+//!
+//! [`ModelInfo`] is filled once by [`Derivation::new`](crate::Derivation::new) and read by
+//! the emitter ([`crate::emit`]), which never sees the [`Model`]. Overriding defaults is a
+//! model-level operation ([`Model::with_defaults`]) done before the derivation, so no caller
+//! edits a derivation.
+
+use model_dsl::{Diagnostics, Loc, Model, PExpr, Param, ParamKind};
+
+/// The model's metadata, as emission needs it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelInfo {
+    /// The model's name (`model NAME;` or the file's stem).
+    pub name: String,
+    /// Where `model NAME;` names it.
+    pub name_loc: Option<Loc>,
+    /// The model's `//!` doc.
+    pub doc: String,
+    /// The file it came from, as given.
+    pub file: String,
+    /// The file's text, for located messages.
+    pub source: String,
+    /// Sample time of the emitted discrete model, s.
+    pub sample_time: f64,
+    /// Parameters in declaration order (base defaults, derived definitions, units, docs).
+    pub params: Vec<Param>,
+    /// Derived parameters in an order where each follows those it uses.
+    pub derived_order: Vec<usize>,
+    /// Coordinates, in the order of `q`.
+    pub coords: Vec<CoordInfo>,
+    /// Force elements, in declaration order.
+    pub elements: Vec<ElementInfo>,
+    /// Named outputs, in order.
+    pub outputs: Vec<OutputInfo>,
+}
+
+/// A coordinate: its name and its mass or moment of inertia.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CoordInfo {
+    /// The coordinate's name.
+    pub name: String,
+    /// Its mass (heave) or moment of inertia (roll, pitch) in parameters.
+    pub inertia: PExpr,
+}
+
+/// A force element, as far as value checks need it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ElementInfo {
+    /// The element's name.
+    pub name: String,
+    /// The statement keyword (`spring`, `tyre`, ...).
+    pub keyword: &'static str,
+    /// Stiffness in parameters, if any.
+    pub stiffness: Option<PExpr>,
+    /// Damping in parameters, if any.
+    pub damping: Option<PExpr>,
+    /// Track width of an anti-roll bar with ends.
+    pub track: Option<PExpr>,
+}
+
+/// A named output.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutputInfo {
+    /// Its name.
+    pub name: String,
+    /// Its SI unit.
+    pub unit: String,
+    /// Its doc comment.
+    pub doc: String,
+    /// Where it is declared.
+    pub loc: Loc,
+}
+
+impl ModelInfo {
+    /// The metadata of a model.
+    pub fn of(model: &Model) -> ModelInfo {
+        ModelInfo {
+            name: model.name.clone(),
+            name_loc: model.name_loc,
+            doc: model.doc.clone(),
+            file: model.file.clone(),
+            source: model.source.clone(),
+            sample_time: model.sample_time,
+            params: model.params.clone(),
+            derived_order: model.derived_order.clone(),
+            coords: model
+                .coords
+                .iter()
+                .map(|c| CoordInfo {
+                    name: c.name.clone(),
+                    inertia: c.inertia.clone(),
+                })
+                .collect(),
+            elements: model
+                .elements
+                .iter()
+                .map(|e| ElementInfo {
+                    name: e.name.clone(),
+                    keyword: e.kind.keyword(),
+                    stiffness: e.stiffness.clone(),
+                    damping: e.damping.clone(),
+                    track: e.track.clone(),
+                })
+                .collect(),
+            outputs: model
+                .outputs
+                .iter()
+                .map(|o| OutputInfo {
+                    name: o.name.clone(),
+                    unit: o.unit.clone(),
+                    doc: o.doc.clone(),
+                    loc: o.loc,
+                })
+                .collect(),
+        }
+    }
+
+    /// Parameter names, indexed like [`ModelInfo::params`].
+    pub fn param_names(&self) -> Vec<&str> {
+        self.params.iter().map(|p| p.name.as_str()).collect()
+    }
+
+    /// The base parameters, in declaration order (the fields of the emitted `Params`).
+    pub fn base_params(&self) -> impl Iterator<Item = (usize, &Param)> {
+        self.params
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| matches!(p.kind, ParamKind::Base { .. }))
+    }
+
+    /// The default values, derived ones computed in their order.
+    pub fn defaults(&self) -> Vec<f64> {
+        let mut v: Vec<f64> = self
+            .params
+            .iter()
+            .map(|p| match p.kind {
+                ParamKind::Base { default } => default,
+                ParamKind::Derived { .. } => f64::NAN,
+            })
+            .collect();
+        for &i in &self.derived_order {
+            if let ParamKind::Derived { expr } = &self.params[i].kind {
+                let x = expr.eval(&v);
+                if let Some(slot) = v.get_mut(i) {
+                    *slot = x;
+                }
+            }
+        }
+        v
+    }
+
+    /// An empty set of diagnostics for this model's file.
+    pub fn diagnostics(&self) -> Diagnostics {
+        Diagnostics::new(&self.file, &self.source)
+    }
+}
