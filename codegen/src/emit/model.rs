@@ -1,0 +1,563 @@
+//! `Model`: `Model::new` does the parameter-only work once (inverse masses or a Cholesky
+//! solve, shared monomials, the coefficients of `X`, `C`, `D`); the hot functions
+//! `derivative`, `outputs` and `rk4_step` are straight-line code over the stored
+//! coefficients; `state_matrix` .. `feedthrough_matrix` give the dense matrices.
+
+use proc_macro2::{Ident, TokenStream};
+use quote::quote;
+
+use super::api::{self, ident};
+use super::params::bind;
+use super::plan::{Entry, OutEntry, Plan};
+use super::tokens::{doc, docs, expr, int, mono_factors, paren_if_sum, quotient, Prec};
+use model_dsl::Rational;
+
+fn pairs(it: impl Iterator<Item = (usize, usize)>) -> String {
+    let v: Vec<String> = it.map(|(i, j)| format!("({i}, {j})")).collect();
+    if v.is_empty() {
+        "none".to_string()
+    } else {
+        v.join(", ")
+    }
+}
+
+/// `x`, `-x` or `w * x` for a weight `w`.
+fn weighted(w: &Expr, x: TokenStream, plan: &Plan, p: Prec) -> TokenStream {
+    match w.as_constant() {
+        Some(c) if c == Rational::ONE => x,
+        Some(c) if c == Rational::int(-1) => quote!(-#x),
+        _ => {
+            let we = paren_if_sum(w, expr(w, p, &plan.pid, &plan.locals.shared));
+            quote!(#we * #x)
+        }
+    }
+}
+
+use crate::expr::Expr;
+
+/// The body of `Model::new` after validation.
+fn new_body(plan: &Plan, p: Prec) -> TokenStream {
+    let d = plan.d;
+    let l = &plan.locals;
+    let n = plan.n;
+    let sh = &l.shared;
+    let mut body = TokenStream::new();
+    let one = p.lit(1.0);
+    if plan.diagonal {
+        for (i, (mid, iid)) in l.mass.iter().enumerate() {
+            let e = expr(d.m.get(i, i), p, &plan.pid, sh);
+            body.extend(quote!(let #mid = #e; let #iid = #one / #mid;));
+        }
+        let masses = l.mass.iter().map(|(m, _)| m);
+        let (all, lo, hi, v) = (
+            l.get("masses"),
+            l.get("min_mass"),
+            l.get("max_mass"),
+            l.get("mass"),
+        );
+        let tiny = p.lit(p.singular_ratio());
+        if n > 0 {
+            body.extend(quote! {
+                // A positive but numerically singular mass matrix is refused, like the
+                // runtime path does.
+                let #all = [#(#masses),*];
+                let mut #lo = Real::INFINITY;
+                let mut #hi: Real = 0.0;
+                for &#v in &#all {
+                    if #v < #lo {
+                        #lo = #v;
+                    }
+                    if #v > #hi {
+                        #hi = #v;
+                    }
+                }
+                if !(positive(#lo) && #lo > #hi * #tiny) {
+                    return ::core::result::Result::Err(ParamError::SingularMass);
+                }
+            });
+        }
+        for (k, &(i, j)) in plan.xnz.iter().enumerate() {
+            let id = &l.x[k];
+            let iv = &l.mass[i].1;
+            let rhs = &plan.rhs[j][i];
+            let v = weighted(rhs, quote!(#iv), plan, p);
+            body.extend(quote!(let #id = #v;));
+        }
+    } else {
+        let (mass, rhs) = (l.get("mass"), l.get("rhs"));
+        let nx = int(plan.rhs.len());
+        let mut sets = TokenStream::new();
+        for j in 0..n {
+            for i in 0..n {
+                let e = d.m.get(i, j);
+                if !e.is_zero() {
+                    let v = expr(e, p, &plan.pid, sh);
+                    let (ji, ii) = (int(j), int(i));
+                    sets.extend(quote!(#mass[#ji][#ii] = #v;));
+                }
+            }
+        }
+        for (j, col) in plan.rhs.iter().enumerate() {
+            for (i, e) in col.iter().enumerate() {
+                if !e.is_zero() {
+                    let v = expr(e, p, &plan.pid, sh);
+                    let (ji, ii) = (int(j), int(i));
+                    sets.extend(quote!(#rhs[#ji][#ii] = #v;));
+                }
+            }
+        }
+        body.extend(quote! {
+            let mut #mass = [[0.0; DOF]; DOF];
+            let mut #rhs = [[0.0; DOF]; #nx];
+            #sets
+            if !cholesky_solve(&mut #mass, &mut #rhs) {
+                return ::core::result::Result::Err(ParamError::SingularMass);
+            }
+        });
+        for (k, &(i, j)) in plan.xnz.iter().enumerate() {
+            let id = &l.x[k];
+            let (ji, ii) = (int(j), int(i));
+            body.extend(quote!(let #id = #rhs[#ji][#ii];));
+        }
+    }
+    // Output coefficients of their own.
+    for (entries, ids) in [(&plan.c, &l.c), (&plan.dd, &l.d)] {
+        for e in entries {
+            if let Entry::Coef(k) = e.entry {
+                let mut terms = Vec::new();
+                if !e.direct.is_zero() {
+                    terms.push(expr(&e.direct, p, &plan.pid, sh));
+                }
+                for (w, x) in &e.via {
+                    let xid = &l.x[*x];
+                    terms.push(weighted(w, quote!(#xid), plan, p));
+                }
+                let id = &ids[k];
+                body.extend(quote!(let #id = #(#terms)+*;));
+            }
+        }
+    }
+    let a_ids = plan
+        .xnz
+        .iter()
+        .zip(&l.x)
+        .filter(|((_, j), _)| *j < 2 * n)
+        .map(|(_, id)| id);
+    let b_ids = plan
+        .xnz
+        .iter()
+        .zip(&l.x)
+        .filter(|((_, j), _)| *j >= 2 * n)
+        .map(|(_, id)| id);
+    let (c_ids, d_ids) = (&l.c, &l.d);
+    let (va, vb, vc, vd) = (l.get("a"), l.get("b"), l.get("c"), l.get("d"));
+    let fields_init: Vec<TokenStream> = [("a", va), ("b", vb), ("c", vc), ("d", vd)]
+        .into_iter()
+        .map(|(f, v)| {
+            let f = ident(f);
+            if f == *v {
+                quote!(#f)
+            } else {
+                quote!(#f: #v)
+            }
+        })
+        .collect();
+    let arg = &l.arg;
+    body.extend(quote! {
+        let #va = [#(#a_ids),*];
+        let #vb = [#(#b_ids),*];
+        let #vc = [#(#c_ids),*];
+        let #vd = [#(#d_ids),*];
+        if !(all_finite(&#va) && all_finite(&#vb) && all_finite(&#vc) && all_finite(&#vd)) {
+            return ::core::result::Result::Err(ParamError::NonFiniteMatrix);
+        }
+        ::core::result::Result::Ok(Model { params: *#arg, #(#fields_init),* })
+    });
+    let b = bind(plan, &l.used, quote!(#arg), p);
+    let lets = sh.iter().map(|(mo, id)| {
+        let (num, den) = mono_factors(mo, &plan.pid);
+        let v = quotient(&num, &den, &one);
+        quote!(let #id = #v;)
+    });
+    quote!(#b #(#lets)* #body)
+}
+
+/// The value of an output entry in the step (`coef * var`) and whether it is negated.
+fn out_term(e: &OutEntry, own: &Ident, var: &Ident, p: Prec) -> (bool, TokenStream) {
+    let j = int(e.col);
+    match &e.entry {
+        Entry::Coef(k) => {
+            let k = int(*k);
+            (false, quote!(#own[#k] * #var[#j]))
+        }
+        Entry::Copy { of_b, k, neg } => {
+            let arr = if *of_b { ident("b") } else { ident("a") };
+            let k = int(*k);
+            (*neg, quote!(#arr[#k] * #var[#j]))
+        }
+        Entry::Const(c) if *c == Rational::ONE => (false, quote!(#var[#j])),
+        Entry::Const(c) if *c == Rational::int(-1) => (true, quote!(#var[#j])),
+        Entry::Const(c) => {
+            let l = p.lit(c.abs().to_f64());
+            (c.numer() < 0, quote!(#l * #var[#j]))
+        }
+    }
+}
+
+/// The value of an output entry in a dense matrix.
+fn out_dense(e: &OutEntry, own: &Ident, p: Prec) -> TokenStream {
+    match &e.entry {
+        Entry::Coef(k) => {
+            let k = int(*k);
+            quote!(self.#own[#k])
+        }
+        Entry::Copy { of_b, k, neg } => {
+            let arr = if *of_b { ident("b") } else { ident("a") };
+            let k = int(*k);
+            if *neg {
+                quote!(-self.#arr[#k])
+            } else {
+                quote!(self.#arr[#k])
+            }
+        }
+        Entry::Const(c) => p.lit(c.to_f64()),
+    }
+}
+
+/// The `Model` struct and its methods (`discretize` and friends come from `discrete`).
+pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
+    let d = plan.d;
+    let info = plan.info;
+    let n = plan.n;
+    let (na, nb) = (plan.n_a(), plan.n_b());
+    let n_coef = |v: &[OutEntry]| {
+        v.iter()
+            .filter(|e| matches!(e.entry, Entry::Coef(_)))
+            .count()
+    };
+    let (nc, nd) = (n_coef(&plan.c), n_coef(&plan.dd));
+    let a_doc = doc(&format!(
+        "Non-zero entries of rows `DOF..STATES` of `A`, row by row: {}.",
+        pairs(
+            plan.xnz
+                .iter()
+                .filter(|(_, j)| *j < 2 * n)
+                .map(|&(i, j)| (n + i, j))
+        )
+    ));
+    let b_doc = doc(&format!(
+        "Non-zero entries of rows `DOF..STATES` of `B`, row by row: {}.",
+        pairs(
+            plan.xnz
+                .iter()
+                .filter(|(_, j)| *j >= 2 * n)
+                .map(|&(i, j)| (n + i, j - 2 * n))
+        )
+    ));
+    let own = |v: &[OutEntry]| {
+        pairs(
+            v.iter()
+                .filter(|e| matches!(e.entry, Entry::Coef(_)))
+                .map(|e| (e.row, e.col)),
+        )
+    };
+    let c_doc = doc(&format!(
+        "Entries of the output matrix `C` with coefficients of their own, row by row: {} (acceleration rows read `a`).",
+        own(&plan.c)
+    ));
+    let d_doc = doc(&format!(
+        "Entries of the feed-through matrix `D` with coefficients of their own, row by row: {} (acceleration rows read `b`).",
+        own(&plan.dd)
+    ));
+    let arg = &plan.locals.arg;
+    let new_body = new_body(plan, p);
+
+    // Straight-line derivative.
+    let mut rows: Vec<Vec<TokenStream>> = vec![Vec::new(); n];
+    for (k, &(i, j)) in plan.xnz.iter().enumerate() {
+        let kk = int(plan.xpos[k]);
+        if j < 2 * n {
+            let jj = int(j);
+            rows[i].push(quote!(a[#kk] * x[#jj]));
+        } else {
+            let uj = int(j - 2 * n);
+            rows[i].push(quote!(b[#kk] * u[#uj]));
+        }
+    }
+    let top = (0..n).map(|i| {
+        let k = int(n + i);
+        quote!(x[#k])
+    });
+    let zero = p.lit(0.0);
+    let bottom = rows.iter().map(|r| {
+        if r.is_empty() {
+            zero.clone()
+        } else {
+            quote!(#(#r)+*)
+        }
+    });
+    let (ia, ib, ic, id, ix, iu) = (
+        ident("a"),
+        ident("b"),
+        ident("c"),
+        ident("d"),
+        ident("x"),
+        ident("u"),
+    );
+    // Outputs.
+    let mut orows: Vec<Vec<(bool, TokenStream)>> = vec![Vec::new(); d.outputs.len()];
+    let mut reads = [false; 6]; // a, b, c, d, x, u
+    for e in &plan.c {
+        orows[e.row].push(out_term(e, &ic, &ix, p));
+        reads[4] = true;
+        match e.entry {
+            Entry::Coef(_) => reads[2] = true,
+            Entry::Copy { of_b, .. } => reads[usize::from(of_b)] = true,
+            Entry::Const(_) => {}
+        }
+    }
+    for e in &plan.dd {
+        orows[e.row].push(out_term(e, &id, &iu, p));
+        reads[5] = true;
+        match e.entry {
+            Entry::Coef(_) => reads[3] = true,
+            Entry::Copy { of_b, .. } => reads[usize::from(of_b)] = true,
+            Entry::Const(_) => {}
+        }
+    }
+    // Keep each row in column order: C (state) terms, then D (input) terms.
+    let ovals = orows.iter().map(|r| {
+        let mut out = TokenStream::new();
+        for (k, (neg, t)) in r.iter().enumerate() {
+            out.extend(match (k, neg) {
+                (0, false) => quote!(#t),
+                (0, true) => quote!(-#t),
+                (_, false) => quote!(+ #t),
+                (_, true) => quote!(- #t),
+            });
+        }
+        if out.is_empty() {
+            zero.clone()
+        } else {
+            out
+        }
+    });
+    let bind_if = |on: bool, v: &Ident| {
+        if on {
+            quote!(let #v = &self.#v;)
+        } else {
+            quote!()
+        }
+    };
+    let (bind_a, bind_b) = (bind_if(na > 0, &ia), bind_if(nb > 0, &ib));
+    let u_arg = if nb > 0 { quote!(u) } else { quote!(_u) };
+    let obind = [&ia, &ib, &ic, &id]
+        .iter()
+        .enumerate()
+        .map(|(k, v)| bind_if(reads[k], v))
+        .collect::<Vec<_>>();
+    let ox = if reads[4] { quote!(x) } else { quote!(_x) };
+    let ou = if reads[5] { quote!(u) } else { quote!(_u) };
+
+    // Dense A, B, C, D.
+    let mut a_sets = TokenStream::new();
+    for i in 0..n {
+        let (col, ii) = (int(n + i), int(i));
+        let one = p.lit(1.0);
+        a_sets.extend(quote!(m[#col][#ii] = #one;));
+    }
+    let mut b_sets = TokenStream::new();
+    for (k, &(i, j)) in plan.xnz.iter().enumerate() {
+        let row = int(n + i);
+        let kk = int(plan.xpos[k]);
+        if j < 2 * n {
+            let jj = int(j);
+            a_sets.extend(quote!(m[#jj][#row] = self.a[#kk];));
+        } else {
+            let uj = int(j - 2 * n);
+            b_sets.extend(quote!(m[#uj][#row] = self.b[#kk];));
+        }
+    }
+    let mut c_sets = TokenStream::new();
+    for e in &plan.c {
+        let (j, o) = (int(e.col), int(e.row));
+        let v = out_dense(e, &ic, p);
+        c_sets.extend(quote!(m[#j][#o] = #v;));
+    }
+    let mut d_sets = TokenStream::new();
+    for e in &plan.dd {
+        let (j, o) = (int(e.col), int(e.row));
+        let v = out_dense(e, &id, p);
+        d_sets.extend(quote!(m[#j][#o] = #v;));
+    }
+    let dense = |sets: TokenStream, rows: TokenStream, cols: TokenStream| {
+        if sets.is_empty() {
+            quote!([[0.0; #rows]; #cols])
+        } else {
+            quote! {
+                let mut m = [[0.0; #rows]; #cols];
+                #sets
+                m
+            }
+        }
+    };
+    let a_dense = dense(a_sets, quote!(STATES), quote!(STATES));
+    let b_dense = dense(b_sets, quote!(STATES), quote!(INPUTS));
+    let c_dense = dense(c_sets, quote!(OUTPUTS), quote!(STATES));
+    let d_dense = dense(d_sets, quote!(OUTPUTS), quote!(INPUTS));
+    let model_doc = docs(&format!(
+        "The `{}` model at one set of parameter values, ready to step.\n\n`Model::new` does all parameter-only work once (inverse masses, products of parameters, `M^-1 K`, `M^-1 C`, `M^-1 F`, the output rows); the steps then read only the non-zero coefficients. Built from `{}`.",
+        info.name,
+        super::file_name(info)
+    ));
+    let [new, params, derivative, outputs, rk4_step, state_matrix, input_matrix, output_matrix, feedthrough_matrix] =
+        [
+            api::NEW,
+            api::PARAMS_OF,
+            api::DERIVATIVE,
+            api::OUTPUTS_OF,
+            api::RK4_STEP,
+            api::STATE_MATRIX,
+            api::INPUT_MATRIX,
+            api::OUTPUT_MATRIX,
+            api::FEEDTHROUGH_MATRIX,
+        ]
+        .map(ident);
+    let (na, nb, nc, nd) = (int(na), int(nb), int(nc), int(nd));
+    let (ob_a, ob_b, ob_c, ob_d) = (&obind[0], &obind[1], &obind[2], &obind[3]);
+    quote! {
+        #model_doc
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct Model {
+            params: Params,
+            #a_doc
+            a: [Real; #na],
+            #b_doc
+            b: [Real; #nb],
+            #c_doc
+            c: [Real; #nc],
+            #d_doc
+            d: [Real; #nd],
+        }
+
+        #[allow(non_snake_case)]
+        impl Model {
+            /// Validates the parameters and does all parameter-only work.
+            ///
+            /// # Errors
+            /// Invalid parameters (see `Params::validate`), a singular mass matrix, or a
+            /// matrix entry that overflows.
+            pub fn #new(#arg: &Params) -> ::core::result::Result<Model, ParamError> {
+                #arg.validate()?;
+                #new_body
+            }
+
+            /// The parameters this model was built from.
+            #[must_use]
+            pub fn #params(&self) -> &Params {
+                &self.params
+            }
+
+            /// The state derivative `x' = A x + B u`, straight-line over the non-zero entries.
+            #[inline]
+            #[must_use]
+            pub fn #derivative(&self, x: &State, #u_arg: &Input) -> State {
+                #bind_a
+                #bind_b
+                [#(#top,)* #(#bottom),*]
+            }
+
+            /// The outputs `y = C x + D u`; acceleration outputs read the rows of `A` and
+            /// `B` themselves.
+            #[inline]
+            #[must_use]
+            pub fn #outputs(&self, #ox: &State, #ou: &Input) -> Output {
+                #ob_a
+                #ob_b
+                #ob_c
+                #ob_d
+                [#(#ovals),*]
+            }
+
+            /// One classical Runge-Kutta (RK4) step of length `dt` (s), the input held over the step.
+            #[inline]
+            #[must_use]
+            pub fn #rk4_step(&self, x: &State, u: &Input, dt: Real) -> State {
+                let h = 0.5 * dt;
+                let k1 = self.derivative(x, u);
+                let k2 = self.derivative(&add_scaled(x, h, &k1), u);
+                let k3 = self.derivative(&add_scaled(x, h, &k2), u);
+                let k4 = self.derivative(&add_scaled(x, dt, &k3), u);
+                let w = dt / 6.0;
+                let mut out = *x;
+                for ((((o, a), b), c), d) in out.iter_mut().zip(&k1).zip(&k2).zip(&k3).zip(&k4) {
+                    *o += w * (a + 2.0 * (b + c) + d);
+                }
+                out
+            }
+
+            /// The state matrix `A` (`STATES` x `STATES`), dense, column-major.
+            #[must_use]
+            pub fn #state_matrix(&self) -> [[Real; STATES]; STATES] {
+                #a_dense
+            }
+
+            /// The input matrix `B` (`STATES` x `INPUTS`), dense, column-major.
+            #[must_use]
+            pub fn #input_matrix(&self) -> [[Real; STATES]; INPUTS] {
+                #b_dense
+            }
+
+            /// The output matrix `C` (`OUTPUTS` x `STATES`), dense, column-major.
+            #[must_use]
+            pub fn #output_matrix(&self) -> [[Real; OUTPUTS]; STATES] {
+                #c_dense
+            }
+
+            /// The feed-through matrix `D` (`OUTPUTS` x `INPUTS`), dense, column-major.
+            #[must_use]
+            pub fn #feedthrough_matrix(&self) -> [[Real; OUTPUTS]; INPUTS] {
+                #d_dense
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn text(file: &str, p: Prec) -> String {
+        let d = super::super::tests::derivation(file);
+        let plan = Plan::new(&d);
+        let f: syn::File = syn::parse2(items(&plan, p)).unwrap();
+        prettyplease::unparse(&f)
+    }
+
+    #[test]
+    fn quarter_car_model() {
+        let t = text("qcm.sprung", Prec::F64);
+        // Straight-line derivative over the 8 + 1 non-zero coefficients.
+        assert!(
+            t.contains("a[0] * x[0] + a[1] * x[1] + a[2] * x[2] + a[3] * x[3]"),
+            "{t}"
+        );
+        assert!(
+            t.contains("a[4] * x[0] + a[5] * x[1] + a[6] * x[2] + a[7] * x[3] + b[0] * u[0]"),
+            "{t}"
+        );
+        // Inverse masses once, and the acceleration output read from `a`, not copied.
+        assert!(t.contains("let inv_mass_xs = 1.0 / mass_xs;"), "{t}");
+        assert!(t.contains("c: [Real; 1],"), "{t}");
+        assert!(t.contains("let a = &self.a;"), "{t}");
+        // travel = xs - xu, exact.
+        assert!(t.contains("x[0] - x[1]"), "{t}");
+    }
+
+    #[test]
+    fn coupled_mass_matrix_goes_through_cholesky() {
+        let t = text("bcm-front-reference.sprung", Prec::F32);
+        assert!(t.contains("if !cholesky_solve(&mut mass, &mut rhs)"), "{t}");
+        assert!(!t.contains("inv_mass"), "{t}");
+    }
+}

@@ -1,0 +1,366 @@
+//! `Params`: the base parameters as fields, their defaults, by-name access, validation,
+//! one method per derived parameter, and the second-order matrices `M`, `C`, `K`, `F`,
+//! `G`, `E`.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use model_dsl::ParamKind;
+use proc_macro2::{Ident, TokenStream};
+use quote::quote;
+
+use super::api::{self, ident};
+use super::plan::{Names, Plan};
+use super::tokens::{docs, escape_doc, expr, int, pexpr, pexpr_atom, Prec};
+use crate::expr::Expr;
+
+/// `let Params { a, b, .. } = *src;` and the derived parameters the set needs, in order.
+pub(super) fn bind(plan: &Plan, used: &BTreeSet<usize>, src: TokenStream, p: Prec) -> TokenStream {
+    let info = plan.info;
+    let need = plan.closure(used);
+    let base: Vec<&Ident> = need
+        .iter()
+        .filter(|&&i| matches!(info.params[i].kind, ParamKind::Base { .. }))
+        .map(|&i| &plan.pid[i])
+        .collect();
+    let mut out = TokenStream::new();
+    if !base.is_empty() {
+        let rest = if base.len() == info.base_params().count() {
+            quote!()
+        } else {
+            quote!(, ..)
+        };
+        out.extend(quote!(let Params { #(#base),* #rest } = *#src;));
+    }
+    for &i in &info.derived_order {
+        if need.contains(&i) {
+            if let ParamKind::Derived { expr } = &info.params[i].kind {
+                let id = &plan.pid[i];
+                let e = pexpr(expr, p, &plan.pid);
+                out.extend(quote!(let #id = #e;));
+            }
+        }
+    }
+    out
+}
+
+fn unit(u: &str) -> &str {
+    if u.is_empty() {
+        "1"
+    } else {
+        u
+    }
+}
+
+/// The `Params` struct, its inherent methods and `Default`.
+pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
+    let info = plan.info;
+    let file = super::file_name(info);
+    let mut fields = TokenStream::new();
+    let mut defaults = TokenStream::new();
+    let mut derived = TokenStream::new();
+    for (i, prm) in info.params.iter().enumerate() {
+        let id = &plan.pid[i];
+        let name = &prm.name;
+        let meaning = if prm.doc.trim().is_empty() {
+            format!("Parameter `{name}`")
+        } else {
+            escape_doc(prm.doc.trim().trim_end_matches('.'))
+        };
+        match &prm.kind {
+            ParamKind::Base { default } => {
+                let fdoc = docs(&format!(
+                    "{meaning}, {} (default {default}).",
+                    unit(&prm.unit)
+                ));
+                fields.extend(quote!(#fdoc pub #id: Real,));
+                let v = p.lit(*default);
+                defaults.extend(quote!(#id: #v,));
+            }
+            ParamKind::Derived { expr } => {
+                let mut used = Vec::new();
+                expr.params(&mut used);
+                let b = bind(plan, &used.into_iter().collect(), quote!(self), p);
+                let e = pexpr(expr, p, &plan.pid);
+                let ddoc = docs(&format!(
+                    "{meaning}, {}: derived, `{name} = {}`.",
+                    unit(&prm.unit),
+                    expr.show(&info.param_names())
+                ));
+                derived.extend(quote! {
+                    #ddoc
+                    #[must_use]
+                    pub fn #id(&self) -> Real {
+                        #b
+                        #e
+                    }
+                });
+            }
+        }
+    }
+    let base_ids: Vec<&Ident> = info.base_params().map(|(i, _)| &plan.pid[i]).collect();
+    let base_names: Vec<&str> = info.base_params().map(|(_, q)| q.name.as_str()).collect();
+    let validate = validate(plan, p);
+    let matrices = matrices(plan, p);
+    let params_doc = docs(&format!(
+        "The base parameters of `{}`, SI units. `Params::DEFAULT` holds the values of `{file}`; change fields with struct update syntax, `Params {{ .., ..Params::DEFAULT }}`.",
+        info.name
+    ));
+    let [default, from_array, to_array, set, get] = [
+        api::DEFAULT,
+        api::FROM_ARRAY,
+        api::TO_ARRAY,
+        api::SET,
+        api::GET,
+    ]
+    .map(ident);
+    quote! {
+        #params_doc
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        #[allow(non_snake_case)]
+        pub struct Params {
+            #fields
+        }
+
+        #[allow(non_snake_case)]
+        impl Params {
+            /// The values of the model file.
+            pub const #default: Params = Params { #defaults };
+
+            /// The parameters from their values in the order of `PARAMETER_NAMES`.
+            #[must_use]
+            pub const fn #from_array(values: [Real; PARAMETERS]) -> Params {
+                let [#(#base_ids),*] = values;
+                Params { #(#base_ids),* }
+            }
+
+            /// The values in the order of `PARAMETER_NAMES`.
+            #[must_use]
+            pub const fn #to_array(self) -> [Real; PARAMETERS] {
+                [#(self.#base_ids),*]
+            }
+
+            /// Sets a base parameter by name (as in `PARAMETER_NAMES`), for configuration
+            /// read at run time. The value is checked by `validate` / `Model::new`.
+            ///
+            /// # Errors
+            /// `UnknownParameter` for a name that is not a base parameter (derived ones
+            /// follow from the base ones).
+            pub fn #set(&mut self, name: &str, value: Real) -> ::core::result::Result<(), ParamError> {
+                match name {
+                    #(#base_names => self.#base_ids = value,)*
+                    _ => return ::core::result::Result::Err(ParamError::UnknownParameter),
+                }
+                ::core::result::Result::Ok(())
+            }
+
+            /// A base parameter by name, `None` for an unknown name.
+            #[must_use]
+            pub fn #get(&self, name: &str) -> ::core::option::Option<Real> {
+                match name {
+                    #(#base_names => ::core::option::Option::Some(self.#base_ids),)*
+                    _ => ::core::option::Option::None,
+                }
+            }
+
+            #validate
+            #derived
+            #matrices
+        }
+
+        #[automatically_derived]
+        impl ::core::default::Default for Params {
+            fn default() -> Params {
+                Params::DEFAULT
+            }
+        }
+    }
+}
+
+/// `Params::validate`: every value finite, inertias positive, track widths non-zero,
+/// coefficients finite; each distinct expression checked once.
+fn validate(plan: &Plan, p: Prec) -> TokenStream {
+    let info = plan.info;
+    let mut checks = TokenStream::new();
+    for (i, prm) in info.params.iter().enumerate() {
+        let id = &plan.pid[i];
+        let name = &prm.name;
+        checks.extend(quote! {
+            if !#id.is_finite() {
+                return ::core::result::Result::Err(ParamError::NonFinite { name: #name });
+            }
+        });
+    }
+    let mut seen = BTreeSet::new();
+    for c in &info.coords {
+        let e = pexpr(&c.inertia, p, &plan.pid);
+        let cname = &c.name;
+        if seen.insert(e.to_string()) {
+            checks.extend(quote! {
+                if !positive(#e) {
+                    return ::core::result::Result::Err(ParamError::NonPositiveInertia { coordinate: #cname });
+                }
+            });
+        }
+    }
+    // Parameters themselves are checked finite above.
+    let mut seen_coef: BTreeSet<String> = plan.pid.iter().map(|i| i.to_string()).collect();
+    let track = Names::new(plan.d).fresh("track");
+    for el in &info.elements {
+        let ename = &el.name;
+        if let Some(t) = &el.track {
+            let e = pexpr(t, p, &plan.pid);
+            checks.extend(quote! {
+                let #track = #e;
+                if #track == 0.0 || !#track.is_finite() {
+                    return ::core::result::Result::Err(ParamError::ZeroTrackWidth { element: #ename });
+                }
+            });
+        }
+        for k in [&el.stiffness, &el.damping].into_iter().flatten() {
+            let e = pexpr_atom(k, p, &plan.pid);
+            if seen_coef.insert(e.to_string()) {
+                checks.extend(quote! {
+                    if !#e.is_finite() {
+                        return ::core::result::Result::Err(ParamError::NonFiniteCoefficient { element: #ename });
+                    }
+                });
+            }
+        }
+    }
+    let all: BTreeSet<usize> = (0..info.params.len()).collect();
+    let b = bind(plan, &all, quote!(self), p);
+    let vdoc = docs("Checks the values before any number is produced: every parameter (base and derived) finite, every mass and moment of inertia positive, every anti-roll bar track width non-zero, every stiffness and damping finite.\n\n# Errors\nThe first violation found, as a `ParamError`.");
+    let validate = ident(api::VALIDATE);
+    quote! {
+        #vdoc
+        pub fn #validate(&self) -> ::core::result::Result<(), ParamError> {
+            #b
+            #checks
+            ::core::result::Result::Ok(())
+        }
+    }
+}
+
+/// `mass_matrix` .. `actuator_matrix`: the exact entries over the parameters.
+fn matrices(plan: &Plan, p: Prec) -> TokenStream {
+    let d = plan.d;
+    let n = plan.n;
+    let one = |fname: &str,
+               what: &str,
+               cols: (usize, TokenStream),
+               get: &dyn Fn(usize, usize) -> Expr| {
+        let (ncols, cols_t) = cols;
+        let fname = ident(fname);
+        let out = Names::new(d).fresh("out");
+        let mut used = BTreeSet::new();
+        let mut sets = TokenStream::new();
+        for j in 0..ncols {
+            for i in 0..n {
+                let e = get(i, j);
+                if e.is_zero() {
+                    continue;
+                }
+                used.extend(e.params());
+                let v = expr(&e, p, &plan.pid, &BTreeMap::new());
+                let (ji, ii) = (int(j), int(i));
+                sets.extend(quote!(#out[#ji][#ii] = #v;));
+            }
+        }
+        let fdoc = docs(what);
+        let body = if sets.is_empty() {
+            quote!([[0.0; DOF]; #cols_t])
+        } else {
+            let b = bind(plan, &used, quote!(self), p);
+            quote! {
+                #b
+                let mut #out = [[0.0; DOF]; #cols_t];
+                #sets
+                #out
+            }
+        };
+        quote! {
+            #fdoc
+            #[must_use]
+            pub fn #fname(&self) -> [[Real; DOF]; #cols_t] {
+                #body
+            }
+        }
+    };
+    let (nr, na) = (plan.nr, plan.na);
+    let mut out = TokenStream::new();
+    out.extend(one(
+        api::MASS_MATRIX,
+        "The mass matrix `M` (kg, kg*m^2), column-major: entry (row `i`, column `j`) is `m[j][i]`.",
+        (n, quote!(DOF)),
+        &|i, j| d.m.get(i, j).clone(),
+    ));
+    out.extend(one(
+        api::DAMPING_MATRIX,
+        "The damping matrix `C` (N*s/m and the like), column-major.",
+        (n, quote!(DOF)),
+        &|i, j| d.c.get(i, j).clone(),
+    ));
+    out.extend(one(
+        api::STIFFNESS_MATRIX,
+        "The stiffness matrix `K` (N/m and the like), column-major.",
+        (n, quote!(DOF)),
+        &|i, j| d.k.get(i, j).clone(),
+    ));
+    out.extend(one(
+        api::ROAD_MATRIX,
+        "The road displacement input matrix `F` (`DOF` x `ROADS`), column-major: `M q'' + C q' + K q = F y + G y' + E f`.",
+        (nr, quote!(ROADS)),
+        &|i, j| d.f.get(i, j).clone(),
+    ));
+    out.extend(one(
+        api::ROAD_RATE_MATRIX,
+        "The road velocity input matrix `G` over every road (`DOF` x `ROADS`), column-major.",
+        (nr, quote!(ROADS)),
+        &|i, j| d.g.get(i, j).clone(),
+    ));
+    out.extend(one(
+        api::ACTUATOR_MATRIX,
+        "The actuator force input matrix `E` (`DOF` x `ACTUATORS`), column-major.",
+        (na, quote!(ACTUATORS)),
+        &|i, j| d.e.get(i, j).clone(),
+    ));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn text(file: &str, p: Prec) -> String {
+        let d = super::super::tests::derivation(file);
+        let plan = Plan::new(&d);
+        let f: syn::File = syn::parse2(items(&plan, p)).unwrap();
+        prettyplease::unparse(&f)
+    }
+
+    #[test]
+    fn quarter_car_params() {
+        let t = text("qcm.sprung", Prec::F64);
+        assert!(t.contains("pub ms: Real,"), "{t}");
+        assert!(t.contains("ms: 500.0,"), "{t}");
+        assert!(t.contains(r#""ks" => self.ks = value,"#), "{t}");
+        assert!(
+            t.contains("NonPositiveInertia {\n                coordinate: \"xs\","),
+            "{t}"
+        );
+        // K of the quarter car, exact: [[ks, -ks], [-ks, ks + kt]].
+        assert!(t.contains("out[1][1] = ks + kt;"), "{t}");
+        assert!(t.contains("out[0][1] = -ks;"), "{t}");
+        // No road rate: G is all zeros, written without a binding.
+        assert!(t.contains("pub fn road_rate_matrix(&self) -> [[Real; DOF]; ROADS] {\n        [[0.0; DOF]; ROADS]"), "{t}");
+    }
+
+    #[test]
+    fn derived_parameters_are_methods_over_their_inputs() {
+        let t = text("fcm.sprung", Prec::F32);
+        // `w = b1 + b2`, a derived track width: a method and a bound local.
+        assert!(t.contains("pub fn w(&self) -> Real {"), "{t}");
+        assert!(t.contains("let w = b1 + b2;"), "{t}");
+        assert!(t.contains("ParamError::ZeroTrackWidth"), "{t}");
+    }
+}
