@@ -217,10 +217,24 @@ fn scope_of(name: &str) -> Option<Scope> {
     ALL.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
 }
 
-/// Why a name cannot be a parameter, if it cannot.
-fn param_clash(name: &str, derived: bool) -> Option<String> {
+/// Why a name is no plain Rust identifier, if it is not.
+fn not_plain(name: &str) -> Option<String> {
     if KEYWORDS.contains(&name) {
         return Some(format!("`{name}` is a Rust keyword"));
+    }
+    if name.starts_with("r#") {
+        return Some(format!("`{name}` is a raw identifier"));
+    }
+    if syn::parse_str::<Ident>(name).is_err() {
+        return Some(format!("`{name}` is not a Rust identifier"));
+    }
+    None
+}
+
+/// Why a name cannot be a parameter, if it cannot.
+fn param_clash(name: &str, derived: bool) -> Option<String> {
+    if let Some(why) = not_plain(name) {
+        return Some(why);
     }
     if PRELUDE.contains(&name) {
         return Some(format!(
@@ -238,8 +252,8 @@ fn param_clash(name: &str, derived: bool) -> Option<String> {
 
 /// Why a name cannot be a model (module) name, if it cannot.
 fn module_clash(name: &str) -> Option<String> {
-    if KEYWORDS.contains(&name) {
-        return Some(format!("`{name}` is a Rust keyword"));
+    if let Some(why) = not_plain(name) {
+        return Some(why);
     }
     if PRELUDE.contains(&name) {
         return Some(format!(

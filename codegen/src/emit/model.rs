@@ -46,7 +46,11 @@ fn new_body(plan: &Plan, p: Prec) -> TokenStream {
     if plan.diagonal {
         for (i, (mid, iid)) in l.mass.iter().enumerate() {
             let e = expr(d.m.get(i, i), p, &plan.pid, sh);
-            body.extend(quote!(let #mid = #e; let #iid = #one / #mid;));
+            body.extend(quote!(let #mid = #e;));
+            // A row of X with no entry (a coordinate nothing acts on) needs no inverse.
+            if plan.xnz.iter().any(|&(r, _)| r == i) {
+                body.extend(quote!(let #iid = #one / #mid;));
+            }
         }
         let masses = l.mass.iter().map(|(m, _)| m);
         let (all, lo, hi, v) = (

@@ -1142,6 +1142,18 @@ fn command_cases(dir: &Path) -> Vec<Case> {
             .file("models/qcm.sprung")
             .located(),
         );
+        // A derived parameter named like a method of the emitted `Params` (E0592 once):
+        // refused at its declaration, with the caret.
+        v.push(
+            Case::new(
+                "codegen_derived_named_like_a_params_method",
+                &["codegen", "tests/bad-codegen/derived_validate.sprung"],
+                Expect::Input,
+            )
+            .file("tests/bad-codegen/derived_validate.sprung")
+            .located()
+            .contains("Params::validate"),
+        );
         v.push(
             Case::new(
                 "codegen_unknown_param",

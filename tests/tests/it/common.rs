@@ -20,7 +20,7 @@ pub fn sprung(args: &[&str]) -> sprung_cli::Outcome {
     let abs: Vec<String> = args
         .iter()
         .map(|a| {
-            if a.starts_with("models/") {
+            if a.starts_with("models/") || a.starts_with("tests/bad-codegen/") {
                 root.join(a).display().to_string()
             } else {
                 a.to_string()

@@ -504,3 +504,55 @@ fn generated_rk4_step_map_equals_rk4_step() {
     check!(fcm);
     check!(bcm_front_reference);
 }
+
+/// The held discretisation of a model with tyre damping is the exact elimination that
+/// `analysis` simulates with (`x~ = x - B_v y`): the same `Phi` and `Gamma~`, and a road
+/// step moves the physical state at once by `B_v h` (the impulse of `y'`), without `y'`
+/// ever being fed.
+#[test]
+fn generated_held_discretisation_is_the_exact_elimination() {
+    use generated::qcm_tyre_damping as g;
+    let model = model_dsl::load(&model_path("qcm-tyre-damping.sprung")).unwrap();
+    let ev = codegen::evaluate(model, &[]).unwrap();
+    let lti = analysis::lti::Lti::from_evaluated(&ev);
+    let (red, _dv) = lti.eliminate_velocity_inputs();
+    let dt = 1e-3;
+    let want = red.zoh(dt).unwrap();
+    let m = g::Model::new(&g::Params::DEFAULT).unwrap();
+    let held = m.discretize_held(dt).unwrap();
+    close("held Phi", &cm(&held.phi), &want.phi, 1e-12);
+    close("held Gamma", &cm(&held.gamma), &want.gamma0, 1e-12);
+    // A 0.1 m step: the wheel's velocity jumps to B_v h = ct/mu * h at once.
+    let h = 0.1;
+    let w = [h];
+    let xt = held.held_state(&[0.0; g::STATES], &[0.0]);
+    let x0 = held.physical_state(&xt, &w);
+    let bv = m.input_matrix()[1];
+    for i in 0..g::STATES {
+        assert!((x0[i] - bv[i] * h).abs() < 1e-15, "{i}: {x0:?}");
+    }
+    assert!(x0[3] > 0.0, "the wheel moves up at once");
+    // Stepping the held form matches the eliminated runtime simulation sample by sample.
+    let mut xt = held.held_state(&[0.0; g::STATES], &w);
+    let mut xr = DVector::from_column_slice(&xt);
+    let u = DVector::from_column_slice(&w);
+    for k in 0..500 {
+        xt = held.step(&xt, &w);
+        xr = &want.phi * &xr + &want.gamma0 * &u;
+        for i in 0..g::STATES {
+            assert!((xt[i] - xr[i]).abs() < 1e-12, "step {k} state {i}");
+        }
+    }
+    // It settles with the body 0.1 m up, physical state at rest.
+    let mut x = xt;
+    for _ in 0..20_000 {
+        x = held.step(&x, &w);
+    }
+    let phys = held.physical_state(&x, &w);
+    assert!(
+        (phys[0] - h).abs() < 1e-6 && phys[2].abs() < 1e-6,
+        "{phys:?}"
+    );
+    let y = m.outputs(&phys, &g::HeldDiscrete::full_input(&w));
+    assert_eq!(y.len(), g::OUTPUTS);
+}

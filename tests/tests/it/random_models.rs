@@ -55,7 +55,7 @@ struct End {
 }
 
 /// A random valid model.
-fn model_text(v: &[u32]) -> String {
+pub(crate) fn model_text(v: &[u32]) -> String {
     let mut d = Draw { v, i: 0, uniq: 0 };
     let mut params = String::new();
     let mut body = String::new();
