@@ -1,85 +1,116 @@
-//! Runs codegen over every `models/*.sprung` file (sorted by file name) and writes one
-//! module per model to `OUT_DIR`, plus `models.rs`, the index `src/lib.rs` includes. Files
-//! are rewritten only when their content changed, so that a rebuild does not recompile
-//! consumers needlessly.
+//! Compiles every `models/*.sprung` file (sorted by file name) with `sprung-build` into one
+//! module per model in `OUT_DIR`, and writes `models.rs`, the index `src/lib.rs` includes:
+//! one documented `pub mod` per model and, for the feature `sources`, `SOURCES`. With the
+//! feature `fixtures`, the test models of `fixtures/` go to `OUT_DIR/fixtures/`. Files are
+//! rewritten only when their content changed, so that a rebuild does not recompile consumers
+//! needlessly. Errors are printed as located compiler messages (`file:line:col`).
 
+use std::error::Error;
 use std::path::{Path, PathBuf};
 
-fn write_if_changed(path: &Path, text: &str) {
-    if std::fs::read_to_string(path).ok().as_deref() == Some(text) {
-        return;
-    }
-    if let Err(e) = std::fs::write(path, text) {
-        panic!("cannot write {}: {e}", path.display());
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("{e}");
+        std::process::exit(1);
     }
 }
 
-fn main() {
-    let manifest =
-        PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR"));
-    let out = PathBuf::from(std::env::var_os("OUT_DIR").expect("OUT_DIR"));
+fn env_path(name: &str) -> Result<PathBuf, String> {
+    std::env::var_os(name)
+        .map(PathBuf::from)
+        .ok_or_else(|| format!("error: {name} is not set: expected to run as a build script"))
+}
+
+fn run() -> Result<(), Box<dyn Error>> {
+    let manifest = env_path("CARGO_MANIFEST_DIR")?;
+    let out = env_path("OUT_DIR")?;
     let models = manifest.join("../models");
     println!("cargo:rerun-if-changed=build.rs");
+    // New and removed files: Cargo watches the folder's entries too.
     println!("cargo:rerun-if-changed={}", models.display());
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&models)
-        .unwrap_or_else(|e| panic!("cannot read {}: {e}", models.display()))
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "sprung"))
-        .collect();
-    files.sort();
-    let mut index = Vec::new();
-    for path in &files {
-        println!("cargo:rerun-if-changed={}", path.display());
-        // Errors name the file, line and column, like the CLI's.
-        let model = model_dsl::load(path).unwrap_or_else(|d| panic!("\n{}", d.render()));
-        let d = codegen::derive(&model).unwrap_or_else(|e| panic!("\n{e}"));
-        let text = codegen::emit::module(&d, &codegen::emit::Options::default())
-            .unwrap_or_else(|e| panic!("\n{}: error: {e}", path.display()));
-        let name = codegen::emit::module_name(&d).unwrap_or_else(|e| panic!("\n{e}"));
-        let file = format!("{name}.rs");
-        write_if_changed(&out.join(&file), &text);
-        index.push((name, model.doc.clone(), file));
-    }
-    index.sort();
-    if let Some(w) = index.windows(2).find(|w| w[0].0 == w[1].0) {
-        panic!(
-            "two model files declare the model name `{}`: expected unique names",
-            w[0].0
-        );
-    }
-    let text = codegen::emit::index(&index).unwrap_or_else(|e| panic!("\n{e}"));
-    write_if_changed(&out.join("models.rs"), &text);
-    if std::env::var_os("CARGO_FEATURE_FIXTURES").is_some() {
-        write_if_changed(
-            &out.join("fixture_coupled_fcm.rs"),
-            &coupled_fixture(&models),
-        );
-        for name in ["clash", "free"] {
-            let path = manifest.join(format!("fixtures/{name}.sprung"));
-            println!("cargo:rerun-if-changed={}", path.display());
-            let model = model_dsl::load(&path).unwrap_or_else(|d| panic!("\n{}", d.render()));
-            let d = codegen::derive(&model).unwrap_or_else(|e| panic!("\n{e}"));
-            let text = codegen::emit::module(&d, &codegen::emit::Options::default())
-                .unwrap_or_else(|e| panic!("\n{e}"));
-            write_if_changed(&out.join(format!("fixture_{name}.rs")), &text);
+    let mut files = Vec::new();
+    let entries = std::fs::read_dir(&models)
+        .map_err(|e| format!("{}: error: cannot read: {e}", models.display()))?;
+    for entry in entries {
+        let path = entry
+            .map_err(|e| format!("{}: error: cannot read: {e}", models.display()))?
+            .path();
+        if path.extension().is_some_and(|x| x == "sprung") {
+            files.push(path);
         }
     }
+    files.sort();
+    let written = sprung_build::Config::new().out_dir(&out).write(&files)?;
+    for line in &written.directives {
+        println!("{line}");
+    }
+    let mut index: Vec<(&str, &str, String)> = written
+        .files
+        .iter()
+        .map(|f| {
+            (
+                f.emitted.name.as_str(),
+                f.emitted.doc.as_str(),
+                format!("{}.rs", f.emitted.name),
+            )
+        })
+        .collect();
+    index.sort();
+    write_if_changed(&out.join("models.rs"), &index_text(&index))?;
+    if std::env::var_os("CARGO_FEATURE_FIXTURES").is_some() {
+        let fixtures: Vec<PathBuf> = ["clash", "coupled", "free"]
+            .iter()
+            .map(|name| manifest.join(format!("fixtures/{name}.sprung")))
+            .collect();
+        let written = sprung_build::Config::new()
+            .out_dir(out.join("fixtures"))
+            .write(&fixtures)?;
+        for line in &written.directives {
+            println!("{line}");
+        }
+    }
+    Ok(())
 }
 
-/// The full car with a mass matrix that is not diagonal (`M[0][3] = M[3][0] = mf/10`), so
-/// that the tests exercise the emitted fixed-size Cholesky solve, which no model file needs
-/// yet (the DSL's bodies are described at their centres of gravity).
-fn coupled_fixture(models: &Path) -> String {
-    let model =
-        model_dsl::load(&models.join("fcm.sprung")).unwrap_or_else(|d| panic!("\n{}", d.render()));
-    let mut d = codegen::derive(&model).unwrap_or_else(|e| panic!("\n{e}"));
-    let mf = model.param_index("mf").expect("fcm has mf");
-    let tenth = model_dsl::Rational::new(1, 10).expect("1/10");
-    let e = codegen::Expr::param(mf)
-        .and_then(|x| x.scale(tenth))
-        .expect("mf/10");
-    *d.m.at(0, 3) = e.clone();
-    *d.m.at(3, 0) = e;
-    codegen::emit::module(&d, &codegen::emit::Options::default())
-        .unwrap_or_else(|e| panic!("\nfixture: {e}"))
+/// The index: `models` holds `(module name, model doc, file name in OUT_DIR)`, sorted. Docs
+/// are string literals (any text is valid there); brackets are escaped so that rustdoc does
+/// not read them as links.
+fn index_text(models: &[(&str, &str, String)]) -> String {
+    let mut s = String::from("// @generated by generated/build.rs: do not edit.\n");
+    for (name, doc, file) in models {
+        s.push('\n');
+        let doc = doc.trim();
+        if doc.is_empty() {
+            s.push_str(&format!("#[doc = \" The `{name}` model.\"]\n"));
+        }
+        for line in doc.lines() {
+            let line = line.trim_end().replace('[', "\\[").replace(']', "\\]");
+            let line = if line.is_empty() {
+                line
+            } else {
+                format!(" {line}")
+            };
+            s.push_str(&format!("#[doc = {line:?}]\n"));
+        }
+        s.push_str(&format!(
+            "pub mod {name} {{\n    ::core::include!(::core::concat!(::core::env!(\"OUT_DIR\"), \"/{file}\"));\n}}\n"
+        ));
+    }
+    s.push_str(
+        "\n/// The emitted text of every module, `(module name, source)`, sorted by name (feature\n/// `sources`).\n#[cfg(feature = \"sources\")]\npub const SOURCES: &[(&str, &str)] = &[\n",
+    );
+    for (name, _, file) in models {
+        s.push_str(&format!(
+            "    (\n        \"{name}\",\n        ::core::include_str!(::core::concat!(::core::env!(\"OUT_DIR\"), \"/{file}\")),\n    ),\n"
+        ));
+    }
+    s.push_str("];\n");
+    s
+}
+
+fn write_if_changed(path: &Path, text: &str) -> Result<(), String> {
+    if std::fs::read_to_string(path).ok().as_deref() == Some(text) {
+        return Ok(());
+    }
+    std::fs::write(path, text).map_err(|e| format!("{}: error: cannot write: {e}", path.display()))
 }

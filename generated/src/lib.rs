@@ -1,6 +1,7 @@
 //! # generated: the models of `models/*.sprung` as `#![no_std]` Rust
 //!
-//! `build.rs` runs [codegen](../codegen/index.html) over every model file and includes one
+//! `build.rs` compiles every model file with `sprung-build` (the crate users call from their
+//! own build scripts, see the README's "Your own model in your crate") and includes one
 //! module per model, named after the model (`generated::fcm`, `generated::qcm_tyre_damping`,
 //! ...). Each module is the text `sprung codegen models/<file>.sprung` prints, one
 //! self-contained file that needs nothing beyond `core`: no heap, no `unsafe`, no panics.
@@ -23,8 +24,11 @@
 //! `j`) at `m[j][i]`), as nalgebra stores them.
 //!
 //! # Features
-//! - `fixtures`: also compiles three test models (a coupled mass matrix, clashing names, the
-//!   smallest shapes), for the workspace tests only.
+//! Both are off by default, so that a firmware crate gets the models and nothing else.
+//! - `sources`: `SOURCES`, the emitted text of every module as `(module name, source)`
+//!   sorted by name (about 1 MB of text), for tests that compare emissions.
+//! - `fixtures`: also compiles three test models of `fixtures/` (a coupled mass matrix,
+//!   clashing names, the smallest shapes), for the workspace tests only.
 //!
 //! ```
 //! use generated::fcm;
@@ -48,14 +52,15 @@
 
 ::core::include!(::core::concat!(::core::env!("OUT_DIR"), "/models.rs"));
 
-/// Test fixture (feature `fixtures`): the full car with a coupled, non-diagonal mass matrix,
-/// emitted like every model, so that the tests cover the fixed-size Cholesky path.
+/// Test fixture (feature `fixtures`): `fixtures/coupled.sprung`, the full car with its
+/// centre of gravity away from the body's reference point (`cg at`), so that the mass matrix
+/// is not diagonal and the tests cover the emitted fixed-size Cholesky path.
 #[cfg(feature = "fixtures")]
 #[doc(hidden)]
 pub mod fixture_coupled_fcm {
     ::core::include!(::core::concat!(
         ::core::env!("OUT_DIR"),
-        "/fixture_coupled_fcm.rs"
+        "/fixtures/coupled_fcm.rs"
     ));
 }
 
@@ -67,7 +72,7 @@ pub mod fixture_coupled_fcm {
 pub mod fixture_clash {
     ::core::include!(::core::concat!(
         ::core::env!("OUT_DIR"),
-        "/fixture_clash.rs"
+        "/fixtures/clash.rs"
     ));
 }
 
@@ -75,5 +80,8 @@ pub mod fixture_clash {
 #[cfg(feature = "fixtures")]
 #[doc(hidden)]
 pub mod fixture_free {
-    ::core::include!(::core::concat!(::core::env!("OUT_DIR"), "/fixture_free.rs"));
+    ::core::include!(::core::concat!(
+        ::core::env!("OUT_DIR"),
+        "/fixtures/free.rs"
+    ));
 }

@@ -305,6 +305,14 @@ check_model!(
     bcm_front_reference,
     "bcm-front-reference.sprung"
 );
+// The full car with its centre of gravity away from the body's reference point (`cg at`):
+// heave, roll and pitch coupled in the mass matrix, the emitted Cholesky on a 7-DOF model.
+check_model!(
+    generated_fixture_coupled_fcm,
+    fixture_coupled_fcm,
+    crate::common::root().join("generated/fixtures/coupled.sprung"),
+    "coupled.sprung"
+);
 // The smallest shapes: one mass, an actuator, no road, no outputs.
 check_model!(
     generated_fixture_free,
@@ -397,22 +405,25 @@ fn generated_codegen_set_overrides_defaults() {
     );
 }
 
-/// A mass matrix that is not diagonal (the full car with heave coupled to the front-left
-/// wheel by `mf/10`) goes through the emitted fixed-size Cholesky solve in `Model::new`; it
-/// agrees with the runtime path's nalgebra Cholesky, and a coupling that makes `M`
-/// indefinite is refused.
+/// A mass matrix that is not diagonal through the language (`generated/fixtures/coupled.sprung`:
+/// the full car with the body's centre of gravity away from its reference point, `cg at (xc,
+/// yc)`, which couples heave, roll and pitch) goes through the emitted fixed-size Cholesky
+/// solve in `Model::new`; it agrees with the runtime path's nalgebra Cholesky, and a mass
+/// matrix that is singular to working precision is refused.
 #[test]
 fn generated_coupled_mass_matrix_uses_cholesky() {
     use generated::fixture_coupled_fcm as g;
-    let model = model_dsl::load(&model_path("fcm.sprung")).unwrap();
-    let mut d = codegen::derive(&model).unwrap();
-    let mf = model.param_index("mf").unwrap();
-    let e = codegen::Expr::param(mf)
-        .unwrap()
-        .scale(model_dsl::Rational::new(1, 10).unwrap())
-        .unwrap();
-    *d.m.at(0, 3) = e.clone();
-    *d.m.at(3, 0) = e;
+    let model =
+        model_dsl::load(&crate::common::root().join("generated/fixtures/coupled.sprung")).unwrap();
+    let d = codegen::derive(&model).unwrap();
+    // The derivation is not diagonal, so the Cholesky path was emitted: heave-roll,
+    // heave-pitch and roll-pitch are all coupled.
+    assert!(!d.m.is_diagonal());
+    let num = codegen::Numeric::new(&d, &model.defaults()).unwrap();
+    for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+        assert!(num.m[(i, j)] != 0.0, "M[{i}][{j}] is zero");
+        assert_eq!(g::Params::DEFAULT.mass_matrix()[j][i], num.m[(i, j)]);
+    }
     let mut rng = Rng(0xC0FFEE);
     for trial in 0..30 {
         let set = random_overrides(&model, &mut rng);
@@ -452,14 +463,21 @@ fn generated_coupled_mass_matrix_uses_cholesky() {
             1e-12,
         );
     }
-    // m = 1500 and mf/10 = 1e8: m * mf < (mf/10)^2, so M is not positive definite.
+    // A roll inertia so small that M is singular to working precision: M[1][1] = Ix + m yc^2
+    // rounds to m yc^2, and the roll pivot of the Cholesky factor, M[1][1] - (m yc)^2 / m,
+    // vanishes. The value is positive, so it passes `validate`; the solve refuses it.
     let bad = g::Params {
-        mf: 1e9,
+        Ix: 1e-20,
         ..g::Params::DEFAULT
     };
+    assert_eq!(bad.validate(), Ok(()));
     assert_eq!(g::Model::new(&bad), Err(g::ParamError::SingularMass));
-    // The derivation with the coupling is not diagonal, so the Cholesky path was emitted.
-    assert!(!d.m.is_diagonal());
+    // The runtime path refuses it too.
+    let values = model.values_with(&[("Ix".into(), 1e-20)]).unwrap();
+    assert!(matches!(
+        codegen::Numeric::new(&d, &values),
+        Err(codegen::NumericError::SingularMass)
+    ));
 }
 
 /// The precomputed RK4 step map equals the RK4 step, for models with diagonal and coupled
