@@ -1,5 +1,6 @@
 //! sprung-build as a build script uses it: located errors, overrides, precisions, duplicate
-//! names, rewriting only what changed, the `cargo:` lines.
+//! names, rewriting only what changed, the `cargo:` lines; and the README's example crate,
+//! which must be the files of `examples/firmware/` exactly.
 
 use std::path::{Path, PathBuf};
 
@@ -296,4 +297,59 @@ fn emit_errors_without_a_place_name_the_file() {
         "{e}"
     );
     assert!(std::error::Error::source(&e).is_some());
+}
+
+/// The README's section "Your own model in your crate" shows the example crate's
+/// `Cargo.toml`, `build.rs` and `src/lib.rs` in full, exactly as they are in the repository.
+#[test]
+fn readme_shows_the_example_crate_exactly() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let start = readme
+        .find("\n## Your own model in your crate\n")
+        .expect("the README section");
+    let section = &readme[start + 1..];
+    let section = match section[3..].find("\n## ") {
+        Some(end) => &section[..end + 4],
+        None => section,
+    };
+    let mut blocks = Vec::new();
+    let mut rest = section;
+    while let Some(open) = rest.find("\n```") {
+        let after = &rest[open + 4..];
+        let Some(eol) = after.find('\n') else { break };
+        let lang = after[..eol].trim().to_string();
+        let body = &after[eol + 1..];
+        let close = body.find("\n```").expect("a closed block");
+        blocks.push((lang, body[..close + 1].to_string()));
+        rest = &body[close + 4..];
+    }
+    let example = root().join("examples/firmware");
+    let files = [
+        ("toml", "Cargo.toml"),
+        ("rust", "build.rs"),
+        ("rust", "src/lib.rs"),
+    ];
+    let shown: Vec<&(String, String)> = blocks
+        .iter()
+        .filter(|(lang, _)| lang == "toml" || lang == "rust")
+        .collect();
+    assert_eq!(shown.len(), files.len(), "{blocks:?}");
+    for ((lang, body), (want_lang, file)) in shown.into_iter().zip(files) {
+        assert_eq!(lang, want_lang, "{file}");
+        let text = std::fs::read_to_string(example.join(file)).unwrap();
+        assert_eq!(
+            body, &text,
+            "README's {file} differs from examples/firmware/{file}"
+        );
+    }
+}
+
+/// The example's model derives and emits in both precisions.
+#[test]
+fn the_example_model_emits() {
+    let truck = root().join("examples/firmware/models/truck.sprung");
+    let e = Config::new().emit(&truck).unwrap();
+    assert_eq!(e.name, "truck");
+    assert!(e.warnings.is_empty(), "{}", e.warnings);
+    assert!(!e.doc.is_empty());
 }
