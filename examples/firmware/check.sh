@@ -1,8 +1,8 @@
 #!/bin/sh
 # Builds the example firmware crate (a user's crate outside the workspace, its model
-# compiled by sprung-build) as a release staticlib with panic = "abort", and checks that its
-# own object (LTO merges the emitted model into it) defines and references no symbol
-# containing `panic`. The target folder is nostd-check's, so that the build-time crates
+# compiled by sprung-build) as a release staticlib with panic = "abort", checks that its own
+# object (LTO merges the emitted model into it) defines and references no symbol containing
+# `panic`, then links the C program tests/host.c with it and runs it. The target folder is nostd-check's, so that the build-time crates
 # (sprung-build, codegen, model-dsl, syn, nalgebra) are built once for both checks.
 set -eu
 cd "$(dirname "$0")"
@@ -32,4 +32,6 @@ if [ -n "$found" ]; then
     echo "$found" >&2
     exit 1
 fi
-echo "firmware: ok, no panic symbols in $objs"
+"${CC:-cc}" -std=c99 -Wall -Wextra -Werror -O2 -o "$tmp/host" tests/host.c "$lib" -lm
+"$tmp/host"
+echo "firmware: ok, no panic symbols in $objs; the C API works"

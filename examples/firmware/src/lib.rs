@@ -1,8 +1,9 @@
 //! Seat-controller firmware for a two-axle truck: the model of `models/truck.sprung`,
 //! compiled by `sprung-build` when this crate builds (see `build.rs`), predicts the driver's
 //! seat acceleration from the road heights under the axles, in `f32` (for a microcontroller
-//! with a single-precision FPU) and in `f64`. No heap, no `std`, and no panic path:
-//! `check.sh` builds the release staticlib and checks that its object has no panic symbol.
+//! with a single-precision FPU) and in `f64`, behind a C ABI. No heap, no `std`, and no
+//! panic path: `check.sh` builds the release staticlib, checks that its object has no panic
+//! symbol, and runs the C program `tests/host.c` against it.
 #![no_std]
 #![deny(warnings)]
 #![deny(missing_docs)]
@@ -23,13 +24,6 @@ pub const BLOCK: usize = 500;
 
 /// The sample time the model was compiled for, s (set in `build.rs`).
 pub const SAMPLE_TIME: f64 = truck::f64::SAMPLE_TIME;
-
-/// The model file's parameter values in single precision, SI units, in the order of
-/// `models/truck.sprung` (base parameters only).
-pub const DEFAULT_PARAMS_F32: [f32; PARAMETERS] = truck::f32::Params::DEFAULT.to_array();
-
-/// The model file's parameter values in double precision, as [`DEFAULT_PARAMS_F32`].
-pub const DEFAULT_PARAMS_F64: [f64; PARAMETERS] = truck::f64::Params::DEFAULT.to_array();
 
 /// Where `name` is in `names` (`names.len()` when it is not there), at compile time.
 const fn position(names: &[&str], name: &str) -> usize {
@@ -64,22 +58,26 @@ pub const BAD_SAMPLE_TIME: i32 = 2;
 /// Simulates one block of road samples in single precision and writes the seat's vertical
 /// acceleration after each sample (m/s², up positive).
 ///
-/// `params` are the base parameters in SI units ([`DEFAULT_PARAMS_F32`] for the model
-/// file's), `dt` the sample time in s; the model is built and discretised (zero-order hold)
-/// once per block, so the parameters may change from one block to the next. `state` is the
-/// truck's state `[q; q']` at the start of the block (zeros: at rest), advanced to its end.
-/// `road` holds the heights under the front and the rear axle (m), each held over its
-/// sample. Returns 0, or [`BAD_PARAMS`] or [`BAD_SAMPLE_TIME`] with `state` and `seat_acc`
-/// untouched.
+/// `params` are the base parameters in SI units, in the order of `models/truck.sprung`, or
+/// null for the model file's values; `dt` is the sample time in s. The model is built and
+/// discretised (zero-order hold) once per block, so the parameters may change from one block
+/// to the next. `state` is the truck's state `[q; q']` at the start of the block (zeros: at
+/// rest), advanced to its end. `road` holds the heights under the front and the rear axle
+/// (m), each held over its sample. Returns 0, or [`BAD_PARAMS`] or [`BAD_SAMPLE_TIME`] with
+/// `state` and `seat_acc` untouched.
 #[no_mangle]
 pub extern "C" fn truck_seat_block_f32(
-    params: &[f32; PARAMETERS],
+    params: Option<&[f32; PARAMETERS]>,
     dt: f32,
     state: &mut [f32; STATES],
     road: &[[f32; INPUTS]; BLOCK],
     seat_acc: &mut [f32; BLOCK],
 ) -> i32 {
-    let Ok(model) = truck::f32::Model::new(&truck::f32::Params::from_array(*params)) else {
+    let params = match params {
+        Some(values) => truck::f32::Params::from_array(*values),
+        None => truck::f32::Params::DEFAULT,
+    };
+    let Ok(model) = truck::f32::Model::new(&params) else {
         return BAD_PARAMS;
     };
     let Ok(discrete) = model.discretize(dt) else {
@@ -97,13 +95,17 @@ pub extern "C" fn truck_seat_block_f32(
 /// [`truck_seat_block_f32`] in double precision.
 #[no_mangle]
 pub extern "C" fn truck_seat_block_f64(
-    params: &[f64; PARAMETERS],
+    params: Option<&[f64; PARAMETERS]>,
     dt: f64,
     state: &mut [f64; STATES],
     road: &[[f64; INPUTS]; BLOCK],
     seat_acc: &mut [f64; BLOCK],
 ) -> i32 {
-    let Ok(model) = truck::f64::Model::new(&truck::f64::Params::from_array(*params)) else {
+    let params = match params {
+        Some(values) => truck::f64::Params::from_array(*values),
+        None => truck::f64::Params::DEFAULT,
+    };
+    let Ok(model) = truck::f64::Model::new(&params) else {
         return BAD_PARAMS;
     };
     let Ok(discrete) = model.discretize(dt) else {
