@@ -1,12 +1,47 @@
-//! What a derivation carries of its model besides the equations: names, documentation,
-//! units, the parameters' definitions, the value checks and where each name was declared.
+//! The IR the emitter reads: [`Ir`], the exact [`Derivation`] and [`ModelInfo`], what the
+//! emitter needs of the model besides the equations (names, documentation, units, the
+//! parameters' definitions, the value checks and where each name was declared).
 //!
-//! [`ModelInfo`] is filled once by [`Derivation::new`](crate::Derivation::new) and read by
-//! the emitter ([`crate::emit`]), which never sees the [`Model`]. Overriding defaults is a
-//! model-level operation ([`Model::with_defaults`]) done before the derivation, so no caller
-//! edits a derivation.
+//! [`Ir::new`] (or [`crate::lower`]) builds both once; the emitter ([`crate::emit`]) reads
+//! the IR alone and never sees the [`Model`]. Overriding defaults is a model-level operation
+//! ([`Model::with_defaults`]) done before, so no caller edits an IR. The analyses need only
+//! the [`Derivation`], which does not pay for the metadata.
+
+use std::ops::Deref;
 
 use model_dsl::{Diagnostics, Loc, Model, PExpr, Param, ParamKind};
+
+use crate::lagrange::{Derivation, DeriveError};
+
+/// The emitter's input: the derivation and the model's metadata.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ir {
+    /// The exact equations of motion.
+    pub derivation: Derivation,
+    /// The model's names, docs, units, parameter definitions and declarations.
+    pub info: ModelInfo,
+}
+
+impl Ir {
+    /// Derives a model and takes its metadata.
+    ///
+    /// # Errors
+    /// As [`Derivation::new`].
+    pub fn new(model: &Model) -> Result<Ir, DeriveError> {
+        Ok(Ir {
+            derivation: Derivation::new(model)?,
+            info: ModelInfo::of(model),
+        })
+    }
+}
+
+/// The derivation's fields and methods read through the IR.
+impl Deref for Ir {
+    type Target = Derivation;
+    fn deref(&self) -> &Derivation {
+        &self.derivation
+    }
+}
 
 /// The model's metadata, as emission needs it.
 #[derive(Clone, Debug, PartialEq)]

@@ -232,9 +232,6 @@ impl std::error::Error for DeriveError {}
 pub struct Derivation {
     /// The model's name.
     pub name: String,
-    /// The model's names, docs, units, parameter definitions and declarations: everything
-    /// the emitter needs besides the equations.
-    pub info: crate::info::ModelInfo,
     /// Parameter names, indexed like the model's parameters.
     pub params: Vec<String>,
     /// Coordinate names (the order of `q`).
@@ -488,7 +485,6 @@ impl Derivation {
             .collect();
         Ok(Derivation {
             name: model.name.clone(),
-            info: crate::info::ModelInfo::of(model),
             params: model.params.iter().map(|p| p.name.clone()).collect(),
             coords,
             roads,

@@ -32,7 +32,7 @@ pub mod print;
 use std::fmt;
 
 pub use expr::Expr;
-pub use info::ModelInfo;
+pub use info::{Ir, ModelInfo};
 pub use lagrange::{Derivation, DeriveError, OutputRow, Quadratic, SymMatrix, SymStateSpace};
 pub use model_dsl::{Diagnostics, Model};
 pub use numeric::{Numeric, NumericError};
@@ -84,6 +84,14 @@ pub struct Evaluated {
 /// See [`Error`].
 pub fn derive(model: &Model) -> Result<Derivation, Error> {
     Derivation::new(model).map_err(|e| Error::Derive(model.file.clone(), e))
+}
+
+/// Derives a model for emission: the [`Ir`] that [`emit::module`] reads.
+///
+/// # Errors
+/// See [`Error`].
+pub fn lower(model: &Model) -> Result<Ir, Error> {
+    Ir::new(model).map_err(|e| Error::Derive(model.file.clone(), e))
 }
 
 /// From text to numeric matrices, with `--set` style overrides.

@@ -15,10 +15,29 @@
 //!   matrices `mass_matrix`, `damping_matrix`, `stiffness_matrix`, `road_matrix` (F),
 //!   `road_rate_matrix` (G), `actuator_matrix` (E);
 //! - `Model::new(&Params)`: all parameter-only work once; then `derivative(x, u)`,
-//!   `outputs(x, u)`, `rk4_step(x, u, dt)`, `discretize(dt) -> Discrete`, and the dense
-//!   `state_matrix`, `input_matrix`, `output_matrix`, `feedthrough_matrix`;
-//! - `Discrete { phi, gamma, dt }` with `step(x, u)`; `PHI`, `GAMMA`, `DISCRETE` and
-//!   `SAMPLE_TIME`: the default parameters discretised at build time.
+//!   `outputs(x, u)`, `rk4_step(x, u, dt)`, `discretize(dt) -> Discrete`,
+//!   `rk4_discretize(dt)`, their `_with` forms that take a caller's `Workspace`, and the
+//!   dense `state_matrix`, `input_matrix`, `output_matrix`, `feedthrough_matrix`;
+//! - `Discrete { phi, gamma, dt }` with `step(x, u)`; the statics `DISCRETE` (and `PHI`,
+//!   `GAMMA`, references to its tables) and `SAMPLE_TIME`: the default parameters
+//!   discretised at build time;
+//! - in models with road velocities (tyre damping), `Model::discretize_held(dt) ->
+//!   HeldDiscrete`: the road velocities eliminated exactly (`x~ = x - B_v y`), so firmware
+//!   feeds road displacements and actuator forces only.
+//!
+//! # Stack use
+//! Measured on the full car (`fcm`, x86_64, release) by `examples/stack_use.rs`, to one
+//! frame of 576 bytes; `tests/stack.rs` runs every discretisation of the largest models on
+//! threads of exactly 32 KiB (`f64`) and 16 KiB (`f32`) in every CI run.
+//!
+//! | function | `f64` | `f32` |
+//! |---|---|---|
+//! | `Params::validate`, `Model::derivative`, `outputs`, `rk4_step`, `Discrete::step`, `state_matrix` | < 576 B | < 576 B |
+//! | `Model::new` | 1152 B | < 576 B |
+//! | `Model::discretize`, `rk4_discretize` (a `Workspace` of 10,368 B / 5,184 B inside) | 14,400 B | 6,336 B |
+//!
+//! The `_with` forms take the workspace from the caller (`Workspace::new()` is `const`, for
+//! a `static`); each emitted `Workspace` states its size for its model.
 //!
 //! Matrices are column-major nested arrays (`[[Real; ROWS]; COLS]`, entry (row `i`, column
 //! `j`) at `m[j][i]`), as nalgebra stores them.

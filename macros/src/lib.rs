@@ -145,7 +145,7 @@ fn emit(text: &str) -> Result<(String, String, String), Vec<(Option<model_dsl::L
             "an inline model has no file to take its name from: expected `model NAME;`".into(),
         ));
     }
-    let d = codegen::derive(&model).map_err(|e| vec![(None, e.to_string())])?;
+    let d = codegen::lower(&model).map_err(|e| vec![(None, e.to_string())])?;
     let name = codegen::emit::module_name(&d).map_err(|e| global(e.to_string()))?;
     let text = codegen::emit::module(&d, &codegen::emit::Options::default())
         .map_err(|e| global(e.to_string()))?;

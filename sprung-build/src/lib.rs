@@ -28,7 +28,7 @@
 //!
 //! Each file goes through the pipeline of the `sprung` tools: [`model_dsl::load`], the
 //! parameter overrides ([`model_dsl::Model::with_defaults`], as `--set` does), the exact
-//! derivation ([`codegen::derive`]) and the emitter ([`codegen::emit::module`]). A file is
+//! derivation ([`codegen::lower`]) and the emitter ([`codegen::emit::module`]). A file is
 //! rewritten only when its content changed, so that an unchanged model does not recompile the
 //! crate, and Cargo is told to rerun the build script when a model file changes
 //! (`cargo:rerun-if-changed`). Only the `<model name>.rs` files are written; nothing else in
@@ -223,7 +223,7 @@ impl Config {
         let model = model_dsl::load(path)
             .and_then(|m| m.with_defaults(&self.overrides))
             .map_err(Error::Model)?;
-        let d = codegen::derive(&model).map_err(Error::Derive)?;
+        let d = codegen::lower(&model).map_err(Error::Derive)?;
         let emit_error = |error| Error::Emit {
             file: model.file.clone(),
             error,

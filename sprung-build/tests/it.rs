@@ -84,7 +84,7 @@ fn overrides_change_the_emitted_defaults() {
         .unwrap()
         .with_defaults(&[("ks".into(), 25000.0), ("ms".into(), 550.0)])
         .unwrap();
-    let d = codegen::derive(&model).unwrap();
+    let d = codegen::lower(&model).unwrap();
     let want = codegen::emit::module(&d, &codegen::emit::Options::default()).unwrap();
     assert_eq!(set.text, want);
     // A later `set` of the same name wins.

@@ -191,10 +191,7 @@ mod tests {
 
     #[test]
     fn sizes_and_names_of_the_quarter_car() {
-        let d = super::super::tests::derivation("qcm.sprung");
-        let plan = Plan::new(&d);
-        let file: syn::File = syn::parse2(items(&plan)).unwrap();
-        let text = prettyplease::unparse(&file);
+        let text = super::super::tests::emitted("qcm.sprung", items);
         assert!(text.contains("pub const DOF: usize = 2;"), "{text}");
         assert!(text.contains("pub const STATES: usize = 4;"), "{text}");
         assert!(text.contains("pub const HELD_INPUTS: usize = 1;"), "{text}");

@@ -421,12 +421,11 @@ mod tests {
     use super::*;
 
     fn text(file: &str, p: Prec) -> String {
-        let d = super::super::tests::derivation(file);
-        let plan = Plan::new(&d);
-        let z = DMatrix::zeros(2 * plan.n, 2 * plan.n);
-        let g = DMatrix::zeros(2 * plan.n, plan.ni());
-        let f: syn::File = syn::parse2(items(&plan, p, &z, &g)).unwrap();
-        prettyplease::unparse(&f)
+        super::super::tests::emitted(file, |plan| {
+            let z = DMatrix::zeros(2 * plan.n, 2 * plan.n);
+            let g = DMatrix::zeros(2 * plan.n, plan.ni());
+            items(plan, p, &z, &g)
+        })
     }
 
     #[test]

@@ -332,10 +332,7 @@ mod tests {
     use super::*;
 
     fn text(file: &str, p: Prec) -> String {
-        let d = super::super::tests::derivation(file);
-        let plan = Plan::new(&d);
-        let f: syn::File = syn::parse2(items(&plan, p)).unwrap();
-        prettyplease::unparse(&f)
+        super::super::tests::emitted(file, |plan| items(plan, p))
     }
 
     #[test]

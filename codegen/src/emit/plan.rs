@@ -19,6 +19,7 @@ use proc_macro2::{Ident, Span};
 
 use super::tokens::is_shared;
 use crate::expr::{Expr, Mono};
+use crate::info::Ir;
 use crate::info::ModelInfo;
 use crate::lagrange::{Derivation, OutputRow};
 
@@ -180,8 +181,9 @@ fn note(
 
 impl<'a> Plan<'a> {
     /// The plan of a derivation whose names were checked ([`super::api::check`]).
-    pub(super) fn new(d: &'a Derivation) -> Plan<'a> {
-        let info = &d.info;
+    pub(super) fn new(ir: &'a Ir) -> Plan<'a> {
+        let info = &ir.info;
+        let d = &ir.derivation;
         let pid = d
             .params
             .iter()
@@ -420,10 +422,10 @@ fn close_over(info: &ModelInfo, used: &BTreeSet<usize>) -> BTreeSet<usize> {
 mod tests {
     use super::*;
 
-    fn plan_of(file: &str) -> Derivation {
+    fn plan_of(file: &str) -> Ir {
         let path = format!("{}/../models/{file}", env!("CARGO_MANIFEST_DIR"));
         let m = model_dsl::load(std::path::Path::new(&path)).unwrap();
-        Derivation::new(&m).unwrap()
+        Ir::new(&m).unwrap()
     }
 
     #[test]
@@ -509,7 +511,7 @@ mod tests {
             env!("CARGO_MANIFEST_DIR")
         );
         let m = model_dsl::load(std::path::Path::new(&path)).unwrap();
-        let d = Derivation::new(&m).unwrap();
+        let d = Ir::new(&m).unwrap();
         let p = Plan::new(&d);
         let params: BTreeSet<&str> = d.params.iter().map(String::as_str).collect();
         let mut all: Vec<String> = p

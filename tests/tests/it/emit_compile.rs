@@ -115,7 +115,7 @@ fn emitted_modules_compile_or_are_refused_at_the_declaration() {
                 continue;
             }
         };
-        let d = codegen::derive(&model).unwrap_or_else(|e| panic!("case {k}: {e}\n{}", case.text));
+        let d = codegen::lower(&model).unwrap_or_else(|e| panic!("case {k}: {e}\n{}", case.text));
         let precision = [Precision::Both, Precision::F32, Precision::F64][k % 3];
         match codegen::emit::module(
             &d,

@@ -353,11 +353,11 @@ fn generated_emission_is_deterministic_and_snapshotted() {
     for (name, compiled) in generated::SOURCES {
         let file = format!("{}.sprung", name.replace('_', "-"));
         let model = model_dsl::load(&model_path(&file)).unwrap();
-        let d = codegen::derive(&model).unwrap();
+        let d = codegen::lower(&model).unwrap();
         let opts = codegen::emit::Options::default();
         let first = codegen::emit::module(&d, &opts).unwrap();
         let again = codegen::emit::module(
-            &codegen::derive(&model_dsl::load(&model_path(&file)).unwrap()).unwrap(),
+            &codegen::lower(&model_dsl::load(&model_path(&file)).unwrap()).unwrap(),
             &opts,
         )
         .unwrap();
