@@ -1,9 +1,10 @@
 //! Printers for `sprung derive`: aligned text for people, JSON (the contract of
 //! DESIGN.md), LaTeX and Markdown.
 
-use model_dsl::{Model, ParamKind};
+use model_dsl::{Model, ParamKind, Rational};
 use serde_json::{json, Map, Value};
 
+use crate::expr::Expr;
 use crate::lagrange::{Derivation, SymMatrix, SymStateSpace};
 use crate::numeric::Numeric;
 
@@ -111,9 +112,66 @@ fn num_table(
         rows: rows.to_vec(),
         cols: cols.to_vec(),
         cells: (0..m.nrows())
-            .map(|i| (0..m.ncols()).map(|j| Cell::Num(m[(i, j)])).collect())
+            .map(|i| (0..m.ncols()).map(|j| Cell::Num(m[(i, j)] + 0.0)).collect())
             .collect(),
     }
+}
+
+/// A numeric table whose entries are exact expressions: each evaluated exactly at the
+/// parameter values and rounded once (`-5`, not `-4.999999999999999`; never `-0`), the
+/// floating-point value kept where the exact arithmetic would overflow.
+fn exact_table(
+    name: &'static str,
+    title: &'static str,
+    sym: &SymMatrix,
+    m: &nalgebra::DMatrix<f64>,
+    values: &[Option<Rational>],
+    rows: &[String],
+    cols: &[String],
+) -> Table {
+    let mut t = num_table(name, title, m, rows, cols);
+    for (i, row) in t.cells.iter_mut().enumerate() {
+        for (j, cell) in row.iter_mut().enumerate() {
+            if let Some(x) = exact_value(sym.get(i, j), values) {
+                *cell = Cell::Num(x + 0.0);
+            }
+        }
+    }
+    t
+}
+
+/// Parameter values as exact rationals: each `f64`'s shortest round-trip decimal, which is
+/// the literal of the file or of `--set` (`None` where that decimal has no small rational).
+fn exact_values(values: &[f64]) -> Vec<Option<Rational>> {
+    values
+        .iter()
+        .map(|v| {
+            if !v.is_finite() {
+                return None;
+            }
+            let text = format!("{:?}", v.abs());
+            let r = Rational::parse_decimal(&text)?;
+            if *v < 0.0 {
+                r.checked_neg()
+            } else {
+                Some(r)
+            }
+        })
+        .collect()
+}
+
+/// The exact value of an expression at exact parameter values, rounded once.
+pub(crate) fn exact_value(e: &Expr, values: &[Option<Rational>]) -> Option<f64> {
+    let mut sum = Rational::ZERO;
+    for (mono, c) in e.terms() {
+        let mut term = *c;
+        for &(i, k) in mono {
+            let v = (*values.get(i as usize)?)?;
+            term = term.checked_mul(v.checked_pow(i32::from(k))?)?;
+        }
+        sum = sum.checked_add(term)?;
+    }
+    Some(sum.to_f64())
 }
 
 /// The matrices of `derive`, symbolic or numeric. A and B (and the output matrices) are
@@ -128,27 +186,78 @@ pub fn tables(d: &Derivation, ss: Option<&SymStateSpace>, num: Option<&Numeric>)
     let has_g = !d.g.data.iter().all(|e| e.is_zero());
     match num {
         Some(n) => {
-            t.push(num_table("M", "mass matrix", &n.m, q, q));
-            t.push(num_table("C", "damping matrix", &n.c, q, q));
-            t.push(num_table("K", "stiffness matrix", &n.k, q, q));
-            t.push(num_table("F", "road displacement input matrix", &n.f, q, u));
-            t.push(num_table("G", "road velocity input matrix", &n.g, q, u));
+            let v = exact_values(&n.values);
+            t.push(exact_table("M", "mass matrix", &d.m, &n.m, &v, q, q));
+            t.push(exact_table("C", "damping matrix", &d.c, &n.c, &v, q, q));
+            t.push(exact_table("K", "stiffness matrix", &d.k, &n.k, &v, q, q));
+            t.push(exact_table(
+                "F",
+                "road displacement input matrix",
+                &d.f,
+                &n.f,
+                &v,
+                q,
+                u,
+            ));
+            t.push(exact_table(
+                "G",
+                "road velocity input matrix",
+                &d.g,
+                &n.g,
+                &v,
+                q,
+                u,
+            ));
             if !d.actuators.is_empty() {
-                t.push(num_table(
+                t.push(exact_table(
                     "E",
                     "actuator force input matrix",
+                    &d.e,
                     &n.e,
+                    &v,
                     q,
                     &d.actuators,
                 ));
             }
-            t.push(num_table("A", "state matrix", &n.a, &states, &states));
-            t.push(num_table("B", "input matrix", &n.b, &states, &inputs));
+            // A, B and the output rows are exact where the mass matrix is diagonal.
+            let exact_ss = d.symbolic_state_space().ok().flatten();
+            let pick =
+                |name, title, sym: Option<&SymMatrix>, m, rows: &[String], cols: &[String]| {
+                    match sym {
+                        Some(sym) => exact_table(name, title, sym, m, &v, rows, cols),
+                        None => num_table(name, title, m, rows, cols),
+                    }
+                };
+            let e = exact_ss.as_ref();
+            t.push(pick(
+                "A",
+                "state matrix",
+                e.map(|s| &s.a),
+                &n.a,
+                &states,
+                &states,
+            ));
+            t.push(pick(
+                "B",
+                "input matrix",
+                e.map(|s| &s.b),
+                &n.b,
+                &states,
+                &inputs,
+            ));
             if !d.outputs.is_empty() {
-                t.push(num_table("Cy", "output matrix", &n.cy, &d.outputs, &states));
-                t.push(num_table(
+                t.push(pick(
+                    "Cy",
+                    "output matrix",
+                    e.map(|s| &s.cy),
+                    &n.cy,
+                    &d.outputs,
+                    &states,
+                ));
+                t.push(pick(
                     "Dy",
                     "feed-through matrix",
+                    e.map(|s| &s.dy),
                     &n.dy,
                     &d.outputs,
                     &inputs,
@@ -232,10 +341,34 @@ pub fn tables(d: &Derivation, ss: Option<&SymStateSpace>, num: Option<&Numeric>)
     t
 }
 
+/// The first sentence of a doc comment's first paragraph, its lines joined: up to a `.`
+/// followed by a space and a capital letter (so `eq. 3.32` does not end it), or the whole
+/// paragraph.
+fn first_sentence(doc: &str) -> String {
+    let para: Vec<&str> = doc
+        .trim()
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.is_empty())
+        .collect();
+    let text = para.join(" ");
+    let b = text.as_bytes();
+    for i in 0..b.len() {
+        if b[i] == b'.'
+            && b.get(i + 1) == Some(&b' ')
+            && b.get(i + 2).is_some_and(u8::is_ascii_uppercase)
+        {
+            return text[..=i].to_string();
+        }
+    }
+    text
+}
+
 fn header(d: &Derivation, model: &Model, num: Option<&Numeric>) -> Vec<String> {
     let mut lines = vec![format!("model {} ({})", d.name, model.file)];
-    if let Some(first) = model.doc.lines().next() {
-        lines.push(first.to_string());
+    let summary = first_sentence(&model.doc);
+    if !summary.is_empty() {
+        lines.push(summary);
     }
     let coords: Vec<String> = model
         .coords

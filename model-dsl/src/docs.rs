@@ -22,6 +22,27 @@ pub(crate) struct DocLines<'a> {
 }
 
 impl DocLines<'_> {
+    /// The first line of every run of `///` lines that is not directly above one of
+    /// `starts` (the first lines of the statements and body lines): doc comments that
+    /// document nothing.
+    pub(crate) fn unattached(&self, starts: &std::collections::BTreeSet<u32>) -> Vec<u32> {
+        let mut out = Vec::new();
+        let mut k = 0;
+        while k < self.outer.len() {
+            let first = self.outer[k].0;
+            let mut last = first;
+            while k + 1 < self.outer.len() && self.outer[k + 1].0 == last + 1 {
+                k += 1;
+                last += 1;
+            }
+            if !starts.contains(&(last + 1)) {
+                out.push(first);
+            }
+            k += 1;
+        }
+        out
+    }
+
     /// The doc comment lines directly above `line` (contiguous), joined.
     pub(crate) fn before(&self, line: u32) -> String {
         let end = self.outer.partition_point(|(l, _)| *l < line);

@@ -66,7 +66,7 @@ pub fn parse(source: &str, file: &str) -> Result<Model, Diagnostics> {
 pub fn parse_keep_spans(source: &str, file: &str) -> Result<Model, Diagnostics> {
     let (stripped, docs) = docs::strip(source);
     let (mut items, mut errs) = parse::parse_file(&stripped);
-    attach_docs(&mut items, &docs);
+    let dangling = attach_docs(&mut items, &docs, source);
     let (model, more) = if errs.is_empty() {
         resolve::resolve(items, file, source)
     } else {
@@ -74,7 +74,11 @@ pub fn parse_keep_spans(source: &str, file: &str) -> Result<Model, Diagnostics> 
     };
     errs.extend(more);
     match model {
-        Some(m) => Ok(m),
+        Some(mut m) => {
+            m.warnings.extend(dangling);
+            m.warnings.sort_by_key(|d| d.loc.map(|l| (l.line, l.col)));
+            Ok(m)
+        }
         None => {
             let mut d = Diagnostics::new(file, source);
             d.items = errs;
@@ -88,8 +92,34 @@ pub fn parse_keep_spans(source: &str, file: &str) -> Result<Model, Diagnostics> 
 }
 
 /// Gives each statement (and body line) the `///` lines directly above it, and the
-/// model the `//!` lines.
-fn attach_docs(items: &mut [ast::Item], docs: &docs::DocLines) {
+/// model the `//!` lines. Returns a warning for every `///` run that documents nothing
+/// (rustc refuses those; here they are allowed, but said).
+fn attach_docs(items: &mut [ast::Item], docs: &docs::DocLines, source: &str) -> Vec<Diagnostic> {
+    let mut starts = std::collections::BTreeSet::new();
+    for it in items.iter() {
+        starts.insert(it.kw.line);
+        if let ast::Stmt::Body { lines, .. } = &it.stmt {
+            for l in lines {
+                starts.insert(match &l.item {
+                    ast::BodyItem::Mass(_, loc) => loc.line,
+                    ast::BodyItem::Dof { kw, .. } | ast::BodyItem::Cg { kw, .. } => kw.line,
+                    ast::BodyItem::Point { name, .. } => name.loc.line,
+                });
+            }
+        }
+    }
+    let dangling = docs
+        .unattached(&starts)
+        .into_iter()
+        .map(|line| {
+            let text = source.lines().nth(line as usize - 1).unwrap_or_default();
+            let col = text.find("///").map_or(0, |b| text[..b].chars().count()) as u32 + 1;
+            Diagnostic::warning(
+                Loc { line, col, len: 3 },
+                "this doc comment documents nothing: expected a statement on the next line (a blank line or the end of the file ends it); write `//` for a plain comment",
+            )
+        })
+        .collect();
     for it in items.iter_mut() {
         if it.doc.is_empty() {
             it.doc = docs.before(it.kw.line);
@@ -117,6 +147,7 @@ fn attach_docs(items: &mut [ast::Item], docs: &docs::DocLines) {
             };
         }
     }
+    dangling
 }
 
 /// Reads and parses a model file.

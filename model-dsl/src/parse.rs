@@ -611,14 +611,12 @@ fn keyword(input: ParseStream, kw: &str) -> syn::Result<Loc> {
         return Ok(Loc::of_ident(id.span(), kw.chars().count()));
     }
     let n = name_of(&id)?;
+    // At the word itself, not at the token after it (which may be the end of the
+    // statement, with no place of its own).
     Err(syn::Error::new(
-        span_at(input),
+        id.span(),
         format!("expected `{kw}`, found `{}`", n.text),
     ))
-}
-
-fn span_at(input: ParseStream) -> Span {
-    input.span()
 }
 
 fn path(input: ParseStream, what: &str) -> syn::Result<Path> {

@@ -787,7 +787,20 @@ impl Resolver<'_> {
         }
         let mut track = None;
         let kind = if let Some((l, r, w)) = ends {
-            let lw = self.laurent_typed(&w, Dim::LENGTH, "a track width", "m");
+            let mut lw = self.laurent_typed(&w, Dim::LENGTH, "a track width", "m");
+            // The stretch divides by the track width: a sum of parameters cannot be divided
+            // by exactly (the derivation would fail later with no place).
+            if let Some(t) = lw.as_ref().filter(|t| !t.is_monomial()) {
+                let shown = t.show(&self.m.param_names());
+                self.err(
+                    w.loc(),
+                    format!(
+                        "anti-roll bar `{}`: the track width `{shown}` is a sum, and the bar divides by it, which is not exact in this algebra: expected a parameter or a product; declare the sum as a derived parameter (`param w: m = {shown};`) and write `track w`",
+                        name.text,
+                    ),
+                );
+                lw = None;
+            }
             let ends = self.attach(&Attach::Between(l, r), &name);
             match (lw, ends) {
                 (Some(w), Some((lin, d))) => {

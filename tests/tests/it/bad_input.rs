@@ -248,7 +248,8 @@ fn file_case(path: &Path) -> Case {
         "rigid_body_mode"
         | "negative_damping"
         | "body_held_by_one_spring"
-        | "two_rigid_body_modes" => c.expect = Expect::Warning,
+        | "two_rigid_body_modes"
+        | "doc_comment_documents_nothing" => c.expect = Expect::Warning,
         "empty_model" | "only_comments" | "only_params" => c.located = false,
         _ => {}
     }
@@ -264,6 +265,7 @@ fn file_case(path: &Path) -> Case {
         "many_errors" => Some("ms"),
         "unknown_keyword_spring" => Some("spring"),
         "unknown_roll_coordinate" => Some("phi"),
+        "misspelt_roll_in_antiroll" | "misspelt_track" | "misspelt_damping" => None,
         _ => None,
     };
     c

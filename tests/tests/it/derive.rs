@@ -507,3 +507,44 @@ fn an_offset_centre_of_gravity_couples_the_mass_matrix_and_keeps_the_physics() {
         }
     }
 }
+
+/// Numeric JSON prints the exact values where the exact derivation has them (a diagonal
+/// mass matrix), never `-0`: the full car's front-left wheel acceleration on the pitch,
+/// `kf a1 / mf = 20000 * 1.2 / 50 = 480`, is `-480`, not `-479.99999999999994`.
+#[test]
+fn numeric_json_prints_exact_values() {
+    let out = sprung_ok(&[
+        "derive",
+        "models/fcm.sprung",
+        "--numeric",
+        "--format",
+        "json",
+    ]);
+    assert!(!out.contains("-0.0"), "a negative zero is printed");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    let states: Vec<&str> = v["states"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap())
+        .collect();
+    let row = states.iter().position(|s| *s == "x1'").unwrap();
+    let col = states.iter().position(|s| *s == "theta").unwrap();
+    assert_eq!(v["A"][row][col].as_f64(), Some(-480.0));
+    assert_eq!(
+        v["K"][3][3].as_f64(),
+        Some(20000.0 + 200000.0 + 10000.0 / 2.25)
+    );
+}
+
+/// The text header prints the model doc's whole first sentence, not its first line.
+#[test]
+fn derive_header_prints_the_first_sentence() {
+    let out = sprung_ok(&["derive", "models/fcm.sprung"]);
+    let second = out.lines().nth(1).unwrap();
+    assert!(
+        second.starts_with("Full car, 7 DOF (thesis section 3.3, eq. 3.32-3.44)"),
+        "{second}"
+    );
+    assert!(second.ends_with("(better model, eq. 3.41)."), "{second}");
+}
