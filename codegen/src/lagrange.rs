@@ -314,7 +314,7 @@ fn stretch_coeffs(
 }
 
 fn coefficient(p: &model_dsl::PExpr, what: impl Fn() -> String) -> Result<Expr, DeriveError> {
-    ctx(Expr::from_pexpr(p), &what)?.ok_or_else(|| DeriveError::NotLaurent(what()))
+    ctx(p.to_expr(), &what)?.ok_or_else(|| DeriveError::NotLaurent(what()))
 }
 
 impl Derivation {

@@ -23,7 +23,7 @@
 //! overflow of the exact arithmetic, and non-physical parameter values.
 
 pub mod emit;
-pub mod expr;
+pub use exact::expr;
 pub mod info;
 pub mod lagrange;
 pub mod numeric;

@@ -4,8 +4,8 @@
 //! (`resolve.rs`) turns this into the typed [`crate::Model`].
 
 use crate::diag::Loc;
-use crate::num::Rational;
 use crate::units::Dim;
+use exact::Rational;
 
 /// A name as written, with its place.
 #[derive(Clone, Debug, PartialEq)]

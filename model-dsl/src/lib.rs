@@ -30,15 +30,15 @@ pub mod ast;
 pub mod diag;
 mod docs;
 pub mod model;
-pub mod num;
 mod parse;
 mod resolve;
 pub mod units;
 
 pub use ast::DofKind;
 pub use diag::{Diagnostic, Diagnostics, Loc, Severity};
+pub use exact;
+pub use exact::Rational;
 pub use model::*;
-pub use num::Rational;
 pub use parse::{BODY_KEYWORDS, KEYWORDS};
 
 /// Largest model file accepted, in bytes.

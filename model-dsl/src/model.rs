@@ -6,8 +6,8 @@
 
 use crate::ast::DofKind;
 use crate::diag::{Diagnostic, Diagnostics, Loc};
-use crate::num::Rational;
 use crate::units::Dim;
+use exact::Rational;
 
 /// An expression of parameters with exact rational numbers.
 #[derive(Clone, Debug, PartialEq)]
@@ -48,6 +48,44 @@ impl PExpr {
             PExpr::Div(a, b) => a.eval(v) / b.eval(v),
             PExpr::Pow(a, n) => a.eval(v).powi(*n),
         }
+    }
+
+    /// The exact Laurent polynomial of this expression (derived parameters stay atoms).
+    /// `Ok(None)` when it divides by a sum, which no Laurent polynomial holds.
+    ///
+    /// # Errors
+    /// Overflow of the exact arithmetic.
+    pub fn to_expr(&self) -> Result<Option<exact::Expr>, exact::Overflow> {
+        use exact::Expr;
+        Ok(Some(match self {
+            PExpr::Num(r) => Expr::constant(*r),
+            PExpr::Param(i) => Expr::param(*i)?,
+            PExpr::Neg(a) => match a.to_expr()? {
+                Some(a) => a.neg()?,
+                None => return Ok(None),
+            },
+            PExpr::Add(a, b) | PExpr::Sub(a, b) | PExpr::Mul(a, b) | PExpr::Div(a, b) => {
+                let (Some(x), Some(y)) = (a.to_expr()?, b.to_expr()?) else {
+                    return Ok(None);
+                };
+                match self {
+                    PExpr::Add(..) => x.add(&y)?,
+                    PExpr::Sub(..) => x.sub(&y)?,
+                    PExpr::Mul(..) => x.mul(&y)?,
+                    _ => match x.div(&y)? {
+                        Some(q) => q,
+                        None => return Ok(None),
+                    },
+                }
+            }
+            PExpr::Pow(a, n) => match a.to_expr()? {
+                Some(a) => match a.pow(*n)? {
+                    Some(x) => x,
+                    None => return Ok(None),
+                },
+                None => return Ok(None),
+            },
+        }))
     }
 
     /// Whether this is a monomial: a product or quotient of numbers and parameters

@@ -23,8 +23,8 @@ use syn::{token, Attribute, Ident, LitInt, Token};
 
 use crate::ast::*;
 use crate::diag::{did_you_mean, Diagnostic, Loc};
-use crate::num::Rational;
 use crate::units::{self, Dim};
+use exact::Rational;
 
 /// The statement keywords of the language.
 pub const KEYWORDS: &[&str] = &[

@@ -11,8 +11,9 @@ use std::collections::HashMap;
 use crate::ast::{self, Attach, BinOp, BodyItem, DofKind, Path, Stmt};
 use crate::diag::{Diagnostic, Loc};
 use crate::model::*;
-use crate::num::Rational;
 use crate::units::Dim;
+use exact::modp::{self, Fp};
+use exact::Rational;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Sym {
@@ -563,18 +564,43 @@ impl Resolver<'_> {
         });
     }
 
-    /// Whether every coefficient of the stretch sums to zero at generic parameter values.
+    /// Whether every coefficient of the stretch sums to zero for all parameter values:
+    /// exactly, in the Laurent polynomials of `exact` (or, for coefficients that divide by
+    /// a sum, exactly in the prime field at a point in general position, `exact::modp`).
     fn identically_zero(&self, lin: &Lin) -> bool {
-        let generic = generic_values(self.m.params.len());
-        let mut sums: Vec<(Var, f64)> = Vec::new();
+        let mut sums: Vec<(Var, exact::Expr)> = Vec::new();
+        let mut exact_ok = true;
         for (v, c) in &lin.terms {
-            let x = c.eval(&generic);
+            let Ok(Some(e)) = c.to_expr() else {
+                exact_ok = false;
+                break;
+            };
             match sums.iter_mut().find(|(w, _)| w == v) {
-                Some((_, s)) => *s += x,
-                None => sums.push((*v, x)),
+                Some((_, s)) => match s.add(&e) {
+                    Ok(t) => *s = t,
+                    Err(_) => {
+                        exact_ok = false;
+                        break;
+                    }
+                },
+                None => sums.push((*v, e)),
             }
         }
-        sums.iter().all(|(_, s)| s.abs() < 1e-12)
+        if exact_ok {
+            return sums.iter().all(|(_, s)| s.is_zero());
+        }
+        let at = modp::generic_point(self.m.params.len());
+        let mut fsums: Vec<(Var, Fp)> = Vec::new();
+        for (v, c) in &lin.terms {
+            let Some(x) = fp_eval(c, &at) else {
+                return false;
+            };
+            match fsums.iter_mut().find(|(w, _)| w == v) {
+                Some((_, s)) => *s = s.add(x),
+                None => fsums.push((*v, x)),
+            }
+        }
+        fsums.iter().all(|(_, s)| s.is_zero())
     }
 
     fn body(&mut self, name: ast::Name, doc: String, lines: Vec<ast::BodyLine>) {
@@ -998,7 +1024,7 @@ impl Resolver<'_> {
                 if let Some(k) = &l.konst {
                     if l.terms.is_empty() {
                         self.err(e.loc(), format!("`{}` acts on a constant: expected coordinates, points or road inputs", owner.text));
-                    } else if k.eval(&self.m.defaults()) != 0.0 {
+                    } else if !pexpr_is_zero(k, self.m.params.len()) {
                         self.err(
                             e.loc(),
                             format!("`{}` has a constant offset in its stretch: elements act on deviations from static equilibrium; expected only coordinates, points and road inputs", owner.text),
@@ -1451,35 +1477,36 @@ impl Resolver<'_> {
     /// takes part in a rigid-body mode exactly when its unit vector is not in the row
     /// space. A graph of "who is connected to whom" is not enough: one spring under a
     /// body with heave and pitch connects both coordinates to the ground, yet holds only
-    /// one combination of them. The rows are evaluated at generic parameter values, so
-    /// the check is structural and does not depend on the file's numbers.
+    /// one combination of them. The rows are evaluated exactly in the prime field of
+    /// `exact::modp` at a point in general position, so the check is structural, does not
+    /// depend on the file's numbers, and has no rounding or tolerance.
     fn check_outputs_and_paths(&mut self) {
         if !self.errors.is_empty() {
             return;
         }
         let n = self.m.coords.len();
-        let generic = generic_values(self.m.params.len());
-        let mut rows: Vec<Vec<f64>> = Vec::new();
+        let at = modp::generic_point(self.m.params.len());
+        let mut rows: Vec<Vec<Fp>> = Vec::new();
         for e in &self.m.elements {
             if e.stiffness.is_none() {
                 continue;
             }
-            let mut row = vec![0.0; n];
+            let mut row = vec![Fp::ZERO; n];
             for (v, c) in &e.stretch.terms {
                 if let Var::Coord(i) = v {
-                    if let Some(slot) = row.get_mut(*i) {
-                        *slot += c.eval(&generic);
+                    if let (Some(slot), Some(x)) = (row.get_mut(*i), fp_eval(c, &at)) {
+                        *slot = slot.add(x);
                     }
                 }
             }
             rows.push(row);
         }
-        let basis = echelon(rows);
+        let basis = modp::echelon(rows);
         let free: Vec<usize> = (0..n)
             .filter(|&i| {
-                let mut unit = vec![0.0; n];
-                unit[i] = 1.0;
-                reduce(&basis, &mut unit) > 1e-9
+                let mut unit = vec![Fp::ZERO; n];
+                unit[i] = Fp::ONE;
+                !modp::reduce(&basis, &mut unit)
             })
             .collect();
         let Some(&first) = free.first() else {
@@ -1524,52 +1551,33 @@ fn expanded_terms(p: &PExpr) -> u64 {
     }
 }
 
-/// Parameter values in general position, for structural checks (none is zero, none
-/// equals another, none is a simple ratio of another).
-fn generic_values(n: usize) -> Vec<f64> {
-    (0..n)
-        .map(|i| 1.0 + ((i as f64 + 2.0).sqrt() * 7.31).fract())
-        .collect()
+/// Whether a parameter expression is zero for every parameter value: exactly as a Laurent
+/// polynomial, or (when it divides by a sum) exactly in the prime field at a point in
+/// general position.
+fn pexpr_is_zero(p: &PExpr, n_params: usize) -> bool {
+    match p.to_expr() {
+        Ok(Some(e)) => e.is_zero(),
+        _ => fp_eval(p, &modp::generic_point(n_params)).is_some_and(Fp::is_zero),
+    }
 }
 
-/// Row-echelon basis of the rows' span, by Gaussian elimination with partial pivoting;
-/// each basis row is normalised to a unit pivot and stored with its pivot column.
-fn echelon(rows: Vec<Vec<f64>>) -> Vec<(usize, Vec<f64>)> {
-    let mut basis: Vec<(usize, Vec<f64>)> = Vec::new();
-    for mut r in rows {
-        let scale = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let usable = scale.is_finite() && scale > 0.0;
-        if !usable {
-            continue;
+/// The exact value of a parameter expression in the prime field at a point (`None` when
+/// it divides by zero there, which a point in general position avoids).
+fn fp_eval(p: &PExpr, at: &[Fp]) -> Option<Fp> {
+    Some(match p {
+        PExpr::Num(r) => Fp::rational(*r)?,
+        PExpr::Param(i) => *at.get(*i)?,
+        PExpr::Neg(a) => Fp::ZERO.sub(fp_eval(a, at)?),
+        PExpr::Add(a, b) => fp_eval(a, at)?.add(fp_eval(b, at)?),
+        PExpr::Sub(a, b) => fp_eval(a, at)?.sub(fp_eval(b, at)?),
+        PExpr::Mul(a, b) => fp_eval(a, at)?.mul(fp_eval(b, at)?),
+        PExpr::Div(a, b) => fp_eval(a, at)?.div(fp_eval(b, at)?)?,
+        PExpr::Pow(a, n) => {
+            let x = fp_eval(a, at)?;
+            let x = if *n < 0 { x.inv()? } else { x };
+            x.pow(u64::from(n.unsigned_abs()))
         }
-        r.iter_mut().for_each(|x| *x /= scale);
-        if reduce(&basis, &mut r) <= 1e-9 {
-            continue;
-        }
-        let (p, _) =
-            r.iter().enumerate().fold(
-                (0, 0.0f64),
-                |b, (i, x)| if x.abs() > b.1 { (i, x.abs()) } else { b },
-            );
-        let pv = r[p];
-        r.iter_mut().for_each(|x| *x /= pv);
-        basis.push((p, r));
-    }
-    basis
-}
-
-/// Subtracts from `r` its components along the basis rows (in order) and returns the
-/// largest remaining entry's magnitude.
-fn reduce(basis: &[(usize, Vec<f64>)], r: &mut [f64]) -> f64 {
-    for (p, b) in basis {
-        let f = r[*p];
-        if f != 0.0 {
-            for (x, y) in r.iter_mut().zip(b) {
-                *x -= f * y;
-            }
-        }
-    }
-    r.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+    })
 }
 
 fn point_terms(body: &Body, pt: &Point) -> Vec<(Var, PExpr)> {
@@ -1619,5 +1627,38 @@ fn e_text(e: &ast::Expr) -> String {
         ast::Expr::Path(p) => p.text(),
         ast::Expr::Num(r, _) => r.to_string(),
         _ => "expression".to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// The structural checks are exact: a stretch that is tiny but not zero (which a
+    /// floating-point test with a tolerance took for zero) is accepted, one that is zero
+    /// only symbolically (`x - x b1 h / (h b1)`) is refused, and a rank deficiency that holds
+    /// for every parameter value is found whatever the magnitudes.
+    #[test]
+    fn zero_tests_and_ranks_are_exact() {
+        let base = "param m: kg = 1;\nparam k: N/m = 1;\nparam b1: m = 1e-7;\nparam h: m = 3;\nmass x = m;\n";
+        let tiny = format!("{base}spring s: (0.0000000000001 * x) = k;\n");
+        crate::parse(&tiny, "t.sprung").expect("a tiny stretch is not zero");
+        let zero = format!("{base}spring t: (x - x * b1 * h / (h * b1)) = k;\n");
+        let e = crate::parse(&zero, "t.sprung").unwrap_err().render();
+        assert!(e.contains("t.sprung:6:8"), "{e}");
+        assert!(e.contains("identically zero"), "{e}");
+        // A body with heave and pitch on one spring at a point with a lever arm of 1e-7:
+        // one combination held, one rigid-body mode, however small the arm.
+        let body = "param m: kg = 1;\nparam i: kg*m^2 = 1;\nparam k: N/m = 1;\nparam a: m = 1e-7;\nbody b {\n    mass m;\n    heave z;\n    pitch p, inertia i;\n    point f at (a, 0);\n    point r at (-a, 0);\n}\n";
+        let one = format!("{body}spring s: b.f -- ground = k;\n");
+        let m = crate::parse(&one, "t.sprung").unwrap();
+        assert!(
+            m.warnings
+                .iter()
+                .any(|w| w.message.contains("rigid-body mode")),
+            "{:?}",
+            m.warnings
+        );
+        let two = format!("{body}spring s: b.f -- ground = k;\nspring t: b.r -- ground = k;\n");
+        let m = crate::parse(&two, "t.sprung").unwrap();
+        assert!(m.warnings.is_empty(), "{:?}", m.warnings);
     }
 }

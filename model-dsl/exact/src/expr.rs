@@ -23,7 +23,7 @@
 
 use std::fmt;
 
-use model_dsl::{PExpr, Rational};
+use crate::Rational;
 use smallvec::{smallvec, SmallVec};
 
 /// A monomial: `(parameter index, exponent)` sorted by index, exponents non-zero.
@@ -354,40 +354,6 @@ impl Expr {
             acc = acc.mul(&base)?;
         }
         Ok(Some(acc))
-    }
-
-    /// Converts a resolved parameter expression. `None` when it divides by a sum (the
-    /// validator refuses those where exactness is needed).
-    pub fn from_pexpr(p: &PExpr) -> R<Option<Expr>> {
-        Ok(Some(match p {
-            PExpr::Num(r) => Expr::constant(*r),
-            PExpr::Param(i) => Expr::param(*i)?,
-            PExpr::Neg(a) => match Expr::from_pexpr(a)? {
-                Some(a) => a.neg()?,
-                None => return Ok(None),
-            },
-            PExpr::Add(a, b) | PExpr::Sub(a, b) | PExpr::Mul(a, b) | PExpr::Div(a, b) => {
-                let (Some(x), Some(y)) = (Expr::from_pexpr(a)?, Expr::from_pexpr(b)?) else {
-                    return Ok(None);
-                };
-                match p {
-                    PExpr::Add(..) => x.add(&y)?,
-                    PExpr::Sub(..) => x.sub(&y)?,
-                    PExpr::Mul(..) => x.mul(&y)?,
-                    _ => match x.div(&y)? {
-                        Some(q) => q,
-                        None => return Ok(None),
-                    },
-                }
-            }
-            PExpr::Pow(a, n) => match Expr::from_pexpr(a)? {
-                Some(a) => match a.pow(*n)? {
-                    Some(x) => x,
-                    None => return Ok(None),
-                },
-                None => return Ok(None),
-            },
-        }))
     }
 
     /// Evaluates at parameter values.
