@@ -36,18 +36,21 @@ fn run(data: &[u8]) {
             return;
         }
     };
-    let derivation = match codegen::derive(&model) {
+    let ir = match codegen::lower(&model) {
         Ok(d) => d,
         Err(e) => {
             let _ = e.to_string();
             return;
         }
     };
+    let derivation = &ir.derivation;
     let ss = derivation.symbolic_state_space().ok().flatten();
     // What `sprung derive` and `sprung codegen` print.
-    let _ = codegen::print::text(&derivation, &model, ss.as_ref(), None);
-    let _ = codegen::print::latex(&derivation, &model, ss.as_ref(), None);
-    let _ = codegen::emit::module(&model, &derivation);
+    let _ = codegen::print::text(derivation, &model, ss.as_ref(), None);
+    let _ = codegen::print::latex(derivation, &model, ss.as_ref(), None);
+    if let Err(e) = codegen::emit::module(&ir, &codegen::emit::Options::default()) {
+        let _ = e.to_string();
+    }
     let scale = match data.last() {
         Some(&b) => f64::from(b) / 64.0 - 1.0,
         None => 1.0,
@@ -70,12 +73,12 @@ fn run(data: &[u8]) {
             }
         };
         let _ = model.value_warnings(&values);
-        if let Ok(n) = codegen::Numeric::new(&derivation, &values) {
+        if let Ok(n) = codegen::Numeric::new(derivation, &values) {
             for m in [&n.m, &n.c, &n.k, &n.f, &n.a, &n.b] {
                 assert!(m.iter().all(|x| x.is_finite()), "non-finite entry returned");
             }
-            let _ = codegen::print::markdown(&derivation, &model, None, Some(&n));
-            let _ = codegen::print::json(&derivation, &model, None, Some(&n));
+            let _ = codegen::print::markdown(derivation, &model, None, Some(&n));
+            let _ = codegen::print::json(derivation, &model, None, Some(&n));
         }
     }
 }
