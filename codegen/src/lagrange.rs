@@ -13,7 +13,7 @@
 //! `f` the actuator forces. For linear elements these are exactly the Lagrange equations
 //! `d/dt dT/dq' - dT/dq + dD/dq' + dV/dq = Q`. Every element contributes `1/2 k s^2` (or
 //! `1/2 c s'^2`) where its stretch `s` is a linear form of coordinates and inputs; a body
-//! point at `(x, y)` moves by `z = heave + y*roll - x*pitch` (ISO 8855, DESIGN.md).
+//! point at `(x, y)` moves by `z = heave + y*roll - x*pitch` (ISO 8855, docs/conventions.md).
 
 use std::fmt;
 

@@ -1,5 +1,5 @@
 //! Printers for `sprung derive`: aligned text for people, JSON (the contract of
-//! DESIGN.md), LaTeX and Markdown.
+//! docs/json.md), LaTeX and Markdown.
 
 use model_dsl::{Model, ParamKind, Rational};
 use serde_json::{json, Map, Value};
@@ -476,7 +476,7 @@ fn grid(t: &Table) -> String {
     s
 }
 
-/// JSON per DESIGN.md: `model`, `coordinates`, `inputs`, `parameters`, then the matrices
+/// JSON per docs/json.md (contract): `model`, `coordinates`, `inputs`, `parameters`, then the matrices
 /// as arrays of rows (strings of exact expressions without `--numeric`).
 pub fn json(
     d: &Derivation,

@@ -1,7 +1,7 @@
 //! Hand-derived reference matrices of the thesis models, corrected.
 //!
 //! Every entry below was derived by hand from the energies with the project's conventions
-//! (DESIGN.md contract): a body point at `(x, y)` from the centre of gravity moves by
+//! (docs/conventions.md, contract): a body point at `(x, y)` from the centre of gravity moves by
 //! `z = heave + y*roll - x*pitch`; front-left `(a1, b1)`, front-right `(a1, -b2)`, rear-left
 //! `(-a2, b1)`, rear-right `(-a2, -b2)`; the better anti-roll bar stores
 //! `1/2 kR (phi - (z_left - z_right)/w)^2` with `w = b1 + b2`, the simple one `1/2 kR phi^2`.
@@ -109,7 +109,7 @@ pub struct Qcm {
 }
 
 impl Default for Qcm {
-    /// DESIGN.md defaults of `qcm.sprung`.
+    /// The contract defaults (docs/conventions.md) of `qcm.sprung`.
     fn default() -> Self {
         Qcm {
             ms: 500.0,
@@ -253,7 +253,7 @@ pub struct Bcm {
 }
 
 impl Default for Bcm {
-    /// DESIGN.md defaults of `bcm.sprung`.
+    /// The contract defaults (docs/conventions.md) of `bcm.sprung`.
     fn default() -> Self {
         Bcm {
             m: 500.0,
@@ -444,7 +444,7 @@ pub struct Hcm {
 }
 
 impl Default for Hcm {
-    /// DESIGN.md defaults of `hcm.sprung`.
+    /// The contract defaults (docs/conventions.md) of `hcm.sprung`.
     fn default() -> Self {
         Hcm {
             m: 750.0,
@@ -595,7 +595,7 @@ pub struct Fcm {
 }
 
 impl Default for Fcm {
-    /// DESIGN.md defaults of `fcm.sprung`.
+    /// The contract defaults (docs/conventions.md) of `fcm.sprung`.
     fn default() -> Self {
         Fcm {
             m: 1500.0,

@@ -4,6 +4,7 @@ mod analysis;
 mod bad_input;
 mod common;
 mod derive;
+mod docs;
 mod emit_compile;
 mod frequency;
 mod generated;
