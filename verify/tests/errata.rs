@@ -676,3 +676,44 @@ fn fcm_eq_3_32_3_38_each_misprint_accounts_for_its_entries() {
         }
     }
 }
+
+/// E5: the prose before eq. 3.39 says the anti-roll bar "provides us with a torque `-M_R`
+/// proportional to the roll angle", while 3.39 itself defines `M_R = -k_R phi`. The bar's
+/// moment on the body is `M_R` (restoring): from the bar's potential `1/2 k_R phi^2` the
+/// generalised force on the roll is `-dV/dphi = -k_R phi = M_R`, a stiffness `+k_R` on the
+/// roll diagonal. A torque `-M_R = +k_R phi` would push the body further over: a negative
+/// stiffness `-k_R`, which for a stiff enough bar makes the car roll over by itself.
+#[test]
+fn fcm_prose_before_eq_3_39_bar_torque_sign_misprint() {
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../models/hcm-simple-bar.sprung"
+    );
+    let k_at = |kr: f64| {
+        let ev = codegen::evaluate_file(std::path::Path::new(file), &[("kR".into(), kr)]).unwrap();
+        let phi = ev
+            .derivation
+            .coords
+            .iter()
+            .position(|c| c == "phi")
+            .unwrap();
+        ev.numeric.k[(phi, phi)]
+    };
+    let kr = 12345.0;
+    let with = k_at(kr);
+    let without = k_at(0.0);
+    // The derived bar is M_R of eq. 3.39: +k_R on the roll diagonal, not the -k_R that a
+    // torque -M_R would put there.
+    assert!(
+        (with - without - kr).abs() < 1e-9 * kr,
+        "{with} - {without}"
+    );
+    assert!((with - without + kr).abs() > kr, "the prose's sign");
+    // With the prose's sign, a bar stiffer than the springs' own roll stiffness would leave
+    // no roll stiffness at all: the derived roll stiffness stays the sum.
+    let stiff = 2.0 * without;
+    assert!(
+        k_at(stiff) > without,
+        "a bar of {stiff} N m/rad adds to the roll stiffness"
+    );
+}
