@@ -342,6 +342,16 @@ fn generated_covers_every_model() {
         "qcm-tyre-damping.sprung",
         "qcm.sprung",
     ];
+    // A new model file says exactly what to add.
+    for f in &files {
+        if !checked.contains(&f.as_str()) {
+            let stem = f.trim_end_matches(".sprung");
+            let module = stem.replace('-', "_");
+            panic!(
+                "models/{f} has no check: add\n    check_model!(generated_{module}, {module}, \"{f}\");\nto tests/tests/it/generated.rs, \"{f}\" to `checked` in `generated_covers_every_model`, and accept its new snapshot with `cargo insta review` (the model name `{stem}` must match its module `{module}`)"
+            );
+        }
+    }
     assert_eq!(files, checked);
     assert_eq!(generated::SOURCES.len(), files.len());
 }
