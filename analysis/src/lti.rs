@@ -26,11 +26,13 @@
 //! `Gamma = int_0^dt e^(A s) ds B`, both read off one exponential of the augmented matrix
 //! `[[A, B], [0, 0]] dt` (nalgebra's Padé `exp`). [`Lti::foh`] is the exact first-order
 //! hold (inputs linear between samples), from `[[A, B, 0], [0, 0, I/dt], [0, 0, 0]] dt`.
-//! [`Lti::rk4_step`] is the classical Runge-Kutta alternative.
+//! [`Lti::rk4_step`] is the classical Runge-Kutta alternative, stable only for steps that
+//! keep every `lambda dt` inside its stability region ([`Lti::rk4_stable`],
+//! [`Lti::rk4_max_dt`]).
 
 use std::fmt;
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{Complex, DMatrix, DVector};
 
 /// A continuous linear state space with names.
 #[derive(Clone, Debug, PartialEq)]
@@ -128,6 +130,16 @@ pub struct Discrete {
 
 /// Relative tolerance on the real part of eigenvalues for [`Lti::check_stable`].
 pub const STABILITY_TOL: f64 = 1e-9;
+
+/// Relative tolerance of [`Lti::rk4_stable`] on `|R(z)|^2`.
+const RK4_TOL: f64 = 1e-9;
+
+/// `|R(z)|^2` for the stability polynomial of classical RK4,
+/// `R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24`.
+pub fn rk4_gain_sq(z: Complex<f64>) -> f64 {
+    let r = Complex::new(1.0, 0.0) + z * (1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0)));
+    r.norm_sqr()
+}
 
 impl Lti {
     /// A state space from raw matrices, with generated names (`x1..`, `u1..`, `y1..`).
@@ -421,6 +433,67 @@ impl Lti {
         x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0)
     }
 
+    /// Whether a classical RK4 step of `dt` is stable for every eigenvalue `lambda` of `A`:
+    /// `|R(lambda dt)| <= 1` with the stability polynomial `R(z) = 1 + z + z^2/2 + z^3/6 +
+    /// z^4/24` (within a relative `1e-9`, so that zero and imaginary eigenvalues on the
+    /// boundary pass). Outside it the simulated response grows without bound whatever the
+    /// input. A model without states is stable at any step.
+    pub fn rk4_stable(&self, dt: f64) -> bool {
+        dt.is_finite()
+            && dt >= 0.0
+            && self
+                .eigenvalues()
+                .iter()
+                .all(|&(re, im)| rk4_gain_sq(Complex::new(re, im) * dt) <= 1.0 + RK4_TOL)
+    }
+
+    /// The largest step `dt` for which classical RK4 is stable (see [`Lti::rk4_stable`])
+    /// at `dt` and at every smaller step: for each eigenvalue the first exit of the ray
+    /// `lambda dt` from the stability region, by a scan and a bisection, and the smallest
+    /// of them. `None` when no eigenvalue limits the step (no states, or only zero
+    /// eigenvalues) or when even the smallest steps are unstable (an eigenvalue in the
+    /// right half-plane: the model itself is unstable).
+    pub fn rk4_max_dt(&self) -> Option<f64> {
+        let ev = self.eigenvalues();
+        let scale = ev.iter().map(|(r, i)| r.hypot(*i)).fold(1.0, f64::max);
+        if ev
+            .iter()
+            .any(|e| e.0.is_nan() || e.0 > STABILITY_TOL * scale)
+        {
+            return None;
+        }
+        let mut best: Option<f64> = None;
+        for (re, im) in ev {
+            let lambda = Complex::new(re, im);
+            let mag = lambda.norm();
+            if !(mag > 0.0 && mag.is_finite()) {
+                continue;
+            }
+            let ok = |r: f64| rk4_gain_sq(lambda * (r / mag)) <= 1.0 + RK4_TOL;
+            // The stability region lies inside |z| < 2.97: the ray leaves it by |z| = 4.
+            const STEPS: usize = 4000;
+            let h = 4.0 / STEPS as f64;
+            let Some(k) = (1..=STEPS).find(|&k| !ok(k as f64 * h)) else {
+                continue;
+            };
+            let (mut lo, mut hi) = ((k - 1) as f64 * h, k as f64 * h);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+                if ok(mid) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            let dt = lo / mag;
+            best = Some(best.map_or(dt, |b: f64| b.min(dt)));
+        }
+        best
+    }
+
     /// A single-input system driven by `sum_i w_i u_i` over the given (non-velocity)
     /// inputs, named `name`: e.g. all four roads of a full car stepped together. The
     /// velocities of those inputs combine the same way (input `name'`). Other inputs are
@@ -648,6 +721,49 @@ mod tests {
         assert_relative_eq!(g[(0, 0)], 1.0, epsilon = 1e-12);
         assert_relative_eq!(g[(1, 0)], 1.0, epsilon = 1e-12);
         assert_relative_eq!(g[(3, 0)], 0.0, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn rk4_stability_limits() {
+        let one = |a: DMatrix<f64>| {
+            let n = a.nrows();
+            Lti::new(
+                a,
+                DMatrix::zeros(n, 1),
+                DMatrix::zeros(1, n),
+                DMatrix::zeros(1, 1),
+            )
+            .unwrap()
+        };
+        // x' = -2 x: the real-axis limit of RK4 is z = -2.785293563..., so dt = 1.3926.
+        let l = one(DMatrix::from_element(1, 1, -2.0));
+        let dt = l.rk4_max_dt().unwrap();
+        assert_relative_eq!(dt, 2.785_293_563_405_282 / 2.0, epsilon = 1e-9);
+        assert!(l.rk4_stable(dt) && !l.rk4_stable(1.001 * dt) && l.rk4_stable(0.5 * dt));
+        // An undamped oscillator at 3 rad/s: the imaginary-axis limit is 2 sqrt(2).
+        let l = one(DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -9.0, 0.0]));
+        assert_relative_eq!(l.rk4_max_dt().unwrap(), 8f64.sqrt() / 3.0, epsilon = 1e-6);
+        // Nothing limits a pure integrator; an unstable model has no stable step.
+        assert_eq!(one(DMatrix::zeros(1, 1)).rk4_max_dt(), None);
+        assert!(one(DMatrix::zeros(1, 1)).rk4_stable(1e6));
+        assert_eq!(one(DMatrix::from_element(1, 1, 0.5)).rk4_max_dt(), None);
+        // The quarter car: RK4 free response decays just below the limit, grows above.
+        let l = Lti::from_evaluated(&qcm());
+        let dt = l.rk4_max_dt().unwrap();
+        assert!(l.rk4_stable(dt) && !l.rk4_stable(1.01 * dt));
+        let run = |dt: f64| {
+            let z = DVector::zeros(1);
+            let mut x = DVector::from_element(4, 0.01);
+            for _ in 0..100_000 {
+                x = l.rk4_step(&x, &z, &z, &z, dt);
+                if x.norm() > 1e6 {
+                    break;
+                }
+            }
+            x.norm() / 0.02
+        };
+        assert!(run(0.98 * dt) < 1e-6, "{}", run(0.98 * dt));
+        assert!(run(1.02 * dt) > 1e6, "{}", run(1.02 * dt));
     }
 
     #[test]

@@ -8,10 +8,16 @@
 //! - `tables/*.md`: the tables (and the long sweep tables only linked from `index.md`);
 //! - `figures/*.svg`: step responses, road responses, overlays of sweeps.
 //!
-//! Every number in the text is computed in the run: the verdicts on the claims are
-//! decided by comparing computed figures, not written in advance. The whole folder is
-//! built in a temporary sibling folder and renamed into place at the end, so an error
-//! leaves the previous report (or nothing) and no partial output.
+//! - `.sprung-report` ([`MARKER`]): the list of the files above, which marks the folder
+//!   as a report.
+//!
+//! Every number in the text is computed in the run from the models read (parameter
+//! values by name from each model's defaults, outputs by name): the verdicts on the
+//! claims are decided by comparing computed figures, not written in advance. The report
+//! is built in a temporary sibling folder first, so an error leaves the previous report
+//! (or nothing) and no partial output. A rerun deletes only the files the previous
+//! report listed in its marker; a non-empty folder that is not a report is refused
+//! unless [`ReportOptions::force`], and even then no file of its own is overwritten.
 //!
 //! Conventions of the study: road steps of 0.1 m; a vehicle speed of 10 m/s unless a
 //! speed is given; the IRC speed breaker at its design speed of 25 km/h (6.94 m/s);
@@ -33,22 +39,27 @@ use crate::sweep::{self, SweepSpec, Vary};
 pub struct ReportOptions {
     /// Folder with the model files.
     pub models: PathBuf,
-    /// Folder to write (replaced as a whole).
+    /// Folder to write: created, or an empty folder, or a previous report (whose listed
+    /// files are replaced), or with `force` any folder (its own files kept).
     pub out: PathBuf,
     /// Time step of the simulations, s.
     pub dt: f64,
     /// Seed of the random roads.
     pub seed: u64,
+    /// Write into a non-empty folder that is not a previous report (its files are kept;
+    /// a file in the way of the report is still refused).
+    pub force: bool,
 }
 
 impl ReportOptions {
-    /// Defaults: 1 ms, seed 1.
+    /// Defaults: 1 ms, seed 1, no `force`.
     pub fn new(models: impl Into<PathBuf>, out: impl Into<PathBuf>) -> ReportOptions {
         ReportOptions {
             models: models.into(),
             out: out.into(),
             dt: 1e-3,
             seed: 1,
+            force: false,
         }
     }
 }
@@ -136,6 +147,12 @@ pub fn sig(v: f64) -> String {
     }
 }
 
+/// A parameter value as a model file writes it (`500`, `0.75`, `21000`): up to 6
+/// significant digits, no trailing zeros.
+fn num(v: f64) -> String {
+    crate::stepinfo::fmt_g(v)
+}
+
 fn opt(v: Option<f64>) -> String {
     v.map_or("—".into(), sig)
 }
@@ -204,15 +221,97 @@ impl Study {
         Ok(Study { model, d })
     }
 
-    fn at(&self, set: &[(&str, f64)]) -> R<(Vec<f64>, Lti)> {
+    fn numeric(&self, set: &[(&str, f64)]) -> R<codegen::Numeric> {
         let ov: Vec<(String, f64)> = set.iter().map(|(k, v)| (k.to_string(), *v)).collect();
         let values = self
             .model
             .values_with(&ov)
             .map_err(|d| ReportError(d.render()))?;
-        let num = codegen::Numeric::new(&self.d, &values)
+        codegen::Numeric::new(&self.d, &values)
+            .map_err(|e| ReportError(format!("{}: {e}", self.model.file)))
+    }
+
+    fn at(&self, set: &[(&str, f64)]) -> R<(Vec<f64>, Lti)> {
+        let num = self.numeric(set)?;
+        Ok((
+            num.values.clone(),
+            Lti::from_parts(&self.model, &self.d, &num),
+        ))
+    }
+
+    /// The model's value of a parameter (its default; a derived one computed), by name.
+    fn param(&self, name: &str) -> R<f64> {
+        let i = self.model.param_index(name).ok_or_else(|| {
+            ReportError(format!(
+                "{}: error: the study needs a parameter `{name}`; expected one of: {}",
+                self.model.file,
+                self.model.param_names().join(", ")
+            ))
+        })?;
+        Ok(self.model.defaults()[i])
+    }
+
+    /// The parameter's value times each `num / den`, in that order (exact for the
+    /// model's round values: `1500 * 2 / 3` is 1000, not 1500 * 0.666...).
+    fn around(&self, name: &str, factors: &[(f64, f64)]) -> R<Vec<f64>> {
+        let base = self.param(name)?;
+        Ok(factors.iter().map(|(n, d)| base * n / d).collect())
+    }
+
+    /// `name = value unit`, the value as the model file writes it (`ms = 500 kg`).
+    fn quote(&self, name: &str) -> R<String> {
+        let v = self.param(name)?;
+        let unit = self
+            .model
+            .param_index(name)
+            .map(|i| self.model.params[i].unit.clone())
+            .unwrap_or_default();
+        Ok(format!("{name} = {} {unit}", num(v)).trim_end().to_string())
+    }
+
+    /// The distance from the front-most to the rear-most road input at the model's
+    /// values (the wheelbase the road delays use), m.
+    fn wheelbase(&self) -> f64 {
+        road::Placement::of(&self.model, &self.model.defaults())
+            .delay
+            .iter()
+            .copied()
+            .fold(0.0, f64::max)
+    }
+
+    /// The index of a coordinate, by name.
+    fn coord(&self, name: &str) -> R<usize> {
+        self.model.coord_index(name).ok_or_else(|| {
+            ReportError(format!(
+                "{}: error: the study needs a coordinate `{name}`",
+                self.model.file
+            ))
+        })
+    }
+
+    /// Frequency (Hz) and damping ratio of the oscillatory mode in which coordinate
+    /// `coord` holds the largest share of the kinetic energy (the body mode of `xs`, the
+    /// wheel hop of `xu`, the roll mode of `phi`), at the overrides `set`.
+    fn mode_of(&self, set: &[(&str, f64)], coord: &str) -> R<(f64, f64)> {
+        let c = self.coord(coord)?;
+        let num = self.numeric(set)?;
+        let labels = crate::labels::coord_labels(&self.model, &num.values);
+        let modes = crate::modes::modes_of(&num.m, &num.k, &num.a, &labels, false)
             .map_err(|e| ReportError(format!("{}: {e}", self.model.file)))?;
-        Ok((values.clone(), Lti::from_parts(&self.model, &self.d, &num)))
+        modes
+            .iter()
+            .filter(|m| !m.rigid && !m.real_pole)
+            .max_by(|a, b| {
+                let e = |m: &crate::modes::Mode| m.energy.get(c).copied().unwrap_or(0.0);
+                e(a).total_cmp(&e(b))
+            })
+            .map(|m| (m.frequency_hz, m.damping_ratio.unwrap_or(f64::NAN)))
+            .ok_or_else(|| {
+                ReportError(format!(
+                    "{}: no oscillatory mode moves `{coord}`",
+                    self.model.file
+                ))
+            })
     }
 
     fn defaults_table(&self) -> String {
@@ -392,6 +491,31 @@ fn rms(r: &Response, n: &str) -> f64 {
     snap(r.rms(n).unwrap_or(f64::NAN))
 }
 
+/// A response's column by output name (empty when the run has no such output).
+fn col<'a>(r: &'a Response, n: &str) -> &'a [f64] {
+    r.column(n).unwrap_or(&[])
+}
+
+/// A sweep's metric at the combination with the given parameter values (`NaN` when the
+/// sweep has no such combination or the metric is undefined there).
+fn cell(res: &sweep::SweepResult, at: &[(&str, f64)], m: Metric) -> f64 {
+    let Some(j) = res.metrics.iter().position(|x| *x == m) else {
+        return f64::NAN;
+    };
+    res.rows
+        .iter()
+        .find(|r| {
+            at.iter().all(|(name, v)| {
+                res.params
+                    .iter()
+                    .position(|p| p == name)
+                    .is_some_and(|i| r.values[i] == *v)
+            })
+        })
+        .and_then(|r| r.metrics[j])
+        .unwrap_or(f64::NAN)
+}
+
 fn chart_of(title: &str, ylabel: &str, r: &Response, names: &[&str]) -> Chart {
     let mut c = Chart::new(title, "t (s)", ylabel);
     for n in names {
@@ -420,10 +544,171 @@ fn list(v: &[f64]) -> String {
     v.iter().map(|x| sig(*x)).collect::<Vec<_>>().join(", ")
 }
 
+/// The file that marks a folder as a report and lists, one a line, the files the report
+/// wrote there (relative paths; lines starting with `#` are comments). A rerun deletes
+/// the files of that list and no other.
+pub const MARKER: &str = ".sprung-report";
+
+/// What is at the output path before a run.
+enum Target {
+    /// Nothing: the folder is created.
+    New,
+    /// A folder: empty, a previous report (its listed files), or anything else (only
+    /// with [`ReportOptions::force`]).
+    Folder { previous: Vec<String> },
+}
+
+/// Whether a path read from a marker is one a report writes (`index.md`,
+/// `tables/NAME.md`, `figures/NAME.svg`): anything else in a marker is ignored, never
+/// deleted.
+fn report_path(p: &str) -> bool {
+    let plain = |name: &str| {
+        !name.is_empty()
+            && !name.starts_with('.')
+            && name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
+    };
+    if p == "index.md" {
+        return true;
+    }
+    match p.split_once('/') {
+        Some(("tables", n)) => plain(n) && n.ends_with(".md"),
+        Some(("figures", n)) => plain(n) && n.ends_with(".svg"),
+        _ => false,
+    }
+}
+
+fn marker_text(files: &[String]) -> String {
+    let mut s = String::from(
+        "# sprung report: the files below were written by `sprung report`; a rerun deletes\n\
+         # these and no other file of this folder.\n",
+    );
+    for f in files {
+        s.push_str(f);
+        s.push('\n');
+    }
+    s
+}
+
+/// Looks at the output path: refuses a file, and a non-empty folder that is not a
+/// previous report unless `force`.
+fn inspect(out: &Path, force: bool) -> R<Target> {
+    let meta = match std::fs::symlink_metadata(out) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Target::New),
+        Err(e) => return Err(ReportError(format!("{}: cannot read: {e}", out.display()))),
+    };
+    if !meta.is_dir() {
+        return Err(ReportError(format!(
+            "{}: exists and is not a folder; expected a folder for the report",
+            out.display()
+        )));
+    }
+    let marker = out.join(MARKER);
+    if marker.is_file() {
+        let text = std::fs::read_to_string(&marker)
+            .map_err(|e| ReportError(format!("{}: cannot read: {e}", marker.display())))?;
+        let previous = text
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty() && !l.starts_with('#'))
+            .map(str::to_string)
+            .collect();
+        return Ok(Target::Folder { previous });
+    }
+    let mut entries = std::fs::read_dir(out)
+        .map_err(|e| ReportError(format!("{}: cannot read: {e}", out.display())))?;
+    if entries.next().is_some() && !force {
+        return Err(ReportError(format!(
+            "{}: the folder is not empty and is not a sprung report (it has no {MARKER}); \
+             expected a new or empty folder, or a previous report's; --force writes the \
+             report into it and keeps its files",
+            out.display()
+        )));
+    }
+    Ok(Target::Folder {
+        previous: Vec::new(),
+    })
+}
+
+/// Moves the files of a finished report from `tmp` into the existing folder `out`:
+/// refuses to overwrite a file that the previous report (`previous`) did not write,
+/// deletes the previous report's files, and lists the new ones in [`MARKER`].
+fn install(tmp: &Path, out: &Path, files: &[String], previous: &[String]) -> R<()> {
+    let ours = |f: &String| previous.contains(f) && report_path(f);
+    let taken: Vec<&String> = files
+        .iter()
+        .filter(|f| !ours(f) && std::fs::symlink_metadata(out.join(f)).is_ok())
+        .collect();
+    if !taken.is_empty() {
+        let mut names: Vec<String> = taken.iter().take(5).map(|f| format!("`{f}`")).collect();
+        if taken.len() > 5 {
+            names.push(format!("and {} more", taken.len() - 5));
+        }
+        let one = taken.len() == 1;
+        return Err(ReportError(format!(
+            "{}: {} {} not written by a sprung report; expected {} out of the way (the \
+             report never overwrites a file it did not write, even with --force)",
+            out.display(),
+            names.join(", "),
+            if one {
+                "exists and was"
+            } else {
+                "exist and were"
+            },
+            if one { "it" } else { "them" },
+        )));
+    }
+    let werr =
+        |p: &Path, e: std::io::Error| ReportError(format!("{}: cannot write: {e}", p.display()));
+    // First list everything that may be ours once this run is done, so that an
+    // interrupted run leaves a marker that covers it.
+    let mut union: Vec<String> = previous
+        .iter()
+        .filter(|f| report_path(f))
+        .cloned()
+        .collect();
+    for f in files {
+        if !union.contains(f) {
+            union.push(f.clone());
+        }
+    }
+    let marker = out.join(MARKER);
+    plot::write_atomic(&marker, marker_text(&union).as_bytes()).map_err(rerr)?;
+    for f in previous
+        .iter()
+        .filter(|f| report_path(f) && !files.contains(f))
+    {
+        let p = out.join(f);
+        if std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_file()) {
+            std::fs::remove_file(&p)
+                .map_err(|e| ReportError(format!("{}: cannot delete: {e}", p.display())))?;
+        }
+    }
+    for f in files {
+        let to = out.join(f);
+        if let Some(dir) = to.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| werr(dir, e))?;
+        }
+        std::fs::rename(tmp.join(f), &to).map_err(|e| werr(&to, e))?;
+    }
+    plot::write_atomic(&marker, marker_text(files).as_bytes()).map_err(rerr)
+}
+
 /// Runs the study and writes the folder.
 ///
+/// The report is built in a temporary sibling folder first, so that a failing run (a bad
+/// model, an I/O error) leaves the output folder as it was. A new folder is then renamed
+/// into place; into an existing one (empty, a previous report, or with
+/// [`ReportOptions::force`] any folder) the files are moved one by one, after the files
+/// of the previous report that this one does not write again are deleted. Only files
+/// listed in the previous [`MARKER`] are ever deleted or overwritten.
+///
 /// # Errors
-/// A missing or invalid model, an I/O error; the output folder is then left as it was.
+/// A missing or invalid model, an I/O error, an output path that is a file, a non-empty
+/// folder that is not a report (without `force`), a file in the way that the report did
+/// not write; the output folder is then left as it was.
 pub fn run(o: &ReportOptions) -> Result<ReportSummary, ReportError> {
     if !(o.dt > 0.0 && o.dt <= 0.01) {
         return Err(ReportError(format!(
@@ -432,6 +717,7 @@ pub fn run(o: &ReportOptions) -> Result<ReportSummary, ReportError> {
         )));
     }
     let out = &o.out;
+    let target = inspect(out, o.force)?;
     let parent = out
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -455,7 +741,11 @@ pub fn run(o: &ReportOptions) -> Result<ReportSummary, ReportError> {
         md: String::new(),
         files: Vec::new(),
     };
-    let res = build(&mut w, o);
+    let res = build(&mut w, o).and_then(|claims| {
+        plot::write_atomic(&tmp.join("index.md"), w.md.as_bytes()).map_err(rerr)?;
+        w.files.insert(0, "index.md".into());
+        Ok(claims)
+    });
     let claims = match res {
         Ok(c) => c,
         Err(e) => {
@@ -463,31 +753,17 @@ pub fn run(o: &ReportOptions) -> Result<ReportSummary, ReportError> {
             return Err(e);
         }
     };
-    let write = plot::write_atomic(&tmp.join("index.md"), w.md.as_bytes());
-    if let Err(e) = write {
-        let _ = std::fs::remove_dir_all(&tmp);
-        return Err(rerr(e));
-    }
-    w.files.insert(0, "index.md".into());
-    // Swap into place: old folder aside, new one in, old one removed.
-    let old = parent.join(format!(".{name}.old-{}", std::process::id()));
-    let had_old = out.exists();
-    if had_old {
-        std::fs::rename(out, &old).map_err(|e| {
-            let _ = std::fs::remove_dir_all(&tmp);
-            ReportError(format!("{}: cannot replace: {e}", out.display()))
-        })?;
-    }
-    if let Err(e) = std::fs::rename(&tmp, out) {
-        if had_old {
-            let _ = std::fs::rename(&old, out);
-        }
-        let _ = std::fs::remove_dir_all(&tmp);
-        return Err(ReportError(format!("{}: cannot write: {e}", out.display())));
-    }
-    if had_old {
-        let _ = std::fs::remove_dir_all(&old);
-    }
+    let installed = match target {
+        Target::New => plot::write_atomic(&tmp.join(MARKER), marker_text(&w.files).as_bytes())
+            .map_err(rerr)
+            .and_then(|()| {
+                std::fs::rename(&tmp, out)
+                    .map_err(|e| ReportError(format!("{}: cannot write: {e}", out.display())))
+            }),
+        Target::Folder { previous } => install(&tmp, out, &w.files, &previous),
+    };
+    let _ = std::fs::remove_dir_all(&tmp);
+    installed?;
     Ok(ReportSummary {
         files: w.files,
         claims,
@@ -497,6 +773,8 @@ pub fn run(o: &ReportOptions) -> Result<ReportSummary, ReportError> {
 const STEP: f64 = 0.1;
 const G: f64 = 9.81;
 const V_IRC: f64 = 25.0 / 3.6;
+/// Length of the IRC:99 speed breaker (`irc`), m.
+const IRC_LENGTH: f64 = 3.7;
 
 fn build(w: &mut Writer, o: &ReportOptions) -> R<Vec<Claim>> {
     let qcm = Study::load(&o.models, "qcm.sprung")?;
@@ -591,11 +869,14 @@ fn quarter(
     );
     w.p(&st.defaults_table());
     let (_, l) = st.at(&[])?;
-    let f = frequencies(&l);
-    let rows: Vec<Vec<String>> = f
+    let mut named = [
+        ("body (heave)", st.mode_of(&[], "xs")?),
+        ("wheel hop", st.mode_of(&[], "xu")?),
+    ];
+    named.sort_by(|a, b| a.1 .0.total_cmp(&b.1 .0));
+    let rows: Vec<Vec<String>> = named
         .iter()
-        .zip(["body (heave)", "wheel hop"])
-        .map(|((fr, z), n)| vec![n.to_string(), sig(*fr), sig(*z)])
+        .map(|(n, (fr, z))| vec![n.to_string(), sig(*fr), sig(*z)])
         .collect();
     let t = md_table(&["mode", "frequency (Hz)", "damping ratio"], &rows);
     w.table(
@@ -652,21 +933,38 @@ fn quarter(
         &t,
         true,
     )?;
-    let static_load = (500.0 + 50.0) * G;
+    // The tyre carries the sprung and the unsprung mass.
+    let (ms0, mu0) = (st.param("ms")?, st.param("mu")?);
+    let static_load = (ms0 + mu0) * G;
     let tf_peak = info(&l, &["y"], STEP, "tyre_force")?.peak;
+    let ratio = tf_peak / static_load;
     w.p(&format!(
-        "The dynamic tyre force peaks at {} N, {} times the static wheel load ({} N): a real \
-         tyre would leave the road during a 0.1 m step, which this linear model (like the \
-         thesis's) cannot show.",
+        "The dynamic tyre force peaks at {} N, {} times the static wheel load ({} N): {}",
         sig(tf_peak),
-        sig(tf_peak / static_load),
-        sig(static_load)
+        sig(ratio),
+        sig(static_load),
+        if ratio > 1.0 {
+            format!(
+                "a real tyre would leave the road during a {STEP} m step, which this linear \
+                 model (like the thesis's) cannot show."
+            )
+        } else {
+            format!("the tyre stays on the road during a {STEP} m step (the linear model holds).")
+        }
     ));
 
     // 1.2 ms x mu sweep.
     w.h(3, "1.2 Step metrics over sprung and unsprung mass");
-    let ms_v: Vec<f64> = (0..6).map(|i| 500.0 + 100.0 * i as f64).collect();
-    let mu_v: Vec<f64> = (0..7).map(|i| 50.0 + 50.0 * i as f64).collect();
+    // The model's ms to twice it in steps of a fifth, its mu to seven times it.
+    let ms_v = st.around("ms", &[5.0, 6.0, 7.0, 8.0, 9.0, 10.0].map(|k| (k, 5.0)))?;
+    let mu_v = st.around("mu", &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0].map(|k| (k, 1.0)))?;
+    let range = |v: &[f64]| {
+        format!(
+            "{}..{}",
+            num(v.first().copied().unwrap_or(f64::NAN)),
+            num(v.last().copied().unwrap_or(f64::NAN))
+        )
+    };
     let mk = |out: &str, metrics: Vec<Metric>| SweepSpec {
         vary: vec![
             Vary {
@@ -704,7 +1002,12 @@ fn quarter(
     .map_err(rerr)?;
     w.table(
         "qcm_sweep_ms_mu_xs",
-        "Quarter car: step metrics of `xs` over ms = 500..1000 kg x mu = 50..350 kg (42 combinations)",
+        &format!(
+            "Quarter car: step metrics of `xs` over ms = {} kg x mu = {} kg ({} combinations)",
+            range(&ms_v),
+            range(&mu_v),
+            ms_v.len() * mu_v.len()
+        ),
         &sx.to_markdown(),
         false,
     )?;
@@ -779,21 +1082,34 @@ fn quarter(
     )?;
     w.table(
         "qcm_grid_rms_tyre_force",
-        "r.m.s. dynamic tyre force (N) on an ISO 8608 class C road at 20 m/s (static load 5396 N at ms = 500, mu = 50)",
+        &format!(
+            "r.m.s. dynamic tyre force (N) on an ISO 8608 class C road at 20 m/s (static load {} N at ms = {}, mu = {})",
+            sig(static_load),
+            num(ms0),
+            num(mu0)
+        ),
         &grid_of(&rand_tf),
         true,
     )?;
-    let mut ovl = Chart::new("qcm: xs after a 0.1 m step, mu = 50 kg", "t (s)", "xs (m)");
-    let mut ovl_u = Chart::new("qcm: xu after a 0.1 m step, ms = 500 kg", "t (s)", "xu (m)");
+    let mut ovl = Chart::new(
+        &format!("qcm: xs after a {STEP} m step, {}", st.quote("mu")?),
+        "t (s)",
+        "xs (m)",
+    );
+    let mut ovl_u = Chart::new(
+        &format!("qcm: xu after a {STEP} m step, {}", st.quote("ms")?),
+        "t (s)",
+        "xu (m)",
+    );
     for ms in &ms_v {
         let (_, lm) = st.at(&[("ms", *ms)])?;
         let r = step_resp(&lm, &["y"], STEP, &["xs"], 4.0, o.dt)?;
-        ovl = ovl.line(&format!("ms = {} kg", sig(*ms)), &r.t, &r.y[0]);
+        ovl = ovl.line(&format!("ms = {} kg", sig(*ms)), &r.t, col(&r, "xs"));
     }
     for mu in mu_v.iter().step_by(2) {
         let (_, lm) = st.at(&[("mu", *mu)])?;
         let r = step_resp(&lm, &["y"], STEP, &["xu"], 1.0, o.dt)?;
-        ovl_u = ovl_u.line(&format!("mu = {} kg", sig(*mu)), &r.t, &r.y[0]);
+        ovl_u = ovl_u.line(&format!("mu = {} kg", sig(*mu)), &r.t, col(&r, "xu"));
     }
     w.figure(
         "qcm_sweep_masses",
@@ -801,13 +1117,14 @@ fn quarter(
         &[ovl, ovl_u],
     )?;
 
-    // Claims on masses (mu = 50 column, j = 0; ms = 500 row, i = 0).
+    // Claims on masses: over ms at the model's mu, over mu at the model's ms.
     let fb: Vec<f64> = ms_v
         .iter()
-        .map(|ms| st.at(&[("ms", *ms)]).map(|(_, l)| frequencies(&l)[0].0))
+        .map(|ms| st.mode_of(&[("ms", *ms)], "xs").map(|m| m.0))
         .collect::<R<_>>()?;
-    let acc_ms: Vec<f64> = (0..ms_v.len())
-        .map(|i| sa.rows[i * mu_v.len()].metrics[0].unwrap_or(f64::NAN))
+    let acc_ms: Vec<f64> = ms_v
+        .iter()
+        .map(|ms| cell(&sa, &[("ms", *ms), ("mu", mu0)], Metric::Peak))
         .collect();
     let acc_rand: Vec<f64> = ms_v
         .iter()
@@ -859,7 +1176,7 @@ fn quarter(
     });
     let fw: Vec<f64> = mu_v
         .iter()
-        .map(|mu| st.at(&[("mu", *mu)]).map(|(_, l)| frequencies(&l)[1].0))
+        .map(|mu| st.mode_of(&[("mu", *mu)], "xu").map(|m| m.0))
         .collect::<R<_>>()?;
     let tf_mu: Vec<f64> = mu_v
         .iter()
@@ -919,38 +1236,51 @@ fn quarter(
         3,
         "1.3 Suspension stiffness, damping and tyre stiffness, one at a time",
     );
-    w.p(
-        "Around ms = 500 kg, mu = 50 kg, ks = 21000 N/m, cs = 1500 N s/m, kt = 150000 N/m; \
-         0.1 m road step; the random-road column is the r.m.s. body acceleration on an ISO \
-         8608 class C road at 20 m/s.",
-    );
-    let cases: [(&str, &str, Vec<f64>); 3] = [
-        (
-            "ks",
-            "N/m",
-            vec![10500.0, 15750.0, 21000.0, 31500.0, 42000.0],
-        ),
-        ("cs", "N s/m", vec![500.0, 1000.0, 1500.0, 2500.0, 3500.0]),
-        (
-            "kt",
-            "N/m",
-            vec![75000.0, 112500.0, 150000.0, 225000.0, 300000.0],
-        ),
+    let around = ["ms", "mu", "ks", "cs", "kt"]
+        .iter()
+        .map(|n| st.quote(n))
+        .collect::<R<Vec<_>>>()?
+        .join(", ");
+    w.p(&format!(
+        "Around {around}; {STEP} m road step; the random-road column is the r.m.s. body \
+         acceleration on an ISO 8608 class C road at 20 m/s.",
+    ));
+    // Each parameter from half (cs: a third) to twice (cs: 7/3) the model's value.
+    let unit_of = |p: &str| {
+        st.model
+            .param_index(p)
+            .map(|i| st.model.params[i].unit.clone())
+            .unwrap_or_default()
+    };
+    let halves = [(1.0, 2.0), (3.0, 4.0), (1.0, 1.0), (3.0, 2.0), (2.0, 1.0)];
+    let thirds = [(1.0, 3.0), (2.0, 3.0), (1.0, 1.0), (5.0, 3.0), (7.0, 3.0)];
+    let cases: [(&str, String, Vec<f64>); 3] = [
+        ("ks", unit_of("ks"), st.around("ks", &halves)?),
+        ("cs", unit_of("cs"), st.around("cs", &thirds)?),
+        ("kt", unit_of("kt"), st.around("kt", &halves)?),
     ];
-    let mut collected: Vec<(String, Vec<[f64; 8]>)> = Vec::new();
+    /// The figures of one value of a parameter varied one at a time.
+    struct Vary1 {
+        body_f: f64,
+        wheel_f: f64,
+        overshoot: f64,
+        peak_acc: f64,
+        rms_acc: f64,
+    }
+    let mut collected: Vec<(String, Vec<Vary1>)> = Vec::new();
     let mut charts = Vec::new();
     for (p, unit, vals) in &cases {
         let mut rows = Vec::new();
         let mut nums = Vec::new();
         let mut c = Chart::new(
-            &format!("qcm: xs after a 0.1 m step, several {p}"),
+            &format!("qcm: xs after a {STEP} m step, several {p}"),
             "t (s)",
             "xs (m)",
         );
         for v in vals {
             let (values, l) = st.at(&[(p, *v)])?;
-            let f = frequencies(&l);
-            let (fb, zb, fwh) = (f[0].0, f[0].1, f.last().map_or(f64::NAN, |x| x.0));
+            let (fb, zb) = st.mode_of(&[(p, *v)], "xs")?;
+            let fwh = st.mode_of(&[(p, *v)], "xu")?.0;
             let sx = info(&l, &["y"], STEP, "xs")?;
             let sa = info(&l, &["y"], STEP, "body_acc")?;
             let str_ = info(&l, &["y"], STEP, "travel")?;
@@ -968,7 +1298,13 @@ fn quarter(
             let ra = rms(&rr, "body_acc");
             let rtf = rms(&rr, "tyre_force");
             let ov = sx.overshoot.unwrap_or(f64::NAN);
-            nums.push([fb, zb, fwh, ov, sa.peak, rtf, str_.peak, ra]);
+            nums.push(Vary1 {
+                body_f: fb,
+                wheel_f: fwh,
+                overshoot: ov,
+                peak_acc: sa.peak,
+                rms_acc: ra,
+            });
             rows.push(vec![
                 sig(*v),
                 sig(fb),
@@ -982,7 +1318,7 @@ fn quarter(
                 sig(rtf),
             ]);
             let r = step_resp(&l, &["y"], STEP, &["xs"], 3.0, o.dt)?;
-            c = c.line(&format!("{p} = {} {unit}", sig(*v)), &r.t, &r.y[0]);
+            c = c.line(&format!("{p} = {} {unit}", sig(*v)), &r.t, col(&r, "xs"));
         }
         let head = [
             &format!("{p} ({unit})") as &str,
@@ -1010,11 +1346,18 @@ fn quarter(
         "Quarter car: step responses of the body for several ks, cs, kt",
         &charts,
     )?;
-    let col = |p: &str, k: usize| -> Vec<f64> {
+    let of = |p: &str, k: fn(&Vary1) -> f64| -> Vec<f64> {
         collected
             .iter()
             .find(|(n, _)| n == p)
-            .map(|(_, v)| v.iter().map(|r| r[k]).collect())
+            .map(|(_, v)| v.iter().map(k).collect())
+            .unwrap_or_default()
+    };
+    let values_of = |p: &str| -> Vec<f64> {
+        cases
+            .iter()
+            .find(|(n, _, _)| *n == p)
+            .map(|c| c.2.clone())
             .unwrap_or_default()
     };
     claims.push(Claim {
@@ -1022,24 +1365,24 @@ fn quarter(
         source: "common rule; thesis §1.5 (dampers)".into(),
         evidence: format!(
             "xs overshoot (%) for cs = {}: {}",
-            list(&cases[1].2),
-            list(&col("cs", 3))
+            list(&values_of("cs")),
+            list(&of("cs", |r| r.overshoot))
         ),
-        verdict: if monotone(&col("cs", 3), false) {
+        verdict: if monotone(&of("cs", |r| r.overshoot), false) {
             Verdict::Confirmed
         } else {
             Verdict::Contradicted
         },
     });
-    let harsh_step = monotone(&col("cs", 4), true);
-    let harsh_rand = monotone(&col("cs", 7), true);
+    let harsh_step = monotone(&of("cs", |r| r.peak_acc), true);
+    let harsh_rand = monotone(&of("cs", |r| r.rms_acc), true);
     claims.push(Claim {
         claim: "More damping makes the ride harsher (more body acceleration)".into(),
         source: "common rule".into(),
         evidence: format!(
             "peak body acc. after the step (m/s^2): {}; r.m.s. on class C: {}",
-            list(&col("cs", 4)),
-            list(&col("cs", 7))
+            list(&of("cs", |r| r.peak_acc)),
+            list(&of("cs", |r| r.rms_acc))
         ),
         verdict: match (harsh_step, harsh_rand) {
             (true, true) => Verdict::Confirmed,
@@ -1052,25 +1395,25 @@ fn quarter(
         source: "common rule".into(),
         evidence: format!(
             "wheel-hop frequency (Hz) for kt = {}: {}",
-            list(&cases[2].2),
-            list(&col("kt", 2))
+            list(&values_of("kt")),
+            list(&of("kt", |r| r.wheel_f))
         ),
-        verdict: if monotone(&col("kt", 2), true) {
+        verdict: if monotone(&of("kt", |r| r.wheel_f), true) {
             Verdict::Confirmed
         } else {
             Verdict::Contradicted
         },
     });
-    let ks_f = monotone(&col("ks", 0), true);
-    let ks_a = monotone(&col("ks", 7), true);
+    let ks_f = monotone(&of("ks", |r| r.body_f), true);
+    let ks_a = monotone(&of("ks", |r| r.rms_acc), true);
     claims.push(Claim {
         claim: "A stiffer suspension spring raises the body frequency and the body acceleration (harsher ride)".into(),
         source: "common rule".into(),
         evidence: format!(
             "body frequency (Hz) for ks = {}: {}; r.m.s. body acc. on class C: {}",
-            list(&cases[0].2),
-            list(&col("ks", 0)),
-            list(&col("ks", 7))
+            list(&values_of("ks")),
+            list(&of("ks", |r| r.body_f)),
+            list(&of("ks", |r| r.rms_acc))
         ),
         verdict: match (ks_f, ks_a) {
             (true, true) => Verdict::Confirmed,
@@ -1144,7 +1487,7 @@ fn quarter(
             &r,
             &["xs", "xu"],
         );
-        c = c.line("road y", &h.t, &h.y[0]);
+        c = c.line("road y", &h.t, col(&h, "y"));
         charts.push(c);
     }
     let t = md_table(
@@ -1241,12 +1584,12 @@ fn quarter(
         verdict: if rs < 0.5 * rl { Verdict::Confirmed } else { Verdict::Contradicted },
     });
     let (_, ltd) = qtd.at(&[])?;
-    let mut diffs = Vec::new();
-    for n in ["xs", "body_acc"] {
+    let change = |n: &str| -> R<f64> {
         let a = info(&l, &["y"], STEP, n)?;
         let b = info(&ltd, &["y"], STEP, n)?;
-        diffs.push(100.0 * (b.peak - a.peak) / a.peak);
-    }
+        Ok(100.0 * (b.peak - a.peak) / a.peak)
+    };
+    let (d_xs, d_acc) = (change("xs")?, change("body_acc")?);
     let (vtd, _) = qtd.at(&[])?;
     let (rq, _) = road_resp(
         st,
@@ -1273,26 +1616,28 @@ fn quarter(
     let dr = 100.0 * (rms(&rt, "body_acc") - rms(&rq, "body_acc")) / rms(&rq, "body_acc");
     let df = 100.0 * (rms(&rt, "tyre_force") - rms(&rq, "tyre_force")) / rms(&rq, "tyre_force");
     w.p(&format!(
-        "Tyre damping (`qcm-tyre-damping`, cu = 300 N s/m, the road velocity fed exactly): peak \
+        "Tyre damping (`qcm-tyre-damping`, {}, the road velocity fed exactly): peak \
          `xs` after the step changes by {} %, peak body acceleration by {} %; on class C at \
          20 m/s the r.m.s. body acceleration changes by {} % and the r.m.s. tyre force by {} %.",
-        sig(diffs[0]),
-        sig(diffs[1]),
+        qtd.quote("cu")?,
+        sig(d_xs),
+        sig(d_acc),
         sig(dr),
         sig(df)
     ));
-    let small = diffs[0].abs() < 5.0 && dr.abs() < 5.0;
+    let small = d_xs.abs() < 5.0 && dr.abs() < 5.0;
     claims.push(Claim {
         claim: "Tyre damping is small compared with the shock absorber and can be ignored".into(),
         source: "thesis §3.1 (eq. 3.10), §3.2".into(),
         evidence: format!(
-            "cu = 300 N s/m changes peak xs by {} %, peak body acc. by {} %, r.m.s. body acc. on class C by {} %, r.m.s. tyre force by {} %",
-            sig(diffs[0]),
-            sig(diffs[1]),
+            "{} changes peak xs by {} %, peak body acc. by {} %, r.m.s. body acc. on class C by {} %, r.m.s. tyre force by {} %",
+            qtd.quote("cu")?,
+            sig(d_xs),
+            sig(d_acc),
             sig(dr),
             sig(df)
         ),
-        verdict: if small && diffs[1].abs() < 5.0 && df.abs() < 5.0 {
+        verdict: if small && d_acc.abs() < 5.0 && df.abs() < 5.0 {
             Verdict::Confirmed
         } else if small {
             Verdict::Qualified
@@ -1306,11 +1651,13 @@ fn quarter(
 #[allow(clippy::too_many_lines)]
 fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) -> R<()> {
     w.h(2, "2 Bicycle model");
-    w.p(
+    let wb = st.wheelbase();
+    w.p(&format!(
         "Model `bcm` (thesis section 3.2.1): half the body as a rigid bar with heave `x` and \
          pitch `theta` (positive lifts the rear), front wheel `x1` on road `y1`, rear wheel \
-         `x2` on road `y2`, 2.8 m wheelbase. Parameters:",
-    );
+         `x2` on road `y2`, {} m wheelbase. Parameters:",
+        num(wb)
+    ));
     w.p(&st.defaults_table());
     let (values, l) = st.at(&[])?;
     let f = frequencies(&l);
@@ -1325,12 +1672,13 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
     w.h(3, "2.1 Symmetric and delayed steps");
     let outs = ["x", "theta", "x1", "x2", "body_acc", "pitch_acc"];
     let sym = step_resp(&l, &["y1", "y2"], STEP, &outs, 3.0, o.dt)?;
+    let v_step = 10.0;
     let (del, dh) = road_resp(
         st,
         &values,
         &l,
-        "step:0.1",
-        10.0,
+        &format!("step:{STEP}"),
+        v_step,
         3.0,
         Tracks::Identical,
         &outs,
@@ -1338,7 +1686,11 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
     )?;
     w.figure(
         "bcm_steps",
-        "Bicycle model: 0.1 m step under both wheels at once (symmetric), and a road step met at 10 m/s (rear delayed by 0.28 s)",
+        &format!(
+            "Bicycle model: {STEP} m step under both wheels at once (symmetric), and a road step met at {} m/s (rear delayed by {} s)",
+            num(v_step),
+            num(wb / v_step)
+        ),
         &[
             chart_of("bcm: symmetric step", "x, x1, x2 (m)", &sym, &["x", "x1", "x2"]),
             chart_of("bcm: symmetric step", "theta (rad)", &sym, &["theta"]),
@@ -1463,7 +1815,7 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
     let mut cp = Chart::new("bcm: pitch over the IRC breaker", "t (s)", "theta (rad)");
     let mut acc = Vec::new();
     for v in speeds {
-        let dur = (3.7 + 2.8 + 1.0) / v + 2.0;
+        let dur = (IRC_LENGTH + wb + 1.0) / v + 2.0;
         let (r, _) = road_resp(
             st,
             &values,
@@ -1555,25 +1907,38 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
         name: n.into(),
         values: vals.to_vec(),
     };
-    let sets: [(&str, &str, Vec<Vary>, &str); 4] = [
-        ("bcm_sweep_masses_x", "Bicycle model: heave `x` after a 0.1 m step under the front wheel, over body mass m and wheel masses m1 = front, m2 = rear", vec![v("m", &[400.0, 500.0, 600.0, 700.0]), v("m1", &[30.0, 50.0, 70.0]), v("m2", &[30.0, 50.0, 70.0])], "x"),
-        ("bcm_sweep_front_rear_x", "Bicycle model: heave `x` after a 0.1 m front step, over front/rear stiffness and front damping (27 combinations)", vec![v("k1", &[15000.0, 20000.0, 25000.0]), v("k2", &[17000.0, 22000.0, 27000.0]), v("c1", &[1000.0, 1500.0, 2000.0])], "x"),
-        ("bcm_sweep_front_rear_theta", "Bicycle model: pitch `theta` after a 0.1 m front step, over front/rear stiffness and front damping", vec![v("k1", &[15000.0, 20000.0, 25000.0]), v("k2", &[17000.0, 22000.0, 27000.0]), v("c1", &[1000.0, 1500.0, 2000.0])], "theta"),
-        ("bcm_sweep_damping_theta", "Bicycle model: pitch `theta` after a 0.1 m front step, over front and rear damping", vec![v("c1", &[1000.0, 1500.0, 2000.0, 3000.0]), v("c2", &[1000.0, 1500.0, 2000.0, 3000.0])], "theta"),
+    // Around the model's values: masses by fifths, stiffnesses by a quarter of the
+    // front stiffness (the same step on both axles), dampings by thirds.
+    let fifths = |ks: &[f64]| ks.iter().map(|k| (*k, 5.0)).collect::<Vec<_>>();
+    let thirds = |ks: &[f64]| ks.iter().map(|k| (*k, 3.0)).collect::<Vec<_>>();
+    let masses = st.around("m", &fifths(&[4.0, 5.0, 6.0, 7.0]))?;
+    let wheels_m = |n: &str| st.around(n, &fifths(&[3.0, 5.0, 7.0]));
+    let (k1, k2) = (st.param("k1")?, st.param("k2")?);
+    let k1_v = [k1 - k1 / 4.0, k1, k1 + k1 / 4.0];
+    let k2_v = [k2 - k1 / 4.0, k2, k2 + k1 / 4.0];
+    let c1_v = st.around("c1", &thirds(&[2.0, 3.0, 4.0]))?;
+    let damp = |n: &str| st.around(n, &thirds(&[2.0, 3.0, 4.0, 6.0]));
+    let stiff = vec![v("k1", &k1_v), v("k2", &k2_v), v("c1", &c1_v)];
+    let count = |vary: &[Vary]| vary.iter().map(|x| x.values.len()).product::<usize>();
+    let sets: [(&str, String, Vec<Vary>, &str); 4] = [
+        ("bcm_sweep_masses_x", format!("Bicycle model: heave `x` after a {STEP} m step under the front wheel, over body mass m and wheel masses m1 = front, m2 = rear"), vec![v("m", &masses), v("m1", &wheels_m("m1")?), v("m2", &wheels_m("m2")?)], "x"),
+        ("bcm_sweep_front_rear_x", format!("Bicycle model: heave `x` after a {STEP} m front step, over front/rear stiffness and front damping ({} combinations)", count(&stiff)), stiff.clone(), "x"),
+        ("bcm_sweep_front_rear_theta", format!("Bicycle model: pitch `theta` after a {STEP} m front step, over front/rear stiffness and front damping"), stiff, "theta"),
+        ("bcm_sweep_damping_theta", format!("Bicycle model: pitch `theta` after a {STEP} m front step, over front and rear damping"), vec![v("c1", &damp("c1")?), v("c2", &damp("c2")?)], "theta"),
     ];
     for (name, caption, vary, out) in sets {
         let r = sweep::sweep(&st.model, &step_spec(vary, out), None).map_err(rerr)?;
-        w.table(name, caption, &r.to_markdown(), r.rows.len() <= 16)?;
+        w.table(name, &caption, &r.to_markdown(), r.rows.len() <= 16)?;
     }
     let mut ch = Chart::new(
         "bcm: heave after a front 0.1 m step, several body masses",
         "t (s)",
         "x (m)",
     );
-    for m in [400.0, 500.0, 600.0, 700.0] {
+    for &m in &masses {
         let (_, lm) = st.at(&[("m", m)])?;
         let r = step_resp(&lm, &["y1"], STEP, &["x"], 4.0, o.dt)?;
-        ch = ch.line(&format!("m = {} kg", sig(m)), &r.t, &r.y[0]);
+        ch = ch.line(&format!("m = {} kg", sig(m)), &r.t, col(&r, "x"));
     }
     w.figure(
         "bcm_sweep_mass",
@@ -1635,11 +2000,15 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
     let mut roll = Vec::new();
     let mut roll_rand = Vec::new();
     let mut finals = Vec::new();
-    let krs = [0.0, 5000.0, 10000.0, 20000.0, 40000.0];
-    for kr in krs {
+    // No bar, then half to four times the model's bar.
+    let krs = st.around(
+        "kR",
+        &[(0.0, 1.0), (1.0, 2.0), (1.0, 1.0), (2.0, 1.0), (4.0, 1.0)],
+    )?;
+    for &kr in &krs {
         let (vk, lk) = st.at(&[("kR", kr)])?;
         let s = info(&lk, &["y1"], STEP, "phi")?;
-        let fr = frequencies(&lk);
+        let roll_f = st.mode_of(&[("kR", kr)], "phi")?.0;
         let (r, _) = road_resp(
             st,
             &vk,
@@ -1656,7 +2025,7 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
         roll_rand.push(rms(&r, "phi"));
         rows.push(vec![
             sig(kr),
-            sig(fr[1].0),
+            sig(roll_f),
             sig(s.peak),
             sig(s.steady_state),
             opt(s.overshoot),
@@ -1759,6 +2128,7 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
 #[allow(clippy::too_many_lines)]
 fn full(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) -> R<()> {
     w.h(2, "4 Full car");
+    let wb = st.wheelbase();
     w.p(
         "Model `fcm` (thesis section 3.3, front anti-roll bar with the better model): body \
          heave `x`, roll `phi`, pitch `theta`; wheels `x1` front-left, `x2` front-right, \
@@ -1911,7 +2281,7 @@ fn full(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
     let mut ch = Chart::new("fcm: pitch over the IRC breaker", "t (s)", "theta (rad)");
     let mut pitch = Vec::new();
     for v in speeds {
-        let dur = (3.7 + 2.8 + 1.0) / v + 2.0;
+        let dur = (IRC_LENGTH + wb + 1.0) / v + 2.0;
         let (r, _) = road_resp(
             st,
             &values,

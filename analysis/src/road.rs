@@ -1125,6 +1125,12 @@ impl Placement {
         }
     }
 
+    /// Whether the road inputs sit on both tracks: some on the left (or the centre
+    /// line) and some on the right.
+    pub fn two_tracks(&self) -> bool {
+        self.right.iter().any(|r| *r) && self.right.iter().any(|r| !*r)
+    }
+
     /// The profile that road input `i` runs on.
     pub fn profile<'a>(&self, tracks: &'a TrackPair, i: usize) -> &'a Profile {
         if self.right[i] {
@@ -1146,6 +1152,18 @@ impl Placement {
             z[i] = h;
             zd[i] = s * v;
         }
+    }
+}
+
+/// The track relation the commands use when none is asked for: [`Tracks::Coherent`]
+/// for a model with left and right tracks (a real road; [`Tracks::Identical`] would leave
+/// its roll exactly unexcited), [`Tracks::Identical`] for a single-track model (where
+/// the relation does not matter).
+pub fn default_tracks(model: &model_dsl::Model, values: &[f64]) -> Tracks {
+    if Placement::of(model, values).two_tracks() {
+        Tracks::Coherent
+    } else {
+        Tracks::Identical
     }
 }
 
@@ -1516,6 +1534,20 @@ mod tests {
         assert!(ci.abs() < 0.5, "independent {ci}");
         assert!(cc > 0.6 && cc < 0.999, "coherent {cc}");
         assert!((power - 1.0).abs() < 0.35, "power ratio {power}");
+    }
+
+    #[test]
+    fn coherent_tracks_by_default_only_with_left_and_right_roads() {
+        for (name, want) in [
+            ("qcm", Tracks::Identical),
+            ("bcm", Tracks::Identical),
+            ("hcm", Tracks::Coherent),
+            ("fcm", Tracks::Coherent),
+        ] {
+            let p = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
+            let m = model_dsl::load(Path::new(&p)).unwrap();
+            assert_eq!(default_tracks(&m, &m.defaults()), want, "{name}");
+        }
     }
 
     #[test]

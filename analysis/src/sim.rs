@@ -4,7 +4,8 @@
 //! held over each step (steps, cleats sampled at their edges). [`Method::Foh`] is exact
 //! for inputs linear between samples, the better choice for smooth roads (a ZOH input
 //! lags the road by half a step). [`Method::Rk4`] integrates with the road read at the
-//! start, middle and end of each step.
+//! start, middle and end of each step; it is stable only for steps that keep every
+//! `lambda dt` in its stability region, and [`rk4_warning`] says when a step is not.
 //!
 //! Road velocity inputs (`y'`, tyre damping) are never fed to the states: they are
 //! eliminated exactly ([`Lti::eliminate_velocity_inputs`]), so the Dirac impulse of a
@@ -312,6 +313,53 @@ pub fn simulate(
             .collect(),
         y,
     })
+}
+
+/// Why a classical RK4 run of `lti` at step `dt` will blow up, or `None` when it will not:
+/// some `lambda dt` lies outside RK4's stability region `|1 + z + z^2/2 + z^3/6 + z^4/24|
+/// <= 1` ([`Lti::rk4_stable`]). The message names the eigenvalue that is furthest out and
+/// the largest stable step ([`Lti::rk4_max_dt`], rounded down to 4 significant digits so
+/// that the step quoted is stable itself). An unstable model is not RK4's fault and gets
+/// no warning ([`simulate`] refuses it).
+pub fn rk4_warning(lti: &Lti, dt: f64) -> Option<String> {
+    if !(dt > 0.0 && dt.is_finite()) || lti.check_stable().is_err() || lti.rk4_stable(dt) {
+        return None;
+    }
+    let worst = lti.eigenvalues().into_iter().max_by(|a, b| {
+        let g = |e: &(f64, f64)| crate::lti::rk4_gain_sq(nalgebra::Complex::new(e.0, e.1) * dt);
+        g(a).total_cmp(&g(b))
+    })?;
+    let gain = crate::lti::rk4_gain_sq(nalgebra::Complex::new(worst.0, worst.1) * dt).sqrt();
+    let limit = match lti.rk4_max_dt() {
+        Some(m) => format!("the largest stable step is {} s", floor_sig4(m)),
+        None => "no step is stable".to_string(),
+    };
+    Some(format!(
+        "--dt {dt} s is outside the stability region of RK4 for this model: at its \
+         eigenvalue {} {} {}i 1/s, |R(lambda dt)| = {} > 1 (R(z) = 1 + z + z^2/2 + z^3/6 + \
+         z^4/24), so the response grows by that factor every step whatever the road; {limit} \
+         (zoh and foh are exact at any step)",
+        crate::stepinfo::fmt_g(worst.0),
+        if worst.1 < 0.0 { "-" } else { "+" },
+        crate::stepinfo::fmt_g(worst.1.abs()),
+        crate::stepinfo::fmt_g(gain)
+    ))
+}
+
+/// `v` rounded toward zero to 4 significant digits, as plain decimal text.
+fn floor_sig4(v: f64) -> String {
+    if !(v > 0.0 && v.is_finite()) {
+        return v.to_string();
+    }
+    let e = v.log10().floor() as i32;
+    let decimals = (3 - e).max(0) as usize;
+    let scale = 10f64.powi(3 - e);
+    let mut f = (v * scale).floor() / scale;
+    // log10 can be off by one right at a power of ten.
+    if f > v {
+        f = ((v * scale).floor() - 1.0) / scale;
+    }
+    format!("{f:.decimals$}")
 }
 
 /// Indices of named outputs (all when `names` is empty).

@@ -928,11 +928,28 @@ pub fn fmt_g(v: f64) -> String {
     }
 }
 
-/// Text rendering of metrics for one output.
-pub fn to_text(info: &StepInfo, input: &str, output: &str, unit: &str, amplitude: f64) -> String {
+/// `v` and its unit (`0.1 m`), or `v` alone when the unit is empty.
+pub fn with_unit(v: f64, unit: &str) -> String {
+    if unit.is_empty() {
+        fmt_g(v)
+    } else {
+        format!("{} {unit}", fmt_g(v))
+    }
+}
+
+/// Text rendering of metrics for one output, under a header that states the step: its
+/// amplitude in the input's unit (`input_unit`), the input and the output (`unit`).
+pub fn to_text(
+    info: &StepInfo,
+    input: &str,
+    input_unit: &str,
+    output: &str,
+    unit: &str,
+    amplitude: f64,
+) -> String {
     let mut s = format!(
         "step of {} on `{input}` -> `{output}` ({unit})\n",
-        fmt_g(amplitude)
+        with_unit(amplitude, input_unit)
     );
     for m in Metric::ALL {
         let v = match info.get(m) {

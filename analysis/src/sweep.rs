@@ -187,8 +187,10 @@ pub struct SweepResult {
     pub output: String,
     /// Unit of the output.
     pub output_unit: String,
-    /// Step amplitude.
+    /// Step amplitude, in the unit of the input.
     pub amplitude: f64,
+    /// Unit of the input stepped (empty without step metrics).
+    pub input_unit: String,
     /// One row per combination, in Cartesian order.
     pub rows: Vec<Row>,
     /// Road metrics, after the step metrics in each row.
@@ -329,6 +331,11 @@ pub fn sweep_with_road(
         output: spec.output.clone(),
         output_unit: lti0.output_units[output].clone(),
         amplitude: spec.options.amplitude,
+        input_unit: if spec.metrics.is_empty() {
+            String::new()
+        } else {
+            lti0.input_units[input].clone()
+        },
         rows,
         road_metrics: road.map(|r| r.metrics.clone()).unwrap_or_default(),
         road: road.map(|r| r.road.text.clone()),
@@ -467,7 +474,11 @@ impl SweepResult {
             if self.metrics.is_empty() {
                 String::new()
             } else {
-                format!("step of {} on `{}` -> ", fmt_g(self.amplitude), self.input)
+                format!(
+                    "step of {} on `{}` -> ",
+                    crate::stepinfo::with_unit(self.amplitude, &self.input_unit),
+                    self.input
+                )
             },
             self.output,
             self.road

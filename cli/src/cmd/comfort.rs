@@ -36,9 +36,11 @@ pub struct Args {
     /// ISO 2631-1 weighting: `wk` (vertical) or `wd` (horizontal).
     #[arg(long, default_value = "wk")]
     pub weighting: String,
-    /// Left/right tracks: identical, independent or coherent.
-    #[arg(long, default_value = "identical")]
-    pub tracks: String,
+    /// Left/right tracks: identical, independent or coherent (default `coherent` for a
+    /// model with left and right tracks, whose roll `identical` would leave unexcited and
+    /// a_v understated; `identical` for a single-track model).
+    #[arg(long)]
+    pub tracks: Option<String>,
     /// Simulated duration for VDV, MTVV, crest factor and peaks, s.
     #[arg(long, default_value_t = 30.0)]
     pub duration: f64,
@@ -63,7 +65,10 @@ pub struct Args {
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let spec = road::parse(&a.road).map_err(|e| Failure::input(e.0))?;
     let weighting = Weighting::parse(&a.weighting).map_err(|e| Failure::usage(e.message))?;
-    let tracks = Tracks::parse(&a.tracks).map_err(|e| Failure::usage(e.0))?;
+    let tracks = match &a.tracks {
+        Some(t) => Some(Tracks::parse(t).map_err(|e| Failure::usage(e.0))?),
+        None => None,
+    };
     if !(a.speed > 0.0 && a.speed.is_finite()) {
         return Err(Failure::usage(format!(
             "--speed {}: expected a positive speed (m/s)",
@@ -71,6 +76,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         )));
     }
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
+    let tracks = tracks.unwrap_or_else(|| road::default_tracks(&ev.model, &ev.numeric.values));
     let opt = ComfortOptions {
         speed: a.speed,
         output: a.output.clone(),

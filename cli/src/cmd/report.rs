@@ -7,9 +7,15 @@ use crate::common::{Ctx, Failure};
 /// Arguments of `report`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Folder to write (`index.md`, `tables/`, `figures/`); replaced as a whole.
+    /// Folder to write (`index.md`, `tables/`, `figures/`, and `.sprung-report`, the list of
+    /// the files written). A rerun replaces the files a previous report listed there and
+    /// deletes no other; a non-empty folder that is not a report is refused without --force.
     #[arg(long, default_value = "report")]
     pub out: PathBuf,
+    /// Write into a non-empty folder that is not a previous report, keeping its files (a
+    /// file of its own where the report writes one is still refused).
+    #[arg(long)]
+    pub force: bool,
     /// Folder with `qcm.sprung`, `qcm-tyre-damping.sprung`, `bcm.sprung`, `hcm.sprung`,
     /// `fcm.sprung` (default `models/`, else the workspace's).
     #[arg(long)]
@@ -38,6 +44,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let mut o = analysis::report::ReportOptions::new(models, a.out.clone());
     o.dt = a.dt;
     o.seed = a.seed;
+    o.force = a.force;
     let t0 = std::time::Instant::now();
     let s = analysis::report::run(&o).map_err(|e| Failure::input(e.to_string()))?;
     ctx.warn(&format!(

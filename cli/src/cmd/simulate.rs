@@ -29,6 +29,19 @@ pub enum TracksArg {
     Coherent,
 }
 
+/// `--tracks` as given, else the default for the model: `coherent` when its road inputs
+/// sit on both a left and a right track ([`analysis::road::default_tracks`]).
+pub fn tracks_or_default(
+    t: Option<TracksArg>,
+    model: &model_dsl::Model,
+    values: &[f64],
+) -> analysis::road::Tracks {
+    t.map_or_else(
+        || analysis::road::default_tracks(model, values),
+        analysis::road::Tracks::from,
+    )
+}
+
 impl From<TracksArg> for analysis::road::Tracks {
     fn from(t: TracksArg) -> Self {
         match t {
@@ -65,9 +78,11 @@ pub struct Args {
     /// Seed of random roads.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Left/right track relation of random roads.
-    #[arg(long, value_enum, default_value_t = TracksArg::Identical)]
-    pub tracks: TracksArg,
+    /// Left/right track relation of random roads (default `coherent` for a model with
+    /// left and right tracks, whose roll `identical` would leave unexcited; `identical`
+    /// for a single-track model).
+    #[arg(long, value_enum)]
+    pub tracks: Option<TracksArg>,
     /// Write the CSV to this file instead of stdout.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -84,9 +99,15 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let road = analysis::road::parse(&a.road).map_err(|e| fail(e.0))?;
     let lti = analysis::lti::Lti::from_evaluated(&ev);
     let outs = analysis::sim::output_indices(&lti, &a.outputs).map_err(|e| fail(e.0))?;
+    let dt = a.dt.unwrap_or(ev.model.sample_time);
+    if a.method == MethodArg::Rk4 {
+        if let Some(w) = analysis::sim::rk4_warning(&lti, dt) {
+            ctx.warn(&format!("{file}: warning: {w}"));
+        }
+    }
     let run = RoadRun {
         grid: Grid {
-            dt: a.dt.unwrap_or(ev.model.sample_time),
+            dt,
             duration: a.duration,
             method: match a.method {
                 MethodArg::Zoh => Method::Zoh,
@@ -96,7 +117,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         },
         speed: a.speed,
         seed: a.seed,
-        tracks: a.tracks.into(),
+        tracks: tracks_or_default(a.tracks, &ev.model, &ev.numeric.values),
     };
     let values = &ev.numeric.values;
     let r = analysis::sim::simulate_road(&ev.model, values, &lti, &road, &outs, &run)

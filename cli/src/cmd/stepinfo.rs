@@ -69,6 +69,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         Format::Text => analysis::stepinfo::to_text(
             &s,
             &lti.inputs[input],
+            &lti.input_units[input],
             &lti.outputs[output],
             &lti.output_units[output],
             a.amplitude,

@@ -67,9 +67,10 @@ pub struct Args {
     /// Seed of random roads.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Left/right track relation of random roads.
-    #[arg(long, value_enum, default_value_t = crate::cmd::simulate::TracksArg::Identical)]
-    pub tracks: crate::cmd::simulate::TracksArg,
+    /// Left/right track relation of random roads (default `coherent` for a model with
+    /// left and right tracks, `identical` for a single-track model).
+    #[arg(long, value_enum)]
+    pub tracks: Option<crate::cmd::simulate::TracksArg>,
     /// The input stepped (default the first input).
     #[arg(long)]
     pub input: Option<String>,
@@ -138,7 +139,13 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
                 },
                 speed: a.speed,
                 seed: a.seed,
-                tracks: a.tracks.into(),
+                tracks: crate::cmd::simulate::tracks_or_default(
+                    a.tracks,
+                    &model,
+                    &model
+                        .values_with(&a.model.set)
+                        .unwrap_or_else(|_| model.defaults()),
+                ),
             },
             metrics: if road_metrics.is_empty() {
                 vec![RoadMetric::Peak, RoadMetric::Rms]

@@ -527,3 +527,325 @@ fn undamped_step_is_refused_at_once_as_marginally_stable() {
         o.stderr
     );
 }
+
+/// Runs `sprung report` into `out` from `models` at a coarse step (quick), with extra
+/// arguments.
+fn report(out: &std::path::Path, models: &std::path::Path, extra: &[&str]) -> sprung_cli::Outcome {
+    let mut args = vec![
+        "report",
+        "--out",
+        out.to_str().unwrap(),
+        "--models",
+        models.to_str().unwrap(),
+        "--dt",
+        "0.01",
+    ];
+    args.extend_from_slice(extra);
+    sprung(&args)
+}
+
+#[test]
+fn report_out_never_deletes_a_file_it_did_not_write() {
+    let d = temp("report-safety");
+    let models = root().join("models");
+    let out = d.join("mine");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("notes.txt"), "my notes").unwrap();
+    // A non-empty folder that is not a report: refused, named, untouched.
+    let o = report(&out, &models, &[]);
+    assert_eq!(o.code, 1, "{}", o.stderr);
+    assert!(o.stdout.is_empty());
+    assert!(o.stderr.contains(out.to_str().unwrap()), "{}", o.stderr);
+    assert!(
+        o.stderr.contains("not a sprung report") && o.stderr.contains("--force"),
+        "{}",
+        o.stderr
+    );
+    let names = |p: &std::path::Path| {
+        let mut v: Vec<String> = std::fs::read_dir(p)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(names(&out), ["notes.txt"]);
+    assert_eq!(names(&d), ["mine"]);
+    // With --force the report goes in beside the user's file, and marks its own files.
+    let o = report(&out, &models, &["--force"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "my notes"
+    );
+    let marker = std::fs::read_to_string(out.join(".sprung-report")).unwrap();
+    let listed: Vec<&str> = marker.lines().filter(|l| !l.starts_with('#')).collect();
+    assert!(listed.contains(&"index.md") && listed.contains(&"tables/qcm_step.md"));
+    assert!(!listed.contains(&"notes.txt"));
+    for f in &listed {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    // A rerun over the report needs no --force: it replaces its own files, deletes the
+    // ones it listed and no longer writes, and keeps every other file, even one that
+    // sits among its tables or that a tampered marker names.
+    std::fs::write(out.join("tables/mine.md"), "my table").unwrap();
+    std::fs::write(out.join("figures/stale.svg"), "<svg/>").unwrap();
+    std::fs::write(d.join("outside.txt"), "outside").unwrap();
+    std::fs::write(
+        out.join(".sprung-report"),
+        format!("{marker}figures/stale.svg\nnotes.txt\n../outside.txt\n/etc/hostname\n"),
+    )
+    .unwrap();
+    std::fs::write(out.join("index.md"), "an old report").unwrap();
+    let o = report(&out, &models, &[]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(std::fs::read_to_string(out.join("index.md"))
+        .unwrap()
+        .starts_with("# Vibration"));
+    assert!(!out.join("figures/stale.svg").exists());
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "my notes"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("tables/mine.md")).unwrap(),
+        "my table"
+    );
+    assert_eq!(
+        std::fs::read_to_string(d.join("outside.txt")).unwrap(),
+        "outside"
+    );
+    let again = std::fs::read_to_string(out.join(".sprung-report")).unwrap();
+    assert_eq!(again, marker);
+    // A user's file where the report writes one is refused even with --force, before
+    // anything is written or deleted.
+    let other = d.join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("index.md"), "my index").unwrap();
+    let o = report(&other, &models, &["--force"]);
+    assert_eq!(o.code, 1, "{}", o.stderr);
+    assert!(o.stderr.contains("`index.md`"), "{}", o.stderr);
+    assert_eq!(names(&other), ["index.md"]);
+    assert_eq!(
+        std::fs::read_to_string(other.join("index.md")).unwrap(),
+        "my index"
+    );
+    // A file at the output path is refused.
+    let o = report(&d.join("outside.txt"), &models, &["--force"]);
+    assert_eq!(o.code, 1);
+    assert!(o.stderr.contains("is not a folder"), "{}", o.stderr);
+    assert_eq!(names(&d), ["mine", "other", "outside.txt"]);
+    std::fs::remove_dir_all(&d).ok();
+}
+
+/// The sections of a report's `index.md` on the other models (`## 2` to `## 4`).
+fn after_quarter(index: &str) -> &str {
+    &index[index.find("## 2 Bicycle model").unwrap()..index.find("## 5 The thesis").unwrap()]
+}
+
+#[test]
+fn report_reads_its_models() {
+    let d = temp("report-models");
+    let models = d.join("models");
+    std::fs::create_dir_all(&models).unwrap();
+    for e in std::fs::read_dir(root().join("models")).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, models.join(p.file_name().unwrap())).unwrap();
+    }
+    let qcm = models.join("qcm.sprung");
+    let text = std::fs::read_to_string(&qcm).unwrap();
+    assert!(text.contains("param ms: kg = 500;"));
+    std::fs::write(
+        &qcm,
+        text.replace("param ms: kg = 500;", "param ms: kg = 550;"),
+    )
+    .unwrap();
+    let o = report(&d.join("bundled"), &root().join("models"), &[]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let o = report(&d.join("mine"), &models, &[]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let bundled = std::fs::read_to_string(d.join("bundled/index.md")).unwrap();
+    let mine = std::fs::read_to_string(d.join("mine/index.md")).unwrap();
+    // The static wheel load is (ms + mu) g: (500 + 50) 9.81 = 5396 N bundled, (550 + 50)
+    // 9.81 = 5886 N with the copy; the prose quotes the copy's values.
+    for (index, load, ms, top) in [
+        (&bundled, "5396", "500", "1000"),
+        (&mine, "5886", "550", "1100"),
+    ] {
+        assert!(
+            index.contains(&format!("times the static wheel load ({load} N)")),
+            "{load}"
+        );
+        assert!(index.contains(&format!("(static load {load} N at ms = {ms}, mu = 50)")));
+        assert!(index.contains(&format!(
+            "Around ms = {ms} kg, mu = 50 kg, ks = 21000 N/m, cs = 1500 N s/m, kt = 150000 N/m;"
+        )));
+        assert!(index.contains(&format!("over ms = {ms}..{top} kg x mu = 50..350 kg")));
+    }
+    for stale in ["5396", "ms = 500 kg", "ms = 500,"] {
+        assert!(!mine.contains(stale), "{stale}");
+    }
+    let svg = std::fs::read_to_string(d.join("mine/figures/qcm_sweep_masses.svg")).unwrap();
+    assert!(svg.contains("ms = 550 kg") && !svg.contains("ms = 500 kg"));
+    // Only the quarter car reads `ms`: the other models' sections are the bundled ones.
+    assert_eq!(after_quarter(&mine), after_quarter(&bundled));
+    assert_ne!(mine, bundled);
+    // A model without a parameter the study needs: an error naming it, no report.
+    std::fs::write(&qcm, text.replace("ms", "mb")).unwrap();
+    let o = report(&d.join("broken"), &models, &[]);
+    assert_eq!(o.code, 1);
+    assert!(o.stderr.contains("parameter `ms`"), "{}", o.stderr);
+    assert!(!d.join("broken").exists());
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn rk4_warns_outside_its_stability_region() {
+    let run = |dt: Option<&str>| {
+        let mut args = vec![
+            "simulate",
+            "models/fcm.sprung",
+            "--road",
+            "step:0.05",
+            "--method",
+            "rk4",
+            "--duration",
+            "1",
+        ];
+        if let Some(dt) = dt {
+            args.extend(["--dt", dt]);
+        }
+        sprung(&args)
+    };
+    let o = run(Some("0.1"));
+    assert!(
+        o.stderr.contains("warning:") && o.stderr.contains("outside the stability region of RK4"),
+        "{}",
+        o.stderr
+    );
+    let tail = o
+        .stderr
+        .split("the largest stable step is ")
+        .nth(1)
+        .unwrap();
+    let named: f64 = tail.split(' ').next().unwrap().parse().unwrap();
+    // The step named is stable and 1 % more is not, by the stability polynomial.
+    let ev = codegen::evaluate_file(&root().join("models/fcm.sprung"), &[]).unwrap();
+    let lti = analysis::lti::Lti::from_evaluated(&ev);
+    assert!(lti.rk4_stable(named), "{named}");
+    assert!(!lti.rk4_stable(1.01 * named), "{named}");
+    // The default step and the named one: no warning, a bounded response.
+    for dt in [None, Some(named.to_string())] {
+        let o = run(dt.as_deref());
+        assert_eq!(o.code, 0, "{}", o.stderr);
+        assert!(!o.stderr.contains("warning"), "{dt:?}: {}", o.stderr);
+        let (_, rows) = csv(&o.stdout);
+        assert!(rows.iter().flatten().all(|v| v.abs() < 1e6), "{dt:?}");
+    }
+    let o = run(Some(&(1.01 * named).to_string()));
+    assert!(
+        o.stderr.contains("outside the stability region"),
+        "{}",
+        o.stderr
+    );
+    // zoh is exact at any step: no warning.
+    let o = sprung(&[
+        "simulate",
+        "models/fcm.sprung",
+        "--road",
+        "step:0.05",
+        "--dt",
+        "0.1",
+    ]);
+    assert_eq!(o.code, 0);
+    assert!(o.stderr.is_empty(), "{}", o.stderr);
+}
+
+#[test]
+fn random_roads_default_to_coherent_tracks_on_two_track_models() {
+    let sim = |model: &str, tracks: Option<&str>| {
+        let mut args = vec![
+            "simulate",
+            model,
+            "--road",
+            "iso8608:C",
+            "--speed",
+            "20",
+            "--duration",
+            "2",
+            "--dt",
+            "0.005",
+            "--output",
+            "phi",
+        ];
+        if let Some(t) = tracks {
+            args.extend(["--tracks", t]);
+        }
+        sprung_ok(&args)
+    };
+    let default = sim("models/fcm.sprung", None);
+    assert_eq!(default, sim("models/fcm.sprung", Some("coherent")));
+    let (_, identical) = csv(&sim("models/fcm.sprung", Some("identical")));
+    assert!(identical.iter().all(|r| r[1].abs() < 1e-12));
+    let (_, rolls) = csv(&default);
+    assert!(rolls.iter().any(|r| r[1].abs() > 1e-4));
+    assert_eq!(
+        sim("models/hcm.sprung", None),
+        sim("models/hcm.sprung", Some("coherent"))
+    );
+    // comfort says which tracks it used: coherent for the full car, identical for the
+    // single-track quarter car.
+    let comfort = |model: &str| sprung_ok(&["comfort", model, "--road", "iso8608:C", "--no-time"]);
+    assert!(comfort("models/fcm.sprung").contains("(coherent tracks)"));
+    assert!(comfort("models/qcm.sprung").contains("(identical tracks)"));
+    // sweep's road runs too.
+    let sw = |tracks: Option<&str>| {
+        let mut args = vec![
+            "sweep",
+            "models/fcm.sprung",
+            "--vary",
+            "kR=5000,10000",
+            "--road",
+            "iso8608:C",
+            "--output",
+            "roll_acc",
+            "--duration",
+            "2",
+            "--format",
+            "csv",
+        ];
+        if let Some(t) = tracks {
+            args.extend(["--tracks", t]);
+        }
+        sprung_ok(&args)
+    };
+    assert_eq!(sw(None), sw(Some("coherent")));
+    assert_ne!(sw(None), sw(Some("identical")));
+}
+
+#[test]
+fn step_amplitude_in_text_headers() {
+    let s = sprung_ok(&["stepinfo", "models/qcm.sprung", "--amplitude", "0.1"]);
+    assert!(s.starts_with("step of 0.1 m on `y` -> `xs` (m)\n"), "{s}");
+    let s = sprung_ok(&[
+        "stepinfo",
+        "models/qcm-active.sprung",
+        "--input",
+        "u",
+        "--amplitude",
+        "100",
+    ]);
+    assert!(s.starts_with("step of 100 N on `u` -> "), "{s}");
+    let s = sprung_ok(&[
+        "sweep",
+        "models/qcm.sprung",
+        "--vary",
+        "ms=500,600",
+        "--amplitude",
+        "0.05",
+    ]);
+    assert!(
+        s.starts_with("sweep of qcm: step of 0.05 m on `y` -> `xs`\n"),
+        "{s}"
+    );
+}

@@ -1093,6 +1093,10 @@ fn command_cases(dir: &Path) -> Vec<Case> {
         )
         .expect("bad hcm");
         let (r1, r2, r3) = (file("report1"), file("report2"), file("report3"));
+        // A folder of the user's, not a report: refused (it could hold anything).
+        let foreign = file("report-foreign");
+        std::fs::create_dir_all(&foreign).expect("foreign folder");
+        std::fs::write(foreign.join("notes.txt"), "my notes").expect("notes");
         v.extend([
             Case::new(
                 "report_missing_models",
@@ -1120,6 +1124,14 @@ fn command_cases(dir: &Path) -> Vec<Case> {
                 Expect::Input,
             )
             .output(&r3),
+            Case::new(
+                "report_out_not_a_report",
+                &["report", "--out", &s(&foreign)],
+                Expect::Input,
+            )
+            .contains("not a sprung report")
+            .output(&foreign.join("index.md"))
+            .output(&foreign.join(".sprung-report")),
         ]);
     }
     if has("modes") {
