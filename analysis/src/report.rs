@@ -594,11 +594,14 @@ fn marker_text(files: &[String]) -> String {
 /// Looks at the output path: refuses a file, and a non-empty folder that is not a
 /// previous report unless `force`.
 fn inspect(out: &Path, force: bool) -> R<Target> {
-    let meta = match std::fs::symlink_metadata(out) {
-        Ok(m) => m,
+    let cannot = |e: std::io::Error| ReportError(format!("{}: cannot read: {e}", out.display()));
+    match std::fs::symlink_metadata(out) {
+        Ok(_) => {}
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Target::New),
-        Err(e) => return Err(ReportError(format!("{}: cannot read: {e}", out.display()))),
-    };
+        Err(e) => return Err(cannot(e)),
+    }
+    // A link to a folder is that folder; a dangling link is in the way like a file.
+    let meta = std::fs::metadata(out).map_err(cannot)?;
     if !meta.is_dir() {
         return Err(ReportError(format!(
             "{}: exists and is not a folder; expected a folder for the report",
@@ -691,7 +694,11 @@ fn install(tmp: &Path, out: &Path, files: &[String], previous: &[String]) -> R<(
         if let Some(dir) = to.parent() {
             std::fs::create_dir_all(dir).map_err(|e| werr(dir, e))?;
         }
-        std::fs::rename(tmp.join(f), &to).map_err(|e| werr(&to, e))?;
+        let from = tmp.join(f);
+        // Across file systems (the folder is a link elsewhere) a rename cannot work.
+        std::fs::rename(&from, &to)
+            .or_else(|_| std::fs::copy(&from, &to).map(|_| ()))
+            .map_err(|e| werr(&to, e))?;
     }
     plot::write_atomic(&marker, marker_text(files).as_bytes()).map_err(rerr)
 }
@@ -2110,7 +2117,7 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
         claim: "A stiffer anti-roll bar (better model, eq. 3.26) reduces the body roll caused by one-sided road inputs".into(),
         source: "thesis §3.2.2 (eq. 3.25-3.26)".into(),
         evidence: format!(
-            "for kR = {} N m/rad: peak roll after a left 0.1 m step (rad) {}; r.m.s. roll on class C with independent tracks at 20 m/s (rad) {}; the final roll is the road's own tilt 0.1/w = {} rad whatever kR (the bar resists roll relative to the axle, eq. 3.26, not the road's tilt)",
+            "for kR = {} N m/rad: peak roll after a left {STEP} m step (rad) {}; r.m.s. roll on class C with independent tracks at 20 m/s (rad) {}; the final roll is the road's own tilt {STEP}/w = {} rad whatever kR (the bar resists roll relative to the axle, eq. 3.26, not the road's tilt)",
             list(&krs),
             list(&roll),
             list(&roll_rand),
