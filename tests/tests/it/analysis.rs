@@ -630,11 +630,31 @@ fn report_out_never_deletes_a_file_it_did_not_write() {
         std::fs::read_to_string(other.join("index.md")).unwrap(),
         "my index"
     );
+    // A report of an earlier version (no marker; nothing but its index, tables and
+    // figures) is a previous report; with any other file in it, it is not.
+    let legacy = d.join("legacy");
+    std::fs::create_dir_all(legacy.join("tables")).unwrap();
+    std::fs::create_dir_all(legacy.join("figures")).unwrap();
+    let title = "# Vibration of vehicle suspension models: the thesis study on corrected models\n";
+    std::fs::write(legacy.join("index.md"), format!("{title}\nold")).unwrap();
+    std::fs::write(legacy.join("tables/qcm_step.md"), "old").unwrap();
+    std::fs::write(legacy.join("notes.txt"), "my notes").unwrap();
+    let o = report(&legacy, &models, &[]);
+    assert_eq!(o.code, 1, "{}", o.stderr);
+    assert!(o.stderr.contains("not a sprung report"), "{}", o.stderr);
+    std::fs::remove_file(legacy.join("notes.txt")).unwrap();
+    let o = report(&legacy, &models, &[]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert_ne!(
+        std::fs::read_to_string(legacy.join("tables/qcm_step.md")).unwrap(),
+        "old"
+    );
+    assert!(legacy.join(".sprung-report").is_file());
     // A file at the output path is refused.
     let o = report(&d.join("outside.txt"), &models, &["--force"]);
     assert_eq!(o.code, 1);
     assert!(o.stderr.contains("is not a folder"), "{}", o.stderr);
-    assert_eq!(names(&d), ["mine", "other", "outside.txt"]);
+    assert_eq!(names(&d), ["legacy", "mine", "other", "outside.txt"]);
     std::fs::remove_dir_all(&d).ok();
 }
 
