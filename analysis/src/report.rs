@@ -6,8 +6,7 @@
 //!   full car), with every table inline and every figure linked, and a last section
 //!   that states the qualitative claims tested and what the numbers say about each;
 //! - `tables/*.md`: the tables (and the long sweep tables only linked from `index.md`);
-//! - `figures/*.svg`: step responses, road responses, overlays of sweeps.
-//!
+//! - `figures/*.svg`: step responses, road responses, overlays of sweeps;
 //! - `.sprung-report` ([`MARKER`]): the list of the files above, which marks the folder
 //!   as a report.
 //!
@@ -289,9 +288,12 @@ impl Study {
         })
     }
 
-    /// Frequency (Hz) and damping ratio of the oscillatory mode in which coordinate
-    /// `coord` holds the largest share of the kinetic energy (the body mode of `xs`, the
-    /// wheel hop of `xu`, the roll mode of `phi`), at the overrides `set`.
+    /// Frequency (Hz) and damping ratio of the mode in which coordinate `coord` holds the
+    /// largest share of the kinetic energy (the body mode of `xs`, the wheel hop of `xu`,
+    /// the roll mode of `phi`), at the overrides `set`: the one a study means by "the
+    /// body frequency", whatever the order of the frequencies (without an anti-roll bar
+    /// the half car rolls below its heave frequency). An overdamped mode counts, with
+    /// damping ratio 1.
     fn mode_of(&self, set: &[(&str, f64)], coord: &str) -> R<(f64, f64)> {
         let c = self.coord(coord)?;
         let num = self.numeric(set)?;
@@ -300,7 +302,7 @@ impl Study {
             .map_err(|e| ReportError(format!("{}: {e}", self.model.file)))?;
         modes
             .iter()
-            .filter(|m| !m.rigid && !m.real_pole)
+            .filter(|m| !m.rigid)
             .max_by(|a, b| {
                 let e = |m: &crate::modes::Mode| m.energy.get(c).copied().unwrap_or(0.0);
                 e(a).total_cmp(&e(b))
@@ -308,7 +310,7 @@ impl Study {
             .map(|m| (m.frequency_hz, m.damping_ratio.unwrap_or(f64::NAN)))
             .ok_or_else(|| {
                 ReportError(format!(
-                    "{}: no oscillatory mode moves `{coord}`",
+                    "{}: no mode moves `{coord}` (every mode is a rigid-body one)",
                     self.model.file
                 ))
             })

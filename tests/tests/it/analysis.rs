@@ -716,6 +716,21 @@ fn report_reads_its_models() {
     assert_eq!(o.code, 1);
     assert!(o.stderr.contains("parameter `ms`"), "{}", o.stderr);
     assert!(!d.join("broken").exists());
+    // An overdamped quarter car (no oscillatory mode) is a study like any other: its
+    // modes are found by what moves, not by their place among the oscillatory ones.
+    assert!(text.contains("param cs: N*s/m = 1500;"));
+    std::fs::write(
+        &qcm,
+        text.replace("param cs: N*s/m = 1500;", "param cs: N*s/m = 30000;"),
+    )
+    .unwrap();
+    let o = report(&d.join("overdamped"), &models, &[]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let index = std::fs::read_to_string(d.join("overdamped/index.md")).unwrap();
+    assert!(
+        index.contains("| body (heave) | 0.1127 | 1.000 |"),
+        "{index}"
+    );
     std::fs::remove_dir_all(&d).ok();
 }
 
