@@ -129,6 +129,16 @@ pub fn evaluate(
     Ok(ev)
 }
 
+/// Writes the warning about roads without positions (no wheelbase delay) to stderr, for the
+/// commands that drive a model over a road at a speed.
+pub fn warn_road_placement(m: &model_dsl::Model, ctx: &mut Ctx) {
+    if let Some(w) = m.road_placement_warning() {
+        let mut d = model_dsl::Diagnostics::new(&m.file, &m.source);
+        d.items = vec![w];
+        ctx.warn(&d.render());
+    }
+}
+
 /// Writes the warnings about parameter values (negative damping, ...) to stderr.
 pub fn warn_values(m: &model_dsl::Model, values: &[f64], ctx: &mut Ctx) {
     let w = m.value_warnings(values);

@@ -309,6 +309,8 @@ pub struct Road {
     pub x: PExpr,
     /// Lateral position, left positive, m (used to choose the track).
     pub y: PExpr,
+    /// Whether the file gives the position (`road y1 at (x, y);`); else `x` and `y` are 0.
+    pub placed: bool,
     /// Where it is declared.
     pub loc: Loc,
 }
@@ -576,6 +578,29 @@ impl Model {
             }
         }
         Ok(m)
+    }
+
+    /// A warning for driving the model over a road at a speed: a model with a pitching body
+    /// and several roads, some of which have no position, reads every such road at
+    /// `x = 0`, so front and rear axles see the profile at the same time (no wheelbase
+    /// delay). Located at the first road without a position.
+    pub fn road_placement_warning(&self) -> Option<Diagnostic> {
+        let pitching = self.coords.iter().any(|c| c.kind == DofKind::Pitch);
+        if !pitching || self.roads.len() < 2 {
+            return None;
+        }
+        let unplaced: Vec<&Road> = self.roads.iter().filter(|r| !r.placed).collect();
+        let first = unplaced.first()?;
+        let names: Vec<String> = unplaced.iter().map(|r| format!("`{}`", r.name)).collect();
+        Some(Diagnostic::warning(
+            first.loc,
+            format!(
+                "road {} {} no position: with a pitching body every road without one is read at x = 0, so the axles see the road at the same time (no wheelbase delay); expected `road {} at (x, y);` with the contact point in body axes",
+                names.join(", "),
+                if names.len() == 1 { "has" } else { "have" },
+                first.name
+            ),
+        ))
     }
 
     /// Warnings about values that are allowed but deserve attention: a negative damping

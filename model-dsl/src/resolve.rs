@@ -414,6 +414,7 @@ impl Resolver<'_> {
                 if !self.declare(&name, Sym::Road(ri)) {
                     return;
                 }
+                let placed = at.is_some();
                 let (x, y) = match at {
                     Some((x, y)) => (
                         self.typed(&x, Dim::LENGTH, "a position", "m")
@@ -428,6 +429,7 @@ impl Resolver<'_> {
                     doc,
                     x,
                     y,
+                    placed,
                     loc: name.loc,
                 });
             }

@@ -14,7 +14,7 @@ use crate::common::{evaluate, Ctx, Failure, ModelArgs};
 pub enum Format {
     /// A readable summary.
     Text,
-    /// JSON; undefined figures are `null` with a note.
+    /// JSON; undefined figures are `null` with a note (keys in docs/json.md).
     Json,
 }
 
@@ -76,6 +76,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         )));
     }
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
+    crate::common::warn_road_placement(&ev.model, ctx);
     let tracks = tracks.unwrap_or_else(|| road::default_tracks(&ev.model, &ev.numeric.values));
     let opt = ComfortOptions {
         speed: a.speed,

@@ -9,7 +9,7 @@ use crate::common::{evaluate, load_model, Ctx, Failure, ModelArgs};
 pub enum Format {
     /// Aligned matrices with row and column names.
     Text,
-    /// JSON per DESIGN.md.
+    /// JSON, keys in docs/json.md (contract).
     Json,
     /// LaTeX `bmatrix` blocks.
     Latex,

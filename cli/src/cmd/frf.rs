@@ -12,7 +12,7 @@ use crate::common::{evaluate, Ctx, Failure, ModelArgs};
 pub enum Format {
     /// Peaks, then a table of every frequency.
     Text,
-    /// JSON: the grid, magnitude, dB, unwrapped phase, real and imaginary parts, peaks.
+    /// JSON: the grid, magnitude, dB, unwrapped phase, real and imaginary parts, peaks (keys in docs/json.md).
     Json,
     /// CSV with a header line.
     Csv,

@@ -9,7 +9,7 @@ use crate::common::{evaluate, Ctx, Failure, ModelArgs};
 pub enum Format {
     /// A table, one row per mode.
     Text,
-    /// JSON per DESIGN.md: `{"modes": [{"frequency_hz", "damping_ratio", "shape"}, ...]}`.
+    /// JSON, keys in docs/json.md (contract): `{"modes": [{"frequency_hz", "damping_ratio", "shape"}, ...]}`.
     Json,
 }
 

@@ -97,6 +97,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let file = ev.model.file.clone();
     let fail = |e: String| Failure::input(crate::common::in_file(&file, &e));
     let road = analysis::road::parse(&a.road).map_err(|e| fail(e.0))?;
+    crate::common::warn_road_placement(&ev.model, ctx);
     let lti = analysis::lti::Lti::from_evaluated(&ev);
     let outs = analysis::sim::output_indices(&lti, &a.outputs).map_err(|e| fail(e.0))?;
     let dt = a.dt.unwrap_or(ev.model.sample_time);

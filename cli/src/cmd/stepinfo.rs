@@ -9,7 +9,7 @@ use crate::common::{evaluate, Ctx, Failure, ModelArgs};
 pub enum Format {
     /// One metric per line with units.
     Text,
-    /// JSON per DESIGN.md (`rise_time`, `settling_time`, `overshoot`, `peak`, `peak_time`,
+    /// JSON, keys in docs/json.md (contract; `rise_time`, `settling_time`, `overshoot`, `peak`, `peak_time`,
     /// `steady_state`, and extras; `null` with a reason under `notes` when undefined).
     Json,
 }

@@ -31,7 +31,7 @@ pub enum Format {
     Text,
     /// CSV with a header line.
     Csv,
-    /// JSON rows.
+    /// JSON rows (keys in docs/json.md).
     Json,
     /// Markdown table.
     Markdown,

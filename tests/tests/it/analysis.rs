@@ -884,3 +884,65 @@ fn step_amplitude_in_text_headers() {
         "{s}"
     );
 }
+
+/// A pitching model whose roads have no positions gets no wheelbase delay: `simulate` and
+/// `comfort` say so at the first such road; the bundled bicycle car, whose roads have
+/// positions, gets no such warning.
+#[test]
+fn roads_without_positions_are_warned_about_when_driven() {
+    let dir = std::env::temp_dir().join(format!("sprung-roads-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(crate::common::model_path("bcm.sprung")).unwrap();
+    let unplaced = text
+        .replace("road y1 at (a1, 0);", "road y1;")
+        .replace("road y2 at (-a2, 0);", "road y2;");
+    assert_ne!(text, unplaced, "bcm.sprung places its roads");
+    let file = dir.join("bcm.sprung");
+    std::fs::write(&file, &unplaced).unwrap();
+    let line = unplaced.lines().position(|l| l == "road y1;").unwrap() + 1;
+    let f = file.display().to_string();
+    for args in [
+        vec![
+            "simulate",
+            f.as_str(),
+            "--road",
+            "bump:h=0.05,l=2",
+            "--speed",
+            "10",
+            "--duration",
+            "0.5",
+        ],
+        vec![
+            "comfort",
+            f.as_str(),
+            "--road",
+            "iso8608:C",
+            "--speed",
+            "20",
+            "--duration",
+            "4",
+        ],
+    ] {
+        let out = crate::common::sprung(&args);
+        assert_eq!(out.code, 0, "{args:?}: {}", out.stderr);
+        let want = format!("{f}:{line}:6: warning: road `y1`, `y2` have no position");
+        assert!(out.stderr.contains(&want), "{args:?}: {}", out.stderr);
+    }
+    let bundled = crate::common::sprung(&[
+        "simulate",
+        "models/bcm.sprung",
+        "--road",
+        "bump:h=0.05,l=2",
+        "--speed",
+        "10",
+        "--duration",
+        "0.5",
+    ]);
+    assert_eq!(bundled.code, 0);
+    assert!(
+        !bundled.stderr.contains("no position"),
+        "{}",
+        bundled.stderr
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
