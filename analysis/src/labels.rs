@@ -111,9 +111,11 @@ pub fn coord_labels(model: &Model, values: &[f64]) -> Vec<CoordLabel> {
 /// The label of a mode from the kinetic-energy share of each coordinate (shares sum to
 /// one): the dominant coordinate first, then every other coordinate with at least a
 /// third of the dominant share, in decreasing order, joined by ` + ` without repeating
-/// the group (`body heave + pitch`, `wheel hop x3 (rear left) + x4 (rear right)`). When
-/// exactly two wheels move, `phase_deg` (the phase of each component) tells whether they
-/// hop `in phase` or in `anti-phase` (axle hop or axle tramp).
+/// the group (`body heave + pitch`, `wheel hop x3 (rear left) + x4 (rear right)`); a part
+/// moving in opposite phase to the first is joined by ` - ` (`wheel hop x3 (rear left) +
+/// x4 (rear right) - x1 (front left) - x2 (front right)`: the axles against each other).
+/// When exactly two wheels move, `phase_deg` (the phase of each component) tells whether
+/// they hop `in phase` or in `anti-phase` (axle hop or axle tramp).
 pub fn mode_label(labels: &[CoordLabel], energy: &[f64], phase_deg: &[f64]) -> String {
     let mut order: Vec<usize> = (0..energy.len().min(labels.len())).collect();
     let top = energy.iter().fold(0.0f64, |s, &x| s.max(x));
@@ -133,12 +135,23 @@ pub fn mode_label(labels: &[CoordLabel], energy: &[f64], phase_deg: &[f64]) -> S
     let mut out = labels[first].full();
     let mut last_group = labels[first].group.clone();
     let mut used = vec![first];
-    for &i in &order[1..] {
-        if energy[i] < top / 3.0 || energy[i].is_nan() || energy[i] <= 0.0 {
-            break;
-        }
+    let joined: Vec<usize> = order[1..]
+        .iter()
+        .copied()
+        .take_while(|&i| !(energy[i] < top / 3.0 || energy[i].is_nan() || energy[i] <= 0.0))
+        .collect();
+    let two_wheels = joined.len() == 1
+        && labels[first].group == "wheel hop"
+        && labels[joined[0]].group == "wheel hop";
+    for i in joined {
         used.push(i);
-        out.push_str(" + ");
+        // With more than two parts, a part moving against the first is subtracted
+        // (`x3 + x4 - x1 - x2`: the rear axle against the front); two wheels say it after.
+        let against = match (phase_deg.get(first), phase_deg.get(i)) {
+            (Some(pf), Some(pi)) => (pf - pi).to_radians().cos() < 0.0,
+            _ => false,
+        };
+        out.push_str(if against && !two_wheels { " - " } else { " + " });
         if labels[i].group == last_group {
             out.push_str(&labels[i].what);
         } else {
@@ -223,6 +236,16 @@ mod tests {
         assert_eq!(
             mode_label(&l, &[0.1, 0.8, 0.1, 0.0, 0.0, 0.0, 0.0], &[0.0; 7]),
             "body roll"
+        );
+        // The full car's pitch-hop: rear against front.
+        let pitch_hop = [0.0, 0.0, 0.0, 180.0, 180.0, 0.0, 0.0];
+        assert_eq!(
+            mode_label(&l, &[0.0, 0.0, 0.0, 0.2, 0.2, 0.3, 0.3], &pitch_hop),
+            "wheel hop x3 (rear left) + x4 (rear right) - x1 (front left) - x2 (front right)"
+        );
+        assert_eq!(
+            mode_label(&l, &[0.0, 0.0, 0.0, 0.2, 0.2, 0.3, 0.3], &[0.0; 7]),
+            "wheel hop x3 (rear left) + x4 (rear right) + x1 (front left) + x2 (front right)"
         );
         let anti = [0.0, 0.0, 0.0, 0.0, 0.0, 180.0, 0.0];
         assert_eq!(
