@@ -27,7 +27,8 @@ use nalgebra::{Complex, DMatrix, DVector};
 pub type C64 = Complex<f64>;
 
 /// Something about a frequency-domain request is wrong.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{message}")]
 pub struct FreqError {
     /// What is wrong and what was expected.
     pub message: String,
@@ -41,14 +42,6 @@ impl FreqError {
         }
     }
 }
-
-impl fmt::Display for FreqError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.message)
-    }
-}
-
-impl std::error::Error for FreqError {}
 
 /// An output as a row over the state `[q; q']` and the state-space inputs.
 #[derive(Clone, Debug, PartialEq)]

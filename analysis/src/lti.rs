@@ -30,8 +30,6 @@
 //! keep every `lambda dt` inside its stability region ([`Lti::rk4_stable`],
 //! [`Lti::rk4_max_dt`]).
 
-use std::fmt;
-
 use nalgebra::{Complex, DMatrix, DVector};
 
 /// A continuous linear state space with names.
@@ -60,18 +58,22 @@ pub struct Lti {
 }
 
 /// Something is wrong with a state space or what is asked of it.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum LtiError {
     /// Matrix sizes do not agree.
+    #[error("state-space shapes do not agree: {0}")]
     Shape(String),
     /// An eigenvalue of `A` has a positive real part.
+    #[error("unstable: eigenvalue with real part {real_part:.6} > 0 (1/s); expected a stable model (check the signs of stiffness and damping parameters)")]
     Unstable {
         /// The largest real part, 1/s.
         real_part: f64,
     },
     /// `A` is singular (a rigid-body mode or an integrator): no finite steady state.
+    #[error("the state matrix A is singular (a rigid-body mode or a free coordinate): the model has no finite steady state; expected every coordinate held by a spring")]
     Singular,
     /// A name that is not an input or output.
+    #[error("unknown {what} `{name}`; expected one of: {}{}", .expected.join(", "), suggestion(.name, .expected))]
     UnknownName {
         /// `input` or `output`.
         what: &'static str,
@@ -81,37 +83,12 @@ pub enum LtiError {
         expected: Vec<String>,
     },
     /// A time step or horizon that is not a positive finite number.
+    #[error("time step or duration {0}: expected a positive finite number of seconds")]
     BadStep(f64),
     /// A computed number is not finite.
+    #[error("{0} is not finite")]
     NonFinite(String),
 }
-
-impl fmt::Display for LtiError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            LtiError::Shape(s) => write!(f, "state-space shapes do not agree: {s}"),
-            LtiError::Unstable { real_part } => write!(
-                f,
-                "unstable: eigenvalue with real part {real_part:.6} > 0 (1/s); expected a stable model (check the signs of stiffness and damping parameters)"
-            ),
-            LtiError::Singular => f.write_str(
-                "the state matrix A is singular (a rigid-body mode or a free coordinate): the model has no finite steady state; expected every coordinate held by a spring",
-            ),
-            LtiError::UnknownName { what, name, expected } => write!(
-                f,
-                "unknown {what} `{name}`; expected one of: {}{}",
-                expected.join(", "),
-                suggestion(name, expected)
-            ),
-            LtiError::BadStep(x) => {
-                write!(f, "time step or duration {x}: expected a positive finite number of seconds")
-            }
-            LtiError::NonFinite(w) => write!(f, "{w} is not finite"),
-        }
-    }
-}
-
-impl std::error::Error for LtiError {}
 
 /// An exact discrete map `x[k+1] = phi x[k] + gamma0 u[k] + gamma1 u[k+1]`.
 ///

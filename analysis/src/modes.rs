@@ -27,7 +27,6 @@
 //! of each coordinate, `Re(conj(v_i) (M v)_i) / v^H M v`.
 
 use std::f64::consts::PI;
-use std::fmt;
 
 use nalgebra::{Complex, DMatrix, DVector};
 
@@ -72,31 +71,18 @@ pub struct Modes {
 }
 
 /// The eigenproblem could not be solved.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ModesError {
     /// A matrix has a non-finite entry.
+    #[error("the {0} matrix has a non-finite entry")]
     NonFinite(&'static str),
     /// `M` is not positive definite.
+    #[error("the mass matrix is not positive definite")]
     MassNotPositiveDefinite,
     /// The Schur iteration did not converge.
+    #[error("the eigenvalue iteration did not converge for this state matrix")]
     NoConvergence,
 }
-
-impl fmt::Display for ModesError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            ModesError::NonFinite(w) => write!(f, "the {w} matrix has a non-finite entry"),
-            ModesError::MassNotPositiveDefinite => {
-                f.write_str("the mass matrix is not positive definite")
-            }
-            ModesError::NoConvergence => {
-                f.write_str("the eigenvalue iteration did not converge for this state matrix")
-            }
-        }
-    }
-}
-
-impl std::error::Error for ModesError {}
 
 type CMat = DMatrix<Complex<f64>>;
 type CVec = DVector<Complex<f64>>;

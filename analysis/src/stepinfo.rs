@@ -247,29 +247,14 @@ impl StepInfo {
 }
 
 /// Why metrics cannot be computed.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum StepError {
     /// From the state space (unstable, singular, unknown name).
-    Lti(LtiError),
+    #[error(transparent)]
+    Lti(#[from] LtiError),
     /// Bad options or input.
+    #[error("{0}")]
     Bad(String),
-}
-
-impl fmt::Display for StepError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            StepError::Lti(e) => write!(f, "{e}"),
-            StepError::Bad(s) => f.write_str(s),
-        }
-    }
-}
-
-impl std::error::Error for StepError {}
-
-impl From<LtiError> for StepError {
-    fn from(e: LtiError) -> Self {
-        StepError::Lti(e)
-    }
 }
 
 /// Calls `$f::<N>(args)` with `N` the number of states when it is at most 16 (so that

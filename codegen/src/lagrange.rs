@@ -15,8 +15,6 @@
 //! `1/2 c s'^2`) where its stretch `s` is a linear form of coordinates and inputs; a body
 //! point at `(x, y)` moves by `z = heave + y*roll - x*pitch` (ISO 8855, docs/conventions.md).
 
-use std::fmt;
-
 use model_dsl::{DofKind, ElementKind, Model, OutputKind, Owner, Rational, Var};
 
 use crate::expr::{Expr, Overflow};
@@ -205,27 +203,21 @@ pub struct OutputRow {
 }
 
 /// Something went wrong in the derivation.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum DeriveError {
     /// Exact arithmetic overflowed while deriving the named part.
-    Overflow(String),
+    #[error("{what}: {source}")]
+    Overflow {
+        /// The part being derived.
+        what: String,
+        /// The overflow.
+        #[source]
+        source: Overflow,
+    },
     /// A coefficient divides by a sum, which the exact algebra cannot hold.
+    #[error("{0}: divides by a sum of parameters, which is not exact; declare a derived parameter and divide by it")]
     NotLaurent(String),
 }
-
-impl fmt::Display for DeriveError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            DeriveError::Overflow(w) => write!(f, "{w}: {Overflow}"),
-            DeriveError::NotLaurent(w) => write!(
-                f,
-                "{w}: divides by a sum of parameters, which is not exact; declare a derived parameter and divide by it"
-            ),
-        }
-    }
-}
-
-impl std::error::Error for DeriveError {}
 
 /// The exact equations of motion of a model: `M q'' + C q' + K q = F u + G u' + E f`.
 #[derive(Clone, Debug, PartialEq)]
@@ -285,7 +277,10 @@ pub struct SymStateSpace {
 }
 
 fn ctx<T>(r: Result<T, Overflow>, what: impl FnOnce() -> String) -> Result<T, DeriveError> {
-    r.map_err(|_| DeriveError::Overflow(what()))
+    r.map_err(|source| DeriveError::Overflow {
+        what: what(),
+        source,
+    })
 }
 
 /// A stretch as a dense list of `(variable index, coefficient)`: coordinates `0..n`, roads
@@ -562,7 +557,10 @@ impl Derivation {
         // Rows of M^-1 [ -K | -C | F | G_v | E ].
         let mut a = SymMatrix::zeros(2 * n, 2 * n);
         let mut b = SymMatrix::zeros(2 * n, ni);
-        let err = |w: &str| DeriveError::Overflow(w.to_string());
+        let err = |w: &str| DeriveError::Overflow {
+            what: w.to_string(),
+            source: Overflow,
+        };
         for (i, minv_i) in minv.iter().enumerate() {
             *a.at(i, n + i) = Expr::one();
             let neg_minv_i = minv_i.neg().map_err(|_| err("A"))?;

@@ -29,8 +29,6 @@ pub mod lagrange;
 pub mod numeric;
 pub mod print;
 
-use std::fmt;
-
 pub use expr::Expr;
 pub use info::{Ir, ModelInfo};
 pub use lagrange::{Derivation, DeriveError, OutputRow, Quadratic, SymMatrix, SymStateSpace};
@@ -38,32 +36,17 @@ pub use model_dsl::{Diagnostics, Model};
 pub use numeric::{Numeric, NumericError};
 
 /// Anything that stops a model from becoming numbers.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// The model file or the parameter values are invalid.
-    Model(Diagnostics),
-    /// The exact derivation failed.
-    Derive(String, DeriveError),
-    /// The numeric evaluation failed.
-    Numeric(String, NumericError),
-}
-
-impl fmt::Display for Error {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Error::Model(d) => write!(f, "{}", d.render().trim_end()),
-            Error::Derive(file, e) => write!(f, "{file}: error: {e}"),
-            Error::Numeric(file, e) => write!(f, "{file}: error: {e}"),
-        }
-    }
-}
-
-impl std::error::Error for Error {}
-
-impl From<Diagnostics> for Error {
-    fn from(d: Diagnostics) -> Self {
-        Error::Model(d)
-    }
+    #[error("{}", .0.render().trim_end())]
+    Model(#[from] Diagnostics),
+    /// The exact derivation failed (the file, the cause).
+    #[error("{0}: error: {1}")]
+    Derive(String, #[source] DeriveError),
+    /// The numeric evaluation failed (the file, the cause).
+    #[error("{0}: error: {1}")]
+    Numeric(String, #[source] NumericError),
 }
 
 /// A model carried from text to numbers: the typed model, its exact derivation, and the

@@ -5,8 +5,6 @@
 //! never by forming `M^-1`. A mass matrix that is not positive definite is an error here,
 //! before any number reaches a user.
 
-use std::fmt;
-
 use nalgebra::DMatrix;
 
 use crate::lagrange::Derivation;
@@ -39,26 +37,15 @@ pub struct Numeric {
 }
 
 /// The values do not give a usable model.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum NumericError {
     /// `M` is singular or not positive definite.
+    #[error("the mass matrix is singular or not positive definite at these parameter values: expected positive masses and inertias")]
     SingularMass,
     /// Some matrix entry evaluated to a non-finite number.
+    #[error("{0} has a non-finite entry at these parameter values")]
     NonFinite(String),
 }
-
-impl fmt::Display for NumericError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            NumericError::SingularMass => f.write_str(
-                "the mass matrix is singular or not positive definite at these parameter values: expected positive masses and inertias",
-            ),
-            NumericError::NonFinite(w) => write!(f, "{w} has a non-finite entry at these parameter values"),
-        }
-    }
-}
-
-impl std::error::Error for NumericError {}
 
 impl Numeric {
     /// Evaluates at `values` (derived parameters already computed, see

@@ -81,8 +81,6 @@ mod plan;
 mod runtime;
 mod tokens;
 
-use std::fmt;
-
 use model_dsl::Diagnostics;
 use nalgebra::DMatrix;
 use quote::quote;
@@ -94,33 +92,21 @@ use plan::Plan;
 use tokens::{docs, Prec};
 
 /// Why a module could not be emitted.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Error {
     /// Names that would clash with the emitted API, each located at its declaration.
-    Name(Diagnostics),
+    #[error("{}", .0.render().trim_end())]
+    Name(#[source] Diagnostics),
     /// The default parameters do not give a usable model.
-    Numeric(NumericError),
+    #[error("at the default parameter values: {0}")]
+    Numeric(#[source] NumericError),
     /// The build-time discretisation gave non-finite numbers.
+    #[error("{0} is not finite at the default parameters and sample time: expected a finite discretisation")]
     NonFinite(String),
     /// The emitted tokens did not parse (a bug in the emitter).
+    #[error("internal error: emitted code does not parse: {0}")]
     Syntax(String),
 }
-
-impl fmt::Display for Error {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Error::Name(d) => write!(f, "{}", d.render().trim_end()),
-            Error::Numeric(e) => write!(f, "at the default parameter values: {e}"),
-            Error::NonFinite(w) => write!(
-                f,
-                "{w} is not finite at the default parameters and sample time: expected a finite discretisation"
-            ),
-            Error::Syntax(e) => write!(f, "internal error: emitted code does not parse: {e}"),
-        }
-    }
-}
-
-impl std::error::Error for Error {}
 
 impl Error {
     /// Whether the message already names the file and place (`file:line:col`).

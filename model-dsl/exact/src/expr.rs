@@ -40,18 +40,9 @@ pub struct Expr {
 }
 
 /// Exact arithmetic overflowed (a coefficient or an exponent out of range).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("exact arithmetic overflowed (a coefficient beyond 1e38 or an exponent beyond 32767)")]
 pub struct Overflow;
-
-impl fmt::Display for Overflow {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(
-            "exact arithmetic overflowed (a coefficient beyond 1e38 or an exponent beyond 32767)",
-        )
-    }
-}
-
-impl std::error::Error for Overflow {}
 
 type R<T> = Result<T, Overflow>;
 
