@@ -39,6 +39,8 @@ enum Command {
     Sweep(cmd::sweep::Args),
     /// The no_std Rust module that the `generated` crate compiles for a model.
     Codegen(cmd::codegen::Args),
+    /// The model as an FMU (FMI 3.0 or 2.0, Model Exchange and Co-Simulation).
+    Fmu(cmd::fmu::Args),
     /// Natural frequencies, damping ratios and mode shapes.
     Modes(cmd::modes::Args),
     /// Frequency response (Bode) from an input to an output.
@@ -93,6 +95,7 @@ where
         Command::Stepinfo(a) => cmd::stepinfo::run(a, &mut ctx),
         Command::Sweep(a) => cmd::sweep::run(a, &mut ctx),
         Command::Codegen(a) => cmd::codegen::run(a, &mut ctx),
+        Command::Fmu(a) => cmd::fmu::run(a, &mut ctx),
         Command::Modes(a) => cmd::modes::run(a, &mut ctx),
         Command::Frf(a) => cmd::frf::run(a, &mut ctx),
         Command::Comfort(a) => cmd::comfort::run(a, &mut ctx),

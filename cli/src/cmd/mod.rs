@@ -3,6 +3,7 @@
 pub mod codegen;
 pub mod comfort;
 pub mod derive;
+pub mod fmu;
 pub mod frf;
 pub mod modes;
 pub mod report;

@@ -1,0 +1,97 @@
+//! `sprung fmu`: the model as an FMI 3.0 (or 2.0) unit with Model Exchange and
+//! Co-Simulation, its binary compiled by the local `rustc` (see the `sprung-fmu` crate).
+//!
+//! `--set name=value` makes the overridden values the parameters' start values (they stay
+//! tunable in the FMU). An existing file is kept unless `--force` is given.
+
+use std::path::PathBuf;
+
+use crate::common::{in_file, load_model, Ctx, Failure, ModelArgs};
+
+/// FMI versions.
+#[derive(Clone, Copy, Debug, clap::ValueEnum, PartialEq, Eq)]
+pub enum FmiArg {
+    /// FMI 3.0 (`binaries/x86_64-linux`).
+    #[value(name = "3")]
+    V3,
+    /// FMI 2.0 (`binaries/linux64`).
+    #[value(name = "2")]
+    V2,
+}
+
+/// Arguments of `fmu`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// The FMU file to write (`NAME.fmu`).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// FMI version.
+    #[arg(long, value_enum, default_value_t = FmiArg::V3)]
+    pub fmi: FmiArg,
+    /// Step size of the default experiment, s (default: the model's sample time). The
+    /// Co-Simulation step follows the importer's communication step whatever this is.
+    #[arg(long, allow_negative_numbers = true)]
+    pub sample_time: Option<f64>,
+    /// Overwrite `--out` if it exists.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Runs `fmu`.
+pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
+    if let Some(dt) = a.sample_time {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Failure::input(format!(
+                "--sample-time {dt}: expected a finite positive number of seconds"
+            )));
+        }
+    }
+    let out = &a.out;
+    if out.exists() && !a.force {
+        return Err(Failure::input(format!(
+            "{}: error: the file exists; pass --force to overwrite it",
+            out.display()
+        )));
+    }
+    if out.is_dir() {
+        return Err(Failure::input(format!(
+            "{}: error: is a folder: expected a file name such as model.fmu",
+            out.display()
+        )));
+    }
+    let model = load_model(&a.model.model, ctx)?.with_defaults(&a.model.set)?;
+    let opts = sprung_fmu::Options {
+        fmi: match a.fmi {
+            FmiArg::V3 => sprung_fmu::Fmi::V3,
+            FmiArg::V2 => sprung_fmu::Fmi::V2,
+        },
+        sample_time: a.sample_time,
+        cache: None,
+    };
+    let fmu = sprung_fmu::export(&model, &opts)
+        .map_err(|e| Failure::input(in_file(&model.file, &e.to_string())))?;
+    // Written beside the target and moved into place: a failed write leaves no partial FMU.
+    let tmp = out.with_extension(format!("fmu.tmp{}", std::process::id()));
+    let written = std::fs::write(&tmp, &fmu.bytes).and_then(|()| std::fs::rename(&tmp, out));
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Failure::input(format!("{}: error: {e}", out.display())));
+    }
+    ctx.warn(&format!(
+        "wrote {} (FMI {}, {}{})",
+        out.display(),
+        match a.fmi {
+            FmiArg::V3 => "3.0",
+            FmiArg::V2 => "2.0",
+        },
+        fmu.binary_path,
+        if fmu.cached {
+            ", binary from the cache"
+        } else {
+            ""
+        }
+    ));
+    Ok(String::new())
+}

@@ -1,0 +1,373 @@
+//! The FMU's variables and their structure, shared by both FMI versions and by the glue.
+//!
+//! Value references: `0` time, then the base parameters (`PARAMETER_NAMES` order), the inputs
+//! (road displacements, then actuator forces), the outputs, the continuous states, the state
+//! derivatives. The FMI 2.0 index of a variable is its value reference plus one.
+//!
+//! Road velocities are never inputs: for a model with `y'` inputs the FMU integrates the held
+//! state `x~ = x - B_v y` of the emitted `HeldDiscrete`, whose equations `x~' = A x~ +
+//! (B_y + A B_v) y + B_f f` need no `y'`; the physical state is `x~ + B_v y`. The velocity
+//! components that differ (structurally non-zero rows of `B_v`) are named `NAME'~`.
+//!
+//! Dependencies (the non-zeros of the held `A`, `B`, `C`, `D`, and which parameters each
+//! row depends on) are read from numeric evaluations: at the defaults, with each base
+//! parameter changed on its own, and with all of them changed at once. A coefficient that is
+//! not identically zero is non-zero at one of these points unless it vanishes on all of them
+//! by coincidence; zeros forced by symmetric defaults (a left and right track equal) are
+//! broken by the single changes.
+
+use codegen::{Derivation, Numeric};
+use model_dsl::{DofKind, Model, ParamKind};
+use nalgebra::DMatrix;
+
+use crate::Error;
+
+/// One FMU variable.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variable {
+    /// Its name.
+    pub name: String,
+    /// Its description.
+    pub description: String,
+    /// Its unit (`""` for none).
+    pub unit: String,
+    /// What it is.
+    pub role: Role,
+}
+
+/// What a variable is.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Role {
+    /// The independent variable.
+    Time,
+    /// A tunable base parameter with its default.
+    Parameter(f64),
+    /// An input, start 0.
+    Input,
+    /// An output, with the value references it depends on.
+    Output(Vec<u32>),
+    /// A continuous state, start 0.
+    State,
+    /// The derivative of the state at value reference `.0`, with its dependencies.
+    Derivative(u32, Vec<u32>),
+}
+
+/// All variables, indexed by value reference, and what the initial unknowns depend on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layout {
+    /// The model's name (the FMU's model identifier).
+    pub name: String,
+    /// The model's doc.
+    pub doc: String,
+    /// Variables; the value reference of `variables[i]` is `i`.
+    pub variables: Vec<Variable>,
+    /// Per value reference of an initial unknown (outputs and derivatives): the parameters,
+    /// states and inputs it depends on.
+    pub initial: Vec<(u32, Vec<u32>)>,
+    /// Per road, the column of `B` on its velocity (`None` when no damper touches it).
+    pub rate_columns: Vec<Option<usize>>,
+    /// Number of inputs (roads, then actuators).
+    pub inputs: usize,
+}
+
+/// The held-form matrices at one parameter point: `A`, `B_h` (over roads then actuators),
+/// `C`, `D_h`, and `B_v` (one column per road).
+struct Held {
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    c: DMatrix<f64>,
+    d: DMatrix<f64>,
+    bv: DMatrix<f64>,
+}
+
+fn held(d: &Derivation, n: &Numeric) -> Held {
+    let roads = d.roads.len();
+    let rates = d.vel_inputs.len();
+    let acts = d.actuators.len();
+    let ns = n.a.nrows();
+    let mut bv = DMatrix::zeros(ns, roads);
+    for (k, &r) in d.vel_inputs.iter().enumerate() {
+        bv.set_column(r, &n.b.column(roads + k));
+    }
+    let mut b = DMatrix::zeros(ns, roads + acts);
+    let mut dd = DMatrix::zeros(n.cy.nrows(), roads + acts);
+    for r in 0..roads {
+        b.set_column(r, &(n.b.column(r) + &n.a * bv.column(r)));
+        dd.set_column(r, &(n.dy.column(r) + &n.cy * bv.column(r)));
+    }
+    for k in 0..acts {
+        b.set_column(roads + k, &n.b.column(roads + rates + k));
+        dd.set_column(roads + k, &n.dy.column(roads + rates + k));
+    }
+    Held {
+        a: n.a.clone(),
+        b,
+        c: n.cy.clone(),
+        d: dd,
+        bv,
+    }
+}
+
+/// `s` with its first letter in lower case.
+fn lower_first(s: &str) -> String {
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_lowercase().chain(c).collect(),
+        None => String::new(),
+    }
+}
+
+/// A pair of the held matrices: the rows over the states and over the inputs.
+type Rows = fn(&Held) -> (&DMatrix<f64>, &DMatrix<f64>);
+
+/// `C` and `D` of the held form: the output rows.
+fn out_m(h: &Held) -> (&DMatrix<f64>, &DMatrix<f64>) {
+    (&h.c, &h.d)
+}
+
+/// `A` and `B` of the held form: the derivative rows.
+fn der_m(h: &Held) -> (&DMatrix<f64>, &DMatrix<f64>) {
+    (&h.a, &h.b)
+}
+
+/// `|x| > 0` anywhere in the evaluations.
+fn nonzero(ms: &[&DMatrix<f64>], i: usize, j: usize) -> bool {
+    ms.iter().any(|m| m[(i, j)] != 0.0)
+}
+
+impl Layout {
+    /// The layout of a model at its defaults.
+    ///
+    /// # Errors
+    /// A model whose derivation or numbers fail at the defaults, or whose FMU variable names
+    /// would clash.
+    pub fn of(model: &Model, d: &Derivation) -> Result<Layout, Error> {
+        let base: Vec<(usize, &model_dsl::Param)> = model
+            .params
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| matches!(p.kind, ParamKind::Base { .. }))
+            .collect();
+        let numeric = |set: &[(String, f64)]| -> Result<Held, Error> {
+            let v = model
+                .values_with(set)
+                .map_err(|e| Error::Model(e.render()))?;
+            let n = Numeric::new(d, &v).map_err(|e| Error::Model(e.to_string()))?;
+            Ok(held(d, &n))
+        };
+        let at_default = numeric(&[])?;
+        let changed = |p: &model_dsl::Param, k: f64| -> (String, f64) {
+            let v = match p.kind {
+                ParamKind::Base { default } if default != 0.0 => default * (1.0 + 0.37 * k),
+                _ => 0.37 * k,
+            };
+            (p.name.clone(), v)
+        };
+        // One evaluation per base parameter changed alone (None when the change gives an
+        // invalid model: then that parameter's dependencies are taken as all).
+        let singles: Vec<Option<Held>> = base
+            .iter()
+            .map(|(_, p)| numeric(&[changed(p, 1.0)]).ok())
+            .collect();
+        let all: Vec<(String, f64)> = base
+            .iter()
+            .enumerate()
+            .map(|(k, (_, p))| changed(p, 1.0 + 0.1 * k as f64))
+            .collect();
+        let mut points: Vec<&Held> = vec![&at_default];
+        points.extend(singles.iter().flatten());
+        let all_point = numeric(&all).ok();
+        points.extend(all_point.iter());
+
+        let ns = at_default.a.nrows();
+        let ny = at_default.c.nrows();
+        let roads = d.roads.len();
+        let acts = d.actuators.len();
+        let nw = roads + acts;
+        let np = base.len();
+        let vr_param = 1u32;
+        let vr_input = vr_param + np as u32;
+        let vr_output = vr_input + nw as u32;
+        let vr_state = vr_output + ny as u32;
+        let vr_der = vr_state + ns as u32;
+
+        let mut variables = vec![Variable {
+            name: "time".into(),
+            description: "Simulation time".into(),
+            unit: "s".into(),
+            role: Role::Time,
+        }];
+        for (_, p) in &base {
+            let ParamKind::Base { default } = p.kind else {
+                continue;
+            };
+            variables.push(Variable {
+                name: p.name.clone(),
+                description: p.doc.clone(),
+                unit: p.unit.clone(),
+                role: Role::Parameter(default),
+            });
+        }
+        for r in &model.roads {
+            variables.push(Variable {
+                name: r.name.clone(),
+                description: if r.doc.is_empty() {
+                    "Road displacement".into()
+                } else {
+                    r.doc.clone()
+                },
+                unit: "m".into(),
+                role: Role::Input,
+            });
+        }
+        for &e in &model.actuators() {
+            let el = &model.elements[e];
+            variables.push(Variable {
+                name: el.name.clone(),
+                description: if el.doc.is_empty() {
+                    "Actuator force, extension positive".into()
+                } else {
+                    el.doc.clone()
+                },
+                unit: el.stretch_dim.force_for().spell(),
+                role: Role::Input,
+            });
+        }
+        // Dependencies of a row of [M | N] (states, inputs) over the points.
+        let deps = |m: Rows, i: usize| -> Vec<u32> {
+            let ms: Vec<&DMatrix<f64>> = points.iter().map(|h| m(h).0).collect();
+            let ns_: Vec<&DMatrix<f64>> = points.iter().map(|h| m(h).1).collect();
+            let mut v: Vec<u32> = (0..ns)
+                .filter(|&j| nonzero(&ms, i, j))
+                .map(|j| vr_state + j as u32)
+                .collect();
+            v.extend(
+                (0..nw)
+                    .filter(|&j| nonzero(&ns_, i, j))
+                    .map(|j| vr_input + j as u32),
+            );
+            v.sort_unstable();
+            v
+        };
+        // Parameters a row depends on: those whose single change moves an entry of the row.
+        let param_deps = |m: Rows, i: usize| -> Vec<u32> {
+            let (m0, n0) = m(&at_default);
+            (0..np)
+                .filter(|&k| match &singles[k] {
+                    None => true,
+                    Some(h) => {
+                        let (m1, n1) = m(h);
+                        m0.row(i) != m1.row(i) || n0.row(i) != n1.row(i)
+                    }
+                })
+                .map(|k| vr_param + k as u32)
+                .collect()
+        };
+        let mut initial = Vec::new();
+        for (i, o) in model.outputs.iter().enumerate() {
+            let dep = deps(out_m, i);
+            let mut init = param_deps(out_m, i);
+            init.extend(&dep);
+            init.sort_unstable();
+            initial.push((vr_output + i as u32, init));
+            variables.push(Variable {
+                name: o.name.clone(),
+                description: o.doc.clone(),
+                unit: o.unit.clone(),
+                role: Role::Output(dep),
+            });
+        }
+        let n = model.coords.len();
+        let bvs: Vec<&DMatrix<f64>> = points.iter().map(|h| &h.bv).collect();
+        let mut state_units = Vec::new();
+        for i in 0..ns {
+            let c = &model.coords[i % n];
+            let held_row = (0..roads).any(|r| nonzero(&bvs, i, r));
+            let unit = match (c.kind, i < n) {
+                (DofKind::Heave, true) => "m",
+                (DofKind::Heave, false) => "m/s",
+                (_, true) => "rad",
+                (_, false) => "rad/s",
+            };
+            let (name, what) = if i < n {
+                (c.name.clone(), "displacement")
+            } else if held_row {
+                (format!("{}'~", c.name), "held velocity")
+            } else {
+                (format!("{}'", c.name), "velocity")
+            };
+            let doc = c.doc.trim().trim_end_matches('.');
+            let mut description = match (i < n, doc.is_empty()) {
+                (true, true) => format!("`{}` {what}", c.name),
+                (true, false) => doc.to_string(),
+                (false, true) => format!("Rate of `{}` ({what})", c.name),
+                (false, false) => format!("Rate of `{}`, {} ({what})", c.name, lower_first(doc)),
+            };
+            if held_row {
+                description.push_str(&format!(
+                    ": {}' minus B_v y, the road velocity's term eliminated so that no y' is an input (the physical {}' adds B_v times the road displacements)",
+                    c.name, c.name
+                ));
+            }
+            state_units.push(unit);
+            variables.push(Variable {
+                name,
+                description,
+                unit: unit.into(),
+                role: Role::State,
+            });
+        }
+        for i in 0..ns {
+            let state = &variables[(vr_state as usize) + i];
+            let der_unit = match state_units[i] {
+                "m" => "m/s",
+                "m/s" => "m/s^2",
+                "rad" => "rad/s",
+                _ => "rad/s^2",
+            }
+            .to_string();
+            let dep = deps(der_m, i);
+            let mut init = param_deps(der_m, i);
+            init.extend(&dep);
+            init.sort_unstable();
+            initial.push((vr_der + i as u32, init));
+            let name = format!("der({})", state.name);
+            variables.push(Variable {
+                name,
+                description: format!("Derivative of {}", state.name),
+                unit: der_unit,
+                role: Role::Derivative(vr_state + i as u32, dep),
+            });
+        }
+        let mut seen = std::collections::BTreeSet::new();
+        for v in &variables {
+            if !seen.insert(v.name.as_str()) {
+                return Err(Error::Model(format!(
+                    "{}: error: two FMU variables would be named `{}`: rename the output or parameter",
+                    model.file, v.name
+                )));
+            }
+        }
+        let mut rate_columns = vec![None; roads];
+        for (k, &r) in d.vel_inputs.iter().enumerate() {
+            rate_columns[r] = Some(roads + k);
+        }
+        Ok(Layout {
+            name: model.name.clone(),
+            doc: model.doc.clone(),
+            variables,
+            initial,
+            rate_columns,
+            inputs: nw,
+        })
+    }
+
+    /// The variables of one role, with their value references.
+    pub fn of_role(&self, f: impl Fn(&Role) -> bool) -> impl Iterator<Item = (u32, &Variable)> {
+        self.variables
+            .iter()
+            .enumerate()
+            .filter(move |(_, v)| f(&v.role))
+            .map(|(i, v)| (i as u32, v))
+    }
+}

@@ -1,0 +1,232 @@
+//! # sprung-fmu: a `.sprung` model as an FMU
+//!
+//! [`export`] turns a model into a Functional Mock-up Unit (FMI 3.0 or 2.0) with both
+//! interfaces, Model Exchange and Co-Simulation, for the host platform
+//! (`binaries/x86_64-linux/<model>.so` in FMI 3.0, `binaries/linux64/<model>.so` in 2.0):
+//!
+//! - `modelDescription.xml` ([`xml`]): every base parameter as a tunable parameter with its
+//!   unit and doc comment, the road displacements and actuator forces as inputs, the outputs
+//!   with units, the continuous states and their derivatives, the model's doc as the
+//!   description, unit definitions, and a `ModelStructure` whose dependencies are the
+//!   non-zeros of the exact matrices ([`layout`]).
+//! - The binary: the emitted `#![no_std]` `f64` module (`codegen::emit::module`) and FMI glue
+//!   ([`glue`]), compiled into a `cdylib` by the local `rustc` ([`compile`]) with
+//!   `panic = abort`, cached by a hash of its source.
+//!
+//! Model Exchange gives the state derivatives, the outputs and exact directional
+//! derivatives (the maps are linear, so the derivative along a seed is the map at the seed:
+//! the exact `A`, `B`, `C`, `D` of the emitted module, to rounding). Co-Simulation steps by the
+//! exact zero-order hold (`Model::discretize`, or `discretize_held` for a model with road
+//! velocities), made again only when the communication step size or a parameter changes.
+//!
+//! Road velocities `y'` are never inputs: a model that has them (a damped tyre) runs in the
+//! held state `x~ = x - B_v y` of the emitted `HeldDiscrete`, which needs only the road
+//! displacements and is exact for a road held over each step; the velocities it changes are
+//! named `NAME'~` ([`layout`]). Outputs that read `y'` itself (a damped tyre's force) leave
+//! out its impulse, as the emitted module documents.
+//!
+//! ## Why hand-written glue rather than `fmi-export`
+//! The FMU's binary is built on the user's machine at export time, with no network and no
+//! crate download: the glue crate has no dependency at all, only `std`, and is compiled by
+//! `rustc` directly. `fmi-export` (rust-fmi) would pull its crates (and their FMI header
+//! bindings) into every build, for a model that is plain `core` arithmetic with a dozen
+//! states. The glue is about a thousand lines over the FMI 3.0 and 2.0 headers, written
+//! once per version (`fmu/glue/`); the model-specific part is a handful of constants.
+//!
+//! ## The C boundary
+//! The glue needs `unsafe` (raw pointers from the importer, `extern "C"` entry points, FMI
+//! 2.0's variadic logger); the workspace's `unsafe_code = "forbid"` holds for this crate,
+//! which only writes the glue's text. Every entry point checks its instance (null, or not a
+//! live instance: a marker cleared on free), its arrays (null with a non-zero length), the
+//! value references, the counts, the interface and the mode the instance is in, and refuses
+//! non-finite values; each failure returns the FMI error status and logs a message through
+//! the importer's logger (a null instance has no logger: the status alone). The glue uses no
+//! indexing that can panic and no `unwrap`.
+//!
+//! Not (yet) provided: event indicators (the models are linear: there are no events),
+//! FMU state get/set, derived parameters as calculated parameters, `f32`.
+
+pub mod compile;
+pub mod glue;
+pub mod layout;
+pub mod xml;
+mod zip;
+
+use std::fmt;
+use std::path::PathBuf;
+
+pub use layout::Layout;
+
+/// FMI version.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Fmi {
+    /// FMI 2.0.
+    V2,
+    /// FMI 3.0.
+    #[default]
+    V3,
+}
+
+/// How to export.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Options {
+    /// The FMI version.
+    pub fmi: Fmi,
+    /// The default experiment's step size and the emitted `SAMPLE_TIME`, s (the model's when
+    /// `None`).
+    pub sample_time: Option<f64>,
+    /// Where built libraries are cached ([`compile::default_cache`] when `None`).
+    pub cache: Option<PathBuf>,
+}
+
+/// Why an export failed.
+#[derive(Debug)]
+pub enum Error {
+    /// The model does not derive or evaluate (message with its place).
+    Model(String),
+    /// The emitter refused the model.
+    Emit(codegen::emit::Error),
+    /// The host has no FMI platform name (only 64-bit Linux, macOS and Windows do).
+    Platform(String),
+    /// The binary did not build.
+    Build(String),
+    /// The archive could not be written.
+    Io(std::io::Error),
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Model(m) | Error::Platform(m) | Error::Build(m) => f.write_str(m),
+            Error::Emit(e) => write!(f, "{e}"),
+            Error::Io(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// The FMI platform folder of the host: (`x86_64-linux`, `linux64`) and the like.
+///
+/// # Errors
+/// A host FMI does not name.
+pub fn platform(fmi: Fmi) -> Result<String, Error> {
+    let (arch, os) = (std::env::consts::ARCH, std::env::consts::OS);
+    let os3 = match os {
+        "linux" => "linux",
+        "macos" => "darwin",
+        "windows" => "windows",
+        o => {
+            return Err(Error::Platform(format!(
+                "FMI has no platform name for `{o}`"
+            )))
+        }
+    };
+    match fmi {
+        Fmi::V3 => Ok(format!("{arch}-{os3}")),
+        Fmi::V2 if arch == "x86_64" || arch == "aarch64" => Ok(format!(
+            "{}64",
+            match os3 {
+                "windows" => "win",
+                o => o,
+            }
+        )),
+        Fmi::V2 => Err(Error::Platform(format!(
+            "FMI 2.0 has no platform name for `{arch}`"
+        ))),
+    }
+}
+
+/// What an export made.
+#[derive(Debug)]
+pub struct Fmu {
+    /// The zip archive.
+    pub bytes: Vec<u8>,
+    /// Its `modelDescription.xml`.
+    pub model_description: String,
+    /// The binary's path inside the archive.
+    pub binary_path: String,
+    /// Whether the binary came from the cache.
+    pub cached: bool,
+}
+
+/// The parts of an FMU before the build: layout, description, glue source.
+#[derive(Debug)]
+pub struct Parts {
+    /// The variables.
+    pub layout: Layout,
+    /// `modelDescription.xml`.
+    pub model_description: String,
+    /// The glue crate's source.
+    pub source: String,
+}
+
+/// The description and glue source of a model (no compiler needed).
+///
+/// # Errors
+/// See [`Error`].
+pub fn parts(model: &model_dsl::Model, opts: &Options) -> Result<Parts, Error> {
+    let d = codegen::derive(model).map_err(|e| Error::Model(e.to_string()))?;
+    let layout = Layout::of(model, &d)?;
+    let module = codegen::emit::module(
+        &d,
+        &codegen::emit::Options {
+            precision: codegen::emit::Precision::F64,
+            sample_time: opts.sample_time,
+        },
+    )
+    .map_err(Error::Emit)?;
+    let dt = opts.sample_time.unwrap_or(model.sample_time);
+    let version = match opts.fmi {
+        Fmi::V3 => "3",
+        Fmi::V2 => "2",
+    };
+    let h = compile::fnv(&[
+        module.as_bytes(),
+        version.as_bytes(),
+        env!("CARGO_PKG_VERSION").as_bytes(),
+    ]);
+    let h2 = compile::fnv(&[&h.to_le_bytes(), module.as_bytes()]);
+    let token = format!(
+        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
+        h >> 32,
+        (h >> 16) & 0xffff,
+        h & 0xffff,
+        h2 >> 48,
+        h2 & 0xffff_ffff_ffff
+    );
+    let model_description = xml::model_description(&layout, opts.fmi, &token, dt);
+    let source = glue::source(&layout, &module, opts.fmi, &token);
+    Ok(Parts {
+        layout,
+        model_description,
+        source,
+    })
+}
+
+/// Exports a model (its defaults as the parameters' start values) as an FMU.
+///
+/// # Errors
+/// See [`Error`].
+pub fn export(model: &model_dsl::Model, opts: &Options) -> Result<Fmu, Error> {
+    let p = parts(model, opts)?;
+    let platform = platform(opts.fmi)?;
+    let cache = opts.cache.clone().unwrap_or_else(compile::default_cache);
+    let (lib, cached) = compile::build(&p.source, &p.layout.name, &cache)?;
+    let binary_path = format!(
+        "binaries/{platform}/{}{}",
+        p.layout.name,
+        compile::dll_suffix()
+    );
+    let bytes = zip::archive(&[
+        ("modelDescription.xml", p.model_description.as_bytes()),
+        (&binary_path, &lib),
+    ])
+    .map_err(Error::Io)?;
+    Ok(Fmu {
+        bytes,
+        model_description: p.model_description,
+        binary_path,
+        cached,
+    })
+}

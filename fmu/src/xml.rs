@@ -1,0 +1,311 @@
+//! `modelDescription.xml` for FMI 3.0 and 2.0.
+
+use std::fmt::Write;
+
+use crate::layout::{Layout, Role};
+use crate::Fmi;
+
+/// Text escaped for an XML attribute value.
+pub fn escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            '\n' => out.push_str("&#10;"),
+            '\r' | '\t' => out.push(' '),
+            c if (c as u32) < 0x20 => {}
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// Exponents of kg, m, s and rad of a unit as sprung spells it (`N s/m`, `kg m^2`,
+/// `rad/s^2`, `N*m/rad`), `None` for a symbol it does not know.
+pub fn base_unit(unit: &str) -> Option<[i32; 4]> {
+    let mut e = [0i32; 4];
+    let (num, den) = match unit.split_once('/') {
+        Some((n, d)) => (n, d),
+        None => (unit, ""),
+    };
+    for (part, sign) in [(num, 1), (den, -1)] {
+        for tok in part.split([' ', '*']).filter(|t| !t.is_empty()) {
+            let (sym, pow) = match tok.split_once('^') {
+                Some((s, p)) => (s, p.parse::<i32>().ok()?),
+                None => (tok, 1),
+            };
+            if sym == "1" {
+                continue;
+            }
+            if sym == "rad" {
+                e[3] += sign * pow;
+                continue;
+            }
+            let d = model_dsl::units::symbol(sym)?;
+            e[0] += sign * pow * i32::from(d.kg);
+            e[1] += sign * pow * i32::from(d.m);
+            e[2] += sign * pow * i32::from(d.s);
+        }
+    }
+    Some(e)
+}
+
+/// `<UnitDefinitions>` of every unit the variables use.
+fn units(l: &Layout, out: &mut String) {
+    let mut names: Vec<&str> = l
+        .variables
+        .iter()
+        .map(|v| v.unit.as_str())
+        .filter(|u| !u.is_empty())
+        .collect();
+    names.sort_unstable();
+    names.dedup();
+    if names.is_empty() {
+        return;
+    }
+    out.push_str("  <UnitDefinitions>\n");
+    for u in names {
+        let _ = write!(out, "    <Unit name=\"{}\">", escape(u));
+        if let Some(e) = base_unit(u) {
+            out.push_str("<BaseUnit");
+            for (k, name) in e.iter().zip(["kg", "m", "s", "rad"]) {
+                if *k != 0 {
+                    let _ = write!(out, " {name}=\"{k}\"");
+                }
+            }
+            out.push_str("/>");
+        }
+        out.push_str("</Unit>\n");
+    }
+    out.push_str("  </UnitDefinitions>\n");
+}
+
+/// Space-separated numbers.
+fn list(v: &[u32], offset: u32) -> String {
+    v.iter()
+        .map(|x| (x + offset).to_string())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// A float literal that parses back to the same value.
+fn real(x: f64) -> String {
+    format!("{x:?}")
+}
+
+fn description_attr(d: &str) -> String {
+    let d = d.trim();
+    if d.is_empty() {
+        String::new()
+    } else {
+        format!(" description=\"{}\"", escape(d))
+    }
+}
+
+/// The model description of `l` for `fmi`, with its instantiation token (GUID).
+pub fn model_description(l: &Layout, fmi: Fmi, token: &str, sample_time: f64) -> String {
+    match fmi {
+        Fmi::V3 => fmi3(l, token, sample_time),
+        Fmi::V2 => fmi2(l, token, sample_time),
+    }
+}
+
+fn header(l: &Layout, version: &str, token_attr: &str, token: &str, extra: &str) -> String {
+    let mut s = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let _ = writeln!(
+        s,
+        "<fmiModelDescription fmiVersion=\"{version}\" modelName=\"{}\" {token_attr}=\"{}\"{} generationTool=\"sprung {}\" variableNamingConvention=\"flat\"{extra}>",
+        escape(&l.name),
+        escape(token),
+        description_attr(&l.doc),
+        env!("CARGO_PKG_VERSION"),
+    );
+    s
+}
+
+fn fmi3(l: &Layout, token: &str, dt: f64) -> String {
+    let id = escape(&l.name);
+    let mut s = header(l, "3.0", "instantiationToken", token, "");
+    let _ = writeln!(
+        s,
+        "  <ModelExchange modelIdentifier=\"{id}\" needsCompletedIntegratorStep=\"false\" providesDirectionalDerivatives=\"true\"/>"
+    );
+    let _ = writeln!(
+        s,
+        "  <CoSimulation modelIdentifier=\"{id}\" canHandleVariableCommunicationStepSize=\"true\" providesDirectionalDerivatives=\"true\"/>"
+    );
+    units(l, &mut s);
+    let _ = writeln!(
+        s,
+        "  <DefaultExperiment startTime=\"0\" stepSize=\"{}\"/>",
+        real(dt)
+    );
+    s.push_str("  <ModelVariables>\n");
+    for (vr, v) in l.variables.iter().enumerate() {
+        let unit = if v.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" unit=\"{}\"", escape(&v.unit))
+        };
+        let what = match &v.role {
+            Role::Time => "causality=\"independent\" variability=\"continuous\"".to_string(),
+            Role::Parameter(x) => format!(
+                "causality=\"parameter\" variability=\"tunable\" start=\"{}\"",
+                real(*x)
+            ),
+            Role::Input => "causality=\"input\" start=\"0.0\"".to_string(),
+            Role::Output(_) => "causality=\"output\"".to_string(),
+            Role::State => "causality=\"local\" initial=\"exact\" start=\"0.0\"".to_string(),
+            Role::Derivative(state, _) => format!("causality=\"local\" derivative=\"{state}\""),
+        };
+        let _ = writeln!(
+            s,
+            "    <Float64 name=\"{}\" valueReference=\"{vr}\"{} {what}{unit}/>",
+            escape(&v.name),
+            description_attr(&v.description)
+        );
+    }
+    s.push_str("  </ModelVariables>\n  <ModelStructure>\n");
+    for (vr, v) in l.variables.iter().enumerate() {
+        if let Role::Output(dep) = &v.role {
+            let _ = writeln!(
+                s,
+                "    <Output valueReference=\"{vr}\" dependencies=\"{}\"/>",
+                list(dep, 0)
+            );
+        }
+    }
+    for (vr, v) in l.variables.iter().enumerate() {
+        if let Role::Derivative(_, dep) = &v.role {
+            let _ = writeln!(
+                s,
+                "    <ContinuousStateDerivative valueReference=\"{vr}\" dependencies=\"{}\"/>",
+                list(dep, 0)
+            );
+        }
+    }
+    for (vr, dep) in &l.initial {
+        let _ = writeln!(
+            s,
+            "    <InitialUnknown valueReference=\"{vr}\" dependencies=\"{}\"/>",
+            list(dep, 0)
+        );
+    }
+    s.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
+    s
+}
+
+fn fmi2(l: &Layout, token: &str, dt: f64) -> String {
+    let id = escape(&l.name);
+    let mut s = header(l, "2.0", "guid", token, " numberOfEventIndicators=\"0\"");
+    let _ = writeln!(
+        s,
+        "  <ModelExchange modelIdentifier=\"{id}\" completedIntegratorStepNotNeeded=\"true\" providesDirectionalDerivative=\"true\"/>"
+    );
+    let _ = writeln!(
+        s,
+        "  <CoSimulation modelIdentifier=\"{id}\" canHandleVariableCommunicationStepSize=\"true\" providesDirectionalDerivative=\"true\"/>"
+    );
+    units(l, &mut s);
+    let _ = writeln!(
+        s,
+        "  <DefaultExperiment startTime=\"0\" stepSize=\"{}\"/>",
+        real(dt)
+    );
+    s.push_str("  <ModelVariables>\n");
+    for (vr, v) in l.variables.iter().enumerate() {
+        let unit = if v.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" unit=\"{}\"", escape(&v.unit))
+        };
+        let (what, real_attrs) = match &v.role {
+            Role::Time => (
+                "causality=\"independent\" variability=\"continuous\"".to_string(),
+                String::new(),
+            ),
+            Role::Parameter(x) => (
+                "causality=\"parameter\" variability=\"tunable\"".to_string(),
+                format!(" start=\"{}\"", real(*x)),
+            ),
+            Role::Input => (
+                "causality=\"input\" variability=\"continuous\"".to_string(),
+                " start=\"0.0\"".to_string(),
+            ),
+            Role::Output(_) => (
+                "causality=\"output\" variability=\"continuous\"".to_string(),
+                String::new(),
+            ),
+            Role::State => (
+                "causality=\"local\" variability=\"continuous\" initial=\"exact\"".to_string(),
+                " start=\"0.0\"".to_string(),
+            ),
+            Role::Derivative(state, _) => (
+                "causality=\"local\" variability=\"continuous\"".to_string(),
+                format!(" derivative=\"{}\"", state + 1),
+            ),
+        };
+        let _ = writeln!(
+            s,
+            "    <!-- Index {} -->\n    <ScalarVariable name=\"{}\" valueReference=\"{vr}\"{} {what}>\n      <Real{real_attrs}{unit}/>\n    </ScalarVariable>",
+            vr + 1,
+            escape(&v.name),
+            description_attr(&v.description)
+        );
+    }
+    s.push_str("  </ModelVariables>\n  <ModelStructure>\n");
+    let outputs: Vec<String> = l
+        .variables
+        .iter()
+        .enumerate()
+        .filter_map(|(vr, v)| match &v.role {
+            Role::Output(dep) => Some(format!(
+                "      <Unknown index=\"{}\" dependencies=\"{}\"/>\n",
+                vr + 1,
+                list(dep, 1)
+            )),
+            _ => None,
+        })
+        .collect();
+    if !outputs.is_empty() {
+        let _ = write!(s, "    <Outputs>\n{}    </Outputs>\n", outputs.concat());
+    }
+    let ders: Vec<String> = l
+        .variables
+        .iter()
+        .enumerate()
+        .filter_map(|(vr, v)| match &v.role {
+            Role::Derivative(_, dep) => Some(format!(
+                "      <Unknown index=\"{}\" dependencies=\"{}\"/>\n",
+                vr + 1,
+                list(dep, 1)
+            )),
+            _ => None,
+        })
+        .collect();
+    if !ders.is_empty() {
+        let _ = write!(
+            s,
+            "    <Derivatives>\n{}    </Derivatives>\n",
+            ders.concat()
+        );
+    }
+    if !l.initial.is_empty() {
+        s.push_str("    <InitialUnknowns>\n");
+        for (vr, dep) in &l.initial {
+            let _ = writeln!(
+                s,
+                "      <Unknown index=\"{}\" dependencies=\"{}\"/>",
+                vr + 1,
+                list(dep, 1)
+            );
+        }
+        s.push_str("    </InitialUnknowns>\n");
+    }
+    s.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
+    s
+}
