@@ -1,6 +1,8 @@
 // ---- core.rs: the model behind both FMI versions (no FMI types here) ----
 
-use model::{Model, Params, INPUTS, OUTPUTS, PARAMETERS, PARAMETER_NAMES, ROADS, ROAD_RATES, STATES};
+use model::{
+    Model, Params, INPUTS, OUTPUTS, PARAMETERS, PARAMETER_NAMES, ROADS, ROAD_RATES, STATES,
+};
 
 /// A state vector (the held state `x~ = x - B_v y` when the model has road velocities).
 type State = [f64; STATES];
@@ -55,7 +57,10 @@ fn var(vr: u32) -> Option<Var> {
 
 /// The message for a value reference this FMU does not have.
 fn unknown_vr(vr: u32) -> String {
-    format!("value reference {vr} does not exist: this FMU has value references 0 to {}", VR_END - 1)
+    format!(
+        "value reference {vr} does not exist: this FMU has value references 0 to {}",
+        VR_END - 1
+    )
 }
 
 /// Per road, the column of `B` on its velocity (zeros for a road no damper touches).
@@ -103,10 +108,13 @@ impl Core {
     fn set_param(&mut self, i: usize, v: f64) -> Result<(), String> {
         let name = PARAMETER_NAMES.get(i).copied().unwrap_or("?");
         if !v.is_finite() {
-            return Err(format!("parameter `{name}` = {v}: expected a finite number"));
+            return Err(format!(
+                "parameter `{name}` = {v}: expected a finite number"
+            ));
         }
         let mut p = self.params;
-        p.set(name, v).map_err(|e| format!("parameter `{name}`: {e}"))?;
+        p.set(name, v)
+            .map_err(|e| format!("parameter `{name}`: {e}"))?;
         let m = Model::new(&p).map_err(|e| format!("parameter `{name}` = {v}: {e}"))?;
         self.params = p;
         self.bv = rate_columns(&m);
@@ -117,7 +125,10 @@ impl Core {
 
     fn set_input(&mut self, i: usize, v: f64) -> Result<(), String> {
         if !v.is_finite() {
-            return Err(format!("input `{}` = {v}: expected a finite number", input_name(i)));
+            return Err(format!(
+                "input `{}` = {v}: expected a finite number",
+                input_name(i)
+            ));
         }
         match self.w.get_mut(i) {
             Some(s) => *s = v,
@@ -175,11 +186,13 @@ impl Core {
 
     /// `x~' = A x~ + (B_y + A B_v) y + B_f f`, as the emitted derivative of the physical state.
     fn derivative_at(&self, x: &State, w: &Held) -> State {
-        self.model.derivative(&self.physical_of(x, w), &Core::full_input_of(w))
+        self.model
+            .derivative(&self.physical_of(x, w), &Core::full_input_of(w))
     }
 
     fn outputs_at(&self, x: &State, w: &Held) -> [f64; OUTPUTS] {
-        self.model.outputs(&self.physical_of(x, w), &Core::full_input_of(w))
+        self.model
+            .outputs(&self.physical_of(x, w), &Core::full_input_of(w))
     }
 
     fn get(&self, vr: u32) -> Result<f64, String> {
@@ -188,9 +201,17 @@ impl Core {
             Some(Var::Time) => Ok(self.time),
             Some(Var::Param(i)) => self.params.to_array().get(i).copied().ok_or_else(missing),
             Some(Var::Input(i)) => self.w.get(i).copied().ok_or_else(missing),
-            Some(Var::Output(i)) => self.outputs_at(&self.x, &self.w).get(i).copied().ok_or_else(missing),
+            Some(Var::Output(i)) => self
+                .outputs_at(&self.x, &self.w)
+                .get(i)
+                .copied()
+                .ok_or_else(missing),
             Some(Var::State(i)) => self.x.get(i).copied().ok_or_else(missing),
-            Some(Var::Der(i)) => self.derivative_at(&self.x, &self.w).get(i).copied().ok_or_else(missing),
+            Some(Var::Der(i)) => self
+                .derivative_at(&self.x, &self.w)
+                .get(i)
+                .copied()
+                .ok_or_else(missing),
             None => Err(missing()),
         }
     }
@@ -199,7 +220,9 @@ impl Core {
     /// is made again only when `h` (or a parameter) changed since the last step.
     fn step(&mut self, h: f64) -> Result<(), String> {
         if !(h.is_finite() && h > 0.0) {
-            return Err(format!("communication step size {h}: expected a finite positive number of seconds"));
+            return Err(format!(
+                "communication step size {h}: expected a finite positive number of seconds"
+            ));
         }
         let d = match self.disc {
             Some(d) if d.dt == h => d,
@@ -220,7 +243,13 @@ impl Core {
 
     /// Directional derivatives of outputs and state derivatives with respect to states and
     /// inputs: the maps are linear, so the derivative along `seed` is the map at `seed`.
-    fn directional(&self, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Result<(), String> {
+    fn directional(
+        &self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), String> {
         if seed.len() != knowns.len() || out.len() != unknowns.len() {
             return Err(format!(
                 "{} seeds for {} knowns and {} sensitivities for {} unknowns: expected equal counts",
@@ -236,7 +265,11 @@ impl Core {
             let slot = match var(*vr) {
                 Some(Var::State(i)) => x.get_mut(i),
                 Some(Var::Input(i)) => w.get_mut(i),
-                Some(_) => return Err(format!("known value reference {vr}: expected a continuous state or an input")),
+                Some(_) => {
+                    return Err(format!(
+                        "known value reference {vr}: expected a continuous state or an input"
+                    ))
+                }
                 None => return Err(unknown_vr(*vr)),
             };
             if let Some(v) = slot {
@@ -246,12 +279,15 @@ impl Core {
         let der = self.derivative_at(&x, &w);
         let y = self.outputs_at(&x, &w);
         for (vr, o) in unknowns.iter().zip(out.iter_mut()) {
-            let v = match var(*vr) {
-                Some(Var::Der(i)) => der.get(i).copied(),
-                Some(Var::Output(i)) => y.get(i).copied(),
-                Some(_) => return Err(format!("unknown value reference {vr}: expected an output or a state derivative")),
-                None => return Err(unknown_vr(*vr)),
-            };
+            let v =
+                match var(*vr) {
+                    Some(Var::Der(i)) => der.get(i).copied(),
+                    Some(Var::Output(i)) => y.get(i).copied(),
+                    Some(_) => return Err(format!(
+                        "unknown value reference {vr}: expected an output or a state derivative"
+                    )),
+                    None => return Err(unknown_vr(*vr)),
+                };
             *o = v.ok_or_else(|| unknown_vr(*vr))?;
         }
         Ok(())

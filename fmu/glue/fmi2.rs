@@ -8,7 +8,8 @@ const ERROR: Status = 3;
 type Boolean = c_int;
 
 /// `fmi2CallbackLogger`, a C variadic function: every message goes through `"%s"`.
-type Logger = unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...);
+type Logger =
+    unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...);
 
 #[repr(C)]
 pub struct CallbackFunctions {
@@ -56,7 +57,14 @@ struct Instance {
     logging: bool,
 }
 
-unsafe fn log_to(log: Option<Logger>, env: *mut c_void, name: *const c_char, status: Status, category: &str, message: &str) {
+unsafe fn log_to(
+    log: Option<Logger>,
+    env: *mut c_void,
+    name: *const c_char,
+    status: Status,
+    category: &str,
+    message: &str,
+) {
     if let Some(f) = log {
         let c = cstring(category);
         let m = cstring(message);
@@ -68,7 +76,16 @@ impl Instance {
     fn log(&self, status: Status, category: &str, message: &str) {
         if status >= ERROR || self.logging {
             // SAFETY: the callback and environment are the importer's, given at instantiation.
-            unsafe { log_to(self.log, self.env, self.name.as_ptr(), status, category, message) }
+            unsafe {
+                log_to(
+                    self.log,
+                    self.env,
+                    self.name.as_ptr(),
+                    status,
+                    category,
+                    message,
+                )
+            }
         }
     }
 
@@ -81,7 +98,13 @@ impl Instance {
         if modes.contains(&self.mode) {
             Ok(())
         } else {
-            Err(self.fail(f, &format!("not allowed in {:?} mode (allowed in {:?})", self.mode, modes)))
+            Err(self.fail(
+                f,
+                &format!(
+                    "not allowed in {:?} mode (allowed in {:?})",
+                    self.mode, modes
+                ),
+            ))
         }
     }
 
@@ -89,7 +112,10 @@ impl Instance {
         if self.kind == kind {
             Ok(())
         } else {
-            Err(self.fail(f, &format!("only for {kind:?}: this instance is {:?}", self.kind)))
+            Err(self.fail(
+                f,
+                &format!("only for {kind:?}: this instance is {:?}", self.kind),
+            ))
         }
     }
 }
@@ -135,7 +161,12 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetDebugLogging(c: *mut c_void, logging_on: Boolean, _n: usize, _cat: *const *const c_char) -> Status {
+pub unsafe extern "C" fn fmi2SetDebugLogging(
+    c: *mut c_void,
+    logging_on: Boolean,
+    _n: usize,
+    _cat: *const *const c_char,
+) -> Status {
     with!(c, |i| {
         i.logging = logging_on != 0;
         Ok(OK)
@@ -158,17 +189,32 @@ pub unsafe extern "C" fn fmi2Instantiate(
     let (log, env) = ((*functions).logger, (*functions).component_environment);
     let name_c = cstring(&rust_str(name).unwrap_or_else(|| MODEL_IDENTIFIER.to_string()));
     let fail = |m: &str| {
-        log_to(log, env, name_c.as_ptr(), ERROR, "logStatusError", &format!("fmi2Instantiate: {m}"));
+        log_to(
+            log,
+            env,
+            name_c.as_ptr(),
+            ERROR,
+            "logStatusError",
+            &format!("fmi2Instantiate: {m}"),
+        );
         std::ptr::null_mut()
     };
     let kind = match fmu_type {
         0 => Kind::ModelExchange,
         1 => Kind::CoSimulation,
-        t => return fail(&format!("fmuType {t}: expected 0 (Model Exchange) or 1 (Co-Simulation)")),
+        t => {
+            return fail(&format!(
+                "fmuType {t}: expected 0 (Model Exchange) or 1 (Co-Simulation)"
+            ))
+        }
     };
     match rust_str(guid) {
         Some(g) if g == INSTANTIATION_TOKEN => {}
-        g => return fail(&format!("GUID {g:?} does not match this binary's {INSTANTIATION_TOKEN}")),
+        g => {
+            return fail(&format!(
+                "GUID {g:?} does not match this binary's {INSTANTIATION_TOKEN}"
+            ))
+        }
     }
     let core = match Core::new() {
         Ok(c) => c,
@@ -207,7 +253,10 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     with!(c, |i| {
         i.expect("fmi2SetupExperiment", &[Mode::Instantiated])?;
         if !start_time.is_finite() {
-            return Err(i.fail("fmi2SetupExperiment", &format!("start time {start_time}: expected a finite number")));
+            return Err(i.fail(
+                "fmi2SetupExperiment",
+                &format!("start time {start_time}: expected a finite number"),
+            ));
         }
         i.core.time = start_time;
         Ok(OK)
@@ -238,7 +287,10 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Status {
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Terminate(c: *mut c_void) -> Status {
     with!(c, |i| {
-        i.expect("fmi2Terminate", &[Mode::Event, Mode::Continuous, Mode::Step])?;
+        i.expect(
+            "fmi2Terminate",
+            &[Mode::Event, Mode::Continuous, Mode::Step],
+        )?;
         i.mode = Mode::Terminated;
         Ok(OK)
     })
@@ -257,7 +309,12 @@ pub unsafe extern "C" fn fmi2Reset(c: *mut c_void) -> Status {
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetReal(c: *mut c_void, vrs: *const u32, n: usize, values: *mut f64) -> Status {
+pub unsafe extern "C" fn fmi2GetReal(
+    c: *mut c_void,
+    vrs: *const u32,
+    n: usize,
+    values: *mut f64,
+) -> Status {
     with!(c, |i| {
         const F: &str = "fmi2GetReal";
         let (Some(vrs), Some(out)) = (slice(vrs, n), slice_mut(values, n)) else {
@@ -271,7 +328,12 @@ pub unsafe extern "C" fn fmi2GetReal(c: *mut c_void, vrs: *const u32, n: usize, 
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetReal(c: *mut c_void, vrs: *const u32, n: usize, values: *const f64) -> Status {
+pub unsafe extern "C" fn fmi2SetReal(
+    c: *mut c_void,
+    vrs: *const u32,
+    n: usize,
+    values: *const f64,
+) -> Status {
     with!(c, |i| {
         const F: &str = "fmi2SetReal";
         let (Some(vrs), Some(vals)) = (slice(vrs, n), slice(values, n)) else {
@@ -288,15 +350,29 @@ pub unsafe extern "C" fn fmi2SetReal(c: *mut c_void, vrs: *const u32, n: usize, 
                     i.core.set_param(p, *v)
                 }
                 Some(Var::Input(k)) => {
-                    i.expect(F, &[Mode::Instantiated, Mode::Initialization, Mode::Event, Mode::Continuous, Mode::Step])?;
+                    i.expect(
+                        F,
+                        &[
+                            Mode::Instantiated,
+                            Mode::Initialization,
+                            Mode::Event,
+                            Mode::Continuous,
+                            Mode::Step,
+                        ],
+                    )?;
                     i.core.set_input(k, *v)
                 }
                 Some(Var::State(k)) => {
                     i.expect(F, &[Mode::Instantiated, Mode::Initialization])?;
                     i.core.set_state(k, *v)
                 }
-                Some(Var::Time) => Err("value reference 0 is `time`, which is set by fmi2SetTime or the step".to_string()),
-                Some(Var::Output(_)) | Some(Var::Der(_)) => Err(format!("value reference {vr} is calculated by the FMU and cannot be set")),
+                Some(Var::Time) => Err(
+                    "value reference 0 is `time`, which is set by fmi2SetTime or the step"
+                        .to_string(),
+                ),
+                Some(Var::Output(_)) | Some(Var::Der(_)) => Err(format!(
+                    "value reference {vr} is calculated by the FMU and cannot be set"
+                )),
                 None => Err(unknown_vr(*vr)),
             };
             r.map_err(|e| i.fail(F, &e))?;
@@ -310,7 +386,10 @@ unsafe fn no_variable(i: &Instance, f: &str, vrs: *const u32, n: usize) -> Resul
         return Ok(OK);
     }
     let first = slice(vrs, n).and_then(|v| v.first().copied());
-    Err(i.fail(f, &format!("value reference {first:?}: this FMU has only Real variables")))
+    Err(i.fail(
+        f,
+        &format!("value reference {first:?}: this FMU has only Real variables"),
+    ))
 }
 
 macro_rules! no_variables {
@@ -362,7 +441,10 @@ unsupported! {
 pub unsafe extern "C" fn fmi2GetRealStatus(c: *mut c_void, kind: c_int, value: *mut f64) -> Status {
     with!(c, |i| {
         if kind != 2 || value.is_null() {
-            return Err(i.fail("fmi2GetRealStatus", &format!("status kind {kind}: only fmi2LastSuccessfulTime (2) is a real status")));
+            return Err(i.fail(
+                "fmi2GetRealStatus",
+                &format!("status kind {kind}: only fmi2LastSuccessfulTime (2) is a real status"),
+            ));
         }
         *value = i.core.time;
         Ok(OK)
@@ -371,10 +453,17 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: *mut c_void, kind: c_int, value: *
 
 /// `fmi2Terminated` (3): never, the model runs for ever.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetBooleanStatus(c: *mut c_void, kind: c_int, value: *mut Boolean) -> Status {
+pub unsafe extern "C" fn fmi2GetBooleanStatus(
+    c: *mut c_void,
+    kind: c_int,
+    value: *mut Boolean,
+) -> Status {
     with!(c, |i| {
         if kind != 3 || value.is_null() {
-            return Err(i.fail("fmi2GetBooleanStatus", &format!("status kind {kind}: only fmi2Terminated (3) is a boolean status")));
+            return Err(i.fail(
+                "fmi2GetBooleanStatus",
+                &format!("status kind {kind}: only fmi2Terminated (3) is a boolean status"),
+            ));
         }
         *value = 0;
         Ok(OK)
@@ -393,7 +482,16 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
 ) -> Status {
     with!(c, |i| {
         const F: &str = "fmi2GetDirectionalDerivative";
-        i.expect(F, &[Mode::Initialization, Mode::Event, Mode::Continuous, Mode::Step, Mode::Terminated])?;
+        i.expect(
+            F,
+            &[
+                Mode::Initialization,
+                Mode::Event,
+                Mode::Continuous,
+                Mode::Step,
+                Mode::Terminated,
+            ],
+        )?;
         let (Some(u), Some(k), Some(s), Some(o)) = (
             slice(unknowns, n_unknowns),
             slice(knowns, n_knowns),
@@ -472,7 +570,10 @@ pub unsafe extern "C" fn fmi2SetTime(c: *mut c_void, time: f64) -> Status {
         i.expect_kind("fmi2SetTime", Kind::ModelExchange)?;
         i.expect("fmi2SetTime", &[Mode::Event, Mode::Continuous])?;
         if !time.is_finite() {
-            return Err(i.fail("fmi2SetTime", &format!("time {time}: expected a finite number")));
+            return Err(i.fail(
+                "fmi2SetTime",
+                &format!("time {time}: expected a finite number"),
+            ));
         }
         i.core.time = time;
         Ok(OK)
@@ -480,7 +581,11 @@ pub unsafe extern "C" fn fmi2SetTime(c: *mut c_void, time: f64) -> Status {
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetContinuousStates(c: *mut c_void, x: *const f64, n: usize) -> Status {
+pub unsafe extern "C" fn fmi2SetContinuousStates(
+    c: *mut c_void,
+    x: *const f64,
+    n: usize,
+) -> Status {
     with!(c, |i| {
         const F: &str = "fmi2SetContinuousStates";
         i.expect_kind(F, Kind::ModelExchange)?;
@@ -493,9 +598,21 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(c: *mut c_void, x: *const f64, 
     })
 }
 
-unsafe fn write_states(i: &Instance, f: &str, v: &[f64], out: *mut f64, n: usize) -> Result<Status, Status> {
+unsafe fn write_states(
+    i: &Instance,
+    f: &str,
+    v: &[f64],
+    out: *mut f64,
+    n: usize,
+) -> Result<Status, Status> {
     if n != v.len() {
-        return Err(i.fail(f, &format!("{n} values asked for: this model has {} continuous states", v.len())));
+        return Err(i.fail(
+            f,
+            &format!(
+                "{n} values asked for: this model has {} continuous states",
+                v.len()
+            ),
+        ));
     }
     let Some(out) = slice_mut(out, n) else {
         return Err(i.fail(f, "the array is null"));
@@ -504,7 +621,12 @@ unsafe fn write_states(i: &Instance, f: &str, v: &[f64], out: *mut f64, n: usize
     Ok(OK)
 }
 
-const STATE_MODES: &[Mode] = &[Mode::Initialization, Mode::Event, Mode::Continuous, Mode::Terminated];
+const STATE_MODES: &[Mode] = &[
+    Mode::Initialization,
+    Mode::Event,
+    Mode::Continuous,
+    Mode::Terminated,
+];
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDerivatives(c: *mut c_void, out: *mut f64, n: usize) -> Status {
@@ -518,7 +640,11 @@ pub unsafe extern "C" fn fmi2GetDerivatives(c: *mut c_void, out: *mut f64, n: us
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetContinuousStates(c: *mut c_void, out: *mut f64, n: usize) -> Status {
+pub unsafe extern "C" fn fmi2GetContinuousStates(
+    c: *mut c_void,
+    out: *mut f64,
+    n: usize,
+) -> Status {
     with!(c, |i| {
         const F: &str = "fmi2GetContinuousStates";
         i.expect_kind(F, Kind::ModelExchange)?;
@@ -529,7 +655,11 @@ pub unsafe extern "C" fn fmi2GetContinuousStates(c: *mut c_void, out: *mut f64, 
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: *mut c_void, out: *mut f64, n: usize) -> Status {
+pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+    c: *mut c_void,
+    out: *mut f64,
+    n: usize,
+) -> Status {
     with!(c, |i| {
         const F: &str = "fmi2GetNominalsOfContinuousStates";
         i.expect_kind(F, Kind::ModelExchange)?;
@@ -538,24 +668,39 @@ pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: *mut c_void, out: 
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetEventIndicators(c: *mut c_void, _out: *mut f64, n: usize) -> Status {
+pub unsafe extern "C" fn fmi2GetEventIndicators(
+    c: *mut c_void,
+    _out: *mut f64,
+    n: usize,
+) -> Status {
     with!(c, |i| {
         if n != 0 {
-            return Err(i.fail("fmi2GetEventIndicators", &format!("{n} event indicators asked for: this model has none")));
+            return Err(i.fail(
+                "fmi2GetEventIndicators",
+                &format!("{n} event indicators asked for: this model has none"),
+            ));
         }
         Ok(OK)
     })
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2DoStep(c: *mut c_void, current: f64, step: f64, _no_set_prior: Boolean) -> Status {
+pub unsafe extern "C" fn fmi2DoStep(
+    c: *mut c_void,
+    current: f64,
+    step: f64,
+    _no_set_prior: Boolean,
+) -> Status {
     with!(c, |i| {
         const F: &str = "fmi2DoStep";
         i.expect_kind(F, Kind::CoSimulation)?;
         i.expect(F, &[Mode::Step])?;
         let t = i.core.time;
         if !(current.is_finite() && (current - t).abs() <= 1e-9 * (1.0 + t.abs())) {
-            return Err(i.fail(F, &format!("currentCommunicationPoint {current}: expected the FMU's time {t}")));
+            return Err(i.fail(
+                F,
+                &format!("currentCommunicationPoint {current}: expected the FMU's time {t}"),
+            ));
         }
         i.core.time = current;
         i.core.step(step).map_err(|e| i.fail(F, &e))?;

@@ -58,7 +58,13 @@ impl Instance {
         if modes.contains(&self.mode) {
             Ok(())
         } else {
-            Err(self.fail(f, &format!("not allowed in {:?} mode (allowed in {:?})", self.mode, modes)))
+            Err(self.fail(
+                f,
+                &format!(
+                    "not allowed in {:?} mode (allowed in {:?})",
+                    self.mode, modes
+                ),
+            ))
         }
     }
 
@@ -66,7 +72,10 @@ impl Instance {
         if self.kind == kind {
             Ok(())
         } else {
-            Err(self.fail(f, &format!("only for {kind:?}: this instance is {:?}", self.kind)))
+            Err(self.fail(
+                f,
+                &format!("only for {kind:?}: this instance is {:?}", self.kind),
+            ))
         }
     }
 }
@@ -200,7 +209,11 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     _intermediate: *const c_void,
 ) -> *mut c_void {
     if event_mode_used {
-        log_early(log, env, "fmi3InstantiateCoSimulation: event mode is not supported (hasEventMode is false)");
+        log_early(
+            log,
+            env,
+            "fmi3InstantiateCoSimulation: event mode is not supported (hasEventMode is false)",
+        );
         return std::ptr::null_mut();
     }
     instantiate(Kind::CoSimulation, name, token, logging_on, env, log)
@@ -219,7 +232,11 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     _lock: *const c_void,
     _unlock: *const c_void,
 ) -> *mut c_void {
-    log_early(log, env, "fmi3InstantiateScheduledExecution: this FMU has no Scheduled Execution interface");
+    log_early(
+        log,
+        env,
+        "fmi3InstantiateScheduledExecution: this FMU has no Scheduled Execution interface",
+    );
     std::ptr::null_mut()
 }
 
@@ -243,7 +260,10 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
     with!(inst, |i| {
         i.expect("fmi3EnterInitializationMode", &[Mode::Instantiated])?;
         if !start_time.is_finite() {
-            return Err(i.fail("fmi3EnterInitializationMode", &format!("start time {start_time}: expected a finite number")));
+            return Err(i.fail(
+                "fmi3EnterInitializationMode",
+                &format!("start time {start_time}: expected a finite number"),
+            ));
         }
         i.core.time = start_time;
         i.mode = Mode::Initialization;
@@ -276,7 +296,10 @@ pub unsafe extern "C" fn fmi3EnterEventMode(inst: *mut c_void) -> Status {
 #[no_mangle]
 pub unsafe extern "C" fn fmi3Terminate(inst: *mut c_void) -> Status {
     with!(inst, |i| {
-        i.expect("fmi3Terminate", &[Mode::Initialization, Mode::Event, Mode::Continuous, Mode::Step])?;
+        i.expect(
+            "fmi3Terminate",
+            &[Mode::Event, Mode::Continuous, Mode::Step],
+        )?;
         i.mode = Mode::Terminated;
         Ok(OK)
     })
@@ -305,7 +328,12 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     with!(inst, |i| {
         const F: &str = "fmi3GetFloat64";
         if n_values != n_vrs {
-            return Err(i.fail(F, &format!("{n_values} values for {n_vrs} value references: every variable is a scalar")));
+            return Err(i.fail(
+                F,
+                &format!(
+                    "{n_values} values for {n_vrs} value references: every variable is a scalar"
+                ),
+            ));
         }
         let Some(vrs) = slice(vrs, n_vrs) else {
             return Err(i.fail(F, "valueReferences is null"));
@@ -331,7 +359,12 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     with!(inst, |i| {
         const F: &str = "fmi3SetFloat64";
         if n_values != n_vrs {
-            return Err(i.fail(F, &format!("{n_values} values for {n_vrs} value references: every variable is a scalar")));
+            return Err(i.fail(
+                F,
+                &format!(
+                    "{n_values} values for {n_vrs} value references: every variable is a scalar"
+                ),
+            ));
         }
         let Some(vrs) = slice(vrs, n_vrs) else {
             return Err(i.fail(F, "valueReferences is null"));
@@ -350,15 +383,29 @@ pub unsafe extern "C" fn fmi3SetFloat64(
                     i.core.set_param(p, *v)
                 }
                 Some(Var::Input(k)) => {
-                    i.expect(F, &[Mode::Instantiated, Mode::Initialization, Mode::Event, Mode::Continuous, Mode::Step])?;
+                    i.expect(
+                        F,
+                        &[
+                            Mode::Instantiated,
+                            Mode::Initialization,
+                            Mode::Event,
+                            Mode::Continuous,
+                            Mode::Step,
+                        ],
+                    )?;
                     i.core.set_input(k, *v)
                 }
                 Some(Var::State(k)) => {
                     i.expect(F, &[Mode::Instantiated, Mode::Initialization])?;
                     i.core.set_state(k, *v)
                 }
-                Some(Var::Time) => Err("value reference 0 is `time`, which is set by fmi3SetTime or the step".to_string()),
-                Some(Var::Output(_)) | Some(Var::Der(_)) => Err(format!("value reference {vr} is calculated by the FMU and cannot be set")),
+                Some(Var::Time) => Err(
+                    "value reference 0 is `time`, which is set by fmi3SetTime or the step"
+                        .to_string(),
+                ),
+                Some(Var::Output(_)) | Some(Var::Der(_)) => Err(format!(
+                    "value reference {vr} is calculated by the FMU and cannot be set"
+                )),
                 None => Err(unknown_vr(*vr)),
             };
             r.map_err(|e| i.fail(F, &e))?;
@@ -387,7 +434,10 @@ unsafe fn no_variable(i: &Instance, f: &str, vrs: *const u32, n: usize) -> Resul
         return Ok(OK);
     }
     let first = slice(vrs, n).and_then(|v| v.first().copied());
-    Err(i.fail(f, &format!("value reference {first:?}: this FMU has only Float64 variables")))
+    Err(i.fail(
+        f,
+        &format!("value reference {first:?}: this FMU has only Float64 variables"),
+    ))
 }
 
 no_variables! {
@@ -406,12 +456,22 @@ no_variables! {
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3GetClock(inst: *mut c_void, vrs: *const u32, n: usize, _v: *mut bool) -> Status {
+pub unsafe extern "C" fn fmi3GetClock(
+    inst: *mut c_void,
+    vrs: *const u32,
+    n: usize,
+    _v: *mut bool,
+) -> Status {
     with!(inst, |i| { no_variable(i, "fmi3GetClock", vrs, n) })
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3SetClock(inst: *mut c_void, vrs: *const u32, n: usize, _v: *const bool) -> Status {
+pub unsafe extern "C" fn fmi3SetClock(
+    inst: *mut c_void,
+    vrs: *const u32,
+    n: usize,
+    _v: *const bool,
+) -> Status {
     with!(inst, |i| { no_variable(i, "fmi3SetClock", vrs, n) })
 }
 
@@ -465,7 +525,16 @@ pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
 ) -> Status {
     with!(inst, |i| {
         const F: &str = "fmi3GetDirectionalDerivative";
-        i.expect(F, &[Mode::Initialization, Mode::Event, Mode::Continuous, Mode::Step, Mode::Terminated])?;
+        i.expect(
+            F,
+            &[
+                Mode::Initialization,
+                Mode::Event,
+                Mode::Continuous,
+                Mode::Step,
+                Mode::Terminated,
+            ],
+        )?;
         let (Some(u), Some(k), Some(s), Some(o)) = (
             slice(unknowns, n_unknowns),
             slice(knowns, n_knowns),
@@ -499,7 +568,13 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
 ) -> Status {
     with!(inst, |i| {
         i.expect("fmi3UpdateDiscreteStates", &[Mode::Event])?;
-        for p in [discrete_states_need_update, terminate, nominals_changed, values_changed, next_event_time_defined] {
+        for p in [
+            discrete_states_need_update,
+            terminate,
+            nominals_changed,
+            values_changed,
+            next_event_time_defined,
+        ] {
             if !p.is_null() {
                 *p = false;
             }
@@ -546,7 +621,10 @@ pub unsafe extern "C" fn fmi3SetTime(inst: *mut c_void, time: f64) -> Status {
         i.expect_kind("fmi3SetTime", Kind::ModelExchange)?;
         i.expect("fmi3SetTime", &[Mode::Event, Mode::Continuous])?;
         if !time.is_finite() {
-            return Err(i.fail("fmi3SetTime", &format!("time {time}: expected a finite number")));
+            return Err(i.fail(
+                "fmi3SetTime",
+                &format!("time {time}: expected a finite number"),
+            ));
         }
         i.core.time = time;
         Ok(OK)
@@ -554,7 +632,11 @@ pub unsafe extern "C" fn fmi3SetTime(inst: *mut c_void, time: f64) -> Status {
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3SetContinuousStates(inst: *mut c_void, x: *const f64, n: usize) -> Status {
+pub unsafe extern "C" fn fmi3SetContinuousStates(
+    inst: *mut c_void,
+    x: *const f64,
+    n: usize,
+) -> Status {
     with!(inst, |i| {
         const F: &str = "fmi3SetContinuousStates";
         i.expect_kind(F, Kind::ModelExchange)?;
@@ -568,9 +650,21 @@ pub unsafe extern "C" fn fmi3SetContinuousStates(inst: *mut c_void, x: *const f6
 }
 
 /// Copies a state-sized vector into a C array of `n` values.
-unsafe fn write_states(i: &Instance, f: &str, v: &[f64], out: *mut f64, n: usize) -> Result<Status, Status> {
+unsafe fn write_states(
+    i: &Instance,
+    f: &str,
+    v: &[f64],
+    out: *mut f64,
+    n: usize,
+) -> Result<Status, Status> {
     if n != v.len() {
-        return Err(i.fail(f, &format!("{n} values asked for: this model has {} continuous states", v.len())));
+        return Err(i.fail(
+            f,
+            &format!(
+                "{n} values asked for: this model has {} continuous states",
+                v.len()
+            ),
+        ));
     }
     let Some(out) = slice_mut(out, n) else {
         return Err(i.fail(f, "the array is null"));
@@ -579,10 +673,19 @@ unsafe fn write_states(i: &Instance, f: &str, v: &[f64], out: *mut f64, n: usize
     Ok(OK)
 }
 
-const STATE_MODES: &[Mode] = &[Mode::Initialization, Mode::Event, Mode::Continuous, Mode::Terminated];
+const STATE_MODES: &[Mode] = &[
+    Mode::Initialization,
+    Mode::Event,
+    Mode::Continuous,
+    Mode::Terminated,
+];
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(inst: *mut c_void, out: *mut f64, n: usize) -> Status {
+pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
+    inst: *mut c_void,
+    out: *mut f64,
+    n: usize,
+) -> Status {
     with!(inst, |i| {
         const F: &str = "fmi3GetContinuousStateDerivatives";
         i.expect_kind(F, Kind::ModelExchange)?;
@@ -593,7 +696,11 @@ pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(inst: *mut c_void, ou
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3GetContinuousStates(inst: *mut c_void, out: *mut f64, n: usize) -> Status {
+pub unsafe extern "C" fn fmi3GetContinuousStates(
+    inst: *mut c_void,
+    out: *mut f64,
+    n: usize,
+) -> Status {
     with!(inst, |i| {
         const F: &str = "fmi3GetContinuousStates";
         i.expect_kind(F, Kind::ModelExchange)?;
@@ -604,7 +711,11 @@ pub unsafe extern "C" fn fmi3GetContinuousStates(inst: *mut c_void, out: *mut f6
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(inst: *mut c_void, out: *mut f64, n: usize) -> Status {
+pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
+    inst: *mut c_void,
+    out: *mut f64,
+    n: usize,
+) -> Status {
     with!(inst, |i| {
         const F: &str = "fmi3GetNominalsOfContinuousStates";
         i.expect_kind(F, Kind::ModelExchange)?;
@@ -613,17 +724,27 @@ pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(inst: *mut c_void, ou
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3GetEventIndicators(inst: *mut c_void, _out: *mut f64, n: usize) -> Status {
+pub unsafe extern "C" fn fmi3GetEventIndicators(
+    inst: *mut c_void,
+    _out: *mut f64,
+    n: usize,
+) -> Status {
     with!(inst, |i| {
         if n != 0 {
-            return Err(i.fail("fmi3GetEventIndicators", &format!("{n} event indicators asked for: this model has none")));
+            return Err(i.fail(
+                "fmi3GetEventIndicators",
+                &format!("{n} event indicators asked for: this model has none"),
+            ));
         }
         Ok(OK)
     })
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(inst: *mut c_void, n: *mut usize) -> Status {
+pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(
+    inst: *mut c_void,
+    n: *mut usize,
+) -> Status {
     with!(inst, |i| {
         if n.is_null() {
             return Err(i.fail("fmi3GetNumberOfEventIndicators", "the pointer is null"));
@@ -634,7 +755,10 @@ pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(inst: *mut c_void, n: *m
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(inst: *mut c_void, n: *mut usize) -> Status {
+pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(
+    inst: *mut c_void,
+    n: *mut usize,
+) -> Status {
     with!(inst, |i| {
         if n.is_null() {
             return Err(i.fail("fmi3GetNumberOfContinuousStates", "the pointer is null"));
@@ -666,7 +790,10 @@ pub unsafe extern "C" fn fmi3DoStep(
         }
         let t = i.core.time;
         if !(current.is_finite() && (current - t).abs() <= 1e-9 * (1.0 + t.abs())) {
-            return Err(i.fail(F, &format!("currentCommunicationPoint {current}: expected the FMU's time {t}")));
+            return Err(i.fail(
+                F,
+                &format!("currentCommunicationPoint {current}: expected the FMU's time {t}"),
+            ));
         }
         i.core.time = current;
         i.core.step(step).map_err(|e| i.fail(F, &e))?;

@@ -1,0 +1,270 @@
+#!/usr/bin/env python3
+"""FMPy checks of `sprung fmu` (run by .ci/run in its FMPy virtual environment).
+
+For qcm, qcm-tyre-damping and fcm, in FMI 3.0 and 2.0:
+  - fmpy.validation.validate_fmu reports no problem;
+  - Co-Simulation on a 0.1 m road step matches `sprung simulate --method zoh` at every
+    sample to 1e-9 (relative to the largest peak of the signals in the same unit);
+  - Model Exchange (CVode, relative tolerance 1e-10) matches it to 1e-6 of the peak;
+  - a parameter set through start_values changes the result exactly as --set does;
+  - the exact A of `sprung derive --numeric` is what the directional derivatives give;
+  - bad calls through ctypes (unknown value references, calls out of order, a NaN
+    parameter, a null instance) return the error status and log a message, and the
+    process lives on to simulate again.
+
+Usage: check_fmpy.py SPRUNG_BINARY OUT_DIR
+"""
+
+import csv
+import ctypes
+import io
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+from fmpy import read_model_description, simulate_fmu, extract
+from fmpy.fmi1 import FMICallException
+from fmpy.validation import validate_fmu
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+DT = 0.001
+
+# model file, road spec, inputs of the FMU (constant from t = 0), duration, parameter to change.
+# fcm: the front wheels meet the step at t = 0 and the rear ones at 0.28 s (wheelbase 2.8 m at
+# 10 m/s), so a run of 0.25 s sees a constant input on each wheel.
+CASES = [
+    ("qcm", "step:0.1", {"y": 0.1}, 1.0, ("ks", 30000.0)),
+    ("qcm-tyre-damping", "step:0.1", {"y": 0.1}, 1.0, ("cu", 900.0)),
+    ("fcm", "step:0.1", {"y1": 0.1, "y2": 0.1, "y3": 0.0, "y4": 0.0}, 0.25, ("kf", 26000.0)),
+    ("fcm", "step:h=0.1,track=left", {"y1": 0.1, "y2": 0.0, "y3": 0.0, "y4": 0.0}, 0.25, ("cf", 2500.0)),
+]
+
+failures = []
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what, flush=True)
+    if not ok:
+        failures.append(what)
+
+
+def sprung(*args):
+    r = subprocess.run([SPRUNG, *args], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise SystemExit(f"sprung {' '.join(args)} failed ({r.returncode}):\n{r.stderr}")
+    return r
+
+
+def reference(model, road, duration, sets=()):
+    args = ["simulate", f"{ROOT}/models/{model}.sprung", "--road", road, "--method", "zoh",
+            "--dt", str(DT), "--duration", str(duration)]
+    for s in sets:
+        args += ["--set", s]
+    rows = list(csv.reader(io.StringIO(sprung(*args).stdout)))
+    names = rows[0]
+    data = np.array([[float(x) for x in r] for r in rows[1:]])
+    return names, data
+
+
+def error(fmu_result, names, ref, units):
+    """Largest error over the signals, each relative to the largest peak of the signals in its
+    unit (a roll that is zero by symmetry is measured against the pitch, not against its own
+    rounding noise)."""
+    worst, where = 0.0, ""
+    scale = {}
+    for j, n in enumerate(names[1:], start=1):
+        scale[units[n]] = max(scale.get(units[n], 0.0), np.max(np.abs(ref[:, j])))
+    if len(fmu_result) != len(ref):
+        return float("inf"), f"{len(fmu_result)} samples against {len(ref)}"
+    if np.max(np.abs(fmu_result["time"] - ref[:, 0])) > 1e-12:
+        return float("inf"), "sample times differ"
+    for j, n in enumerate(names[1:], start=1):
+        e = np.max(np.abs(fmu_result[n] - ref[:, j])) / scale[units[n]]
+        if e > worst:
+            worst, where = e, n
+    return worst, where
+
+
+def run(path, kind, inputs, duration, start_values=None):
+    signal = np.array([(0.0, *inputs.values()), (duration, *inputs.values())],
+                      dtype=[("time", np.float64)] + [(k, np.float64) for k in inputs])
+    md = read_model_description(path)
+    outputs = [v.name for v in md.modelVariables
+               if v.causality == "output" or (v.causality == "local" and v.derivative is None
+                                              and not v.name.endswith("'") and not v.name.endswith("~"))]
+    opts = dict(fmi_type=kind, stop_time=duration, output_interval=DT, input=signal,
+                output=outputs, start_values=start_values or {})
+    if kind == "ModelExchange":
+        opts.update(solver="CVode", relative_tolerance=1e-10)
+    return simulate_fmu(path, **opts)
+
+
+def bad_calls(path, fmi):
+    """Wrong calls through FMPy's ctypes bindings: error status, a log message, no crash."""
+    from fmpy import instantiate_fmu
+    md = read_model_description(path)
+    unzipped = extract(path)
+    messages = []
+    n_vr = len(md.modelVariables)
+    param = next(v for v in md.modelVariables if v.causality == "parameter")
+    state = next(v for v in md.modelVariables if v.derivative is not None).derivative
+    output = next(v for v in md.modelVariables if v.causality == "output")
+
+    def expect_error(what, f):
+        """`f` raises FMPy's exception, or (a raw ctypes call) returns the status."""
+        before = len(messages)
+        try:
+            status = f()
+        except FMICallException as e:
+            status = e.status
+        ok = status == 3 and len(messages) > before
+        check(ok, f"FMI {fmi} {md.modelName}: {what}: status {status}, message {messages[before:]}")
+
+    if fmi == 3:
+        from fmpy.fmi3 import FMU3Slave, FMU3Model, fmi3LogMessageCallback
+
+        def logger(env, status, category, message):
+            messages.append(message.decode())
+
+        cs = FMU3Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier)
+        cs.instantiate(logMessage=logger)
+        expect_error("get of an unknown value reference", lambda: cs.getFloat64([n_vr + 7]))
+        expect_error("set of an output", lambda: cs.setFloat64([output.valueReference], [1.0]))
+        expect_error("doStep before initialisation", lambda: cs.doStep(0.0, DT))
+        expect_error("NaN parameter", lambda: cs.setFloat64([param.valueReference], [float("nan")]))
+        expect_error("zero mass", lambda: cs.setFloat64([md.modelVariables[1].valueReference], [0.0]))
+        expect_error("Model Exchange call on Co-Simulation", lambda: cs.dll.fmi3GetContinuousStateDerivatives(ctypes.c_void_p(cs.component), (ctypes.c_double * 4)(), ctypes.c_size_t(4)))
+        cs.enterInitializationMode(startTime=0.0)
+        cs.exitInitializationMode()
+        expect_error("state set after initialisation", lambda: cs.setFloat64([state.valueReference], [1.0]))
+        expect_error("negative step", lambda: cs.doStep(0.0, -DT))
+        expect_error("wrong communication point", lambda: cs.doStep(5.0, DT))
+        cs.doStep(0.0, DT)
+        check(abs(cs.getFloat64([0])[0] - DT) < 1e-15, f"FMI 3 {md.modelName}: a good step after the errors")
+        status = cs.dll.fmi3GetFloat64(None, None, ctypes.c_size_t(0), None, ctypes.c_size_t(0))
+        check(status == 3, f"FMI 3 {md.modelName}: null instance gives status {status}")
+        cs.terminate()
+        cs.freeInstance()
+        me = FMU3Model(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.modelExchange.modelIdentifier)
+        me.instantiate(logMessage=logger)
+        expect_error("setContinuousStates in instantiated mode", lambda: me.dll.fmi3SetContinuousStates(ctypes.c_void_p(me.component), (ctypes.c_double * 1)(0.0), ctypes.c_size_t(1)))
+        expect_error("doStep on Model Exchange", lambda: me.dll.fmi3DoStep(ctypes.c_void_p(me.component), ctypes.c_double(0.0), ctypes.c_double(DT), ctypes.c_bool(False), None, None, None, None))
+        me.enterInitializationMode()
+        me.exitInitializationMode()
+        expect_error("enterInitializationMode twice", lambda: me.enterInitializationMode())
+        me.terminate()
+        me.freeInstance()
+    else:
+        from fmpy.fmi2 import FMU2Slave, FMU2Model, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+        from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+        from fmpy.logging import addLoggerProxy
+        from fmpy import calloc, free
+
+        def logger(env, name, status, category, message):
+            messages.append(message.decode())
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        # The logger is variadic: FMPy's C proxy formats the message before Python sees it.
+        addLoggerProxy(ctypes.byref(callbacks))
+
+        cs = FMU2Slave(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier)
+        cs.instantiate(callbacks=callbacks)
+        expect_error("get of an unknown value reference", lambda: cs.getReal([n_vr + 7]))
+        expect_error("set of an output", lambda: cs.setReal([output.valueReference], [1.0]))
+        expect_error("doStep before initialisation", lambda: cs.doStep(0.0, DT))
+        expect_error("NaN parameter", lambda: cs.setReal([param.valueReference], [float("nan")]))
+        expect_error("Model Exchange call on Co-Simulation", lambda: cs.dll.fmi2GetDerivatives(ctypes.c_void_p(cs.component), (ctypes.c_double * 4)(), ctypes.c_size_t(4)))
+        cs.setupExperiment(startTime=0.0)
+        cs.enterInitializationMode()
+        cs.exitInitializationMode()
+        expect_error("negative step", lambda: cs.doStep(0.0, -DT))
+        cs.doStep(0.0, DT)
+        check(abs(cs.getReal([0])[0] - DT) < 1e-15, f"FMI 2 {md.modelName}: a good step after the errors")
+        status = cs.dll.fmi2GetReal(None, None, ctypes.c_size_t(0), None)
+        check(status == 3, f"FMI 2 {md.modelName}: null instance gives status {status}")
+        cs.terminate()
+        cs.freeInstance()
+        me = FMU2Model(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.modelExchange.modelIdentifier)
+        me.instantiate(callbacks=callbacks)
+        expect_error("setContinuousStates in instantiated mode", lambda: me.dll.fmi2SetContinuousStates(ctypes.c_void_p(me.component), (ctypes.c_double * 1)(0.0), ctypes.c_size_t(1)))
+        me.setupExperiment(startTime=0.0)
+        me.enterInitializationMode()
+        me.exitInitializationMode()
+        expect_error("doStep on Model Exchange", lambda: me.dll.fmi2DoStep(ctypes.c_void_p(me.component), ctypes.c_double(0.0), ctypes.c_double(DT), ctypes.c_int(0)))
+        me.terminate()
+        me.freeInstance()
+    shutil.rmtree(unzipped, ignore_errors=True)
+
+
+def jacobian(path, fmi, model):
+    """The directional derivatives of the derivatives along each state are the columns of A."""
+    from fmpy import instantiate_fmu
+    md = read_model_description(path)
+    d = json.loads(sprung("derive", "--numeric", "--format", "json", f"{ROOT}/models/{model}.sprung").stdout)
+    a = np.array(d["A"])
+    states = [v.derivative.valueReference for v in md.modelVariables if v.derivative is not None]
+    ders = [v.valueReference for v in md.modelVariables if v.derivative is not None]
+    fmu = instantiate_fmu(extract(path), md, fmi_type="ModelExchange")
+    if fmi == 3:
+        fmu.enterInitializationMode()
+    else:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+    j = np.array([fmu.getDirectionalDerivative(ders, [s], [1.0]) for s in states]).T
+    fmu.exitInitializationMode()
+    fmu.terminate()
+    fmu.freeInstance()
+    e = np.max(np.abs(j - a)) / np.max(np.abs(a))
+    check(e < 1e-12, f"FMI {fmi} {model}: directional derivatives are A to {e:.1e}")
+
+
+def main():
+    global SPRUNG
+    SPRUNG, out = sys.argv[1], sys.argv[2]
+    os.makedirs(out, exist_ok=True)
+    figures = []
+    for fmi in (3, 2):
+        exported = {}
+        for model, road, inputs, duration, (pname, pvalue) in CASES:
+            path = os.path.join(out, f"{model}-fmi{fmi}.fmu")
+            if model not in exported:
+                t0 = time.time()
+                sprung("fmu", f"{ROOT}/models/{model}.sprung", "--out", path, "--fmi", str(fmi), "--force")
+                exported[model] = time.time() - t0
+                problems = validate_fmu(path)
+                check(problems == [], f"FMI {fmi} {model}: validate_fmu: {problems or 'no problem'}")
+                jacobian(path, fmi, model)
+                bad_calls(path, fmi)
+            units = {v.name: v.unit for v in read_model_description(path).modelVariables}
+            names, ref = reference(model, road, duration)
+            cs = run(path, "CoSimulation", inputs, duration)
+            e_cs, w_cs = error(cs, names, ref, units)
+            check(e_cs < 1e-9, f"FMI {fmi} {model} {road}: Co-Simulation against sprung simulate: {e_cs:.1e} ({w_cs})")
+            me = run(path, "ModelExchange", inputs, duration)
+            e_me, w_me = error(me, names, ref, units)
+            check(e_me < 1e-6, f"FMI {fmi} {model} {road}: Model Exchange (CVode) against sprung simulate: {e_me:.1e} ({w_me})")
+            names_p, ref_p = reference(model, road, duration, [f"{pname}={pvalue}"])
+            cs_p = run(path, "CoSimulation", inputs, duration, {pname: pvalue})
+            e_p, w_p = error(cs_p, names_p, ref_p, units)
+            moved, _ = error(cs_p, names, ref, units)
+            check(e_p < 1e-9 and moved > 1e-3,
+                  f"FMI {fmi} {model} {road}: start_values {pname}={pvalue} against --set: {e_p:.1e} ({w_p}); "
+                  f"{moved:.1e} away from the default run")
+            figures.append((fmi, model, road, e_cs, e_me, e_p, exported[model]))
+    print("\nFMI  model             road                      CS error  ME error  start_values  export s")
+    for fmi, model, road, e_cs, e_me, e_p, t in figures:
+        print(f"{fmi}.0  {model:17} {road:25} {e_cs:8.1e}  {e_me:8.1e}  {e_p:12.1e}  {t:7.2f}")
+    if failures:
+        print(f"\n{len(failures)} check(s) failed", file=sys.stderr)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()
