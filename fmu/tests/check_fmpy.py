@@ -203,6 +203,44 @@ def bad_calls(path, fmi):
     shutil.rmtree(unzipped, ignore_errors=True)
 
 
+def variable_step(path, fmi, model, road, inputs):
+    """Co-Simulation with a communication step that changes at every step (re-discretised
+    each time): at t = 2k ms, after the steps h and 2 ms - h, the state is the ZOH
+    reference's (exact for a held input, whatever the steps)."""
+    from fmpy import instantiate_fmu
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    units = {v.name: v.unit for v in md.modelVariables}
+    names, ref = reference(model, road, 0.2)
+    fmu = instantiate_fmu(extract(path), md, fmi_type="CoSimulation")
+    get, set_ = (fmu.getFloat64, fmu.setFloat64) if fmi == 3 else (fmu.getReal, fmu.setReal)
+    set_([vr[k] for k in inputs], list(inputs.values()))
+    if fmi == 2:
+        fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    t, rows = 0.0, [get([vr[n] for n in names[1:]])]
+    splits = [0.5e-3, 1.3e-3, 1e-3, 0.2e-3, 1.9e-3]
+    for k in range(100):
+        h = splits[k % len(splits)]
+        fmu.doStep(t, h)
+        t += h
+        fmu.doStep(t, 2e-3 - h)
+        t = 2e-3 * (k + 1)
+        rows.append(get([vr[n] for n in names[1:]]))
+    fmu.terminate()
+    fmu.freeInstance()
+    got = np.array(rows)
+    want = ref[::2][: len(got), 1:]
+    scale = {}
+    for j, n in enumerate(names[1:]):
+        scale[units[n]] = max(scale.get(units[n], 0.0), np.max(np.abs(want[:, j])))
+    e = max(np.max(np.abs(got[:, j] - want[:, j])) / scale[units[n]] for j, n in enumerate(names[1:]))
+    check(len(got) == len(want) and e < 1e-9,
+          f"FMI {fmi} {model}: variable communication steps against sprung simulate: {e:.1e}")
+    return e
+
+
 def jacobian(path, fmi, model):
     """The directional derivatives of the derivatives along each state are the columns of A."""
     from fmpy import instantiate_fmu
@@ -242,6 +280,7 @@ def main():
                 check(problems == [], f"FMI {fmi} {model}: validate_fmu: {problems or 'no problem'}")
                 jacobian(path, fmi, model)
                 bad_calls(path, fmi)
+                variable_step(path, fmi, model, road, inputs)
             units = {v.name: v.unit for v in read_model_description(path).modelVariables}
             names, ref = reference(model, road, duration)
             cs = run(path, "CoSimulation", inputs, duration)

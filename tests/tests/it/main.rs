@@ -5,6 +5,7 @@ mod bad_input;
 mod common;
 mod derive;
 mod emit_compile;
+mod fmu;
 mod frequency;
 mod generated;
 mod random_models;
