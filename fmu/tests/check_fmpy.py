@@ -263,11 +263,28 @@ def jacobian(path, fmi, model):
     check(e < 1e-12, f"FMI {fmi} {model}: directional derivatives are A to {e:.1e}")
 
 
+def readme_example(out):
+    """The README's FMPy example runs on `sprung fmu models/fcm.sprung --out fcm.fmu` and prints
+    the peak that `sprung simulate` gives."""
+    text = open(os.path.join(ROOT, "README.md")).read()
+    section = text[text.index("## FMUs for"):]
+    code = section[section.index("```python") + len("```python"):]
+    code = code[: code.index("```")]
+    sprung("fmu", f"{ROOT}/models/fcm.sprung", "--out", os.path.join(out, "fcm.fmu"), "--force")
+    r = subprocess.run([sys.executable, "-c", code], cwd=out, capture_output=True, text=True)
+    names, ref = reference("fcm", "step:0.1", 2.0, ["kf=26000"])
+    peak = np.max(ref[:, names.index("body_acc")])
+    want = f"peak body acceleration {peak:.3f} m/s^2"
+    check(r.returncode == 0 and r.stdout.strip() == want,
+          f"README example prints {r.stdout.strip()!r} {r.stderr.strip()} (sprung simulate: {want!r})")
+
+
 def main():
     global SPRUNG
     SPRUNG, out = sys.argv[1], sys.argv[2]
     os.makedirs(out, exist_ok=True)
     figures = []
+    readme_example(out)
     for fmi in (3, 2):
         exported = {}
         for model, road, inputs, duration, (pname, pvalue) in CASES:

@@ -458,6 +458,24 @@ fn binaries_export_every_fmi_function() {
                         .contains(&format!("fn {}", names[1]))
             })
             .unwrap();
+        // The glue is warning-free.
+        let check = std::process::Command::new("rustc")
+            .args([
+                "--edition=2021",
+                "--crate-type=cdylib",
+                "-Dwarnings",
+                "--emit=metadata",
+                "-o",
+            ])
+            .arg(cache.join("check.rmeta"))
+            .arg(dir.join("lib.rs"))
+            .output()
+            .unwrap();
+        assert!(
+            check.status.success(),
+            "{}",
+            String::from_utf8_lossy(&check.stderr)
+        );
         let lib = std::fs::read(dir.join("qcm_tyre_damping.so")).unwrap();
         let symbols = dynamic_symbols(&lib);
         for n in names {
