@@ -37,7 +37,7 @@ enum Var {
 
 /// The variable of a value reference, `None` for one this FMU does not have.
 fn var(vr: u32) -> Option<Var> {
-    let i = |base: u32| (vr - base) as usize;
+    let i = |base: u32| vr.saturating_sub(base) as usize;
     if vr == VR_TIME {
         Some(Var::Time)
     } else if vr < VR_INPUT {
@@ -165,8 +165,13 @@ impl Core {
     fn full_input_of(w: &Held) -> [f64; INPUTS] {
         let mut u = [0.0; INPUTS];
         for (i, wi) in w.iter().enumerate() {
-            let j = if i < ROADS { i } else { i + ROAD_RATES };
-            if let Some(s) = u.get_mut(j) {
+            // Roads keep their place; actuators come after the road velocities.
+            let j = if i < ROADS {
+                Some(i)
+            } else {
+                i.checked_add(ROAD_RATES)
+            };
+            if let Some(s) = j.and_then(|j| u.get_mut(j)) {
                 *s = *wi;
             }
         }
@@ -279,15 +284,16 @@ impl Core {
         let der = self.derivative_at(&x, &w);
         let y = self.outputs_at(&x, &w);
         for (vr, o) in unknowns.iter().zip(out.iter_mut()) {
-            let v =
-                match var(*vr) {
-                    Some(Var::Der(i)) => der.get(i).copied(),
-                    Some(Var::Output(i)) => y.get(i).copied(),
-                    Some(_) => return Err(format!(
+            let v = match var(*vr) {
+                Some(Var::Der(i)) => der.get(i).copied(),
+                Some(Var::Output(i)) => y.get(i).copied(),
+                Some(_) => {
+                    return Err(format!(
                         "unknown value reference {vr}: expected an output or a state derivative"
-                    )),
-                    None => return Err(unknown_vr(*vr)),
-                };
+                    ))
+                }
+                None => return Err(unknown_vr(*vr)),
+            };
             *o = v.ok_or_else(|| unknown_vr(*vr))?;
         }
         Ok(())
@@ -306,11 +312,17 @@ fn input_name(i: usize) -> &'static str {
 unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     if n == 0 {
         Some(&[])
-    } else if p.is_null() {
+    } else if p.is_null() || !fits::<T>(n) {
         None
     } else {
         Some(std::slice::from_raw_parts(p, n))
     }
+}
+
+/// Whether `n` values of `T` fit in a slice (at most `isize::MAX` bytes).
+fn fits<T>(n: usize) -> bool {
+    n.checked_mul(std::mem::size_of::<T>().max(1))
+        .is_some_and(|b| b <= isize::MAX as usize)
 }
 
 /// A mutable slice from a C array; `None` for a null pointer with a non-zero length.
@@ -320,7 +332,7 @@ unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
 unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
         Some(&mut [])
-    } else if p.is_null() {
+    } else if p.is_null() || !fits::<T>(n) {
         None
     } else {
         Some(std::slice::from_raw_parts_mut(p, n))

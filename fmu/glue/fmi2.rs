@@ -94,7 +94,7 @@ impl Instance {
         ERROR
     }
 
-    fn expect(&self, f: &str, modes: &[Mode]) -> Result<(), Status> {
+    fn require_mode(&self, f: &str, modes: &[Mode]) -> Result<(), Status> {
         if modes.contains(&self.mode) {
             Ok(())
         } else {
@@ -108,7 +108,7 @@ impl Instance {
         }
     }
 
-    fn expect_kind(&self, f: &str, kind: Kind) -> Result<(), Status> {
+    fn require_kind(&self, f: &str, kind: Kind) -> Result<(), Status> {
         if self.kind == kind {
             Ok(())
         } else {
@@ -251,7 +251,7 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     _stop_time: f64,
 ) -> Status {
     with!(c, |i| {
-        i.expect("fmi2SetupExperiment", &[Mode::Instantiated])?;
+        i.require_mode("fmi2SetupExperiment", &[Mode::Instantiated])?;
         if !start_time.is_finite() {
             return Err(i.fail(
                 "fmi2SetupExperiment",
@@ -266,7 +266,7 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: *mut c_void) -> Status {
     with!(c, |i| {
-        i.expect("fmi2EnterInitializationMode", &[Mode::Instantiated])?;
+        i.require_mode("fmi2EnterInitializationMode", &[Mode::Instantiated])?;
         i.mode = Mode::Initialization;
         Ok(OK)
     })
@@ -275,7 +275,7 @@ pub unsafe extern "C" fn fmi2EnterInitializationMode(c: *mut c_void) -> Status {
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Status {
     with!(c, |i| {
-        i.expect("fmi2ExitInitializationMode", &[Mode::Initialization])?;
+        i.require_mode("fmi2ExitInitializationMode", &[Mode::Initialization])?;
         i.mode = match i.kind {
             Kind::ModelExchange => Mode::Event,
             Kind::CoSimulation => Mode::Step,
@@ -287,7 +287,7 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Status {
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Terminate(c: *mut c_void) -> Status {
     with!(c, |i| {
-        i.expect(
+        i.require_mode(
             "fmi2Terminate",
             &[Mode::Event, Mode::Continuous, Mode::Step],
         )?;
@@ -346,11 +346,11 @@ pub unsafe extern "C" fn fmi2SetReal(
         for (vr, v) in vrs.iter().zip(vals) {
             let r = match var(*vr) {
                 Some(Var::Param(p)) => {
-                    i.expect(F, &[Mode::Instantiated, Mode::Initialization, tunable_now])?;
+                    i.require_mode(F, &[Mode::Instantiated, Mode::Initialization, tunable_now])?;
                     i.core.set_param(p, *v)
                 }
                 Some(Var::Input(k)) => {
-                    i.expect(
+                    i.require_mode(
                         F,
                         &[
                             Mode::Instantiated,
@@ -363,7 +363,7 @@ pub unsafe extern "C" fn fmi2SetReal(
                     i.core.set_input(k, *v)
                 }
                 Some(Var::State(k)) => {
-                    i.expect(F, &[Mode::Instantiated, Mode::Initialization])?;
+                    i.require_mode(F, &[Mode::Instantiated, Mode::Initialization])?;
                     i.core.set_state(k, *v)
                 }
                 Some(Var::Time) => Err(
@@ -482,7 +482,7 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
 ) -> Status {
     with!(c, |i| {
         const F: &str = "fmi2GetDirectionalDerivative";
-        i.expect(
+        i.require_mode(
             F,
             &[
                 Mode::Initialization,
@@ -508,8 +508,8 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterEventMode(c: *mut c_void) -> Status {
     with!(c, |i| {
-        i.expect_kind("fmi2EnterEventMode", Kind::ModelExchange)?;
-        i.expect("fmi2EnterEventMode", &[Mode::Event, Mode::Continuous])?;
+        i.require_kind("fmi2EnterEventMode", Kind::ModelExchange)?;
+        i.require_mode("fmi2EnterEventMode", &[Mode::Event, Mode::Continuous])?;
         i.mode = Mode::Event;
         Ok(OK)
     })
@@ -518,8 +518,8 @@ pub unsafe extern "C" fn fmi2EnterEventMode(c: *mut c_void) -> Status {
 #[no_mangle]
 pub unsafe extern "C" fn fmi2NewDiscreteStates(c: *mut c_void, info: *mut EventInfo) -> Status {
     with!(c, |i| {
-        i.expect_kind("fmi2NewDiscreteStates", Kind::ModelExchange)?;
-        i.expect("fmi2NewDiscreteStates", &[Mode::Event])?;
+        i.require_kind("fmi2NewDiscreteStates", Kind::ModelExchange)?;
+        i.require_mode("fmi2NewDiscreteStates", &[Mode::Event])?;
         if info.is_null() {
             return Err(i.fail("fmi2NewDiscreteStates", "eventInfo is null"));
         }
@@ -538,8 +538,8 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(c: *mut c_void, info: *mut EventI
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: *mut c_void) -> Status {
     with!(c, |i| {
-        i.expect_kind("fmi2EnterContinuousTimeMode", Kind::ModelExchange)?;
-        i.expect("fmi2EnterContinuousTimeMode", &[Mode::Event])?;
+        i.require_kind("fmi2EnterContinuousTimeMode", Kind::ModelExchange)?;
+        i.require_mode("fmi2EnterContinuousTimeMode", &[Mode::Event])?;
         i.mode = Mode::Continuous;
         Ok(OK)
     })
@@ -553,8 +553,8 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
     terminate: *mut Boolean,
 ) -> Status {
     with!(c, |i| {
-        i.expect_kind("fmi2CompletedIntegratorStep", Kind::ModelExchange)?;
-        i.expect("fmi2CompletedIntegratorStep", &[Mode::Continuous])?;
+        i.require_kind("fmi2CompletedIntegratorStep", Kind::ModelExchange)?;
+        i.require_mode("fmi2CompletedIntegratorStep", &[Mode::Continuous])?;
         for p in [enter_event_mode, terminate] {
             if !p.is_null() {
                 *p = 0;
@@ -567,8 +567,8 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetTime(c: *mut c_void, time: f64) -> Status {
     with!(c, |i| {
-        i.expect_kind("fmi2SetTime", Kind::ModelExchange)?;
-        i.expect("fmi2SetTime", &[Mode::Event, Mode::Continuous])?;
+        i.require_kind("fmi2SetTime", Kind::ModelExchange)?;
+        i.require_mode("fmi2SetTime", &[Mode::Event, Mode::Continuous])?;
         if !time.is_finite() {
             return Err(i.fail(
                 "fmi2SetTime",
@@ -588,8 +588,8 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(
 ) -> Status {
     with!(c, |i| {
         const F: &str = "fmi2SetContinuousStates";
-        i.expect_kind(F, Kind::ModelExchange)?;
-        i.expect(F, &[Mode::Continuous])?;
+        i.require_kind(F, Kind::ModelExchange)?;
+        i.require_mode(F, &[Mode::Continuous])?;
         let Some(x) = slice(x, n) else {
             return Err(i.fail(F, "x is null"));
         };
@@ -617,7 +617,9 @@ unsafe fn write_states(
     let Some(out) = slice_mut(out, n) else {
         return Err(i.fail(f, "the array is null"));
     };
-    out.copy_from_slice(v);
+    for (o, x) in out.iter_mut().zip(v) {
+        *o = *x;
+    }
     Ok(OK)
 }
 
@@ -632,8 +634,8 @@ const STATE_MODES: &[Mode] = &[
 pub unsafe extern "C" fn fmi2GetDerivatives(c: *mut c_void, out: *mut f64, n: usize) -> Status {
     with!(c, |i| {
         const F: &str = "fmi2GetDerivatives";
-        i.expect_kind(F, Kind::ModelExchange)?;
-        i.expect(F, STATE_MODES)?;
+        i.require_kind(F, Kind::ModelExchange)?;
+        i.require_mode(F, STATE_MODES)?;
         let d = i.core.derivative_at(&i.core.x, &i.core.w);
         write_states(i, F, &d, out, n)
     })
@@ -647,8 +649,8 @@ pub unsafe extern "C" fn fmi2GetContinuousStates(
 ) -> Status {
     with!(c, |i| {
         const F: &str = "fmi2GetContinuousStates";
-        i.expect_kind(F, Kind::ModelExchange)?;
-        i.expect(F, STATE_MODES)?;
+        i.require_kind(F, Kind::ModelExchange)?;
+        i.require_mode(F, STATE_MODES)?;
         let x = i.core.x;
         write_states(i, F, &x, out, n)
     })
@@ -662,7 +664,7 @@ pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
 ) -> Status {
     with!(c, |i| {
         const F: &str = "fmi2GetNominalsOfContinuousStates";
-        i.expect_kind(F, Kind::ModelExchange)?;
+        i.require_kind(F, Kind::ModelExchange)?;
         write_states(i, F, &[1.0; STATES], out, n)
     })
 }
@@ -693,8 +695,8 @@ pub unsafe extern "C" fn fmi2DoStep(
 ) -> Status {
     with!(c, |i| {
         const F: &str = "fmi2DoStep";
-        i.expect_kind(F, Kind::CoSimulation)?;
-        i.expect(F, &[Mode::Step])?;
+        i.require_kind(F, Kind::CoSimulation)?;
+        i.require_mode(F, &[Mode::Step])?;
         let t = i.core.time;
         if !(current.is_finite() && (current - t).abs() <= 1e-9 * (1.0 + t.abs())) {
             return Err(i.fail(

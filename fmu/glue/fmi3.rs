@@ -54,7 +54,7 @@ impl Instance {
     }
 
     /// `Ok` when the instance is in one of `modes`, else the logged error.
-    fn expect(&self, f: &str, modes: &[Mode]) -> Result<(), Status> {
+    fn require_mode(&self, f: &str, modes: &[Mode]) -> Result<(), Status> {
         if modes.contains(&self.mode) {
             Ok(())
         } else {
@@ -68,7 +68,7 @@ impl Instance {
         }
     }
 
-    fn expect_kind(&self, f: &str, kind: Kind) -> Result<(), Status> {
+    fn require_kind(&self, f: &str, kind: Kind) -> Result<(), Status> {
         if self.kind == kind {
             Ok(())
         } else {
@@ -258,7 +258,7 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
     _stop_time: f64,
 ) -> Status {
     with!(inst, |i| {
-        i.expect("fmi3EnterInitializationMode", &[Mode::Instantiated])?;
+        i.require_mode("fmi3EnterInitializationMode", &[Mode::Instantiated])?;
         if !start_time.is_finite() {
             return Err(i.fail(
                 "fmi3EnterInitializationMode",
@@ -274,7 +274,7 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
 #[no_mangle]
 pub unsafe extern "C" fn fmi3ExitInitializationMode(inst: *mut c_void) -> Status {
     with!(inst, |i| {
-        i.expect("fmi3ExitInitializationMode", &[Mode::Initialization])?;
+        i.require_mode("fmi3ExitInitializationMode", &[Mode::Initialization])?;
         i.mode = match i.kind {
             Kind::ModelExchange => Mode::Event,
             Kind::CoSimulation => Mode::Step,
@@ -286,8 +286,8 @@ pub unsafe extern "C" fn fmi3ExitInitializationMode(inst: *mut c_void) -> Status
 #[no_mangle]
 pub unsafe extern "C" fn fmi3EnterEventMode(inst: *mut c_void) -> Status {
     with!(inst, |i| {
-        i.expect_kind("fmi3EnterEventMode", Kind::ModelExchange)?;
-        i.expect("fmi3EnterEventMode", &[Mode::Continuous, Mode::Event])?;
+        i.require_kind("fmi3EnterEventMode", Kind::ModelExchange)?;
+        i.require_mode("fmi3EnterEventMode", &[Mode::Continuous, Mode::Event])?;
         i.mode = Mode::Event;
         Ok(OK)
     })
@@ -296,7 +296,7 @@ pub unsafe extern "C" fn fmi3EnterEventMode(inst: *mut c_void) -> Status {
 #[no_mangle]
 pub unsafe extern "C" fn fmi3Terminate(inst: *mut c_void) -> Status {
     with!(inst, |i| {
-        i.expect(
+        i.require_mode(
             "fmi3Terminate",
             &[Mode::Event, Mode::Continuous, Mode::Step],
         )?;
@@ -379,11 +379,11 @@ pub unsafe extern "C" fn fmi3SetFloat64(
         for (vr, v) in vrs.iter().zip(vals) {
             let r = match var(*vr) {
                 Some(Var::Param(p)) => {
-                    i.expect(F, &[Mode::Instantiated, Mode::Initialization, tunable_now])?;
+                    i.require_mode(F, &[Mode::Instantiated, Mode::Initialization, tunable_now])?;
                     i.core.set_param(p, *v)
                 }
                 Some(Var::Input(k)) => {
-                    i.expect(
+                    i.require_mode(
                         F,
                         &[
                             Mode::Instantiated,
@@ -396,7 +396,7 @@ pub unsafe extern "C" fn fmi3SetFloat64(
                     i.core.set_input(k, *v)
                 }
                 Some(Var::State(k)) => {
-                    i.expect(F, &[Mode::Instantiated, Mode::Initialization])?;
+                    i.require_mode(F, &[Mode::Instantiated, Mode::Initialization])?;
                     i.core.set_state(k, *v)
                 }
                 Some(Var::Time) => Err(
@@ -525,7 +525,7 @@ pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
 ) -> Status {
     with!(inst, |i| {
         const F: &str = "fmi3GetDirectionalDerivative";
-        i.expect(
+        i.require_mode(
             F,
             &[
                 Mode::Initialization,
@@ -551,7 +551,7 @@ pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
 #[no_mangle]
 pub unsafe extern "C" fn fmi3EvaluateDiscreteStates(inst: *mut c_void) -> Status {
     with!(inst, |i| {
-        i.expect("fmi3EvaluateDiscreteStates", &[Mode::Event, Mode::Step])?;
+        i.require_mode("fmi3EvaluateDiscreteStates", &[Mode::Event, Mode::Step])?;
         Ok(OK)
     })
 }
@@ -567,7 +567,7 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
     next_event_time: *mut f64,
 ) -> Status {
     with!(inst, |i| {
-        i.expect("fmi3UpdateDiscreteStates", &[Mode::Event])?;
+        i.require_mode("fmi3UpdateDiscreteStates", &[Mode::Event])?;
         for p in [
             discrete_states_need_update,
             terminate,
@@ -589,8 +589,8 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
 #[no_mangle]
 pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(inst: *mut c_void) -> Status {
     with!(inst, |i| {
-        i.expect_kind("fmi3EnterContinuousTimeMode", Kind::ModelExchange)?;
-        i.expect("fmi3EnterContinuousTimeMode", &[Mode::Event])?;
+        i.require_kind("fmi3EnterContinuousTimeMode", Kind::ModelExchange)?;
+        i.require_mode("fmi3EnterContinuousTimeMode", &[Mode::Event])?;
         i.mode = Mode::Continuous;
         Ok(OK)
     })
@@ -604,8 +604,8 @@ pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
     terminate: *mut bool,
 ) -> Status {
     with!(inst, |i| {
-        i.expect_kind("fmi3CompletedIntegratorStep", Kind::ModelExchange)?;
-        i.expect("fmi3CompletedIntegratorStep", &[Mode::Continuous])?;
+        i.require_kind("fmi3CompletedIntegratorStep", Kind::ModelExchange)?;
+        i.require_mode("fmi3CompletedIntegratorStep", &[Mode::Continuous])?;
         for p in [enter_event_mode, terminate] {
             if !p.is_null() {
                 *p = false;
@@ -618,8 +618,8 @@ pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SetTime(inst: *mut c_void, time: f64) -> Status {
     with!(inst, |i| {
-        i.expect_kind("fmi3SetTime", Kind::ModelExchange)?;
-        i.expect("fmi3SetTime", &[Mode::Event, Mode::Continuous])?;
+        i.require_kind("fmi3SetTime", Kind::ModelExchange)?;
+        i.require_mode("fmi3SetTime", &[Mode::Event, Mode::Continuous])?;
         if !time.is_finite() {
             return Err(i.fail(
                 "fmi3SetTime",
@@ -639,8 +639,8 @@ pub unsafe extern "C" fn fmi3SetContinuousStates(
 ) -> Status {
     with!(inst, |i| {
         const F: &str = "fmi3SetContinuousStates";
-        i.expect_kind(F, Kind::ModelExchange)?;
-        i.expect(F, &[Mode::Continuous])?;
+        i.require_kind(F, Kind::ModelExchange)?;
+        i.require_mode(F, &[Mode::Continuous])?;
         let Some(x) = slice(x, n) else {
             return Err(i.fail(F, "continuousStates is null"));
         };
@@ -669,7 +669,9 @@ unsafe fn write_states(
     let Some(out) = slice_mut(out, n) else {
         return Err(i.fail(f, "the array is null"));
     };
-    out.copy_from_slice(v);
+    for (o, x) in out.iter_mut().zip(v) {
+        *o = *x;
+    }
     Ok(OK)
 }
 
@@ -688,8 +690,8 @@ pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
 ) -> Status {
     with!(inst, |i| {
         const F: &str = "fmi3GetContinuousStateDerivatives";
-        i.expect_kind(F, Kind::ModelExchange)?;
-        i.expect(F, STATE_MODES)?;
+        i.require_kind(F, Kind::ModelExchange)?;
+        i.require_mode(F, STATE_MODES)?;
         let d = i.core.derivative_at(&i.core.x, &i.core.w);
         write_states(i, F, &d, out, n)
     })
@@ -703,8 +705,8 @@ pub unsafe extern "C" fn fmi3GetContinuousStates(
 ) -> Status {
     with!(inst, |i| {
         const F: &str = "fmi3GetContinuousStates";
-        i.expect_kind(F, Kind::ModelExchange)?;
-        i.expect(F, STATE_MODES)?;
+        i.require_kind(F, Kind::ModelExchange)?;
+        i.require_mode(F, STATE_MODES)?;
         let x = i.core.x;
         write_states(i, F, &x, out, n)
     })
@@ -718,7 +720,7 @@ pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
 ) -> Status {
     with!(inst, |i| {
         const F: &str = "fmi3GetNominalsOfContinuousStates";
-        i.expect_kind(F, Kind::ModelExchange)?;
+        i.require_kind(F, Kind::ModelExchange)?;
         write_states(i, F, &[1.0; STATES], out, n)
     })
 }
@@ -781,8 +783,8 @@ pub unsafe extern "C" fn fmi3DoStep(
 ) -> Status {
     with!(inst, |i| {
         const F: &str = "fmi3DoStep";
-        i.expect_kind(F, Kind::CoSimulation)?;
-        i.expect(F, &[Mode::Step])?;
+        i.require_kind(F, Kind::CoSimulation)?;
+        i.require_mode(F, &[Mode::Step])?;
         for p in [event_handling_needed, terminate, early_return] {
             if !p.is_null() {
                 *p = false;

@@ -47,8 +47,14 @@ pub fn source(l: &Layout, module: &str, fmi: Fmi, token: &str) -> String {
          //! `unsafe` is confined to the C boundary ({unsafe_why}): every pointer is checked for\n\
          //! null before use, every index is checked, and no function can panic (the binary is\n\
          //! built with `panic = abort` all the same).\n\
-         #![allow(non_snake_case, dead_code, clippy::missing_safety_doc)]\n\n\
-         #[allow(dead_code, clippy::all)]\n\
+         #![allow(non_snake_case, dead_code, clippy::missing_safety_doc)]\n\
+         // `with!` calls a closure at once so that `?` has a scope.\n\
+         #![allow(clippy::redundant_closure_call)]\n\
+         // No panic path in the glue: checked by clippy in sprung-fmu's tests.\n\
+         #![deny(clippy::indexing_slicing, clippy::unwrap_used, clippy::expect_used, clippy::panic)]\n\
+         #![deny(clippy::unreachable, clippy::todo, clippy::unimplemented, clippy::arithmetic_side_effects)]\n\n\
+         // The emitted module has no panic path of its own (its loops index within their ranges).\n\
+         #[allow(dead_code, clippy::all, clippy::indexing_slicing, clippy::arithmetic_side_effects)]\n\
          mod model {{\n{module}\n}}\n\n\
          /// The model identifier.\n\
          const MODEL_IDENTIFIER: &str = {name:?};\n\

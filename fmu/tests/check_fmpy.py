@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """FMPy checks of `sprung fmu` (run by .ci/run in its FMPy virtual environment).
 
-For qcm, qcm-tyre-damping and fcm, in FMI 3.0 and 2.0:
+For qcm, qcm-tyre-damping, fcm (and qcm-active, with an actuator input), in FMI 3.0 and 2.0:
   - fmpy.validation.validate_fmu reports no problem;
   - Co-Simulation on a 0.1 m road step matches `sprung simulate --method zoh` at every
     sample to 1e-9 (relative to the largest peak of the signals in the same unit);
@@ -39,6 +39,9 @@ DT = 0.001
 CASES = [
     ("qcm", "step:0.1", {"y": 0.1}, 1.0, ("ks", 30000.0)),
     ("qcm-tyre-damping", "step:0.1", {"y": 0.1}, 1.0, ("cu", 900.0)),
+    # An actuator force is an input too (zero here: sprung simulate drives roads only; its
+    # column of B is checked by the directional derivatives).
+    ("qcm-active", "step:0.1", {"y": 0.1, "u": 0.0}, 1.0, ("cs", 500.0)),
     ("fcm", "step:0.1", {"y1": 0.1, "y2": 0.1, "y3": 0.0, "y4": 0.0}, 0.25, ("kf", 26000.0)),
     ("fcm", "step:h=0.1,track=left", {"y1": 0.1, "y2": 0.0, "y3": 0.0, "y4": 0.0}, 0.25, ("cf", 2500.0)),
 ]
@@ -242,25 +245,48 @@ def variable_step(path, fmi, model, road, inputs):
 
 
 def jacobian(path, fmi, model):
-    """The directional derivatives of the derivatives along each state are the columns of A."""
+    """The directional derivatives are the exact held-form matrices from `sprung derive
+    --numeric`: A, B_h = B_y + A B_v (B_f for actuators), C, D_h = D_y + C B_v."""
     from fmpy import instantiate_fmu
     md = read_model_description(path)
     d = json.loads(sprung("derive", "--numeric", "--format", "json", f"{ROOT}/models/{model}.sprung").stdout)
-    a = np.array(d["A"])
+    a, b, c, dd = (np.array(d[k]) for k in ("A", "B", "Cy", "Dy"))
+    cols = d["state_inputs"]
+    inputs = [v for v in md.modelVariables if v.causality == "input"]
+    bh = np.zeros((a.shape[0], len(inputs)))
+    dh = np.zeros((c.shape[0], len(inputs)))
+    for k, v in enumerate(inputs):
+        j = cols.index(v.name)
+        bh[:, k], dh[:, k] = b[:, j], dd[:, j]
+        if v.name + "'" in cols:
+            jv = cols.index(v.name + "'")
+            bh[:, k] += a @ b[:, jv]
+            dh[:, k] += c @ b[:, jv]
+    want = np.block([[a, bh], [c, dh]])
     states = [v.derivative.valueReference for v in md.modelVariables if v.derivative is not None]
     ders = [v.valueReference for v in md.modelVariables if v.derivative is not None]
+    outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    knowns = states + [v.valueReference for v in inputs]
     fmu = instantiate_fmu(extract(path), md, fmi_type="ModelExchange")
-    if fmi == 3:
-        fmu.enterInitializationMode()
-    else:
+    if fmi == 2:
         fmu.setupExperiment(startTime=0.0)
-        fmu.enterInitializationMode()
-    j = np.array([fmu.getDirectionalDerivative(ders, [s], [1.0]) for s in states]).T
+    fmu.enterInitializationMode()
+    got = np.array([fmu.getDirectionalDerivative(ders + outputs, [k], [1.0]) for k in knowns]).T
+    # A seed along two knowns at once is the sum of the columns (the maps are linear).
+    two = fmu.getDirectionalDerivative(ders + outputs, knowns[:2], [2.0, -3.0])
     fmu.exitInitializationMode()
     fmu.terminate()
     fmu.freeInstance()
-    e = np.max(np.abs(j - a)) / np.max(np.abs(a))
-    check(e < 1e-12, f"FMI {fmi} {model}: directional derivatives are A to {e:.1e}")
+    # ModelStructure names every known a row depends on (at these values, at least).
+    deps = {u.variable.valueReference: {v.valueReference for v in u.dependencies}
+            for u in md.outputs + md.derivatives}
+    missing = [(r, k) for i, r in enumerate(ders + outputs) for j, k in enumerate(knowns)
+               if want[i, j] != 0.0 and k not in deps[r]]
+    check(not missing, f"FMI {fmi} {model}: dependencies in ModelStructure cover the non-zeros ({missing[:3]} missing)")
+    e = np.max(np.abs(got - want)) / np.max(np.abs(want))
+    e2 = np.max(np.abs(np.array(two) - (2.0 * want[:, 0] - 3.0 * want[:, 1]))) / np.max(np.abs(want))
+    check(e < 1e-12 and e2 < 1e-12,
+          f"FMI {fmi} {model}: directional derivatives are [[A, B_h], [C, D_h]] to {max(e, e2):.1e}")
 
 
 def readme_example(out):

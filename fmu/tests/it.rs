@@ -250,6 +250,29 @@ fn dependencies_follow_the_matrices() {
 }
 
 #[test]
+fn sample_time_sets_the_default_experiment_and_the_module() {
+    let m = load("qcm.sprung");
+    let p = sprung_fmu::parts(
+        &m,
+        &Options {
+            sample_time: Some(0.002),
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    assert!(p.model_description.contains("stepSize=\"0.002\""));
+    assert!(p.source.contains("pub const SAMPLE_TIME: Real = 0.002;"));
+    let default = parts(&m, Fmi::V3);
+    assert!(default.model_description.contains("stepSize=\"0.001\""));
+    // Two exports of one model are the same text (and the same instantiation token).
+    assert_eq!(
+        parts(&m, Fmi::V3).model_description,
+        default.model_description
+    );
+    assert_ne!(parts(&m, Fmi::V2).source, default.source);
+}
+
+#[test]
 fn base_units() {
     use sprung_fmu::xml::base_unit;
     assert_eq!(base_unit("N s/m"), Some([1, 0, -1, 0]));
@@ -426,6 +449,39 @@ fn dynamic_symbols(elf: &[u8]) -> BTreeSet<String> {
         }
     }
     out
+}
+
+/// No panic path in the glue of models with road velocities, actuators, rigid bodies: clippy
+/// with the glue's own denials (indexing, unwrap, expect, panic, unreachable, integer
+/// overflow) and -D warnings, in both FMI versions.
+#[test]
+fn glue_has_no_panic_path() {
+    let dir = std::env::temp_dir().join(format!("sprung-fmu-clippy-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for name in ["qcm-tyre-damping.sprung", "qcm-active.sprung", "fcm.sprung"] {
+        for fmi in [Fmi::V3, Fmi::V2] {
+            let src = dir.join("lib.rs");
+            std::fs::write(&src, parts(&load(name), fmi).source).unwrap();
+            let clippy = std::process::Command::new("clippy-driver")
+                .args([
+                    "--edition=2021",
+                    "--crate-type=cdylib",
+                    "-Dwarnings",
+                    "--emit=metadata",
+                    "-o",
+                ])
+                .arg(dir.join("glue.rmeta"))
+                .arg(&src)
+                .output()
+                .expect("clippy-driver (rustup component clippy) runs");
+            assert!(
+                clippy.status.success(),
+                "{name} {fmi:?}: {}",
+                String::from_utf8_lossy(&clippy.stderr)
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[cfg(all(target_os = "linux", target_arch = "x86_64"))]
