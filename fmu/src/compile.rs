@@ -15,7 +15,7 @@ const FLAGS: &[&str] = &[
     "-Copt-level=2",
     "-Cpanic=abort",
     "-Cdebuginfo=0",
-    "-Cstrip=debuginfo",
+    "-Cstrip=symbols",
 ];
 
 /// The compiler: `$SPRUNG_RUSTC`, else `$RUSTC`, else `rustc` on the path.

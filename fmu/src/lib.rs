@@ -30,8 +30,9 @@
 //! crate download: the glue crate has no dependency at all, only `std`, and is compiled by
 //! `rustc` directly. `fmi-export` (rust-fmi) would pull its crates (and their FMI header
 //! bindings) into every build, for a model that is plain `core` arithmetic with a dozen
-//! states. The glue is about a thousand lines over the FMI 3.0 and 2.0 headers, written
-//! once per version (`fmu/glue/`); the model-specific part is a handful of constants.
+//! states. The glue is written once per FMI version over the standard headers (`fmu/glue/`:
+//! about 350 lines shared, 700 to 800 per version after rustfmt); the model-specific part is
+//! a handful of constants.
 //!
 //! ## The C boundary
 //! The glue needs `unsafe` (raw pointers from the importer, `extern "C"` entry points, FMI
@@ -40,11 +41,22 @@
 //! live instance: a marker cleared on free), its arrays (null with a non-zero length), the
 //! value references, the counts, the interface and the mode the instance is in, and refuses
 //! non-finite values; each failure returns the FMI error status and logs a message through
-//! the importer's logger (a null instance has no logger: the status alone). The glue uses no
-//! indexing that can panic and no `unwrap`.
+//! the importer's logger (a null instance has no logger: the status alone; a pointer that is
+//! neither null nor an instance is undefined behaviour by the standard and cannot be
+//! detected in general). The glue denies clippy's `indexing_slicing`, `unwrap_used`,
+//! `expect_used`, `panic`, `unreachable` and `arithmetic_side_effects` in its own source, which
+//! the tests check with `clippy-driver`; the binary is built with `panic = abort` besides.
 //!
-//! Not (yet) provided: event indicators (the models are linear: there are no events),
-//! FMU state get/set, derived parameters as calculated parameters, `f32`.
+//! ## Proof
+//! `tests/it.rs` parses the model descriptions of every bundled model and checks the
+//! exported symbols of a built library against the headers' function lists;
+//! `tests/check_fmpy.py` (run by `.ci/run`) validates the FMUs with FMPy, compares Model
+//! Exchange and Co-Simulation with `sprung simulate`, `start_values` with `--set`, the
+//! directional derivatives with `sprung derive --numeric`, and makes bad calls through ctypes.
+//!
+//! Not provided: event indicators (the models are linear: they have no events), FMU state
+//! get/set and serialisation, derived parameters as calculated parameters, `f32` binaries,
+//! platforms other than the host.
 
 pub mod compile;
 pub mod glue;
