@@ -452,7 +452,30 @@ no_variables! {
     fmi3GetUInt64, fmi3SetUInt64, u64;
     fmi3GetBoolean, fmi3SetBoolean, bool;
     fmi3GetString, fmi3SetString, *const c_char;
-    fmi3GetBinary, fmi3SetBinary, *const u8;
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetBinary(
+    inst: *mut c_void,
+    vrs: *const u32,
+    n: usize,
+    _sizes: *mut usize,
+    _values: *mut *const u8,
+    _n_values: usize,
+) -> Status {
+    with!(inst, |i| { no_variable(i, "fmi3GetBinary", vrs, n) })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetBinary(
+    inst: *mut c_void,
+    vrs: *const u32,
+    n: usize,
+    _sizes: *const usize,
+    _values: *const *const u8,
+    _n_values: usize,
+) -> Status {
+    with!(inst, |i| { no_variable(i, "fmi3SetBinary", vrs, n) })
 }
 
 #[no_mangle]

@@ -84,6 +84,9 @@ fn units(l: &Layout, out: &mut String) {
     out.push_str("  </UnitDefinitions>\n");
 }
 
+/// The one category the glue logs in: every refused call.
+const LOG_CATEGORIES: &str = "  <LogCategories>\n    <Category name=\"logStatusError\" description=\"Refused calls: the function, the value, and what was expected\"/>\n  </LogCategories>\n";
+
 /// Space-separated numbers.
 fn list(v: &[u32], offset: u32) -> String {
     v.iter()
@@ -139,6 +142,7 @@ fn fmi3(l: &Layout, token: &str, dt: f64) -> String {
         "  <CoSimulation modelIdentifier=\"{id}\" canHandleVariableCommunicationStepSize=\"true\" providesDirectionalDerivatives=\"true\"/>"
     );
     units(l, &mut s);
+    s.push_str(LOG_CATEGORIES);
     let _ = writeln!(
         s,
         "  <DefaultExperiment startTime=\"0\" stepSize=\"{}\"/>",
@@ -211,6 +215,7 @@ fn fmi2(l: &Layout, token: &str, dt: f64) -> String {
         "  <CoSimulation modelIdentifier=\"{id}\" canHandleVariableCommunicationStepSize=\"true\" providesDirectionalDerivative=\"true\"/>"
     );
     units(l, &mut s);
+    s.push_str(LOG_CATEGORIES);
     let _ = writeln!(
         s,
         "  <DefaultExperiment startTime=\"0\" stepSize=\"{}\"/>",
