@@ -7,7 +7,11 @@ For qcm, qcm-tyre-damping, fcm (and qcm-active, with an actuator input), in FMI 
     sample to 1e-9 (relative to the largest peak of the signals in the same unit);
   - Model Exchange (CVode, relative tolerance 1e-10) matches it to 1e-6 of the peak;
   - a parameter set through start_values changes the result exactly as --set does;
-  - the exact A of `sprung derive --numeric` is what the directional derivatives give;
+  - Co-Simulation with a communication step that changes at every step matches it too;
+  - the directional derivatives are the exact held-form [[A, B_h], [C, D_h]] of
+    `sprung derive --numeric`, and ModelStructure's dependencies cover their non-zeros;
+  - a tunable parameter can be changed between steps;
+  - the README's FMPy example prints what `sprung simulate` gives;
   - bad calls through ctypes (unknown value references, calls out of order, a NaN
     parameter, a null instance) return the error status and log a message, and the
     process lives on to simulate again.
@@ -148,6 +152,10 @@ def bad_calls(path, fmi):
         expect_error("wrong communication point", lambda: cs.doStep(5.0, DT))
         cs.doStep(0.0, DT)
         check(abs(cs.getFloat64([0])[0] - DT) < 1e-15, f"FMI 3 {md.modelName}: a good step after the errors")
+        new = float(param.start) * 1.1
+        cs.setFloat64([param.valueReference], [new])
+        cs.doStep(DT, DT)
+        check(cs.getFloat64([param.valueReference])[0] == new, f"FMI 3 {md.modelName}: tunable {param.name} set in step mode")
         status = cs.dll.fmi3GetFloat64(None, None, ctypes.c_size_t(0), None, ctypes.c_size_t(0))
         check(status == 3, f"FMI 3 {md.modelName}: null instance gives status {status}")
         cs.terminate()
@@ -190,6 +198,10 @@ def bad_calls(path, fmi):
         expect_error("negative step", lambda: cs.doStep(0.0, -DT))
         cs.doStep(0.0, DT)
         check(abs(cs.getReal([0])[0] - DT) < 1e-15, f"FMI 2 {md.modelName}: a good step after the errors")
+        new = float(param.start) * 1.1
+        cs.setReal([param.valueReference], [new])
+        cs.doStep(DT, DT)
+        check(cs.getReal([param.valueReference])[0] == new, f"FMI 2 {md.modelName}: tunable {param.name} set in step mode")
         status = cs.dll.fmi2GetReal(None, None, ctypes.c_size_t(0), None)
         check(status == 3, f"FMI 2 {md.modelName}: null instance gives status {status}")
         cs.terminate()
