@@ -104,7 +104,7 @@ impl Core {
     }
 
     /// Sets base parameter `i`; the model is rebuilt at once, so a value that does not give
-    /// a usable model is refused and the previous value kept.
+    /// a usable model is refused and the previous value kept. The physical state is kept.
     fn set_param(&mut self, i: usize, v: f64) -> Result<(), String> {
         let name = PARAMETER_NAMES.get(i).copied().unwrap_or("?");
         if !v.is_finite() {
@@ -116,10 +116,14 @@ impl Core {
         p.set(name, v)
             .map_err(|e| format!("parameter `{name}`: {e}"))?;
         let m = Model::new(&p).map_err(|e| format!("parameter `{name}` = {v}: {e}"))?;
+        // The physical state `x~ + B_v y` is kept: a damping changed mid-run moves no
+        // velocity (the held state follows the new `B_v`).
+        let physical = self.physical_of(&self.x, &self.w);
         self.params = p;
         self.bv = rate_columns(&m);
         self.model = m;
         self.disc = None;
+        self.x = self.held_of(&physical, &self.w);
         Ok(())
     }
 
@@ -184,6 +188,17 @@ impl Core {
         for (col, y) in self.bv.iter().zip(w.iter()) {
             for (o, b) in out.iter_mut().zip(col) {
                 *o += b * y;
+            }
+        }
+        out
+    }
+
+    /// The held state `x~ = x - B_v y` of a physical state.
+    fn held_of(&self, x: &State, w: &Held) -> State {
+        let mut out = *x;
+        for (col, y) in self.bv.iter().zip(w.iter()) {
+            for (o, b) in out.iter_mut().zip(col) {
+                *o -= b * y;
             }
         }
         out

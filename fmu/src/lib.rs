@@ -23,7 +23,9 @@
 //! held state `x~ = x - B_v y` of the emitted `HeldDiscrete`, which needs only the road
 //! displacements and is exact for a road held over each step; the velocities it changes are
 //! named `NAME'~` ([`layout`]). Outputs that read `y'` itself (a damped tyre's force) leave
-//! out its impulse, as the emitted module documents.
+//! out its impulse, as the emitted module documents. A parameter changed mid-run keeps the
+//! physical state (the held state follows the new `B_v`), so a damping change moves no
+//! velocity.
 //!
 //! ## Why hand-written glue rather than `fmi-export`
 //! The FMU's binary is built on the user's machine at export time, with no network and no

@@ -256,6 +256,72 @@ def variable_step(path, fmi, model, road, inputs):
     return e
 
 
+def tunable(path, fmi, model, inputs, pname, pvalue):
+    """A parameter changed between steps acts at once (the cached discretisation is made
+    again): run A changes it after 100 steps; run B starts from A's state at that time with
+    the new value; the two agree for the next 100 steps."""
+    from fmpy import instantiate_fmu
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    states = [v.derivative.valueReference for v in md.modelVariables if v.derivative is not None]
+    outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    runs = []
+    for _ in range(2):
+        fmu = instantiate_fmu(extract(path), md, fmi_type="CoSimulation")
+        get, set_ = (fmu.getFloat64, fmu.setFloat64) if fmi == 3 else (fmu.getReal, fmu.setReal)
+        set_([vr[k] for k in inputs], list(inputs.values()))
+        runs.append((fmu, get, set_))
+    (a, get_a, set_a), (b, get_b, set_b) = runs
+    for f in (a, b):
+        if fmi == 2:
+            f.setupExperiment(startTime=0.0)
+    a.enterInitializationMode()
+    a.exitInitializationMode()
+    for k in range(100):
+        a.doStep(k * DT, DT)
+    set_a([vr[pname]], [pvalue])
+    set_b([vr[pname]], [pvalue])  # first: a parameter change keeps the physical state
+    set_b(states, get_a(states))
+    b.enterInitializationMode()
+    b.exitInitializationMode()
+    worst = 0.0
+    for k in range(100):
+        a.doStep((100 + k) * DT, DT)
+        b.doStep(k * DT, DT)
+        ya, yb = np.array(get_a(outputs)), np.array(get_b(outputs))
+        worst = max(worst, np.max(np.abs(ya - yb)) / max(np.max(np.abs(ya)), 1e-300))
+    for f in (a, b):
+        f.terminate()
+        f.freeInstance()
+    check(worst < 1e-12, f"FMI {fmi} {model}: {pname} changed between steps acts at once ({worst:.1e})")
+    return worst
+
+
+def held_continuity(path, fmi):
+    """Changing the tyre damping mid-run keeps the physical wheel velocity: the held state
+    x~ = x - B_v y moves by (B_v,old - B_v,new) y, here (cu_old - cu_new) / mu * y."""
+    from fmpy import instantiate_fmu
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = instantiate_fmu(extract(path), md, fmi_type="CoSimulation")
+    get, set_ = (fmu.getFloat64, fmu.setFloat64) if fmi == 3 else (fmu.getReal, fmu.setReal)
+    set_([vr["y"]], [0.1])
+    if fmi == 2:
+        fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    for k in range(10):
+        fmu.doStep(k * DT, DT)
+    before = get([vr["xu'~"]])[0]
+    set_([vr["cu"]], [900.0])
+    after = get([vr["xu'~"]])[0]
+    fmu.terminate()
+    fmu.freeInstance()
+    want = (300.0 - 900.0) / 50.0 * 0.1
+    check(abs((after - before) - want) < 1e-12,
+          f"FMI {fmi}: a damping change keeps the physical velocity (held state moved {after - before:.6g}, expected {want:.6g})")
+
+
 def jacobian(path, fmi, model):
     """The directional derivatives are the exact held-form matrices from `sprung derive
     --numeric`: A, B_h = B_y + A B_v (B_f for actuators), C, D_h = D_y + C B_v."""
@@ -336,6 +402,9 @@ def main():
                 jacobian(path, fmi, model)
                 bad_calls(path, fmi)
                 variable_step(path, fmi, model, road, inputs)
+                tunable(path, fmi, model, inputs, pname, pvalue)
+                if model == "qcm-tyre-damping":
+                    held_continuity(path, fmi)
             units = {v.name: v.unit for v in read_model_description(path).modelVariables}
             names, ref = reference(model, road, duration)
             cs = run(path, "CoSimulation", inputs, duration)
