@@ -6,6 +6,7 @@ mod common;
 mod derive;
 mod docs;
 mod emit_compile;
+mod fmu;
 mod frequency;
 mod generated;
 mod random_models;
