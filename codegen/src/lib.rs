@@ -28,6 +28,7 @@ pub mod info;
 pub mod lagrange;
 pub mod numeric;
 pub mod print;
+pub mod structure;
 
 pub use expr::Expr;
 pub use info::{Ir, ModelInfo};

@@ -10,13 +10,16 @@
 //! components that differ (structurally non-zero rows of `B_v`) are named `NAME'~`.
 //!
 //! Dependencies (the non-zeros of the held `A`, `B`, `C`, `D`, and which parameters each
-//! row depends on) are read from numeric evaluations: at the defaults, with each base
-//! parameter changed on its own, and with all of them changed at once. A coefficient that is
-//! not identically zero is non-zero at one of these points unless it vanishes on all of them
-//! by coincidence; zeros forced by symmetric defaults (a left and right track equal) are
-//! broken by the single changes.
+//! row depends on) are read from exact evaluations in the prime field of `exact::modp`
+//! (`codegen::structure`): at a point in general position, with each base parameter moved
+//! on its own, and with all of them moved. There is no rounding: an entry that is
+//! identically zero is exactly zero, and one that is not is non-zero at such a point unless
+//! it lies on the entry's zero set (probability about `degree / 2^61`); zeros that the
+//! defaults make by symmetry (a left and right track equal) do not hide a dependency.
 
-use codegen::{Derivation, Numeric};
+use codegen::structure::{state_space_fp, StateSpaceFp};
+use codegen::Derivation;
+use model_dsl::exact::modp::{self, Fp};
 use model_dsl::{DofKind, Model, ParamKind};
 use nalgebra::DMatrix;
 
@@ -80,31 +83,51 @@ struct Held {
     bv: DMatrix<f64>,
 }
 
-fn held(d: &Derivation, n: &Numeric) -> Held {
+/// The held matrices at a point of the prime field, computed there exactly, then each
+/// residue as a number (zero stays zero, a non-zero residue is at least 1), for the
+/// pattern and row comparisons below.
+fn held(d: &Derivation, s: &StateSpaceFp) -> Held {
     let roads = d.roads.len();
     let rates = d.vel_inputs.len();
     let acts = d.actuators.len();
-    let ns = n.a.nrows();
-    let mut bv = DMatrix::zeros(ns, roads);
+    let ns = s.a.len();
+    let ny = s.cy.len();
+    let mut bv = vec![vec![Fp::ZERO; roads]; ns];
     for (k, &r) in d.vel_inputs.iter().enumerate() {
-        bv.set_column(r, &n.b.column(roads + k));
+        for (i, row) in bv.iter_mut().enumerate() {
+            row[r] = s.b[i][roads + k];
+        }
     }
-    let mut b = DMatrix::zeros(ns, roads + acts);
-    let mut dd = DMatrix::zeros(n.cy.nrows(), roads + acts);
-    for r in 0..roads {
-        b.set_column(r, &(n.b.column(r) + &n.a * bv.column(r)));
-        dd.set_column(r, &(n.dy.column(r) + &n.cy * bv.column(r)));
+    // B_h = [B_y + A B_v, B_f], D_h = [D_y + C B_v, D_f].
+    let times_bv = |m: &[Vec<Fp>], i: usize, r: usize| {
+        (0..ns).fold(Fp::ZERO, |acc, j| acc.add(m[i][j].mul(bv[j][r])))
+    };
+    let mut b = vec![vec![Fp::ZERO; roads + acts]; ns];
+    for (i, row) in b.iter_mut().enumerate() {
+        for r in 0..roads {
+            row[r] = s.b[i][r].add(times_bv(&s.a, i, r));
+        }
+        for k in 0..acts {
+            row[roads + k] = s.b[i][roads + rates + k];
+        }
     }
-    for k in 0..acts {
-        b.set_column(roads + k, &n.b.column(roads + rates + k));
-        dd.set_column(roads + k, &n.dy.column(roads + rates + k));
+    let mut dd = vec![vec![Fp::ZERO; roads + acts]; ny];
+    for (i, row) in dd.iter_mut().enumerate() {
+        for r in 0..roads {
+            row[r] = s.dy[i][r].add(times_bv(&s.cy, i, r));
+        }
+        for k in 0..acts {
+            row[roads + k] = s.dy[i][roads + rates + k];
+        }
     }
+    let dm =
+        |m: &[Vec<Fp>], cols: usize| DMatrix::from_fn(m.len(), cols, |i, j| m[i][j].value() as f64);
     Held {
-        a: n.a.clone(),
-        b,
-        c: n.cy.clone(),
-        d: dd,
-        bv,
+        a: dm(&s.a, ns),
+        b: dm(&b, roads + acts),
+        c: dm(&s.cy, ns),
+        d: dm(&dd, roads + acts),
+        bv: dm(&bv, roads),
     }
 }
 
@@ -148,35 +171,34 @@ impl Layout {
             .enumerate()
             .filter(|(_, p)| matches!(p.kind, ParamKind::Base { .. }))
             .collect();
-        let numeric = |set: &[(String, f64)]| -> Result<Held, Error> {
-            let v = model
-                .values_with(set)
-                .map_err(|e| Error::Model(e.render()))?;
-            let n = Numeric::new(d, &v).map_err(|e| Error::Model(e.to_string()))?;
-            Ok(held(d, &n))
+        // Exact evaluations in the prime field: a point in general position (`g`), each base
+        // parameter moved to another such value on its own, and all of them moved (`h`).
+        let np_all = model.params.len();
+        let far = modp::generic_point(2 * np_all);
+        let (g, h) = far.split_at(np_all);
+        let at = |base: &[Fp]| -> Result<Held, Error> {
+            let v = model.values_fp(base).ok_or_else(|| {
+                Error::Model("a derived parameter divides by zero at a generic point".into())
+            })?;
+            let s = state_space_fp(d, &v).ok_or_else(|| {
+                Error::Model("the mass matrix is singular for every parameter value".into())
+            })?;
+            Ok(held(d, &s))
         };
-        let at_default = numeric(&[])?;
-        let changed = |p: &model_dsl::Param, k: f64| -> (String, f64) {
-            let v = match p.kind {
-                ParamKind::Base { default } if default != 0.0 => default * (1.0 + 0.37 * k),
-                _ => 0.37 * k,
-            };
-            (p.name.clone(), v)
-        };
-        // One evaluation per base parameter changed alone (None when the change gives an
-        // invalid model: then that parameter's dependencies are taken as all).
+        let at_default = at(g)?;
+        // One evaluation per base parameter moved alone (None when that point is degenerate:
+        // then that parameter's dependencies are taken as all).
         let singles: Vec<Option<Held>> = base
             .iter()
-            .map(|(_, p)| numeric(&[changed(p, 1.0)]).ok())
-            .collect();
-        let all: Vec<(String, f64)> = base
-            .iter()
-            .enumerate()
-            .map(|(k, (_, p))| changed(p, 1.0 + 0.1 * k as f64))
+            .map(|&(i, _)| {
+                let mut p = g.to_vec();
+                p[i] = h[i];
+                at(&p).ok()
+            })
             .collect();
         let mut points: Vec<&Held> = vec![&at_default];
         points.extend(singles.iter().flatten());
-        let all_point = numeric(&all).ok();
+        let all_point = at(h).ok();
         points.extend(all_point.iter());
 
         let ns = at_default.a.nrows();

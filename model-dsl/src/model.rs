@@ -88,6 +88,26 @@ impl PExpr {
         }))
     }
 
+    /// The exact value in the prime field of `exact::modp` at a point (`None` when it
+    /// divides by zero there, which a point in general position avoids).
+    pub fn eval_fp(&self, at: &[exact::modp::Fp]) -> Option<exact::modp::Fp> {
+        use exact::modp::Fp;
+        Some(match self {
+            PExpr::Num(r) => Fp::rational(*r)?,
+            PExpr::Param(i) => *at.get(*i)?,
+            PExpr::Neg(a) => Fp::ZERO.sub(a.eval_fp(at)?),
+            PExpr::Add(a, b) => a.eval_fp(at)?.add(b.eval_fp(at)?),
+            PExpr::Sub(a, b) => a.eval_fp(at)?.sub(b.eval_fp(at)?),
+            PExpr::Mul(a, b) => a.eval_fp(at)?.mul(b.eval_fp(at)?),
+            PExpr::Div(a, b) => a.eval_fp(at)?.div(b.eval_fp(at)?)?,
+            PExpr::Pow(a, n) => {
+                let x = a.eval_fp(at)?;
+                let x = if *n < 0 { x.inv()? } else { x };
+                x.pow(u64::from(n.unsigned_abs()))
+            }
+        })
+    }
+
     /// Whether this is a monomial: a product or quotient of numbers and parameters
     /// raised to integer powers (so that dividing by it stays exact).
     pub fn is_monomial(&self) -> bool {
@@ -558,6 +578,23 @@ impl Model {
         self.recompute_derived(&mut v);
         self.check_values(&v)?;
         Ok(v)
+    }
+
+    /// Parameter values in the prime field: the base ones from `base` (indexed like
+    /// [`Model::params`]; the entries of derived parameters are ignored), the derived ones
+    /// computed from them exactly. `None` when a derived one divides by zero there.
+    pub fn values_fp(&self, base: &[exact::modp::Fp]) -> Option<Vec<exact::modp::Fp>> {
+        let mut v: Vec<exact::modp::Fp> = base.to_vec();
+        v.resize(self.params.len(), exact::modp::Fp::ZERO);
+        for &i in &self.derived_order {
+            if let ParamKind::Derived { expr } = &self.params[i].kind {
+                let x = expr.eval_fp(&v)?;
+                if let Some(slot) = v.get_mut(i) {
+                    *slot = x;
+                }
+            }
+        }
+        Some(v)
     }
 
     /// The model with new defaults for base parameters (`--set name=value`, or a build

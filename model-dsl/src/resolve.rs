@@ -1563,23 +1563,9 @@ fn pexpr_is_zero(p: &PExpr, n_params: usize) -> bool {
     }
 }
 
-/// The exact value of a parameter expression in the prime field at a point (`None` when
-/// it divides by zero there, which a point in general position avoids).
+/// The exact value of a parameter expression in the prime field at a point.
 fn fp_eval(p: &PExpr, at: &[Fp]) -> Option<Fp> {
-    Some(match p {
-        PExpr::Num(r) => Fp::rational(*r)?,
-        PExpr::Param(i) => *at.get(*i)?,
-        PExpr::Neg(a) => Fp::ZERO.sub(fp_eval(a, at)?),
-        PExpr::Add(a, b) => fp_eval(a, at)?.add(fp_eval(b, at)?),
-        PExpr::Sub(a, b) => fp_eval(a, at)?.sub(fp_eval(b, at)?),
-        PExpr::Mul(a, b) => fp_eval(a, at)?.mul(fp_eval(b, at)?),
-        PExpr::Div(a, b) => fp_eval(a, at)?.div(fp_eval(b, at)?)?,
-        PExpr::Pow(a, n) => {
-            let x = fp_eval(a, at)?;
-            let x = if *n < 0 { x.inv()? } else { x };
-            x.pow(u64::from(n.unsigned_abs()))
-        }
-    })
+    p.eval_fp(at)
 }
 
 fn point_terms(body: &Body, pt: &Point) -> Vec<(Var, PExpr)> {

@@ -38,6 +38,11 @@ impl Fp {
         Fp::int(r.numer()).div(Fp::int(r.denom()))
     }
 
+    /// The residue, in `0..P`.
+    pub fn value(self) -> u64 {
+        self.0
+    }
+
     /// Whether this is zero.
     pub fn is_zero(self) -> bool {
         self.0 == 0
