@@ -104,8 +104,8 @@ fn held(d: &Derivation, s: &StateSpaceFp) -> Held {
     };
     let mut b = vec![vec![Fp::ZERO; roads + acts]; ns];
     for (i, row) in b.iter_mut().enumerate() {
-        for r in 0..roads {
-            row[r] = s.b[i][r].add(times_bv(&s.a, i, r));
+        for (r, x) in row.iter_mut().enumerate().take(roads) {
+            *x = s.b[i][r].add(times_bv(&s.a, i, r));
         }
         for k in 0..acts {
             row[roads + k] = s.b[i][roads + rates + k];
@@ -113,8 +113,8 @@ fn held(d: &Derivation, s: &StateSpaceFp) -> Held {
     }
     let mut dd = vec![vec![Fp::ZERO; roads + acts]; ny];
     for (i, row) in dd.iter_mut().enumerate() {
-        for r in 0..roads {
-            row[r] = s.dy[i][r].add(times_bv(&s.cy, i, r));
+        for (r, x) in row.iter_mut().enumerate().take(roads) {
+            *x = s.dy[i][r].add(times_bv(&s.cy, i, r));
         }
         for k in 0..acts {
             row[roads + k] = s.dy[i][roads + rates + k];
