@@ -659,7 +659,7 @@ pub fn comfort(
             tracks: opt.tracks,
         };
         let r = simulate_road(&ev.model, &ev.numeric.values, &lti, spec, &idx, &run)
-            .map_err(|e| FreqError::new(e.0))?;
+            .map_err(|e| FreqError::new(e.to_string()))?;
         let k0 = ((WARM_UP / t.dt).round() as usize).min(r.t.len());
         let rms_peak = |c: &[f64]| {
             let c = &c[k0..];

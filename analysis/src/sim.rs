@@ -17,8 +17,6 @@
 //! A model with an eigenvalue in the right half plane is an error, never a response
 //! growing to infinity; a response that is not finite is an error too.
 
-use std::fmt;
-
 use std::sync::{Arc, Mutex};
 
 use nalgebra::{DMatrix, DVector};
@@ -48,33 +46,75 @@ impl Method {
             "zoh" => Ok(Method::Zoh),
             "foh" => Ok(Method::Foh),
             "rk4" => Ok(Method::Rk4),
-            _ => Err(SimError(format!("--method {s}: expected zoh, foh or rk4"))),
+            _ => Err(SimError::Method(s.to_string())),
         }
     }
 }
 
 /// Why a simulation cannot be run.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SimError(pub String);
-
-impl fmt::Display for SimError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for SimError {}
-
-impl From<LtiError> for SimError {
-    fn from(e: LtiError) -> Self {
-        SimError(e.to_string())
-    }
-}
-
-impl From<RoadError> for SimError {
-    fn from(e: RoadError) -> Self {
-        SimError(e.0)
-    }
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// An unknown integration method.
+    #[error("--method {0}: expected zoh, foh or rk4")]
+    Method(String),
+    /// A time step that is not positive and finite, s.
+    #[error("--dt {0}: expected a positive time step (s)")]
+    Step(f64),
+    /// A duration that is not positive and finite, s.
+    #[error("--duration {0}: expected a positive duration (s)")]
+    Duration(f64),
+    /// More values than a run may store.
+    #[error("--duration {duration} --dt {dt}: {steps} steps of {outputs} outputs; expected at most {max} values in all")]
+    TooManyValues {
+        /// The duration, s.
+        duration: f64,
+        /// The time step, s.
+        dt: f64,
+        /// The steps it makes.
+        steps: f64,
+        /// The outputs stored.
+        outputs: usize,
+        /// The most values a run stores.
+        max: usize,
+    },
+    /// A road run of no step or too many.
+    #[error("--duration {duration} --dt {dt}: expected at least one and at most {max} steps")]
+    Steps {
+        /// The duration, s.
+        duration: f64,
+        /// The time step, s.
+        dt: f64,
+        /// The most steps.
+        max: usize,
+    },
+    /// Road heights asked for on a grid that is not positive or too long.
+    #[error("--duration {duration} --dt {dt}: expected positive values and at most {max} samples")]
+    Samples {
+        /// The duration, s.
+        duration: f64,
+        /// The time step, s.
+        dt: f64,
+        /// The most samples.
+        max: usize,
+    },
+    /// A speed that is not positive and finite, m/s.
+    #[error("--speed {0}: expected a positive speed (m/s)")]
+    Speed(f64),
+    /// The response overflowed at a time, s.
+    #[error("the response is not finite at t = {0} s; expected a stable model and a finite road")]
+    NonFiniteAt(f64),
+    /// The response overflowed.
+    #[error("the response is not finite; expected a stable model and a finite road")]
+    NonFinite,
+    /// A step asked of a road velocity input.
+    #[error("input `{0}` is a road velocity; step the road displacement instead (its velocity impulse is included)")]
+    VelocityInput(String),
+    /// From the state space (an unknown name, an unstable model, ...).
+    #[error(transparent)]
+    Lti(#[from] LtiError),
+    /// From the road.
+    #[error(transparent)]
+    Road(#[from] RoadError),
 }
 
 /// Time grid and method.
@@ -218,21 +258,20 @@ pub fn simulate(
         method,
     } = *grid;
     if !(dt > 0.0 && dt.is_finite()) {
-        return Err(SimError(format!(
-            "--dt {dt}: expected a positive time step (s)"
-        )));
+        return Err(SimError::Step(dt));
     }
     if !(duration > 0.0 && duration.is_finite()) {
-        return Err(SimError(format!(
-            "--duration {duration}: expected a positive duration (s)"
-        )));
+        return Err(SimError::Duration(duration));
     }
     let steps = (duration / dt).round();
     if steps < 1.0 || (steps + 1.0) * (outputs.len().max(1) as f64) > MAX_VALUES as f64 {
-        return Err(SimError(format!(
-            "--duration {duration} --dt {dt}: {steps} steps of {} outputs; expected at most {MAX_VALUES} values in all",
-            outputs.len()
-        )));
+        return Err(SimError::TooManyValues {
+            duration,
+            dt,
+            steps,
+            outputs: outputs.len(),
+            max: MAX_VALUES,
+        });
     }
     let steps = steps as usize;
     let (red, dv) = lti.eliminate_velocity_inputs();
@@ -294,15 +333,11 @@ pub fn simulate(
         std::mem::swap(&mut u0, &mut u1);
         std::mem::swap(&mut r0, &mut r1);
         if k % 1024 == 0 && x.iter().any(|v| !v.is_finite()) {
-            return Err(SimError(format!(
-                "the response is not finite at t = {tk} s; expected a stable model and a finite road"
-            )));
+            return Err(SimError::NonFiniteAt(tk));
         }
     }
     if y.iter().flatten().any(|v| !v.is_finite()) {
-        return Err(SimError(
-            "the response is not finite; expected a stable model and a finite road".into(),
-        ));
+        return Err(SimError::NonFinite);
     }
     Ok(Response {
         t,
@@ -438,9 +473,7 @@ pub fn simulate_road(
 ) -> Result<Response, SimError> {
     let v = run.speed;
     if !(v > 0.0 && v.is_finite()) {
-        return Err(SimError(format!(
-            "--speed {v}: expected a positive speed (m/s)"
-        )));
+        return Err(SimError::Speed(v));
     }
     let place = Placement::of(model, values);
     let nr = model.roads.len();
@@ -455,17 +488,16 @@ pub fn simulate_road(
     // only where an output reads a road velocity.
     let dt = run.grid.dt;
     if !(dt > 0.0 && dt.is_finite()) {
-        return Err(SimError(format!(
-            "--dt {dt}: expected a positive time step (s)"
-        )));
+        return Err(SimError::Step(dt));
     }
     let half = 0.5 * dt;
     let steps = (run.grid.duration / run.grid.dt).round();
     if !(steps >= 1.0 && steps * (nr.max(1) as f64) < MAX_VALUES as f64) {
-        return Err(SimError(format!(
-            "--duration {} --dt {}: expected at least one and at most {MAX_VALUES} steps",
-            run.grid.duration, run.grid.dt
-        )));
+        return Err(SimError::Steps {
+            duration: run.grid.duration,
+            dt: run.grid.dt,
+            max: MAX_VALUES,
+        });
     }
     let count = 2 * steps as usize + 1;
     let realise = Realise {
@@ -530,14 +562,14 @@ pub fn road_heights(
     let v = run.speed;
     let Grid { dt, duration, .. } = run.grid;
     if !(v > 0.0 && v.is_finite()) {
-        return Err(SimError(format!(
-            "--speed {v}: expected a positive speed (m/s)"
-        )));
+        return Err(SimError::Speed(v));
     }
     if !(dt > 0.0 && duration > 0.0 && (duration / dt) < MAX_VALUES as f64) {
-        return Err(SimError(format!(
-            "--duration {duration} --dt {dt}: expected positive values and at most {MAX_VALUES} samples"
-        )));
+        return Err(SimError::Samples {
+            duration,
+            dt,
+            max: MAX_VALUES,
+        });
     }
     let place = Placement::of(model, values);
     let nr = model.roads.len();
@@ -595,10 +627,7 @@ pub fn step_response(
     grid: &Grid,
 ) -> Result<Response, SimError> {
     if lti.velocity_of[input].is_some() {
-        return Err(SimError(format!(
-            "input `{}` is a road velocity; step the road displacement instead (its velocity impulse is included)",
-            lti.inputs[input]
-        )));
+        return Err(SimError::VelocityInput(lti.inputs[input].clone()));
     }
     let k = (0..input).filter(|&j| lti.velocity_of[j].is_none()).count();
     let u = |_t: f64, val: &mut [f64], rate: &mut [f64]| {
@@ -696,7 +725,13 @@ mod tests {
             duration: 1.0,
             method: Method::Zoh,
         };
-        let e = step_response(&lti, 0, 0.1, &[0], &grid).unwrap_err().0;
+        let err = step_response(&lti, 0, 0.1, &[0], &grid).unwrap_err();
+        // A typed cause, with the state space's message and its source chain.
+        assert!(
+            matches!(err, SimError::Lti(LtiError::Unstable { .. })),
+            "{err:?}"
+        );
+        let e = err.to_string();
         assert!(e.starts_with("unstable: eigenvalue with real part"), "{e}");
     }
 

@@ -380,7 +380,7 @@ fn one(
                     RoadMetric::Rms => resp.rms(name),
                 }));
             }
-            Err(e) => return fail(e.0),
+            Err(e) => return fail(e.to_string()),
         }
     }
     Row {

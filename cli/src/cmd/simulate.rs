@@ -99,7 +99,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let road = analysis::road::parse(&a.road).map_err(|e| fail(e.0))?;
     crate::common::warn_road_placement(&ev.model, ctx);
     let lti = analysis::lti::Lti::from_evaluated(&ev);
-    let outs = analysis::sim::output_indices(&lti, &a.outputs).map_err(|e| fail(e.0))?;
+    let outs = analysis::sim::output_indices(&lti, &a.outputs).map_err(|e| fail(e.to_string()))?;
     let dt = a.dt.unwrap_or(ev.model.sample_time);
     if a.method == MethodArg::Rk4 {
         if let Some(w) = analysis::sim::rk4_warning(&lti, dt) {
@@ -122,10 +122,10 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     };
     let values = &ev.numeric.values;
     let r = analysis::sim::simulate_road(&ev.model, values, &lti, &road, &outs, &run)
-        .map_err(|e| fail(e.0))?;
+        .map_err(|e| fail(e.to_string()))?;
     if let Some(p) = &a.plot {
-        let heights =
-            analysis::sim::road_heights(&ev.model, values, &road, &run).map_err(|e| fail(e.0))?;
+        let heights = analysis::sim::road_heights(&ev.model, values, &road, &run)
+            .map_err(|e| fail(e.to_string()))?;
         let charts = response_charts(
             &format!("{} on {} at {} m/s", ev.model.name, a.road, a.speed),
             &r,
