@@ -8,8 +8,6 @@
 //! Cartesian order of the `--vary` lists (the first list varies slowest), whatever the
 //! number of threads.
 
-use std::fmt;
-
 use rayon::prelude::*;
 
 use crate::lti::Lti;
@@ -200,16 +198,38 @@ pub struct SweepResult {
 }
 
 /// A sweep that cannot run.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SweepError(pub String);
-
-impl fmt::Display for SweepError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// No parameter to vary.
+    #[error("expected at least one --vary NAME=V1,V2,...")]
+    NoVary,
+    /// No metric asked for.
+    #[error("expected at least one --metric")]
+    NoMetric,
+    /// A parameter varied twice.
+    #[error("--vary {0}: the parameter is varied twice; expected each once")]
+    VariedTwice(String),
+    /// Too many combinations.
+    #[error("{total} combinations; expected at most {max}")]
+    TooMany {
+        /// The combinations asked for.
+        total: usize,
+        /// The most allowed.
+        max: usize,
+    },
+    /// The model does not derive, or a combination's values are not physical.
+    #[error(transparent)]
+    Model(#[from] codegen::Error),
+    /// The step's input or output is unknown.
+    #[error("--{which}: {source}")]
+    Name {
+        /// `input` or `output`.
+        which: &'static str,
+        /// The state space's message.
+        #[source]
+        source: crate::lti::LtiError,
+    },
 }
-
-impl std::error::Error for SweepError {}
 
 /// A progress bar on stderr for `total` combinations, only when stderr is a terminal
 /// and the sweep has at least `min` combinations.
@@ -256,52 +276,52 @@ pub fn sweep_with_road(
     progress: Option<&indicatif::ProgressBar>,
 ) -> Result<SweepResult, SweepError> {
     if spec.vary.is_empty() {
-        return Err(SweepError(
-            "expected at least one --vary NAME=V1,V2,...".into(),
-        ));
+        return Err(SweepError::NoVary);
     }
     if spec.metrics.is_empty() && !matches!(road, Some(r) if !r.metrics.is_empty()) {
-        return Err(SweepError("expected at least one --metric".into()));
+        return Err(SweepError::NoMetric);
     }
     let mut total: usize = 1;
     for v in &spec.vary {
         total = total.saturating_mul(v.values.len());
         if spec.vary.iter().filter(|w| w.name == v.name).count() > 1 {
-            return Err(SweepError(format!(
-                "--vary {}: the parameter is varied twice; expected each once",
-                v.name
-            )));
+            return Err(SweepError::VariedTwice(v.name.clone()));
         }
     }
     if total > MAX_COMBINATIONS {
-        return Err(SweepError(format!(
-            "{total} combinations; expected at most {MAX_COMBINATIONS}"
-        )));
+        return Err(SweepError::TooMany {
+            total,
+            max: MAX_COMBINATIONS,
+        });
     }
-    let d = codegen::derive(model).map_err(|e| SweepError(e.to_string()))?;
+    let d = codegen::derive(model)?;
     let combos = combinations(&spec.vary);
     // Validate every combination first (names, physical values).
     let mut all_values = Vec::with_capacity(combos.len());
     for c in &combos {
         let mut ov = spec.base.clone();
         ov.extend(spec.vary.iter().zip(c).map(|(v, x)| (v.name.clone(), *x)));
-        let vals = model
-            .values_with(&ov)
-            .map_err(|e| SweepError(e.render().trim_end().to_string()))?;
+        let vals = model.values_with(&ov).map_err(codegen::Error::Model)?;
         all_values.push(vals);
     }
     let first = codegen::Numeric::new(&d, &all_values[0])
-        .map_err(|e| SweepError(format!("{}: error: {e}", model.file)))?;
+        .map_err(|e| codegen::Error::Numeric(model.file.clone(), e))?;
     let lti0 = Lti::from_parts(model, &d, &first);
     let input = if spec.metrics.is_empty() {
         0
     } else {
         lti0.input_index(&spec.input)
-            .map_err(|e| SweepError(format!("--input: {e}")))?
+            .map_err(|source| SweepError::Name {
+                which: "input",
+                source,
+            })?
     };
     let output = lti0
         .output_index(&spec.output)
-        .map_err(|e| SweepError(format!("--output: {e}")))?;
+        .map_err(|source| SweepError::Name {
+            which: "output",
+            source,
+        })?;
     let rows: Vec<Row> = combos
         .par_iter()
         .zip(all_values.par_iter())
@@ -689,9 +709,14 @@ mod tests {
         assert!(r.to_text().contains("unstable"));
         assert!(r.to_csv().lines().nth(1).unwrap().contains(",,"));
         let e = sweep(&m, &spec(vec![parse_vary("ms=500,-1").unwrap()]), None).unwrap_err();
-        assert!(e.0.contains("expected a positive value"), "{e}");
+        // A typed cause: the model's located diagnostics.
+        assert!(
+            matches!(e, SweepError::Model(codegen::Error::Model(_))),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains("expected a positive value"), "{e}");
         let e = sweep(&m, &spec(vec![parse_vary("mss=1").unwrap()]), None).unwrap_err();
-        assert!(e.0.contains("unknown parameter"), "{e}");
+        assert!(e.to_string().contains("unknown parameter"), "{e}");
     }
 
     #[test]

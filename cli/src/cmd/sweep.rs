@@ -181,7 +181,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let total: usize = spec.vary.iter().map(|v| v.values.len()).product();
     let pb = analysis::sweep::terminal_progress(total, 200);
     let r = analysis::sweep::sweep_with_road(&model, &spec, road.as_ref(), pb.as_ref())
-        .map_err(|e| fail(e.0))?;
+        .map_err(|e| fail(e.to_string()))?;
     if let Some(p) = pb {
         p.finish_and_clear();
     }
