@@ -63,19 +63,57 @@ impl Chart {
 }
 
 /// A plot that could not be drawn or written.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PlotError(pub String);
-
-impl fmt::Display for PlotError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// The drawing backend failed (its message: plotters' errors are generic over the
+    /// backend, so they are kept as text).
+    #[error("plot: {0}")]
+    Draw(String),
+    /// A series with a non-finite value.
+    #[error("plot: series `{0}` has a non-finite value")]
+    NonFinite(String),
+    /// A file that could not be written.
+    #[error("{}: cannot write ({source}): expected a path in an existing, writable folder", .path.display())]
+    Write {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The plot's folder does not exist.
+    #[error("{}: cannot write the plot: expected an existing folder `{}`", .path.display(), .dir.display())]
+    NoFolder {
+        /// The plot file.
+        path: std::path::PathBuf,
+        /// Its folder.
+        dir: std::path::PathBuf,
+    },
+    /// A file name that is neither `.svg` nor `.png`.
+    #[error("{}: expected a plot file ending in .svg or .png", .0.display())]
+    Extension(std::path::PathBuf),
+    /// The finished plot could not be moved into place.
+    #[error("{}: cannot write plot: {source}", .path.display())]
+    Rename {
+        /// The plot file.
+        path: std::path::PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Drawing a plot file failed.
+    #[error("{}: {source}", .path.display())]
+    InFile {
+        /// The plot file.
+        path: std::path::PathBuf,
+        /// Why.
+        #[source]
+        source: Box<PlotError>,
+    },
 }
 
-impl std::error::Error for PlotError {}
-
 fn perr<E: fmt::Display>(e: E) -> PlotError {
-    PlotError(format!("plot: {e}"))
+    PlotError::Draw(e.to_string())
 }
 
 const COLORS: [RGBColor; 8] = [
@@ -152,10 +190,7 @@ where
 {
     for s in &chart.series {
         if s.x.iter().chain(&s.y).any(|v| !v.is_finite()) {
-            return Err(PlotError(format!(
-                "plot: series `{}` has a non-finite value",
-                s.label
-            )));
+            return Err(PlotError::NonFinite(s.label.clone()));
         }
     }
     let (x0, x1) = range(chart.series.iter().flat_map(|s| s.x.iter().copied()));
@@ -238,12 +273,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
     let name = path.file_name().and_then(|f| f.to_str()).unwrap_or("out");
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     let res = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
-    res.map_err(|e| {
+    res.map_err(|source| {
         let _ = std::fs::remove_file(&tmp);
-        PlotError(format!(
-            "{}: cannot write ({e}): expected a path in an existing, writable folder",
-            path.display()
-        ))
+        PlotError::Write {
+            path: path.to_path_buf(),
+            source,
+        }
     })
 }
 
@@ -262,11 +297,10 @@ pub fn save(charts: &[Chart], path: &Path) -> Result<(), PlotError> {
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     if !dir.is_dir() {
-        return Err(PlotError(format!(
-            "{}: cannot write the plot: expected an existing folder `{}`",
-            path.display(),
-            dir.display()
-        )));
+        return Err(PlotError::NoFolder {
+            path: path.to_path_buf(),
+            dir: dir.to_path_buf(),
+        });
     }
     let stem = path.file_name().and_then(|f| f.to_str()).unwrap_or("plot");
     let tmp = dir.join(format!(".{stem}.tmp-{}.{ext}", std::process::id()));
@@ -276,19 +310,19 @@ pub fn save(charts: &[Chart], path: &Path) -> Result<(), PlotError> {
             let root = BitMapBackend::new(&tmp, size(charts.len())).into_drawing_area();
             draw_all(root, charts)
         }
-        _ => {
-            return Err(PlotError(format!(
-                "{}: expected a plot file ending in .svg or .png",
-                path.display()
-            )))
-        }
+        _ => return Err(PlotError::Extension(path.to_path_buf())),
     };
     match res {
-        Ok(()) => std::fs::rename(&tmp, path)
-            .map_err(|e| PlotError(format!("{}: cannot write plot: {e}", path.display()))),
+        Ok(()) => std::fs::rename(&tmp, path).map_err(|source| PlotError::Rename {
+            path: path.to_path_buf(),
+            source,
+        }),
         Err(e) => {
             let _ = std::fs::remove_file(&tmp);
-            Err(PlotError(format!("{}: {}", path.display(), e.0)))
+            Err(PlotError::InFile {
+                path: path.to_path_buf(),
+                source: Box::new(e),
+            })
         }
     }
 }
@@ -333,7 +367,17 @@ mod tests {
         assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
         let bad = Chart::new("t", "x", "z").line("", &[0.0, 1.0], &[0.0, f64::NAN]);
         let q = dir.join("b.svg");
-        assert!(save(&[bad], &q).is_err());
+        // A typed cause: the file, then the series.
+        let e = save(&[bad], &q).unwrap_err();
+        assert!(
+            matches!(&e, PlotError::InFile { source, .. } if matches!(**source, PlotError::NonFinite(_))),
+            "{e:?}"
+        );
+        assert!(
+            e.to_string()
+                .ends_with("plot: series `` has a non-finite value"),
+            "{e}"
+        );
         assert!(!q.exists());
         assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e
             .unwrap()
@@ -342,7 +386,7 @@ mod tests {
             .contains(".tmp-")));
         assert!(save(&[c], &dir.join("c.pdf"))
             .unwrap_err()
-            .0
+            .to_string()
             .contains(".svg or .png"));
         std::fs::remove_dir_all(&dir).ok();
     }

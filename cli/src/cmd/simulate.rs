@@ -131,13 +131,13 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             &r,
             Some(&heights),
         );
-        analysis::plot::save(&charts, p).map_err(|e| fail(e.0))?;
+        analysis::plot::save(&charts, p).map_err(|e| fail(e.to_string()))?;
         ctx.warn(&format!("wrote {}", p.display()));
     }
     let csv = r.to_csv();
     match &a.out {
         Some(p) => {
-            analysis::plot::write_atomic(p, csv.as_bytes()).map_err(|e| fail(e.0))?;
+            analysis::plot::write_atomic(p, csv.as_bytes()).map_err(|e| fail(e.to_string()))?;
             ctx.warn(&format!("wrote {}", p.display()));
             Ok(String::new())
         }
