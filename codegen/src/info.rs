@@ -166,23 +166,7 @@ impl ModelInfo {
 
     /// The default values, derived ones computed in their order.
     pub fn defaults(&self) -> Vec<f64> {
-        let mut v: Vec<f64> = self
-            .params
-            .iter()
-            .map(|p| match p.kind {
-                ParamKind::Base { default } => default,
-                ParamKind::Derived { .. } => f64::NAN,
-            })
-            .collect();
-        for &i in &self.derived_order {
-            if let ParamKind::Derived { expr } = &self.params[i].kind {
-                let x = expr.eval(&v);
-                if let Some(slot) = v.get_mut(i) {
-                    *slot = x;
-                }
-            }
-        }
-        v
+        model_dsl::default_values(&self.params, &self.derived_order)
     }
 
     /// An empty set of diagnostics for this model's file.

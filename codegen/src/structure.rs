@@ -126,6 +126,18 @@ pub fn state_space_fp(d: &Derivation, v: &[Fp]) -> Option<StateSpaceFp> {
 mod tests {
     use super::*;
 
+    /// A bundled model, its derivation, its state space in the prime field at a point in
+    /// general position, and its numbers at the defaults.
+    fn both(file: &str) -> (model_dsl::Model, Derivation, StateSpaceFp, crate::Numeric) {
+        let path = format!("{}/../models/{file}", env!("CARGO_MANIFEST_DIR"));
+        let m = model_dsl::load(std::path::Path::new(&path)).unwrap();
+        let d = Derivation::new(&m).unwrap();
+        let at = m.values_fp(&modp::generic_point(m.params.len())).unwrap();
+        let s = state_space_fp(&d, &at).unwrap();
+        let num = crate::Numeric::new(&d, &m.defaults()).unwrap();
+        (m, d, s, num)
+    }
+
     /// The pattern in the prime field is the pattern of the exact matrices: every non-zero of
     /// the numeric `A` and `B` is non-zero here, every zero here is zero there, and the
     /// entries that the full car's symmetric defaults (`b1 = b2`) cancel numerically, such
@@ -133,12 +145,7 @@ mod tests {
     /// are non-zero here, as they are for other parameter values.
     #[test]
     fn full_car_pattern_matches_the_numbers() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/fcm.sprung");
-        let m = model_dsl::load(std::path::Path::new(path)).unwrap();
-        let d = Derivation::new(&m).unwrap();
-        let at = m.values_fp(&modp::generic_point(m.params.len())).unwrap();
-        let s = state_space_fp(&d, &at).unwrap();
-        let num = crate::Numeric::new(&d, &m.defaults()).unwrap();
+        let (m, d, s, num) = both("fcm.sprung");
         for i in 0..num.a.nrows() {
             for j in 0..num.a.ncols() {
                 if s.a[i][j].is_zero() {
@@ -159,15 +166,7 @@ mod tests {
         // The identity block and the zero block are exact.
         assert!(s.a[0][7] == Fp::ONE && s.a[0][0].is_zero());
         // The coupled mass matrix of the front-referenced bicycle car needs the solve.
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../models/bcm-front-reference.sprung"
-        );
-        let m = model_dsl::load(std::path::Path::new(path)).unwrap();
-        let d = Derivation::new(&m).unwrap();
-        let at = m.values_fp(&modp::generic_point(m.params.len())).unwrap();
-        let s = state_space_fp(&d, &at).unwrap();
-        let num = crate::Numeric::new(&d, &m.defaults()).unwrap();
+        let (_, _, s, num) = both("bcm-front-reference.sprung");
         for i in 0..num.a.nrows() {
             for j in 0..num.a.ncols() {
                 if s.a[i][j].is_zero() {

@@ -437,6 +437,32 @@ pub struct Output {
     pub loc: Loc,
 }
 
+/// The default values of `params`: the base defaults, and the derived parameters
+/// computed in `derived_order` (each after the parameters it uses).
+pub fn default_values(params: &[Param], derived_order: &[usize]) -> Vec<f64> {
+    let mut v: Vec<f64> = params
+        .iter()
+        .map(|p| match p.kind {
+            ParamKind::Base { default } => default,
+            ParamKind::Derived { .. } => f64::NAN,
+        })
+        .collect();
+    recompute_derived(params, derived_order, &mut v);
+    v
+}
+
+/// Recomputes the derived parameters of `v` in place, in `derived_order`.
+pub fn recompute_derived(params: &[Param], derived_order: &[usize], v: &mut [f64]) {
+    for &i in derived_order {
+        if let ParamKind::Derived { expr } = &params[i].kind {
+            let x = expr.eval(v);
+            if let Some(slot) = v.get_mut(i) {
+                *slot = x;
+            }
+        }
+    }
+}
+
 /// A validated model.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Model {
@@ -502,28 +528,12 @@ impl Model {
 
     /// The file's parameter values, derived ones computed.
     pub fn defaults(&self) -> Vec<f64> {
-        let mut v: Vec<f64> = self
-            .params
-            .iter()
-            .map(|p| match p.kind {
-                ParamKind::Base { default } => default,
-                ParamKind::Derived { .. } => f64::NAN,
-            })
-            .collect();
-        self.recompute_derived(&mut v);
-        v
+        default_values(&self.params, &self.derived_order)
     }
 
     /// Recomputes the derived parameters in place.
     pub fn recompute_derived(&self, v: &mut [f64]) {
-        for &i in &self.derived_order {
-            if let ParamKind::Derived { expr } = &self.params[i].kind {
-                let x = expr.eval(v);
-                if let Some(slot) = v.get_mut(i) {
-                    *slot = x;
-                }
-            }
-        }
+        recompute_derived(&self.params, &self.derived_order, v);
     }
 
     /// Values with overrides applied (`--set name=value`), derived parameters recomputed,

@@ -566,43 +566,18 @@ impl Resolver<'_> {
         });
     }
 
-    /// Whether every coefficient of the stretch sums to zero for all parameter values:
-    /// exactly, in the Laurent polynomials of `exact` (or, for coefficients that divide by
-    /// a sum, exactly in the prime field at a point in general position, `exact::modp`).
+    /// Whether every coefficient of the stretch sums to zero for all parameter values
+    /// (each variable's coefficients summed, then [`pexpr_is_zero`]).
     fn identically_zero(&self, lin: &Lin) -> bool {
-        let mut sums: Vec<(Var, exact::Expr)> = Vec::new();
-        let mut exact_ok = true;
+        let mut sums: Vec<(Var, PExpr)> = Vec::new();
         for (v, c) in &lin.terms {
-            let Ok(Some(e)) = c.to_expr() else {
-                exact_ok = false;
-                break;
-            };
             match sums.iter_mut().find(|(w, _)| w == v) {
-                Some((_, s)) => match s.add(&e) {
-                    Ok(t) => *s = t,
-                    Err(_) => {
-                        exact_ok = false;
-                        break;
-                    }
-                },
-                None => sums.push((*v, e)),
+                Some((_, s)) => *s = PExpr::Add(Box::new(s.clone()), Box::new(c.clone())),
+                None => sums.push((*v, c.clone())),
             }
         }
-        if exact_ok {
-            return sums.iter().all(|(_, s)| s.is_zero());
-        }
-        let at = modp::generic_point(self.m.params.len());
-        let mut fsums: Vec<(Var, Fp)> = Vec::new();
-        for (v, c) in &lin.terms {
-            let Some(x) = fp_eval(c, &at) else {
-                return false;
-            };
-            match fsums.iter_mut().find(|(w, _)| w == v) {
-                Some((_, s)) => *s = s.add(x),
-                None => fsums.push((*v, x)),
-            }
-        }
-        fsums.iter().all(|(_, s)| s.is_zero())
+        sums.iter()
+            .all(|(_, s)| pexpr_is_zero(s, self.m.params.len()))
     }
 
     fn body(&mut self, name: ast::Name, doc: String, lines: Vec<ast::BodyLine>) {
@@ -1496,7 +1471,7 @@ impl Resolver<'_> {
             let mut row = vec![Fp::ZERO; n];
             for (v, c) in &e.stretch.terms {
                 if let Var::Coord(i) = v {
-                    if let (Some(slot), Some(x)) = (row.get_mut(*i), fp_eval(c, &at)) {
+                    if let (Some(slot), Some(x)) = (row.get_mut(*i), c.eval_fp(&at)) {
                         *slot = slot.add(x);
                     }
                 }
@@ -1559,13 +1534,10 @@ fn expanded_terms(p: &PExpr) -> u64 {
 fn pexpr_is_zero(p: &PExpr, n_params: usize) -> bool {
     match p.to_expr() {
         Ok(Some(e)) => e.is_zero(),
-        _ => fp_eval(p, &modp::generic_point(n_params)).is_some_and(Fp::is_zero),
+        _ => p
+            .eval_fp(&modp::generic_point(n_params))
+            .is_some_and(Fp::is_zero),
     }
-}
-
-/// The exact value of a parameter expression in the prime field at a point.
-fn fp_eval(p: &PExpr, at: &[Fp]) -> Option<Fp> {
-    p.eval_fp(at)
 }
 
 fn point_terms(body: &Body, pt: &Point) -> Vec<(Var, PExpr)> {

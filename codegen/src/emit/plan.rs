@@ -116,7 +116,7 @@ pub(super) struct Locals {
     pub(super) d: Vec<Ident>,
     /// Shared monomials, in canonical order.
     pub(super) shared: BTreeMap<Mono, Ident>,
-    /// Parameters `Model::new` reads (derived ones are closed over their inputs on binding).
+    /// Parameters `Model::new` reads (`params::bind` adds the inputs of derived ones).
     pub(super) used: BTreeSet<usize>,
     /// Scratch names: the mass list and its extremes, the dense `M` and right-hand side of
     /// the Cholesky path, the stored arrays.
@@ -349,8 +349,6 @@ impl<'a> Plan<'a> {
         for k in ["a", "b", "c", "d"] {
             scratch.insert(k, names.fresh(k));
         }
-        // Used derived parameters need their inputs bound too.
-        let need = close_over(info, &used);
         Plan {
             d,
             info,
@@ -372,7 +370,7 @@ impl<'a> Plan<'a> {
                 c: cids,
                 d: dids,
                 shared,
-                used: need,
+                used,
                 scratch,
             },
         }
@@ -395,26 +393,21 @@ impl<'a> Plan<'a> {
 
     /// Parameters a set needs, closed over derived parameters' inputs.
     pub(super) fn closure(&self, used: &BTreeSet<usize>) -> BTreeSet<usize> {
-        close_over(self.info, used)
-    }
-}
-
-/// A set of parameters closed over the inputs of the derived ones among them.
-fn close_over(info: &ModelInfo, used: &BTreeSet<usize>) -> BTreeSet<usize> {
-    let mut need = used.clone();
-    loop {
-        let mut more = need.clone();
-        for &i in &need {
-            if let ParamKind::Derived { expr } = &info.params[i].kind {
-                let mut v = Vec::new();
-                expr.params(&mut v);
-                more.extend(v);
+        let mut need = used.clone();
+        loop {
+            let mut more = need.clone();
+            for &i in &need {
+                if let ParamKind::Derived { expr } = &self.info.params[i].kind {
+                    let mut v = Vec::new();
+                    expr.params(&mut v);
+                    more.extend(v);
+                }
             }
+            if more == need {
+                return need;
+            }
+            need = more;
         }
-        if more == need {
-            return need;
-        }
-        need = more;
     }
 }
 
