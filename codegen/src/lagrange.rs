@@ -200,6 +200,66 @@ pub struct OutputRow {
     pub u: Vec<Expr>,
     /// Coefficients of the road velocities.
     pub ud: Vec<Expr>,
+    /// Direct coefficients of the nonlinear corrections, one per [`Derivation::nl`]
+    /// entry (1 in the `force` or `load` output of that element; the corrections'
+    /// effect through `q''` comes from `qdd`).
+    pub delta: Vec<Expr>,
+    /// The element whose static load under gravity is added (a `load` output).
+    pub static_load: Option<usize>,
+}
+
+/// A nonlinear element in the derivation: its law with exact coefficients and its
+/// exact kinematic row. Its compression is `c = -(J q + J_u u)` and its rate
+/// `c' = -(J q' + J_u u')`; the force correction `delta = F(c, c') - F_lin(c, c')`
+/// (the law's force minus its linearisation, which `K` and `C` hold) acts on the
+/// coordinates as the generalised force `J^T delta`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NlRow {
+    /// Index of the element in the model.
+    pub element: usize,
+    /// Its name.
+    pub name: String,
+    /// Its law.
+    pub law: NlLaw,
+    /// `J`: coefficients of the stretch over the coordinates.
+    pub q: Vec<Expr>,
+    /// `J_u`: coefficients of the stretch over the road displacements.
+    pub u: Vec<Expr>,
+}
+
+/// A nonlinear law with exact coefficients (see `model_dsl::Law`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum NlLaw {
+    /// Unilateral tyre: `max(0, F0 + k c + d c') - F0`, `F0` the static load.
+    LiftOff {
+        /// Stiffness.
+        k: Expr,
+        /// Damping (zero when none is given).
+        d: Expr,
+    },
+    /// Bump (`compression`) or rebound stop: `k max(0, c - gap)` or `-k max(0, -c - gap)`.
+    Stop {
+        /// Whether it acts in compression.
+        compression: bool,
+        /// Gap.
+        gap: Expr,
+        /// Stiffness.
+        k: Expr,
+    },
+    /// `comp c'` for `c' > 0`, `reb c'` otherwise; linearised at `(comp + reb)/2`.
+    Asymmetric {
+        /// Compression coefficient.
+        comp: Expr,
+        /// Rebound coefficient.
+        reb: Expr,
+    },
+    /// Piecewise-linear force against `c'` through the points, extended linearly.
+    Table {
+        /// `(v, F)`, exact.
+        points: Vec<(Rational, Rational)>,
+        /// The linearised slope (the damping coefficient in `C`).
+        slope: Rational,
+    },
 }
 
 /// Something went wrong in the derivation.
@@ -261,6 +321,10 @@ pub struct Derivation {
     /// the masses (minus the mass on heave coordinates; on rotations, minus the mass times
     /// the centre of gravity's lever arm when the body's `cg` is offset, else zero).
     pub gravity: Vec<Expr>,
+    /// `gravity = g;`: the gravitational acceleration, when the model gives it.
+    pub g_accel: Option<Expr>,
+    /// The nonlinear elements, in declaration order.
+    pub nl: Vec<NlRow>,
 }
 
 /// State-space matrices in exact form (when `M` is diagonal with monomial entries).
@@ -401,6 +465,65 @@ impl Derivation {
         let c = hess(&d, 0..n, 0..n, false, "C")?;
         let g = hess(&d, 0..n, n..n + r, true, "G")?;
 
+        // Nonlinear elements: their laws and kinematic rows.
+        let mut nl = Vec::new();
+        for (ei, el) in model.elements.iter().enumerate() {
+            let Some(law) = &el.law else { continue };
+            let what = || format!("{} `{}`", el.kind.keyword(), el.name);
+            let s = stretch_coeffs(model, &el.stretch, what)?;
+            let (mut q, mut u) = (zeros(n), zeros(r));
+            for (i, a) in s {
+                if i < n {
+                    q[i] = a;
+                } else {
+                    u[i - n] = a;
+                }
+            }
+            let law = match law {
+                model_dsl::Law::LiftOff => NlLaw::LiftOff {
+                    k: match &el.stiffness {
+                        Some(k) => coefficient(k, what)?,
+                        None => Expr::zero(),
+                    },
+                    d: match &el.damping {
+                        Some(c) => coefficient(c, what)?,
+                        None => Expr::zero(),
+                    },
+                },
+                model_dsl::Law::Stop {
+                    compression,
+                    gap,
+                    k,
+                } => NlLaw::Stop {
+                    compression: *compression,
+                    gap: coefficient(gap, what)?,
+                    k: coefficient(k, what)?,
+                },
+                model_dsl::Law::Asymmetric {
+                    compression,
+                    rebound,
+                } => NlLaw::Asymmetric {
+                    comp: coefficient(compression, what)?,
+                    reb: coefficient(rebound, what)?,
+                },
+                model_dsl::Law::Table { points } => NlLaw::Table {
+                    points: points.clone(),
+                    slope: model_dsl::Law::table_slope(points).unwrap_or(Rational::ZERO),
+                },
+            };
+            nl.push(NlRow {
+                element: ei,
+                name: el.name.clone(),
+                law,
+                q,
+                u,
+            });
+        }
+        let g_accel = match &model.gravity {
+            Some((g, _)) => Some(coefficient(g, || "gravity".to_string())?),
+            None => None,
+        };
+
         // Outputs.
         let mut out_rows = Vec::new();
         for o in &model.outputs {
@@ -411,6 +534,8 @@ impl Derivation {
                 qdd: zeros(n),
                 u: zeros(r),
                 ud: zeros(r),
+                delta: zeros(nl.len()),
+                static_load: None,
             };
             // Adds `scale * coefs` to the row's `q` (coordinates) and `u` (roads) parts.
             let put = |coefs: &[(usize, Expr)],
@@ -457,7 +582,13 @@ impl Derivation {
                         &minus,
                     )?
                 }
-                OutputKind::Force(ei) => {
+                OutputKind::Force(ei) | OutputKind::Load(ei) => {
+                    if let Some(x) = nl.iter().position(|e| e.element == *ei) {
+                        row.delta[x] = Expr::one();
+                    }
+                    if let OutputKind::Load(_) = &o.kind {
+                        row.static_load = Some(*ei);
+                    }
                     let el = &model.elements[*ei];
                     let s = stretch_coeffs(model, &el.stretch, what)?;
                     if let Some(k) = &el.stiffness {
@@ -500,6 +631,8 @@ impl Derivation {
             e,
             out_rows,
             gravity,
+            g_accel,
+            nl,
         })
     }
 

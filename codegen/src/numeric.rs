@@ -5,9 +5,162 @@
 //! never by forming `M^-1`. A mass matrix that is not positive definite is an error here,
 //! before any number reaches a user.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 
-use crate::lagrange::Derivation;
+use crate::lagrange::{Derivation, NlLaw};
+
+/// A nonlinear force law at parameter values, along an element's compression `c`
+/// (positive when its ends close; `cd` is `c'`). Every force is the deviation from
+/// static equilibrium, positive pushing the ends apart.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Law {
+    /// Unilateral tyre: `max(0, ft0 + k c + d c') - ft0`; airborne while
+    /// `ft0 + k c + d c' < 0`.
+    LiftOff {
+        /// Static load, N.
+        ft0: f64,
+        /// Stiffness.
+        k: f64,
+        /// Damping.
+        d: f64,
+    },
+    /// Stop: `k max(0, c - gap)` in compression, `-k max(0, -c - gap)` in extension.
+    Stop {
+        /// Whether it acts in compression.
+        compression: bool,
+        /// Gap.
+        gap: f64,
+        /// Stiffness.
+        k: f64,
+    },
+    /// `comp c'` for `c' > 0`, `reb c'` otherwise.
+    Bilinear {
+        /// Compression coefficient.
+        comp: f64,
+        /// Rebound coefficient.
+        reb: f64,
+    },
+    /// Piecewise-linear `F(c')` through `(v[i], f[i])`, `v` strictly increasing,
+    /// extended linearly beyond the ends.
+    Table {
+        /// Velocities.
+        v: Vec<f64>,
+        /// Forces.
+        f: Vec<f64>,
+        /// The linearised slope.
+        slope: f64,
+    },
+}
+
+impl Law {
+    /// The deviation force at compression `c` and rate `cd`.
+    #[inline]
+    pub fn force(&self, c: f64, cd: f64) -> f64 {
+        match self {
+            Law::LiftOff { ft0, k, d } => (ft0 + k * c + d * cd).max(0.0) - ft0,
+            Law::Stop {
+                compression: true,
+                gap,
+                k,
+            } => k * (c - gap).max(0.0),
+            Law::Stop {
+                compression: false,
+                gap,
+                k,
+            } => -k * (-c - gap).max(0.0),
+            Law::Bilinear { comp, reb } => {
+                if cd > 0.0 {
+                    comp * cd
+                } else {
+                    reb * cd
+                }
+            }
+            Law::Table { v, f, .. } => table(v, f, cd),
+        }
+    }
+
+    /// `(stiffness, damping)` of the linearisation at equilibrium, which `K` and `C`
+    /// hold: a tyre in contact, a stop open, a damper at its mean or origin slope.
+    pub fn linear(&self) -> (f64, f64) {
+        match self {
+            Law::LiftOff { k, d, .. } => (*k, *d),
+            Law::Stop { .. } => (0.0, 0.0),
+            Law::Bilinear { comp, reb } => (0.0, 0.5 * (comp + reb)),
+            Law::Table { slope, .. } => (0.0, *slope),
+        }
+    }
+
+    /// The force minus its linearisation: what the nonlinear model adds to the linear one.
+    #[inline]
+    pub fn correction(&self, c: f64, cd: f64) -> f64 {
+        match self {
+            // max(0, P) - P = max(0, -P).
+            Law::LiftOff { ft0, k, d } => (-(ft0 + k * c + d * cd)).max(0.0),
+            Law::Bilinear { comp, reb } => 0.5 * (comp - reb) * cd.abs(),
+            Law::Table { v, f, slope } => table(v, f, cd) - slope * cd,
+            Law::Stop { .. } => self.force(c, cd),
+        }
+    }
+
+    /// Switching functions: each changes sign where the force has a kink (contact,
+    /// a stop's gap, a damper's change of branch, a table's knots).
+    pub fn switches(&self, c: f64, cd: f64, out: &mut Vec<f64>) {
+        match self {
+            Law::LiftOff { ft0, k, d } => out.push(ft0 + k * c + d * cd),
+            Law::Stop {
+                compression: true,
+                gap,
+                ..
+            } => out.push(c - gap),
+            Law::Stop { gap, .. } => out.push(-c - gap),
+            Law::Bilinear { .. } => out.push(cd),
+            Law::Table { v, .. } => out.extend(v.iter().map(|x| cd - x)),
+        }
+    }
+
+    /// How many values [`Law::switches`] writes.
+    pub fn switch_count(&self) -> usize {
+        match self {
+            Law::Table { v, .. } => v.len(),
+            _ => 1,
+        }
+    }
+}
+
+/// Linear interpolation in a table, extended linearly beyond its ends.
+fn table(v: &[f64], f: &[f64], x: f64) -> f64 {
+    let n = v.len().min(f.len());
+    if n < 2 {
+        return 0.0;
+    }
+    // The segment: the last start at or left of x, clamped to the end segments.
+    let i = v[1..n - 1].partition_point(|&vi| vi <= x);
+    let (v0, v1, f0, f1) = (v[i], v[i + 1], f[i], f[i + 1]);
+    f0 + (x - v0) * (f1 - f0) / (v1 - v0)
+}
+
+/// A nonlinear element at parameter values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NlElement {
+    /// Its name.
+    pub name: String,
+    /// Index of the element in the model.
+    pub element: usize,
+    /// Its law.
+    pub law: Law,
+    /// `c = cx . x + cu . u` over the state `[q; q']` and the state-space inputs.
+    pub cx: DVector<f64>,
+    /// See `cx`.
+    pub cu: DVector<f64>,
+    /// `c' = cdx . x + cdu . u`.
+    pub cdx: DVector<f64>,
+    /// See `cdx`.
+    pub cdu: DVector<f64>,
+    /// `x' += w * correction`: `w = [0; M^-1 J^T]`.
+    pub w: DVector<f64>,
+    /// `y += dy * correction`.
+    pub dy: DVector<f64>,
+}
 
 /// The numeric equations of motion and state space at one set of parameter values.
 #[derive(Clone, Debug, PartialEq)]
@@ -34,6 +187,16 @@ pub struct Numeric {
     pub cy: DMatrix<f64>,
     /// Feed-through matrix.
     pub dy: DMatrix<f64>,
+    /// The nonlinear elements: `x' = A x + B u + sum w_e delta_e`,
+    /// `y = Cy x + Dy u + sum dy_e delta_e + y0`, with `delta_e` the correction of
+    /// element `e` at its compression and rate (see [`Law::correction`]). Empty for a
+    /// linear model.
+    pub nl: Vec<NlElement>,
+    /// Constant output offsets: the static loads of `load` outputs (zero elsewhere).
+    pub y0: DVector<f64>,
+    /// The static equilibrium under gravity (deviation of the unloaded springs), when
+    /// the model gives `gravity`: `K q0 = g * gravity`.
+    pub q_static: Option<DVector<f64>>,
 }
 
 /// The values do not give a usable model.
@@ -45,6 +208,9 @@ pub enum NumericError {
     /// Some matrix entry evaluated to a non-finite number.
     #[error("{0} has a non-finite entry at these parameter values")]
     NonFinite(String),
+    /// A static load is needed but `K` has no unique equilibrium under gravity.
+    #[error("the static loads under gravity are not defined: the stiffness matrix is singular (a rigid-body mode); expected springs or tyres that hold every coordinate")]
+    NoEquilibrium,
 }
 
 impl Numeric {
@@ -142,7 +308,11 @@ impl Numeric {
                 dy[(o, j)] = acc;
             }
         }
+        let (nl, y0, q_static) = nonlinear(d, values, &chol, ni, no, &k)?;
         Ok(Numeric {
+            nl,
+            y0,
+            q_static,
             values: values.to_vec(),
             m,
             c,
@@ -156,4 +326,193 @@ impl Numeric {
             dy,
         })
     }
+}
+
+impl Numeric {
+    /// Whether the model has nonlinear elements.
+    pub fn is_nonlinear(&self) -> bool {
+        !self.nl.is_empty()
+    }
+
+    /// The nonlinear state derivative `x' = A x + B u + sum w_e delta_e` at state `x`
+    /// (`[q; q']`) and state-space inputs `u`, written to `dx`: the plain reference
+    /// (dense, allocation-free); the analyses have faster kernels.
+    pub fn rhs(&self, x: &[f64], u: &[f64], dx: &mut [f64]) {
+        for (i, o) in dx.iter_mut().enumerate().take(self.a.nrows()) {
+            let mut acc = 0.0;
+            for (j, xj) in x.iter().enumerate() {
+                acc += self.a[(i, j)] * xj;
+            }
+            for (j, uj) in u.iter().enumerate() {
+                acc += self.b[(i, j)] * uj;
+            }
+            *o = acc;
+        }
+        for e in &self.nl {
+            let delta = e.correction_at(x, u);
+            for (o, w) in dx.iter_mut().zip(e.w.iter()) {
+                *o += w * delta;
+            }
+        }
+    }
+
+    /// The outputs `y = Cy x + Dy u + sum dy_e delta_e + y0`, written to `y`.
+    pub fn outputs_at(&self, x: &[f64], u: &[f64], y: &mut [f64]) {
+        for (i, o) in y.iter_mut().enumerate().take(self.cy.nrows()) {
+            let mut acc = self.y0[i];
+            for (j, xj) in x.iter().enumerate() {
+                acc += self.cy[(i, j)] * xj;
+            }
+            for (j, uj) in u.iter().enumerate() {
+                acc += self.dy[(i, j)] * uj;
+            }
+            *o = acc;
+        }
+        for e in &self.nl {
+            let delta = e.correction_at(x, u);
+            for (o, w) in y.iter_mut().zip(e.dy.iter()) {
+                *o += w * delta;
+            }
+        }
+    }
+}
+
+impl NlElement {
+    /// The compression `c` and its rate at a state and inputs.
+    #[inline]
+    pub fn compression_at(&self, x: &[f64], u: &[f64]) -> (f64, f64) {
+        let dot = |a: &DVector<f64>, v: &[f64]| a.iter().zip(v).map(|(a, b)| a * b).sum::<f64>();
+        (
+            dot(&self.cx, x) + dot(&self.cu, u),
+            dot(&self.cdx, x) + dot(&self.cdu, u),
+        )
+    }
+
+    /// The correction of the law at a state and inputs.
+    #[inline]
+    pub fn correction_at(&self, x: &[f64], u: &[f64]) -> f64 {
+        let (c, cd) = self.compression_at(x, u);
+        self.law.correction(c, cd)
+    }
+}
+
+/// The nonlinear elements, the output offsets and the static equilibrium.
+#[allow(clippy::type_complexity)]
+fn nonlinear(
+    d: &Derivation,
+    values: &[f64],
+    chol: &nalgebra::Cholesky<f64, nalgebra::Dyn>,
+    ni: usize,
+    no: usize,
+    k: &DMatrix<f64>,
+) -> Result<(Vec<NlElement>, DVector<f64>, Option<DVector<f64>>), NumericError> {
+    let n = d.dof();
+    let nr = d.roads.len();
+
+    // Static equilibrium under gravity: K q0 = g * gravity.
+    let q_static = match &d.g_accel {
+        Some(g) => {
+            let gv = g.eval(values);
+            let rhs = DVector::from_iterator(n, d.gravity.iter().map(|x| gv * x.eval(values)));
+            k.clone()
+                .lu()
+                .solve(&rhs)
+                .filter(|q| q.iter().all(|x| x.is_finite()))
+        }
+        None => None,
+    };
+    let needs_static = d.nl.iter().any(|e| matches!(e.law, NlLaw::LiftOff { .. }))
+        || d.out_rows.iter().any(|o| o.static_load.is_some());
+    if needs_static && q_static.is_none() {
+        return Err(NumericError::NoEquilibrium);
+    }
+    let mut out = Vec::with_capacity(d.nl.len());
+    let mut y0 = DVector::zeros(no);
+    for (x, e) in d.nl.iter().enumerate() {
+        let jq: Vec<f64> = e.q.iter().map(|c| c.eval(values)).collect();
+        let ju: Vec<f64> = e.u.iter().map(|c| c.eval(values)).collect();
+        let mut cx = DVector::zeros(2 * n);
+        let mut cdx = DVector::zeros(2 * n);
+        for i in 0..n {
+            cx[i] = -jq[i];
+            cdx[n + i] = -jq[i];
+        }
+        let mut cu = DVector::zeros(ni);
+        let mut cdu = DVector::zeros(ni);
+        for j in 0..nr {
+            cu[j] = -ju[j];
+        }
+        for (v, &j) in d.vel_inputs.iter().enumerate() {
+            cdu[nr + v] = -ju[j];
+        }
+        let law = match &e.law {
+            NlLaw::LiftOff { k, d: damp } => {
+                let k = k.eval(values);
+                let c0 = q_static
+                    .as_ref()
+                    .map(|q0| -(0..n).map(|i| jq[i] * q0[i]).sum::<f64>())
+                    .unwrap_or(0.0);
+                Law::LiftOff {
+                    ft0: k * c0,
+                    k,
+                    d: damp.eval(values),
+                }
+            }
+            NlLaw::Stop {
+                compression,
+                gap,
+                k,
+            } => Law::Stop {
+                compression: *compression,
+                gap: gap.eval(values),
+                k: k.eval(values),
+            },
+            NlLaw::Asymmetric { comp, reb } => Law::Bilinear {
+                comp: comp.eval(values),
+                reb: reb.eval(values),
+            },
+            NlLaw::Table { points, slope } => Law::Table {
+                v: points.iter().map(|p| p.0.to_f64()).collect(),
+                f: points.iter().map(|p| p.1.to_f64()).collect(),
+                slope: slope.to_f64(),
+            },
+        };
+        // q'' += M^-1 J^T delta.
+        let mut minv_jt = DVector::from_vec(jq.clone());
+        chol.solve_mut(&mut minv_jt);
+        let mut w = DVector::zeros(2 * n);
+        for i in 0..n {
+            w[n + i] = minv_jt[i];
+        }
+        let mut dy = DVector::zeros(no);
+        for (o, row) in d.out_rows.iter().enumerate() {
+            let mut acc = row.delta[x].eval(values);
+            for i in 0..n {
+                acc += row.qdd[i].eval(values) * minv_jt[i];
+            }
+            dy[o] = acc;
+        }
+        if w.iter().chain(dy.iter()).any(|v| !v.is_finite()) {
+            return Err(NumericError::NonFinite(format!("the row of `{}`", e.name)));
+        }
+        out.push(NlElement {
+            name: e.name.clone(),
+            element: e.element,
+            law,
+            cx,
+            cu,
+            cdx,
+            cdu,
+            w,
+            dy,
+        });
+    }
+    // Static loads of `load` outputs: the row's stiffness part (`-k J` over q) at q0.
+    for (o, row) in d.out_rows.iter().enumerate() {
+        let (Some(_), Some(q0)) = (row.static_load, &q_static) else {
+            continue;
+        };
+        y0[o] = (0..n).map(|i| row.q[i].eval(values) * q0[i]).sum();
+    }
+    Ok((out, y0, q_static))
 }

@@ -5,7 +5,7 @@ use model_dsl::{Model, ParamKind, Rational};
 use serde_json::{json, Map, Value};
 
 use crate::expr::Expr;
-use crate::lagrange::{Derivation, SymMatrix, SymStateSpace};
+use crate::lagrange::{Derivation, NlLaw, SymMatrix, SymStateSpace};
 use crate::numeric::Numeric;
 
 /// A named matrix ready to print: row names, column names, cells.
@@ -401,6 +401,162 @@ fn header(d: &Derivation, model: &Model, num: Option<&Numeric>) -> Vec<String> {
     lines
 }
 
+/// One nonlinear element, described for people: its compression (and rate) over the
+/// coordinates and roads, its law, and the linearisation that `K` and `C` hold.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NlText {
+    /// Its name.
+    pub name: String,
+    /// `lift-off tyre`, `bump stop`, `rebound stop`, `asymmetric damper`, `table damper`.
+    pub kind: String,
+    /// `c = ...` or `c' = ...`.
+    pub compression: String,
+    /// The force law, `F = ...`.
+    pub force: String,
+    /// What the linear part holds.
+    pub linearised: String,
+    /// The static load `F0`, N, at these values (lift-off tyres with `--numeric`).
+    pub static_load: Option<f64>,
+}
+
+/// The nonlinear elements of a derivation, described (empty for a linear model).
+pub fn nonlinear(d: &Derivation, num: Option<&Numeric>) -> Vec<NlText> {
+    let names = d.names();
+    let mut out = Vec::new();
+    for (x, e) in d.nl.iter().enumerate() {
+        // c = -(J q + J_u u), printed as one linear form.
+        let mut terms = Vec::new();
+        let vars = d.coords.iter().zip(&e.q).chain(d.roads.iter().zip(&e.u));
+        for (v, c) in vars {
+            if c.is_zero() {
+                continue;
+            }
+            let neg = match c.neg() {
+                Ok(n) => n,
+                Err(_) => continue,
+            };
+            let text = neg.display(&names).to_string();
+            terms.push(match neg.as_constant() {
+                Some(r) if r == Rational::ONE => format!("+ {v}"),
+                Some(r) if r == Rational::int(-1) => format!("- {v}"),
+                _ if !text.contains(' ') => match text.strip_prefix('-') {
+                    Some(t) => format!("- {t}*{v}"),
+                    None => format!("+ {text}*{v}"),
+                },
+                _ => format!("+ ({text})*{v}"),
+            });
+        }
+        let mut lin = terms.join(" ");
+        if let Some(rest) = lin.strip_prefix("+ ") {
+            lin = rest.to_string();
+        } else if let Some(rest) = lin.strip_prefix("- ") {
+            lin = format!("-{rest}");
+        }
+        // A factor: bare when it is one word, else in parentheses.
+        let show = |x: &Expr| {
+            let t = x.display(&names).to_string();
+            if t.contains(' ') {
+                format!("({t})")
+            } else {
+                t
+            }
+        };
+        let (kind, rate, force, linearised) = match &e.law {
+            NlLaw::LiftOff { k, d: damp } => {
+                let p = if damp.is_zero() {
+                    format!("F0 + {}*c", show(k))
+                } else {
+                    format!("F0 + {}*c + {}*c'", show(k), show(damp))
+                };
+                (
+                    "lift-off tyre",
+                    false,
+                    format!("max(0, {p}) - F0, F0 = static load from K q0 = g * gravity"),
+                    "in contact: the tyre's stiffness and damping".to_string(),
+                )
+            }
+            NlLaw::Stop {
+                compression,
+                gap,
+                k,
+            } => (
+                if *compression {
+                    "bump stop"
+                } else {
+                    "rebound stop"
+                },
+                false,
+                if *compression {
+                    format!("{}*max(0, c - {})", show(k), show(gap))
+                } else {
+                    format!("-{}*max(0, -c - {})", show(k), show(gap))
+                },
+                "open (no force)".to_string(),
+            ),
+            NlLaw::Asymmetric { comp, reb } => (
+                "asymmetric damper",
+                true,
+                format!("{}*c' for c' > 0, {}*c' for c' <= 0", show(comp), show(reb)),
+                format!("the mean coefficient ({} + {})/2", show(comp), show(reb)),
+            ),
+            NlLaw::Table { points, slope } => {
+                let pts: Vec<String> = points
+                    .iter()
+                    .map(|(v, f)| format!("({}, {})", v, f))
+                    .collect();
+                (
+                    "table damper",
+                    true,
+                    format!(
+                        "through (c' m/s, F N) = {}, extended linearly",
+                        pts.join(", ")
+                    ),
+                    format!("the slope at the origin, {slope} N s/m"),
+                )
+            }
+        };
+        let compression = if rate {
+            format!("c' = d/dt ({lin})")
+        } else {
+            format!("c = {lin}")
+        };
+        let static_load = num.and_then(|n| match n.nl.get(x).map(|e| &e.law) {
+            Some(crate::numeric::Law::LiftOff { ft0, .. }) => Some(*ft0),
+            _ => None,
+        });
+        out.push(NlText {
+            name: e.name.clone(),
+            kind: kind.to_string(),
+            compression,
+            force: format!("F = {force}"),
+            linearised,
+            static_load,
+        });
+    }
+    out
+}
+
+fn nonlinear_lines(d: &Derivation, num: Option<&Numeric>) -> Vec<String> {
+    let nl = nonlinear(d, num);
+    if nl.is_empty() {
+        return Vec::new();
+    }
+    let mut lines = vec![
+        "nonlinear elements: a force F along the compression c (positive closing the ends), applied as J^T (F - F_lin); M, C, K, A and B are the linearisation at static equilibrium:".to_string(),
+    ];
+    for e in nl {
+        lines.push(format!(
+            "  {} ({}): {}; {}",
+            e.name, e.kind, e.compression, e.force
+        ));
+        lines.push(format!("      linearised: {}", e.linearised));
+        if let Some(f0) = e.static_load {
+            lines.push(format!("      F0 = {} N", fmt_num(f0)));
+        }
+    }
+    lines
+}
+
 /// Aligned text for people.
 pub fn text(
     d: &Derivation,
@@ -410,6 +566,12 @@ pub fn text(
 ) -> String {
     let mut out = header(d, model, num).join("\n");
     out.push('\n');
+    let nl = nonlinear_lines(d, num);
+    if !nl.is_empty() {
+        out.push('\n');
+        out.push_str(&nl.join("\n"));
+        out.push('\n');
+    }
     if num.is_none() {
         let names = d.names();
         out.push_str(&format!("\nT = {}\n", d.t.display(&names)));
@@ -512,6 +674,25 @@ pub fn json(
         o.insert("V".into(), json!(d.v.display(&names)));
         o.insert("D".into(), json!(d.d.display(&names)));
     }
+    let nl = nonlinear(d, num);
+    if !nl.is_empty() {
+        let items: Vec<Value> = nl
+            .iter()
+            .map(|e| {
+                let mut m = Map::new();
+                m.insert("name".into(), json!(e.name));
+                m.insert("kind".into(), json!(e.kind));
+                m.insert("compression".into(), json!(e.compression));
+                m.insert("force".into(), json!(e.force));
+                m.insert("linearised".into(), json!(e.linearised));
+                if let Some(f0) = e.static_load {
+                    m.insert("static_load".into(), json!(f0));
+                }
+                Value::Object(m)
+            })
+            .collect();
+        o.insert("nonlinear".into(), Value::Array(items));
+    }
     for t in tables(d, ss, num) {
         let rows: Vec<Value> = t
             .cells
@@ -537,6 +718,9 @@ pub fn latex(
         .map(|c| crate::expr::latex_name(c))
         .collect();
     out.push_str(&format!("% q = [{}]\n", q.join(", ")));
+    for l in nonlinear_lines(d, num) {
+        out.push_str(&format!("% {l}\n"));
+    }
     for t in tables(d, ss, num) {
         let name = match t.name {
             "Cy" => "C_y".to_string(),
@@ -570,6 +754,16 @@ pub fn markdown(
     let mut out = format!("# `{}`\n\n", d.name);
     for l in header(d, model, num) {
         out.push_str(&format!("- {l}\n"));
+    }
+    let nl = nonlinear(d, num);
+    if !nl.is_empty() {
+        out.push_str("\n## Nonlinear elements\n\nA force `F` along the compression `c`, applied as `J^T (F - F_lin)`; the matrices are the linearisation at static equilibrium.\n\n| element | kind | compression | force | linearised |\n|---|---|---|---|---|\n");
+        for e in nl {
+            out.push_str(&format!(
+                "| `{}` | {} | `{}` | `{}` | {} |\n",
+                e.name, e.kind, e.compression, e.force, e.linearised
+            ));
+        }
     }
     for t in tables(d, ss, num) {
         out.push_str(&format!("\n## {}: {}\n\n| |", t.name, t.title));

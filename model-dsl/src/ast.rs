@@ -172,6 +172,25 @@ pub struct BodyLine {
     pub item: BodyItem,
 }
 
+/// The law of a nonlinear damper.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DamperLaw {
+    /// `compression C1, rebound C2` (`C1` is the statement's value).
+    Asymmetric {
+        /// Where `compression` is written.
+        loc: Loc,
+        /// The rebound coefficient.
+        rebound: Expr,
+    },
+    /// `table [(v, F), ...]`: compression velocity (m/s) against force (N).
+    Table {
+        /// Where `table` is written.
+        loc: Loc,
+        /// The points as written.
+        points: Vec<(Expr, Expr)>,
+    },
+}
+
 /// A top-level statement.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Stmt {
@@ -209,7 +228,9 @@ pub enum Stmt {
         /// Where the contact point is, relative to the centre of gravity.
         at: Option<(Expr, Expr)>,
     },
-    /// `spring`, `damper`: `KIND NAME: ATTACH = EXPR;`
+    /// `spring`, `damper`: `KIND NAME: ATTACH = EXPR;`, or for a nonlinear damper
+    /// `damper NAME: ATTACH = compression C1, rebound C2;` or
+    /// `damper NAME: ATTACH = table [(v, F), ...];`
     SpringOrDamper {
         /// Whether this is a damper.
         damper: bool,
@@ -217,8 +238,28 @@ pub enum Stmt {
         name: Name,
         /// What it acts on.
         attach: Attach,
-        /// Its stiffness or damping coefficient.
+        /// Its stiffness or damping coefficient (the compression coefficient of an
+        /// asymmetric damper; unused by a table).
         value: Expr,
+        /// A nonlinear damper law, when given.
+        law: Option<DamperLaw>,
+    },
+    /// `gravity = EXPR;`: the gravitational acceleration (m/s^2), which gives the
+    /// static loads that lift-off tyres need.
+    Gravity(Expr),
+    /// `stop NAME: ATTACH, compression|extension GAP = K;`: a spring that acts only
+    /// beyond a gap of compression (a bump stop) or of extension (a rebound stop).
+    Stop {
+        /// Its name.
+        name: Name,
+        /// What it acts on.
+        attach: Attach,
+        /// Whether it acts in compression (else in extension).
+        compression: bool,
+        /// The gap from static equilibrium.
+        gap: Expr,
+        /// Its stiffness once engaged.
+        k: Expr,
     },
     /// `tyre NAME: A -- ROAD = K [, damping C];`
     Tyre {
@@ -232,6 +273,8 @@ pub enum Stmt {
         k: Expr,
         /// Optional damping.
         c: Option<Expr>,
+        /// `, liftoff`: the contact is unilateral (the tyre can leave the road).
+        liftoff: Option<Loc>,
     },
     /// `antiroll NAME: roll PHI [, L -- R, track W] = K;`
     AntiRoll {

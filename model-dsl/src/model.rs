@@ -367,6 +367,8 @@ pub enum ElementKind {
     AntiRoll,
     /// `actuator`: a force input along its stretch.
     Actuator,
+    /// `stop`: a spring beyond a gap (nonlinear; not in the linear `K`).
+    Stop,
 }
 
 impl ElementKind {
@@ -378,6 +380,7 @@ impl ElementKind {
             ElementKind::Tyre => "tyre",
             ElementKind::AntiRollSimple | ElementKind::AntiRoll => "antiroll",
             ElementKind::Actuator => "actuator",
+            ElementKind::Stop => "stop",
         }
     }
 }
@@ -403,8 +406,79 @@ pub struct Element {
     pub damping: Option<PExpr>,
     /// Track width of an anti-roll bar, to be checked non-zero.
     pub track: Option<PExpr>,
+    /// The nonlinear law of the element, if it has one. Its linearisation at static
+    /// equilibrium is what `stiffness` and `damping` hold (see [`Law`]).
+    pub law: Option<Law>,
     /// Where it is declared.
     pub loc: Loc,
+}
+
+/// A nonlinear force law along an element's *compression* `c = -s` (positive when the
+/// ends close), as a deviation from static equilibrium. The linear part of the model
+/// (`stiffness`, `damping`, hence `K`, `C`, `A`) holds the law's linearisation at
+/// equilibrium; the difference is applied through the element's stretch row.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Law {
+    /// A tyre that can leave the road: contact force `max(0, F0 + k c + d c')`, with
+    /// `F0` its static load (from the linear model's equilibrium under `gravity`).
+    /// Linearised: in contact (`k`, `d` as written).
+    LiftOff,
+    /// A spring that acts only beyond `gap` of compression (a bump stop,
+    /// `k max(0, c - gap)`) or of extension (a rebound stop, `-k max(0, -c - gap)`).
+    /// Linearised: open (no stiffness).
+    Stop {
+        /// Whether it acts in compression (else in extension).
+        compression: bool,
+        /// The gap from static equilibrium, m (or rad).
+        gap: PExpr,
+        /// Its stiffness once engaged.
+        k: PExpr,
+    },
+    /// A damper with one coefficient in compression (`c' > 0`) and another in rebound.
+    /// Linearised: the mean of the two, the equivalent linear damper of a harmonic
+    /// motion (it dissipates the same energy per cycle).
+    Asymmetric {
+        /// Coefficient in compression.
+        compression: PExpr,
+        /// Coefficient in rebound.
+        rebound: PExpr,
+    },
+    /// A piecewise-linear force against compression velocity through `points`
+    /// (`(v, F)`, m/s and N, `v` strictly increasing, `F` non-decreasing, through the
+    /// origin), extended linearly beyond its ends. Linearised: the mean of the slopes
+    /// of the two segments that meet at `v = 0` (the slope of the one segment that
+    /// crosses it, when `0` is not a point).
+    Table {
+        /// The points, exact.
+        points: Vec<(Rational, Rational)>,
+    },
+}
+
+impl Law {
+    /// The slope of a table at the origin as defined in [`Law::Table`].
+    pub fn table_slope(points: &[(Rational, Rational)]) -> Option<Rational> {
+        let slope = |i: usize| -> Option<Rational> {
+            let (v0, f0) = points.get(i)?;
+            let (v1, f1) = points.get(i + 1)?;
+            f1.checked_sub(*f0)?.checked_div(v1.checked_sub(*v0)?)
+        };
+        let n = points.len();
+        if n < 2 {
+            return None;
+        }
+        // Index of the last segment start at or left of 0.
+        let zero = Rational::ZERO;
+        let i = points.iter().rposition(|(v, _)| *v <= zero);
+        match i {
+            None => slope(0),
+            Some(i) if i + 1 >= n => slope(n - 2),
+            Some(i) if points[i].0 == zero && i > 0 => {
+                let s = slope(i - 1)?.checked_add(slope(i)?)?;
+                s.checked_div(Rational::int(2))
+            }
+            Some(i) => slope(i),
+        }
+    }
 }
 
 /// What an output measures.
@@ -418,8 +492,12 @@ pub enum OutputKind {
     Accel(Lin),
     /// The compression of an element (minus its stretch), by element index.
     Deflection(usize),
-    /// The compressive force of an element, `-(k s + c s')`, by element index.
+    /// The compressive force of an element, `-(k s + c s')`, by element index; for a
+    /// nonlinear element its law's force.
     Force(usize),
+    /// The total load of a tyre: its static load under `gravity` plus its force
+    /// (the contact force, never negative on a `liftoff` tyre), by element index.
+    Load(usize),
 }
 
 /// A named output.
@@ -494,6 +572,8 @@ pub struct Model {
     pub outputs: Vec<Output>,
     /// Sample time of the emitted discrete model, s (1 ms unless the file says).
     pub sample_time: f64,
+    /// `gravity = g;`: the gravitational acceleration, m/s^2, and where it is given.
+    pub gravity: Option<(PExpr, Loc)>,
     /// Warnings found while validating (rigid-body modes, ...).
     pub warnings: Vec<Diagnostic>,
 }
@@ -766,10 +846,59 @@ impl Model {
                 }
             }
         }
+        for e in &self.elements {
+            let checks: Vec<(&str, &PExpr, bool)> = match &e.law {
+                Some(Law::Stop { gap, k, .. }) => vec![("gap", gap, true), ("stiffness", k, true)],
+                Some(Law::Asymmetric {
+                    compression,
+                    rebound,
+                }) => vec![
+                    ("compression damping", compression, false),
+                    ("rebound damping", rebound, false),
+                ],
+                _ => Vec::new(),
+            };
+            for (what, p, non_negative) in checks {
+                let x = p.eval(v);
+                if !x.is_finite() || (non_negative && x < 0.0) {
+                    let want = if non_negative {
+                        "a finite value of zero or more"
+                    } else {
+                        "a finite value"
+                    };
+                    diags.push(Diagnostic::error(
+                        e.loc,
+                        format!(
+                            "{} `{}`: {what} `{}` = {x}: expected {want}",
+                            e.kind.keyword(),
+                            e.name,
+                            p.show(&names)
+                        ),
+                    ));
+                }
+            }
+        }
+        if let Some((g, at)) = &self.gravity {
+            let x = g.eval(v);
+            if !(x.is_finite() && x > 0.0) {
+                diags.push(Diagnostic::error(
+                    *at,
+                    format!(
+                        "gravity `{}` = {x}: expected a positive acceleration (m/s^2)",
+                        g.show(&names)
+                    ),
+                ));
+            }
+        }
         if diags.has_errors() {
             Err(diags)
         } else {
             Ok(())
         }
+    }
+
+    /// Whether any element has a nonlinear law.
+    pub fn is_nonlinear(&self) -> bool {
+        self.elements.iter().any(|e| e.law.is_some())
     }
 }

@@ -40,6 +40,8 @@ pub const KEYWORDS: &[&str] = &[
     "antiroll",
     "actuator",
     "output",
+    "gravity",
+    "stop",
 ];
 
 /// The keywords inside a `body { ... }` block.
@@ -603,6 +605,27 @@ fn keyword_name(input: ParseStream, words: &[&'static str], what: &str) -> syn::
     })
 }
 
+/// One of a few option words, reported at the word itself when it is another one.
+fn one_of(input: ParseStream, words: &[&'static str], what: &str) -> syn::Result<Keyword> {
+    let Some(id) = try_ident(input)? else {
+        return Err(input.error(format!("expected {what}")));
+    };
+    match words.iter().find(|w| id == **w) {
+        Some(w) => Ok(Keyword {
+            text: std::borrow::Cow::Borrowed(w),
+            loc: Loc::of_ident(id.span(), w.chars().count()),
+        }),
+        None => {
+            let n = name_of(&id)?;
+            let mut msg = format!("expected {what}, found `{}`", n.text);
+            if let Some(s) = did_you_mean(&n.text, words.iter().copied()) {
+                msg.push_str(&format!("; did you mean `{s}`?"));
+            }
+            Err(syn::Error::new(id.span(), msg))
+        }
+    }
+}
+
 fn keyword(input: ParseStream, kw: &str) -> syn::Result<Loc> {
     let Some(id) = try_ident(input)? else {
         return Err(input.error(format!("expected `{kw}`")));
@@ -750,19 +773,55 @@ fn parse_item(input: ParseStream) -> syn::Result<Parsed> {
             let n = name(input, "the element's name")?;
             colon(input, &n)?;
             let attach = attach(input)?;
+            let damper = kw.text == "damper";
             expect_eq(
                 input,
-                if kw.text == "spring" {
-                    "the stiffness"
+                if damper {
+                    "the damping coefficient (or `compression C1, rebound C2`, or `table [(v, F), ...]`)"
                 } else {
-                    "the damping coefficient"
+                    "the stiffness"
                 },
             )?;
+            let (value, law) = if damper {
+                damper_value(input)?
+            } else {
+                (expr(input)?, None)
+            };
             Stmt::SpringOrDamper {
-                damper: kw.text == "damper",
+                damper,
                 name: n,
                 attach,
-                value: expr(input)?,
+                value,
+                law,
+            }
+        }
+        "gravity" => {
+            expect_eq(input, "the gravitational acceleration (m/s^2)")?;
+            Stmt::Gravity(expr(input)?)
+        }
+        "stop" => {
+            let n = name(input, "the stop's name")?;
+            colon(input, &n)?;
+            let attach = attach(input)?;
+            if !input.peek(Token![,]) {
+                return Err(input.error(
+                    "expected `, compression GAP` or `, extension GAP` after the stop's ends",
+                ));
+            }
+            input.parse::<Token![,]>()?;
+            let side = one_of(
+                input,
+                &["compression", "extension"],
+                "`compression` or `extension`",
+            )?;
+            let gap = expr(input)?;
+            expect_eq(input, "the stop's stiffness")?;
+            Stmt::Stop {
+                name: n,
+                attach,
+                compression: side.text == "compression",
+                gap,
+                k: expr(input)?,
             }
         }
         "tyre" => {
@@ -773,19 +832,30 @@ fn parse_item(input: ParseStream) -> syn::Result<Parsed> {
             let road = path(input, "the road input under the tyre")?;
             expect_eq(input, "the tyre stiffness")?;
             let k = expr(input)?;
-            let c = if input.peek(Token![,]) {
+            let mut c = None;
+            let mut liftoff = None;
+            while input.peek(Token![,]) {
                 input.parse::<Token![,]>()?;
-                keyword(input, "damping")?;
-                Some(expr(input)?)
-            } else {
-                None
-            };
+                let at = input.span();
+                let word = one_of(input, &["damping", "liftoff"], "`damping C` or `liftoff`")?;
+                match &*word.text {
+                    "damping" if c.is_none() => c = Some(expr(input)?),
+                    "liftoff" if liftoff.is_none() => liftoff = Some(word.loc),
+                    _ => {
+                        return Err(syn::Error::new(
+                            at,
+                            format!("`{}` is given twice", word.text),
+                        ))
+                    }
+                }
+            }
             Stmt::Tyre {
                 name: n,
                 upper,
                 road,
                 k,
                 c,
+                liftoff,
             }
         }
         "antiroll" => {
@@ -853,6 +923,53 @@ fn parse_item(input: ParseStream) -> syn::Result<Parsed> {
         }
     };
     Ok(Parsed::Item(item(stmt)))
+}
+
+/// The value of a damper: a coefficient, `compression C1, rebound C2`, or a table.
+fn damper_value(input: ParseStream) -> syn::Result<(Expr, Option<DamperLaw>)> {
+    if input.peek(Ident) && !input.peek2(Token![.]) {
+        let fork = input.fork();
+        let id: Ident = fork.parse()?;
+        if id == "compression" {
+            let loc = Loc::of_ident(id.span(), "compression".len());
+            input.advance_to(&fork);
+            let c1 = expr(input)?;
+            if !input.peek(Token![,]) {
+                return Err(
+                    input.error("expected `, rebound C2` after the compression coefficient")
+                );
+            }
+            input.parse::<Token![,]>()?;
+            keyword(input, "rebound")?;
+            let rebound = expr(input)?;
+            return Ok((c1, Some(DamperLaw::Asymmetric { loc, rebound })));
+        }
+        if id == "table" {
+            let loc = Loc::of_ident(id.span(), "table".len());
+            input.advance_to(&fork);
+            if !input.peek(token::Bracket) {
+                return Err(input.error("expected `[` and the table's points `(v, F), ...`"));
+            }
+            let content;
+            syn::bracketed!(content in input);
+            let mut points = Vec::new();
+            while !content.is_empty() {
+                if !content.peek(token::Paren) {
+                    return Err(content.error(
+                        "expected a point `(v, F)`: compression velocity in m/s, force in N",
+                    ));
+                }
+                points.push(pair(&content)?);
+                if content.is_empty() {
+                    break;
+                }
+                content.parse::<Token![,]>()?;
+            }
+            let zero = Expr::Num(Rational::ZERO, loc);
+            return Ok((zero, Some(DamperLaw::Table { loc, points })));
+        }
+    }
+    Ok((expr(input)?, None))
 }
 
 fn parse_body_line(input: ParseStream) -> syn::Result<Option<BodyLine>> {

@@ -66,9 +66,19 @@ struct Resolver<'a> {
     warnings: Vec<Diagnostic>,
     syms: HashMap<String, (Sym, Loc)>,
     m: Model,
+    /// What needs `gravity = g;` (lift-off tyres, `load(..)` outputs): where, and why.
+    needs_gravity: Vec<(Loc, String)>,
 }
 
-const RESERVED: &[&str] = &["ground", "disp", "vel", "accel", "deflection", "force"];
+const RESERVED: &[&str] = &[
+    "ground",
+    "disp",
+    "vel",
+    "accel",
+    "deflection",
+    "force",
+    "load",
+];
 
 /// Resolves parsed statements into a model, or returns every problem found.
 pub fn resolve(
@@ -110,8 +120,10 @@ pub fn resolve(
             elements: Vec::new(),
             outputs: Vec::new(),
             sample_time: 1e-3,
+            gravity: None,
             warnings: Vec::new(),
         },
+        needs_gravity: Vec::new(),
     };
     r.reserve(&items);
     r.run(items);
@@ -202,7 +214,7 @@ impl Resolver<'_> {
                 }
                 Stmt::Road { .. } => roads += 1,
                 Stmt::Output { .. } => outputs += 1,
-                Stmt::Model(_) | Stmt::SampleTime(_) => {}
+                Stmt::Model(_) | Stmt::SampleTime(_) | Stmt::Gravity(_) => {}
                 _ => elements += 1,
             }
         }
@@ -257,6 +269,14 @@ impl Resolver<'_> {
             self.errors.push(Diagnostic::global(
                 "the model has no degree of freedom: expected a `mass NAME = m;` or a `body NAME { heave x; ... }`",
             ));
+        }
+        if self.m.gravity.is_none() {
+            for (at, what) in std::mem::take(&mut self.needs_gravity) {
+                self.err(
+                    at,
+                    format!("{what} needs the static loads under gravity: expected `gravity = g;` in the model (with `param g: m/s^2 = 9.81;`)"),
+                );
+            }
         }
         self.check_outputs_and_paths();
     }
@@ -433,11 +453,82 @@ impl Resolver<'_> {
                     loc: name.loc,
                 });
             }
+            Stmt::Gravity(e) => {
+                if let Some((_, at)) = &self.m.gravity {
+                    let at = *at;
+                    self.err(
+                        e.loc(),
+                        format!("`gravity` is given twice (first at {}:{}): expected one `gravity = g;`", at.line, at.col),
+                    );
+                    return;
+                }
+                let accel = Dim::LENGTH.div(Dim::TIME.powi(2));
+                if let Some(g) = self.laurent_typed(&e, accel, "an acceleration", "m/s^2") {
+                    let v = g.eval(&self.m.defaults());
+                    if !(v > 0.0 && v.is_finite()) {
+                        self.err(
+                            e.loc(),
+                            format!("gravity {v}: expected a positive acceleration in m/s^2 (9.81 on Earth)"),
+                        );
+                    }
+                    self.m.gravity = Some((g, e.loc()));
+                }
+            }
+            Stmt::Stop {
+                name,
+                attach,
+                compression,
+                gap,
+                k,
+            } => {
+                let Some((stretch, sdim)) = self.attach(&attach, &name) else {
+                    self.declare(&name, Sym::Element(usize::MAX));
+                    return;
+                };
+                let what = if sdim == Dim::ONE {
+                    "an angle"
+                } else {
+                    "a length"
+                };
+                let unit = if sdim == Dim::ONE { "rad" } else { "m" };
+                let g = self.laurent_typed(&gap, sdim, &format!("a gap ({what})"), unit);
+                if let Some(g) = &g {
+                    let v = g.eval(&self.m.defaults());
+                    if !(v >= 0.0 && v.is_finite()) {
+                        self.err(
+                            gap.loc(),
+                            format!("stop `{}`: gap {v}: expected a gap of zero or more ({unit}) from static equilibrium", name.text),
+                        );
+                    }
+                }
+                let ks = self.coefficient(&k, sdim.stiffness_for(), "stiffness", sdim);
+                let (Some(g), Some(ks)) = (g, ks) else {
+                    self.declare(&name, Sym::Element(usize::MAX));
+                    return;
+                };
+                let law = Law::Stop {
+                    compression,
+                    gap: g,
+                    k: ks,
+                };
+                self.element(
+                    name,
+                    doc,
+                    ElementKind::Stop,
+                    stretch,
+                    sdim,
+                    None,
+                    None,
+                    None,
+                    Some(law),
+                );
+            }
             Stmt::SpringOrDamper {
                 damper,
                 name,
                 attach,
                 value,
+                law,
             } => {
                 let kind = if damper {
                     ElementKind::Damper
@@ -448,13 +539,47 @@ impl Resolver<'_> {
                     self.declare(&name, Sym::Element(usize::MAX));
                     return;
                 };
-                let k = if damper {
-                    self.coefficient(&value, sdim.damping_for(), "damping", sdim)
-                } else {
-                    self.coefficient(&value, sdim.stiffness_for(), "stiffness", sdim)
+                let (k, law) = match law {
+                    None if damper => (
+                        self.coefficient(&value, sdim.damping_for(), "damping", sdim),
+                        None,
+                    ),
+                    None => (
+                        self.coefficient(&value, sdim.stiffness_for(), "stiffness", sdim),
+                        None,
+                    ),
+                    Some(ast::DamperLaw::Asymmetric { rebound, .. }) => {
+                        let c1 = self.coefficient(&value, sdim.damping_for(), "damping", sdim);
+                        let c2 = self.coefficient(&rebound, sdim.damping_for(), "damping", sdim);
+                        let (Some(c1), Some(c2)) = (c1, c2) else {
+                            self.declare(&name, Sym::Element(usize::MAX));
+                            return;
+                        };
+                        let mean = PExpr::Div(
+                            Box::new(PExpr::Add(Box::new(c1.clone()), Box::new(c2.clone()))),
+                            Box::new(PExpr::Num(Rational::int(2))),
+                        );
+                        (
+                            Some(mean),
+                            Some(Law::Asymmetric {
+                                compression: c1,
+                                rebound: c2,
+                            }),
+                        )
+                    }
+                    Some(ast::DamperLaw::Table { loc, points }) => {
+                        let Some(pts) = self.table(&name, loc, &points) else {
+                            self.declare(&name, Sym::Element(usize::MAX));
+                            return;
+                        };
+                        let slope = Law::table_slope(&pts).unwrap_or(Rational::ZERO);
+                        (Some(PExpr::Num(slope)), Some(Law::Table { points: pts }))
+                    }
                 };
                 let (stiffness, damping) = if damper { (None, k) } else { (k, None) };
-                self.element(name, doc, kind, stretch, sdim, stiffness, damping, None);
+                self.element(
+                    name, doc, kind, stretch, sdim, stiffness, damping, None, law,
+                );
             }
             Stmt::Tyre {
                 name,
@@ -462,6 +587,7 @@ impl Resolver<'_> {
                 road,
                 k,
                 c,
+                liftoff,
             } => {
                 let attach = Attach::Between(upper.clone(), road.clone());
                 match self.lookup_path(&road) {
@@ -486,7 +612,22 @@ impl Resolver<'_> {
                 let cs = c
                     .as_ref()
                     .and_then(|c| self.coefficient(c, sdim.damping_for(), "damping", sdim));
-                self.element(name, doc, ElementKind::Tyre, stretch, sdim, ks, cs, None);
+                if let Some(at) = liftoff {
+                    self.needs_gravity
+                        .push((at, format!("tyre `{}` with `liftoff`", name.text)));
+                }
+                let law = liftoff.map(|_| Law::LiftOff);
+                self.element(
+                    name,
+                    doc,
+                    ElementKind::Tyre,
+                    stretch,
+                    sdim,
+                    ks,
+                    cs,
+                    None,
+                    law,
+                );
             }
             Stmt::AntiRoll {
                 name,
@@ -508,6 +649,7 @@ impl Resolver<'_> {
                     None,
                     None,
                     None,
+                    None,
                 );
             }
             Stmt::Output { name, func, arg } => self.output(name, doc, func, arg),
@@ -525,6 +667,7 @@ impl Resolver<'_> {
         stiffness: Option<PExpr>,
         damping: Option<PExpr>,
         track: Option<PExpr>,
+        law: Option<Law>,
     ) {
         let idx = self.m.elements.len();
         if !self.declare(&name, Sym::Element(idx)) {
@@ -562,8 +705,109 @@ impl Resolver<'_> {
             stiffness,
             damping,
             track,
+            law,
             loc: name.loc,
         });
+    }
+
+    /// The points of a damper table, exact, checked: at least two, velocities strictly
+    /// increasing, forces non-decreasing (a damper never pushes against its motion
+    /// harder at a lower speed), and through the origin.
+    fn table(
+        &mut self,
+        name: &ast::Name,
+        loc: Loc,
+        points: &[(ast::Expr, ast::Expr)],
+    ) -> Option<Vec<(Rational, Rational)>> {
+        let mut out = Vec::with_capacity(points.len());
+        let mut ok = true;
+        for (v, f) in points {
+            let mut num = |e: &ast::Expr, what: &str| -> Option<Rational> {
+                let r = self
+                    .pexpr(e, true)
+                    .and_then(|(p, _)| p.to_expr().ok().flatten())
+                    .and_then(|x| x.as_constant());
+                if r.is_none() {
+                    self.err(
+                        e.loc(),
+                        format!(
+                            "damper `{}`: a table entry must be a number: expected {what}",
+                            name.text
+                        ),
+                    );
+                }
+                r
+            };
+            let (Some(v), Some(f)) = (num(v, "a velocity in m/s"), num(f, "a force in N")) else {
+                ok = false;
+                continue;
+            };
+            out.push((v, f));
+        }
+        if !ok {
+            return None;
+        }
+        if out.len() < 2 {
+            self.err(
+                loc,
+                format!(
+                    "damper `{}`: the table has {} point(s): expected at least two `(v, F)` points",
+                    name.text,
+                    out.len()
+                ),
+            );
+            return None;
+        }
+        for (i, w) in out.windows(2).enumerate() {
+            let at = points[i + 1].0.loc().to(points[i + 1].1.loc());
+            if w[1].0 <= w[0].0 {
+                self.err(
+                    at,
+                    format!("damper `{}`: velocity {} after {}: expected strictly increasing velocities", name.text, w[1].0.to_f64(), w[0].0.to_f64()),
+                );
+                return None;
+            }
+            if w[1].1 < w[0].1 {
+                self.err(
+                    at,
+                    format!("damper `{}`: the force falls from {} N to {} N: expected a monotone (non-decreasing) table", name.text, w[0].1.to_f64(), w[1].1.to_f64()),
+                );
+                return None;
+            }
+        }
+        let zero = Rational::ZERO;
+        let (first, last) = (out[0].0, out[out.len() - 1].0);
+        let at_zero = if first > zero || last < zero {
+            None
+        } else {
+            let i = out.iter().rposition(|(v, _)| *v <= zero).unwrap_or(0);
+            if out[i].0 == zero {
+                Some(out[i].1)
+            } else {
+                let (v0, f0) = out[i];
+                let (v1, f1) = out[i + 1];
+                // f0 + (0 - v0) (f1 - f0) / (v1 - v0), exactly.
+                f1.checked_sub(f0)
+                    .and_then(|d| d.checked_mul(v0.checked_neg()?))
+                    .and_then(|d| d.checked_div(v1.checked_sub(v0)?))
+                    .and_then(|d| d.checked_add(f0))
+            }
+        };
+        if at_zero != Some(zero) {
+            let msg = match at_zero {
+                None => "its velocities do not reach v = 0".to_string(),
+                Some(f) => format!("it gives {} N at v = 0", f.to_f64()),
+            };
+            self.err(
+                loc,
+                format!(
+                    "damper `{}`: the table must pass through the origin (0, 0): {msg}",
+                    name.text
+                ),
+            );
+            return None;
+        }
+        Some(out)
     }
 
     /// Whether every coefficient of the stretch sums to zero for all parameter values
@@ -838,7 +1082,7 @@ impl Resolver<'_> {
             self.declare(&name, Sym::Element(usize::MAX));
             return;
         }
-        self.element(name, doc, kind, stretch, Dim::ONE, ks, None, track);
+        self.element(name, doc, kind, stretch, Dim::ONE, ks, None, track, None);
     }
 
     fn output(&mut self, name: ast::Name, doc: String, func: ast::Name, arg: ast::Expr) {
@@ -886,7 +1130,7 @@ impl Resolver<'_> {
                     }
                 }
             }
-            "deflection" | "force" => {
+            "deflection" | "force" | "load" => {
                 let ast::Expr::Path(p) = &arg else {
                     self.err(
                         arg.loc(),
@@ -904,7 +1148,17 @@ impl Resolver<'_> {
                             self.err(n.loc, format!("`{}(..)` of actuator `{}`: its force is an input; expected a spring, damper, tyre or anti-roll bar", func.text, n.text));
                             return;
                         }
-                        if func.text == "deflection" {
+                        if func.text == "load" {
+                            if el.kind != ElementKind::Tyre {
+                                self.err(n.loc, format!("`load(..)` of {} `{}`: expected a tyre (its static load plus its force, the contact force)", el.kind.keyword(), n.text));
+                                return;
+                            }
+                            self.needs_gravity.push((
+                                func.loc,
+                                format!("output `{}` (`load` of a tyre)", name.text),
+                            ));
+                            (OutputKind::Load(e), el.stretch_dim.force_for())
+                        } else if func.text == "deflection" {
                             (OutputKind::Deflection(e), el.stretch_dim)
                         } else {
                             (OutputKind::Force(e), el.stretch_dim.force_for())
@@ -924,9 +1178,9 @@ impl Resolver<'_> {
             other => {
                 let d = Diagnostic::error(
                     func.loc,
-                    format!("unknown output function `{other}`: expected disp, vel, accel, deflection or force"),
+                    format!("unknown output function `{other}`: expected disp, vel, accel, deflection, force or load"),
                 )
-                .suggest(other, ["disp", "vel", "accel", "deflection", "force"]);
+                .suggest(other, ["disp", "vel", "accel", "deflection", "force", "load"]);
                 self.errors.push(d);
                 return;
             }
