@@ -751,9 +751,10 @@ impl Resolver<'_> {
             self.err(
                 loc,
                 format!(
-                    "damper `{}`: the table has {} point(s): expected at least two `(v, F)` points",
+                    "damper `{}`: the table has {} point{}: expected at least two `(v, F)` points",
                     name.text,
-                    out.len()
+                    out.len(),
+                    if out.len() == 1 { "" } else { "s" }
                 ),
             );
             return None;
@@ -801,7 +802,7 @@ impl Resolver<'_> {
             self.err(
                 loc,
                 format!(
-                    "damper `{}`: the table must pass through the origin (0, 0): {msg}",
+                    "damper `{}`: {msg}: expected a table through the origin (0, 0), no force at rest",
                     name.text
                 ),
             );

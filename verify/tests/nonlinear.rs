@@ -392,3 +392,36 @@ fn table_damper_interpolates_and_is_linearised_at_the_mean_slope_at_the_origin()
         assert!((yo[0] - want).abs() < 1e-9, "output at {v}: {}", yo[0]);
     }
 }
+
+#[test]
+fn physically_invalid_nonlinear_values_are_refused_before_any_number() {
+    let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../models"));
+    let path = if dir.join("qcm-nonlinear.sprung").exists() {
+        dir.join("qcm-nonlinear.sprung")
+    } else {
+        dir.join("next/qcm-nonlinear.sprung")
+    };
+    for (name, value, says) in [
+        (
+            "gap_bump",
+            -0.01,
+            "gap `gap_bump` = -0.01: expected a finite value of zero or more",
+        ),
+        (
+            "k_rebstop",
+            -5.0,
+            "stiffness `k_rebstop` = -5: expected a finite value of zero or more",
+        ),
+        (
+            "g",
+            0.0,
+            "gravity `g` = 0: expected a positive acceleration",
+        ),
+    ] {
+        let err = codegen::evaluate_file(&path, &[(name.to_string(), value)])
+            .err()
+            .unwrap_or_else(|| panic!("{name} = {value} accepted"));
+        let text = err.to_string();
+        assert!(text.contains(says), "{name}: {text}");
+    }
+}

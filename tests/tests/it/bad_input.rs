@@ -265,6 +265,7 @@ fn file_case(path: &Path) -> Case {
         "many_errors" => Some("ms"),
         "unknown_keyword_spring" => Some("spring"),
         "unknown_roll_coordinate" => Some("phi"),
+        "liftoff_misspelt" => Some("liftoff"),
         "misspelt_roll_in_antiroll" | "misspelt_track" | "misspelt_damping" => None,
         _ => None,
     };
@@ -1087,7 +1088,9 @@ fn command_cases(dir: &Path) -> Vec<Case> {
         std::fs::create_dir_all(&models).expect("models folder");
         for e in std::fs::read_dir(root().join("models")).expect("models") {
             let e = e.expect("entry").path();
-            std::fs::copy(&e, models.join(e.file_name().expect("name"))).expect("copy");
+            if e.is_file() {
+                std::fs::copy(&e, models.join(e.file_name().expect("name"))).expect("copy");
+            }
         }
         std::fs::copy(
             root().join("tests/bad/missing_semicolon.sprung"),
