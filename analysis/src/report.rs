@@ -979,20 +979,35 @@ fn quarter(
     let (ms0, mu0) = (st.param("ms")?, st.param("mu")?);
     let static_load = (ms0 + mu0) * G;
     let tf_peak = info(&l, &["y"], STEP, "tyre_force")?.peak;
-    let ratio = tf_peak / static_load;
-    w.p(&format!(
-        "The dynamic tyre force peaks at {} N, {} times the static wheel load ({} N): {}",
-        sig(tf_peak),
-        sig(ratio),
-        sig(static_load),
-        if ratio > 1.0 {
+    // Lift-off depends on the minimum of the contact force, not on its peak: on a step
+    // up the dynamic force dips below zero only after its peak; on a drop (the same
+    // response, negated) its peak becomes the dip.
+    let tf_min = r
+        .column("tyre_force")
+        .map(|c| c.iter().copied().fold(f64::INFINITY, f64::min))
+        .unwrap_or(f64::NAN);
+    let (up_min, down_min) = (static_load + tf_min, static_load - tf_peak);
+    let verdict = |min: f64, what: &str| {
+        if min < 0.0 {
             format!(
-                "a real tyre would leave the road during a {STEP} m step, which this linear \
-                 model (like the thesis's) cannot show."
+                "on a {STEP} m {what} the contact force would fall to {} N: a real tyre leaves the road, which this linear model (like the thesis's) cannot show",
+                sig(min)
             )
         } else {
-            format!("the tyre stays on the road during a {STEP} m step (the linear model holds).")
+            format!(
+                "on a {STEP} m {what} the contact force stays above {} N: the wheel stays on the road",
+                sig(min)
+            )
         }
+    };
+    w.p(&format!(
+        "The dynamic tyre force of the {STEP} m step up runs from {} N to {} N, {} times the static wheel load ({} N) at its peak. Lift-off depends on the minimum of the contact force (static load plus dynamic force), not on its peak: {}; {} (the same response, negated). Section 6 runs both on the nonlinear quarter car.",
+        sig(tf_min),
+        sig(tf_peak),
+        sig(tf_peak / static_load),
+        sig(static_load),
+        verdict(up_min, "step up"),
+        verdict(down_min, "drop"),
     ));
 
     // 1.2 ms x mu sweep.

@@ -139,6 +139,24 @@ pub fn warn_road_placement(m: &model_dsl::Model, ctx: &mut Ctx) {
     }
 }
 
+/// Says on stderr that a linear analysis of a nonlinear model uses its linearisation at
+/// static equilibrium (tyres in contact, stops open, dampers at their mean slope).
+pub fn note_linearised(m: &model_dsl::Model, what: &str, ctx: &mut Ctx) {
+    if m.is_nonlinear() {
+        let names: Vec<&str> = m
+            .elements
+            .iter()
+            .filter(|e| e.law.is_some())
+            .map(|e| e.name.as_str())
+            .collect();
+        ctx.warn(&format!(
+            "note: {}: {what} uses the linearisation at static equilibrium (tyres in contact, stops open, dampers at their mean slope) of the nonlinear elements {}; `sprung simulate` runs the nonlinear model\n",
+            m.file,
+            names.join(", ")
+        ));
+    }
+}
+
 /// Writes the warnings about parameter values (negative damping, ...) to stderr.
 pub fn warn_values(m: &model_dsl::Model, values: &[f64], ctx: &mut Ctx) {
     let w = m.value_warnings(values);

@@ -77,6 +77,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     }
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
     crate::common::warn_road_placement(&ev.model, ctx);
+    crate::common::note_linearised(&ev.model, "comfort (a spectral analysis)", ctx);
     let tracks = tracks.unwrap_or_else(|| road::default_tracks(&ev.model, &ev.numeric.values));
     let opt = ComfortOptions {
         speed: a.speed,

@@ -99,6 +99,9 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let mut title = String::new();
     for (label, set) in runs {
         let ev = evaluate(&a.model.model, &set, ctx)?;
+        if curves.is_empty() {
+            crate::common::note_linearised(&ev.model, "the frequency response", ctx);
+        }
         if let Err(e) = analysis::lti::Lti::from_evaluated(&ev).check_stable() {
             ctx.warn(&format!(
                 "{}: warning: {e}; the frequency response then describes no steady state",

@@ -29,6 +29,7 @@ pub struct Args {
 /// Runs `modes`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
+    crate::common::note_linearised(&ev.model, "modes", ctx);
     let md = analysis::modes::modes(&ev, a.undamped)
         .map_err(|e| Failure::input(crate::common::in_file(&ev.model.file, &e.to_string())))?;
     Ok(match a.format {

@@ -88,6 +88,7 @@ pub struct Args {
 /// Runs `sweep`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let model = load_model(&a.model.model, ctx)?;
+    crate::common::note_linearised(&model, "sweep", ctx);
     let file = model.file.clone();
     let fail = |e: String| Failure::input(crate::common::in_file(&file, &e));
     let input = match a.input {
