@@ -1001,13 +1001,13 @@ fn quarter(
         }
     };
     w.p(&format!(
-        "The dynamic tyre force of the {STEP} m step up runs from {} N to {} N, {} times the static wheel load ({} N) at its peak. Lift-off depends on the minimum of the contact force (static load plus dynamic force), not on its peak: {}; {} (the same response, negated). Section 6 runs both on the nonlinear quarter car.",
+        "The dynamic tyre force of the {STEP} m step up runs from {} N to {} N, {} times the static wheel load ({} N) at its peak. Lift-off depends on the minimum of the contact force (static load plus dynamic force), not on its peak: {}; {}. Section 6 runs both on the nonlinear quarter car.",
         sig(tf_min),
         sig(tf_peak),
         sig(tf_peak / static_load),
         sig(static_load),
         verdict(up_min, "step up"),
-        verdict(down_min, "drop"),
+        verdict(down_min, "drop (the same response, negated)"),
     ));
 
     // 1.2 ms x mu sweep.

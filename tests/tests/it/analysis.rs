@@ -670,7 +670,9 @@ fn report_reads_its_models() {
     std::fs::create_dir_all(&models).unwrap();
     for e in std::fs::read_dir(root().join("models")).unwrap() {
         let p = e.unwrap().path();
-        std::fs::copy(&p, models.join(p.file_name().unwrap())).unwrap();
+        if p.is_file() {
+            std::fs::copy(&p, models.join(p.file_name().unwrap())).unwrap();
+        }
     }
     let qcm = models.join("qcm.sprung");
     let text = std::fs::read_to_string(&qcm).unwrap();
