@@ -22,7 +22,6 @@
 //! speed is given; the IRC speed breaker at its design speed of 25 km/h (6.94 m/s);
 //! ISO 8608 roads at their class mean PSD with seed 1; time step 1 ms (exact ZOH).
 
-use std::fmt;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -63,20 +62,113 @@ impl ReportOptions {
     }
 }
 
-/// A failed report.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ReportError(pub String);
-
-impl fmt::Display for ReportError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
+/// A failed report: a model the study cannot use, an analysis that failed on it, or the
+/// output folder.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// `--dt` out of range.
+    #[error("time step {0}: expected 0 < dt <= 0.01 s")]
+    Dt(f64),
+    /// A model file or its parameter values are bad (rendered with their places).
+    #[error("{}", .0.render())]
+    Model(model_dsl::Diagnostics),
+    /// A model's derivation failed.
+    #[error(transparent)]
+    Derive(#[from] codegen::Error),
+    /// A model's numbers are unusable.
+    #[error("{file}: {source}")]
+    Numeric {
+        /// The model file.
+        file: String,
+        /// The cause.
+        #[source]
+        source: codegen::NumericError,
+    },
+    /// The study needs a parameter the model does not have.
+    #[error("{file}: error: the study needs a parameter `{name}`; expected one of: {known}")]
+    NoParam {
+        /// The model file.
+        file: String,
+        /// The parameter.
+        name: String,
+        /// The model's parameters, comma-separated.
+        known: String,
+    },
+    /// The study needs a coordinate the model does not have.
+    #[error("{file}: error: the study needs a coordinate `{name}`")]
+    NoCoord {
+        /// The model file.
+        file: String,
+        /// The coordinate.
+        name: String,
+    },
+    /// The modes of a model could not be computed.
+    #[error("{file}: {source}")]
+    Modes {
+        /// The model file.
+        file: String,
+        /// The cause.
+        #[source]
+        source: crate::modes::ModesError,
+    },
+    /// No mode moves the coordinate the study asks about.
+    #[error("{file}: no mode moves `{coord}` (every mode is a rigid-body one)")]
+    NoMode {
+        /// The model file.
+        file: String,
+        /// The coordinate.
+        coord: String,
+    },
+    /// An analysis of the study failed.
+    #[error(transparent)]
+    Lti(#[from] crate::lti::LtiError),
+    /// Step metrics failed.
+    #[error(transparent)]
+    Step(#[from] crate::stepinfo::StepError),
+    /// A simulation failed.
+    #[error(transparent)]
+    Sim(#[from] crate::sim::SimError),
+    /// A sweep failed.
+    #[error(transparent)]
+    Sweep(#[from] crate::sweep::SweepError),
+    /// A road spec failed.
+    #[error(transparent)]
+    Road(#[from] crate::road::RoadError),
+    /// A figure or a file could not be written.
+    #[error(transparent)]
+    Plot(#[from] plot::PlotError),
+    /// A file or folder could not be read, created, written or deleted.
+    #[error("{}: cannot {what}: {source}", path.display())]
+    Io {
+        /// Where.
+        path: PathBuf,
+        /// `read`, `create`, `write` or `delete`.
+        what: &'static str,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The output path is a file.
+    #[error("{}: exists and is not a folder; expected a folder for the report", .0.display())]
+    NotAFolder(PathBuf),
+    /// The output folder has other files and is not a report.
+    #[error("{}: the folder is not empty and is not a sprung report (it has no {MARKER}); expected a new or empty folder, or a previous report's; --force writes the report into it and keeps its files", .0.display())]
+    NotAReport(PathBuf),
+    /// Files in the way that no report wrote.
+    #[error("{}: {names} {} not written by a sprung report; expected {} out of the way (the report never overwrites a file it did not write, even with --force)", out.display(), if *one { "exists and was" } else { "exist and were" }, if *one { "it" } else { "them" })]
+    Taken {
+        /// The output folder.
+        out: PathBuf,
+        /// The files, quoted and comma-separated (at most five, then a count).
+        names: String,
+        /// Whether there is one.
+        one: bool,
+    },
 }
 
-impl std::error::Error for ReportError {}
-
-fn rerr<E: fmt::Display>(e: E) -> ReportError {
-    ReportError(e.to_string())
+fn io(path: &Path, what: &'static str) -> impl FnOnce(std::io::Error) -> ReportError {
+    let path = path.to_path_buf();
+    move |source| ReportError::Io { path, what, source }
 }
 
 type R<T> = Result<T, ReportError>;
@@ -186,7 +278,7 @@ impl Writer {
 
     fn figure(&mut self, name: &str, caption: &str, charts: &[Chart]) -> R<()> {
         let rel = format!("figures/{name}.svg");
-        plot::save(charts, &self.dir.join(&rel)).map_err(rerr)?;
+        plot::save(charts, &self.dir.join(&rel))?;
         let _ = writeln!(self.md, "![{caption}]({rel})\n\n*{caption}*\n");
         self.files.push(rel);
         Ok(())
@@ -195,7 +287,7 @@ impl Writer {
     fn table(&mut self, name: &str, caption: &str, table: &str, inline: bool) -> R<()> {
         let rel = format!("tables/{name}.md");
         let text = format!("{caption}\n\n{table}");
-        plot::write_atomic(&self.dir.join(&rel), text.as_bytes()).map_err(rerr)?;
+        plot::write_atomic(&self.dir.join(&rel), text.as_bytes())?;
         if inline {
             let _ = writeln!(self.md, "*{caption}* ([{rel}]({rel}))\n\n{table}");
         } else {
@@ -215,19 +307,18 @@ struct Study {
 impl Study {
     fn load(dir: &Path, file: &str) -> R<Study> {
         let path = dir.join(file);
-        let model = model_dsl::load(&path).map_err(|d| ReportError(d.render()))?;
-        let d = codegen::derive(&model).map_err(rerr)?;
+        let model = model_dsl::load(&path).map_err(ReportError::Model)?;
+        let d = codegen::derive(&model)?;
         Ok(Study { model, d })
     }
 
     fn numeric(&self, set: &[(&str, f64)]) -> R<codegen::Numeric> {
         let ov: Vec<(String, f64)> = set.iter().map(|(k, v)| (k.to_string(), *v)).collect();
-        let values = self
-            .model
-            .values_with(&ov)
-            .map_err(|d| ReportError(d.render()))?;
-        codegen::Numeric::new(&self.d, &values)
-            .map_err(|e| ReportError(format!("{}: {e}", self.model.file)))
+        let values = self.model.values_with(&ov).map_err(ReportError::Model)?;
+        codegen::Numeric::new(&self.d, &values).map_err(|source| ReportError::Numeric {
+            file: self.model.file.clone(),
+            source,
+        })
     }
 
     fn at(&self, set: &[(&str, f64)]) -> R<(Vec<f64>, Lti)> {
@@ -240,13 +331,14 @@ impl Study {
 
     /// The model's value of a parameter (its default; a derived one computed), by name.
     fn param(&self, name: &str) -> R<f64> {
-        let i = self.model.param_index(name).ok_or_else(|| {
-            ReportError(format!(
-                "{}: error: the study needs a parameter `{name}`; expected one of: {}",
-                self.model.file,
-                self.model.param_names().join(", ")
-            ))
-        })?;
+        let i = self
+            .model
+            .param_index(name)
+            .ok_or_else(|| ReportError::NoParam {
+                file: self.model.file.clone(),
+                name: name.to_string(),
+                known: self.model.param_names().join(", "),
+            })?;
         Ok(self.model.defaults()[i])
     }
 
@@ -280,12 +372,12 @@ impl Study {
 
     /// The index of a coordinate, by name.
     fn coord(&self, name: &str) -> R<usize> {
-        self.model.coord_index(name).ok_or_else(|| {
-            ReportError(format!(
-                "{}: error: the study needs a coordinate `{name}`",
-                self.model.file
-            ))
-        })
+        self.model
+            .coord_index(name)
+            .ok_or_else(|| ReportError::NoCoord {
+                file: self.model.file.clone(),
+                name: name.to_string(),
+            })
     }
 
     /// Frequency (Hz) and damping ratio of the mode in which coordinate `coord` holds the
@@ -298,8 +390,13 @@ impl Study {
         let c = self.coord(coord)?;
         let num = self.numeric(set)?;
         let labels = crate::labels::coord_labels(&self.model, &num.values);
-        let modes = crate::modes::modes_of(&num.m, &num.k, &num.a, &labels, false)
-            .map_err(|e| ReportError(format!("{}: {e}", self.model.file)))?;
+        let modes =
+            crate::modes::modes_of(&num.m, &num.k, &num.a, &labels, false).map_err(|source| {
+                ReportError::Modes {
+                    file: self.model.file.clone(),
+                    source,
+                }
+            })?;
         modes
             .iter()
             .filter(|m| !m.rigid)
@@ -308,11 +405,9 @@ impl Study {
                 e(a).total_cmp(&e(b))
             })
             .map(|m| (m.frequency_hz, m.damping_ratio.unwrap_or(f64::NAN)))
-            .ok_or_else(|| {
-                ReportError(format!(
-                    "{}: no mode moves `{coord}` (every mode is a rigid-body one)",
-                    self.model.file
-                ))
+            .ok_or_else(|| ReportError::NoMode {
+                file: self.model.file.clone(),
+                coord: coord.to_string(),
             })
     }
 
@@ -358,7 +453,7 @@ pub fn frequencies(lti: &Lti) -> Vec<(f64, f64)> {
 fn idx(lti: &Lti, names: &[&str]) -> R<Vec<usize>> {
     names
         .iter()
-        .map(|n| lti.output_index(n).map_err(rerr))
+        .map(|n| lti.output_index(n).map_err(ReportError::from))
         .collect()
 }
 
@@ -366,9 +461,9 @@ fn combined(lti: &Lti, inputs: &[&str]) -> R<Lti> {
     let ins: Vec<(usize, f64)> = inputs
         .iter()
         .map(|n| lti.input_index(n).map(|i| (i, 1.0)))
-        .collect::<Result<_, _>>()
-        .map_err(rerr)?;
-    lti.combine_inputs(&ins, &inputs.join("+")).map_err(rerr)
+        .collect::<Result<_, _>>()?;
+    lti.combine_inputs(&ins, &inputs.join("+"))
+        .map_err(ReportError::from)
 }
 
 /// The step-metrics table of a model: one row per (step case, output), each case a set of
@@ -407,7 +502,7 @@ fn step_table(l: &Lti, cases: &[(&str, &[&str])], outputs: &[&str]) -> R<String>
 
 fn info(lti: &Lti, inputs: &[&str], amp: f64, out: &str) -> R<StepInfo> {
     let c = combined(lti, inputs)?;
-    let o = c.output_index(out).map_err(rerr)?;
+    let o = c.output_index(out)?;
     stepinfo::stepinfo(
         &c,
         0,
@@ -417,7 +512,7 @@ fn info(lti: &Lti, inputs: &[&str], amp: f64, out: &str) -> R<StepInfo> {
             ..StepOptions::default()
         },
     )
-    .map_err(rerr)
+    .map_err(ReportError::from)
 }
 
 fn step_resp(
@@ -441,7 +536,7 @@ fn step_resp(
             method: Method::Zoh,
         },
     )
-    .map_err(rerr)
+    .map_err(ReportError::from)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -456,7 +551,7 @@ fn road_resp(
     outs: &[&str],
     o: &ReportOptions,
 ) -> R<(Response, Response)> {
-    let r = road::parse(spec).map_err(rerr)?;
+    let r = road::parse(spec)?;
     let run = RoadRun {
         grid: Grid {
             dt: o.dt,
@@ -468,8 +563,8 @@ fn road_resp(
         tracks,
     };
     let oi = idx(lti, outs)?;
-    let resp = sim::simulate_road(&st.model, values, lti, &r, &oi, &run).map_err(rerr)?;
-    let h = sim::road_heights(&st.model, values, &r, &run).map_err(rerr)?;
+    let resp = sim::simulate_road(&st.model, values, lti, &r, &oi, &run)?;
+    let h = sim::road_heights(&st.model, values, &r, &run)?;
     Ok((resp, h))
 }
 
@@ -621,24 +716,20 @@ fn marker_text(files: &[String]) -> String {
 /// Looks at the output path: refuses a file, and a non-empty folder that is not a
 /// previous report unless `force`.
 fn inspect(out: &Path, force: bool) -> R<Target> {
-    let cannot = |e: std::io::Error| ReportError(format!("{}: cannot read: {e}", out.display()));
+    let cannot = io(out, "read");
     match std::fs::symlink_metadata(out) {
         Ok(_) => {}
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Target::New),
-        Err(e) => return Err(cannot(e)),
+        Err(e) => return Err(io(out, "read")(e)),
     }
     // A link to a folder is that folder; a dangling link is in the way like a file.
     let meta = std::fs::metadata(out).map_err(cannot)?;
     if !meta.is_dir() {
-        return Err(ReportError(format!(
-            "{}: exists and is not a folder; expected a folder for the report",
-            out.display()
-        )));
+        return Err(ReportError::NotAFolder(out.to_path_buf()));
     }
     let marker = out.join(MARKER);
     if marker.is_file() {
-        let text = std::fs::read_to_string(&marker)
-            .map_err(|e| ReportError(format!("{}: cannot read: {e}", marker.display())))?;
+        let text = std::fs::read_to_string(&marker).map_err(io(&marker, "read"))?;
         let previous = text
             .lines()
             .map(str::trim)
@@ -656,15 +747,9 @@ fn inspect(out: &Path, force: bool) -> R<Target> {
             legacy: true,
         });
     }
-    let mut entries = std::fs::read_dir(out)
-        .map_err(|e| ReportError(format!("{}: cannot read: {e}", out.display())))?;
+    let mut entries = std::fs::read_dir(out).map_err(io(out, "read"))?;
     if entries.next().is_some() && !force {
-        return Err(ReportError(format!(
-            "{}: the folder is not empty and is not a sprung report (it has no {MARKER}); \
-             expected a new or empty folder, or a previous report's; --force writes the \
-             report into it and keeps its files",
-            out.display()
-        )));
+        return Err(ReportError::NotAReport(out.to_path_buf()));
     }
     Ok(Target::Folder {
         previous: Vec::new(),
@@ -687,22 +772,13 @@ fn install(tmp: &Path, out: &Path, files: &[String], previous: &[String], legacy
         if taken.len() > 5 {
             names.push(format!("and {} more", taken.len() - 5));
         }
-        let one = taken.len() == 1;
-        return Err(ReportError(format!(
-            "{}: {} {} not written by a sprung report; expected {} out of the way (the \
-             report never overwrites a file it did not write, even with --force)",
-            out.display(),
-            names.join(", "),
-            if one {
-                "exists and was"
-            } else {
-                "exist and were"
-            },
-            if one { "it" } else { "them" },
-        )));
+        return Err(ReportError::Taken {
+            out: out.to_path_buf(),
+            names: names.join(", "),
+            one: taken.len() == 1,
+        });
     }
-    let werr =
-        |p: &Path, e: std::io::Error| ReportError(format!("{}: cannot write: {e}", p.display()));
+    let werr = |p: &Path, e: std::io::Error| io(p, "write")(e);
     // First list everything that may be ours once this run is done, so that an
     // interrupted run leaves a marker that covers it.
     let mut union: Vec<String> = previous
@@ -716,15 +792,14 @@ fn install(tmp: &Path, out: &Path, files: &[String], previous: &[String], legacy
         }
     }
     let marker = out.join(MARKER);
-    plot::write_atomic(&marker, marker_text(&union).as_bytes()).map_err(rerr)?;
+    plot::write_atomic(&marker, marker_text(&union).as_bytes())?;
     for f in previous
         .iter()
         .filter(|f| report_path(f) && !files.contains(f))
     {
         let p = out.join(f);
         if std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_file()) {
-            std::fs::remove_file(&p)
-                .map_err(|e| ReportError(format!("{}: cannot delete: {e}", p.display())))?;
+            std::fs::remove_file(&p).map_err(io(&p, "delete"))?;
         }
     }
     for f in files {
@@ -738,7 +813,7 @@ fn install(tmp: &Path, out: &Path, files: &[String], previous: &[String], legacy
             .or_else(|_| std::fs::copy(&from, &to).map(|_| ()))
             .map_err(|e| werr(&to, e))?;
     }
-    plot::write_atomic(&marker, marker_text(files).as_bytes()).map_err(rerr)
+    plot::write_atomic(&marker, marker_text(files).as_bytes()).map_err(ReportError::from)
 }
 
 /// Runs the study and writes the folder.
@@ -756,10 +831,7 @@ fn install(tmp: &Path, out: &Path, files: &[String], previous: &[String], legacy
 /// not write; the output folder is then left as it was.
 pub fn run(o: &ReportOptions) -> Result<ReportSummary, ReportError> {
     if !(o.dt > 0.0 && o.dt <= 0.01) {
-        return Err(ReportError(format!(
-            "time step {}: expected 0 < dt <= 0.01 s",
-            o.dt
-        )));
+        return Err(ReportError::Dt(o.dt));
     }
     let out = &o.out;
     let target = inspect(out, o.force)?;
@@ -768,8 +840,7 @@ pub fn run(o: &ReportOptions) -> Result<ReportSummary, ReportError> {
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."))
         .to_path_buf();
-    std::fs::create_dir_all(&parent)
-        .map_err(|e| ReportError(format!("{}: cannot create: {e}", parent.display())))?;
+    std::fs::create_dir_all(&parent).map_err(io(&parent, "create"))?;
     let name = out
         .file_name()
         .and_then(|f| f.to_str())
@@ -778,8 +849,7 @@ pub fn run(o: &ReportOptions) -> Result<ReportSummary, ReportError> {
     let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
     for sub in ["figures", "tables"] {
-        std::fs::create_dir_all(tmp.join(sub))
-            .map_err(|e| ReportError(format!("{}: cannot create: {e}", tmp.display())))?;
+        std::fs::create_dir_all(tmp.join(sub)).map_err(io(&tmp, "create"))?;
     }
     let mut w = Writer {
         dir: tmp.clone(),
@@ -787,7 +857,7 @@ pub fn run(o: &ReportOptions) -> Result<ReportSummary, ReportError> {
         files: Vec::new(),
     };
     let res = build(&mut w, o).and_then(|claims| {
-        plot::write_atomic(&tmp.join("index.md"), w.md.as_bytes()).map_err(rerr)?;
+        plot::write_atomic(&tmp.join("index.md"), w.md.as_bytes())?;
         w.files.insert(0, "index.md".into());
         Ok(claims)
     });
@@ -800,11 +870,8 @@ pub fn run(o: &ReportOptions) -> Result<ReportSummary, ReportError> {
     };
     let installed = match target {
         Target::New => plot::write_atomic(&tmp.join(MARKER), marker_text(&w.files).as_bytes())
-            .map_err(rerr)
-            .and_then(|()| {
-                std::fs::rename(&tmp, out)
-                    .map_err(|e| ReportError(format!("{}: cannot write: {e}", out.display())))
-            }),
+            .map_err(ReportError::from)
+            .and_then(|()| std::fs::rename(&tmp, out).map_err(io(out, "write"))),
         Target::Folder { previous, legacy } => install(&tmp, out, &w.files, &previous, legacy),
     };
     let _ = std::fs::remove_dir_all(&tmp);
@@ -944,7 +1011,7 @@ fn quarter(
     let mut rows = Vec::new();
     for n in outs {
         let s = info(&l, &["y"], STEP, n)?;
-        let unit = &l.output_units[l.output_index(n).map_err(rerr)?];
+        let unit = &l.output_units[l.output_index(n)?];
         rows.push(vec![
             format!("`{n}` ({unit})"),
             opt(s.rise_time),
@@ -1055,8 +1122,7 @@ fn quarter(
             ],
         ),
         None,
-    )
-    .map_err(rerr)?;
+    )?;
     w.table(
         "qcm_sweep_ms_mu_xs",
         &format!(
@@ -1068,7 +1134,7 @@ fn quarter(
         &sx.to_markdown(),
         false,
     )?;
-    let sa = sweep::sweep(&st.model, &mk("body_acc", vec![Metric::Peak]), None).map_err(rerr)?;
+    let sa = sweep::sweep(&st.model, &mk("body_acc", vec![Metric::Peak]), None)?;
     let rough = "iso8608:C";
     // r.m.s. body acceleration and tyre force on class C at 20 m/s, per (ms, mu).
     let mut rand_acc = Vec::new();
@@ -1984,7 +2050,7 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
         ("bcm_sweep_damping_theta", format!("Bicycle model: pitch `theta` after a {STEP} m front step, over front and rear damping"), vec![v("c1", &damp("c1")?), v("c2", &damp("c2")?)], "theta"),
     ];
     for (name, caption, vary, out) in sets {
-        let r = sweep::sweep(&st.model, &step_spec(vary, out), None).map_err(rerr)?;
+        let r = sweep::sweep(&st.model, &step_spec(vary, out), None)?;
         w.table(name, &caption, &r.to_markdown(), r.rows.len() <= 16)?;
     }
     let mut ch = Chart::new(
@@ -2420,5 +2486,34 @@ mod tests {
         assert_eq!(sig(150000.0), "150000");
         assert_eq!(sig(0.0), "0");
         assert!(monotone(&[1.0, 2.0, 3.0], true) && !monotone(&[1.0, 3.0, 2.0], true));
+    }
+
+    #[test]
+    fn errors_are_typed_with_their_causes() {
+        use std::error::Error as _;
+        let dir = std::env::temp_dir().join(format!("sprung-report-err-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut o = ReportOptions::new(&dir, dir.join("out"));
+        o.dt = 0.0;
+        assert!(matches!(run(&o), Err(ReportError::Dt(x)) if x == 0.0));
+        // An output path that is a file.
+        let file = dir.join("a-file");
+        std::fs::write(&file, "x").unwrap();
+        let o = ReportOptions::new(&dir, &file);
+        let e = run(&o).unwrap_err();
+        assert!(
+            matches!(&e, ReportError::NotAFolder(p) if *p == file),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains("exists and is not a folder"));
+        // A folder without the models: the model error, rendered, with no source of its own.
+        let o = ReportOptions::new(dir.join("no-models"), dir.join("out2"));
+        let e = run(&o).unwrap_err();
+        assert!(matches!(e, ReportError::Model(_)), "{e:?}");
+        // An I/O cause stays reachable through `source()`.
+        let e = io(&file, "read")(std::io::Error::other("boom"));
+        assert_eq!(e.source().map(|s| s.to_string()), Some("boom".into()));
+        assert!(e.to_string().ends_with("cannot read: boom"));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
