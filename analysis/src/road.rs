@@ -56,7 +56,6 @@
 //! longitudinal position `x_i` sees it delayed by `(x_front - x_i)/v`, i.e. `z(v t - d_i)`
 //! with `d_i = x_front - x_i` (the wheelbase for the rear axle of a car).
 
-use std::fmt;
 use std::path::{Path, PathBuf};
 
 /// Mean `Gd(n0)` of the ISO 8608 classes A..H, m^3 (`n0 = 0.1` cycle/m).
@@ -70,20 +69,169 @@ pub const N0: f64 = 0.1;
 /// Length over which a random road is faded in, m.
 pub const TAPER: f64 = 5.0;
 
-/// A bad road spec or profile file.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RoadError(pub String);
-
-impl fmt::Display for RoadError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
+/// A bad road spec, profile file or sampling request.
+#[derive(Debug, thiserror::Error)]
+pub enum RoadError {
+    /// A bump shape that does not exist.
+    #[error("bump shape `{0}`: expected circular, harmonic, halfsine, cycloidal or cleat")]
+    Shape(String),
+    /// A `--tracks` word that does not exist.
+    #[error("--tracks {0}: expected identical, independent or coherent")]
+    Tracks(String),
+    /// A road spec that does not say a road.
+    #[error("road `{spec}`: {problem}")]
+    Spec {
+        /// The spec as written.
+        spec: String,
+        /// What is wrong with it.
+        problem: SpecProblem,
+    },
+    /// A profile file that cannot be read.
+    #[error("{}: cannot read the road profile ({source}): expected a readable CSV file with `x,z` columns", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A profile whose `x` does not increase.
+    #[error("{}:{line}:1: x = {x} does not increase; expected strictly increasing x", path.display())]
+    NotIncreasing {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// The value.
+        x: f64,
+    },
+    /// A profile line that is not two numbers.
+    #[error("{}:{line}:1: expected two numbers `x,z` (m), found `{text}`", path.display())]
+    BadLine {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// The line as written.
+        text: String,
+    },
+    /// A profile with fewer than two points.
+    #[error("{}: expected at least two points `x,z`", .0.display())]
+    TooFewPoints(PathBuf),
+    /// A random road sampled too coarsely for its band.
+    #[error("road `{spec}`: sampling step {dx} m has Nyquist {nyquist} cycle/m, below the band start {nmin} cycle/m; expected a finer step")]
+    Coarse {
+        /// The spec.
+        spec: String,
+        /// The sampling step, m.
+        dx: f64,
+        /// Its Nyquist wavenumber, cycle/m.
+        nyquist: f64,
+        /// The band's start, cycle/m.
+        nmin: f64,
+    },
+    /// A bad `--dx`.
+    #[error("--dx {0}: expected a positive step (m)")]
+    Dx(f64),
+    /// A bad `--length`.
+    #[error("--length {0}: expected a positive length (m)")]
+    Length(f64),
+    /// Too many profile points.
+    #[error("--length {length} --dx {dx}: {count} points; expected at most 2e7")]
+    TooManyPoints {
+        /// Length, m.
+        length: f64,
+        /// Step, m.
+        dx: f64,
+        /// Points asked for.
+        count: usize,
+    },
 }
 
-impl std::error::Error for RoadError {}
+/// What is wrong with a road spec (see [`RoadError::Spec`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SpecProblem {
+    /// `a,,b`.
+    #[error("empty item in the argument list")]
+    EmptyItem,
+    /// An item without `=` after the first.
+    #[error("`{0}`: expected key=value (e.g. h=0.1)")]
+    NotKeyValue(String),
+    /// A value that is not a finite number.
+    #[error("`{key}={value}`: expected a finite number")]
+    NotFinite {
+        /// The key.
+        key: String,
+        /// The value as written.
+        value: String,
+    },
+    /// A required argument left out.
+    #[error("missing `{key}=`: expected `{kind}` to give it, as in `{example}`")]
+    Missing {
+        /// The key.
+        key: String,
+        /// The road kind.
+        kind: String,
+        /// A spec that gives it.
+        example: String,
+    },
+    /// A value that must be positive.
+    #[error("`{key}={value}`: expected a positive number")]
+    NotPositive {
+        /// The key.
+        key: String,
+        /// The value.
+        value: f64,
+    },
+    /// An argument the kind does not take.
+    #[error("`{item}` is not an argument of {kind}; {SPEC_HELP}")]
+    Unused {
+        /// The item as written.
+        item: String,
+        /// The road kind.
+        kind: String,
+    },
+    /// `file:` without a path.
+    #[error("expected file:PATH.csv")]
+    NoPath,
+    /// A `track=` word that does not exist.
+    #[error("track={0}: expected left, right or both")]
+    Track(String),
+    /// A bad number of bumps.
+    #[error("n={0}: expected a whole number of bumps up to 10000")]
+    Count(f64),
+    /// Bumps that overlap.
+    #[error("spacing={spacing} is shorter than the bump length l={l}; expected spacing >= l")]
+    Spacing {
+        /// Spacing, m.
+        spacing: f64,
+        /// Bump length, m.
+        l: f64,
+    },
+    /// An ISO 8608 class that does not exist.
+    #[error("class `{0}`: expected one letter A to H (e.g. iso8608:C)")]
+    Class(String),
+    /// An empty wavenumber band.
+    #[error("nmin={nmin} >= nmax={nmax}: expected nmin < nmax (cycle/m)")]
+    Band {
+        /// Band start, cycle/m.
+        nmin: f64,
+        /// Band end, cycle/m.
+        nmax: f64,
+    },
+    /// Too many harmonics.
+    #[error("{0} harmonics; expected at most 2e6 (shorten length or the band)")]
+    Harmonics(f64),
+    /// A kind that does not exist.
+    #[error("unknown kind `{0}`; {SPEC_HELP}")]
+    UnknownKind(String),
+}
 
-fn err<T>(s: impl Into<String>) -> Result<T, RoadError> {
-    Err(RoadError(s.into()))
+fn spec_err<T>(spec: &str, problem: SpecProblem) -> Result<T, RoadError> {
+    Err(RoadError::Spec {
+        spec: spec.to_string(),
+        problem,
+    })
 }
 
 /// The shape of a single bump.
@@ -109,11 +257,7 @@ impl BumpShape {
             "halfsine" | "sine" => BumpShape::HalfSine,
             "cycloidal" => BumpShape::Cycloidal,
             "cleat" | "rect" | "pulse" => BumpShape::Cleat,
-            _ => {
-                return err(format!(
-                    "bump shape `{s}`: expected circular, harmonic, halfsine, cycloidal or cleat"
-                ))
-            }
+            _ => return Err(RoadError::Shape(s.to_string())),
         })
     }
 
@@ -190,9 +334,7 @@ impl Tracks {
             "identical" | "same" => Ok(Tracks::Identical),
             "independent" => Ok(Tracks::Independent),
             "coherent" => Ok(Tracks::Coherent),
-            _ => err(format!(
-                "--tracks {s}: expected identical, independent or coherent"
-            )),
+            _ => Err(RoadError::Tracks(s.to_string())),
         }
     }
 }
@@ -305,16 +447,12 @@ impl<'a> Args<'a> {
                 if rest.trim().is_empty() {
                     break;
                 }
-                return err(format!("road `{spec}`: empty item in the argument list"));
+                return spec_err(spec, SpecProblem::EmptyItem);
             }
             match item.split_once('=') {
                 Some((k, v)) => pairs.push((k.trim().to_string(), v.trim().to_string())),
                 None if i == 0 => pairs.push((String::new(), item.to_string())),
-                None => {
-                    return err(format!(
-                        "road `{spec}`: `{item}`: expected key=value (e.g. h=0.1)"
-                    ))
-                }
+                None => return spec_err(spec, SpecProblem::NotKeyValue(item.to_string())),
             }
         }
         let used = vec![false; pairs.len()];
@@ -340,19 +478,21 @@ impl<'a> Args<'a> {
         match self.raw(keys) {
             Some(v) => match v.parse::<f64>() {
                 Ok(x) if x.is_finite() => Ok(x),
-                _ => err(format!(
-                    "road `{}`: `{}={v}`: expected a finite number",
-                    self.spec, keys[0]
-                )),
-            },
-            None => default.ok_or_else(|| {
-                RoadError(format!(
-                    "road `{}`: missing `{}=`: expected `{}` to give it, as in `{}`",
+                _ => spec_err(
                     self.spec,
-                    keys[0],
-                    self.kind,
-                    example(self.kind)
-                ))
+                    SpecProblem::NotFinite {
+                        key: keys[0].to_string(),
+                        value: v,
+                    },
+                ),
+            },
+            None => default.ok_or_else(|| RoadError::Spec {
+                spec: self.spec.to_string(),
+                problem: SpecProblem::Missing {
+                    key: keys[0].to_string(),
+                    kind: self.kind.to_string(),
+                    example: example(self.kind).to_string(),
+                },
             }),
         }
     }
@@ -362,10 +502,13 @@ impl<'a> Args<'a> {
         if x > 0.0 {
             Ok(x)
         } else {
-            err(format!(
-                "road `{}`: `{}={x}`: expected a positive number",
-                self.spec, keys[0]
-            ))
+            spec_err(
+                self.spec,
+                SpecProblem::NotPositive {
+                    key: keys[0].to_string(),
+                    value: x,
+                },
+            )
         }
     }
 
@@ -377,10 +520,13 @@ impl<'a> Args<'a> {
                 } else {
                     format!("{k}={v}")
                 };
-                return err(format!(
-                    "road `{}`: `{item}` is not an argument of {}; {SPEC_HELP}",
-                    self.spec, self.kind
-                ));
+                return spec_err(
+                    self.spec,
+                    SpecProblem::Unused {
+                        item,
+                        kind: self.kind.to_string(),
+                    },
+                );
             }
         }
         Ok(())
@@ -398,7 +544,7 @@ pub fn parse(spec: &str) -> Result<RoadSpec, RoadError> {
     if kind == "file" {
         let path = PathBuf::from(rest.trim());
         if rest.trim().is_empty() {
-            return err(format!("road `{spec}`: expected file:PATH.csv"));
+            return spec_err(spec, SpecProblem::NoPath);
         }
         let (x, z) = read_csv(&path)?;
         return Ok(RoadSpec {
@@ -412,11 +558,7 @@ pub fn parse(spec: &str) -> Result<RoadSpec, RoadError> {
         None | Some("both") => Side::Both,
         Some("left") => Side::Left,
         Some("right") => Side::Right,
-        Some(o) => {
-            return err(format!(
-                "road `{spec}`: track={o}: expected left, right or both"
-            ))
-        }
+        Some(o) => return spec_err(spec, SpecProblem::Track(o.to_string())),
     };
     let bump = |a: &mut Args, shape: BumpShape, sign: f64| -> Result<Shape, RoadError> {
         let h = if sign < 0.0 {
@@ -473,9 +615,7 @@ pub fn parse(spec: &str) -> Result<RoadSpec, RoadError> {
             };
             let n = a.positive(&["n", "count"], None)?;
             if n.fract() != 0.0 || n > 10000.0 {
-                return err(format!(
-                    "road `{spec}`: n={n}: expected a whole number of bumps up to 10000"
-                ));
+                return spec_err(spec, SpecProblem::Count(n));
             }
             let spacing = a.positive(&["spacing", "s"], None)?;
             let Shape::Bumps {
@@ -485,9 +625,7 @@ pub fn parse(spec: &str) -> Result<RoadSpec, RoadError> {
                 unreachable!("bump() builds bumps")
             };
             if spacing < l {
-                return err(format!(
-                    "road `{spec}`: spacing={spacing} is shorter than the bump length l={l}; expected spacing >= l"
-                ));
+                return spec_err(spec, SpecProblem::Spacing { spacing, l });
             }
             Shape::Bumps {
                 shape,
@@ -507,25 +645,16 @@ pub fn parse(spec: &str) -> Result<RoadSpec, RoadError> {
             let c = a.raw(&["", "class"]).unwrap_or_default();
             let class = match c.to_ascii_uppercase().as_str() {
                 s if s.len() == 1 && ("A"..="H").contains(&s) => (s.as_bytes()[0] - b'A') as usize,
-                _ => {
-                    return err(format!(
-                        "road `{spec}`: class `{c}`: expected one letter A to H (e.g. iso8608:C)"
-                    ))
-                }
+                _ => return spec_err(spec, SpecProblem::Class(c)),
             };
             let nmin = a.positive(&["nmin"], Some(0.011))?;
             let nmax = a.positive(&["nmax"], Some(2.83))?;
             if nmin >= nmax {
-                return err(format!(
-                    "road `{spec}`: nmin={nmin} >= nmax={nmax}: expected nmin < nmax (cycle/m)"
-                ));
+                return spec_err(spec, SpecProblem::Band { nmin, nmax });
             }
             let length = a.positive(&["length", "l"], Some(250.0))?;
             if length * (nmax - nmin) > 2.0e6 {
-                return err(format!(
-                    "road `{spec}`: {} harmonics; expected at most 2e6 (shorten length or the band)",
-                    length * (nmax - nmin)
-                ));
+                return spec_err(spec, SpecProblem::Harmonics(length * (nmax - nmin)));
             }
             let nc = a.positive(&["nc"], Some(0.1))?;
             Shape::Iso(IsoSpec {
@@ -536,7 +665,7 @@ pub fn parse(spec: &str) -> Result<RoadSpec, RoadError> {
                 nc,
             })
         }
-        _ => return err(format!("road `{spec}`: unknown kind `{kind}`; {SPEC_HELP}")),
+        _ => return spec_err(spec, SpecProblem::UnknownKind(kind.to_string())),
     };
     a.finish()?;
     Ok(RoadSpec {
@@ -552,11 +681,10 @@ pub fn parse(spec: &str) -> Result<RoadSpec, RoadError> {
 /// # Errors
 /// A missing file, a bad number (with `file:line`), too few points, `x` not increasing.
 pub fn read_csv(path: &Path) -> Result<(Vec<f64>, Vec<f64>), RoadError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| RoadError(format!(
-            "{}: cannot read the road profile ({e}): expected a readable CSV file with `x,z` columns",
-            path.display()
-        )))?;
+    let text = std::fs::read_to_string(path).map_err(|source| RoadError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let (mut xs, mut zs) = (Vec::new(), Vec::new());
     for (i, line) in text.lines().enumerate() {
         let line = line.trim();
@@ -568,30 +696,27 @@ pub fn read_csv(path: &Path) -> Result<(Vec<f64>, Vec<f64>), RoadError> {
         match (a.parse::<f64>(), b.parse::<f64>()) {
             (Ok(x), Ok(z)) if x.is_finite() && z.is_finite() => {
                 if xs.last().is_some_and(|&p| x <= p) {
-                    return err(format!(
-                        "{}:{}:1: x = {x} does not increase; expected strictly increasing x",
-                        path.display(),
-                        i + 1
-                    ));
+                    return Err(RoadError::NotIncreasing {
+                        path: path.to_path_buf(),
+                        line: i + 1,
+                        x,
+                    });
                 }
                 xs.push(x);
                 zs.push(z);
             }
             _ if xs.is_empty() && i == first_data_line(&text) => {} // header
             _ => {
-                return err(format!(
-                    "{}:{}:1: expected two numbers `x,z` (m), found `{line}`",
-                    path.display(),
-                    i + 1
-                ))
+                return Err(RoadError::BadLine {
+                    path: path.to_path_buf(),
+                    line: i + 1,
+                    text: line.to_string(),
+                })
             }
         }
     }
     if xs.len() < 2 {
-        return err(format!(
-            "{}: expected at least two points `x,z`",
-            path.display()
-        ));
+        return Err(RoadError::TooFewPoints(path.to_path_buf()));
     }
     Ok((xs, zs))
 }
@@ -1046,10 +1171,12 @@ impl RoadSpec {
                 let i0 = (iso.nmin / dn).ceil().max(1.0) as usize;
                 let i1 = (top / dn).floor() as usize;
                 if i1 < i0 {
-                    return err(format!(
-                        "road `{}`: sampling step {} m has Nyquist {nyq} cycle/m, below the band start {} cycle/m; expected a finer step",
-                        self.text, o.dx, iso.nmin
-                    ));
+                    return Err(RoadError::Coarse {
+                        spec: self.text.clone(),
+                        dx: o.dx,
+                        nyquist: nyq,
+                        nmin: iso.nmin,
+                    });
                 }
                 let mut rng = SplitMix64::new(o.seed);
                 let mut rng_r = SplitMix64::new(o.seed ^ 0xA5A5_5A5A_DEAD_BEEF);
@@ -1179,16 +1306,14 @@ pub fn profile_points(
     seed: u64,
 ) -> Result<(Vec<f64>, Vec<f64>), RoadError> {
     if !(dx > 0.0 && dx.is_finite()) {
-        return err(format!("--dx {dx}: expected a positive step (m)"));
+        return Err(RoadError::Dx(dx));
     }
     if !(length > 0.0 && length.is_finite()) {
-        return err(format!("--length {length}: expected a positive length (m)"));
+        return Err(RoadError::Length(length));
     }
     let count = (length / dx).round() as usize + 1;
     if count > 20_000_000 {
-        return err(format!(
-            "--length {length} --dx {dx}: {count} points; expected at most 2e7"
-        ));
+        return Err(RoadError::TooManyPoints { length, dx, count });
     }
     let tp = spec.realise(&Realise {
         seed,
@@ -1315,7 +1440,7 @@ mod tests {
             ("file:/nonexistent.csv", "cannot read"),
             ("bumps:n=2,spacing=1,h=0.1,l=2", "spacing"),
         ] {
-            let e = parse(s).unwrap_err().0;
+            let e = parse(s).unwrap_err().to_string();
             assert!(e.contains(want), "{s}: {e}");
         }
     }
@@ -1330,7 +1455,12 @@ mod tests {
         assert_relative_eq!(tp.left.z(2.0), 0.0, epsilon = 1e-15);
         assert_relative_eq!(tp.left.z(10.0), -0.1, epsilon = 1e-15);
         std::fs::write(&p, "x,z\n0,0\nzero,0.1\n").unwrap();
-        let e = parse(&format!("file:{}", p.display())).unwrap_err().0;
+        let e = parse(&format!("file:{}", p.display())).unwrap_err();
+        assert!(
+            matches!(&e, RoadError::BadLine { line: 3, text, .. } if text == "zero,0.1"),
+            "{e:?}"
+        );
+        let e = e.to_string();
         assert!(e.contains(":3:1: expected two numbers"), "{e}");
         std::fs::remove_file(&p).ok();
     }

@@ -52,7 +52,7 @@ impl Method {
 }
 
 /// Why a simulation cannot be run.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum SimError {
     /// An unknown integration method.
     #[error("--method {0}: expected zoh, foh or rk4")]

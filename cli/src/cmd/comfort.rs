@@ -63,10 +63,10 @@ pub struct Args {
 
 /// Runs `comfort`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
-    let spec = road::parse(&a.road).map_err(|e| Failure::input(e.0))?;
+    let spec = road::parse(&a.road).map_err(|e| Failure::input(e.to_string()))?;
     let weighting = Weighting::parse(&a.weighting).map_err(|e| Failure::usage(e.message))?;
     let tracks = match &a.tracks {
-        Some(t) => Some(Tracks::parse(t).map_err(|e| Failure::usage(e.0))?),
+        Some(t) => Some(Tracks::parse(t).map_err(|e| Failure::usage(e.to_string()))?),
         None => None,
     };
     if !(a.speed > 0.0 && a.speed.is_finite()) {

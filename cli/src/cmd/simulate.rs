@@ -96,7 +96,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
     let file = ev.model.file.clone();
     let fail = |e: String| Failure::input(crate::common::in_file(&file, &e));
-    let road = analysis::road::parse(&a.road).map_err(|e| fail(e.0))?;
+    let road = analysis::road::parse(&a.road).map_err(|e| fail(e.to_string()))?;
     crate::common::warn_road_placement(&ev.model, ctx);
     let lti = analysis::lti::Lti::from_evaluated(&ev);
     let outs = analysis::sim::output_indices(&lti, &a.outputs).map_err(|e| fail(e.to_string()))?;

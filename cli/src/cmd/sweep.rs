@@ -131,7 +131,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let road = match &a.road {
         None => None,
         Some(spec) => Some(analysis::sweep::RoadSweep {
-            road: analysis::road::parse(spec).map_err(|e| fail(e.0))?,
+            road: analysis::road::parse(spec).map_err(|e| fail(e.to_string()))?,
             run: analysis::sim::RoadRun {
                 grid: analysis::sim::Grid {
                     dt: a.dt.unwrap_or(model.sample_time),
