@@ -252,9 +252,43 @@ pub enum StepError {
     /// From the state space (unstable, singular, unknown name).
     #[error(transparent)]
     Lti(#[from] LtiError),
-    /// Bad options or input.
-    #[error("{0}")]
-    Bad(String),
+    /// A step height that is zero or not finite.
+    #[error("--amplitude {0}: expected a finite non-zero step height")]
+    Amplitude(f64),
+    /// Rise limits or settling threshold out of range.
+    #[error("expected rise limits 0 <= lo < hi <= 1 and a settling threshold in (0, 1)")]
+    Limits,
+    /// An input or output index past the model's.
+    #[error("input or output index out of range")]
+    Index,
+    /// A step on a road velocity.
+    #[error("input `{input}` is a road velocity; step the road displacement `{road}` instead (its velocity impulse is included exactly)")]
+    VelocityInput {
+        /// The velocity input.
+        input: String,
+        /// Its road displacement.
+        road: String,
+    },
+    /// An undamped mode: the response never settles.
+    #[error("marginally stable: an undamped mode at {hz:.4} Hz (eigenvalue {re:.3e} {im:+.4}i) never decays, so the step response of `{output}` does not settle; expected damping on every mode")]
+    Marginal {
+        /// Its frequency, Hz.
+        hz: f64,
+        /// Real part of its eigenvalue.
+        re: f64,
+        /// Imaginary part.
+        im: f64,
+        /// The output.
+        output: String,
+    },
+    /// The response has not settled within the longest horizon tried.
+    #[error("the step response of `{output}` does not settle within {horizon:.3} s")]
+    NoSettling {
+        /// The output.
+        output: String,
+        /// The horizon, s.
+        horizon: f64,
+    },
 }
 
 /// Calls `$f::<N>(args)` with `N` the number of states when it is at most 16 (so that
@@ -527,10 +561,7 @@ pub fn stepinfo(
     o: &StepOptions,
 ) -> Result<StepInfo, StepError> {
     if !(o.amplitude.is_finite() && o.amplitude != 0.0) {
-        return Err(StepError::Bad(format!(
-            "--amplitude {}: expected a finite non-zero step height",
-            o.amplitude
-        )));
+        return Err(StepError::Amplitude(o.amplitude));
     }
     let (lo, hi) = o.rise_limits;
     let ok = (0.0..1.0).contains(&lo)
@@ -539,19 +570,16 @@ pub fn stepinfo(
         && o.settling_threshold > 0.0
         && o.settling_threshold < 1.0;
     if !ok {
-        return Err(StepError::Bad(
-            "expected rise limits 0 <= lo < hi <= 1 and a settling threshold in (0, 1)".into(),
-        ));
+        return Err(StepError::Limits);
     }
     if input >= lti.inputs.len() || output >= lti.outputs.len() {
-        return Err(StepError::Bad("input or output index out of range".into()));
+        return Err(StepError::Index);
     }
     if lti.velocity_of[input].is_some() {
-        return Err(StepError::Bad(format!(
-            "input `{}` is a road velocity; step the road displacement `{}` instead (its velocity impulse is included exactly)",
-            lti.inputs[input],
-            lti.inputs[lti.velocity_of[input].unwrap_or(0)]
-        )));
+        return Err(StepError::VelocityInput {
+            input: lti.inputs[input].clone(),
+            road: lti.inputs[lti.velocity_of[input].unwrap_or(0)].clone(),
+        });
     }
     lti.check_stable()?;
     let (red, dv) = lti.eliminate_velocity_inputs();
@@ -589,13 +617,12 @@ pub fn stepinfo(
     // A pole on the imaginary axis (an undamped mode) never decays: say so at once
     // rather than searching ever longer horizons for a settling that cannot come.
     if let Some(e) = ev.iter().find(|e| -e.0 <= 1e-9 * fast && e.1 != 0.0) {
-        return Err(StepError::Bad(format!(
-            "marginally stable: an undamped mode at {:.4} Hz (eigenvalue {:.3e} {:+.4}i) never decays, so the step response of `{}` does not settle; expected damping on every mode",
-            e.1.abs() / (2.0 * std::f64::consts::PI),
-            e.0,
-            e.1,
-            lti.outputs[output]
-        )));
+        return Err(StepError::Marginal {
+            hz: e.1.abs() / (2.0 * std::f64::consts::PI),
+            re: e.0,
+            im: e.1,
+            output: lti.outputs[output].clone(),
+        });
     }
     let mut horizon = 12.0 / slow;
     let span0 = yfinal - 0.0;
@@ -699,10 +726,10 @@ pub fn stepinfo(
             continue;
         }
         if tail > need {
-            return Err(StepError::Bad(format!(
-                "the step response of `{}` does not settle within {horizon:.3} s",
-                lti.outputs[output]
-            )));
+            return Err(StepError::NoSettling {
+                output: lti.outputs[output].clone(),
+                horizon,
+            });
         }
         let yfun = |t: f64| ex.y(t);
         let ydfun = |t: f64| ex.yd(t);
@@ -891,7 +918,10 @@ pub fn stepinfo(
         }
         return Ok(info);
     }
-    Err(StepError::Bad("the step response does not settle".into()))
+    Err(StepError::NoSettling {
+        output: lti.outputs[output].clone(),
+        horizon,
+    })
 }
 
 /// Shortest readable form of a number (6 significant digits).
