@@ -950,6 +950,46 @@ impl Profile {
         }
     }
 
+    /// The distances in `[x_from, x_to]` where the profile or its slope is not smooth
+    /// (a step, the ends of each bump, the knots of a measured table, the start and the end
+    /// of a random road's fade-in), in increasing order: where a time integration of a
+    /// vehicle on this road must stop and restart.
+    pub fn breakpoints(&self, x_from: f64, x_to: f64) -> Vec<f64> {
+        let mut out: Vec<f64> = Vec::new();
+        match self {
+            Profile::Zero => {}
+            Profile::Random(_) => out.extend([0.0, TAPER]),
+            Profile::Shape(s) => match s {
+                Shape::Step { x0, .. } | Shape::Sine { x0, .. } => out.push(*x0),
+                Shape::Bumps {
+                    shape,
+                    l,
+                    x0,
+                    count,
+                    spacing,
+                    ..
+                } => {
+                    for k in 0..*count {
+                        let a = x0 + k as f64 * spacing;
+                        if a > x_to {
+                            break;
+                        }
+                        out.extend([a, a + l]);
+                        if *shape == BumpShape::Cycloidal {
+                            out.push(a + 0.5 * l);
+                        }
+                    }
+                }
+                Shape::Table { x, .. } => out.extend(x.iter().copied()),
+                Shape::Iso(_) => {}
+            },
+        }
+        out.retain(|x| x.is_finite() && *x >= x_from && *x <= x_to);
+        out.sort_by(f64::total_cmp);
+        out.dedup();
+        out
+    }
+
     /// Heights on `x0 + k dx`, `k < count` (fast for random roads).
     pub fn sample(&self, x0: f64, dx: f64, count: usize) -> Vec<f64> {
         match self {

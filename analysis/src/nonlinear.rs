@@ -1,0 +1,1149 @@
+//! Time responses of models with nonlinear elements: tyre lift-off, bump and rebound
+//! stops, asymmetric and tabulated dampers.
+//!
+//! # The system
+//! The derivation gives the linearisation at static equilibrium (stops open, tyres in
+//! contact, the damper slopes of [`Law::linear`]) as the state space `x' = A x + B u`,
+//! `y = C x + D u` of [`Lti`], and for every nonlinear element its compression
+//! `c = cx . x + cu . u`, its rate `c' = cdx . x + cdu . u` and the correction
+//! `force - (k_lin c + d_lin c')` of its law, which acts through `w` on the states and
+//! `dy` on the outputs:
+//!
+//! `x' = A x + B u + sum_e w_e corr_e(c_e, c'_e)`,
+//! `y = C x + D u + sum_e dy_e corr_e(c_e, c'_e) + y0`.
+//!
+//! # Branches
+//! Every law is piecewise linear in `(c, c')`; its kinks are the zeros of its switching
+//! functions (the lift-off argument `ft0 + k c + d c'`, the stop penetration `c - gap` or
+//! `-c - gap`, the damper rate `c'`, the rate minus each inner knot of a table). The
+//! integrator ([`crate::ode`]) holds every branch fixed over a step, so each step
+//! integrates a linear field; when a switching function changes sign the step is cut
+//! at its root (located on the dense output) and the branch flips there. No step
+//! straddles a kink, and the located times are the exact contact, lift-off and stop
+//! times that the summaries add up.
+//!
+//! # Inputs
+//! The road is evaluated at each stage time (never held over a step): height and
+//! velocity under every road input from [`Placement::at`]. Its edges (a step, the start
+//! and end of each bump, per wheel with its wheelbase delay, [`Profile::breakpoints`]) are
+//! hard breakpoints: no step crosses one, and a stage at a piece's end reads the
+//! left limit of the road (the piece's own formula). A jump of a road whose velocity is an
+//! input (tyre damping) moves the state by `B_v dh` at the edge, as the linear path does
+//! ([`Lti::eliminate_velocity_inputs`]).
+//!
+//! # Methods
+//! [`NlMethod::Dopri`] (the default, `--method dopri`): adaptive Dormand–Prince 5(4)
+//! at `rtol` (default [`DEFAULT_RTOL`]) and `atol` (default `rtol` times
+//! [`ATOL_SCALE`] in the state's unit), output on the requested uniform grid from the
+//! dense output (the sample times are exact, the step sizes independent of them).
+//! [`NlMethod::Rk4`]: classic RK4 on the output grid, the road read at the stage times,
+//! every branch read at every stage. ZOH and FOH are exact only for the linearisation
+//! and are refused ([`NlError::Method`]).
+
+use nalgebra::DMatrix;
+
+use crate::lti::Lti;
+use crate::ode::{self, Dense, Observer, OdeError, Options, Stats, System};
+use crate::road::{Placement, Realise, RoadSpec};
+use crate::sim::{Grid, Method, Response, RoadRun, SimError, Signals, MAX_VALUES};
+
+pub use pending::Law;
+
+/// Stand-in for `codegen::Law` until the derivation lands on this branch (same variants,
+/// fields and methods).
+mod pending {
+    /// A nonlinear force law along an element's compression `c` (rate `c'`).
+    #[derive(Clone, Debug, PartialEq)]
+    pub enum Law {
+        /// Unilateral tyre.
+        LiftOff {
+            /// Static load, N.
+            ft0: f64,
+            /// Stiffness, N/m.
+            k: f64,
+            /// Damping, N s/m.
+            d: f64,
+        },
+        /// Stop.
+        Stop {
+            /// Compression side.
+            compression: bool,
+            /// Gap, m.
+            gap: f64,
+            /// Stiffness, N/m.
+            k: f64,
+        },
+        /// Asymmetric damper.
+        Bilinear {
+            /// Compression coefficient.
+            comp: f64,
+            /// Rebound coefficient.
+            reb: f64,
+        },
+        /// Piecewise-linear force(c').
+        Table {
+            /// Rates.
+            v: Vec<f64>,
+            /// Forces.
+            f: Vec<f64>,
+        },
+    }
+
+    impl Law {
+        /// Total deviation force.
+        pub fn force(&self, c: f64, cd: f64) -> f64 {
+            match self {
+                Law::LiftOff { ft0, k, d } => (ft0 + k * c + d * cd).max(0.0) - ft0,
+                Law::Stop {
+                    compression: true,
+                    gap,
+                    k,
+                } => k * (c - gap).max(0.0),
+                Law::Stop { gap, k, .. } => -k * (-c - gap).max(0.0),
+                Law::Bilinear { comp, reb } => {
+                    if cd > 0.0 {
+                        comp * cd
+                    } else {
+                        reb * cd
+                    }
+                }
+                Law::Table { v, f } => {
+                    let n = v.len();
+                    let i = v.partition_point(|&p| p <= cd).saturating_sub(1).min(n - 2);
+                    f[i] + (f[i + 1] - f[i]) / (v[i + 1] - v[i]) * (cd - v[i])
+                }
+            }
+        }
+
+        /// Linearisation (stiffness, damping).
+        pub fn linear(&self) -> (f64, f64) {
+            match self {
+                Law::LiftOff { k, d, .. } => (*k, *d),
+                Law::Stop { .. } => (0.0, 0.0),
+                Law::Bilinear { comp, reb } => (0.0, 0.5 * (comp + reb)),
+                Law::Table { v, f } => {
+                    let n = v.len();
+                    let s = |i: usize| (f[i + 1] - f[i]) / (v[i + 1] - v[i]);
+                    match v[1..n - 1].iter().position(|&x| x == 0.0) {
+                        Some(j) => (0.0, 0.5 * (s(j) + s(j + 1))),
+                        None => {
+                            let i = v.partition_point(|&p| p <= 0.0).saturating_sub(1).min(n - 2);
+                            (0.0, s(i))
+                        }
+                    }
+                }
+            }
+        }
+
+        /// `force - (k_lin c + d_lin c')`.
+        pub fn correction(&self, c: f64, cd: f64) -> f64 {
+            let (k, d) = self.linear();
+            self.force(c, cd) - (k * c + d * cd)
+        }
+    }
+}
+
+/// Default relative tolerance of [`NlMethod::Dopri`].
+pub const DEFAULT_RTOL: f64 = 1e-8;
+
+/// Default absolute tolerance as a multiple of the relative one (m, rad, m/s, rad/s).
+pub const ATOL_SCALE: f64 = 1e-3;
+
+/// Integration method of a nonlinear model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum NlMethod {
+    /// Adaptive Dormand–Prince 5(4), dense output, event location.
+    Dopri {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance (state units).
+        atol: f64,
+    },
+    /// Classic RK4 at the output step.
+    Rk4,
+}
+
+impl Default for NlMethod {
+    fn default() -> Self {
+        NlMethod::Dopri {
+            rtol: DEFAULT_RTOL,
+            atol: DEFAULT_RTOL * ATOL_SCALE,
+        }
+    }
+}
+
+/// Why a nonlinear simulation cannot be run.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum NlError {
+    /// A method that is exact only for the linearisation.
+    #[error("--method {0} is exact only for linear models; this model has nonlinear elements ({1}): use dopri (adaptive, the default) or rk4 with --dt")]
+    Method(String, String),
+    /// A tolerance that is not a positive finite number.
+    #[error("--{0} {1}: expected a positive tolerance")]
+    Tolerance(&'static str, f64),
+    /// The model's nonlinear data do not fit its state space.
+    #[error("nonlinear element `{0}`: {1}")]
+    Shape(String, String),
+    /// From the time grid, the road or the state space.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// From the integrator.
+    #[error(transparent)]
+    Ode(#[from] OdeError),
+}
+
+/// A sparse vector: indices and values.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct Sparse {
+    idx: Vec<usize>,
+    val: Vec<f64>,
+}
+
+impl Sparse {
+    fn of(v: &[f64]) -> Sparse {
+        let mut s = Sparse::default();
+        for (i, &x) in v.iter().enumerate() {
+            if x != 0.0 {
+                s.idx.push(i);
+                s.val.push(x);
+            }
+        }
+        s
+    }
+
+    #[inline]
+    fn dot(&self, x: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for (i, v) in self.idx.iter().zip(&self.val) {
+            s += v * x[*i];
+        }
+        s
+    }
+
+    #[inline]
+    fn axpy(&self, a: f64, y: &mut [f64]) {
+        for (i, v) in self.idx.iter().zip(&self.val) {
+            y[*i] += a * v;
+        }
+    }
+}
+
+/// A sparse matrix by rows.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct Csr {
+    start: Vec<usize>,
+    col: Vec<usize>,
+    val: Vec<f64>,
+}
+
+impl Csr {
+    fn of(m: &DMatrix<f64>) -> Csr {
+        let mut c = Csr {
+            start: vec![0],
+            ..Csr::default()
+        };
+        for r in 0..m.nrows() {
+            for j in 0..m.ncols() {
+                let v = m[(r, j)];
+                if v != 0.0 {
+                    c.col.push(j);
+                    c.val.push(v);
+                }
+            }
+            c.start.push(c.col.len());
+        }
+        c
+    }
+
+    /// `y = M x` (`add`: `y += M x`).
+    #[inline]
+    fn mul(&self, x: &[f64], y: &mut [f64], add: bool) {
+        for (r, yr) in y.iter_mut().enumerate() {
+            let (a, b) = (self.start[r], self.start[r + 1]);
+            let mut s = if add { *yr } else { 0.0 };
+            for k in a..b {
+                s += self.val[k] * x[self.col[k]];
+            }
+            *yr = s;
+        }
+    }
+}
+
+/// One nonlinear element of a [`Plant`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Element {
+    /// Its name in the model.
+    pub name: String,
+    /// Its force law.
+    pub law: Law,
+    cx: Sparse,
+    cu: Sparse,
+    cdx: Sparse,
+    cdu: Sparse,
+    w: Sparse,
+    /// Weights on the plant's outputs (index into [`Lti::outputs`]).
+    dy: Sparse,
+    /// Linearisation (stiffness, damping).
+    lin: (f64, f64),
+    /// First switching function.
+    sw0: usize,
+}
+
+/// Number of switching functions of a law.
+fn switch_count(law: &Law) -> usize {
+    match law {
+        Law::LiftOff { .. } | Law::Stop { .. } | Law::Bilinear { .. } => 1,
+        Law::Table { v, .. } => v.len().saturating_sub(2),
+    }
+}
+
+/// What an element is, for summaries.
+fn kind(law: &Law) -> &'static str {
+    match law {
+        Law::LiftOff { .. } => "tyre",
+        Law::Stop {
+            compression: true, ..
+        } => "bump_stop",
+        Law::Stop { .. } => "rebound_stop",
+        Law::Bilinear { .. } | Law::Table { .. } => "damper",
+    }
+}
+
+/// Switching functions of a law at `(c, c')`: the branch is `g > 0`. Lift-off: `g > 0`
+/// while airborne; stop: while engaged; bilinear damper: compressing; table: above each
+/// inner knot.
+#[inline]
+fn law_switches(law: &Law, c: f64, cd: f64, g: &mut [f64]) {
+    match law {
+        Law::LiftOff { ft0, k, d } => g[0] = -(ft0 + k * c + d * cd),
+        Law::Stop {
+            compression: true,
+            gap,
+            ..
+        } => g[0] = c - gap,
+        Law::Stop { gap, .. } => g[0] = -c - gap,
+        Law::Bilinear { .. } => g[0] = cd,
+        Law::Table { v, .. } => {
+            for (gj, vj) in g.iter_mut().zip(&v[1..v.len() - 1]) {
+                *gj = cd - vj;
+            }
+        }
+    }
+}
+
+/// Force of a law on the branch `side` (its switching functions' sides), extended
+/// linearly beyond the branch.
+#[inline]
+fn law_force_on(law: &Law, c: f64, cd: f64, side: &[bool]) -> f64 {
+    match law {
+        Law::LiftOff { ft0, k, d } => {
+            if side[0] {
+                -ft0
+            } else {
+                k * c + d * cd
+            }
+        }
+        Law::Stop {
+            compression, gap, k, ..
+        } => {
+            if !side[0] {
+                0.0
+            } else if *compression {
+                k * (c - gap)
+            } else {
+                k * (c + gap)
+            }
+        }
+        Law::Bilinear { comp, reb } => {
+            if side[0] {
+                comp * cd
+            } else {
+                reb * cd
+            }
+        }
+        Law::Table { v, f } => {
+            let s = side.iter().filter(|b| **b).count();
+            let slope = (f[s + 1] - f[s]) / (v[s + 1] - v[s]);
+            f[s] + slope * (cd - v[s])
+        }
+    }
+}
+
+/// The linear system and the nonlinear elements of a model, flattened for the
+/// integrator (sparse rows, no allocation per evaluation).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plant {
+    n: usize,
+    nu: usize,
+    a: Csr,
+    b: Csr,
+    c: Csr,
+    d: Csr,
+    y0: Vec<f64>,
+    /// The nonlinear elements.
+    pub elements: Vec<Element>,
+    switches: usize,
+    /// For each input: `Some(j)` when it is the velocity of displacement input `j`.
+    velocity_of: Vec<Option<usize>>,
+    /// `B_v` columns by source input: the state jump per unit jump of the source.
+    jump: Vec<(usize, Vec<f64>)>,
+    /// Output names and units (those of the [`Lti`]).
+    pub outputs: Vec<String>,
+    /// Output units.
+    pub output_units: Vec<String>,
+    /// Indices of the non-velocity inputs (what a [`Signals`] function writes).
+    sources: Vec<usize>,
+}
+
+/// Data of one nonlinear element in the state space's coordinates (dense vectors).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ElementData {
+    /// Name.
+    pub name: String,
+    /// Law.
+    pub law: Law,
+    /// `c = cx . x + cu . u`.
+    pub cx: Vec<f64>,
+    /// See `cx`.
+    pub cu: Vec<f64>,
+    /// `c' = cdx . x + cdu . u`.
+    pub cdx: Vec<f64>,
+    /// See `cdx`.
+    pub cdu: Vec<f64>,
+    /// `x' += w corr`.
+    pub w: Vec<f64>,
+    /// `y += dy corr`, one per output of the [`Lti`].
+    pub dy: Vec<f64>,
+}
+
+impl Plant {
+    /// A plant from a state space and its nonlinear elements; `y0` is the constant added
+    /// to each output (empty for none).
+    ///
+    /// # Errors
+    /// Vectors whose lengths do not fit the state space.
+    pub fn new(lti: &Lti, elements: Vec<ElementData>, y0: Vec<f64>) -> Result<Plant, NlError> {
+        let n = lti.n();
+        let nu = lti.b.ncols();
+        let p = lti.c.nrows();
+        let mut out = Vec::with_capacity(elements.len());
+        let mut sw = 0;
+        for e in elements {
+            let bad = e.cx.len() != n
+                || e.cdx.len() != n
+                || e.w.len() != n
+                || e.cu.len() != nu
+                || e.cdu.len() != nu
+                || e.dy.len() != p;
+            if bad {
+                return Err(NlError::Shape(
+                    e.name,
+                    format!("vectors do not fit {n} states, {nu} inputs, {p} outputs"),
+                ));
+            }
+            if let Law::Table { v, f } = &e.law {
+                if v.len() < 2 || v.len() != f.len() || v.windows(2).any(|w| !(w[1] > w[0])) {
+                    return Err(NlError::Shape(
+                        e.name,
+                        "a table needs at least two points with increasing rates".into(),
+                    ));
+                }
+            }
+            let ns = switch_count(&e.law);
+            out.push(Element {
+                lin: e.law.linear(),
+                cx: Sparse::of(&e.cx),
+                cu: Sparse::of(&e.cu),
+                cdx: Sparse::of(&e.cdx),
+                cdu: Sparse::of(&e.cdu),
+                w: Sparse::of(&e.w),
+                dy: Sparse::of(&e.dy),
+                sw0: sw,
+                name: e.name,
+                law: e.law,
+            });
+            sw += ns;
+        }
+        if !(y0.is_empty() || y0.len() == p) {
+            return Err(NlError::Shape(
+                "y0".into(),
+                format!("{} values for {p} outputs", y0.len()),
+            ));
+        }
+        let jump = lti
+            .velocity_of
+            .iter()
+            .enumerate()
+            .filter_map(|(j, v)| v.map(|src| (src, lti.b.column(j).iter().copied().collect())))
+            .collect();
+        Ok(Plant {
+            n,
+            nu,
+            a: Csr::of(&lti.a),
+            b: Csr::of(&lti.b),
+            c: Csr::of(&lti.c),
+            d: Csr::of(&lti.d),
+            y0: if y0.is_empty() { vec![0.0; p] } else { y0 },
+            elements: out,
+            switches: sw,
+            velocity_of: lti.velocity_of.clone(),
+            jump,
+            outputs: lti.outputs.clone(),
+            output_units: lti.output_units.clone(),
+            sources: (0..nu).filter(|&j| lti.velocity_of[j].is_none()).collect(),
+        })
+    }
+
+    /// Number of states.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Number of switching functions.
+    pub fn switch_count(&self) -> usize {
+        self.switches
+    }
+
+    /// Whether the model has nonlinear elements.
+    pub fn is_nonlinear(&self) -> bool {
+        !self.elements.is_empty()
+    }
+
+    /// Names of the nonlinear elements, for messages.
+    pub fn element_names(&self) -> String {
+        self.elements
+            .iter()
+            .map(|e| e.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// Compression and rate of element `e` at `(x, u)`.
+    #[inline]
+    pub fn stretch(&self, e: usize, x: &[f64], u: &[f64]) -> (f64, f64) {
+        let el = &self.elements[e];
+        (
+            el.cx.dot(x) + el.cu.dot(u),
+            el.cdx.dot(x) + el.cdu.dot(u),
+        )
+    }
+
+    /// The deviation force of element `e` (its law at the actual branch).
+    pub fn force(&self, e: usize, x: &[f64], u: &[f64]) -> f64 {
+        let (c, cd) = self.stretch(e, x, u);
+        self.elements[e].law.force(c, cd)
+    }
+
+    /// `x' = f(x, u)` with each element on the branch `side`.
+    #[inline]
+    pub fn rhs(&self, x: &[f64], u: &[f64], side: &[bool], dx: &mut [f64]) {
+        self.a.mul(x, dx, false);
+        self.b.mul(u, dx, true);
+        for el in &self.elements {
+            let c = el.cx.dot(x) + el.cu.dot(u);
+            let cd = el.cdx.dot(x) + el.cdu.dot(u);
+            let ns = switch_count(&el.law);
+            let f = law_force_on(&el.law, c, cd, &side[el.sw0..el.sw0 + ns]);
+            let corr = f - (el.lin.0 * c + el.lin.1 * cd);
+            if corr != 0.0 {
+                el.w.axpy(corr, dx);
+            }
+        }
+    }
+
+    /// `x' = f(x, u)` on the actual branches.
+    pub fn rhs_actual(&self, x: &[f64], u: &[f64], dx: &mut [f64]) {
+        self.a.mul(x, dx, false);
+        self.b.mul(u, dx, true);
+        for (e, el) in self.elements.iter().enumerate() {
+            let (c, cd) = self.stretch(e, x, u);
+            el.w.axpy(el.law.correction(c, cd), dx);
+        }
+    }
+
+    /// Every switching function at `(x, u)`.
+    #[inline]
+    pub fn switches(&self, x: &[f64], u: &[f64], g: &mut [f64]) {
+        for el in &self.elements {
+            let c = el.cx.dot(x) + el.cu.dot(u);
+            let cd = el.cdx.dot(x) + el.cdu.dot(u);
+            let ns = switch_count(&el.law);
+            law_switches(&el.law, c, cd, &mut g[el.sw0..el.sw0 + ns]);
+        }
+    }
+
+    /// Output `o` at `(x, u)` on the actual branches.
+    pub fn output(&self, o: usize, x: &[f64], u: &[f64]) -> f64 {
+        let row = |m: &Csr, v: &[f64]| {
+            (m.start[o]..m.start[o + 1])
+                .map(|k| m.val[k] * v[m.col[k]])
+                .sum::<f64>()
+        };
+        let mut y = row(&self.c, x) + row(&self.d, u) + self.y0[o];
+        for (e, el) in self.elements.iter().enumerate() {
+            if let Some(pos) = el.dy.idx.iter().position(|&i| i == o) {
+                let (c, cd) = self.stretch(e, x, u);
+                y += el.dy.val[pos] * el.law.correction(c, cd);
+            }
+        }
+        y
+    }
+
+    /// The full input vector (velocity inputs from the rates of their sources) from the
+    /// values and rates of the non-velocity inputs.
+    fn assemble(&self, val: &[f64], rate: &[f64], u: &mut [f64]) {
+        for (j, uj) in u.iter_mut().enumerate() {
+            *uj = match self.velocity_of[j] {
+                Some(src) => self
+                    .sources
+                    .iter()
+                    .position(|&s| s == src)
+                    .map_or(0.0, |k| rate[k]),
+                None => self
+                    .sources
+                    .iter()
+                    .position(|&s| s == j)
+                    .map_or(0.0, |k| val[k]),
+            };
+        }
+    }
+}
+
+/// Half-width of the band at a piece's ends inside which inputs are read at the band's
+/// edge and extrapolated with their rate (the left / right limit of the piece), s.
+const EDGE: f64 = 1e-10;
+
+/// Inputs over time, read piece by piece.
+struct Inputs<'a> {
+    plant: &'a Plant,
+    u: Signals<'a>,
+    /// Scratch: values, rates of the sources.
+    val: std::cell::RefCell<(Vec<f64>, Vec<f64>)>,
+}
+
+impl Inputs<'_> {
+    /// The full input vector at `t` inside the piece `[ta, tb]` (its one-sided limits at
+    /// the ends).
+    fn at(&self, t: f64, piece: (f64, f64), u: &mut [f64]) {
+        let (ta, tb) = piece;
+        let lo = ta + EDGE;
+        let hi = tb - EDGE;
+        let tc = if hi > lo {
+            t.clamp(lo, hi)
+        } else {
+            0.5 * (ta + tb)
+        };
+        let mut s = self.val.borrow_mut();
+        let (val, rate) = &mut *s;
+        (self.u)(tc, val, rate);
+        if tc != t {
+            let dt = t - tc;
+            for (v, r) in val.iter_mut().zip(rate.iter()) {
+                *v += dt * r;
+            }
+        }
+        self.plant.assemble(val, rate, u);
+    }
+
+    /// The right-continuous sources at `t` (no piece).
+    fn raw(&self, t: f64, val: &mut [f64], rate: &mut [f64]) {
+        (self.u)(t, val, rate);
+    }
+}
+
+/// The plant driven by its inputs: what the integrator sees.
+struct Driven<'a> {
+    inp: Inputs<'a>,
+    piece: (f64, f64),
+    u: std::cell::RefCell<Vec<f64>>,
+}
+
+impl System for Driven<'_> {
+    fn dim(&self) -> usize {
+        self.inp.plant.n
+    }
+
+    fn switch_count(&self) -> usize {
+        self.inp.plant.switches
+    }
+
+    #[inline]
+    fn rhs(&self, t: f64, x: &[f64], side: &[bool], dx: &mut [f64]) {
+        let mut u = self.u.borrow_mut();
+        self.inp.at(t, self.piece, &mut u);
+        self.inp.plant.rhs(x, &u, side, dx);
+    }
+
+    #[inline]
+    fn switches(&self, t: f64, x: &[f64], g: &mut [f64]) {
+        let mut u = self.u.borrow_mut();
+        self.inp.at(t, self.piece, &mut u);
+        self.inp.plant.switches(x, &u, g);
+    }
+
+    fn begin_piece(&mut self, ta: f64, tb: f64) {
+        self.piece = (ta, tb);
+    }
+
+    fn at_breakpoint(&mut self, t: f64, x: &mut [f64]) {
+        let p = self.inp.plant;
+        if p.jump.is_empty() {
+            return;
+        }
+        // The jump of each source across t: right limit minus left limit.
+        let m = p.sources.len();
+        let (mut v0, mut r0) = (vec![0.0; m], vec![0.0; m]);
+        let (mut v1, mut r1) = (vec![0.0; m], vec![0.0; m]);
+        self.inp.raw(t - EDGE, &mut v0, &mut r0);
+        self.inp.raw(t + EDGE, &mut v1, &mut r1);
+        for (src, col) in &p.jump {
+            if let Some(k) = p.sources.iter().position(|s| s == src) {
+                let dh = (v1[k] - EDGE * r1[k]) - (v0[k] + EDGE * r0[k]);
+                if dh != 0.0 {
+                    for (xi, bi) in x.iter_mut().zip(col) {
+                        *xi += bi * dh;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// A time interval, s.
+pub type Interval = (f64, f64);
+
+/// What happened to one nonlinear element over a run.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ElementSummary {
+    /// Element name.
+    pub name: String,
+    /// `tyre`, `bump_stop`, `rebound_stop` or `damper`.
+    pub kind: &'static str,
+    /// Tyre: time in the air; stop: time engaged; damper: time in compression, s.
+    pub active_s: f64,
+    /// The intervals that add up to `active_s`, from the located events, s.
+    pub intervals: Vec<Interval>,
+    /// Smallest deviation force on the output grid, N.
+    pub min_force: f64,
+    /// Largest deviation force on the output grid, N.
+    pub max_force: f64,
+    /// Largest `|force|` on the output grid, N (a stop's peak force).
+    pub peak_force: f64,
+    /// Tyre only: the smallest and largest total contact force on the output grid, N.
+    pub contact_force: Option<(f64, f64)>,
+}
+
+/// Summary of a nonlinear run.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Summary {
+    /// Per element.
+    pub elements: Vec<ElementSummary>,
+    /// Largest `|body_acc|` on the output grid and its time, when the model has that
+    /// output.
+    pub peak_body_acc: Option<(f64, f64)>,
+    /// Integrator counts.
+    pub accepted_steps: usize,
+    /// Rejected steps.
+    pub rejected_steps: usize,
+    /// Right-hand side evaluations.
+    pub evaluations: usize,
+    /// Located branch changes.
+    pub events: usize,
+}
+
+/// A nonlinear response: the sampled outputs and the summary.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NlResponse {
+    /// Samples on the output grid.
+    pub response: Response,
+    /// Events and extremes.
+    pub summary: Summary,
+}
+
+/// Collects samples on the uniform grid and the branch history.
+struct Collect<'a> {
+    inp: &'a Inputs<'a>,
+    cuts: Vec<f64>,
+    t_end: f64,
+    dt: f64,
+    steps: usize,
+    next: usize,
+    outputs: &'a [usize],
+    /// Samples: per requested output.
+    y: Vec<Vec<f64>>,
+    /// Per element: min and max force, min and max total contact force.
+    forces: Vec<(f64, f64)>,
+    body: Option<usize>,
+    body_peak: (f64, f64),
+    /// Per switch: side history (time, side), starting with the initial side.
+    history: Vec<Vec<(f64, bool)>>,
+    xs: Vec<f64>,
+    us: Vec<f64>,
+}
+
+impl Collect<'_> {
+    fn piece(&self, t: f64) -> (f64, f64) {
+        // The piece whose half-open interval [ta, tb) holds t (the last one is closed).
+        let mut ta = 0.0;
+        for &c in &self.cuts {
+            if t < c {
+                return (ta, c);
+            }
+            ta = c;
+        }
+        (ta, self.t_end)
+    }
+
+    fn sample(&mut self, t: f64, x: &[f64]) {
+        let p = self.inp.plant;
+        let piece = self.piece(t);
+        let mut u = std::mem::take(&mut self.us);
+        self.inp.at(t, piece, &mut u);
+        for (col, &o) in self.y.iter_mut().zip(self.outputs) {
+            col.push(p.output(o, x, &u));
+        }
+        for (e, f) in self.forces.iter_mut().enumerate() {
+            let v = p.force(e, x, &u);
+            f.0 = f.0.min(v);
+            f.1 = f.1.max(v);
+        }
+        if let Some(b) = self.body {
+            let v = p.output(b, x, &u);
+            if v.abs() > self.body_peak.0.abs() {
+                self.body_peak = (v, t);
+            }
+        }
+        self.us = u;
+        self.next += 1;
+    }
+
+    fn time(&self, k: usize) -> f64 {
+        k as f64 * self.dt
+    }
+}
+
+impl Observer for Collect<'_> {
+    fn start(&mut self, t: f64, _x: &[f64], side: &[bool]) {
+        self.history = side.iter().map(|&s| vec![(t, s)]).collect();
+    }
+
+    fn step(&mut self, s: &Dense<'_>) {
+        let mut xs = std::mem::take(&mut self.xs);
+        while self.next <= self.steps {
+            let tk = self.time(self.next);
+            let last = self.next == self.steps && s.t1 >= self.t_end;
+            if tk < s.t0 || !(tk < s.t1 || last) {
+                break;
+            }
+            s.eval(tk.min(s.t1), &mut xs);
+            self.sample(tk, &xs);
+        }
+        self.xs = xs;
+    }
+
+    fn point(&mut self, t: f64, x: &[f64]) {
+        if self.next <= self.steps {
+            self.sample(t, x);
+        }
+    }
+
+    fn event(&mut self, t: f64, index: usize, side: bool) {
+        if let Some(h) = self.history.get_mut(index) {
+            h.push((t, side));
+        }
+    }
+}
+
+/// The intervals of `[t0, t1]` on which a switch was on side `true`.
+fn intervals(h: &[(f64, bool)], t1: f64) -> Vec<Interval> {
+    let mut out: Vec<Interval> = Vec::new();
+    let mut on: Option<f64> = None;
+    for &(t, s) in h {
+        match (on, s) {
+            (None, true) => on = Some(t),
+            (Some(a), false) => {
+                if t > a {
+                    out.push((a, t));
+                }
+                on = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(a) = on {
+        if t1 > a {
+            out.push((a, t1));
+        }
+    }
+    out
+}
+
+/// Checks a grid as the linear path does; returns the number of steps.
+fn check_grid(dt: f64, duration: f64, outputs: usize) -> Result<usize, NlError> {
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(SimError::Step(dt).into());
+    }
+    if !(duration > 0.0 && duration.is_finite()) {
+        return Err(SimError::Duration(duration).into());
+    }
+    let steps = (duration / dt).round();
+    if steps < 1.0 || (steps + 1.0) * (outputs.max(1) as f64) > MAX_VALUES as f64 {
+        return Err(SimError::TooManyValues {
+            duration,
+            dt,
+            steps,
+            outputs,
+            max: MAX_VALUES,
+        }
+        .into());
+    }
+    Ok(steps as usize)
+}
+
+/// Simulates the plant from rest (static equilibrium) under input signals, on the grid
+/// `0, dt, .., duration`.
+///
+/// `u(t, value, rate)` writes every input that is not a road velocity and its time
+/// derivative (as [`crate::sim::simulate`] takes them; here the rates also drive the
+/// velocity inputs). `breaks` are the times where the signals are not smooth. `outputs`
+/// index [`Plant::outputs`].
+///
+/// # Errors
+/// A bad grid or tolerance, an integrator failure, a non-finite response.
+pub fn simulate(
+    plant: &Plant,
+    u: Signals<'_>,
+    breaks: &[f64],
+    outputs: &[usize],
+    dt: f64,
+    duration: f64,
+    method: NlMethod,
+) -> Result<NlResponse, NlError> {
+    let steps = check_grid(dt, duration, outputs.len())?;
+    if let Some(&o) = outputs.iter().find(|&&o| o >= plant.outputs.len()) {
+        return Err(NlError::Shape(
+            "outputs".into(),
+            format!("index {o} of {}", plant.outputs.len()),
+        ));
+    }
+    let t_end = steps as f64 * dt;
+    let m = plant.sources.len();
+    let inp = Inputs {
+        plant,
+        u,
+        val: std::cell::RefCell::new((vec![0.0; m], vec![0.0; m])),
+    };
+    let mut cuts: Vec<f64> = breaks
+        .iter()
+        .copied()
+        .filter(|b| b.is_finite() && *b > 0.0 && *b < t_end)
+        .collect();
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    let mut sys = Driven {
+        inp: Inputs {
+            plant,
+            u,
+            val: std::cell::RefCell::new((vec![0.0; m], vec![0.0; m])),
+        },
+        piece: (0.0, t_end),
+        u: std::cell::RefCell::new(vec![0.0; plant.nu]),
+    };
+    // From rest: x = B_v u(0+) (the impulse of a road that starts raised).
+    let mut x = vec![0.0; plant.n];
+    {
+        let (mut v, mut r) = (vec![0.0; m], vec![0.0; m]);
+        inp.raw(0.0, &mut v, &mut r);
+        for (src, col) in &plant.jump {
+            if let Some(k) = plant.sources.iter().position(|s| s == src) {
+                for (xi, bi) in x.iter_mut().zip(col) {
+                    *xi += bi * v[k];
+                }
+            }
+        }
+    }
+    let body = plant.outputs.iter().position(|o| o == "body_acc");
+    let mut obs = Collect {
+        inp: &inp,
+        cuts: cuts.clone(),
+        t_end,
+        dt,
+        steps,
+        next: 0,
+        outputs,
+        y: vec![Vec::with_capacity(steps + 1); outputs.len()],
+        forces: vec![(f64::INFINITY, f64::NEG_INFINITY); plant.elements.len()],
+        body,
+        body_peak: (0.0, 0.0),
+        history: Vec::new(),
+        xs: vec![0.0; plant.n],
+        us: vec![0.0; plant.nu],
+    };
+    let mut ws = ode::Workspace::default();
+    let stats = match method {
+        NlMethod::Dopri { rtol, atol } => {
+            if !(rtol > 0.0 && rtol.is_finite()) {
+                return Err(NlError::Tolerance("rtol", rtol));
+            }
+            if !(atol > 0.0 && atol.is_finite()) {
+                return Err(NlError::Tolerance("atol", atol));
+            }
+            let opts = Options {
+                rtol,
+                atol: vec![atol],
+                ..Options::default()
+            };
+            ode::dopri(&mut sys, &mut x, 0.0, t_end, &cuts, &opts, &mut ws, &mut obs)?
+        }
+        NlMethod::Rk4 => {
+            ode::rk4(&mut sys, &mut x, 0.0, dt, steps, &cuts, &mut ws, &mut obs)?;
+            Stats {
+                accepted: steps,
+                evaluations: 4 * steps,
+                ..Stats::default()
+            }
+        }
+    };
+    // A last sample the steps did not reach (rounding at the very end).
+    while obs.next <= steps {
+        let tk = obs.time(obs.next);
+        let xe = x.clone();
+        obs.sample(tk, &xe);
+    }
+    if obs.y.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(SimError::NonFinite.into());
+    }
+    let mut elements = Vec::with_capacity(plant.elements.len());
+    for (e, el) in plant.elements.iter().enumerate() {
+        let k = kind(&el.law);
+        let (lo, hi) = obs.forces[e];
+        let iv = if switch_count(&el.law) == 1 {
+            obs.history
+                .get(el.sw0)
+                .map_or_else(Vec::new, |h| intervals(h, t_end))
+        } else {
+            Vec::new()
+        };
+        let contact = match &el.law {
+            Law::LiftOff { ft0, .. } => Some(((ft0 + lo).max(0.0), (ft0 + hi).max(0.0))),
+            _ => None,
+        };
+        elements.push(ElementSummary {
+            name: el.name.clone(),
+            kind: k,
+            active_s: iv.iter().fold(0.0, |s, (a, b)| s + (b - a)),
+            intervals: iv,
+            min_force: lo + 0.0,
+            max_force: hi + 0.0,
+            peak_force: lo.abs().max(hi.abs()),
+            contact_force: contact,
+        });
+    }
+    let summary = Summary {
+        elements,
+        peak_body_acc: body.map(|_| obs.body_peak),
+        accepted_steps: stats.accepted,
+        rejected_steps: stats.rejected,
+        evaluations: stats.evaluations,
+        events: stats.events,
+    };
+    let t = (0..=steps).map(|k| k as f64 * dt).collect();
+    Ok(NlResponse {
+        response: Response {
+            t,
+            names: outputs.iter().map(|&o| plant.outputs[o].clone()).collect(),
+            units: outputs
+                .iter()
+                .map(|&o| plant.output_units[o].clone())
+                .collect(),
+            y: obs.y,
+        },
+        summary,
+    })
+}
+
+/// The times in `(0, t_end)` where the road under some input of the model is not
+/// smooth: each edge of the profile, per input with its delay.
+pub fn road_breakpoints(
+    place: &Placement,
+    tracks: &crate::road::TrackPair,
+    speed: f64,
+    t_end: f64,
+) -> Vec<f64> {
+    let mut out = Vec::new();
+    for i in 0..place.delay.len() {
+        let p = place.profile(tracks, i);
+        let x1 = speed * t_end - place.delay[i];
+        for x in p.breakpoints(-place.delay[i], x1) {
+            let t = (x + place.delay[i]) / speed;
+            if t > 0.0 && t < t_end {
+                out.push(t);
+            }
+        }
+    }
+    out.sort_by(f64::total_cmp);
+    out.dedup();
+    out
+}
+
+/// Simulates a nonlinear model driving over a road at constant speed (as
+/// [`crate::sim::simulate_road`]; `run.grid.method` is ignored in favour of `method`).
+///
+/// # Errors
+/// As [`simulate`], plus a bad speed and road realisation errors.
+pub fn simulate_road(
+    model: &model_dsl::Model,
+    values: &[f64],
+    plant: &Plant,
+    road: &RoadSpec,
+    outputs: &[usize],
+    run: &RoadRun,
+    method: NlMethod,
+) -> Result<NlResponse, NlError> {
+    let v = run.speed;
+    if !(v > 0.0 && v.is_finite()) {
+        return Err(SimError::Speed(v).into());
+    }
+    let Grid { dt, duration, .. } = run.grid;
+    check_grid(dt, duration, outputs.len())?;
+    let place = Placement::of(model, values);
+    let nr = model.roads.len();
+    let wheelbase = place.delay.iter().copied().fold(0.0, f64::max);
+    let tracks = road
+        .realise(&Realise {
+            seed: run.seed,
+            tracks: run.tracks,
+            dx: v * dt,
+            length: v * duration + wheelbase,
+        })
+        .map_err(SimError::from)?;
+    let breaks = road_breakpoints(&place, &tracks, v, duration);
+    let (mut z, mut zd) = (vec![0.0; nr], vec![0.0; nr]);
+    let zs = std::cell::RefCell::new((std::mem::take(&mut z), std::mem::take(&mut zd)));
+    let u = |t: f64, val: &mut [f64], rate: &mut [f64]| {
+        val.iter_mut().for_each(|x| *x = 0.0);
+        rate.iter_mut().for_each(|x| *x = 0.0);
+        let mut s = zs.borrow_mut();
+        let (z, zd) = &mut *s;
+        place.at(&tracks, v, t, z, zd);
+        for i in 0..nr.min(val.len()) {
+            val[i] = z[i];
+            rate[i] = zd[i];
+        }
+    };
+    simulate(plant, &u, &breaks, outputs, dt, duration, method)
+}
+
+/// The method of a [`crate::sim::Method`] for a nonlinear model: RK4 is RK4; ZOH and FOH
+/// are refused.
+///
+/// # Errors
+/// [`NlError::Method`] for ZOH and FOH.
+pub fn method_of(m: Method, plant: &Plant) -> Result<NlMethod, NlError> {
+    match m {
+        Method::Rk4 => Ok(NlMethod::Rk4),
+        Method::Zoh => Err(NlError::Method("zoh".into(), plant.element_names())),
+        Method::Foh => Err(NlError::Method("foh".into(), plant.element_names())),
+    }
+}
+
