@@ -29,6 +29,7 @@ impl Mech {
     fn build(
         &self,
         outputs: &[(&str, Vec<f64>, Vec<f64>, Vec<(usize, f64)>, f64)],
+        accs: &[(&str, usize)],
     ) -> (Plant, Vec<String>) {
         let nq = self.m.len();
         let n = 2 * nq;
@@ -64,6 +65,19 @@ impl Mech {
             for b in 0..self.nr {
                 bm[(nq + i, b)] = f[(i, b)] / self.m[i];
             }
+        }
+        // Accelerations: rows of A and B, and the elements' w.
+        let mut outputs = outputs.to_vec();
+        for &(name, i) in accs {
+            let cr = (0..n).map(|j| a[(nq + i, j)]).collect();
+            let dr = (0..self.nr).map(|j| bm[(nq + i, j)]).collect();
+            let els = self
+                .nl
+                .iter()
+                .enumerate()
+                .map(|(e, (_, j, _, _))| (e, -j[i] / self.m[i]))
+                .collect();
+            outputs.push((name, cr, dr, els, 0.0));
         }
         let p = outputs.len();
         let mut cy = DMatrix::zeros(p, n);
@@ -123,7 +137,7 @@ fn p(r: &Value, m: &str, k: &str) -> f64 {
 
 /// The quarter car of the contract; outputs the reference's series names.
 fn qcm(r: &Value) -> (Plant, Vec<String>) {
-    let g = |k| p(r, "qcm_nl", k);
+    let g = |k: &str| p(r, "qcm_nl", k);
     let ft0 = (g("ms") + g("mu")) * g("g");
     let d = vec![-1.0, 1.0];
     let mech = Mech {
@@ -172,10 +186,7 @@ fn qcm(r: &Value) -> (Plant, Vec<String>) {
             ),
         ],
     };
-    let ms = g("ms");
-    let (kt, ks) = (g("kt"), g("ks"));
-    let cl = 0.5 * (g("c_comp") + g("c_reb"));
-    // body_acc = (ks d + cl v)/ms + corrections (damper, stops) / ms.
+    let kt = g("kt");
     let outputs = vec![
         ("xs", vec![1.0, 0.0, 0.0, 0.0], vec![0.0], vec![], 0.0),
         ("xu", vec![0.0, 1.0, 0.0, 0.0], vec![0.0], vec![], 0.0),
@@ -189,15 +200,178 @@ fn qcm(r: &Value) -> (Plant, Vec<String>) {
             vec![(1, 1.0)],
             ft0,
         ),
-        (
-            "body_acc",
-            vec![-ks / ms, ks / ms, -cl / ms, cl / ms],
-            vec![0.0],
-            vec![(0, 1.0 / ms), (2, 1.0 / ms), (3, 1.0 / ms)],
-            0.0,
-        ),
     ];
-    mech.build(&outputs)
+    mech.build(&outputs, &[("body_acc", 0)])
+}
+
+/// The full car of the contract; outputs the reference's series names.
+fn fcm(r: &Value) -> (Plant, Vec<String>) {
+    let g = |k: &str| p(r, "fcm_nl", k);
+    let (a1, a2, b1, b2) = (g("a1"), g("a2"), g("b1"), g("b2"));
+    let l = a1 + a2;
+    let fs_f = g("m") * g("g") * a2 / l / 2.0;
+    let fs_r = g("m") * g("g") * a1 / l / 2.0;
+    let ft0 = [
+        fs_f + g("mf") * g("g"),
+        fs_f + g("mf") * g("g"),
+        fs_r + g("mr") * g("g"),
+        fs_r + g("mr") * g("g"),
+    ];
+    let px = [a1, a1, -a2, -a2];
+    let py = [b1, -b2, b1, -b2];
+    let wheels = ["FL", "FR", "RL", "RR"];
+    let mut lin = Vec::new();
+    let mut nl = Vec::new();
+    let w = b1 + b2;
+    lin.push((
+        vec![0.0, 1.0, 0.0, -1.0 / w, 1.0 / w, 0.0, 0.0],
+        vec![0.0; 4],
+        g("kR"),
+        0.0,
+    ));
+    for i in 0..4 {
+        let front = i < 2;
+        let pick = |f: &str, r: &str| if front { g(f) } else { g(r) };
+        let mut d = vec![-1.0, -py[i], px[i], 0.0, 0.0, 0.0, 0.0];
+        d[3 + i] = 1.0;
+        lin.push((d.clone(), vec![0.0; 4], pick("kf", "kr"), 0.0));
+        nl.push((
+            format!("damper_{}", wheels[i]),
+            d.clone(),
+            vec![0.0; 4],
+            Law::Bilinear {
+                comp: pick("cf_comp", "cr_comp"),
+                reb: pick("cf_reb", "cr_reb"),
+            },
+        ));
+        let mut tj = vec![0.0; 7];
+        tj[3 + i] = -1.0;
+        let mut tr = vec![0.0; 4];
+        tr[i] = 1.0;
+        nl.push((
+            format!("tyre_{}", wheels[i]),
+            tj,
+            tr,
+            Law::LiftOff {
+                ft0: ft0[i],
+                k: pick("ktf", "ktr"),
+                d: pick("ctf", "ctr"),
+            },
+        ));
+        nl.push((
+            format!("bump_{}", wheels[i]),
+            d.clone(),
+            vec![0.0; 4],
+            Law::Stop {
+                compression: true,
+                gap: g("gap_bump"),
+                k: g("k_bump"),
+            },
+        ));
+        nl.push((
+            format!("rebound_{}", wheels[i]),
+            d.clone(),
+            vec![0.0; 4],
+            Law::Stop {
+                compression: false,
+                gap: g("gap_reb"),
+                k: g("k_rebstop"),
+            },
+        ));
+    }
+    let mech = Mech {
+        m: vec![g("m"), g("Ix"), g("Iy"), g("mf"), g("mf"), g("mr"), g("mr")],
+        nr: 4,
+        lin,
+        nl,
+    };
+    let states = [
+        "x", "phi", "theta", "x1", "x2", "x3", "x4", "vx", "vphi", "vtheta", "v1", "v2", "v3",
+        "v4",
+    ];
+    let mut outputs = Vec::new();
+    for (i, s) in states.iter().enumerate() {
+        let mut c = vec![0.0; 14];
+        c[i] = 1.0;
+        outputs.push((*s, c, vec![0.0; 4], vec![], 0.0));
+    }
+    let names: Vec<String> = wheels.iter().map(|w| format!("travel_{w}")).collect();
+    let tnames: Vec<String> = wheels.iter().map(|w| format!("tyre_force_{w}")).collect();
+    for i in 0..4 {
+        let mut c = vec![0.0; 14];
+        c[0] = 1.0;
+        c[1] = py[i];
+        c[2] = -px[i];
+        c[3 + i] = -1.0;
+        outputs.push((names[i].as_str(), c, vec![0.0; 4], vec![], 0.0));
+    }
+    for i in 0..4 {
+        let kt = if i < 2 { g("ktf") } else { g("ktr") };
+        let mut c = vec![0.0; 14];
+        c[3 + i] = -kt;
+        let mut d = vec![0.0; 4];
+        d[i] = kt;
+        // The tyre is element 4 i + 1.
+        outputs.push((tnames[i].as_str(), c, d, vec![(4 * i + 1, 1.0)], ft0[i]));
+    }
+    mech.build(
+        &outputs,
+        &[("body_acc", 0), ("roll_acc", 1), ("pitch_acc", 2)],
+    )
+}
+
+/// The half-sine bump of the contract under the wheels that have a start time.
+fn bump_case(starts: [Option<f64>; 4]) -> impl Fn(f64, &mut [f64], &mut [f64]) {
+    let (h, len) = (0.08, 0.025);
+    move |t: f64, v: &mut [f64], r: &mut [f64]| {
+        for i in 0..4 {
+            v[i] = 0.0;
+            r[i] = 0.0;
+            if let Some(t0) = starts[i] {
+                let s = t - t0;
+                if (0.0..len).contains(&s) {
+                    let w = std::f64::consts::PI / len;
+                    v[i] = h * (w * s).sin();
+                    r[i] = h * w * (w * s).cos();
+                }
+            }
+        }
+    }
+}
+
+/// The contact and stop intervals of the summary against the reference's event times;
+/// returns the largest difference, s.
+fn compare_intervals(r: &Value, case: &str, summary: &analysis::nonlinear::Summary, tol: f64) -> f64 {
+    let mut worst: f64 = 0.0;
+    let mut n = 0;
+    for el in &summary.elements {
+        let (kind, wheel) = match el.name.split_once('_') {
+            Some((k, w)) => (k, format!("wheel_{w}")),
+            None => (el.name.as_str(), "wheel".to_string()),
+        };
+        let key = match kind {
+            "tyre" => "liftoff",
+            "bump" => "bump_stop",
+            "rebound" => "rebound_stop",
+            _ => continue,
+        };
+        let want = &r["cases"][case]["summary"][wheel.as_str()][key]["intervals_s"];
+        let want: Vec<(f64, f64)> = want
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+            .collect();
+        assert_eq!(want.len(), el.intervals.len(), "{case} {}: {want:?} vs {:?}", el.name, el.intervals);
+        for (a, b) in want.iter().zip(&el.intervals) {
+            let d = (a.0 - b.0).abs().max((a.1 - b.1).abs());
+            worst = worst.max(d);
+            n += 1;
+        }
+    }
+    eprintln!("{case}: {n} intervals, largest time difference {worst:e} s");
+    assert!(worst <= tol, "{case}: interval times off by {worst} s");
+    worst
 }
 
 fn step_case(h: f64, t0: f64) -> impl Fn(f64, &mut [f64], &mut [f64]) {
@@ -222,10 +396,14 @@ fn compare(r: &Value, case: &str, plant: &Plant, names: &[String], res: &analysi
             assert!((res.t[i] - tk).abs() < 1e-12);
             e = e.max((res.y[o][i] - col[k]).abs());
         }
+        // Roll of the symmetric case is zero up to rounding (peak 5e-19): an absolute
+        // floor of 1e-12 for such signals.
         let rel = e / peak.max(1e-300);
         eprintln!("{case} {name}: {e:e} of peak {peak:e} ({rel:e})");
-        worst = worst.max(rel);
-        assert!(rel <= tol, "{case} {name}: {e} > {tol} x {peak}");
+        if peak > 1e-9 {
+            worst = worst.max(rel);
+        }
+        assert!(e <= tol * peak + 1e-12, "{case} {name}: {e} > {tol} x {peak}");
     }
     worst
 }
@@ -239,6 +417,24 @@ fn hand_built_quarter_car_matches_the_reference() {
         let u = step_case(h, 0.01);
         let res = simulate(&plant, &u, &[0.01], &outs, 1e-3, 3.0, NlMethod::default()).unwrap();
         compare(&r, case, &plant, &names, &res.response, 1e-6);
-        eprintln!("{:?}", res.summary);
+        compare_intervals(&r, case, &res.summary, 1e-9);
+    }
+}
+
+#[test]
+fn hand_built_full_car_matches_the_reference() {
+    let r = reference();
+    let (plant, names) = fcm(&r);
+    let outs: Vec<usize> = (0..names.len()).collect();
+    for (case, starts) in [
+        ("fcm_bump_both", [Some(0.01), Some(0.01), Some(0.15), Some(0.15)]),
+        ("fcm_bump_left", [Some(0.01), None, Some(0.15), None]),
+    ] {
+        let u = bump_case(starts);
+        let breaks = [0.01, 0.035, 0.15, 0.175];
+        let res =
+            simulate(&plant, &u, &breaks, &outs, 1e-3, 3.0, NlMethod::default()).unwrap();
+        compare(&r, case, &plant, &names, &res.response, 1e-6);
+        compare_intervals(&r, case, &res.summary, 1e-9);
     }
 }
