@@ -45,103 +45,9 @@ use nalgebra::DMatrix;
 use crate::lti::Lti;
 use crate::ode::{self, Dense, Observer, OdeError, Options, Stats, System};
 use crate::road::{Placement, Realise, RoadSpec};
-use crate::sim::{Grid, Method, Response, RoadRun, SimError, Signals, MAX_VALUES};
+use crate::sim::{Grid, Method, Response, RoadRun, Signals, SimError, MAX_VALUES};
 
-pub use pending::Law;
-
-/// Stand-in for `codegen::Law` until the derivation lands on this branch (same variants,
-/// fields and methods).
-mod pending {
-    /// A nonlinear force law along an element's compression `c` (rate `c'`).
-    #[derive(Clone, Debug, PartialEq)]
-    pub enum Law {
-        /// Unilateral tyre.
-        LiftOff {
-            /// Static load, N.
-            ft0: f64,
-            /// Stiffness, N/m.
-            k: f64,
-            /// Damping, N s/m.
-            d: f64,
-        },
-        /// Stop.
-        Stop {
-            /// Compression side.
-            compression: bool,
-            /// Gap, m.
-            gap: f64,
-            /// Stiffness, N/m.
-            k: f64,
-        },
-        /// Asymmetric damper.
-        Bilinear {
-            /// Compression coefficient.
-            comp: f64,
-            /// Rebound coefficient.
-            reb: f64,
-        },
-        /// Piecewise-linear force(c').
-        Table {
-            /// Rates.
-            v: Vec<f64>,
-            /// Forces.
-            f: Vec<f64>,
-        },
-    }
-
-    impl Law {
-        /// Total deviation force.
-        pub fn force(&self, c: f64, cd: f64) -> f64 {
-            match self {
-                Law::LiftOff { ft0, k, d } => (ft0 + k * c + d * cd).max(0.0) - ft0,
-                Law::Stop {
-                    compression: true,
-                    gap,
-                    k,
-                } => k * (c - gap).max(0.0),
-                Law::Stop { gap, k, .. } => -k * (-c - gap).max(0.0),
-                Law::Bilinear { comp, reb } => {
-                    if cd > 0.0 {
-                        comp * cd
-                    } else {
-                        reb * cd
-                    }
-                }
-                Law::Table { v, f } => {
-                    let n = v.len();
-                    let i = v.partition_point(|&p| p <= cd).saturating_sub(1).min(n - 2);
-                    f[i] + (f[i + 1] - f[i]) / (v[i + 1] - v[i]) * (cd - v[i])
-                }
-            }
-        }
-
-        /// Linearisation (stiffness, damping).
-        pub fn linear(&self) -> (f64, f64) {
-            match self {
-                Law::LiftOff { k, d, .. } => (*k, *d),
-                Law::Stop { .. } => (0.0, 0.0),
-                Law::Bilinear { comp, reb } => (0.0, 0.5 * (comp + reb)),
-                Law::Table { v, f } => {
-                    let n = v.len();
-                    let s = |i: usize| (f[i + 1] - f[i]) / (v[i + 1] - v[i]);
-                    match v[1..n - 1].iter().position(|&x| x == 0.0) {
-                        Some(j) => (0.0, 0.5 * (s(j) + s(j + 1))),
-                        None => {
-                            let i = v.partition_point(|&p| p <= 0.0).saturating_sub(1).min(n - 2);
-                            (0.0, s(i))
-                        }
-                    }
-                }
-            }
-        }
-
-        /// `force - (k_lin c + d_lin c')`.
-        pub fn correction(&self, c: f64, cd: f64) -> f64 {
-            let (k, d) = self.linear();
-            self.force(c, cd) - (k * c + d * cd)
-        }
-    }
-}
+pub use codegen::numeric::Law;
 
 /// Default relative tolerance of [`NlMethod::Dopri`].
 pub const DEFAULT_RTOL: f64 = 1e-8;
@@ -344,7 +250,10 @@ fn law_force_on(law: &Law, c: f64, cd: f64, side: &[bool]) -> f64 {
             }
         }
         Law::Stop {
-            compression, gap, k, ..
+            compression,
+            gap,
+            k,
+            ..
         } => {
             if !side[0] {
                 0.0
@@ -361,7 +270,7 @@ fn law_force_on(law: &Law, c: f64, cd: f64, side: &[bool]) -> f64 {
                 reb * cd
             }
         }
-        Law::Table { v, f } => {
+        Law::Table { v, f, .. } => {
             let s = side.iter().filter(|b| **b).count();
             let slope = (f[s + 1] - f[s]) / (v[s + 1] - v[s]);
             f[s] + slope * (cd - v[s])
@@ -441,7 +350,7 @@ impl Plant {
                     format!("vectors do not fit {n} states, {nu} inputs, {p} outputs"),
                 ));
             }
-            if let Law::Table { v, f } = &e.law {
+            if let Law::Table { v, f, .. } = &e.law {
                 if v.len() < 2 || v.len() != f.len() || v.windows(2).any(|w| !(w[1] > w[0])) {
                     return Err(NlError::Shape(
                         e.name,
@@ -494,6 +403,47 @@ impl Plant {
         })
     }
 
+    /// The plant of an evaluated model, with the outputs of `lti` (coordinates, then the
+    /// named outputs: [`Lti::from_evaluated`]); the element and offset weights of each
+    /// named output are found by name.
+    ///
+    /// # Errors
+    /// Element vectors that do not fit the state space.
+    pub fn from_evaluated(ev: &codegen::Evaluated, lti: &Lti) -> Result<Plant, NlError> {
+        let num = &ev.numeric;
+        // Lti output k -> row of the model's outputs (cy, dy, y0), when it is one.
+        let rows: Vec<Option<usize>> = lti
+            .outputs
+            .iter()
+            .map(|name| ev.model.outputs.iter().position(|o| &o.name == name))
+            .collect();
+        let pick = |v: &nalgebra::DVector<f64>| -> Vec<f64> {
+            rows.iter()
+                .map(|r| r.and_then(|r| v.get(r).copied()).unwrap_or(0.0))
+                .collect()
+        };
+        let elements = num
+            .nl
+            .iter()
+            .map(|e| ElementData {
+                name: e.name.clone(),
+                law: e.law.clone(),
+                cx: e.cx.iter().copied().collect(),
+                cu: e.cu.iter().copied().collect(),
+                cdx: e.cdx.iter().copied().collect(),
+                cdu: e.cdu.iter().copied().collect(),
+                w: e.w.iter().copied().collect(),
+                dy: pick(&e.dy),
+            })
+            .collect();
+        let y0 = if num.y0.is_empty() {
+            Vec::new()
+        } else {
+            pick(&num.y0)
+        };
+        Plant::new(lti, elements, y0)
+    }
+
     /// Number of states.
     pub fn n(&self) -> usize {
         self.n
@@ -522,10 +472,7 @@ impl Plant {
     #[inline]
     pub fn stretch(&self, e: usize, x: &[f64], u: &[f64]) -> (f64, f64) {
         let el = &self.elements[e];
-        (
-            el.cx.dot(x) + el.cu.dot(u),
-            el.cdx.dot(x) + el.cdu.dot(u),
-        )
+        (el.cx.dot(x) + el.cu.dot(u), el.cdx.dot(x) + el.cdu.dot(u))
     }
 
     /// The deviation force of element `e` (its law at the actual branch).
@@ -993,7 +940,9 @@ pub fn simulate(
                 atol: vec![atol],
                 ..Options::default()
             };
-            ode::dopri(&mut sys, &mut x, 0.0, t_end, &cuts, &opts, &mut ws, &mut obs)?
+            ode::dopri(
+                &mut sys, &mut x, 0.0, t_end, &cuts, &opts, &mut ws, &mut obs,
+            )?
         }
         NlMethod::Rk4 => {
             ode::rk4(&mut sys, &mut x, 0.0, dt, steps, &cuts, &mut ws, &mut obs)?;
@@ -1147,3 +1096,76 @@ pub fn method_of(m: Method, plant: &Plant) -> Result<NlMethod, NlError> {
     }
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn laws() -> Vec<Law> {
+        vec![
+            Law::LiftOff {
+                ft0: 5000.0,
+                k: 2e5,
+                d: 300.0,
+            },
+            Law::Stop {
+                compression: true,
+                gap: 0.06,
+                k: 2e5,
+            },
+            Law::Stop {
+                compression: false,
+                gap: 0.08,
+                k: 1e5,
+            },
+            Law::Bilinear {
+                comp: 1000.0,
+                reb: 2500.0,
+            },
+            // A knee, a knot at the origin, blow-off.
+            Law::Table {
+                v: vec![-1.0, -0.2, 0.0, 0.3, 1.5],
+                f: vec![-3000.0, -1000.0, 0.0, 600.0, 1200.0],
+                slope: 0.5 * (5000.0 + 2000.0),
+            },
+        ]
+    }
+
+    #[test]
+    fn frozen_branches_agree_with_the_laws_on_their_own_side() {
+        let mut rng = crate::road::SplitMix64::new(7);
+        for law in laws() {
+            let ns = switch_count(&law);
+            let mut g = vec![0.0; ns];
+            let mut side = vec![false; ns];
+            for _ in 0..2000 {
+                let c = 0.3 * (rng.next_f64() - 0.5);
+                let cd = 4.0 * (rng.next_f64() - 0.5);
+                law_switches(&law, c, cd, &mut g);
+                for i in 0..ns {
+                    side[i] = g[i] > 0.0;
+                }
+                let f = law_force_on(&law, c, cd, &side);
+                let want = law.force(c, cd);
+                assert!(
+                    (f - want).abs() <= 1e-9 * want.abs().max(1.0),
+                    "{law:?} at ({c}, {cd}): {f} vs {want}"
+                );
+                // The derivation's switching functions change sign at the same places.
+                let mut theirs = Vec::new();
+                law.switches(c, cd, &mut theirs);
+                assert!(theirs.iter().all(|v| v.is_finite()));
+            }
+            // Each branch continued across its kink is the linear extension: the force is
+            // continuous there (no jump when a branch flips at a located root).
+            if let Law::Stop {
+                gap, compression, ..
+            } = law
+            {
+                let at = if compression { gap } else { -gap };
+                let a = law_force_on(&law, at, 0.0, &[true]);
+                let b = law_force_on(&law, at, 0.0, &[false]);
+                assert!((a - b).abs() < 1e-9);
+            }
+        }
+    }
+}

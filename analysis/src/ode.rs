@@ -458,14 +458,15 @@ pub fn dopri<S: System, O: Observer>(
             }
             // Accept.
             st.accepted += 1;
+            let t_new = if last { tb } else { t + hs };
             obs.step(&Dense {
                 t0: t,
-                t1: t + hs,
+                t1: t_new,
                 side,
                 x1,
                 r,
             });
-            t = if last { tb } else { t + hs };
+            t = t_new;
             x.copy_from_slice(x1);
             if x.iter().any(|v| !v.is_finite()) {
                 return Err(OdeError::NonFinite(t));
@@ -588,8 +589,7 @@ fn stages<S: System>(
     }
     sys.rhs(t + C5 * h, tmp, side, k5);
     for i in 0..n {
-        tmp[i] = x[i]
-            + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+        tmp[i] = x[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
     }
     sys.rhs(t + h, tmp, side, k6);
     for i in 0..n {
@@ -598,8 +598,7 @@ fn stages<S: System>(
     sys.rhs(t + h, x1, side, k7);
     let mut s = 0.0;
     for i in 0..n {
-        let e = h
-            * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        let e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
         let sc = atol(i) + opts.rtol * x[i].abs().max(x1[i].abs());
         s += (e / sc) * (e / sc);
     }
@@ -624,8 +623,7 @@ fn dense_coeffs(k: &[f64], x: &[f64], x1: &[f64], h: f64, n: usize, r: &mut [f64
         r2[i] = dy;
         r3[i] = bs;
         r4[i] = dy - h * k7[i] - bs;
-        r5[i] = h
-            * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+        r5[i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
     }
 }
 
@@ -691,13 +689,20 @@ fn earliest_root<S: System>(
             }
             // Keep the bracket shrinking at least geometrically.
             let w = b - a;
-            c = c.clamp(a + 0.01 * w.min(tol.max(w * 1e-3)), b - 0.01 * w.min(tol.max(w * 1e-3)));
+            c = c.clamp(
+                a + 0.01 * w.min(tol.max(w * 1e-3)),
+                b - 0.01 * w.min(tol.max(w * 1e-3)),
+            );
             at(c, gb, tmp);
             let crossed = mismatch(gb[i], side[i]);
             let fc = signed(gb[i], side[i]);
             if crossed {
                 b = c;
-                fb = if side[i] { fc.max(f64::MIN_POSITIVE) } else { fc };
+                fb = if side[i] {
+                    fc.max(f64::MIN_POSITIVE)
+                } else {
+                    fc
+                };
                 if last_side == 1 {
                     fa *= 0.5;
                 }
@@ -975,7 +980,10 @@ mod tests {
         let b = -v1 / w;
         let xc = |s: f64| -a + a * (w * s).cos() + b * (w * s).sin();
         // Root of xc in (pi/(2w), 2 pi/w) by bisection on the closed form.
-        let (mut lo, mut hi) = (0.5 * std::f64::consts::PI / w, 1.5 * std::f64::consts::PI / w);
+        let (mut lo, mut hi) = (
+            0.5 * std::f64::consts::PI / w,
+            1.5 * std::f64::consts::PI / w,
+        );
         assert!(xc(lo) < 0.0 && xc(hi) > 0.0);
         for _ in 0..200 {
             let mid = 0.5 * (lo + hi);
@@ -1138,17 +1146,55 @@ mod tests {
             rtol: -1.0,
             ..Options::default()
         };
-        assert!(dopri(&mut Osc(1.0), &mut x, 0.0, 1.0, &[], &o, ws, &mut Log::default()).is_err());
+        assert!(dopri(
+            &mut Osc(1.0),
+            &mut x,
+            0.0,
+            1.0,
+            &[],
+            &o,
+            ws,
+            &mut Log::default()
+        )
+        .is_err());
         let o = Options::default();
-        assert!(dopri(&mut Osc(1.0), &mut x, 1.0, 0.0, &[], &o, ws, &mut Log::default()).is_err());
-        assert!(dopri(&mut Osc(1.0), &mut [0.0], 0.0, 1.0, &[], &o, ws, &mut Log::default())
-            .is_err());
+        assert!(dopri(
+            &mut Osc(1.0),
+            &mut x,
+            1.0,
+            0.0,
+            &[],
+            &o,
+            ws,
+            &mut Log::default()
+        )
+        .is_err());
+        assert!(dopri(
+            &mut Osc(1.0),
+            &mut [0.0],
+            0.0,
+            1.0,
+            &[],
+            &o,
+            ws,
+            &mut Log::default()
+        )
+        .is_err());
         let o = Options {
             max_steps: 3,
             ..Options::default()
         };
         assert!(matches!(
-            dopri(&mut Osc(1.0), &mut x, 0.0, 100.0, &[], &o, ws, &mut Log::default()),
+            dopri(
+                &mut Osc(1.0),
+                &mut x,
+                0.0,
+                100.0,
+                &[],
+                &o,
+                ws,
+                &mut Log::default()
+            ),
             Err(OdeError::TooManySteps { .. })
         ));
     }

@@ -8,7 +8,10 @@ use nalgebra::DMatrix;
 use serde_json::Value;
 
 fn reference() -> Value {
-    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../verify/data/reference_nl.json");
+    let p = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../verify/data/reference_nl.json"
+    );
     serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
 }
 
@@ -52,7 +55,10 @@ impl Mech {
                     f[(a, b)] -= kk * j[a] * r[b];
                 }
             }
-            assert!(*dd == 0.0 || r.iter().all(|v| *v == 0.0), "no road damping here");
+            assert!(
+                *dd == 0.0 || r.iter().all(|v| *v == 0.0),
+                "no road damping here"
+            );
         }
         let mut a = DMatrix::zeros(n, n);
         let mut bm = DMatrix::zeros(n, self.nr);
@@ -286,8 +292,7 @@ fn fcm(r: &Value) -> (Plant, Vec<String>) {
         nl,
     };
     let states = [
-        "x", "phi", "theta", "x1", "x2", "x3", "x4", "vx", "vphi", "vtheta", "v1", "v2", "v3",
-        "v4",
+        "x", "phi", "theta", "x1", "x2", "x3", "x4", "vx", "vphi", "vtheta", "v1", "v2", "v3", "v4",
     ];
     let mut outputs = Vec::new();
     for (i, s) in states.iter().enumerate() {
@@ -341,7 +346,12 @@ fn bump_case(starts: [Option<f64>; 4]) -> impl Fn(f64, &mut [f64], &mut [f64]) {
 
 /// The contact and stop intervals of the summary against the reference's event times;
 /// returns the largest difference, s.
-fn compare_intervals(r: &Value, case: &str, summary: &analysis::nonlinear::Summary, tol: f64) -> f64 {
+fn compare_intervals(
+    r: &Value,
+    case: &str,
+    summary: &analysis::nonlinear::Summary,
+    tol: f64,
+) -> f64 {
     let mut worst: f64 = 0.0;
     let mut n = 0;
     for el in &summary.elements {
@@ -362,7 +372,13 @@ fn compare_intervals(r: &Value, case: &str, summary: &analysis::nonlinear::Summa
             .iter()
             .map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
             .collect();
-        assert_eq!(want.len(), el.intervals.len(), "{case} {}: {want:?} vs {:?}", el.name, el.intervals);
+        assert_eq!(
+            want.len(),
+            el.intervals.len(),
+            "{case} {}: {want:?} vs {:?}",
+            el.name,
+            el.intervals
+        );
         for (a, b) in want.iter().zip(&el.intervals) {
             let d = (a.0 - b.0).abs().max((a.1 - b.1).abs());
             worst = worst.max(d);
@@ -381,13 +397,27 @@ fn step_case(h: f64, t0: f64) -> impl Fn(f64, &mut [f64], &mut [f64]) {
     }
 }
 
-fn compare(r: &Value, case: &str, plant: &Plant, names: &[String], res: &analysis::sim::Response, tol: f64) -> f64 {
+fn compare(
+    r: &Value,
+    case: &str,
+    plant: &Plant,
+    names: &[String],
+    res: &analysis::sim::Response,
+    tol: f64,
+) -> f64 {
     let series = &r["cases"][case]["series"];
-    let tref: Vec<f64> = series["t"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let tref: Vec<f64> = series["t"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
     let _ = plant;
     let mut worst: f64 = 0.0;
     for (o, name) in names.iter().enumerate() {
-        let Some(col) = series[name.as_str()].as_array() else { continue };
+        let Some(col) = series[name.as_str()].as_array() else {
+            continue;
+        };
         let col: Vec<f64> = col.iter().map(|v| v.as_f64().unwrap()).collect();
         let peak = col.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let mut e: f64 = 0.0;
@@ -403,7 +433,10 @@ fn compare(r: &Value, case: &str, plant: &Plant, names: &[String], res: &analysi
         if peak > 1e-9 {
             worst = worst.max(rel);
         }
-        assert!(e <= tol * peak + 1e-12, "{case} {name}: {e} > {tol} x {peak}");
+        assert!(
+            e <= tol * peak + 1e-12,
+            "{case} {name}: {e} > {tol} x {peak}"
+        );
     }
     worst
 }
@@ -427,13 +460,15 @@ fn hand_built_full_car_matches_the_reference() {
     let (plant, names) = fcm(&r);
     let outs: Vec<usize> = (0..names.len()).collect();
     for (case, starts) in [
-        ("fcm_bump_both", [Some(0.01), Some(0.01), Some(0.15), Some(0.15)]),
+        (
+            "fcm_bump_both",
+            [Some(0.01), Some(0.01), Some(0.15), Some(0.15)],
+        ),
         ("fcm_bump_left", [Some(0.01), None, Some(0.15), None]),
     ] {
         let u = bump_case(starts);
         let breaks = [0.01, 0.035, 0.15, 0.175];
-        let res =
-            simulate(&plant, &u, &breaks, &outs, 1e-3, 3.0, NlMethod::default()).unwrap();
+        let res = simulate(&plant, &u, &breaks, &outs, 1e-3, 3.0, NlMethod::default()).unwrap();
         compare(&r, case, &plant, &names, &res.response, 1e-6);
         compare_intervals(&r, case, &res.summary, 1e-9);
     }
