@@ -1,4 +1,12 @@
-//! `sprung simulate`: the time response to a road at constant speed, as CSV.
+//! `sprung simulate`: the time response to a road at constant speed, as CSV (or JSON).
+//!
+//! A linear model runs on the exact ZOH map by default (or FOH, RK4). A model with
+//! nonlinear elements (tyre lift-off, stops, asymmetric or tabulated dampers) runs on
+//! adaptive Dormand–Prince with event location (`--method dopri`, the default for it,
+//! `--rtol`, `--atol`) or RK4 at `--dt`; ZOH and FOH are exact only for the linearisation
+//! and are refused ([`analysis::nonlinear`]). `--format json` adds, for a nonlinear model,
+//! the summary of each element: time in the air or engaged from the located events,
+//! extreme forces, peak body acceleration (keys in docs/json.md).
 
 use std::path::PathBuf;
 
@@ -16,6 +24,18 @@ pub enum MethodArg {
     Foh,
     /// Classical Runge-Kutta, 4th order.
     Rk4,
+    /// Adaptive Dormand-Prince 5(4) with event location (the default for nonlinear models).
+    Dopri,
+}
+
+/// Output formats.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq, Default)]
+pub enum FormatArg {
+    /// One line per sample.
+    #[default]
+    Csv,
+    /// One object: samples, units and (nonlinear models) the summary.
+    Json,
 }
 
 /// Left/right track relation.
@@ -69,9 +89,19 @@ pub struct Args {
     /// Time step, s (default: the model's sample time).
     #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
-    /// Integration method.
-    #[arg(long, value_enum, default_value_t = MethodArg::Zoh)]
-    pub method: MethodArg,
+    /// Integration method (default: zoh for a linear model, dopri for a model with
+    /// nonlinear elements).
+    #[arg(long, value_enum)]
+    pub method: Option<MethodArg>,
+    /// Relative tolerance of `--method dopri`.
+    #[arg(long, allow_negative_numbers = true)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance of `--method dopri` (m, rad, m/s, rad/s; default rtol/1000).
+    #[arg(long, allow_negative_numbers = true)]
+    pub atol: Option<f64>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = FormatArg::Csv)]
+    pub format: FormatArg,
     /// An output to print (repeatable; default all: coordinates, then named outputs).
     #[arg(long = "output", value_name = "NAME")]
     pub outputs: Vec<String>,
@@ -101,7 +131,18 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let lti = analysis::lti::Lti::from_evaluated(&ev);
     let outs = analysis::sim::output_indices(&lti, &a.outputs).map_err(|e| fail(e.to_string()))?;
     let dt = a.dt.unwrap_or(ev.model.sample_time);
-    if a.method == MethodArg::Rk4 {
+    let nonlinear = ev.numeric.is_nonlinear();
+    let method = a.method.unwrap_or(if nonlinear {
+        MethodArg::Dopri
+    } else {
+        MethodArg::Zoh
+    });
+    if method != MethodArg::Dopri && (a.rtol.is_some() || a.atol.is_some()) {
+        return Err(fail(
+            "--rtol and --atol are tolerances of --method dopri".to_string(),
+        ));
+    }
+    if method == MethodArg::Rk4 {
         if let Some(w) = analysis::sim::rk4_warning(&lti, dt) {
             ctx.warn(&format!("{file}: warning: {w}"));
         }
@@ -110,10 +151,10 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         grid: Grid {
             dt,
             duration: a.duration,
-            method: match a.method {
+            method: match method {
                 MethodArg::Zoh => Method::Zoh,
                 MethodArg::Foh => Method::Foh,
-                MethodArg::Rk4 => Method::Rk4,
+                MethodArg::Rk4 | MethodArg::Dopri => Method::Rk4,
             },
         },
         speed: a.speed,
@@ -121,8 +162,32 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         tracks: tracks_or_default(a.tracks, &ev.model, &ev.numeric.values),
     };
     let values = &ev.numeric.values;
-    let r = analysis::sim::simulate_road(&ev.model, values, &lti, &road, &outs, &run)
-        .map_err(|e| fail(e.to_string()))?;
+    let mut summary = None;
+    let r = if nonlinear || method == MethodArg::Dopri {
+        let plant = analysis::nonlinear::Plant::from_evaluated(&ev, &lti)
+            .map_err(|e| fail(e.to_string()))?;
+        let m = match method {
+            MethodArg::Dopri => {
+                let rtol = a.rtol.unwrap_or(analysis::nonlinear::DEFAULT_RTOL);
+                analysis::nonlinear::NlMethod::Dopri {
+                    rtol,
+                    atol: a.atol.unwrap_or(rtol * analysis::nonlinear::ATOL_SCALE),
+                }
+            }
+            _ => analysis::nonlinear::method_of(run.grid.method, &plant)
+                .map_err(|e| fail(e.to_string()))?,
+        };
+        let nr =
+            analysis::nonlinear::simulate_road(&ev.model, values, &plant, &road, &outs, &run, m)
+                .map_err(|e| fail(e.to_string()))?;
+        if nonlinear {
+            summary = Some(nr.summary);
+        }
+        nr.response
+    } else {
+        analysis::sim::simulate_road(&ev.model, values, &lti, &road, &outs, &run)
+            .map_err(|e| fail(e.to_string()))?
+    };
     if let Some(p) = &a.plot {
         let heights = analysis::sim::road_heights(&ev.model, values, &road, &run)
             .map_err(|e| fail(e.to_string()))?;
@@ -134,15 +199,85 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         analysis::plot::save(&charts, p).map_err(|e| fail(e.to_string()))?;
         ctx.warn(&format!("wrote {}", p.display()));
     }
-    let csv = r.to_csv();
+    let text = match a.format {
+        FormatArg::Csv => r.to_csv(),
+        FormatArg::Json => {
+            let name = match method {
+                MethodArg::Zoh => "zoh",
+                MethodArg::Foh => "foh",
+                MethodArg::Rk4 => "rk4",
+                MethodArg::Dopri => "dopri",
+            };
+            let mut s =
+                serde_json::to_string_pretty(&to_json(&ev.model.name, name, &r, summary.as_ref()))
+                    .map_err(|e| fail(e.to_string()))?;
+            s.push('\n');
+            s
+        }
+    };
     match &a.out {
         Some(p) => {
-            analysis::plot::write_atomic(p, csv.as_bytes()).map_err(|e| fail(e.to_string()))?;
+            analysis::plot::write_atomic(p, text.as_bytes()).map_err(|e| fail(e.to_string()))?;
             ctx.warn(&format!("wrote {}", p.display()));
             Ok(String::new())
         }
-        None => Ok(csv),
+        None => Ok(text),
     }
+}
+
+/// The JSON of a response (keys in docs/json.md).
+pub fn to_json(
+    model: &str,
+    method: &str,
+    r: &analysis::sim::Response,
+    summary: Option<&analysis::nonlinear::Summary>,
+) -> serde_json::Value {
+    use serde_json::json;
+    let mut outputs = serde_json::Map::new();
+    let mut units = serde_json::Map::new();
+    for ((n, u), y) in r.names.iter().zip(&r.units).zip(&r.y) {
+        outputs.insert(n.clone(), json!(y));
+        units.insert(n.clone(), json!(u));
+    }
+    let mut v = json!({
+        "model": model,
+        "method": method,
+        "t": r.t,
+        "outputs": outputs,
+        "units": units,
+    });
+    if let Some(s) = summary {
+        let elements: Vec<serde_json::Value> = s
+            .elements
+            .iter()
+            .map(|e| {
+                let mut o = json!({
+                    "name": e.name,
+                    "kind": e.kind,
+                    "active_s": e.active_s,
+                    "intervals_s": e.intervals.iter().map(|(a, b)| [*a, *b]).collect::<Vec<_>>(),
+                    "min_force": e.min_force,
+                    "max_force": e.max_force,
+                    "peak_force": e.peak_force,
+                });
+                let (lo, hi) = e.contact_force.unzip();
+                o["min_contact_force"] = json!(lo);
+                o["max_contact_force"] = json!(hi);
+                o
+            })
+            .collect();
+        v["summary"] = json!({
+            "elements": elements,
+            "peak_body_acc": s.peak_body_acc.map(|(a, t)| json!({"value": a, "t_s": t})),
+            "steps": {
+                "accepted": s.accepted_steps,
+                "rejected": s.rejected_steps,
+                "evaluations": s.evaluations,
+                "events": s.events,
+            },
+        });
+    }
+    v
 }
 
 /// One panel per unit (outputs of the same unit overlaid), the road first when given.

@@ -9,4 +9,5 @@ mod emit_compile;
 mod fmu;
 mod frequency;
 mod generated;
+mod nonlinear;
 mod random_models;
