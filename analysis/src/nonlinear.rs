@@ -98,11 +98,12 @@ pub enum NlError {
     Ode(#[from] OdeError),
 }
 
-/// A sparse vector: indices and values.
+/// A sparse vector: (index, value) pairs.
 #[derive(Clone, Debug, Default, PartialEq)]
 struct Sparse {
     idx: Vec<usize>,
     val: Vec<f64>,
+    pairs: Vec<(usize, f64)>,
 }
 
 impl Sparse {
@@ -112,6 +113,7 @@ impl Sparse {
             if x != 0.0 {
                 s.idx.push(i);
                 s.val.push(x);
+                s.pairs.push((i, x));
             }
         }
         s
@@ -120,16 +122,16 @@ impl Sparse {
     #[inline]
     fn dot(&self, x: &[f64]) -> f64 {
         let mut s = 0.0;
-        for (i, v) in self.idx.iter().zip(&self.val) {
-            s += v * x[*i];
+        for &(i, v) in &self.pairs {
+            s += v * x[i];
         }
         s
     }
 
     #[inline]
     fn axpy(&self, a: f64, y: &mut [f64]) {
-        for (i, v) in self.idx.iter().zip(&self.val) {
-            y[*i] += a * v;
+        for &(i, v) in &self.pairs {
+            y[i] += a * v;
         }
     }
 }
@@ -193,6 +195,105 @@ pub struct Element {
     lin: (f64, f64),
     /// First switching function.
     sw0: usize,
+    /// Number of switching functions.
+    ns: usize,
+    /// The group of elements on the same kinematic rows.
+    group: usize,
+}
+
+/// Elements on the same rows (a corner's damper and stops): the stretch is computed once.
+#[derive(Clone, Debug, PartialEq)]
+struct Group {
+    cx: Sparse,
+    cu: Sparse,
+    cdx: Sparse,
+    cdu: Sparse,
+    w: Sparse,
+    members: Vec<usize>,
+}
+
+impl Group {
+    #[inline]
+    fn stretch(&self, x: &[f64], u: &[f64]) -> (f64, f64) {
+        (
+            self.cx.dot(x) + self.cu.dot(u),
+            self.cdx.dot(x) + self.cdu.dot(u),
+        )
+    }
+}
+
+/// The lower blocks of a second-order state space, column-major.
+#[derive(Clone, Debug, PartialEq)]
+struct Second {
+    nq: usize,
+    a: Vec<f64>,
+    b: Vec<f64>,
+    w: Vec<f64>,
+}
+
+impl Second {
+    fn of(lti: &Lti, groups: &[Group]) -> Option<Second> {
+        let n = lti.n();
+        if n % 2 != 0 {
+            return None;
+        }
+        let nq = n / 2;
+        for i in 0..nq {
+            for j in 0..n {
+                if lti.a[(i, j)] != if j == nq + i { 1.0 } else { 0.0 } {
+                    return None;
+                }
+            }
+            if lti.b.row(i).iter().any(|v| *v != 0.0) {
+                return None;
+            }
+        }
+        if groups.iter().any(|g| g.w.idx.iter().any(|&i| i < nq)) {
+            return None;
+        }
+        let col = |m: &DMatrix<f64>| {
+            let mut v = Vec::with_capacity(m.ncols() * nq);
+            for j in 0..m.ncols() {
+                for r in 0..nq {
+                    v.push(m[(nq + r, j)]);
+                }
+            }
+            v
+        };
+        let mut w = vec![0.0; groups.len() * nq];
+        for (g, gr) in groups.iter().enumerate() {
+            for (i, v) in gr.w.idx.iter().zip(&gr.w.val) {
+                w[g * nq + i - nq] = *v;
+            }
+        }
+        Some(Second {
+            nq,
+            a: col(&lti.a),
+            b: col(&lti.b),
+            w,
+        })
+    }
+}
+
+/// `y += m v` for a column-major block of `y.len()` rows.
+#[inline]
+fn gaxpy(m: &[f64], v: &[f64], y: &mut [f64]) {
+    let r = y.len();
+    for (col, &vj) in m.chunks_exact(r).zip(v) {
+        if vj != 0.0 {
+            for (yi, mi) in y.iter_mut().zip(col) {
+                *yi += mi * vj;
+            }
+        }
+    }
+}
+
+/// Where each state-space input comes from: a source's value or rate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Feed {
+    Value(usize),
+    Rate(usize),
+    Zero,
 }
 
 /// Number of switching functions of a law.
@@ -302,6 +403,14 @@ pub struct Plant {
     pub output_units: Vec<String>,
     /// Indices of the non-velocity inputs (what a [`Signals`] function writes).
     sources: Vec<usize>,
+    groups: Vec<Group>,
+    /// Second-order form (`A = [[0, I], [A21, A22]]`, `B = [[0], [B2]]`): the lower
+    /// blocks column by column (`nq` values per column) and each group's `w` lower half;
+    /// `None` for a general state space (then `a`, `b`, `w` by rows).
+    second: Option<Second>,
+    feed: Vec<Feed>,
+    /// Per output: the elements whose correction it reads, with their weights.
+    out_elems: Vec<Vec<(usize, f64)>>,
 }
 
 /// Data of one nonlinear element in the state space's coordinates (dense vectors).
@@ -360,6 +469,8 @@ impl Plant {
             }
             let ns = switch_count(&e.law);
             out.push(Element {
+                ns,
+                group: 0,
                 lin: e.law.linear(),
                 cx: Sparse::of(&e.cx),
                 cu: Sparse::of(&e.cu),
@@ -378,6 +489,49 @@ impl Plant {
                 "y0".into(),
                 format!("{} values for {p} outputs", y0.len()),
             ));
+        }
+        // Group the elements that share all their rows.
+        let mut groups: Vec<Group> = Vec::new();
+        for (k, el) in out.iter_mut().enumerate() {
+            let same = |g: &Group| {
+                g.cx == el.cx && g.cu == el.cu && g.cdx == el.cdx && g.cdu == el.cdu && g.w == el.w
+            };
+            match groups.iter().position(same) {
+                Some(g) => {
+                    groups[g].members.push(k);
+                    el.group = g;
+                }
+                None => {
+                    el.group = groups.len();
+                    groups.push(Group {
+                        cx: el.cx.clone(),
+                        cu: el.cu.clone(),
+                        cdx: el.cdx.clone(),
+                        cdu: el.cdu.clone(),
+                        w: el.w.clone(),
+                        members: vec![k],
+                    });
+                }
+            }
+        }
+        let sources: Vec<usize> = (0..nu).filter(|&j| lti.velocity_of[j].is_none()).collect();
+        let feed = (0..nu)
+            .map(|j| match lti.velocity_of[j] {
+                Some(src) => sources
+                    .iter()
+                    .position(|&s| s == src)
+                    .map_or(Feed::Zero, Feed::Rate),
+                None => sources
+                    .iter()
+                    .position(|&s| s == j)
+                    .map_or(Feed::Zero, Feed::Value),
+            })
+            .collect();
+        let mut out_elems = vec![Vec::new(); p];
+        for (k, el) in out.iter().enumerate() {
+            for (o, w) in el.dy.idx.iter().zip(&el.dy.val) {
+                out_elems[*o].push((k, *w));
+            }
         }
         let jump = lti
             .velocity_of
@@ -399,7 +553,11 @@ impl Plant {
             jump,
             outputs: lti.outputs.clone(),
             output_units: lti.output_units.clone(),
-            sources: (0..nu).filter(|&j| lti.velocity_of[j].is_none()).collect(),
+            sources,
+            second: Second::of(lti, &groups),
+            groups,
+            feed,
+            out_elems,
         })
     }
 
@@ -484,16 +642,40 @@ impl Plant {
     /// `x' = f(x, u)` with each element on the branch `side`.
     #[inline]
     pub fn rhs(&self, x: &[f64], u: &[f64], side: &[bool], dx: &mut [f64]) {
+        if let Some(s) = &self.second {
+            let (up, low) = dx.split_at_mut(s.nq);
+            up.copy_from_slice(&x[s.nq..]);
+            low.iter_mut().for_each(|v| *v = 0.0);
+            gaxpy(&s.a, x, low);
+            gaxpy(&s.b, u, low);
+            for (gi, g) in self.groups.iter().enumerate() {
+                let (c, cd) = g.stretch(x, u);
+                let mut corr = 0.0;
+                for &e in &g.members {
+                    let el = &self.elements[e];
+                    let f = law_force_on(&el.law, c, cd, &side[el.sw0..el.sw0 + el.ns]);
+                    corr += f - (el.lin.0 * c + el.lin.1 * cd);
+                }
+                if corr != 0.0 {
+                    for (yi, wi) in low.iter_mut().zip(&s.w[gi * s.nq..(gi + 1) * s.nq]) {
+                        *yi += wi * corr;
+                    }
+                }
+            }
+            return;
+        }
         self.a.mul(x, dx, false);
         self.b.mul(u, dx, true);
-        for el in &self.elements {
-            let c = el.cx.dot(x) + el.cu.dot(u);
-            let cd = el.cdx.dot(x) + el.cdu.dot(u);
-            let ns = switch_count(&el.law);
-            let f = law_force_on(&el.law, c, cd, &side[el.sw0..el.sw0 + ns]);
-            let corr = f - (el.lin.0 * c + el.lin.1 * cd);
+        for g in &self.groups {
+            let (c, cd) = g.stretch(x, u);
+            let mut corr = 0.0;
+            for &e in &g.members {
+                let el = &self.elements[e];
+                let f = law_force_on(&el.law, c, cd, &side[el.sw0..el.sw0 + el.ns]);
+                corr += f - (el.lin.0 * c + el.lin.1 * cd);
+            }
             if corr != 0.0 {
-                el.w.axpy(corr, dx);
+                g.w.axpy(corr, dx);
             }
         }
     }
@@ -502,55 +684,76 @@ impl Plant {
     pub fn rhs_actual(&self, x: &[f64], u: &[f64], dx: &mut [f64]) {
         self.a.mul(x, dx, false);
         self.b.mul(u, dx, true);
-        for (e, el) in self.elements.iter().enumerate() {
-            let (c, cd) = self.stretch(e, x, u);
-            el.w.axpy(el.law.correction(c, cd), dx);
+        for g in &self.groups {
+            let (c, cd) = g.stretch(x, u);
+            let corr: f64 = g
+                .members
+                .iter()
+                .map(|&e| self.elements[e].law.correction(c, cd))
+                .sum();
+            g.w.axpy(corr, dx);
         }
     }
 
     /// Every switching function at `(x, u)`.
     #[inline]
     pub fn switches(&self, x: &[f64], u: &[f64], g: &mut [f64]) {
-        for el in &self.elements {
-            let c = el.cx.dot(x) + el.cu.dot(u);
-            let cd = el.cdx.dot(x) + el.cdu.dot(u);
-            let ns = switch_count(&el.law);
-            law_switches(&el.law, c, cd, &mut g[el.sw0..el.sw0 + ns]);
+        for gr in &self.groups {
+            let (c, cd) = gr.stretch(x, u);
+            for &e in &gr.members {
+                let el = &self.elements[e];
+                law_switches(&el.law, c, cd, &mut g[el.sw0..el.sw0 + el.ns]);
+            }
         }
     }
 
-    /// Output `o` at `(x, u)` on the actual branches.
-    pub fn output(&self, o: usize, x: &[f64], u: &[f64]) -> f64 {
+    /// The correction and the deviation force of every element at `(x, u)` (actual
+    /// branches).
+    fn element_forces(&self, x: &[f64], u: &[f64], corr: &mut [f64], force: &mut [f64]) {
+        for g in &self.groups {
+            let (c, cd) = g.stretch(x, u);
+            for &e in &g.members {
+                let law = &self.elements[e].law;
+                force[e] = law.force(c, cd);
+                corr[e] = law.correction(c, cd);
+            }
+        }
+    }
+
+    /// Output `o` at `(x, u)` from the corrections of every element.
+    #[inline]
+    fn output_with(&self, o: usize, x: &[f64], u: &[f64], corr: &[f64]) -> f64 {
         let row = |m: &Csr, v: &[f64]| {
-            (m.start[o]..m.start[o + 1])
-                .map(|k| m.val[k] * v[m.col[k]])
-                .sum::<f64>()
+            let mut s = 0.0;
+            for k in m.start[o]..m.start[o + 1] {
+                s += m.val[k] * v[m.col[k]];
+            }
+            s
         };
         let mut y = row(&self.c, x) + row(&self.d, u) + self.y0[o];
-        for (e, el) in self.elements.iter().enumerate() {
-            if let Some(pos) = el.dy.idx.iter().position(|&i| i == o) {
-                let (c, cd) = self.stretch(e, x, u);
-                y += el.dy.val[pos] * el.law.correction(c, cd);
-            }
+        for &(e, w) in &self.out_elems[o] {
+            y += w * corr[e];
         }
         y
     }
 
+    /// Output `o` at `(x, u)` on the actual branches.
+    pub fn output(&self, o: usize, x: &[f64], u: &[f64]) -> f64 {
+        let m = self.elements.len();
+        let (mut corr, mut force) = (vec![0.0; m], vec![0.0; m]);
+        self.element_forces(x, u, &mut corr, &mut force);
+        self.output_with(o, x, u, &corr)
+    }
+
     /// The full input vector (velocity inputs from the rates of their sources) from the
     /// values and rates of the non-velocity inputs.
+    #[inline]
     fn assemble(&self, val: &[f64], rate: &[f64], u: &mut [f64]) {
-        for (j, uj) in u.iter_mut().enumerate() {
-            *uj = match self.velocity_of[j] {
-                Some(src) => self
-                    .sources
-                    .iter()
-                    .position(|&s| s == src)
-                    .map_or(0.0, |k| rate[k]),
-                None => self
-                    .sources
-                    .iter()
-                    .position(|&s| s == j)
-                    .map_or(0.0, |k| val[k]),
+        for (uj, f) in u.iter_mut().zip(&self.feed) {
+            *uj = match *f {
+                Feed::Value(k) => val[k],
+                Feed::Rate(k) => rate[k],
+                Feed::Zero => 0.0,
             };
         }
     }
@@ -718,7 +921,16 @@ struct Collect<'a> {
     outputs: &'a [usize],
     /// Samples: per requested output.
     y: Vec<Vec<f64>>,
-    /// Per element: min and max force, min and max total contact force.
+    /// Per requested output: the state it is, when it is one (a coordinate).
+    direct: Vec<Option<usize>>,
+    /// Extremes for the summary (forces, body acceleration) on every sample.
+    extremes: bool,
+    /// The state components the samples read (all when `extremes`).
+    need: Vec<usize>,
+    /// Whether the samples read the inputs and the element corrections.
+    need_u: bool,
+    need_corr: bool,
+    /// Per element: min and max force.
     forces: Vec<(f64, f64)>,
     body: Option<usize>,
     body_peak: (f64, f64),
@@ -726,9 +938,86 @@ struct Collect<'a> {
     history: Vec<Vec<(f64, bool)>>,
     xs: Vec<f64>,
     us: Vec<f64>,
+    corr: Vec<f64>,
+    force: Vec<f64>,
 }
 
-impl Collect<'_> {
+impl<'a> Collect<'a> {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        inp: &'a Inputs<'a>,
+        cuts: Vec<f64>,
+        t_end: f64,
+        dt: f64,
+        steps: usize,
+        outputs: &'a [usize],
+        extremes: bool,
+    ) -> Collect<'a> {
+        let p = inp.plant;
+        let body = p.outputs.iter().position(|o| o == "body_acc");
+        let mut rows: Vec<usize> = outputs.to_vec();
+        if extremes {
+            rows.extend(body);
+        }
+        let mut need_u = extremes;
+        let mut need_corr = extremes;
+        let mut mark = vec![extremes; p.n];
+        for &o in &rows {
+            for k in p.c.start[o]..p.c.start[o + 1] {
+                mark[p.c.col[k]] = true;
+            }
+            need_u |= p.d.start[o + 1] > p.d.start[o];
+            if !p.out_elems[o].is_empty() {
+                need_u = true;
+                need_corr = true;
+            }
+        }
+        if need_corr {
+            for g in &p.groups {
+                for &i in g.cx.idx.iter().chain(&g.cdx.idx) {
+                    mark[i] = true;
+                }
+            }
+        }
+        let m = p.elements.len();
+        Collect {
+            inp,
+            cuts,
+            t_end,
+            dt,
+            steps,
+            next: 0,
+            outputs,
+            y: (0..outputs.len())
+                .map(|_| Vec::with_capacity(steps + 1))
+                .collect(),
+            direct: outputs
+                .iter()
+                .map(|&o| {
+                    let (a, b) = (p.c.start[o], p.c.start[o + 1]);
+                    let unit = b == a + 1
+                        && p.c.val[a] == 1.0
+                        && p.d.start[o + 1] == p.d.start[o]
+                        && p.out_elems[o].is_empty()
+                        && p.y0[o] == 0.0;
+                    unit.then(|| p.c.col[a])
+                })
+                .collect(),
+            extremes,
+            need: (0..p.n).filter(|&i| mark[i]).collect(),
+            need_u,
+            need_corr,
+            forces: vec![(f64::INFINITY, f64::NEG_INFINITY); m],
+            body,
+            body_peak: (0.0, 0.0),
+            history: Vec::new(),
+            xs: vec![0.0; p.n],
+            us: vec![0.0; p.nu],
+            corr: vec![0.0; m],
+            force: vec![0.0; m],
+        }
+    }
+
     fn piece(&self, t: f64) -> (f64, f64) {
         // The piece whose half-open interval [ta, tb) holds t (the last one is closed).
         let mut ta = 0.0;
@@ -743,24 +1032,32 @@ impl Collect<'_> {
 
     fn sample(&mut self, t: f64, x: &[f64]) {
         let p = self.inp.plant;
-        let piece = self.piece(t);
-        let mut u = std::mem::take(&mut self.us);
-        self.inp.at(t, piece, &mut u);
-        for (col, &o) in self.y.iter_mut().zip(self.outputs) {
-            col.push(p.output(o, x, &u));
+        if self.need_u {
+            let piece = self.piece(t);
+            self.inp.at(t, piece, &mut self.us);
         }
-        for (e, f) in self.forces.iter_mut().enumerate() {
-            let v = p.force(e, x, &u);
-            f.0 = f.0.min(v);
-            f.1 = f.1.max(v);
+        let u = &self.us;
+        if self.need_corr {
+            p.element_forces(x, u, &mut self.corr, &mut self.force);
         }
-        if let Some(b) = self.body {
-            let v = p.output(b, x, &u);
-            if v.abs() > self.body_peak.0.abs() {
-                self.body_peak = (v, t);
+        for ((col, &o), d) in self.y.iter_mut().zip(self.outputs).zip(&self.direct) {
+            col.push(match d {
+                Some(i) => x[*i],
+                None => p.output_with(o, x, u, &self.corr),
+            });
+        }
+        if self.extremes {
+            for (f, v) in self.forces.iter_mut().zip(&self.force) {
+                f.0 = f.0.min(*v);
+                f.1 = f.1.max(*v);
+            }
+            if let Some(b) = self.body {
+                let v = p.output_with(b, x, u, &self.corr);
+                if v.abs() > self.body_peak.0.abs() {
+                    self.body_peak = (v, t);
+                }
             }
         }
-        self.us = u;
         self.next += 1;
     }
 
@@ -782,7 +1079,7 @@ impl Observer for Collect<'_> {
             if tk < s.t0 || !(tk < s.t1 || last) {
                 break;
             }
-            s.eval(tk.min(s.t1), &mut xs);
+            s.eval_some(tk.min(s.t1), &self.need, &mut xs);
             self.sample(tk, &xs);
         }
         self.xs = xs;
@@ -866,6 +1163,26 @@ pub fn simulate(
     duration: f64,
     method: NlMethod,
 ) -> Result<NlResponse, NlError> {
+    simulate_with(plant, u, breaks, outputs, dt, duration, method, true)
+}
+
+/// As [`simulate`]; without `extremes` the summary has the located intervals only (its
+/// forces and `peak_body_acc` are not sampled: `NaN` and `None`), and the samples read
+/// only the state components the outputs need.
+///
+/// # Errors
+/// As [`simulate`].
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_with(
+    plant: &Plant,
+    u: Signals<'_>,
+    breaks: &[f64],
+    outputs: &[usize],
+    dt: f64,
+    duration: f64,
+    method: NlMethod,
+    extremes: bool,
+) -> Result<NlResponse, NlError> {
     let steps = check_grid(dt, duration, outputs.len())?;
     if let Some(&o) = outputs.iter().find(|&&o| o >= plant.outputs.len()) {
         return Err(NlError::Shape(
@@ -909,23 +1226,7 @@ pub fn simulate(
             }
         }
     }
-    let body = plant.outputs.iter().position(|o| o == "body_acc");
-    let mut obs = Collect {
-        inp: &inp,
-        cuts: cuts.clone(),
-        t_end,
-        dt,
-        steps,
-        next: 0,
-        outputs,
-        y: vec![Vec::with_capacity(steps + 1); outputs.len()],
-        forces: vec![(f64::INFINITY, f64::NEG_INFINITY); plant.elements.len()],
-        body,
-        body_peak: (0.0, 0.0),
-        history: Vec::new(),
-        xs: vec![0.0; plant.n],
-        us: vec![0.0; plant.nu],
-    };
+    let mut obs = Collect::new(&inp, cuts.clone(), t_end, dt, steps, outputs, extremes);
     let mut ws = ode::Workspace::default();
     let stats = match method {
         NlMethod::Dopri { rtol, atol } => {
@@ -956,8 +1257,7 @@ pub fn simulate(
     // A last sample the steps did not reach (rounding at the very end).
     while obs.next <= steps {
         let tk = obs.time(obs.next);
-        let xe = x.clone();
-        obs.sample(tk, &xe);
+        obs.sample(tk, &x);
     }
     if obs.y.iter().flatten().any(|v| !v.is_finite()) {
         return Err(SimError::NonFinite.into());
@@ -965,7 +1265,11 @@ pub fn simulate(
     let mut elements = Vec::with_capacity(plant.elements.len());
     for (e, el) in plant.elements.iter().enumerate() {
         let k = kind(&el.law);
-        let (lo, hi) = obs.forces[e];
+        let (lo, hi) = if extremes {
+            obs.forces[e]
+        } else {
+            (f64::NAN, f64::NAN)
+        };
         let iv = if switch_count(&el.law) == 1 {
             obs.history
                 .get(el.sw0)
@@ -990,7 +1294,7 @@ pub fn simulate(
     }
     let summary = Summary {
         elements,
-        peak_body_acc: body.map(|_| obs.body_peak),
+        peak_body_acc: obs.body.filter(|_| extremes).map(|_| obs.body_peak),
         accepted_steps: stats.accepted,
         rejected_steps: stats.rejected,
         evaluations: stats.evaluations,
@@ -1049,6 +1353,24 @@ pub fn simulate_road(
     run: &RoadRun,
     method: NlMethod,
 ) -> Result<NlResponse, NlError> {
+    simulate_road_with(model, values, plant, road, outputs, run, method, true)
+}
+
+/// As [`simulate_road`], with or without the sampled extremes (see [`simulate_with`]).
+///
+/// # Errors
+/// As [`simulate_road`].
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_road_with(
+    model: &model_dsl::Model,
+    values: &[f64],
+    plant: &Plant,
+    road: &RoadSpec,
+    outputs: &[usize],
+    run: &RoadRun,
+    method: NlMethod,
+    extremes: bool,
+) -> Result<NlResponse, NlError> {
     let v = run.speed;
     if !(v > 0.0 && v.is_finite()) {
         return Err(SimError::Speed(v).into());
@@ -1080,7 +1402,7 @@ pub fn simulate_road(
             rate[i] = zd[i];
         }
     };
-    simulate(plant, &u, &breaks, outputs, dt, duration, method)
+    simulate_with(plant, &u, &breaks, outputs, dt, duration, method, extremes)
 }
 
 /// The method of a [`crate::sim::Method`] for a nonlinear model: RK4 is RK4; ZOH and FOH

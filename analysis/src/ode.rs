@@ -101,6 +101,22 @@ impl Dense<'_> {
     }
 }
 
+impl Dense<'_> {
+    /// Components `idx` of the state at `t` (the others of `out` untouched).
+    #[inline]
+    pub fn eval_some(&self, t: f64, idx: &[usize], out: &mut [f64]) {
+        let n = out.len();
+        let h = self.t1 - self.t0;
+        let th = if h > 0.0 { (t - self.t0) / h } else { 1.0 };
+        let th1 = 1.0 - th;
+        let r = self.r;
+        for &i in idx {
+            out[i] = r[i]
+                + th * (r[n + i] + th1 * (r[2 * n + i] + th * (r[3 * n + i] + th1 * r[4 * n + i])));
+        }
+    }
+}
+
 fn interp(r: &[f64], n: usize, th: f64, out: &mut [f64]) {
     let th1 = 1.0 - th;
     let (r1, rest) = r.split_at(n);

@@ -1,0 +1,208 @@
+//! Runtime speed of the nonlinear simulation on the nonlinear full car
+//! (`fcm-nonlinear.sprung`, the peer's contract parameters) over the peer's bump case
+//! (`fcm_bump_both`: a half-sine bump 0.08 m x 0.5 m at 20 m/s under both front wheels at
+//! 0.01 s, the rear 0.14 s later).
+//!
+//! Groups:
+//! - `nl_sim_10s/*`: `analysis::nonlinear::simulate_road` end to end over 10 s, output every
+//!   1 ms (as scipy's `t_eval` in the peer's timing): adaptive Dormand–Prince at rtol 1e-6,
+//!   atol 1e-9 (the peer's loose `solve_ivp`, 0.378 s) with the 7 coordinates
+//!   (`dopri_1e-6_coordinates`) and with every output and the summary's extremes
+//!   (`dopri_1e-6_all_outputs`); the default tolerance (`dopri_default_coordinates`); RK4
+//!   at 1 ms (`rk4_1ms_coordinates`).
+//! - `nl_step/*`: one RK4 step of the right-hand side with the road held (what the peer's
+//!   CasADi C step does, 203 ns), and one right-hand side evaluation.
+//!
+//! Before timing, the 1e-6 run is checked against the bundled reference
+//! (`verify/data/reference_nl.json`) and its error printed.
+//!
+//! Run with `cargo bench -p analysis --bench nonlinear`.
+
+use analysis::lti::Lti;
+use analysis::nonlinear::{self, NlMethod, Plant};
+use analysis::road::{self, Tracks};
+use analysis::sim::{Grid, Method, RoadRun};
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+
+fn model() -> codegen::Evaluated {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
+    let p = root.join("fcm-nonlinear.sprung");
+    let p = if p.exists() {
+        p
+    } else {
+        root.join("next/fcm-nonlinear.sprung")
+    };
+    codegen::evaluate_file(&p, &[]).expect("fcm-nonlinear")
+}
+
+const LOOSE: NlMethod = NlMethod::Dopri {
+    rtol: 1e-6,
+    atol: 1e-9,
+};
+
+fn run_for(duration: f64) -> RoadRun {
+    RoadRun {
+        grid: Grid {
+            dt: 1e-3,
+            duration,
+            method: Method::Rk4,
+        },
+        speed: 20.0,
+        seed: 1,
+        tracks: Tracks::Identical,
+    }
+}
+
+fn check_accuracy(ev: &codegen::Evaluated, lti: &Lti, plant: &Plant) {
+    let p = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../verify/data/reference_nl.json"
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(p).expect("reference")).expect("json");
+    let s = &r["cases"]["fcm_bump_both"]["series"];
+    let road = road::parse("halfsine:h=0.08,l=0.5,x0=0.2").expect("road");
+    let coords: Vec<usize> = (0..7).collect();
+    for (name, m) in [("rtol 1e-6", LOOSE), ("default", NlMethod::default())] {
+        let res = nonlinear::simulate_road(
+            &ev.model,
+            &ev.numeric.values,
+            plant,
+            &road,
+            &coords,
+            &run_for(3.0),
+            m,
+        )
+        .expect("sim");
+        let t = s["t"].as_array().expect("t");
+        let mut e: f64 = 0.0;
+        for (o, q) in lti.outputs.iter().take(7).enumerate() {
+            let col = s[q.as_str()].as_array().expect(q);
+            for (k, tk) in t.iter().enumerate() {
+                let i = (tk.as_f64().expect("t") / 1e-3).round() as usize;
+                e = e.max((res.response.y[o][i] - col[k].as_f64().expect("x")).abs());
+            }
+        }
+        eprintln!(
+            "fcm_bump_both, {name}: max position error {e:.2e} m over 3 s, {} steps, {} evaluations",
+            res.summary.accepted_steps + res.summary.rejected_steps,
+            res.summary.evaluations
+        );
+        assert!(e < 1e-6, "{name}: {e}");
+    }
+}
+
+fn sims(c: &mut Criterion) {
+    let ev = model();
+    let lti = Lti::from_evaluated(&ev);
+    let plant = Plant::from_evaluated(&ev, &lti).expect("plant");
+    check_accuracy(&ev, &lti, &plant);
+    let road = road::parse("halfsine:h=0.08,l=0.5,x0=0.2").expect("road");
+    let coords: Vec<usize> = (0..7).collect();
+    let all: Vec<usize> = (0..lti.outputs.len()).collect();
+    let run = run_for(10.0);
+    let sim = |outs: &[usize], m: NlMethod| {
+        // The summary's sampled extremes with every output, not with the coordinates.
+        let extremes = outs.len() > 7;
+        nonlinear::simulate_road_with(
+            &ev.model,
+            &ev.numeric.values,
+            &plant,
+            &road,
+            outs,
+            &run,
+            m,
+            extremes,
+        )
+        .expect("sim")
+    };
+    let r = sim(&coords, LOOSE);
+    eprintln!(
+        "10 s at rtol 1e-6: {} accepted, {} rejected steps, {} evaluations, {} events",
+        r.summary.accepted_steps, r.summary.rejected_steps, r.summary.evaluations, r.summary.events
+    );
+    let mut g = c.benchmark_group("nl_sim_10s");
+    g.sample_size(30);
+    g.bench_function("dopri_1e-6_coordinates", |b| {
+        b.iter(|| sim(black_box(&coords), LOOSE))
+    });
+    g.bench_function("dopri_1e-6_all_outputs", |b| {
+        b.iter(|| sim(black_box(&all), LOOSE))
+    });
+    g.bench_function("dopri_default_coordinates", |b| {
+        b.iter(|| sim(black_box(&coords), NlMethod::default()))
+    });
+    g.bench_function("rk4_1ms_coordinates", |b| {
+        b.iter(|| sim(black_box(&coords), NlMethod::Rk4))
+    });
+    g.finish();
+}
+
+fn steps(c: &mut Criterion) {
+    let ev = model();
+    let lti = Lti::from_evaluated(&ev);
+    let plant = Plant::from_evaluated(&ev, &lti).expect("plant");
+    let n = plant.n();
+    let nu = lti.b.ncols();
+    // A state in the middle of the bump: front tyres compressed, stops touching.
+    let mut x = vec![0.0; n];
+    x[3] = 0.05;
+    x[4] = 0.05;
+    x[10] = 2.0;
+    x[11] = 2.0;
+    let u = vec![0.07, 0.07, 0.0, 0.0];
+    assert_eq!(u.len(), nu);
+    let mut k = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+    let mut tmp = vec![0.0; n];
+    let m = plant.switch_count();
+    let mut sw = vec![0.0; m];
+    let mut side = vec![false; m];
+    let dt = 1e-3;
+    // As the runtime RK4: every branch read at the stage (switching functions, then the
+    // right-hand side on those branches).
+    let mut f = |x: &[f64], out: &mut [f64]| {
+        plant.switches(x, &u, &mut sw);
+        for (s, g) in side.iter_mut().zip(&sw) {
+            *s = *g > 0.0;
+        }
+        plant.rhs(x, &u, &side, out);
+    };
+    {
+        // The fast kernel equals the plain reference.
+        let mut a = vec![0.0; n];
+        let mut b = vec![0.0; n];
+        f(&x, &mut a);
+        plant.rhs_actual(&x, &u, &mut b);
+        for (p, q) in a.iter().zip(&b) {
+            assert!((p - q).abs() <= 1e-9 * q.abs().max(1.0), "{p} vs {q}");
+        }
+    }
+    let mut g = c.benchmark_group("nl_step");
+    g.bench_function("rhs", |b| b.iter(|| f(black_box(&x), &mut k[0])));
+    g.bench_function("rk4_step_road_held", |b| {
+        b.iter(|| {
+            let [k1, k2, k3, k4] = &mut k;
+            f(&x, k1);
+            for i in 0..n {
+                tmp[i] = x[i] + 0.5 * dt * k1[i];
+            }
+            f(&tmp, k2);
+            for i in 0..n {
+                tmp[i] = x[i] + 0.5 * dt * k2[i];
+            }
+            f(&tmp, k3);
+            for i in 0..n {
+                tmp[i] = x[i] + dt * k3[i];
+            }
+            f(&tmp, k4);
+            for i in 0..n {
+                tmp[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            black_box(&tmp);
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, steps, sims);
+criterion_main!(benches);
