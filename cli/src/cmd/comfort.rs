@@ -63,10 +63,10 @@ pub struct Args {
 
 /// Runs `comfort`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
-    let spec = road::parse(&a.road).map_err(|e| Failure::input(e.0))?;
+    let spec = road::parse(&a.road).map_err(|e| Failure::input(e.to_string()))?;
     let weighting = Weighting::parse(&a.weighting).map_err(|e| Failure::usage(e.message))?;
     let tracks = match &a.tracks {
-        Some(t) => Some(Tracks::parse(t).map_err(|e| Failure::usage(e.0))?),
+        Some(t) => Some(Tracks::parse(t).map_err(|e| Failure::usage(e.to_string()))?),
         None => None,
     };
     if !(a.speed > 0.0 && a.speed.is_finite()) {
@@ -77,6 +77,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     }
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
     crate::common::warn_road_placement(&ev.model, ctx);
+    crate::common::note_linearised(&ev.model, "comfort (a spectral analysis)", ctx);
     let tracks = tracks.unwrap_or_else(|| road::default_tracks(&ev.model, &ev.numeric.values));
     let opt = ComfortOptions {
         speed: a.speed,

@@ -88,6 +88,7 @@ pub struct Args {
 /// Runs `sweep`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let model = load_model(&a.model.model, ctx)?;
+    crate::common::note_linearised(&model, "sweep", ctx);
     let file = model.file.clone();
     let fail = |e: String| Failure::input(crate::common::in_file(&file, &e));
     let input = match a.input {
@@ -130,7 +131,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let road = match &a.road {
         None => None,
         Some(spec) => Some(analysis::sweep::RoadSweep {
-            road: analysis::road::parse(spec).map_err(|e| fail(e.0))?,
+            road: analysis::road::parse(spec).map_err(|e| fail(e.to_string()))?,
             run: analysis::sim::RoadRun {
                 grid: analysis::sim::Grid {
                     dt: a.dt.unwrap_or(model.sample_time),
