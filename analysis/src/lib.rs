@@ -30,6 +30,8 @@
 
 pub mod labels;
 pub mod modes;
+pub mod nonlinear;
+pub mod ode;
 
 pub mod comfort;
 pub mod frf;
