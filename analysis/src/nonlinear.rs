@@ -79,7 +79,7 @@ impl Default for NlMethod {
 }
 
 /// Why a nonlinear simulation cannot be run.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum NlError {
     /// A method that is exact only for the linearisation.
     #[error("--method {0} is exact only for linear models; this model has nonlinear elements ({1}): use dopri (adaptive, the default) or rk4 with --dt")]
