@@ -19,12 +19,7 @@ use codegen::Evaluated;
 use verify::Rng;
 
 fn model(name: &str, set: &[(&str, f64)]) -> Evaluated {
-    let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../models"));
-    let path = if dir.join(name).exists() {
-        dir.join(name)
-    } else {
-        dir.join("next").join(name)
-    };
+    let path = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../models")).join(name);
     let set: Vec<(String, f64)> = set.iter().map(|(n, v)| (n.to_string(), *v)).collect();
     codegen::evaluate_file(&path, &set).unwrap()
 }

@@ -95,6 +95,10 @@ names! {
     SCALE_DOWN = "scale_down" in Item;
     CHOLESKY_SOLVE = "cholesky_solve" in Item;
     SQRT = "sqrt" in Item;
+    NONLINEAR = "NONLINEAR" in Item;
+    NONLINEAR_ELEMENTS = "NONLINEAR_ELEMENTS" in Item;
+    RAMP = "ramp" in Item;
+    SOLVE_PIVOTED = "solve_pivoted" in Item;
     DEFAULT = "DEFAULT" in Params;
     FROM_ARRAY = "from_array" in Params;
     TO_ARRAY = "to_array" in Params;
@@ -118,6 +122,7 @@ names! {
     DERIVATIVE = "derivative" in Method;
     OUTPUTS_OF = "outputs" in Method;
     RK4_STEP = "rk4_step" in Method;
+    CORRECTIONS = "corrections" in Method;
     STATE_MATRIX = "state_matrix" in Method;
     INPUT_MATRIX = "input_matrix" in Method;
     OUTPUT_MATRIX = "output_matrix" in Method;

@@ -57,6 +57,51 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             api::PARAM_ERROR,
         ]
         .map(ident);
+    let (nl_consts, nl_variants, nl_arms) = match &plan.nl {
+        None => (quote!(), quote!(), quote!()),
+        Some(nl) => {
+            let names: Vec<String> = nl.elems.iter().map(|e| e.name.clone()).collect();
+            let list = str_list(&names);
+            let count = int(names.len());
+            let (k_nl, k_nle) = (ident(api::NONLINEAR), ident(api::NONLINEAR_ELEMENTS));
+            (
+                quote! {
+                    /// Number of nonlinear elements: the length of `Model::corrections`.
+                    #[allow(dead_code)]
+                    pub const #k_nl: usize = #count;
+                    /// Names of the nonlinear elements, the order of `Model::corrections`.
+                    #[allow(dead_code)]
+                    pub const #k_nle: &[&str] = #list;
+                },
+                quote! {
+                    /// The static equilibrium under gravity, `K q0 = g * gravity`, has no
+                    /// unique solution (the stiffness matrix is singular: a rigid-body
+                    /// mode), so the static loads are not defined.
+                    NoEquilibrium,
+                    /// A stop's gap or stiffness is negative or not finite.
+                    InvalidLaw {
+                        /// The element.
+                        element: &'static str,
+                    },
+                    /// The gravitational acceleration is not a finite positive number.
+                    InvalidGravity,
+                },
+                quote! {
+                    ParamError::NoEquilibrium => f.write_str(
+                        "the static loads under gravity are not defined: the stiffness matrix is singular (a rigid-body mode)"
+                    ),
+                    ParamError::InvalidLaw { element } => ::core::write!(
+                        f,
+                        "stop `{}` has a negative or non-finite gap or stiffness",
+                        element
+                    ),
+                    ParamError::InvalidGravity => {
+                        f.write_str("the gravitational acceleration is not a finite positive number")
+                    }
+                },
+            )
+        }
+    };
     quote! {
         #name_doc
         #[allow(dead_code)]
@@ -106,6 +151,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
         /// SI units of the base parameters, like `PARAMETER_NAMES`.
         #[allow(dead_code)]
         pub const #k_punits: &[&str] = #punits;
+        #nl_consts
 
         /// Parameter values that do not give a usable model.
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -142,6 +188,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             NonFiniteDiscretisation,
             /// `Params::set` was given a name that is not a base parameter.
             UnknownParameter,
+            #nl_variants
         }
 
         #[automatically_derived]
@@ -179,6 +226,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                     ParamError::UnknownParameter => {
                         f.write_str("unknown parameter name: expected one of `PARAMETER_NAMES`")
                     }
+                    #nl_arms
                 }
             }
         }

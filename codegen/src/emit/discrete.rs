@@ -54,6 +54,10 @@ pub(super) fn items(plan: &Plan, p: Prec, phi: &DMatrix<f64>, gamma: &DMatrix<f6
     let ws_doc = docs(&format!(
         "Scratch space of the discretisations: four `AUG x AUG` matrices, {ws_bytes} bytes in this model (`Workspace::BYTES`). `Model::discretize` and friends put one on the stack; the `_with` forms take one from the caller, for a `static` or a long-lived buffer."
     ));
+    let lin = match &plan.nl {
+        Some(_) => super::nonlinear::lin_note(),
+        None => quote!(),
+    };
     let phi_c = matrix_literal(phi, p);
     let gamma_c = matrix_literal(gamma, p);
     let [workspace, bytes, discretize, discretize_with, rk4_discretize, rk4_discretize_with, augmented, from_augmented, step, discrete_t, discrete, phi_i, gamma_i, aug] =
@@ -110,6 +114,7 @@ pub(super) fn items(plan: &Plan, p: Prec, phi: &DMatrix<f64>, gamma: &DMatrix<f6
             /// # Errors
             /// `InvalidSampleTime` unless `dt` is finite and positive;
             /// `NonFiniteDiscretisation` if the result overflows.
+            #lin
             pub fn #discretize(&self, dt: Real) -> ::core::result::Result<Discrete, ParamError> {
                 let mut ws = Workspace::new();
                 self.discretize_with(dt, &mut ws)
@@ -148,6 +153,7 @@ pub(super) fn items(plan: &Plan, p: Prec, phi: &DMatrix<f64>, gamma: &DMatrix<f6
             /// # Errors
             /// `InvalidSampleTime` unless `dt` is finite and positive;
             /// `NonFiniteDiscretisation` if the result overflows.
+            #lin
             pub fn #rk4_discretize(&self, dt: Real) -> ::core::result::Result<Discrete, ParamError> {
                 let mut ws = Workspace::new();
                 self.rk4_discretize_with(dt, &mut ws)
@@ -183,6 +189,7 @@ pub(super) fn items(plan: &Plan, p: Prec, phi: &DMatrix<f64>, gamma: &DMatrix<f6
         /// A discrete-time model `x[k+1] = Phi x[k] + Gamma u[k]`: the exact zero-order
         /// hold from [`Model::discretize`], or the RK4 step map from
         /// [`Model::rk4_discretize`].
+        #lin
         #[derive(Clone, Copy, Debug, PartialEq)]
         pub struct #discrete_t {
             /// `Phi = e^(A dt)`, column-major.
@@ -228,10 +235,13 @@ pub(super) fn items(plan: &Plan, p: Prec, phi: &DMatrix<f64>, gamma: &DMatrix<f6
         #held
 
         /// The discrete model of the default parameters at `SAMPLE_TIME`, computed at build time.
+        #lin
         pub static #discrete: Discrete = Discrete { phi: #phi_c, gamma: #gamma_c, dt: SAMPLE_TIME };
         /// `Phi` of the default parameters at `SAMPLE_TIME`, computed at build time (`DISCRETE.phi`).
+        #lin
         pub static #phi_i: &[[Real; STATES]; STATES] = &DISCRETE.phi;
         /// `Gamma` of the default parameters at `SAMPLE_TIME`, computed at build time (`DISCRETE.gamma`).
+        #lin
         pub static #gamma_i: &[[Real; STATES]; INPUTS] = &DISCRETE.gamma;
 
         const #aug: usize = STATES + INPUTS;
@@ -242,6 +252,10 @@ pub(super) fn items(plan: &Plan, p: Prec, phi: &DMatrix<f64>, gamma: &DMatrix<f6
 /// exactly by the change of state `x~ = x - B_v y` (as `analysis` does):
 /// `x~' = A x~ + (B_y + A B_v) y + B_f f`.
 fn held(plan: &Plan) -> TokenStream {
+    let lin = match &plan.nl {
+        Some(_) => super::nonlinear::lin_note(),
+        None => quote!(),
+    };
     let (nr, nv) = (plan.nr, plan.nv);
     // Road r's velocity column in B, if any.
     let mut bv_sets = TokenStream::new();
@@ -290,6 +304,7 @@ fn held(plan: &Plan) -> TokenStream {
             ///
             /// # Errors
             /// As [`Model::discretize`].
+            #lin
             pub fn #discretize_held(&self, dt: Real) -> ::core::result::Result<HeldDiscrete, ParamError> {
                 let mut ws = Workspace::new();
                 self.discretize_held_with(dt, &mut ws)
@@ -350,6 +365,7 @@ fn held(plan: &Plan) -> TokenStream {
         /// impulse at a jump of the road is in the state, and its regular part is zero for
         /// a road held over the step (outputs that read `y'` itself, such as a damped
         /// tyre's force, then leave out the impulse, which cannot be sampled).
+        #lin
         #[derive(Clone, Copy, Debug, PartialEq)]
         pub struct #held_t {
             /// `Phi = e^(A dt)`, column-major.

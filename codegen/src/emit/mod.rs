@@ -76,6 +76,7 @@ pub mod api;
 mod common;
 mod discrete;
 mod model;
+mod nonlinear;
 mod params;
 mod plan;
 mod runtime;
@@ -179,14 +180,21 @@ fn precision(
     let params = params::items(plan, p);
     let model = model::items(plan, p);
     let discrete = discrete::items(plan, p, phi, gamma);
-    let runtime = runtime::items(p, !plan.diagonal);
+    let mut runtime = runtime::items(p, !plan.diagonal);
+    if let Some(nl) = &plan.nl {
+        runtime.extend(nonlinear::helpers(nl));
+    }
     let held = if plan.nv > 0 {
         quote!(HELD_INPUTS,)
     } else {
         quote!()
     };
+    let nonlinear = match &plan.nl {
+        Some(nl) if !nl.elems.is_empty() => quote!(NONLINEAR,),
+        _ => quote!(),
+    };
     quote! {
-        use super::{ParamError, ACTUATORS, DOF, #held INPUTS, OUTPUTS, PARAMETERS, ROADS, STATES};
+        use super::{ParamError, ACTUATORS, DOF, #held INPUTS, #nonlinear OUTPUTS, PARAMETERS, ROADS, STATES};
 
         /// The scalar type of this module.
         pub type Real = #real;

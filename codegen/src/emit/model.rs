@@ -10,6 +10,7 @@ use super::api::{self, ident};
 use super::params::bind;
 use super::plan::{Entry, OutEntry, Plan};
 use super::tokens::{doc, docs, expr, int, mono_factors, paren_if_sum, quotient, Prec};
+use crate::lagrange::NlLaw;
 use model_dsl::Rational;
 
 fn pairs(it: impl Iterator<Item = (usize, usize)>) -> String {
@@ -48,7 +49,11 @@ fn new_body(plan: &Plan, p: Prec) -> TokenStream {
             let e = expr(d.m.get(i, i), p, &plan.pid, sh);
             body.extend(quote!(let #mid = #e;));
             // A row of X with no entry (a coordinate nothing acts on) needs no inverse.
-            if plan.xnz.iter().any(|&(r, _)| r == i) {
+            let nl_row = plan
+                .nl
+                .as_ref()
+                .is_some_and(|nl| nl.elems.iter().any(|e| e.w.iter().any(|&(r, _)| r == i)));
+            if plan.xnz.iter().any(|&(r, _)| r == i) || nl_row {
                 body.extend(quote!(let #iid = #one / #mid;));
             }
         }
@@ -89,7 +94,9 @@ fn new_body(plan: &Plan, p: Prec) -> TokenStream {
         }
     } else {
         let (mass, rhs) = (l.get("mass"), l.get("rhs"));
-        let nx = int(plan.rhs.len());
+        // A nonlinear model solves for `M^-1 J^T` too: one more column per element.
+        let n_nl = plan.nl.as_ref().map_or(0, |nl| nl.elems.len());
+        let nx = int(plan.rhs.len() + n_nl);
         let mut sets = TokenStream::new();
         for j in 0..n {
             for i in 0..n {
@@ -106,6 +113,15 @@ fn new_body(plan: &Plan, p: Prec) -> TokenStream {
                 if !e.is_zero() {
                     let v = expr(e, p, &plan.pid, sh);
                     let (ji, ii) = (int(j), int(i));
+                    sets.extend(quote!(#rhs[#ji][#ii] = #v;));
+                }
+            }
+        }
+        if let Some(nl) = &plan.nl {
+            for (x, e) in nl.elems.iter().enumerate() {
+                for (i, j) in &e.jq {
+                    let v = expr(j, p, &plan.pid, sh);
+                    let (ji, ii) = (int(plan.rhs.len() + x), int(*i));
                     sets.extend(quote!(#rhs[#ji][#ii] = #v;));
                 }
             }
@@ -155,7 +171,23 @@ fn new_body(plan: &Plan, p: Prec) -> TokenStream {
         .map(|(_, id)| id);
     let (c_ids, d_ids) = (&l.c, &l.d);
     let (va, vb, vc, vd) = (l.get("a"), l.get("b"), l.get("c"), l.get("d"));
-    let fields_init: Vec<TokenStream> = [("a", va), ("b", vb), ("c", vc), ("d", vd)]
+    if let Some(nl) = &plan.nl {
+        // `w = M^-1 J^T`: `J_i / M_ii`, or the solved extra columns.
+        let w_entry = |i: usize, x: usize, j: &Expr| -> TokenStream {
+            if plan.diagonal {
+                let iv = &l.mass[i].1;
+                weighted(j, quote!(#iv), plan, p)
+            } else {
+                let rhs = l.get("rhs");
+                let (ji, ii) = (int(plan.rhs.len() + x), int(i));
+                quote!(#rhs[#ji][#ii])
+            }
+        };
+        body.extend(super::nonlinear::new_body(
+            d, nl, p, &plan.pid, sh, &w_entry,
+        ));
+    }
+    let mut fields_init: Vec<TokenStream> = [("a", va), ("b", vb), ("c", vc), ("d", vd)]
         .into_iter()
         .map(|(f, v)| {
             let f = ident(f);
@@ -166,6 +198,9 @@ fn new_body(plan: &Plan, p: Prec) -> TokenStream {
             }
         })
         .collect();
+    if let Some(nl) = &plan.nl {
+        fields_init.extend(super::nonlinear::fields_init(nl));
+    }
     let arg = &l.arg;
     body.extend(quote! {
         let #va = [#(#a_ids),*];
@@ -288,6 +323,14 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
             rows[i].push(quote!(b[#kk] * u[#uj]));
         }
     }
+    if let Some(nl) = &plan.nl {
+        for (x, e) in nl.elems.iter().enumerate() {
+            for &(i, k) in &e.w {
+                let (k, x) = (int(k), int(x));
+                rows[i].push(quote!(w[#k] * f[#x]));
+            }
+        }
+    }
     let top = (0..n).map(|i| {
         let k = int(n + i);
         quote!(x[#k])
@@ -329,8 +372,36 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
             Entry::Const(_) => {}
         }
     }
+    let clamp = plan
+        .nl
+        .as_ref()
+        .map(|nl| nl.clamp.clone())
+        .unwrap_or_default();
+    if let Some(nl) = &plan.nl {
+        // Then the static load and the corrections.
+        for &(o, k) in &nl.y0 {
+            let k = int(k);
+            orows[o].push((false, quote!(y0[#k])));
+        }
+        for e in &nl.dy {
+            let x = int(e.elem);
+            let t = match e.konst {
+                Some(c) if c == Rational::ONE => (false, quote!(f[#x])),
+                Some(c) if c == Rational::int(-1) => (true, quote!(f[#x])),
+                Some(c) => {
+                    let l = p.lit(c.abs().to_f64());
+                    (c.numer() < 0, quote!(#l * f[#x]))
+                }
+                None => {
+                    let k = int(e.k);
+                    (false, quote!(dy[#k] * f[#x]))
+                }
+            };
+            orows[e.row].push(t);
+        }
+    }
     // Keep each row in column order: C (state) terms, then D (input) terms.
-    let ovals = orows.iter().map(|r| {
+    let ovals = orows.iter().enumerate().map(|(o, r)| {
         let mut out = TokenStream::new();
         for (k, (neg, t)) in r.iter().enumerate() {
             out.extend(match (k, neg) {
@@ -342,6 +413,9 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
         }
         if out.is_empty() {
             zero.clone()
+        } else if clamp.contains(&o) {
+            let ramp = ident(api::RAMP);
+            quote!(#ramp(#out))
         } else {
             out
         }
@@ -354,14 +428,26 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
         }
     };
     let (bind_a, bind_b) = (bind_if(na > 0, &ia), bind_if(nb > 0, &ib));
-    let u_arg = if nb > 0 { quote!(u) } else { quote!(_u) };
+    let u_arg = if nb > 0 || plan.nl.is_some() {
+        quote!(u)
+    } else {
+        quote!(_u)
+    };
     let obind = [&ia, &ib, &ic, &id]
         .iter()
         .enumerate()
         .map(|(k, v)| bind_if(reads[k], v))
         .collect::<Vec<_>>();
-    let ox = if reads[4] { quote!(x) } else { quote!(_x) };
-    let ou = if reads[5] { quote!(u) } else { quote!(_u) };
+    let ox = if reads[4] || plan.nl.is_some() {
+        quote!(x)
+    } else {
+        quote!(_x)
+    };
+    let ou = if reads[5] || plan.nl.is_some() {
+        quote!(u)
+    } else {
+        quote!(_u)
+    };
 
     // Dense A, B, C, D.
     let mut a_sets = TokenStream::new();
@@ -429,8 +515,21 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
         .map(ident);
     let (na, nb, nc, nd) = (int(na), int(nb), int(nc), int(nd));
     let (ob_a, ob_b, ob_c, ob_d) = (&obind[0], &obind[1], &obind[2], &obind[3]);
+    let nlt = nl_tokens(plan, p);
+    let NlTokens {
+        fields: nl_fields,
+        model_doc: nl_model_doc,
+        new_doc: nl_new_doc,
+        derivative_doc: nl_derivative_doc,
+        derivative_bind: nl_derivative_bind,
+        outputs_doc: nl_outputs_doc,
+        outputs_bind: nl_outputs_bind,
+        methods: nl_methods,
+        lin_note,
+    } = &nlt;
     quote! {
         #model_doc
+        #nl_model_doc
         #[derive(Clone, Copy, Debug, PartialEq)]
         pub struct Model {
             params: Params,
@@ -442,6 +541,7 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
             c: [Real; #nc],
             #d_doc
             d: [Real; #nd],
+            #nl_fields
         }
 
         #[allow(non_snake_case)]
@@ -451,6 +551,7 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
             /// # Errors
             /// Invalid parameters (see `Params::validate`), a singular mass matrix, or a
             /// matrix entry that overflows.
+            #nl_new_doc
             pub fn #new(#arg: &Params) -> ::core::result::Result<Model, ParamError> {
                 #arg.validate()?;
                 #new_body
@@ -466,16 +567,19 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
             /// Always inlined, so that the four stages of [`Model::rk4_step`] share the
             /// input terms `B u` and keep the stage vectors in registers (a plain `#[inline]`
             /// made the full car's RK4 step 28 % slower, measured).
+            #nl_derivative_doc
             #[inline(always)]
             #[must_use]
             pub fn #derivative(&self, x: &State, #u_arg: &Input) -> State {
                 #bind_a
                 #bind_b
+                #nl_derivative_bind
                 [#(#top,)* #(#bottom),*]
             }
 
             /// The outputs `y = C x + D u`; acceleration outputs read the rows of `A` and
             /// `B` themselves.
+            #nl_outputs_doc
             #[inline]
             #[must_use]
             pub fn #outputs(&self, #ox: &State, #ou: &Input) -> Output {
@@ -483,8 +587,11 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
                 #ob_b
                 #ob_c
                 #ob_d
+                #nl_outputs_bind
                 [#(#ovals),*]
             }
+
+            #nl_methods
 
             /// One classical Runge-Kutta (RK4) step of length `dt` (s), the input held over the step.
             #[inline]
@@ -504,29 +611,170 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
             }
 
             /// The state matrix `A` (`STATES` x `STATES`), dense, column-major.
+            #lin_note
             #[must_use]
             pub fn #state_matrix(&self) -> [[Real; STATES]; STATES] {
                 #a_dense
             }
 
             /// The input matrix `B` (`STATES` x `INPUTS`), dense, column-major.
+            #lin_note
             #[must_use]
             pub fn #input_matrix(&self) -> [[Real; STATES]; INPUTS] {
                 #b_dense
             }
 
             /// The output matrix `C` (`OUTPUTS` x `STATES`), dense, column-major.
+            #lin_note
             #[must_use]
             pub fn #output_matrix(&self) -> [[Real; OUTPUTS]; STATES] {
                 #c_dense
             }
 
             /// The feed-through matrix `D` (`OUTPUTS` x `INPUTS`), dense, column-major.
+            #lin_note
             #[must_use]
             pub fn #feedthrough_matrix(&self) -> [[Real; OUTPUTS]; INPUTS] {
                 #d_dense
             }
         }
+    }
+}
+
+/// The nonlinear model's additions to `Model` (all empty for a linear model).
+#[derive(Default)]
+struct NlTokens {
+    fields: TokenStream,
+    model_doc: TokenStream,
+    new_doc: TokenStream,
+    derivative_doc: TokenStream,
+    derivative_bind: TokenStream,
+    outputs_doc: TokenStream,
+    outputs_bind: TokenStream,
+    methods: TokenStream,
+    lin_note: TokenStream,
+}
+
+fn nl_tokens(plan: &Plan, p: Prec) -> NlTokens {
+    let Some(nl) = &plan.nl else {
+        return NlTokens::default();
+    };
+    let info = plan.info;
+    let names = info.param_names();
+    // The laws' parameters with their units.
+    let mut used = std::collections::BTreeSet::new();
+    for e in &nl.elems {
+        match &e.law {
+            NlLaw::LiftOff { k, d } => {
+                used.extend(k.params());
+                used.extend(d.params());
+            }
+            NlLaw::Stop { gap, k, .. } => {
+                used.extend(gap.params());
+                used.extend(k.params());
+            }
+            NlLaw::Asymmetric { comp, reb } => {
+                used.extend(comp.params());
+                used.extend(reb.params());
+            }
+            NlLaw::Table { .. } => {}
+        }
+    }
+    if let Some(g) = &plan.d.g_accel {
+        used.extend(g.params());
+    }
+    let units: Vec<(String, String)> = used
+        .iter()
+        .map(|&i| {
+            let prm = &info.params[i];
+            let u = if prm.unit.is_empty() { "1" } else { &prm.unit };
+            (prm.name.clone(), u.to_string())
+        })
+        .collect();
+    let blank = doc("");
+    let model_doc = docs(&super::nonlinear::model_doc(nl, &names, &units));
+    let model_doc = quote!(#blank #model_doc);
+    let has = !nl.elems.is_empty();
+    let (n_jac, n_law, n_w, n_dy, n_y0) = (
+        int(nl.jac.len()),
+        int(nl.n_law),
+        int(nl.n_w),
+        int(nl.n_dy),
+        int(nl.y0.len()),
+    );
+    let fields = quote! {
+        /// Coefficients of the nonlinear elements' compressions that are not exact constants.
+        jac: [Real; #n_jac],
+        /// The laws' constants, element by element (a lift-off tyre: static load, stiffness and damping if any; a stop: gap, stiffness; an asymmetric damper: half the compression coefficient minus the rebound one).
+        law: [Real; #n_law],
+        /// Structural non-zeros of `M^-1 J^T`, element by element: the corrections' weights in the accelerations.
+        w: [Real; #n_w],
+        /// Weights of the corrections in the outputs that are not exact constants.
+        dy: [Real; #n_dy],
+        /// Static loads of the `load` outputs (N), in output order.
+        y0: [Real; #n_y0],
+    };
+    let derivative_doc = docs("For this nonlinear model: `x' = A x + B u + sum_e w_e delta_e`, the corrections of [`Model::corrections`] along their rows (see [`Model`]).");
+    let outputs_doc = docs("For this nonlinear model: `y = C x + D u + sum_e dy_e delta_e + y0`, the static loads `y0` of the `load` outputs included (see [`Model`]).");
+    let (derivative_doc, outputs_doc) =
+        (quote!(#blank #derivative_doc), quote!(#blank #outputs_doc));
+    let new_doc = docs("For this nonlinear model also: `InvalidLaw` for a stop with a negative gap or stiffness, `InvalidGravity` for a gravitational acceleration that is not positive, `NoEquilibrium` when the static equilibrium `K q0 = g * gravity` (the static loads) has no unique solution.");
+    let new_doc = quote!(#blank #new_doc);
+    let derivative_bind = if has {
+        quote! {
+            let w = &self.w;
+            let f = self.corrections(x, u);
+        }
+    } else {
+        quote!()
+    };
+    let mut outputs_bind = TokenStream::new();
+    if has {
+        outputs_bind.extend(quote!(let f = self.corrections(x, u);));
+    }
+    if nl.dy.iter().any(|e| e.konst.is_none()) {
+        outputs_bind.extend(quote!(let dy = &self.dy;));
+    }
+    if !nl.y0.is_empty() {
+        outputs_bind.extend(quote!(let y0 = &self.y0;));
+    }
+    let methods = if has {
+        let body = super::nonlinear::corrections_body(nl, p);
+        let reads_x = nl.elems.iter().any(|e| {
+            let (c, cd) = e.reads();
+            (c && !e.cx.is_empty()) || (cd && !e.cdx.is_empty())
+        });
+        let reads_u = nl.elems.iter().any(|e| {
+            let (c, cd) = e.reads();
+            (c && !e.cu.is_empty()) || (cd && !e.cdu.is_empty())
+        });
+        let xa = if reads_x { quote!(x) } else { quote!(_x) };
+        let ua = if reads_u { quote!(u) } else { quote!(_u) };
+        let name = ident(api::CORRECTIONS);
+        quote! {
+            /// The force corrections `delta_e` of the nonlinear elements (N, or N*m for an
+            /// angle) at state `x` and input `u`, in the order of `NONLINEAR_ELEMENTS`: each
+            /// law's force minus its linearisation (see [`Model`]). Branch-free: `ramp` is a
+            /// select, `abs` a bit operation.
+            #[inline(always)]
+            #[must_use]
+            pub fn #name(&self, #xa: &State, #ua: &Input) -> [Real; NONLINEAR] {
+                #body
+            }
+        }
+    } else {
+        quote!()
+    };
+    NlTokens {
+        fields,
+        model_doc,
+        new_doc,
+        derivative_doc,
+        derivative_bind,
+        outputs_doc,
+        outputs_bind,
+        methods,
+        lin_note: super::nonlinear::lin_note(),
     }
 }
 

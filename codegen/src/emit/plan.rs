@@ -17,6 +17,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use model_dsl::{ParamKind, Rational};
 use proc_macro2::{Ident, Span};
 
+use super::nonlinear::NlPlan;
 use super::tokens::is_shared;
 use crate::expr::{Expr, Mono};
 use crate::info::Ir;
@@ -101,6 +102,8 @@ pub(super) struct Plan<'a> {
     pub(super) dd: Vec<OutEntry>,
     /// Locals of `Model::new`.
     pub(super) locals: Locals,
+    /// The nonlinear elements and static loads; `None` for a linear model.
+    pub(super) nl: Option<NlPlan>,
 }
 
 /// The names `Model::new` uses, allocated once.
@@ -143,7 +146,7 @@ pub(super) fn direct_d(d: &Derivation, row: &OutputRow, j: usize) -> Expr {
 }
 
 /// Records the parameters and shared monomials an expression needs.
-fn note(
+pub(super) fn note(
     e: &Expr,
     names: &mut Names,
     shared: &mut BTreeMap<Mono, Ident>,
@@ -349,6 +352,7 @@ impl<'a> Plan<'a> {
         for k in ["a", "b", "c", "d"] {
             scratch.insert(k, names.fresh(k));
         }
+        let nl = super::nonlinear::plan(d, &comp, &mut names, &mut shared, &mut used);
         Plan {
             d,
             info,
@@ -363,6 +367,7 @@ impl<'a> Plan<'a> {
             xpos,
             c,
             dd,
+            nl,
             locals: Locals {
                 arg,
                 mass,
