@@ -58,7 +58,7 @@ fn run() -> Result<(), Box<dyn Error>> {
     index.sort();
     write_if_changed(&out.join("models.rs"), &index_text(&index))?;
     if std::env::var_os("CARGO_FEATURE_FIXTURES").is_some() {
-        let fixtures: Vec<PathBuf> = ["clash", "coupled", "free"]
+        let fixtures: Vec<PathBuf> = ["clash", "coupled", "free", "nonlinear-coupled"]
             .iter()
             .map(|name| manifest.join(format!("fixtures/{name}.sprung")))
             .collect();

@@ -46,8 +46,8 @@
 //! Both are off by default, so that a firmware crate gets the models and nothing else.
 //! - `sources`: `SOURCES`, the emitted text of every module as `(module name, source)`
 //!   sorted by name (about 1 MB of text), for tests that compare emissions.
-//! - `fixtures`: also compiles three test models of `fixtures/` (a coupled mass matrix,
-//!   clashing names, the smallest shapes), for the workspace tests only.
+//! - `fixtures`: also compiles four test models of `fixtures/` (a coupled mass matrix,
+//!   clashing names, the smallest shapes, every nonlinear law), for the workspace tests only.
 //!
 //! ```
 //! use generated::fcm;
@@ -102,5 +102,18 @@ pub mod fixture_free {
     ::core::include!(::core::concat!(
         ::core::env!("OUT_DIR"),
         "/fixtures/free.rs"
+    ));
+}
+
+/// Test fixture (feature `fixtures`): `fixtures/nonlinear-coupled.sprung`, the coupled full
+/// car with every nonlinear law (tabulated and asymmetric dampers, damped and undamped
+/// lift-off tyres, bump and rebound stops, gravity and `load` outputs), so that the tests
+/// cover the nonlinear path through the emitted Cholesky solve and road velocities.
+#[cfg(feature = "fixtures")]
+#[doc(hidden)]
+pub mod fixture_nonlinear_coupled {
+    ::core::include!(::core::concat!(
+        ::core::env!("OUT_DIR"),
+        "/fixtures/nonlinear_coupled.rs"
     ));
 }

@@ -217,6 +217,14 @@ fn validate(plan: &Plan, p: Prec) -> TokenStream {
             });
         }
         for k in [&el.stiffness, &el.damping].into_iter().flatten() {
+            // A coefficient without parameters (a table damper's slope, a literal) is a
+            // finite constant, checked when the file was read (and an unsuffixed literal
+            // has no `is_finite` to call).
+            let mut ps = Vec::new();
+            k.params(&mut ps);
+            if ps.is_empty() {
+                continue;
+            }
             let e = pexpr_atom(k, p, &plan.pid);
             if seen_coef.insert(e.to_string()) {
                 checks.extend(quote! {

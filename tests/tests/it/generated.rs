@@ -13,7 +13,7 @@ use nalgebra::{DMatrix, DVector};
 use crate::common::{model_path, sprung_ok};
 
 /// A small seeded generator (SplitMix64): the same parameter sets on every run.
-struct Rng(u64);
+pub(crate) struct Rng(pub(crate) u64);
 
 impl Rng {
     fn next(&mut self) -> f64 {
@@ -26,7 +26,7 @@ impl Rng {
     }
 
     /// Uniform in `[lo, hi)`.
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+    pub(crate) fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.next()
     }
 }
@@ -83,9 +83,89 @@ fn rk4_reference(
     x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
 }
 
+/// The classical RK4 step over the runtime path's full right-hand side
+/// (`Numeric::rhs`: the linear part plus, in a nonlinear model, the corrections), the
+/// input held.
+pub(crate) fn rk4_numeric(num: &codegen::Numeric, x: &[f64], u: &[f64], h: f64) -> Vec<f64> {
+    let f = |x: &[f64]| {
+        let mut dx = vec![0.0; x.len()];
+        num.rhs(x, u, &mut dx);
+        dx
+    };
+    let add = |x: &[f64], k: &[f64], s: f64| -> Vec<f64> {
+        x.iter().zip(k).map(|(a, b)| a + s * b).collect()
+    };
+    let k1 = f(x);
+    let k2 = f(&add(x, &k1, h / 2.0));
+    let k3 = f(&add(x, &k2, h / 2.0));
+    let k4 = f(&add(x, &k3, h));
+    (0..x.len())
+        .map(|i| x[i] + (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) * (h / 6.0))
+        .collect()
+}
+
+/// The magnitude of the terms each entry of the right-hand side and of the outputs sums
+/// (`|A_ij x_j|`, `|B_ij u_j|`, `|w_e delta_e|`, the static load, ...), at least 1: the
+/// scale of the rounding of that entry. A nonlinear output can cancel exactly (the load
+/// of a wheel in the air is `F0 + k c + delta = 0` from terms of thousands of newtons), so
+/// its rounding is relative to its terms, not to its value.
+pub(crate) fn term_scales(num: &codegen::Numeric, x: &[f64], u: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let deltas: Vec<f64> = num.nl.iter().map(|e| e.correction_at(x, u)).collect();
+    let row = |m: &DMatrix<f64>, n: &DMatrix<f64>, i: usize| -> f64 {
+        let a: f64 = x
+            .iter()
+            .enumerate()
+            .map(|(j, v)| (m[(i, j)] * v).abs())
+            .sum();
+        let b: f64 = u
+            .iter()
+            .enumerate()
+            .map(|(j, v)| (n[(i, j)] * v).abs())
+            .sum();
+        a + b
+    };
+    let dx = (0..num.a.nrows())
+        .map(|i| {
+            let nl: f64 = num
+                .nl
+                .iter()
+                .zip(&deltas)
+                .map(|(e, d)| (e.w[i] * d).abs())
+                .sum();
+            (row(&num.a, &num.b, i) + nl).max(1.0)
+        })
+        .collect();
+    let y = (0..num.cy.nrows())
+        .map(|o| {
+            let nl: f64 = num
+                .nl
+                .iter()
+                .zip(&deltas)
+                .map(|(e, d)| (e.dy[o] * d).abs())
+                .sum();
+            (row(&num.cy, &num.dy, o) + nl + num.y0[o].abs()).max(1.0)
+        })
+        .collect();
+    (dx, y)
+}
+
+/// Each entry within `tol` of its term scale.
+pub(crate) fn close_terms(what: &str, got: &[f64], want: &[f64], scale: &[f64], tol: f64) -> f64 {
+    let mut worst = 0.0f64;
+    for (i, ((a, b), s)) in got.iter().zip(want).zip(scale).enumerate() {
+        let e = (a - b).abs() / s;
+        worst = worst.max(e);
+        assert!(
+            e <= tol,
+            "{what}[{i}]: {a} vs {b}, {e:e} of its terms ({s}) > {tol:e}"
+        );
+    }
+    worst
+}
+
 /// Random physical values for the base parameters: each default scaled by 0.5 to 1.5
 /// (a zero default, an optional damper, becomes 0 to 1000).
-fn random_overrides(model: &model_dsl::Model, rng: &mut Rng) -> Vec<(String, f64)> {
+pub(crate) fn random_overrides(model: &model_dsl::Model, rng: &mut Rng) -> Vec<(String, f64)> {
     model
         .params
         .iter()
@@ -193,22 +273,54 @@ macro_rules! check_model {
                     DVector::from_column_slice(&x),
                     DVector::from_column_slice(&u),
                 );
-                let dx = &num.a * &xv + &num.b * &uv;
+                // The runtime path's right-hand side and outputs: `A x + B u` and
+                // `C x + D u` for a linear model, with the corrections (and static loads)
+                // of a nonlinear one.
+                let linear = !num.is_nonlinear();
+                let mut dxn = vec![0.0; g::STATES];
+                num.rhs(&x, &u, &mut dxn);
+                let dx = DVector::from_vec(dxn);
+                if linear {
+                    assert_eq!(dx, &num.a * &xv + &num.b * &uv);
+                }
                 close(
                     &what("derivative"),
                     &vec_of(&gm.derivative(&x, &u)),
                     &dm(&dx),
                     1e-12,
                 );
-                let y = &num.cy * &xv + &num.dy * &uv;
-                close(
+                let (sdx, sy) = term_scales(&num, &x, &u);
+                close_terms(
+                    &what("derivative"),
+                    &gm.derivative(&x, &u),
+                    dx.as_slice(),
+                    &sdx,
+                    1e-12,
+                );
+                let mut yn = vec![0.0; g::OUTPUTS];
+                num.outputs_at(&x, &u, &mut yn);
+                let y = DVector::from_vec(yn);
+                if linear {
+                    close(
+                        &what("outputs"),
+                        &vec_of(&gm.outputs(&x, &u)),
+                        &dm(&y),
+                        1e-12,
+                    );
+                }
+                close_terms(
                     &what("outputs"),
-                    &vec_of(&gm.outputs(&x, &u)),
-                    &dm(&y),
+                    &gm.outputs(&x, &u),
+                    y.as_slice(),
+                    &sy,
                     1e-12,
                 );
                 let dt = rng.range(1e-4, 2e-3);
-                let want = rk4_reference(&num.a, &num.b, &xv, &uv, dt);
+                let want = if linear {
+                    rk4_reference(&num.a, &num.b, &xv, &uv, dt)
+                } else {
+                    DVector::from_vec(rk4_numeric(&num, &x, &u, dt))
+                };
                 close(
                     &what("rk4"),
                     &vec_of(&gm.rk4_step(&x, &u, dt)),
@@ -221,6 +333,7 @@ macro_rules! check_model {
                 close(&what("Phi"), &cm(&disc.phi), &phi, 1e-10);
                 close(&what("Gamma"), &cm(&disc.gamma), &gamma, 1e-10);
                 let step = &phi * &xv + &gamma * &uv;
+                // (`Phi`, `Gamma`: the linearisation's in a nonlinear model.)
                 close(
                     &what("zoh step"),
                     &vec_of(&disc.step(&x, &u)),
@@ -285,6 +398,16 @@ check_model!(
     "hcm-simple-bar.sprung"
 );
 check_model!(generated_qcm, qcm, "qcm.sprung");
+check_model!(
+    generated_qcm_nonlinear,
+    qcm_nonlinear,
+    "qcm-nonlinear.sprung"
+);
+check_model!(
+    generated_fcm_nonlinear,
+    fcm_nonlinear,
+    "fcm-nonlinear.sprung"
+);
 check_model!(generated_qcm_active, qcm_active, "qcm-active.sprung");
 check_model!(
     generated_qcm_tyre_damping,
@@ -312,6 +435,13 @@ check_model!(
     fixture_coupled_fcm,
     crate::common::root().join("generated/fixtures/coupled.sprung"),
     "coupled.sprung"
+);
+// Every nonlinear law through the emitted Cholesky solve and road velocities.
+check_model!(
+    generated_fixture_nonlinear_coupled,
+    fixture_nonlinear_coupled,
+    crate::common::root().join("generated/fixtures/nonlinear-coupled.sprung"),
+    "nonlinear-coupled.sprung"
 );
 // The smallest shapes: one mass, an actuator, no road, no outputs.
 check_model!(

@@ -6,6 +6,7 @@ mod common;
 mod derive;
 mod docs;
 mod emit_compile;
+mod emit_nonlinear;
 mod fmu;
 mod frequency;
 mod generated;
