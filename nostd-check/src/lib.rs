@@ -1,6 +1,8 @@
 //! A bare `#![no_std]` consumer of the generated full car, built as a `staticlib` for the
 //! host. It constructs the model from `Params::default()`, discretises it, and takes
-//! zero-order-hold and RK4 steps, in both precisions. The panic handler is never referenced
+//! zero-order-hold and RK4 steps, in both precisions; and the same for the nonlinear full
+//! car (`fcm_nonlinear`: lift-off tyres, stops, asymmetric dampers, whose `Model::new`
+//! solves the static equilibrium) with parameters given at run time. The panic handler is never referenced
 //! when the generated code has no panic path: `check.sh` verifies that the release
 //! artifact's own objects contain no `panic` symbol.
 //!
@@ -9,7 +11,7 @@
 //! itself is `#![forbid(unsafe_code)]`.
 #![no_std]
 
-use generated::fcm;
+use generated::{fcm, fcm_nonlinear as fnl};
 
 /// Never reached: the generated code has no panic path (checked by `check.sh`).
 #[panic_handler]
@@ -100,4 +102,48 @@ pub extern "C" fn fcm_simulate_f32(steps: u32, out: &mut [f32; 2]) {
         x = model.rk4_step(&x, &u, fcm::f32::SAMPLE_TIME);
     }
     *out = [z[0], x[0]];
+}
+
+/// One RK4 step of the nonlinear full car with run-time parameters.
+#[no_mangle]
+pub extern "C" fn fcm_nonlinear_rk4_step(
+    m: &fnl::Model,
+    x: &[f64; fnl::STATES],
+    u: &[f64; fnl::INPUTS],
+    dt: f64,
+    out: &mut [f64; fnl::STATES],
+) {
+    *out = m.rk4_step(x, u, dt);
+}
+
+/// Builds the nonlinear full car from parameters given at run time (`NaN` if refused),
+/// drives it over a 0.1 m kerb drop under the front wheels for `steps` RK4 steps, and
+/// writes the body heave and the front-left tyre load; then the same in single precision.
+#[no_mangle]
+pub extern "C" fn fcm_nonlinear_simulate(
+    params: &[f64; fnl::PARAMETERS],
+    steps: u32,
+    out: &mut [f64; 3],
+) {
+    let Ok(model) = fnl::Model::new(&fnl::Params::from_array(*params)) else {
+        *out = [f64::NAN; 3];
+        return;
+    };
+    let u = [-0.1, -0.1, 0.0, 0.0];
+    let mut x = [0.0; fnl::STATES];
+    for _ in 0..steps {
+        x = model.rk4_step(&x, &u, fnl::SAMPLE_TIME);
+    }
+    let y = model.outputs(&x, &u);
+    let p32 = fnl::f32::Params::from_array(params.map(|v| v as f32));
+    let Ok(m32) = fnl::f32::Model::new(&p32) else {
+        *out = [f64::NAN; 3];
+        return;
+    };
+    let u32_ = [-0.1, -0.1, 0.0, 0.0];
+    let mut x32 = [0.0f32; fnl::STATES];
+    for _ in 0..steps {
+        x32 = m32.rk4_step(&x32, &u32_, fnl::f32::SAMPLE_TIME);
+    }
+    *out = [x[0], y[7], f64::from(x32[0])];
 }
