@@ -43,6 +43,7 @@ fn full_car_discretisations_fit_in_32_kib_in_f64() {
     each_fits!(generated::fcm, 32 * 1024, 1e-12);
     each_fits!(generated::fcm_two_bars, 32 * 1024, 1e-12);
     each_fits!(generated::bcm_front_reference, 32 * 1024, 1e-12);
+    each_fits!(generated::fcm_nonlinear, 32 * 1024, 1e-12);
 }
 
 #[test]
@@ -50,6 +51,31 @@ fn full_car_discretisations_fit_in_16_kib_in_f32() {
     each_fits!(generated::fcm::f32, 16 * 1024, 1e-5);
     each_fits!(generated::fcm_two_bars::f32, 16 * 1024, 1e-5);
     each_fits!(generated::bcm_front_reference::f32, 16 * 1024, 1e-5);
+    each_fits!(generated::fcm_nonlinear::f32, 16 * 1024, 1e-5);
+}
+
+/// The nonlinear full car's `Model::new` (with the static equilibrium's elimination) and its
+/// RK4 steps on 8 KiB (`f64`) and 4 KiB (`f32`) threads.
+#[test]
+fn nonlinear_model_and_steps_fit_in_small_stacks() {
+    on_stack(8 * 1024, || {
+        use generated::fcm_nonlinear as g;
+        let model = g::Model::new(black_box(&g::Params::DEFAULT)).expect("model");
+        let mut x = [0.0; g::STATES];
+        for _ in 0..100 {
+            x = model.rk4_step(&x, black_box(&[-0.1, -0.1, 0.0, 0.0]), 1e-3);
+        }
+        assert!(model.outputs(&x, &[-0.1, -0.1, 0.0, 0.0])[7] >= 0.0);
+    });
+    on_stack(4 * 1024, || {
+        use generated::fcm_nonlinear::f32 as g;
+        let model = g::Model::new(black_box(&g::Params::DEFAULT)).expect("model");
+        let mut x = [0.0; generated::fcm_nonlinear::STATES];
+        for _ in 0..100 {
+            x = model.rk4_step(&x, black_box(&[-0.1, -0.1, 0.0, 0.0]), 1e-3);
+        }
+        assert!(model.outputs(&x, &[-0.1, -0.1, 0.0, 0.0])[7] >= 0.0);
+    });
 }
 
 #[test]

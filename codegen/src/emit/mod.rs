@@ -403,6 +403,8 @@ mod tests {
             "fcm.sprung",
             "bcm-front-reference.sprung",
             "hcm.sprung",
+            "qcm-nonlinear.sprung",
+            "fcm-nonlinear.sprung",
         ] {
             let d = derivation(file);
             let text = module(&d, &Options::default()).unwrap();

@@ -868,3 +868,60 @@ pub(super) fn helpers(nl: &NlPlan) -> TokenStream {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::plan::Plan;
+    use super::*;
+
+    fn r(n: i128, d: i128) -> Rational {
+        Rational::new(n, d).unwrap()
+    }
+
+    #[test]
+    fn table_in_hinge_form_is_the_interpolation_minus_the_slope() {
+        // Slopes 6000 and 1000 meet at the origin (mean 3500), 500 beyond 0.2.
+        let pts = [
+            (r(-1, 1), r(-3000, 1)),
+            (r(-1, 10), r(-600, 1)),
+            (r(0, 1), r(0, 1)),
+            (r(1, 5), r(200, 1)),
+            (r(1, 1), r(600, 1)),
+        ];
+        let (a, b, knees) = table_terms(&pts, r(3500, 1)).unwrap();
+        let f = |v: f64| {
+            a.to_f64()
+                + b.to_f64() * v
+                + knees
+                    .iter()
+                    .map(|(k, d)| d.to_f64() * (v - k.to_f64()).max(0.0))
+                    .sum::<f64>()
+        };
+        for (v, want) in [
+            (0.1, 100.0),
+            (0.6, 400.0),
+            (-0.05, -300.0),
+            (-2.0, -3000.0 - 2400.0 / 0.9),
+        ] {
+            assert!((f(v) - (want - 3500.0 * v)).abs() < 1e-9, "{v}");
+        }
+    }
+
+    #[test]
+    fn quarter_car_corrections_are_branch_free_and_loads_clamped() {
+        let d = super::super::tests::derivation("qcm-nonlinear.sprung");
+        let plan = Plan::new(&d);
+        let nl = plan.nl.as_ref().unwrap();
+        assert!(nl.needs_static);
+        assert_eq!(nl.elems.len(), 4);
+        let body = corrections_body(nl, Prec::F64).to_string();
+        assert!(!body.contains("if "), "{body}");
+        assert!(body.contains("ramp"), "{body}");
+        assert!(body.contains("abs ()"), "{body}");
+        let tyre = d.outputs.iter().position(|o| o == "tyre_load").unwrap();
+        assert!(nl.clamp.contains(&tyre));
+        // A linear model has no nonlinear plan.
+        let lin = super::super::tests::derivation("qcm.sprung");
+        assert!(Plan::new(&lin).nl.is_none());
+    }
+}

@@ -39,7 +39,11 @@ fn nonlinear_text(v: &[u32]) -> String {
     let mut uniq = 0;
     let mut val = |f: usize, lo: f64, hi: f64| {
         uniq += 1;
-        format!("{:.3}{:04}", lo + (f % 1000) as f64 / 1000.0 * (hi - lo), uniq)
+        format!(
+            "{:.3}{:04}",
+            lo + (f % 1000) as f64 / 1000.0 * (hi - lo),
+            uniq
+        )
     };
     let mut text = String::from("model nl;\nparam g: m/s^2 = 9.81;\ngravity = g;\n");
     let mut np = 0;
@@ -69,7 +73,10 @@ fn nonlinear_text(v: &[u32]) -> String {
             let iy = param(&mut text, "kg*m^2", val(pick(1000), 500.0, 3000.0));
             b.push_str(&format!("    pitch t, inertia {iy};\n"));
         }
-        for (k, (sx, sy)) in [("", ""), ("-", ""), ("", "-"), ("-", "-")].iter().enumerate() {
+        for (k, (sx, sy)) in [("", ""), ("-", ""), ("", "-"), ("-", "-")]
+            .iter()
+            .enumerate()
+        {
             let x = val(pick(1000), 0.5, 1.8);
             let y = val(pick(1000), 0.4, 0.9);
             b.push_str(&format!("    point c{k} at ({sx}{x}, {sy}{y});\n"));
@@ -96,7 +103,10 @@ fn nonlinear_text(v: &[u32]) -> String {
             String::new()
         };
         let lift = if pick(4) > 0 { ", liftoff" } else { "" };
-        text.push_str(&format!("tyre w{w}: x{w} -- y{} = {kt}{damp}{lift};\n", w % nr));
+        text.push_str(&format!(
+            "tyre w{w}: x{w} -- y{} = {kt}{damp}{lift};\n",
+            w % nr
+        ));
         tyres.push((format!("w{w}"), !lift.is_empty()));
         ends.push(format!("x{w}"));
     }
@@ -113,7 +123,10 @@ fn nonlinear_text(v: &[u32]) -> String {
     ends.extend(held.iter().cloned());
     for e in 0..1 + pick(6) {
         let a = ends[pick(ends.len())].clone();
-        let others: Vec<&String> = ends.iter().filter(|b| **b != a && !(a.starts_with("b.") && b.starts_with("b."))).collect();
+        let others: Vec<&String> = ends
+            .iter()
+            .filter(|b| **b != a && !(a.starts_with("b.") && b.starts_with("b.")))
+            .collect();
         let b = if others.is_empty() || pick(4) == 0 {
             "ground".to_string()
         } else {
@@ -121,7 +134,11 @@ fn nonlinear_text(v: &[u32]) -> String {
         };
         match pick(4) {
             0 | 1 => {
-                let kind = if pick(2) == 0 { "compression" } else { "extension" };
+                let kind = if pick(2) == 0 {
+                    "compression"
+                } else {
+                    "extension"
+                };
                 let gap = param(&mut text, "m", val(pick(1000), 0.0, 0.08));
                 let k = param(&mut text, "N/m", val(pick(1000), 5e4, 3e5));
                 text.push_str(&format!("stop n{e}: {a} -- {b}, {kind} {gap} = {k};\n"));
@@ -129,7 +146,9 @@ fn nonlinear_text(v: &[u32]) -> String {
             2 => {
                 let c = param(&mut text, "N*s/m", val(pick(1000), 500.0, 1500.0));
                 let r = param(&mut text, "N*s/m", val(pick(1000), 1500.0, 3500.0));
-                text.push_str(&format!("damper n{e}: {a} -- {b} = compression {c}, rebound {r};\n"));
+                text.push_str(&format!(
+                    "damper n{e}: {a} -- {b} = compression {c}, rebound {r};\n"
+                ));
             }
             _ => {
                 let (v1, f1) = (1 + pick(9), 100 + pick(900));

@@ -274,3 +274,25 @@ fn emitted_nonlinear_refusals_are_typed() {
     });
     assert_eq!(m32, Err(q::ParamError::NoEquilibrium));
 }
+
+/// `sprung fmu` refuses a nonlinear model (its Jacobians and zero-order hold would be the
+/// linearisation's) with a located message and exit code 1; `sprung codegen` emits it.
+#[test]
+fn fmu_refuses_nonlinear_models_and_codegen_emits_them() {
+    let out = std::env::temp_dir().join(format!("sprung-nl-{}.fmu", std::process::id()));
+    let out_s = out.display().to_string();
+    let r = crate::common::sprung(&["fmu", "models/qcm-nonlinear.sprung", "--out", &out_s]);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(
+        r.stderr
+            .contains("qcm-nonlinear.sprung: error: `sprung fmu` does not export nonlinear models")
+            && r.stderr.contains("`shock`, `bump`, `rebound`, `tyre`")
+            && r.stderr.contains("linearisation"),
+        "{}",
+        r.stderr
+    );
+    assert!(!out.exists());
+    let text = crate::common::sprung_ok(&["codegen", "models/fcm-nonlinear.sprung"]);
+    assert!(text.contains("pub fn corrections(&self, x: &State, u: &Input) -> [Real; NONLINEAR]"));
+    assert!(text.contains("fn solve_pivoted<const N: usize>"));
+}
