@@ -682,6 +682,14 @@ fn report_reads_its_models() {
         text.replace("param ms: kg = 500;", "param ms: kg = 550;"),
     )
     .unwrap();
+    let nl = models.join("qcm-nonlinear.sprung");
+    let nl_text = std::fs::read_to_string(&nl).unwrap();
+    assert!(nl_text.contains("param ms: kg = 500;"));
+    std::fs::write(
+        &nl,
+        nl_text.replace("param ms: kg = 500;", "param ms: kg = 550;"),
+    )
+    .unwrap();
     let o = report(&d.join("bundled"), &root().join("models"), &[]);
     assert_eq!(o.code, 0, "{}", o.stderr);
     let o = report(&d.join("mine"), &models, &[]);
@@ -707,6 +715,10 @@ fn report_reads_its_models() {
     for stale in ["5396", "ms = 500 kg", "ms = 500,"] {
         assert!(!mine.contains(stale), "{stale}");
     }
+    // Section 6 reads the nonlinear quarter car, whose copy is heavier too: its static
+    // tyre load comes from the copy's equilibrium under gravity.
+    assert!(bundled.contains("(5396 N on the quarter car)"));
+    assert!(mine.contains("(5886 N on the quarter car)"));
     let svg = std::fs::read_to_string(d.join("mine/figures/qcm_sweep_masses.svg")).unwrap();
     assert!(svg.contains("ms = 550 kg") && !svg.contains("ms = 500 kg"));
     // Only the quarter car reads `ms`: the other models' sections are the bundled ones.
