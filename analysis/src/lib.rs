@@ -30,6 +30,7 @@
 
 pub mod labels;
 pub mod modes;
+pub mod nlstep;
 pub mod nonlinear;
 pub mod ode;
 

@@ -952,6 +952,188 @@ pub fn with_unit(v: f64, unit: &str) -> String {
     }
 }
 
+/// Step metrics of a sampled response `y` at times `t` (from rest, `t[0] = 0`, the step
+/// at `t = 0`), with the same definitions as [`stepinfo`]; crossings are interpolated
+/// linearly between samples and extremes are the extreme samples, so the figures are as
+/// fine as the sampling. For responses that have no exact solution to refine (a
+/// nonlinear model's simulation). `yfinal` is the final value (the response must have
+/// settled to it: the caller checks the tail, see [`tail_settled`]).
+///
+/// # Errors
+/// Fewer than two samples, lengths that differ, bad options.
+pub fn from_samples(
+    t: &[f64],
+    y: &[f64],
+    yfinal: f64,
+    o: &StepOptions,
+) -> Result<StepInfo, StepError> {
+    let (lo, hi) = o.rise_limits;
+    if !((0.0..1.0).contains(&lo)
+        && lo < hi
+        && hi <= 1.0
+        && o.settling_threshold > 0.0
+        && o.settling_threshold < 1.0)
+    {
+        return Err(StepError::Limits);
+    }
+    if t.len() != y.len() || y.len() < 2 || y.iter().any(|v| !v.is_finite()) {
+        return Err(StepError::Index);
+    }
+    let n = y.len();
+    let yinit = 0.0;
+    let horizon = t[n - 1];
+    // Where the segment k..k+1 crosses level `v`, linearly.
+    let cross = |k: usize, v: f64| -> f64 {
+        let (y0, y1) = (y[k], y[k + 1]);
+        if y1 == y0 {
+            t[k]
+        } else {
+            t[k] + (v - y0) / (y1 - y0) * (t[k + 1] - t[k])
+        }
+    };
+    let (mut kmax, mut kmin) = (0, 0);
+    for k in 0..n {
+        if y[k] >= y[kmax] {
+            kmax = k;
+        }
+        if y[k] <= y[kmin] {
+            kmin = k;
+        }
+    }
+    // An interior extreme sample refined by the parabola through it and its neighbours
+    // (uniform samples), which the true extreme is within O(dt^3) of.
+    let vertex = |k: usize| -> (f64, f64) {
+        if k == 0 || k + 1 >= n {
+            return (t[k], y[k]);
+        }
+        let (a, b, c) = (y[k - 1], y[k], y[k + 1]);
+        let den = a - 2.0 * b + c;
+        if den == 0.0 {
+            return (t[k], b);
+        }
+        let d = (0.5 * (a - c) / den).clamp(-0.5, 0.5);
+        let h = t[k + 1] - t[k];
+        (t[k] + d * h, b - 0.25 * (a - c) * d)
+    };
+    let (t_max, y_max) = vertex(kmax);
+    let (t_min, y_min) = vertex(kmin);
+    let (peak, peak_time) = if y_max.abs() >= y_min.abs() {
+        (y_max.abs(), t_max)
+    } else {
+        (y_min.abs(), t_min)
+    };
+    let mut info = StepInfo {
+        rise_time: None,
+        settling_time: None,
+        settling_time_peak_error: None,
+        overshoot: None,
+        undershoot: None,
+        peak,
+        peak_time,
+        steady_state: yfinal,
+        settling_min: None,
+        settling_max: None,
+        notes: Vec::new(),
+        horizon,
+    };
+    // The last time |y - yfinal| leaves a band, interpolated on the edge it crosses.
+    let settle = |band: f64| -> f64 {
+        match (0..n).rev().find(|&k| (y[k] - yfinal).abs() > band) {
+            None => 0.0,
+            Some(k) if k + 1 == n => horizon,
+            Some(k) => {
+                let edge = if y[k] > yfinal {
+                    yfinal + band
+                } else {
+                    yfinal - band
+                };
+                cross(k, edge)
+            }
+        }
+    };
+    let pe = y.iter().map(|v| (v - yfinal).abs()).fold(0.0, f64::max);
+    if pe > 0.0 {
+        info.settling_time_peak_error = Some(settle(o.settling_threshold * pe));
+    }
+    let span = yfinal - yinit;
+    if span.abs() <= 1e-9 * peak.max(f64::MIN_POSITIVE) {
+        info.steady_state = 0.0;
+        let why =
+            "the final value is 0 (= the initial value): undefined relative to |yfinal - yinit|"
+                .to_string();
+        for m in [
+            Metric::RiseTime,
+            Metric::SettlingTime,
+            Metric::Overshoot,
+            Metric::Undershoot,
+            Metric::SettlingMin,
+            Metric::SettlingMax,
+        ] {
+            info.notes.push((m.key().into(), why.clone()));
+        }
+        return Ok(info);
+    }
+    let sg = span.signum();
+    info.settling_time = Some(settle(o.settling_threshold * span.abs()));
+    let (ymax_s, ymin_s) = if sg > 0.0 {
+        (y_max, y_min)
+    } else {
+        (-y_min, -y_max)
+    };
+    info.overshoot = Some((100.0 * (ymax_s - sg * yfinal) / span.abs()).max(0.0));
+    info.undershoot = Some((100.0 * (sg * yinit - ymin_s) / span.abs()).max(0.0));
+    let r = |v: f64| (v - yinit) / span;
+    match (0..n).find(|&k| r(y[k]) >= hi) {
+        None => info.notes.push((
+            "rise_time".into(),
+            format!(
+                "the response never reaches {} % of its final value",
+                hi * 100.0
+            ),
+        )),
+        Some(kh) => {
+            let t_hi = if kh == 0 {
+                0.0
+            } else {
+                cross(kh - 1, yinit + hi * span)
+            };
+            let t_lo = match (0..kh).rev().find(|&k| r(y[k]) < lo) {
+                None => 0.0,
+                Some(kl) => cross(kl, yinit + lo * span),
+            };
+            info.rise_time = Some(t_hi - t_lo);
+            let tail = &y[kh..];
+            let smax = tail.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let smin = tail.iter().copied().fold(f64::INFINITY, f64::min);
+            let y_hi = yinit + hi * span;
+            info.settling_max = Some(smax.max(y_hi));
+            info.settling_min = Some(smin.min(y_hi));
+        }
+    }
+    Ok(info)
+}
+
+/// Whether the last `fraction` of a sampled response stays within a quarter of the
+/// settling band around its last sample (the test [`stepinfo`] applies to its horizon).
+pub fn tail_settled(y: &[f64], fraction: f64, threshold: f64) -> bool {
+    let Some(&last) = y.last() else {
+        return false;
+    };
+    let n = y.len();
+    let from = n - ((n as f64 * fraction).ceil() as usize).clamp(1, n);
+    let peak = y.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    let reference = if last.abs() > 1e-9 * peak {
+        last.abs()
+    } else {
+        peak
+    };
+    let tail = y[from..]
+        .iter()
+        .map(|v| (v - last).abs())
+        .fold(0.0, f64::max);
+    tail <= 0.25 * threshold * reference
+}
+
 /// Text rendering of metrics for one output, under a header that states the step: its
 /// amplitude in the input's unit (`input_unit`), the input and the output (`unit`).
 pub fn to_text(
@@ -974,7 +1156,7 @@ pub fn to_text(
         s.push_str(&format!("  {:<26}{}\n", m.key(), v));
     }
     for (k, v) in &info.notes {
-        if k == "impulse" {
+        if k == "impulse" || k == "method" {
             s.push_str(&format!("  note: {v}\n"));
         }
     }

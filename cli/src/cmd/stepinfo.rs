@@ -63,8 +63,15 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         settling_threshold: a.settling_threshold,
         ..Default::default()
     };
-    let s =
-        analysis::stepinfo::stepinfo(&lti, input, output, &o).map_err(|e| fail(e.to_string()))?;
+    // A nonlinear model's metrics come from its simulation; a linear one's are exact.
+    let s = if ev.model.is_nonlinear() {
+        let plant = analysis::nonlinear::Plant::from_evaluated(&ev, &lti)
+            .map_err(|e| fail(e.to_string()))?;
+        analysis::nlstep::step_metrics(&plant, &lti, input, output, &o)
+            .map_err(|e| fail(e.to_string()))?
+    } else {
+        analysis::stepinfo::stepinfo(&lti, input, output, &o).map_err(|e| fail(e.to_string()))?
+    };
     Ok(match a.format {
         Format::Text => analysis::stepinfo::to_text(
             &s,

@@ -303,6 +303,31 @@ fn stepinfo_text_and_tyre_damping() {
 }
 
 #[test]
+fn stepinfo_of_a_nonlinear_model_comes_from_its_simulation() {
+    // The kerb drop of the nonlinear quarter car: the wheel leaves the road and the
+    // rebound stop catches it; the largest extension is the reference's 84.88 mm.
+    let out = sprung_ok(&[
+        "stepinfo",
+        "models/qcm-nonlinear.sprung",
+        "--output",
+        "travel",
+        "--amplitude=-0.1",
+        "--format",
+        "json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let peak = v["peak"].as_f64().unwrap();
+    assert!((peak - 0.08488).abs() < 5e-5, "{peak}");
+    assert!(v["notes"]["method"]
+        .as_str()
+        .unwrap()
+        .contains("from the nonlinear simulation"));
+    // The linear model's metrics stay exact (no such note).
+    let lin = sprung_ok(&["stepinfo", "models/qcm.sprung", "--format", "json"]);
+    assert!(!lin.contains("nonlinear simulation"));
+}
+
+#[test]
 fn sweep_is_cartesian_ordered_and_deterministic() {
     let args = [
         "sweep",
