@@ -200,6 +200,37 @@ pub struct StepInfo {
 }
 
 impl StepInfo {
+    /// A final value equal to the initial one (zero to working precision): the metrics
+    /// relative to `|yfinal - yinit|` are undefined, each with the reason.
+    fn final_value_zero(&mut self) {
+        self.steady_state = 0.0;
+        let why =
+            "the final value is 0 (= the initial value): undefined relative to |yfinal - yinit|";
+        for m in [
+            Metric::RiseTime,
+            Metric::SettlingTime,
+            Metric::Overshoot,
+            Metric::Undershoot,
+            Metric::SettlingMin,
+            Metric::SettlingMax,
+        ] {
+            self.notes.push((m.key().into(), why.to_string()));
+        }
+    }
+
+    /// Overshoot and undershoot, % of `|yfinal - yinit|`, from the extremes of `y`.
+    fn shoots(&mut self, yinit: f64, yfinal: f64, y_max: f64, y_min: f64) {
+        let span = yfinal - yinit;
+        let sg = span.signum();
+        let (ymax_s, ymin_s) = if sg > 0.0 {
+            (y_max, y_min)
+        } else {
+            (-y_min, -y_max)
+        };
+        self.overshoot = Some((100.0 * (ymax_s - sg * yfinal) / span.abs()).max(0.0));
+        self.undershoot = Some((100.0 * (sg * yinit - ymin_s) / span.abs()).max(0.0));
+    }
+
     /// A metric's value (`None` when undefined).
     pub fn get(&self, m: Metric) -> Option<f64> {
         match m {
@@ -828,29 +859,11 @@ pub fn stepinfo(
         let tiny = 1e-9 * peak.max(f64::MIN_POSITIVE);
         if span.abs() <= tiny {
             // Rounding of the DC gain: the final value is zero to working precision.
-            info.steady_state = 0.0;
-            let why = "the final value is 0 (= the initial value): undefined relative to |yfinal - yinit|".to_string();
-            for m in [
-                Metric::RiseTime,
-                Metric::SettlingTime,
-                Metric::Overshoot,
-                Metric::Undershoot,
-                Metric::SettlingMin,
-                Metric::SettlingMax,
-            ] {
-                info.notes.push((m.key().into(), why.clone()));
-            }
+            info.final_value_zero();
             return Ok(info);
         }
-        let sg = span.signum();
         info.settling_time = Some(settle(o.settling_threshold * span.abs()));
-        let (ymax_s, ymin_s) = if sg > 0.0 {
-            (y_max, y_min)
-        } else {
-            (-y_min, -y_max)
-        };
-        info.overshoot = Some((100.0 * (ymax_s - sg * yfinal) / span.abs()).max(0.0));
-        info.undershoot = Some((100.0 * (sg * yinit - ymin_s) / span.abs()).max(0.0));
+        info.shoots(yinit, yfinal, y_max, y_min);
         // Rise: normalised response r(t) = (y - yinit)/span.
         let r = |y: f64| (y - yinit) / span;
         let hi_k = (0..=steps).find(|&k| r(ys[k]) >= hi);
@@ -1057,31 +1070,11 @@ pub fn from_samples(
     }
     let span = yfinal - yinit;
     if span.abs() <= 1e-9 * peak.max(f64::MIN_POSITIVE) {
-        info.steady_state = 0.0;
-        let why =
-            "the final value is 0 (= the initial value): undefined relative to |yfinal - yinit|"
-                .to_string();
-        for m in [
-            Metric::RiseTime,
-            Metric::SettlingTime,
-            Metric::Overshoot,
-            Metric::Undershoot,
-            Metric::SettlingMin,
-            Metric::SettlingMax,
-        ] {
-            info.notes.push((m.key().into(), why.clone()));
-        }
+        info.final_value_zero();
         return Ok(info);
     }
-    let sg = span.signum();
     info.settling_time = Some(settle(o.settling_threshold * span.abs()));
-    let (ymax_s, ymin_s) = if sg > 0.0 {
-        (y_max, y_min)
-    } else {
-        (-y_min, -y_max)
-    };
-    info.overshoot = Some((100.0 * (ymax_s - sg * yfinal) / span.abs()).max(0.0));
-    info.undershoot = Some((100.0 * (sg * yinit - ymin_s) / span.abs()).max(0.0));
+    info.shoots(yinit, yfinal, y_max, y_min);
     let r = |v: f64| (v - yinit) / span;
     match (0..n).find(|&k| r(y[k]) >= hi) {
         None => info.notes.push((
