@@ -79,7 +79,7 @@ impl Default for NlMethod {
 }
 
 /// Why a nonlinear simulation cannot be run.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum NlError {
     /// A method that is exact only for the linearisation.
     #[error("--method {0} is exact only for linear models; this model has nonlinear elements ({1}): use dopri (adaptive, the default) or rk4 with --dt")]
@@ -234,7 +234,7 @@ struct Second {
 impl Second {
     fn of(lti: &Lti, groups: &[Group]) -> Option<Second> {
         let n = lti.n();
-        if n % 2 != 0 {
+        if !n.is_multiple_of(2) {
             return None;
         }
         let nq = n / 2;
@@ -460,7 +460,11 @@ impl Plant {
                 ));
             }
             if let Law::Table { v, f, .. } = &e.law {
-                if v.len() < 2 || v.len() != f.len() || v.windows(2).any(|w| !(w[1] > w[0])) {
+                if v.len() < 2
+                    || v.len() != f.len()
+                    || v.windows(2)
+                        .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+                {
                     return Err(NlError::Shape(
                         e.name,
                         "a table needs at least two points with increasing rates".into(),
@@ -1397,10 +1401,9 @@ pub fn simulate_road_with(
         let mut s = zs.borrow_mut();
         let (z, zd) = &mut *s;
         place.at(&tracks, v, t, z, zd);
-        for i in 0..nr.min(val.len()) {
-            val[i] = z[i];
-            rate[i] = zd[i];
-        }
+        let k = nr.min(val.len());
+        val[..k].copy_from_slice(&z[..k]);
+        rate[..k].copy_from_slice(&zd[..k]);
     };
     simulate_with(plant, &u, &breaks, outputs, dt, duration, method, extremes)
 }

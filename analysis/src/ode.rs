@@ -307,7 +307,12 @@ pub fn dopri<S: System, O: Observer>(
             "atol: expected one positive value or one per state".into(),
         ));
     }
-    if !(opts.h_max > 0.0) || opts.h_init < 0.0 || !(opts.event_tol > 0.0) {
+    if opts.h_max.is_nan()
+        || opts.h_max <= 0.0
+        || opts.h_init < 0.0
+        || opts.event_tol.is_nan()
+        || opts.event_tol <= 0.0
+    {
         return Err(OdeError::Settings("h_max, h_init or event_tol".into()));
     }
     ws.size(n, m);
@@ -388,7 +393,7 @@ pub fn dopri<S: System, O: Observer>(
                 hs = tb - t;
                 last = true;
             }
-            if !(hs > 4.0 * f64::EPSILON * t.abs().max(1e-300)) || !hs.is_finite() {
+            if !hs.is_finite() || hs <= 4.0 * f64::EPSILON * t.abs().max(1e-300) {
                 if last || target.is_some() {
                     // The piece end (or an event) is closer than the arithmetic resolves.
                     t = if last { tb } else { t };

@@ -334,13 +334,16 @@ fn linear_limit_equals_the_exact_zoh_response() {
     linear_vs_nonlinear("qcm-tyre-damping", &[], "step:h=0.05,x0=0.1", 10.0);
 }
 
+/// A road given piece by piece: `(t, middle of the piece, heights, rates)`.
+type PieceRoad<'a> = dyn Fn(f64, f64, &mut [f64], &mut [f64]) + 'a;
+
 /// The plant on a road given piece by piece (the road formula chosen by the piece's
 /// middle, evaluated at the stage time), with two extra states: the input work and the
 /// dissipated energy.
 struct Energy<'a> {
     plant: &'a Plant,
     num: &'a codegen::Numeric,
-    road: &'a dyn Fn(f64, f64, &mut [f64], &mut [f64]),
+    road: &'a PieceRoad<'a>,
     piece: (f64, f64),
     nq: usize,
 }
@@ -361,8 +364,8 @@ impl Energy<'_> {
             for j in 0..nq {
                 e += 0.5 * v[i] * n.m[(i, j)] * v[j] + 0.5 * q[i] * n.k[(i, j)] * q[j];
             }
-            for j in 0..n.f.ncols() {
-                e -= q[i] * n.f[(i, j)] * u[j];
+            for (j, uj) in u.iter().enumerate().take(n.f.ncols()) {
+                e -= q[i] * n.f[(i, j)] * uj;
             }
         }
         for (k, el) in self.plant.elements.iter().enumerate() {
@@ -411,8 +414,8 @@ impl System for Energy<'_> {
         let mut p_in = 0.0;
         let mut p_d = 0.0;
         for i in 0..nq {
-            for j in 0..num.f.ncols() {
-                p_in -= q[i] * num.f[(i, j)] * r[j];
+            for (j, rj) in r.iter().enumerate().take(num.f.ncols()) {
+                p_in -= q[i] * num.f[(i, j)] * rj;
             }
             for j in 0..nq {
                 p_d += v[i] * num.c[(i, j)] * v[j];
@@ -447,7 +450,7 @@ impl System for Energy<'_> {
 struct Nothing;
 impl Observer for Nothing {}
 
-fn energy_balance(model: &str, road: &dyn Fn(f64, f64, &mut [f64], &mut [f64]), breaks: &[f64]) {
+fn energy_balance(model: &str, road: &PieceRoad<'_>, breaks: &[f64]) {
     let ev = load(model, &[]);
     let lti = Lti::from_evaluated(&ev);
     let plant = Plant::from_evaluated(&ev, &lti).unwrap();

@@ -15,6 +15,10 @@ fn reference() -> Value {
     serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
 }
 
+/// An output: name, row over the state, row over the roads, (element, weight) of the
+/// corrections, constant.
+type OutSpec<'a> = (&'a str, Vec<f64>, Vec<f64>, Vec<(usize, f64)>, f64);
+
 /// A hand-built mechanical model: masses, linear springs / dampers along rows of q and
 /// the roads, nonlinear elements along rows.
 struct Mech {
@@ -29,11 +33,7 @@ struct Mech {
 impl Mech {
     /// The state space (outputs: every state, then `extra` rows over (x, u)) and the
     /// elements (their rows added to `dy` of the outputs in `dy_of`).
-    fn build(
-        &self,
-        outputs: &[(&str, Vec<f64>, Vec<f64>, Vec<(usize, f64)>, f64)],
-        accs: &[(&str, usize)],
-    ) -> (Plant, Vec<String>) {
+    fn build(&self, outputs: &[OutSpec<'_>], accs: &[(&str, usize)]) -> (Plant, Vec<String>) {
         let nq = self.m.len();
         let n = 2 * nq;
         let mut k = DMatrix::<f64>::zeros(nq, nq);
