@@ -25,13 +25,7 @@ use analysis::sim::{Grid, Method, RoadRun};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 
 fn model() -> codegen::Evaluated {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
-    let p = root.join("fcm-nonlinear.sprung");
-    let p = if p.exists() {
-        p
-    } else {
-        root.join("next/fcm-nonlinear.sprung")
-    };
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/fcm-nonlinear.sprung");
     codegen::evaluate_file(&p, &[]).expect("fcm-nonlinear")
 }
 

@@ -17,13 +17,7 @@ use analysis::sim::{self, Grid, Method, Response, RoadRun};
 use serde_json::Value;
 
 fn model_path(name: &str) -> std::path::PathBuf {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
-    let p = root.join(format!("{name}.sprung"));
-    if p.exists() {
-        p
-    } else {
-        root.join("next").join(format!("{name}.sprung"))
-    }
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../models/{name}.sprung"))
 }
 
 fn load(name: &str, set: &[(&str, f64)]) -> codegen::Evaluated {

@@ -2,15 +2,11 @@
 
 use serde_json::Value;
 
-use crate::common::{root, sprung, sprung_ok};
+use crate::common::{sprung, sprung_ok};
 
-/// The bundled nonlinear quarter car (staged in `models/next/` until it moves up).
+/// The bundled nonlinear quarter car.
 fn qcm_nl() -> &'static str {
-    if root().join("models/qcm-nonlinear.sprung").exists() {
-        "models/qcm-nonlinear.sprung"
-    } else {
-        "models/next/qcm-nonlinear.sprung"
-    }
+    "models/qcm-nonlinear.sprung"
 }
 
 fn columns(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
