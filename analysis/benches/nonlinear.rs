@@ -8,8 +8,9 @@
 //!   1 ms (as scipy's `t_eval` in the peer's timing): adaptive Dormand–Prince at rtol 1e-6,
 //!   atol 1e-9 (the peer's loose `solve_ivp`, 0.378 s) with the 7 coordinates
 //!   (`dopri_1e-6_coordinates`) and with every output and the summary's extremes
-//!   (`dopri_1e-6_all_outputs`); the default tolerance (`dopri_default_coordinates`); RK4
-//!   at 1 ms (`rk4_1ms_coordinates`).
+//!   (`dopri_1e-6_all_outputs`); the same integration sampled every 100 ms
+//!   (`dopri_1e-6_coordinates_every_100ms`: the integration alone); the default tolerance
+//!   (`dopri_default_coordinates`); RK4 at 1 ms (`rk4_1ms_coordinates`).
 //! - `nl_step/*`: one RK4 step of the right-hand side with the road held (what the peer's
 //!   CasADi C step does, 203 ns), and one right-hand side evaluation.
 //!
@@ -122,6 +123,29 @@ fn sims(c: &mut Criterion) {
     });
     g.bench_function("dopri_1e-6_all_outputs", |b| {
         b.iter(|| sim(black_box(&all), LOOSE))
+    });
+    // The integration alone: the same run sampled every 100 ms.
+    let sparse_run = RoadRun {
+        grid: Grid {
+            dt: 0.1,
+            ..run.grid
+        },
+        ..run
+    };
+    g.bench_function("dopri_1e-6_coordinates_every_100ms", |b| {
+        b.iter(|| {
+            nonlinear::simulate_road_with(
+                &ev.model,
+                &ev.numeric.values,
+                &plant,
+                &road,
+                black_box(&coords),
+                &sparse_run,
+                LOOSE,
+                false,
+            )
+            .expect("sim")
+        })
     });
     g.bench_function("dopri_default_coordinates", |b| {
         b.iter(|| sim(black_box(&coords), NlMethod::default()))

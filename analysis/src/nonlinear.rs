@@ -37,8 +37,25 @@
 //! [`ATOL_SCALE`] in the state's unit), output on the requested uniform grid from the
 //! dense output (the sample times are exact, the step sizes independent of them).
 //! [`NlMethod::Rk4`]: classic RK4 on the output grid, the road read at the stage times,
-//! every branch read at every stage. ZOH and FOH are exact only for the linearisation
-//! and are refused ([`NlError::Method`]).
+//! every branch read at every stage (the kinks inside a step are not located: RK4 at 1 ms
+//! is about 6e-6 m off on the quarter car's road step, as the peer's RK4). A road edge
+//! that falls on a grid instant ends a step (its stage there reads the left limit); one
+//! between grid instants is not resolved: that step reads the piece it starts on,
+//! extended. ZOH and FOH are exact only for the linearisation and are refused
+//! ([`NlError::Method`]).
+//!
+//! # Accuracy (tests/nonlinear.rs against the scipy reference of the peers)
+//! At the default `rtol` 1e-8 every signal of every reference case (quarter car step
+//! up and down, full car bump under both or the left wheels) is within 2.3e-9 of its
+//! peak, every contact and stop interval end within 6e-11 s of the reference's events,
+//! and the energy balance closes to 2e-12 of the work.
+//!
+//! # Speed
+//! Elements on the same kinematic rows (a corner's damper and stops) share one
+//! stretch computation; a second-order state space (`A = [[0, I], [., .]]`) runs on its
+//! lower blocks column by column; nothing is allocated per step or per evaluation. A
+//! generic kernel over a model's numbers still costs a few hundred ns per right-hand
+//! side of the full car (figures in `benches/nonlinear.rs`).
 
 use nalgebra::DMatrix;
 

@@ -1393,6 +1393,40 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
+    #[test]
+    fn breakpoints_are_the_edges_of_each_shape() {
+        let bp = |spec: &str, a: f64, b: f64| {
+            let t = parse(spec).unwrap().realise(&Realise::default()).unwrap();
+            t.left.breakpoints(a, b)
+        };
+        assert_eq!(bp("step:h=0.1,x0=2", -1.0, 10.0), [2.0]);
+        assert_eq!(bp("step:h=0.1,x0=2", 3.0, 10.0), Vec::<f64>::new());
+        assert_eq!(bp("halfsine:h=0.08,l=0.5,x0=0.2", -3.0, 10.0), [0.2, 0.7]);
+        assert_eq!(
+            bp("bumps:n=3,spacing=2,h=0.1,l=0.5", -1.0, 3.0),
+            [0.0, 0.5, 2.0, 2.5]
+        );
+        assert_eq!(bp("cycloidal:h=0.1,l=1", -1.0, 3.0), [0.0, 0.5, 1.0]);
+        assert_eq!(bp("sine:a=0.01,wl=2,x0=1", 0.0, 9.0), [1.0]);
+        assert_eq!(bp("iso8608:C", -1.0, 100.0), [0.0, TAPER]);
+        // Off one track: no edges there.
+        let t = parse("step:h=0.1,track=left")
+            .unwrap()
+            .realise(&Realise::default())
+            .unwrap();
+        assert!(t.right.breakpoints(-1.0, 1.0).is_empty());
+        // Exactly at a bump's end the profile still reads the bump's formula (its slope is
+        // the left limit); just after, the flat road: which is why a time integration reads
+        // one-sided limits inside each piece (analysis::nonlinear) rather than the edge.
+        let t = parse("halfsine:h=0.08,l=0.5")
+            .unwrap()
+            .realise(&Realise::default())
+            .unwrap();
+        let (z, dz) = t.left.eval(0.5);
+        assert!(z.abs() < 1e-15 && dz < 0.0);
+        assert_eq!(t.left.eval(0.5 + 1e-12), (0.0, 0.0));
+    }
+
     fn z(spec: &str, x: f64) -> f64 {
         parse(spec)
             .unwrap()
