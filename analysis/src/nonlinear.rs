@@ -355,6 +355,19 @@ fn law_switches(law: &Law, c: f64, cd: f64, g: &mut [f64]) {
     }
 }
 
+/// Switching function `k` of a law (see [`law_switches`]).
+#[inline]
+fn law_switch_one(law: &Law, c: f64, cd: f64, k: usize) -> f64 {
+    match law {
+        Law::Table { v, .. } => cd - v[k + 1],
+        _ => {
+            let mut g = [0.0];
+            law_switches(law, c, cd, &mut g);
+            g[0]
+        }
+    }
+}
+
 /// Force of a law on the branch `side` (its switching functions' sides), extended
 /// linearly beyond the branch.
 #[inline]
@@ -428,6 +441,8 @@ pub struct Plant {
     feed: Vec<Feed>,
     /// Per output: the elements whose correction it reads, with their weights.
     out_elems: Vec<Vec<(usize, f64)>>,
+    /// Per switching function: its element and its index among the element's.
+    owner: Vec<(usize, usize)>,
 }
 
 /// Data of one nonlinear element in the state space's coordinates (dense vectors).
@@ -548,6 +563,11 @@ impl Plant {
                     .map_or(Feed::Zero, Feed::Value),
             })
             .collect();
+        let owner: Vec<(usize, usize)> = out
+            .iter()
+            .enumerate()
+            .flat_map(|(e, el)| (0..el.ns).map(move |k| (e, k)))
+            .collect();
         let mut out_elems = vec![Vec::new(); p];
         for (k, el) in out.iter().enumerate() {
             for (o, w) in el.dy.idx.iter().zip(&el.dy.val) {
@@ -576,6 +596,7 @@ impl Plant {
             output_units: lti.output_units.clone(),
             sources,
             second: Second::of(lti, &groups),
+            owner,
             groups,
             feed,
             out_elems,
@@ -728,6 +749,15 @@ impl Plant {
         }
     }
 
+    /// Switching function `i` alone at `(x, u)`.
+    #[inline]
+    pub fn switch_one(&self, x: &[f64], u: &[f64], i: usize) -> f64 {
+        let (e, k) = self.owner[i];
+        let el = &self.elements[e];
+        let (c, cd) = self.groups[el.group].stretch(x, u);
+        law_switch_one(&el.law, c, cd, k)
+    }
+
     /// The correction and the deviation force of every element at `(x, u)` (actual
     /// branches).
     fn element_forces(&self, x: &[f64], u: &[f64], corr: &mut [f64], force: &mut [f64]) {
@@ -827,6 +857,22 @@ struct Driven<'a> {
     inp: Inputs<'a>,
     piece: (f64, f64),
     u: std::cell::RefCell<Vec<f64>>,
+    /// `(t, piece)` that `u` was read at (stages 6 and 7 of a step and the switch check at
+    /// its end share one time).
+    u_at: std::cell::Cell<(f64, f64, f64)>,
+}
+
+impl Driven<'_> {
+    #[inline]
+    fn inputs(&self, t: f64) -> std::cell::RefMut<'_, Vec<f64>> {
+        let mut u = self.u.borrow_mut();
+        let key = (t, self.piece.0, self.piece.1);
+        if self.u_at.get() != key {
+            self.inp.at(t, self.piece, &mut u);
+            self.u_at.set(key);
+        }
+        u
+    }
 }
 
 impl System for Driven<'_> {
@@ -840,16 +886,20 @@ impl System for Driven<'_> {
 
     #[inline]
     fn rhs(&self, t: f64, x: &[f64], side: &[bool], dx: &mut [f64]) {
-        let mut u = self.u.borrow_mut();
-        self.inp.at(t, self.piece, &mut u);
+        let u = self.inputs(t);
         self.inp.plant.rhs(x, &u, side, dx);
     }
 
     #[inline]
     fn switches(&self, t: f64, x: &[f64], g: &mut [f64]) {
-        let mut u = self.u.borrow_mut();
-        self.inp.at(t, self.piece, &mut u);
+        let u = self.inputs(t);
         self.inp.plant.switches(x, &u, g);
+    }
+
+    #[inline]
+    fn switch(&self, t: f64, x: &[f64], i: usize, _scratch: &mut [f64]) -> f64 {
+        let u = self.inputs(t);
+        self.inp.plant.switch_one(x, &u, i)
     }
 
     fn begin_piece(&mut self, ta: f64, tb: f64) {
@@ -1233,6 +1283,7 @@ pub fn simulate_with(
         },
         piece: (0.0, t_end),
         u: std::cell::RefCell::new(vec![0.0; plant.nu]),
+        u_at: std::cell::Cell::new((f64::NAN, f64::NAN, f64::NAN)),
     };
     // From rest: x = B_v u(0+) (the impulse of a road that starts raised).
     let mut x = vec![0.0; plant.n];

@@ -57,6 +57,13 @@ pub trait System {
     /// The switching functions at `(t, x)` (default none).
     fn switches(&self, _t: f64, _x: &[f64], _g: &mut [f64]) {}
 
+    /// Switching function `i` alone at `(t, x)`, for root finding (default: all of them,
+    /// into `scratch`, of length [`System::switch_count`]).
+    fn switch(&self, t: f64, x: &[f64], i: usize, scratch: &mut [f64]) -> f64 {
+        self.switches(t, x, scratch);
+        scratch[i]
+    }
+
     /// The integration is about to run on `[ta, tb]` (between two breakpoints).
     fn begin_piece(&mut self, _ta: f64, _tb: f64) {}
 
@@ -682,13 +689,17 @@ fn earliest_root<S: System>(
         // Bracket [a, b]: not crossed at a (forced at the step start), crossed at b.
         let (mut a, mut b) = (0.0f64, best.map_or(th_hi, |(_, tb)| (tb - t) / h));
         let mut fa = signed(ga[i], side[i]).min(0.0);
+        let mut one = |th: f64| {
+            interp(r, n, th, tmp);
+            sys.switch(t + th * h, tmp, i, gb)
+        };
         let mut fb = {
-            at(b, gb, tmp);
-            if !mismatch(gb[i], side[i]) {
+            let gi = one(b);
+            if !mismatch(gi, side[i]) {
                 // Crosses only after the current best.
                 continue;
             }
-            let v = signed(gb[i], side[i]);
+            let v = signed(gi, side[i]);
             if side[i] {
                 v.max(f64::MIN_POSITIVE)
             } else {
@@ -714,9 +725,9 @@ fn earliest_root<S: System>(
                 a + 0.01 * w.min(tol.max(w * 1e-3)),
                 b - 0.01 * w.min(tol.max(w * 1e-3)),
             );
-            at(c, gb, tmp);
-            let crossed = mismatch(gb[i], side[i]);
-            let fc = signed(gb[i], side[i]);
+            let gi = one(c);
+            let crossed = mismatch(gi, side[i]);
+            let fc = signed(gi, side[i]);
             if crossed {
                 b = c;
                 fb = if side[i] {

@@ -691,6 +691,27 @@ fn rk4_matches_the_peer_rk4_figures() {
 }
 
 #[test]
+fn one_switching_function_equals_the_full_set() {
+    let ev = load("fcm-nonlinear", &[]);
+    let lti = Lti::from_evaluated(&ev);
+    let plant = Plant::from_evaluated(&ev, &lti).unwrap();
+    let mut rng = road::SplitMix64::new(3);
+    let m = plant.switch_count();
+    assert_eq!(m, 16);
+    let mut g = vec![0.0; m];
+    for _ in 0..200 {
+        let x: Vec<f64> = (0..plant.n())
+            .map(|_| 0.2 * (rng.next_f64() - 0.5))
+            .collect();
+        let u: Vec<f64> = (0..4).map(|_| 0.1 * (rng.next_f64() - 0.5)).collect();
+        plant.switches(&x, &u, &mut g);
+        for (i, gi) in g.iter().enumerate() {
+            assert_eq!(plant.switch_one(&x, &u, i), *gi);
+        }
+    }
+}
+
+#[test]
 fn zoh_and_foh_are_refused_for_nonlinear_models() {
     let ev = load("qcm-nonlinear", &[]);
     let lti = Lti::from_evaluated(&ev);
