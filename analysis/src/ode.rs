@@ -254,6 +254,7 @@ pub struct Workspace {
     r: Vec<f64>,
     g0: Vec<f64>,
     g1: Vec<f64>,
+    g2: Vec<f64>,
     side: Vec<bool>,
 }
 
@@ -266,6 +267,7 @@ impl Workspace {
         self.r.resize(5 * n, 0.0);
         self.g0.resize(m, 0.0);
         self.g1.resize(m, 0.0);
+        self.g2.resize(m, 0.0);
         self.side.resize(m, false);
     }
 }
@@ -339,6 +341,7 @@ pub fn dopri<S: System, O: Observer>(
         r,
         g0,
         g1,
+        g2,
         side,
     } = ws;
     x.copy_from_slice(x0);
@@ -458,7 +461,7 @@ pub fn dopri<S: System, O: Observer>(
                     }
                 }
                 if any {
-                    event = earliest_root(sys, t, hs, th_hi, r, n, side, g0, g1, tmp, opts);
+                    event = earliest_root(sys, t, hs, th_hi, r, n, side, g0, g1, g2, tmp, opts);
                 }
             }
             if let Some((i, te)) = event {
@@ -668,6 +671,7 @@ fn earliest_root<S: System>(
     side: &[bool],
     ga: &mut [f64],
     gb: &mut [f64],
+    scratch: &mut [f64],
     tmp: &mut [f64],
     opts: &Options,
 ) -> Option<(usize, f64)> {
@@ -691,7 +695,7 @@ fn earliest_root<S: System>(
         let mut fa = signed(ga[i], side[i]).min(0.0);
         let mut one = |th: f64| {
             interp(r, n, th, tmp);
-            sys.switch(t + th * h, tmp, i, gb)
+            sys.switch(t + th * h, tmp, i, scratch)
         };
         let mut fb = {
             let gi = one(b);
