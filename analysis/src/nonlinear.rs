@@ -37,8 +37,25 @@
 //! [`ATOL_SCALE`] in the state's unit), output on the requested uniform grid from the
 //! dense output (the sample times are exact, the step sizes independent of them).
 //! [`NlMethod::Rk4`]: classic RK4 on the output grid, the road read at the stage times,
-//! every branch read at every stage. ZOH and FOH are exact only for the linearisation
-//! and are refused ([`NlError::Method`]).
+//! every branch read at every stage (the kinks inside a step are not located: RK4 at 1 ms
+//! is about 6e-6 m off on the quarter car's road step, as the peer's RK4). A road edge
+//! that falls on a grid instant ends a step (its stage there reads the left limit); one
+//! between grid instants is not resolved: that step reads the piece it starts on,
+//! extended. ZOH and FOH are exact only for the linearisation and are refused
+//! ([`NlError::Method`]).
+//!
+//! # Accuracy (tests/nonlinear.rs against the scipy reference of the peers)
+//! At the default `rtol` 1e-8 every signal of every reference case (quarter car step
+//! up and down, full car bump under both or the left wheels) is within 2.3e-9 of its
+//! peak, every contact and stop interval end within 6e-11 s of the reference's events,
+//! and the energy balance closes to 2e-12 of the work.
+//!
+//! # Speed
+//! Elements on the same kinematic rows (a corner's damper and stops) share one
+//! stretch computation; a second-order state space (`A = [[0, I], [., .]]`) runs on its
+//! lower blocks column by column; nothing is allocated per step or per evaluation. A
+//! generic kernel over a model's numbers still costs a few hundred ns per right-hand
+//! side of the full car (figures in `benches/nonlinear.rs`).
 
 use nalgebra::DMatrix;
 
@@ -234,7 +251,7 @@ struct Second {
 impl Second {
     fn of(lti: &Lti, groups: &[Group]) -> Option<Second> {
         let n = lti.n();
-        if n % 2 != 0 {
+        if !n.is_multiple_of(2) {
             return None;
         }
         let nq = n / 2;
@@ -338,6 +355,19 @@ fn law_switches(law: &Law, c: f64, cd: f64, g: &mut [f64]) {
     }
 }
 
+/// Switching function `k` of a law (see [`law_switches`]).
+#[inline]
+fn law_switch_one(law: &Law, c: f64, cd: f64, k: usize) -> f64 {
+    match law {
+        Law::Table { v, .. } => cd - v[k + 1],
+        _ => {
+            let mut g = [0.0];
+            law_switches(law, c, cd, &mut g);
+            g[0]
+        }
+    }
+}
+
 /// Force of a law on the branch `side` (its switching functions' sides), extended
 /// linearly beyond the branch.
 #[inline]
@@ -411,6 +441,8 @@ pub struct Plant {
     feed: Vec<Feed>,
     /// Per output: the elements whose correction it reads, with their weights.
     out_elems: Vec<Vec<(usize, f64)>>,
+    /// Per switching function: its element and its index among the element's.
+    owner: Vec<(usize, usize)>,
 }
 
 /// Data of one nonlinear element in the state space's coordinates (dense vectors).
@@ -460,7 +492,11 @@ impl Plant {
                 ));
             }
             if let Law::Table { v, f, .. } = &e.law {
-                if v.len() < 2 || v.len() != f.len() || v.windows(2).any(|w| !(w[1] > w[0])) {
+                if v.len() < 2
+                    || v.len() != f.len()
+                    || v.windows(2)
+                        .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+                {
                     return Err(NlError::Shape(
                         e.name,
                         "a table needs at least two points with increasing rates".into(),
@@ -527,6 +563,11 @@ impl Plant {
                     .map_or(Feed::Zero, Feed::Value),
             })
             .collect();
+        let owner: Vec<(usize, usize)> = out
+            .iter()
+            .enumerate()
+            .flat_map(|(e, el)| (0..el.ns).map(move |k| (e, k)))
+            .collect();
         let mut out_elems = vec![Vec::new(); p];
         for (k, el) in out.iter().enumerate() {
             for (o, w) in el.dy.idx.iter().zip(&el.dy.val) {
@@ -555,6 +596,7 @@ impl Plant {
             output_units: lti.output_units.clone(),
             sources,
             second: Second::of(lti, &groups),
+            owner,
             groups,
             feed,
             out_elems,
@@ -707,6 +749,15 @@ impl Plant {
         }
     }
 
+    /// Switching function `i` alone at `(x, u)`.
+    #[inline]
+    pub fn switch_one(&self, x: &[f64], u: &[f64], i: usize) -> f64 {
+        let (e, k) = self.owner[i];
+        let el = &self.elements[e];
+        let (c, cd) = self.groups[el.group].stretch(x, u);
+        law_switch_one(&el.law, c, cd, k)
+    }
+
     /// The correction and the deviation force of every element at `(x, u)` (actual
     /// branches).
     fn element_forces(&self, x: &[f64], u: &[f64], corr: &mut [f64], force: &mut [f64]) {
@@ -806,6 +857,22 @@ struct Driven<'a> {
     inp: Inputs<'a>,
     piece: (f64, f64),
     u: std::cell::RefCell<Vec<f64>>,
+    /// `(t, piece)` that `u` was read at (stages 6 and 7 of a step and the switch check at
+    /// its end share one time).
+    u_at: std::cell::Cell<(f64, f64, f64)>,
+}
+
+impl Driven<'_> {
+    #[inline]
+    fn inputs(&self, t: f64) -> std::cell::RefMut<'_, Vec<f64>> {
+        let mut u = self.u.borrow_mut();
+        let key = (t, self.piece.0, self.piece.1);
+        if self.u_at.get() != key {
+            self.inp.at(t, self.piece, &mut u);
+            self.u_at.set(key);
+        }
+        u
+    }
 }
 
 impl System for Driven<'_> {
@@ -819,16 +886,20 @@ impl System for Driven<'_> {
 
     #[inline]
     fn rhs(&self, t: f64, x: &[f64], side: &[bool], dx: &mut [f64]) {
-        let mut u = self.u.borrow_mut();
-        self.inp.at(t, self.piece, &mut u);
+        let u = self.inputs(t);
         self.inp.plant.rhs(x, &u, side, dx);
     }
 
     #[inline]
     fn switches(&self, t: f64, x: &[f64], g: &mut [f64]) {
-        let mut u = self.u.borrow_mut();
-        self.inp.at(t, self.piece, &mut u);
+        let u = self.inputs(t);
         self.inp.plant.switches(x, &u, g);
+    }
+
+    #[inline]
+    fn switch(&self, t: f64, x: &[f64], i: usize, _scratch: &mut [f64]) -> f64 {
+        let u = self.inputs(t);
+        self.inp.plant.switch_one(x, &u, i)
     }
 
     fn begin_piece(&mut self, ta: f64, tb: f64) {
@@ -1212,6 +1283,7 @@ pub fn simulate_with(
         },
         piece: (0.0, t_end),
         u: std::cell::RefCell::new(vec![0.0; plant.nu]),
+        u_at: std::cell::Cell::new((f64::NAN, f64::NAN, f64::NAN)),
     };
     // From rest: x = B_v u(0+) (the impulse of a road that starts raised).
     let mut x = vec![0.0; plant.n];
@@ -1397,10 +1469,9 @@ pub fn simulate_road_with(
         let mut s = zs.borrow_mut();
         let (z, zd) = &mut *s;
         place.at(&tracks, v, t, z, zd);
-        for i in 0..nr.min(val.len()) {
-            val[i] = z[i];
-            rate[i] = zd[i];
-        }
+        let k = nr.min(val.len());
+        val[..k].copy_from_slice(&z[..k]);
+        rate[..k].copy_from_slice(&zd[..k]);
     };
     simulate_with(plant, &u, &breaks, outputs, dt, duration, method, extremes)
 }

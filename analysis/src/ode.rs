@@ -57,6 +57,13 @@ pub trait System {
     /// The switching functions at `(t, x)` (default none).
     fn switches(&self, _t: f64, _x: &[f64], _g: &mut [f64]) {}
 
+    /// Switching function `i` alone at `(t, x)`, for root finding (default: all of them,
+    /// into `scratch`, of length [`System::switch_count`]).
+    fn switch(&self, t: f64, x: &[f64], i: usize, scratch: &mut [f64]) -> f64 {
+        self.switches(t, x, scratch);
+        scratch[i]
+    }
+
     /// The integration is about to run on `[ta, tb]` (between two breakpoints).
     fn begin_piece(&mut self, _ta: f64, _tb: f64) {}
 
@@ -247,6 +254,7 @@ pub struct Workspace {
     r: Vec<f64>,
     g0: Vec<f64>,
     g1: Vec<f64>,
+    g2: Vec<f64>,
     side: Vec<bool>,
 }
 
@@ -259,6 +267,7 @@ impl Workspace {
         self.r.resize(5 * n, 0.0);
         self.g0.resize(m, 0.0);
         self.g1.resize(m, 0.0);
+        self.g2.resize(m, 0.0);
         self.side.resize(m, false);
     }
 }
@@ -307,7 +316,12 @@ pub fn dopri<S: System, O: Observer>(
             "atol: expected one positive value or one per state".into(),
         ));
     }
-    if !(opts.h_max > 0.0) || opts.h_init < 0.0 || !(opts.event_tol > 0.0) {
+    if opts.h_max.is_nan()
+        || opts.h_max <= 0.0
+        || opts.h_init < 0.0
+        || opts.event_tol.is_nan()
+        || opts.event_tol <= 0.0
+    {
         return Err(OdeError::Settings("h_max, h_init or event_tol".into()));
     }
     ws.size(n, m);
@@ -327,6 +341,7 @@ pub fn dopri<S: System, O: Observer>(
         r,
         g0,
         g1,
+        g2,
         side,
     } = ws;
     x.copy_from_slice(x0);
@@ -388,7 +403,7 @@ pub fn dopri<S: System, O: Observer>(
                 hs = tb - t;
                 last = true;
             }
-            if !(hs > 4.0 * f64::EPSILON * t.abs().max(1e-300)) || !hs.is_finite() {
+            if !hs.is_finite() || hs <= 4.0 * f64::EPSILON * t.abs().max(1e-300) {
                 if last || target.is_some() {
                     // The piece end (or an event) is closer than the arithmetic resolves.
                     t = if last { tb } else { t };
@@ -446,7 +461,7 @@ pub fn dopri<S: System, O: Observer>(
                     }
                 }
                 if any {
-                    event = earliest_root(sys, t, hs, th_hi, r, n, side, g0, g1, tmp, opts);
+                    event = earliest_root(sys, t, hs, th_hi, r, n, side, g0, g1, g2, tmp, opts);
                 }
             }
             if let Some((i, te)) = event {
@@ -656,6 +671,7 @@ fn earliest_root<S: System>(
     side: &[bool],
     ga: &mut [f64],
     gb: &mut [f64],
+    scratch: &mut [f64],
     tmp: &mut [f64],
     opts: &Options,
 ) -> Option<(usize, f64)> {
@@ -677,13 +693,17 @@ fn earliest_root<S: System>(
         // Bracket [a, b]: not crossed at a (forced at the step start), crossed at b.
         let (mut a, mut b) = (0.0f64, best.map_or(th_hi, |(_, tb)| (tb - t) / h));
         let mut fa = signed(ga[i], side[i]).min(0.0);
+        let mut one = |th: f64| {
+            interp(r, n, th, tmp);
+            sys.switch(t + th * h, tmp, i, scratch)
+        };
         let mut fb = {
-            at(b, gb, tmp);
-            if !mismatch(gb[i], side[i]) {
+            let gi = one(b);
+            if !mismatch(gi, side[i]) {
                 // Crosses only after the current best.
                 continue;
             }
-            let v = signed(gb[i], side[i]);
+            let v = signed(gi, side[i]);
             if side[i] {
                 v.max(f64::MIN_POSITIVE)
             } else {
@@ -709,9 +729,9 @@ fn earliest_root<S: System>(
                 a + 0.01 * w.min(tol.max(w * 1e-3)),
                 b - 0.01 * w.min(tol.max(w * 1e-3)),
             );
-            at(c, gb, tmp);
-            let crossed = mismatch(gb[i], side[i]);
-            let fc = signed(gb[i], side[i]);
+            let gi = one(c);
+            let crossed = mismatch(gi, side[i]);
+            let fc = signed(gi, side[i]);
             if crossed {
                 b = c;
                 fb = if side[i] {

@@ -17,13 +17,7 @@ use analysis::sim::{self, Grid, Method, Response, RoadRun};
 use serde_json::Value;
 
 fn model_path(name: &str) -> std::path::PathBuf {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
-    let p = root.join(format!("{name}.sprung"));
-    if p.exists() {
-        p
-    } else {
-        root.join("next").join(format!("{name}.sprung"))
-    }
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../models/{name}.sprung"))
 }
 
 fn load(name: &str, set: &[(&str, f64)]) -> codegen::Evaluated {
@@ -334,13 +328,16 @@ fn linear_limit_equals_the_exact_zoh_response() {
     linear_vs_nonlinear("qcm-tyre-damping", &[], "step:h=0.05,x0=0.1", 10.0);
 }
 
+/// A road given piece by piece: `(t, middle of the piece, heights, rates)`.
+type PieceRoad<'a> = dyn Fn(f64, f64, &mut [f64], &mut [f64]) + 'a;
+
 /// The plant on a road given piece by piece (the road formula chosen by the piece's
 /// middle, evaluated at the stage time), with two extra states: the input work and the
 /// dissipated energy.
 struct Energy<'a> {
     plant: &'a Plant,
     num: &'a codegen::Numeric,
-    road: &'a dyn Fn(f64, f64, &mut [f64], &mut [f64]),
+    road: &'a PieceRoad<'a>,
     piece: (f64, f64),
     nq: usize,
 }
@@ -361,8 +358,8 @@ impl Energy<'_> {
             for j in 0..nq {
                 e += 0.5 * v[i] * n.m[(i, j)] * v[j] + 0.5 * q[i] * n.k[(i, j)] * q[j];
             }
-            for j in 0..n.f.ncols() {
-                e -= q[i] * n.f[(i, j)] * u[j];
+            for (j, uj) in u.iter().enumerate().take(n.f.ncols()) {
+                e -= q[i] * n.f[(i, j)] * uj;
             }
         }
         for (k, el) in self.plant.elements.iter().enumerate() {
@@ -411,8 +408,8 @@ impl System for Energy<'_> {
         let mut p_in = 0.0;
         let mut p_d = 0.0;
         for i in 0..nq {
-            for j in 0..num.f.ncols() {
-                p_in -= q[i] * num.f[(i, j)] * r[j];
+            for (j, rj) in r.iter().enumerate().take(num.f.ncols()) {
+                p_in -= q[i] * num.f[(i, j)] * rj;
             }
             for j in 0..nq {
                 p_d += v[i] * num.c[(i, j)] * v[j];
@@ -447,7 +444,7 @@ impl System for Energy<'_> {
 struct Nothing;
 impl Observer for Nothing {}
 
-fn energy_balance(model: &str, road: &dyn Fn(f64, f64, &mut [f64], &mut [f64]), breaks: &[f64]) {
+fn energy_balance(model: &str, road: &PieceRoad<'_>, breaks: &[f64]) {
     let ev = load(model, &[]);
     let lti = Lti::from_evaluated(&ev);
     let plant = Plant::from_evaluated(&ev, &lti).unwrap();
@@ -690,6 +687,27 @@ fn rk4_matches_the_peer_rk4_figures() {
             e <= 1.1 * figure && e >= 0.2 * figure,
             "{c}: {e} vs {figure}"
         );
+    }
+}
+
+#[test]
+fn one_switching_function_equals_the_full_set() {
+    let ev = load("fcm-nonlinear", &[]);
+    let lti = Lti::from_evaluated(&ev);
+    let plant = Plant::from_evaluated(&ev, &lti).unwrap();
+    let mut rng = road::SplitMix64::new(3);
+    let m = plant.switch_count();
+    assert_eq!(m, 16);
+    let mut g = vec![0.0; m];
+    for _ in 0..200 {
+        let x: Vec<f64> = (0..plant.n())
+            .map(|_| 0.2 * (rng.next_f64() - 0.5))
+            .collect();
+        let u: Vec<f64> = (0..4).map(|_| 0.1 * (rng.next_f64() - 0.5)).collect();
+        plant.switches(&x, &u, &mut g);
+        for (i, gi) in g.iter().enumerate() {
+            assert_eq!(plant.switch_one(&x, &u, i), *gi);
+        }
     }
 }
 
