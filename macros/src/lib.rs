@@ -3,48 +3,41 @@
 //! [`model!`] takes a model written in the `.sprung` language, as tokens, and expands to
 //! `pub mod <model name> { ... }` holding exactly the module that `codegen::emit::module`
 //! writes for a model file (the `generated` crate's modules): the same parser
-//! (`model_dsl::parse_keep_spans`), the same exact derivation, the same emitter. Use it
-//! through the facade, `sprung::model! { ... }`.
+//! (`model_dsl::parse_tokens`, which also reads model files once they are lexed), the same
+//! exact derivation, the same emitter. Use it through the facade, `sprung::model! { ... }`.
 //!
-//! # From tokens back to text
-//! The model language is parsed from text, so the macro writes its input back as text. It
-//! does not use `TokenStream::to_string()`, which puts everything on one line: each token
-//! is written at the line and column its span has in the invoking file (spaces and newlines
-//! fill the gaps; tokens without a usable position are separated by one space, and a joint
-//! punctuation such as the first `-` of `--` is glued to the next). Doc comments arrive as
-//! `#[doc = ".."]` and `#![doc = ".."]` attributes and are written back as the `///` and
-//! `//!` lines they came from (a doc text with a line break stays an attribute, which the
-//! language also accepts). So the text is the source, line for line, and the
-//! `file:line:col` of every message is the line and column in the invoking source file,
-//! with the file named `model!`. Tokens passed on by a `macro_rules!` macro keep their
-//! places too.
+//! # Tokens in, tokens out
+//! The macro's tokens go to the parser as they are: no text in between. Doc comments
+//! arrive as the `#[doc = ".."]` and `#![doc = ".."]` attributes the compiler makes of
+//! them, which is what the parser reads in a file too; the places of all messages and the
+//! attachment of doc comments (to the statement on the next line) come from the tokens'
+//! spans (`proc_macro2`'s `span-locations`: the line and column in the invoking file).
+//! The model must name itself (`model NAME;`), since there is no file to take the name
+//! from.
+//!
+//! The emitter writes text; the macro parses it into tokens and gives them back the
+//! places they came from: `pub mod NAME` is spanned at the model's name, and every
+//! identifier of the module that is a name the model declares (a parameter, coordinate,
+//! road, element, body or output) at that declaration, so that the compiler's messages
+//! and an editor's "go to definition" land in the model. Other tokens have the call site.
 //!
 //! # Errors
-//! Every error of the model becomes one `compile_error!` carrying the compiler-style
-//! message (`model!:LINE:COL: error: ...`, with the snippet and notes), spanned at the input
-//! token that starts at or before that place, so that the compiler underlines it. Errors
-//! without a place (from the derivation or the emitter: default parameters that give no
-//! usable model, a name that is a Rust keyword) are spanned at the whole invocation. The
-//! macro never panics. Warnings of the model (unused parameters, say) are dropped: a
-//! procedural macro cannot emit warnings on stable Rust; run `sprung derive` on the same
-//! text in a file to see them.
-//!
-//! # Spans
-//! The model is parsed with `proc_macro2`'s fallback implementation forced on for the
-//! duration (and switched back afterwards, also on unwinding), because inside a procedural
-//! macro the compiler's `proc_macro` would give every token parsed from a string the
-//! location of the call site, and every message the same line and column.
-//!
-//! The emitted module is parsed back into tokens with call-site spans; the model must name
-//! itself (`model NAME;`), since there is no file to take the name from.
-//!
-//! Written by hand because no crate turns a token stream back into text with its layout
-//! and maps a text position back to a token's span; both are small.
+//! Every error of the model is reported at once: each becomes a `syn::Error` at the span
+//! of the input token where it was found, all combined into one (`syn::Error::combine`)
+//! and emitted as `compile_error!`s, which the compiler shows at those tokens with their
+//! file, line and column. The message is the parser's, with its notes; errors without a
+//! place (from the derivation or the emitter: default parameters that give no usable
+//! model, a name that is a Rust keyword) are spanned at the whole invocation. The macro
+//! never panics. Warnings of the model (unused parameters, say) are dropped: a procedural
+//! macro cannot emit warnings on stable Rust; run `sprung derive` on the same text in a
+//! file to see them.
 
-use proc_macro2::{Delimiter, Spacing, Span, TokenStream, TokenTree};
-use quote::{quote, quote_spanned};
+use std::collections::HashMap;
 
-/// The file name in the macro's messages.
+use proc_macro2::{Group, Span, TokenStream, TokenTree};
+use quote::quote;
+
+/// The file name of the model in messages that are not the compiler's.
 const FILE: &str = "model!";
 
 /// A vehicle model in the `.sprung` language, inline: expands to `pub mod <name> { ... }`,
@@ -70,241 +63,216 @@ pub fn model(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
 
 /// The macro's implementation over `proc_macro2` tokens (testable outside a macro).
 fn expand(input: TokenStream) -> TokenStream {
-    let layout = Layout::of(input);
-    let emitted = {
-        let _fallback = ForceFallback::new();
-        emit(&layout.text)
-    };
-    match emitted {
-        // The name was checked to be an identifier; parsing rather than `Ident::new`
-        // keeps even a surprise from panicking.
-        Ok((name, doc, text)) => match format!("pub mod {name} {{\n{text}\n}}")
-            .parse::<TokenStream>()
-        {
-            Ok(module) => {
-                let doc = if doc.trim().is_empty() {
-                    format!(" The `{name}` model, from `sprung::model!`.")
-                } else {
-                    // Model prose: brackets are not intra-doc links.
-                    doc.replace('[', "\\[").replace(']', "\\]")
-                };
-                // Every emitted token has the call-site span, which covers the whole
-                // invocation, over many lines; clippy's formatting lint then takes each
-                // `a - b` array element for a missing comma. The code is the emitter's
-                // (clean in the `generated` crate), so that lint is off here.
-                quote! {
-                    #[doc = #doc]
-                    #[allow(clippy::possible_missing_comma)]
-                    #module
+    let places = Places::of(&input);
+    let model = match model_dsl::parse_tokens(input, FILE) {
+        Ok(m) => m,
+        Err(d) => {
+            let errors = d.errors().map(|e| {
+                let span = e.loc.and_then(|l| places.at(l));
+                let mut msg = e.message.clone();
+                for n in &e.notes {
+                    msg.push_str(&format!("\nnote: {n}"));
                 }
-            }
-            Err(e) => errors(&[(
-                None,
-                format!("{FILE}: error: internal error: the emitted module does not tokenise: {e}"),
-            )]),
-        },
-        Err(list) => errors(
-            &list
-                .into_iter()
-                .map(|(loc, msg)| (loc.and_then(|l| layout.span_at(l)), msg))
-                .collect::<Vec<_>>(),
-        ),
+                (span, msg)
+            });
+            return compile_errors(errors.collect());
+        }
+    };
+    match emit(&model) {
+        Ok((name, text)) => module(&model, &name, &text, &places),
+        Err(msg) => compile_errors(vec![(None, msg)]),
     }
 }
 
-/// One `compile_error!` per message, at its span (the call site when there is none).
-fn errors(list: &[(Option<Span>, String)]) -> TokenStream {
-    let mut out = TokenStream::new();
+/// The module: the emitter's text as tokens, re-spanned at the model's declarations.
+fn module(model: &model_dsl::Model, name: &str, text: &str, places: &Places) -> TokenStream {
+    let tokens = match text.parse::<TokenStream>() {
+        Ok(t) => t,
+        Err(e) => {
+            return compile_errors(vec![(
+                None,
+                format!("internal error: the emitted module does not tokenise: {e}"),
+            )])
+        }
+    };
+    // The name was checked to be an identifier; parsing rather than `Ident::new` keeps
+    // even a surprise from panicking.
+    let mut ident = match syn::parse_str::<syn::Ident>(name) {
+        Ok(id) => id,
+        Err(e) => return compile_errors(vec![(None, format!("internal error: {e}"))]),
+    };
+    if let Some(span) = model.name_loc.and_then(|l| places.ident(l, name)) {
+        ident.set_span(span);
+    }
+    let declared = declarations(model, places);
+    let body = respan(tokens, &declared);
+    let doc = if model.doc.trim().is_empty() {
+        format!(" The `{name}` model, from `sprung::model!`.")
+    } else {
+        // Model prose: brackets are not intra-doc links.
+        model.doc.replace('[', "\\[").replace(']', "\\]")
+    };
+    // Most emitted tokens have the call-site span, which covers the whole invocation,
+    // over many lines; clippy's formatting lint then takes each `a - b` array element for
+    // a missing comma. The code is the emitter's (clean in the `generated` crate), so that
+    // lint is off here.
+    quote! {
+        #[doc = #doc]
+        #[allow(clippy::possible_missing_comma)]
+        pub mod #ident {
+            #body
+        }
+    }
+}
+
+/// Derives and emits: `(module name, module text)`, or the message.
+fn emit(model: &model_dsl::Model) -> Result<(String, String), String> {
+    if model.name == FILE {
+        return Err(
+            "an inline model has no file to take its name from: expected `model NAME;`".into(),
+        );
+    }
+    let d = codegen::lower(model).map_err(|e| e.to_string())?;
+    let name = codegen::emit::module_name(&d).map_err(|e| e.to_string())?;
+    let text =
+        codegen::emit::module(&d, &codegen::emit::Options::default()).map_err(|e| e.to_string())?;
+    Ok((name, text))
+}
+
+/// Every error at its span (the call site when there is none), combined into one, as
+/// `compile_error!`s.
+fn compile_errors(list: Vec<(Option<Span>, String)>) -> TokenStream {
+    let mut all: Option<syn::Error> = None;
     for (span, msg) in list {
-        let span = span.unwrap_or_else(Span::call_site);
-        let msg = msg.trim_end();
-        out.extend(quote_spanned! {span=> ::core::compile_error!(#msg); });
+        let e = syn::Error::new(span.unwrap_or_else(Span::call_site), msg.trim_end());
+        match &mut all {
+            Some(a) => a.combine(e),
+            None => all = Some(e),
+        }
+    }
+    all.unwrap_or_else(|| syn::Error::new(Span::call_site(), "the model could not be read"))
+        .to_compile_error()
+}
+
+/// The names the model declares, each with the span of its declaration's identifier.
+fn declarations(model: &model_dsl::Model, places: &Places) -> HashMap<String, Span> {
+    let mut names: Vec<(&str, model_dsl::Loc)> = Vec::new();
+    names.extend(model.params.iter().map(|p| (p.name.as_str(), p.loc)));
+    names.extend(model.coords.iter().map(|c| (c.name.as_str(), c.loc)));
+    names.extend(model.bodies.iter().map(|b| (b.name.as_str(), b.loc)));
+    names.extend(model.masses.iter().map(|m| (m.name.as_str(), m.loc)));
+    names.extend(model.roads.iter().map(|r| (r.name.as_str(), r.loc)));
+    names.extend(model.elements.iter().map(|e| (e.name.as_str(), e.loc)));
+    names.extend(model.outputs.iter().map(|o| (o.name.as_str(), o.loc)));
+    let mut out = HashMap::with_capacity(names.len());
+    for (name, loc) in names {
+        if let Some(span) = places.ident(loc, name) {
+            out.entry(name.to_string()).or_insert(span);
+        }
     }
     out
 }
 
-/// Parses, derives and emits: `(module name, model doc, module text)`, or the messages
-/// with their places. Creates no `proc_macro2` value that outlives the call.
-#[allow(clippy::type_complexity)]
-fn emit(text: &str) -> Result<(String, String, String), Vec<(Option<model_dsl::Loc>, String)>> {
-    let global = |msg: String| vec![(None, format!("{FILE}: error: {msg}"))];
-    let model = model_dsl::parse_keep_spans(text, FILE).map_err(|d| {
-        d.errors()
-            .map(|e| {
-                let one = model_dsl::Diagnostics {
-                    file: d.file.clone(),
-                    source: d.source.clone(),
-                    items: vec![e.clone()],
-                };
-                (e.loc, one.render())
-            })
-            .collect::<Vec<_>>()
-    })?;
-    if model.name == FILE {
-        return Err(global(
-            "an inline model has no file to take its name from: expected `model NAME;`".into(),
-        ));
+/// The tokens with every identifier that names a declaration given that declaration's
+/// span. Iterative: the emitted module nests deeper than a recursion would like.
+fn respan(tokens: TokenStream, declared: &HashMap<String, Span>) -> TokenStream {
+    if declared.is_empty() {
+        return tokens;
     }
-    let d = codegen::lower(&model).map_err(|e| vec![(None, e.to_string())])?;
-    let name = codegen::emit::module_name(&d).map_err(|e| global(e.to_string()))?;
-    let text = codegen::emit::module(&d, &codegen::emit::Options::default())
-        .map_err(|e| global(e.to_string()))?;
-    Ok((name, model.doc.clone(), text))
-}
-
-/// Forces `proc_macro2`'s fallback implementation while alive (see the crate docs).
-struct ForceFallback;
-
-impl ForceFallback {
-    fn new() -> Self {
-        proc_macro2::fallback::force();
-        ForceFallback
-    }
-}
-
-impl Drop for ForceFallback {
-    fn drop(&mut self) {
-        proc_macro2::fallback::unforce();
-    }
-}
-
-/// A doc attribute at the start of `tts` (`#[doc = ".."]` or `#![doc = ".."]`, as the
-/// compiler turns `///` and `//!` comments into) written back as that comment: the number of
-/// tokens it takes, the comment and the span of its `#`. `None` for anything else, and for
-/// a text that a line comment cannot hold (a line break, or a leading `/`, which would make
-/// `////`, a plain comment); those stay attributes, which the language also accepts.
-fn doc_comment(tts: &[TokenTree]) -> Option<(usize, String, Span)> {
-    let hash = match tts.first()? {
-        TokenTree::Punct(p) if p.as_char() == '#' => p.span(),
-        _ => return None,
-    };
-    let inner = matches!(tts.get(1)?, TokenTree::Punct(p) if p.as_char() == '!');
-    let at = if inner { 2 } else { 1 };
-    let group = match tts.get(at)? {
-        TokenTree::Group(g) if g.delimiter() == Delimiter::Bracket => g.stream(),
-        _ => return None,
-    };
-    let parts: Vec<TokenTree> = group.into_iter().collect();
-    let lit = match parts.as_slice() {
-        [TokenTree::Ident(d), TokenTree::Punct(eq), TokenTree::Literal(l)]
-            if d == "doc" && eq.as_char() == '=' =>
-        {
-            l.clone()
-        }
-        _ => return None,
-    };
-    let value = syn::parse2::<syn::LitStr>(TokenTree::Literal(lit).into())
-        .ok()?
-        .value();
-    if value.contains(['\n', '\r']) || value.starts_with('/') {
-        return None;
-    }
-    let mark = if inner { "//!" } else { "///" };
-    Some((at + 1, format!("{mark}{value}"), hash))
-}
-
-/// The input written back as text, and where each token went.
-struct Layout {
-    text: String,
-    /// 1-based line of the write position.
-    line: usize,
-    /// 0-based column (in characters) of the write position.
-    col: usize,
-    /// The previous token was a joint punctuation: write the next one right after it.
-    glue: bool,
-    /// `(line, 1-based column, span)` of every token, in text order.
-    marks: Vec<(usize, usize, Span)>,
-}
-
-impl Layout {
-    fn of(input: TokenStream) -> Layout {
-        let mut l = Layout {
-            text: String::new(),
-            line: 1,
-            col: 0,
-            glue: false,
-            marks: Vec::new(),
+    // One frame per open group: its tokens left to read, what is rebuilt so far, and the
+    // group itself (`None` at the top).
+    let mut stack: Vec<(
+        proc_macro2::token_stream::IntoIter,
+        Vec<TokenTree>,
+        Option<Group>,
+    )> = vec![(tokens.into_iter(), Vec::new(), None)];
+    loop {
+        let Some((iter, done, _)) = stack.last_mut() else {
+            return TokenStream::new();
         };
-        l.stream(input);
-        l
-    }
-
-    fn stream(&mut self, input: TokenStream) {
-        let tts: Vec<TokenTree> = input.into_iter().collect();
-        let mut i = 0;
-        while i < tts.len() {
-            if let Some((n, comment, span)) = doc_comment(&tts[i..]) {
-                self.token(&comment, span);
-                // A line comment ends its line.
-                self.text.push('\n');
-                self.line += 1;
-                self.col = 0;
-                i += n;
-                continue;
-            }
-            match &tts[i] {
-                TokenTree::Group(g) => {
-                    let (open, close) = match g.delimiter() {
-                        Delimiter::Parenthesis => ("(", ")"),
-                        Delimiter::Brace => ("{", "}"),
-                        Delimiter::Bracket => ("[", "]"),
-                        Delimiter::None => ("", ""),
-                    };
-                    if !open.is_empty() {
-                        self.token(open, g.span_open());
-                    }
-                    self.stream(g.stream());
-                    if !close.is_empty() {
-                        self.token(close, g.span_close());
-                    }
+        match iter.next() {
+            Some(TokenTree::Ident(mut id)) => {
+                if let Some(span) = declared.get(&id.to_string()) {
+                    id.set_span(*span);
                 }
-                TokenTree::Ident(id) => self.token(&id.to_string(), id.span()),
-                TokenTree::Literal(x) => self.token(&x.to_string(), x.span()),
-                TokenTree::Punct(p) => {
-                    self.token(&p.as_char().to_string(), p.span());
-                    self.glue = p.spacing() == Spacing::Joint;
+                done.push(TokenTree::Ident(id));
+            }
+            Some(TokenTree::Group(g)) => {
+                let inner = g.stream().into_iter();
+                stack.push((inner, Vec::new(), Some(g)));
+            }
+            Some(other) => done.push(other),
+            None => {
+                let (_, done, group) = stack.pop().unwrap_or_else(|| unreachable!());
+                let stream: TokenStream = done.into_iter().collect();
+                match (group, stack.last_mut()) {
+                    (Some(g), Some((_, parent, _))) => {
+                        let mut new = Group::new(g.delimiter(), stream);
+                        new.set_span(g.span());
+                        parent.push(TokenTree::Group(new));
+                    }
+                    _ => return stream,
                 }
             }
-            i += 1;
         }
     }
+}
 
-    /// Writes one token at its span's place when that is ahead, else after a space.
-    fn token(&mut self, s: &str, span: Span) {
+/// Where each input token is: its line and column (1-based column, as in messages), with
+/// its span and, for identifiers, its text. Sorted by place.
+struct Places {
+    marks: Vec<(u32, u32, Span, Option<String>)>,
+}
+
+impl Places {
+    /// Every token of the input, groups' delimiters included (walked without recursion).
+    fn of(input: &TokenStream) -> Places {
+        let mut marks = Vec::new();
+        let mut todo = vec![input.clone()];
+        while let Some(ts) = todo.pop() {
+            for tt in ts {
+                let (span, text) = match &tt {
+                    TokenTree::Group(g) => {
+                        todo.push(g.stream());
+                        marks.push(Places::mark(g.span_close(), None));
+                        (g.span_open(), None)
+                    }
+                    TokenTree::Ident(id) => (id.span(), Some(id.to_string())),
+                    other => (other.span(), None),
+                };
+                marks.push(Places::mark(span, text));
+            }
+        }
+        marks.sort_by_key(|m| (m.0, m.1));
+        Places { marks }
+    }
+
+    fn mark(span: Span, text: Option<String>) -> (u32, u32, Span, Option<String>) {
         let at = span.start();
-        let ahead = at.line > self.line || (at.line == self.line && at.column >= self.col);
-        if at.line >= 1 && ahead {
-            while self.line < at.line {
-                self.text.push('\n');
-                self.line += 1;
-                self.col = 0;
-            }
-            while self.col < at.column {
-                self.text.push(' ');
-                self.col += 1;
-            }
-        } else if !self.glue && !self.text.is_empty() && !self.text.ends_with('\n') {
-            self.text.push(' ');
-            self.col += 1;
-        }
-        self.glue = false;
-        self.marks.push((self.line, self.col + 1, span));
-        for c in s.chars() {
-            self.text.push(c);
-            if c == '\n' {
-                self.line += 1;
-                self.col = 0;
-            } else {
-                self.col += 1;
-            }
-        }
+        let line = u32::try_from(at.line).unwrap_or(u32::MAX);
+        let col = u32::try_from(at.column + 1).unwrap_or(u32::MAX);
+        (line, col, span, text)
     }
 
-    /// The span of the token that starts at or last before a place of the text.
-    fn span_at(&self, loc: model_dsl::Loc) -> Option<Span> {
-        let key = (loc.line as usize, loc.col as usize);
-        let i = self.marks.partition_point(|&(l, c, _)| (l, c) <= key);
+    /// The span of the token at a place, or of the last one before it (`None` before the
+    /// first token).
+    fn at(&self, loc: model_dsl::Loc) -> Option<Span> {
+        let key = (loc.line, loc.col);
+        let i = self.marks.partition_point(|m| (m.0, m.1) <= key);
         self.marks.get(i.checked_sub(1)?).map(|m| m.2)
+    }
+
+    /// The span of the identifier `name` at a place, or of the first one after it on the
+    /// next few tokens (a declaration's place may be its keyword's).
+    fn ident(&self, loc: model_dsl::Loc, name: &str) -> Option<Span> {
+        let key = (loc.line, loc.col);
+        let i = self.marks.partition_point(|m| (m.0, m.1) < key);
+        self.marks
+            .iter()
+            .skip(i)
+            .take(4)
+            .find(|m| m.3.as_deref() == Some(name))
+            .map(|m| m.2)
     }
 }
 
@@ -335,71 +303,8 @@ mod tests {
     ";
 
     #[test]
-    fn layout_keeps_lines_columns_and_glued_punctuation() {
-        let l = Layout::of(tokens(QCM));
-        // Doc comments come back as attributes, at the comment's place.
-        // Doc attributes become doc comments again: the text is the source, line for line.
-        assert_eq!(l.text.trim_end(), QCM.trim_end());
-        for s in [
-            "spring susp: xs -- xu = ks;",
-            "param cs: N*s/m = 1500;",
-            "param I: kg*m^2 = 1;",
-            "output travel = disp(xs - xu);",
-        ] {
-            assert!(l.text.contains(s), "`{s}` missing from:\n{}", l.text);
-        }
-        // Every token is at its original line and column.
-        let src: Vec<&str> = QCM.lines().collect();
-        let out: Vec<&str> = l.text.lines().collect();
-        assert_eq!(out[13], src[13]);
-        assert_eq!(out[4], src[4]);
-    }
-
-    #[test]
-    fn layout_without_positions_separates_tokens_and_glues_joint_punctuation() {
-        // Tokens built by `quote!` have no place: one space apart.
-        let l = Layout::of(quote! {
-            #[doc = " A spring."]
-            spring s: a -- b = k;
-            #[doc = "two\nlines"]
-            param c: N*s/m = 1;
-        });
-        assert_eq!(
-            l.text,
-            "/// A spring.\nspring s : a - - b = k ; # [ doc = \"two\\nlines\" ] param c : N * s / m = 1 ;"
-        );
-        let m = model_dsl::parse_keep_spans(
-            &format!(
-                "model t; param k: N/m = 1; param m: kg = 1; mass a = m; mass b = m;\n{}",
-                l.text
-            ),
-            FILE,
-        )
-        .map_err(|d| d.render())
-        .expect("parses");
-        assert_eq!(m.elements.len(), 1);
-        assert_eq!(
-            m.params
-                .iter()
-                .find(|p| p.name == "c")
-                .map(|p| p.doc.as_str()),
-            Some("two\nlines")
-        );
-        // A joint punctuation is glued to the next one.
-        let joint: TokenStream = [
-            TokenTree::Punct(proc_macro2::Punct::new('-', Spacing::Joint)),
-            TokenTree::Punct(proc_macro2::Punct::new('-', Spacing::Alone)),
-            TokenTree::Ident(proc_macro2::Ident::new("b", Span::call_site())),
-        ]
-        .into_iter()
-        .collect();
-        assert_eq!(Layout::of(joint).text, "-- b");
-    }
-
-    #[test]
-    fn round_trip_parses_with_docs_and_units() {
-        let l = Layout::of(tokens(QCM));
-        let m = model_dsl::parse_keep_spans(&l.text, FILE).expect("the model parses");
+    fn tokens_parse_with_docs_and_units() {
+        let m = model_dsl::parse_tokens(tokens(QCM), FILE).expect("the model parses");
         assert_eq!(m.name, "q");
         assert_eq!(m.doc, "A quarter car.");
         let p = |n: &str| m.params.iter().find(|p| p.name == n).expect("param");
@@ -408,6 +313,29 @@ mod tests {
         assert_eq!(p("mu").doc, "");
         assert_eq!(m.coords.len(), 2);
         assert_eq!(m.elements.len(), 3);
+        // Places are the tokens' lines and columns.
+        assert_eq!(p("ms").loc.line, 5);
+    }
+
+    #[test]
+    fn docs_without_places_attach_to_the_next_statement() {
+        // Tokens built by `quote!` have no place: a doc attribute goes with what follows.
+        let m = model_dsl::parse_tokens(
+            quote! {
+                model t;
+                param k: N/m = 1; param m: kg = 1; mass a = m; mass b = m;
+                #[doc = " A spring."]
+                spring s: a -- b = k;
+                #[doc = "two\nlines"]
+                param c: N*s/m = 1;
+            },
+            FILE,
+        )
+        .map_err(|d| d.render())
+        .expect("parses");
+        assert_eq!(m.elements[0].doc, "A spring.");
+        let c = m.params.iter().find(|p| p.name == "c").expect("c");
+        assert_eq!(c.doc, "two\nlines");
     }
 
     #[test]
@@ -422,17 +350,17 @@ mod tests {
     }
 
     #[test]
-    fn bad_model_gives_compile_error_with_file_line_col() {
+    fn bad_model_gives_every_error_at_its_token() {
         // Lines 4 and 5: unknown units.
         let src = "model bad;\nparam m: kg = 1;\nmass x = m;\nparam k: furlong = 3;\nparam c: N*s/ft = 1;\n";
-        let input = tokens(src);
-        let out = expand(input);
+        let out = expand(tokens(src));
         let text = out.to_string();
         assert!(text.contains("compile_error"), "{text}");
-        assert!(text.contains("model!:4:"), "{text}");
-        assert!(text.contains("model!:5:"), "{text}");
+        assert!(text.contains("unknown unit `furlong`"), "{text}");
+        assert!(text.contains("unknown unit `ft`"), "{text}");
         assert!(!text.contains("pub mod"), "{text}");
-        // Each error is spanned at the offending token, here `furlong` (line 4, col 10).
+        // Each error is spanned at the offending token: `furlong` (line 4, column 10, 0-based
+        // 9) and `ft` (line 5, column 14).
         let spans: Vec<(usize, usize)> = out
             .into_iter()
             .filter_map(|t| match t {
@@ -442,9 +370,38 @@ mod tests {
                 _ => None,
             })
             .collect();
-        assert!(spans.len() >= 2, "{text}");
-        assert_eq!(spans[0].0, 4, "{spans:?}");
-        assert_eq!(spans[1].0, 5, "{spans:?}");
+        assert_eq!(spans, [(4, 9), (5, 13)], "{text}");
+    }
+
+    #[test]
+    fn module_is_spanned_at_the_model_and_its_declarations() {
+        let out = expand(tokens(QCM));
+        let body = out
+            .into_iter()
+            .find_map(|t| match t {
+                TokenTree::Group(g) if g.delimiter() == proc_macro2::Delimiter::Brace => {
+                    Some(g.stream())
+                }
+                _ => None,
+            })
+            .expect("the module's body");
+        // Every `ms` of the module is at the declaration `param ms` (line 5, column 14).
+        let mut found = 0;
+        let mut todo = vec![body];
+        while let Some(ts) = todo.pop() {
+            for t in ts {
+                match t {
+                    TokenTree::Group(g) => todo.push(g.stream()),
+                    TokenTree::Ident(i) if i == "ms" => {
+                        let at = i.span().start();
+                        assert_eq!((at.line, at.column), (5, 14));
+                        found += 1;
+                    }
+                    _ => {}
+                }
+            }
+        }
+        assert!(found > 2, "{found}");
     }
 
     #[test]
@@ -458,7 +415,6 @@ mod tests {
         // Physically invalid defaults are caught before any number is produced.
         let out = expand(tokens("model z; param m: kg = -1; mass x = m;")).to_string();
         assert!(out.contains("compile_error"), "{out}");
-        assert!(out.contains("model!"), "{out}");
     }
 
     #[test]

@@ -28,7 +28,6 @@
 
 pub mod ast;
 pub mod diag;
-mod docs;
 pub mod model;
 mod parse;
 mod resolve;
@@ -61,27 +60,55 @@ pub fn parse(source: &str, file: &str) -> Result<Model, Diagnostics> {
 /// Like [`parse`], but leaves `proc_macro2`'s thread-local source map alone: use this
 /// inside a procedural macro, where invalidating spans is not allowed.
 ///
+/// The text is checked for nesting, lexed into tokens (`///` and `//!` comments become
+/// `#[doc]` attributes) and read by [`parse_tokens`], the one parser.
+///
 /// # Errors
 /// See [`parse`].
 pub fn parse_keep_spans(source: &str, file: &str) -> Result<Model, Diagnostics> {
-    let (stripped, docs) = docs::strip(source);
-    let (mut items, mut errs) = parse::parse_file(&stripped);
-    let dangling = attach_docs(&mut items, &docs, source);
-    let (model, more) = if errs.is_empty() {
+    match parse::lex(source) {
+        Ok(tokens) => model_of(parse::parse_tokens(tokens), file, source),
+        Err(e) => {
+            let mut d = Diagnostics::new(file, source);
+            d.push(e);
+            Err(d)
+        }
+    }
+}
+
+/// Parses and validates a model from tokens: the input of `sprung::model!`, or a file's
+/// lexed text. The places in messages are the tokens' span locations (with
+/// `proc_macro2`'s `span-locations`, the line and column in the file the tokens came
+/// from). `file` is used in messages only; the diagnostics have no source text to show.
+///
+/// # Errors
+/// See [`parse`].
+pub fn parse_tokens(tokens: proc_macro2::TokenStream, file: &str) -> Result<Model, Diagnostics> {
+    model_of(parse::parse_tokens(tokens), file, "")
+}
+
+/// Resolves what the parser read, or gathers its errors.
+fn model_of(parsed: parse::Statements, file: &str, source: &str) -> Result<Model, Diagnostics> {
+    let parse::Statements {
+        items,
+        mut errors,
+        warnings,
+    } = parsed;
+    let (model, more) = if errors.is_empty() {
         resolve::resolve(items, file, source)
     } else {
         (None, Vec::new())
     };
-    errs.extend(more);
+    errors.extend(more);
     match model {
         Some(mut m) => {
-            m.warnings.extend(dangling);
+            m.warnings.extend(warnings);
             m.warnings.sort_by_key(|d| d.loc.map(|l| (l.line, l.col)));
             Ok(m)
         }
         None => {
             let mut d = Diagnostics::new(file, source);
-            d.items = errs;
+            d.items = errors;
             d.sort();
             if !d.has_errors() {
                 d.push(Diagnostic::global("the model could not be read"));
@@ -89,65 +116,6 @@ pub fn parse_keep_spans(source: &str, file: &str) -> Result<Model, Diagnostics> 
             Err(d)
         }
     }
-}
-
-/// Gives each statement (and body line) the `///` lines directly above it, and the
-/// model the `//!` lines. Returns a warning for every `///` run that documents nothing
-/// (rustc refuses those; here they are allowed, but said).
-fn attach_docs(items: &mut [ast::Item], docs: &docs::DocLines, source: &str) -> Vec<Diagnostic> {
-    let mut starts = std::collections::BTreeSet::new();
-    for it in items.iter() {
-        starts.insert(it.kw.line);
-        if let ast::Stmt::Body { lines, .. } = &it.stmt {
-            for l in lines {
-                starts.insert(match &l.item {
-                    ast::BodyItem::Mass(_, loc) => loc.line,
-                    ast::BodyItem::Dof { kw, .. } | ast::BodyItem::Cg { kw, .. } => kw.line,
-                    ast::BodyItem::Point { name, .. } => name.loc.line,
-                });
-            }
-        }
-    }
-    let dangling = docs
-        .unattached(&starts)
-        .into_iter()
-        .map(|line| {
-            let text = source.lines().nth(line as usize - 1).unwrap_or_default();
-            let col = text.find("///").map_or(0, |b| text[..b].chars().count()) as u32 + 1;
-            Diagnostic::warning(
-                Loc { line, col, len: 3 },
-                "this doc comment documents nothing: expected a statement on the next line (a blank line or the end of the file ends it); write `//` for a plain comment",
-            )
-        })
-        .collect();
-    for it in items.iter_mut() {
-        if it.doc.is_empty() {
-            it.doc = docs.before(it.kw.line);
-        }
-        if let ast::Stmt::Body { lines, .. } = &mut it.stmt {
-            for l in lines.iter_mut() {
-                let line = match &l.item {
-                    ast::BodyItem::Mass(_, loc) => loc.line,
-                    ast::BodyItem::Dof { kw, .. } | ast::BodyItem::Cg { kw, .. } => kw.line,
-                    ast::BodyItem::Point { name, .. } => name.loc.line,
-                };
-                if l.doc.is_empty() {
-                    l.doc = docs.before(line);
-                }
-            }
-        }
-    }
-    if !docs.inner.is_empty() {
-        if let Some(first) = items.first_mut() {
-            let inner = docs.inner.join("\n").trim().to_string();
-            first.inner_doc = if first.inner_doc.is_empty() {
-                inner
-            } else {
-                format!("{inner}\n{}", first.inner_doc)
-            };
-        }
-    }
-    dangling
 }
 
 /// Reads and parses a model file.

@@ -1,17 +1,25 @@
-//! Parsing `.sprung` text into the syntax tree of [`crate::ast`], with `syn` over
+//! Parsing `.sprung` models into the syntax tree of [`crate::ast`], with `syn` over
 //! `proc_macro2` tokens.
 //!
-//! The file is tokenised once and read as statements ending at a top-level `;` or after
-//! a top-level `{ ... }` block. Each statement is parsed on its own, so that one bad
-//! statement does not hide the errors of the next: every syntax error of the file is
-//! reported in one run. For speed, the well-formed statements are parsed in one pass
-//! over the whole file's syn stream (no stream and buffer of their own); a statement
-//! that does not parse there, or any doubt, goes to the statement-by-statement parser
-//! on its own tokens, which gives every message (see `quick_statement`). A unit test
-//! checks that both ways agree on the model, error and fuzz corpora. Expressions use a small precedence-climbing parser (syn's own
-//! expression grammar gives `^` the precedence of Rust's xor, which is not what a
-//! formula means). Nesting depth and expression length are bounded, so no input can
-//! exhaust the stack.
+//! There is one parser, [`parse_tokens`], over a `TokenStream`: a file's text lexed by
+//! [`lex`] (after a check of its nesting depth), or the input of `sprung::model!` as the
+//! compiler gives it. Every place in a message is a token's span location.
+//!
+//! The tokens are cut into statements, each ending at a top-level `;` or after a
+//! top-level `{ ... }` block, and each statement (and each line of a body block) is parsed
+//! on its own, so that one bad statement does not hide the errors of the next: every
+//! syntax error is reported in one run.
+//!
+//! Doc comments are read as the `#[doc = ".."]` and `#![doc = ".."]` attributes that
+//! `///` and `//!` tokenise to, by hand (the token triple `doc`, `=`, a string literal),
+//! and taken out of the statements while they are cut. A run of `///` lines on adjacent
+//! lines documents the statement or body line that starts on the next line; a run that a
+//! blank line separates from it, one inside a statement and one at the end documents
+//! nothing and gets a warning at its first line. `//!` lines document the model.
+//!
+//! Expressions use a small precedence-climbing parser (syn's own expression grammar gives
+//! `^` the precedence of Rust's xor, which is not what a formula means). Nesting depth and
+//! expression length are bounded, so no input can exhaust the stack.
 
 use std::fmt::Write as _;
 
@@ -59,169 +67,68 @@ pub const MAX_OPERATORS: u32 = 256;
 /// the stack (a body block plus an expression at [`MAX_DEPTH`] fit well within it).
 pub const MAX_NESTING: u32 = MAX_DEPTH + 8;
 
-/// Parses a whole file; returns the statements that parsed and the errors of the rest.
-pub fn parse_file(source: &str) -> (Vec<Item>, Vec<Diagnostic>) {
-    let mut errors = Vec::new();
+/// What [`parse_tokens`] read: the statements that parsed, the errors of the rest, and
+/// the warnings (doc comments that document nothing).
+#[derive(Debug, Default, PartialEq)]
+pub struct Statements {
+    /// The statements that parsed, in order, with their doc comments attached.
+    pub items: Vec<Item>,
+    /// Every syntax error.
+    pub errors: Vec<Diagnostic>,
+    /// Every `///` run that documents nothing, at its first line.
+    pub warnings: Vec<Diagnostic>,
+}
+
+/// The warning for a doc comment that documents nothing.
+const DOCUMENTS_NOTHING: &str = "this doc comment documents nothing: expected a statement on the next line (a blank line or the end of the file ends it); write `//` for a plain comment";
+
+/// A file's text as tokens, after the nesting check ([`MAX_NESTING`]): the error, placed,
+/// when the text is nested too deeply or does not tokenise. `proc_macro2` turns `///` and
+/// `//!` comments into `#[doc = ".."]` and `#![doc = ".."]` attributes.
+///
+/// # Errors
+/// One diagnostic, at the place where the text stops being readable.
+pub fn lex(source: &str) -> Result<TokenStream, Diagnostic> {
     if let Some(loc) = too_deep(source) {
-        errors.push(Diagnostic::error(
+        return Err(Diagnostic::error(
             loc,
             format!(
                 "nested too deeply: more than {MAX_NESTING} levels of `(`, `[` or `{{`; expected a flatter expression"
             ),
         ));
-        return (Vec::new(), errors);
     }
-    let tokens: TokenStream = match source.parse() {
-        Ok(t) => t,
-        Err(e) => {
-            let loc = Loc::of(e.span());
-            let msg = lex_message(source, loc);
-            errors.push(Diagnostic::error(loc, msg));
-            return (Vec::new(), errors);
-        }
-    };
-    // One pass over the whole file; it hands any statement it is not sure of to the
-    // statement-by-statement parser, and gives up on the file (which then goes through
-    // that parser entirely) when syn reports a group not read to its end.
-    let mut items = Vec::new();
-    let one_pass = (|input: ParseStream| {
-        while !input.is_empty() {
-            if let Some(item) = quick_statement(input, &mut errors)? {
-                items.push(item);
-            }
-        }
-        Ok(())
+    source.parse().map_err(|e: proc_macro2::LexError| {
+        let loc = Loc::of(e.span());
+        Diagnostic::error(loc, lex_message(source, loc))
     })
-    .parse2(tokens);
-    if one_pass.is_ok() {
-        return (items, errors);
-    }
-    let mut items = Vec::new();
-    let mut errors = Vec::new();
-    let tokens: TokenStream = match source.parse() {
-        Ok(t) => t,
-        // Unreachable: the same text tokenised a moment ago.
-        Err(_) => return (items, errors),
-    };
-    for stmt in split_statements(tokens) {
-        if let Some(item) = parse_statement(stmt, &mut errors) {
-            items.push(item);
-        }
-    }
-    (items, errors)
 }
 
-/// Parses the statement at the head of the whole file's stream: `None` for an empty
-/// statement or one with errors (recorded in `errors`); an error when the one pass must
-/// give up on the file.
-///
-/// Statements are parsed where they stand, with no stream of their own (which would cost
-/// a copy of its tokens and a syn buffer per statement); the result is kept only when the
-/// statement parsed and a `;` follows (or it was a body block): then it ends exactly
-/// where [`split_statements`] would have cut it, and parsed as it would have on its own,
-/// since no statement parser reads past what follows it. Anything else (an error, a
-/// missing `;`, an attribute, the end of the file) goes to [`parse_statement`] on the
-/// statement's own tokens, cut as [`split_statements`] cuts them, so that every message
-/// is the one the statement-by-statement parser gives. (A group not read to its end in
-/// a statement that failed here makes syn refuse the whole pass at its end, and then the
-/// whole file goes the slow way.)
-fn quick_statement(input: ParseStream, errors: &mut Vec<Diagnostic>) -> syn::Result<Option<Item>> {
-    let start = input.cursor();
-    if !input.peek(Token![#]) {
-        match parse_item(input) {
-            Ok(Parsed::Item(item))
-                if input.peek(Token![;]) && input.parse::<Token![;]>().is_ok() =>
-            {
-                return Ok(Some(item));
-            }
-            Ok(Parsed::Body(item, line_errors)) => {
-                errors.extend(line_errors);
-                return Ok(Some(item));
-            }
-            _ => {}
+/// Parses a model's tokens, a file's (see [`lex`]) or a macro's input: every statement on
+/// its own, so that one bad statement does not hide the errors of the next.
+pub fn parse_tokens(tokens: TokenStream) -> Statements {
+    let mut docs = Docs::default();
+    let mut out = Statements::default();
+    for stmt in split_statements(tokens, &mut docs) {
+        if let Some(item) = parse_statement(stmt, &mut out.errors, &mut docs) {
+            out.items.push(item);
         }
     }
-    // The slow way: this statement's tokens, cut as `split_statements` cuts them, and the
-    // stream moved on to its end. No statement parser reads a top-level `;` or reads on
-    // after a `{ ... }` block, so the stream is not past that end; were it ever, the
-    // whole file would go the slow way (the error below).
-    let (raw, after) = raw_statement(start);
-    if input.cursor() > after {
-        return Err(input.error("the one-pass parse went past a statement's end"));
-    }
-    input.step(|c| {
-        let mut c = *c;
-        while c != after {
-            match c.token_tree() {
-                Some((_, next)) => c = next,
-                None => break,
-            }
-        }
-        Ok(((), c))
-    })?;
-    Ok(parse_statement(raw, errors))
-}
-
-/// The tokens of the statement (or body line) at `c`, cut as [`split_statements`] cuts
-/// them, and the cursor after it (and its `;`).
-fn raw_statement(mut c: syn::buffer::Cursor) -> (RawStmt, syn::buffer::Cursor) {
-    let mut toks: Vec<TokenTree> = Vec::new();
-    let mut closed = false;
-    let mut last = None;
-    while let Some((tt, next)) = c.token_tree() {
-        c = next;
-        match &tt {
-            TokenTree::Punct(p) if p.as_char() == ';' => {
-                closed = true;
-                break;
-            }
-            TokenTree::Group(g) if g.delimiter() == Delimiter::Brace => {
-                last = Some(g.span_close());
-                toks.push(tt);
-                closed = true;
-                break;
-            }
-            _ => {
-                last = Some(tt.span());
-                toks.push(tt);
-            }
+    if !docs.inner.is_empty() {
+        if let Some(first) = out.items.first_mut() {
+            let inner = docs.inner.join("\n").trim().to_string();
+            first.inner_doc = if first.inner_doc.is_empty() {
+                inner
+            } else {
+                format!("{inner}\n{}", first.inner_doc)
+            };
         }
     }
-    let raw = RawStmt {
-        tokens: toks.into_iter().collect(),
-        closed,
-        last,
-    };
-    (raw, c)
-}
-
-#[cfg(test)]
-thread_local! {
-    /// Tests only: parse body lines the statement-by-statement way only, the reference.
-    static SLOW_BODIES: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-/// Whether body lines skip [`quick_body_line`] (only in the tests, for the reference).
-fn slow_bodies() -> bool {
-    #[cfg(test)]
-    return SLOW_BODIES.with(std::cell::Cell::get);
-    #[cfg(not(test))]
-    false
-}
-
-/// [`quick_statement`] for the lines of a body block, in its `{ ... }`.
-fn quick_body_line(content: ParseStream, errors: &mut Vec<Diagnostic>) -> Option<BodyLine> {
-    if !content.peek(Token![#]) {
-        let fork = content.fork();
-        if let Ok(Some(line)) = parse_body_line(&fork) {
-            if fork.peek(Token![;]) && fork.parse::<Token![;]>().is_ok() {
-                content.advance_to(&fork);
-                return Some(line);
-            }
-        }
-    }
-    let raw = content.step(|c| Ok(raw_statement(*c)));
-    raw.ok().and_then(|raw| body_line(raw, errors))
+    out.warnings = docs
+        .stray
+        .into_iter()
+        .map(|loc| Diagnostic::warning(loc, DOCUMENTS_NOTHING))
+        .collect();
+    out
 }
 
 /// The place where delimiter nesting first exceeds [`MAX_NESTING`], skipping comments,
@@ -317,70 +224,191 @@ struct RawStmt {
     tokens: TokenStream,
     closed: bool,
     last: Option<Span>,
+    /// The doc attributes before its first token, in order.
+    docs: Vec<Doc>,
 }
 
-fn split_statements(tokens: TokenStream) -> Vec<RawStmt> {
-    let mut out = Vec::new();
-    let mut iter = tokens.into_iter().peekable();
-    while iter.peek().is_some() {
-        // One statement's tokens go straight into its stream, without a list between.
-        let mut end = StmtEnd::default();
-        let tokens: TokenStream = StmtTokens {
-            iter: &mut iter,
-            end: &mut end,
+/// One `///` line (or `#[doc = ".."]` attribute), taken out of the tokens.
+struct Doc {
+    /// Its text: one leading space and the trailing white space dropped.
+    text: String,
+    /// Its first and last lines (0 for tokens without a place).
+    first: u32,
+    last: u32,
+    /// Its place, for the warning: the start of the `///`.
+    loc: Loc,
+}
+
+/// The doc comments met while splitting: the `//!` texts, and the places of the `///`
+/// runs that document nothing.
+#[derive(Default)]
+struct Docs {
+    inner: Vec<String>,
+    stray: Vec<Loc>,
+}
+
+impl Docs {
+    /// The text of the run of `docs` that ends on the line before `line` (or on it), the
+    /// `///` lines directly above a statement starting on `line`; every other run (one
+    /// that a blank line separates from it, or all of them when `line` is `None`)
+    /// documents nothing and is recorded. A run is a sequence of adjacent lines.
+    fn attach(&mut self, docs: Vec<Doc>, line: Option<u32>) -> String {
+        let Some(last) = docs.last() else {
+            return String::new();
+        };
+        let touches = |end: u32, next: u32| end == 0 || next == 0 || next <= end.saturating_add(1);
+        // The start of the last run.
+        let mut start = docs.len() - 1;
+        while start > 0 && touches(docs[start - 1].last, docs[start].first) {
+            start -= 1;
         }
-        .collect();
-        if tokens.is_empty() && !end.closed {
+        let attached = line.is_some_and(|l| touches(last.last, l));
+        let end = if attached { start } else { docs.len() };
+        for (k, d) in docs[..end].iter().enumerate() {
+            if k == 0 || !touches(docs[k - 1].last, d.first) {
+                self.stray.push(d.loc);
+            }
+        }
+        if !attached {
+            return String::new();
+        }
+        if docs.len() - start == 1 {
+            return docs[start].text.trim().to_string();
+        }
+        let texts: Vec<&str> = docs[start..].iter().map(|d| d.text.as_str()).collect();
+        texts.join("\n").trim().to_string()
+    }
+}
+
+/// The doc attribute at the head of `tts`, `#[doc = ".."]` or `#![doc = ".."]` with a
+/// string literal (what `///` and `//!` tokenise to): the number of tokens it takes,
+/// whether it is inner, and its text and place. `None` for anything else, which stays in
+/// the statement (and [`parse_item`] reports it).
+fn doc_attr(tts: &[TokenTree]) -> Option<(usize, bool, Doc)> {
+    let TokenTree::Punct(hash) = tts.first()? else {
+        return None;
+    };
+    if hash.as_char() != '#' {
+        return None;
+    }
+    let inner = matches!(tts.get(1)?, TokenTree::Punct(p) if p.as_char() == '!');
+    let at = usize::from(inner) + 1;
+    let TokenTree::Group(g) = tts.get(at)? else {
+        return None;
+    };
+    if g.delimiter() != Delimiter::Bracket {
+        return None;
+    }
+    let mut it = g.stream().into_iter();
+    let (
+        Some(TokenTree::Ident(d)),
+        Some(TokenTree::Punct(eq)),
+        Some(TokenTree::Literal(lit)),
+        None,
+    ) = (it.next(), it.next(), it.next(), it.next())
+    else {
+        return None;
+    };
+    if d != "doc" || eq.as_char() != '=' {
+        return None;
+    }
+    let value = string_value(&lit)?;
+    let body = value.strip_prefix(' ').unwrap_or(&value).trim_end();
+    let (start, end) = (hash.span().start(), g.span().end());
+    let doc = Doc {
+        text: body.to_string(),
+        first: u32::try_from(start.line).unwrap_or(u32::MAX),
+        last: u32::try_from(end.line).unwrap_or(u32::MAX),
+        loc: Loc {
+            line: u32::try_from(start.line).unwrap_or(u32::MAX),
+            col: u32::try_from(start.column + 1).unwrap_or(u32::MAX),
+            len: 3,
+        },
+    };
+    Some((at + 1, inner, doc))
+}
+
+/// The value of a string literal: read by hand in the plain cases (a `"..."` without
+/// escapes, as `proc_macro2` writes a doc comment, or a raw `r"..."`, as the compiler
+/// does), by syn otherwise; `None` when it is not a string.
+fn string_value(lit: &proc_macro2::Literal) -> Option<String> {
+    let s = lit.to_string();
+    if let Some(body) = s.strip_prefix('"').and_then(|b| b.strip_suffix('"')) {
+        if !body.contains('\\') {
+            return Some(body.to_string());
+        }
+    } else if let Some(raw) = s.strip_prefix('r') {
+        let hashes = raw.len() - raw.trim_start_matches('#').len();
+        let fence = &raw[..hashes];
+        if let Some(body) = raw[hashes..]
+            .strip_prefix('"')
+            .and_then(|b| b.strip_suffix(fence))
+            .and_then(|b| b.strip_suffix('"'))
+        {
+            return Some(body.to_string());
+        }
+    }
+    syn::parse2::<syn::LitStr>(TokenTree::Literal(lit.clone()).into())
+        .ok()
+        .map(|l| l.value())
+}
+
+/// Cuts tokens into statements, each ending at a top-level `;` (dropped) or after a brace
+/// group (kept), and takes the doc attributes out: those before a statement's first token
+/// go with it, `//!` ones into `docs`, and any other (inside a statement, or after the
+/// last) documents nothing.
+fn split_statements(tokens: TokenStream, docs: &mut Docs) -> Vec<RawStmt> {
+    let all: Vec<TokenTree> = tokens.into_iter().collect();
+    let mut rest = all.into_iter();
+    let mut out = Vec::new();
+    loop {
+        let mut toks: Vec<TokenTree> = Vec::new();
+        let mut leading = Vec::new();
+        let mut inside = Vec::new();
+        let (mut closed, mut last) = (false, None);
+        loop {
+            if let Some((n, inner, doc)) = doc_attr(rest.as_slice()) {
+                rest.nth(n - 1);
+                if inner {
+                    docs.inner.push(doc.text);
+                } else if toks.is_empty() {
+                    leading.push(doc);
+                } else {
+                    inside.push(doc);
+                }
+                continue;
+            }
+            let Some(tt) = rest.next() else { break };
+            match &tt {
+                TokenTree::Punct(p) if p.as_char() == ';' => {
+                    closed = true;
+                    break;
+                }
+                TokenTree::Group(g) if g.delimiter() == Delimiter::Brace => {
+                    last = Some(g.span_close());
+                    toks.push(tt);
+                    closed = true;
+                    break;
+                }
+                _ => {
+                    last = Some(tt.span());
+                    toks.push(tt);
+                }
+            }
+        }
+        docs.attach(inside, None);
+        if toks.is_empty() && !closed {
+            docs.attach(leading, None);
             break;
         }
         out.push(RawStmt {
-            tokens,
-            closed: end.closed,
-            last: end.last,
+            tokens: toks.into_iter().collect(),
+            closed,
+            last,
+            docs: leading,
         });
     }
     out
-}
-
-/// How a statement ended: at a top-level `;` or after a `{ ... }` block (`closed`), or at
-/// the end of the text; and the span of its last token.
-#[derive(Default)]
-struct StmtEnd {
-    closed: bool,
-    last: Option<Span>,
-}
-
-/// The tokens of one statement, taken from the file's tokens up to a top-level `;`
-/// (dropped) or a brace group (kept), recording how it ended.
-struct StmtTokens<'a, I: Iterator<Item = TokenTree>> {
-    iter: &'a mut I,
-    end: &'a mut StmtEnd,
-}
-
-impl<I: Iterator<Item = TokenTree>> Iterator for StmtTokens<'_, I> {
-    type Item = TokenTree;
-
-    fn next(&mut self) -> Option<TokenTree> {
-        if self.end.closed {
-            return None;
-        }
-        let tt = self.iter.next()?;
-        match &tt {
-            TokenTree::Punct(p) if p.as_char() == ';' => {
-                self.end.closed = true;
-                None
-            }
-            TokenTree::Group(g) if g.delimiter() == Delimiter::Brace => {
-                self.end.closed = true;
-                self.end.last = Some(g.span_close());
-                Some(tt)
-            }
-            _ => {
-                self.end.last = Some(tt.span());
-                Some(tt)
-            }
-        }
-    }
 }
 
 /// The top-level tokens from `c` to the end of the statement. Only an error needs them:
@@ -439,7 +467,7 @@ enum Parsed {
     Empty,
 }
 
-fn parse_statement(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<Item> {
+fn parse_statement(raw: RawStmt, errors: &mut Vec<Diagnostic>, docs: &mut Docs) -> Option<Item> {
     let closed = raw.closed;
     let last = raw.last;
     // The statement's tokens, for the missing-`;` check of an error: copied out only
@@ -447,7 +475,7 @@ fn parse_statement(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<Item> {
     let mut toks: Vec<TokenTree> = Vec::new();
     let parsed = (|input: ParseStream| {
         let begin = input.cursor();
-        let r = parse_item(input).and_then(|p| {
+        let r = parse_item(input, docs).and_then(|p| {
             if input.is_empty() {
                 Ok(p)
             } else {
@@ -460,7 +488,7 @@ fn parse_statement(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<Item> {
         r
     })
     .parse2(raw.tokens);
-    match parsed {
+    let mut item = match parsed {
         Err(e) => {
             match missing_semicolon(&toks, e.span(), KEYWORDS) {
                 Some(d) => errors.push(d),
@@ -480,11 +508,18 @@ fn parse_statement(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<Item> {
             errors.extend(line_errors);
             Some(item)
         }
+    };
+    let doc = docs.attach(raw.docs, item.as_ref().map(|it| it.kw.line));
+    if let Some(it) = &mut item {
+        if it.doc.is_empty() {
+            it.doc = doc;
+        }
     }
+    item
 }
 
 /// Parses one body line on its own tokens (the way of [`parse_statement`]).
-fn body_line(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<BodyLine> {
+fn body_line(raw: RawStmt, errors: &mut Vec<Diagnostic>, docs: &mut Docs) -> Option<BodyLine> {
     let closed = raw.closed;
     let last = raw.last;
     let mut toks: Vec<TokenTree> = Vec::new();
@@ -503,7 +538,7 @@ fn body_line(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<BodyLine> {
         r
     })
     .parse2(raw.tokens);
-    match r {
+    let mut line = match r {
         Ok(Some(line)) => {
             if !closed {
                 let loc = last.map(Loc::of).unwrap_or_default();
@@ -519,10 +554,26 @@ fn body_line(raw: RawStmt, errors: &mut Vec<Diagnostic>) -> Option<BodyLine> {
             }
             None
         }
+    };
+    let doc = docs.attach(raw.docs, line.as_ref().map(|l| first_line(&l.item)));
+    if let Some(l) = &mut line {
+        if l.doc.is_empty() {
+            l.doc = doc;
+        }
+    }
+    line
+}
+
+/// The line a body line's doc comment must end above: its keyword's (a point's name's).
+fn first_line(item: &BodyItem) -> u32 {
+    match item {
+        BodyItem::Mass(_, loc) => loc.line,
+        BodyItem::Dof { kw, .. } | BodyItem::Cg { kw, .. } => kw.line,
+        BodyItem::Point { name, .. } => name.loc.line,
     }
 }
 
-fn docs(attrs: &[Attribute]) -> syn::Result<String> {
+fn attr_docs(attrs: &[Attribute]) -> syn::Result<String> {
     let mut out = Vec::new();
     for a in attrs {
         if !a.path().is_ident("doc") {
@@ -659,12 +710,12 @@ fn path_from(input: ParseStream, first: Name) -> syn::Result<Path> {
     Ok(Path { parts })
 }
 
-fn parse_item(input: ParseStream) -> syn::Result<Parsed> {
+fn parse_item(input: ParseStream, docs: &mut Docs) -> syn::Result<Parsed> {
     // Attributes start with `#`; without one there are none to read.
     let (inner_doc, doc) = if input.peek(Token![#]) {
         let inner = input.call(Attribute::parse_inner)?;
         let outer = input.call(Attribute::parse_outer)?;
-        (docs(&inner)?, docs(&outer)?)
+        (attr_docs(&inner)?, attr_docs(&outer)?)
     } else {
         (String::new(), String::new())
     };
@@ -737,21 +788,13 @@ fn parse_item(input: ParseStream) -> syn::Result<Parsed> {
             }
             let content;
             syn::braced!(content in input);
-            // Each line on its own, as the statements of the file (see `quick_statement`).
+            // Each line on its own, as the statements of the file.
             let mut line_errors = Vec::new();
             let mut lines = Vec::new();
-            if slow_bodies() {
-                let tokens: TokenStream = content.parse()?;
-                for raw in split_statements(tokens) {
-                    if let Some(line) = body_line(raw, &mut line_errors) {
-                        lines.push(line);
-                    }
-                }
-            } else {
-                while !content.is_empty() {
-                    if let Some(line) = quick_body_line(&content, &mut line_errors) {
-                        lines.push(line);
-                    }
+            let tokens: TokenStream = content.parse()?;
+            for raw in split_statements(tokens, docs) {
+                if let Some(line) = body_line(raw, &mut line_errors, docs) {
+                    lines.push(line);
                 }
             }
             return Ok(Parsed::Body(
@@ -974,7 +1017,7 @@ fn damper_value(input: ParseStream) -> syn::Result<(Expr, Option<DamperLaw>)> {
 
 fn parse_body_line(input: ParseStream) -> syn::Result<Option<BodyLine>> {
     let doc = if input.peek(Token![#]) {
-        docs(&input.call(Attribute::parse_outer)?)?
+        attr_docs(&input.call(Attribute::parse_outer)?)?
     } else {
         String::new()
     };
@@ -1406,34 +1449,6 @@ fn number(digits: &str, suffix: &str, span: Span) -> syn::Result<Expr> {
 mod tests {
     use super::*;
 
-    /// The statement-by-statement parser alone: the reference the one-pass parse of
-    /// [`parse_file`] must agree with, item for item and message for message.
-    fn statement_by_statement(source: &str) -> (Vec<Item>, Vec<Diagnostic>) {
-        SLOW_BODIES.with(|s| s.set(true));
-        let r = statement_by_statement_inner(source);
-        SLOW_BODIES.with(|s| s.set(false));
-        r
-    }
-
-    fn statement_by_statement_inner(source: &str) -> (Vec<Item>, Vec<Diagnostic>) {
-        let mut errors = Vec::new();
-        let mut items = Vec::new();
-        if too_deep(source).is_some() {
-            SLOW_BODIES.with(|s| s.set(false));
-            return parse_file(source);
-        }
-        let Ok(tokens) = source.parse::<TokenStream>() else {
-            SLOW_BODIES.with(|s| s.set(false));
-            return parse_file(source);
-        };
-        for stmt in split_statements(tokens) {
-            if let Some(item) = parse_statement(stmt, &mut errors) {
-                items.push(item);
-            }
-        }
-        (items, errors)
-    }
-
     #[test]
     fn binop_matches_the_token_peeks() {
         let src = "a + b - c * d / e -> f - > g -- h += i ^ j - -k ->> l -= m * / n +- o";
@@ -1461,52 +1476,5 @@ mod tests {
         .parse2(tokens)
         .unwrap();
         assert!(checked > 30);
-    }
-
-    #[test]
-    fn one_pass_matches_statement_by_statement() {
-        let mut inputs: Vec<String> = [
-            "param a: m = 1; mass x = a",
-            "param a: m = 1\nmass x = a;\nroad y;",
-            "param a: kg(=) = 1; mass x = a;",
-            "#[doc = \"d\" x] param a: m = 1; #[foo] mass x = a;",
-            "#![doc = \"m\"] param a: m = 1;;; mass x = a;",
-            "param a: m = {1}; mass x = a {} ; body b { mass a; heave z } road y",
-            "body b { mass a; heave z; roll r, inertia a pitch p; point f at (1, 2) }",
-            "body b { #[doc = \"x\" y] mass a; ;; heave z roll r; cg at (1, 2 3); point p = (a, b) }",
-            "body b { mass a {} heave z; point q at (1, 2); bogus x; pitch p, inertia (a b) }",
-            "body b { mass = a; heave z; point p at (a, -b); cg = (0, 0) } mass x = m;",
-            "spring s: x -- y = k + (a * (b - c)) / d ^ 2; damper d: (x - y) = c;",
-            "output o = disp(x - y); output p = force(s) q; tyre t: x -- y = k, damping c;",
-            "antiroll bar: roll phi, a.l -- a.r, track w = kR; actuator f: x -- ground;",
-            "param",
-            "",
-            ";",
-            "model m; sample_time = 0.001; param a: m = 1e-3 + 2.5E5 - 0.75;",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
-        for dir in ["models", "tests/bad", "fuzz/corpus/pipeline"] {
-            let Ok(rd) = std::fs::read_dir(format!("{root}/{dir}")) else {
-                continue;
-            };
-            for e in rd.flatten() {
-                if let Ok(t) = std::fs::read_to_string(e.path()) {
-                    if t.len() < 20_000 {
-                        inputs.push(t);
-                    }
-                }
-            }
-        }
-        assert!(inputs.len() > 50, "the model files were not found");
-        for src in &inputs {
-            let (stripped, _) = crate::docs::strip(src);
-            let fast = parse_file(&stripped);
-            let slow = statement_by_statement(&stripped);
-            assert_eq!(fast, slow, "{src:?}");
-        }
-        proc_macro2::extra::invalidate_current_thread_spans();
     }
 }
