@@ -1477,4 +1477,61 @@ mod tests {
         .unwrap();
         assert!(checked > 30);
     }
+
+    fn read(src: &str) -> Statements {
+        let r = parse_tokens(lex(src).expect("lexes"));
+        proc_macro2::extra::invalidate_current_thread_spans();
+        r
+    }
+
+    fn stray_lines(r: &Statements) -> Vec<(u32, u32)> {
+        let mut v: Vec<(u32, u32)> = r
+            .warnings
+            .iter()
+            .map(|w| w.loc.map_or((0, 0), |l| (l.line, l.col)))
+            .collect();
+        v.sort_unstable();
+        v
+    }
+
+    #[test]
+    fn doc_comments_document_the_statement_on_the_next_line() {
+        let src = "//! Model doc.\n//!   indented\n/// First.\n///   Second.  \nparam a: m = 1; // plain\n//// not a doc\nmass x = a; /// late\nroad y;\n";
+        let r = read(src);
+        assert!(r.errors.is_empty(), "{:?}", r.errors);
+        assert_eq!(r.items[0].inner_doc, "Model doc.\n  indented");
+        assert_eq!(r.items[0].doc, "First.\n  Second.");
+        assert_eq!(r.items[1].doc, "");
+        // A doc comment after a statement documents the one on the next line.
+        assert_eq!(r.items[2].doc, "late");
+        assert!(r.warnings.is_empty());
+    }
+
+    #[test]
+    fn doc_comments_that_document_nothing_are_warned_at_their_first_line() {
+        // A blank line ends a run; so do the end of a block and the end of the file; a
+        // doc comment inside a statement documents nothing either.
+        let src = "/// a\n/// a2\n\n/// b\nparam p: m = 1;\nbody c {\n    /// h\n    heave z;\n    /// end of block\n}\nspring s: z -- ground\n  /// inside\n  = p;\n  /// end";
+        let r = read(src);
+        assert!(r.errors.is_empty(), "{:?}", r.errors);
+        assert_eq!(r.items[0].doc, "b");
+        let Stmt::Body { lines, .. } = &r.items[1].stmt else {
+            panic!("{:?}", r.items[1]);
+        };
+        assert_eq!(lines[0].doc, "h");
+        assert_eq!(stray_lines(&r), [(1, 1), (9, 5), (12, 3), (14, 3)]);
+        assert_eq!(r.warnings[0].loc.map(|l| l.len), Some(3));
+    }
+
+    #[test]
+    fn doc_attributes_are_read_like_doc_comments() {
+        let src = "#![doc = \"Model.\"] #[doc = \" Same line.\"] param a: m = 1;\n#[doc = r\"raw \\ text\"]\nparam b: m = 1;\n#[doc = \"esc\\u{e9}\\\"\"]\nparam c: m = 1;\n/** block */\nparam d: m = 1;\n#[doc(hidden)]\nparam e: m = 1;\n";
+        let r = read(src);
+        let docs: Vec<&str> = r.items.iter().map(|i| i.doc.as_str()).collect();
+        assert_eq!(docs, ["Same line.", "raw \\ text", "esc\u{e9}\"", "block"]);
+        assert_eq!(r.items[0].inner_doc, "Model.");
+        // Any other attribute is an error, at the attribute.
+        assert_eq!(r.errors.len(), 1, "{:?}", r.errors);
+        assert_eq!(r.errors[0].loc.map(|l| l.line), Some(8));
+    }
 }
