@@ -361,8 +361,9 @@ fn split_statements(tokens: TokenStream, docs: &mut Docs) -> Vec<RawStmt> {
     let all: Vec<TokenTree> = tokens.into_iter().collect();
     let mut rest = all.into_iter();
     let mut out = Vec::new();
+    // One buffer for every statement's tokens, emptied into each statement's stream.
+    let mut toks: Vec<TokenTree> = Vec::with_capacity(32);
     loop {
-        let mut toks: Vec<TokenTree> = Vec::new();
         let mut leading = Vec::new();
         let mut inside = Vec::new();
         let (mut closed, mut last) = (false, None);
@@ -402,7 +403,7 @@ fn split_statements(tokens: TokenStream, docs: &mut Docs) -> Vec<RawStmt> {
             break;
         }
         out.push(RawStmt {
-            tokens: toks.into_iter().collect(),
+            tokens: toks.drain(..).collect(),
             closed,
             last,
             docs: leading,
