@@ -95,7 +95,7 @@ fn new_body(plan: &Plan, p: Prec) -> TokenStream {
     } else {
         let (mass, rhs) = (l.get("mass"), l.get("rhs"));
         // A nonlinear model solves for `M^-1 J^T` too: one more column per element.
-        let n_nl = plan.nl.as_ref().map_or(0, |nl| nl.elems.len());
+        let n_nl = plan.nl.as_ref().map_or(0, |nl| nl.groups.len());
         let nx = int(plan.rhs.len() + n_nl);
         let mut sets = TokenStream::new();
         for j in 0..n {
@@ -118,8 +118,8 @@ fn new_body(plan: &Plan, p: Prec) -> TokenStream {
             }
         }
         if let Some(nl) = &plan.nl {
-            for (x, e) in nl.elems.iter().enumerate() {
-                for (i, j) in &e.jq {
+            for (x, g) in nl.groups.iter().enumerate() {
+                for (i, j) in &nl.elems[g[0]].jq {
                     let v = expr(j, p, &plan.pid, sh);
                     let (ji, ii) = (int(plan.rhs.len() + x), int(*i));
                     sets.extend(quote!(#rhs[#ji][#ii] = #v;));
@@ -323,11 +323,27 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
             rows[i].push(quote!(b[#kk] * u[#uj]));
         }
     }
+    // The corrections along their rows: a group's summed once (`s<g>`), then times `w`.
+    let mut sums = TokenStream::new();
     if let Some(nl) = &plan.nl {
-        for (x, e) in nl.elems.iter().enumerate() {
-            for &(i, k) in &e.w {
-                let (k, x) = (int(k), int(x));
-                rows[i].push(quote!(w[#k] * f[#x]));
+        for (gi, g) in nl.groups.iter().enumerate() {
+            let members: Vec<TokenStream> = g
+                .iter()
+                .map(|&x| {
+                    let x = int(x);
+                    quote!(f[#x])
+                })
+                .collect();
+            let v = if members.len() == 1 {
+                members[0].clone()
+            } else {
+                let sid = quote::format_ident!("s{}", gi);
+                sums.extend(quote!(let #sid = #(#members)+*;));
+                quote!(#sid)
+            };
+            for &(i, k) in &nl.elems[g[0]].w {
+                let k = int(k);
+                rows[i].push(quote!(w[#k] * #v));
             }
         }
     }
@@ -336,9 +352,14 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
         quote!(x[#k])
     });
     let zero = p.lit(0.0);
+    let tree = plan.nl.as_ref().is_some_and(|nl| !nl.elems.is_empty());
     let bottom = rows.iter().map(|r| {
         if r.is_empty() {
             zero.clone()
+        } else if tree {
+            // A nonlinear model's rows as balanced sums: the stages' critical path is
+            // the depth of the tree, not the length of the row.
+            balanced(r)
         } else {
             quote!(#(#r)+*)
         }
@@ -515,7 +536,7 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
         .map(ident);
     let (na, nb, nc, nd) = (int(na), int(nb), int(nc), int(nd));
     let (ob_a, ob_b, ob_c, ob_d) = (&obind[0], &obind[1], &obind[2], &obind[3]);
-    let nlt = nl_tokens(plan, p);
+    let nlt = nl_tokens(plan, p, &sums);
     let NlTokens {
         fields: nl_fields,
         model_doc: nl_model_doc,
@@ -641,6 +662,20 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
     }
 }
 
+/// `t0 + t1 + ...` as a balanced tree of additions, `(t0 + t1) + (t2 + t3)`.
+fn balanced(terms: &[TokenStream]) -> TokenStream {
+    match terms {
+        [] => quote!(0.0),
+        [t] => t.clone(),
+        [a, b] => quote!(#a + #b),
+        _ => {
+            let (l, r) = terms.split_at(terms.len().div_ceil(2));
+            let (l, r) = (balanced(l), balanced(r));
+            quote!((#l) + (#r))
+        }
+    }
+}
+
 /// The nonlinear model's additions to `Model` (all empty for a linear model).
 #[derive(Default)]
 struct NlTokens {
@@ -655,7 +690,7 @@ struct NlTokens {
     lin_note: TokenStream,
 }
 
-fn nl_tokens(plan: &Plan, p: Prec) -> NlTokens {
+fn nl_tokens(plan: &Plan, p: Prec, sums: &TokenStream) -> NlTokens {
     let Some(nl) = &plan.nl else {
         return NlTokens::default();
     };
@@ -724,6 +759,7 @@ fn nl_tokens(plan: &Plan, p: Prec) -> NlTokens {
         quote! {
             let w = &self.w;
             let f = self.corrections(x, u);
+            #sums
         }
     } else {
         quote!()

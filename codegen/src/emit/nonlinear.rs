@@ -57,8 +57,12 @@ pub(super) struct NlElem {
     pub(super) cdu: Vec<(usize, Coef)>,
     /// First index of its constants in `law`.
     pub(super) law_at: usize,
-    /// Structural non-zeros of `M^-1 J^T`: `(coordinate, index in w)`.
+    /// Structural non-zeros of `M^-1 J^T`: `(coordinate, index in w)`, shared by the
+    /// elements of its group.
     pub(super) w: Vec<(usize, usize)>,
+    /// Its group: the elements on one kinematic row (a corner's damper and stops) share
+    /// their compression and `w`, and their corrections are summed before `w` applies.
+    pub(super) group: usize,
 }
 
 impl NlElem {
@@ -105,6 +109,8 @@ pub(super) struct DyEntry {
 #[derive(Clone, Debug)]
 pub(super) struct NlPlan {
     pub(super) elems: Vec<NlElem>,
+    /// The groups of elements on one row, each listing its elements.
+    pub(super) groups: Vec<Vec<usize>>,
     /// The expressions of `jac`.
     pub(super) jac: Vec<Expr>,
     pub(super) n_law: usize,
@@ -162,7 +168,8 @@ pub(super) fn plan(
         }
     };
     let (mut n_law, mut n_w) = (0, 0);
-    let mut elems = Vec::new();
+    let mut elems: Vec<NlElem> = Vec::new();
+    let mut groups: Vec<Vec<usize>> = Vec::new();
     for row in &d.nl {
         let jq: Vec<(usize, Expr)> = (0..n)
             .filter(|&i| !row.q[i].is_zero())
@@ -187,14 +194,30 @@ pub(super) fn plan(
                 cdu.push((nr + v, coef(neg(&row.u[j]), &mut jac)));
             }
         }
-        let mut w = Vec::new();
-        for i in 0..n {
-            if jq.iter().any(|(k, _)| comp[*k] == comp[i]) {
-                w.push((i, n_w));
-                n_w += 1;
+        // An earlier element on the same row (same J and J_u) gives its group.
+        let same = groups.iter().position(|g| {
+            let f = &d.nl[g[0]];
+            f.q == row.q && f.u == row.u
+        });
+        let (w, group) = match same {
+            Some(g) => {
+                groups[g].push(elems.len());
+                (elems[groups[g][0]].w.clone(), g)
             }
-        }
+            None => {
+                let mut w = Vec::new();
+                for i in 0..n {
+                    if jq.iter().any(|(k, _)| comp[*k] == comp[i]) {
+                        w.push((i, n_w));
+                        n_w += 1;
+                    }
+                }
+                groups.push(vec![elems.len()]);
+                (w, groups.len() - 1)
+            }
+        };
         let e = NlElem {
+            group,
             name: row.name.clone(),
             law: row.law.clone(),
             jq,
@@ -314,6 +337,7 @@ pub(super) fn plan(
     }
     Some(NlPlan {
         elems,
+        groups,
         jac,
         n_law,
         n_w,
@@ -406,16 +430,18 @@ pub(super) fn corrections_body(nl: &NlPlan, p: Prec) -> TokenStream {
     if reads_law {
         body.extend(quote!(let #l = &self.law;));
     }
+    // A group's compression and rate, computed once, where its first element needs them.
+    let (mut have_c, mut have_cd) = (BTreeSet::new(), BTreeSet::new());
     for (k, e) in nl.elems.iter().enumerate() {
         let (rc, rcd) = e.reads();
-        let c = quote::format_ident!("c{}", k);
-        let cd = quote::format_ident!("cd{}", k);
+        let c = quote::format_ident!("c{}", e.group);
+        let cd = quote::format_ident!("cd{}", e.group);
         let f = quote::format_ident!("f{}", k);
-        if rc {
+        if rc && have_c.insert(e.group) {
             let v = plus(lin(&e.cx, &x, &j, p), lin(&e.cu, &u, &j, p), p);
             body.extend(quote!(let #c = #v;));
         }
-        if rcd {
+        if rcd && have_cd.insert(e.group) {
             let v = plus(lin(&e.cdx, &x, &j, p), lin(&e.cdu, &u, &j, p), p);
             body.extend(quote!(let #cd = #v;));
         }
@@ -500,8 +526,9 @@ fn table_tokens(
 }
 
 /// `Model::new`'s nonlinear part: validity of the laws, the static equilibrium, the
-/// arrays `jac`, `law`, `w`, `dy`, `y0`. `inv` gives the tokens of `1/M_ii` (diagonal
-/// mass) or of entry `(i, element)` of the solved extra right-hand sides (coupled mass).
+/// arrays `jac`, `law`, `w`, `dy`, `y0`. `w_entry(i, group, J_i)` gives the tokens of entry
+/// `i` of a group's `M^-1 J^T`: `J_i / M_ii` (diagonal mass) or the solved extra
+/// right-hand side (coupled mass).
 pub(super) fn new_body(
     d: &Derivation,
     nl: &NlPlan,
@@ -626,7 +653,8 @@ pub(super) fn new_body(
     body.extend(quote!(let #law = [#(#law_v),*];));
     // w
     let mut w_v = Vec::new();
-    for (x, e) in nl.elems.iter().enumerate() {
+    for (x, g) in nl.groups.iter().enumerate() {
+        let e = &nl.elems[g[0]];
         for (i, _) in &e.w {
             let j =
                 e.jq.iter()
