@@ -92,6 +92,15 @@ pub struct ElementInfo {
     pub damping: Option<PExpr>,
     /// Track width of an anti-roll bar with ends.
     pub track: Option<PExpr>,
+    /// The exact stretch row over the coordinates then the roads (`(index, coefficient)`,
+    /// roads at `DOF + r`), and the exact stiffness and damping: what the emitter's
+    /// element form of a nonlinear model's derivative reads. Empty when the exact
+    /// arithmetic overflowed (the emitter then keeps the matrix form).
+    pub row: Vec<(usize, crate::expr::Expr)>,
+    /// See `row`.
+    pub k: Option<crate::expr::Expr>,
+    /// See `row`.
+    pub c: Option<crate::expr::Expr>,
 }
 
 /// A named output.
@@ -130,12 +139,24 @@ impl ModelInfo {
             elements: model
                 .elements
                 .iter()
-                .map(|e| ElementInfo {
-                    name: e.name.clone(),
-                    keyword: e.kind.keyword(),
-                    stiffness: e.stiffness.clone(),
-                    damping: e.damping.clone(),
-                    track: e.track.clone(),
+                .map(|e| {
+                    let what = || e.name.clone();
+                    let row = crate::lagrange::stretch_coeffs(model, &e.stretch, what)
+                        .unwrap_or_default();
+                    let exact = |p: &Option<PExpr>| {
+                        p.as_ref()
+                            .and_then(|p| crate::lagrange::coefficient(p, what).ok())
+                    };
+                    ElementInfo {
+                        name: e.name.clone(),
+                        keyword: e.kind.keyword(),
+                        stiffness: e.stiffness.clone(),
+                        damping: e.damping.clone(),
+                        track: e.track.clone(),
+                        row,
+                        k: exact(&e.stiffness),
+                        c: exact(&e.damping),
+                    }
                 })
                 .collect(),
             outputs: model

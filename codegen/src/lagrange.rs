@@ -350,7 +350,7 @@ fn ctx<T>(r: Result<T, Overflow>, what: impl FnOnce() -> String) -> Result<T, De
 /// A stretch as a dense list of `(variable index, coefficient)`: coordinates `0..n`, roads
 /// `n..n+r`, coefficients summed exactly and zeros dropped. `what` names the part in an
 /// error message (built only on error).
-fn stretch_coeffs(
+pub(crate) fn stretch_coeffs(
     model: &Model,
     lin: &model_dsl::Lin,
     what: impl Fn() -> String,
@@ -372,7 +372,10 @@ fn stretch_coeffs(
     Ok(acc)
 }
 
-fn coefficient(p: &model_dsl::PExpr, what: impl Fn() -> String) -> Result<Expr, DeriveError> {
+pub(crate) fn coefficient(
+    p: &model_dsl::PExpr,
+    what: impl Fn() -> String,
+) -> Result<Expr, DeriveError> {
     ctx(p.to_expr(), &what)?.ok_or_else(|| DeriveError::NotLaurent(what()))
 }
 

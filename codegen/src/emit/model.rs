@@ -49,10 +49,12 @@ fn new_body(plan: &Plan, p: Prec) -> TokenStream {
             let e = expr(d.m.get(i, i), p, &plan.pid, sh);
             body.extend(quote!(let #mid = #e;));
             // A row of X with no entry (a coordinate nothing acts on) needs no inverse.
-            let nl_row = plan
-                .nl
-                .as_ref()
-                .is_some_and(|nl| nl.elems.iter().any(|e| e.w.iter().any(|&(r, _)| r == i)));
+            let nl_row = plan.nl.as_ref().is_some_and(|nl| {
+                nl.elems.iter().any(|e| e.w.iter().any(|&(r, _)| r == i))
+                    || nl.ef.as_ref().is_some_and(|ef| {
+                        ef.groups.iter().any(|g| g.w.iter().any(|&(r, _)| r == i))
+                    })
+            });
             if plan.xnz.iter().any(|&(r, _)| r == i) || nl_row {
                 body.extend(quote!(let #iid = #one / #mid;));
             }
@@ -347,6 +349,27 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
             }
         }
     }
+    // The element form replaces the matrix rows (keeping the actuators' columns of `B`).
+    let ef_form = plan
+        .nl
+        .as_ref()
+        .and_then(|nl| nl.ef.as_ref().map(|ef| (nl, ef)));
+    if let Some((nl, ef)) = ef_form {
+        let (lets, erows) = super::nonlinear::ef_rows(nl, ef, n, p);
+        let first_actuator = 2 * n + plan.nr + plan.nv;
+        rows = vec![Vec::new(); n];
+        for (k, &(i, j)) in plan.xnz.iter().enumerate() {
+            if j >= first_actuator {
+                let kk = int(plan.xpos[k]);
+                let uj = int(j - 2 * n);
+                rows[i].push(quote!(b[#kk] * u[#uj]));
+            }
+        }
+        for (i, r) in erows.into_iter().enumerate() {
+            rows[i].extend(r);
+        }
+        sums = lets;
+    }
     let top = (0..n).map(|i| {
         let k = int(n + i);
         quote!(x[#k])
@@ -448,7 +471,18 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
             quote!()
         }
     };
-    let (bind_a, bind_b) = (bind_if(na > 0, &ia), bind_if(nb > 0, &ib));
+    let (bind_a, bind_b) = match ef_form {
+        Some(_) => (
+            quote!(),
+            bind_if(
+                rows.iter()
+                    .flatten()
+                    .any(|t| t.to_string().starts_with("b [")),
+                &ib,
+            ),
+        ),
+        None => (bind_if(na > 0, &ia), bind_if(nb > 0, &ib)),
+    };
     let u_arg = if nb > 0 || plan.nl.is_some() {
         quote!(u)
     } else {
@@ -749,13 +783,29 @@ fn nl_tokens(plan: &Plan, p: Prec, sums: &TokenStream) -> NlTokens {
         /// Static loads of the `load` outputs (N), in output order.
         y0: [Real; #n_y0],
     };
+    let fields = match &nl.ef {
+        Some(ef) => {
+            let n_ef = int(ef.n_ef);
+            quote! {
+                #fields
+                /// The element form of the derivative, row by row of the elements: each row's summed stiffness and damping, then `M^-1 J^T` of every row.
+                ef: [Real; #n_ef],
+            }
+        }
+        None => fields,
+    };
     let derivative_doc = docs("For this nonlinear model: `x' = A x + B u + sum_e w_e delta_e`, the corrections of [`Model::corrections`] along their rows (see [`Model`]).");
     let outputs_doc = docs("For this nonlinear model: `y = C x + D u + sum_e dy_e delta_e + y0`, the static loads `y0` of the `load` outputs included (see [`Model`]).");
     let (derivative_doc, outputs_doc) =
         (quote!(#blank #derivative_doc), quote!(#blank #outputs_doc));
     let new_doc = docs("For this nonlinear model also: `InvalidLaw` for a stop with a negative gap or stiffness, `InvalidGravity` for a gravitational acceleration that is not positive, `NoEquilibrium` when the static equilibrium `K q0 = g * gravity` (the static loads) has no unique solution.");
     let new_doc = quote!(#blank #new_doc);
-    let derivative_bind = if has {
+    let derivative_bind = if has && nl.ef.is_some() {
+        quote! {
+            let f = self.corrections(x, u);
+            #sums
+        }
+    } else if has {
         quote! {
             let w = &self.w;
             let f = self.corrections(x, u);

@@ -111,6 +111,8 @@ pub(super) struct NlPlan {
     pub(super) elems: Vec<NlElem>,
     /// The groups of elements on one row, each listing its elements.
     pub(super) groups: Vec<Vec<usize>>,
+    /// The element form of the derivative, when it applies.
+    pub(super) ef: Option<EfPlan>,
     /// The expressions of `jac`.
     pub(super) jac: Vec<Expr>,
     pub(super) n_law: usize,
@@ -133,6 +135,167 @@ impl NlPlan {
     }
 }
 
+/// One kinematic row of the element form: every element on it (springs, dampers, tyres,
+/// bars, the nonlinear ones), their stiffnesses and dampings summed.
+#[derive(Clone, Debug)]
+pub(super) struct EfGroup {
+    /// `J` over the coordinates.
+    pub(super) jq: Vec<(usize, Expr)>,
+    /// Stiffness and damping, summed (zero when none).
+    pub(super) k: Expr,
+    pub(super) c: Expr,
+    /// Terms of the compression and its rate, as in [`NlElem`].
+    pub(super) cx: Vec<(usize, Coef)>,
+    pub(super) cu: Vec<(usize, Coef)>,
+    pub(super) cdx: Vec<(usize, Coef)>,
+    pub(super) cdu: Vec<(usize, Coef)>,
+    /// The nonlinear elements on the row.
+    pub(super) nl: Vec<usize>,
+    /// Indices in `ef` of the stiffness and the damping (when non-zero).
+    pub(super) at_k: Option<usize>,
+    pub(super) at_c: Option<usize>,
+    /// `M^-1 J^T`: `(coordinate, index in ef)`.
+    pub(super) w: Vec<(usize, usize)>,
+}
+
+/// The element form of a nonlinear model's derivative: `q'' = M^-1 (sum_g J_g^T phi_g + E f)`
+/// with `phi_g = k_g c_g + d_g c'_g + sum delta` the force along row `g` (positive pushing
+/// its ends apart). It needs a diagonal mass matrix and `K`, `C`, `F`, `G` that are exactly
+/// the sums over the elements' rows (checked exactly at emission; else the matrix form).
+/// It shares each row's compression between the linear and the nonlinear elements on it
+/// (a corner's spring, damper and stops), where the matrix form sums every coupling.
+#[derive(Clone, Debug)]
+pub(super) struct EfPlan {
+    pub(super) groups: Vec<EfGroup>,
+    /// Length of `ef`.
+    pub(super) n_ef: usize,
+}
+
+/// The element form, when it applies (see [`EfPlan`]).
+fn element_form(
+    d: &Derivation,
+    info: &crate::info::ModelInfo,
+    diagonal: bool,
+    elems: &[NlElem],
+    coef: &mut dyn FnMut(Expr) -> Coef,
+) -> Option<EfPlan> {
+    if !diagonal || elems.is_empty() {
+        return None;
+    }
+    let n = d.dof();
+    let nr = d.roads.len();
+    // Every element with a stiffness, a damping or a law, grouped by its row.
+    let mut rows: Vec<(Vec<(usize, Expr)>, Expr, Expr, Vec<usize>)> = Vec::new();
+    for (ei, el) in info.elements.iter().enumerate() {
+        let nl: Option<usize> = d.nl.iter().position(|r| r.element == ei);
+        if el.k.is_none() && el.c.is_none() && nl.is_none() {
+            continue;
+        }
+        if el.row.is_empty() {
+            return None;
+        }
+        let k = el.k.clone().unwrap_or_default();
+        let c = el.c.clone().unwrap_or_default();
+        match rows.iter_mut().find(|r| r.0 == el.row) {
+            Some(r) => {
+                r.1.add_assign(&k).ok()?;
+                r.2.add_assign(&c).ok()?;
+                r.3.extend(nl);
+            }
+            None => rows.push((el.row.clone(), k, c, nl.into_iter().collect())),
+        }
+    }
+    // Exactly the matrices of the derivation: K, C over the coordinates, F, G over roads.
+    let (mut kk, mut cc) = (
+        vec![vec![Expr::zero(); n]; n],
+        vec![vec![Expr::zero(); n]; n],
+    );
+    let (mut ff, mut gg) = (
+        vec![vec![Expr::zero(); nr]; n],
+        vec![vec![Expr::zero(); nr]; n],
+    );
+    let m1 = Rational::int(-1);
+    for (row, k, c, _) in &rows {
+        for (i, a) in row.iter().filter(|(i, _)| *i < n) {
+            for (j, b) in row {
+                let ab = a.mul(b).ok()?;
+                if *j < n {
+                    kk[*i][*j].add_product(k, &ab, Rational::ONE).ok()?;
+                    cc[*i][*j].add_product(c, &ab, Rational::ONE).ok()?;
+                } else {
+                    ff[*i][j - n].add_product(k, &ab, m1).ok()?;
+                    gg[*i][j - n].add_product(c, &ab, m1).ok()?;
+                }
+            }
+        }
+    }
+    for i in 0..n {
+        for j in 0..n {
+            if kk[i][j] != *d.k.get(i, j) || cc[i][j] != *d.c.get(i, j) {
+                return None;
+            }
+        }
+        for r in 0..nr {
+            if ff[i][r] != *d.f.get(i, r) || gg[i][r] != *d.g.get(i, r) {
+                return None;
+            }
+        }
+    }
+    // A damped row on a road needs that road's velocity among the inputs.
+    let neg = |e: &Expr| e.neg().unwrap_or_default();
+    let mut groups = Vec::new();
+    let mut n_ef = 0;
+    for (row, k, c, nl) in rows {
+        let jq: Vec<(usize, Expr)> = row.iter().filter(|(i, _)| *i < n).cloned().collect();
+        let mut g = EfGroup {
+            cx: jq.iter().map(|(i, j)| (*i, coef(neg(j)))).collect(),
+            cdx: jq.iter().map(|(i, j)| (n + i, coef(neg(j)))).collect(),
+            cu: Vec::new(),
+            cdu: Vec::new(),
+            jq,
+            at_k: None,
+            at_c: None,
+            w: Vec::new(),
+            nl,
+            k,
+            c,
+        };
+        for (r, b) in row.iter().filter(|(i, _)| *i >= n) {
+            g.cu.push((r - n, coef(neg(b))));
+            if let Some(v) = d.vel_inputs.iter().position(|&x| x == r - n) {
+                g.cdu.push((nr + v, coef(neg(b))));
+            } else if !g.c.is_zero() {
+                return None;
+            }
+        }
+        if !g.k.is_zero() {
+            g.at_k = Some(n_ef);
+            n_ef += 1;
+        }
+        if !g.c.is_zero() {
+            g.at_c = Some(n_ef);
+            n_ef += 1;
+        }
+        groups.push(g);
+    }
+    for g in &mut groups {
+        for (i, _) in &g.jq {
+            g.w.push((*i, n_ef));
+            n_ef += 1;
+        }
+    }
+    // A nonlinear element's compression terms are the group's (so that the two
+    // computations are the same expression).
+    for g in &groups {
+        for &e in &g.nl {
+            if elems[e].cx != g.cx || elems[e].cu != g.cu {
+                return None;
+            }
+        }
+    }
+    Some(EfPlan { groups, n_ef })
+}
+
 /// Whether a derivation needs the nonlinear part: nonlinear elements, or a static load.
 pub(super) fn is_nonlinear(d: &Derivation) -> bool {
     !d.nl.is_empty() || d.out_rows.iter().any(|o| o.static_load.is_some())
@@ -142,6 +305,8 @@ pub(super) fn is_nonlinear(d: &Derivation) -> bool {
 /// the coordinates through `M`; names, shared monomials and used parameters are noted.
 pub(super) fn plan(
     d: &Derivation,
+    info: &crate::info::ModelInfo,
+    diagonal: bool,
     comp: &[usize],
     names: &mut Names,
     shared: &mut BTreeMap<Mono, Ident>,
@@ -230,6 +395,16 @@ pub(super) fn plan(
         };
         n_law += e.n_law();
         elems.push(e);
+    }
+    let ef = element_form(d, info, diagonal, &elems, &mut |e| coef(e, &mut jac));
+    if let Some(ef) = &ef {
+        for g in &ef.groups {
+            note(&g.k, names, shared, used, d);
+            note(&g.c, names, shared, used, d);
+            for (_, j) in &g.jq {
+                note(j, names, shared, used, d);
+            }
+        }
     }
     for e in &jac {
         note(e, names, shared, used, d);
@@ -332,12 +507,14 @@ pub(super) fn plan(
         "dy",
         "y0",
         "gravity",
+        "ef",
     ] {
         locals.insert(k, names.fresh(k));
     }
     Some(NlPlan {
         elems,
         groups,
+        ef,
         jac,
         n_law,
         n_w,
@@ -665,6 +842,27 @@ pub(super) fn new_body(
         }
     }
     body.extend(quote!(let #w = [#(#w_v),*];));
+    // ef: the element form's stiffnesses, dampings and `M^-1 J^T` per row.
+    let mut ef_fin = quote!();
+    if let Some(efp) = &nl.ef {
+        let mut v: Vec<(usize, TokenStream)> = Vec::new();
+        for g in &efp.groups {
+            if let Some(k) = g.at_k {
+                v.push((k, ex(&g.k)));
+            }
+            if let Some(k) = g.at_c {
+                v.push((k, ex(&g.c)));
+            }
+            for ((i, k), (_, j)) in g.w.iter().zip(&g.jq) {
+                v.push((*k, w_entry(*i, 0, j)));
+            }
+        }
+        v.sort_by_key(|(k, _)| *k);
+        let ef = nl.get("ef");
+        let vals = v.into_iter().map(|(_, t)| t);
+        body.extend(quote!(let #ef = [#(#vals),*];));
+        ef_fin = quote!(&& all_finite(&#ef));
+    }
     // dy
     let mut dy_v = Vec::new();
     for e in nl.dy.iter().filter(|e| e.konst.is_none()) {
@@ -707,7 +905,7 @@ pub(super) fn new_body(
     }
     body.extend(quote! {
         let #y0 = [#(#y0_v),*];
-        if !(all_finite(&#jac) && all_finite(&#law) && all_finite(&#w) && all_finite(&#dy) && all_finite(&#y0)) {
+        if !(all_finite(&#jac) && all_finite(&#law) && all_finite(&#w) && all_finite(&#dy) && all_finite(&#y0) #ef_fin) {
             return ::core::result::Result::Err(ParamError::NonFiniteMatrix);
         }
     });
@@ -716,8 +914,10 @@ pub(super) fn new_body(
 
 /// The fields' initialisers of `Model { .. }`.
 pub(super) fn fields_init(nl: &NlPlan) -> Vec<TokenStream> {
+    let ef: &[&str] = if nl.ef.is_some() { &["ef"] } else { &[] };
     ["jac", "law", "w", "dy", "y0"]
         .into_iter()
+        .chain(ef.iter().copied())
         .map(|f| {
             let (fi, v) = (ident(f), nl.get(f));
             if fi == *v {
@@ -817,6 +1017,57 @@ pub(super) fn lin_note() -> TokenStream {
     let a = doc("");
     let b = doc("This model is nonlinear: this is its linearisation at static equilibrium (tyres in contact, stops open, dampers at their linearised slope), not the nonlinear model that `Model::derivative` and `Model::rk4_step` integrate.");
     quote!(#a #b)
+}
+
+/// The element form's derivative rows: each row's force `p<g>` (stiffness times
+/// compression, damping times its rate, the corrections of its nonlinear elements) and,
+/// per coordinate, the terms `ef[w] * p<g>`. `lets` binds the compressions and forces.
+pub(super) fn ef_rows(
+    nl: &NlPlan,
+    ef: &EfPlan,
+    n: usize,
+    p: Prec,
+) -> (TokenStream, Vec<Vec<TokenStream>>) {
+    let (x, u, j, e) = (ident("x"), ident("u"), ident("j"), ident("ef"));
+    let mut lets = TokenStream::new();
+    if !nl.jac.is_empty() {
+        lets.extend(quote!(let #j = &self.jac;));
+    }
+    lets.extend(quote!(let #e = &self.ef;));
+    let mut rows: Vec<Vec<TokenStream>> = vec![Vec::new(); n];
+    for (gi, g) in ef.groups.iter().enumerate() {
+        let c = quote::format_ident!("c{}", gi);
+        let cd = quote::format_ident!("cd{}", gi);
+        let pg = quote::format_ident!("p{}", gi);
+        let mut terms = Vec::new();
+        if let Some(k) = g.at_k {
+            let v = plus(lin(&g.cx, &x, &j, p), lin(&g.cu, &u, &j, p), p);
+            lets.extend(quote!(let #c = #v;));
+            let k = int(k);
+            terms.push(quote!(#e[#k] * #c));
+        }
+        if let Some(k) = g.at_c {
+            let v = plus(lin(&g.cdx, &x, &j, p), lin(&g.cdu, &u, &j, p), p);
+            lets.extend(quote!(let #cd = #v;));
+            let k = int(k);
+            terms.push(quote!(#e[#k] * #cd));
+        }
+        for &m in &g.nl {
+            let m = int(m);
+            terms.push(quote!(f[#m]));
+        }
+        let v = if terms.is_empty() {
+            p.lit(0.0)
+        } else {
+            quote!(#(#terms)+*)
+        };
+        lets.extend(quote!(let #pg = #v;));
+        for (i, k) in &g.w {
+            let k = int(*k);
+            rows[*i].push(quote!(#e[#k] * #pg));
+        }
+    }
+    (lets, rows)
 }
 
 /// The private helpers of a nonlinear model: `ramp` and, when the static equilibrium is

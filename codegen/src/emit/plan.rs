@@ -352,7 +352,8 @@ impl<'a> Plan<'a> {
         for k in ["a", "b", "c", "d"] {
             scratch.insert(k, names.fresh(k));
         }
-        let nl = super::nonlinear::plan(d, &comp, &mut names, &mut shared, &mut used);
+        let nl =
+            super::nonlinear::plan(d, info, diagonal, &comp, &mut names, &mut shared, &mut used);
         Plan {
             d,
             info,

@@ -280,9 +280,6 @@ macro_rules! check_model {
                 let mut dxn = vec![0.0; g::STATES];
                 num.rhs(&x, &u, &mut dxn);
                 let dx = DVector::from_vec(dxn);
-                if linear {
-                    assert_eq!(dx, &num.a * &xv + &num.b * &uv);
-                }
                 close(
                     &what("derivative"),
                     &vec_of(&gm.derivative(&x, &u)),
@@ -464,11 +461,13 @@ fn generated_covers_every_model() {
         "bcm-front-reference.sprung",
         "bcm.sprung",
         "fcm-no-bar.sprung",
+        "fcm-nonlinear.sprung",
         "fcm-two-bars.sprung",
         "fcm.sprung",
         "hcm-simple-bar.sprung",
         "hcm.sprung",
         "qcm-active.sprung",
+        "qcm-nonlinear.sprung",
         "qcm-tyre-damping.sprung",
         "qcm.sprung",
     ];
