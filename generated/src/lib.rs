@@ -25,6 +25,13 @@
 //!   HeldDiscrete`: the road velocities eliminated exactly (`x~ = x - B_v y`), so firmware
 //!   feeds road displacements and actuator forces only.
 //!
+//! The nonlinear models (`qcm_nonlinear`, `fcm_nonlinear`: tyres that leave the road, bump
+//! and rebound stops, asymmetric dampers) have the same items, and also `NONLINEAR`,
+//! `NONLINEAR_ELEMENTS` and `Model::corrections`; `Model::new` solves their static
+//! equilibrium under gravity (the static tyre loads), `derivative`, `outputs` and `rk4_step`
+//! are the nonlinear model's, and the matrices, `discretize`, `rk4_discretize` and
+//! `DISCRETE` its linearisation's at equilibrium.
+//!
 //! # Stack use
 //! Measured on the full car (`fcm`, x86_64, release) by `examples/stack_use.rs`, to one
 //! frame of 576 bytes; `tests/stack.rs` runs every discretisation of the largest models on

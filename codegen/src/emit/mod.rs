@@ -41,6 +41,18 @@
 //!   `feedthrough_matrix`), `Discrete` (`step`), for models with road velocities
 //!   `HeldDiscrete` (the road velocities eliminated), and the build-time statics
 //!   `DISCRETE`, `PHI`, `GAMMA` of the default parameters at `SAMPLE_TIME`.
+//! - for a nonlinear model (tyre lift-off, stops, asymmetric or tabulated dampers; see
+//!   `nonlinear.rs`): `NONLINEAR`, `NONLINEAR_ELEMENTS`, the `ParamError` variants
+//!   `NoEquilibrium`, `InvalidLaw`, `InvalidGravity`, and `Model::corrections` (each
+//!   element's force minus its linearisation, branch-free); `Model::new` also solves the
+//!   static equilibrium `K q0 = g * gravity` by a fixed-size elimination with partial
+//!   pivoting (the static loads); `derivative` and `outputs` add the corrections (the load
+//!   of a lift-off tyre clamped at zero), so `rk4_step` integrates the nonlinear model,
+//!   while the matrices, the discretisations and `DISCRETE` are the linearisation's (their
+//!   docs say so). With a diagonal mass matrix and element matrices that sum exactly to
+//!   `K`, `C`, `F`, `G`, the derivative is written in element form: one force per
+//!   kinematic row, shared by the spring, damper, stops and tyre on it. A linear model's
+//!   module is unchanged by all this.
 //!
 //! Two copies rather than a scalar trait: every literal is then typed and rounded for its
 //! precision, the thresholds and the Padé degree are chosen per precision, the code reads
