@@ -8,12 +8,15 @@ use std::path::PathBuf;
 use model_dsl::ParamKind;
 use sprung_fmu::{Fmi, Options};
 
+/// Every linear bundled model (the nonlinear ones are refused, see
+/// `nonlinear_models_are_refused`).
 fn models() -> Vec<PathBuf> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models");
     let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "sprung"))
+        .filter(|p| !model_dsl::load(p).unwrap().is_nonlinear())
         .collect();
     v.sort();
     assert!(v.len() >= 10, "{} models", v.len());
@@ -50,6 +53,31 @@ fn children<'a, 'i>(
 ) -> impl Iterator<Item = roxmltree::Node<'a, 'i>> + 'a {
     n.children()
         .filter(move |c| c.is_element() && c.tag_name().name() == tag)
+}
+
+/// A nonlinear model's FMU would have the linearisation's Jacobians and zero-order hold:
+/// `parts` (hence `export`) refuses it with a message naming its nonlinear elements.
+#[test]
+fn nonlinear_models_are_refused() {
+    for name in ["qcm-nonlinear.sprung", "fcm-nonlinear.sprung"] {
+        let m = load(name);
+        for fmi in [Fmi::V3, Fmi::V2] {
+            let e = sprung_fmu::parts(
+                &m,
+                &Options {
+                    fmi,
+                    ..Options::default()
+                },
+            )
+            .unwrap_err();
+            let text = e.to_string();
+            assert!(matches!(e, sprung_fmu::Error::Model(_)), "{text}");
+            assert!(
+                text.contains("does not export nonlinear models") && text.contains("`tyre"),
+                "{text}"
+            );
+        }
+    }
 }
 
 #[test]

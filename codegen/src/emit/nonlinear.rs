@@ -171,6 +171,13 @@ pub(super) struct EfPlan {
     pub(super) n_ef: usize,
 }
 
+/// A row of the element form while it is gathered: `J`, stiffness, damping, nonlinear
+/// elements.
+type Row = (Vec<(usize, Expr)>, Expr, Expr, Vec<usize>);
+
+/// A table's hinge form: constant, slope, and `(knot, change of slope)` at each interior knot.
+type Hinges = (Rational, Rational, Vec<(Rational, Rational)>);
+
 /// The element form, when it applies (see [`EfPlan`]).
 fn element_form(
     d: &Derivation,
@@ -185,7 +192,7 @@ fn element_form(
     let n = d.dof();
     let nr = d.roads.len();
     // Every element with a stiffness, a damping or a law, grouped by its row.
-    let mut rows: Vec<(Vec<(usize, Expr)>, Expr, Expr, Vec<usize>)> = Vec::new();
+    let mut rows: Vec<Row> = Vec::new();
     for (ei, el) in info.elements.iter().enumerate() {
         let nl: Option<usize> = d.nl.iter().position(|r| r.element == ei);
         if el.k.is_none() && el.c.is_none() && nl.is_none() {
@@ -570,10 +577,7 @@ fn plus(a: TokenStream, b: TokenStream, p: Prec) -> TokenStream {
 
 /// The terms of a table's correction `F(v) - slope v` in hinge form:
 /// `a + b v + sum_i d_i max(0, v - v_i)` over the interior knots, exact.
-pub(super) fn table_terms(
-    points: &[(Rational, Rational)],
-    slope: Rational,
-) -> Option<(Rational, Rational, Vec<(Rational, Rational)>)> {
+pub(super) fn table_terms(points: &[(Rational, Rational)], slope: Rational) -> Option<Hinges> {
     let s = |i: usize| -> Option<Rational> {
         let (v0, f0) = points.get(i)?;
         let (v1, f1) = points.get(i + 1)?;
@@ -584,10 +588,15 @@ pub(super) fn table_terms(
     let a = f0.checked_sub(s0.checked_mul(v0)?)?;
     let b = s0.checked_sub(slope)?;
     let mut knees = Vec::new();
-    for i in 1..points.len().saturating_sub(1) {
+    for (i, (v, _)) in points
+        .iter()
+        .enumerate()
+        .take(points.len().saturating_sub(1))
+        .skip(1)
+    {
         let dd = s(i)?.checked_sub(s(i - 1)?)?;
         if !dd.is_zero() {
-            knees.push((points[i].0, dd));
+            knees.push((*v, dd));
         }
     }
     Some((a, b, knees))
@@ -776,7 +785,7 @@ pub(super) fn new_body(
         });
     }
     // jac
-    let jac_v = nl.jac.iter().map(|e| ex(e));
+    let jac_v = nl.jac.iter().map(&ex);
     let (jac, law, w, dy, y0) = (
         nl.get("jac"),
         nl.get("law"),
@@ -1087,7 +1096,7 @@ pub(super) fn helpers(nl: &NlPlan) -> TokenStream {
             /// partial pivoting on a column-major `k`. `false` when a pivot is below
             /// `tiny` times the largest entry (no unique solution: a rigid-body mode) or
             /// when an entry or the solution is not finite.
-            #[allow(clippy::needless_range_loop)]
+            #[allow(clippy::needless_range_loop, clippy::manual_swap, clippy::neg_cmp_op_on_partial_ord)]
             fn solve_pivoted<const N: usize>(k: &mut [[Real; N]; N], b: &mut [Real; N], tiny: Real) -> bool {
                 let mut scale: Real = 0.0;
                 for col in k.iter() {
