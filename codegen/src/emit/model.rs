@@ -49,10 +49,12 @@ fn new_body(plan: &Plan, p: Prec) -> TokenStream {
             let e = expr(d.m.get(i, i), p, &plan.pid, sh);
             body.extend(quote!(let #mid = #e;));
             // A row of X with no entry (a coordinate nothing acts on) needs no inverse.
-            let nl_row = plan
-                .nl
-                .as_ref()
-                .is_some_and(|nl| nl.elems.iter().any(|e| e.w.iter().any(|&(r, _)| r == i)));
+            let nl_row = plan.nl.as_ref().is_some_and(|nl| {
+                nl.elems.iter().any(|e| e.w.iter().any(|&(r, _)| r == i))
+                    || nl.ef.as_ref().is_some_and(|ef| {
+                        ef.groups.iter().any(|g| g.w.iter().any(|&(r, _)| r == i))
+                    })
+            });
             if plan.xnz.iter().any(|&(r, _)| r == i) || nl_row {
                 body.extend(quote!(let #iid = #one / #mid;));
             }
@@ -95,7 +97,7 @@ fn new_body(plan: &Plan, p: Prec) -> TokenStream {
     } else {
         let (mass, rhs) = (l.get("mass"), l.get("rhs"));
         // A nonlinear model solves for `M^-1 J^T` too: one more column per element.
-        let n_nl = plan.nl.as_ref().map_or(0, |nl| nl.elems.len());
+        let n_nl = plan.nl.as_ref().map_or(0, |nl| nl.groups.len());
         let nx = int(plan.rhs.len() + n_nl);
         let mut sets = TokenStream::new();
         for j in 0..n {
@@ -118,8 +120,8 @@ fn new_body(plan: &Plan, p: Prec) -> TokenStream {
             }
         }
         if let Some(nl) = &plan.nl {
-            for (x, e) in nl.elems.iter().enumerate() {
-                for (i, j) in &e.jq {
+            for (x, g) in nl.groups.iter().enumerate() {
+                for (i, j) in &nl.elems[g[0]].jq {
                     let v = expr(j, p, &plan.pid, sh);
                     let (ji, ii) = (int(plan.rhs.len() + x), int(*i));
                     sets.extend(quote!(#rhs[#ji][#ii] = #v;));
@@ -323,22 +325,64 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
             rows[i].push(quote!(b[#kk] * u[#uj]));
         }
     }
+    // The corrections along their rows: a group's summed once (`s<g>`), then times `w`.
+    let mut sums = TokenStream::new();
     if let Some(nl) = &plan.nl {
-        for (x, e) in nl.elems.iter().enumerate() {
-            for &(i, k) in &e.w {
-                let (k, x) = (int(k), int(x));
-                rows[i].push(quote!(w[#k] * f[#x]));
+        for (gi, g) in nl.groups.iter().enumerate() {
+            let members: Vec<TokenStream> = g
+                .iter()
+                .map(|&x| {
+                    let x = int(x);
+                    quote!(f[#x])
+                })
+                .collect();
+            let v = if members.len() == 1 {
+                members[0].clone()
+            } else {
+                let sid = quote::format_ident!("s{}", gi);
+                sums.extend(quote!(let #sid = #(#members)+*;));
+                quote!(#sid)
+            };
+            for &(i, k) in &nl.elems[g[0]].w {
+                let k = int(k);
+                rows[i].push(quote!(w[#k] * #v));
             }
         }
+    }
+    // The element form replaces the matrix rows (keeping the actuators' columns of `B`).
+    let ef_form = plan
+        .nl
+        .as_ref()
+        .and_then(|nl| nl.ef.as_ref().map(|ef| (nl, ef)));
+    if let Some((nl, ef)) = ef_form {
+        let (lets, erows) = super::nonlinear::ef_rows(nl, ef, n, p);
+        let first_actuator = 2 * n + plan.nr + plan.nv;
+        rows = vec![Vec::new(); n];
+        for (k, &(i, j)) in plan.xnz.iter().enumerate() {
+            if j >= first_actuator {
+                let kk = int(plan.xpos[k]);
+                let uj = int(j - 2 * n);
+                rows[i].push(quote!(b[#kk] * u[#uj]));
+            }
+        }
+        for (i, r) in erows.into_iter().enumerate() {
+            rows[i].extend(r);
+        }
+        sums = lets;
     }
     let top = (0..n).map(|i| {
         let k = int(n + i);
         quote!(x[#k])
     });
     let zero = p.lit(0.0);
+    let tree = plan.nl.as_ref().is_some_and(|nl| !nl.elems.is_empty());
     let bottom = rows.iter().map(|r| {
         if r.is_empty() {
             zero.clone()
+        } else if tree {
+            // A nonlinear model's rows as balanced sums: the stages' critical path is
+            // the depth of the tree, not the length of the row.
+            balanced(r)
         } else {
             quote!(#(#r)+*)
         }
@@ -427,7 +471,18 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
             quote!()
         }
     };
-    let (bind_a, bind_b) = (bind_if(na > 0, &ia), bind_if(nb > 0, &ib));
+    let (bind_a, bind_b) = match ef_form {
+        Some(_) => (
+            quote!(),
+            bind_if(
+                rows.iter()
+                    .flatten()
+                    .any(|t| t.to_string().starts_with("b [")),
+                &ib,
+            ),
+        ),
+        None => (bind_if(na > 0, &ia), bind_if(nb > 0, &ib)),
+    };
     let u_arg = if nb > 0 || plan.nl.is_some() {
         quote!(u)
     } else {
@@ -515,7 +570,7 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
         .map(ident);
     let (na, nb, nc, nd) = (int(na), int(nb), int(nc), int(nd));
     let (ob_a, ob_b, ob_c, ob_d) = (&obind[0], &obind[1], &obind[2], &obind[3]);
-    let nlt = nl_tokens(plan, p);
+    let nlt = nl_tokens(plan, p, &sums);
     let NlTokens {
         fields: nl_fields,
         model_doc: nl_model_doc,
@@ -641,6 +696,20 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
     }
 }
 
+/// `t0 + t1 + ...` as a balanced tree of additions, `(t0 + t1) + (t2 + t3)`.
+fn balanced(terms: &[TokenStream]) -> TokenStream {
+    match terms {
+        [] => quote!(0.0),
+        [t] => t.clone(),
+        [a, b] => quote!(#a + #b),
+        _ => {
+            let (l, r) = terms.split_at(terms.len().div_ceil(2));
+            let (l, r) = (balanced(l), balanced(r));
+            quote!((#l) + (#r))
+        }
+    }
+}
+
 /// The nonlinear model's additions to `Model` (all empty for a linear model).
 #[derive(Default)]
 struct NlTokens {
@@ -655,7 +724,7 @@ struct NlTokens {
     lin_note: TokenStream,
 }
 
-fn nl_tokens(plan: &Plan, p: Prec) -> NlTokens {
+fn nl_tokens(plan: &Plan, p: Prec, sums: &TokenStream) -> NlTokens {
     let Some(nl) = &plan.nl else {
         return NlTokens::default();
     };
@@ -714,16 +783,33 @@ fn nl_tokens(plan: &Plan, p: Prec) -> NlTokens {
         /// Static loads of the `load` outputs (N), in output order.
         y0: [Real; #n_y0],
     };
+    let fields = match &nl.ef {
+        Some(ef) => {
+            let n_ef = int(ef.n_ef);
+            quote! {
+                #fields
+                /// The element form of the derivative, row by row of the elements: each row's summed stiffness and damping, then `M^-1 J^T` of every row.
+                ef: [Real; #n_ef],
+            }
+        }
+        None => fields,
+    };
     let derivative_doc = docs("For this nonlinear model: `x' = A x + B u + sum_e w_e delta_e`, the corrections of [`Model::corrections`] along their rows (see [`Model`]).");
     let outputs_doc = docs("For this nonlinear model: `y = C x + D u + sum_e dy_e delta_e + y0`, the static loads `y0` of the `load` outputs included (see [`Model`]).");
     let (derivative_doc, outputs_doc) =
         (quote!(#blank #derivative_doc), quote!(#blank #outputs_doc));
     let new_doc = docs("For this nonlinear model also: `InvalidLaw` for a stop with a negative gap or stiffness, `InvalidGravity` for a gravitational acceleration that is not positive, `NoEquilibrium` when the static equilibrium `K q0 = g * gravity` (the static loads) has no unique solution.");
     let new_doc = quote!(#blank #new_doc);
-    let derivative_bind = if has {
+    let derivative_bind = if has && nl.ef.is_some() {
+        quote! {
+            let f = self.corrections(x, u);
+            #sums
+        }
+    } else if has {
         quote! {
             let w = &self.w;
             let f = self.corrections(x, u);
+            #sums
         }
     } else {
         quote!()

@@ -57,8 +57,12 @@ pub(super) struct NlElem {
     pub(super) cdu: Vec<(usize, Coef)>,
     /// First index of its constants in `law`.
     pub(super) law_at: usize,
-    /// Structural non-zeros of `M^-1 J^T`: `(coordinate, index in w)`.
+    /// Structural non-zeros of `M^-1 J^T`: `(coordinate, index in w)`, shared by the
+    /// elements of its group.
     pub(super) w: Vec<(usize, usize)>,
+    /// Its group: the elements on one kinematic row (a corner's damper and stops) share
+    /// their compression and `w`, and their corrections are summed before `w` applies.
+    pub(super) group: usize,
 }
 
 impl NlElem {
@@ -105,6 +109,10 @@ pub(super) struct DyEntry {
 #[derive(Clone, Debug)]
 pub(super) struct NlPlan {
     pub(super) elems: Vec<NlElem>,
+    /// The groups of elements on one row, each listing its elements.
+    pub(super) groups: Vec<Vec<usize>>,
+    /// The element form of the derivative, when it applies.
+    pub(super) ef: Option<EfPlan>,
     /// The expressions of `jac`.
     pub(super) jac: Vec<Expr>,
     pub(super) n_law: usize,
@@ -127,6 +135,174 @@ impl NlPlan {
     }
 }
 
+/// One kinematic row of the element form: every element on it (springs, dampers, tyres,
+/// bars, the nonlinear ones), their stiffnesses and dampings summed.
+#[derive(Clone, Debug)]
+pub(super) struct EfGroup {
+    /// `J` over the coordinates.
+    pub(super) jq: Vec<(usize, Expr)>,
+    /// Stiffness and damping, summed (zero when none).
+    pub(super) k: Expr,
+    pub(super) c: Expr,
+    /// Terms of the compression and its rate, as in [`NlElem`].
+    pub(super) cx: Vec<(usize, Coef)>,
+    pub(super) cu: Vec<(usize, Coef)>,
+    pub(super) cdx: Vec<(usize, Coef)>,
+    pub(super) cdu: Vec<(usize, Coef)>,
+    /// The nonlinear elements on the row.
+    pub(super) nl: Vec<usize>,
+    /// Indices in `ef` of the stiffness and the damping (when non-zero).
+    pub(super) at_k: Option<usize>,
+    pub(super) at_c: Option<usize>,
+    /// `M^-1 J^T`: `(coordinate, index in ef)`.
+    pub(super) w: Vec<(usize, usize)>,
+}
+
+/// The element form of a nonlinear model's derivative: `q'' = M^-1 (sum_g J_g^T phi_g + E f)`
+/// with `phi_g = k_g c_g + d_g c'_g + sum delta` the force along row `g` (positive pushing
+/// its ends apart). It needs a diagonal mass matrix and `K`, `C`, `F`, `G` that are exactly
+/// the sums over the elements' rows (checked exactly at emission; else the matrix form).
+/// It shares each row's compression between the linear and the nonlinear elements on it
+/// (a corner's spring, damper and stops), where the matrix form sums every coupling.
+#[derive(Clone, Debug)]
+pub(super) struct EfPlan {
+    pub(super) groups: Vec<EfGroup>,
+    /// Length of `ef`.
+    pub(super) n_ef: usize,
+}
+
+/// A row of the element form while it is gathered: `J`, stiffness, damping, nonlinear
+/// elements.
+type Row = (Vec<(usize, Expr)>, Expr, Expr, Vec<usize>);
+
+/// A table's hinge form: constant, slope, and `(knot, change of slope)` at each interior knot.
+type Hinges = (Rational, Rational, Vec<(Rational, Rational)>);
+
+/// The element form, when it applies (see [`EfPlan`]).
+fn element_form(
+    d: &Derivation,
+    info: &crate::info::ModelInfo,
+    diagonal: bool,
+    elems: &[NlElem],
+    coef: &mut dyn FnMut(Expr) -> Coef,
+) -> Option<EfPlan> {
+    if !diagonal || elems.is_empty() {
+        return None;
+    }
+    let n = d.dof();
+    let nr = d.roads.len();
+    // Every element with a stiffness, a damping or a law, grouped by its row.
+    let mut rows: Vec<Row> = Vec::new();
+    for (ei, el) in info.elements.iter().enumerate() {
+        let nl: Option<usize> = d.nl.iter().position(|r| r.element == ei);
+        if el.k.is_none() && el.c.is_none() && nl.is_none() {
+            continue;
+        }
+        if el.row.is_empty() {
+            return None;
+        }
+        let k = el.k.clone().unwrap_or_default();
+        let c = el.c.clone().unwrap_or_default();
+        match rows.iter_mut().find(|r| r.0 == el.row) {
+            Some(r) => {
+                r.1.add_assign(&k).ok()?;
+                r.2.add_assign(&c).ok()?;
+                r.3.extend(nl);
+            }
+            None => rows.push((el.row.clone(), k, c, nl.into_iter().collect())),
+        }
+    }
+    // Exactly the matrices of the derivation: K, C over the coordinates, F, G over roads.
+    let (mut kk, mut cc) = (
+        vec![vec![Expr::zero(); n]; n],
+        vec![vec![Expr::zero(); n]; n],
+    );
+    let (mut ff, mut gg) = (
+        vec![vec![Expr::zero(); nr]; n],
+        vec![vec![Expr::zero(); nr]; n],
+    );
+    let m1 = Rational::int(-1);
+    for (row, k, c, _) in &rows {
+        for (i, a) in row.iter().filter(|(i, _)| *i < n) {
+            for (j, b) in row {
+                let ab = a.mul(b).ok()?;
+                if *j < n {
+                    kk[*i][*j].add_product(k, &ab, Rational::ONE).ok()?;
+                    cc[*i][*j].add_product(c, &ab, Rational::ONE).ok()?;
+                } else {
+                    ff[*i][j - n].add_product(k, &ab, m1).ok()?;
+                    gg[*i][j - n].add_product(c, &ab, m1).ok()?;
+                }
+            }
+        }
+    }
+    for i in 0..n {
+        for j in 0..n {
+            if kk[i][j] != *d.k.get(i, j) || cc[i][j] != *d.c.get(i, j) {
+                return None;
+            }
+        }
+        for r in 0..nr {
+            if ff[i][r] != *d.f.get(i, r) || gg[i][r] != *d.g.get(i, r) {
+                return None;
+            }
+        }
+    }
+    // A damped row on a road needs that road's velocity among the inputs.
+    let neg = |e: &Expr| e.neg().unwrap_or_default();
+    let mut groups = Vec::new();
+    let mut n_ef = 0;
+    for (row, k, c, nl) in rows {
+        let jq: Vec<(usize, Expr)> = row.iter().filter(|(i, _)| *i < n).cloned().collect();
+        let mut g = EfGroup {
+            cx: jq.iter().map(|(i, j)| (*i, coef(neg(j)))).collect(),
+            cdx: jq.iter().map(|(i, j)| (n + i, coef(neg(j)))).collect(),
+            cu: Vec::new(),
+            cdu: Vec::new(),
+            jq,
+            at_k: None,
+            at_c: None,
+            w: Vec::new(),
+            nl,
+            k,
+            c,
+        };
+        for (r, b) in row.iter().filter(|(i, _)| *i >= n) {
+            g.cu.push((r - n, coef(neg(b))));
+            if let Some(v) = d.vel_inputs.iter().position(|&x| x == r - n) {
+                g.cdu.push((nr + v, coef(neg(b))));
+            } else if !g.c.is_zero() {
+                return None;
+            }
+        }
+        if !g.k.is_zero() {
+            g.at_k = Some(n_ef);
+            n_ef += 1;
+        }
+        if !g.c.is_zero() {
+            g.at_c = Some(n_ef);
+            n_ef += 1;
+        }
+        groups.push(g);
+    }
+    for g in &mut groups {
+        for (i, _) in &g.jq {
+            g.w.push((*i, n_ef));
+            n_ef += 1;
+        }
+    }
+    // A nonlinear element's compression terms are the group's (so that the two
+    // computations are the same expression).
+    for g in &groups {
+        for &e in &g.nl {
+            if elems[e].cx != g.cx || elems[e].cu != g.cu {
+                return None;
+            }
+        }
+    }
+    Some(EfPlan { groups, n_ef })
+}
+
 /// Whether a derivation needs the nonlinear part: nonlinear elements, or a static load.
 pub(super) fn is_nonlinear(d: &Derivation) -> bool {
     !d.nl.is_empty() || d.out_rows.iter().any(|o| o.static_load.is_some())
@@ -136,6 +312,8 @@ pub(super) fn is_nonlinear(d: &Derivation) -> bool {
 /// the coordinates through `M`; names, shared monomials and used parameters are noted.
 pub(super) fn plan(
     d: &Derivation,
+    info: &crate::info::ModelInfo,
+    diagonal: bool,
     comp: &[usize],
     names: &mut Names,
     shared: &mut BTreeMap<Mono, Ident>,
@@ -162,7 +340,8 @@ pub(super) fn plan(
         }
     };
     let (mut n_law, mut n_w) = (0, 0);
-    let mut elems = Vec::new();
+    let mut elems: Vec<NlElem> = Vec::new();
+    let mut groups: Vec<Vec<usize>> = Vec::new();
     for row in &d.nl {
         let jq: Vec<(usize, Expr)> = (0..n)
             .filter(|&i| !row.q[i].is_zero())
@@ -187,14 +366,30 @@ pub(super) fn plan(
                 cdu.push((nr + v, coef(neg(&row.u[j]), &mut jac)));
             }
         }
-        let mut w = Vec::new();
-        for i in 0..n {
-            if jq.iter().any(|(k, _)| comp[*k] == comp[i]) {
-                w.push((i, n_w));
-                n_w += 1;
+        // An earlier element on the same row (same J and J_u) gives its group.
+        let same = groups.iter().position(|g| {
+            let f = &d.nl[g[0]];
+            f.q == row.q && f.u == row.u
+        });
+        let (w, group) = match same {
+            Some(g) => {
+                groups[g].push(elems.len());
+                (elems[groups[g][0]].w.clone(), g)
             }
-        }
+            None => {
+                let mut w = Vec::new();
+                for i in 0..n {
+                    if jq.iter().any(|(k, _)| comp[*k] == comp[i]) {
+                        w.push((i, n_w));
+                        n_w += 1;
+                    }
+                }
+                groups.push(vec![elems.len()]);
+                (w, groups.len() - 1)
+            }
+        };
         let e = NlElem {
+            group,
             name: row.name.clone(),
             law: row.law.clone(),
             jq,
@@ -207,6 +402,16 @@ pub(super) fn plan(
         };
         n_law += e.n_law();
         elems.push(e);
+    }
+    let ef = element_form(d, info, diagonal, &elems, &mut |e| coef(e, &mut jac));
+    if let Some(ef) = &ef {
+        for g in &ef.groups {
+            note(&g.k, names, shared, used, d);
+            note(&g.c, names, shared, used, d);
+            for (_, j) in &g.jq {
+                note(j, names, shared, used, d);
+            }
+        }
     }
     for e in &jac {
         note(e, names, shared, used, d);
@@ -309,11 +514,14 @@ pub(super) fn plan(
         "dy",
         "y0",
         "gravity",
+        "ef",
     ] {
         locals.insert(k, names.fresh(k));
     }
     Some(NlPlan {
         elems,
+        groups,
+        ef,
         jac,
         n_law,
         n_w,
@@ -369,10 +577,7 @@ fn plus(a: TokenStream, b: TokenStream, p: Prec) -> TokenStream {
 
 /// The terms of a table's correction `F(v) - slope v` in hinge form:
 /// `a + b v + sum_i d_i max(0, v - v_i)` over the interior knots, exact.
-pub(super) fn table_terms(
-    points: &[(Rational, Rational)],
-    slope: Rational,
-) -> Option<(Rational, Rational, Vec<(Rational, Rational)>)> {
+pub(super) fn table_terms(points: &[(Rational, Rational)], slope: Rational) -> Option<Hinges> {
     let s = |i: usize| -> Option<Rational> {
         let (v0, f0) = points.get(i)?;
         let (v1, f1) = points.get(i + 1)?;
@@ -383,10 +588,15 @@ pub(super) fn table_terms(
     let a = f0.checked_sub(s0.checked_mul(v0)?)?;
     let b = s0.checked_sub(slope)?;
     let mut knees = Vec::new();
-    for i in 1..points.len().saturating_sub(1) {
+    for (i, (v, _)) in points
+        .iter()
+        .enumerate()
+        .take(points.len().saturating_sub(1))
+        .skip(1)
+    {
         let dd = s(i)?.checked_sub(s(i - 1)?)?;
         if !dd.is_zero() {
-            knees.push((points[i].0, dd));
+            knees.push((*v, dd));
         }
     }
     Some((a, b, knees))
@@ -406,16 +616,18 @@ pub(super) fn corrections_body(nl: &NlPlan, p: Prec) -> TokenStream {
     if reads_law {
         body.extend(quote!(let #l = &self.law;));
     }
+    // A group's compression and rate, computed once, where its first element needs them.
+    let (mut have_c, mut have_cd) = (BTreeSet::new(), BTreeSet::new());
     for (k, e) in nl.elems.iter().enumerate() {
         let (rc, rcd) = e.reads();
-        let c = quote::format_ident!("c{}", k);
-        let cd = quote::format_ident!("cd{}", k);
+        let c = quote::format_ident!("c{}", e.group);
+        let cd = quote::format_ident!("cd{}", e.group);
         let f = quote::format_ident!("f{}", k);
-        if rc {
+        if rc && have_c.insert(e.group) {
             let v = plus(lin(&e.cx, &x, &j, p), lin(&e.cu, &u, &j, p), p);
             body.extend(quote!(let #c = #v;));
         }
-        if rcd {
+        if rcd && have_cd.insert(e.group) {
             let v = plus(lin(&e.cdx, &x, &j, p), lin(&e.cdu, &u, &j, p), p);
             body.extend(quote!(let #cd = #v;));
         }
@@ -500,8 +712,9 @@ fn table_tokens(
 }
 
 /// `Model::new`'s nonlinear part: validity of the laws, the static equilibrium, the
-/// arrays `jac`, `law`, `w`, `dy`, `y0`. `inv` gives the tokens of `1/M_ii` (diagonal
-/// mass) or of entry `(i, element)` of the solved extra right-hand sides (coupled mass).
+/// arrays `jac`, `law`, `w`, `dy`, `y0`. `w_entry(i, group, J_i)` gives the tokens of entry
+/// `i` of a group's `M^-1 J^T`: `J_i / M_ii` (diagonal mass) or the solved extra
+/// right-hand side (coupled mass).
 pub(super) fn new_body(
     d: &Derivation,
     nl: &NlPlan,
@@ -572,7 +785,7 @@ pub(super) fn new_body(
         });
     }
     // jac
-    let jac_v = nl.jac.iter().map(|e| ex(e));
+    let jac_v = nl.jac.iter().map(&ex);
     let (jac, law, w, dy, y0) = (
         nl.get("jac"),
         nl.get("law"),
@@ -626,7 +839,8 @@ pub(super) fn new_body(
     body.extend(quote!(let #law = [#(#law_v),*];));
     // w
     let mut w_v = Vec::new();
-    for (x, e) in nl.elems.iter().enumerate() {
+    for (x, g) in nl.groups.iter().enumerate() {
+        let e = &nl.elems[g[0]];
         for (i, _) in &e.w {
             let j =
                 e.jq.iter()
@@ -637,6 +851,27 @@ pub(super) fn new_body(
         }
     }
     body.extend(quote!(let #w = [#(#w_v),*];));
+    // ef: the element form's stiffnesses, dampings and `M^-1 J^T` per row.
+    let mut ef_fin = quote!();
+    if let Some(efp) = &nl.ef {
+        let mut v: Vec<(usize, TokenStream)> = Vec::new();
+        for g in &efp.groups {
+            if let Some(k) = g.at_k {
+                v.push((k, ex(&g.k)));
+            }
+            if let Some(k) = g.at_c {
+                v.push((k, ex(&g.c)));
+            }
+            for ((i, k), (_, j)) in g.w.iter().zip(&g.jq) {
+                v.push((*k, w_entry(*i, 0, j)));
+            }
+        }
+        v.sort_by_key(|(k, _)| *k);
+        let ef = nl.get("ef");
+        let vals = v.into_iter().map(|(_, t)| t);
+        body.extend(quote!(let #ef = [#(#vals),*];));
+        ef_fin = quote!(&& all_finite(&#ef));
+    }
     // dy
     let mut dy_v = Vec::new();
     for e in nl.dy.iter().filter(|e| e.konst.is_none()) {
@@ -679,7 +914,7 @@ pub(super) fn new_body(
     }
     body.extend(quote! {
         let #y0 = [#(#y0_v),*];
-        if !(all_finite(&#jac) && all_finite(&#law) && all_finite(&#w) && all_finite(&#dy) && all_finite(&#y0)) {
+        if !(all_finite(&#jac) && all_finite(&#law) && all_finite(&#w) && all_finite(&#dy) && all_finite(&#y0) #ef_fin) {
             return ::core::result::Result::Err(ParamError::NonFiniteMatrix);
         }
     });
@@ -688,8 +923,10 @@ pub(super) fn new_body(
 
 /// The fields' initialisers of `Model { .. }`.
 pub(super) fn fields_init(nl: &NlPlan) -> Vec<TokenStream> {
+    let ef: &[&str] = if nl.ef.is_some() { &["ef"] } else { &[] };
     ["jac", "law", "w", "dy", "y0"]
         .into_iter()
+        .chain(ef.iter().copied())
         .map(|f| {
             let (fi, v) = (ident(f), nl.get(f));
             if fi == *v {
@@ -791,6 +1028,57 @@ pub(super) fn lin_note() -> TokenStream {
     quote!(#a #b)
 }
 
+/// The element form's derivative rows: each row's force `p<g>` (stiffness times
+/// compression, damping times its rate, the corrections of its nonlinear elements) and,
+/// per coordinate, the terms `ef[w] * p<g>`. `lets` binds the compressions and forces.
+pub(super) fn ef_rows(
+    nl: &NlPlan,
+    ef: &EfPlan,
+    n: usize,
+    p: Prec,
+) -> (TokenStream, Vec<Vec<TokenStream>>) {
+    let (x, u, j, e) = (ident("x"), ident("u"), ident("j"), ident("ef"));
+    let mut lets = TokenStream::new();
+    if !nl.jac.is_empty() {
+        lets.extend(quote!(let #j = &self.jac;));
+    }
+    lets.extend(quote!(let #e = &self.ef;));
+    let mut rows: Vec<Vec<TokenStream>> = vec![Vec::new(); n];
+    for (gi, g) in ef.groups.iter().enumerate() {
+        let c = quote::format_ident!("c{}", gi);
+        let cd = quote::format_ident!("cd{}", gi);
+        let pg = quote::format_ident!("p{}", gi);
+        let mut terms = Vec::new();
+        if let Some(k) = g.at_k {
+            let v = plus(lin(&g.cx, &x, &j, p), lin(&g.cu, &u, &j, p), p);
+            lets.extend(quote!(let #c = #v;));
+            let k = int(k);
+            terms.push(quote!(#e[#k] * #c));
+        }
+        if let Some(k) = g.at_c {
+            let v = plus(lin(&g.cdx, &x, &j, p), lin(&g.cdu, &u, &j, p), p);
+            lets.extend(quote!(let #cd = #v;));
+            let k = int(k);
+            terms.push(quote!(#e[#k] * #cd));
+        }
+        for &m in &g.nl {
+            let m = int(m);
+            terms.push(quote!(f[#m]));
+        }
+        let v = if terms.is_empty() {
+            p.lit(0.0)
+        } else {
+            quote!(#(#terms)+*)
+        };
+        lets.extend(quote!(let #pg = #v;));
+        for (i, k) in &g.w {
+            let k = int(*k);
+            rows[*i].push(quote!(#e[#k] * #pg));
+        }
+    }
+    (lets, rows)
+}
+
 /// The private helpers of a nonlinear model: `ramp` and, when the static equilibrium is
 /// solved, `solve_pivoted`.
 pub(super) fn helpers(nl: &NlPlan) -> TokenStream {
@@ -808,7 +1096,7 @@ pub(super) fn helpers(nl: &NlPlan) -> TokenStream {
             /// partial pivoting on a column-major `k`. `false` when a pivot is below
             /// `tiny` times the largest entry (no unique solution: a rigid-body mode) or
             /// when an entry or the solution is not finite.
-            #[allow(clippy::needless_range_loop)]
+            #[allow(clippy::needless_range_loop, clippy::manual_swap, clippy::neg_cmp_op_on_partial_ord)]
             fn solve_pivoted<const N: usize>(k: &mut [[Real; N]; N], b: &mut [Real; N], tiny: Real) -> bool {
                 let mut scale: Real = 0.0;
                 for col in k.iter() {
