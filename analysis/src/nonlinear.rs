@@ -441,6 +441,8 @@ pub struct Plant {
     feed: Vec<Feed>,
     /// Per output: the elements whose correction it reads, with their weights.
     out_elems: Vec<Vec<(usize, f64)>>,
+    /// Per output: whether it is the contact force of a lift-off tyre (clamped at 0).
+    clamp: Vec<bool>,
     /// Per switching function: its element and its index among the element's.
     owner: Vec<(usize, usize)>,
 }
@@ -580,14 +582,27 @@ impl Plant {
             .enumerate()
             .filter_map(|(j, v)| v.map(|src| (src, lti.b.column(j).iter().copied().collect())))
             .collect();
+        let y0 = if y0.is_empty() { vec![0.0; p] } else { y0 };
+        // The load of a lift-off tyre (its static load plus its force, the whole
+        // correction) is `max(0, ...)` exactly; in the air its terms cancel to rounding,
+        // which would print as a tiny negative force: clamped at zero.
+        let clamp = (0..p)
+            .map(|o| {
+                y0[o] != 0.0
+                    && out_elems[o].iter().any(|&(k, w)| {
+                        matches!(out[k].law, Law::LiftOff { .. }) && (w - 1.0).abs() < 1e-12
+                    })
+            })
+            .collect();
         Ok(Plant {
+            clamp,
             n,
             nu,
             a: Csr::of(&lti.a),
             b: Csr::of(&lti.b),
             c: Csr::of(&lti.c),
             d: Csr::of(&lti.d),
-            y0: if y0.is_empty() { vec![0.0; p] } else { y0 },
+            y0,
             elements: out,
             switches: sw,
             velocity_of: lti.velocity_of.clone(),
@@ -785,7 +800,11 @@ impl Plant {
         for &(e, w) in &self.out_elems[o] {
             y += w * corr[e];
         }
-        y
+        if self.clamp[o] {
+            y.max(0.0)
+        } else {
+            y
+        }
     }
 
     /// Output `o` at `(x, u)` on the actual branches.

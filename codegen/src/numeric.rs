@@ -194,6 +194,9 @@ pub struct Numeric {
     pub nl: Vec<NlElement>,
     /// Constant output offsets: the static loads of `load` outputs (zero elsewhere).
     pub y0: DVector<f64>,
+    /// Per output: whether it is the contact force of a lift-off tyre, `max(0, ...)`
+    /// exactly, clamped at zero where its terms cancel to rounding in the air.
+    pub clamp: Vec<bool>,
     /// The static equilibrium under gravity (deviation of the unloaded springs), when
     /// the model gives `gravity`: `K q0 = g * gravity`.
     pub q_static: Option<DVector<f64>>,
@@ -309,8 +312,19 @@ impl Numeric {
             }
         }
         let (nl, y0, q_static) = nonlinear(d, values, &chol, ni, no, &k)?;
+        let clamp = d
+            .out_rows
+            .iter()
+            .map(|row| {
+                row.static_load.is_some_and(|ei| {
+                    d.nl.iter()
+                        .any(|e| e.element == ei && matches!(e.law, NlLaw::LiftOff { .. }))
+                })
+            })
+            .collect();
         Ok(Numeric {
             nl,
+            clamp,
             y0,
             q_static,
             values: values.to_vec(),
@@ -372,6 +386,11 @@ impl Numeric {
             let delta = e.correction_at(x, u);
             for (o, w) in y.iter_mut().zip(e.dy.iter()) {
                 *o += w * delta;
+            }
+        }
+        for (o, c) in y.iter_mut().zip(&self.clamp) {
+            if *c {
+                *o = o.max(0.0);
             }
         }
     }

@@ -126,12 +126,9 @@ fn quarter_car_right_hand_side_and_outputs_equal_the_contract_in_every_regime() 
                 y_out[o]
             );
         }
-        // Never negative, but for rounding (the load is the static load plus the
-        // deviation, which cancel to the last bit in the air).
-        assert!(
-            y_out[load] >= -1e-9 * want_y[2].max(1.0),
-            "a contact force is never negative"
-        );
+        // Never negative: in the air the static load and the deviation cancel to
+        // rounding, and the load of a lift-off tyre is clamped at zero.
+        assert!(y_out[load] >= 0.0, "a contact force is never negative");
     }
     assert!(
         regimes.iter().all(|&r| r > 200),
