@@ -25,7 +25,7 @@
 //! # Inputs
 //! The road is evaluated at each stage time (never held over a step): height and
 //! velocity under every road input from [`Placement::at`]. Its edges (a step, the start
-//! and end of each bump, per wheel with its wheelbase delay, [`Profile::breakpoints`]) are
+//! and end of each bump, per wheel with its wheelbase delay, [`Profile::breakpoints`](crate::road::Profile::breakpoints)) are
 //! hard breakpoints: no step crosses one, and a stage at a piece's end reads the
 //! left limit of the road (the piece's own formula). A jump of a road whose velocity is an
 //! input (tyre damping) moves the state by `B_v dh` at the edge, as the linear path does
