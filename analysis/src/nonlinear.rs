@@ -683,6 +683,20 @@ impl Plant {
             .join(", ")
     }
 
+    /// The summed correction (law force minus linearisation) of the elements of one
+    /// kinematic row at `(x, u)`, each on its branches in `side`.
+    #[inline]
+    fn group_correction(&self, g: &Group, x: &[f64], u: &[f64], side: &[bool]) -> f64 {
+        let (c, cd) = g.stretch(x, u);
+        let mut corr = 0.0;
+        for &e in &g.members {
+            let el = &self.elements[e];
+            let f = law_force_on(&el.law, c, cd, &side[el.sw0..el.sw0 + el.ns]);
+            corr += f - (el.lin.0 * c + el.lin.1 * cd);
+        }
+        corr
+    }
+
     /// Compression and rate of element `e` at `(x, u)`.
     #[inline]
     pub fn stretch(&self, e: usize, x: &[f64], u: &[f64]) -> (f64, f64) {
@@ -706,13 +720,7 @@ impl Plant {
             gaxpy(&s.a, x, low);
             gaxpy(&s.b, u, low);
             for (gi, g) in self.groups.iter().enumerate() {
-                let (c, cd) = g.stretch(x, u);
-                let mut corr = 0.0;
-                for &e in &g.members {
-                    let el = &self.elements[e];
-                    let f = law_force_on(&el.law, c, cd, &side[el.sw0..el.sw0 + el.ns]);
-                    corr += f - (el.lin.0 * c + el.lin.1 * cd);
-                }
+                let corr = self.group_correction(g, x, u, side);
                 if corr != 0.0 {
                     for (yi, wi) in low.iter_mut().zip(&s.w[gi * s.nq..(gi + 1) * s.nq]) {
                         *yi += wi * corr;
@@ -724,13 +732,7 @@ impl Plant {
         self.a.mul(x, dx, false);
         self.b.mul(u, dx, true);
         for g in &self.groups {
-            let (c, cd) = g.stretch(x, u);
-            let mut corr = 0.0;
-            for &e in &g.members {
-                let el = &self.elements[e];
-                let f = law_force_on(&el.law, c, cd, &side[el.sw0..el.sw0 + el.ns]);
-                corr += f - (el.lin.0 * c + el.lin.1 * cd);
-            }
+            let corr = self.group_correction(g, x, u, side);
             if corr != 0.0 {
                 g.w.axpy(corr, dx);
             }

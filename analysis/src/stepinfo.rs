@@ -200,6 +200,30 @@ pub struct StepInfo {
 }
 
 impl StepInfo {
+    /// The peak, the final value and the notes, every relative metric still to be filled.
+    fn bare(
+        peak: f64,
+        peak_time: f64,
+        steady_state: f64,
+        notes: Vec<(String, String)>,
+        horizon: f64,
+    ) -> StepInfo {
+        StepInfo {
+            rise_time: None,
+            settling_time: None,
+            settling_time_peak_error: None,
+            overshoot: None,
+            undershoot: None,
+            peak,
+            peak_time,
+            steady_state,
+            settling_min: None,
+            settling_max: None,
+            notes,
+            horizon,
+        }
+    }
+
     /// A final value equal to the initial one (zero to working precision): the metrics
     /// relative to `|yfinal - yinit|` are undefined, each with the reason.
     fn final_value_zero(&mut self) {
@@ -816,20 +840,7 @@ pub fn stepinfo(
             (y_min.abs(), t_min)
         };
         let span = yfinal - yinit;
-        let mut info = StepInfo {
-            rise_time: None,
-            settling_time: None,
-            settling_time_peak_error: None,
-            overshoot: None,
-            undershoot: None,
-            peak,
-            peak_time,
-            steady_state: yfinal,
-            settling_min: None,
-            settling_max: None,
-            notes,
-            horizon,
-        };
+        let mut info = StepInfo::bare(peak, peak_time, yfinal, notes, horizon);
         // Settling against the peak error (defined unless the response is constant).
         let pe = ys
             .iter()
@@ -1035,20 +1046,7 @@ pub fn from_samples(
     } else {
         (y_min.abs(), t_min)
     };
-    let mut info = StepInfo {
-        rise_time: None,
-        settling_time: None,
-        settling_time_peak_error: None,
-        overshoot: None,
-        undershoot: None,
-        peak,
-        peak_time,
-        steady_state: yfinal,
-        settling_min: None,
-        settling_max: None,
-        notes: Vec::new(),
-        horizon,
-    };
+    let mut info = StepInfo::bare(peak, peak_time, yfinal, Vec::new(), horizon);
     // The last time |y - yfinal| leaves a band, interpolated on the edge it crosses.
     let settle = |band: f64| -> f64 {
         match (0..n).rev().find(|&k| (y[k] - yfinal).abs() > band) {
