@@ -16,6 +16,7 @@
 
 use analysis::lti::Lti;
 use analysis::sim::{output_indices, simulate, Grid, Method};
+use analysis::FromEvaluated;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{DMatrix, DVector};
 

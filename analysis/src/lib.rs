@@ -1,46 +1,51 @@
 //! # analysis: what a suspension engineer runs every day
 //!
-//! Road profiles, time responses, step metrics, modes, frequency responses, ride
-//! comfort, parameter sweeps, plots and the thesis study report, all on the numeric
-//! state space of a model (the runtime path of `codegen`).
+//! The analyses of a model written in the language: this crate turns a derived and
+//! evaluated model ([`codegen::Evaluated`]) into the numeric vehicle ([`FromEvaluated`])
+//! that the numeric crates read, and re-exports them under one roof:
+//! - [`road`] (`sprung-road`): road profiles, ISO 8608 random roads;
+//! - [`lti`], [`sim`], [`stepinfo`], [`ode`] (`sprung-lti`): the LTI toolbox, which knows
+//!   no vehicles;
+//! - [`vehicle`], [`modes`], [`labels`], [`frf`], [`spectral`], [`comfort`] and the core of
+//!   [`sweep`] (`sprung-ride`): ride analyses of a numeric vehicle.
+//!
+//! Its own modules sit on top: [`sweep`] over a model's parameters, the simulation of
+//! models with nonlinear elements ([`nonlinear`], [`nlstep`]), plots ([`plot`]) and the
+//! thesis study ([`report`]).
 //!
 //! A road, a simulation over it and the step metrics of the quarter car:
 //!
 //! ```
-//! use analysis::{lti::Lti, road, sim, stepinfo};
+//! use analysis::{lti::Lti, road, sim, stepinfo, vehicle::Vehicle, FromEvaluated};
 //! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/qcm.sprung");
 //! let ev = codegen::evaluate_file(std::path::Path::new(path), &[]).unwrap();
-//! let lti = Lti::from_evaluated(&ev);
+//! let car = Vehicle::from_evaluated(&ev);
+//! let lti = &car.lti;
 //!
 //! // A 10 cm bump, 3.7 m long, driven over at 10 m/s: the body's displacement.
 //! let bump = road::parse("bump:h=0.1,l=3.7").unwrap();
-//! let xs = sim::output_indices(&lti, &["xs".to_string()]).unwrap();
+//! let xs = sim::output_indices(lti, &["xs".to_string()]).unwrap();
 //! let run = sim::RoadRun::default();
-//! let r = sim::simulate_road(&ev.model, &ev.numeric.values, &lti, &bump, &xs, &run).unwrap();
+//! let r = sim::simulate_road(&car.placement(), lti, &bump, &xs, &run).unwrap();
 //! let peak = r.column("xs").unwrap().iter().fold(0.0f64, |m, v| m.max(v.abs()));
 //! assert!(peak > 0.05 && peak < 0.2, "peak body displacement {peak} m");
 //!
 //! // A 10 cm road step: the body settles at the step's height (MATLAB `stepinfo`).
 //! let o = stepinfo::StepOptions { amplitude: 0.1, ..Default::default() };
 //! let (y, body) = (lti.input_index("y").unwrap(), lti.output_index("xs").unwrap());
-//! let info = stepinfo::stepinfo(&lti, y, body, &o).unwrap();
+//! let info = stepinfo::stepinfo(lti, y, body, &o).unwrap();
 //! assert!((info.steady_state - 0.1).abs() < 1e-9);
 //! assert!(info.overshoot.unwrap() > 0.0 && info.rise_time.unwrap() < 0.5);
 //! ```
 
-pub mod labels;
-pub mod modes;
+mod bridge;
 pub mod nlstep;
 pub mod nonlinear;
-pub mod ode;
-
-pub mod comfort;
-pub mod frf;
-pub mod lti;
 pub mod plot;
 pub mod report;
-pub mod road;
-pub mod sim;
-pub mod spectral;
-pub mod stepinfo;
 pub mod sweep;
+
+pub use bridge::{lti_from_parts, placement, road_names, vehicle_from_parts, FromEvaluated};
+pub use sprung_lti::{lti, ode, sim, stepinfo};
+pub use sprung_ride::{comfort, frf, labels, modes, spectral, vehicle};
+pub use sprung_road as road;

@@ -112,6 +112,7 @@ pub fn step_metrics(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::FromEvaluated;
 
     fn plant(file: &str) -> (Lti, Plant) {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))

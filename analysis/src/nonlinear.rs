@@ -619,7 +619,7 @@ impl Plant {
     }
 
     /// The plant of an evaluated model, with the outputs of `lti` (coordinates, then the
-    /// named outputs: [`Lti::from_evaluated`]); the element and offset weights of each
+    /// named outputs: [`crate::FromEvaluated`]); the element and offset weights of each
     /// named output are found by name.
     ///
     /// # Errors
@@ -1470,7 +1470,7 @@ pub fn simulate_road_with(
     }
     let Grid { dt, duration, .. } = run.grid;
     check_grid(dt, duration, outputs.len())?;
-    let place = Placement::of(model, values);
+    let place = crate::placement(model, values);
     let nr = model.roads.len();
     let wheelbase = place.delay.iter().copied().fold(0.0, f64::max);
     let tracks = road

@@ -328,7 +328,7 @@ impl Study {
         let num = self.numeric(set)?;
         Ok((
             num.values.clone(),
-            Lti::from_parts(&self.model, &self.d, &num),
+            crate::lti_from_parts(&self.model, &self.d, &num),
         ))
     }
 
@@ -366,7 +366,7 @@ impl Study {
     /// The distance from the front-most to the rear-most road input at the model's
     /// values (the wheelbase the road delays use), m.
     fn wheelbase(&self) -> f64 {
-        road::Placement::of(&self.model, &self.model.defaults())
+        crate::placement(&self.model, &self.model.defaults())
             .delay
             .iter()
             .copied()
@@ -392,7 +392,8 @@ impl Study {
     fn mode_of(&self, set: &[(&str, f64)], coord: &str) -> R<(f64, f64)> {
         let c = self.coord(coord)?;
         let num = self.numeric(set)?;
-        let labels = crate::labels::coord_labels(&self.model, &num.values);
+        let labels =
+            crate::labels::coord_labels(&crate::vehicle_from_parts(&self.model, &self.d, &num));
         let modes =
             crate::modes::modes_of(&num.m, &num.k, &num.a, &labels, false).map_err(|source| {
                 ReportError::Modes {
@@ -566,8 +567,13 @@ fn road_resp(
         tracks,
     };
     let oi = idx(lti, outs)?;
-    let resp = sim::simulate_road(&st.model, values, lti, &r, &oi, &run)?;
-    let h = sim::road_heights(&st.model, values, &r, &run)?;
+    let resp = sim::simulate_road(&crate::placement(&st.model, values), lti, &r, &oi, &run)?;
+    let h = sim::road_heights(
+        &crate::placement(&st.model, values),
+        &crate::road_names(&st.model),
+        &r,
+        &run,
+    )?;
     Ok((resp, h))
 }
 
@@ -1009,7 +1015,7 @@ impl Keep {
 fn plant(st: &Study, keep: Keep) -> R<(Vec<f64>, Lti, crate::nonlinear::Plant)> {
     let mut num = st.numeric(&[])?;
     num.nl.retain(|e| keep.keeps(&e.law));
-    let lti = Lti::from_parts(&st.model, &st.d, &num);
+    let lti = crate::lti_from_parts(&st.model, &st.d, &num);
     let ev = codegen::Evaluated {
         model: st.model.clone(),
         derivation: st.d.clone(),

@@ -14,6 +14,7 @@ use analysis::nonlinear::{self, Law, NlMethod, Plant};
 use analysis::ode::{self, Observer, System};
 use analysis::road::{self, Tracks};
 use analysis::sim::{self, Grid, Method, Response, RoadRun};
+use analysis::FromEvaluated;
 use serde_json::Value;
 
 fn model_path(name: &str) -> std::path::PathBuf {
@@ -262,7 +263,14 @@ fn linear_vs_nonlinear(model: &str, set: &[(&str, f64)], spec: &str, speed: f64)
     };
     let road = road::parse(spec).unwrap();
     let values = ev.numeric.values.clone();
-    let lin = sim::simulate_road(&ev.model, &values, &lti, &road, &outs, &rr).unwrap();
+    let lin = sim::simulate_road(
+        &analysis::placement(&ev.model, &values),
+        &lti,
+        &road,
+        &outs,
+        &rr,
+    )
+    .unwrap();
     let nl = nonlinear::simulate_road(
         &ev.model,
         &values,

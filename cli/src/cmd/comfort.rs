@@ -1,6 +1,7 @@
 //! `sprung comfort`: ISO 2631-1 ride comfort, suspension working space and dynamic tyre
 //! load on a random road.
 
+use analysis::{vehicle::Vehicle, FromEvaluated};
 use std::path::PathBuf;
 
 use analysis::comfort::{self, ComfortOptions, TimeOptions, Weighting};
@@ -78,7 +79,8 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
     crate::common::warn_road_placement(&ev.model, ctx);
     crate::common::note_linearised(&ev.model, "comfort (a spectral analysis)", ctx);
-    let tracks = tracks.unwrap_or_else(|| road::default_tracks(&ev.model, &ev.numeric.values));
+    let car = Vehicle::from_evaluated(&ev);
+    let tracks = tracks.unwrap_or_else(|| road::default_tracks(&car.placement()));
     let opt = ComfortOptions {
         speed: a.speed,
         output: a.output.clone(),
@@ -90,7 +92,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             seed: a.seed,
         }),
     };
-    let c = comfort::comfort(&ev, &spec, &opt)
+    let c = comfort::comfort(&car, &spec, &opt)
         .map_err(|e| Failure::input(crate::common::in_file(&ev.model.file, &e.to_string())))?;
     if let Some(path) = &a.plot {
         c.psd_plot(path).map_err(|e| Failure::input(e.message))?;

@@ -1,5 +1,6 @@
 //! `sprung frf`: frequency response (Bode) from one input to one output.
 
+use analysis::{vehicle::Vehicle, FromEvaluated};
 use std::path::PathBuf;
 
 use analysis::frf::{self, Curve, Frf};
@@ -102,13 +103,14 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         if curves.is_empty() {
             crate::common::note_linearised(&ev.model, "the frequency response", ctx);
         }
-        if let Err(e) = analysis::lti::Lti::from_evaluated(&ev).check_stable() {
+        let car = Vehicle::from_evaluated(&ev);
+        if let Err(e) = car.lti.check_stable() {
             ctx.warn(&format!(
                 "{}: warning: {e}; the frequency response then describes no steady state",
                 ev.model.file
             ));
         }
-        let r = frf::frf(&ev, &a.input, &a.output, &grid)
+        let r = frf::frf(&car, &a.input, &a.output, &grid)
             .map_err(|e| Failure::input(crate::common::in_file(&ev.model.file, &e.to_string())))?;
         title = format!("{}: {} -> {}", ev.model.name, r.input, r.output);
         curves.push((label, r));

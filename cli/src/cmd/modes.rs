@@ -1,5 +1,6 @@
 //! `sprung modes`: natural frequencies, damping ratios and mode shapes.
 
+use analysis::{vehicle::Vehicle, FromEvaluated};
 use clap::ValueEnum;
 
 use crate::common::{evaluate, Ctx, Failure, ModelArgs};
@@ -30,7 +31,7 @@ pub struct Args {
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
     crate::common::note_linearised(&ev.model, "modes", ctx);
-    let md = analysis::modes::modes(&ev, a.undamped)
+    let md = analysis::modes::modes(&Vehicle::from_evaluated(&ev), a.undamped)
         .map_err(|e| Failure::input(crate::common::in_file(&ev.model.file, &e.to_string())))?;
     Ok(match a.format {
         Format::Text => md.to_text(),

@@ -57,7 +57,7 @@ pub fn tracks_or_default(
     values: &[f64],
 ) -> analysis::road::Tracks {
     t.map_or_else(
-        || analysis::road::default_tracks(model, values),
+        || analysis::road::default_tracks(&analysis::placement(model, values)),
         analysis::road::Tracks::from,
     )
 }
@@ -128,7 +128,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let fail = |e: String| Failure::input(crate::common::in_file(&file, &e));
     let road = analysis::road::parse(&a.road).map_err(|e| fail(e.to_string()))?;
     crate::common::warn_road_placement(&ev.model, ctx);
-    let lti = analysis::lti::Lti::from_evaluated(&ev);
+    let lti = <analysis::lti::Lti as analysis::FromEvaluated>::from_evaluated(&ev);
     let outs = analysis::sim::output_indices(&lti, &a.outputs).map_err(|e| fail(e.to_string()))?;
     let dt = a.dt.unwrap_or(ev.model.sample_time);
     let nonlinear = ev.numeric.is_nonlinear();
@@ -185,12 +185,23 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         }
         nr.response
     } else {
-        analysis::sim::simulate_road(&ev.model, values, &lti, &road, &outs, &run)
-            .map_err(|e| fail(e.to_string()))?
+        analysis::sim::simulate_road(
+            &analysis::placement(&ev.model, values),
+            &lti,
+            &road,
+            &outs,
+            &run,
+        )
+        .map_err(|e| fail(e.to_string()))?
     };
     if let Some(p) = &a.plot {
-        let heights = analysis::sim::road_heights(&ev.model, values, &road, &run)
-            .map_err(|e| fail(e.to_string()))?;
+        let heights = analysis::sim::road_heights(
+            &analysis::placement(&ev.model, values),
+            &analysis::road_names(&ev.model),
+            &road,
+            &run,
+        )
+        .map_err(|e| fail(e.to_string()))?;
         let charts = response_charts(
             &format!("{} on {} at {} m/s", ev.model.name, a.road, a.speed),
             &r,

@@ -1,5 +1,6 @@
 //! `sprung stepinfo`: step-response metrics as MATLAB's `stepinfo` defines them.
 
+use analysis::{lti::Lti, FromEvaluated};
 use clap::ValueEnum;
 
 use crate::common::{evaluate, Ctx, Failure, ModelArgs};
@@ -42,7 +43,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
     let file = ev.model.file.clone();
     let fail = |e: String| Failure::input(crate::common::in_file(&file, &e));
-    let lti = analysis::lti::Lti::from_evaluated(&ev);
+    let lti = Lti::from_evaluated(&ev);
     let input = match &a.input {
         Some(n) => lti
             .input_index(n)

@@ -180,9 +180,15 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         },
     };
     let total: usize = spec.vary.iter().map(|v| v.values.len()).product();
-    let pb = analysis::sweep::terminal_progress(total, 200);
-    let r = analysis::sweep::sweep_with_road(&model, &spec, road.as_ref(), pb.as_ref())
-        .map_err(|e| fail(e.to_string()))?;
+    let pb = terminal_progress(total, 200);
+    let tick = pb.clone().map(|p| move || p.inc(1));
+    let r = analysis::sweep::sweep_with_road(
+        &model,
+        &spec,
+        road.as_ref(),
+        tick.as_ref().map(|t| t as &(dyn Fn() + Sync)),
+    )
+    .map_err(|e| fail(e.to_string()))?;
     if let Some(p) = pb {
         p.finish_and_clear();
     }
@@ -197,4 +203,24 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             s
         }
     })
+}
+
+/// A progress bar on stderr for `total` combinations, only when stderr is a terminal
+/// and the sweep has at least `min` combinations (the library reports progress through
+/// a callback; drawing it is the command's job).
+fn terminal_progress(total: usize, min: usize) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if total < min || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let pb = indicatif::ProgressBar::with_draw_target(
+        Some(total as u64),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} combinations, {eta} left")
+    {
+        pb.set_style(style);
+    }
+    Some(pb)
 }

@@ -8,7 +8,10 @@
 //! - [`modp`]: exact evaluation of those polynomials modulo the prime `2^61 - 1` at a point
 //!   in general position, and exact ranks there, for the language's structural checks
 //!   (rigid-body modes, rank): exact arithmetic where the old checks used floating point
-//!   and tolerances.
+//!   and tolerances;
+//! - [`names::did_you_mean`]: the typo suggestion of every "unknown name" message (the one
+//!   thing here that is not algebra: it must sit below both the language and the numeric
+//!   crates).
 //!
 //! ```
 //! use exact::{Expr, Rational};
@@ -22,6 +25,7 @@
 
 pub mod expr;
 pub mod modp;
+pub mod names;
 pub mod rational;
 
 pub use expr::{Expr, Mono, Overflow};

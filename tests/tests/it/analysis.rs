@@ -1,6 +1,7 @@
 //! `sprung road`, `simulate`, `stepinfo`, `sweep` and `report` end to end.
 
 use crate::common::{root, sprung, sprung_ok};
+use analysis::FromEvaluated;
 
 fn temp(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("sprung-it-{}-{name}", std::process::id()));

@@ -8,6 +8,7 @@
 //! the emitted Padé (6, 6) with scaling to norm 1/2 and nalgebra's `exp` square a different
 //! number of times, and each squaring doubles the rounding error.
 
+use analysis::FromEvaluated;
 use nalgebra::{DMatrix, DVector};
 
 use crate::common::{model_path, sprung_ok};

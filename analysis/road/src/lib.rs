@@ -1282,13 +1282,13 @@ pub struct Placement {
 }
 
 impl Placement {
-    /// From a model's road positions at parameter values.
-    pub fn of(model: &model_dsl::Model, values: &[f64]) -> Placement {
-        let xs: Vec<f64> = model.roads.iter().map(|r| r.x.eval(values)).collect();
-        let front = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    /// From the `(x, y)` positions of the road inputs' contacts, m (forward and left
+    /// positive).
+    pub fn from_positions(pos: &[(f64, f64)]) -> Placement {
+        let front = pos.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
         Placement {
-            delay: xs.iter().map(|x| front - x).collect(),
-            right: model.roads.iter().map(|r| r.y.eval(values) < 0.0).collect(),
+            delay: pos.iter().map(|p| front - p.0).collect(),
+            right: pos.iter().map(|p| p.1 < 0.0).collect(),
         }
     }
 
@@ -1326,8 +1326,8 @@ impl Placement {
 /// for a model with left and right tracks (a real road; [`Tracks::Identical`] would leave
 /// its roll exactly unexcited), [`Tracks::Identical`] for a single-track model (where
 /// the relation does not matter).
-pub fn default_tracks(model: &model_dsl::Model, values: &[f64]) -> Tracks {
-    if Placement::of(model, values).two_tracks() {
+pub fn default_tracks(place: &Placement) -> Tracks {
+    if place.two_tracks() {
         Tracks::Coherent
     } else {
         Tracks::Identical
@@ -1742,23 +1742,30 @@ mod tests {
 
     #[test]
     fn coherent_tracks_by_default_only_with_left_and_right_roads() {
-        for (name, want) in [
-            ("qcm", Tracks::Identical),
-            ("bcm", Tracks::Identical),
-            ("hcm", Tracks::Coherent),
-            ("fcm", Tracks::Coherent),
-        ] {
-            let p = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
-            let m = model_dsl::load(Path::new(&p)).unwrap();
-            assert_eq!(default_tracks(&m, &m.defaults()), want, "{name}");
+        // The contacts of the quarter, bicycle, half and full cars (the bundled models'
+        // positions; analysis's tests read them from the files).
+        let qcm = [(0.0, 0.0)];
+        let bcm = [(1.2, 0.0), (-1.6, 0.0)];
+        let hcm = [(0.0, 0.75), (0.0, -0.75)];
+        let fcm = [(1.2, 0.75), (1.2, -0.75), (-1.6, 0.75), (-1.6, -0.75)];
+        let want = [
+            Tracks::Identical,
+            Tracks::Identical,
+            Tracks::Coherent,
+            Tracks::Coherent,
+        ];
+        for (pos, want) in [&qcm[..], &bcm, &hcm, &fcm].into_iter().zip(want) {
+            assert_eq!(
+                default_tracks(&Placement::from_positions(pos)),
+                want,
+                "{pos:?}"
+            );
         }
     }
 
     #[test]
     fn rear_input_is_delayed_by_the_wheelbase() {
-        let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/bcm.sprung");
-        let m = model_dsl::load(Path::new(p)).unwrap();
-        let pl = Placement::of(&m, &m.defaults());
+        let pl = Placement::from_positions(&[(1.2, 0.0), (-1.6, 0.0)]);
         assert_relative_eq!(pl.delay[0], 0.0);
         assert_relative_eq!(pl.delay[1], 2.8, epsilon = 1e-12);
         let tp = parse("step:0.1")

@@ -19,8 +19,7 @@ use std::f64::consts::PI;
 use std::fmt;
 use std::path::Path;
 
-use codegen::Evaluated;
-use model_dsl::Var;
+use crate::vehicle::{Var, Vehicle};
 use nalgebra::{Complex, DMatrix, DVector};
 
 /// A complex scalar.
@@ -84,9 +83,9 @@ impl Excitation {
 
 /// The names every output can be asked for: the model's outputs, then the coordinates
 /// not shadowed by an output of the same name.
-pub fn output_names(ev: &Evaluated) -> Vec<String> {
-    let mut v: Vec<String> = ev.model.outputs.iter().map(|o| o.name.clone()).collect();
-    for c in &ev.model.coords {
+pub fn output_names(ev: &Vehicle) -> Vec<String> {
+    let mut v: Vec<String> = ev.outputs.iter().map(|o| o.name.clone()).collect();
+    for c in &ev.coords {
         if !v.contains(&c.name) {
             v.push(c.name.clone());
         }
@@ -96,31 +95,31 @@ pub fn output_names(ev: &Evaluated) -> Vec<String> {
 
 /// The input names: road displacements, road velocities `y'` (when the model has them),
 /// actuator forces.
-pub fn input_names(ev: &Evaluated) -> Vec<String> {
-    ev.derivation.inputs()
+pub fn input_names(ev: &Vehicle) -> Vec<String> {
+    ev.inputs().to_vec()
 }
 
 /// An output by name: a model output, or a coordinate (its displacement).
 ///
 /// # Errors
 /// An unknown name; the message lists the known ones.
-pub fn probe(ev: &Evaluated, name: &str) -> Result<Probe, FreqError> {
-    let num = &ev.numeric;
-    let n = ev.model.coords.len();
-    if let Some(o) = ev.model.outputs.iter().position(|o| o.name == name) {
+pub fn probe(ev: &Vehicle, name: &str) -> Result<Probe, FreqError> {
+    let num = ev;
+    let n = ev.coords.len();
+    if let Some(o) = ev.outputs.iter().position(|o| o.name == name) {
         return Ok(Probe {
             name: name.to_string(),
-            unit: ev.model.outputs[o].unit.clone(),
+            unit: ev.outputs[o].unit.clone(),
             c: num.cy.row(o).transpose(),
             d: num.dy.row(o).transpose(),
         });
     }
-    if let Some(i) = ev.model.coord_index(name) {
+    if let Some(i) = ev.coord_index(name) {
         let mut c = DVector::zeros(2 * n);
         c[i] = 1.0;
         return Ok(Probe {
             name: name.to_string(),
-            unit: ev.model.coords[i].unit().to_string(),
+            unit: ev.coords[i].unit().to_string(),
             c,
             d: DVector::zeros(num.b.ncols()),
         });
@@ -138,45 +137,38 @@ pub fn probe(ev: &Evaluated, name: &str) -> Result<Probe, FreqError> {
 ///
 /// # Errors
 /// A road-velocity term the state space does not carry as an input.
-pub fn element_probe(
-    ev: &Evaluated,
-    e: usize,
-    force: bool,
-    name: &str,
-) -> Result<Probe, FreqError> {
-    let el = &ev.model.elements[e];
-    let v = &ev.numeric.values;
-    let n = ev.model.coords.len();
-    let ni = ev.numeric.b.ncols();
+pub fn element_probe(ev: &Vehicle, e: usize, force: bool, name: &str) -> Result<Probe, FreqError> {
+    let el = &ev.elements[e];
+    let n = ev.coords.len();
+    let ni = ev.b.ncols();
     let mut c = DVector::zeros(2 * n);
     let mut d = DVector::zeros(ni);
     let k = if force {
-        -el.stiffness.as_ref().map_or(0.0, |k| k.eval(v))
+        -el.stiffness.unwrap_or(0.0)
     } else {
         1.0
     };
     let damp = if force {
-        -el.damping.as_ref().map_or(0.0, |c| c.eval(v))
+        -el.damping.unwrap_or(0.0)
     } else {
         0.0
     };
-    for (var, coef) in &el.stretch.terms {
-        let a = coef.eval(v);
+    for &(var, a) in &el.stretch {
         match var {
             Var::Coord(i) => {
-                c[*i] += k * a;
-                c[n + *i] += damp * a;
+                c[i] += k * a;
+                c[n + i] += damp * a;
             }
             Var::Road(r) => {
-                d[*r] += k * a;
+                d[r] += k * a;
                 if damp != 0.0 {
-                    let Some(x) = ev.derivation.vel_inputs.iter().position(|j| j == r) else {
+                    let Some(x) = ev.vel_inputs.iter().position(|&j| j == r) else {
                         return Err(FreqError::new(format!(
                             "element `{}`: the velocity of road `{}` is not a state-space input",
-                            el.name, ev.model.roads[*r].name
+                            el.name, ev.roads[r].name
                         )));
                     };
-                    d[ev.model.roads.len() + x] += damp * a;
+                    d[ev.roads.len() + x] += damp * a;
                 }
             }
         }
@@ -185,7 +177,7 @@ pub fn element_probe(
         name: name.to_string(),
         unit: if force {
             "N".to_string()
-        } else if el.stretch_dim == model_dsl::units::Dim::ONE {
+        } else if el.angular {
             "rad".to_string()
         } else {
             "m".to_string()
@@ -200,7 +192,7 @@ pub fn element_probe(
 ///
 /// # Errors
 /// An unknown name; the message lists the known ones.
-pub fn excitation(ev: &Evaluated, name: &str) -> Result<Excitation, FreqError> {
+pub fn excitation(ev: &Vehicle, name: &str) -> Result<Excitation, FreqError> {
     let names = input_names(ev);
     let Some(index) = names.iter().position(|x| x == name) else {
         return Err(FreqError::new(format!(
@@ -209,11 +201,10 @@ pub fn excitation(ev: &Evaluated, name: &str) -> Result<Excitation, FreqError> {
             crate::lti::suggestion(name, &names)
         )));
     };
-    let nr = ev.model.roads.len();
-    let nv = ev.derivation.vel_inputs.len();
+    let nr = ev.roads.len();
+    let nv = ev.vel_inputs.len();
     let (unit, velocity) = if index < nr {
         let v = ev
-            .derivation
             .vel_inputs
             .iter()
             .position(|&j| j == index)
@@ -300,12 +291,12 @@ pub fn state_response(
 /// # Errors
 /// See [`state_response`].
 pub fn responses(
-    ev: &Evaluated,
+    ev: &Vehicle,
     probes: &[&Probe],
     u: &DMatrix<C64>,
     w: f64,
 ) -> Result<DMatrix<C64>, FreqError> {
-    let num = &ev.numeric;
+    let num = ev;
     let x = state_response(&num.a, &num.b, u, w)?;
     let mut h = DMatrix::from_element(probes.len(), u.ncols(), C64::new(0.0, 0.0));
     for (p, pr) in probes.iter().enumerate() {
@@ -371,10 +362,10 @@ pub fn unwrap_deg(p: &[f64]) -> Vec<f64> {
 ///
 /// # Errors
 /// An unknown input or output name, or a singular `jw I - A` on the grid.
-pub fn frf(ev: &Evaluated, input: &str, output: &str, freq_hz: &[f64]) -> Result<Frf, FreqError> {
+pub fn frf(ev: &Vehicle, input: &str, output: &str, freq_hz: &[f64]) -> Result<Frf, FreqError> {
     let ex = excitation(ev, input)?;
     let pr = probe(ev, output)?;
-    let ni = ev.numeric.b.ncols();
+    let ni = ev.b.ncols();
     let mut h = Vec::with_capacity(freq_hz.len());
     for &f in freq_hz {
         let w = 2.0 * PI * f;
@@ -690,158 +681,4 @@ fn draw_bode<DB: plotters::prelude::DrawingBackend>(
         root.present().map_err(|e| err(&e))?;
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use approx::assert_relative_eq;
-
-    fn eval(name: &str) -> Evaluated {
-        let path = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
-        codegen::evaluate_file(Path::new(&path), &[]).expect("model evaluates")
-    }
-
-    #[test]
-    fn one_dof_base_excitation_matches_the_closed_form() {
-        // A mass on a spring and damper to the road: |X/Y| = sqrt((k^2 + (c w)^2) /
-        // ((k - m w^2)^2 + (c w)^2)); the damper makes the road velocity an input.
-        let src = "model one; param m: kg = 100; param k: N/m = 40000; param c: N*s/m = 800;\n\
-                   mass x = m; road y; tyre t: x -- y = k, damping c;\n";
-        let ev = codegen::evaluate_source(src, "one.sprung", &[]).expect("evaluates");
-        assert_eq!(input_names(&ev), ["y", "y'"]);
-        let grid = log_grid(0.1, 100.0, 61).unwrap();
-        let r = frf(&ev, "y", "x", &grid).unwrap();
-        let (m, k, c) = (100.0, 40000.0, 800.0);
-        for (f, h) in grid.iter().zip(&r.h) {
-            let w = 2.0 * PI * f;
-            let want = C64::new(k, c * w) / C64::new(k - m * w * w, c * w);
-            assert_relative_eq!(h.re, want.re, epsilon = 1e-9 * want.norm());
-            assert_relative_eq!(h.im, want.im, epsilon = 1e-9 * want.norm());
-        }
-        let fn_hz = (k / m).sqrt() / (2.0 * PI);
-        let (fp, _) = r.peaks()[0];
-        assert!((fp - fn_hz).abs() < 0.15 * fn_hz, "peak {fp} vs {fn_hz}");
-    }
-
-    #[test]
-    fn quarter_car_transmissibility() {
-        let ev = eval("qcm");
-        let grid = log_grid(1e-3, 200.0, 400).unwrap();
-        let r = frf(&ev, "y", "xs", &grid).unwrap();
-        // Static: the body follows the road.
-        assert_relative_eq!(r.magnitude[0], 1.0, epsilon = 1e-5);
-        assert!(r.phase_deg[0].abs() < 0.1);
-        // Peaks near the damped natural frequencies of the modes.
-        let md = crate::modes::modes(&ev, false).unwrap();
-        let body = md.modes[0].frequency_hz;
-        let peaks = r.peaks();
-        assert!(
-            peaks.iter().any(|(f, _)| (f / body - 1.0).abs() < 0.15),
-            "{peaks:?} vs {body}"
-        );
-        // Roll-off: above the wheel hop the transmissibility falls as 1/f^3 or faster
-        // without tyre damping (body behind two spring-mass stages, damper in between).
-        let a = r.magnitude[r.magnitude.len() - 40];
-        let b = *r.magnitude.last().unwrap();
-        let ratio = grid[grid.len() - 1] / grid[grid.len() - 40];
-        let slope = (b / a).ln() / ratio.ln();
-        assert!(slope < -2.8 && slope > -4.2, "slope {slope}");
-        // The wheel sees its own hop: wheel transmissibility peaks near the wheel mode.
-        let rw = frf(&ev, "y", "xu", &grid).unwrap();
-        let wheel = md.modes[1].frequency_hz;
-        assert!(rw
-            .peaks()
-            .iter()
-            .any(|(f, _)| (f / wheel - 1.0).abs() < 0.15));
-    }
-
-    #[test]
-    fn outputs_with_feedthrough_and_actuators() {
-        let ev = eval("qcm");
-        // The tyre force at 0 Hz is zero (the body follows the road); the travel too.
-        let grid = [1e-4, 1.0];
-        let r = frf(&ev, "y", "tyre_force", &grid).unwrap();
-        assert!(r.magnitude[0] < 1e-3, "{}", r.magnitude[0]);
-        // Body acceleration = -w^2 times body displacement at every frequency.
-        let grid = log_grid(0.5, 50.0, 20).unwrap();
-        let a = frf(&ev, "y", "body_acc", &grid).unwrap();
-        let x = frf(&ev, "y", "xs", &grid).unwrap();
-        for (i, f) in grid.iter().enumerate() {
-            let w = 2.0 * PI * f;
-            let want = -x.h[i] * (w * w);
-            assert_relative_eq!(a.h[i].re, want.re, epsilon = 1e-8 * want.norm());
-            assert_relative_eq!(a.h[i].im, want.im, epsilon = 1e-8 * want.norm());
-        }
-        let act = eval("qcm-active");
-        let r = frf(&act, "u", "xs", &[1e-4]).unwrap();
-        // A static actuator force f acts between body and wheel, so the tyre carries no
-        // net change: the wheel stays and the body rises by f/ks.
-        assert_relative_eq!(r.magnitude[0], 1.0 / 21000.0, max_relative = 1e-4);
-        let w = frf(&act, "u", "xu", &[1e-4]).unwrap();
-        assert!(w.magnitude[0] < 1e-9, "{}", w.magnitude[0]);
-        assert!(frf(&ev, "nope", "xs", &grid).is_err());
-        let e = frf(&ev, "y", "nope", &grid).unwrap_err();
-        assert!(e.message.contains("body_acc"), "{}", e.message);
-    }
-
-    #[test]
-    fn element_probes_match_model_outputs() {
-        let ev = eval("fcm");
-        let ti = ev
-            .model
-            .elements
-            .iter()
-            .position(|e| e.name == "tyre_rl")
-            .unwrap();
-        let p = element_probe(&ev, ti, true, "f").unwrap();
-        let q = probe(&ev, "tyre_force_rl").unwrap();
-        assert!((&p.c - &q.c).norm() < 1e-9 * q.c.norm());
-        assert!((&p.d - &q.d).norm() < 1e-9 * q.d.norm().max(1.0));
-        let si = ev
-            .model
-            .elements
-            .iter()
-            .position(|e| e.name == "susp_fl")
-            .unwrap();
-        let p = element_probe(&ev, si, false, "s").unwrap();
-        let q = probe(&ev, "travel_fl").unwrap();
-        assert!((&p.c - &q.c).norm() < 1e-12);
-    }
-
-    #[test]
-    fn unwrap_and_grid() {
-        assert_eq!(unwrap_deg(&[170.0, -170.0, -10.0]), [170.0, 190.0, 350.0]);
-        let g = log_grid(0.1, 100.0, 4).unwrap();
-        assert_relative_eq!(g[1], 1.0, epsilon = 1e-12);
-        assert_eq!(g[3], 100.0);
-        assert!(log_grid(0.0, 1.0, 10).is_err());
-        assert!(log_grid(1.0, 1.0, 10).is_err());
-        assert!(log_grid(1.0, 2.0, 1).is_err());
-    }
-
-    #[test]
-    fn bode_plot_is_an_svg_with_every_curve() {
-        let ev = eval("qcm");
-        let grid = log_grid(0.1, 100.0, 50).unwrap();
-        let r = frf(&ev, "y", "xs", &grid).unwrap();
-        let r2 = frf(&ev, "y", "xu", &grid).unwrap();
-        let svg = bode_svg(
-            "qcm",
-            &[
-                Curve {
-                    label: "body".into(),
-                    frf: &r,
-                },
-                Curve {
-                    label: "wheel".into(),
-                    frf: &r2,
-                },
-            ],
-        )
-        .unwrap();
-        assert!(svg.starts_with("<svg"));
-        assert!(svg.contains("body") && svg.contains("wheel"));
-        assert!(svg.matches("<polyline").count() >= 4);
-    }
 }

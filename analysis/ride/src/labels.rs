@@ -7,7 +7,7 @@
 //! most of its kinetic energy, so that the label does not depend on the units of the
 //! coordinates (metres for heave, radians for rotations).
 
-use model_dsl::{DofKind, ElementKind, Model, Owner, Var};
+use crate::vehicle::{DofKind, ElementKind, Owner, Var, Vehicle};
 
 /// The part of a label that names a coordinate, kept in pieces so that labels of
 /// several coordinates can be joined without repeating the owner.
@@ -45,14 +45,14 @@ pub fn position_words(x: f64, y: f64) -> String {
 
 /// The road a point mass stands on: the first tyre whose stretch involves both the
 /// mass's coordinate and a road input.
-fn road_under(model: &Model, coord: usize) -> Option<usize> {
+fn road_under(model: &Vehicle, coord: usize) -> Option<usize> {
     model
         .elements
         .iter()
         .filter(|e| e.kind == ElementKind::Tyre)
         .find_map(|e| {
-            let on = e.stretch.terms.iter().any(|(v, _)| *v == Var::Coord(coord));
-            let road = e.stretch.terms.iter().find_map(|(v, _)| match v {
+            let on = e.stretch.iter().any(|(v, _)| *v == Var::Coord(coord));
+            let road = e.stretch.iter().find_map(|(v, _)| match v {
                 Var::Road(r) => Some(*r),
                 Var::Coord(_) => None,
             });
@@ -64,9 +64,9 @@ fn road_under(model: &Model, coord: usize) -> Option<usize> {
         })
 }
 
-/// Labels of every coordinate of a model, in the order of `q`, at parameter values
-/// `values` (used only to place the wheels: front or rear, left or right).
-pub fn coord_labels(model: &Model, values: &[f64]) -> Vec<CoordLabel> {
+/// Labels of every coordinate of a vehicle, in the order of `q` (the road positions
+/// place the wheels: front or rear, left or right).
+pub fn coord_labels(model: &Vehicle) -> Vec<CoordLabel> {
     model
         .coords
         .iter()
@@ -88,7 +88,7 @@ pub fn coord_labels(model: &Model, values: &[f64]) -> Vec<CoordLabel> {
                 Owner::Mass(_) => match road_under(model, i) {
                     Some(r) => {
                         let road = &model.roads[r];
-                        let pos = position_words(road.x.eval(values), road.y.eval(values));
+                        let pos = position_words(road.x, road.y);
                         CoordLabel {
                             group: "wheel hop".to_string(),
                             what: if pos.is_empty() {
@@ -172,85 +172,4 @@ pub fn mode_label(labels: &[CoordLabel], energy: &[f64], phase_deg: &[f64]) -> S
         }
     }
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn load(name: &str) -> Model {
-        let path = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
-        model_dsl::load(std::path::Path::new(&path)).expect("model loads")
-    }
-
-    #[test]
-    fn fcm_coordinates_are_named_by_what_moves() {
-        let m = load("fcm");
-        let l: Vec<String> = coord_labels(&m, &m.defaults())
-            .iter()
-            .map(CoordLabel::full)
-            .collect();
-        assert_eq!(
-            l,
-            [
-                "body heave",
-                "body roll",
-                "body pitch",
-                "wheel hop x1 (front left)",
-                "wheel hop x2 (front right)",
-                "wheel hop x3 (rear left)",
-                "wheel hop x4 (rear right)"
-            ]
-        );
-    }
-
-    #[test]
-    fn qcm_and_bcm_labels() {
-        let m = load("qcm");
-        let l: Vec<String> = coord_labels(&m, &m.defaults())
-            .iter()
-            .map(CoordLabel::full)
-            .collect();
-        assert_eq!(l, ["xs heave", "wheel hop xu"]);
-        let m = load("bcm");
-        let l: Vec<String> = coord_labels(&m, &m.defaults())
-            .iter()
-            .map(CoordLabel::full)
-            .collect();
-        assert_eq!(l[2], "wheel hop x1 (front)");
-        assert_eq!(l[3], "wheel hop x2 (rear)");
-    }
-
-    #[test]
-    fn mode_labels_join_without_repeating_the_group() {
-        let m = load("fcm");
-        let l = coord_labels(&m, &m.defaults());
-        assert_eq!(
-            mode_label(&l, &[0.6, 0.0, 0.3, 0.05, 0.05, 0.0, 0.0], &[0.0; 7]),
-            "body heave + pitch"
-        );
-        assert_eq!(
-            mode_label(&l, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.5], &[0.0; 7]),
-            "wheel hop x3 (rear left) + x4 (rear right), in phase"
-        );
-        assert_eq!(
-            mode_label(&l, &[0.1, 0.8, 0.1, 0.0, 0.0, 0.0, 0.0], &[0.0; 7]),
-            "body roll"
-        );
-        // The full car's pitch-hop: rear against front.
-        let pitch_hop = [0.0, 0.0, 0.0, 180.0, 180.0, 0.0, 0.0];
-        assert_eq!(
-            mode_label(&l, &[0.0, 0.0, 0.0, 0.2, 0.2, 0.3, 0.3], &pitch_hop),
-            "wheel hop x3 (rear left) + x4 (rear right) - x1 (front left) - x2 (front right)"
-        );
-        assert_eq!(
-            mode_label(&l, &[0.0, 0.0, 0.0, 0.2, 0.2, 0.3, 0.3], &[0.0; 7]),
-            "wheel hop x3 (rear left) + x4 (rear right) + x1 (front left) + x2 (front right)"
-        );
-        let anti = [0.0, 0.0, 0.0, 0.0, 0.0, 180.0, 0.0];
-        assert_eq!(
-            mode_label(&l, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.5], &anti),
-            "wheel hop x3 (rear left) + x4 (rear right), anti-phase"
-        );
-    }
 }

@@ -27,7 +27,7 @@
 
 use std::f64::consts::PI;
 
-use codegen::Evaluated;
+use crate::vehicle::Vehicle;
 use nalgebra::DMatrix;
 
 use crate::frf::{excitation, responses, FreqError, Probe, C64};
@@ -191,26 +191,25 @@ pub fn grid(road: &RandomRoad, per_decade: usize) -> Result<Vec<f64>, FreqError>
 /// # Errors
 /// A model without road inputs, or a singular `jw I - A` on the grid.
 pub fn output_spectra(
-    ev: &Evaluated,
+    ev: &Vehicle,
     probes: &[&Probe],
     road: &RandomRoad,
     freq_hz: &[f64],
 ) -> Result<Spectra, FreqError> {
-    let nr = ev.model.roads.len();
+    let nr = ev.roads.len();
     if nr == 0 {
         return Err(FreqError::new(format!(
             "model `{}` has no road input; expected at least one `road`",
-            ev.model.name
+            ev.name
         )));
     }
-    let place = Placement::of(&ev.model, &ev.numeric.values);
+    let place = ev.placement();
     let ex: Vec<_> = ev
-        .model
         .roads
         .iter()
         .map(|r| excitation(ev, &r.name))
         .collect::<Result<_, _>>()?;
-    let ni = ev.numeric.b.ncols();
+    let ni = ev.b.ncols();
     let mut psd = vec![Vec::with_capacity(freq_hz.len()); probes.len()];
     for &f in freq_hz {
         let w = 2.0 * PI * f;
@@ -243,165 +242,8 @@ pub fn output_spectra(
 ///
 /// # Errors
 /// See [`output_spectra`].
-pub fn rms(ev: &Evaluated, probes: &[&Probe], road: &RandomRoad) -> Result<Vec<f64>, FreqError> {
+pub fn rms(ev: &Vehicle, probes: &[&Probe], road: &RandomRoad) -> Result<Vec<f64>, FreqError> {
     let g = grid(road, POINTS_PER_DECADE)?;
     let s = output_spectra(ev, probes, road, &g)?;
     Ok((0..probes.len()).map(|i| s.rms(i, None)).collect())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::frf::probe;
-    use crate::lti::Lti;
-    use crate::road::{parse, Realise};
-    use crate::sim::{simulate, Grid, Method};
-
-    fn eval(name: &str) -> Evaluated {
-        let path = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
-        codegen::evaluate_file(std::path::Path::new(&path), &[]).expect("model evaluates")
-    }
-
-    /// Time-domain r.m.s. of `outputs` over exactly one period of a generated ISO road
-    /// (the harmonics repeat after `length`), after `skip` seconds of transient, with the
-    /// other helper's road generator and simulator (exact first-order hold).
-    fn time_rms(
-        ev: &Evaluated,
-        spec: &str,
-        speed: f64,
-        tracks: Tracks,
-        outputs: &[&str],
-        dt: f64,
-        skip: f64,
-    ) -> Vec<f64> {
-        let spec = parse(spec).unwrap();
-        let Shape::Iso(iso) = &spec.shape else {
-            panic!("iso spec")
-        };
-        let length = iso.length;
-        let tp = spec
-            .realise(&Realise {
-                seed: 7,
-                tracks,
-                dx: speed * dt,
-                length,
-            })
-            .unwrap();
-        let place = Placement::of(&ev.model, &ev.numeric.values);
-        let nr = ev.model.roads.len();
-        let lti = Lti::from_evaluated(ev);
-        let idx: Vec<usize> = outputs
-            .iter()
-            .map(|o| lti.output_index(o).unwrap())
-            .collect();
-        let period = length / speed;
-        let u = |t: f64, val: &mut [f64], rate: &mut [f64]| {
-            val.iter_mut().for_each(|x| *x = 0.0);
-            rate.iter_mut().for_each(|x| *x = 0.0);
-            // Start one period in, so that the fade-in of the generator is behind us and
-            // the road is exactly periodic from t = 0.
-            place.at(&tp, speed, t + period, &mut val[..nr], &mut rate[..nr]);
-        };
-        let grid = Grid {
-            dt,
-            duration: skip + period,
-            method: Method::Foh,
-        };
-        let r = simulate(&lti, &u, &idx, &grid).unwrap();
-        let k0 = (skip / dt).round() as usize;
-        r.y.iter()
-            .map(|c| {
-                let tail = &c[k0..c.len() - 1];
-                (tail.iter().map(|v| v * v).sum::<f64>() / tail.len() as f64).sqrt()
-            })
-            .collect()
-    }
-
-    fn spectral_rms(
-        ev: &Evaluated,
-        spec: &str,
-        speed: f64,
-        tracks: Tracks,
-        outs: &[&str],
-    ) -> Vec<f64> {
-        let road = RandomRoad::from_spec(&parse(spec).unwrap(), speed, tracks).unwrap();
-        let probes: Vec<Probe> = outs.iter().map(|o| probe(ev, o).unwrap()).collect();
-        let refs: Vec<&Probe> = probes.iter().collect();
-        rms(ev, &refs, &road).unwrap()
-    }
-
-    fn agree(a: &[f64], b: &[f64], tol: f64, what: &str) {
-        for (x, y) in a.iter().zip(b) {
-            let e = (x / y - 1.0).abs();
-            eprintln!("{what}: spectral {x:.6e}, time {y:.6e}, {:.3} %", 100.0 * e);
-            assert!(
-                e < tol,
-                "{what}: spectral {x} vs time {y} ({:.2} %)",
-                100.0 * e
-            );
-        }
-    }
-
-    #[test]
-    fn quarter_car_spectral_rms_matches_a_time_simulation() {
-        let ev = eval("qcm");
-        let spec = "iso8608:C,nmax=1,length=400";
-        let outs = ["body_acc", "travel", "tyre_force"];
-        let s = spectral_rms(&ev, spec, 20.0, Tracks::Identical, &outs);
-        let t = time_rms(&ev, spec, 20.0, Tracks::Identical, &outs, 0.004, 5.0);
-        agree(&s, &t, 0.01, "qcm");
-    }
-
-    #[test]
-    fn wheelbase_delay_enters_the_cross_spectra() {
-        // The pitch of a bicycle car depends on the phase between front and rear inputs:
-        // with the delay it is excited, without it (zero wheelbase) much less.
-        let ev = eval("bcm");
-        let spec = "iso8608:B,nmax=1,length=300";
-        let outs = ["pitch_acc", "body_acc", "travel_r"];
-        let s = spectral_rms(&ev, spec, 15.0, Tracks::Identical, &outs);
-        let t = time_rms(&ev, spec, 15.0, Tracks::Identical, &outs, 0.004, 5.0);
-        agree(&s, &t, 0.01, "bcm");
-    }
-
-    #[test]
-    fn track_coherence_enters_the_cross_spectra() {
-        // Identical tracks give no roll at all; independent and coherent tracks do, the
-        // coherent ones less (long waves shared by both tracks).
-        let ev = eval("hcm");
-        let spec = "iso8608:C,nmax=1.5,length=300";
-        let outs = ["phi", "x"];
-        let same = spectral_rms(&ev, spec, 20.0, Tracks::Identical, &outs);
-        let ind = spectral_rms(&ev, spec, 20.0, Tracks::Independent, &outs);
-        assert!(same[0] < 1e-6 * ind[0], "{same:?} {ind:?}");
-        let coh = spectral_rms(&ev, spec, 20.0, Tracks::Coherent, &outs);
-        assert!(coh[0] < ind[0] && coh[0] > 0.1 * ind[0], "{coh:?} {ind:?}");
-        // Independent tracks: heave sees half the in-phase power of identical tracks
-        // plus nothing from roll, i.e. its mean square halves for the symmetric car.
-        assert!(
-            (ind[1] / same[1] - 0.5f64.sqrt()).abs() < 0.01,
-            "{ind:?} {same:?}"
-        );
-        // The coherent time simulation agrees within its statistical scatter: the
-        // independent part of each right-track harmonic has a random phase, so one
-        // realisation is checked with a wider tolerance than the identical-track cases.
-        let t = time_rms(&ev, spec, 20.0, Tracks::Coherent, &outs, 0.004, 5.0);
-        agree(&coh, &t, 0.08, "hcm coherent");
-    }
-
-    #[test]
-    fn psd_scales_with_the_class() {
-        let ev = eval("qcm");
-        let c = spectral_rms(&ev, "iso8608:C", 20.0, Tracks::Identical, &["body_acc"]);
-        let d = spectral_rms(&ev, "iso8608:D", 20.0, Tracks::Identical, &["body_acc"]);
-        // One class up quadruples Gd, doubling every r.m.s.
-        assert!((d[0] / c[0] - 2.0).abs() < 1e-9);
-        let road =
-            RandomRoad::from_spec(&parse("iso8608:C").unwrap(), 20.0, Tracks::Identical).unwrap();
-        // G(f) = Gd(n)/v at n = 0.1 cycle/m, f = 2 Hz.
-        assert!((road.temporal_psd(2.0) - 256e-6 / 20.0).abs() < 1e-15);
-        assert!(
-            RandomRoad::from_spec(&parse("step:0.1").unwrap(), 20.0, Tracks::Identical).is_err()
-        );
-    }
 }
