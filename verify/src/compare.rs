@@ -53,35 +53,9 @@ pub fn differing(printed: &DMatrix<f64>, derived: &DMatrix<f64>) -> Vec<(usize, 
     out
 }
 
-/// A xorshift64* generator: deterministic generic parameter values for tests that must
-/// not depend on a seed file (the errata tests), without a dependency.
-#[derive(Clone, Debug)]
-pub struct Rng(u64);
-
-impl Rng {
-    /// A generator from a seed (zero is replaced by a fixed odd constant).
-    pub fn new(seed: u64) -> Rng {
-        Rng(if seed == 0 {
-            0x9E37_79B9_7F4A_7C15
-        } else {
-            seed
-        })
-    }
-
-    /// A uniform number in `[0, 1)`.
-    pub fn unit(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let x = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D);
-        (x >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// A uniform number in `[lo, hi)`.
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-}
+/// The workspace's seeded generator (`exact::rng::SplitMix64`): deterministic generic
+/// parameter values for tests that must not depend on a seed file (the errata tests).
+pub use exact::rng::SplitMix64 as Rng;
 
 #[cfg(test)]
 mod tests {
@@ -120,6 +94,6 @@ mod tests {
             assert_eq!(x, b.range(2.0, 3.0));
             assert!((2.0..3.0).contains(&x));
         }
-        assert_ne!(Rng::new(1).unit(), Rng::new(2).unit());
+        assert_ne!(Rng::new(1).next_f64(), Rng::new(2).next_f64());
     }
 }

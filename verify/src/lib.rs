@@ -27,8 +27,8 @@
 //! ```
 //!
 //! Nothing here needs a crate beyond `nalgebra`: the references are plain arithmetic, and
-//! the pseudo-random generator of [`compare::Rng`] is a few lines (xorshift) so that the
-//! errata tests are deterministic without a dependency.
+//! the pseudo-random generator of [`compare::Rng`] is the workspace's one seeded
+//! SplitMix64 (`exact::rng`), so that the errata tests are deterministic.
 
 pub mod compare;
 pub mod printed;

@@ -28,9 +28,9 @@
 //! `z(x) = sum_i sqrt(2 Gd(n_i) dn) cos(2 pi n_i x + phi_i)`, `n_i = i dn`, `dn = 1/length`,
 //! for `nmin <= n_i <= nmax` (default band 0.011-2.83 cycle/m, length 250 m, or longer
 //! when the run needs it: the profile repeats after `length`). Phases are uniform, drawn
-//! from a seeded SplitMix64 generator (written here, 10 lines, because a random crate's
-//! streams are not promised stable across versions and profiles must be reproducible
-//! from `--seed` forever). Harmonics at or above the Nyquist wavenumber `1/(2 dx)` of
+//! from the workspace's seeded SplitMix64 generator (`exact::rng`, written by hand
+//! because a random crate's streams are not promised stable across versions and profiles
+//! must be reproducible from `--seed` forever). Harmonics at or above the Nyquist wavenumber `1/(2 dx)` of
 //! the sampling are dropped, so there is no aliasing. The first `TAPER` metres are faded
 //! in by a half-cosine so that a vehicle at rest does not start on a step.
 //!
@@ -727,30 +727,8 @@ fn first_data_line(text: &str) -> usize {
         .unwrap_or(0)
 }
 
-/// SplitMix64: a small, fixed, reproducible generator for random phases.
-#[derive(Clone, Debug)]
-pub struct SplitMix64(u64);
-
-impl SplitMix64 {
-    /// A generator from a seed.
-    pub fn new(seed: u64) -> SplitMix64 {
-        SplitMix64(seed)
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[0, 1)`.
-    pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-}
+/// The workspace's one seeded generator, which draws the random phases.
+pub use exact::rng::SplitMix64;
 
 /// A sum of cosines `sum a_i cos(2 pi n_i x + phi_i)`.
 #[derive(Clone, Debug, PartialEq)]

@@ -11,7 +11,9 @@
 //!   and tolerances;
 //! - [`names::did_you_mean`]: the typo suggestion of every "unknown name" message (the one
 //!   thing here that is not algebra: it must sit below both the language and the numeric
-//!   crates).
+//!   crates);
+//! - [`rng::SplitMix64`]: the one seeded generator of the workspace (road phases, generic
+//!   points, the tests' random parameters).
 //!
 //! ```
 //! use exact::{Expr, Rational};
@@ -27,6 +29,7 @@ pub mod expr;
 pub mod modp;
 pub mod names;
 pub mod rational;
+pub mod rng;
 
 pub use expr::{Expr, Mono, Overflow};
 pub use rational::Rational;

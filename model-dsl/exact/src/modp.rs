@@ -103,17 +103,8 @@ impl Fp {
 /// `n` parameter values in general position: non-zero residues from a fixed seed (a
 /// splitmix64 sequence), the same on every run.
 pub fn generic_point(n: usize) -> Vec<Fp> {
-    let mut s: u64 = 0x5eed_5eed_5eed_5eed;
-    (0..n)
-        .map(|_| {
-            s = s.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut z = s;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            z ^= z >> 31;
-            Fp(1 + z % (P - 1))
-        })
-        .collect()
+    let mut s = crate::rng::SplitMix64::new(0x5eed_5eed_5eed_5eed);
+    (0..n).map(|_| Fp(1 + s.next_u64() % (P - 1))).collect()
 }
 
 /// The value of a Laurent polynomial at a point, `None` when a power of a zero residue is

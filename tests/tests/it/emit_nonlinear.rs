@@ -44,7 +44,7 @@ macro_rules! check_nonlinear {
             // stops and tyres, (negative, positive) rates for dampers.
             let mut seen = vec![[false; 2]; d.nl.len()];
             let (mut worst, mut worst_rk4) = (0.0f64, 0.0f64);
-            let mut rng = Rng(0x4E4C ^ g::STATES as u64);
+            let mut rng = Rng::new(0x4E4C ^ g::STATES as u64);
             for trial in 0..40 {
                 let set = if trial == 0 {
                     Vec::new()

@@ -13,24 +13,8 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::common::{model_path, sprung_ok};
 
-/// A small seeded generator (SplitMix64): the same parameter sets on every run.
-pub(crate) struct Rng(pub(crate) u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Uniform in `[lo, hi)`.
-    pub(crate) fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-}
+/// The workspace's seeded generator: the same parameter sets on every run.
+pub(crate) use exact::rng::SplitMix64 as Rng;
 
 /// Largest absolute difference relative to the reference's largest entry.
 fn rel_err(what: &str, got: &DMatrix<f64>, want: &DMatrix<f64>) -> f64 {
@@ -220,7 +204,7 @@ macro_rules! check_model {
             assert_eq!(cm(&g::GAMMA), gamma, "GAMMA is not the build-time value");
             assert_eq!(g::DISCRETE.dt, model.sample_time);
 
-            let mut rng = Rng(0x5EED ^ (g::DOF as u64) << 8 ^ g::OUTPUTS as u64);
+            let mut rng = Rng::new(0x5EED ^ (g::DOF as u64) << 8 ^ g::OUTPUTS as u64);
             for trial in 0..60 {
                 let set = if trial == 0 {
                     Vec::new()
@@ -564,7 +548,7 @@ fn generated_coupled_mass_matrix_uses_cholesky() {
         assert!(num.m[(i, j)] != 0.0, "M[{i}][{j}] is zero");
         assert_eq!(g::Params::DEFAULT.mass_matrix()[j][i], num.m[(i, j)]);
     }
-    let mut rng = Rng(0xC0FFEE);
+    let mut rng = Rng::new(0xC0FFEE);
     for trial in 0..30 {
         let set = random_overrides(&model, &mut rng);
         let values = model.values_with(&set).unwrap();
