@@ -171,7 +171,7 @@ impl fmt::Display for Metric {
 }
 
 /// Step-response metrics of one output.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct StepInfo {
     /// Rise time, s.
     pub rise_time: Option<f64>,
@@ -193,10 +193,11 @@ pub struct StepInfo {
     pub settling_min: Option<f64>,
     /// Largest `y` after the rise.
     pub settling_max: Option<f64>,
-    /// Why a figure is missing, by key; notes about the response.
-    pub notes: Vec<(String, String)>,
     /// Horizon over which the response was examined, s.
     pub horizon: f64,
+    /// Why a figure is missing, by key; notes about the response.
+    #[serde(serialize_with = "pairs_as_map")]
+    pub notes: Vec<(String, String)>,
 }
 
 impl StepInfo {
@@ -279,26 +280,19 @@ impl StepInfo {
             .map(|(_, v)| v.as_str())
     }
 
-    /// JSON object: the DESIGN.md keys and the extras; `null` for undefined figures
-    /// with the reasons under `"notes"`.
+    /// The JSON object of `docs/json.md` (its `Serialize`): the metrics, `null` for
+    /// undefined figures with the reasons under `"notes"`, and the horizon.
     pub fn to_json(&self) -> serde_json::Value {
-        let mut o = serde_json::Map::new();
-        for m in Metric::ALL {
-            o.insert(
-                m.key().into(),
-                self.get(m)
-                    .map_or(serde_json::Value::Null, serde_json::Value::from),
-            );
-        }
-        o.insert("horizon".into(), self.horizon.into());
-        let notes: serde_json::Map<String, serde_json::Value> = self
-            .notes
-            .iter()
-            .map(|(k, v)| (k.clone(), serde_json::Value::from(v.clone())))
-            .collect();
-        o.insert("notes".into(), notes.into());
-        serde_json::Value::Object(o)
+        serde_json::to_value(self).unwrap_or_default()
     }
+}
+
+/// `(key, value)` pairs as a JSON object, in their order.
+pub fn pairs_as_map<S: serde::Serializer>(
+    pairs: &[(String, String)],
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    s.collect_map(pairs.iter().map(|(k, v)| (k, v)))
 }
 
 /// Why metrics cannot be computed.

@@ -731,16 +731,165 @@ pub fn comfort(ev: &Vehicle, spec: &RoadSpec, opt: &ComfortOptions) -> Result<Co
     })
 }
 
-fn num(x: f64) -> serde_json::Value {
-    if x.is_finite() {
-        serde_json::json!(x)
-    } else {
-        serde_json::Value::Null
-    }
+/// The `time` block of the JSON.
+#[derive(serde::Serialize)]
+struct TimeView {
+    evaluated_s: f64,
+    warm_up_s: f64,
+    a_w: f64,
+    a_rms: Option<f64>,
+    vdv: f64,
+    mtvv: f64,
+    peak: f64,
+    crest_factor: Option<f64>,
+    mtvv_over_a_w: Option<f64>,
+    a_v: Option<f64>,
 }
 
-fn opt(x: Option<f64>) -> serde_json::Value {
-    x.map_or(serde_json::Value::Null, num)
+/// A `suspension_travel` entry.
+#[derive(serde::Serialize)]
+struct TravelView<'a> {
+    element: &'a str,
+    rms_m: f64,
+    rms_time_m: Option<f64>,
+    peak_m: Option<f64>,
+}
+
+/// A `tyre_load` entry.
+#[derive(serde::Serialize)]
+struct TyreView<'a> {
+    element: &'a str,
+    static_load_n: Option<f64>,
+    dynamic_rms_n: f64,
+    dynamic_rms_time_n: Option<f64>,
+    dynamic_peak_n: Option<f64>,
+    relative_rms: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    static_load_note: Option<&'a str>,
+}
+
+/// A `rotational` entry.
+#[derive(serde::Serialize)]
+struct RotationalView<'a> {
+    coordinate: &'a str,
+    axis: &'a str,
+    k_m_per_rad: f64,
+    a_rms_rad_s2: f64,
+    a_w_rad_s2: f64,
+    a_w_time_rad_s2: Option<f64>,
+}
+
+/// An `output_rms` entry.
+#[derive(serde::Serialize)]
+struct OutputRmsView<'a> {
+    output: &'a str,
+    unit: &'a str,
+    rms: f64,
+}
+
+/// The whole JSON object.
+#[derive(serde::Serialize)]
+struct ComfortView<'a> {
+    model: &'a str,
+    road: &'a str,
+    speed_mps: f64,
+    tracks: &'a str,
+    output: &'a str,
+    weighting: &'a str,
+    band_hz: [f64; 2],
+    a_rms: f64,
+    a_w: f64,
+    comfort: Vec<&'static str>,
+    rotational: Vec<RotationalView<'a>>,
+    a_v: f64,
+    comfort_a_v: Vec<&'static str>,
+    time: Option<TimeView>,
+    suspension_travel: Vec<TravelView<'a>>,
+    tyre_load: Vec<TyreView<'a>>,
+    output_rms: Vec<OutputRmsView<'a>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    time_note: Option<&'a str>,
+}
+
+/// The JSON of `docs/json.md` (non-finite figures as `null`).
+impl serde::Serialize for Comfort {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let time = self.time.as_ref().map(|t| TimeView {
+            evaluated_s: t.duration,
+            warm_up_s: WARM_UP,
+            a_w: t.a_w,
+            a_rms: self.a_rms_time,
+            vdv: t.vdv,
+            mtvv: t.mtvv,
+            peak: t.peak,
+            crest_factor: t.crest_factor,
+            mtvv_over_a_w: (t.a_w > 0.0).then(|| t.mtvv / t.a_w),
+            a_v: self.a_v_time,
+        });
+        ComfortView {
+            model: &self.model,
+            road: &self.road,
+            speed_mps: self.speed,
+            tracks: tracks_name(self.tracks),
+            output: &self.output,
+            weighting: self.weighting.name(),
+            band_hz: [self.band_hz.0, self.band_hz.1],
+            a_rms: self.a_rms,
+            a_w: self.a_w,
+            comfort: self.labels(),
+            rotational: self
+                .rotational
+                .iter()
+                .map(|r| RotationalView {
+                    coordinate: &r.coordinate,
+                    axis: r.axis,
+                    k_m_per_rad: r.k,
+                    a_rms_rad_s2: r.a_rms,
+                    a_w_rad_s2: r.a_w,
+                    a_w_time_rad_s2: r.a_w_time,
+                })
+                .collect(),
+            a_v: self.a_v,
+            comfort_a_v: comfort_labels(self.a_v),
+            time,
+            suspension_travel: self
+                .travel
+                .iter()
+                .map(|t| TravelView {
+                    element: &t.element,
+                    rms_m: t.rms,
+                    rms_time_m: t.rms_time,
+                    peak_m: t.peak,
+                })
+                .collect(),
+            tyre_load: self
+                .tyres
+                .iter()
+                .map(|t| TyreView {
+                    element: &t.element,
+                    static_load_n: t.static_load.as_ref().ok().copied(),
+                    dynamic_rms_n: t.rms,
+                    dynamic_rms_time_n: t.rms_time,
+                    dynamic_peak_n: t.peak,
+                    relative_rms: t.relative(),
+                    static_load_note: t.static_load.as_ref().err().map(String::as_str),
+                })
+                .collect(),
+            output_rms: self
+                .outputs
+                .iter()
+                .map(|(output, unit, rms)| OutputRmsView {
+                    output,
+                    unit,
+                    rms: *rms,
+                })
+                .collect(),
+            time_note: self.time.is_none().then_some(
+                "no time simulation was run (VDV, MTVV, crest factor and peaks need one)",
+            ),
+        }
+        .serialize(s)
+    }
 }
 
 impl fmt::Display for Weighting {
@@ -763,73 +912,10 @@ impl Comfort {
         comfort_labels(self.a_w)
     }
 
-    /// JSON; every undefined figure is `null`, with a `*_note` saying why.
+    /// JSON (its `Serialize`, `docs/json.md`); every undefined figure is `null`, with a
+    /// `*_note` saying why.
     pub fn to_json(&self) -> serde_json::Value {
-        use serde_json::json;
-        let time = match &self.time {
-            None => json!(null),
-            Some(t) => json!({
-                "evaluated_s": num(t.duration),
-                "warm_up_s": WARM_UP,
-                "a_w": num(t.a_w),
-                "a_rms": opt(self.a_rms_time),
-                "vdv": num(t.vdv),
-                "mtvv": num(t.mtvv),
-                "peak": num(t.peak),
-                "crest_factor": opt(t.crest_factor),
-                "mtvv_over_a_w": opt((t.a_w > 0.0).then(|| t.mtvv / t.a_w)),
-                "a_v": opt(self.a_v_time),
-            }),
-        };
-        let travel: Vec<_> = self
-            .travel
-            .iter()
-            .map(|s| {
-                json!({"element": s.element, "rms_m": num(s.rms), "rms_time_m": opt(s.rms_time), "peak_m": opt(s.peak)})
-            })
-            .collect();
-        let tyres: Vec<_> = self
-            .tyres
-            .iter()
-            .map(|t| {
-                let mut v = json!({
-                    "element": t.element,
-                    "static_load_n": t.static_load.as_ref().ok().map_or(json!(null), |x| num(*x)),
-                    "dynamic_rms_n": num(t.rms),
-                    "dynamic_rms_time_n": opt(t.rms_time),
-                    "dynamic_peak_n": opt(t.peak),
-                    "relative_rms": opt(t.relative()),
-                });
-                if let Err(e) = &t.static_load {
-                    v["static_load_note"] = json!(e);
-                }
-                v
-            })
-            .collect();
-        let mut v = json!({
-            "model": self.model,
-            "road": self.road,
-            "speed_mps": num(self.speed),
-            "tracks": tracks_name(self.tracks),
-            "output": self.output,
-            "weighting": self.weighting.name(),
-            "band_hz": [num(self.band_hz.0), num(self.band_hz.1)],
-            "a_rms": num(self.a_rms),
-            "a_w": num(self.a_w),
-            "comfort": self.labels(),
-            "rotational": self.rotational.iter().map(|r| json!({"coordinate": r.coordinate, "axis": r.axis, "k_m_per_rad": r.k, "a_rms_rad_s2": num(r.a_rms), "a_w_rad_s2": num(r.a_w), "a_w_time_rad_s2": opt(r.a_w_time)})).collect::<Vec<_>>(),
-            "a_v": num(self.a_v),
-            "comfort_a_v": comfort_labels(self.a_v),
-            "time": time,
-            "suspension_travel": travel,
-            "tyre_load": tyres,
-            "output_rms": self.outputs.iter().map(|(n, u, r)| json!({"output": n, "unit": u, "rms": num(*r)})).collect::<Vec<_>>(),
-        });
-        if self.time.is_none() {
-            v["time_note"] =
-                json!("no time simulation was run (VDV, MTVV, crest factor and peaks need one)");
-        }
-        v
+        serde_json::to_value(self).unwrap_or_default()
     }
 
     /// A readable summary.

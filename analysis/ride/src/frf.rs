@@ -335,6 +335,40 @@ pub struct Frf {
     pub phase_deg: Vec<f64>,
 }
 
+/// A peak of a frequency response.
+#[derive(serde::Serialize)]
+struct Peak {
+    freq_hz: f64,
+    magnitude: f64,
+}
+
+/// The JSON of `docs/json.md`: the stored fields with the complex response as `re` and
+/// `im`, and the peaks.
+impl serde::Serialize for Frf {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut o = s.serialize_struct("Frf", 10)?;
+        o.serialize_field("input", &self.input)?;
+        o.serialize_field("output", &self.output)?;
+        o.serialize_field("unit", &self.unit)?;
+        o.serialize_field("freq_hz", &self.freq_hz)?;
+        o.serialize_field("magnitude", &self.magnitude)?;
+        o.serialize_field("db", &self.db)?;
+        o.serialize_field("phase_deg", &self.phase_deg)?;
+        let re: Vec<f64> = self.h.iter().map(|z| z.re).collect();
+        let im: Vec<f64> = self.h.iter().map(|z| z.im).collect();
+        o.serialize_field("re", &re)?;
+        o.serialize_field("im", &im)?;
+        let peaks: Vec<Peak> = self
+            .peaks()
+            .into_iter()
+            .map(|(freq_hz, magnitude)| Peak { freq_hz, magnitude })
+            .collect();
+        o.serialize_field("peaks", &peaks)?;
+        o.end()
+    }
+}
+
 /// Unwraps a sequence of phases in degrees so that successive values differ by at most
 /// 180 degrees.
 pub fn unwrap_deg(p: &[f64]) -> Vec<f64> {
@@ -406,21 +440,10 @@ impl Frf {
         p
     }
 
-    /// JSON: input, output, unit, the grid and the response, and the peaks.
+    /// JSON: input, output, unit, the grid and the response, and the peaks (its
+    /// `Serialize`).
     pub fn to_json(&self) -> serde_json::Value {
-        use serde_json::json;
-        json!({
-            "input": self.input,
-            "output": self.output,
-            "unit": self.unit,
-            "freq_hz": self.freq_hz,
-            "magnitude": self.magnitude,
-            "db": self.db,
-            "phase_deg": self.phase_deg,
-            "re": self.h.iter().map(|z| z.re).collect::<Vec<_>>(),
-            "im": self.h.iter().map(|z| z.im).collect::<Vec<_>>(),
-            "peaks": self.peaks().iter().map(|(f, m)| json!({"freq_hz": f, "magnitude": m})).collect::<Vec<_>>(),
-        })
+        serde_json::to_value(self).unwrap_or_default()
     }
 
     /// CSV with a header line: `freq_hz,magnitude,db,phase_deg` (empty `db` where the

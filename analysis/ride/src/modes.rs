@@ -33,42 +33,60 @@ use nalgebra::{Complex, DMatrix, DVector};
 use crate::labels::{coord_labels, mode_label, CoordLabel};
 use crate::vehicle::Vehicle;
 
-/// A mode of vibration.
-#[derive(Clone, Debug, PartialEq)]
+/// A mode of vibration (its `Serialize` is the JSON of `docs/json.md`, non-finite
+/// figures as `null`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Mode {
     /// Natural frequency `|lambda| / 2 pi`, Hz (`0` for a rigid-body mode).
     pub frequency_hz: f64,
     /// Damping ratio `-Re(lambda) / |lambda|`; `None` for a rigid-body mode.
     pub damping_ratio: Option<f64>,
-    /// The eigenvalue (for a pair, the one with positive imaginary part), 1/s.
-    pub eigenvalue: Complex<f64>,
-    /// Damped natural frequency `Im(lambda) / 2 pi`, Hz (`0` for real poles).
-    pub damped_frequency_hz: f64,
-    /// Whether this is a rigid-body mode (zero stiffness).
-    pub rigid: bool,
-    /// Whether this is a real pole (no oscillation).
-    pub real_pole: bool,
     /// Mode shape over the coordinates, largest component `1`: the signed amplitude
     /// `|v_i| sign(cos(arg v_i))`.
     pub shape: Vec<f64>,
+    /// What moves, e.g. `body pitch`, `wheel hop x1 (front left)`.
+    pub label: String,
+    /// Damped natural frequency `Im(lambda) / 2 pi`, Hz (`0` for real poles).
+    pub damped_frequency_hz: f64,
+    /// The eigenvalue (for a pair, the one with positive imaginary part), 1/s.
+    #[serde(serialize_with = "complex")]
+    pub eigenvalue: Complex<f64>,
     /// Phase of each component relative to the largest, degrees (all `0` or `180` for
     /// classically damped and undamped modes).
     pub phase_deg: Vec<f64>,
     /// Share of the kinetic energy of each coordinate (sums to one).
     pub energy: Vec<f64>,
-    /// What moves, e.g. `body pitch`, `wheel hop x1 (front left)`.
-    pub label: String,
+    /// Whether this is a rigid-body mode (zero stiffness).
+    pub rigid: bool,
+    /// Whether this is a real pole (no oscillation).
+    pub real_pole: bool,
+    /// Why a figure is missing (a rigid-body mode's damping ratio).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<&'static str>,
+}
+
+/// What a rigid-body mode's note says.
+const RIGID_NOTE: &str =
+    "rigid-body mode: no stiffness holds it, so frequency 0 and no damping ratio";
+
+/// A complex number as `{"re", "im"}`.
+fn complex<S: serde::Serializer>(z: &Complex<f64>, s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeStruct;
+    let mut o = s.serialize_struct("Complex", 2)?;
+    o.serialize_field("re", &z.re)?;
+    o.serialize_field("im", &z.im)?;
+    o.end()
 }
 
 /// The modes of a model at one set of parameter values.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Modes {
     /// Coordinate names (the order of every shape).
     pub coordinates: Vec<String>,
-    /// Modes sorted by frequency (rigid-body modes first).
-    pub modes: Vec<Mode>,
     /// Whether damping was left out (`K v = omega^2 M v`).
     pub undamped: bool,
+    /// Modes sorted by frequency (rigid-body modes first).
+    pub modes: Vec<Mode>,
 }
 
 /// The eigenproblem could not be solved.
@@ -201,6 +219,7 @@ fn real_mode(
         phase_deg: phase,
         label,
         energy,
+        note: rigid.then_some(RIGID_NOTE),
     }
 }
 
@@ -301,6 +320,7 @@ pub fn modes_of(
                 phase_deg: phase,
                 label,
                 energy,
+                note: None,
             });
         }
     }
@@ -333,37 +353,7 @@ impl Modes {
     /// eigenvalue and whether it is rigid or a real pole. A rigid-body mode has
     /// `"damping_ratio": null` and a `"note"` saying why.
     pub fn to_json(&self) -> serde_json::Value {
-        use serde_json::json;
-        let r = |x: f64| if x.is_finite() { json!(x) } else { json!(null) };
-        let modes: Vec<serde_json::Value> = self
-            .modes
-            .iter()
-            .map(|m| {
-                let mut v = json!({
-                    "frequency_hz": r(m.frequency_hz),
-                    "damping_ratio": m.damping_ratio.map_or(json!(null), r),
-                    "shape": m.shape.iter().map(|&x| r(x)).collect::<Vec<_>>(),
-                    "label": m.label,
-                    "damped_frequency_hz": r(m.damped_frequency_hz),
-                    "eigenvalue": {"re": r(m.eigenvalue.re), "im": r(m.eigenvalue.im)},
-                    "phase_deg": m.phase_deg.iter().map(|&x| r(x)).collect::<Vec<_>>(),
-                    "energy": m.energy.iter().map(|&x| r(x)).collect::<Vec<_>>(),
-                    "rigid": m.rigid,
-                    "real_pole": m.real_pole,
-                });
-                if m.rigid {
-                    v["note"] = json!(
-                        "rigid-body mode: no stiffness holds it, so frequency 0 and no damping ratio"
-                    );
-                }
-                v
-            })
-            .collect();
-        json!({
-            "coordinates": self.coordinates,
-            "undamped": self.undamped,
-            "modes": modes,
-        })
+        serde_json::to_value(self).unwrap_or_default()
     }
 
     /// A table: frequency, damping ratio, label, and the shape over the coordinates.

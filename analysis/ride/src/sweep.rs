@@ -198,6 +198,73 @@ pub struct SweepResult {
     pub road: Option<String>,
 }
 
+/// A row of the JSON: each parameter and metric under its name, then the error.
+struct RowView<'a> {
+    params: &'a [String],
+    keys: &'a [String],
+    row: &'a Row,
+}
+
+impl serde::Serialize for RowView<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = s.serialize_map(None)?;
+        for (p, v) in self.params.iter().zip(&self.row.values) {
+            m.serialize_entry(p, v)?;
+        }
+        for (k, v) in self.keys.iter().zip(&self.row.metrics) {
+            m.serialize_entry(k, v)?;
+        }
+        m.serialize_entry("error", &self.row.error)?;
+        m.end()
+    }
+}
+
+/// The whole JSON object.
+#[derive(serde::Serialize)]
+struct SweepView<'a> {
+    model: &'a str,
+    input: &'a str,
+    output: &'a str,
+    output_unit: &'a str,
+    amplitude: f64,
+    parameters: &'a [String],
+    metrics: &'a [String],
+    road: &'a Option<String>,
+    rows: Vec<RowView<'a>>,
+}
+
+/// The JSON of `docs/json.md`: the sweep's header, then one object per combination.
+impl serde::Serialize for SweepResult {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let keys: Vec<String> = self
+            .metric_keys()
+            .into_iter()
+            .map(|k| k.to_string())
+            .collect();
+        SweepView {
+            model: &self.model,
+            input: &self.input,
+            output: &self.output,
+            output_unit: &self.output_unit,
+            amplitude: self.amplitude,
+            parameters: &self.params,
+            metrics: &keys,
+            road: &self.road,
+            rows: self
+                .rows
+                .iter()
+                .map(|row| RowView {
+                    params: &self.params,
+                    keys: &keys,
+                    row,
+                })
+                .collect(),
+        }
+        .serialize(s)
+    }
+}
+
 /// A sweep that cannot run.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
@@ -540,40 +607,7 @@ impl SweepResult {
     /// JSON: model, input, output, amplitude, parameters, metrics and rows of objects
     /// (`null` for undefined figures, `"error"` for failed combinations).
     pub fn to_json(&self) -> serde_json::Value {
-        let rows: Vec<serde_json::Value> = self
-            .rows
-            .iter()
-            .map(|r| {
-                let mut o = serde_json::Map::new();
-                for (p, v) in self.params.iter().zip(&r.values) {
-                    o.insert(p.clone(), (*v).into());
-                }
-                for (m, v) in self.metric_keys().into_iter().zip(&r.metrics) {
-                    o.insert(
-                        m.into(),
-                        v.map_or(serde_json::Value::Null, serde_json::Value::from),
-                    );
-                }
-                o.insert(
-                    "error".into(),
-                    r.error
-                        .clone()
-                        .map_or(serde_json::Value::Null, serde_json::Value::from),
-                );
-                serde_json::Value::Object(o)
-            })
-            .collect();
-        serde_json::json!({
-            "model": self.model,
-            "input": self.input,
-            "output": self.output,
-            "output_unit": self.output_unit,
-            "amplitude": self.amplitude,
-            "parameters": self.params,
-            "metrics": self.metric_keys(),
-            "road": self.road,
-            "rows": rows,
-        })
+        serde_json::to_value(self).unwrap_or_default()
     }
 
     /// A Markdown table.
