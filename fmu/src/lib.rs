@@ -27,6 +27,20 @@
 //! physical state (the held state follows the new `B_v`), so a damping change moves no
 //! velocity.
 //!
+//! The description and glue of the quarter car (no compiler needed), then, with
+//! [`export`], the archive itself:
+//!
+//! ```no_run
+//! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/qcm.sprung");
+//! let model = model_dsl::load(std::path::Path::new(path)).unwrap();
+//! let p = sprung_fmu::parts(&model, &sprung_fmu::Options::default()).unwrap();
+//! assert!(p.model_description.contains("fmiVersion=\"3.0\""));
+//! assert!(p.model_description.contains("name=\"ms\""));
+//! // Builds the cdylib with the local rustc (cached) and zips the FMU.
+//! let fmu = sprung_fmu::export(&model, &sprung_fmu::Options::default()).unwrap();
+//! std::fs::write("qcm.fmu", &fmu.bytes).unwrap();
+//! ```
+//!
 //! ## Why hand-written glue rather than `fmi-export`
 //! The FMU's binary is built on the user's machine at export time, with no network and no
 //! crate download: the glue crate has no dependency at all, only `std`, and is compiled by

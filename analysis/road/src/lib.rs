@@ -1,6 +1,25 @@
 //! Road profiles: deterministic obstacles, ISO 8608 random roads, measured profiles, and
 //! how a moving vehicle sees them.
 //!
+//! A bump and an ISO 8608 class C road, realised and sampled:
+//!
+//! ```
+//! use sprung_road::{parse, Realise};
+//! let bump = parse("bump:h=0.1,l=3.7,x0=1").unwrap().realise(&Realise::default()).unwrap();
+//! let (crest, _slope) = bump.left.eval(1.0 + 3.7 / 2.0);
+//! assert!((crest - 0.1).abs() < 1e-12);
+//! assert_eq!(bump.left.eval(0.5).0, 0.0);
+//!
+//! // The same seed gives the same road, bit for bit; its r.m.s. is a few millimetres.
+//! let spec = parse("iso8608:C").unwrap();
+//! let a = spec.realise(&Realise { seed: 7, ..Realise::default() }).unwrap();
+//! let b = spec.realise(&Realise { seed: 7, ..Realise::default() }).unwrap();
+//! let z = a.left.sample(0.0, 0.05, 4000);
+//! assert_eq!(z, b.left.sample(0.0, 0.05, 4000));
+//! let rms = (z.iter().map(|x| x * x).sum::<f64>() / z.len() as f64).sqrt();
+//! assert!(rms > 1e-3 && rms < 2e-2, "{rms}");
+//! ```
+//!
 //! # Specs (`sprung road SPEC`, `sprung simulate --road SPEC`)
 //! A spec is `KIND` or `KIND:ARGS`, with `ARGS` a comma list of `key=value` (a bare first
 //! value is the height). Lengths in m. Every obstacle starts at `x0` (default 0) and is
