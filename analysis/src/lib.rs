@@ -39,9 +39,11 @@
 //! ```
 
 mod bridge;
+pub mod figures;
 pub mod nlstep;
 pub mod nonlinear;
 pub mod plot;
+pub mod present;
 pub mod report;
 pub mod sweep;
 

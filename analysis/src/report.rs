@@ -27,6 +27,7 @@ use std::path::{Path, PathBuf};
 
 use crate::lti::Lti;
 use crate::plot::{self, Chart};
+use crate::present::Markdown as _;
 use crate::road::{self, Tracks};
 use crate::sim::{self, Grid, Method, Response, RoadRun};
 use crate::stepinfo::{self, Metric, StepInfo, StepOptions};

@@ -1,25 +1,19 @@
 //! Tests of `sprung_ride::comfort` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
+#![allow(unused_imports)]
+
 use analysis::comfort::*;
-#[allow(unused_imports)]
-use analysis::frf::{element_probe, probe, save_plot, tick, FreqError, Probe, C64, PLOT_SIZE};
-#[allow(unused_imports)]
+use analysis::frf::{element_probe, probe, FreqError, Probe, C64};
 use analysis::lti::Lti;
+use analysis::present::*;
 use analysis::road::parse;
-#[allow(unused_imports)]
 use analysis::road::{RoadSpec, Tracks};
-#[allow(unused_imports)]
 use analysis::sim::{simulate_road, Grid, Method, RoadRun};
-#[allow(unused_imports)]
 use analysis::spectral::{grid, output_spectra, RandomRoad, POINTS_PER_DECADE};
-#[allow(unused_imports)]
 use analysis::{vehicle::Vehicle, FromEvaluated};
-#[allow(unused_imports)]
 use nalgebra::{DMatrix, DVector};
-#[allow(unused_imports)]
 use std::f64::consts::PI;
-#[allow(unused_imports)]
 use std::fmt;
 
 fn eval(name: &str) -> Vehicle {
@@ -259,7 +253,7 @@ fn quarter_car_comfort_spectral_and_time_agree() {
     let j = c.to_json();
     assert!(j["a_w"].is_f64() && j["time"]["vdv"].is_f64());
     assert!(!j.to_string().contains("NaN"));
-    assert!(c.psd_svg().unwrap().starts_with("<svg"));
+    assert!(analysis::figures::psd_svg(&c).unwrap().starts_with("<svg"));
 }
 
 #[test]

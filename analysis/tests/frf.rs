@@ -1,17 +1,16 @@
 //! Tests of `sprung_ride::frf` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
+#![allow(unused_imports)]
+
+use analysis::figures::{bode_svg, Curve};
 use analysis::frf::*;
-#[allow(unused_imports)]
+use analysis::present::*;
 use analysis::{vehicle::Vehicle, FromEvaluated};
 use approx::assert_relative_eq;
-#[allow(unused_imports)]
 use nalgebra::{Complex, DMatrix, DVector};
-#[allow(unused_imports)]
 use std::f64::consts::PI;
-#[allow(unused_imports)]
 use std::fmt;
-#[allow(unused_imports)]
 use std::path::Path;
 
 fn eval(name: &str) -> Vehicle {

@@ -1,11 +1,11 @@
 //! Tests of `sprung_lti::lti` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
+#![allow(unused_imports)]
+
 use analysis::lti::*;
-#[allow(unused_imports)]
 use analysis::{vehicle::Vehicle, FromEvaluated};
 use approx::assert_relative_eq;
-#[allow(unused_imports)]
 use nalgebra::{Complex, DMatrix, DVector};
 
 fn qcm() -> codegen::Evaluated {

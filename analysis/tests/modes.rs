@@ -1,15 +1,14 @@
 //! Tests of `sprung_ride::modes` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-#[allow(unused_imports)]
+#![allow(unused_imports)]
+
 use analysis::labels::{coord_labels, mode_label, CoordLabel};
 use analysis::modes::*;
-#[allow(unused_imports)]
+use analysis::present::*;
 use nalgebra::{Complex, DMatrix, DVector};
-#[allow(unused_imports)]
 use std::f64::consts::PI;
 type CVec = nalgebra::DVector<Complex<f64>>;
-#[allow(unused_imports)]
 use analysis::{vehicle::Vehicle, FromEvaluated};
 use approx::assert_relative_eq;
 

@@ -1,17 +1,15 @@
 //! Tests of `sprung_lti::sim` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-#[allow(unused_imports)]
+#![allow(unused_imports)]
+
 use analysis::lti::{Lti, LtiError};
+use analysis::present::*;
 use analysis::road;
-#[allow(unused_imports)]
 use analysis::road::{Placement, Realise, RoadError, RoadSpec, Tracks};
 use analysis::sim::*;
-#[allow(unused_imports)]
 use analysis::{vehicle::Vehicle, FromEvaluated};
-#[allow(unused_imports)]
 use nalgebra::{DMatrix, DVector};
-#[allow(unused_imports)]
 use std::sync::{Arc, Mutex};
 
 fn load(name: &str, set: &[(String, f64)]) -> codegen::Evaluated {

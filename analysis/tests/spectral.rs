@@ -1,19 +1,16 @@
 //! Tests of `sprung_ride::spectral` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
+#![allow(unused_imports)]
+
 use analysis::frf::probe;
-#[allow(unused_imports)]
 use analysis::frf::{excitation, responses, FreqError, Probe, C64};
 use analysis::road::{parse, Realise};
-#[allow(unused_imports)]
 use analysis::road::{Placement, RoadSpec, Shape, Side, Tracks, N0};
 use analysis::sim::{simulate, Grid, Method};
 use analysis::spectral::*;
-#[allow(unused_imports)]
 use analysis::{vehicle::Vehicle, FromEvaluated};
-#[allow(unused_imports)]
 use nalgebra::DMatrix;
-#[allow(unused_imports)]
 use std::f64::consts::PI;
 
 fn eval(name: &str) -> Vehicle {

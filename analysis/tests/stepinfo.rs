@@ -1,15 +1,14 @@
 //! Tests of `sprung_lti::stepinfo` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
+#![allow(unused_imports)]
+
 use analysis::lti::tf;
-#[allow(unused_imports)]
 use analysis::lti::{Lti, LtiError};
+use analysis::present::*;
 use analysis::stepinfo::*;
-#[allow(unused_imports)]
 use analysis::{vehicle::Vehicle, FromEvaluated};
-#[allow(unused_imports)]
 use nalgebra::{DMatrix, DVector};
-#[allow(unused_imports)]
 use std::fmt;
 
 /// Rounds to 4 significant digits.

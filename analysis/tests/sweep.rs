@@ -1,18 +1,15 @@
 //! Tests of `sprung_ride::sweep` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-#[allow(unused_imports)]
+#![allow(unused_imports)]
+
 use analysis::lti::Lti;
-#[allow(unused_imports)]
+use analysis::present::*;
 use analysis::road::{Placement, RoadSpec};
-#[allow(unused_imports)]
 use analysis::sim::{simulate_road, RoadRun};
-#[allow(unused_imports)]
 use analysis::stepinfo::{fmt_g, stepinfo, Metric, StepOptions};
 use analysis::sweep::*;
-#[allow(unused_imports)]
 use analysis::{vehicle::Vehicle, FromEvaluated};
-#[allow(unused_imports)]
 use rayon::prelude::*;
 
 fn model(name: &str) -> model_dsl::Model {

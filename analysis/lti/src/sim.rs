@@ -192,31 +192,6 @@ impl Response {
         self.column(name)
             .map(|c| (c.iter().map(|v| v * v).sum::<f64>() / c.len().max(1) as f64).sqrt())
     }
-
-    /// CSV text: header `t,name,...`, then one line per sample (shortest round-trip
-    /// formatting of each number).
-    pub fn to_csv(&self) -> String {
-        let mut s = String::with_capacity(self.t.len() * (self.y.len() + 1) * 12);
-        s.push('t');
-        for n in &self.names {
-            s.push(',');
-            s.push_str(n);
-        }
-        s.push('\n');
-        for k in 0..self.t.len() {
-            push_num(&mut s, self.t[k]);
-            for c in &self.y {
-                s.push(',');
-                push_num(&mut s, c[k]);
-            }
-            s.push('\n');
-        }
-        s
-    }
-}
-
-fn push_num(s: &mut String, v: f64) {
-    s.push_str(&fmt_csv(v));
 }
 
 /// A number for CSV: 12 significant digits, shortest form, exponent for very small or

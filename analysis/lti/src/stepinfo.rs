@@ -1118,32 +1118,3 @@ pub fn tail_settled(y: &[f64], fraction: f64, threshold: f64) -> bool {
         .fold(0.0, f64::max);
     tail <= 0.25 * threshold * reference
 }
-
-/// Text rendering of metrics for one output, under a header that states the step: its
-/// amplitude in the input's unit (`input_unit`), the input and the output (`unit`).
-pub fn to_text(
-    info: &StepInfo,
-    input: &str,
-    input_unit: &str,
-    output: &str,
-    unit: &str,
-    amplitude: f64,
-) -> String {
-    let mut s = format!(
-        "step of {} on `{input}` -> `{output}` ({unit})\n",
-        with_unit(amplitude, input_unit)
-    );
-    for m in Metric::ALL {
-        let v = match info.get(m) {
-            Some(v) => format!("{} {}", fmt_g(v), m.unit(unit)),
-            None => format!("undefined ({})", info.reason(m).unwrap_or("not computed")),
-        };
-        s.push_str(&format!("  {:<26}{}\n", m.key(), v));
-    }
-    for (k, v) in &info.notes {
-        if k == "impulse" || k == "method" {
-            s.push_str(&format!("  note: {v}\n"));
-        }
-    }
-    s
-}

@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use crate::lti::Lti;
 use crate::road::{Placement, RoadSpec};
 use crate::sim::{simulate_road, RoadRun};
-use crate::stepinfo::{fmt_g, stepinfo, Metric, StepOptions};
+use crate::stepinfo::{stepinfo, Metric, StepOptions};
 
 /// A metric of the response to a road (with [`RoadSweep`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -469,13 +469,6 @@ fn one<F: Family>(
 }
 
 impl SweepResult {
-    fn header(&self) -> Vec<String> {
-        let mut h: Vec<String> = self.params.clone();
-        h.extend(self.metrics.iter().map(|m| m.key().to_string()));
-        h.extend(self.road_metrics.iter().map(|m| m.key().to_string()));
-        h
-    }
-
     fn metric_keys(&self) -> Vec<&'static str> {
         self.metrics
             .iter()
@@ -484,152 +477,10 @@ impl SweepResult {
             .collect()
     }
 
-    fn header_units(&self) -> Vec<String> {
-        let mut h: Vec<String> = self
-            .params
-            .iter()
-            .zip(&self.param_units)
-            .map(|(p, u)| {
-                if u.is_empty() {
-                    p.clone()
-                } else {
-                    format!("{p} ({u})")
-                }
-            })
-            .collect();
-        h.extend(
-            self.metrics
-                .iter()
-                .map(|m| format!("{} ({})", m.key(), m.unit(&self.output_unit))),
-        );
-        h.extend(
-            self.road_metrics
-                .iter()
-                .map(|m| format!("{} ({})", m.key(), self.output_unit)),
-        );
-        h
-    }
-
-    fn cells(&self, r: &Row, empty: &str) -> Vec<String> {
-        let mut v: Vec<String> = r.values.iter().map(|x| fmt_g(*x)).collect();
-        v.extend(r.metrics.iter().map(|m| match m {
-            Some(x) => fmt_g(*x),
-            None => empty.to_string(),
-        }));
-        v
-    }
-
-    fn has_errors(&self) -> bool {
-        self.rows.iter().any(|r| r.error.is_some())
-    }
-
-    /// An aligned text table.
-    pub fn to_text(&self) -> String {
-        let mut head = self.header_units();
-        if self.has_errors() {
-            head.push("note".into());
-        }
-        let mut rows: Vec<Vec<String>> = Vec::new();
-        for r in &self.rows {
-            let mut c = self.cells(r, "-");
-            if self.has_errors() {
-                c.push(r.error.clone().unwrap_or_default());
-            }
-            rows.push(c);
-        }
-        let w: Vec<usize> = (0..head.len())
-            .map(|j| {
-                rows.iter()
-                    .map(|r| r[j].chars().count())
-                    .chain([head[j].chars().count()])
-                    .max()
-                    .unwrap_or(0)
-            })
-            .collect();
-        let mut s = format!(
-            "sweep of {}: {}`{}`{}\n",
-            self.model,
-            if self.metrics.is_empty() {
-                String::new()
-            } else {
-                format!(
-                    "step of {} on `{}` -> ",
-                    crate::stepinfo::with_unit(self.amplitude, &self.input_unit),
-                    self.input
-                )
-            },
-            self.output,
-            self.road
-                .as_ref()
-                .map(|r| format!(" (road metrics over `{r}`)"))
-                .unwrap_or_default()
-        );
-        let line = |cells: &[String]| {
-            let mut l = String::new();
-            for (j, c) in cells.iter().enumerate() {
-                if j > 0 {
-                    l.push_str("  ");
-                }
-                l.push_str(&format!("{c:>width$}", width = w[j]));
-            }
-            l.trim_end().to_string() + "\n"
-        };
-        s.push_str(&line(&head));
-        for r in &rows {
-            s.push_str(&line(r));
-        }
-        s
-    }
-
-    /// CSV with a header line; empty fields for undefined figures, an `error` column.
-    pub fn to_csv(&self) -> String {
-        let mut s = self.header().join(",");
-        s.push_str(",error\n");
-        for r in &self.rows {
-            let mut c: Vec<String> = r.values.iter().map(|x| x.to_string()).collect();
-            c.extend(
-                r.metrics
-                    .iter()
-                    .map(|m| m.map(|x| x.to_string()).unwrap_or_default()),
-            );
-            c.push(
-                r.error
-                    .as_deref()
-                    .map(|e| format!("\"{}\"", e.replace('"', "'")))
-                    .unwrap_or_default(),
-            );
-            s.push_str(&c.join(","));
-            s.push('\n');
-        }
-        s
-    }
-
     /// JSON: model, input, output, amplitude, parameters, metrics and rows of objects
     /// (`null` for undefined figures, `"error"` for failed combinations).
     pub fn to_json(&self) -> serde_json::Value {
         serde_json::to_value(self).unwrap_or_default()
-    }
-
-    /// A Markdown table.
-    pub fn to_markdown(&self) -> String {
-        let mut head = self.header_units();
-        let errs = self.has_errors();
-        if errs {
-            head.push("note".into());
-        }
-        let mut s = format!("| {} |\n|", head.join(" | "));
-        for _ in &head {
-            s.push_str("---:|");
-        }
-        s.push('\n');
-        for r in &self.rows {
-            let mut c = self.cells(r, "—");
-            if errs {
-                c.push(r.error.clone().unwrap_or_default().replace('|', "/"));
-            }
-            s.push_str(&format!("| {} |\n", c.join(" | ")));
-        }
-        s
     }
 
     /// The column of one metric.

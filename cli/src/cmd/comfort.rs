@@ -1,6 +1,7 @@
 //! `sprung comfort`: ISO 2631-1 ride comfort, suspension working space and dynamic tyre
 //! load on a random road.
 
+use analysis::present::*;
 use analysis::{vehicle::Vehicle, FromEvaluated};
 use std::path::PathBuf;
 
@@ -95,7 +96,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let c = comfort::comfort(&car, &spec, &opt)
         .map_err(|e| Failure::input(crate::common::in_file(&ev.model.file, &e.to_string())))?;
     if let Some(path) = &a.plot {
-        c.psd_plot(path).map_err(|e| Failure::input(e.message))?;
+        analysis::figures::psd_plot(&c, path).map_err(|e| Failure::input(e.message))?;
     }
     Ok(match a.format {
         Format::Text => c.to_text(),

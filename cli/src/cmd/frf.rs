@@ -1,9 +1,11 @@
 //! `sprung frf`: frequency response (Bode) from one input to one output.
 
+use analysis::present::*;
 use analysis::{vehicle::Vehicle, FromEvaluated};
 use std::path::PathBuf;
 
-use analysis::frf::{self, Curve, Frf};
+use analysis::figures::{self, Curve};
+use analysis::frf::{self, Frf};
 use clap::ValueEnum;
 
 use crate::common::{evaluate, Ctx, Failure, ModelArgs};
@@ -127,7 +129,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
                 frf: f,
             })
             .collect();
-        frf::bode_plot(path, &title, &cs).map_err(|e| Failure::input(e.message))?;
+        figures::bode_plot(path, &title, &cs).map_err(|e| Failure::input(e.message))?;
     }
     let single = a.vary.is_none();
     Ok(match a.format {

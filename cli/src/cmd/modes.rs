@@ -1,5 +1,6 @@
 //! `sprung modes`: natural frequencies, damping ratios and mode shapes.
 
+use analysis::present::*;
 use analysis::{vehicle::Vehicle, FromEvaluated};
 use clap::ValueEnum;
 

@@ -8,6 +8,7 @@
 //! the summary of each element: time in the air or engaged from the located events,
 //! extreme forces, peak body acceleration (keys in docs/json.md).
 
+use analysis::present::*;
 use std::path::PathBuf;
 
 use clap::ValueEnum;

@@ -74,7 +74,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         analysis::stepinfo::stepinfo(&lti, input, output, &o).map_err(|e| fail(e.to_string()))?
     };
     Ok(match a.format {
-        Format::Text => analysis::stepinfo::to_text(
+        Format::Text => analysis::present::stepinfo_text(
             &s,
             &lti.inputs[input],
             &lti.input_units[input],

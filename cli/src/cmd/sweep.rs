@@ -1,5 +1,6 @@
 //! `sprung sweep`: step metrics over the Cartesian product of parameter lists.
 
+use analysis::present::*;
 use clap::ValueEnum;
 
 use crate::common::{load_model, Ctx, Failure, ModelArgs};
