@@ -237,6 +237,65 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     }
 }
 
+/// Name-keyed columns of a response (`outputs`, `units`), in the response's order.
+struct Keyed<'a, T>(&'a [String], &'a [T]);
+
+impl<T: serde::Serialize> serde::Serialize for Keyed<'_, T> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_map(self.0.iter().zip(self.1))
+    }
+}
+
+/// An element of the nonlinear summary.
+#[derive(serde::Serialize)]
+struct ElementView<'a> {
+    name: &'a str,
+    kind: &'a str,
+    active_s: f64,
+    intervals_s: Vec<[f64; 2]>,
+    min_force: f64,
+    max_force: f64,
+    peak_force: f64,
+    min_contact_force: Option<f64>,
+    max_contact_force: Option<f64>,
+}
+
+/// A value and the time it occurs.
+#[derive(serde::Serialize)]
+struct AtTime {
+    value: f64,
+    t_s: f64,
+}
+
+/// The integrator's work.
+#[derive(serde::Serialize)]
+struct Steps {
+    accepted: usize,
+    rejected: usize,
+    evaluations: usize,
+    events: usize,
+}
+
+/// The nonlinear summary.
+#[derive(serde::Serialize)]
+struct SummaryView<'a> {
+    elements: Vec<ElementView<'a>>,
+    peak_body_acc: Option<AtTime>,
+    steps: Steps,
+}
+
+/// The whole JSON object of `sprung simulate --format json`.
+#[derive(serde::Serialize)]
+struct ResponseView<'a> {
+    model: &'a str,
+    method: &'a str,
+    t: &'a [f64],
+    outputs: Keyed<'a, Vec<f64>>,
+    units: Keyed<'a, String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    summary: Option<SummaryView<'a>>,
+}
+
 /// The JSON of a response (keys in docs/json.md).
 pub fn to_json(
     model: &str,
@@ -244,52 +303,39 @@ pub fn to_json(
     r: &analysis::sim::Response,
     summary: Option<&analysis::nonlinear::Summary>,
 ) -> serde_json::Value {
-    use serde_json::json;
-    let mut outputs = serde_json::Map::new();
-    let mut units = serde_json::Map::new();
-    for ((n, u), y) in r.names.iter().zip(&r.units).zip(&r.y) {
-        outputs.insert(n.clone(), json!(y));
-        units.insert(n.clone(), json!(u));
-    }
-    let mut v = json!({
-        "model": model,
-        "method": method,
-        "t": r.t,
-        "outputs": outputs,
-        "units": units,
-    });
-    if let Some(s) = summary {
-        let elements: Vec<serde_json::Value> = s
+    let summary = summary.map(|s| SummaryView {
+        elements: s
             .elements
             .iter()
-            .map(|e| {
-                let mut o = json!({
-                    "name": e.name,
-                    "kind": e.kind,
-                    "active_s": e.active_s,
-                    "intervals_s": e.intervals.iter().map(|(a, b)| [*a, *b]).collect::<Vec<_>>(),
-                    "min_force": e.min_force,
-                    "max_force": e.max_force,
-                    "peak_force": e.peak_force,
-                });
-                let (lo, hi) = e.contact_force.unzip();
-                o["min_contact_force"] = json!(lo);
-                o["max_contact_force"] = json!(hi);
-                o
+            .map(|e| ElementView {
+                name: &e.name,
+                kind: e.kind,
+                active_s: e.active_s,
+                intervals_s: e.intervals.iter().map(|(a, b)| [*a, *b]).collect(),
+                min_force: e.min_force,
+                max_force: e.max_force,
+                peak_force: e.peak_force,
+                min_contact_force: e.contact_force.map(|c| c.0),
+                max_contact_force: e.contact_force.map(|c| c.1),
             })
-            .collect();
-        v["summary"] = json!({
-            "elements": elements,
-            "peak_body_acc": s.peak_body_acc.map(|(a, t)| json!({"value": a, "t_s": t})),
-            "steps": {
-                "accepted": s.accepted_steps,
-                "rejected": s.rejected_steps,
-                "evaluations": s.evaluations,
-                "events": s.events,
-            },
-        });
-    }
-    v
+            .collect(),
+        peak_body_acc: s.peak_body_acc.map(|(value, t_s)| AtTime { value, t_s }),
+        steps: Steps {
+            accepted: s.accepted_steps,
+            rejected: s.rejected_steps,
+            evaluations: s.evaluations,
+            events: s.events,
+        },
+    });
+    serde_json::to_value(ResponseView {
+        model,
+        method,
+        t: &r.t,
+        outputs: Keyed(&r.names, &r.y),
+        units: Keyed(&r.names, &r.units),
+        summary,
+    })
+    .unwrap_or_default()
 }
 
 /// One panel per unit (outputs of the same unit overlaid), the road first when given.
