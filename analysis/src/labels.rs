@@ -174,6 +174,173 @@ pub fn mode_label(labels: &[CoordLabel], energy: &[f64], phase_deg: &[f64]) -> S
     out
 }
 
+/// Where the road under each coordinate lies relative to the centre of gravity, at
+/// parameter values `values`: `Some((x, y))` (x forward, y left, m) for a wheel (a point
+/// mass on a tyre), `None` for any other coordinate.
+pub fn wheel_positions(model: &Model, values: &[f64]) -> Vec<Option<(f64, f64)>> {
+    model
+        .coords
+        .iter()
+        .enumerate()
+        .map(|(i, c)| match c.owner {
+            Owner::Mass(_) => road_under(model, i).map(|r| {
+                let road = &model.roads[r];
+                (road.x.eval(values), road.y.eval(values))
+            }),
+            Owner::Body(_) => None,
+        })
+        .collect()
+}
+
+/// The name an engineer gives a mode, from the kinetic-energy share of each coordinate
+/// (`energy`, summing to one), its signed shape (`shape`: the sign tells the phase) and
+/// the position of each wheel ([`wheel_positions`]):
+/// - when the body (every coordinate that is not a wheel) holds at least half of the
+///   energy, the body motions holding at least a third of the largest share, largest
+///   first: `heave`, `pitch`, `roll`, `heave + pitch`;
+/// - else a wheel hop, named after the wheels holding at least a third of the largest
+///   wheel share: one wheel, `wheel hop` (`wheel hop (front)` where a second axle or
+///   side exists); one axle's two wheels, `front wheel hop, left and right in phase` or
+///   `in opposite phase`; one side's front and rear wheels, `wheel hop, front and rear in
+///   phase` or `in opposite phase`; four wheels, `wheel hop, all four in phase`, `wheel
+///   hop, front and rear in opposite phase`, `wheel hop, left and right in opposite
+///   phase`, or `wheel warp` (the diagonals in opposite phase).
+///
+/// Any other pattern falls back to [`mode_label`]'s list of coordinates.
+pub fn mode_name(
+    model: &Model,
+    values: &[f64],
+    energy: &[f64],
+    shape: &[f64],
+    phase_deg: &[f64],
+) -> String {
+    let pos = wheel_positions(model, values);
+    let n = energy.len().min(pos.len()).min(shape.len());
+    let wheel_energy: f64 = (0..n)
+        .filter(|&i| pos[i].is_some())
+        .map(|i| energy[i])
+        .sum();
+    let body_energy: f64 = (0..n)
+        .filter(|&i| pos[i].is_none())
+        .map(|i| energy[i])
+        .sum();
+    let fallback = || mode_label(&coord_labels(model, values), energy, phase_deg);
+    let kind = |i: usize| match model.coords[i].kind {
+        DofKind::Heave => "heave",
+        DofKind::Roll => "roll",
+        DofKind::Pitch => "pitch",
+    };
+    // The coordinates of a set holding at least a third of its largest share, largest
+    // first (ties in coordinate order).
+    let leading = |wheels: bool| -> Vec<usize> {
+        let set: Vec<usize> = (0..n).filter(|&i| pos[i].is_some() == wheels).collect();
+        let top = set.iter().map(|&i| energy[i]).fold(0.0f64, f64::max);
+        let mut v: Vec<usize> = set
+            .into_iter()
+            .filter(|&i| top > 0.0 && energy[i] >= top / 3.0)
+            .collect();
+        let rank = |i: usize| (energy[i] / top * 1000.0).round() as i64;
+        v.sort_by(|&a, &b| rank(b).cmp(&rank(a)).then(a.cmp(&b)));
+        v
+    };
+    if body_energy >= wheel_energy {
+        let parts = leading(false);
+        let mut kinds: Vec<&str> = Vec::new();
+        for &i in &parts {
+            if kinds.contains(&kind(i)) {
+                return fallback();
+            }
+            kinds.push(kind(i));
+        }
+        return if kinds.is_empty() {
+            fallback()
+        } else {
+            kinds.join(" + ")
+        };
+    }
+    let wheels = leading(true);
+    let at = |i: usize| pos[i].unwrap_or((0.0, 0.0));
+    let sign = |i: usize| shape[i] >= 0.0;
+    // Whether the model has wheels on more than one axle (x) or side (y).
+    let all: Vec<(f64, f64)> = pos.iter().flatten().copied().collect();
+    let spread = |f: fn(&(f64, f64)) -> f64| {
+        all.iter().any(|p| f(p) > 0.0) && all.iter().any(|p| f(p) < 0.0)
+    };
+    let phase = |same: bool| {
+        if same {
+            "in phase"
+        } else {
+            "in opposite phase"
+        }
+    };
+    match wheels[..] {
+        [a] => {
+            let (x, y) = at(a);
+            let mut w = Vec::new();
+            if spread(|p| p.0) {
+                w.push(if x > 0.0 { "front" } else { "rear" });
+            }
+            if spread(|p| p.1) {
+                w.push(if y > 0.0 { "left" } else { "right" });
+            }
+            if w.is_empty() {
+                "wheel hop".into()
+            } else {
+                format!("wheel hop ({})", w.join(" "))
+            }
+        }
+        [a, b] => {
+            let ((xa, ya), (xb, yb)) = (at(a), at(b));
+            let same = sign(a) == sign(b);
+            if xa == xb && (ya > 0.0) != (yb > 0.0) {
+                let axle = if !spread(|p| p.0) {
+                    ""
+                } else if xa > 0.0 {
+                    "front "
+                } else {
+                    "rear "
+                };
+                format!("{axle}wheel hop, left and right {}", phase(same))
+            } else if ya == yb && (xa > 0.0) != (xb > 0.0) {
+                let side = if !spread(|p| p.1) {
+                    ""
+                } else if ya > 0.0 {
+                    "left "
+                } else {
+                    "right "
+                };
+                format!("{side}wheel hop, front and rear {}", phase(same))
+            } else {
+                fallback()
+            }
+        }
+        [_, _, _, _] => {
+            let s = |front: bool, left: bool| {
+                wheels
+                    .iter()
+                    .find(|&&i| (at(i).0 > 0.0) == front && (at(i).1 > 0.0) == left)
+                    .map(|&i| sign(i))
+            };
+            let (Some(fl), Some(fr), Some(rl), Some(rr)) = (
+                s(true, true),
+                s(true, false),
+                s(false, true),
+                s(false, false),
+            ) else {
+                return fallback();
+            };
+            match (fl == fr, rl == rr, fl == rl) {
+                (true, true, true) => "wheel hop, all four in phase".into(),
+                (true, true, false) => "wheel hop, front and rear in opposite phase".into(),
+                (false, false, true) => "wheel hop, left and right in opposite phase".into(),
+                (false, false, false) => "wheel warp (the diagonals in opposite phase)".into(),
+                _ => fallback(),
+            }
+        }
+        _ => fallback(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -219,6 +386,71 @@ mod tests {
             .collect();
         assert_eq!(l[2], "wheel hop x1 (front)");
         assert_eq!(l[3], "wheel hop x2 (rear)");
+    }
+
+    /// The names of a model's damped modes at its defaults, by frequency.
+    fn names(model: &str) -> Vec<String> {
+        let m = load(model);
+        let d = codegen::derive(&m).expect("derives");
+        let num = codegen::Numeric::new(&d, &m.defaults()).expect("evaluates");
+        let labels = coord_labels(&m, &num.values);
+        crate::modes::modes_of(&num.m, &num.k, &num.a, &labels, false)
+            .expect("modes")
+            .iter()
+            .map(|x| mode_name(&m, &num.values, &x.energy, &x.shape, &x.phase_deg))
+            .collect()
+    }
+
+    #[test]
+    fn full_car_modes_are_named_as_an_engineer_names_them() {
+        assert_eq!(
+            names("fcm"),
+            [
+                "heave",
+                "pitch",
+                "roll",
+                "wheel hop, front and rear in opposite phase",
+                "rear wheel hop, left and right in opposite phase",
+                "wheel hop, all four in phase",
+                "front wheel hop, left and right in opposite phase",
+            ]
+        );
+        assert_eq!(names("qcm"), ["heave", "wheel hop"]);
+        let hcm = names("hcm");
+        assert!(hcm.contains(&"roll".to_string()), "{hcm:?}");
+        assert!(
+            hcm.contains(&"wheel hop, left and right in phase".to_string()),
+            "{hcm:?}"
+        );
+        assert!(
+            hcm.contains(&"wheel hop, left and right in opposite phase".to_string()),
+            "{hcm:?}"
+        );
+    }
+
+    #[test]
+    fn four_wheel_patterns() {
+        let m = load("fcm");
+        let v = m.defaults();
+        let e = [0.0, 0.0, 0.0, 0.25, 0.25, 0.25, 0.25];
+        let shape = |s: [f64; 4]| [0.0, 0.0, 0.0, s[0], s[1], s[2], s[3]];
+        let name = |s| mode_name(&m, &v, &e, &shape(s), &[0.0; 7]);
+        assert_eq!(
+            name([1.0, -1.0, -1.0, 1.0]),
+            "wheel warp (the diagonals in opposite phase)"
+        );
+        assert_eq!(name([1.0, 1.0, 1.0, 1.0]), "wheel hop, all four in phase");
+        assert_eq!(
+            name([1.0, -1.0, 1.0, -1.0]),
+            "wheel hop, left and right in opposite phase"
+        );
+        assert_eq!(
+            name([1.0, 1.0, -1.0, -1.0]),
+            "wheel hop, front and rear in opposite phase"
+        );
+        // A body mode: heave and pitch together.
+        let e = [0.6, 0.0, 0.35, 0.0125, 0.0125, 0.0125, 0.0125];
+        assert_eq!(mode_name(&m, &v, &e, &[1.0; 7], &[0.0; 7]), "heave + pitch");
     }
 
     #[test]

@@ -383,14 +383,8 @@ impl Study {
             })
     }
 
-    /// Frequency (Hz) and damping ratio of the mode in which coordinate `coord` holds the
-    /// largest share of the kinetic energy (the body mode of `xs`, the wheel hop of `xu`,
-    /// the roll mode of `phi`), at the overrides `set`: the one a study means by "the
-    /// body frequency", whatever the order of the frequencies (without an anti-roll bar
-    /// the half car rolls below its heave frequency). An overdamped mode counts, with
-    /// damping ratio 1.
-    fn mode_of(&self, set: &[(&str, f64)], coord: &str) -> R<(f64, f64)> {
-        let c = self.coord(coord)?;
+    /// The damped modes at the overrides `set`, rigid-body ones left out.
+    fn modes(&self, set: &[(&str, f64)]) -> R<Vec<crate::modes::Mode>> {
         let num = self.numeric(set)?;
         let labels = crate::labels::coord_labels(&self.model, &num.values);
         let modes =
@@ -400,9 +394,19 @@ impl Study {
                     source,
                 }
             })?;
-        modes
+        Ok(modes.into_iter().filter(|m| !m.rigid).collect())
+    }
+
+    /// Frequency (Hz) and damping ratio of the mode in which coordinate `coord` holds the
+    /// largest share of the kinetic energy (the body mode of `xs`, the wheel hop of `xu`,
+    /// the roll mode of `phi`), at the overrides `set`: the one a study means by "the
+    /// body frequency", whatever the order of the frequencies (without an anti-roll bar
+    /// the half car rolls below its heave frequency). An overdamped mode counts, with
+    /// damping ratio 1.
+    fn mode_of(&self, set: &[(&str, f64)], coord: &str) -> R<(f64, f64)> {
+        let c = self.coord(coord)?;
+        self.modes(set)?
             .iter()
-            .filter(|m| !m.rigid)
             .max_by(|a, b| {
                 let e = |m: &crate::modes::Mode| m.energy.get(c).copied().unwrap_or(0.0);
                 e(a).total_cmp(&e(b))
@@ -414,6 +418,46 @@ impl Study {
             })
     }
 
+    /// The modes table at the model's values: each mode named by what moves
+    /// ([`crate::labels::mode_name`]), its frequency and damping ratio (MATLAB `damp`),
+    /// and the coordinates holding most of its kinetic energy.
+    fn modes_table(&self) -> R<String> {
+        let values = self.model.defaults();
+        let rows: Vec<Vec<String>> = self
+            .modes(&[])?
+            .iter()
+            .map(|m| {
+                let name = crate::labels::mode_name(
+                    &self.model,
+                    &values,
+                    &m.energy,
+                    &m.shape,
+                    &m.phase_deg,
+                );
+                vec![
+                    if m.real_pole {
+                        format!("{name} (real pole, no oscillation)")
+                    } else {
+                        name
+                    },
+                    sig(m.frequency_hz),
+                    opt(m.damping_ratio),
+                    m.label.clone(),
+                ]
+            })
+            .collect();
+        Ok(md_table(
+            &[
+                "mode",
+                "frequency (Hz)",
+                "damping ratio",
+                "coordinates moving most (kinetic energy)",
+            ],
+            &rows,
+        )
+        .replacen("|:---|---:|---:|---:|", "|:---|---:|---:|:---|", 1))
+    }
+
     fn defaults_table(&self) -> String {
         let rows: Vec<Vec<String>> = self
             .model
@@ -423,7 +467,7 @@ impl Study {
             .map(|(p, v)| {
                 vec![
                     format!("`{}`", p.name),
-                    sig(v),
+                    num(v),
                     p.unit.clone(),
                     p.doc.clone(),
                 ]
@@ -472,22 +516,34 @@ fn combined(lti: &Lti, inputs: &[&str]) -> R<Lti> {
 /// The step-metrics table of a model: one row per (step case, output), each case a set of
 /// road inputs stepped together by [`STEP`].
 fn step_table(l: &Lti, cases: &[(&str, &[&str])], outputs: &[&str]) -> R<String> {
-    let mut rows = Vec::new();
+    let mut runs = Vec::new();
     for (what, ins) in cases {
         for n in outputs {
-            let s = info(l, ins, STEP, n)?;
-            rows.push(vec![
+            let unit = l.output_units[l.output_index(n)?].clone();
+            runs.push((
                 what.to_string(),
-                format!("`{n}`"),
+                n.to_string(),
+                unit,
+                info(l, ins, STEP, n)?,
+            ));
+        }
+    }
+    let largest = largest_finals(runs.iter().map(|(_, _, u, s)| (u.as_str(), s)));
+    let rows = runs
+        .iter()
+        .map(|(what, n, unit, s)| {
+            vec![
+                what.clone(),
+                format!("`{n}` ({unit})"),
                 opt(s.rise_time),
                 opt(s.settling_time),
-                opt(s.overshoot),
+                overshoot(s, unit, &largest),
                 sig(s.peak),
                 sig(s.peak_time),
                 sig(s.steady_state),
-            ]);
-        }
-    }
+            ]
+        })
+        .collect::<Vec<_>>();
     Ok(md_table(
         &[
             "step under",
@@ -501,6 +557,44 @@ fn step_table(l: &Lti, cases: &[(&str, &[&str])], outputs: &[&str]) -> R<String>
         ],
         &rows,
     ))
+}
+
+/// The note on a step table's dashes.
+fn dashes() -> String {
+    format!(
+        "—: undefined (a final value of 0), or an overshoot left out because the final value is near zero (below {} % of the largest final value of its unit in the table)",
+        num(100.0 * NEAR_ZERO_FINAL)
+    )
+}
+
+/// Below this fraction of the largest final value of the same unit in a table, a final
+/// value counts as near zero and its overshoot is not shown: a percentage of a
+/// near-zero final value (a wheel that ends 3 mm up after a 0.1 m step under another
+/// wheel) is large and means nothing.
+const NEAR_ZERO_FINAL: f64 = 0.05;
+
+/// The largest `|final|` of each unit among step metrics.
+fn largest_finals<'a>(runs: impl Iterator<Item = (&'a str, &'a StepInfo)>) -> Vec<(String, f64)> {
+    let mut v: Vec<(String, f64)> = Vec::new();
+    for (u, s) in runs {
+        let f = s.steady_state.abs();
+        match v.iter_mut().find(|(x, _)| x == u) {
+            Some(e) => e.1 = e.1.max(f),
+            None => v.push((u.to_string(), f)),
+        }
+    }
+    v
+}
+
+/// The overshoot cell: `—` when undefined or when the final value is near zero
+/// ([`NEAR_ZERO_FINAL`]).
+fn overshoot(s: &StepInfo, unit: &str, largest: &[(String, f64)]) -> String {
+    let top = largest.iter().find(|(u, _)| u == unit).map_or(0.0, |e| e.1);
+    if s.steady_state.abs() < NEAR_ZERO_FINAL * top {
+        "—".into()
+    } else {
+        opt(s.overshoot)
+    }
 }
 
 fn info(lti: &Lti, inputs: &[&str], amp: f64, out: &str) -> R<StepInfo> {
@@ -596,6 +690,69 @@ fn col<'a>(r: &'a Response, n: &str) -> &'a [f64] {
     r.column(n).unwrap_or(&[])
 }
 
+/// A metric's column head in the report's words (`settling (s)`, `peak (rad)`).
+fn metric_head(m: Metric, output_unit: &str) -> String {
+    let word = match m {
+        Metric::RiseTime => "rise",
+        Metric::SettlingTime => "settling",
+        Metric::SettlingTimePeakError => "settling, 2 % of peak error",
+        Metric::Overshoot => "overshoot",
+        Metric::Undershoot => "undershoot",
+        Metric::Peak => "peak",
+        Metric::PeakTime => "peak time",
+        Metric::SteadyState => "final",
+        Metric::SettlingMin => "settling min",
+        Metric::SettlingMax => "settling max",
+    };
+    let unit = m.unit(output_unit);
+    if unit.is_empty() {
+        word.to_string()
+    } else {
+        format!("{word} ({unit})")
+    }
+}
+
+/// A sweep as a table in the report's number format: the swept values as a model file
+/// writes them, the metrics to 4 significant digits, the reason of a combination
+/// without metrics in a last column.
+fn sweep_table(res: &sweep::SweepResult) -> String {
+    let mut head: Vec<String> = res
+        .params
+        .iter()
+        .zip(&res.param_units)
+        .map(|(p, u)| {
+            if u.is_empty() {
+                p.clone()
+            } else {
+                format!("{p} ({u})")
+            }
+        })
+        .collect();
+    head.extend(
+        res.metrics
+            .iter()
+            .map(|m| metric_head(*m, &res.output_unit)),
+    );
+    let errs = res.rows.iter().any(|r| r.error.is_some());
+    if errs {
+        head.push("note".into());
+    }
+    let rows: Vec<Vec<String>> = res
+        .rows
+        .iter()
+        .map(|r| {
+            let mut c: Vec<String> = r.values.iter().map(|v| num(*v)).collect();
+            c.extend(r.metrics.iter().map(|m| opt(*m)));
+            if errs {
+                c.push(r.error.clone().unwrap_or_default().replace('|', "/"));
+            }
+            c
+        })
+        .collect();
+    let h: Vec<&str> = head.iter().map(String::as_str).collect();
+    md_table(&h, &rows)
+}
+
 /// A sweep's metric at the combination with the given parameter values (`NaN` when the
 /// sweep has no such combination or the metric is undefined there).
 fn cell(res: &sweep::SweepResult, at: &[(&str, f64)], m: Metric) -> f64 {
@@ -638,6 +795,16 @@ fn road_chart(title: &str, h: &Response) -> Chart {
 fn monotone(v: &[f64], up: bool) -> bool {
     v.windows(2)
         .all(|w| if up { w[1] > w[0] } else { w[1] < w[0] })
+}
+
+/// A run from rest at t = 0 to `dur`, the window of its r.m.s. values: `0-20`.
+fn window(dur: f64) -> String {
+    format!("0-{}", num(dur))
+}
+
+/// Parameter values as the model file writes them, comma-separated.
+fn params(v: &[f64]) -> String {
+    v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")
 }
 
 fn list(v: &[f64]) -> String {
@@ -886,6 +1053,10 @@ pub fn run(o: &ReportOptions) -> Result<ReportSummary, ReportError> {
 }
 
 const STEP: f64 = 0.1;
+/// Speed (m/s) and duration (s) of the runs on random roads; their r.m.s. values are
+/// taken over the whole run, from rest at t = 0 to its end.
+const V_RANDOM: f64 = 20.0;
+const T_RANDOM: f64 = 20.0;
 const G: f64 = 9.81;
 const V_IRC: f64 = 25.0 / 3.6;
 /// Length of the IRC:99 speed breaker (`irc`), m.
@@ -909,25 +1080,38 @@ fn build(w: &mut Writer, o: &ReportOptions) -> R<Vec<Claim>> {
          at t = 0 from rest, metrics as MATLAB `stepinfo` defines them (rise 10-90 %, \
          settling within 2 % of the final value, overshoot in % of the final value, peak = \
          max |y|), simulations by the exact zero-order-hold discretisation at dt = {} s, \
-         vehicle speed 10 m/s unless stated, the IRC:99 speed breaker (circular, 3.7 m long, \
+         vehicle speed 10 m/s unless stated, the IRC:99 speed breaker (circular, {IRC_LENGTH} m long, \
          0.1 m high) at its design speed 25 km/h, ISO 8608 roads at the class mean PSD with \
          seed {}. Rear wheels see the road of the front wheels delayed by wheelbase / speed. \
-         Peaks and r.m.s. values below 1e-10 (the rounding of exact zeros, e.g. roll on a \
-         symmetric road) are shown as 0.",
+         Every r.m.s. value is taken over the whole run, from rest at t = 0 to its end (the \
+         run is stated with each table: {T_RANDOM} s on the random roads, so their r.m.s. \
+         values include the start from rest). \
+         Peaks and r.m.s. values below {ROUNDING:e} (the rounding of exact zeros, e.g. roll on a \
+         symmetric road) are shown as 0. Numbers: parameter values (and the values swept) \
+         as a model file writes them, every computed figure to 4 significant digits, \
+         headers in words with the unit in parentheses.",
         o.models.display(),
         o.dt,
         o.seed
     ));
+    w.p(
+        "Every tyre is a point contact, in sections 1-4 as in the thesis and in section 6: \
+         the road is felt at one point under the wheel, not averaged over the contact \
+         patch, so obstacles not much longer than a contact patch (the cleats, the \
+         pothole) excite the wheel more sharply than they would excite a real tyre; the \
+         responses to them are upper bounds.",
+    );
     w.p(
         "Sections: [1 Quarter car](#1-quarter-car) · [2 Bicycle model](#2-bicycle-model) · \
          [3 Roll half car](#3-roll-half-car) · [4 Full car](#4-full-car) · \
          [5 The thesis's claims against the numbers](#5-the-thesiss-claims-against-the-numbers) · \
          [6 Beyond the linear model](#6-beyond-the-linear-model)",
     );
-    quarter(w, o, &qcm, &qtd, &mut claims)?;
+    quarter(w, o, &qcm, &qtd, &fcm, &mut claims)?;
     bicycle(w, o, &bcm, &mut claims)?;
     half(w, o, &hcm, &mut claims)?;
     full(w, o, &fcm, &mut claims)?;
+    inputs_across(w, &fcm, &[&bcm, &hcm])?;
     w.h(2, "5 The thesis's claims against the numbers");
     w.p(
         "The thesis's chapter 5 (results) is not available; the claims tested are its \
@@ -1235,13 +1419,13 @@ fn beyond(w: &mut Writer, o: &ReportOptions, q: &Study, f: &Study) -> R<()> {
             both.units.push(String::new());
         }
         figures.push(chart_of(
-            "qcm-nonlinear: 0.1 m drop",
+            &format!("{}: {STEP} m drop, contact force", q.model.name),
             "contact force (N)",
             &both,
             &["tyre_load (linear)", "tyre_load (nonlinear)"],
         ));
         figures.push(chart_of(
-            "qcm-nonlinear: 0.1 m drop",
+            &format!("{}: {STEP} m drop, body acceleration", q.model.name),
             "body acceleration (m/s^2)",
             &both,
             &["body_acc (linear)", "body_acc (nonlinear)"],
@@ -1357,6 +1541,7 @@ fn quarter(
     o: &ReportOptions,
     st: &Study,
     qtd: &Study,
+    fcm: &Study,
     claims: &mut Vec<Claim>,
 ) -> R<()> {
     w.h(2, "1 Quarter car");
@@ -1366,20 +1551,29 @@ fn quarter(
          (wheel), input `y` (road). Parameters at the study's base values:",
     );
     w.p(&st.defaults_table());
+    // The quarter car stands for a corner of the full car.
+    let (quarter_of, ms0) = (fcm.param("m")? / 4.0, st.param("ms")?);
+    if (ms0 - quarter_of).abs() > 1e-9 * ms0.abs() {
+        w.p(&format!(
+            "`{}` is described as a quarter of the body, but a quarter of the full car's \
+             body (`{}`, {}) is {} kg: the quarter car is a {} corner than the full \
+             car's (section 4.4 compares the other models' inputs).",
+            st.quote("ms")?,
+            fcm.model.name,
+            fcm.quote("m")?,
+            num(quarter_of),
+            if ms0 > quarter_of {
+                "heavier"
+            } else {
+                "lighter"
+            }
+        ));
+    }
     let (_, l) = st.at(&[])?;
-    let mut named = [
-        ("body (heave)", st.mode_of(&[], "xs")?),
-        ("wheel hop", st.mode_of(&[], "xu")?),
-    ];
-    named.sort_by(|a, b| a.1 .0.total_cmp(&b.1 .0));
-    let rows: Vec<Vec<String>> = named
-        .iter()
-        .map(|(n, (fr, z))| vec![n.to_string(), sig(*fr), sig(*z)])
-        .collect();
-    let t = md_table(&["mode", "frequency (Hz)", "damping ratio"], &rows);
+    let t = st.modes_table()?;
     w.table(
         "qcm_modes",
-        "Quarter car: natural frequencies (MATLAB `damp` definitions)",
+        "Quarter car: modes (frequencies and damping ratios as MATLAB `damp` defines them)",
         &t,
         true,
     )?;
@@ -1397,16 +1591,20 @@ fn quarter(
             chart_of("qcm: body acceleration", "body_acc (m/s^2)", &r, &["body_acc"]),
         ],
     )?;
-    let mut rows = Vec::new();
+    let mut runs = Vec::new();
     for n in outs {
-        let s = info(&l, &["y"], STEP, n)?;
-        let unit = &l.output_units[l.output_index(n)?];
+        let unit = l.output_units[l.output_index(n)?].clone();
+        runs.push((n, unit, info(&l, &["y"], STEP, n)?));
+    }
+    let largest = largest_finals(runs.iter().map(|(_, u, s)| (u.as_str(), s)));
+    let mut rows = Vec::new();
+    for (n, unit, s) in &runs {
         rows.push(vec![
             format!("`{n}` ({unit})"),
             opt(s.rise_time),
             opt(s.settling_time),
             opt(s.settling_time_peak_error),
-            opt(s.overshoot),
+            overshoot(s, unit, &largest),
             sig(s.peak),
             sig(s.peak_time),
             sig(s.steady_state),
@@ -1427,7 +1625,10 @@ fn quarter(
     );
     w.table(
         "qcm_step",
-        "Quarter car: step metrics for a 0.1 m road step (— : undefined, the final value is 0)",
+        &format!(
+            "Quarter car: step metrics for a {STEP} m road step ({})",
+            dashes()
+        ),
         &t,
         true,
     )?;
@@ -1520,7 +1721,7 @@ fn quarter(
             range(&mu_v),
             ms_v.len() * mu_v.len()
         ),
-        &sx.to_markdown(),
+        &sweep_table(&sx),
         false,
     )?;
     let sa = sweep::sweep(&st.model, &mk("body_acc", vec![Metric::Peak]), None)?;
@@ -1536,8 +1737,8 @@ fn quarter(
                 &v,
                 &l,
                 rough,
-                20.0,
-                20.0,
+                V_RANDOM,
+                T_RANDOM,
                 Tracks::Identical,
                 &["body_acc", "tyre_force"],
                 o,
@@ -1548,12 +1749,12 @@ fn quarter(
     }
     let grid_of = |col: &[Option<f64>]| -> String {
         let mut head: Vec<String> = vec!["ms \\ mu (kg)".into()];
-        head.extend(mu_v.iter().map(|v| sig(*v)));
+        head.extend(mu_v.iter().map(|v| num(*v)));
         let rows: Vec<Vec<String>> = ms_v
             .iter()
             .enumerate()
             .map(|(i, ms)| {
-                let mut r = vec![sig(*ms)];
+                let mut r = vec![num(*ms)];
                 r.extend((0..mu_v.len()).map(|j| opt(col[i * mu_v.len() + j])));
                 r
             })
@@ -1588,14 +1789,14 @@ fn quarter(
     )?;
     w.table(
         "qcm_grid_rms_body_acc",
-        "r.m.s. body acceleration (m/s^2) on an ISO 8608 class C road at 20 m/s",
+        &format!("r.m.s. body acceleration (m/s^2) on an ISO 8608 class C road at {V_RANDOM} m/s, over the whole {T_RANDOM} s run"),
         &grid_of(&rand_acc),
         true,
     )?;
     w.table(
         "qcm_grid_rms_tyre_force",
         &format!(
-            "r.m.s. dynamic tyre force (N) on an ISO 8608 class C road at 20 m/s (static load {} N at ms = {}, mu = {})",
+            "r.m.s. dynamic tyre force (N) on an ISO 8608 class C road at {V_RANDOM} m/s, over the whole {T_RANDOM} s run (static load {} N at ms = {}, mu = {})",
             sig(static_load),
             num(ms0),
             num(mu0)
@@ -1616,12 +1817,12 @@ fn quarter(
     for ms in &ms_v {
         let (_, lm) = st.at(&[("ms", *ms)])?;
         let r = step_resp(&lm, &["y"], STEP, &["xs"], 4.0, o.dt)?;
-        ovl = ovl.line(&format!("ms = {} kg", sig(*ms)), &r.t, col(&r, "xs"));
+        ovl = ovl.line(&format!("ms = {} kg", num(*ms)), &r.t, col(&r, "xs"));
     }
     for mu in mu_v.iter().step_by(2) {
         let (_, lm) = st.at(&[("mu", *mu)])?;
         let r = step_resp(&lm, &["y"], STEP, &["xu"], 1.0, o.dt)?;
-        ovl_u = ovl_u.line(&format!("mu = {} kg", sig(*mu)), &r.t, col(&r, "xu"));
+        ovl_u = ovl_u.line(&format!("mu = {} kg", num(*mu)), &r.t, col(&r, "xu"));
     }
     w.figure(
         "qcm_sweep_masses",
@@ -1647,8 +1848,8 @@ fn quarter(
                 &v,
                 &l,
                 rough,
-                20.0,
-                20.0,
+                V_RANDOM,
+                T_RANDOM,
                 Tracks::Identical,
                 &["body_acc"],
                 o,
@@ -1661,7 +1862,7 @@ fn quarter(
         source: "common rule; thesis §1.6/§3.1".into(),
         evidence: format!(
             "body frequency (Hz) for ms = {}: {}",
-            list(&ms_v),
+            params(&ms_v),
             list(&fb)
         ),
         verdict: if monotone(&fb, false) {
@@ -1676,7 +1877,7 @@ fn quarter(
         claim: "A heavier sprung mass gives less body acceleration (better comfort)".into(),
         source: "common rule".into(),
         evidence: format!(
-            "peak body acc. after the 0.1 m step (m/s^2): {}; r.m.s. on ISO class C at 20 m/s: {}",
+            "peak body acc. after the 0.1 m step (m/s^2): {}; r.m.s. on ISO class C at {V_RANDOM} m/s over {T_RANDOM} s: {}",
             list(&acc_ms),
             list(&acc_rand)
         ),
@@ -1717,8 +1918,8 @@ fn quarter(
                 &v,
                 &l,
                 rough,
-                20.0,
-                20.0,
+                V_RANDOM,
+                T_RANDOM,
                 Tracks::Identical,
                 &["tyre_force"],
                 o,
@@ -1730,8 +1931,8 @@ fn quarter(
         claim: "A heavier unsprung mass lowers the wheel-hop frequency and raises the dynamic tyre load (worse road holding)".into(),
         source: "common rule; thesis §1.4 (wheel contact)".into(),
         evidence: format!(
-            "wheel-hop frequency (Hz) for mu = {}: {}; peak tyre force over the IRC breaker at 25 km/h (N): {}; r.m.s. tyre force on class C at 20 m/s (N): {}",
-            list(&mu_v),
+            "wheel-hop frequency (Hz) for mu = {}: {}; peak tyre force over the IRC breaker at 25 km/h (N): {}; r.m.s. tyre force on class C at {V_RANDOM} m/s over {T_RANDOM} s (N): {}",
+            params(&mu_v),
             list(&fw),
             list(&tf_mu),
             list(&dyn_mu)
@@ -1754,8 +1955,8 @@ fn quarter(
         .collect::<R<Vec<_>>>()?
         .join(", ");
     w.p(&format!(
-        "Around {around}; {STEP} m road step; the random-road column is the r.m.s. body \
-         acceleration on an ISO 8608 class C road at 20 m/s.",
+        "Around {around}; {STEP} m road step; the random-road columns are r.m.s. values \
+         on an ISO 8608 class C road at {V_RANDOM} m/s, over the whole {T_RANDOM} s run.",
     ));
     // Each parameter from half (cs: a third) to twice (cs: 7/3) the model's value.
     let unit_of = |p: &str| {
@@ -1801,8 +2002,8 @@ fn quarter(
                 &values,
                 &l,
                 rough,
-                20.0,
-                20.0,
+                V_RANDOM,
+                T_RANDOM,
                 Tracks::Identical,
                 &["body_acc", "tyre_force"],
                 o,
@@ -1818,7 +2019,7 @@ fn quarter(
                 rms_acc: ra,
             });
             rows.push(vec![
-                sig(*v),
+                num(*v),
                 sig(fb),
                 sig(zb),
                 sig(fwh),
@@ -1830,7 +2031,7 @@ fn quarter(
                 sig(rtf),
             ]);
             let r = step_resp(&l, &["y"], STEP, &["xs"], 3.0, o.dt)?;
-            c = c.line(&format!("{p} = {} {unit}", sig(*v)), &r.t, col(&r, "xs"));
+            c = c.line(&format!("{p} = {} {unit}", num(*v)), &r.t, col(&r, "xs"));
         }
         let head = [
             &format!("{p} ({unit})") as &str,
@@ -1877,7 +2078,7 @@ fn quarter(
         source: "common rule; thesis §1.5 (dampers)".into(),
         evidence: format!(
             "xs overshoot (%) for cs = {}: {}",
-            list(&values_of("cs")),
+            params(&values_of("cs")),
             list(&of("cs", |r| r.overshoot))
         ),
         verdict: if monotone(&of("cs", |r| r.overshoot), false) {
@@ -1907,7 +2108,7 @@ fn quarter(
         source: "common rule".into(),
         evidence: format!(
             "wheel-hop frequency (Hz) for kt = {}: {}",
-            list(&values_of("kt")),
+            params(&values_of("kt")),
             list(&of("kt", |r| r.wheel_f))
         ),
         verdict: if monotone(&of("kt", |r| r.wheel_f), true) {
@@ -1923,7 +2124,7 @@ fn quarter(
         source: "common rule".into(),
         evidence: format!(
             "body frequency (Hz) for ks = {}: {}; r.m.s. body acc. on class C: {}",
-            list(&values_of("ks")),
+            params(&values_of("ks")),
             list(&of("ks", |r| r.body_f)),
             list(&of("ks", |r| r.rms_acc))
         ),
@@ -1952,7 +2153,7 @@ fn quarter(
             10.0,
             8.0,
         ),
-        ("ISO 8608 class C", "iso8608:C", 20.0, 20.0),
+        ("ISO 8608 class C", "iso8608:C", V_RANDOM, T_RANDOM),
         ("IRC speed breaker", "irc:x0=1", V_IRC, 3.0),
         (
             "two harmonic bumps 0.1 m x 3.7 m, 10 m apart",
@@ -1986,6 +2187,7 @@ fn quarter(
             label.to_string(),
             format!("`{spec}`"),
             sig(v),
+            window(dur),
             sig(peak(&r, "xs")),
             sig(peak(&r, "xu")),
             sig(peak(&r, "body_acc")),
@@ -2007,6 +2209,7 @@ fn quarter(
             "input",
             "spec",
             "speed (m/s)",
+            "run, the r.m.s. window (s)",
             "peak xs (m)",
             "peak xu (m)",
             "peak body acc. (m/s^2)",
@@ -2037,8 +2240,8 @@ fn quarter(
                 &values,
                 &l,
                 &format!("iso8608:{c}"),
-                20.0,
-                20.0,
+                V_RANDOM,
+                T_RANDOM,
                 Tracks::Identical,
                 &["body_acc"],
                 o,
@@ -2051,7 +2254,7 @@ fn quarter(
         claim: "Rougher ISO 8608 classes give proportionally larger responses (each class has 4x the PSD, so 2x the r.m.s. response of a linear model)".into(),
         source: "thesis §4.3.2 (classes A-H)".into(),
         evidence: format!(
-            "r.m.s. body acc. on classes B, C, D at 20 m/s (m/s^2): {}; ratios {}",
+            "r.m.s. body acc. on classes B, C, D at {V_RANDOM} m/s over {T_RANDOM} s (m/s^2): {}; ratios {}",
             list(&cls),
             list(&ratios)
         ),
@@ -2108,8 +2311,8 @@ fn quarter(
         &values,
         &l,
         rough,
-        20.0,
-        20.0,
+        V_RANDOM,
+        T_RANDOM,
         Tracks::Identical,
         &["body_acc", "tyre_force"],
         o,
@@ -2119,8 +2322,8 @@ fn quarter(
         &vtd,
         &ltd,
         rough,
-        20.0,
-        20.0,
+        V_RANDOM,
+        T_RANDOM,
         Tracks::Identical,
         &["body_acc", "tyre_force"],
         o,
@@ -2130,7 +2333,7 @@ fn quarter(
     w.p(&format!(
         "Tyre damping (`qcm-tyre-damping`, {}, the road velocity fed exactly): peak \
          `xs` after the step changes by {} %, peak body acceleration by {} %; on class C at \
-         20 m/s the r.m.s. body acceleration changes by {} % and the r.m.s. tyre force by {} %.",
+         {V_RANDOM} m/s (r.m.s. over {T_RANDOM} s) the r.m.s. body acceleration changes by {} % and the r.m.s. tyre force by {} %.",
         qtd.quote("cu")?,
         sig(d_xs),
         sig(d_acc),
@@ -2172,12 +2375,10 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
     ));
     w.p(&st.defaults_table());
     let (values, l) = st.at(&[])?;
-    let f = frequencies(&l);
-    let rows: Vec<Vec<String>> = f.iter().map(|(fr, z)| vec![sig(*fr), sig(*z)]).collect();
     w.table(
         "bcm_modes",
-        "Bicycle model: natural frequencies",
-        &md_table(&["frequency (Hz)", "damping ratio"], &rows),
+        "Bicycle model: modes",
+        &st.modes_table()?,
         true,
     )?;
 
@@ -2204,11 +2405,11 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
             num(wb / v_step)
         ),
         &[
-            chart_of("bcm: symmetric step", "x, x1, x2 (m)", &sym, &["x", "x1", "x2"]),
-            chart_of("bcm: symmetric step", "theta (rad)", &sym, &["theta"]),
-            road_chart("bcm: step at 10 m/s, road", &dh),
-            chart_of("bcm: step at 10 m/s", "x, x1, x2 (m)", &del, &["x", "x1", "x2"]),
-            chart_of("bcm: step at 10 m/s", "theta (rad)", &del, &["theta"]),
+            chart_of("bcm: symmetric step, heave and wheels", "x, x1, x2 (m)", &sym, &["x", "x1", "x2"]),
+            chart_of("bcm: symmetric step, pitch", "theta (rad)", &sym, &["theta"]),
+            road_chart(&format!("bcm: step met at {} m/s, road", num(v_step)), &dh),
+            chart_of(&format!("bcm: step met at {} m/s, heave and wheels", num(v_step)), "x, x1, x2 (m)", &del, &["x", "x1", "x2"]),
+            chart_of(&format!("bcm: step met at {} m/s, pitch", num(v_step)), "theta (rad)", &del, &["theta"]),
         ],
     )?;
     let t = step_table(
@@ -2220,7 +2421,12 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
         ],
         &["x", "theta"],
     )?;
-    w.table("bcm_step", "Bicycle model: step metrics (0.1 m)", &t, true)?;
+    w.table(
+        "bcm_step",
+        &format!("Bicycle model: step metrics ({STEP} m; {})", dashes()),
+        &t,
+        true,
+    )?;
     w.p(&format!(
         "Met at 10 m/s, the same step gives peak pitch {} rad and peak pitch acceleration {} \
          rad/s^2, against {} rad and {} rad/s^2 when both wheels rise together.",
@@ -2258,8 +2464,8 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
             10.0,
             8.0,
         ),
-        ("ISO 8608 class C", "iso8608:C", 20.0, 20.0),
-        ("ISO 8608 class D", "iso8608:D", 20.0, 20.0),
+        ("ISO 8608 class C", "iso8608:C", V_RANDOM, T_RANDOM),
+        ("ISO 8608 class D", "iso8608:D", V_RANDOM, T_RANDOM),
     ];
     let outs = [
         "x",
@@ -2278,6 +2484,7 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
         rows.push(vec![
             label.to_string(),
             sig(v),
+            window(dur),
             sig(peak(&r, "x")),
             sig(peak(&r, "theta")),
             sig(rms(&r, "body_acc")),
@@ -2298,6 +2505,7 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
         &[
             "input",
             "speed (m/s)",
+            "run, the r.m.s. window (s)",
             "peak x (m)",
             "peak theta (rad)",
             "r.m.s. body acc. (m/s^2)",
@@ -2440,7 +2648,7 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
     ];
     for (name, caption, vary, out) in sets {
         let r = sweep::sweep(&st.model, &step_spec(vary, out), None)?;
-        w.table(name, &caption, &r.to_markdown(), r.rows.len() <= 16)?;
+        w.table(name, &caption, &sweep_table(&r), r.rows.len() <= 16)?;
     }
     let mut ch = Chart::new(
         "bcm: heave after a front 0.1 m step, several body masses",
@@ -2450,7 +2658,7 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
     for &m in &masses {
         let (_, lm) = st.at(&[("m", m)])?;
         let r = step_resp(&lm, &["y1"], STEP, &["x"], 4.0, o.dt)?;
-        ch = ch.line(&format!("m = {} kg", sig(m)), &r.t, col(&r, "x"));
+        ch = ch.line(&format!("m = {} kg", num(m)), &r.t, col(&r, "x"));
     }
     w.figure(
         "bcm_sweep_mass",
@@ -2470,12 +2678,10 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
     );
     w.p(&st.defaults_table());
     let (values, l) = st.at(&[])?;
-    let f = frequencies(&l);
-    let rows: Vec<Vec<String>> = f.iter().map(|(fr, z)| vec![sig(*fr), sig(*z)]).collect();
     w.table(
         "hcm_modes",
-        "Roll half car: natural frequencies",
-        &md_table(&["frequency (Hz)", "damping ratio"], &rows),
+        "Roll half car: modes",
+        &st.modes_table()?,
         true,
     )?;
     w.h(3, "3.1 Symmetric and one-sided steps");
@@ -2493,12 +2699,12 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
                 &["x", "x1", "x2"],
             ),
             chart_of(
-                "hcm: left wheel only",
+                "hcm: left wheel only, heave and wheels",
                 "x, x1, x2 (m)",
                 &one,
                 &["x", "x1", "x2"],
             ),
-            chart_of("hcm: left wheel only", "phi (rad)", &one, &["phi"]),
+            chart_of("hcm: left wheel only, roll", "phi (rad)", &one, &["phi"]),
         ],
     )?;
     let t = step_table(
@@ -2506,7 +2712,12 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
         &[("both wheels", &["y1", "y2"]), ("left only", &["y1"])],
         &["x", "phi", "x1", "x2"],
     )?;
-    w.table("hcm_step", "Roll half car: step metrics (0.1 m)", &t, true)?;
+    w.table(
+        "hcm_step",
+        &format!("Roll half car: step metrics ({STEP} m; {})", dashes()),
+        &t,
+        true,
+    )?;
     w.h(3, "3.2 Anti-roll bar");
     let mut rows = Vec::new();
     let mut roll = Vec::new();
@@ -2526,8 +2737,8 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
             &vk,
             &lk,
             "iso8608:C",
-            20.0,
-            20.0,
+            V_RANDOM,
+            T_RANDOM,
             Tracks::Independent,
             &["phi", "roll_acc"],
             o,
@@ -2536,7 +2747,7 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
         finals.push(s.steady_state);
         roll_rand.push(rms(&r, "phi"));
         rows.push(vec![
-            sig(kr),
+            num(kr),
             sig(roll_f),
             sig(s.peak),
             sig(s.steady_state),
@@ -2561,7 +2772,7 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
     );
     w.table(
         "hcm_bar",
-        "Roll half car: roll after a 0.1 m step under the left wheel, several anti-roll bars",
+        &format!("Roll half car: roll after a {STEP} m step under the left wheel, several anti-roll bars (random road: ISO 8608 class C at {V_RANDOM} m/s, r.m.s. over the whole {T_RANDOM} s run)"),
         &t,
         true,
     )?;
@@ -2581,8 +2792,8 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
             &values,
             &l,
             "iso8608:C",
-            20.0,
-            20.0,
+            V_RANDOM,
+            T_RANDOM,
             t,
             &["x", "phi", "body_acc", "roll_acc"],
             o,
@@ -2608,7 +2819,7 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
     );
     w.table(
         "hcm_tracks",
-        "Roll half car on ISO 8608 class C at 20 m/s",
+        &format!("Roll half car on ISO 8608 class C at {V_RANDOM} m/s (r.m.s. over the whole {T_RANDOM} s run)"),
         &t,
         true,
     )?;
@@ -2622,8 +2833,8 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
         claim: "A stiffer anti-roll bar (better model, eq. 3.26) reduces the body roll caused by one-sided road inputs".into(),
         source: "thesis §3.2.2 (eq. 3.25-3.26)".into(),
         evidence: format!(
-            "for kR = {} N m/rad: peak roll after a left {STEP} m step (rad) {}; r.m.s. roll on class C with independent tracks at 20 m/s (rad) {}; the final roll is the road's own tilt {STEP}/w = {} rad whatever kR (the bar resists roll relative to the axle, eq. 3.26, not the road's tilt)",
-            list(&krs),
+            "for kR = {} N m/rad: peak roll after a left {STEP} m step (rad) {}; r.m.s. roll on class C with independent tracks at {V_RANDOM} m/s over {T_RANDOM} s (rad) {}; the final roll is the road's own tilt {STEP}/w = {} rad whatever kR (the bar resists roll relative to the axle, eq. 3.26, not the road's tilt)",
+            params(&krs),
             list(&roll),
             list(&roll_rand),
             sig(finals[0])
@@ -2634,6 +2845,122 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
             _ => Verdict::Qualified,
         },
     });
+    Ok(())
+}
+
+/// The inputs of the bicycle and half car that stand for a part of the full car: each
+/// `(model, parameter, the full car's parameter, the share of it)` (the bicycle and the
+/// half car describe their masses and inertias as halves of the body's; their wheels,
+/// springs and dampers as the full car's front ones, the bicycle's rear ones as the
+/// rear's). The half car is taken as the front half, which has the anti-roll bar.
+const COUNTERPARTS: [(&str, &str, &str, f64); 21] = [
+    ("bcm", "m", "m", 0.5),
+    ("bcm", "Iy", "Iy", 0.5),
+    ("bcm", "m1", "mf", 1.0),
+    ("bcm", "m2", "mr", 1.0),
+    ("bcm", "k1", "kf", 1.0),
+    ("bcm", "k2", "kr", 1.0),
+    ("bcm", "c1", "cf", 1.0),
+    ("bcm", "c2", "cr", 1.0),
+    ("bcm", "kt1", "ktf", 1.0),
+    ("bcm", "kt2", "ktr", 1.0),
+    ("bcm", "a1", "a1", 1.0),
+    ("bcm", "a2", "a2", 1.0),
+    ("hcm", "m", "m", 0.5),
+    ("hcm", "Ix", "Ix", 0.5),
+    ("hcm", "m1", "mf", 1.0),
+    ("hcm", "k", "kf", 1.0),
+    ("hcm", "c", "cf", 1.0),
+    ("hcm", "kt", "ktf", 1.0),
+    ("hcm", "kR", "kR", 1.0),
+    ("hcm", "b1", "b1", 1.0),
+    ("hcm", "w", "w", 1.0),
+];
+
+/// Section 4.4: the bicycle's and the half car's inputs against the full car's.
+fn inputs_across(w: &mut Writer, fcm: &Study, parts: &[&Study]) -> R<()> {
+    w.h(3, "4.4 The models' inputs against the full car's");
+    let mut rows = Vec::new();
+    let mut off = Vec::new();
+    for (model, name, of, share) in COUNTERPARTS {
+        let Some(st) = parts.iter().find(|s| s.model.name == model) else {
+            continue;
+        };
+        let v = st.param(name)?;
+        let full = fcm.param(of)?;
+        let expected = share * full;
+        let agrees = (v - expected).abs() <= 1e-9 * expected.abs().max(v.abs());
+        let unit = st
+            .model
+            .param_index(name)
+            .map(|i| st.model.params[i].unit.clone())
+            .unwrap_or_default();
+        let from = if share == 1.0 {
+            format!("{of} = {}", num(full))
+        } else {
+            format!("{} × {of} = {}", num(share), num(expected))
+        };
+        rows.push(vec![
+            format!("`{model}`"),
+            format!("`{name}`"),
+            format!("{} {unit}", num(v)).trim_end().to_string(),
+            from,
+            if agrees { "yes" } else { "**no**" }.to_string(),
+        ]);
+        if !agrees {
+            let doc = st
+                .model
+                .param_index(name)
+                .map(|i| st.model.params[i].doc.trim_end_matches('.').to_lowercase())
+                .unwrap_or_default();
+            let should = if share == 1.0 {
+                format!("the full car's {}", fcm.quote(of)?)
+            } else {
+                format!(
+                    "{} × the full car's {} is {} {unit}",
+                    num(share),
+                    fcm.quote(of)?,
+                    num(expected)
+                )
+            };
+            off.push(format!(
+                "`{model}`'s {} ({doc}), but {should}",
+                st.quote(name)?
+            ));
+        }
+    }
+    w.p(&format!(
+        "The bicycle and the roll half car stand for parts of the full car (the half car \
+         for its front half, which has the anti-roll bar); their parameters are read from \
+         their own files. Against the full car `{}`:",
+        fcm.model.name
+    ));
+    w.table(
+        "inputs_across",
+        "Inputs of the bicycle and half car against the full car's",
+        &md_table(
+            &["model", "parameter", "value", "from the full car", "agrees"],
+            &rows,
+        )
+        .replacen(
+            "|:---|---:|---:|---:|---:|",
+            "|:---|:---|---:|---:|:---|",
+            1,
+        ),
+        true,
+    )?;
+    if off.is_empty() {
+        w.p("The inputs agree: the smaller models are parts of the full car.");
+    } else {
+        w.p(&format!(
+            "The models disagree on {} input{}: {}. Their sections compute what their own \
+             files say; comparisons of their numbers with the full car's carry these \
+             differences.",
+            off.len(),
+            if off.len() == 1 { "" } else { "s" },
+            off.join("; ")
+        ));
+    }
     Ok(())
 }
 
@@ -2648,14 +2975,7 @@ fn full(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
     );
     w.p(&st.defaults_table());
     let (values, l) = st.at(&[])?;
-    let f = frequencies(&l);
-    let rows: Vec<Vec<String>> = f.iter().map(|(fr, z)| vec![sig(*fr), sig(*z)]).collect();
-    w.table(
-        "fcm_modes",
-        "Full car: natural frequencies",
-        &md_table(&["frequency (Hz)", "damping ratio"], &rows),
-        true,
-    )?;
+    w.table("fcm_modes", "Full car: modes", &st.modes_table()?, true)?;
     let body = ["x", "phi", "theta"];
     let wheels = ["x1", "x2", "x3", "x4"];
     let all: Vec<&str> = body.iter().chain(&wheels).copied().collect();
@@ -2668,10 +2988,10 @@ fn full(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
         "fcm_steps",
         "Full car: 0.1 m step under all four wheels, under the left side, and under the front-left wheel",
         &[
-            chart_of("fcm: all four wheels", "x (m)", &sym, &["x"]),
-            chart_of("fcm: left side", "x (m), phi, theta (rad)", &left, &body),
-            chart_of("fcm: left side", "wheels (m)", &left, &wheels),
-            chart_of("fcm: front-left wheel", "x (m), phi, theta (rad)", &fl, &body),
+            chart_of("fcm: all four wheels, heave and pitch", "x (m), theta (rad)", &sym, &["x", "theta"]),
+            chart_of("fcm: left side, body", "x (m), phi, theta (rad)", &left, &body),
+            chart_of("fcm: left side, wheels", "wheels (m)", &left, &wheels),
+            chart_of("fcm: front-left wheel, body", "x (m), phi, theta (rad)", &fl, &body),
         ],
     )?;
     let t = step_table(
@@ -2685,7 +3005,10 @@ fn full(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
     )?;
     w.table(
         "fcm_step",
-        "Full car: step metrics (0.1 m) of body heave, roll, pitch and every wheel",
+        &format!(
+            "Full car: step metrics ({STEP} m) of body heave, roll, pitch and every wheel ({})",
+            dashes()
+        ),
         &t,
         true,
     )?;
@@ -2716,15 +3039,15 @@ fn full(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
         (
             "ISO 8608 class C, coherent tracks",
             "iso8608:C",
-            20.0,
-            20.0,
+            V_RANDOM,
+            T_RANDOM,
             Tracks::Coherent,
         ),
         (
             "ISO 8608 class C, independent tracks",
             "iso8608:C",
-            20.0,
-            20.0,
+            V_RANDOM,
+            T_RANDOM,
             Tracks::Independent,
         ),
     ];
@@ -2744,7 +3067,7 @@ fn full(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
     let mut charts = Vec::new();
     for (label, spec, v, dur, tr) in cases {
         let (r, _) = road_resp(st, &values, &l, spec, v, dur, tr, &outs, o)?;
-        let mut row = vec![label.to_string(), sig(v)];
+        let mut row = vec![label.to_string(), sig(v), window(dur)];
         for n in ["x", "phi", "theta"] {
             row.push(sig(peak(&r, n)));
         }
@@ -2770,6 +3093,7 @@ fn full(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
         &[
             "input",
             "speed (m/s)",
+            "run, the r.m.s. window (s)",
             "peak x (m)",
             "peak phi (rad)",
             "peak theta (rad)",

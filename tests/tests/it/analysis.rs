@@ -767,7 +767,7 @@ fn report_reads_its_models() {
     assert_eq!(o.code, 0, "{}", o.stderr);
     let index = std::fs::read_to_string(d.join("overdamped/index.md")).unwrap();
     assert!(
-        index.contains("| body (heave) | 0.1127 | 1.000 |"),
+        index.contains("| heave (real pole, no oscillation) | 0.1127 | 1.000 | xs heave |"),
         "{index}"
     );
     std::fs::remove_dir_all(&d).ok();

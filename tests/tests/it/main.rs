@@ -12,3 +12,4 @@ mod frequency;
 mod generated;
 mod nonlinear;
 mod random_models;
+mod report;
