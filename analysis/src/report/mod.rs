@@ -32,6 +32,9 @@ use crate::sim::{self, Grid, Method, Response, RoadRun};
 use crate::stepinfo::{self, Metric, StepInfo, StepOptions};
 use crate::sweep::{self, SweepSpec, Vary};
 
+mod claims;
+use claims::{Check, ClaimSpec};
+
 /// Options of the study.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReportOptions {
@@ -791,12 +794,6 @@ fn road_chart(title: &str, h: &Response) -> Chart {
     c
 }
 
-/// Is the sequence strictly increasing (`up`) or decreasing?
-fn monotone(v: &[f64], up: bool) -> bool {
-    v.windows(2)
-        .all(|w| if up { w[1] > w[0] } else { w[1] < w[0] })
-}
-
 /// A run from rest at t = 0 to `dur`, the window of its r.m.s. values: `0-20`.
 fn window(dur: f64) -> String {
     format!("0-{}", num(dur))
@@ -1058,7 +1055,11 @@ const STEP: f64 = 0.1;
 const V_RANDOM: f64 = 20.0;
 const T_RANDOM: f64 = 20.0;
 const G: f64 = 9.81;
-const V_IRC: f64 = 25.0 / 3.6;
+/// Design speed of the IRC:99 speed breaker, km/h, and in m/s.
+const IRC_KMH: f64 = 25.0;
+const V_IRC: f64 = IRC_KMH / 3.6;
+/// The speeds of the studies of a bump at several speeds, km/h.
+const BUMP_KMH: [f64; 4] = [10.0, 25.0, 40.0, 60.0];
 /// Length of the IRC:99 speed breaker (`irc`), m.
 const IRC_LENGTH: f64 = 3.7;
 
@@ -1081,7 +1082,7 @@ fn build(w: &mut Writer, o: &ReportOptions) -> R<Vec<Claim>> {
          settling within 2 % of the final value, overshoot in % of the final value, peak = \
          max |y|), simulations by the exact zero-order-hold discretisation at dt = {} s, \
          vehicle speed 10 m/s unless stated, the IRC:99 speed breaker (circular, {IRC_LENGTH} m long, \
-         0.1 m high) at its design speed 25 km/h, ISO 8608 roads at the class mean PSD with \
+         0.1 m high) at its design speed {IRC_KMH} km/h, ISO 8608 roads at the class mean PSD with \
          seed {}. Rear wheels see the road of the front wheels delayed by wheelbase / speed. \
          Every r.m.s. value is taken over the whole run, from rest at t = 0 to its end (the \
          run is stated with each table: {T_RANDOM} s on the random roads, so their r.m.s. \
@@ -1434,7 +1435,7 @@ fn beyond(w: &mut Writer, o: &ReportOptions, q: &Study, f: &Study) -> R<()> {
         let peak_nl = peak(&nl.r, "body_acc");
         w.figure(
             "nl_qcm_drop",
-            "Nonlinear quarter car, 0.1 m drop: contact force and body acceleration, linearised and nonlinear",
+            &format!("Nonlinear quarter car, {STEP} m drop: contact force and body acceleration, linearised and nonlinear"),
             &figures,
         )?;
         w.p(&format!(
@@ -1454,25 +1455,26 @@ fn beyond(w: &mut Writer, o: &ReportOptions, q: &Study, f: &Study) -> R<()> {
     let mut outs: Vec<String> = vec!["body_acc".into(), "roll_acc".into(), "pitch_acc".into()];
     outs.extend(corners.iter().map(|c| format!("tyre_load_{c}")));
     let outs_ref: Vec<&str> = outs.iter().map(String::as_str).collect();
+    // A half-sine bump and a pothole of the same height (depth) and length, at speed.
+    let (h, len, speed) = (0.08, 0.5, 20.0);
+    let (h_s, l_s) = (num(h), num(len));
     let cases = [
         (
-            "half-sine bump 0.08 m x 0.5 m, both tracks",
-            "halfsine:h=0.08,l=0.5",
+            format!("half-sine bump {h_s} m x {l_s} m, both tracks"),
+            format!("halfsine:h={h_s},l={l_s}"),
         ),
         (
-            "the same bump, left track only",
-            "halfsine:h=0.08,l=0.5,track=left",
+            "the same bump, left track only".to_string(),
+            format!("halfsine:h={h_s},l={l_s},track=left"),
         ),
         (
-            "pothole 0.08 m deep x 0.5 m, both tracks",
-            "pothole:d=0.08,l=0.5",
+            format!("pothole {h_s} m deep x {l_s} m, both tracks"),
+            format!("pothole:d={h_s},l={l_s}"),
         ),
     ];
-    // The pothole's length (m) and the speed (m/s) of these runs.
-    let (pothole_l, speed) = (0.5, 20.0);
     let mut rows = Vec::new();
     let mut pothole = Vec::new();
-    for (case, spec) in cases {
+    for (case, spec) in &cases {
         for keep in [Keep::Linear, Keep::All] {
             let r = nl_road(f, keep, spec, speed, 1.5, &outs_ref, o)?;
             let air: Vec<String> = corners
@@ -1502,7 +1504,7 @@ fn beyond(w: &mut Writer, o: &ReportOptions, q: &Study, f: &Study) -> R<()> {
     }
     w.table(
         "nl_fcm_roads",
-        "Nonlinear full car at 20 m/s: linearised against nonlinear (time in the air per wheel FL / FR / RL / RR; for the glued linear tyres, in parentheses, how long their contact force is negative)",
+        &format!("Nonlinear full car at {} m/s: linearised against nonlinear (time in the air per wheel FL / FR / RL / RR; for the glued linear tyres, in parentheses, how long their contact force is negative)", num(speed)),
         &md_table(
             &[
                 "road",
@@ -1522,7 +1524,7 @@ fn beyond(w: &mut Writer, o: &ReportOptions, q: &Study, f: &Study) -> R<()> {
             "In the pothole the linear wheels follow the road down and their contact force stays negative for up to {} ms; the real wheels leave the road at its edge and are in the air for {} ms, while the pothole passes under them in {} ms: they jump it, and the body feels {} m/s^2 instead of {} m/s^2.",
             ms(corners.iter().map(|c| lin.below_zero(&format!("tyre_load_{c}"))).fold(0.0, f64::max)),
             ms(corners.iter().map(|c| nl.active(&format!("tyre_{c}"))).fold(0.0, f64::max)),
-            ms(pothole_l / speed),
+            ms(len / speed),
             sig(peak(&nl.r, "body_acc")),
             sig(peak(&lin.r, "body_acc")),
         ));
@@ -1584,9 +1586,9 @@ fn quarter(
     let r = step_resp(&l, &["y"], STEP, &outs, 3.0, o.dt)?;
     w.figure(
         "qcm_step",
-        "Quarter car, 0.1 m road step: sprung and unsprung mass, suspension travel and tyre deflection, body acceleration",
+        &format!("Quarter car, {STEP} m road step: sprung and unsprung mass, suspension travel and tyre deflection, body acceleration"),
         &[
-            chart_of("qcm: 0.1 m road step", "displacement (m)", &r, &["xs", "xu"]),
+            chart_of(&format!("qcm: {STEP} m road step"), "displacement (m)", &r, &["xs", "xu"]),
             chart_of("qcm: deflections", "deflection (m)", &r, &["travel", "tyre_defl"]),
             chart_of("qcm: body acceleration", "body_acc (m/s^2)", &r, &["body_acc"]),
         ],
@@ -1783,7 +1785,7 @@ fn quarter(
     )?;
     w.table(
         "qcm_grid_body_acc",
-        "Peak body acceleration (m/s^2) after the 0.1 m step",
+        &format!("Peak body acceleration (m/s^2) after the {STEP} m step"),
         &grid(&sa, Metric::Peak),
         true,
     )?;
@@ -1857,36 +1859,36 @@ fn quarter(
             Ok(rms(&r, "body_acc"))
         })
         .collect::<R<_>>()?;
-    claims.push(Claim {
-        claim: "A heavier sprung mass lowers the body natural frequency".into(),
-        source: "common rule; thesis §1.6/§3.1".into(),
-        evidence: format!(
-            "body frequency (Hz) for ms = {}: {}",
-            params(&ms_v),
-            list(&fb)
-        ),
-        verdict: if monotone(&fb, false) {
-            Verdict::Confirmed
-        } else {
-            Verdict::Contradicted
-        },
-    });
-    let step_down = monotone(&acc_ms, false);
-    let rand_down = monotone(&acc_rand, false);
-    claims.push(Claim {
+    claims.push(
+        ClaimSpec {
+            claim: "A heavier sprung mass lowers the body natural frequency".into(),
+            source: "common rule; thesis §1.6/§3.1".into(),
+            evidence: format!(
+                "body frequency (Hz) for ms = {}: {}",
+                params(&ms_v),
+                list(&fb)
+            ),
+            required: vec![],
+            supporting: vec![Check::falls(&fb)],
+            if_none: Verdict::Contradicted,
+        }
+        .decided(),
+    );
+    claims.push(
+        ClaimSpec {
         claim: "A heavier sprung mass gives less body acceleration (better comfort)".into(),
         source: "common rule".into(),
         evidence: format!(
-            "peak body acc. after the 0.1 m step (m/s^2): {}; r.m.s. on ISO class C at {V_RANDOM} m/s over {T_RANDOM} s: {}",
+            "peak body acc. after the {STEP} m step (m/s^2): {}; r.m.s. on ISO class C at {V_RANDOM} m/s over {T_RANDOM} s: {}",
             list(&acc_ms),
             list(&acc_rand)
         ),
-        verdict: match (step_down, rand_down) {
-            (true, true) => Verdict::Confirmed,
-            (false, false) => Verdict::Contradicted,
-            _ => Verdict::Qualified,
-        },
-    });
+        required: vec![],
+        supporting: vec![Check::falls(&acc_ms), Check::falls(&acc_rand)],
+        if_none: Verdict::Contradicted,
+    }
+    .decided(),
+    );
     let fw: Vec<f64> = mu_v
         .iter()
         .map(|mu| st.mode_of(&[("mu", *mu)], "xu").map(|m| m.0))
@@ -1927,22 +1929,23 @@ fn quarter(
             Ok(rms(&r, "tyre_force"))
         })
         .collect::<R<_>>()?;
-    claims.push(Claim {
+    claims.push(
+        ClaimSpec {
         claim: "A heavier unsprung mass lowers the wheel-hop frequency and raises the dynamic tyre load (worse road holding)".into(),
         source: "common rule; thesis §1.4 (wheel contact)".into(),
         evidence: format!(
-            "wheel-hop frequency (Hz) for mu = {}: {}; peak tyre force over the IRC breaker at 25 km/h (N): {}; r.m.s. tyre force on class C at {V_RANDOM} m/s over {T_RANDOM} s (N): {}",
+            "wheel-hop frequency (Hz) for mu = {}: {}; peak tyre force over the IRC breaker at {IRC_KMH} km/h (N): {}; r.m.s. tyre force on class C at {V_RANDOM} m/s over {T_RANDOM} s (N): {}",
             params(&mu_v),
             list(&fw),
             list(&tf_mu),
             list(&dyn_mu)
         ),
-        verdict: match (monotone(&fw, false), monotone(&dyn_mu, true), monotone(&tf_mu, true)) {
-            (true, true, true) => Verdict::Confirmed,
-            (true, true, false) | (true, false, true) => Verdict::Qualified,
-            _ => Verdict::Contradicted,
-        },
-    });
+        required: vec![Check::falls(&fw)],
+        supporting: vec![Check::rises(&dyn_mu), Check::rises(&tf_mu)],
+        if_none: Verdict::Contradicted,
+    }
+    .decided(),
+    );
 
     // 1.3 One at a time.
     w.h(
@@ -2073,53 +2076,56 @@ fn quarter(
             .map(|c| c.2.clone())
             .unwrap_or_default()
     };
-    claims.push(Claim {
-        claim: "More suspension damping gives less overshoot".into(),
-        source: "common rule; thesis §1.5 (dampers)".into(),
-        evidence: format!(
-            "xs overshoot (%) for cs = {}: {}",
-            params(&values_of("cs")),
-            list(&of("cs", |r| r.overshoot))
-        ),
-        verdict: if monotone(&of("cs", |r| r.overshoot), false) {
-            Verdict::Confirmed
-        } else {
-            Verdict::Contradicted
-        },
-    });
-    let harsh_step = monotone(&of("cs", |r| r.peak_acc), true);
-    let harsh_rand = monotone(&of("cs", |r| r.rms_acc), true);
-    claims.push(Claim {
-        claim: "More damping makes the ride harsher (more body acceleration)".into(),
-        source: "common rule".into(),
-        evidence: format!(
-            "peak body acc. after the step (m/s^2): {}; r.m.s. on class C: {}",
-            list(&of("cs", |r| r.peak_acc)),
-            list(&of("cs", |r| r.rms_acc))
-        ),
-        verdict: match (harsh_step, harsh_rand) {
-            (true, true) => Verdict::Confirmed,
-            (false, false) => Verdict::Contradicted,
-            _ => Verdict::Qualified,
-        },
-    });
-    claims.push(Claim {
-        claim: "A stiffer tyre raises the wheel-hop frequency".into(),
-        source: "common rule".into(),
-        evidence: format!(
-            "wheel-hop frequency (Hz) for kt = {}: {}",
-            params(&values_of("kt")),
-            list(&of("kt", |r| r.wheel_f))
-        ),
-        verdict: if monotone(&of("kt", |r| r.wheel_f), true) {
-            Verdict::Confirmed
-        } else {
-            Verdict::Contradicted
-        },
-    });
-    let ks_f = monotone(&of("ks", |r| r.body_f), true);
-    let ks_a = monotone(&of("ks", |r| r.rms_acc), true);
-    claims.push(Claim {
+    claims.push(
+        ClaimSpec {
+            claim: "More suspension damping gives less overshoot".into(),
+            source: "common rule; thesis §1.5 (dampers)".into(),
+            evidence: format!(
+                "xs overshoot (%) for cs = {}: {}",
+                params(&values_of("cs")),
+                list(&of("cs", |r| r.overshoot))
+            ),
+            required: vec![],
+            supporting: vec![Check::falls(&of("cs", |r| r.overshoot))],
+            if_none: Verdict::Contradicted,
+        }
+        .decided(),
+    );
+    claims.push(
+        ClaimSpec {
+            claim: "More damping makes the ride harsher (more body acceleration)".into(),
+            source: "common rule".into(),
+            evidence: format!(
+                "peak body acc. after the step (m/s^2): {}; r.m.s. on class C: {}",
+                list(&of("cs", |r| r.peak_acc)),
+                list(&of("cs", |r| r.rms_acc))
+            ),
+            required: vec![],
+            supporting: vec![
+                Check::rises(&of("cs", |r| r.peak_acc)),
+                Check::rises(&of("cs", |r| r.rms_acc)),
+            ],
+            if_none: Verdict::Contradicted,
+        }
+        .decided(),
+    );
+    claims.push(
+        ClaimSpec {
+            claim: "A stiffer tyre raises the wheel-hop frequency".into(),
+            source: "common rule".into(),
+            evidence: format!(
+                "wheel-hop frequency (Hz) for kt = {}: {}",
+                params(&values_of("kt")),
+                list(&of("kt", |r| r.wheel_f))
+            ),
+            required: vec![],
+            supporting: vec![Check::rises(&of("kt", |r| r.wheel_f))],
+            if_none: Verdict::Contradicted,
+        }
+        .decided(),
+    );
+    claims.push(
+        ClaimSpec {
         claim: "A stiffer suspension spring raises the body frequency and the body acceleration (harsher ride)".into(),
         source: "common rule".into(),
         evidence: format!(
@@ -2128,12 +2134,12 @@ fn quarter(
             list(&of("ks", |r| r.body_f)),
             list(&of("ks", |r| r.rms_acc))
         ),
-        verdict: match (ks_f, ks_a) {
-            (true, true) => Verdict::Confirmed,
-            (false, false) => Verdict::Contradicted,
-            _ => Verdict::Qualified,
-        },
-    });
+        required: vec![],
+        supporting: vec![Check::rises(&of("ks", |r| r.body_f)), Check::rises(&of("ks", |r| r.rms_acc))],
+        if_none: Verdict::Contradicted,
+    }
+    .decided(),
+    );
 
     // 1.4 Road inputs.
     w.h(
@@ -2232,7 +2238,8 @@ fn quarter(
     )?;
 
     // Claims: classes scale, small bumps absorbed by the wheel, tyre damping negligible.
-    let cls: Vec<f64> = ["B", "C", "D"]
+    let classes = ["B", "C", "D"];
+    let cls: Vec<f64> = classes
         .iter()
         .map(|c| {
             let (r, _) = road_resp(
@@ -2249,23 +2256,32 @@ fn quarter(
             Ok(rms(&r, "body_acc"))
         })
         .collect::<R<_>>()?;
-    let ratios = [cls[1] / cls[0], cls[2] / cls[1]];
-    claims.push(Claim {
+    // Each class against the one before.
+    let ratios: Vec<f64> = cls.windows(2).map(|w| w[1] / w[0]).collect();
+    claims.push(
+        ClaimSpec {
         claim: "Rougher ISO 8608 classes give proportionally larger responses (each class has 4x the PSD, so 2x the r.m.s. response of a linear model)".into(),
         source: "thesis §4.3.2 (classes A-H)".into(),
         evidence: format!(
-            "r.m.s. body acc. on classes B, C, D at {V_RANDOM} m/s over {T_RANDOM} s (m/s^2): {}; ratios {}",
+            "r.m.s. body acc. on classes {} at {V_RANDOM} m/s over {T_RANDOM} s (m/s^2): {}; ratios {}",
+            classes.join(", "),
             list(&cls),
             list(&ratios)
         ),
-        verdict: if ratios.iter().all(|r| (r - 2.0).abs() < 0.02) { Verdict::Confirmed } else { Verdict::Contradicted },
-    });
+        required: vec![],
+        supporting: vec![Check::AllNear { figures: ratios.to_vec(), target: 2.0, tol: 0.02 }],
+        if_none: Verdict::Contradicted,
+    }
+    .decided(),
+    );
+    // A short cleat and a long harmonic bump of the same height, at the same speed.
+    let (bump_h, short_l, long_l, bump_v) = (0.05, 0.1, 10.0, 10.0);
     let short = road_resp(
         st,
         &values,
         &l,
-        "cleat:h=0.05,l=0.1,x0=1",
-        10.0,
+        &format!("cleat:h={},l={},x0=1", num(bump_h), num(short_l)),
+        bump_v,
         3.0,
         Tracks::Identical,
         &["xs", "xu"],
@@ -2276,8 +2292,8 @@ fn quarter(
         st,
         &values,
         &l,
-        "harmonic:h=0.05,l=10,x0=1",
-        10.0,
+        &format!("harmonic:h={},l={},x0=1", num(bump_h), num(long_l)),
+        bump_v,
         4.0,
         Tracks::Identical,
         &["xs", "xu"],
@@ -2288,16 +2304,25 @@ fn quarter(
         peak(&short, "xs") / peak(&short, "xu"),
         peak(&long, "xs") / peak(&long, "xu"),
     );
-    claims.push(Claim {
+    claims.push(
+        ClaimSpec {
         claim: "Small (short) bumps are absorbed by the wheel; large (long) ones pass through the suspension to the body".into(),
         source: "thesis §1.4".into(),
         evidence: format!(
-            "peak xs / peak xu: 0.1 m long cleat {}, 10 m long harmonic bump {} (both 0.05 m high, 10 m/s)",
+            "peak xs / peak xu: {} m long cleat {}, {} m long harmonic bump {} (both {} m high, {} m/s)",
+            num(short_l),
             sig(rs),
-            sig(rl)
+            num(long_l),
+            sig(rl),
+            num(bump_h),
+            num(bump_v)
         ),
-        verdict: if rs < 0.5 * rl { Verdict::Confirmed } else { Verdict::Contradicted },
-    });
+        required: vec![],
+        supporting: vec![Check::less(rs, 0.5 * rl)],
+        if_none: Verdict::Contradicted,
+    }
+    .decided(),
+    );
     let (_, ltd) = qtd.at(&[])?;
     let change = |n: &str| -> R<f64> {
         let a = info(&l, &["y"], STEP, n)?;
@@ -2340,8 +2365,8 @@ fn quarter(
         sig(dr),
         sig(df)
     ));
-    let small = d_xs.abs() < 5.0 && dr.abs() < 5.0;
-    claims.push(Claim {
+    claims.push(
+        ClaimSpec {
         claim: "Tyre damping is small compared with the shock absorber and can be ignored".into(),
         source: "thesis §3.1 (eq. 3.10), §3.2".into(),
         evidence: format!(
@@ -2352,14 +2377,12 @@ fn quarter(
             sig(dr),
             sig(df)
         ),
-        verdict: if small && d_acc.abs() < 5.0 && df.abs() < 5.0 {
-            Verdict::Confirmed
-        } else if small {
-            Verdict::Qualified
-        } else {
-            Verdict::Contradicted
-        },
-    });
+        required: vec![Check::less(d_xs.abs(), 5.0), Check::less(dr.abs(), 5.0)],
+        supporting: vec![Check::less(d_acc.abs(), 5.0), Check::less(df.abs(), 5.0)],
+        if_none: Verdict::Qualified,
+    }
+    .decided(),
+    );
     Ok(())
 }
 
@@ -2428,27 +2451,30 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
         true,
     )?;
     w.p(&format!(
-        "Met at 10 m/s, the same step gives peak pitch {} rad and peak pitch acceleration {} \
+        "Met at {} m/s, the same step gives peak pitch {} rad and peak pitch acceleration {} \
          rad/s^2, against {} rad and {} rad/s^2 when both wheels rise together.",
+        num(v_step),
         sig(peak(&del, "theta")),
         sig(peak(&del, "pitch_acc")),
         sig(peak(&sym, "theta")),
         sig(peak(&sym, "pitch_acc"))
     ));
-    claims.push(Claim {
-        claim: "The wheelbase delay between front and rear inputs excites pitch".into(),
-        source: "thesis §3.2.1, §4.1".into(),
-        evidence: format!(
-            "peak pitch: symmetric step {} rad, step met at 10 m/s {} rad",
-            sig(peak(&sym, "theta")),
-            sig(peak(&del, "theta"))
-        ),
-        verdict: if peak(&del, "theta") > 2.0 * peak(&sym, "theta") {
-            Verdict::Confirmed
-        } else {
-            Verdict::Contradicted
-        },
-    });
+    claims.push(
+        ClaimSpec {
+            claim: "The wheelbase delay between front and rear inputs excites pitch".into(),
+            source: "thesis §3.2.1, §4.1".into(),
+            evidence: format!(
+                "peak pitch: symmetric step {} rad, step met at {} m/s {} rad",
+                sig(peak(&sym, "theta")),
+                num(v_step),
+                sig(peak(&del, "theta"))
+            ),
+            required: vec![],
+            supporting: vec![Check::less(2.0 * peak(&sym, "theta"), peak(&del, "theta"))],
+            if_none: Verdict::Contradicted,
+        }
+        .decided(),
+    );
 
     w.h(3, "2.2 Pulses, sines and random roads");
     let cases: [(&str, &str, f64, f64); 4] = [
@@ -2525,7 +2551,7 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
     )?;
 
     w.h(3, "2.3 A bump at several speeds");
-    let speeds = [10.0 / 3.6, 25.0 / 3.6, 40.0 / 3.6, 60.0 / 3.6];
+    let speeds = BUMP_KMH.map(|k| k / 3.6);
     let mut rows = Vec::new();
     let mut ca = Chart::new(
         "bcm: body acceleration over the IRC breaker",
@@ -2588,22 +2614,27 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
     )?;
     w.figure(
         "bcm_speeds",
-        "Bicycle model: the IRC speed breaker at 10, 25, 40, 60 km/h",
+        &format!(
+            "Bicycle model: the IRC speed breaker at {} km/h",
+            params(&BUMP_KMH)
+        ),
         &[ca, cp],
     )?;
-    claims.push(Claim {
-        claim: "Crossing a speed breaker faster gives larger body accelerations".into(),
-        source: "thesis §4.2.2 (IRC design speed 25 km/h), common rule".into(),
-        evidence: format!(
-            "peak body acc. (m/s^2) at 10, 25, 40, 60 km/h: {}",
-            list(&acc)
-        ),
-        verdict: if monotone(&acc, true) {
-            Verdict::Confirmed
-        } else {
-            Verdict::Qualified
-        },
-    });
+    claims.push(
+        ClaimSpec {
+            claim: "Crossing a speed breaker faster gives larger body accelerations".into(),
+            source: format!("thesis §4.2.2 (IRC design speed {IRC_KMH} km/h), common rule"),
+            evidence: format!(
+                "peak body acc. (m/s^2) at {} km/h: {}",
+                params(&BUMP_KMH),
+                list(&acc)
+            ),
+            required: vec![],
+            supporting: vec![Check::rises(&acc)],
+            if_none: Verdict::Qualified,
+        }
+        .decided(),
+    );
 
     w.h(3, "2.4 Step metrics over masses and front/rear suspension");
     let step_spec = |vary: Vec<Vary>, out: &str| SweepSpec {
@@ -2651,7 +2682,7 @@ fn bicycle(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim
         w.table(name, &caption, &sweep_table(&r), r.rows.len() <= 16)?;
     }
     let mut ch = Chart::new(
-        "bcm: heave after a front 0.1 m step, several body masses",
+        &format!("bcm: heave after a front {STEP} m step, several body masses"),
         "t (s)",
         "x (m)",
     );
@@ -2690,7 +2721,7 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
     let one = step_resp(&l, &["y1"], STEP, &outs, 3.0, o.dt)?;
     w.figure(
         "hcm_steps",
-        "Roll half car: 0.1 m step under both wheels, and under the left wheel only",
+        &format!("Roll half car: {STEP} m step under both wheels, and under the left wheel only"),
         &[
             chart_of(
                 "hcm: both wheels",
@@ -2798,7 +2829,7 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
             &["x", "phi", "body_acc", "roll_acc"],
             o,
         )?;
-        rr.push(rms(&r, "roll_acc"));
+        rr.push((n, rms(&r, "roll_acc")));
         rows.push(vec![
             n.to_string(),
             sig(rms(&r, "x")),
@@ -2823,13 +2854,29 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
         &t,
         true,
     )?;
-    claims.push(Claim {
+    let roll_on = |tracks: &str| {
+        rr.iter()
+            .find(|(n, _)| *n == tracks)
+            .map_or(f64::NAN, |e| e.1)
+    };
+    let (identical, coherent, independent) = (
+        roll_on("identical"),
+        roll_on("coherent"),
+        roll_on("independent"),
+    );
+    claims.push(
+        ClaimSpec {
         claim: "Taking the left and right tracks the same (single-track road) removes the roll excitation; real (partly coherent) roads excite roll".into(),
         source: "thesis §4.1 (parallel-track model)".into(),
-        evidence: format!("r.m.s. roll acc. (rad/s^2): identical {}, coherent {}, independent {}", sig(rr[0]), sig(rr[1]), sig(rr[2])),
-        verdict: if rr[0] < 1e-6 * rr[2].max(1e-300) && rr[1] > 0.1 * rr[2] { Verdict::Confirmed } else { Verdict::Contradicted },
-    });
-    claims.push(Claim {
+        evidence: format!("r.m.s. roll acc. (rad/s^2): identical {}, coherent {}, independent {}", sig(identical), sig(coherent), sig(independent)),
+        required: vec![Check::less(identical, 1e-6 * independent.max(1e-300)), Check::less(0.1 * independent, coherent)],
+        supporting: vec![],
+        if_none: Verdict::Contradicted,
+    }
+    .decided(),
+    );
+    claims.push(
+        ClaimSpec {
         claim: "A stiffer anti-roll bar (better model, eq. 3.26) reduces the body roll caused by one-sided road inputs".into(),
         source: "thesis §3.2.2 (eq. 3.25-3.26)".into(),
         evidence: format!(
@@ -2839,12 +2886,12 @@ fn half(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
             list(&roll_rand),
             sig(finals[0])
         ),
-        verdict: match (monotone(&roll, false), monotone(&roll_rand, false)) {
-            (true, true) => Verdict::Confirmed,
-            (false, false) => Verdict::Contradicted,
-            _ => Verdict::Qualified,
-        },
-    });
+        required: vec![],
+        supporting: vec![Check::falls(&roll), Check::falls(&roll_rand)],
+        if_none: Verdict::Contradicted,
+    }
+    .decided(),
+    );
     Ok(())
 }
 
@@ -2986,7 +3033,7 @@ fn full(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
     let fl = step_resp(&l, &["y1"], STEP, &all, 3.0, o.dt)?;
     w.figure(
         "fcm_steps",
-        "Full car: 0.1 m step under all four wheels, under the left side, and under the front-left wheel",
+        &format!("Full car: {STEP} m step under all four wheels, under the left side, and under the front-left wheel"),
         &[
             chart_of("fcm: all four wheels, heave and pitch", "x (m), theta (rad)", &sym, &["x", "theta"]),
             chart_of("fcm: left side, body", "x (m), phi, theta (rad)", &left, &body),
@@ -3112,7 +3159,7 @@ fn full(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
     )?;
 
     w.h(3, "4.3 A single bump at several speeds");
-    let speeds = [10.0 / 3.6, 25.0 / 3.6, 40.0 / 3.6, 60.0 / 3.6];
+    let speeds = BUMP_KMH.map(|k| k / 3.6);
     let mut rows = Vec::new();
     let mut ch = Chart::new("fcm: pitch over the IRC breaker", "t (s)", "theta (rad)");
     let mut pitch = Vec::new();
@@ -3167,13 +3214,17 @@ fn full(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
     )?;
     w.figure(
         "fcm_speeds",
-        "Full car: pitch over the IRC breaker at 10, 25, 40, 60 km/h",
+        &format!(
+            "Full car: pitch over the IRC breaker at {} km/h",
+            params(&BUMP_KMH)
+        ),
         &[ch],
     )?;
     // Rigid-body and geometry check: a symmetric step must not roll.
     let s_roll = info(&l, &["y1", "y2", "y3", "y4"], STEP, "phi")?;
     let s_heave = info(&l, &["y1", "y2", "y3", "y4"], STEP, "x")?;
-    claims.push(Claim {
+    claims.push(
+        ClaimSpec {
         claim: "A symmetric road input excites heave and pitch but no roll; a one-sided one excites roll".into(),
         source: "thesis §3.3, §4.1".into(),
         evidence: format!(
@@ -3182,8 +3233,12 @@ fn full(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) 
             sig(s_roll.peak),
             sig(peak(&left, "phi"))
         ),
-        verdict: if s_roll.peak < 1e-9 && peak(&left, "phi") > 1e-3 { Verdict::Confirmed } else { Verdict::Contradicted },
-    });
+        required: vec![Check::less(s_roll.peak, 1e-9), Check::less(1e-3, peak(&left, "phi"))],
+        supporting: vec![],
+        if_none: Verdict::Contradicted,
+    }
+    .decided(),
+    );
     Ok(())
 }
 
@@ -3198,7 +3253,6 @@ mod tests {
         assert_eq!(sig(0.000123456), "1.235e-4");
         assert_eq!(sig(150000.0), "150000");
         assert_eq!(sig(0.0), "0");
-        assert!(monotone(&[1.0, 2.0, 3.0], true) && !monotone(&[1.0, 3.0, 2.0], true));
     }
 
     #[test]
