@@ -1,0 +1,356 @@
+//! Section 4: the full car, and its inputs against the bicycle's and the half car's.
+
+#[allow(clippy::wildcard_imports)]
+use super::*;
+
+/// The inputs of the bicycle and half car that stand for a part of the full car: each
+/// `(model, parameter, the full car's parameter, the share of it)` (the bicycle and the
+/// half car describe their masses and inertias as halves of the body's; their wheels,
+/// springs and dampers as the full car's front ones, the bicycle's rear ones as the
+/// rear's). The half car is taken as the front half, which has the anti-roll bar.
+const COUNTERPARTS: [(&str, &str, &str, f64); 21] = [
+    ("bcm", "m", "m", 0.5),
+    ("bcm", "Iy", "Iy", 0.5),
+    ("bcm", "m1", "mf", 1.0),
+    ("bcm", "m2", "mr", 1.0),
+    ("bcm", "k1", "kf", 1.0),
+    ("bcm", "k2", "kr", 1.0),
+    ("bcm", "c1", "cf", 1.0),
+    ("bcm", "c2", "cr", 1.0),
+    ("bcm", "kt1", "ktf", 1.0),
+    ("bcm", "kt2", "ktr", 1.0),
+    ("bcm", "a1", "a1", 1.0),
+    ("bcm", "a2", "a2", 1.0),
+    ("hcm", "m", "m", 0.5),
+    ("hcm", "Ix", "Ix", 0.5),
+    ("hcm", "m1", "mf", 1.0),
+    ("hcm", "k", "kf", 1.0),
+    ("hcm", "c", "cf", 1.0),
+    ("hcm", "kt", "ktf", 1.0),
+    ("hcm", "kR", "kR", 1.0),
+    ("hcm", "b1", "b1", 1.0),
+    ("hcm", "w", "w", 1.0),
+];
+
+/// Section 4.4: the bicycle's and the half car's inputs against the full car's.
+pub(super) fn inputs_across(w: &mut Writer, fcm: &Study, parts: &[&Study]) -> R<()> {
+    w.h(3, "4.4 The models' inputs against the full car's");
+    let mut rows = Vec::new();
+    let mut off = Vec::new();
+    for (model, name, of, share) in COUNTERPARTS {
+        let Some(st) = parts.iter().find(|s| s.model.name == model) else {
+            continue;
+        };
+        let v = st.param(name)?;
+        let full = fcm.param(of)?;
+        let expected = share * full;
+        let agrees = (v - expected).abs() <= 1e-9 * expected.abs().max(v.abs());
+        let unit = st
+            .model
+            .param_index(name)
+            .map(|i| st.model.params[i].unit.clone())
+            .unwrap_or_default();
+        let from = if share == 1.0 {
+            format!("{of} = {}", num(full))
+        } else {
+            format!("{} × {of} = {}", num(share), num(expected))
+        };
+        rows.push(vec![
+            format!("`{model}`"),
+            format!("`{name}`"),
+            format!("{} {unit}", num(v)).trim_end().to_string(),
+            from,
+            if agrees { "yes" } else { "**no**" }.to_string(),
+        ]);
+        if !agrees {
+            let doc = st
+                .model
+                .param_index(name)
+                .map(|i| st.model.params[i].doc.trim_end_matches('.').to_lowercase())
+                .unwrap_or_default();
+            let should = if share == 1.0 {
+                format!("the full car's {}", fcm.quote(of)?)
+            } else {
+                format!(
+                    "{} × the full car's {} is {} {unit}",
+                    num(share),
+                    fcm.quote(of)?,
+                    num(expected)
+                )
+            };
+            off.push(format!(
+                "`{model}`'s {} ({doc}), but {should}",
+                st.quote(name)?
+            ));
+        }
+    }
+    w.p(&format!(
+        "The bicycle and the roll half car stand for parts of the full car (the half car \
+         for its front half, which has the anti-roll bar); their parameters are read from \
+         their own files. Against the full car `{}`:",
+        fcm.model.name
+    ));
+    w.table(
+        "inputs_across",
+        "Inputs of the bicycle and half car against the full car's",
+        &md_table(
+            &["model", "parameter", "value", "from the full car", "agrees"],
+            &rows,
+        )
+        .replacen(
+            "|:---|---:|---:|---:|---:|",
+            "|:---|:---|---:|---:|:---|",
+            1,
+        ),
+        true,
+    )?;
+    if off.is_empty() {
+        w.p("The inputs agree: the smaller models are parts of the full car.");
+    } else {
+        w.p(&format!(
+            "The models disagree on {} input{}: {}. Their sections compute what their own \
+             files say; comparisons of their numbers with the full car's carry these \
+             differences.",
+            off.len(),
+            if off.len() == 1 { "" } else { "s" },
+            off.join("; ")
+        ));
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_lines)]
+pub(super) fn full(
+    w: &mut Writer,
+    o: &ReportOptions,
+    st: &Study,
+    claims: &mut Vec<Claim>,
+) -> R<()> {
+    w.h(2, "4 Full car");
+    let wb = st.wheelbase();
+    w.p(
+        "Model `fcm` (thesis section 3.3, front anti-roll bar with the better model): body \
+         heave `x`, roll `phi`, pitch `theta`; wheels `x1` front-left, `x2` front-right, \
+         `x3` rear-left, `x4` rear-right on roads `y1..y4`. Parameters:",
+    );
+    w.p(&st.defaults_table());
+    let (values, l) = st.at(&[])?;
+    w.table("fcm_modes", "Full car: modes", &st.modes_table()?, true)?;
+    let body = ["x", "phi", "theta"];
+    let wheels = ["x1", "x2", "x3", "x4"];
+    let all: Vec<&str> = body.iter().chain(&wheels).copied().collect();
+
+    w.h(3, "4.1 Symmetric and one-sided steps");
+    let sym = step_resp(&l, &["y1", "y2", "y3", "y4"], STEP, &all, 3.0, o.dt)?;
+    let left = step_resp(&l, &["y1", "y3"], STEP, &all, 3.0, o.dt)?;
+    let fl = step_resp(&l, &["y1"], STEP, &all, 3.0, o.dt)?;
+    w.figure(
+        "fcm_steps",
+        &format!("Full car: {STEP} m step under all four wheels, under the left side, and under the front-left wheel"),
+        &[
+            chart_of("fcm: all four wheels, heave and pitch", "x (m), theta (rad)", &sym, &["x", "theta"]),
+            chart_of("fcm: left side, body", "x (m), phi, theta (rad)", &left, &body),
+            chart_of("fcm: left side, wheels", "wheels (m)", &left, &wheels),
+            chart_of("fcm: front-left wheel, body", "x (m), phi, theta (rad)", &fl, &body),
+        ],
+    )?;
+    let t = step_table(
+        &l,
+        &[
+            ("all four", &["y1", "y2", "y3", "y4"]),
+            ("left side", &["y1", "y3"]),
+            ("front-left", &["y1"]),
+        ],
+        &all,
+    )?;
+    w.table(
+        "fcm_step",
+        &format!(
+            "Full car: step metrics ({STEP} m) of body heave, roll, pitch and every wheel ({})",
+            dashes()
+        ),
+        &t,
+        true,
+    )?;
+
+    w.h(3, "4.2 Pulses, bumps and random roads");
+    let cases: [(&str, &str, f64, f64, Tracks); 5] = [
+        (
+            "pulse (cleat 0.05 m x 0.5 m), both sides",
+            "cleat:h=0.05,l=0.5,x0=1",
+            10.0,
+            4.0,
+            Tracks::Identical,
+        ),
+        (
+            "pulse under the left side only",
+            "cleat:h=0.05,l=0.5,x0=1,track=left",
+            10.0,
+            4.0,
+            Tracks::Identical,
+        ),
+        (
+            "IRC speed breaker",
+            "irc:x0=1",
+            V_IRC,
+            4.0,
+            Tracks::Identical,
+        ),
+        (
+            "ISO 8608 class C, coherent tracks",
+            "iso8608:C",
+            V_RANDOM,
+            T_RANDOM,
+            Tracks::Coherent,
+        ),
+        (
+            "ISO 8608 class C, independent tracks",
+            "iso8608:C",
+            V_RANDOM,
+            T_RANDOM,
+            Tracks::Independent,
+        ),
+    ];
+    let outs = [
+        "x",
+        "phi",
+        "theta",
+        "x1",
+        "x2",
+        "x3",
+        "x4",
+        "body_acc",
+        "roll_acc",
+        "pitch_acc",
+    ];
+    let mut rows = Vec::new();
+    let mut charts = Vec::new();
+    for (label, spec, v, dur, tr) in cases {
+        let (r, _) = road_resp(st, &values, &l, spec, v, dur, tr, &outs, o)?;
+        let mut row = vec![label.to_string(), sig(v), window(dur)];
+        for n in ["x", "phi", "theta"] {
+            row.push(sig(peak(&r, n)));
+        }
+        for n in ["body_acc", "roll_acc", "pitch_acc"] {
+            row.push(sig(rms(&r, n)));
+        }
+        row.push(
+            wheels
+                .iter()
+                .map(|n| sig(peak(&r, n)))
+                .collect::<Vec<_>>()
+                .join(" / "),
+        );
+        rows.push(row);
+        charts.push(chart_of(
+            &format!("fcm: {label}"),
+            "x (m), phi, theta (rad)",
+            &r,
+            &body,
+        ));
+    }
+    let t = md_table(
+        &[
+            "input",
+            "speed (m/s)",
+            "run, the r.m.s. window (s)",
+            "peak x (m)",
+            "peak phi (rad)",
+            "peak theta (rad)",
+            "r.m.s. body acc. (m/s^2)",
+            "r.m.s. roll acc. (rad/s^2)",
+            "r.m.s. pitch acc. (rad/s^2)",
+            "peak x1 / x2 / x3 / x4 (m)",
+        ],
+        &rows,
+    );
+    w.table("fcm_roads", "Full car: road inputs", &t, true)?;
+    w.figure(
+        "fcm_roads",
+        "Full car: heave, roll and pitch over the road inputs",
+        &charts,
+    )?;
+
+    w.h(3, "4.3 A single bump at several speeds");
+    let speeds = BUMP_KMH.map(|k| k / 3.6);
+    let mut rows = Vec::new();
+    let mut ch = Chart::new("fcm: pitch over the IRC breaker", "t (s)", "theta (rad)");
+    let mut pitch = Vec::new();
+    for v in speeds {
+        let dur = (IRC_LENGTH + wb + 1.0) / v + 2.0;
+        let (r, _) = road_resp(
+            st,
+            &values,
+            &l,
+            "irc:x0=0.5",
+            v,
+            dur,
+            Tracks::Identical,
+            &outs,
+            o,
+        )?;
+        pitch.push(peak(&r, "theta"));
+        let mut row = vec![sig(v * 3.6)];
+        for n in ["x", "theta", "body_acc", "pitch_acc"] {
+            row.push(sig(peak(&r, n)));
+        }
+        row.push(
+            wheels
+                .iter()
+                .map(|n| sig(peak(&r, n)))
+                .collect::<Vec<_>>()
+                .join(" / "),
+        );
+        rows.push(row);
+        ch = ch.line(
+            &format!("{} km/h", sig(v * 3.6)),
+            &r.t,
+            r.column("theta").unwrap_or(&[]),
+        );
+    }
+    let t = md_table(
+        &[
+            "speed (km/h)",
+            "peak x (m)",
+            "peak theta (rad)",
+            "peak body acc. (m/s^2)",
+            "peak pitch acc. (rad/s^2)",
+            "peak x1 / x2 / x3 / x4 (m)",
+        ],
+        &rows,
+    );
+    w.table(
+        "fcm_speeds",
+        "Full car: the IRC breaker at several speeds",
+        &t,
+        true,
+    )?;
+    w.figure(
+        "fcm_speeds",
+        &format!(
+            "Full car: pitch over the IRC breaker at {} km/h",
+            params(&BUMP_KMH)
+        ),
+        &[ch],
+    )?;
+    // Rigid-body and geometry check: a symmetric step must not roll.
+    let s_roll = info(&l, &["y1", "y2", "y3", "y4"], STEP, "phi")?;
+    let s_heave = info(&l, &["y1", "y2", "y3", "y4"], STEP, "x")?;
+    claims.push(
+        ClaimSpec {
+        claim: "A symmetric road input excites heave and pitch but no roll; a one-sided one excites roll".into(),
+        source: "thesis §3.3, §4.1".into(),
+        evidence: format!(
+            "step under all four wheels: peak heave {} m, peak roll {} rad; under the left side: peak roll {} rad",
+            sig(s_heave.peak),
+            sig(s_roll.peak),
+            sig(peak(&left, "phi"))
+        ),
+        required: vec![Check::less(s_roll.peak, 1e-9), Check::less(1e-3, peak(&left, "phi"))],
+        supporting: vec![],
+        if_none: Verdict::Contradicted,
+    }
+    .decided(),
+    );
+    Ok(())
+}
