@@ -99,72 +99,60 @@ pub(super) fn bicycle(
     );
 
     w.h(3, "2.2 Pulses, sines and random roads");
-    let cases: [(&str, &str, f64, f64); 4] = [
-        (
-            "pulse (cleat 0.05 m x 0.5 m)",
-            "cleat:h=0.05,l=0.5,x0=1",
-            10.0,
-            4.0,
-        ),
-        (
-            "sine 0.02 m, 10 m wavelength",
-            "sine:a=0.02,wl=10",
-            10.0,
-            8.0,
-        ),
-        ("ISO 8608 class C", "iso8608:C", V_RANDOM, T_RANDOM),
-        ("ISO 8608 class D", "iso8608:D", V_RANDOM, T_RANDOM),
+    let cases = [
+        RoadCase {
+            label: "pulse (cleat 0.05 m x 0.5 m)",
+            spec: "cleat:h=0.05,l=0.5,x0=1",
+            speed: 10.0,
+            duration: 4.0,
+            tracks: Tracks::Identical,
+        },
+        RoadCase {
+            label: "sine 0.02 m, 10 m wavelength",
+            spec: "sine:a=0.02,wl=10",
+            speed: 10.0,
+            duration: 8.0,
+            tracks: Tracks::Identical,
+        },
+        RoadCase {
+            label: "ISO 8608 class C",
+            spec: "iso8608:C",
+            speed: V_RANDOM,
+            duration: T_RANDOM,
+            tracks: Tracks::Identical,
+        },
+        RoadCase {
+            label: "ISO 8608 class D",
+            spec: "iso8608:D",
+            speed: V_RANDOM,
+            duration: T_RANDOM,
+            tracks: Tracks::Identical,
+        },
     ];
-    let outs = [
-        "x",
-        "theta",
-        "body_acc",
-        "pitch_acc",
-        "travel_f",
-        "travel_r",
-        "tyre_force_f",
-        "tyre_force_r",
+    let cols = [
+        ("peak x (m)", Fig::Peak("x")),
+        ("peak theta (rad)", Fig::Peak("theta")),
+        ("r.m.s. body acc. (m/s^2)", Fig::Rms("body_acc")),
+        ("r.m.s. pitch acc. (rad/s^2)", Fig::Rms("pitch_acc")),
+        ("peak travel front (m)", Fig::Peak("travel_f")),
+        ("peak travel rear (m)", Fig::Peak("travel_r")),
+        ("peak tyre force front (N)", Fig::Peak("tyre_force_f")),
+        ("peak tyre force rear (N)", Fig::Peak("tyre_force_r")),
     ];
-    let mut rows = Vec::new();
-    let mut charts = Vec::new();
-    for (label, spec, v, dur) in cases {
-        let (r, _) = road_resp(st, &values, &l, spec, v, dur, Tracks::Identical, &outs, o)?;
-        rows.push(vec![
-            label.to_string(),
-            sig(v),
-            window(dur),
-            sig(peak(&r, "x")),
-            sig(peak(&r, "theta")),
-            sig(rms(&r, "body_acc")),
-            sig(rms(&r, "pitch_acc")),
-            sig(peak(&r, "travel_f")),
-            sig(peak(&r, "travel_r")),
-            sig(peak(&r, "tyre_force_f")),
-            sig(peak(&r, "tyre_force_r")),
-        ]);
-        charts.push(chart_of(
-            &format!("bcm: {label} at {} m/s", sig(v)),
-            "x (m), theta (rad)",
-            &r,
-            &["x", "theta"],
-        ));
-    }
-    let t = md_table(
-        &[
-            "input",
-            "speed (m/s)",
-            "run, the r.m.s. window (s)",
-            "peak x (m)",
-            "peak theta (rad)",
-            "r.m.s. body acc. (m/s^2)",
-            "r.m.s. pitch acc. (rad/s^2)",
-            "peak travel front (m)",
-            "peak travel rear (m)",
-            "peak tyre force front (N)",
-            "peak tyre force rear (N)",
-        ],
-        &rows,
-    );
+    let runs = run_cases(st, &cases, &cols, &[], o)?;
+    let t = cases_table(&cases, &runs, &cols, false);
+    let charts: Vec<Chart> = cases
+        .iter()
+        .zip(&runs)
+        .map(|(c, (r, _))| {
+            chart_of(
+                &format!("bcm: {} at {} m/s", c.label, sig(c.speed)),
+                "x (m), theta (rad)",
+                r,
+                &["x", "theta"],
+            )
+        })
+        .collect();
     w.table("bcm_roads", "Bicycle model: road inputs", &t, true)?;
     w.figure(
         "bcm_roads",
@@ -178,11 +166,11 @@ pub(super) fn bicycle(
     let mut ca = Chart::new(
         "bcm: body acceleration over the IRC breaker",
         "t (s)",
-        "body_acc (m/s^2)",
+        "body acceleration (m/s^2)",
     );
     let mut cp = Chart::new("bcm: pitch over the IRC breaker", "t (s)", "theta (rad)");
     let mut acc = Vec::new();
-    for v in speeds {
+    for (&kmh, v) in BUMP_KMH.iter().zip(speeds) {
         let dur = (IRC_LENGTH + wb + 1.0) / v + 2.0;
         let (r, _) = road_resp(
             st,
@@ -204,7 +192,7 @@ pub(super) fn bicycle(
         )?;
         acc.push(peak(&r, "body_acc"));
         rows.push(vec![
-            sig(v * 3.6),
+            num(kmh),
             sig(peak(&r, "x")),
             sig(peak(&r, "theta")),
             sig(peak(&r, "body_acc")),
@@ -212,7 +200,7 @@ pub(super) fn bicycle(
             sig(peak(&r, "tyre_force_f")),
             sig(peak(&r, "tyre_force_r")),
         ]);
-        let lab = format!("{} km/h", sig(v * 3.6));
+        let lab = format!("{} km/h", num(kmh));
         ca = ca.line(&lab, &r.t, r.column("body_acc").unwrap_or(&[]));
         cp = cp.line(&lab, &r.t, r.column("theta").unwrap_or(&[]));
     }

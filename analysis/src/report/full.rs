@@ -3,6 +3,9 @@
 #[allow(clippy::wildcard_imports)]
 use super::*;
 
+/// The full car's wheel coordinates, front left, front right, rear left, rear right.
+const WHEELS: [&str; 4] = ["x1", "x2", "x3", "x4"];
+
 /// The inputs of the bicycle and half car that stand for a part of the full car: each
 /// `(model, parameter, the full car's parameter, the share of it)` (the bicycle and the
 /// half car describe their masses and inertias as halves of the body's; their wheels,
@@ -137,7 +140,7 @@ pub(super) fn full(
     let (values, l) = st.at(&[])?;
     w.table("fcm_modes", "Full car: modes", &st.modes_table()?, true)?;
     let body = ["x", "phi", "theta"];
-    let wheels = ["x1", "x2", "x3", "x4"];
+    let wheels = WHEELS;
     let all: Vec<&str> = body.iter().chain(&wheels).copied().collect();
 
     w.h(3, "4.1 Symmetric and one-sided steps");
@@ -174,43 +177,74 @@ pub(super) fn full(
     )?;
 
     w.h(3, "4.2 Pulses, bumps and random roads");
-    let cases: [(&str, &str, f64, f64, Tracks); 5] = [
-        (
-            "pulse (cleat 0.05 m x 0.5 m), both sides",
-            "cleat:h=0.05,l=0.5,x0=1",
-            10.0,
-            4.0,
-            Tracks::Identical,
-        ),
-        (
-            "pulse under the left side only",
-            "cleat:h=0.05,l=0.5,x0=1,track=left",
-            10.0,
-            4.0,
-            Tracks::Identical,
-        ),
-        (
-            "IRC speed breaker",
-            "irc:x0=1",
-            V_IRC,
-            4.0,
-            Tracks::Identical,
-        ),
-        (
-            "ISO 8608 class C, coherent tracks",
-            "iso8608:C",
-            V_RANDOM,
-            T_RANDOM,
-            Tracks::Coherent,
-        ),
-        (
-            "ISO 8608 class C, independent tracks",
-            "iso8608:C",
-            V_RANDOM,
-            T_RANDOM,
-            Tracks::Independent,
-        ),
+    let cases = [
+        RoadCase {
+            label: "pulse (cleat 0.05 m x 0.5 m), both sides",
+            spec: "cleat:h=0.05,l=0.5,x0=1",
+            speed: 10.0,
+            duration: 4.0,
+            tracks: Tracks::Identical,
+        },
+        RoadCase {
+            label: "pulse under the left side only",
+            spec: "cleat:h=0.05,l=0.5,x0=1,track=left",
+            speed: 10.0,
+            duration: 4.0,
+            tracks: Tracks::Identical,
+        },
+        RoadCase {
+            label: "IRC speed breaker",
+            spec: "irc:x0=1",
+            speed: V_IRC,
+            duration: 4.0,
+            tracks: Tracks::Identical,
+        },
+        RoadCase {
+            label: "ISO 8608 class C, coherent tracks",
+            spec: "iso8608:C",
+            speed: V_RANDOM,
+            duration: T_RANDOM,
+            tracks: Tracks::Coherent,
+        },
+        RoadCase {
+            label: "ISO 8608 class C, independent tracks",
+            spec: "iso8608:C",
+            speed: V_RANDOM,
+            duration: T_RANDOM,
+            tracks: Tracks::Independent,
+        },
     ];
+    let cols = [
+        ("peak x (m)", Fig::Peak("x")),
+        ("peak phi (rad)", Fig::Peak("phi")),
+        ("peak theta (rad)", Fig::Peak("theta")),
+        ("r.m.s. body acc. (m/s^2)", Fig::Rms("body_acc")),
+        ("r.m.s. roll acc. (rad/s^2)", Fig::Rms("roll_acc")),
+        ("r.m.s. pitch acc. (rad/s^2)", Fig::Rms("pitch_acc")),
+        ("peak x1 / x2 / x3 / x4 (m)", Fig::Peaks(&WHEELS)),
+    ];
+    let runs = run_cases(st, &cases, &cols, &[], o)?;
+    let t = cases_table(&cases, &runs, &cols, false);
+    let charts: Vec<Chart> = cases
+        .iter()
+        .zip(&runs)
+        .map(|(c, (r, _))| {
+            chart_of(
+                &format!("fcm: {}", c.label),
+                "x (m), phi, theta (rad)",
+                r,
+                &body,
+            )
+        })
+        .collect();
+    w.table("fcm_roads", "Full car: road inputs", &t, true)?;
+    w.figure(
+        "fcm_roads",
+        "Full car: heave, roll and pitch over the road inputs",
+        &charts,
+    )?;
+
+    w.h(3, "4.3 A single bump at several speeds");
     let outs = [
         "x",
         "phi",
@@ -223,60 +257,11 @@ pub(super) fn full(
         "roll_acc",
         "pitch_acc",
     ];
-    let mut rows = Vec::new();
-    let mut charts = Vec::new();
-    for (label, spec, v, dur, tr) in cases {
-        let (r, _) = road_resp(st, &values, &l, spec, v, dur, tr, &outs, o)?;
-        let mut row = vec![label.to_string(), sig(v), window(dur)];
-        for n in ["x", "phi", "theta"] {
-            row.push(sig(peak(&r, n)));
-        }
-        for n in ["body_acc", "roll_acc", "pitch_acc"] {
-            row.push(sig(rms(&r, n)));
-        }
-        row.push(
-            wheels
-                .iter()
-                .map(|n| sig(peak(&r, n)))
-                .collect::<Vec<_>>()
-                .join(" / "),
-        );
-        rows.push(row);
-        charts.push(chart_of(
-            &format!("fcm: {label}"),
-            "x (m), phi, theta (rad)",
-            &r,
-            &body,
-        ));
-    }
-    let t = md_table(
-        &[
-            "input",
-            "speed (m/s)",
-            "run, the r.m.s. window (s)",
-            "peak x (m)",
-            "peak phi (rad)",
-            "peak theta (rad)",
-            "r.m.s. body acc. (m/s^2)",
-            "r.m.s. roll acc. (rad/s^2)",
-            "r.m.s. pitch acc. (rad/s^2)",
-            "peak x1 / x2 / x3 / x4 (m)",
-        ],
-        &rows,
-    );
-    w.table("fcm_roads", "Full car: road inputs", &t, true)?;
-    w.figure(
-        "fcm_roads",
-        "Full car: heave, roll and pitch over the road inputs",
-        &charts,
-    )?;
-
-    w.h(3, "4.3 A single bump at several speeds");
     let speeds = BUMP_KMH.map(|k| k / 3.6);
     let mut rows = Vec::new();
     let mut ch = Chart::new("fcm: pitch over the IRC breaker", "t (s)", "theta (rad)");
     let mut pitch = Vec::new();
-    for v in speeds {
+    for (&kmh, v) in BUMP_KMH.iter().zip(speeds) {
         let dur = (IRC_LENGTH + wb + 1.0) / v + 2.0;
         let (r, _) = road_resp(
             st,
@@ -290,7 +275,7 @@ pub(super) fn full(
             o,
         )?;
         pitch.push(peak(&r, "theta"));
-        let mut row = vec![sig(v * 3.6)];
+        let mut row = vec![num(kmh)];
         for n in ["x", "theta", "body_acc", "pitch_acc"] {
             row.push(sig(peak(&r, n)));
         }
@@ -303,7 +288,7 @@ pub(super) fn full(
         );
         rows.push(row);
         ch = ch.line(
-            &format!("{} km/h", sig(v * 3.6)),
+            &format!("{} km/h", num(kmh)),
             &r.t,
             r.column("theta").unwrap_or(&[]),
         );

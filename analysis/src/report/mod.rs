@@ -693,6 +693,115 @@ fn rms(r: &Response, n: &str) -> f64 {
     snap(r.rms(n).unwrap_or(f64::NAN))
 }
 
+/// A road run that a section declares: what its table calls it, the road spec, the
+/// speed (m/s), the duration (s: the run from rest, the window of its r.m.s. values)
+/// and the tracks.
+struct RoadCase {
+    label: &'static str,
+    spec: &'static str,
+    speed: f64,
+    duration: f64,
+    tracks: Tracks,
+}
+
+/// A figure of a run that a table column shows.
+#[derive(Clone, Copy)]
+enum Fig {
+    /// Largest `|y|` of an output.
+    Peak(&'static str),
+    /// r.m.s. of an output over the run.
+    Rms(&'static str),
+    /// The peaks of several outputs, ` / `-separated.
+    Peaks(&'static [&'static str]),
+    /// Largest `|y|` of an output divided by a reference (a static load).
+    PeakPer(&'static str, f64),
+}
+
+impl Fig {
+    /// The outputs the figure reads.
+    fn outputs(self) -> Vec<&'static str> {
+        match self {
+            Fig::Peak(n) | Fig::Rms(n) | Fig::PeakPer(n, _) => vec![n],
+            Fig::Peaks(ns) => ns.to_vec(),
+        }
+    }
+
+    /// The figure of a run, as the table shows it.
+    fn cell(self, r: &Response) -> String {
+        match self {
+            Fig::Peak(n) => sig(peak(r, n)),
+            Fig::Rms(n) => sig(rms(r, n)),
+            Fig::PeakPer(n, by) => sig(peak(r, n) / by),
+            Fig::Peaks(ns) => ns
+                .iter()
+                .map(|n| sig(peak(r, n)))
+                .collect::<Vec<_>>()
+                .join(" / "),
+        }
+    }
+}
+
+/// The runs of declared road cases on one model at its values, computed before any
+/// table or figure is rendered from them: each case with its response (of every
+/// output the columns and `extra` read) and the road heights.
+fn run_cases(
+    st: &Study,
+    cases: &[RoadCase],
+    cols: &[(&str, Fig)],
+    extra: &[&str],
+    o: &ReportOptions,
+) -> R<Vec<(Response, Response)>> {
+    let (values, l) = st.at(&[])?;
+    let mut outs: Vec<&str> = Vec::new();
+    for n in cols
+        .iter()
+        .flat_map(|(_, f)| f.outputs())
+        .chain(extra.iter().copied())
+    {
+        if !outs.contains(&n) {
+            outs.push(n);
+        }
+    }
+    cases
+        .iter()
+        .map(|c| {
+            road_resp(
+                st, &values, &l, c.spec, c.speed, c.duration, c.tracks, &outs, o,
+            )
+        })
+        .collect()
+}
+
+/// The table of road runs: the case's label (and with `spec` its road spec), speed and
+/// run, then the declared columns.
+fn cases_table(
+    cases: &[RoadCase],
+    runs: &[(Response, Response)],
+    cols: &[(&str, Fig)],
+    spec: bool,
+) -> String {
+    let mut head = vec!["input"];
+    if spec {
+        head.push("spec");
+    }
+    head.extend(["speed (m/s)", "run, the r.m.s. window (s)"]);
+    head.extend(cols.iter().map(|(h, _)| *h));
+    let rows: Vec<Vec<String>> = cases
+        .iter()
+        .zip(runs)
+        .map(|(c, (r, _))| {
+            let mut row = vec![c.label.to_string()];
+            if spec {
+                row.push(format!("`{}`", c.spec));
+            }
+            row.extend([sig(c.speed), window(c.duration)]);
+            row.extend(cols.iter().map(|(_, f)| f.cell(r)));
+            row
+        })
+        .collect();
+    md_table(&head, &rows)
+}
+
 /// A response's column by output name (empty when the run has no such output).
 fn col<'a>(r: &'a Response, n: &str) -> &'a [f64] {
     r.column(n).unwrap_or(&[])

@@ -56,7 +56,7 @@ pub(super) fn quarter(
         &[
             chart_of(&format!("qcm: {STEP} m road step"), "displacement (m)", &r, &["xs", "xu"]),
             chart_of("qcm: deflections", "deflection (m)", &r, &["travel", "tyre_defl"]),
-            chart_of("qcm: body acceleration", "body_acc (m/s^2)", &r, &["body_acc"]),
+            chart_of("qcm: body acceleration", "body acceleration (m/s^2)", &r, &["body_acc"]),
         ],
     )?;
     let mut runs = Vec::new();
@@ -612,85 +612,68 @@ pub(super) fn quarter(
         3,
         "1.4 Road inputs: pulse, sine, random road, single and double bump",
     );
-    let inputs: [(&str, &str, f64, f64); 6] = [
-        (
+    let c = |label, spec, speed, duration| RoadCase {
+        label,
+        spec,
+        speed,
+        duration,
+        tracks: Tracks::Identical,
+    };
+    let inputs = [
+        c(
             "pulse (cleat 0.05 m x 0.5 m)",
             "cleat:h=0.05,l=0.5,x0=1",
             10.0,
             3.0,
         ),
-        (
+        c(
             "sine 0.02 m, 10 m wavelength (1 Hz)",
             "sine:a=0.02,wl=10",
             10.0,
             8.0,
         ),
-        ("ISO 8608 class C", "iso8608:C", V_RANDOM, T_RANDOM),
-        ("IRC speed breaker", "irc:x0=1", V_IRC, 3.0),
-        (
+        c("ISO 8608 class C", "iso8608:C", V_RANDOM, T_RANDOM),
+        c("IRC speed breaker", "irc:x0=1", V_IRC, 3.0),
+        c(
             "two harmonic bumps 0.1 m x 3.7 m, 10 m apart",
             "bumps:n=2,spacing=10,h=0.1,l=3.7,x0=1",
             V_IRC,
             5.0,
         ),
-        (
+        c(
             "pothole 0.05 m x 0.4 m",
             "pothole:d=0.05,l=0.4,x0=1",
             10.0,
             3.0,
         ),
     ];
-    let (values, l) = st.at(&[])?;
-    let mut rows = Vec::new();
-    let mut charts = Vec::new();
-    for (label, spec, v, dur) in inputs {
-        let (r, h) = road_resp(
-            st,
-            &values,
-            &l,
-            spec,
-            v,
-            dur,
-            Tracks::Identical,
-            &["xs", "xu", "body_acc", "travel", "tyre_force"],
-            o,
-        )?;
-        rows.push(vec![
-            label.to_string(),
-            format!("`{spec}`"),
-            sig(v),
-            window(dur),
-            sig(peak(&r, "xs")),
-            sig(peak(&r, "xu")),
-            sig(peak(&r, "body_acc")),
-            sig(rms(&r, "body_acc")),
-            sig(peak(&r, "travel")),
-            sig(peak(&r, "tyre_force") / static_load),
-        ]);
-        let mut c = chart_of(
-            &format!("qcm: {label} at {} m/s", sig(v)),
-            "displacement (m)",
-            &r,
-            &["xs", "xu"],
-        );
-        c = c.line("road y", &h.t, col(&h, "y"));
-        charts.push(c);
-    }
-    let t = md_table(
-        &[
-            "input",
-            "spec",
-            "speed (m/s)",
-            "run, the r.m.s. window (s)",
-            "peak xs (m)",
-            "peak xu (m)",
-            "peak body acc. (m/s^2)",
-            "r.m.s. body acc. (m/s^2)",
-            "peak travel (m)",
+    let cols = [
+        ("peak xs (m)", Fig::Peak("xs")),
+        ("peak xu (m)", Fig::Peak("xu")),
+        ("peak body acc. (m/s^2)", Fig::Peak("body_acc")),
+        ("r.m.s. body acc. (m/s^2)", Fig::Rms("body_acc")),
+        ("peak travel (m)", Fig::Peak("travel")),
+        (
             "peak tyre force / static load",
-        ],
-        &rows,
-    );
+            Fig::PeakPer("tyre_force", static_load),
+        ),
+    ];
+    let runs = run_cases(st, &inputs, &cols, &[], o)?;
+    let t = cases_table(&inputs, &runs, &cols, true);
+    let charts: Vec<Chart> = inputs
+        .iter()
+        .zip(&runs)
+        .map(|(c, (r, h))| {
+            chart_of(
+                &format!("qcm: {} at {} m/s", c.label, sig(c.speed)),
+                "displacement (m)",
+                r,
+                &["xs", "xu"],
+            )
+            .line("road y", &h.t, col(h, "y"))
+        })
+        .collect();
+    let (values, l) = st.at(&[])?;
     w.table(
         "qcm_roads",
         "Quarter car: response to road inputs",
