@@ -3,16 +3,22 @@
 //! [`run`] loads `qcm`, `qcm-tyre-damping`, `bcm`, `hcm` and `fcm` from a models folder,
 //! derives each once, and writes into a folder:
 //! - `index.md`: the study, section by section (quarter car, bicycle, roll half car,
-//!   full car), with every table inline and every figure linked, and a last section
-//!   that states the qualitative claims tested and what the numbers say about each;
+//!   full car and the other models' inputs against it), with every table inline and
+//!   every figure linked, a section that states the qualitative claims tested and what
+//!   the numbers say about each, and the nonlinear models against their linearisations;
 //! - `tables/*.md`: the tables (and the long sweep tables only linked from `index.md`);
 //! - `figures/*.svg`: step responses, road responses, overlays of sweeps;
 //! - `.sprung-report` ([`MARKER`]): the list of the files above, which marks the folder
 //!   as a report.
 //!
 //! Every number in the text is computed in the run from the models read (parameter
-//! values by name from each model's defaults, outputs by name): the verdicts on the
-//! claims are decided by comparing computed figures, not written in advance. The report
+//! values by name from each model's defaults, outputs by name). One file per section
+//! (`quarter`, `bicycle`, `half`, `full`, `beyond`); the road-input tables declare their
+//! cases (`RoadCase`) and the figures their columns show (`Fig`), run them all, then
+//! render the table and figures from the runs. The claims are data
+//! (`claims::ClaimSpec`): predicates over computed figures (`claims::Check`), and one
+//! rule turns the predicates that hold into the verdict, never written in advance. Modes
+//! are named by what moves ([`crate::labels::mode_name`]). The report
 //! is built in a temporary sibling folder first, so an error leaves the previous report
 //! (or nothing) and no partial output. A rerun deletes only the files the previous
 //! report listed in its marker; a non-empty folder that is not a report is refused

@@ -736,6 +736,11 @@ fn report_reads_its_models() {
             "Around ms = {ms} kg, mu = 50 kg, ks = 21000 N/m, cs = 1500 N s/m, kt = 150000 N/m;"
         )));
         assert!(index.contains(&format!("over ms = {ms}..{top} kg x mu = 50..350 kg")));
+        // The quarter car's mass against a quarter of the full car's body, from the
+        // values read.
+        assert!(index.contains(&format!(
+            "`ms = {ms} kg` is described as a quarter of the body, but a quarter of the full car's body (`fcm`, m = 1500 kg) is 375 kg"
+        )));
     }
     for stale in ["5396", "ms = 500 kg", "ms = 500,"] {
         assert!(!mine.contains(stale), "{stale}");
