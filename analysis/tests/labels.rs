@@ -73,3 +73,65 @@ fn mode_labels_join_without_repeating_the_group() {
         "wheel hop x3 (rear left) + x4 (rear right), anti-phase"
     );
 }
+
+/// The names of a model's damped modes at its defaults, by frequency.
+fn names(model: &str) -> Vec<String> {
+    let m = load(model);
+    let labels = coord_labels(&m);
+    analysis::modes::modes_of(&m.m, &m.k, &m.a, &labels, false)
+        .expect("modes")
+        .iter()
+        .map(|x| mode_name(&m, &x.energy, &x.shape, &x.phase_deg))
+        .collect()
+}
+
+#[test]
+fn full_car_modes_are_named_as_an_engineer_names_them() {
+    assert_eq!(
+        names("fcm"),
+        [
+            "heave",
+            "pitch",
+            "roll",
+            "wheel hop, front and rear in opposite phase",
+            "rear wheel hop, left and right in opposite phase",
+            "wheel hop, all four in phase",
+            "front wheel hop, left and right in opposite phase",
+        ]
+    );
+    assert_eq!(names("qcm"), ["heave", "wheel hop"]);
+    let hcm = names("hcm");
+    assert!(hcm.contains(&"roll".to_string()), "{hcm:?}");
+    assert!(
+        hcm.contains(&"wheel hop, left and right in phase".to_string()),
+        "{hcm:?}"
+    );
+    assert!(
+        hcm.contains(&"wheel hop, left and right in opposite phase".to_string()),
+        "{hcm:?}"
+    );
+}
+
+#[test]
+fn four_wheel_patterns() {
+    let m = load("fcm");
+    let e = [0.0, 0.0, 0.0, 0.25, 0.25, 0.25, 0.25];
+    let shape = |s: [f64; 4]| [0.0, 0.0, 0.0, s[0], s[1], s[2], s[3]];
+    let name = |s| mode_name(&m, &e, &shape(s), &[0.0; 7]);
+    assert_eq!(
+        name([1.0, -1.0, -1.0, 1.0]),
+        "wheel warp (the diagonals in opposite phase)"
+    );
+    assert_eq!(name([1.0, 1.0, 1.0, 1.0]), "wheel hop, all four in phase");
+    assert_eq!(
+        name([1.0, -1.0, 1.0, -1.0]),
+        "wheel hop, left and right in opposite phase"
+    );
+    assert_eq!(
+        name([1.0, 1.0, -1.0, -1.0]),
+        "wheel hop, front and rear in opposite phase"
+    );
+    // A body mode: heave and pitch together.
+    let e = [0.6, 0.0, 0.35, 0.0125, 0.0125, 0.0125, 0.0125];
+    assert_eq!(mode_name(&m, &e, &[1.0; 7], &[0.0; 7]), "heave + pitch");
+}

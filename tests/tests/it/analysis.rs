@@ -737,6 +737,11 @@ fn report_reads_its_models() {
             "Around ms = {ms} kg, mu = 50 kg, ks = 21000 N/m, cs = 1500 N s/m, kt = 150000 N/m;"
         )));
         assert!(index.contains(&format!("over ms = {ms}..{top} kg x mu = 50..350 kg")));
+        // The quarter car's mass against a quarter of the full car's body, from the
+        // values read.
+        assert!(index.contains(&format!(
+            "`ms = {ms} kg` is described as a quarter of the body, but a quarter of the full car's body (`fcm`, m = 1500 kg) is 375 kg"
+        )));
     }
     for stale in ["5396", "ms = 500 kg", "ms = 500,"] {
         assert!(!mine.contains(stale), "{stale}");
@@ -768,7 +773,7 @@ fn report_reads_its_models() {
     assert_eq!(o.code, 0, "{}", o.stderr);
     let index = std::fs::read_to_string(d.join("overdamped/index.md")).unwrap();
     assert!(
-        index.contains("| body (heave) | 0.1127 | 1.000 |"),
+        index.contains("| heave (real pole, no oscillation) | 0.1127 | 1.000 | xs heave |"),
         "{index}"
     );
     std::fs::remove_dir_all(&d).ok();

@@ -1,0 +1,1318 @@
+//! The thesis study, reproduced on the corrected models: `sprung report`.
+//!
+//! [`run`] loads `qcm`, `qcm-tyre-damping`, `bcm`, `hcm` and `fcm` from a models folder,
+//! derives each once, and writes into a folder:
+//! - `index.md`: the study, section by section (quarter car, bicycle, roll half car,
+//!   full car and the other models' inputs against it), with every table inline and
+//!   every figure linked, a section that states the qualitative claims tested and what
+//!   the numbers say about each, and the nonlinear models against their linearisations;
+//! - `tables/*.md`: the tables (and the long sweep tables only linked from `index.md`);
+//! - `figures/*.svg`: step responses, road responses, overlays of sweeps;
+//! - `.sprung-report` ([`MARKER`]): the list of the files above, which marks the folder
+//!   as a report.
+//!
+//! Every number in the text is computed in the run from the models read (parameter
+//! values by name from each model's defaults, outputs by name). One file per section
+//! (`quarter`, `bicycle`, `half`, `full`, `beyond`); the road-input tables declare their
+//! cases (`RoadCase`) and the figures their columns show (`Fig`), run them all, then
+//! render the table and figures from the runs. The claims are data
+//! (`claims::ClaimSpec`): predicates over computed figures (`claims::Check`), and one
+//! rule turns the predicates that hold into the verdict, never written in advance. Modes
+//! are named by what moves ([`crate::labels::mode_name`]). The report
+//! is built in a temporary sibling folder first, so an error leaves the previous report
+//! (or nothing) and no partial output. A rerun deletes only the files the previous
+//! report listed in its marker; a non-empty folder that is not a report is refused
+//! unless [`ReportOptions::force`], and even then no file of its own is overwritten.
+//!
+//! Conventions of the study: road steps of 0.1 m; a vehicle speed of 10 m/s unless a
+//! speed is given; the IRC speed breaker at its design speed of 25 km/h (6.94 m/s);
+//! ISO 8608 roads at their class mean PSD with seed 1; time step 1 ms (exact ZOH).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use crate::lti::Lti;
+use crate::plot::{self, Chart};
+use crate::road::{self, Tracks};
+use crate::sim::{self, Grid, Method, Response, RoadRun};
+use crate::stepinfo::{self, Metric, StepInfo, StepOptions};
+use crate::sweep::{self, SweepSpec, Vary};
+
+mod beyond;
+mod bicycle;
+mod claims;
+mod full;
+mod half;
+mod quarter;
+use claims::{Check, ClaimSpec};
+
+/// Options of the study.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReportOptions {
+    /// Folder with the model files.
+    pub models: PathBuf,
+    /// Folder to write: created, or an empty folder, or a previous report (whose listed
+    /// files are replaced), or with `force` any folder (its own files kept).
+    pub out: PathBuf,
+    /// Time step of the simulations, s.
+    pub dt: f64,
+    /// Seed of the random roads.
+    pub seed: u64,
+    /// Write into a non-empty folder that is not a previous report (its files are kept;
+    /// a file in the way of the report is still refused).
+    pub force: bool,
+}
+
+impl ReportOptions {
+    /// Defaults: 1 ms, seed 1, no `force`.
+    pub fn new(models: impl Into<PathBuf>, out: impl Into<PathBuf>) -> ReportOptions {
+        ReportOptions {
+            models: models.into(),
+            out: out.into(),
+            dt: 1e-3,
+            seed: 1,
+            force: false,
+        }
+    }
+}
+
+/// A failed report: a model the study cannot use, an analysis that failed on it, or the
+/// output folder.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// `--dt` out of range.
+    #[error("time step {0}: expected 0 < dt <= 0.01 s")]
+    Dt(f64),
+    /// A model file or its parameter values are bad (rendered with their places).
+    #[error("{}", .0.render())]
+    Model(model_dsl::Diagnostics),
+    /// A model's derivation failed.
+    #[error(transparent)]
+    Derive(#[from] codegen::Error),
+    /// A model's numbers are unusable.
+    #[error("{file}: {source}")]
+    Numeric {
+        /// The model file.
+        file: String,
+        /// The cause.
+        #[source]
+        source: codegen::NumericError,
+    },
+    /// The study needs a parameter the model does not have.
+    #[error("{file}: error: the study needs a parameter `{name}`; expected one of: {known}")]
+    NoParam {
+        /// The model file.
+        file: String,
+        /// The parameter.
+        name: String,
+        /// The model's parameters, comma-separated.
+        known: String,
+    },
+    /// The study needs a coordinate the model does not have.
+    #[error("{file}: error: the study needs a coordinate `{name}`")]
+    NoCoord {
+        /// The model file.
+        file: String,
+        /// The coordinate.
+        name: String,
+    },
+    /// The modes of a model could not be computed.
+    #[error("{file}: {source}")]
+    Modes {
+        /// The model file.
+        file: String,
+        /// The cause.
+        #[source]
+        source: crate::modes::ModesError,
+    },
+    /// No mode moves the coordinate the study asks about.
+    #[error("{file}: no mode moves `{coord}` (every mode is a rigid-body one)")]
+    NoMode {
+        /// The model file.
+        file: String,
+        /// The coordinate.
+        coord: String,
+    },
+    /// An analysis of the study failed.
+    #[error(transparent)]
+    Lti(#[from] crate::lti::LtiError),
+    /// Step metrics failed.
+    #[error(transparent)]
+    Step(#[from] crate::stepinfo::StepError),
+    /// A simulation failed.
+    #[error(transparent)]
+    Sim(#[from] crate::sim::SimError),
+    /// A sweep failed.
+    #[error(transparent)]
+    Sweep(#[from] crate::sweep::SweepError),
+    /// A road spec failed.
+    #[error(transparent)]
+    Road(#[from] crate::road::RoadError),
+    /// A nonlinear simulation failed.
+    #[error(transparent)]
+    Nonlinear(#[from] crate::nonlinear::NlError),
+    /// A figure or a file could not be written.
+    #[error(transparent)]
+    Plot(#[from] plot::PlotError),
+    /// A file or folder could not be read, created, written or deleted.
+    #[error("{}: cannot {what}: {source}", path.display())]
+    Io {
+        /// Where.
+        path: PathBuf,
+        /// `read`, `create`, `write` or `delete`.
+        what: &'static str,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The output path is a file.
+    #[error("{}: exists and is not a folder; expected a folder for the report", .0.display())]
+    NotAFolder(PathBuf),
+    /// The output folder has other files and is not a report.
+    #[error("{}: the folder is not empty and is not a sprung report (it has no {MARKER}); expected a new or empty folder, or a previous report's; --force writes the report into it and keeps its files", .0.display())]
+    NotAReport(PathBuf),
+    /// Files in the way that no report wrote.
+    #[error("{}: {names} {} not written by a sprung report; expected {} out of the way (the report never overwrites a file it did not write, even with --force)", out.display(), if *one { "exists and was" } else { "exist and were" }, if *one { "it" } else { "them" })]
+    Taken {
+        /// The output folder.
+        out: PathBuf,
+        /// The files, quoted and comma-separated (at most five, then a count).
+        names: String,
+        /// Whether there is one.
+        one: bool,
+    },
+}
+
+fn io(path: &Path, what: &'static str) -> impl FnOnce(std::io::Error) -> ReportError {
+    let path = path.to_path_buf();
+    move |source| ReportError::Io { path, what, source }
+}
+
+type R<T> = Result<T, ReportError>;
+
+/// What the numbers say about a claim.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// The corrected models agree.
+    Confirmed,
+    /// The corrected models disagree.
+    Contradicted,
+    /// Partly true: depends on the measure or the range.
+    Qualified,
+}
+
+impl Verdict {
+    fn word(self) -> &'static str {
+        match self {
+            Verdict::Confirmed => "**confirmed**",
+            Verdict::Contradicted => "**contradicted**",
+            Verdict::Qualified => "**qualified**",
+        }
+    }
+}
+
+/// One qualitative claim and the evidence.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Claim {
+    /// The claim as tested.
+    pub claim: String,
+    /// Where it comes from.
+    pub source: String,
+    /// The figures that decide it.
+    pub evidence: String,
+    /// The verdict.
+    pub verdict: Verdict,
+}
+
+/// What a run wrote.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReportSummary {
+    /// Files written, relative to the output folder.
+    pub files: Vec<String>,
+    /// The claims and verdicts.
+    pub claims: Vec<Claim>,
+}
+
+/// 4 significant digits, plain.
+pub fn sig(v: f64) -> String {
+    if !v.is_finite() {
+        return "—".into();
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    // Round first, then choose the notation from the rounded exponent.
+    let e: i32 = format!("{v:.3e}")
+        .split('e')
+        .nth(1)
+        .and_then(|x| x.parse().ok())
+        .unwrap_or(0);
+    if (-3..6).contains(&e) {
+        let digits = (3 - e).max(0) as usize;
+        format!("{v:.digits$}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+/// A parameter value as a model file writes it (`500`, `0.75`, `21000`): up to 6
+/// significant digits, no trailing zeros.
+fn num(v: f64) -> String {
+    crate::stepinfo::fmt_g(v)
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or("—".into(), sig)
+}
+
+fn md_table(head: &[&str], rows: &[Vec<String>]) -> String {
+    let mut s = format!("| {} |\n|", head.join(" | "));
+    for (i, _) in head.iter().enumerate() {
+        s.push_str(if i == 0 { ":---|" } else { "---:|" });
+    }
+    s.push('\n');
+    for r in rows {
+        let _ = writeln!(s, "| {} |", r.join(" | "));
+    }
+    s
+}
+
+struct Writer {
+    dir: PathBuf,
+    md: String,
+    files: Vec<String>,
+}
+
+impl Writer {
+    fn p(&mut self, s: &str) {
+        self.md.push_str(s.trim_end());
+        self.md.push_str("\n\n");
+    }
+
+    fn h(&mut self, level: usize, s: &str) {
+        let _ = writeln!(self.md, "{} {s}\n", "#".repeat(level));
+    }
+
+    fn figure(&mut self, name: &str, caption: &str, charts: &[Chart]) -> R<()> {
+        let rel = format!("figures/{name}.svg");
+        plot::save(charts, &self.dir.join(&rel))?;
+        let _ = writeln!(self.md, "![{caption}]({rel})\n\n*{caption}*\n");
+        self.files.push(rel);
+        Ok(())
+    }
+
+    fn table(&mut self, name: &str, caption: &str, table: &str, inline: bool) -> R<()> {
+        let rel = format!("tables/{name}.md");
+        let text = format!("{caption}\n\n{table}");
+        plot::write_atomic(&self.dir.join(&rel), text.as_bytes())?;
+        if inline {
+            let _ = writeln!(self.md, "*{caption}* ([{rel}]({rel}))\n\n{table}");
+        } else {
+            let _ = writeln!(self.md, "*{caption}*: [{rel}]({rel})\n");
+        }
+        self.files.push(rel);
+        Ok(())
+    }
+}
+
+/// A model derived once, evaluated at any overrides.
+struct Study {
+    model: model_dsl::Model,
+    d: codegen::Derivation,
+}
+
+impl Study {
+    fn load(dir: &Path, file: &str) -> R<Study> {
+        let path = dir.join(file);
+        let model = model_dsl::load(&path).map_err(ReportError::Model)?;
+        let d = codegen::derive(&model)?;
+        Ok(Study { model, d })
+    }
+
+    fn numeric(&self, set: &[(&str, f64)]) -> R<codegen::Numeric> {
+        let ov: Vec<(String, f64)> = set.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+        let values = self.model.values_with(&ov).map_err(ReportError::Model)?;
+        codegen::Numeric::new(&self.d, &values).map_err(|source| ReportError::Numeric {
+            file: self.model.file.clone(),
+            source,
+        })
+    }
+
+    fn at(&self, set: &[(&str, f64)]) -> R<(Vec<f64>, Lti)> {
+        let num = self.numeric(set)?;
+        Ok((
+            num.values.clone(),
+            crate::lti_from_parts(&self.model, &self.d, &num),
+        ))
+    }
+
+    /// The model's value of a parameter (its default; a derived one computed), by name.
+    fn param(&self, name: &str) -> R<f64> {
+        let i = self
+            .model
+            .param_index(name)
+            .ok_or_else(|| ReportError::NoParam {
+                file: self.model.file.clone(),
+                name: name.to_string(),
+                known: self.model.param_names().join(", "),
+            })?;
+        Ok(self.model.defaults()[i])
+    }
+
+    /// The parameter's value times each `num / den`, in that order (exact for the
+    /// model's round values: `1500 * 2 / 3` is 1000, not 1500 * 0.666...).
+    fn around(&self, name: &str, factors: &[(f64, f64)]) -> R<Vec<f64>> {
+        let base = self.param(name)?;
+        Ok(factors.iter().map(|(n, d)| base * n / d).collect())
+    }
+
+    /// `name = value unit`, the value as the model file writes it (`ms = 500 kg`).
+    fn quote(&self, name: &str) -> R<String> {
+        let v = self.param(name)?;
+        let unit = self
+            .model
+            .param_index(name)
+            .map(|i| self.model.params[i].unit.clone())
+            .unwrap_or_default();
+        Ok(format!("{name} = {} {unit}", num(v)).trim_end().to_string())
+    }
+
+    /// The distance from the front-most to the rear-most road input at the model's
+    /// values (the wheelbase the road delays use), m.
+    fn wheelbase(&self) -> f64 {
+        crate::placement(&self.model, &self.model.defaults())
+            .delay
+            .iter()
+            .copied()
+            .fold(0.0, f64::max)
+    }
+
+    /// The index of a coordinate, by name.
+    fn coord(&self, name: &str) -> R<usize> {
+        self.model
+            .coord_index(name)
+            .ok_or_else(|| ReportError::NoCoord {
+                file: self.model.file.clone(),
+                name: name.to_string(),
+            })
+    }
+
+    /// The damped modes at the overrides `set`, rigid-body ones left out.
+    fn modes(&self, set: &[(&str, f64)]) -> R<Vec<crate::modes::Mode>> {
+        let num = self.numeric(set)?;
+        let labels =
+            crate::labels::coord_labels(&crate::vehicle_from_parts(&self.model, &self.d, &num));
+        let modes =
+            crate::modes::modes_of(&num.m, &num.k, &num.a, &labels, false).map_err(|source| {
+                ReportError::Modes {
+                    file: self.model.file.clone(),
+                    source,
+                }
+            })?;
+        Ok(modes.into_iter().filter(|m| !m.rigid).collect())
+    }
+
+    /// Frequency (Hz) and damping ratio of the mode in which coordinate `coord` holds the
+    /// largest share of the kinetic energy (the body mode of `xs`, the wheel hop of `xu`,
+    /// the roll mode of `phi`), at the overrides `set`: the one a study means by "the
+    /// body frequency", whatever the order of the frequencies (without an anti-roll bar
+    /// the half car rolls below its heave frequency). An overdamped mode counts, with
+    /// damping ratio 1.
+    fn mode_of(&self, set: &[(&str, f64)], coord: &str) -> R<(f64, f64)> {
+        let c = self.coord(coord)?;
+        self.modes(set)?
+            .iter()
+            .max_by(|a, b| {
+                let e = |m: &crate::modes::Mode| m.energy.get(c).copied().unwrap_or(0.0);
+                e(a).total_cmp(&e(b))
+            })
+            .map(|m| (m.frequency_hz, m.damping_ratio.unwrap_or(f64::NAN)))
+            .ok_or_else(|| ReportError::NoMode {
+                file: self.model.file.clone(),
+                coord: coord.to_string(),
+            })
+    }
+
+    /// The modes table at the model's values: each mode named by what moves
+    /// ([`crate::labels::mode_name`]), its frequency and damping ratio (MATLAB `damp`),
+    /// and the coordinates holding most of its kinetic energy.
+    fn modes_table(&self) -> R<String> {
+        let car = crate::vehicle_from_parts(&self.model, &self.d, &self.numeric(&[])?);
+        let rows: Vec<Vec<String>> = self
+            .modes(&[])?
+            .iter()
+            .map(|m| {
+                let name = crate::labels::mode_name(&car, &m.energy, &m.shape, &m.phase_deg);
+                vec![
+                    if m.real_pole {
+                        format!("{name} (real pole, no oscillation)")
+                    } else {
+                        name
+                    },
+                    sig(m.frequency_hz),
+                    opt(m.damping_ratio),
+                    m.label.clone(),
+                ]
+            })
+            .collect();
+        Ok(md_table(
+            &[
+                "mode",
+                "frequency (Hz)",
+                "damping ratio",
+                "coordinates moving most (kinetic energy)",
+            ],
+            &rows,
+        )
+        .replacen("|:---|---:|---:|---:|", "|:---|---:|---:|:---|", 1))
+    }
+
+    fn defaults_table(&self) -> String {
+        let rows: Vec<Vec<String>> = self
+            .model
+            .params
+            .iter()
+            .zip(self.model.defaults())
+            .map(|(p, v)| {
+                vec![
+                    format!("`{}`", p.name),
+                    num(v),
+                    p.unit.clone(),
+                    p.doc.clone(),
+                ]
+            })
+            .collect();
+        md_table(&["parameter", "value", "unit", "meaning"], &rows).replacen(
+            "|:---|---:|---:|---:|",
+            "|:---|---:|:---|:---|",
+            1,
+        )
+    }
+}
+
+/// Damped natural frequencies (Hz) and damping ratios of the oscillatory modes,
+/// ascending (`|lambda|/2 pi`, `-Re/|lambda|`, as MATLAB `damp`).
+pub fn frequencies(lti: &Lti) -> Vec<(f64, f64)> {
+    let mut v: Vec<(f64, f64)> = lti
+        .eigenvalues()
+        .into_iter()
+        .filter(|e| e.1 > 1e-9)
+        .map(|(re, im)| {
+            let w = re.hypot(im);
+            (w / std::f64::consts::TAU, -re / w)
+        })
+        .collect();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    v
+}
+
+fn idx(lti: &Lti, names: &[&str]) -> R<Vec<usize>> {
+    names
+        .iter()
+        .map(|n| lti.output_index(n).map_err(ReportError::from))
+        .collect()
+}
+
+fn combined(lti: &Lti, inputs: &[&str]) -> R<Lti> {
+    let ins: Vec<(usize, f64)> = inputs
+        .iter()
+        .map(|n| lti.input_index(n).map(|i| (i, 1.0)))
+        .collect::<Result<_, _>>()?;
+    lti.combine_inputs(&ins, &inputs.join("+"))
+        .map_err(ReportError::from)
+}
+
+/// The step-metrics table of a model: one row per (step case, output), each case a set of
+/// road inputs stepped together by [`STEP`].
+fn step_table(l: &Lti, cases: &[(&str, &[&str])], outputs: &[&str]) -> R<String> {
+    let mut runs = Vec::new();
+    for (what, ins) in cases {
+        for n in outputs {
+            let unit = l.output_units[l.output_index(n)?].clone();
+            runs.push((
+                what.to_string(),
+                n.to_string(),
+                unit,
+                info(l, ins, STEP, n)?,
+            ));
+        }
+    }
+    let largest = largest_finals(runs.iter().map(|(_, _, u, s)| (u.as_str(), s)));
+    let rows = runs
+        .iter()
+        .map(|(what, n, unit, s)| {
+            vec![
+                what.clone(),
+                format!("`{n}` ({unit})"),
+                opt(s.rise_time),
+                opt(s.settling_time),
+                overshoot(s, unit, &largest),
+                sig(s.peak),
+                sig(s.peak_time),
+                sig(s.steady_state),
+            ]
+        })
+        .collect::<Vec<_>>();
+    Ok(md_table(
+        &[
+            "step under",
+            "output",
+            "rise (s)",
+            "settling (s)",
+            "overshoot (%)",
+            "peak",
+            "peak time (s)",
+            "final",
+        ],
+        &rows,
+    ))
+}
+
+/// The note on a step table's dashes.
+fn dashes() -> String {
+    format!(
+        "—: undefined (a final value of 0), or an overshoot left out because the final value is near zero (below {} % of the largest final value of its unit in the table)",
+        num(100.0 * NEAR_ZERO_FINAL)
+    )
+}
+
+/// Below this fraction of the largest final value of the same unit in a table, a final
+/// value counts as near zero and its overshoot is not shown: a percentage of a
+/// near-zero final value (a wheel that ends 3 mm up after a 0.1 m step under another
+/// wheel) is large and means nothing.
+const NEAR_ZERO_FINAL: f64 = 0.05;
+
+/// The largest `|final|` of each unit among step metrics.
+fn largest_finals<'a>(runs: impl Iterator<Item = (&'a str, &'a StepInfo)>) -> Vec<(String, f64)> {
+    let mut v: Vec<(String, f64)> = Vec::new();
+    for (u, s) in runs {
+        let f = s.steady_state.abs();
+        match v.iter_mut().find(|(x, _)| x == u) {
+            Some(e) => e.1 = e.1.max(f),
+            None => v.push((u.to_string(), f)),
+        }
+    }
+    v
+}
+
+/// The overshoot cell: `—` when undefined or when the final value is near zero
+/// ([`NEAR_ZERO_FINAL`]).
+fn overshoot(s: &StepInfo, unit: &str, largest: &[(String, f64)]) -> String {
+    let top = largest.iter().find(|(u, _)| u == unit).map_or(0.0, |e| e.1);
+    if s.steady_state.abs() < NEAR_ZERO_FINAL * top {
+        "—".into()
+    } else {
+        opt(s.overshoot)
+    }
+}
+
+fn info(lti: &Lti, inputs: &[&str], amp: f64, out: &str) -> R<StepInfo> {
+    let c = combined(lti, inputs)?;
+    let o = c.output_index(out)?;
+    stepinfo::stepinfo(
+        &c,
+        0,
+        o,
+        &StepOptions {
+            amplitude: amp,
+            ..StepOptions::default()
+        },
+    )
+    .map_err(ReportError::from)
+}
+
+fn step_resp(
+    lti: &Lti,
+    inputs: &[&str],
+    amp: f64,
+    outs: &[&str],
+    duration: f64,
+    dt: f64,
+) -> R<Response> {
+    let c = combined(lti, inputs)?;
+    let o = idx(&c, outs)?;
+    sim::step_response(
+        &c,
+        0,
+        amp,
+        &o,
+        &Grid {
+            dt,
+            duration,
+            method: Method::Zoh,
+        },
+    )
+    .map_err(ReportError::from)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn road_resp(
+    st: &Study,
+    values: &[f64],
+    lti: &Lti,
+    spec: &str,
+    speed: f64,
+    duration: f64,
+    tracks: Tracks,
+    outs: &[&str],
+    o: &ReportOptions,
+) -> R<(Response, Response)> {
+    let r = road::parse(spec)?;
+    let run = RoadRun {
+        grid: Grid {
+            dt: o.dt,
+            duration,
+            method: Method::Zoh,
+        },
+        speed,
+        seed: o.seed,
+        tracks,
+    };
+    let oi = idx(lti, outs)?;
+    let resp = sim::simulate_road(&crate::placement(&st.model, values), lti, &r, &oi, &run)?;
+    let h = sim::road_heights(
+        &crate::placement(&st.model, values),
+        &crate::road_names(&st.model),
+        &r,
+        &run,
+    )?;
+    Ok((resp, h))
+}
+
+/// Below this, a peak or r.m.s. value (m, rad, m/s^2, N) is the rounding of an exact
+/// zero (e.g. roll on a symmetric road) and is reported as 0.
+const ROUNDING: f64 = 1e-10;
+
+fn snap(v: f64) -> f64 {
+    if v.abs() < ROUNDING {
+        0.0
+    } else {
+        v
+    }
+}
+
+fn peak(r: &Response, n: &str) -> f64 {
+    snap(r.peak(n).unwrap_or(f64::NAN))
+}
+
+fn rms(r: &Response, n: &str) -> f64 {
+    snap(r.rms(n).unwrap_or(f64::NAN))
+}
+
+/// A road run that a section declares: what its table calls it, the road spec, the
+/// speed (m/s), the duration (s: the run from rest, the window of its r.m.s. values)
+/// and the tracks.
+struct RoadCase {
+    label: &'static str,
+    spec: &'static str,
+    speed: f64,
+    duration: f64,
+    tracks: Tracks,
+}
+
+/// A figure of a run that a table column shows.
+#[derive(Clone, Copy)]
+enum Fig {
+    /// Largest `|y|` of an output.
+    Peak(&'static str),
+    /// r.m.s. of an output over the run.
+    Rms(&'static str),
+    /// The peaks of several outputs, ` / `-separated.
+    Peaks(&'static [&'static str]),
+    /// Largest `|y|` of an output divided by a reference (a static load).
+    PeakPer(&'static str, f64),
+}
+
+impl Fig {
+    /// The outputs the figure reads.
+    fn outputs(self) -> Vec<&'static str> {
+        match self {
+            Fig::Peak(n) | Fig::Rms(n) | Fig::PeakPer(n, _) => vec![n],
+            Fig::Peaks(ns) => ns.to_vec(),
+        }
+    }
+
+    /// The figure of a run, as the table shows it.
+    fn cell(self, r: &Response) -> String {
+        match self {
+            Fig::Peak(n) => sig(peak(r, n)),
+            Fig::Rms(n) => sig(rms(r, n)),
+            Fig::PeakPer(n, by) => sig(peak(r, n) / by),
+            Fig::Peaks(ns) => ns
+                .iter()
+                .map(|n| sig(peak(r, n)))
+                .collect::<Vec<_>>()
+                .join(" / "),
+        }
+    }
+}
+
+/// The runs of declared road cases on one model at its values, computed before any
+/// table or figure is rendered from them: each case with its response (of every
+/// output the columns and `extra` read) and the road heights.
+fn run_cases(
+    st: &Study,
+    cases: &[RoadCase],
+    cols: &[(&str, Fig)],
+    extra: &[&str],
+    o: &ReportOptions,
+) -> R<Vec<(Response, Response)>> {
+    let (values, l) = st.at(&[])?;
+    let mut outs: Vec<&str> = Vec::new();
+    for n in cols
+        .iter()
+        .flat_map(|(_, f)| f.outputs())
+        .chain(extra.iter().copied())
+    {
+        if !outs.contains(&n) {
+            outs.push(n);
+        }
+    }
+    cases
+        .iter()
+        .map(|c| {
+            road_resp(
+                st, &values, &l, c.spec, c.speed, c.duration, c.tracks, &outs, o,
+            )
+        })
+        .collect()
+}
+
+/// The table of road runs: the case's label (and with `spec` its road spec), speed and
+/// run, then the declared columns.
+fn cases_table(
+    cases: &[RoadCase],
+    runs: &[(Response, Response)],
+    cols: &[(&str, Fig)],
+    spec: bool,
+) -> String {
+    let mut head = vec!["input"];
+    if spec {
+        head.push("spec");
+    }
+    head.extend(["speed (m/s)", "run, the r.m.s. window (s)"]);
+    head.extend(cols.iter().map(|(h, _)| *h));
+    let rows: Vec<Vec<String>> = cases
+        .iter()
+        .zip(runs)
+        .map(|(c, (r, _))| {
+            let mut row = vec![c.label.to_string()];
+            if spec {
+                row.push(format!("`{}`", c.spec));
+            }
+            row.extend([sig(c.speed), window(c.duration)]);
+            row.extend(cols.iter().map(|(_, f)| f.cell(r)));
+            row
+        })
+        .collect();
+    md_table(&head, &rows)
+}
+
+/// A response's column by output name (empty when the run has no such output).
+fn col<'a>(r: &'a Response, n: &str) -> &'a [f64] {
+    r.column(n).unwrap_or(&[])
+}
+
+/// A metric's column head in the report's words (`settling (s)`, `peak (rad)`).
+fn metric_head(m: Metric, output_unit: &str) -> String {
+    let word = match m {
+        Metric::RiseTime => "rise",
+        Metric::SettlingTime => "settling",
+        Metric::SettlingTimePeakError => "settling, 2 % of peak error",
+        Metric::Overshoot => "overshoot",
+        Metric::Undershoot => "undershoot",
+        Metric::Peak => "peak",
+        Metric::PeakTime => "peak time",
+        Metric::SteadyState => "final",
+        Metric::SettlingMin => "settling min",
+        Metric::SettlingMax => "settling max",
+    };
+    let unit = m.unit(output_unit);
+    if unit.is_empty() {
+        word.to_string()
+    } else {
+        format!("{word} ({unit})")
+    }
+}
+
+/// A sweep as a table in the report's number format: the swept values as a model file
+/// writes them, the metrics to 4 significant digits, the reason of a combination
+/// without metrics in a last column.
+fn sweep_table(res: &sweep::SweepResult) -> String {
+    let mut head: Vec<String> = res
+        .params
+        .iter()
+        .zip(&res.param_units)
+        .map(|(p, u)| {
+            if u.is_empty() {
+                p.clone()
+            } else {
+                format!("{p} ({u})")
+            }
+        })
+        .collect();
+    head.extend(
+        res.metrics
+            .iter()
+            .map(|m| metric_head(*m, &res.output_unit)),
+    );
+    let errs = res.rows.iter().any(|r| r.error.is_some());
+    if errs {
+        head.push("note".into());
+    }
+    let rows: Vec<Vec<String>> = res
+        .rows
+        .iter()
+        .map(|r| {
+            let mut c: Vec<String> = r.values.iter().map(|v| num(*v)).collect();
+            c.extend(r.metrics.iter().map(|m| opt(*m)));
+            if errs {
+                c.push(r.error.clone().unwrap_or_default().replace('|', "/"));
+            }
+            c
+        })
+        .collect();
+    let h: Vec<&str> = head.iter().map(String::as_str).collect();
+    md_table(&h, &rows)
+}
+
+/// A sweep's metric at the combination with the given parameter values (`NaN` when the
+/// sweep has no such combination or the metric is undefined there).
+fn cell(res: &sweep::SweepResult, at: &[(&str, f64)], m: Metric) -> f64 {
+    let Some(j) = res.metrics.iter().position(|x| *x == m) else {
+        return f64::NAN;
+    };
+    res.rows
+        .iter()
+        .find(|r| {
+            at.iter().all(|(name, v)| {
+                res.params
+                    .iter()
+                    .position(|p| p == name)
+                    .is_some_and(|i| r.values[i] == *v)
+            })
+        })
+        .and_then(|r| r.metrics[j])
+        .unwrap_or(f64::NAN)
+}
+
+fn chart_of(title: &str, ylabel: &str, r: &Response, names: &[&str]) -> Chart {
+    let mut c = Chart::new(title, "t (s)", ylabel);
+    for n in names {
+        if let Some(y) = r.column(n) {
+            c = c.line(n, &r.t, y);
+        }
+    }
+    c
+}
+
+fn road_chart(title: &str, h: &Response) -> Chart {
+    let mut c = Chart::new(title, "t (s)", "road height (m)");
+    for (n, y) in h.names.iter().zip(&h.y) {
+        c = c.line(n, &h.t, y);
+    }
+    c
+}
+
+/// A run from rest at t = 0 to `dur`, the window of its r.m.s. values: `0-20`.
+fn window(dur: f64) -> String {
+    format!("0-{}", num(dur))
+}
+
+/// Parameter values as the model file writes them, comma-separated.
+fn params(v: &[f64]) -> String {
+    v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")
+}
+
+fn list(v: &[f64]) -> String {
+    v.iter().map(|x| sig(*x)).collect::<Vec<_>>().join(", ")
+}
+
+/// The file that marks a folder as a report and lists, one a line, the files the report
+/// wrote there (relative paths; lines starting with `#` are comments). A rerun deletes
+/// the files of that list and no other.
+pub const MARKER: &str = ".sprung-report";
+
+/// The title of `index.md`.
+const TITLE: &str = "Vibration of vehicle suspension models: the thesis study on corrected models";
+
+/// What is at the output path before a run.
+enum Target {
+    /// Nothing: the folder is created.
+    New,
+    /// A folder: empty, a previous report (its listed files), or anything else (only
+    /// with [`ReportOptions::force`]). `legacy`: a report written before reports had a
+    /// marker (only `index.md` with the report's title, `tables/`, `figures/`), whose
+    /// files this report may overwrite.
+    Folder { previous: Vec<String>, legacy: bool },
+}
+
+/// Whether a folder without a marker is a report of an earlier version: nothing but
+/// `index.md` (starting with the report's title), `tables/` and `figures/`.
+fn legacy_report(out: &Path) -> bool {
+    let Ok(entries) = std::fs::read_dir(out) else {
+        return false;
+    };
+    let mut has_index = false;
+    for e in entries {
+        let Ok(e) = e else { return false };
+        match e.file_name().to_str() {
+            Some("index.md") => has_index = true,
+            Some("tables" | "figures") if e.path().is_dir() => {}
+            _ => return false,
+        }
+    }
+    has_index
+        && std::fs::read_to_string(out.join("index.md"))
+            .is_ok_and(|t| t.starts_with(&format!("# {TITLE}\n")))
+}
+
+/// Whether a path read from a marker is one a report writes (`index.md`,
+/// `tables/NAME.md`, `figures/NAME.svg`): anything else in a marker is ignored, never
+/// deleted.
+fn report_path(p: &str) -> bool {
+    let plain = |name: &str| {
+        !name.is_empty()
+            && !name.starts_with('.')
+            && name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
+    };
+    if p == "index.md" {
+        return true;
+    }
+    match p.split_once('/') {
+        Some(("tables", n)) => plain(n) && n.ends_with(".md"),
+        Some(("figures", n)) => plain(n) && n.ends_with(".svg"),
+        _ => false,
+    }
+}
+
+fn marker_text(files: &[String]) -> String {
+    let mut s = String::from(
+        "# sprung report: the files below were written by `sprung report`; a rerun deletes\n\
+         # these and no other file of this folder.\n",
+    );
+    for f in files {
+        s.push_str(f);
+        s.push('\n');
+    }
+    s
+}
+
+/// Looks at the output path: refuses a file, and a non-empty folder that is not a
+/// previous report unless `force`.
+fn inspect(out: &Path, force: bool) -> R<Target> {
+    let cannot = io(out, "read");
+    match std::fs::symlink_metadata(out) {
+        Ok(_) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Target::New),
+        Err(e) => return Err(io(out, "read")(e)),
+    }
+    // A link to a folder is that folder; a dangling link is in the way like a file.
+    let meta = std::fs::metadata(out).map_err(cannot)?;
+    if !meta.is_dir() {
+        return Err(ReportError::NotAFolder(out.to_path_buf()));
+    }
+    let marker = out.join(MARKER);
+    if marker.is_file() {
+        let text = std::fs::read_to_string(&marker).map_err(io(&marker, "read"))?;
+        let previous = text
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty() && !l.starts_with('#'))
+            .map(str::to_string)
+            .collect();
+        return Ok(Target::Folder {
+            previous,
+            legacy: false,
+        });
+    }
+    if legacy_report(out) {
+        return Ok(Target::Folder {
+            previous: Vec::new(),
+            legacy: true,
+        });
+    }
+    let mut entries = std::fs::read_dir(out).map_err(io(out, "read"))?;
+    if entries.next().is_some() && !force {
+        return Err(ReportError::NotAReport(out.to_path_buf()));
+    }
+    Ok(Target::Folder {
+        previous: Vec::new(),
+        legacy: false,
+    })
+}
+
+/// Moves the files of a finished report from `tmp` into the existing folder `out`:
+/// refuses to overwrite a file that the previous report (`previous`, or any report file
+/// of a `legacy` report) did not write, deletes the previous report's files that this
+/// one does not write again, and lists the new ones in [`MARKER`].
+fn install(tmp: &Path, out: &Path, files: &[String], previous: &[String], legacy: bool) -> R<()> {
+    let ours = |f: &String| (legacy || previous.contains(f)) && report_path(f);
+    let taken: Vec<&String> = files
+        .iter()
+        .filter(|f| !ours(f) && std::fs::symlink_metadata(out.join(f)).is_ok())
+        .collect();
+    if !taken.is_empty() {
+        let mut names: Vec<String> = taken.iter().take(5).map(|f| format!("`{f}`")).collect();
+        if taken.len() > 5 {
+            names.push(format!("and {} more", taken.len() - 5));
+        }
+        return Err(ReportError::Taken {
+            out: out.to_path_buf(),
+            names: names.join(", "),
+            one: taken.len() == 1,
+        });
+    }
+    let werr = |p: &Path, e: std::io::Error| io(p, "write")(e);
+    // First list everything that may be ours once this run is done, so that an
+    // interrupted run leaves a marker that covers it.
+    let mut union: Vec<String> = previous
+        .iter()
+        .filter(|f| report_path(f))
+        .cloned()
+        .collect();
+    for f in files {
+        if !union.contains(f) {
+            union.push(f.clone());
+        }
+    }
+    let marker = out.join(MARKER);
+    plot::write_atomic(&marker, marker_text(&union).as_bytes())?;
+    for f in previous
+        .iter()
+        .filter(|f| report_path(f) && !files.contains(f))
+    {
+        let p = out.join(f);
+        if std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_file()) {
+            std::fs::remove_file(&p).map_err(io(&p, "delete"))?;
+        }
+    }
+    for f in files {
+        let to = out.join(f);
+        if let Some(dir) = to.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| werr(dir, e))?;
+        }
+        let from = tmp.join(f);
+        // Across file systems (the folder is a link elsewhere) a rename cannot work.
+        std::fs::rename(&from, &to)
+            .or_else(|_| std::fs::copy(&from, &to).map(|_| ()))
+            .map_err(|e| werr(&to, e))?;
+    }
+    plot::write_atomic(&marker, marker_text(files).as_bytes()).map_err(ReportError::from)
+}
+
+/// Runs the study and writes the folder.
+///
+/// The report is built in a temporary sibling folder first, so that a failing run (a bad
+/// model, an I/O error) leaves the output folder as it was. A new folder is then renamed
+/// into place; into an existing one (empty, a previous report, or with
+/// [`ReportOptions::force`] any folder) the files are moved one by one, after the files
+/// of the previous report that this one does not write again are deleted. Only files
+/// listed in the previous [`MARKER`] are ever deleted or overwritten.
+///
+/// # Errors
+/// A missing or invalid model, an I/O error, an output path that is a file, a non-empty
+/// folder that is not a report (without `force`), a file in the way that the report did
+/// not write; the output folder is then left as it was.
+pub fn run(o: &ReportOptions) -> Result<ReportSummary, ReportError> {
+    if !(o.dt > 0.0 && o.dt <= 0.01) {
+        return Err(ReportError::Dt(o.dt));
+    }
+    let out = &o.out;
+    let target = inspect(out, o.force)?;
+    let parent = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+        .to_path_buf();
+    std::fs::create_dir_all(&parent).map_err(io(&parent, "create"))?;
+    let name = out
+        .file_name()
+        .and_then(|f| f.to_str())
+        .unwrap_or("report")
+        .to_string();
+    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    for sub in ["figures", "tables"] {
+        std::fs::create_dir_all(tmp.join(sub)).map_err(io(&tmp, "create"))?;
+    }
+    let mut w = Writer {
+        dir: tmp.clone(),
+        md: String::new(),
+        files: Vec::new(),
+    };
+    let res = build(&mut w, o).and_then(|claims| {
+        plot::write_atomic(&tmp.join("index.md"), w.md.as_bytes())?;
+        w.files.insert(0, "index.md".into());
+        Ok(claims)
+    });
+    let claims = match res {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = std::fs::remove_dir_all(&tmp);
+            return Err(e);
+        }
+    };
+    let installed = match target {
+        Target::New => plot::write_atomic(&tmp.join(MARKER), marker_text(&w.files).as_bytes())
+            .map_err(ReportError::from)
+            .and_then(|()| std::fs::rename(&tmp, out).map_err(io(out, "write"))),
+        Target::Folder { previous, legacy } => install(&tmp, out, &w.files, &previous, legacy),
+    };
+    let _ = std::fs::remove_dir_all(&tmp);
+    installed?;
+    Ok(ReportSummary {
+        files: w.files,
+        claims,
+    })
+}
+
+const STEP: f64 = 0.1;
+/// Speed (m/s) and duration (s) of the runs on random roads; their r.m.s. values are
+/// taken over the whole run, from rest at t = 0 to its end.
+const V_RANDOM: f64 = 20.0;
+const T_RANDOM: f64 = 20.0;
+const G: f64 = 9.81;
+/// Design speed of the IRC:99 speed breaker, km/h, and in m/s.
+const IRC_KMH: f64 = 25.0;
+const V_IRC: f64 = IRC_KMH / 3.6;
+/// The speeds of the studies of a bump at several speeds, km/h.
+const BUMP_KMH: [f64; 4] = [10.0, 25.0, 40.0, 60.0];
+/// Length of the IRC:99 speed breaker (`irc`), m.
+const IRC_LENGTH: f64 = 3.7;
+
+fn build(w: &mut Writer, o: &ReportOptions) -> R<Vec<Claim>> {
+    let qcm = Study::load(&o.models, "qcm.sprung")?;
+    let qtd = Study::load(&o.models, "qcm-tyre-damping.sprung")?;
+    let bcm = Study::load(&o.models, "bcm.sprung")?;
+    let hcm = Study::load(&o.models, "hcm.sprung")?;
+    let fcm = Study::load(&o.models, "fcm.sprung")?;
+    let qnl = Study::load(&o.models, "qcm-nonlinear.sprung")?;
+    let fnl = Study::load(&o.models, "fcm-nonlinear.sprung")?;
+    let mut claims = Vec::new();
+    w.h(1, TITLE);
+    w.p(&format!(
+        "Generated by `sprung report` from the model files in `{}`: every number and figure \
+         below is computed in this run from the exact Lagrange derivation of each model \
+         (never from the thesis's printed matrices, which have misprints). Conventions: \
+         ISO 8855 axes (z up), displacements from static equilibrium, road steps of {STEP} m \
+         at t = 0 from rest, metrics as MATLAB `stepinfo` defines them (rise 10-90 %, \
+         settling within 2 % of the final value, overshoot in % of the final value, peak = \
+         max |y|), simulations by the exact zero-order-hold discretisation at dt = {} s, \
+         vehicle speed 10 m/s unless stated, the IRC:99 speed breaker (circular, {IRC_LENGTH} m long, \
+         0.1 m high) at its design speed {IRC_KMH} km/h, ISO 8608 roads at the class mean PSD with \
+         seed {}. Rear wheels see the road of the front wheels delayed by wheelbase / speed. \
+         Every r.m.s. value is taken over the whole run, from rest at t = 0 to its end (the \
+         run is stated with each table: {T_RANDOM} s on the random roads, so their r.m.s. \
+         values include the start from rest). \
+         Peaks and r.m.s. values below {ROUNDING:e} (the rounding of exact zeros, e.g. roll on a \
+         symmetric road) are shown as 0. Numbers: parameter values (and the values swept) \
+         as a model file writes them, every computed figure to 4 significant digits, \
+         headers in words with the unit in parentheses.",
+        o.models.display(),
+        o.dt,
+        o.seed
+    ));
+    w.p(
+        "Every tyre is a point contact, in sections 1-4 as in the thesis and in section 6: \
+         the road is felt at one point under the wheel, not averaged over the contact \
+         patch, so obstacles not much longer than a contact patch (the cleats, the \
+         pothole) excite the wheel more sharply than they would excite a real tyre; the \
+         responses to them are upper bounds.",
+    );
+    w.p(
+        "Sections: [1 Quarter car](#1-quarter-car) · [2 Bicycle model](#2-bicycle-model) · \
+         [3 Roll half car](#3-roll-half-car) · [4 Full car](#4-full-car) · \
+         [5 The thesis's claims against the numbers](#5-the-thesiss-claims-against-the-numbers) · \
+         [6 Beyond the linear model](#6-beyond-the-linear-model)",
+    );
+    quarter::quarter(w, o, &qcm, &qtd, &fcm, &mut claims)?;
+    bicycle::bicycle(w, o, &bcm, &mut claims)?;
+    half::half(w, o, &hcm, &mut claims)?;
+    full::full(w, o, &fcm, &mut claims)?;
+    full::inputs_across(w, &fcm, &[&bcm, &hcm])?;
+    w.h(2, "5 The thesis's claims against the numbers");
+    w.p(
+        "The thesis's chapter 5 (results) is not available; the claims tested are its \
+         general statements in chapters 1-4 and the common qualitative rules of ride \
+         analysis that its study sets out to show. Each verdict is decided in this run by \
+         comparing the figures quoted.",
+    );
+    let rows: Vec<Vec<String>> = claims
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            vec![
+                format!("C{}", i + 1),
+                c.claim.clone(),
+                c.source.clone(),
+                c.evidence.clone(),
+                c.verdict.word().to_string(),
+            ]
+        })
+        .collect();
+    let t = md_table(
+        &["#", "claim", "source", "evidence (this run)", "verdict"],
+        &rows,
+    )
+    .replacen(
+        "|:---|---:|---:|---:|---:|",
+        "|:---|:---|:---|:---|:---|",
+        1,
+    );
+    w.table("claims", "Claims and verdicts", &t, true)?;
+    let n = |v: Verdict| claims.iter().filter(|c| c.verdict == v).count();
+    w.p(&format!(
+        "In all: {} confirmed, {} qualified, {} contradicted.",
+        n(Verdict::Confirmed),
+        n(Verdict::Qualified),
+        n(Verdict::Contradicted)
+    ));
+    beyond::beyond(w, o, &qnl, &fnl)?;
+    Ok(claims)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn significant_digits() {
+        assert_eq!(sig(3.84342), "3.843");
+        assert_eq!(sig(27.98), "27.98");
+        assert_eq!(sig(0.000123456), "1.235e-4");
+        assert_eq!(sig(150000.0), "150000");
+        assert_eq!(sig(0.0), "0");
+    }
+
+    #[test]
+    fn errors_are_typed_with_their_causes() {
+        use std::error::Error as _;
+        let dir = std::env::temp_dir().join(format!("sprung-report-err-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut o = ReportOptions::new(&dir, dir.join("out"));
+        o.dt = 0.0;
+        assert!(matches!(run(&o), Err(ReportError::Dt(x)) if x == 0.0));
+        // An output path that is a file.
+        let file = dir.join("a-file");
+        std::fs::write(&file, "x").unwrap();
+        let o = ReportOptions::new(&dir, &file);
+        let e = run(&o).unwrap_err();
+        assert!(
+            matches!(&e, ReportError::NotAFolder(p) if *p == file),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains("exists and is not a folder"));
+        // A folder without the models: the model error, rendered, with no source of its own.
+        let o = ReportOptions::new(dir.join("no-models"), dir.join("out2"));
+        let e = run(&o).unwrap_err();
+        assert!(matches!(e, ReportError::Model(_)), "{e:?}");
+        // An I/O cause stays reachable through `source()`.
+        let e = io(&file, "read")(std::io::Error::other("boom"));
+        assert_eq!(e.source().map(|s| s.to_string()), Some("boom".into()));
+        assert!(e.to_string().ends_with("cannot read: boom"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
