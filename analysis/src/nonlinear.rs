@@ -61,7 +61,7 @@ use nalgebra::DMatrix;
 
 use crate::lti::Lti;
 use crate::ode::{self, Dense, Observer, OdeError, Options, Stats, System};
-use crate::road::{Placement, Realise, RoadSpec};
+use crate::road::{BumpShape, Placement, Profile, Realise, RoadSpec, Shape, TrackPair};
 use crate::sim::{Grid, Method, Response, RoadRun, Signals, SimError, MAX_VALUES};
 
 pub use codegen::numeric::Law;
@@ -409,6 +409,86 @@ fn law_force_on(law: &Law, c: f64, cd: f64, side: &[bool]) -> f64 {
     }
 }
 
+/// The force of a law on the branch `side` as an affine function of `(c, c')`:
+/// `(f0, fc, fd)` with force `f0 + fc c + fd c'` (what [`law_force_on`] computes).
+#[inline]
+fn law_affine_on(law: &Law, side: &[bool]) -> (f64, f64, f64) {
+    match law {
+        Law::LiftOff { ft0, k, d } => {
+            if side[0] {
+                (-ft0, 0.0, 0.0)
+            } else {
+                (0.0, *k, *d)
+            }
+        }
+        Law::Stop {
+            compression,
+            gap,
+            k,
+        } => {
+            if !side[0] {
+                (0.0, 0.0, 0.0)
+            } else if *compression {
+                (-k * gap, *k, 0.0)
+            } else {
+                (k * gap, *k, 0.0)
+            }
+        }
+        Law::Bilinear { comp, reb } => (0.0, 0.0, if side[0] { *comp } else { *reb }),
+        Law::Table { v, f, .. } => {
+            let s = side.iter().filter(|b| **b).count();
+            let slope = (f[s + 1] - f[s]) / (v[s + 1] - v[s]);
+            (f[s] - slope * v[s], 0.0, slope)
+        }
+    }
+}
+
+/// The rows of `A`, `B` that the frozen-branch field of [`Plant::fold`] changes: all of
+/// them, or the lower half of a second-order state space (the upper half is `x' = v`).
+/// Column-major, `rows` values per column.
+#[derive(Clone, Debug, PartialEq)]
+struct Lower {
+    /// First row.
+    off: usize,
+    rows: usize,
+    a: Vec<f64>,
+    b: Vec<f64>,
+}
+
+impl Lower {
+    fn of(lti: &Lti, second: bool) -> Lower {
+        let n = lti.n();
+        let off = if second { n / 2 } else { 0 };
+        let col = |m: &DMatrix<f64>| {
+            let mut v = Vec::with_capacity(m.ncols() * (n - off));
+            for j in 0..m.ncols() {
+                for r in off..n {
+                    v.push(m[(r, j)]);
+                }
+            }
+            v
+        };
+        Lower {
+            off,
+            rows: n - off,
+            a: col(&lti.a),
+            b: col(&lti.b),
+        }
+    }
+}
+
+/// The right-hand side with every branch frozen, folded into one affine field of the
+/// changed rows: `x'[off..] = J x + G u + h` (column-major, [`Lower`]'s layout), and
+/// `x'[..off] = x[off..2 off]`. Rebuilt when a side changes.
+struct Folded {
+    side: Vec<bool>,
+    valid: bool,
+    j: Vec<f64>,
+    g: Vec<f64>,
+    h: Vec<f64>,
+    kernel: crate::kernel::Affine,
+}
+
 /// The linear system and the nonlinear elements of a model, flattened for the
 /// integrator (sparse rows, no allocation per evaluation).
 #[derive(Clone, Debug, PartialEq)]
@@ -445,6 +525,60 @@ pub struct Plant {
     clamp: Vec<bool>,
     /// Per switching function: its element and its index among the element's.
     owner: Vec<(usize, usize)>,
+    /// The rows of `A`, `B` that the elements act on, for [`Plant::fold`].
+    lower: Lower,
+    /// Every group's compression and rate (rows `2 g`, `2 g + 1`) from `x` and `u`.
+    stretch: StretchRows,
+}
+
+/// The groups' `c`, `c'` as sparse rows (row `2 g`: `c` of group `g`, `2 g + 1`: `c'`):
+/// row `r` is `sum val[k] x[col[k]]` over `start[r]..mid[r]`, then `+ val[k] u[col[k]]`
+/// over `mid[r]..start[r + 1]` (what [`Group::stretch`] sums, in its order, with its
+/// input terms added one by one).
+#[derive(Clone, Debug, Default, PartialEq)]
+struct StretchRows {
+    start: Vec<usize>,
+    mid: Vec<usize>,
+    col: Vec<usize>,
+    val: Vec<f64>,
+}
+
+impl StretchRows {
+    fn of(groups: &[Group]) -> StretchRows {
+        let mut s = StretchRows {
+            start: vec![0],
+            ..StretchRows::default()
+        };
+        for g in groups {
+            for (vx, vu) in [(&g.cx, &g.cu), (&g.cdx, &g.cdu)] {
+                for &(i, v) in &vx.pairs {
+                    s.col.push(i);
+                    s.val.push(v);
+                }
+                s.mid.push(s.col.len());
+                for &(i, v) in &vu.pairs {
+                    s.col.push(i);
+                    s.val.push(v);
+                }
+                s.start.push(s.col.len());
+            }
+        }
+        s
+    }
+
+    /// Row `r` at `(x, u)`.
+    #[inline]
+    fn row(&self, r: usize, x: &[f64], u: &[f64]) -> f64 {
+        let (a, m, b) = (self.start[r], self.mid[r], self.start[r + 1]);
+        let mut s = 0.0;
+        for (&c, &v) in self.col[a..m].iter().zip(&self.val[a..m]) {
+            s += v * x[c];
+        }
+        for (&c, &v) in self.col[m..b].iter().zip(&self.val[m..b]) {
+            s += v * u[c];
+        }
+        s
+    }
 }
 
 /// Data of one nonlinear element in the state space's coordinates (dense vectors).
@@ -610,6 +744,8 @@ impl Plant {
             outputs: lti.outputs.clone(),
             output_units: lti.output_units.clone(),
             sources,
+            lower: Lower::of(lti, Second::of(lti, &groups).is_some()),
+            stretch: StretchRows::of(&groups),
             second: Second::of(lti, &groups),
             owner,
             groups,
@@ -739,6 +875,78 @@ impl Plant {
         }
     }
 
+    /// The frozen-branch field of `side` into `f` (see [`Folded`]): each group's
+    /// correction `sum (f0 + fc c + fd c') - (k_lin c + d_lin c')`, with `c`, `c'` linear in
+    /// `x`, `u`, added to the rows of `A`, `B` it acts on.
+    fn fold(&self, side: &[bool], f: &mut Folded) {
+        let lo = &self.lower;
+        let rows = lo.rows;
+        f.j.clear();
+        f.j.extend_from_slice(&lo.a);
+        f.g.clear();
+        f.g.extend_from_slice(&lo.b);
+        f.h.clear();
+        f.h.resize(rows, 0.0);
+        for g in &self.groups {
+            let (mut f0, mut fc, mut fd) = (0.0, 0.0, 0.0);
+            for &e in &g.members {
+                let el = &self.elements[e];
+                let (a0, ac, ad) = law_affine_on(&el.law, &side[el.sw0..el.sw0 + el.ns]);
+                f0 += a0;
+                fc += ac - el.lin.0;
+                fd += ad - el.lin.1;
+            }
+            if f0 == 0.0 && fc == 0.0 && fd == 0.0 {
+                continue;
+            }
+            for &(r, w) in &g.w.pairs {
+                let Some(r) = r.checked_sub(lo.off) else {
+                    continue;
+                };
+                f.h[r] += w * f0;
+                let (wc, wd) = (w * fc, w * fd);
+                for &(i, v) in &g.cx.pairs {
+                    f.j[i * rows + r] += wc * v;
+                }
+                for &(i, v) in &g.cdx.pairs {
+                    f.j[i * rows + r] += wd * v;
+                }
+                for &(i, v) in &g.cu.pairs {
+                    f.g[i * rows + r] += wc * v;
+                }
+                for &(i, v) in &g.cdu.pairs {
+                    f.g[i * rows + r] += wd * v;
+                }
+            }
+        }
+        f.side.clear();
+        f.side.extend_from_slice(side);
+        f.valid = true;
+    }
+
+    fn folded(&self) -> Folded {
+        Folded {
+            side: Vec::with_capacity(self.switches),
+            valid: false,
+            j: Vec::with_capacity(self.lower.a.len()),
+            g: Vec::with_capacity(self.lower.b.len()),
+            h: Vec::with_capacity(self.lower.rows),
+            kernel: crate::kernel::affine2(self.lower.rows),
+        }
+    }
+
+    /// `x' = f(x, u)` on the frozen-branch field `f` (kept up to date with `side`).
+    #[inline]
+    fn rhs_folded(&self, f: &mut Folded, x: &[f64], u: &[f64], side: &[bool], dx: &mut [f64]) {
+        if !f.valid || f.side != side {
+            self.fold(side, f);
+        }
+        let off = self.lower.off;
+        let (up, low) = dx.split_at_mut(off);
+        up.copy_from_slice(&x[off..2 * off]);
+        (f.kernel)(&f.j, x, &f.g, u, &f.h, low);
+    }
+
     /// `x' = f(x, u)` on the actual branches.
     pub fn rhs_actual(&self, x: &[f64], u: &[f64], dx: &mut [f64]) {
         self.a.mul(x, dx, false);
@@ -757,8 +965,9 @@ impl Plant {
     /// Every switching function at `(x, u)`.
     #[inline]
     pub fn switches(&self, x: &[f64], u: &[f64], g: &mut [f64]) {
-        for gr in &self.groups {
-            let (c, cd) = gr.stretch(x, u);
+        for (k, gr) in self.groups.iter().enumerate() {
+            let c = self.stretch.row(2 * k, x, u);
+            let cd = self.stretch.row(2 * k + 1, x, u);
             for &e in &gr.members {
                 let el = &self.elements[e];
                 law_switches(&el.law, c, cd, &mut g[el.sw0..el.sw0 + el.ns]);
@@ -771,7 +980,8 @@ impl Plant {
     pub fn switch_one(&self, x: &[f64], u: &[f64], i: usize) -> f64 {
         let (e, k) = self.owner[i];
         let el = &self.elements[e];
-        let (c, cd) = self.groups[el.group].stretch(x, u);
+        let c = self.stretch.row(2 * el.group, x, u);
+        let cd = self.stretch.row(2 * el.group + 1, x, u);
         law_switch_one(&el.law, c, cd, k)
     }
 
@@ -835,29 +1045,130 @@ impl Plant {
 /// edge and extrapolated with their rate (the left / right limit of the piece), s.
 const EDGE: f64 = 1e-10;
 
+/// A road under every road input, read directly (the road path of [`simulate_road`]).
+struct RoadSrc<'a> {
+    place: &'a Placement,
+    tracks: &'a TrackPair,
+    v: f64,
+}
+
+impl RoadSrc<'_> {
+    /// Source `k` is road input `k` (zero beyond the road inputs): height and velocity.
+    #[inline]
+    fn write(&self, t: f64, val: &mut [f64], rate: &mut [f64]) {
+        let nr = self.place.delay.len();
+        for (k, (vk, rk)) in val.iter_mut().zip(rate.iter_mut()).enumerate() {
+            if k < nr {
+                let p = self.place.profile(self.tracks, k);
+                let (h, s) = p.eval(self.v * t - self.place.delay[k]);
+                *vk = h;
+                *rk = s * self.v;
+            } else {
+                *vk = 0.0;
+                *rk = 0.0;
+            }
+        }
+    }
+
+    /// Whether every source is constant (zero rate) at every time in `[t0, t1]`.
+    fn constant_on(&self, t0: f64, t1: f64, m: usize) -> bool {
+        let nr = self.place.delay.len();
+        (0..m.min(nr)).all(|k| {
+            let d = self.place.delay[k];
+            flat_on(
+                self.place.profile(self.tracks, k),
+                self.v * t0 - d,
+                self.v * t1 - d,
+            )
+        })
+    }
+}
+
+/// Whether [`Profile::eval`] is the same height with a zero slope at every `x` in
+/// `[xa, xb]` (false when not sure).
+fn flat_on(p: &Profile, xa: f64, xb: f64) -> bool {
+    if xa.is_nan() || xb.is_nan() || xa > xb {
+        return false;
+    }
+    match p {
+        Profile::Zero => true,
+        Profile::Random(_) => xb <= 0.0,
+        Profile::Shape(s) => match s {
+            Shape::Step { x0, .. } => xb < *x0 || xa >= *x0,
+            Shape::Sine { x0, .. } => xb - x0 < 0.0,
+            Shape::Iso(_) => true,
+            Shape::Table { x, .. } => !x.is_empty() && (xb <= x[0] || xa >= x[x.len() - 1]),
+            Shape::Bumps {
+                shape,
+                l,
+                x0,
+                count,
+                spacing,
+                ..
+            } => {
+                let (sa, sb) = (xa - x0, xb - x0);
+                if sb < 0.0 {
+                    return true;
+                }
+                if sa < 0.0 {
+                    return false;
+                }
+                let k = |s: f64| {
+                    if *count > 1 {
+                        ((s / spacing).floor() as usize).min(count - 1)
+                    } else {
+                        0
+                    }
+                };
+                let (ka, kb) = (k(sa), k(sb));
+                if ka != kb {
+                    return false;
+                }
+                let (ra, rb) = (sa - ka as f64 * spacing, sb - kb as f64 * spacing);
+                // A bump is (0, 0) outside [0, l]; a cleat is h on [0, l).
+                ra > *l || (*shape == BumpShape::Cleat && ra >= 0.0 && rb < *l)
+            }
+        },
+    }
+}
+
+/// Where the inputs come from.
+#[derive(Clone, Copy)]
+enum Src<'a> {
+    Signals(Signals<'a>),
+    Road(&'a RoadSrc<'a>),
+}
+
 /// Inputs over time, read piece by piece.
 struct Inputs<'a> {
     plant: &'a Plant,
-    u: Signals<'a>,
+    u: Src<'a>,
     /// Scratch: values, rates of the sources.
     val: std::cell::RefCell<(Vec<f64>, Vec<f64>)>,
 }
 
 impl Inputs<'_> {
-    /// The full input vector at `t` inside the piece `[ta, tb]` (its one-sided limits at
-    /// the ends).
-    fn at(&self, t: f64, piece: (f64, f64), u: &mut [f64]) {
+    /// The time a read at `t` inside the piece `[ta, tb]` is taken at (its one-sided
+    /// limits at the ends).
+    #[inline]
+    fn clamped(t: f64, piece: (f64, f64)) -> f64 {
         let (ta, tb) = piece;
         let lo = ta + EDGE;
         let hi = tb - EDGE;
-        let tc = if hi > lo {
+        if hi > lo {
             t.clamp(lo, hi)
         } else {
             0.5 * (ta + tb)
-        };
+        }
+    }
+
+    /// The full input vector at `t` inside the piece `[ta, tb]` (its one-sided limits at
+    /// the ends).
+    fn at(&self, t: f64, piece: (f64, f64), u: &mut [f64]) {
+        let tc = Self::clamped(t, piece);
         let mut s = self.val.borrow_mut();
         let (val, rate) = &mut *s;
-        (self.u)(tc, val, rate);
+        self.raw(tc, val, rate);
         if tc != t {
             let dt = t - tc;
             for (v, r) in val.iter_mut().zip(rate.iter()) {
@@ -867,32 +1178,56 @@ impl Inputs<'_> {
         self.plant.assemble(val, rate, u);
     }
 
-    /// The right-continuous sources at `t` (no piece).
-    fn raw(&self, t: f64, val: &mut [f64], rate: &mut [f64]) {
-        (self.u)(t, val, rate);
+    /// Whether the inputs are constant over the piece `[ta, tb]` (known for roads).
+    fn constant_on(&self, piece: (f64, f64)) -> bool {
+        match self.u {
+            Src::Signals(_) => false,
+            Src::Road(r) => {
+                let (a, b) = (Self::clamped(piece.0, piece), Self::clamped(piece.1, piece));
+                r.constant_on(a, b, self.plant.sources.len())
+            }
+        }
     }
+
+    /// The right-continuous sources at `t` (no piece).
+    #[inline]
+    fn raw(&self, t: f64, val: &mut [f64], rate: &mut [f64]) {
+        match self.u {
+            Src::Signals(u) => u(t, val, rate),
+            Src::Road(r) => r.write(t, val, rate),
+        }
+    }
+}
+
+/// What [`Driven`] keeps between evaluations.
+struct DrivenState {
+    u: Vec<f64>,
+    /// `(t, piece)` that `u` was read at (stages 6 and 7 of a step and the switch check at
+    /// its end share one time).
+    u_at: (f64, f64, f64),
+    /// The inputs are constant over the current piece: `u` holds them.
+    held: bool,
+    fold: Folded,
 }
 
 /// The plant driven by its inputs: what the integrator sees.
 struct Driven<'a> {
     inp: Inputs<'a>,
     piece: (f64, f64),
-    u: std::cell::RefCell<Vec<f64>>,
-    /// `(t, piece)` that `u` was read at (stages 6 and 7 of a step and the switch check at
-    /// its end share one time).
-    u_at: std::cell::Cell<(f64, f64, f64)>,
+    st: std::cell::RefCell<DrivenState>,
 }
 
 impl Driven<'_> {
     #[inline]
-    fn inputs(&self, t: f64) -> std::cell::RefMut<'_, Vec<f64>> {
-        let mut u = self.u.borrow_mut();
-        let key = (t, self.piece.0, self.piece.1);
-        if self.u_at.get() != key {
-            self.inp.at(t, self.piece, &mut u);
-            self.u_at.set(key);
+    fn inputs(&self, st: &mut DrivenState, t: f64) {
+        if st.held {
+            return;
         }
-        u
+        let key = (t, self.piece.0, self.piece.1);
+        if st.u_at != key {
+            self.inp.at(t, self.piece, &mut st.u);
+            st.u_at = key;
+        }
     }
 }
 
@@ -907,24 +1242,35 @@ impl System for Driven<'_> {
 
     #[inline]
     fn rhs(&self, t: f64, x: &[f64], side: &[bool], dx: &mut [f64]) {
-        let u = self.inputs(t);
-        self.inp.plant.rhs(x, &u, side, dx);
+        let mut st = self.st.borrow_mut();
+        let st = &mut *st;
+        self.inputs(st, t);
+        self.inp.plant.rhs_folded(&mut st.fold, x, &st.u, side, dx);
     }
 
     #[inline]
     fn switches(&self, t: f64, x: &[f64], g: &mut [f64]) {
-        let u = self.inputs(t);
-        self.inp.plant.switches(x, &u, g);
+        let mut st = self.st.borrow_mut();
+        self.inputs(&mut st, t);
+        self.inp.plant.switches(x, &st.u, g);
     }
 
     #[inline]
     fn switch(&self, t: f64, x: &[f64], i: usize, _scratch: &mut [f64]) -> f64 {
-        let u = self.inputs(t);
-        self.inp.plant.switch_one(x, &u, i)
+        let mut st = self.st.borrow_mut();
+        self.inputs(&mut st, t);
+        self.inp.plant.switch_one(x, &st.u, i)
     }
 
     fn begin_piece(&mut self, ta: f64, tb: f64) {
         self.piece = (ta, tb);
+        let st = self.st.get_mut();
+        st.u_at = (f64::NAN, f64::NAN, f64::NAN);
+        st.held = false;
+        if self.inp.constant_on(self.piece) {
+            self.inp.at(0.5 * (ta + tb), self.piece, &mut st.u);
+            st.held = true;
+        }
     }
 
     fn at_breakpoint(&mut self, t: f64, x: &mut [f64]) {
@@ -1019,6 +1365,10 @@ struct Collect<'a> {
     extremes: bool,
     /// The state components the samples read (all when `extremes`).
     need: Vec<usize>,
+    /// Every requested output is a state and nothing else is sampled: those states.
+    plain: Option<Vec<usize>>,
+    /// Scratch: the dense output's basis at one step's samples.
+    ths: Vec<[f64; 4]>,
     /// Whether the samples read the inputs and the element corrections.
     need_u: bool,
     need_corr: bool,
@@ -1072,7 +1422,26 @@ impl<'a> Collect<'a> {
             }
         }
         let m = p.elements.len();
+        let direct: Vec<Option<usize>> = outputs
+            .iter()
+            .map(|&o| {
+                let (a, b) = (p.c.start[o], p.c.start[o + 1]);
+                let unit = b == a + 1
+                    && p.c.val[a] == 1.0
+                    && p.d.start[o + 1] == p.d.start[o]
+                    && p.out_elems[o].is_empty()
+                    && p.y0[o] == 0.0;
+                unit.then(|| p.c.col[a])
+            })
+            .collect();
+        let plain = if extremes {
+            None
+        } else {
+            direct.iter().copied().collect::<Option<Vec<usize>>>()
+        };
         Collect {
+            plain,
+            ths: Vec::new(),
             inp,
             cuts,
             t_end,
@@ -1083,18 +1452,7 @@ impl<'a> Collect<'a> {
             y: (0..outputs.len())
                 .map(|_| Vec::with_capacity(steps + 1))
                 .collect(),
-            direct: outputs
-                .iter()
-                .map(|&o| {
-                    let (a, b) = (p.c.start[o], p.c.start[o + 1]);
-                    let unit = b == a + 1
-                        && p.c.val[a] == 1.0
-                        && p.d.start[o + 1] == p.d.start[o]
-                        && p.out_elems[o].is_empty()
-                        && p.y0[o] == 0.0;
-                    unit.then(|| p.c.col[a])
-                })
-                .collect(),
+            direct,
             extremes,
             need: (0..p.n).filter(|&i| mark[i]).collect(),
             need_u,
@@ -1164,6 +1522,33 @@ impl Observer for Collect<'_> {
     }
 
     fn step(&mut self, s: &Dense<'_>) {
+        if let Some(idx) = &self.plain {
+            // States only: the step's samples column by column from the dense output.
+            self.ths.clear();
+            while self.next <= self.steps {
+                let tk = self.time(self.next);
+                let last = self.next == self.steps && s.t1 >= self.t_end;
+                if tk < s.t0 || !(tk < s.t1 || last) {
+                    break;
+                }
+                // The continuous extension's basis at the sample:
+                // x = c0 + th c1 + th th1 c2 + th^2 th1 c3 + th^2 th1^2 c4.
+                let th = s.theta(tk.min(s.t1));
+                let b2 = th * (1.0 - th);
+                let b3 = b2 * th;
+                self.ths.push([th, b2, b3, b3 * (1.0 - th)]);
+                self.next += 1;
+            }
+            for (col, &i) in self.y.iter_mut().zip(idx) {
+                let c = s.coeffs(i);
+                col.extend(
+                    self.ths
+                        .iter()
+                        .map(|b| c[0] + (b[0] * c[1] + b[1] * c[2]) + (b[2] * c[3] + b[3] * c[4])),
+                );
+            }
+            return;
+        }
         let mut xs = std::mem::take(&mut self.xs);
         while self.next <= self.steps {
             let tk = self.time(self.next);
@@ -1275,6 +1660,30 @@ pub fn simulate_with(
     method: NlMethod,
     extremes: bool,
 ) -> Result<NlResponse, NlError> {
+    run_src(
+        plant,
+        Src::Signals(u),
+        breaks,
+        outputs,
+        dt,
+        duration,
+        method,
+        extremes,
+    )
+}
+
+/// [`simulate_with`] on any source of inputs.
+#[allow(clippy::too_many_arguments)]
+fn run_src(
+    plant: &Plant,
+    u: Src<'_>,
+    breaks: &[f64],
+    outputs: &[usize],
+    dt: f64,
+    duration: f64,
+    method: NlMethod,
+    extremes: bool,
+) -> Result<NlResponse, NlError> {
     let steps = check_grid(dt, duration, outputs.len())?;
     if let Some(&o) = outputs.iter().find(|&&o| o >= plant.outputs.len()) {
         return Err(NlError::Shape(
@@ -1303,8 +1712,12 @@ pub fn simulate_with(
             val: std::cell::RefCell::new((vec![0.0; m], vec![0.0; m])),
         },
         piece: (0.0, t_end),
-        u: std::cell::RefCell::new(vec![0.0; plant.nu]),
-        u_at: std::cell::Cell::new((f64::NAN, f64::NAN, f64::NAN)),
+        st: std::cell::RefCell::new(DrivenState {
+            u: vec![0.0; plant.nu],
+            u_at: (f64::NAN, f64::NAN, f64::NAN),
+            held: false,
+            fold: plant.folded(),
+        }),
     };
     // From rest: x = B_v u(0+) (the impulse of a road that starts raised).
     let mut x = vec![0.0; plant.n];
@@ -1471,7 +1884,6 @@ pub fn simulate_road_with(
     let Grid { dt, duration, .. } = run.grid;
     check_grid(dt, duration, outputs.len())?;
     let place = Placement::of(model, values);
-    let nr = model.roads.len();
     let wheelbase = place.delay.iter().copied().fold(0.0, f64::max);
     let tracks = road
         .realise(&Realise {
@@ -1482,19 +1894,21 @@ pub fn simulate_road_with(
         })
         .map_err(SimError::from)?;
     let breaks = road_breakpoints(&place, &tracks, v, duration);
-    let (mut z, mut zd) = (vec![0.0; nr], vec![0.0; nr]);
-    let zs = std::cell::RefCell::new((std::mem::take(&mut z), std::mem::take(&mut zd)));
-    let u = |t: f64, val: &mut [f64], rate: &mut [f64]| {
-        val.iter_mut().for_each(|x| *x = 0.0);
-        rate.iter_mut().for_each(|x| *x = 0.0);
-        let mut s = zs.borrow_mut();
-        let (z, zd) = &mut *s;
-        place.at(&tracks, v, t, z, zd);
-        let k = nr.min(val.len());
-        val[..k].copy_from_slice(&z[..k]);
-        rate[..k].copy_from_slice(&zd[..k]);
+    let src = RoadSrc {
+        place: &place,
+        tracks: &tracks,
+        v,
     };
-    simulate_with(plant, &u, &breaks, outputs, dt, duration, method, extremes)
+    run_src(
+        plant,
+        Src::Road(&src),
+        &breaks,
+        outputs,
+        dt,
+        duration,
+        method,
+        extremes,
+    )
 }
 
 /// The method of a [`crate::sim::Method`] for a nonlinear model: RK4 is RK4; ZOH and FOH
@@ -1542,6 +1956,53 @@ mod tests {
                 slope: 0.5 * (5000.0 + 2000.0),
             },
         ]
+    }
+
+    #[test]
+    fn flat_pieces_are_flat() {
+        use crate::road::{self, Tracks};
+        let mut rng = crate::road::SplitMix64::new(11);
+        let specs = [
+            "step:0.1",
+            "step:-0.05,x0=3",
+            "halfsine:h=0.08,l=0.5,x0=0.2",
+            "bumps:n=3,spacing=2,h=0.05,l=0.5",
+            "cleat:h=0.02,l=0.1",
+            "cleat:h=0.02,l=0.3,x0=1",
+            "pothole:d=0.05,l=0.4",
+            "cycloidal:h=0.05,l=0.6",
+            "sine:a=0.01,wl=2",
+            "iso8608:C",
+        ];
+        let mut flat = 0;
+        for spec in specs {
+            let r = road::parse(spec).expect(spec);
+            let tracks = r
+                .realise(&Realise {
+                    seed: 1,
+                    tracks: Tracks::Identical,
+                    dx: 0.01,
+                    length: 12.0,
+                })
+                .expect(spec);
+            for p in [&tracks.left, &Profile::Zero] {
+                for _ in 0..400 {
+                    let xa = 8.0 * rng.next_f64() - 1.0;
+                    let xb = xa + 0.6 * rng.next_f64() * rng.next_f64();
+                    if !flat_on(p, xa, xb) {
+                        continue;
+                    }
+                    flat += 1;
+                    let (z0, _) = p.eval(xa);
+                    for k in 0..=50 {
+                        let x = xa + (xb - xa) * k as f64 / 50.0;
+                        let (z, dz) = p.eval(x.min(xb));
+                        assert!(z == z0 && dz == 0.0, "{spec} on [{xa}, {xb}] at {x}");
+                    }
+                }
+            }
+        }
+        assert!(flat > 1000, "{flat}");
     }
 
     #[test]

@@ -109,6 +109,26 @@ impl Dense<'_> {
 }
 
 impl Dense<'_> {
+    /// The step fraction of `t` (what [`Dense::component`] takes).
+    #[inline]
+    pub fn theta(&self, t: f64) -> f64 {
+        let h = self.t1 - self.t0;
+        if h > 0.0 {
+            (t - self.t0) / h
+        } else {
+            1.0
+        }
+    }
+
+    /// The continuous extension's coefficients of component `i`: at step fraction `th`
+    /// ([`Dense::theta`]) it is `c0 + th (c1 + th1 (c2 + th (c3 + th1 c4)))`, `th1 = 1 - th`.
+    #[inline]
+    pub fn coeffs(&self, i: usize) -> [f64; 5] {
+        let n = self.x1.len();
+        let r = self.r;
+        [r[i], r[n + i], r[2 * n + i], r[3 * n + i], r[4 * n + i]]
+    }
+
     /// Components `idx` of the state at `t` (the others of `out` untouched).
     #[inline]
     pub fn eval_some(&self, t: f64, idx: &[usize], out: &mut [f64]) {
@@ -130,6 +150,7 @@ fn interp(r: &[f64], n: usize, th: f64, out: &mut [f64]) {
     let (r2, rest) = rest.split_at(n);
     let (r3, rest) = rest.split_at(n);
     let (r4, r5) = rest.split_at(n);
+    let (r5, out) = (&r5[..n], &mut out[..n]);
     for i in 0..n {
         out[i] = r1[i] + th * (r2[i] + th1 * (r3[i] + th * (r4[i] + th1 * r5[i])));
     }
@@ -419,7 +440,7 @@ pub fn dopri<S: System, O: Observer>(
                 }
                 return Err(OdeError::StepTooSmall { t, h: hs });
             }
-            let err = stages(sys, t, hs, x, side, k, tmp, x1, n, opts, &atol);
+            let err = stages(sys, t, hs, x, side, k, tmp, x1, n, opts.rtol, &opts.atol);
             st.evaluations += 6;
             if !err.is_finite() {
                 if x1.iter().all(|v| v.is_finite()) {
@@ -594,8 +615,8 @@ fn stages<S: System>(
     tmp: &mut [f64],
     x1: &mut [f64],
     n: usize,
-    opts: &Options,
-    atol: &dyn Fn(usize) -> f64,
+    rtol: f64,
+    atol: &[f64],
 ) -> f64 {
     let (k1, rest) = k.split_at_mut(n);
     let (k2, rest) = rest.split_at_mut(n);
@@ -603,6 +624,8 @@ fn stages<S: System>(
     let (k4, rest) = rest.split_at_mut(n);
     let (k5, rest) = rest.split_at_mut(n);
     let (k6, k7) = rest.split_at_mut(n);
+    // Every slice of length n, visibly (no bounds checks in the loops below).
+    let (x, tmp, x1, k7) = (&x[..n], &mut tmp[..n], &mut x1[..n], &mut k7[..n]);
     for i in 0..n {
         tmp[i] = x[i] + h * A21 * k1[i];
     }
@@ -628,9 +651,11 @@ fn stages<S: System>(
     }
     sys.rhs(t + h, x1, side, k7);
     let mut s = 0.0;
+    let one = (atol.len() == 1).then(|| atol[0]);
     for i in 0..n {
         let e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-        let sc = atol(i) + opts.rtol * x[i].abs().max(x1[i].abs());
+        let a = one.unwrap_or_else(|| atol[i]);
+        let sc = a + rtol * x[i].abs().max(x1[i].abs());
         s += (e / sc) * (e / sc);
     }
     (s / n.max(1) as f64).sqrt()
@@ -647,6 +672,7 @@ fn dense_coeffs(k: &[f64], x: &[f64], x1: &[f64], h: f64, n: usize, r: &mut [f64
     let (r2, rest) = rest.split_at_mut(n);
     let (r3, rest) = rest.split_at_mut(n);
     let (r4, r5) = rest.split_at_mut(n);
+    let (x, x1, r5) = (&x[..n], &x1[..n], &mut r5[..n]);
     for i in 0..n {
         let dy = x1[i] - x[i];
         let bs = h * k1[i] - dy;
