@@ -76,6 +76,9 @@ fn fixed2<const R: usize>(m: &[f64], x: &[f64], nm: &[f64], u: &[f64], h: &[f64]
 
 fn dynamic(m: &[f64], x: &[f64], nm: &[f64], u: &[f64], h: &[f64], y: &mut [f64]) {
     let r = y.len();
+    if r == 0 {
+        return;
+    }
     if h.is_empty() {
         y.iter_mut().for_each(|v| *v = 0.0);
     } else {
@@ -123,7 +126,7 @@ mod tests {
     #[test]
     fn fixed_and_dynamic_kernels_agree_bit_for_bit() {
         let mut rng = crate::road::SplitMix64::new(3);
-        for rows in [1, 2, 5, 7, 14, 16, 17, 23] {
+        for rows in [0, 1, 2, 5, 7, 14, 16, 17, 23] {
             let (cols, ins) = (9, 3);
             let m: Vec<f64> = (0..rows * cols).map(|_| rng.next_f64() - 0.5).collect();
             let x: Vec<f64> = (0..cols).map(|_| rng.next_f64() - 0.5).collect();

@@ -335,8 +335,8 @@ fn kind(law: &Law) -> &'static str {
 
 /// Switching functions of a law at `(c, c')`: the branch is `g > 0`. Lift-off: `g > 0`
 /// while airborne; stop: while engaged; bilinear damper: compressing; table: above each
-/// inner knot.
-#[inline]
+/// inner knot. (The integration uses their affine form, [`law_switch_affine`].)
+#[cfg(test)]
 fn law_switches(law: &Law, c: f64, cd: f64, g: &mut [f64]) {
     match law {
         Law::LiftOff { ft0, k, d } => g[0] = -(ft0 + k * c + d * cd),
@@ -351,19 +351,6 @@ fn law_switches(law: &Law, c: f64, cd: f64, g: &mut [f64]) {
             for (gj, vj) in g.iter_mut().zip(&v[1..v.len() - 1]) {
                 *gj = cd - vj;
             }
-        }
-    }
-}
-
-/// Switching function `k` of a law (see [`law_switches`]).
-#[inline]
-fn law_switch_one(law: &Law, c: f64, cd: f64, k: usize) -> f64 {
-    match law {
-        Law::Table { v, .. } => cd - v[k + 1],
-        _ => {
-            let mut g = [0.0];
-            law_switches(law, c, cd, &mut g);
-            g[0]
         }
     }
 }
@@ -527,57 +514,101 @@ pub struct Plant {
     owner: Vec<(usize, usize)>,
     /// The rows of `A`, `B` that the elements act on, for [`Plant::fold`].
     lower: Lower,
-    /// Every group's compression and rate (rows `2 g`, `2 g + 1`) from `x` and `u`.
-    stretch: StretchRows,
+    /// Every switching function as an affine map of `(x, u)`.
+    switch_rows: SwitchRows,
 }
 
-/// The groups' `c`, `c'` as sparse rows (row `2 g`: `c` of group `g`, `2 g + 1`: `c'`):
-/// row `r` is `sum val[k] x[col[k]]` over `start[r]..mid[r]`, then `+ val[k] u[col[k]]`
-/// over `mid[r]..start[r + 1]` (what [`Group::stretch`] sums, in its order, with its
-/// input terms added one by one).
+/// The switching functions, each affine in `(c, c')` and so in `(x, u)`: `g = g0 + Gx x +
+/// Gu u`, `Gx`, `Gu` column-major with one row per switch (for the dense kernel), and
+/// each row's nonzero terms in the kernel's order (for one switch alone: the same sum,
+/// so the same sign).
 #[derive(Clone, Debug, Default, PartialEq)]
-struct StretchRows {
-    start: Vec<usize>,
-    mid: Vec<usize>,
-    col: Vec<usize>,
-    val: Vec<f64>,
+struct SwitchRows {
+    g0: Vec<f64>,
+    gx: Vec<f64>,
+    gu: Vec<f64>,
+    /// Per row: `(x terms, u terms)`.
+    terms: Vec<(Terms, Terms)>,
 }
 
-impl StretchRows {
-    fn of(groups: &[Group]) -> StretchRows {
-        let mut s = StretchRows {
-            start: vec![0],
-            ..StretchRows::default()
+impl SwitchRows {
+    fn of(elements: &[Element], groups: &[Group], m: usize, n: usize, nu: usize) -> SwitchRows {
+        let mut s = SwitchRows {
+            g0: vec![0.0; m],
+            gx: vec![0.0; m * n],
+            gu: vec![0.0; m * nu],
+            terms: Vec::with_capacity(m),
         };
-        for g in groups {
-            for (vx, vu) in [(&g.cx, &g.cu), (&g.cdx, &g.cdu)] {
-                for &(i, v) in &vx.pairs {
-                    s.col.push(i);
-                    s.val.push(v);
+        for el in elements {
+            let g = &groups[el.group];
+            for k in 0..el.ns {
+                let (s0, sc, sd) = law_switch_affine(&el.law, k);
+                let r = el.sw0 + k;
+                s.g0[r] = s0;
+                for &(i, v) in &g.cx.pairs {
+                    s.gx[i * m + r] += sc * v;
                 }
-                s.mid.push(s.col.len());
-                for &(i, v) in &vu.pairs {
-                    s.col.push(i);
-                    s.val.push(v);
+                for &(i, v) in &g.cdx.pairs {
+                    s.gx[i * m + r] += sd * v;
                 }
-                s.start.push(s.col.len());
+                for &(i, v) in &g.cu.pairs {
+                    s.gu[i * m + r] += sc * v;
+                }
+                for &(i, v) in &g.cdu.pairs {
+                    s.gu[i * m + r] += sd * v;
+                }
             }
+        }
+        for r in 0..m {
+            let row = |mat: &[f64], cols: usize| -> Vec<(usize, f64)> {
+                (0..cols)
+                    .map(|j| (j, mat[j * m + r]))
+                    .filter(|(_, v)| *v != 0.0)
+                    .collect()
+            };
+            s.terms.push((row(&s.gx, n), row(&s.gu, nu)));
         }
         s
     }
 
-    /// Row `r` at `(x, u)`.
+    /// Every switch into `g`.
     #[inline]
-    fn row(&self, r: usize, x: &[f64], u: &[f64]) -> f64 {
-        let (a, m, b) = (self.start[r], self.mid[r], self.start[r + 1]);
-        let mut s = 0.0;
-        for (&c, &v) in self.col[a..m].iter().zip(&self.val[a..m]) {
-            s += v * x[c];
+    fn all(&self, x: &[f64], u: &[f64], g: &mut [f64]) {
+        crate::kernel::affine(g.len())(&self.gx, x, &self.gu, u, &self.g0, g);
+    }
+
+    /// Switch `r` alone: the kernel's sum without its zero terms (which add nothing
+    /// to a finite sum but the sign of a zero).
+    #[inline]
+    fn one(&self, r: usize, x: &[f64], u: &[f64]) -> f64 {
+        let (tx, tu) = &self.terms[r];
+        let mut s = self.g0[r];
+        for &(j, v) in tx {
+            s += v * x[j];
         }
-        for (&c, &v) in self.col[m..b].iter().zip(&self.val[m..b]) {
-            s += v * u[c];
+        for &(j, v) in tu {
+            s += v * u[j];
         }
         s
+    }
+}
+
+/// Nonzero terms of a row: (index, coefficient).
+type Terms = Vec<(usize, f64)>;
+
+/// Switching function `k` of a law as `(s0, sc, sd)`: `g = s0 + sc c + sd c'` (what
+/// `law_switches` computes).
+fn law_switch_affine(law: &Law, k: usize) -> (f64, f64, f64) {
+    match law {
+        Law::LiftOff { ft0, k, d } => (-ft0, -k, -d),
+        Law::Stop {
+            compression: true,
+            gap,
+            ..
+        } => (-gap, 1.0, 0.0),
+        Law::Stop { gap, .. } => (-gap, -1.0, 0.0),
+        Law::Bilinear { .. } => (0.0, 0.0, 1.0),
+        Law::Table { v, .. } => (-v[k + 1], 0.0, 1.0),
     }
 }
 
@@ -686,6 +717,7 @@ impl Plant {
                 }
             }
         }
+        let switch_rows = SwitchRows::of(&out, &groups, sw, n, nu);
         let sources: Vec<usize> = (0..nu).filter(|&j| lti.velocity_of[j].is_none()).collect();
         let feed = (0..nu)
             .map(|j| match lti.velocity_of[j] {
@@ -745,7 +777,7 @@ impl Plant {
             output_units: lti.output_units.clone(),
             sources,
             lower: Lower::of(lti, Second::of(lti, &groups).is_some()),
-            stretch: StretchRows::of(&groups),
+            switch_rows,
             second: Second::of(lti, &groups),
             owner,
             groups,
@@ -965,24 +997,13 @@ impl Plant {
     /// Every switching function at `(x, u)`.
     #[inline]
     pub fn switches(&self, x: &[f64], u: &[f64], g: &mut [f64]) {
-        for (k, gr) in self.groups.iter().enumerate() {
-            let c = self.stretch.row(2 * k, x, u);
-            let cd = self.stretch.row(2 * k + 1, x, u);
-            for &e in &gr.members {
-                let el = &self.elements[e];
-                law_switches(&el.law, c, cd, &mut g[el.sw0..el.sw0 + el.ns]);
-            }
-        }
+        self.switch_rows.all(x, u, &mut g[..self.switches]);
     }
 
     /// Switching function `i` alone at `(x, u)`.
     #[inline]
     pub fn switch_one(&self, x: &[f64], u: &[f64], i: usize) -> f64 {
-        let (e, k) = self.owner[i];
-        let el = &self.elements[e];
-        let c = self.stretch.row(2 * el.group, x, u);
-        let cd = self.stretch.row(2 * el.group + 1, x, u);
-        law_switch_one(&el.law, c, cd, k)
+        self.switch_rows.one(i, x, u)
     }
 
     /// The correction and the deviation force of every element at `(x, u)` (actual
@@ -2018,6 +2039,9 @@ mod tests {
                 law_switches(&law, c, cd, &mut g);
                 for i in 0..ns {
                     side[i] = g[i] > 0.0;
+                    let (s0, sc, sd) = law_switch_affine(&law, i);
+                    let a = s0 + sc * c + sd * cd;
+                    assert!((a - g[i]).abs() <= 1e-9 * g[i].abs().max(1.0), "{law:?}");
                 }
                 let f = law_force_on(&law, c, cd, &side);
                 let want = law.force(c, cd);
