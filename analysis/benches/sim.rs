@@ -4,7 +4,9 @@
 //! `scipy.signal.lsim` in BENCHMARKS.md).
 //!
 //! Groups:
-//! - `runtime_step/*`: `x+ = Phi x + Gamma u` by two `DMatrix` `gemv`s (`zoh_dmatrix`); the
+//! - `runtime_step/*`: `x+ = Phi x + Gamma u` by two `DMatrix` `gemv`s (`zoh_dmatrix`), and by
+//!   the fixed-size kernel `simulate` steps with (`zoh_fixed`, `analysis::kernel::affine`,
+//!   the same sums); the
 //!   library's `Lti::rk4_step` (`rk4_lti`, which allocates its stage vectors); and RK4 on
 //!   `DMatrix` A, B with preallocated stages (`rk4_dmatrix_noalloc`).
 //! - `sim_10s/*`: `analysis::sim::simulate` end to end (ZOH discretisation by the matrix
@@ -96,6 +98,16 @@ fn steps(c: &mut Criterion) {
             xn.gemv(1.0, &z.phi, black_box(&x), 0.0);
             xn.gemv(1.0, &z.gamma0, black_box(&u), 1.0);
             std::mem::swap(&mut x, &mut xn);
+        })
+    });
+    let step = analysis::kernel::affine(n);
+    let (phi, gam) = (z.phi.as_slice(), z.gamma0.as_slice());
+    let (mut xs, mut xsn) = (vec![0.0; n], vec![0.0; n]);
+    let us = vec![AMP; lti.b.ncols()];
+    g.bench_function("zoh_fixed", |b| {
+        b.iter(|| {
+            step(phi, black_box(&xs), gam, black_box(&us), &[], &mut xsn);
+            std::mem::swap(&mut xs, &mut xsn);
         })
     });
     let mut x = DVector::zeros(n);

@@ -28,7 +28,7 @@
 //! assert!(info.overshoot.unwrap() > 0.0 && info.rise_time.unwrap() < 0.5);
 //! ```
 
-mod kernel;
+pub mod kernel;
 pub mod labels;
 pub mod modes;
 pub mod nlstep;

@@ -1786,7 +1786,7 @@ fn run_src(
         let tk = obs.time(obs.next);
         obs.sample(tk, &x);
     }
-    if obs.y.iter().flatten().any(|v| !v.is_finite()) {
+    if obs.y.iter().any(|col| col.iter().any(|v| !v.is_finite())) {
         return Err(SimError::NonFinite.into());
     }
     let mut elements = Vec::with_capacity(plant.elements.len());

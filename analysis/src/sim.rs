@@ -19,7 +19,7 @@
 
 use std::sync::{Arc, Mutex};
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 
 use crate::lti::{Lti, LtiError};
 use crate::road::{Placement, Realise, RoadError, RoadSpec, Tracks};
@@ -291,22 +291,55 @@ pub fn simulate(
         Method::Foh => Some(red.foh(dt)?),
         Method::Rk4 => None,
     };
-    let mut x = DVector::zeros(n);
-    let mut xn = DVector::zeros(n);
-    let (mut u0, mut r0) = (DVector::zeros(m), DVector::zeros(m));
-    let (mut u1, mut r1) = (DVector::zeros(m), DVector::zeros(m));
-    let (mut um, mut rm) = (DVector::zeros(m), DVector::zeros(m));
-    let mut y = vec![Vec::with_capacity(steps + 1); outputs.len()];
-    let mut yk = DVector::zeros(outputs.len());
+    // Fixed-size column-major kernels (crate::kernel): the sums of nalgebra's gemv, term
+    // for term. State `x+ = Phi x + [Gamma0 | Gamma1] [u0; u1]`, output `y = C x +
+    // [D | Dv] [u0; r0]`.
+    let state = crate::kernel::affine(n);
+    let out = crate::kernel::affine(outputs.len());
+    let cs = c.as_slice();
+    let dd: Vec<f64> = if use_rate {
+        d.as_slice().iter().chain(dv.as_slice()).copied().collect()
+    } else {
+        d.as_slice().to_vec()
+    };
+    let gam: Vec<f64> = match (&disc, method) {
+        (Some(z), Method::Foh) => z
+            .gamma0
+            .as_slice()
+            .iter()
+            .chain(z.gamma1.as_slice())
+            .copied()
+            .collect(),
+        (Some(z), _) => z.gamma0.as_slice().to_vec(),
+        (None, _) => Vec::new(),
+    };
+    let (a, b) = (red.a.as_slice(), red.b.as_slice());
+    let mut x = vec![0.0; n];
+    let mut xn = vec![0.0; n];
+    let (mut u0, mut r0) = (vec![0.0; m], vec![0.0; m]);
+    let (mut u1, mut r1) = (vec![0.0; m], vec![0.0; m]);
+    let (mut um, mut rm) = (vec![0.0; m], vec![0.0; m]);
+    // [u0; r0] for the output, [u0; u1] for a FOH step.
+    let mut uo = vec![0.0; 2 * m];
+    let mut k4 = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+    let (mut ax, mut xs) = (vec![0.0; n], vec![0.0; n]);
+    // One allocation per column (`vec![v; n]` would clone the empty vector without its
+    // capacity, and all but one column would grow by doubling).
+    let mut y: Vec<Vec<f64>> = (0..outputs.len())
+        .map(|_| Vec::with_capacity(steps + 1))
+        .collect();
+    let mut yk = vec![0.0; outputs.len()];
     let mut t = Vec::with_capacity(steps + 1);
-    u(0.0, u0.as_mut_slice(), r0.as_mut_slice());
+    u(0.0, &mut u0, &mut r0);
     for k in 0..=steps {
         let tk = k as f64 * dt;
         t.push(tk);
-        yk.gemv(1.0, &c, &x, 0.0);
-        yk.gemv(1.0, &d, &u0, 1.0);
         if use_rate {
-            yk.gemv(1.0, &dv, &r0, 1.0);
+            uo[..m].copy_from_slice(&u0);
+            uo[m..].copy_from_slice(&r0);
+            out(cs, &x, &dd, &uo, &[], &mut yk);
+        } else {
+            out(cs, &x, &dd, &u0, &[], &mut yk);
         }
         for (col, v) in y.iter_mut().zip(yk.iter()) {
             col.push(*v);
@@ -315,19 +348,45 @@ pub fn simulate(
             break;
         }
         let t1 = (k + 1) as f64 * dt;
-        u(t1, u1.as_mut_slice(), r1.as_mut_slice());
+        u(t1, &mut u1, &mut r1);
         match &disc {
             Some(z) => {
-                xn.gemv(1.0, &z.phi, &x, 0.0);
-                xn.gemv(1.0, &z.gamma0, &u0, 1.0);
                 if method == Method::Foh {
-                    xn.gemv(1.0, &z.gamma1, &u1, 1.0);
+                    uo[..m].copy_from_slice(&u0);
+                    uo[m..].copy_from_slice(&u1);
+                    state(z.phi.as_slice(), &x, &gam, &uo, &[], &mut xn);
+                } else {
+                    state(z.phi.as_slice(), &x, &gam, &u0, &[], &mut xn);
                 }
                 std::mem::swap(&mut x, &mut xn);
             }
             None => {
-                u(tk + 0.5 * dt, um.as_mut_slice(), rm.as_mut_slice());
-                x = red.rk4_step(&x, &u0, &um, &u1, dt);
+                u(tk + 0.5 * dt, &mut um, &mut rm);
+                // Lti::rk4_step's arithmetic: f = (A x) + (B u), each a gemv.
+                let mut f = |xx: &[f64], uu: &[f64], kk: &mut [f64]| {
+                    state(a, xx, &[], &[], &[], &mut ax);
+                    state(b, uu, &[], &[], &[], kk);
+                    for (ki, ai) in kk.iter_mut().zip(&ax) {
+                        *ki += *ai;
+                    }
+                };
+                let [k1, k2, k3, kf] = &mut k4;
+                f(&x, &u0, k1);
+                for ((s, xi), ki) in xs.iter_mut().zip(&x).zip(k1.iter()) {
+                    *s = xi + ki * (dt / 2.0);
+                }
+                f(&xs, &um, k2);
+                for ((s, xi), ki) in xs.iter_mut().zip(&x).zip(k2.iter()) {
+                    *s = xi + ki * (dt / 2.0);
+                }
+                f(&xs, &um, k3);
+                for ((s, xi), ki) in xs.iter_mut().zip(&x).zip(k3.iter()) {
+                    *s = xi + ki * dt;
+                }
+                f(&xs, &u1, kf);
+                for i in 0..n {
+                    x[i] += (k1[i] + k2[i] * 2.0 + k3[i] * 2.0 + kf[i]) * (dt / 6.0);
+                }
             }
         }
         std::mem::swap(&mut u0, &mut u1);
@@ -336,7 +395,7 @@ pub fn simulate(
             return Err(SimError::NonFiniteAt(tk));
         }
     }
-    if y.iter().flatten().any(|v| !v.is_finite()) {
+    if y.iter().any(|col| col.iter().any(|v| !v.is_finite())) {
         return Err(SimError::NonFinite);
     }
     Ok(Response {
@@ -646,6 +705,106 @@ mod tests {
     fn load(name: &str, set: &[(String, f64)]) -> codegen::Evaluated {
         let p = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
         codegen::evaluate_file(std::path::Path::new(&p), set).unwrap()
+    }
+
+    /// The loop `simulate` had on nalgebra (`gemv`, `Lti::rk4_step`), for the bit-for-bit
+    /// check of the fixed-size kernels.
+    fn reference(lti: &Lti, u: Signals<'_>, outputs: &[usize], grid: &Grid) -> Vec<Vec<f64>> {
+        use nalgebra::DVector;
+        let (dt, steps, method) = (
+            grid.dt,
+            (grid.duration / grid.dt).round() as usize,
+            grid.method,
+        );
+        let (red, dv) = lti.eliminate_velocity_inputs();
+        let (m, n) = (red.b.ncols(), red.n());
+        let pick = |mat: &DMatrix<f64>| {
+            let mut r = DMatrix::zeros(outputs.len(), mat.ncols());
+            for (k, &o) in outputs.iter().enumerate() {
+                r.set_row(k, &mat.row(o));
+            }
+            r
+        };
+        let (c, d, dv) = (pick(&red.c), pick(&red.d), pick(&dv));
+        let disc = match method {
+            Method::Zoh => Some(red.zoh(dt).unwrap()),
+            Method::Foh => Some(red.foh(dt).unwrap()),
+            Method::Rk4 => None,
+        };
+        let (mut x, mut xn) = (DVector::zeros(n), DVector::zeros(n));
+        let (mut u0, mut r0) = (DVector::zeros(m), DVector::zeros(m));
+        let (mut u1, mut r1) = (DVector::zeros(m), DVector::zeros(m));
+        let (mut um, mut rm) = (DVector::zeros(m), DVector::zeros(m));
+        let mut y = vec![Vec::new(); outputs.len()];
+        let mut yk = DVector::zeros(outputs.len());
+        u(0.0, u0.as_mut_slice(), r0.as_mut_slice());
+        for k in 0..=steps {
+            yk.gemv(1.0, &c, &x, 0.0);
+            yk.gemv(1.0, &d, &u0, 1.0);
+            yk.gemv(1.0, &dv, &r0, 1.0);
+            for (col, v) in y.iter_mut().zip(yk.iter()) {
+                col.push(*v);
+            }
+            if k == steps {
+                break;
+            }
+            let tk = k as f64 * dt;
+            u((k + 1) as f64 * dt, u1.as_mut_slice(), r1.as_mut_slice());
+            match &disc {
+                Some(z) => {
+                    xn.gemv(1.0, &z.phi, &x, 0.0);
+                    xn.gemv(1.0, &z.gamma0, &u0, 1.0);
+                    if method == Method::Foh {
+                        xn.gemv(1.0, &z.gamma1, &u1, 1.0);
+                    }
+                    std::mem::swap(&mut x, &mut xn);
+                }
+                None => {
+                    u(tk + 0.5 * dt, um.as_mut_slice(), rm.as_mut_slice());
+                    x = red.rk4_step(&x, &u0, &um, &u1, dt);
+                }
+            }
+            std::mem::swap(&mut u0, &mut u1);
+            std::mem::swap(&mut r0, &mut r1);
+        }
+        y
+    }
+
+    #[test]
+    fn the_fixed_size_loop_is_the_nalgebra_loop_bit_for_bit() {
+        let u = |t: f64, v: &mut [f64], r: &mut [f64]| {
+            for (i, (vi, ri)) in v.iter_mut().zip(r.iter_mut()).enumerate() {
+                let w = 3.0 + i as f64;
+                *vi = 0.05 * (w * t).sin() + if t >= 0.1 { 0.02 } else { 0.0 };
+                *ri = 0.05 * w * (w * t).cos();
+            }
+        };
+        let mut checked = 0;
+        for name in ["qcm", "fcm", "qcm-tyre-damping"] {
+            let p = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
+            if !std::path::Path::new(&p).exists() {
+                continue;
+            }
+            let lti = Lti::from_evaluated(&load(name, &[]));
+            let all = output_indices(&lti, &[]).unwrap();
+            for method in [Method::Zoh, Method::Foh, Method::Rk4] {
+                let grid = Grid {
+                    dt: 2e-3,
+                    duration: 1.0,
+                    method,
+                };
+                let got = simulate(&lti, &u, &all, &grid).unwrap();
+                let want = reference(&lti, &u, &all, &grid);
+                for (a, b) in got.y.iter().zip(&want) {
+                    assert_eq!(a.len(), b.len());
+                    for (p, q) in a.iter().zip(b) {
+                        assert!(p == q, "{name} {method:?}: {p} vs {q}");
+                    }
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked >= 6, "{checked}");
     }
 
     fn run_road(name: &str, spec: &str, method: Method, dt: f64) -> Response {
