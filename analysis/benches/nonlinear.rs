@@ -12,7 +12,9 @@
 //!   (`dopri_1e-6_coordinates_every_100ms`: the integration alone); the default tolerance
 //!   (`dopri_default_coordinates`); RK4 at 1 ms (`rk4_1ms_coordinates`).
 //! - `nl_step/*`: one RK4 step of the right-hand side with the road held (what the peer's
-//!   CasADi C step does, 203 ns), and one right-hand side evaluation.
+//!   CasADi C step does, 203 ns), and one right-hand side evaluation, both on the public
+//!   element-by-element `Plant::rhs` (the reference form; the integrator runs the folded
+//!   kernel of the frozen branches).
 //!
 //! Before timing, the 1e-6 run is checked against the bundled reference
 //! (`verify/data/reference_nl.json`) and its error printed.

@@ -110,7 +110,7 @@ macro_rules! fixed_fns {
             }
         }
 
-        /// The kernel for `rows` rows with two chains of sums ([`fixed2`]; rounding
+        /// The kernel for `rows` rows with two chains of sums (even and odd columns; rounding
         /// differs from [`affine`]'s).
         pub fn affine2(rows: usize) -> Affine {
             match rows {

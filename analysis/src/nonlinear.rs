@@ -51,11 +51,13 @@
 //! and the energy balance closes to 2e-12 of the work.
 //!
 //! # Speed
-//! Elements on the same kinematic rows (a corner's damper and stops) share one
-//! stretch computation; a second-order state space (`A = [[0, I], [., .]]`) runs on its
-//! lower blocks column by column; nothing is allocated per step or per evaluation. A
-//! generic kernel over a model's numbers still costs a few hundred ns per right-hand
-//! side of the full car (figures in `benches/nonlinear.rs`).
+//! With every branch frozen the field is affine: the integrator's right-hand side is the
+//! linear part with each kinematic group's correction folded into the rows it acts on
+//! (rebuilt when a side changes), one small dense kernel ([`crate::kernel`]) on the lower
+//! rows of a second-order state space; the switching functions are one affine map of
+//! `(x, u)`. The road is read directly and held on pieces where it is flat; nothing is
+//! allocated per step or per evaluation ([`Plant::rhs`] keeps the element-by-element
+//! form as the reference; figures in `benches/nonlinear.rs` and BENCHMARKS.md).
 
 use nalgebra::DMatrix;
 

@@ -109,7 +109,7 @@ impl Dense<'_> {
 }
 
 impl Dense<'_> {
-    /// The step fraction of `t` (what [`Dense::component`] takes).
+    /// The step fraction of `t` (where the coefficients of [`Dense::coeffs`] are read).
     #[inline]
     pub fn theta(&self, t: f64) -> f64 {
         let h = self.t1 - self.t0;
