@@ -48,6 +48,6 @@ pub mod report;
 pub mod sweep;
 
 pub use bridge::{lti_from_parts, placement, road_names, vehicle_from_parts, FromEvaluated};
-pub use sprung_lti::{lti, ode, sim, stepinfo};
+pub use sprung_lti::{kernel, lti, ode, sim, stepinfo};
 pub use sprung_ride::{comfort, frf, labels, modes, spectral, vehicle};
 pub use sprung_road as road;

@@ -151,3 +151,103 @@ fn csv_has_header_and_one_line_per_sample() {
     assert_eq!(csv.lines().count(), 202);
     assert!(csv.lines().skip(1).all(|l| l.split(',').count() == 7));
 }
+
+/// The loop `simulate` had on nalgebra (`gemv`, `Lti::rk4_step`), for the bit-for-bit
+/// check of the fixed-size kernels.
+fn reference(lti: &Lti, u: Signals<'_>, outputs: &[usize], grid: &Grid) -> Vec<Vec<f64>> {
+    use nalgebra::DVector;
+    let (dt, steps, method) = (
+        grid.dt,
+        (grid.duration / grid.dt).round() as usize,
+        grid.method,
+    );
+    let (red, dv) = lti.eliminate_velocity_inputs();
+    let (m, n) = (red.b.ncols(), red.n());
+    let pick = |mat: &DMatrix<f64>| {
+        let mut r = DMatrix::zeros(outputs.len(), mat.ncols());
+        for (k, &o) in outputs.iter().enumerate() {
+            r.set_row(k, &mat.row(o));
+        }
+        r
+    };
+    let (c, d, dv) = (pick(&red.c), pick(&red.d), pick(&dv));
+    let disc = match method {
+        Method::Zoh => Some(red.zoh(dt).unwrap()),
+        Method::Foh => Some(red.foh(dt).unwrap()),
+        Method::Rk4 => None,
+    };
+    let (mut x, mut xn) = (DVector::zeros(n), DVector::zeros(n));
+    let (mut u0, mut r0) = (DVector::zeros(m), DVector::zeros(m));
+    let (mut u1, mut r1) = (DVector::zeros(m), DVector::zeros(m));
+    let (mut um, mut rm) = (DVector::zeros(m), DVector::zeros(m));
+    let mut y = vec![Vec::new(); outputs.len()];
+    let mut yk = DVector::zeros(outputs.len());
+    u(0.0, u0.as_mut_slice(), r0.as_mut_slice());
+    for k in 0..=steps {
+        yk.gemv(1.0, &c, &x, 0.0);
+        yk.gemv(1.0, &d, &u0, 1.0);
+        yk.gemv(1.0, &dv, &r0, 1.0);
+        for (col, v) in y.iter_mut().zip(yk.iter()) {
+            col.push(*v);
+        }
+        if k == steps {
+            break;
+        }
+        let tk = k as f64 * dt;
+        u((k + 1) as f64 * dt, u1.as_mut_slice(), r1.as_mut_slice());
+        match &disc {
+            Some(z) => {
+                xn.gemv(1.0, &z.phi, &x, 0.0);
+                xn.gemv(1.0, &z.gamma0, &u0, 1.0);
+                if method == Method::Foh {
+                    xn.gemv(1.0, &z.gamma1, &u1, 1.0);
+                }
+                std::mem::swap(&mut x, &mut xn);
+            }
+            None => {
+                u(tk + 0.5 * dt, um.as_mut_slice(), rm.as_mut_slice());
+                x = red.rk4_step(&x, &u0, &um, &u1, dt);
+            }
+        }
+        std::mem::swap(&mut u0, &mut u1);
+        std::mem::swap(&mut r0, &mut r1);
+    }
+    y
+}
+
+#[test]
+fn the_fixed_size_loop_is_the_nalgebra_loop_bit_for_bit() {
+    let u = |t: f64, v: &mut [f64], r: &mut [f64]| {
+        for (i, (vi, ri)) in v.iter_mut().zip(r.iter_mut()).enumerate() {
+            let w = 3.0 + i as f64;
+            *vi = 0.05 * (w * t).sin() + if t >= 0.1 { 0.02 } else { 0.0 };
+            *ri = 0.05 * w * (w * t).cos();
+        }
+    };
+    let mut checked = 0;
+    for name in ["qcm", "fcm", "qcm-tyre-damping"] {
+        let p = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
+        if !std::path::Path::new(&p).exists() {
+            continue;
+        }
+        let lti = Lti::from_evaluated(&load(name, &[]));
+        let all = output_indices(&lti, &[]).unwrap();
+        for method in [Method::Zoh, Method::Foh, Method::Rk4] {
+            let grid = Grid {
+                dt: 2e-3,
+                duration: 1.0,
+                method,
+            };
+            let got = simulate(&lti, &u, &all, &grid).unwrap();
+            let want = reference(&lti, &u, &all, &grid);
+            for (a, b) in got.y.iter().zip(&want) {
+                assert_eq!(a.len(), b.len());
+                for (p, q) in a.iter().zip(b) {
+                    assert!(p == q, "{name} {method:?}: {p} vs {q}");
+                }
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 6, "{checked}");
+}

@@ -25,6 +25,7 @@
 //! assert!((last - (1.0 - (-2.0f64).exp())).abs() < 1e-12);
 //! ```
 
+pub mod kernel;
 pub mod lti;
 pub mod ode;
 pub mod sim;
