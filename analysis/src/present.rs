@@ -25,6 +25,21 @@ fn tracks_name(t: Tracks) -> &'static str {
     }
 }
 
+/// The swept parameters' column heads, `name (unit)` (the name alone without a unit).
+pub fn param_heads(res: &SweepResult) -> Vec<String> {
+    res.params
+        .iter()
+        .zip(&res.param_units)
+        .map(|(p, u)| {
+            if u.is_empty() {
+                p.clone()
+            } else {
+                format!("{p} ({u})")
+            }
+        })
+        .collect()
+}
+
 /// The columns of a sweep's tables.
 trait Columns {
     fn header(&self) -> Vec<String>;
@@ -42,18 +57,7 @@ impl Columns for SweepResult {
     }
 
     fn header_units(&self) -> Vec<String> {
-        let mut h: Vec<String> = self
-            .params
-            .iter()
-            .zip(&self.param_units)
-            .map(|(p, u)| {
-                if u.is_empty() {
-                    p.clone()
-                } else {
-                    format!("{p} ({u})")
-                }
-            })
-            .collect();
+        let mut h = param_heads(self);
         h.extend(
             self.metrics
                 .iter()

@@ -839,18 +839,7 @@ fn metric_head(m: Metric, output_unit: &str) -> String {
 /// writes them, the metrics to 4 significant digits, the reason of a combination
 /// without metrics in a last column.
 fn sweep_table(res: &sweep::SweepResult) -> String {
-    let mut head: Vec<String> = res
-        .params
-        .iter()
-        .zip(&res.param_units)
-        .map(|(p, u)| {
-            if u.is_empty() {
-                p.clone()
-            } else {
-                format!("{p} ({u})")
-            }
-        })
-        .collect();
+    let mut head = crate::present::param_heads(res);
     head.extend(
         res.metrics
             .iter()
