@@ -239,6 +239,24 @@ impl Group {
             self.cdx.dot(x) + self.cdu.dot(u),
         )
     }
+
+    /// Adds `a` times the compression row plus `b` times the rate row into row `r` of
+    /// two column-major blocks with `rows` rows: the state part into `x`, the input part
+    /// into `u` (the affine map `a c + b c'` of a law's linear piece).
+    fn scatter(&self, a: f64, b: f64, r: usize, rows: usize, x: &mut [f64], u: &mut [f64]) {
+        for &(i, v) in &self.cx.pairs {
+            x[i * rows + r] += a * v;
+        }
+        for &(i, v) in &self.cdx.pairs {
+            x[i * rows + r] += b * v;
+        }
+        for &(i, v) in &self.cu.pairs {
+            u[i * rows + r] += a * v;
+        }
+        for &(i, v) in &self.cdu.pairs {
+            u[i * rows + r] += b * v;
+        }
+    }
 }
 
 /// The lower blocks of a second-order state space, column-major.
@@ -547,18 +565,7 @@ impl SwitchRows {
                 let (s0, sc, sd) = law_switch_affine(&el.law, k);
                 let r = el.sw0 + k;
                 s.g0[r] = s0;
-                for &(i, v) in &g.cx.pairs {
-                    s.gx[i * m + r] += sc * v;
-                }
-                for &(i, v) in &g.cdx.pairs {
-                    s.gx[i * m + r] += sd * v;
-                }
-                for &(i, v) in &g.cu.pairs {
-                    s.gu[i * m + r] += sc * v;
-                }
-                for &(i, v) in &g.cdu.pairs {
-                    s.gu[i * m + r] += sd * v;
-                }
+                g.scatter(sc, sd, r, m, &mut s.gx, &mut s.gu);
             }
         }
         for r in 0..m {
@@ -938,19 +945,7 @@ impl Plant {
                     continue;
                 };
                 f.h[r] += w * f0;
-                let (wc, wd) = (w * fc, w * fd);
-                for &(i, v) in &g.cx.pairs {
-                    f.j[i * rows + r] += wc * v;
-                }
-                for &(i, v) in &g.cdx.pairs {
-                    f.j[i * rows + r] += wd * v;
-                }
-                for &(i, v) in &g.cu.pairs {
-                    f.g[i * rows + r] += wc * v;
-                }
-                for &(i, v) in &g.cdu.pairs {
-                    f.g[i * rows + r] += wd * v;
-                }
+                g.scatter(w * fc, w * fd, r, rows, &mut f.j, &mut f.g);
             }
         }
         f.side.clear();
