@@ -118,16 +118,7 @@ fn nl_road(
 ) -> R<NlRun> {
     let (values, lti, p) = plant(st, keep)?;
     let r = road::parse(spec)?;
-    let run = RoadRun {
-        grid: Grid {
-            dt: o.dt,
-            duration,
-            method: Method::Zoh,
-        },
-        speed,
-        seed: o.seed,
-        tracks: Tracks::Identical,
-    };
+    let run = road_run(o, speed, duration, Tracks::Identical);
     let oi = idx(&lti, outs)?;
     let res = crate::nonlinear::simulate_road(
         &st.model,

@@ -31,7 +31,7 @@ pub(super) fn bicycle(
     let outs = ["x", "theta", "x1", "x2", "body_acc", "pitch_acc"];
     let sym = step_resp(&l, &["y1", "y2"], STEP, &outs, 3.0, o.dt)?;
     let v_step = 10.0;
-    let (del, dh) = road_resp(
+    let (del, dh) = road_resp_heights(
         st,
         &values,
         &l,
@@ -172,7 +172,7 @@ pub(super) fn bicycle(
     let mut acc = Vec::new();
     for (&kmh, v) in BUMP_KMH.iter().zip(speeds) {
         let dur = (IRC_LENGTH + wb + 1.0) / v + 2.0;
-        let (r, _) = road_resp(
+        let r = road_resp(
             st,
             &values,
             &l,

@@ -263,7 +263,7 @@ pub(super) fn full(
     let mut pitch = Vec::new();
     for (&kmh, v) in BUMP_KMH.iter().zip(speeds) {
         let dur = (IRC_LENGTH + wb + 1.0) / v + 2.0;
-        let (r, _) = road_resp(
+        let r = road_resp(
             st,
             &values,
             &l,

@@ -72,7 +72,7 @@ pub(super) fn half(
         let (vk, lk) = st.at(&[("kR", kr)])?;
         let s = info(&lk, &["y1"], STEP, "phi")?;
         let roll_f = st.mode_of(&[("kR", kr)], "phi")?.0;
-        let (r, _) = road_resp(
+        let r = road_resp(
             st,
             &vk,
             &lk,
@@ -127,7 +127,7 @@ pub(super) fn half(
         ("coherent", Tracks::Coherent),
         ("independent", Tracks::Independent),
     ] {
-        let (r, _) = road_resp(
+        let r = road_resp(
             st,
             &values,
             &l,

@@ -645,6 +645,21 @@ fn step_resp(
     .map_err(ReportError::from)
 }
 
+/// The report's run over a road: its time step and seed, the exact ZOH.
+fn road_run(o: &ReportOptions, speed: f64, duration: f64, tracks: Tracks) -> RoadRun {
+    RoadRun {
+        grid: Grid {
+            dt: o.dt,
+            duration,
+            method: Method::Zoh,
+        },
+        speed,
+        seed: o.seed,
+        tracks,
+    }
+}
+
+/// The response of outputs `outs` to the road `spec` at `speed`.
 #[allow(clippy::too_many_arguments)]
 fn road_resp(
     st: &Study,
@@ -656,26 +671,38 @@ fn road_resp(
     tracks: Tracks,
     outs: &[&str],
     o: &ReportOptions,
+) -> R<Response> {
+    let r = road::parse(spec)?;
+    let run = road_run(o, speed, duration, tracks);
+    let oi = idx(lti, outs)?;
+    Ok(sim::simulate_road(
+        &crate::placement(&st.model, values),
+        lti,
+        &r,
+        &oi,
+        &run,
+    )?)
+}
+
+/// As [`road_resp`], with the road heights under each input (for the figures).
+#[allow(clippy::too_many_arguments)]
+fn road_resp_heights(
+    st: &Study,
+    values: &[f64],
+    lti: &Lti,
+    spec: &str,
+    speed: f64,
+    duration: f64,
+    tracks: Tracks,
+    outs: &[&str],
+    o: &ReportOptions,
 ) -> R<(Response, Response)> {
     let r = road::parse(spec)?;
-    let run = RoadRun {
-        grid: Grid {
-            dt: o.dt,
-            duration,
-            method: Method::Zoh,
-        },
-        speed,
-        seed: o.seed,
-        tracks,
-    };
+    let run = road_run(o, speed, duration, tracks);
     let oi = idx(lti, outs)?;
-    let resp = sim::simulate_road(&crate::placement(&st.model, values), lti, &r, &oi, &run)?;
-    let h = sim::road_heights(
-        &crate::placement(&st.model, values),
-        &crate::road_names(&st.model),
-        &r,
-        &run,
-    )?;
+    let place = crate::placement(&st.model, values);
+    let resp = sim::simulate_road(&place, lti, &r, &oi, &run)?;
+    let h = sim::road_heights(&place, &crate::road_names(&st.model), &r, &run)?;
     Ok((resp, h))
 }
 
@@ -771,7 +798,7 @@ fn run_cases(
     cases
         .iter()
         .map(|c| {
-            road_resp(
+            road_resp_heights(
                 st, &values, &l, c.spec, c.speed, c.duration, c.tracks, &outs, o,
             )
         })

@@ -200,7 +200,7 @@ pub(super) fn quarter(
     for ms in &ms_v {
         for mu in &mu_v {
             let (v, l) = st.at(&[("ms", *ms), ("mu", *mu)])?;
-            let (r, _) = road_resp(
+            let r = road_resp(
                 st,
                 &v,
                 &l,
@@ -311,7 +311,7 @@ pub(super) fn quarter(
         .iter()
         .map(|ms| {
             let (v, l) = st.at(&[("ms", *ms)])?;
-            let (r, _) = road_resp(
+            let r = road_resp(
                 st,
                 &v,
                 &l,
@@ -363,7 +363,7 @@ pub(super) fn quarter(
         .iter()
         .map(|mu| {
             let (v, l) = st.at(&[("mu", *mu)])?;
-            let (r, _) = road_resp(
+            let r = road_resp(
                 st,
                 &v,
                 &l,
@@ -381,7 +381,7 @@ pub(super) fn quarter(
         .iter()
         .map(|mu| {
             let (v, l) = st.at(&[("mu", *mu)])?;
-            let (r, _) = road_resp(
+            let r = road_resp(
                 st,
                 &v,
                 &l,
@@ -466,7 +466,7 @@ pub(super) fn quarter(
             let sx = info(&l, &["y"], STEP, "xs")?;
             let sa = info(&l, &["y"], STEP, "body_acc")?;
             let str_ = info(&l, &["y"], STEP, "travel")?;
-            let (rr, _) = road_resp(
+            let rr = road_resp(
                 st,
                 &values,
                 &l,
@@ -691,7 +691,7 @@ pub(super) fn quarter(
     let cls: Vec<f64> = classes
         .iter()
         .map(|c| {
-            let (r, _) = road_resp(
+            let r = road_resp(
                 st,
                 &values,
                 &l,
@@ -735,8 +735,7 @@ pub(super) fn quarter(
         Tracks::Identical,
         &["xs", "xu"],
         o,
-    )?
-    .0;
+    )?;
     let long = road_resp(
         st,
         &values,
@@ -747,8 +746,7 @@ pub(super) fn quarter(
         Tracks::Identical,
         &["xs", "xu"],
         o,
-    )?
-    .0;
+    )?;
     let (rs, rl) = (
         peak(&short, "xs") / peak(&short, "xu"),
         peak(&long, "xs") / peak(&long, "xu"),
@@ -780,7 +778,7 @@ pub(super) fn quarter(
     };
     let (d_xs, d_acc) = (change("xs")?, change("body_acc")?);
     let (vtd, _) = qtd.at(&[])?;
-    let (rq, _) = road_resp(
+    let rq = road_resp(
         st,
         &values,
         &l,
@@ -791,7 +789,7 @@ pub(super) fn quarter(
         &["body_acc", "tyre_force"],
         o,
     )?;
-    let (rt, _) = road_resp(
+    let rt = road_resp(
         qtd,
         &vtd,
         &ltd,
