@@ -1,20 +1,12 @@
 //! Tests of `sprung_ride::comfort` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-#![allow(unused_imports)]
-
 use analysis::comfort::*;
-use analysis::frf::{element_probe, probe, FreqError, Probe, C64};
-use analysis::lti::Lti;
 use analysis::present::*;
 use analysis::road::parse;
-use analysis::road::{RoadSpec, Tracks};
-use analysis::sim::{simulate_road, Grid, Method, RoadRun};
-use analysis::spectral::{grid, output_spectra, RandomRoad, POINTS_PER_DECADE};
+use analysis::road::Tracks;
 use analysis::{vehicle::Vehicle, FromEvaluated};
-use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
-use std::fmt;
 
 fn eval(name: &str) -> Vehicle {
     let path = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));

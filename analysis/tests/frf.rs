@@ -1,16 +1,11 @@
 //! Tests of `sprung_ride::frf` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-#![allow(unused_imports)]
-
 use analysis::figures::{bode_svg, Curve};
 use analysis::frf::*;
-use analysis::present::*;
 use analysis::{vehicle::Vehicle, FromEvaluated};
 use approx::assert_relative_eq;
-use nalgebra::{Complex, DMatrix, DVector};
 use std::f64::consts::PI;
-use std::fmt;
 use std::path::Path;
 
 fn eval(name: &str) -> Vehicle {

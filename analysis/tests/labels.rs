@@ -1,8 +1,6 @@
 //! Tests of `sprung_ride::labels` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-#![allow(unused_imports)]
-
 use analysis::labels::*;
 use analysis::{vehicle::Vehicle, FromEvaluated};
 

@@ -1,12 +1,10 @@
 //! Tests of `sprung_lti::lti` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-#![allow(unused_imports)]
-
 use analysis::lti::*;
-use analysis::{vehicle::Vehicle, FromEvaluated};
+use analysis::FromEvaluated;
 use approx::assert_relative_eq;
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{DMatrix, DVector};
 
 fn qcm() -> codegen::Evaluated {
     let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/qcm.sprung");

@@ -1,11 +1,7 @@
 //! Tests of `sprung_ride::modes` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-#![allow(unused_imports)]
-
-use analysis::labels::{coord_labels, mode_label, CoordLabel};
 use analysis::modes::*;
-use analysis::present::*;
 use nalgebra::{Complex, DMatrix, DVector};
 use std::f64::consts::PI;
 type CVec = nalgebra::DVector<Complex<f64>>;

@@ -1,16 +1,12 @@
 //! Tests of `sprung_lti::sim` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-#![allow(unused_imports)]
-
 use analysis::lti::{Lti, LtiError};
 use analysis::present::*;
 use analysis::road;
-use analysis::road::{Placement, Realise, RoadError, RoadSpec, Tracks};
 use analysis::sim::*;
-use analysis::{vehicle::Vehicle, FromEvaluated};
-use nalgebra::{DMatrix, DVector};
-use std::sync::{Arc, Mutex};
+use analysis::FromEvaluated;
+use nalgebra::DMatrix;
 
 fn load(name: &str, set: &[(String, f64)]) -> codegen::Evaluated {
     let p = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));

@@ -1,17 +1,13 @@
 //! Tests of `sprung_ride::spectral` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-#![allow(unused_imports)]
-
 use analysis::frf::probe;
-use analysis::frf::{excitation, responses, FreqError, Probe, C64};
+use analysis::frf::Probe;
 use analysis::road::{parse, Realise};
-use analysis::road::{Placement, RoadSpec, Shape, Side, Tracks, N0};
+use analysis::road::{Shape, Tracks};
 use analysis::sim::{simulate, Grid, Method};
 use analysis::spectral::*;
 use analysis::{vehicle::Vehicle, FromEvaluated};
-use nalgebra::DMatrix;
-use std::f64::consts::PI;
 
 fn eval(name: &str) -> Vehicle {
     let path = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));

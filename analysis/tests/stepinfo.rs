@@ -1,15 +1,10 @@
 //! Tests of `sprung_lti::stepinfo` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-#![allow(unused_imports)]
-
 use analysis::lti::tf;
-use analysis::lti::{Lti, LtiError};
-use analysis::present::*;
+use analysis::lti::Lti;
 use analysis::stepinfo::*;
-use analysis::{vehicle::Vehicle, FromEvaluated};
-use nalgebra::{DMatrix, DVector};
-use std::fmt;
+use analysis::FromEvaluated;
 
 /// Rounds to 4 significant digits.
 fn sig4(v: f64) -> String {

@@ -1,16 +1,12 @@
 //! Tests of `sprung_ride::sweep` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-#![allow(unused_imports)]
-
 use analysis::lti::Lti;
 use analysis::present::*;
-use analysis::road::{Placement, RoadSpec};
 use analysis::sim::{simulate_road, RoadRun};
-use analysis::stepinfo::{fmt_g, stepinfo, Metric, StepOptions};
+use analysis::stepinfo::{stepinfo, Metric, StepOptions};
 use analysis::sweep::*;
-use analysis::{vehicle::Vehicle, FromEvaluated};
-use rayon::prelude::*;
+use analysis::FromEvaluated;
 
 fn model(name: &str) -> model_dsl::Model {
     let p = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
