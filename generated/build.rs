@@ -58,10 +58,16 @@ fn run() -> Result<(), Box<dyn Error>> {
     index.sort();
     write_if_changed(&out.join("models.rs"), &index_text(&index))?;
     if std::env::var_os("CARGO_FEATURE_FIXTURES").is_some() {
-        let fixtures: Vec<PathBuf> = ["clash", "coupled", "free", "nonlinear-coupled"]
-            .iter()
-            .map(|name| manifest.join(format!("fixtures/{name}.sprung")))
-            .collect();
+        let fixtures: Vec<PathBuf> = [
+            "clash",
+            "coupled",
+            "free",
+            "nonlinear-bicycle",
+            "nonlinear-coupled",
+        ]
+        .iter()
+        .map(|name| manifest.join(format!("fixtures/{name}.sprung")))
+        .collect();
         let written = sprung_build::Config::new()
             .out_dir(out.join("fixtures"))
             .write(&fixtures)?;

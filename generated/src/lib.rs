@@ -53,8 +53,9 @@
 //! Both are off by default, so that a firmware crate gets the models and nothing else.
 //! - `sources`: `SOURCES`, the emitted text of every module as `(module name, source)`
 //!   sorted by name (about 1 MB of text), for tests that compare emissions.
-//! - `fixtures`: also compiles four test models of `fixtures/` (a coupled mass matrix,
-//!   clashing names, the smallest shapes, every nonlinear law), for the workspace tests only.
+//! - `fixtures`: also compiles five test models of `fixtures/` (a coupled mass matrix,
+//!   clashing names, the smallest shapes, every nonlinear law, a nonlinear bicycle whose
+//!   corners are lanes), for the workspace tests only.
 //!
 //! ```
 //! use generated::fcm;
@@ -109,6 +110,19 @@ pub mod fixture_free {
     ::core::include!(::core::concat!(
         ::core::env!("OUT_DIR"),
         "/fixtures/free.rs"
+    ));
+}
+
+/// Test fixture (feature `fixtures`): `fixtures/nonlinear-bicycle.sprung`, a nonlinear
+/// bicycle car written corner by corner, whose two corners the emitted derivative computes
+/// as two lanes while its tyres (damped in front, undamped at the rear) stay rows of their
+/// own.
+#[cfg(feature = "fixtures")]
+#[doc(hidden)]
+pub mod fixture_nonlinear_bicycle {
+    ::core::include!(::core::concat!(
+        ::core::env!("OUT_DIR"),
+        "/fixtures/nonlinear_bicycle.rs"
     ));
 }
 

@@ -201,7 +201,11 @@ fn new_body(plan: &Plan, p: Prec) -> TokenStream {
         })
         .collect();
     if let Some(nl) = &plan.nl {
-        fields_init.extend(super::nonlinear::fields_init(nl));
+        let lanes = lanes_of(plan, p);
+        if let Some(l) = &lanes {
+            body.extend(super::lanes::init(l, nl, p));
+        }
+        fields_init.extend(super::nonlinear::fields_init(nl, lanes.is_some()));
     }
     let arg = &l.arg;
     body.extend(quote! {
@@ -355,7 +359,10 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
         .as_ref()
         .and_then(|nl| nl.ef.as_ref().map(|ef| (nl, ef)));
     if let Some((nl, ef)) = ef_form {
-        let (lets, erows) = super::nonlinear::ef_rows(nl, ef, n, p);
+        let (lets, erows) = match lanes_of(plan, p) {
+            Some(l) => (l.lets, l.rows),
+            None => super::nonlinear::ef_rows(nl, ef, n, p),
+        };
         let first_actuator = 2 * n + plan.nr + plan.nv;
         rows = vec![Vec::new(); n];
         for (k, &(i, j)) in plan.xnz.iter().enumerate() {
@@ -696,11 +703,30 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
     }
 }
 
+/// The lanes of a nonlinear model in element form (see `lanes.rs`), if it has rows of one
+/// shape.
+fn lanes_of(plan: &Plan, p: Prec) -> Option<super::lanes::Lanes> {
+    let nl = plan.nl.as_ref()?;
+    let ef = nl.ef.as_ref()?;
+    super::lanes::plan(nl, ef, plan.n, p)
+}
+
 /// `t0 + t1 + ...` as a balanced tree of additions, `(t0 + t1) + (t2 + t3)`.
 fn balanced(terms: &[TokenStream]) -> TokenStream {
     match terms {
         [] => quote!(0.0),
-        [t] => t.clone(),
+        // A parenthesised sum alone needs no parentheses.
+        [t] => {
+            let mut it = t.clone().into_iter();
+            match (it.next(), it.next()) {
+                (Some(proc_macro2::TokenTree::Group(g)), None)
+                    if g.delimiter() == proc_macro2::Delimiter::Parenthesis =>
+                {
+                    g.stream()
+                }
+                _ => t.clone(),
+            }
+        }
         [a, b] => quote!(#a + #b),
         _ => {
             let (l, r) = terms.split_at(terms.len().div_ceil(2));
@@ -783,24 +809,45 @@ fn nl_tokens(plan: &Plan, p: Prec, sums: &TokenStream) -> NlTokens {
         /// Static loads of the `load` outputs (N), in output order.
         y0: [Real; #n_y0],
     };
+    let lanes = lanes_of(plan, p);
     let fields = match &nl.ef {
         Some(ef) => {
             let n_ef = int(ef.n_ef);
+            let lane_field = match &lanes {
+                Some(l) => {
+                    let (w, k) = (int(l.width), int(l.arrays.len()));
+                    quote! {
+                        /// The constants of the element form's rows that share a shape (see [`Model::derivative`]), gathered in lane order: each row is one lane.
+                        lanes: [[Real; #w]; #k],
+                    }
+                }
+                None => quote!(),
+            };
             quote! {
                 #fields
                 /// The element form of the derivative, row by row of the elements: each row's summed stiffness and damping, then `M^-1 J^T` of every row.
                 ef: [Real; #n_ef],
+                #lane_field
             }
         }
         None => fields,
     };
     let derivative_doc = docs("For this nonlinear model: `x' = A x + B u + sum_e w_e delta_e`, the corrections of [`Model::corrections`] along their rows (see [`Model`]).");
+    let derivative_doc = match &lanes {
+        Some(l) => {
+            let more = docs(&format!("The rows of one shape (a car's corners, its tyres) are computed side by side, {} lanes of a loop, from the constants of `lanes`: the same forces, in vectors.", l.width));
+            quote!(#derivative_doc #blank #more #[allow(clippy::needless_range_loop)])
+        }
+        None => derivative_doc,
+    };
     let outputs_doc = docs("For this nonlinear model: `y = C x + D u + sum_e dy_e delta_e + y0`, the static loads `y0` of the `load` outputs included (see [`Model`]).");
     let (derivative_doc, outputs_doc) =
         (quote!(#blank #derivative_doc), quote!(#blank #outputs_doc));
     let new_doc = docs("For this nonlinear model also: `InvalidLaw` for a stop with a negative gap or stiffness, `InvalidGravity` for a gravitational acceleration that is not positive, `NoEquilibrium` when the static equilibrium `K q0 = g * gravity` (the static loads) has no unique solution.");
     let new_doc = quote!(#blank #new_doc);
-    let derivative_bind = if has && nl.ef.is_some() {
+    let derivative_bind = if lanes.as_ref().is_some_and(|l| !l.needs_corrections) {
+        quote!(#sums)
+    } else if has && nl.ef.is_some() {
         quote! {
             let f = self.corrections(x, u);
             #sums

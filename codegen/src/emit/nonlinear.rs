@@ -515,6 +515,7 @@ pub(super) fn plan(
         "y0",
         "gravity",
         "ef",
+        "lanes",
     ] {
         locals.insert(k, names.fresh(k));
     }
@@ -922,8 +923,12 @@ pub(super) fn new_body(
 }
 
 /// The fields' initialisers of `Model { .. }`.
-pub(super) fn fields_init(nl: &NlPlan) -> Vec<TokenStream> {
-    let ef: &[&str] = if nl.ef.is_some() { &["ef"] } else { &[] };
+pub(super) fn fields_init(nl: &NlPlan, lanes: bool) -> Vec<TokenStream> {
+    let ef: &[&str] = match (nl.ef.is_some(), lanes) {
+        (true, true) => &["ef", "lanes"],
+        (true, false) => &["ef"],
+        _ => &[],
+    };
     ["jac", "law", "w", "dy", "y0"]
         .into_iter()
         .chain(ef.iter().copied())
@@ -1037,14 +1042,28 @@ pub(super) fn ef_rows(
     n: usize,
     p: Prec,
 ) -> (TokenStream, Vec<Vec<TokenStream>>) {
-    let (x, u, j, e) = (ident("x"), ident("u"), ident("j"), ident("ef"));
+    let (j, e) = (ident("j"), ident("ef"));
     let mut lets = TokenStream::new();
     if !nl.jac.is_empty() {
         lets.extend(quote!(let #j = &self.jac;));
     }
     lets.extend(quote!(let #e = &self.ef;));
+    let (body, rows) = ef_rows_of(n, ef, p, &|_| true);
+    lets.extend(body);
+    (lets, rows)
+}
+
+/// [`ef_rows`] of the rows `keep` accepts, without binding `j` and `ef`.
+pub(super) fn ef_rows_of(
+    n: usize,
+    ef: &EfPlan,
+    p: Prec,
+    keep: &dyn Fn(usize) -> bool,
+) -> (TokenStream, Vec<Vec<TokenStream>>) {
+    let (x, u, j, e) = (ident("x"), ident("u"), ident("j"), ident("ef"));
+    let mut lets = TokenStream::new();
     let mut rows: Vec<Vec<TokenStream>> = vec![Vec::new(); n];
-    for (gi, g) in ef.groups.iter().enumerate() {
+    for (gi, g) in ef.groups.iter().enumerate().filter(|(gi, _)| keep(*gi)) {
         let c = quote::format_ident!("c{}", gi);
         let cd = quote::format_ident!("cd{}", gi);
         let pg = quote::format_ident!("p{}", gi);

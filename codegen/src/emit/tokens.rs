@@ -369,3 +369,76 @@ mod tests {
         assert_eq!(d.matches("doc").count(), 3, "{d}");
     }
 }
+
+/// One signed term of a sum and the depth (in dependent floating-point operations) at
+/// which its value is ready: `0` for a state or an input, `1` for a product of one.
+#[derive(Clone, Debug)]
+pub(super) struct Term {
+    pub(super) neg: bool,
+    pub(super) depth: u32,
+    pub(super) tokens: TokenStream,
+    /// Whether `tokens` is a sum (then it is parenthesised as an operand).
+    compound: bool,
+}
+
+impl Term {
+    /// A term that is not a sum: a variable, a literal, a product, a call.
+    pub(super) fn leaf(neg: bool, depth: u32, tokens: TokenStream) -> Term {
+        Term {
+            neg,
+            depth,
+            tokens,
+            compound: false,
+        }
+    }
+
+    fn operand(&self) -> TokenStream {
+        let t = &self.tokens;
+        if self.compound {
+            quote!((#t))
+        } else {
+            t.clone()
+        }
+    }
+}
+
+/// A signed sum written as the tree of additions whose result is ready earliest: the two
+/// terms ready first are added first, again and again (Huffman's rule on depths; ties in
+/// the order given, so the output is deterministic). The derivative's stages are bound
+/// by the latency of their chains, not by the count of operations: `(x3 - x0) + (j0 x1 +
+/// j1 x2)` is ready two additions before `-x0 + j0 x1 + j1 x2 + x3`. `None` for no terms.
+pub(super) fn sum_tree(terms: Vec<Term>) -> Option<TokenStream> {
+    let mut live: Vec<(usize, Term)> = terms.into_iter().enumerate().collect();
+    let mut next = live.len();
+    while live.len() > 1 {
+        // The two earliest-ready terms, the first given first among equals.
+        live.sort_by_key(|(i, t)| (t.depth, *i));
+        let (_, a) = live.remove(0);
+        let (_, b) = live.remove(0);
+        // A negative term goes to the right of a positive one: `b - a`, not `-a + b`.
+        let (a, b) = if a.neg && !b.neg { (b, a) } else { (a, b) };
+        let (x, y) = (a.operand(), b.operand());
+        let tokens = match (a.neg, b.neg) {
+            (false, false) | (true, true) => quote!(#x + #y),
+            _ => quote!(#x - #y),
+        };
+        live.push((
+            next,
+            Term {
+                neg: a.neg,
+                depth: a.depth.max(b.depth) + 1,
+                tokens,
+                compound: true,
+            },
+        ));
+        next += 1;
+    }
+    live.pop().map(|(_, t)| {
+        if t.neg {
+            let o = t.operand();
+            quote!(-#o)
+        } else {
+            t.tokens
+        }
+    })
+}

@@ -179,6 +179,12 @@ check_nonlinear!(
     60
 );
 check_nonlinear!(
+    emitted_bicycle_nonlinear_matches_the_runtime_semantics,
+    fixture_nonlinear_bicycle,
+    root().join("generated/fixtures/nonlinear-bicycle.sprung"),
+    60
+);
+check_nonlinear!(
     emitted_coupled_nonlinear_matches_the_runtime_semantics,
     fixture_nonlinear_coupled,
     root().join("generated/fixtures/nonlinear-coupled.sprung"),

@@ -418,6 +418,13 @@ check_model!(
     crate::common::root().join("generated/fixtures/coupled.sprung"),
     "coupled.sprung"
 );
+// A nonlinear bicycle written corner by corner: its corners are lanes, its tyres are not.
+check_model!(
+    generated_fixture_nonlinear_bicycle,
+    fixture_nonlinear_bicycle,
+    crate::common::root().join("generated/fixtures/nonlinear-bicycle.sprung"),
+    "nonlinear-bicycle.sprung"
+);
 // Every nonlinear law through the emitted Cholesky solve and road velocities.
 check_model!(
     generated_fixture_nonlinear_coupled,

@@ -1,0 +1,668 @@
+//! Lanes: the element form's rows that have the same shape (a car's four corners, its
+//! four tyres) computed side by side, lane `l` of a loop over `0..LANES`.
+//!
+//! A nonlinear model's RK4 step is bound by the latency of its four dependent stages, not
+//! by its count of operations. Written lane by lane, with each row's constants gathered
+//! in lane order once in `Model::new` (the field `lanes`), the compressions, the forces
+//! and the accelerations of the wheels become operations on whole vectors, and the sums
+//! are trees whose result is ready earliest ([`sum_tree`]). On the full car this made the
+//! emitted RK4 step 12 % faster than the same rows written one by one (measured with
+//! `target-cpu=native`, see BENCHMARKS.md); the rows one by one with the same trees were
+//! slower, so rows outside lanes keep their form.
+//!
+//! Rows are lanes of one set when they have the same stiffness and damping terms, the
+//! same laws in the same order (a table has knots of its own: never in a lane), and
+//! compression terms over the same columns (the same coefficient, or one per lane) or
+//! over a run of consecutive columns (a wheel's own coordinate, its own road). A
+//! coordinate that every lane of a set drives (the body's heave, roll and pitch) sums the
+//! lanes; a run of consecutive coordinates driven lane by lane (the wheels) is itself
+//! computed in a loop. Everything else is written as before, so a model without two rows
+//! of one shape has the same code as without this module.
+
+use std::collections::BTreeMap;
+
+use model_dsl::Rational;
+use proc_macro2::{Ident, TokenStream};
+use quote::{format_ident, quote};
+
+use super::api::{self, ident};
+use super::nonlinear::{Coef, EfPlan, NlElem, NlPlan};
+use super::tokens::{int, sum_tree, Prec, Term};
+use crate::lagrange::NlLaw;
+
+/// Where an entry of a lane array comes from in `Model::new`.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) enum Src {
+    /// `jac[k]`.
+    Jac(usize),
+    /// `law[k]`.
+    Law(usize),
+    /// `ef[k]`.
+    Ef(usize),
+    /// An exact constant.
+    Lit(Rational),
+    /// No contribution in this lane.
+    Zero,
+}
+
+/// The lanes of one model: their width, and the arrays of `Model::lanes`.
+#[derive(Clone, Debug)]
+pub(super) struct Lanes {
+    pub(super) width: usize,
+    pub(super) arrays: Vec<Vec<Src>>,
+    /// The derivative's bindings: the rows outside lanes, the lane loops.
+    pub(super) lets: TokenStream,
+    /// Per coordinate, the terms of its acceleration.
+    pub(super) rows: Vec<Vec<TokenStream>>,
+    /// Whether a row outside the lanes reads `Model::corrections`.
+    pub(super) needs_corrections: bool,
+}
+
+/// The shape of a law, what lanes must share.
+#[derive(Clone, Debug, PartialEq)]
+enum Kind {
+    LiftOff { damped: bool },
+    Stop { compression: bool },
+    Asymmetric,
+}
+
+fn kind(law: &NlLaw) -> Option<Kind> {
+    match law {
+        NlLaw::LiftOff { d, .. } => Some(Kind::LiftOff {
+            damped: !d.is_zero(),
+        }),
+        NlLaw::Stop { compression, .. } => Some(Kind::Stop {
+            compression: *compression,
+        }),
+        NlLaw::Asymmetric { .. } => Some(Kind::Asymmetric),
+        NlLaw::Table { .. } => None,
+    }
+}
+
+/// What rows of one set must share (`None`: a row that is never a lane).
+type Signature = (bool, bool, Vec<Kind>, [usize; 4], usize);
+
+fn signature(ef: &EfPlan, elems: &[NlElem], g: usize) -> Option<Signature> {
+    let gr = &ef.groups[g];
+    let kinds = gr
+        .nl
+        .iter()
+        .map(|&e| kind(&elems[e].law))
+        .collect::<Option<Vec<_>>>()?;
+    Some((
+        gr.at_k.is_some(),
+        gr.at_c.is_some(),
+        kinds,
+        [gr.cx.len(), gr.cu.len(), gr.cdx.len(), gr.cdu.len()],
+        gr.w.len(),
+    ))
+}
+
+/// The column of one term across the lanes.
+#[derive(Clone, Debug)]
+enum Col {
+    Shared(usize),
+    /// Lane `l` reads column `c0 + l`.
+    Run(usize),
+}
+
+/// The coefficient of one term across the lanes.
+#[derive(Clone, Debug)]
+enum LCoef {
+    /// `+1` or `-1` (negated) in every lane.
+    Unit(bool),
+    /// Lane array `k`.
+    Slot(usize),
+}
+
+/// A set of lanes being built: its rows and the arrays it adds.
+struct Builder {
+    width: usize,
+    arrays: Vec<Vec<Src>>,
+}
+
+impl Builder {
+    fn slot(&mut self, v: Vec<Src>) -> usize {
+        if let Some(k) = self.arrays.iter().position(|a| *a == v) {
+            return k;
+        }
+        self.arrays.push(v);
+        self.arrays.len() - 1
+    }
+
+    /// One term list (`cx`, `cu`, ...) of the rows of a set, lane by lane.
+    fn terms(&mut self, lists: &[&[(usize, Coef)]]) -> Option<Vec<(Col, LCoef)>> {
+        let len = lists[0].len();
+        let mut out = Vec::with_capacity(len);
+        for t in 0..len {
+            let cols: Vec<usize> = lists.iter().map(|l| l[t].0).collect();
+            let col = if cols.iter().all(|&c| c == cols[0]) {
+                Col::Shared(cols[0])
+            } else if cols.iter().enumerate().all(|(l, &c)| c == cols[0] + l) {
+                Col::Run(cols[0])
+            } else {
+                return None;
+            };
+            let coefs: Vec<&Coef> = lists.iter().map(|l| &l[t].1).collect();
+            let unit = |r: Rational| coefs.iter().all(|c| **c == Coef::Const(r));
+            let coef = if unit(Rational::ONE) {
+                LCoef::Unit(false)
+            } else if unit(Rational::int(-1)) {
+                LCoef::Unit(true)
+            } else {
+                let v = coefs
+                    .iter()
+                    .map(|c| match c {
+                        Coef::Const(r) => Src::Lit(*r),
+                        Coef::Stored(k) => Src::Jac(*k),
+                    })
+                    .collect();
+                LCoef::Slot(self.slot(v))
+            };
+            out.push((col, coef));
+        }
+        Some(out)
+    }
+}
+
+/// One set of lanes: its rows (groups) in lane order and its terms.
+struct Set {
+    groups: Vec<usize>,
+    c: Vec<(Col, LCoef)>,
+    cd: Vec<(Col, LCoef)>,
+    /// `c` over the state then the inputs: how many of `c` are over the state.
+    c_state: usize,
+    cd_state: usize,
+    k: Option<usize>,
+    d: Option<usize>,
+    /// Per law of the row: its shape and the slots of its constants.
+    laws: Vec<(Kind, Vec<usize>)>,
+}
+
+/// The lanes of a nonlinear model in element form, or `None` when no two rows share a
+/// shape (then the rows are written one by one).
+pub(super) fn plan(nl: &NlPlan, ef: &EfPlan, n: usize, p: Prec) -> Option<Lanes> {
+    let elems = &nl.elems;
+    // Rows by shape, in the order of their first row.
+    let mut classes: Vec<(Signature, Vec<usize>)> = Vec::new();
+    for g in 0..ef.groups.len() {
+        if let Some(s) = signature(ef, elems, g) {
+            match classes.iter_mut().find(|(t, _)| *t == s) {
+                Some((_, v)) => v.push(g),
+                None => classes.push((s, vec![g])),
+            }
+        }
+    }
+    let most = classes.iter().map(|(_, v)| v.len()).max().unwrap_or(0);
+    let width = if most >= 4 {
+        4
+    } else if most >= 2 {
+        2
+    } else {
+        return None;
+    };
+    let mut b = Builder {
+        width,
+        arrays: Vec::new(),
+    };
+    let mut sets: Vec<Set> = Vec::new();
+    for (_, members) in &classes {
+        for chunk in members.chunks_exact(width) {
+            let grs: Vec<_> = chunk.iter().map(|&g| &ef.groups[g]).collect();
+            let mut cat = |a: fn(&super::nonlinear::EfGroup) -> &[(usize, Coef)],
+                           u: fn(&super::nonlinear::EfGroup) -> &[(usize, Coef)]|
+             -> Option<(Vec<(Col, LCoef)>, usize)> {
+                let xs: Vec<&[(usize, Coef)]> = grs.iter().map(|g| a(g)).collect();
+                let us: Vec<&[(usize, Coef)]> = grs.iter().map(|g| u(g)).collect();
+                let mut t = b.terms(&xs)?;
+                let nx = t.len();
+                t.extend(b.terms(&us)?);
+                Some((t, nx))
+            };
+            let Some((c, c_state)) = cat(|g| &g.cx, |g| &g.cu) else {
+                continue;
+            };
+            let Some((cd, cd_state)) = cat(|g| &g.cdx, |g| &g.cdu) else {
+                continue;
+            };
+            let k = grs[0]
+                .at_k
+                .map(|_| b.slot(grs.iter().map(|g| Src::Ef(g.at_k.unwrap_or(0))).collect()));
+            let d = grs[0]
+                .at_c
+                .map(|_| b.slot(grs.iter().map(|g| Src::Ef(g.at_c.unwrap_or(0))).collect()));
+            let mut laws = Vec::new();
+            for m in 0..grs[0].nl.len() {
+                let es: Vec<&NlElem> = grs.iter().map(|g| &elems[g.nl[m]]).collect();
+                let Some(kd) = kind(&es[0].law) else {
+                    continue;
+                };
+                let count = match kd {
+                    Kind::LiftOff { damped: true } => 3,
+                    Kind::LiftOff { damped: false } | Kind::Stop { .. } => 2,
+                    Kind::Asymmetric => 1,
+                };
+                let slots = (0..count)
+                    .map(|i| b.slot(es.iter().map(|e| Src::Law(e.law_at + i)).collect()))
+                    .collect();
+                laws.push((kd, slots));
+            }
+            sets.push(Set {
+                groups: chunk.to_vec(),
+                c,
+                cd,
+                c_state,
+                cd_state,
+                k,
+                d,
+                laws,
+            });
+        }
+    }
+    if sets.is_empty() {
+        return None;
+    }
+    Some(emit(ef, n, p, b, &sets))
+}
+
+/// Who drives a coordinate: lane `l` of set `s`, or row `g` outside the lanes; `k` the
+/// weight's index in `ef`.
+#[derive(Clone, Copy, Debug)]
+enum From {
+    Lane { s: usize, l: usize, k: usize },
+    Row { g: usize, k: usize },
+}
+
+fn emit(ef: &EfPlan, n: usize, p: Prec, mut b: Builder, sets: &[Set]) -> Lanes {
+    let width = b.width;
+    let (x, u, e, ln, l) = (ident("x"), ident("u"), ident("ef"), ident("ln"), ident("l"));
+    let ramp = ident(api::RAMP);
+    let in_lane: BTreeMap<usize, (usize, usize)> = sets
+        .iter()
+        .enumerate()
+        .flat_map(|(s, set)| {
+            set.groups
+                .iter()
+                .enumerate()
+                .map(move |(l, &g)| (g, (s, l)))
+        })
+        .collect();
+    // The rows outside the lanes, as before.
+    let (mut lets, _) = super::nonlinear::ef_rows_of(n, ef, p, &|g| !in_lane.contains_key(&g));
+    let needs_corrections = ef
+        .groups
+        .iter()
+        .enumerate()
+        .any(|(g, gr)| !in_lane.contains_key(&g) && !gr.nl.is_empty());
+    let zero = p.lit(0.0);
+    let w_lit = int(width);
+    // A term of a compression in lane `l`.
+    let term = |(col, coef): &(Col, LCoef), v: &Ident| -> Term {
+        let at = match col {
+            Col::Shared(c) => {
+                let c = int(*c);
+                quote!(#v[#c])
+            }
+            Col::Run(0) => quote!(#v[#l]),
+            Col::Run(c) => {
+                let c = int(*c);
+                quote!(#v[#c + #l])
+            }
+        };
+        match coef {
+            LCoef::Unit(neg) => Term::leaf(*neg, 0, at),
+            LCoef::Slot(k) => {
+                let k = int(*k);
+                Term::leaf(false, 1, quote!(#ln[#k][#l] * #at))
+            }
+        }
+    };
+    let a = |k: usize| {
+        let k = int(k);
+        quote!(#ln[#k][#l])
+    };
+    // The forces of each set, lane by lane.
+    for (s, set) in sets.iter().enumerate() {
+        let pl = format_ident!("pl{}", s);
+        let reads_c = set.k.is_some()
+            || set
+                .laws
+                .iter()
+                .any(|(k, _)| matches!(k, Kind::LiftOff { .. } | Kind::Stop { .. }));
+        let reads_cd = set.d.is_some()
+            || set
+                .laws
+                .iter()
+                .any(|(k, _)| matches!(k, Kind::LiftOff { damped: true } | Kind::Asymmetric));
+        let mut body = TokenStream::new();
+        let stretch = |ts: &[(Col, LCoef)], nx: usize| {
+            let terms = ts
+                .iter()
+                .enumerate()
+                .map(|(i, t)| term(t, if i < nx { &x } else { &u }))
+                .collect();
+            sum_tree(terms).unwrap_or_else(|| zero.clone())
+        };
+        if reads_c {
+            let v = stretch(&set.c, set.c_state);
+            body.extend(quote!(let c = #v;));
+        }
+        if reads_cd {
+            let v = stretch(&set.cd, set.cd_state);
+            body.extend(quote!(let cd = #v;));
+        }
+        let mut terms = Vec::new();
+        if let Some(k) = set.k {
+            let k = a(k);
+            terms.push(Term::leaf(false, 1, quote!(#k * c)));
+        }
+        if let Some(d) = set.d {
+            let d = a(d);
+            terms.push(Term::leaf(false, 1, quote!(#d * cd)));
+        }
+        for (kd, slots) in &set.laws {
+            let t = match kd {
+                Kind::LiftOff { damped } => {
+                    let (f0, k) = (a(slots[0]), a(slots[1]));
+                    if *damped {
+                        let d = a(slots[2]);
+                        Term::leaf(false, 3, quote!(#ramp(-(#f0 + #k * c + #d * cd))))
+                    } else {
+                        Term::leaf(false, 3, quote!(#ramp(-(#f0 + #k * c))))
+                    }
+                }
+                Kind::Stop { compression } => {
+                    let (gap, k) = (a(slots[0]), a(slots[1]));
+                    if *compression {
+                        Term::leaf(false, 3, quote!(#k * #ramp(c - #gap)))
+                    } else {
+                        Term::leaf(true, 3, quote!(#k * #ramp(-c - #gap)))
+                    }
+                }
+                Kind::Asymmetric => {
+                    let h = a(slots[0]);
+                    Term::leaf(false, 3, quote!(#h * abs(cd)))
+                }
+            };
+            terms.push(t);
+        }
+        let v = sum_tree(terms).unwrap_or_else(|| zero.clone());
+        lets.extend(quote! {
+            let mut #pl = [#zero; #w_lit];
+            for #l in 0..#w_lit {
+                #body
+                #pl[#l] = #v;
+            }
+        });
+    }
+    // Who drives each coordinate.
+    let mut from: Vec<Vec<From>> = vec![Vec::new(); n];
+    for (g, gr) in ef.groups.iter().enumerate() {
+        for &(i, k) in &gr.w {
+            from[i].push(match in_lane.get(&g) {
+                Some(&(s, l)) => From::Lane { s, l, k },
+                None => From::Row { g, k },
+            });
+        }
+    }
+    let all_lanes = |s: usize, i: usize| {
+        (0..width).all(|l| {
+            from[i]
+                .iter()
+                .any(|f| matches!(f, From::Lane { s: t, l: m, .. } if *t == s && *m == l))
+        })
+    };
+    // Runs of coordinates driven lane by lane: set s aligned at r0 when its lane l drives
+    // r0 + l, and no set drives one of them with all its lanes.
+    let mut run_at: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+    let mut in_run = vec![false; n];
+    for (s, set) in sets.iter().enumerate() {
+        let g0 = set.groups[0];
+        for &(r0, _) in &ef.groups[g0].w {
+            if r0 + width > n || in_run[r0..r0 + width].iter().any(|v| *v) {
+                continue;
+            }
+            let aligned = |t: usize| {
+                (0..width).all(|l| {
+                    from[r0 + l]
+                        .iter()
+                        .any(|f| matches!(f, From::Lane { s: q, l: m, .. } if *q == t && *m == l))
+                })
+            };
+            let shared = (r0..r0 + width).any(|i| (0..sets.len()).any(|t| all_lanes(t, i)));
+            if aligned(s) && !shared {
+                let al: Vec<usize> = (0..sets.len()).filter(|&t| aligned(t)).collect();
+                in_run[r0..r0 + width].iter_mut().for_each(|v| *v = true);
+                run_at.insert(r0, al);
+            }
+        }
+    }
+    let mut rows: Vec<Vec<TokenStream>> = vec![Vec::new(); n];
+    for (&r0, aligned) in &run_at {
+        // Terms of the run: an aligned set's own lane, or a value with a weight per lane.
+        let mut terms: Vec<Term> = Vec::new();
+        for &s in aligned {
+            let v: Vec<Src> = (0..width)
+                .map(|l| {
+                    from[r0 + l]
+                        .iter()
+                        .find_map(|f| match f {
+                            From::Lane { s: q, l: m, k } if *q == s && *m == l => Some(Src::Ef(*k)),
+                            _ => None,
+                        })
+                        .unwrap_or(Src::Zero)
+                })
+                .collect();
+            let w = a(b.slot(v));
+            let pl = format_ident!("pl{}", s);
+            terms.push(Term::leaf(false, 1, quote!(#w * #pl[#l])));
+        }
+        // Values driving some lanes of the run: rows outside lanes, other lanes.
+        let mut values: Vec<(TokenStream, Vec<Src>)> = Vec::new();
+        for l in 0..width {
+            for f in &from[r0 + l] {
+                let (tok, k) = match *f {
+                    From::Lane { s, l: m, .. } if aligned.contains(&s) && m == l => continue,
+                    From::Lane { s, l: m, k } => {
+                        let pl = format_ident!("pl{}", s);
+                        let m = int(m);
+                        (quote!(#pl[#m]), k)
+                    }
+                    From::Row { g, k } => {
+                        let pg = format_ident!("p{}", g);
+                        (quote!(#pg), k)
+                    }
+                };
+                let key = tok.to_string();
+                match values.iter_mut().find(|(t, _)| t.to_string() == key) {
+                    Some((_, w)) => w[l] = Src::Ef(k),
+                    None => {
+                        let mut w = vec![Src::Zero; width];
+                        w[l] = Src::Ef(k);
+                        values.push((tok, w));
+                    }
+                }
+            }
+        }
+        for (tok, w) in values {
+            let w = a(b.slot(w));
+            terms.push(Term::leaf(false, 1, quote!(#w * #tok)));
+        }
+        let al = format_ident!("al{}", r0);
+        let v = sum_tree(terms).unwrap_or_else(|| zero.clone());
+        lets.extend(quote! {
+            let mut #al = [#zero; #w_lit];
+            for #l in 0..#w_lit {
+                #al[#l] = #v;
+            }
+        });
+        for m in 0..width {
+            let mm = int(m);
+            rows[r0 + m].push(quote!(#al[#mm]));
+        }
+    }
+    // The other coordinates: a set driving one with all its lanes sums them.
+    for i in (0..n).filter(|&i| !in_run[i]) {
+        let mut done = vec![false; sets.len()];
+        for f in &from[i] {
+            match *f {
+                From::Lane { s, .. } if all_lanes(s, i) => {
+                    if done[s] {
+                        continue;
+                    }
+                    done[s] = true;
+                    let v: Vec<Src> = (0..width)
+                        .map(|l| {
+                            from[i]
+                                .iter()
+                                .find_map(|f| match f {
+                                    From::Lane { s: q, l: m, k } if *q == s && *m == l => {
+                                        Some(Src::Ef(*k))
+                                    }
+                                    _ => None,
+                                })
+                                .unwrap_or(Src::Zero)
+                        })
+                        .collect();
+                    // One term: the lanes summed first (a horizontal sum of one vector),
+                    // then the rest of the row (measured: 12 % on the full car's step
+                    // against the lanes spread over the row's tree).
+                    let w = int(b.slot(v));
+                    let pl = format_ident!("pl{}", s);
+                    let lanes = (0..width)
+                        .map(|m| {
+                            let m = int(m);
+                            Term::leaf(false, 1, quote!(#ln[#w][#m] * #pl[#m]))
+                        })
+                        .collect();
+                    if let Some(t) = sum_tree(lanes) {
+                        rows[i].push(if width > 1 { quote!((#t)) } else { t });
+                    }
+                }
+                From::Lane { s, l: m, k } => {
+                    let (pl, m, k) = (format_ident!("pl{}", s), int(m), int(k));
+                    rows[i].push(quote!(#e[#k] * #pl[#m]));
+                }
+                From::Row { g, k } => {
+                    let (pg, k) = (format_ident!("p{}", g), int(k));
+                    rows[i].push(quote!(#e[#k] * #pg));
+                }
+            }
+        }
+    }
+    // Bind what the rows read.
+    let mut bind = TokenStream::new();
+    let body = quote!(#lets #(#(#rows)*)*);
+    for (name, field) in [("j", "jac"), ("ef", "ef"), ("ln", "lanes")] {
+        if reads(&body, name) {
+            let (v, f) = (ident(name), ident(field));
+            bind.extend(quote!(let #v = &self.#f;));
+        }
+    }
+    Lanes {
+        width,
+        arrays: b.arrays,
+        lets: quote!(#bind #lets),
+        rows,
+        needs_corrections,
+    }
+}
+
+/// Whether `tokens` read the identifier `name`.
+fn reads(tokens: &TokenStream, name: &str) -> bool {
+    tokens.clone().into_iter().any(|t| match t {
+        proc_macro2::TokenTree::Ident(i) => i == name,
+        proc_macro2::TokenTree::Group(g) => reads(&g.stream(), name),
+        _ => false,
+    })
+}
+
+/// `Model::new`'s `lanes`: each array's entries, gathered from `jac`, `law` and `ef`.
+pub(super) fn init(lanes: &Lanes, nl: &NlPlan, p: Prec) -> TokenStream {
+    let (jac, law, ef) = (nl.get("jac"), nl.get("law"), nl.get("ef"));
+    let rows = lanes.arrays.iter().map(|a| {
+        let v = a.iter().map(|s| match s {
+            Src::Jac(k) => {
+                let k = int(*k);
+                quote!(#jac[#k])
+            }
+            Src::Law(k) => {
+                let k = int(*k);
+                quote!(#law[#k])
+            }
+            Src::Ef(k) => {
+                let k = int(*k);
+                quote!(#ef[#k])
+            }
+            Src::Lit(r) => p.lit(r.to_f64()),
+            Src::Zero => p.lit(0.0),
+        });
+        quote!([#(#v),*])
+    });
+    let name = nl.get("lanes");
+    quote!(let #name = [#(#rows),*];)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::model::items;
+    use super::super::tests::emitted;
+    use super::*;
+
+    fn derivative(file: &str) -> String {
+        let t = emitted(file, |plan| items(plan, Prec::F64));
+        let at = t.find("pub fn derivative").unwrap();
+        let end = at + t[at..].find("\n    }\n").unwrap();
+        t[at..end].to_string()
+    }
+
+    #[test]
+    fn the_full_cars_corners_and_tyres_are_four_lanes() {
+        let d = derivative("fcm-nonlinear.sprung");
+        // The corners (spring, asymmetric damper, bump and rebound stop) and the tyres in
+        // one set each, the wheels' accelerations a run; only the bar stays a row.
+        assert_eq!(d.matches("for l in 0..4").count(), 3, "{d}");
+        assert!(
+            d.contains("let c = (x[3 + l] - x[0]) + (ln[0][l] * x[1] + ln[1][l] * x[2]);"),
+            "{d}"
+        );
+        assert!(d.contains("abs(cd)") && !d.contains(".abs()"), "{d}");
+        assert!(d.contains("let p8 = ef[12] * c8;"), "{d}");
+        assert!(!d.contains("self.corrections"), "{d}");
+        // The body rows sum each set's lanes first, then the bar.
+        assert!(
+            d.contains("+ (ln[16][2] * pl0[2] + ln[16][3] * pl0[3])) + ef[33] * p8"),
+            "{d}"
+        );
+        let t = emitted("fcm-nonlinear.sprung", |plan| items(plan, Prec::F64));
+        assert!(t.contains("lanes: [[Real; 4]; 18]"), "{t}");
+    }
+
+    #[test]
+    fn a_row_of_its_own_shape_is_no_lane() {
+        // One corner: nothing to put side by side, the rows as before.
+        let d = derivative("qcm-nonlinear.sprung");
+        assert!(!d.contains("for l in"), "{d}");
+        assert!(d.contains("self.corrections(x, u)"), "{d}");
+    }
+
+    #[test]
+    fn sum_trees_add_what_is_ready_first() {
+        let t = |neg, depth, s: &str| Term::leaf(neg, depth, s.parse().unwrap());
+        let s = sum_tree(vec![
+            t(true, 0, "x [0]"),
+            t(false, 1, "j [0] * x [1]"),
+            t(false, 1, "j [1] * x [2]"),
+            t(false, 0, "x [3]"),
+        ])
+        .unwrap();
+        assert_eq!(
+            s.to_string(),
+            "(x [3] - x [0]) + (j [0] * x [1] + j [1] * x [2])"
+        );
+        // All negative: one negation outside.
+        let s = sum_tree(vec![t(true, 0, "a"), t(true, 0, "b")]).unwrap();
+        assert_eq!(s.to_string(), "- (a + b)");
+        assert!(sum_tree(Vec::new()).is_none());
+    }
+}
