@@ -377,6 +377,53 @@ impl Study {
         Ok(format!("{name} = {} {unit}", num(v)).trim_end().to_string())
     }
 
+    /// The static tyre load at the model's values, N: the static deflection under gravity
+    /// solves `K q0 = g * gravity` (the model's own gravitational acceleration when it
+    /// declares `gravity = ...`, else standard gravity [`crate::comfort::G`]), and each
+    /// tyre carries its stiffness times its static compression; the loads of all the
+    /// model's tyres summed (the wheel load of a quarter car, which has one tyre).
+    fn static_tyre_load(&self) -> R<f64> {
+        use crate::vehicle::{ElementKind, Var};
+        let num = self.numeric(&[])?;
+        let g = self
+            .d
+            .g_accel
+            .as_ref()
+            .map_or(crate::comfort::G, |g| g.eval(&num.values));
+        let car = crate::vehicle_from_parts(&self.model, &self.d, &num);
+        let n = car.dof();
+        let rhs = nalgebra::DVector::from_iterator(n, car.gravity.iter().map(|x| g * x));
+        let no_equilibrium = || ReportError::Numeric {
+            file: self.model.file.clone(),
+            source: codegen::NumericError::NoEquilibrium,
+        };
+        let q0 = car
+            .k
+            .clone()
+            .lu()
+            .solve(&rhs)
+            .filter(|q| q.iter().all(|x| x.is_finite()))
+            .ok_or_else(no_equilibrium)?;
+        Ok(car
+            .elements
+            .iter()
+            .filter(|e| e.kind == ElementKind::Tyre)
+            .map(|e| {
+                // Extension positive, the road at rest: the compression is minus the
+                // stretch at the static deflection.
+                let stretch: f64 = e
+                    .stretch
+                    .iter()
+                    .map(|(v, a)| match v {
+                        Var::Coord(i) => a * q0[*i],
+                        Var::Road(_) => 0.0,
+                    })
+                    .sum();
+                e.stiffness.unwrap_or(0.0) * -stretch
+            })
+            .sum())
+    }
+
     /// The distance from the front-most to the rear-most road input at the model's
     /// values (the wheelbase the road delays use), m.
     fn wheelbase(&self) -> f64 {
@@ -1190,7 +1237,6 @@ const STEP: f64 = 0.1;
 /// taken over the whole run, from rest at t = 0 to its end.
 const V_RANDOM: f64 = 20.0;
 const T_RANDOM: f64 = 20.0;
-const G: f64 = 9.81;
 /// Design speed of the IRC:99 speed breaker, km/h, and in m/s.
 const IRC_KMH: f64 = 25.0;
 const V_IRC: f64 = IRC_KMH / 3.6;

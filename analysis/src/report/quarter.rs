@@ -100,9 +100,9 @@ pub(super) fn quarter(
         &t,
         true,
     )?;
-    // The tyre carries the sprung and the unsprung mass.
+    // The tyre's load at the static equilibrium under gravity.
     let (ms0, mu0) = (st.param("ms")?, st.param("mu")?);
-    let static_load = (ms0 + mu0) * G;
+    let static_load = st.static_tyre_load()?;
     let tf_peak = info(&l, &["y"], STEP, "tyre_force")?.peak;
     // Lift-off depends on the minimum of the contact force, not on its peak: on a step
     // up the dynamic force dips below zero only after its peak; on a drop (the same
