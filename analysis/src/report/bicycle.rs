@@ -65,6 +65,7 @@ pub(super) fn bicycle(
             ("rear only", &["y2"]),
         ],
         &["x", "theta"],
+        &STEP_METRICS,
     )?;
     w.table(
         "bcm_step",

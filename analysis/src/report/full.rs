@@ -165,6 +165,7 @@ pub(super) fn full(
             ("front-left", &["y1"]),
         ],
         &all,
+        &STEP_METRICS,
     )?;
     w.table(
         "fcm_step",

@@ -51,6 +51,7 @@ pub(super) fn half(
         &l,
         &[("both wheels", &["y1", "y2"]), ("left only", &["y1"])],
         &["x", "phi", "x1", "x2"],
+        &STEP_METRICS,
     )?;
     w.table(
         "hcm_step",

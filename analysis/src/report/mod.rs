@@ -15,7 +15,10 @@
 //! values by name from each model's defaults, outputs by name). One file per section
 //! (`quarter`, `bicycle`, `half`, `full`, `beyond`); the road-input tables declare their
 //! cases (`RoadCase`) and the figures their columns show (`Fig`), run them all, then
-//! render the table and figures from the runs. The claims are data
+//! render the table and figures from the runs; the parameter studies (a grid over two
+//! parameters, parameters one at a time, step-response overlays) are declared the same
+//! way (`study`: each parameter with its factors of the model's value, the figures to
+//! compute, read back by parameter and figure). The claims are data
 //! (`claims::ClaimSpec`): predicates over computed figures (`claims::Check`), and one
 //! rule turns the predicates that hold into the verdict, never written in advance. Modes
 //! are named by what moves ([`crate::labels::mode_name`]). The report
@@ -44,6 +47,7 @@ mod claims;
 mod full;
 mod half;
 mod quarter;
+mod study;
 use claims::{Check, ClaimSpec};
 
 /// Options of the study.
@@ -366,15 +370,21 @@ impl Study {
         Ok(factors.iter().map(|(n, d)| base * n / d).collect())
     }
 
+    /// The unit of a parameter as the model writes it (empty when it has none or no
+    /// such parameter).
+    fn unit(&self, name: &str) -> String {
+        self.model
+            .param_index(name)
+            .map(|i| self.model.params[i].unit.clone())
+            .unwrap_or_default()
+    }
+
     /// `name = value unit`, the value as the model file writes it (`ms = 500 kg`).
     fn quote(&self, name: &str) -> R<String> {
         let v = self.param(name)?;
-        let unit = self
-            .model
-            .param_index(name)
-            .map(|i| self.model.params[i].unit.clone())
-            .unwrap_or_default();
-        Ok(format!("{name} = {} {unit}", num(v)).trim_end().to_string())
+        Ok(format!("{name} = {} {}", num(v), self.unit(name))
+            .trim_end()
+            .to_string())
     }
 
     /// The static tyre load at the model's values, N: the static deflection under gravity
@@ -569,9 +579,26 @@ fn combined(lti: &Lti, inputs: &[&str]) -> R<Lti> {
         .map_err(ReportError::from)
 }
 
+/// The step metrics of the report's step tables.
+const STEP_METRICS: [Metric; 6] = [
+    Metric::RiseTime,
+    Metric::SettlingTime,
+    Metric::Overshoot,
+    Metric::Peak,
+    Metric::PeakTime,
+    Metric::SteadyState,
+];
+
 /// The step-metrics table of a model: one row per (step case, output), each case a set of
-/// road inputs stepped together by [`STEP`].
-fn step_table(l: &Lti, cases: &[(&str, &[&str])], outputs: &[&str]) -> R<String> {
+/// road inputs stepped together by [`STEP`], a column per metric (headed by
+/// [`metric_head`]; the overshoot left out where the final value is near zero,
+/// [`overshoot`]). With several cases the first column names the case.
+fn step_table(
+    l: &Lti,
+    cases: &[(&str, &[&str])],
+    outputs: &[&str],
+    metrics: &[Metric],
+) -> R<String> {
     let mut runs = Vec::new();
     for (what, ins) in cases {
         for n in outputs {
@@ -584,35 +611,32 @@ fn step_table(l: &Lti, cases: &[(&str, &[&str])], outputs: &[&str]) -> R<String>
             ));
         }
     }
+    let named = cases.len() > 1;
     let largest = largest_finals(runs.iter().map(|(_, _, u, s)| (u.as_str(), s)));
     let rows = runs
         .iter()
         .map(|(what, n, unit, s)| {
-            vec![
-                what.clone(),
-                format!("`{n}` ({unit})"),
-                opt(s.rise_time),
-                opt(s.settling_time),
-                overshoot(s, unit, &largest),
-                sig(s.peak),
-                sig(s.peak_time),
-                sig(s.steady_state),
-            ]
+            let mut row = Vec::new();
+            if named {
+                row.push(what.clone());
+            }
+            row.push(format!("`{n}` ({unit})"));
+            row.extend(metrics.iter().map(|m| match m {
+                Metric::Overshoot => overshoot(s, unit, &largest),
+                _ => opt(s.get(*m)),
+            }));
+            row
         })
         .collect::<Vec<_>>();
-    Ok(md_table(
-        &[
-            "step under",
-            "output",
-            "rise (s)",
-            "settling (s)",
-            "overshoot (%)",
-            "peak",
-            "peak time (s)",
-            "final",
-        ],
-        &rows,
-    ))
+    let mut head: Vec<String> = Vec::new();
+    if named {
+        head.push("step under".into());
+    }
+    head.push("output".into());
+    // Mixed outputs in one column: the unit is in each row's output.
+    head.extend(metrics.iter().map(|m| metric_head(*m, "")));
+    let h: Vec<&str> = head.iter().map(String::as_str).collect();
+    Ok(md_table(&h, &rows))
 }
 
 /// The note on a step table's dashes.
@@ -776,6 +800,7 @@ fn rms(r: &Response, n: &str) -> f64 {
 /// A road run that a section declares: what its table calls it, the road spec, the
 /// speed (m/s), the duration (s: the run from rest, the window of its r.m.s. values)
 /// and the tracks.
+#[derive(Debug, PartialEq)]
 struct RoadCase {
     label: &'static str,
     spec: &'static str,
@@ -937,26 +962,6 @@ fn sweep_table(res: &sweep::SweepResult) -> String {
         .collect();
     let h: Vec<&str> = head.iter().map(String::as_str).collect();
     md_table(&h, &rows)
-}
-
-/// A sweep's metric at the combination with the given parameter values (`NaN` when the
-/// sweep has no such combination or the metric is undefined there).
-fn cell(res: &sweep::SweepResult, at: &[(&str, f64)], m: Metric) -> f64 {
-    let Some(j) = res.metrics.iter().position(|x| *x == m) else {
-        return f64::NAN;
-    };
-    res.rows
-        .iter()
-        .find(|r| {
-            at.iter().all(|(name, v)| {
-                res.params
-                    .iter()
-                    .position(|p| p == name)
-                    .is_some_and(|i| r.values[i] == *v)
-            })
-        })
-        .and_then(|r| r.metrics[j])
-        .unwrap_or(f64::NAN)
 }
 
 fn chart_of(title: &str, ylabel: &str, r: &Response, names: &[&str]) -> Chart {

@@ -2,6 +2,72 @@
 
 #[allow(clippy::wildcard_imports)]
 use super::*;
+use study::{GridStudy, Measure, OneAtATime, Overlay};
+
+/// The outputs of the step response (1.1).
+const STEP_OUTPUTS: [&str; 6] = ["xs", "xu", "travel", "tyre_defl", "body_acc", "tyre_force"];
+/// The columns of the step table (1.1): the report's step metrics, with the settling
+/// time against the peak error.
+const STEP_COLUMNS: [Metric; 7] = [
+    Metric::RiseTime,
+    Metric::SettlingTime,
+    Metric::SettlingTimePeakError,
+    Metric::Overshoot,
+    Metric::Peak,
+    Metric::PeakTime,
+    Metric::SteadyState,
+];
+/// The model's ms to twice it in steps of a fifth (1.2).
+const MS_FACTORS: [(f64, f64); 6] = [
+    (5.0, 5.0),
+    (6.0, 5.0),
+    (7.0, 5.0),
+    (8.0, 5.0),
+    (9.0, 5.0),
+    (10.0, 5.0),
+];
+/// The model's mu to seven times it (1.2).
+const MU_FACTORS: [(f64, f64); 7] = [
+    (1.0, 1.0),
+    (2.0, 1.0),
+    (3.0, 1.0),
+    (4.0, 1.0),
+    (5.0, 1.0),
+    (6.0, 1.0),
+    (7.0, 1.0),
+];
+/// Half to twice the model's value (1.3: ks, kt).
+const HALVES: [(f64, f64); 5] = [(1.0, 2.0), (3.0, 4.0), (1.0, 1.0), (3.0, 2.0), (2.0, 1.0)];
+/// A third to 7/3 of the model's value (1.3: cs).
+const THIRDS: [(f64, f64); 5] = [(1.0, 3.0), (2.0, 3.0), (1.0, 1.0), (5.0, 3.0), (7.0, 3.0)];
+/// The random road of the quarter car's studies.
+const CLASS_C: RoadCase = RoadCase {
+    label: "ISO 8608 class C",
+    spec: "iso8608:C",
+    speed: V_RANDOM,
+    duration: T_RANDOM,
+    tracks: Tracks::Identical,
+};
+/// The IRC speed breaker at its design speed (1.2: the tyre force over mu).
+const IRC_BREAKER: RoadCase = RoadCase {
+    label: "IRC speed breaker",
+    spec: "irc:x0=1",
+    speed: V_IRC,
+    duration: 4.0,
+    tracks: Tracks::Identical,
+};
+/// The body frequency, Hz.
+const BODY_F: Measure = Measure::ModeFreq("xs");
+/// The wheel-hop frequency, Hz.
+const WHEEL_F: Measure = Measure::ModeFreq("xu");
+/// The overshoot of `xs` after the step, %.
+const OVERSHOOT: Measure = Measure::Step("xs", Metric::Overshoot);
+/// The peak body acceleration after the step, m/s^2.
+const PEAK_ACC: Measure = Measure::Step("body_acc", Metric::Peak);
+/// The r.m.s. body acceleration on class C, m/s^2.
+const RMS_ACC: Measure = Measure::Rms(&CLASS_C, "body_acc");
+/// The r.m.s. dynamic tyre force on class C, N.
+const RMS_TYRE_FORCE: Measure = Measure::Rms(&CLASS_C, "tyre_force");
 
 #[allow(clippy::too_many_lines)]
 pub(super) fn quarter(
@@ -48,8 +114,7 @@ pub(super) fn quarter(
 
     // 1.1 Step response.
     w.h(3, "1.1 Step response");
-    let outs = ["xs", "xu", "travel", "tyre_defl", "body_acc", "tyre_force"];
-    let r = step_resp(&l, &["y"], STEP, &outs, 3.0, o.dt)?;
+    let r = step_resp(&l, &["y"], STEP, &STEP_OUTPUTS, 3.0, o.dt)?;
     w.figure(
         "qcm_step",
         &format!("Quarter car, {STEP} m road step: sprung and unsprung mass, suspension travel and tyre deflection, body acceleration"),
@@ -59,45 +124,13 @@ pub(super) fn quarter(
             chart_of("qcm: body acceleration", "body acceleration (m/s^2)", &r, &["body_acc"]),
         ],
     )?;
-    let mut runs = Vec::new();
-    for n in outs {
-        let unit = l.output_units[l.output_index(n)?].clone();
-        runs.push((n, unit, info(&l, &["y"], STEP, n)?));
-    }
-    let largest = largest_finals(runs.iter().map(|(_, u, s)| (u.as_str(), s)));
-    let mut rows = Vec::new();
-    for (n, unit, s) in &runs {
-        rows.push(vec![
-            format!("`{n}` ({unit})"),
-            opt(s.rise_time),
-            opt(s.settling_time),
-            opt(s.settling_time_peak_error),
-            overshoot(s, unit, &largest),
-            sig(s.peak),
-            sig(s.peak_time),
-            sig(s.steady_state),
-        ]);
-    }
-    let t = md_table(
-        &[
-            "output",
-            "rise (s)",
-            "settling (s)",
-            "settling, 2 % of peak error (s)",
-            "overshoot (%)",
-            "peak",
-            "peak time (s)",
-            "final",
-        ],
-        &rows,
-    );
     w.table(
         "qcm_step",
         &format!(
             "Quarter car: step metrics for a {STEP} m road step ({})",
             dashes()
         ),
-        &t,
+        &step_table(&l, &[("", &["y"])], &STEP_OUTPUTS, &STEP_COLUMNS)?,
         true,
     )?;
     // The tyre's load at the static equilibrium under gravity.
@@ -135,203 +168,143 @@ pub(super) fn quarter(
         verdict(down_min, "drop (the same response, negated)"),
     ));
 
-    // 1.2 ms x mu sweep.
+    // 1.2 ms x mu sweep: declared, computed, then written and read by the claims.
     w.h(3, "1.2 Step metrics over sprung and unsprung mass");
-    // The model's ms to twice it in steps of a fifth, its mu to seven times it.
-    let ms_v = st.around("ms", &[5.0, 6.0, 7.0, 8.0, 9.0, 10.0].map(|k| (k, 5.0)))?;
-    let mu_v = st.around("mu", &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0].map(|k| (k, 1.0)))?;
-    let range = |v: &[f64]| {
-        format!(
-            "{}..{}",
-            num(v.first().copied().unwrap_or(f64::NAN)),
-            num(v.last().copied().unwrap_or(f64::NAN))
-        )
+    let xs_metrics = vec![
+        Metric::RiseTime,
+        Metric::SettlingTime,
+        Metric::Overshoot,
+        Metric::Peak,
+        Metric::PeakTime,
+    ];
+    let masses = GridStudy {
+        rows: ("ms", &MS_FACTORS),
+        cols: ("mu", &MU_FACTORS),
+        input: "y",
+        sweeps: vec![("xs", xs_metrics), ("body_acc", vec![Metric::Peak])],
+        roads: vec![RMS_ACC, RMS_TYRE_FORCE],
     };
-    let mk = |out: &str, metrics: Vec<Metric>| SweepSpec {
-        vary: vec![
-            Vary {
-                name: "ms".into(),
-                values: ms_v.clone(),
-            },
-            Vary {
-                name: "mu".into(),
-                values: mu_v.clone(),
-            },
+    let grid = masses.run(st, o)?;
+    // The body frequency over ms; the wheel-hop frequency and the tyre force over the
+    // IRC breaker over mu (the other mass at the model's value).
+    let over_ms = OneAtATime {
+        params: vec![("ms", &MS_FACTORS)],
+        inputs: &["y"],
+        cols: vec![("body f (Hz)", BODY_F)],
+    }
+    .run(st, o)?;
+    let over_mu = OneAtATime {
+        params: vec![("mu", &MU_FACTORS)],
+        inputs: &["y"],
+        cols: vec![
+            ("wheel f (Hz)", WHEEL_F),
+            (
+                "peak tyre force, IRC breaker (N)",
+                Measure::Peak(&IRC_BREAKER, "tyre_force"),
+            ),
         ],
-        base: vec![],
-        metrics,
-        input: "y".into(),
-        output: out.into(),
-        options: StepOptions {
-            amplitude: STEP,
-            ..StepOptions::default()
+    }
+    .run(st, o)?;
+    let (rows, cols) = (&grid.rows, &grid.cols);
+    if let Some(sx) = grid.sweep("xs") {
+        w.table(
+            "qcm_sweep_ms_mu_xs",
+            &format!(
+                "Quarter car: step metrics of `xs` over {} = {} {} x {} = {} {} ({} combinations)",
+                rows.name,
+                rows.range(),
+                rows.unit,
+                cols.name,
+                cols.range(),
+                cols.unit,
+                rows.values.len() * cols.values.len()
+            ),
+            &sweep_table(sx),
+            false,
+        )?;
+    }
+    let grid_tables = [
+        (
+            "qcm_grid_overshoot",
+            format!(
+                "Overshoot of `xs` (%) over {} (rows) and {} (columns)",
+                rows.name, cols.name
+            ),
+            Measure::Step("xs", Metric::Overshoot),
+        ),
+        (
+            "qcm_grid_settling",
+            "Settling time of `xs` (s)".to_string(),
+            Measure::Step("xs", Metric::SettlingTime),
+        ),
+        (
+            "qcm_grid_peak_time",
+            "Peak time of `xs` (s)".to_string(),
+            Measure::Step("xs", Metric::PeakTime),
+        ),
+        (
+            "qcm_grid_body_acc",
+            format!("Peak body acceleration (m/s^2) after the {STEP} m step"),
+            PEAK_ACC,
+        ),
+        (
+            "qcm_grid_rms_body_acc",
+            format!("r.m.s. body acceleration (m/s^2) on an {} road at {V_RANDOM} m/s, over the whole {T_RANDOM} s run", CLASS_C.label),
+            RMS_ACC,
+        ),
+        (
+            "qcm_grid_rms_tyre_force",
+            format!(
+                "r.m.s. dynamic tyre force (N) on an {} road at {V_RANDOM} m/s, over the whole {T_RANDOM} s run (static load {} N at ms = {}, mu = {})",
+                CLASS_C.label,
+                sig(static_load),
+                num(ms0),
+                num(mu0)
+            ),
+            RMS_TYRE_FORCE,
+        ),
+    ];
+    for (name, caption, m) in &grid_tables {
+        w.table(name, caption, &grid.table(*m), true)?;
+    }
+    let overlays = [
+        Overlay {
+            title: format!("qcm: xs after a {STEP} m step, {}", st.quote("mu")?),
+            param: "ms",
+            values: rows.values.clone(),
+            inputs: &["y"],
+            output: "xs",
+            duration: 4.0,
         },
-    };
-    let sx = sweep::sweep(
-        &st.model,
-        &mk(
-            "xs",
-            vec![
-                Metric::RiseTime,
-                Metric::SettlingTime,
-                Metric::Overshoot,
-                Metric::Peak,
-                Metric::PeakTime,
-            ],
-        ),
-        None,
-    )?;
-    w.table(
-        "qcm_sweep_ms_mu_xs",
-        &format!(
-            "Quarter car: step metrics of `xs` over ms = {} kg x mu = {} kg ({} combinations)",
-            range(&ms_v),
-            range(&mu_v),
-            ms_v.len() * mu_v.len()
-        ),
-        &sweep_table(&sx),
-        false,
-    )?;
-    let sa = sweep::sweep(&st.model, &mk("body_acc", vec![Metric::Peak]), None)?;
-    let rough = "iso8608:C";
-    // r.m.s. body acceleration and tyre force on class C at 20 m/s, per (ms, mu).
-    let mut rand_acc = Vec::new();
-    let mut rand_tf = Vec::new();
-    for ms in &ms_v {
-        for mu in &mu_v {
-            let (v, l) = st.at(&[("ms", *ms), ("mu", *mu)])?;
-            let r = road_resp(
-                st,
-                &v,
-                &l,
-                rough,
-                V_RANDOM,
-                T_RANDOM,
-                Tracks::Identical,
-                &["body_acc", "tyre_force"],
-                o,
-            )?;
-            rand_acc.push(Some(rms(&r, "body_acc")));
-            rand_tf.push(Some(rms(&r, "tyre_force")));
-        }
-    }
-    let grid_of = |col: &[Option<f64>]| -> String {
-        let mut head: Vec<String> = vec!["ms \\ mu (kg)".into()];
-        head.extend(mu_v.iter().map(|v| num(*v)));
-        let rows: Vec<Vec<String>> = ms_v
-            .iter()
-            .enumerate()
-            .map(|(i, ms)| {
-                let mut r = vec![num(*ms)];
-                r.extend((0..mu_v.len()).map(|j| opt(col[i * mu_v.len() + j])));
-                r
-            })
-            .collect();
-        let h: Vec<&str> = head.iter().map(String::as_str).collect();
-        md_table(&h, &rows)
-    };
-    let grid = |res: &sweep::SweepResult, m: Metric| grid_of(&res.column(m).unwrap_or_default());
-    w.table(
-        "qcm_grid_overshoot",
-        "Overshoot of `xs` (%) over ms (rows) and mu (columns)",
-        &grid(&sx, Metric::Overshoot),
-        true,
-    )?;
-    w.table(
-        "qcm_grid_settling",
-        "Settling time of `xs` (s)",
-        &grid(&sx, Metric::SettlingTime),
-        true,
-    )?;
-    w.table(
-        "qcm_grid_peak_time",
-        "Peak time of `xs` (s)",
-        &grid(&sx, Metric::PeakTime),
-        true,
-    )?;
-    w.table(
-        "qcm_grid_body_acc",
-        &format!("Peak body acceleration (m/s^2) after the {STEP} m step"),
-        &grid(&sa, Metric::Peak),
-        true,
-    )?;
-    w.table(
-        "qcm_grid_rms_body_acc",
-        &format!("r.m.s. body acceleration (m/s^2) on an ISO 8608 class C road at {V_RANDOM} m/s, over the whole {T_RANDOM} s run"),
-        &grid_of(&rand_acc),
-        true,
-    )?;
-    w.table(
-        "qcm_grid_rms_tyre_force",
-        &format!(
-            "r.m.s. dynamic tyre force (N) on an ISO 8608 class C road at {V_RANDOM} m/s, over the whole {T_RANDOM} s run (static load {} N at ms = {}, mu = {})",
-            sig(static_load),
-            num(ms0),
-            num(mu0)
-        ),
-        &grid_of(&rand_tf),
-        true,
-    )?;
-    let mut ovl = Chart::new(
-        &format!("qcm: xs after a {STEP} m step, {}", st.quote("mu")?),
-        "t (s)",
-        "xs (m)",
-    );
-    let mut ovl_u = Chart::new(
-        &format!("qcm: xu after a {STEP} m step, {}", st.quote("ms")?),
-        "t (s)",
-        "xu (m)",
-    );
-    for ms in &ms_v {
-        let (_, lm) = st.at(&[("ms", *ms)])?;
-        let r = step_resp(&lm, &["y"], STEP, &["xs"], 4.0, o.dt)?;
-        ovl = ovl.line(&format!("ms = {} kg", num(*ms)), &r.t, col(&r, "xs"));
-    }
-    for mu in mu_v.iter().step_by(2) {
-        let (_, lm) = st.at(&[("mu", *mu)])?;
-        let r = step_resp(&lm, &["y"], STEP, &["xu"], 1.0, o.dt)?;
-        ovl_u = ovl_u.line(&format!("mu = {} kg", num(*mu)), &r.t, col(&r, "xu"));
-    }
+        Overlay {
+            title: format!("qcm: xu after a {STEP} m step, {}", st.quote("ms")?),
+            param: "mu",
+            values: cols.values.iter().copied().step_by(2).collect(),
+            inputs: &["y"],
+            output: "xu",
+            duration: 1.0,
+        },
+    ];
     w.figure(
         "qcm_sweep_masses",
         "Quarter car: step responses for several sprung and unsprung masses",
-        &[ovl, ovl_u],
+        &overlays
+            .iter()
+            .map(|ov| ov.chart(st, o))
+            .collect::<R<Vec<_>>>()?,
     )?;
 
     // Claims on masses: over ms at the model's mu, over mu at the model's ms.
-    let fb: Vec<f64> = ms_v
-        .iter()
-        .map(|ms| st.mode_of(&[("ms", *ms)], "xs").map(|m| m.0))
-        .collect::<R<_>>()?;
-    let acc_ms: Vec<f64> = ms_v
-        .iter()
-        .map(|ms| cell(&sa, &[("ms", *ms), ("mu", mu0)], Metric::Peak))
-        .collect();
-    let acc_rand: Vec<f64> = ms_v
-        .iter()
-        .map(|ms| {
-            let (v, l) = st.at(&[("ms", *ms)])?;
-            let r = road_resp(
-                st,
-                &v,
-                &l,
-                rough,
-                V_RANDOM,
-                T_RANDOM,
-                Tracks::Identical,
-                &["body_acc"],
-                o,
-            )?;
-            Ok(rms(&r, "body_acc"))
-        })
-        .collect::<R<_>>()?;
+    let fb = over_ms.of("ms", BODY_F);
+    let acc_ms = grid.along("ms", PEAK_ACC);
+    let acc_rand = grid.along("ms", RMS_ACC);
     claims.push(
         ClaimSpec {
             claim: "A heavier sprung mass lowers the body natural frequency".into(),
             source: "common rule; thesis §1.6/§3.1".into(),
             evidence: format!(
                 "body frequency (Hz) for ms = {}: {}",
-                params(&ms_v),
+                params(&over_ms.values("ms")),
                 list(&fb)
             ),
             required: vec![],
@@ -355,53 +328,16 @@ pub(super) fn quarter(
     }
     .decided(),
     );
-    let fw: Vec<f64> = mu_v
-        .iter()
-        .map(|mu| st.mode_of(&[("mu", *mu)], "xu").map(|m| m.0))
-        .collect::<R<_>>()?;
-    let tf_mu: Vec<f64> = mu_v
-        .iter()
-        .map(|mu| {
-            let (v, l) = st.at(&[("mu", *mu)])?;
-            let r = road_resp(
-                st,
-                &v,
-                &l,
-                "irc:x0=1",
-                V_IRC,
-                4.0,
-                Tracks::Identical,
-                &["tyre_force"],
-                o,
-            )?;
-            Ok(peak(&r, "tyre_force"))
-        })
-        .collect::<R<_>>()?;
-    let dyn_mu: Vec<f64> = mu_v
-        .iter()
-        .map(|mu| {
-            let (v, l) = st.at(&[("mu", *mu)])?;
-            let r = road_resp(
-                st,
-                &v,
-                &l,
-                rough,
-                V_RANDOM,
-                T_RANDOM,
-                Tracks::Identical,
-                &["tyre_force"],
-                o,
-            )?;
-            Ok(rms(&r, "tyre_force"))
-        })
-        .collect::<R<_>>()?;
+    let fw = over_mu.of("mu", WHEEL_F);
+    let tf_mu = over_mu.of("mu", Measure::Peak(&IRC_BREAKER, "tyre_force"));
+    let dyn_mu = grid.along("mu", RMS_TYRE_FORCE);
     claims.push(
         ClaimSpec {
         claim: "A heavier unsprung mass lowers the wheel-hop frequency and raises the dynamic tyre load (worse road holding)".into(),
         source: "common rule; thesis §1.4 (wheel contact)".into(),
         evidence: format!(
             "wheel-hop frequency (Hz) for mu = {}: {}; peak tyre force over the IRC breaker at {IRC_KMH} km/h (N): {}; r.m.s. tyre force on class C at {V_RANDOM} m/s over {T_RANDOM} s (N): {}",
-            params(&mu_v),
+            params(&over_mu.values("mu")),
             list(&fw),
             list(&tf_mu),
             list(&dyn_mu)
@@ -413,7 +349,7 @@ pub(super) fn quarter(
     .decided(),
     );
 
-    // 1.3 One at a time.
+    // 1.3 One at a time: declared, computed, then written and read by the claims.
     w.h(
         3,
         "1.3 Suspension stiffness, damping and tyre stiffness, one at a time",
@@ -425,134 +361,61 @@ pub(super) fn quarter(
         .join(", ");
     w.p(&format!(
         "Around {around}; {STEP} m road step; the random-road columns are r.m.s. values \
-         on an ISO 8608 class C road at {V_RANDOM} m/s, over the whole {T_RANDOM} s run.",
+         on an {} road at {V_RANDOM} m/s, over the whole {T_RANDOM} s run.",
+        CLASS_C.label
     ));
-    // Each parameter from half (cs: a third) to twice (cs: 7/3) the model's value.
-    let unit_of = |p: &str| {
-        st.model
-            .param_index(p)
-            .map(|i| st.model.params[i].unit.clone())
-            .unwrap_or_default()
-    };
-    let halves = [(1.0, 2.0), (3.0, 4.0), (1.0, 1.0), (3.0, 2.0), (2.0, 1.0)];
-    let thirds = [(1.0, 3.0), (2.0, 3.0), (1.0, 1.0), (5.0, 3.0), (7.0, 3.0)];
-    let cases: [(&str, String, Vec<f64>); 3] = [
-        ("ks", unit_of("ks"), st.around("ks", &halves)?),
-        ("cs", unit_of("cs"), st.around("cs", &thirds)?),
-        ("kt", unit_of("kt"), st.around("kt", &halves)?),
-    ];
-    /// The figures of one value of a parameter varied one at a time.
-    struct Vary1 {
-        body_f: f64,
-        wheel_f: f64,
-        overshoot: f64,
-        peak_acc: f64,
-        rms_acc: f64,
+    let vary = OneAtATime {
+        params: vec![("ks", &HALVES), ("cs", &THIRDS), ("kt", &HALVES)],
+        inputs: &["y"],
+        cols: vec![
+            ("body f (Hz)", BODY_F),
+            ("body ζ", Measure::ModeDamping("xs")),
+            ("wheel f (Hz)", WHEEL_F),
+            ("xs overshoot (%)", OVERSHOOT),
+            ("xs settling (s)", Measure::Step("xs", Metric::SettlingTime)),
+            ("peak body acc. (m/s^2)", PEAK_ACC),
+            ("peak travel (m)", Measure::Step("travel", Metric::Peak)),
+            ("r.m.s. body acc., class C (m/s^2)", RMS_ACC),
+            ("r.m.s. tyre force, class C (N)", RMS_TYRE_FORCE),
+        ],
     }
-    let mut collected: Vec<(String, Vec<Vary1>)> = Vec::new();
+    .run(st, o)?;
     let mut charts = Vec::new();
-    for (p, unit, vals) in &cases {
-        let mut rows = Vec::new();
-        let mut nums = Vec::new();
-        let mut c = Chart::new(
-            &format!("qcm: xs after a {STEP} m step, several {p}"),
-            "t (s)",
-            "xs (m)",
-        );
-        for v in vals {
-            let (values, l) = st.at(&[(p, *v)])?;
-            let (fb, zb) = st.mode_of(&[(p, *v)], "xs")?;
-            let fwh = st.mode_of(&[(p, *v)], "xu")?.0;
-            let sx = info(&l, &["y"], STEP, "xs")?;
-            let sa = info(&l, &["y"], STEP, "body_acc")?;
-            let str_ = info(&l, &["y"], STEP, "travel")?;
-            let rr = road_resp(
-                st,
-                &values,
-                &l,
-                rough,
-                V_RANDOM,
-                T_RANDOM,
-                Tracks::Identical,
-                &["body_acc", "tyre_force"],
-                o,
-            )?;
-            let ra = rms(&rr, "body_acc");
-            let rtf = rms(&rr, "tyre_force");
-            let ov = sx.overshoot.unwrap_or(f64::NAN);
-            nums.push(Vary1 {
-                body_f: fb,
-                wheel_f: fwh,
-                overshoot: ov,
-                peak_acc: sa.peak,
-                rms_acc: ra,
-            });
-            rows.push(vec![
-                num(*v),
-                sig(fb),
-                sig(zb),
-                sig(fwh),
-                opt(sx.overshoot),
-                opt(sx.settling_time),
-                sig(sa.peak),
-                sig(str_.peak),
-                sig(ra),
-                sig(rtf),
-            ]);
-            let r = step_resp(&l, &["y"], STEP, &["xs"], 3.0, o.dt)?;
-            c = c.line(&format!("{p} = {} {unit}", num(*v)), &r.t, col(&r, "xs"));
-        }
-        let head = [
-            &format!("{p} ({unit})") as &str,
-            "body f (Hz)",
-            "body ζ",
-            "wheel f (Hz)",
-            "xs overshoot (%)",
-            "xs settling (s)",
-            "peak body acc. (m/s^2)",
-            "peak travel (m)",
-            "r.m.s. body acc., class C (m/s^2)",
-            "r.m.s. tyre force, class C (N)",
-        ];
+    for p in &vary.params {
         w.table(
-            &format!("qcm_vary_{p}"),
-            &format!("Quarter car: varying {p}"),
-            &md_table(&head, &rows),
+            &format!("qcm_vary_{}", p.name),
+            &format!("Quarter car: varying {}", p.name),
+            &vary.table(p),
             true,
         )?;
-        charts.push(c);
-        collected.push((p.to_string(), nums));
+        charts.push(
+            Overlay {
+                title: format!("qcm: xs after a {STEP} m step, several {}", p.name),
+                param: p.name,
+                values: p.values.clone(),
+                inputs: &["y"],
+                output: "xs",
+                duration: 3.0,
+            }
+            .chart(st, o)?,
+        );
     }
     w.figure(
         "qcm_vary",
         "Quarter car: step responses of the body for several ks, cs, kt",
         &charts,
     )?;
-    let of = |p: &str, k: fn(&Vary1) -> f64| -> Vec<f64> {
-        collected
-            .iter()
-            .find(|(n, _)| n == p)
-            .map(|(_, v)| v.iter().map(k).collect())
-            .unwrap_or_default()
-    };
-    let values_of = |p: &str| -> Vec<f64> {
-        cases
-            .iter()
-            .find(|(n, _, _)| *n == p)
-            .map(|c| c.2.clone())
-            .unwrap_or_default()
-    };
     claims.push(
         ClaimSpec {
             claim: "More suspension damping gives less overshoot".into(),
             source: "common rule; thesis §1.5 (dampers)".into(),
             evidence: format!(
                 "xs overshoot (%) for cs = {}: {}",
-                params(&values_of("cs")),
-                list(&of("cs", |r| r.overshoot))
+                params(&vary.values("cs")),
+                list(&vary.of("cs", OVERSHOOT))
             ),
             required: vec![],
-            supporting: vec![Check::falls(&of("cs", |r| r.overshoot))],
+            supporting: vec![Check::falls(&vary.of("cs", OVERSHOOT))],
             if_none: Verdict::Contradicted,
         }
         .decided(),
@@ -563,13 +426,13 @@ pub(super) fn quarter(
             source: "common rule".into(),
             evidence: format!(
                 "peak body acc. after the step (m/s^2): {}; r.m.s. on class C: {}",
-                list(&of("cs", |r| r.peak_acc)),
-                list(&of("cs", |r| r.rms_acc))
+                list(&vary.of("cs", PEAK_ACC)),
+                list(&vary.of("cs", RMS_ACC))
             ),
             required: vec![],
             supporting: vec![
-                Check::rises(&of("cs", |r| r.peak_acc)),
-                Check::rises(&of("cs", |r| r.rms_acc)),
+                Check::rises(&vary.of("cs", PEAK_ACC)),
+                Check::rises(&vary.of("cs", RMS_ACC)),
             ],
             if_none: Verdict::Contradicted,
         }
@@ -581,11 +444,11 @@ pub(super) fn quarter(
             source: "common rule".into(),
             evidence: format!(
                 "wheel-hop frequency (Hz) for kt = {}: {}",
-                params(&values_of("kt")),
-                list(&of("kt", |r| r.wheel_f))
+                params(&vary.values("kt")),
+                list(&vary.of("kt", WHEEL_F))
             ),
             required: vec![],
-            supporting: vec![Check::rises(&of("kt", |r| r.wheel_f))],
+            supporting: vec![Check::rises(&vary.of("kt", WHEEL_F))],
             if_none: Verdict::Contradicted,
         }
         .decided(),
@@ -596,12 +459,12 @@ pub(super) fn quarter(
         source: "common rule".into(),
         evidence: format!(
             "body frequency (Hz) for ks = {}: {}; r.m.s. body acc. on class C: {}",
-            params(&values_of("ks")),
-            list(&of("ks", |r| r.body_f)),
-            list(&of("ks", |r| r.rms_acc))
+            params(&vary.values("ks")),
+            list(&vary.of("ks", BODY_F)),
+            list(&vary.of("ks", RMS_ACC))
         ),
         required: vec![],
-        supporting: vec![Check::rises(&of("ks", |r| r.body_f)), Check::rises(&of("ks", |r| r.rms_acc))],
+        supporting: vec![Check::rises(&vary.of("ks", BODY_F)), Check::rises(&vary.of("ks", RMS_ACC))],
         if_none: Verdict::Contradicted,
     }
     .decided(),
@@ -782,7 +645,7 @@ pub(super) fn quarter(
         st,
         &values,
         &l,
-        rough,
+        CLASS_C.spec,
         V_RANDOM,
         T_RANDOM,
         Tracks::Identical,
@@ -793,7 +656,7 @@ pub(super) fn quarter(
         qtd,
         &vtd,
         &ltd,
-        rough,
+        CLASS_C.spec,
         V_RANDOM,
         T_RANDOM,
         Tracks::Identical,
