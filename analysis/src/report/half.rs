@@ -2,6 +2,24 @@
 
 #[allow(clippy::wildcard_imports)]
 use super::*;
+use study::{Measure, OneAtATime};
+
+/// No bar, then half to four times the model's bar (3.2).
+const BAR_FACTORS: [(f64, f64); 5] = [(0.0, 1.0), (1.0, 2.0), (1.0, 1.0), (2.0, 1.0), (4.0, 1.0)];
+/// The random road of the anti-roll-bar study: class C, the tracks independent.
+const CLASS_C_INDEPENDENT: RoadCase = RoadCase {
+    label: "ISO 8608 class C, independent tracks",
+    spec: "iso8608:C",
+    speed: V_RANDOM,
+    duration: T_RANDOM,
+    tracks: Tracks::Independent,
+};
+/// The peak roll after the step under the left wheel, rad.
+const PEAK_ROLL: Measure = Measure::Step("phi", Metric::Peak);
+/// The final roll after that step, rad.
+const FINAL_ROLL: Measure = Measure::Step("phi", Metric::SteadyState);
+/// The r.m.s. roll on class C with independent tracks, rad.
+const RMS_ROLL: Measure = Measure::Rms(&CLASS_C_INDEPENDENT, "phi");
 
 #[allow(clippy::too_many_lines)]
 pub(super) fn half(
@@ -17,7 +35,7 @@ pub(super) fn half(
          `y1`, right wheel `x2` on `y2`. Parameters:",
     );
     w.p(&st.defaults_table());
-    let (values, l) = st.at(&[])?;
+    let (_, l) = st.at(&[])?;
     w.table(
         "hcm_modes",
         "Roll half car: modes",
@@ -60,115 +78,62 @@ pub(super) fn half(
         true,
     )?;
     w.h(3, "3.2 Anti-roll bar");
-    let mut rows = Vec::new();
-    let mut roll = Vec::new();
-    let mut roll_rand = Vec::new();
-    let mut finals = Vec::new();
-    // No bar, then half to four times the model's bar.
-    let krs = st.around(
-        "kR",
-        &[(0.0, 1.0), (1.0, 2.0), (1.0, 1.0), (2.0, 1.0), (4.0, 1.0)],
-    )?;
-    for &kr in &krs {
-        let (vk, lk) = st.at(&[("kR", kr)])?;
-        let s = info(&lk, &["y1"], STEP, "phi")?;
-        let roll_f = st.mode_of(&[("kR", kr)], "phi")?.0;
-        let r = road_resp(
-            st,
-            &vk,
-            &lk,
-            "iso8608:C",
-            V_RANDOM,
-            T_RANDOM,
-            Tracks::Independent,
-            &["phi", "roll_acc"],
-            o,
-        )?;
-        roll.push(s.peak);
-        finals.push(s.steady_state);
-        roll_rand.push(rms(&r, "phi"));
-        rows.push(vec![
-            num(kr),
-            sig(roll_f),
-            sig(s.peak),
-            sig(s.steady_state),
-            opt(s.overshoot),
-            opt(s.settling_time),
-            sig(rms(&r, "phi")),
-            sig(rms(&r, "roll_acc")),
-        ]);
-    }
-    let t = md_table(
-        &[
-            "kR (N m/rad)",
-            "roll frequency (Hz)",
-            "peak phi (rad)",
-            "final phi (rad)",
-            "overshoot (%)",
-            "settling (s)",
-            "r.m.s. phi, class C independent tracks (rad)",
-            "r.m.s. roll acc., same (rad/s^2)",
+    let bar = OneAtATime {
+        params: vec![("kR", &BAR_FACTORS)],
+        inputs: &["y1"],
+        cols: vec![
+            ("roll frequency (Hz)", Measure::ModeFreq("phi")),
+            ("peak phi (rad)", PEAK_ROLL),
+            ("final phi (rad)", FINAL_ROLL),
+            ("overshoot (%)", Measure::Step("phi", Metric::Overshoot)),
+            ("settling (s)", Measure::Step("phi", Metric::SettlingTime)),
+            ("r.m.s. phi, class C independent tracks (rad)", RMS_ROLL),
+            (
+                "r.m.s. roll acc., same (rad/s^2)",
+                Measure::Rms(&CLASS_C_INDEPENDENT, "roll_acc"),
+            ),
         ],
-        &rows,
-    );
-    w.table(
-        "hcm_bar",
-        &format!("Roll half car: roll after a {STEP} m step under the left wheel, several anti-roll bars (random road: ISO 8608 class C at {V_RANDOM} m/s, r.m.s. over the whole {T_RANDOM} s run)"),
-        &t,
-        true,
-    )?;
+    }
+    .run(st, o)?;
+    if let Some(t) = bar.table("kR") {
+        w.table(
+            "hcm_bar",
+            &format!("Roll half car: roll after a {STEP} m step under the left wheel, several anti-roll bars (random road: ISO 8608 class C at {V_RANDOM} m/s, r.m.s. over the whole {T_RANDOM} s run)"),
+            &t,
+            true,
+        )?;
+    }
     w.h(
         3,
         "3.3 Random road: identical, independent and coherent tracks",
     );
-    let mut rows = Vec::new();
-    let mut rr = Vec::new();
-    for (n, t) in [
-        ("identical", Tracks::Identical),
-        ("coherent", Tracks::Coherent),
-        ("independent", Tracks::Independent),
-    ] {
-        let r = road_resp(
-            st,
-            &values,
-            &l,
-            "iso8608:C",
-            V_RANDOM,
-            T_RANDOM,
-            t,
-            &["x", "phi", "body_acc", "roll_acc"],
-            o,
-        )?;
-        rr.push((n, rms(&r, "roll_acc")));
-        rows.push(vec![
-            n.to_string(),
-            sig(rms(&r, "x")),
-            sig(rms(&r, "phi")),
-            sig(rms(&r, "body_acc")),
-            sig(rms(&r, "roll_acc")),
-        ]);
-    }
-    let t = md_table(
-        &[
-            "tracks",
-            "r.m.s. x (m)",
-            "r.m.s. phi (rad)",
-            "r.m.s. body acc. (m/s^2)",
-            "r.m.s. roll acc. (rad/s^2)",
-        ],
-        &rows,
-    );
+    let track = |label, tracks| RoadCase {
+        label,
+        spec: CLASS_C_INDEPENDENT.spec,
+        speed: V_RANDOM,
+        duration: T_RANDOM,
+        tracks,
+    };
+    let cases = [
+        track("identical", Tracks::Identical),
+        track("coherent", Tracks::Coherent),
+        track("independent", Tracks::Independent),
+    ];
+    let cols = [
+        ("r.m.s. x (m)", Fig::Rms("x")),
+        ("r.m.s. phi (rad)", Fig::Rms("phi")),
+        ("r.m.s. body acc. (m/s^2)", Fig::Rms("body_acc")),
+        ("r.m.s. roll acc. (rad/s^2)", Fig::Rms("roll_acc")),
+    ];
+    let runs = run_cases(st, &cases, &cols, &[], o)?;
     w.table(
         "hcm_tracks",
         &format!("Roll half car on ISO 8608 class C at {V_RANDOM} m/s (r.m.s. over the whole {T_RANDOM} s run)"),
-        &t,
+        &labelled_table("tracks", &cases, &runs, &cols),
         true,
     )?;
-    let roll_on = |tracks: &str| {
-        rr.iter()
-            .find(|(n, _)| *n == tracks)
-            .map_or(f64::NAN, |e| e.1)
-    };
+    let roll_on =
+        |tracks: &str| run_of(&cases, &runs, tracks).map_or(f64::NAN, |r| rms(r, "roll_acc"));
     let (identical, coherent, independent) = (
         roll_on("identical"),
         roll_on("coherent"),
@@ -191,13 +156,16 @@ pub(super) fn half(
         source: "thesis §3.2.2 (eq. 3.25-3.26)".into(),
         evidence: format!(
             "for kR = {} N m/rad: peak roll after a left {STEP} m step (rad) {}; r.m.s. roll on class C with independent tracks at {V_RANDOM} m/s over {T_RANDOM} s (rad) {}; the final roll is the road's own tilt {STEP}/w = {} rad whatever kR (the bar resists roll relative to the axle, eq. 3.26, not the road's tilt)",
-            params(&krs),
-            list(&roll),
-            list(&roll_rand),
-            sig(finals[0])
+            params(&bar.values("kR")),
+            list(&bar.of("kR", PEAK_ROLL)),
+            list(&bar.of("kR", RMS_ROLL)),
+            sig(bar.at_model("kR", FINAL_ROLL))
         ),
         required: vec![],
-        supporting: vec![Check::falls(&roll), Check::falls(&roll_rand)],
+        supporting: vec![
+            Check::falls(&bar.of("kR", PEAK_ROLL)),
+            Check::falls(&bar.of("kR", RMS_ROLL)),
+        ],
         if_none: Verdict::Contradicted,
     }
     .decided(),

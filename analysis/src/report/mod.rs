@@ -907,6 +907,41 @@ fn cases_table(
     md_table(&head, &rows)
 }
 
+/// The table of road runs told apart by their labels alone (the tracks of one road):
+/// the label under the heading `first`, then the declared columns.
+fn labelled_table(
+    first: &str,
+    cases: &[RoadCase],
+    runs: &[(Response, Response)],
+    cols: &[(&str, Fig)],
+) -> String {
+    let mut head = vec![first];
+    head.extend(cols.iter().map(|(h, _)| *h));
+    let rows: Vec<Vec<String>> = cases
+        .iter()
+        .zip(runs)
+        .map(|(c, (r, _))| {
+            let mut row = vec![c.label.to_string()];
+            row.extend(cols.iter().map(|(_, f)| f.cell(r)));
+            row
+        })
+        .collect();
+    md_table(&head, &rows)
+}
+
+/// The response of the declared road case labelled `label` among `runs`.
+fn run_of<'a>(
+    cases: &[RoadCase],
+    runs: &'a [(Response, Response)],
+    label: &str,
+) -> Option<&'a Response> {
+    cases
+        .iter()
+        .zip(runs)
+        .find(|(c, _)| c.label == label)
+        .map(|(_, (r, _))| r)
+}
+
 /// A response's column by output name (empty when the run has no such output).
 fn col<'a>(r: &'a Response, n: &str) -> &'a [f64] {
     r.column(n).unwrap_or(&[])

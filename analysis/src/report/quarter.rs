@@ -382,12 +382,14 @@ pub(super) fn quarter(
     .run(st, o)?;
     let mut charts = Vec::new();
     for p in &vary.params {
-        w.table(
-            &format!("qcm_vary_{}", p.name),
-            &format!("Quarter car: varying {}", p.name),
-            &vary.table(p),
-            true,
-        )?;
+        if let Some(t) = vary.table(p.name) {
+            w.table(
+                &format!("qcm_vary_{}", p.name),
+                &format!("Quarter car: varying {}", p.name),
+                &t,
+                true,
+            )?;
+        }
         charts.push(
             Overlay {
                 title: format!("qcm: xs after a {STEP} m step, several {}", p.name),

@@ -111,6 +111,8 @@ pub(super) struct Varied {
     pub unit: String,
     /// The values it took.
     pub values: Vec<f64>,
+    /// The index of the model's own value among them (the factor 1), if any.
+    base: Option<usize>,
     /// At each value, the figures of the study's columns, in their order.
     figures: Vec<Vec<f64>>,
 }
@@ -140,6 +142,7 @@ impl OneAtATime {
                     name,
                     unit: st.unit(name),
                     values,
+                    base: factors.iter().position(|(n, d)| n == d),
                     figures,
                 })
             })
@@ -172,9 +175,20 @@ impl OneAtATimeRun {
         p.figures.iter().map(|f| f[j]).collect()
     }
 
-    /// The table of one parameter: its values as the model file writes them (headed
-    /// `name (unit)`), then the study's columns to 4 significant digits (`—` undefined).
-    pub(super) fn table(&self, p: &Varied) -> String {
+    /// Figure `m` at the model's own value of parameter `name` (`NaN` when the study
+    /// does not take that value or does not compute `m`).
+    pub(super) fn at_model(&self, name: &str, m: Measure) -> f64 {
+        self.param(name)
+            .and_then(|p| p.base)
+            .and_then(|i| self.of(name, m).get(i).copied())
+            .unwrap_or(f64::NAN)
+    }
+
+    /// The table of parameter `name`: its values as the model file writes them (headed
+    /// `name (unit)`), then the study's columns to 4 significant digits (`—` undefined);
+    /// `None` when the study does not vary it.
+    pub(super) fn table(&self, name: &str) -> Option<String> {
+        let p = self.param(name)?;
         let first = format!("{} ({})", p.name, p.unit);
         let mut head: Vec<&str> = vec![&first];
         head.extend(self.cols.iter().map(|(h, _)| *h));
@@ -188,7 +202,7 @@ impl OneAtATimeRun {
                 row
             })
             .collect();
-        md_table(&head, &rows)
+        Some(md_table(&head, &rows))
     }
 }
 
