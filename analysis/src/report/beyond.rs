@@ -203,7 +203,7 @@ pub(super) fn beyond(w: &mut Writer, o: &ReportOptions, q: &Study, f: &Study) ->
     for (case, h) in [("step up", STEP), ("drop", -STEP)] {
         let spec = format!("step:{h}");
         for keep in Keep::LADDER {
-            let r = nl_road(q, keep, &spec, 10.0, 1.5, &outs, o)?;
+            let r = nl_road(q, keep, &spec, V_ROAD, 1.5, &outs, o)?;
             let air = match keep {
                 Keep::All => ms(r.active("tyre")),
                 _ => glued(r.below_zero("tyre_load")),
@@ -247,13 +247,12 @@ pub(super) fn beyond(w: &mut Writer, o: &ReportOptions, q: &Study, f: &Study) ->
     )?;
     if let [lin, nl] = drop_runs.as_slice() {
         let mut both = lin.r.clone();
-        both.names = vec![
-            "body_acc (linear)".into(),
-            "travel (linear)".into(),
-            "tyre_load (linear)".into(),
-            "bump_force (linear)".into(),
-            "rebound_force (linear)".into(),
-        ];
+        both.names = lin
+            .r
+            .names
+            .iter()
+            .map(|n| format!("{n} (linear)"))
+            .collect();
         for (n, y) in nl.r.names.iter().zip(&nl.r.y) {
             both.names.push(format!("{n} (nonlinear)"));
             both.y.push(y.clone());

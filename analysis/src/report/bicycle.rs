@@ -30,7 +30,7 @@ pub(super) fn bicycle(
     w.h(3, "2.1 Symmetric and delayed steps");
     let outs = ["x", "theta", "x1", "x2", "body_acc", "pitch_acc"];
     let sym = step_resp(&l, &["y1", "y2"], STEP, &outs, 3.0, o.dt)?;
-    let v_step = 10.0;
+    let v_step = V_ROAD;
     let (del, dh) = road_resp_heights(
         st,
         &values,
@@ -104,14 +104,14 @@ pub(super) fn bicycle(
         RoadCase {
             label: "pulse (cleat 0.05 m x 0.5 m)",
             spec: "cleat:h=0.05,l=0.5,x0=1",
-            speed: 10.0,
+            speed: V_ROAD,
             duration: 4.0,
             tracks: Tracks::Identical,
         },
         RoadCase {
             label: "sine 0.02 m, 10 m wavelength",
             spec: "sine:a=0.02,wl=10",
-            speed: 10.0,
+            speed: V_ROAD,
             duration: 8.0,
             tracks: Tracks::Identical,
         },
@@ -162,65 +162,33 @@ pub(super) fn bicycle(
     )?;
 
     w.h(3, "2.3 A bump at several speeds");
-    let speeds = BUMP_KMH.map(|k| k / 3.6);
-    let mut rows = Vec::new();
+    let cases = bump_speeds(wb)?;
+    let cols = [
+        ("peak x (m)", Fig::Peak("x")),
+        ("peak theta (rad)", Fig::Peak("theta")),
+        ("peak body acc. (m/s^2)", Fig::Peak("body_acc")),
+        ("peak pitch acc. (rad/s^2)", Fig::Peak("pitch_acc")),
+        ("peak tyre force front (N)", Fig::Peak("tyre_force_f")),
+        ("peak tyre force rear (N)", Fig::Peak("tyre_force_r")),
+    ];
+    let runs = run_cases(st, &cases, &cols, &[], o)?;
+    let kmh: Vec<String> = BUMP_KMH.iter().map(|k| num(*k)).collect();
     let mut ca = Chart::new(
         "bcm: body acceleration over the IRC breaker",
         "t (s)",
         "body acceleration (m/s^2)",
     );
     let mut cp = Chart::new("bcm: pitch over the IRC breaker", "t (s)", "theta (rad)");
-    let mut acc = Vec::new();
-    for (&kmh, v) in BUMP_KMH.iter().zip(speeds) {
-        let dur = (IRC_LENGTH + wb + 1.0) / v + 2.0;
-        let r = road_resp(
-            st,
-            &values,
-            &l,
-            "irc:x0=0.5",
-            v,
-            dur,
-            Tracks::Identical,
-            &[
-                "x",
-                "theta",
-                "body_acc",
-                "pitch_acc",
-                "tyre_force_f",
-                "tyre_force_r",
-            ],
-            o,
-        )?;
-        acc.push(peak(&r, "body_acc"));
-        rows.push(vec![
-            num(kmh),
-            sig(peak(&r, "x")),
-            sig(peak(&r, "theta")),
-            sig(peak(&r, "body_acc")),
-            sig(peak(&r, "pitch_acc")),
-            sig(peak(&r, "tyre_force_f")),
-            sig(peak(&r, "tyre_force_r")),
-        ]);
-        let lab = format!("{} km/h", num(kmh));
-        ca = ca.line(&lab, &r.t, r.column("body_acc").unwrap_or(&[]));
-        cp = cp.line(&lab, &r.t, r.column("theta").unwrap_or(&[]));
+    for (k, (r, _)) in kmh.iter().zip(&runs) {
+        let lab = format!("{k} km/h");
+        ca = ca.line(&lab, &r.t, col(r, "body_acc"));
+        cp = cp.line(&lab, &r.t, col(r, "theta"));
     }
-    let t = md_table(
-        &[
-            "speed (km/h)",
-            "peak x (m)",
-            "peak theta (rad)",
-            "peak body acc. (m/s^2)",
-            "peak pitch acc. (rad/s^2)",
-            "peak tyre force front (N)",
-            "peak tyre force rear (N)",
-        ],
-        &rows,
-    );
+    let acc: Vec<f64> = runs.iter().map(|(r, _)| peak(r, "body_acc")).collect();
     w.table(
         "bcm_speeds",
         "Bicycle model: the IRC speed breaker at several speeds",
-        &t,
+        &labelled_table("speed (km/h)", &kmh, &runs, &cols),
         true,
     )?;
     w.figure(
@@ -292,16 +260,15 @@ pub(super) fn bicycle(
         let r = sweep::sweep(&st.model, &step_spec(vary, out), None)?;
         w.table(name, &caption, &sweep_table(&r), r.rows.len() <= 16)?;
     }
-    let mut ch = Chart::new(
-        &format!("bcm: heave after a front {STEP} m step, several body masses"),
-        "t (s)",
-        "x (m)",
-    );
-    for &m in &masses {
-        let (_, lm) = st.at(&[("m", m)])?;
-        let r = step_resp(&lm, &["y1"], STEP, &["x"], 4.0, o.dt)?;
-        ch = ch.line(&format!("m = {} kg", num(m)), &r.t, col(&r, "x"));
+    let ch = study::Overlay {
+        title: format!("bcm: heave after a front {STEP} m step, several body masses"),
+        param: "m",
+        values: masses,
+        inputs: &["y1"],
+        output: "x",
+        duration: 4.0,
     }
+    .chart(st, o)?;
     w.figure(
         "bcm_sweep_mass",
         "Bicycle model: heave after a front step for several body masses",

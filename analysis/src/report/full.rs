@@ -137,7 +137,7 @@ pub(super) fn full(
          `x3` rear-left, `x4` rear-right on roads `y1..y4`. Parameters:",
     );
     w.p(&st.defaults_table());
-    let (values, l) = st.at(&[])?;
+    let (_, l) = st.at(&[])?;
     w.table("fcm_modes", "Full car: modes", &st.modes_table()?, true)?;
     let body = ["x", "phi", "theta"];
     let wheels = WHEELS;
@@ -182,14 +182,14 @@ pub(super) fn full(
         RoadCase {
             label: "pulse (cleat 0.05 m x 0.5 m), both sides",
             spec: "cleat:h=0.05,l=0.5,x0=1",
-            speed: 10.0,
+            speed: V_ROAD,
             duration: 4.0,
             tracks: Tracks::Identical,
         },
         RoadCase {
             label: "pulse under the left side only",
             spec: "cleat:h=0.05,l=0.5,x0=1,track=left",
-            speed: 10.0,
+            speed: V_ROAD,
             duration: 4.0,
             tracks: Tracks::Identical,
         },
@@ -246,69 +246,24 @@ pub(super) fn full(
     )?;
 
     w.h(3, "4.3 A single bump at several speeds");
-    let outs = [
-        "x",
-        "phi",
-        "theta",
-        "x1",
-        "x2",
-        "x3",
-        "x4",
-        "body_acc",
-        "roll_acc",
-        "pitch_acc",
+    let cases = bump_speeds(wb)?;
+    let cols = [
+        ("peak x (m)", Fig::Peak("x")),
+        ("peak theta (rad)", Fig::Peak("theta")),
+        ("peak body acc. (m/s^2)", Fig::Peak("body_acc")),
+        ("peak pitch acc. (rad/s^2)", Fig::Peak("pitch_acc")),
+        ("peak x1 / x2 / x3 / x4 (m)", Fig::Peaks(&WHEELS)),
     ];
-    let speeds = BUMP_KMH.map(|k| k / 3.6);
-    let mut rows = Vec::new();
+    let runs = run_cases(st, &cases, &cols, &[], o)?;
+    let kmh: Vec<String> = BUMP_KMH.iter().map(|k| num(*k)).collect();
     let mut ch = Chart::new("fcm: pitch over the IRC breaker", "t (s)", "theta (rad)");
-    let mut pitch = Vec::new();
-    for (&kmh, v) in BUMP_KMH.iter().zip(speeds) {
-        let dur = (IRC_LENGTH + wb + 1.0) / v + 2.0;
-        let r = road_resp(
-            st,
-            &values,
-            &l,
-            "irc:x0=0.5",
-            v,
-            dur,
-            Tracks::Identical,
-            &outs,
-            o,
-        )?;
-        pitch.push(peak(&r, "theta"));
-        let mut row = vec![num(kmh)];
-        for n in ["x", "theta", "body_acc", "pitch_acc"] {
-            row.push(sig(peak(&r, n)));
-        }
-        row.push(
-            wheels
-                .iter()
-                .map(|n| sig(peak(&r, n)))
-                .collect::<Vec<_>>()
-                .join(" / "),
-        );
-        rows.push(row);
-        ch = ch.line(
-            &format!("{} km/h", num(kmh)),
-            &r.t,
-            r.column("theta").unwrap_or(&[]),
-        );
+    for (k, (r, _)) in kmh.iter().zip(&runs) {
+        ch = ch.line(&format!("{k} km/h"), &r.t, col(r, "theta"));
     }
-    let t = md_table(
-        &[
-            "speed (km/h)",
-            "peak x (m)",
-            "peak theta (rad)",
-            "peak body acc. (m/s^2)",
-            "peak pitch acc. (rad/s^2)",
-            "peak x1 / x2 / x3 / x4 (m)",
-        ],
-        &rows,
-    );
     w.table(
         "fcm_speeds",
         "Full car: the IRC breaker at several speeds",
-        &t,
+        &labelled_table("speed (km/h)", &kmh, &runs, &cols),
         true,
     )?;
     w.figure(

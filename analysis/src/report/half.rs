@@ -129,7 +129,12 @@ pub(super) fn half(
     w.table(
         "hcm_tracks",
         &format!("Roll half car on ISO 8608 class C at {V_RANDOM} m/s (r.m.s. over the whole {T_RANDOM} s run)"),
-        &labelled_table("tracks", &cases, &runs, &cols),
+        &labelled_table(
+            "tracks",
+            &cases.iter().map(|c| c.label.to_string()).collect::<Vec<_>>(),
+            &runs,
+            &cols,
+        ),
         true,
     )?;
     let roll_on =

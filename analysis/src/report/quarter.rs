@@ -488,13 +488,13 @@ pub(super) fn quarter(
         c(
             "pulse (cleat 0.05 m x 0.5 m)",
             "cleat:h=0.05,l=0.5,x0=1",
-            10.0,
+            V_ROAD,
             3.0,
         ),
         c(
             "sine 0.02 m, 10 m wavelength (1 Hz)",
             "sine:a=0.02,wl=10",
-            10.0,
+            V_ROAD,
             8.0,
         ),
         c("ISO 8608 class C", "iso8608:C", V_RANDOM, T_RANDOM),
@@ -508,7 +508,7 @@ pub(super) fn quarter(
         c(
             "pothole 0.05 m x 0.4 m",
             "pothole:d=0.05,l=0.4,x0=1",
-            10.0,
+            V_ROAD,
             3.0,
         ),
     ];
@@ -589,7 +589,7 @@ pub(super) fn quarter(
     .decided(),
     );
     // A short cleat and a long harmonic bump of the same height, at the same speed.
-    let (bump_h, short_l, long_l, bump_v) = (0.05, 0.1, 10.0, 10.0);
+    let (bump_h, short_l, long_l, bump_v) = (0.05, 0.1, 10.0, V_ROAD);
     let short = road_resp(
         st,
         &values,
