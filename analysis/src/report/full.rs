@@ -48,11 +48,7 @@ pub(super) fn inputs_across(w: &mut Writer, fcm: &Study, parts: &[&Study]) -> R<
         let full = fcm.param(of)?;
         let expected = share * full;
         let agrees = (v - expected).abs() <= 1e-9 * expected.abs().max(v.abs());
-        let unit = st
-            .model
-            .param_index(name)
-            .map(|i| st.model.params[i].unit.clone())
-            .unwrap_or_default();
+        let unit = st.unit(name);
         let from = if share == 1.0 {
             format!("{of} = {}", num(full))
         } else {

@@ -1421,6 +1421,33 @@ mod tests {
     }
 
     #[test]
+    fn static_tyre_load_is_the_models_equilibrium() {
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../models"));
+        // No gravity declared: standard gravity carries both masses.
+        let q = Study::load(dir, "qcm.sprung").unwrap();
+        let (ms, mu) = (q.param("ms").unwrap(), q.param("mu").unwrap());
+        let load = q.static_tyre_load().unwrap();
+        assert!(
+            (load - (ms + mu) * crate::comfort::G).abs() < 1e-9 * load,
+            "{load}"
+        );
+        // Its own `g`: the same load as the lift-off tyre's threshold.
+        let nl = Study::load(dir, "qcm-nonlinear.sprung").unwrap();
+        let ft0 = nl
+            .numeric(&[])
+            .unwrap()
+            .nl
+            .iter()
+            .find_map(|e| match e.law {
+                codegen::numeric::Law::LiftOff { ft0, .. } => Some(ft0),
+                _ => None,
+            })
+            .unwrap();
+        let load = nl.static_tyre_load().unwrap();
+        assert!((load - ft0).abs() < 1e-9 * ft0, "{load} {ft0}");
+    }
+
+    #[test]
     fn errors_are_typed_with_their_causes() {
         use std::error::Error as _;
         let dir = std::env::temp_dir().join(format!("sprung-report-err-{}", std::process::id()));

@@ -437,3 +437,81 @@ impl Overlay {
         Ok(c)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn qcm() -> Study {
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../models"));
+        Study::load(dir, "qcm.sprung").unwrap()
+    }
+
+    #[test]
+    fn one_at_a_time_is_read_by_parameter_and_measure() {
+        let st = qcm();
+        let o = ReportOptions::new(".", ".");
+        let run = OneAtATime {
+            params: vec![("ks", &[(1.0, 2.0), (1.0, 1.0), (2.0, 1.0)])],
+            inputs: &["y"],
+            cols: vec![
+                ("body f (Hz)", Measure::ModeFreq("xs")),
+                ("peak xs (m)", Measure::Step("xs", Metric::Peak)),
+            ],
+        }
+        .run(&st, &o)
+        .unwrap();
+        let ks = st.param("ks").unwrap();
+        assert_eq!(run.values("ks"), vec![ks / 2.0, ks, 2.0 * ks]);
+        let f = run.of("ks", Measure::ModeFreq("xs"));
+        assert!(f.len() == 3 && f[0] < f[1] && f[1] < f[2], "{f:?}");
+        assert_eq!(
+            run.at_model("ks", Measure::ModeFreq("xs")),
+            st.mode_of(&[], "xs").unwrap().0
+        );
+        // Not varied, not computed: nothing, never another column.
+        assert!(run.values("cs").is_empty() && run.of("cs", Measure::ModeFreq("xs")).is_empty());
+        assert!(run.of("ks", Measure::ModeFreq("xu")).is_empty());
+        assert!(run.at_model("ks", Measure::ModeFreq("xu")).is_nan());
+        let t = run.table("ks").unwrap();
+        assert!(
+            t.starts_with("| ks (N/m) | body f (Hz) | peak xs (m) |"),
+            "{t}"
+        );
+        assert!(run.table("cs").is_none());
+    }
+
+    #[test]
+    fn grid_is_read_along_either_axis_at_the_other_model_value() {
+        let st = qcm();
+        let o = ReportOptions::new(".", ".");
+        let grid = GridStudy {
+            rows: ("ms", &[(1.0, 1.0), (2.0, 1.0)]),
+            cols: ("mu", &[(2.0, 1.0), (1.0, 1.0), (3.0, 1.0)]),
+            input: "y",
+            sweeps: vec![("xs", vec![Metric::Peak])],
+            roads: vec![],
+        }
+        .run(&st, &o)
+        .unwrap();
+        let peak_xs = Measure::Step("xs", Metric::Peak);
+        let cells = grid.cells(peak_xs);
+        assert_eq!(cells.len(), 6);
+        // Over ms at the model's mu (the second column), over mu at the model's ms.
+        let over_ms = grid.along("ms", peak_xs);
+        assert_eq!(over_ms, vec![cells[1].unwrap(), cells[4].unwrap()]);
+        let over_mu = grid.along("mu", peak_xs);
+        assert_eq!(
+            over_mu,
+            cells[..3].iter().map(|c| c.unwrap()).collect::<Vec<_>>()
+        );
+        assert!(grid.along("ks", peak_xs).is_empty());
+        // A figure the grid does not compute: undefined cells, not another figure.
+        assert!(grid
+            .along("ms", Measure::Step("xu", Metric::Peak))
+            .iter()
+            .all(|v| v.is_nan()));
+        let t = grid.table(peak_xs);
+        assert!(t.starts_with("| ms \\ mu (kg) | 100 | 50 | 150 |"), "{t}");
+    }
+}
