@@ -552,24 +552,20 @@ pub(super) fn quarter(
     )?;
 
     // Claims: classes scale, small bumps absorbed by the wheel, tyre damping negligible.
-    let classes = ["B", "C", "D"];
-    let cls: Vec<f64> = classes
-        .iter()
-        .map(|c| {
-            let r = road_resp(
-                st,
-                &values,
-                &l,
-                &format!("iso8608:{c}"),
-                V_RANDOM,
-                T_RANDOM,
-                Tracks::Identical,
-                &["body_acc"],
-                o,
-            )?;
-            Ok(rms(&r, "body_acc"))
-        })
-        .collect::<R<_>>()?;
+    let class = |label, spec| RoadCase {
+        label,
+        spec,
+        speed: V_RANDOM,
+        duration: T_RANDOM,
+        tracks: Tracks::Identical,
+    };
+    let classes = [
+        class("B", "iso8608:B"),
+        class("C", "iso8608:C"),
+        class("D", "iso8608:D"),
+    ];
+    let class_runs = run_cases(st, &classes, &[("", Fig::Rms("body_acc"))], &[], o)?;
+    let cls: Vec<f64> = class_runs.iter().map(|(r, _)| rms(r, "body_acc")).collect();
     // Each class against the one before.
     let ratios: Vec<f64> = cls.windows(2).map(|w| w[1] / w[0]).collect();
     claims.push(
@@ -578,7 +574,7 @@ pub(super) fn quarter(
         source: "thesis §4.3.2 (classes A-H)".into(),
         evidence: format!(
             "r.m.s. body acc. on classes {} at {V_RANDOM} m/s over {T_RANDOM} s (m/s^2): {}; ratios {}",
-            classes.join(", "),
+            classes.iter().map(|c| c.label).collect::<Vec<_>>().join(", "),
             list(&cls),
             list(&ratios)
         ),
