@@ -15,7 +15,10 @@
 //! values by name from each model's defaults, outputs by name). One file per section
 //! (`quarter`, `bicycle`, `half`, `full`, `beyond`); the road-input tables declare their
 //! cases (`RoadCase`) and the figures their columns show (`Fig`), run them all, then
-//! render the table and figures from the runs. The claims are data
+//! render the table and figures from the runs; the parameter studies (a grid over two
+//! parameters, parameters one at a time, step-response overlays) are declared the same
+//! way (`study`: each parameter with its factors of the model's value, the figures to
+//! compute, read back by parameter and figure). The claims are data
 //! (`claims::ClaimSpec`): predicates over computed figures (`claims::Check`), and one
 //! rule turns the predicates that hold into the verdict, never written in advance. Modes
 //! are named by what moves ([`crate::labels::mode_name`]). The report
@@ -44,6 +47,7 @@ mod claims;
 mod full;
 mod half;
 mod quarter;
+mod study;
 use claims::{Check, ClaimSpec};
 
 /// Options of the study.
@@ -366,15 +370,68 @@ impl Study {
         Ok(factors.iter().map(|(n, d)| base * n / d).collect())
     }
 
+    /// The unit of a parameter as the model writes it (empty when it has none or no
+    /// such parameter).
+    fn unit(&self, name: &str) -> String {
+        self.model
+            .param_index(name)
+            .map(|i| self.model.params[i].unit.clone())
+            .unwrap_or_default()
+    }
+
     /// `name = value unit`, the value as the model file writes it (`ms = 500 kg`).
     fn quote(&self, name: &str) -> R<String> {
         let v = self.param(name)?;
-        let unit = self
-            .model
-            .param_index(name)
-            .map(|i| self.model.params[i].unit.clone())
-            .unwrap_or_default();
-        Ok(format!("{name} = {} {unit}", num(v)).trim_end().to_string())
+        Ok(format!("{name} = {} {}", num(v), self.unit(name))
+            .trim_end()
+            .to_string())
+    }
+
+    /// The static tyre load at the model's values, N: the static deflection under gravity
+    /// solves `K q0 = g * gravity` (the model's own gravitational acceleration when it
+    /// declares `gravity = ...`, else standard gravity [`crate::comfort::G`]), and each
+    /// tyre carries its stiffness times its static compression; the loads of all the
+    /// model's tyres summed (the wheel load of a quarter car, which has one tyre).
+    fn static_tyre_load(&self) -> R<f64> {
+        use crate::vehicle::{ElementKind, Var};
+        let num = self.numeric(&[])?;
+        let g = self
+            .d
+            .g_accel
+            .as_ref()
+            .map_or(crate::comfort::G, |g| g.eval(&num.values));
+        let car = crate::vehicle_from_parts(&self.model, &self.d, &num);
+        let n = car.dof();
+        let rhs = nalgebra::DVector::from_iterator(n, car.gravity.iter().map(|x| g * x));
+        let no_equilibrium = || ReportError::Numeric {
+            file: self.model.file.clone(),
+            source: codegen::NumericError::NoEquilibrium,
+        };
+        let q0 = car
+            .k
+            .clone()
+            .lu()
+            .solve(&rhs)
+            .filter(|q| q.iter().all(|x| x.is_finite()))
+            .ok_or_else(no_equilibrium)?;
+        Ok(car
+            .elements
+            .iter()
+            .filter(|e| e.kind == ElementKind::Tyre)
+            .map(|e| {
+                // Extension positive, the road at rest: the compression is minus the
+                // stretch at the static deflection.
+                let stretch: f64 = e
+                    .stretch
+                    .iter()
+                    .map(|(v, a)| match v {
+                        Var::Coord(i) => a * q0[*i],
+                        Var::Road(_) => 0.0,
+                    })
+                    .sum();
+                e.stiffness.unwrap_or(0.0) * -stretch
+            })
+            .sum())
     }
 
     /// The distance from the front-most to the rear-most road input at the model's
@@ -522,9 +579,26 @@ fn combined(lti: &Lti, inputs: &[&str]) -> R<Lti> {
         .map_err(ReportError::from)
 }
 
+/// The step metrics of the report's step tables.
+const STEP_METRICS: [Metric; 6] = [
+    Metric::RiseTime,
+    Metric::SettlingTime,
+    Metric::Overshoot,
+    Metric::Peak,
+    Metric::PeakTime,
+    Metric::SteadyState,
+];
+
 /// The step-metrics table of a model: one row per (step case, output), each case a set of
-/// road inputs stepped together by [`STEP`].
-fn step_table(l: &Lti, cases: &[(&str, &[&str])], outputs: &[&str]) -> R<String> {
+/// road inputs stepped together by [`STEP`], a column per metric (headed by
+/// [`metric_head`]; the overshoot left out where the final value is near zero,
+/// [`overshoot`]). With several cases the first column names the case.
+fn step_table(
+    l: &Lti,
+    cases: &[(&str, &[&str])],
+    outputs: &[&str],
+    metrics: &[Metric],
+) -> R<String> {
     let mut runs = Vec::new();
     for (what, ins) in cases {
         for n in outputs {
@@ -537,35 +611,32 @@ fn step_table(l: &Lti, cases: &[(&str, &[&str])], outputs: &[&str]) -> R<String>
             ));
         }
     }
+    let named = cases.len() > 1;
     let largest = largest_finals(runs.iter().map(|(_, _, u, s)| (u.as_str(), s)));
     let rows = runs
         .iter()
         .map(|(what, n, unit, s)| {
-            vec![
-                what.clone(),
-                format!("`{n}` ({unit})"),
-                opt(s.rise_time),
-                opt(s.settling_time),
-                overshoot(s, unit, &largest),
-                sig(s.peak),
-                sig(s.peak_time),
-                sig(s.steady_state),
-            ]
+            let mut row = Vec::new();
+            if named {
+                row.push(what.clone());
+            }
+            row.push(format!("`{n}` ({unit})"));
+            row.extend(metrics.iter().map(|m| match m {
+                Metric::Overshoot => overshoot(s, unit, &largest),
+                _ => opt(s.get(*m)),
+            }));
+            row
         })
         .collect::<Vec<_>>();
-    Ok(md_table(
-        &[
-            "step under",
-            "output",
-            "rise (s)",
-            "settling (s)",
-            "overshoot (%)",
-            "peak",
-            "peak time (s)",
-            "final",
-        ],
-        &rows,
-    ))
+    let mut head: Vec<String> = Vec::new();
+    if named {
+        head.push("step under".into());
+    }
+    head.push("output".into());
+    // Mixed outputs in one column: the unit is in each row's output.
+    head.extend(metrics.iter().map(|m| metric_head(*m, "")));
+    let h: Vec<&str> = head.iter().map(String::as_str).collect();
+    Ok(md_table(&h, &rows))
 }
 
 /// The note on a step table's dashes.
@@ -729,6 +800,7 @@ fn rms(r: &Response, n: &str) -> f64 {
 /// A road run that a section declares: what its table calls it, the road spec, the
 /// speed (m/s), the duration (s: the run from rest, the window of its r.m.s. values)
 /// and the tracks.
+#[derive(Debug, PartialEq)]
 struct RoadCase {
     label: &'static str,
     spec: &'static str,
@@ -835,6 +907,61 @@ fn cases_table(
     md_table(&head, &rows)
 }
 
+/// The table of road runs told apart by one thing (the tracks of one road, the speed
+/// over one bump): each run's label under the heading `first`, then the declared
+/// columns.
+fn labelled_table(
+    first: &str,
+    labels: &[String],
+    runs: &[(Response, Response)],
+    cols: &[(&str, Fig)],
+) -> String {
+    let mut head = vec![first];
+    head.extend(cols.iter().map(|(h, _)| *h));
+    let rows: Vec<Vec<String>> = labels
+        .iter()
+        .zip(runs)
+        .map(|(label, (r, _))| {
+            let mut row = vec![label.clone()];
+            row.extend(cols.iter().map(|(_, f)| f.cell(r)));
+            row
+        })
+        .collect();
+    md_table(&head, &rows)
+}
+
+/// The IRC speed breaker at each of [`BUMP_KMH`], from 0.5 m ahead of the front wheel
+/// until 2 s after the rear wheel (`wheelbase`, m) has left it.
+fn bump_speeds(wheelbase: f64) -> R<Vec<RoadCase>> {
+    let (_, irc_l) = irc_size()?;
+    Ok(BUMP_KMH
+        .iter()
+        .map(|k| {
+            let v = k / 3.6;
+            RoadCase {
+                label: "IRC speed breaker",
+                spec: "irc:x0=0.5",
+                speed: v,
+                duration: (irc_l + wheelbase + 1.0) / v + 2.0,
+                tracks: Tracks::Identical,
+            }
+        })
+        .collect())
+}
+
+/// The response of the declared road case labelled `label` among `runs`.
+fn run_of<'a>(
+    cases: &[RoadCase],
+    runs: &'a [(Response, Response)],
+    label: &str,
+) -> Option<&'a Response> {
+    cases
+        .iter()
+        .zip(runs)
+        .find(|(c, _)| c.label == label)
+        .map(|(_, (r, _))| r)
+}
+
 /// A response's column by output name (empty when the run has no such output).
 fn col<'a>(r: &'a Response, n: &str) -> &'a [f64] {
     r.column(n).unwrap_or(&[])
@@ -890,26 +1017,6 @@ fn sweep_table(res: &sweep::SweepResult) -> String {
         .collect();
     let h: Vec<&str> = head.iter().map(String::as_str).collect();
     md_table(&h, &rows)
-}
-
-/// A sweep's metric at the combination with the given parameter values (`NaN` when the
-/// sweep has no such combination or the metric is undefined there).
-fn cell(res: &sweep::SweepResult, at: &[(&str, f64)], m: Metric) -> f64 {
-    let Some(j) = res.metrics.iter().position(|x| *x == m) else {
-        return f64::NAN;
-    };
-    res.rows
-        .iter()
-        .find(|r| {
-            at.iter().all(|(name, v)| {
-                res.params
-                    .iter()
-                    .position(|p| p == name)
-                    .is_some_and(|i| r.values[i] == *v)
-            })
-        })
-        .and_then(|r| r.metrics[j])
-        .unwrap_or(f64::NAN)
 }
 
 fn chart_of(title: &str, ylabel: &str, r: &Response, names: &[&str]) -> Chart {
@@ -1186,18 +1293,25 @@ pub fn run(o: &ReportOptions) -> Result<ReportSummary, ReportError> {
 }
 
 const STEP: f64 = 0.1;
+/// The vehicle speed of the road runs unless a speed is given, m/s.
+const V_ROAD: f64 = 10.0;
 /// Speed (m/s) and duration (s) of the runs on random roads; their r.m.s. values are
 /// taken over the whole run, from rest at t = 0 to its end.
 const V_RANDOM: f64 = 20.0;
 const T_RANDOM: f64 = 20.0;
-const G: f64 = 9.81;
 /// Design speed of the IRC:99 speed breaker, km/h, and in m/s.
 const IRC_KMH: f64 = 25.0;
 const V_IRC: f64 = IRC_KMH / 3.6;
 /// The speeds of the studies of a bump at several speeds, km/h.
 const BUMP_KMH: [f64; 4] = [10.0, 25.0, 40.0, 60.0];
-/// Length of the IRC:99 speed breaker (`irc`), m.
-const IRC_LENGTH: f64 = 3.7;
+
+/// Height and length of the IRC:99 speed breaker, m, as the road spec `irc` defines it.
+fn irc_size() -> R<(f64, f64)> {
+    Ok(match road::parse("irc")?.shape {
+        road::Shape::Bumps { h, l, .. } => (h, l),
+        _ => (f64::NAN, f64::NAN),
+    })
+}
 
 fn build(w: &mut Writer, o: &ReportOptions) -> R<Vec<Claim>> {
     let qcm = Study::load(&o.models, "qcm.sprung")?;
@@ -1208,6 +1322,7 @@ fn build(w: &mut Writer, o: &ReportOptions) -> R<Vec<Claim>> {
     let qnl = Study::load(&o.models, "qcm-nonlinear.sprung")?;
     let fnl = Study::load(&o.models, "fcm-nonlinear.sprung")?;
     let mut claims = Vec::new();
+    let (irc_h, irc_l) = irc_size()?;
     w.h(1, TITLE);
     w.p(&format!(
         "Generated by `sprung report` from the model files in `{}`: every number and figure \
@@ -1217,8 +1332,8 @@ fn build(w: &mut Writer, o: &ReportOptions) -> R<Vec<Claim>> {
          at t = 0 from rest, metrics as MATLAB `stepinfo` defines them (rise 10-90 %, \
          settling within 2 % of the final value, overshoot in % of the final value, peak = \
          max |y|), simulations by the exact zero-order-hold discretisation at dt = {} s, \
-         vehicle speed 10 m/s unless stated, the IRC:99 speed breaker (circular, {IRC_LENGTH} m long, \
-         0.1 m high) at its design speed {IRC_KMH} km/h, ISO 8608 roads at the class mean PSD with \
+         vehicle speed {V_ROAD} m/s unless stated, the IRC:99 speed breaker (circular, {} m long, \
+         {} m high) at its design speed {IRC_KMH} km/h, ISO 8608 roads at the class mean PSD with \
          seed {}. Rear wheels see the road of the front wheels delayed by wheelbase / speed. \
          Every r.m.s. value is taken over the whole run, from rest at t = 0 to its end (the \
          run is stated with each table: {T_RANDOM} s on the random roads, so their r.m.s. \
@@ -1229,6 +1344,8 @@ fn build(w: &mut Writer, o: &ReportOptions) -> R<Vec<Claim>> {
          headers in words with the unit in parentheses.",
         o.models.display(),
         o.dt,
+        num(irc_l),
+        num(irc_h),
         o.seed
     ));
     w.p(
@@ -1301,6 +1418,33 @@ mod tests {
         assert_eq!(sig(0.000123456), "1.235e-4");
         assert_eq!(sig(150000.0), "150000");
         assert_eq!(sig(0.0), "0");
+    }
+
+    #[test]
+    fn static_tyre_load_is_the_models_equilibrium() {
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../models"));
+        // No gravity declared: standard gravity carries both masses.
+        let q = Study::load(dir, "qcm.sprung").unwrap();
+        let (ms, mu) = (q.param("ms").unwrap(), q.param("mu").unwrap());
+        let load = q.static_tyre_load().unwrap();
+        assert!(
+            (load - (ms + mu) * crate::comfort::G).abs() < 1e-9 * load,
+            "{load}"
+        );
+        // Its own `g`: the same load as the lift-off tyre's threshold.
+        let nl = Study::load(dir, "qcm-nonlinear.sprung").unwrap();
+        let ft0 = nl
+            .numeric(&[])
+            .unwrap()
+            .nl
+            .iter()
+            .find_map(|e| match e.law {
+                codegen::numeric::Law::LiftOff { ft0, .. } => Some(ft0),
+                _ => None,
+            })
+            .unwrap();
+        let load = nl.static_tyre_load().unwrap();
+        assert!((load - ft0).abs() < 1e-9 * ft0, "{load} {ft0}");
     }
 
     #[test]
