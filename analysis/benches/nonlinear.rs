@@ -25,7 +25,7 @@ use analysis::lti::Lti;
 use analysis::nonlinear::{self, NlMethod, Plant};
 use analysis::road::{self, Tracks};
 use analysis::sim::{Grid, Method, RoadRun};
-use analysis::FromEvaluated;
+use analysis::{FromEvaluated, PlantFromEvaluated};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 
 fn model() -> codegen::Evaluated {

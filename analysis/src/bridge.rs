@@ -8,6 +8,7 @@ use model_dsl::Model;
 use nalgebra::{DMatrix, DVector};
 
 use crate::lti::Lti;
+use crate::nonlinear::{ElementData, NlError, Plant};
 use crate::road::Placement;
 use crate::vehicle::{
     Body, Coord, DofKind, Element, ElementKind, OutputKind, Owner, RoadInput, Var, Vehicle,
@@ -30,6 +31,55 @@ impl FromEvaluated for Lti {
 impl FromEvaluated for Vehicle {
     fn from_evaluated(ev: &Evaluated) -> Vehicle {
         vehicle_from_parts(&ev.model, &ev.derivation, &ev.numeric)
+    }
+}
+
+/// The nonlinear plant of an evaluated model (`sprung_ride::nonlinear`, which knows no
+/// `codegen`).
+pub trait PlantFromEvaluated: Sized {
+    /// The plant of an evaluated model, with the outputs of `lti` (coordinates, then the
+    /// named outputs: [`FromEvaluated`]); the element and offset weights of each named
+    /// output are found by name.
+    ///
+    /// # Errors
+    /// Element vectors that do not fit the state space.
+    fn from_evaluated(ev: &Evaluated, lti: &Lti) -> Result<Self, NlError>;
+}
+
+impl PlantFromEvaluated for Plant {
+    fn from_evaluated(ev: &Evaluated, lti: &Lti) -> Result<Plant, NlError> {
+        let num = &ev.numeric;
+        // Lti output k -> row of the model's outputs (cy, dy, y0), when it is one.
+        let rows: Vec<Option<usize>> = lti
+            .outputs
+            .iter()
+            .map(|name| ev.model.outputs.iter().position(|o| &o.name == name))
+            .collect();
+        let pick = |v: &nalgebra::DVector<f64>| -> Vec<f64> {
+            rows.iter()
+                .map(|r| r.and_then(|r| v.get(r).copied()).unwrap_or(0.0))
+                .collect()
+        };
+        let elements = num
+            .nl
+            .iter()
+            .map(|e| ElementData {
+                name: e.name.clone(),
+                law: e.law.clone(),
+                cx: e.cx.iter().copied().collect(),
+                cu: e.cu.iter().copied().collect(),
+                cdx: e.cdx.iter().copied().collect(),
+                cdu: e.cdu.iter().copied().collect(),
+                w: e.w.iter().copied().collect(),
+                dy: pick(&e.dy),
+            })
+            .collect();
+        let y0 = if num.y0.is_empty() {
+            Vec::new()
+        } else {
+            pick(&num.y0)
+        };
+        Plant::new(lti, elements, y0)
     }
 }
 

@@ -6,12 +6,13 @@
 //! - [`road`] (`sprung-road`): road profiles, ISO 8608 random roads;
 //! - [`lti`], [`sim`], [`stepinfo`], [`ode`] (`sprung-lti`): the LTI toolbox, which knows
 //!   no vehicles;
-//! - [`vehicle`], [`modes`], [`labels`], [`frf`], [`spectral`], [`comfort`] and the core of
-//!   [`sweep`] (`sprung-ride`): ride analyses of a numeric vehicle.
+//! - [`vehicle`], [`modes`], [`labels`], [`frf`], [`spectral`], [`comfort`], the core of
+//!   [`sweep`], and the simulation of models with nonlinear elements ([`nonlinear`],
+//!   [`nlstep`]) (`sprung-ride`): ride analyses of a numeric vehicle.
 //!
-//! Its own modules sit on top: [`sweep`] over a model's parameters, the simulation of
-//! models with nonlinear elements ([`nonlinear`], [`nlstep`]), plots ([`plot`]) and the
-//! thesis study ([`report`]).
+//! Its own modules sit on top: [`sweep`] over a model's parameters, the nonlinear runs of
+//! a model read from its file ([`nonlinear::simulate_road`] at its placement; the plant by
+//! [`PlantFromEvaluated`]), plots ([`plot`]) and the thesis study ([`report`]).
 //!
 //! A road, a simulation over it and the step metrics of the quarter car:
 //!
@@ -40,14 +41,15 @@
 
 mod bridge;
 pub mod figures;
-pub mod nlstep;
 pub mod nonlinear;
 pub mod plot;
 pub mod present;
 pub mod report;
 pub mod sweep;
 
-pub use bridge::{lti_from_parts, placement, road_names, vehicle_from_parts, FromEvaluated};
+pub use bridge::{
+    lti_from_parts, placement, road_names, vehicle_from_parts, FromEvaluated, PlantFromEvaluated,
+};
 pub use sprung_lti::{kernel, lti, ode, sim, stepinfo};
-pub use sprung_ride::{comfort, frf, labels, modes, spectral, vehicle};
+pub use sprung_ride::{comfort, frf, labels, modes, nlstep, spectral, vehicle};
 pub use sprung_road as road;

@@ -14,7 +14,7 @@ use analysis::nonlinear::{self, Law, NlMethod, Plant};
 use analysis::ode::{self, Observer, System};
 use analysis::road::{self, Tracks};
 use analysis::sim::{self, Grid, Method, Response, RoadRun};
-use analysis::FromEvaluated;
+use analysis::{FromEvaluated, PlantFromEvaluated};
 use serde_json::Value;
 
 fn model_path(name: &str) -> std::path::PathBuf {

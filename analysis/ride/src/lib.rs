@@ -3,7 +3,10 @@
 //! Ride analyses of a numeric [`vehicle::Vehicle`] (its state space and the names and
 //! places of its parts): modes named after what moves ([`modes`], [`labels`]), frequency
 //! responses ([`frf`]), random-road output spectra ([`spectral`]), ISO 2631-1 comfort,
-//! suspension travel and tyre load ([`comfort`]) and parameter sweeps ([`sweep`]). It
+//! suspension travel and tyre load ([`comfort`]), parameter sweeps ([`sweep`]), and the
+//! time responses and step metrics of models with nonlinear elements (tyre lift-off,
+//! stops, asymmetric and tabulated dampers: [`nonlinear`], [`nlstep`], their laws from
+//! `sprung-laws`). It
 //! stands on `sprung-lti` (state spaces, simulation, step metrics) and `sprung-road`
 //! (profiles), and knows nothing of the language or the derivation: `analysis` builds a
 //! vehicle from a derived model, a user's crate may build one from its own numbers.
@@ -72,9 +75,11 @@ pub mod comfort;
 pub mod frf;
 pub mod labels;
 pub mod modes;
+pub mod nlstep;
+pub mod nonlinear;
 pub mod spectral;
 pub mod sweep;
 pub mod vehicle;
 
-pub use sprung_lti::{lti, ode, sim, stepinfo};
+pub use sprung_lti::{kernel, lti, ode, sim, stepinfo};
 pub use sprung_road as road;

@@ -2,6 +2,7 @@
 
 #[allow(clippy::wildcard_imports)]
 use super::*;
+use crate::PlantFromEvaluated;
 
 /// Which nonlinear elements a run keeps: the linearisation keeps none, each step adds
 /// one kind, the last keeps all.

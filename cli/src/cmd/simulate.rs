@@ -15,6 +15,7 @@ use clap::ValueEnum;
 
 use crate::common::{evaluate, Ctx, Failure, ModelArgs};
 use analysis::sim::{Grid, Method, RoadRun};
+use analysis::PlantFromEvaluated;
 
 /// Integration methods.
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]

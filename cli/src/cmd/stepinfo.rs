@@ -1,6 +1,6 @@
 //! `sprung stepinfo`: step-response metrics as MATLAB's `stepinfo` defines them.
 
-use analysis::{lti::Lti, FromEvaluated};
+use analysis::{lti::Lti, FromEvaluated, PlantFromEvaluated};
 use clap::ValueEnum;
 
 use crate::common::{evaluate, Ctx, Failure, ModelArgs};
