@@ -25,6 +25,7 @@ fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
 
 fn spec(vary: [(&str, f64, f64); 2], n: usize, input: &str, output: &str) -> SweepSpec {
     SweepSpec {
+        linearised: false,
         vary: vary
             .iter()
             .map(|&(name, a, b)| Vary {

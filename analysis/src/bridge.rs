@@ -48,12 +48,22 @@ pub trait PlantFromEvaluated: Sized {
 
 impl PlantFromEvaluated for Plant {
     fn from_evaluated(ev: &Evaluated, lti: &Lti) -> Result<Plant, NlError> {
-        let num = &ev.numeric;
+        plant_from_parts(&ev.model, &ev.numeric, lti)
+    }
+}
+
+/// The nonlinear plant of a model from its parts (for sweeps that derive once and
+/// evaluate many times), with the outputs of `lti`.
+///
+/// # Errors
+/// Element vectors that do not fit the state space.
+pub fn plant_from_parts(model: &Model, num: &Numeric, lti: &Lti) -> Result<Plant, NlError> {
+    {
         // Lti output k -> row of the model's outputs (cy, dy, y0), when it is one.
         let rows: Vec<Option<usize>> = lti
             .outputs
             .iter()
-            .map(|name| ev.model.outputs.iter().position(|o| &o.name == name))
+            .map(|name| model.outputs.iter().position(|o| &o.name == name))
             .collect();
         let pick = |v: &nalgebra::DVector<f64>| -> Vec<f64> {
             rows.iter()

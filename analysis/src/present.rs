@@ -319,8 +319,13 @@ impl Text for crate::sweep::SweepResult {
             })
             .collect();
         let mut s = format!(
-            "sweep of {}: {}`{}`{}\n",
+            "sweep of {}{}: {}`{}`{}\n",
             self.model,
+            if self.nonlinear {
+                " (the nonlinear model, simulated)"
+            } else {
+                ""
+            },
             if self.metrics.is_empty() {
                 String::new()
             } else {

@@ -5,6 +5,8 @@
 
 use model_dsl::Model;
 
+use crate::lti::Lti;
+use crate::nonlinear::{NlError, Plant};
 use crate::road::Placement;
 pub use sprung_ride::sweep::*;
 
@@ -27,8 +29,19 @@ impl<'a> Derived<'a> {
     }
 }
 
+/// Why a member of a [`Derived`] family cannot be evaluated.
+#[derive(Debug, thiserror::Error)]
+pub enum MemberError {
+    /// The numbers do not evaluate (a singular mass matrix, a bad value).
+    #[error(transparent)]
+    Model(#[from] codegen::Error),
+    /// The nonlinear plant does not fit its state space.
+    #[error("{0}: {1}")]
+    Plant(String, #[source] NlError),
+}
+
 impl Family for Derived<'_> {
-    type Error = codegen::Error;
+    type Error = MemberError;
 
     fn name(&self) -> String {
         self.model.name.clone()
@@ -41,17 +54,34 @@ impl Family for Derived<'_> {
             .unwrap_or_default()
     }
 
-    fn values(&self, overrides: &[(String, f64)]) -> Result<Vec<f64>, codegen::Error> {
+    fn values(&self, overrides: &[(String, f64)]) -> Result<Vec<f64>, MemberError> {
         self.model
             .values_with(overrides)
-            .map_err(codegen::Error::Model)
+            .map_err(|e| codegen::Error::Model(e).into())
     }
 
-    fn at(&self, values: &[f64]) -> Result<(crate::lti::Lti, Placement), codegen::Error> {
+    fn at(&self, values: &[f64]) -> Result<(Lti, Placement), MemberError> {
         let num = codegen::Numeric::new(&self.derivation, values)
             .map_err(|e| codegen::Error::Numeric(self.model.file.clone(), e))?;
         let lti = crate::lti_from_parts(self.model, &self.derivation, &num);
         Ok((lti, crate::bridge::placement(self.model, values)))
+    }
+
+    fn is_nonlinear(&self) -> bool {
+        self.model.is_nonlinear()
+    }
+
+    fn plant(&self, values: &[f64]) -> Result<(Lti, Placement, Option<Plant>), MemberError> {
+        let num = codegen::Numeric::new(&self.derivation, values)
+            .map_err(|e| codegen::Error::Numeric(self.model.file.clone(), e))?;
+        let lti = crate::lti_from_parts(self.model, &self.derivation, &num);
+        let plant = crate::bridge::plant_from_parts(self.model, &num, &lti)
+            .map_err(|e| MemberError::Plant(self.model.file.clone(), e))?;
+        Ok((
+            lti,
+            crate::bridge::placement(self.model, values),
+            Some(plant),
+        ))
     }
 }
 

@@ -45,6 +45,7 @@ fn cartesian_order_first_slowest() {
 
 fn spec(vary: Vec<Vary>) -> SweepSpec {
     SweepSpec {
+        linearised: false,
         vary,
         base: vec![],
         metrics: vec![Metric::Overshoot, Metric::PeakTime, Metric::SettlingTime],
@@ -101,7 +102,7 @@ fn unstable_rows_and_bad_values() {
     let e = sweep(&m, &spec(vec![parse_vary("ms=500,-1").unwrap()]), None).unwrap_err();
     // A typed cause: the model's located diagnostics.
     assert!(
-        matches!(&e, SweepError::Model(b) if matches!(b.downcast_ref::<codegen::Error>(), Some(codegen::Error::Model(_)))),
+        matches!(&e, SweepError::Model(b) if matches!(b.downcast_ref::<analysis::sweep::MemberError>(), Some(analysis::sweep::MemberError::Model(codegen::Error::Model(_))))),
         "{e:?}"
     );
     assert!(e.to_string().contains("expected a positive value"), "{e}");

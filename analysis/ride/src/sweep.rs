@@ -12,6 +12,7 @@
 use rayon::prelude::*;
 
 use crate::lti::Lti;
+use crate::nonlinear::Plant;
 use crate::road::{Placement, RoadSpec};
 use crate::sim::{simulate_road, RoadRun};
 use crate::stepinfo::{stepinfo, Metric, StepOptions};
@@ -156,6 +157,10 @@ pub struct SweepSpec {
     pub output: String,
     /// Step options (amplitude, thresholds).
     pub options: StepOptions,
+    /// Sweep a nonlinear model's linearisation at static equilibrium (tyres in contact,
+    /// stops open, dampers at their linearised slope) instead of simulating it. A linear
+    /// model is swept exactly either way.
+    pub linearised: bool,
 }
 
 /// One combination's results.
@@ -196,6 +201,10 @@ pub struct SweepResult {
     pub road_metrics: Vec<RoadMetric>,
     /// The road spec of the road metrics.
     pub road: Option<String>,
+    /// Whether the nonlinear model was simulated at every combination (step metrics from
+    /// its simulation, road runs by the accurate method); `false` for a linear model or a
+    /// linearised sweep.
+    pub nonlinear: bool,
 }
 
 /// A row of the JSON: each parameter and metric under its name, then the error.
@@ -231,6 +240,7 @@ struct SweepView<'a> {
     parameters: &'a [String],
     metrics: &'a [String],
     road: &'a Option<String>,
+    nonlinear: bool,
     rows: Vec<RowView<'a>>,
 }
 
@@ -251,6 +261,7 @@ impl serde::Serialize for SweepResult {
             parameters: &self.params,
             metrics: &keys,
             road: &self.road,
+            nonlinear: self.nonlinear,
             rows: self
                 .rows
                 .iter()
@@ -319,6 +330,19 @@ pub trait Family: Sync {
     /// # Errors
     /// The numbers cannot be evaluated (a singular mass matrix).
     fn at(&self, values: &[f64]) -> Result<(Lti, Placement), Self::Error>;
+    /// Whether the family's models have nonlinear elements (then [`Family::plant`] gives
+    /// their plant). `false` by default.
+    fn is_nonlinear(&self) -> bool {
+        false
+    }
+    /// As [`Family::at`], with the nonlinear plant when the family is nonlinear (its
+    /// state space the linearisation's). The default has no plant.
+    ///
+    /// # Errors
+    /// As [`Family::at`]; the plant does not fit its state space.
+    fn plant(&self, values: &[f64]) -> Result<(Lti, Placement, Option<Plant>), Self::Error> {
+        self.at(values).map(|(l, p)| (l, p, None))
+    }
 }
 
 /// Runs a sweep. `progress` is called once per finished combination, from any thread
@@ -376,6 +400,7 @@ pub fn sweep_with_road<F: Family>(
         all_values.push(vals);
     }
     let (lti0, _) = model.at(&all_values[0]).map_err(err)?;
+    let nonlinear = model.is_nonlinear() && !spec.linearised;
     let input = if spec.metrics.is_empty() {
         0
     } else {
@@ -395,7 +420,7 @@ pub fn sweep_with_road<F: Family>(
         .par_iter()
         .zip(all_values.par_iter())
         .map(|(c, vals)| {
-            let row = one(model, vals, input, output, spec, road, c);
+            let row = one(model, vals, input, output, spec, road, c, nonlinear);
             if let Some(p) = progress {
                 p();
             }
@@ -419,6 +444,7 @@ pub fn sweep_with_road<F: Family>(
         rows,
         road_metrics: road.map(|r| r.metrics.clone()).unwrap_or_default(),
         road: road.map(|r| r.road.text.clone()),
+        nonlinear,
     })
 }
 
@@ -431,6 +457,7 @@ fn one<F: Family>(
     spec: &SweepSpec,
     road: Option<&RoadSweep>,
     c: &[f64],
+    nonlinear: bool,
 ) -> Row {
     let nroad = road.map_or(0, |r| r.metrics.len());
     let fail = |e: String| Row {
@@ -438,19 +465,45 @@ fn one<F: Family>(
         metrics: vec![None; spec.metrics.len() + nroad],
         error: Some(e),
     };
-    let (lti, place) = match model.at(vals) {
+    let at = if nonlinear {
+        model.plant(vals)
+    } else {
+        model.at(vals).map(|(l, p)| (l, p, None))
+    };
+    let (lti, place, plant) = match at {
         Ok(n) => n,
         Err(e) => return fail(e.to_string()),
     };
     let mut metrics = Vec::with_capacity(spec.metrics.len() + nroad);
     if !spec.metrics.is_empty() {
-        match stepinfo(&lti, input, output, &spec.options) {
+        // A nonlinear model's metrics from its simulation; a linear one's exact.
+        let s = match &plant {
+            Some(p) => crate::nlstep::step_metrics(p, &lti, input, output, &spec.options)
+                .map_err(|e| e.to_string()),
+            None => stepinfo(&lti, input, output, &spec.options).map_err(|e| e.to_string()),
+        };
+        match s {
             Ok(s) => metrics.extend(spec.metrics.iter().map(|m| s.get(*m))),
-            Err(e) => return fail(e.to_string()),
+            Err(e) => return fail(e),
         }
     }
     if let Some(r) = road {
-        match simulate_road(&place, &lti, &r.road, &[output], &r.run) {
+        let resp = match &plant {
+            Some(p) => crate::nonlinear::simulate_road(
+                &place,
+                p,
+                &r.road,
+                &[output],
+                &r.run,
+                crate::nonlinear::NlMethod::default(),
+            )
+            .map(|n| n.response)
+            .map_err(|e| e.to_string()),
+            None => {
+                simulate_road(&place, &lti, &r.road, &[output], &r.run).map_err(|e| e.to_string())
+            }
+        };
+        match resp {
             Ok(resp) => {
                 let name = &resp.names[0];
                 metrics.extend(r.metrics.iter().map(|m| match m {
@@ -458,7 +511,7 @@ fn one<F: Family>(
                     RoadMetric::Rms => resp.rms(name),
                 }));
             }
-            Err(e) => return fail(e.to_string()),
+            Err(e) => return fail(e),
         }
     }
     Row {

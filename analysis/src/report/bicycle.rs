@@ -217,6 +217,7 @@ pub(super) fn bicycle(
 
     w.h(3, "2.4 Step metrics over masses and front/rear suspension");
     let step_spec = |vary: Vec<Vary>, out: &str| SweepSpec {
+        linearised: false,
         vary,
         base: vec![],
         metrics: vec![

@@ -275,6 +275,7 @@ impl GridStudy {
             .iter()
             .map(|(out, metrics)| {
                 let spec = SweepSpec {
+                    linearised: false,
                     vary: [&rows, &cols]
                         .map(|a| Vary {
                             name: a.name.into(),

@@ -84,12 +84,23 @@ pub struct Args {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
+    /// Sweep a nonlinear model's linearisation at static equilibrium (exact, fast)
+    /// instead of simulating the nonlinear model at every combination (the default).
+    #[arg(long)]
+    pub linearised: bool,
 }
 
 /// Runs `sweep`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let model = load_model(&a.model.model, ctx)?;
-    crate::common::note_linearised(&model, "sweep", ctx);
+    if a.linearised {
+        crate::common::note_linearised(&model, "sweep --linearised", ctx);
+    } else if model.is_nonlinear() {
+        ctx.warn(&format!(
+            "note: {}: sweep simulates the nonlinear model at every combination (step metrics from its simulation, adaptive Dormand-Prince with every contact, stop and damper-branch change located); --linearised sweeps its linearisation instead\n",
+            model.file
+        ));
+    }
     let file = model.file.clone();
     let fail = |e: String| Failure::input(crate::common::in_file(&file, &e));
     let input = match a.input {
@@ -170,6 +181,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         step_metrics
     };
     let spec = analysis::sweep::SweepSpec {
+        linearised: a.linearised,
         vary: a.vary,
         base: a.model.set.clone(),
         metrics,

@@ -991,3 +991,117 @@ fn roads_without_positions_are_warned_about_when_driven() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A sweep of a nonlinear model simulates it at every combination: the bump stop's gap,
+/// which the linearisation does not see, moves the travel's peak, and each row equals
+/// `sprung stepinfo` (from the simulation) at its values; `--linearised` sweeps the
+/// linearisation (every row the same) and says so. A road sweep runs the nonlinear
+/// simulation too: the tyre that lifts off on a drop clamps its load at zero.
+#[test]
+fn a_nonlinear_sweep_simulates_the_nonlinear_model() {
+    let sweep = |extra: &[&str]| {
+        let mut a = vec![
+            "sweep",
+            "models/qcm-nonlinear.sprung",
+            "--vary",
+            "gap_bump=0.03,0.05,0.08",
+            "--output",
+            "travel",
+            "--metric",
+            "peak",
+            "--amplitude",
+            "0.1",
+            "--format",
+            "json",
+        ];
+        a.extend_from_slice(extra);
+        let out = sprung(&a);
+        assert_eq!(out.code, 0, "{}", out.stderr);
+        let v: serde_json::Value = serde_json::from_str(&out.stdout).unwrap();
+        (v, out.stderr)
+    };
+    let (nl, note) = sweep(&[]);
+    assert_eq!(nl["nonlinear"], true);
+    assert!(note.contains("simulates the nonlinear model"), "{note}");
+    let peaks: Vec<f64> = nl["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["peak"].as_f64().unwrap())
+        .collect();
+    // A wider gap lets the suspension compress further before the stop takes over.
+    assert!(peaks[0] < peaks[1] && peaks[1] < peaks[2], "{peaks:?}");
+    let one = sprung_ok(&[
+        "stepinfo",
+        "models/qcm-nonlinear.sprung",
+        "--set",
+        "gap_bump=0.05",
+        "--output",
+        "travel",
+        "--amplitude",
+        "0.1",
+        "--format",
+        "json",
+    ]);
+    let j: serde_json::Value = serde_json::from_str(&one).unwrap();
+    assert_eq!(peaks[1], j["peak"].as_f64().unwrap());
+    let (lin, note) = sweep(&["--linearised"]);
+    assert_eq!(lin["nonlinear"], false);
+    assert!(note.contains("linearisation"), "{note}");
+    let lp: Vec<f64> = lin["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["peak"].as_f64().unwrap())
+        .collect();
+    assert!(lp.iter().all(|p| *p == lp[0]), "{lp:?}");
+    // The linearisation (soft-compression damper at its mean slope, stops open) is none
+    // of the simulated rows.
+    assert!(
+        peaks.iter().all(|p| (p - lp[0]).abs() > 1e-3),
+        "{peaks:?} {lp:?}"
+    );
+    // A road sweep runs the nonlinear simulation: on a 0.1 m drop its peak tyre load is
+    // the one `sprung simulate` prints at the same values (the wheel lifts off and lands).
+    let out = sprung_ok(&[
+        "sweep",
+        "models/qcm-nonlinear.sprung",
+        "--vary",
+        "ms=450,550",
+        "--output",
+        "tyre_load",
+        "--metric",
+        "road_peak",
+        "--road",
+        "step:-0.1,x0=1",
+        "--duration",
+        "2",
+        "--format",
+        "json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let peak = v["rows"][0]["road_peak"].as_f64().unwrap();
+    let csv = sprung_ok(&[
+        "simulate",
+        "models/qcm-nonlinear.sprung",
+        "--set",
+        "ms=450",
+        "--road",
+        "step:-0.1,x0=1",
+        "--duration",
+        "2",
+        "--format",
+        "csv",
+    ]);
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = head
+        .iter()
+        .position(|h| h.starts_with("tyre_load"))
+        .unwrap();
+    let sim = lines
+        .map(|l| l.split(',').nth(k).unwrap().parse::<f64>().unwrap().abs())
+        .fold(0.0f64, f64::max);
+    assert!((peak - sim).abs() <= 1e-9 * sim, "{peak} against {sim}");
+    assert!(v["rows"][1]["road_peak"].as_f64().unwrap() > peak);
+}
