@@ -9,7 +9,9 @@
 //!   atol 1e-9 (the peer's loose `solve_ivp`, 0.378 s) with the 7 coordinates
 //!   (`dopri_1e-6_coordinates`) and with every output and the summary's extremes
 //!   (`dopri_1e-6_all_outputs`); the same integration sampled every 100 ms
-//!   (`dopri_1e-6_coordinates_every_100ms`: the integration alone); the default tolerance
+//!   (`dopri_1e-6_coordinates_every_100ms`: the integration alone); at the same accuracy
+//!   as that `solve_ivp` (`dopri_matched_coordinates`: rtol 1e-4, whose error against the
+//!   reference is below the peer's); the default tolerance
 //!   (`dopri_default_coordinates`); RK4 at 1 ms (`rk4_1ms_coordinates`).
 //! - `nl_step/*`: one RK4 step of the right-hand side with the road held (what the peer's
 //!   CasADi C step does, 203 ns), and one right-hand side evaluation, both on the public
@@ -38,6 +40,19 @@ const LOOSE: NlMethod = NlMethod::Dopri {
     atol: 1e-9,
 };
 
+/// The loosest tolerance of the scan whose error over the reference's 3 s (8.9e-8 m) is
+/// below `solve_ivp`'s at rtol 1e-6 (LSODA, atol 1e-9, the peers' loose timing): the
+/// comparison at the same accuracy.
+const MATCHED: NlMethod = NlMethod::Dopri {
+    rtol: 1e-4,
+    atol: 1e-7,
+};
+
+/// The largest position error of the peers' loose `solve_ivp` (rtol 1e-6, atol 1e-9, no
+/// events, restarted at the road's edges) against the reference over the first 3 s of
+/// `fcm_bump_both`, m (measured on the peers' scripts, session 6: 1.09e-7; BENCHMARKS.md).
+const SOLVE_IVP_ERROR: f64 = 1.09e-7;
+
 fn run_for(duration: f64) -> RoadRun {
     RoadRun {
         grid: Grid {
@@ -61,7 +76,20 @@ fn check_accuracy(ev: &codegen::Evaluated, lti: &Lti, plant: &Plant) {
     let s = &r["cases"]["fcm_bump_both"]["series"];
     let road = road::parse("halfsine:h=0.08,l=0.5,x0=0.2").expect("road");
     let coords: Vec<usize> = (0..7).collect();
-    for (name, m) in [("rtol 1e-6", LOOSE), ("default", NlMethod::default())] {
+    // The tolerances scanned: the error each gives, against the one of `solve_ivp` at
+    // rtol 1e-6 (`SOLVE_IVP_ERROR`).
+    let scan = [1e-4, 3e-4, 1e-3].map(|r| NlMethod::Dopri {
+        rtol: r,
+        atol: r * 1e-3,
+    });
+    let runs = [
+        ("rtol 1e-6", LOOSE, 1e-6),
+        ("default", NlMethod::default(), 1e-6),
+    ]
+    .into_iter()
+    .chain([("matched, rtol 1e-4", MATCHED, SOLVE_IVP_ERROR)])
+    .chain(scan.iter().map(|m| ("scan", *m, f64::INFINITY)));
+    for (name, m, bound) in runs {
         let res = nonlinear::simulate_road(
             &ev.model,
             &ev.numeric.values,
@@ -82,11 +110,11 @@ fn check_accuracy(ev: &codegen::Evaluated, lti: &Lti, plant: &Plant) {
             }
         }
         eprintln!(
-            "fcm_bump_both, {name}: max position error {e:.2e} m over 3 s, {} steps, {} evaluations",
+            "fcm_bump_both, {name} ({m:?}): max position error {e:.2e} m over 3 s, {} steps, {} evaluations",
             res.summary.accepted_steps + res.summary.rejected_steps,
             res.summary.evaluations
         );
-        assert!(e < 1e-6, "{name}: {e}");
+        assert!(e < bound, "{name}: {e}");
     }
 }
 
@@ -123,6 +151,9 @@ fn sims(c: &mut Criterion) {
     g.sample_size(30);
     g.bench_function("dopri_1e-6_coordinates", |b| {
         b.iter(|| sim(black_box(&coords), LOOSE))
+    });
+    g.bench_function("dopri_matched_coordinates", |b| {
+        b.iter(|| sim(black_box(&coords), MATCHED))
     });
     g.bench_function("dopri_1e-6_all_outputs", |b| {
         b.iter(|| sim(black_box(&all), LOOSE))
