@@ -6,7 +6,7 @@
 //! in lane order once in `Model::new` (the field `lanes`), the compressions, the forces
 //! and the accelerations of the wheels become operations on whole vectors, and the sums
 //! are trees whose result is ready earliest ([`sum_tree`]). On the full car this made the
-//! emitted RK4 step 12 % faster than the same rows written one by one (measured with
+//! emitted RK4 step 13 % faster than the same rows written one by one (measured with
 //! `target-cpu=native`, see BENCHMARKS.md); the rows one by one with the same trees were
 //! slower, so rows outside lanes keep their form.
 //!
@@ -115,7 +115,7 @@ enum LCoef {
     Slot(usize),
 }
 
-/// A set of lanes being built: its rows and the arrays it adds.
+/// The lane arrays being gathered (each distinct array once) and their width.
 struct Builder {
     width: usize,
     arrays: Vec<Vec<Src>>,
