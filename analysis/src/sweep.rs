@@ -16,6 +16,16 @@ pub struct Derived<'a> {
     derivation: codegen::Derivation,
 }
 
+impl Derived<'_> {
+    /// The numbers and the state space at `values`.
+    fn evaluate(&self, values: &[f64]) -> Result<(codegen::Numeric, Lti), MemberError> {
+        let num = codegen::Numeric::new(&self.derivation, values)
+            .map_err(|e| codegen::Error::Numeric(self.model.file.clone(), e))?;
+        let lti = crate::lti_from_parts(self.model, &self.derivation, &num);
+        Ok((num, lti))
+    }
+}
+
 impl<'a> Derived<'a> {
     /// Derives `model` (exact, once).
     ///
@@ -61,9 +71,7 @@ impl Family for Derived<'_> {
     }
 
     fn at(&self, values: &[f64]) -> Result<(Lti, Placement), MemberError> {
-        let num = codegen::Numeric::new(&self.derivation, values)
-            .map_err(|e| codegen::Error::Numeric(self.model.file.clone(), e))?;
-        let lti = crate::lti_from_parts(self.model, &self.derivation, &num);
+        let (_, lti) = self.evaluate(values)?;
         Ok((lti, crate::bridge::placement(self.model, values)))
     }
 
@@ -72,9 +80,7 @@ impl Family for Derived<'_> {
     }
 
     fn plant(&self, values: &[f64]) -> Result<(Lti, Placement, Option<Plant>), MemberError> {
-        let num = codegen::Numeric::new(&self.derivation, values)
-            .map_err(|e| codegen::Error::Numeric(self.model.file.clone(), e))?;
-        let lti = crate::lti_from_parts(self.model, &self.derivation, &num);
+        let (num, lti) = self.evaluate(values)?;
         let plant = crate::bridge::plant_from_parts(self.model, &num, &lti)
             .map_err(|e| MemberError::Plant(self.model.file.clone(), e))?;
         Ok((
