@@ -459,13 +459,8 @@ pub fn default_output(ev: &Vehicle) -> Result<String, FreqError> {
 
 /// Static loads of the tyres: `K q0 = g * gravity`, then each tyre's compressive force.
 fn static_loads(ev: &Vehicle, probes: &[Probe]) -> Vec<Result<f64, String>> {
-    let num = ev;
-    let n = ev.coords.len();
-    let load = DVector::from_iterator(n, ev.gravity.iter().map(|g| g * G));
-    let q0 = num.k.clone().lu().solve(&load).filter(|q| {
-        let r = &num.k * q - &load;
-        q.iter().all(|x| x.is_finite()) && r.norm() <= 1e-8 * load.norm().max(1.0)
-    });
+    let n = ev.dof();
+    let q0 = ev.static_deflection(G);
     probes
         .iter()
         .map(|p| match &q0 {

@@ -190,6 +190,16 @@ impl Vehicle {
         self.coords.len()
     }
 
+    /// The static deflection under gravity `g` (m/s^2): `q0` with `K q0 = g * gravity`,
+    /// `None` when `K` has no unique solution (a rigid-body mode: no static equilibrium).
+    pub fn static_deflection(&self, g: f64) -> Option<nalgebra::DVector<f64>> {
+        let load = nalgebra::DVector::from_iterator(self.dof(), self.gravity.iter().map(|x| g * x));
+        self.k.clone().lu().solve(&load).filter(|q| {
+            let r = &self.k * q - &load;
+            q.iter().all(|x| x.is_finite()) && r.norm() <= 1e-8 * load.norm().max(1.0)
+        })
+    }
+
     /// Index of a coordinate by name.
     pub fn coord_index(&self, name: &str) -> Option<usize> {
         self.coords.iter().position(|c| c.name == name)

@@ -401,19 +401,12 @@ impl Study {
             .as_ref()
             .map_or(crate::comfort::G, |g| g.eval(&num.values));
         let car = crate::vehicle_from_parts(&self.model, &self.d, &num);
-        let n = car.dof();
-        let rhs = nalgebra::DVector::from_iterator(n, car.gravity.iter().map(|x| g * x));
-        let no_equilibrium = || ReportError::Numeric {
-            file: self.model.file.clone(),
-            source: codegen::NumericError::NoEquilibrium,
-        };
         let q0 = car
-            .k
-            .clone()
-            .lu()
-            .solve(&rhs)
-            .filter(|q| q.iter().all(|x| x.is_finite()))
-            .ok_or_else(no_equilibrium)?;
+            .static_deflection(g)
+            .ok_or_else(|| ReportError::Numeric {
+                file: self.model.file.clone(),
+                source: codegen::NumericError::NoEquilibrium,
+            })?;
         Ok(car
             .elements
             .iter()
