@@ -106,7 +106,7 @@ use nalgebra::DMatrix;
 
 use crate::lti::Lti;
 use crate::ode::{self, Dense, Observer, OdeError, Options, Stats, System};
-use crate::road::{BumpShape, Placement, Profile, Realise, RoadSpec, Shape, TrackPair};
+use crate::road::{Placement, Realise, RoadSpec, TrackPair};
 use crate::sim::{Grid, Method, Response, RoadRun, Signals, SimError, MAX_VALUES};
 
 pub use sprung_laws::Law;
@@ -1095,60 +1095,10 @@ impl RoadSrc<'_> {
         let nr = self.place.delay.len();
         (0..m.min(nr)).all(|k| {
             let d = self.place.delay[k];
-            flat_on(
-                self.place.profile(self.tracks, k),
-                self.v * t0 - d,
-                self.v * t1 - d,
-            )
+            self.place
+                .profile(self.tracks, k)
+                .is_flat_on(self.v * t0 - d, self.v * t1 - d)
         })
-    }
-}
-
-/// Whether [`Profile::eval`] is the same height with a zero slope at every `x` in
-/// `[xa, xb]` (false when not sure).
-fn flat_on(p: &Profile, xa: f64, xb: f64) -> bool {
-    if xa.is_nan() || xb.is_nan() || xa > xb {
-        return false;
-    }
-    match p {
-        Profile::Zero => true,
-        Profile::Random(_) => xb <= 0.0,
-        Profile::Shape(s) => match s {
-            Shape::Step { x0, .. } => xb < *x0 || xa >= *x0,
-            Shape::Sine { x0, .. } => xb - x0 < 0.0,
-            Shape::Iso(_) => true,
-            Shape::Table { x, .. } => !x.is_empty() && (xb <= x[0] || xa >= x[x.len() - 1]),
-            Shape::Bumps {
-                shape,
-                l,
-                x0,
-                count,
-                spacing,
-                ..
-            } => {
-                let (sa, sb) = (xa - x0, xb - x0);
-                if sb < 0.0 {
-                    return true;
-                }
-                if sa < 0.0 {
-                    return false;
-                }
-                let k = |s: f64| {
-                    if *count > 1 {
-                        ((s / spacing).floor() as usize).min(count - 1)
-                    } else {
-                        0
-                    }
-                };
-                let (ka, kb) = (k(sa), k(sb));
-                if ka != kb {
-                    return false;
-                }
-                let (ra, rb) = (sa - ka as f64 * spacing, sb - kb as f64 * spacing);
-                // A bump is (0, 0) outside [0, l]; a cleat is h on [0, l).
-                ra > *l || (*shape == BumpShape::Cleat && ra >= 0.0 && rb < *l)
-            }
-        },
     }
 }
 
@@ -1973,53 +1923,6 @@ mod tests {
                 slope: 0.5 * (5000.0 + 2000.0),
             },
         ]
-    }
-
-    #[test]
-    fn flat_pieces_are_flat() {
-        use crate::road::{self, Tracks};
-        let mut rng = crate::road::SplitMix64::new(11);
-        let specs = [
-            "step:0.1",
-            "step:-0.05,x0=3",
-            "halfsine:h=0.08,l=0.5,x0=0.2",
-            "bumps:n=3,spacing=2,h=0.05,l=0.5",
-            "cleat:h=0.02,l=0.1",
-            "cleat:h=0.02,l=0.3,x0=1",
-            "pothole:d=0.05,l=0.4",
-            "cycloidal:h=0.05,l=0.6",
-            "sine:a=0.01,wl=2",
-            "iso8608:C",
-        ];
-        let mut flat = 0;
-        for spec in specs {
-            let r = road::parse(spec).expect(spec);
-            let tracks = r
-                .realise(&Realise {
-                    seed: 1,
-                    tracks: Tracks::Identical,
-                    dx: 0.01,
-                    length: 12.0,
-                })
-                .expect(spec);
-            for p in [&tracks.left, &Profile::Zero] {
-                for _ in 0..400 {
-                    let xa = 8.0 * rng.next_f64() - 1.0;
-                    let xb = xa + 0.6 * rng.next_f64() * rng.next_f64();
-                    if !flat_on(p, xa, xb) {
-                        continue;
-                    }
-                    flat += 1;
-                    let (z0, _) = p.eval(xa);
-                    for k in 0..=50 {
-                        let x = xa + (xb - xa) * k as f64 / 50.0;
-                        let (z, dz) = p.eval(x.min(xb));
-                        assert!(z == z0 && dz == 0.0, "{spec} on [{xa}, {xb}] at {x}");
-                    }
-                }
-            }
-        }
-        assert!(flat > 1000, "{flat}");
     }
 
     #[test]

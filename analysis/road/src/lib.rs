@@ -1008,6 +1008,16 @@ pub enum Profile {
     Random(Harmonics),
 }
 
+/// Which bump of a row of `count`, `spacing` apart, `s` (>= 0) from the first one's
+/// start falls on: the last one beyond the row.
+fn bump_index(s: f64, count: usize, spacing: f64) -> usize {
+    if count > 1 {
+        ((s / spacing).floor() as usize).min(count - 1)
+    } else {
+        0
+    }
+}
+
 impl Profile {
     /// Height `z(x)`, m.
     pub fn z(&self, x: f64) -> f64 {
@@ -1039,11 +1049,7 @@ impl Profile {
                     if s < 0.0 {
                         return (0.0, 0.0);
                     }
-                    let k = if *count > 1 {
-                        ((s / spacing).floor() as usize).min(count - 1)
-                    } else {
-                        0
-                    };
+                    let k = bump_index(s, *count, *spacing);
                     shape.eval(*h, *l, s - k as f64 * spacing)
                 }
                 Shape::Sine { a, wl, x0 } => {
@@ -1068,6 +1074,50 @@ impl Profile {
                     (zs[i] + slope * (x - xs[i]), slope)
                 }
                 Shape::Iso(_) => (0.0, 0.0),
+            },
+        }
+    }
+
+    /// Whether [`Profile::eval`] is the same height with a zero slope at every `x` in
+    /// `[xa, xb]` (false when not sure): where a time integration may hold the road.
+    pub fn is_flat_on(&self, xa: f64, xb: f64) -> bool {
+        if xa.is_nan() || xb.is_nan() || xa > xb {
+            return false;
+        }
+        match self {
+            Profile::Zero => true,
+            Profile::Random(_) => xb <= 0.0,
+            Profile::Shape(s) => match s {
+                Shape::Step { x0, .. } => xb < *x0 || xa >= *x0,
+                Shape::Sine { x0, .. } => xb - x0 < 0.0,
+                Shape::Iso(_) => true,
+                Shape::Table { x, .. } => !x.is_empty() && (xb <= x[0] || xa >= x[x.len() - 1]),
+                Shape::Bumps {
+                    shape,
+                    l,
+                    x0,
+                    count,
+                    spacing,
+                    ..
+                } => {
+                    let (sa, sb) = (xa - x0, xb - x0);
+                    if sb < 0.0 {
+                        return true;
+                    }
+                    if sa < 0.0 {
+                        return false;
+                    }
+                    let (ka, kb) = (
+                        bump_index(sa, *count, *spacing),
+                        bump_index(sb, *count, *spacing),
+                    );
+                    if ka != kb {
+                        return false;
+                    }
+                    let (ra, rb) = (sa - ka as f64 * spacing, sb - kb as f64 * spacing);
+                    // A bump is (0, 0) outside [0, l]; a cleat is h on [0, l).
+                    ra > *l || (*shape == BumpShape::Cleat && ra >= 0.0 && rb < *l)
+                }
             },
         }
     }
@@ -1389,6 +1439,52 @@ fn example(kind: &str) -> &'static str {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn flat_pieces_are_flat() {
+        let mut rng = SplitMix64::new(11);
+        let specs = [
+            "step:0.1",
+            "step:-0.05,x0=3",
+            "halfsine:h=0.08,l=0.5,x0=0.2",
+            "bumps:n=3,spacing=2,h=0.05,l=0.5",
+            "cleat:h=0.02,l=0.1",
+            "cleat:h=0.02,l=0.3,x0=1",
+            "pothole:d=0.05,l=0.4",
+            "cycloidal:h=0.05,l=0.6",
+            "sine:a=0.01,wl=2",
+            "iso8608:C",
+        ];
+        let mut flat = 0;
+        for spec in specs {
+            let r = parse(spec).expect(spec);
+            let tracks = r
+                .realise(&Realise {
+                    seed: 1,
+                    tracks: Tracks::Identical,
+                    dx: 0.01,
+                    length: 12.0,
+                })
+                .expect(spec);
+            for p in [&tracks.left, &Profile::Zero] {
+                for _ in 0..400 {
+                    let xa = 8.0 * rng.next_f64() - 1.0;
+                    let xb = xa + 0.6 * rng.next_f64() * rng.next_f64();
+                    if !p.is_flat_on(xa, xb) {
+                        continue;
+                    }
+                    flat += 1;
+                    let (z0, _) = p.eval(xa);
+                    for k in 0..=50 {
+                        let x = xa + (xb - xa) * k as f64 / 50.0;
+                        let (z, dz) = p.eval(x.min(xb));
+                        assert!(z == z0 && dz == 0.0, "{spec} on [{xa}, {xb}] at {x}");
+                    }
+                }
+            }
+        }
+        assert!(flat > 1000, "{flat}");
+    }
 
     #[test]
     fn breakpoints_are_the_edges_of_each_shape() {
