@@ -37,7 +37,7 @@ fn weighted(w: &Expr, x: TokenStream, plan: &Plan, p: Prec) -> TokenStream {
 use crate::expr::Expr;
 
 /// The body of `Model::new` after validation.
-fn new_body(plan: &Plan, p: Prec) -> TokenStream {
+fn new_body(plan: &Plan, p: Prec, lanes: Option<&super::lanes::Lanes>) -> TokenStream {
     let d = plan.d;
     let l = &plan.locals;
     let n = plan.n;
@@ -201,8 +201,7 @@ fn new_body(plan: &Plan, p: Prec) -> TokenStream {
         })
         .collect();
     if let Some(nl) = &plan.nl {
-        let lanes = lanes_of(plan, p);
-        if let Some(l) = &lanes {
+        if let Some(l) = lanes {
             body.extend(super::lanes::init(l, nl, p));
         }
         fields_init.extend(super::nonlinear::fields_init(nl, lanes.is_some()));
@@ -315,7 +314,10 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
         own(&plan.dd)
     ));
     let arg = &plan.locals.arg;
-    let new_body = new_body(plan, p);
+    // The lanes of the element form, planned once for `Model::new`, the derivative and the
+    // fields.
+    let lanes = lanes_of(plan, p);
+    let new_body = new_body(plan, p, lanes.as_ref());
 
     // Straight-line derivative.
     let mut rows: Vec<Vec<TokenStream>> = vec![Vec::new(); n];
@@ -359,8 +361,8 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
         .as_ref()
         .and_then(|nl| nl.ef.as_ref().map(|ef| (nl, ef)));
     if let Some((nl, ef)) = ef_form {
-        let (lets, erows) = match lanes_of(plan, p) {
-            Some(l) => (l.lets, l.rows),
+        let (lets, erows) = match &lanes {
+            Some(l) => (l.lets.clone(), l.rows.clone()),
             None => super::nonlinear::ef_rows(nl, ef, n, p),
         };
         let first_actuator = 2 * n + plan.nr + plan.nv;
@@ -577,7 +579,7 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
         .map(ident);
     let (na, nb, nc, nd) = (int(na), int(nb), int(nc), int(nd));
     let (ob_a, ob_b, ob_c, ob_d) = (&obind[0], &obind[1], &obind[2], &obind[3]);
-    let nlt = nl_tokens(plan, p, &sums);
+    let nlt = nl_tokens(plan, p, &sums, lanes.as_ref());
     let NlTokens {
         fields: nl_fields,
         model_doc: nl_model_doc,
@@ -750,7 +752,12 @@ struct NlTokens {
     lin_note: TokenStream,
 }
 
-fn nl_tokens(plan: &Plan, p: Prec, sums: &TokenStream) -> NlTokens {
+fn nl_tokens(
+    plan: &Plan,
+    p: Prec,
+    sums: &TokenStream,
+    lanes: Option<&super::lanes::Lanes>,
+) -> NlTokens {
     let Some(nl) = &plan.nl else {
         return NlTokens::default();
     };
@@ -809,7 +816,6 @@ fn nl_tokens(plan: &Plan, p: Prec, sums: &TokenStream) -> NlTokens {
         /// Static loads of the `load` outputs (N), in output order.
         y0: [Real; #n_y0],
     };
-    let lanes = lanes_of(plan, p);
     let fields = match &nl.ef {
         Some(ef) => {
             let n_ef = int(ef.n_ef);
