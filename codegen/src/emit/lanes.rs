@@ -273,6 +273,15 @@ enum From {
     Row { g: usize, k: usize },
 }
 
+/// The weight's index in `ef` when lane `l` of set `s` drives the coordinate whose
+/// drivers are `from`.
+fn drives(from: &[From], s: usize, l: usize) -> Option<usize> {
+    from.iter().find_map(|f| match *f {
+        From::Lane { s: q, l: m, k } if q == s && m == l => Some(k),
+        _ => None,
+    })
+}
+
 fn emit(ef: &EfPlan, n: usize, p: Prec, mut b: Builder, sets: &[Set]) -> Lanes {
     let width = b.width;
     let (x, u, e, ln, l) = (ident("x"), ident("u"), ident("ef"), ident("ln"), ident("l"));
@@ -405,13 +414,7 @@ fn emit(ef: &EfPlan, n: usize, p: Prec, mut b: Builder, sets: &[Set]) -> Lanes {
             });
         }
     }
-    let all_lanes = |s: usize, i: usize| {
-        (0..width).all(|l| {
-            from[i]
-                .iter()
-                .any(|f| matches!(f, From::Lane { s: t, l: m, .. } if *t == s && *m == l))
-        })
-    };
+    let all_lanes = |s: usize, i: usize| (0..width).all(|l| drives(&from[i], s, l).is_some());
     // Runs of coordinates driven lane by lane: set s aligned at r0 when its lane l drives
     // r0 + l, and no set drives one of them with all its lanes.
     let mut run_at: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
@@ -422,13 +425,7 @@ fn emit(ef: &EfPlan, n: usize, p: Prec, mut b: Builder, sets: &[Set]) -> Lanes {
             if r0 + width > n || in_run[r0..r0 + width].iter().any(|v| *v) {
                 continue;
             }
-            let aligned = |t: usize| {
-                (0..width).all(|l| {
-                    from[r0 + l]
-                        .iter()
-                        .any(|f| matches!(f, From::Lane { s: q, l: m, .. } if *q == t && *m == l))
-                })
-            };
+            let aligned = |t: usize| (0..width).all(|l| drives(&from[r0 + l], t, l).is_some());
             let shared = (r0..r0 + width).any(|i| (0..sets.len()).any(|t| all_lanes(t, i)));
             if aligned(s) && !shared {
                 let al: Vec<usize> = (0..sets.len()).filter(|&t| aligned(t)).collect();
@@ -443,15 +440,7 @@ fn emit(ef: &EfPlan, n: usize, p: Prec, mut b: Builder, sets: &[Set]) -> Lanes {
         let mut terms: Vec<Term> = Vec::new();
         for &s in aligned {
             let v: Vec<Src> = (0..width)
-                .map(|l| {
-                    from[r0 + l]
-                        .iter()
-                        .find_map(|f| match f {
-                            From::Lane { s: q, l: m, k } if *q == s && *m == l => Some(Src::Ef(*k)),
-                            _ => None,
-                        })
-                        .unwrap_or(Src::Zero)
-                })
+                .map(|l| drives(&from[r0 + l], s, l).map_or(Src::Zero, Src::Ef))
                 .collect();
             let w = a(b.slot(v));
             let pl = format_ident!("pl{}", s);
@@ -512,17 +501,7 @@ fn emit(ef: &EfPlan, n: usize, p: Prec, mut b: Builder, sets: &[Set]) -> Lanes {
                     }
                     done[s] = true;
                     let v: Vec<Src> = (0..width)
-                        .map(|l| {
-                            from[i]
-                                .iter()
-                                .find_map(|f| match f {
-                                    From::Lane { s: q, l: m, k } if *q == s && *m == l => {
-                                        Some(Src::Ef(*k))
-                                    }
-                                    _ => None,
-                                })
-                                .unwrap_or(Src::Zero)
-                        })
+                        .map(|l| drives(&from[i], s, l).map_or(Src::Zero, Src::Ef))
                         .collect();
                     // One term: the lanes summed first (a horizontal sum of one vector),
                     // then the rest of the row (measured: 12 % on the full car's step
