@@ -8,21 +8,6 @@ use std::path::Path;
 use crate::comfort::Comfort;
 use crate::frf::{FreqError, Frf};
 
-/// Writes `contents` to `path` through a temporary file in the same folder and a rename,
-/// so that an error never leaves a half-written file.
-///
-/// # Errors
-/// The file cannot be written.
-pub fn write_atomically(path: &Path, contents: &str) -> Result<(), FreqError> {
-    let tmp = path.with_extension("partial.svg");
-    std::fs::write(&tmp, contents)
-        .and_then(|_| std::fs::rename(&tmp, path))
-        .map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            FreqError::new(format!("cannot write `{}`: {e}", path.display()))
-        })
-}
-
 /// One curve of a Bode plot: a legend label and its response.
 pub struct Curve<'a> {
     /// Legend text.
@@ -46,12 +31,19 @@ pub fn bode_svg(title: &str, curves: &[Curve<'_>]) -> Result<String, FreqError> 
 }
 
 /// Writes a Bode plot to `path`, SVG or PNG by its extension, never half-written.
+/// `replace`: an existing regular file at `path` may be replaced (`--force`).
 ///
 /// # Errors
-/// An extension other than `.svg` or `.png`, drawing or writing fails.
-pub fn bode_plot(path: &Path, title: &str, curves: &[Curve<'_>]) -> Result<(), FreqError> {
+/// An extension other than `.svg` or `.png`, a refused target, drawing or writing fails.
+pub fn bode_plot(
+    path: &Path,
+    title: &str,
+    curves: &[Curve<'_>],
+    replace: bool,
+) -> Result<(), FreqError> {
     save_plot(
         path,
+        replace,
         |svg| {
             draw_bode(
                 plotters::prelude::SVGBackend::with_string(svg, PLOT_SIZE),
@@ -59,9 +51,9 @@ pub fn bode_plot(path: &Path, title: &str, curves: &[Curve<'_>]) -> Result<(), F
                 curves,
             )
         },
-        |png| {
+        |rgb| {
             draw_bode(
-                plotters::prelude::BitMapBackend::new(png, PLOT_SIZE),
+                plotters::prelude::BitMapBackend::with_buffer(rgb, PLOT_SIZE),
                 title,
                 curves,
             )
@@ -84,42 +76,48 @@ pub fn tick(v: f64) -> String {
 /// Size of every plot, pixels.
 pub const PLOT_SIZE: (u32, u32) = (900, 720);
 
-/// Saves a plot drawn by `svg` (into a string) or `png` (into a file), chosen by the
-/// extension of `path`, through a temporary file and a rename.
+/// Saves a plot drawn by `svg` (into a string) or `png` (into an RGB buffer of
+/// [`PLOT_SIZE`]), chosen by the extension of `path`, by the one write path
+/// ([`sprung_write::write`]: a new temporary file beside `path`, synced and renamed; a
+/// link or a special file at `path` refused; an existing file replaced only with
+/// `replace`).
 ///
 /// # Errors
-/// An extension other than `.svg` or `.png`, drawing or writing fails.
+/// An extension other than `.svg` or `.png`, a refused target, drawing or writing fails.
 pub fn save_plot(
     path: &Path,
+    replace: bool,
     svg: impl FnOnce(&mut String) -> Result<(), FreqError>,
-    png: impl FnOnce(&Path) -> Result<(), FreqError>,
+    png: impl FnOnce(&mut [u8]) -> Result<(), FreqError>,
 ) -> Result<(), FreqError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    match ext.as_deref() {
+    let werr = |e: sprung_write::WriteError| FreqError::new(e.to_string());
+    let bytes = match ext.as_deref() {
         Some("svg") => {
+            sprung_write::check(path, replace).map_err(werr)?;
             let mut s = String::new();
             svg(&mut s)?;
-            write_atomically(path, &s)
+            s.into_bytes()
         }
         Some("png") => {
-            let tmp = path.with_extension("partial.png");
-            let r = png(&tmp).and_then(|_| {
-                std::fs::rename(&tmp, path)
-                    .map_err(|e| FreqError::new(format!("cannot write `{}`: {e}", path.display())))
-            });
-            if r.is_err() {
-                let _ = std::fs::remove_file(&tmp);
-            }
-            r
+            sprung_write::check(path, replace).map_err(werr)?;
+            let mut rgb = crate::plot::rgb_buffer(PLOT_SIZE);
+            png(&mut rgb)?;
+            crate::plot::png_bytes(&rgb, PLOT_SIZE).map_err(|e| {
+                FreqError::new(format!("cannot write `{}`: {e}", path.display()))
+            })?
         }
-        _ => Err(FreqError::new(format!(
-            "plot file `{}`: expected a name ending in .svg or .png",
-            path.display()
-        ))),
-    }
+        _ => {
+            return Err(FreqError::new(format!(
+                "plot file `{}`: expected a name ending in .svg or .png",
+                path.display()
+            )))
+        }
+    };
+    sprung_write::write(path, &bytes, replace).map_err(werr)
 }
 
 fn draw_bode<DB: plotters::prelude::DrawingBackend>(
@@ -240,19 +238,26 @@ pub fn psd_svg(c: &Comfort) -> Result<String, FreqError> {
 }
 
 /// Writes the PSD plot to `path`, SVG or PNG by its extension, never half-written.
+/// `replace`: an existing regular file at `path` may be replaced (`--force`).
 ///
 /// # Errors
-/// A bad extension, drawing or writing fails.
-pub fn psd_plot(c: &Comfort, path: &std::path::Path) -> Result<(), FreqError> {
+/// A bad extension, a refused target, drawing or writing fails.
+pub fn psd_plot(c: &Comfort, path: &std::path::Path, replace: bool) -> Result<(), FreqError> {
     save_plot(
         path,
+        replace,
         |svg| {
             draw_psd(
                 c,
                 plotters::prelude::SVGBackend::with_string(svg, PLOT_SIZE),
             )
         },
-        |png| draw_psd(c, plotters::prelude::BitMapBackend::new(png, PLOT_SIZE)),
+        |rgb| {
+            draw_psd(
+                c,
+                plotters::prelude::BitMapBackend::with_buffer(rgb, PLOT_SIZE),
+            )
+        },
     )
 }
 

@@ -2,9 +2,11 @@
 //!
 //! A [`Chart`] is a set of labelled series with axis labels (units included by the
 //! caller, e.g. `"t (s)"`, `"xs (m)"`); [`save`] writes one chart or a vertical stack
-//! of panels, by the file's extension (`.svg` or `.png`). Files are written to a
-//! temporary name in the same folder and renamed, so a failed plot leaves nothing
-//! half-written. Long series are thinned to at most [`MAX_POINTS`] points per line
+//! of panels, by the file's extension (`.svg` or `.png`), drawn in memory and written by
+//! the one write path, [`sprung_write::write`]: a new temporary file at a random name in
+//! the same folder, synced and renamed, so a failed plot leaves nothing half-written, and
+//! a link or a special file at the target is refused (an existing file is replaced only
+//! with `replace`, the commands' `--force`). Long series are thinned to at most [`MAX_POINTS`] points per line
 //! (a min/max pair per bucket, so peaks survive) to keep SVG files small.
 
 use std::fmt;
@@ -72,15 +74,10 @@ pub enum PlotError {
     /// A series with a non-finite value.
     #[error("plot: series `{0}` has a non-finite value")]
     NonFinite(String),
-    /// A file that could not be written.
-    #[error("{}: cannot write ({source}): expected a path in an existing, writable folder", .path.display())]
-    Write {
-        /// The file.
-        path: std::path::PathBuf,
-        /// Why.
-        #[source]
-        source: std::io::Error,
-    },
+    /// The file could not be written, or its target is refused (a link, a special file,
+    /// a file without `replace`).
+    #[error(transparent)]
+    File(#[from] sprung_write::WriteError),
     /// The plot's folder does not exist.
     #[error("{}: cannot write the plot: expected an existing folder `{}`", .path.display(), .dir.display())]
     NoFolder {
@@ -92,15 +89,6 @@ pub enum PlotError {
     /// A file name that is neither `.svg` nor `.png`.
     #[error("{}: expected a plot file ending in .svg or .png", .0.display())]
     Extension(std::path::PathBuf),
-    /// The finished plot could not be moved into place.
-    #[error("{}: cannot write plot: {source}", .path.display())]
-    Rename {
-        /// The plot file.
-        path: std::path::PathBuf,
-        /// Why.
-        #[source]
-        source: std::io::Error,
-    },
     /// Drawing a plot file failed.
     #[error("{}: {source}", .path.display())]
     InFile {
@@ -260,71 +248,65 @@ pub fn svg(charts: &[Chart]) -> Result<String, PlotError> {
     Ok(s)
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same folder and a rename,
-/// so that a failure leaves no half-written file.
+/// A PNG file of an RGB buffer (8 bits a channel, `size` pixels), in memory.
 ///
 /// # Errors
-/// An I/O error, with the path.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path.file_name().and_then(|f| f.to_str()).unwrap_or("out");
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let res = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
-    res.map_err(|source| {
-        let _ = std::fs::remove_file(&tmp);
-        PlotError::Write {
-            path: path.to_path_buf(),
-            source,
-        }
-    })
+/// A buffer of the wrong size, or the encoder's failure.
+pub fn png_bytes(rgb: &[u8], size: (u32, u32)) -> Result<Vec<u8>, PlotError> {
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, size.0, size.1);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut w = enc.write_header().map_err(perr)?;
+        w.write_image_data(rgb).map_err(perr)?;
+    }
+    Ok(out)
 }
 
-/// Writes a stack of panels to `path` (`.svg` or `.png`), atomically.
+/// An RGB buffer of `size` pixels for `BitMapBackend::with_buffer`.
+pub fn rgb_buffer(size: (u32, u32)) -> Vec<u8> {
+    vec![0; size.0 as usize * size.1 as usize * 3]
+}
+
+/// Writes a stack of panels to `path` (`.svg` or `.png`), drawn in memory, then written
+/// by [`sprung_write::write`]. `replace`: an existing regular file at `path` may be
+/// replaced (`--force`); a link or a special file there is refused anyway.
 ///
 /// # Errors
-/// An unknown extension, a drawing failure, or an I/O error.
-pub fn save(charts: &[Chart], path: &Path) -> Result<(), PlotError> {
+/// A missing folder, an unknown extension, a refused target, a drawing failure, or an
+/// I/O error.
+pub fn save(charts: &[Chart], path: &Path, replace: bool) -> Result<(), PlotError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase)
         .unwrap_or_default();
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
+    let dir = sprung_write::folder_of(path);
     if !dir.is_dir() {
         return Err(PlotError::NoFolder {
             path: path.to_path_buf(),
             dir: dir.to_path_buf(),
         });
     }
-    let stem = path.file_name().and_then(|f| f.to_str()).unwrap_or("plot");
-    let tmp = dir.join(format!(".{stem}.tmp-{}.{ext}", std::process::id()));
-    let res = match ext.as_str() {
-        "svg" => svg(charts).and_then(|s| std::fs::write(&tmp, s).map_err(perr)),
-        "png" => {
-            let root = BitMapBackend::new(&tmp, size(charts.len())).into_drawing_area();
-            draw_all(root, charts)
-        }
-        _ => return Err(PlotError::Extension(path.to_path_buf())),
-    };
-    match res {
-        Ok(()) => std::fs::rename(&tmp, path).map_err(|source| PlotError::Rename {
-            path: path.to_path_buf(),
-            source,
-        }),
-        Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
-            Err(PlotError::InFile {
-                path: path.to_path_buf(),
-                source: Box::new(e),
-            })
-        }
+    if ext != "svg" && ext != "png" {
+        return Err(PlotError::Extension(path.to_path_buf()));
     }
+    sprung_write::check(path, replace)?;
+    let bytes = if ext == "svg" {
+        svg(charts).map(String::into_bytes)
+    } else {
+        let px = size(charts.len());
+        let mut buf = rgb_buffer(px);
+        draw_all(BitMapBackend::with_buffer(&mut buf, px).into_drawing_area(), charts)
+            .and_then(|()| png_bytes(&buf, px))
+    };
+    let bytes = bytes.map_err(|e| PlotError::InFile {
+        path: path.to_path_buf(),
+        source: Box::new(e),
+    })?;
+    sprung_write::write(path, &bytes, replace)?;
+    Ok(())
 }
 
 #[cfg(test)]
@@ -360,15 +342,15 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let c = Chart::new("t", "x (m)", "z (m)").line("", &[0.0, 1.0], &[0.0, 1.0]);
         let p = dir.join("a.svg");
-        save(std::slice::from_ref(&c), &p).unwrap();
+        save(std::slice::from_ref(&c), &p, false).unwrap();
         assert!(std::fs::read_to_string(&p).unwrap().contains("</svg>"));
         let png = dir.join("a.png");
-        save(std::slice::from_ref(&c), &png).unwrap();
+        save(std::slice::from_ref(&c), &png, false).unwrap();
         assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
         let bad = Chart::new("t", "x", "z").line("", &[0.0, 1.0], &[0.0, f64::NAN]);
         let q = dir.join("b.svg");
         // A typed cause: the file, then the series.
-        let e = save(&[bad], &q).unwrap_err();
+        let e = save(&[bad], &q, false).unwrap_err();
         assert!(
             matches!(&e, PlotError::InFile { source, .. } if matches!(**source, PlotError::NonFinite(_))),
             "{e:?}"
@@ -383,11 +365,27 @@ mod tests {
             .unwrap()
             .file_name()
             .to_string_lossy()
-            .contains(".tmp-")));
-        assert!(save(&[c], &dir.join("c.pdf"))
+            .contains("tmp-")));
+        assert!(save(std::slice::from_ref(&c), &dir.join("c.pdf"), false)
             .unwrap_err()
             .to_string()
             .contains(".svg or .png"));
+        // An existing plot is replaced only when asked; a link there never.
+        let before = std::fs::read(&png).unwrap();
+        let e = save(std::slice::from_ref(&c), &png, false).unwrap_err();
+        assert!(e.to_string().contains("--force"), "{e}");
+        assert_eq!(std::fs::read(&png).unwrap(), before);
+        std::fs::write(&p, "old").unwrap();
+        save(std::slice::from_ref(&c), &p, true).unwrap();
+        assert!(std::fs::read_to_string(&p).unwrap().contains("</svg>"));
+        let link = dir.join("link.svg");
+        std::os::unix::fs::symlink(&png, &link).unwrap();
+        let e = save(std::slice::from_ref(&c), &link, true).unwrap_err();
+        assert!(
+            matches!(e, PlotError::File(sprung_write::WriteError::Link(_))),
+            "{e:?}"
+        );
+        assert_eq!(std::fs::read(&png).unwrap(), before);
         std::fs::remove_dir_all(&dir).ok();
     }
 }

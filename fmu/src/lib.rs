@@ -176,6 +176,8 @@ pub struct Fmu {
     pub binary_path: String,
     /// Whether the binary came from the cache.
     pub cached: bool,
+    /// Notes for stderr: a cache entry that failed its check and was rebuilt.
+    pub notes: Vec<String>,
 }
 
 /// The parts of an FMU before the build: layout, description, glue source.
@@ -251,7 +253,8 @@ pub fn export(model: &model_dsl::Model, opts: &Options) -> Result<Fmu, Error> {
     let p = parts(model, opts)?;
     let platform = platform(opts.fmi)?;
     let cache = opts.cache.clone().unwrap_or_else(compile::default_cache);
-    let (lib, cached) = compile::build(&p.source, &p.layout.name, &cache)?;
+    let built = compile::build(&p.source, &p.layout.name, &cache)?;
+    let lib = built.bytes;
     let binary_path = format!(
         "binaries/{platform}/{}{}",
         p.layout.name,
@@ -266,6 +269,7 @@ pub fn export(model: &model_dsl::Model, opts: &Options) -> Result<Fmu, Error> {
         bytes,
         model_description: p.model_description,
         binary_path,
-        cached,
+        cached: built.cached,
+        notes: built.note.into_iter().collect(),
     })
 }

@@ -21,11 +21,41 @@
 //! compute, read back by parameter and figure). The claims are data
 //! (`claims::ClaimSpec`): predicates over computed figures (`claims::Check`), and one
 //! rule turns the predicates that hold into the verdict, never written in advance. Modes
-//! are named by what moves ([`crate::labels::mode_name`]). The report
-//! is built in a temporary sibling folder first, so an error leaves the previous report
-//! (or nothing) and no partial output. A rerun deletes only the files the previous
-//! report listed in its marker; a non-empty folder that is not a report is refused
-//! unless [`ReportOptions::force`], and even then no file of its own is overwritten.
+//! are named by what moves ([`crate::labels::mode_name`]).
+//!
+//! Writing the folder (the install protocol). Every file goes through the one write
+//! path, [`sprung_write`]; the folder is written by one run at a time:
+//! 1. The output path is looked at first, read-only: a file, a non-empty folder that is
+//!    not a report (without [`ReportOptions::force`]), or a `figures/` or `tables/` that is
+//!    a link or not a folder, is refused before anything is written.
+//! 2. The folder is created if absent (and removed again if the run then fails), and
+//!    locked: std's `File::try_lock` on [`LOCK`] inside it, which the kernel releases when
+//!    the process dies. A second run while the first holds it is refused at once (exit 1).
+//!    The lock file is deleted when the run ends.
+//! 3. Under the lock, before anything else: a [`JOURNAL`] left by a killed run is carried
+//!    out to its end (step 6); then the leftovers of killed runs are deleted: only entries
+//!    of the folder itself named as this code names them (a staging folder
+//!    `.sprung-report-stage-` or a temporary file `.sprung-tmp-`, each with 16 random
+//!    letters and digits). The folder is then looked at again (step 1).
+//! 4. The report is built in a new staging folder of a random name inside the folder
+//!    (so on the same file system: every later step is a rename, never a copy). A failure
+//!    deletes the staging folder and leaves the folder as it was.
+//! 5. A file where the report writes one that the previous report did not write (not
+//!    listed in its [`MARKER`]) is refused, as is a link or special file there, before
+//!    anything is moved. Then the journal is written (atomically): the staging folder, the
+//!    files to move in, the previous report's files it no longer writes. Writing it is the
+//!    commit point: before it the folder holds the previous report whole; after it, the
+//!    new one is installed, by this run or the next.
+//! 6. Carrying out the journal (each step can be done again): every file still in the
+//!    staging folder is renamed onto its place (replacing the previous report's file),
+//!    the listed files of the previous report are deleted, the marker is written listing
+//!    the new files, the staging folder and then the journal are deleted.
+//!
+//! So a kill at any instant leaves the previous report whole, or a journal that the next
+//! run completes before it does anything else; only files listed in the previous report's
+//! marker are ever deleted or overwritten, a non-empty folder that is not a report needs
+//! [`ReportOptions::force`], and even then no file of its own is overwritten. A link
+//! where a subfolder `figures/` or `tables/` goes is refused, never followed.
 //!
 //! Conventions of the study: road steps of 0.1 m; a vehicle speed of 10 m/s unless a
 //! speed is given; the IRC speed breaker at its design speed of 25 km/h (6.94 m/s);
@@ -169,9 +199,29 @@ pub enum ReportError {
         #[source]
         source: std::io::Error,
     },
+    /// A file could not be written, or its target is refused (a link, a special file), or
+    /// another run holds the folder's lock.
+    #[error(transparent)]
+    File(#[from] sprung_write::WriteError),
     /// The output path is a file.
     #[error("{}: exists and is not a folder; expected a folder for the report", .0.display())]
     NotAFolder(PathBuf),
+    /// A subfolder of the report (`figures/`, `tables/`) that is a link or not a folder.
+    #[error("{}: is {what}; expected a folder of the report's own (a link is never followed)", path.display())]
+    Subfolder {
+        /// The subfolder.
+        path: PathBuf,
+        /// `a symbolic link`, `not a folder`.
+        what: &'static str,
+    },
+    /// A journal that is not one this code writes.
+    #[error("{}: cannot be read as the journal of a sprung report ({why}); expected it out of the way", path.display())]
+    Journal {
+        /// The journal.
+        path: PathBuf,
+        /// What is wrong with it.
+        why: String,
+    },
     /// The output folder has other files and is not a report.
     #[error("{}: the folder is not empty and is not a sprung report (it has no {MARKER}); expected a new or empty folder, or a previous report's; --force writes the report into it and keeps its files", .0.display())]
     NotAReport(PathBuf),
@@ -299,7 +349,7 @@ impl Writer {
 
     fn figure(&mut self, name: &str, caption: &str, charts: &[Chart]) -> R<()> {
         let rel = format!("figures/{name}.svg");
-        plot::save(charts, &self.dir.join(&rel))?;
+        plot::save(charts, &self.dir.join(&rel), false)?;
         let _ = writeln!(self.md, "![{caption}]({rel})\n\n*{caption}*\n");
         self.files.push(rel);
         Ok(())
@@ -308,7 +358,7 @@ impl Writer {
     fn table(&mut self, name: &str, caption: &str, table: &str, inline: bool) -> R<()> {
         let rel = format!("tables/{name}.md");
         let text = format!("{caption}\n\n{table}");
-        plot::write_atomic(&self.dir.join(&rel), text.as_bytes())?;
+        sprung_write::write(&self.dir.join(&rel), text.as_bytes(), false)?;
         if inline {
             let _ = writeln!(self.md, "*{caption}* ([{rel}]({rel}))\n\n{table}");
         } else {
@@ -1052,19 +1102,43 @@ pub const MARKER: &str = ".sprung-report";
 /// The title of `index.md`.
 const TITLE: &str = "Vibration of vehicle suspension models: the thesis study on corrected models";
 
-/// What is at the output path before a run.
-enum Target {
-    /// Nothing: the folder is created.
-    New,
-    /// A folder: empty, a previous report (its listed files), or anything else (only
-    /// with [`ReportOptions::force`]). `legacy`: a report written before reports had a
-    /// marker (only `index.md` with the report's title, `tables/`, `figures/`), whose
-    /// files this report may overwrite.
-    Folder { previous: Vec<String>, legacy: bool },
+/// The lock file inside the report folder ([`sprung_write::FolderLock`]): held by the run
+/// that writes the folder, deleted when it ends.
+pub const LOCK: &str = ".sprung-report.lock";
+
+/// The journal of an install under way (see the module docs): the staging folder, the
+/// files to move in (`write NAME`) and the previous report's files to delete
+/// (`delete NAME`), one a line.
+pub const JOURNAL: &str = ".sprung-report.journal";
+
+/// The start of a staging folder's name; 16 random letters and digits follow.
+const STAGE_PREFIX: &str = ".sprung-report-stage-";
+
+/// The report's subfolders.
+const SUBFOLDERS: [&str; 2] = ["figures", "tables"];
+
+/// What a previous report in the folder wrote.
+#[derive(Default)]
+struct Previous {
+    /// The files its marker lists.
+    files: Vec<String>,
+    /// A report written before reports had a marker (only `index.md` with the report's
+    /// title, `tables/`, `figures/`), whose report files this report may overwrite.
+    legacy: bool,
+}
+
+/// Whether an entry of the report folder is one of this code's own: the lock, the
+/// journal, a staging folder or a temporary file.
+fn own_entry(name: &std::ffi::OsStr) -> bool {
+    name == LOCK
+        || name == JOURNAL
+        || sprung_write::is_temp_name(name, STAGE_PREFIX)
+        || sprung_write::is_temp_name(name, sprung_write::TEMP_PREFIX)
 }
 
 /// Whether a folder without a marker is a report of an earlier version: nothing but
-/// `index.md` (starting with the report's title), `tables/` and `figures/`.
+/// `index.md` (starting with the report's title), `tables/` and `figures/` (and this
+/// code's own entries).
 fn legacy_report(out: &Path) -> bool {
     let Ok(entries) = std::fs::read_dir(out) else {
         return false;
@@ -1072,6 +1146,9 @@ fn legacy_report(out: &Path) -> bool {
     let mut has_index = false;
     for e in entries {
         let Ok(e) = e else { return false };
+        if own_entry(&e.file_name()) {
+            continue;
+        }
         match e.file_name().to_str() {
             Some("index.md") => has_index = true,
             Some("tables" | "figures") if e.path().is_dir() => {}
@@ -1116,56 +1193,201 @@ fn marker_text(files: &[String]) -> String {
     s
 }
 
-/// Looks at the output path: refuses a file, and a non-empty folder that is not a
-/// previous report unless `force`.
-fn inspect(out: &Path, force: bool) -> R<Target> {
-    let cannot = io(out, "read");
+/// Refuses a subfolder `figures/` or `tables/` that is a link or not a folder.
+fn check_subfolders(out: &Path) -> R<()> {
+    for sub in SUBFOLDERS {
+        let path = out.join(sub);
+        match std::fs::symlink_metadata(&path) {
+            Ok(m) if m.file_type().is_symlink() => {
+                return Err(ReportError::Subfolder {
+                    path,
+                    what: "a symbolic link",
+                })
+            }
+            Ok(m) if !m.is_dir() => {
+                return Err(ReportError::Subfolder {
+                    path,
+                    what: "not a folder",
+                })
+            }
+            Ok(_) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(io(&path, "read")(e)),
+        }
+    }
+    Ok(())
+}
+
+/// Looks at the output path, read-only: refuses a file, a non-empty folder that is not a
+/// previous report unless `force`, and a linked subfolder. Nothing there: no previous
+/// report.
+fn inspect(out: &Path, force: bool) -> R<Previous> {
     match std::fs::symlink_metadata(out) {
         Ok(_) => {}
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Target::New),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Previous::default()),
         Err(e) => return Err(io(out, "read")(e)),
     }
-    // A link to a folder is that folder; a dangling link is in the way like a file.
-    let meta = std::fs::metadata(out).map_err(cannot)?;
+    // A link to a folder is that folder (the user named it); a dangling link is in the
+    // way like a file.
+    let meta = std::fs::metadata(out).map_err(io(out, "read"))?;
     if !meta.is_dir() {
         return Err(ReportError::NotAFolder(out.to_path_buf()));
     }
     let marker = out.join(MARKER);
     if marker.is_file() {
+        check_subfolders(out)?;
         let text = std::fs::read_to_string(&marker).map_err(io(&marker, "read"))?;
-        let previous = text
+        let files = text
             .lines()
             .map(str::trim)
             .filter(|l| !l.is_empty() && !l.starts_with('#'))
             .map(str::to_string)
             .collect();
-        return Ok(Target::Folder {
-            previous,
+        return Ok(Previous {
+            files,
             legacy: false,
         });
     }
     if legacy_report(out) {
-        return Ok(Target::Folder {
-            previous: Vec::new(),
+        check_subfolders(out)?;
+        return Ok(Previous {
+            files: Vec::new(),
             legacy: true,
         });
     }
     let mut entries = std::fs::read_dir(out).map_err(io(out, "read"))?;
-    if entries.next().is_some() && !force {
+    let other = entries.any(|e| e.map_or(true, |e| !own_entry(&e.file_name())));
+    if other && !force {
         return Err(ReportError::NotAReport(out.to_path_buf()));
     }
-    Ok(Target::Folder {
-        previous: Vec::new(),
-        legacy: false,
-    })
+    check_subfolders(out)?;
+    Ok(Previous::default())
 }
 
-/// Moves the files of a finished report from `tmp` into the existing folder `out`:
-/// refuses to overwrite a file that the previous report (`previous`, or any report file
-/// of a `legacy` report) did not write, deletes the previous report's files that this
-/// one does not write again, and lists the new ones in [`MARKER`].
-fn install(tmp: &Path, out: &Path, files: &[String], previous: &[String], legacy: bool) -> R<()> {
-    let ours = |f: &String| (legacy || previous.contains(f)) && report_path(f);
+/// An install: the staging folder (its name in the report folder), the files to move
+/// from it into the folder, and the previous report's files to delete.
+#[derive(Debug, PartialEq)]
+struct Journal {
+    stage: String,
+    write: Vec<String>,
+    delete: Vec<String>,
+}
+
+impl Journal {
+    fn text(&self) -> String {
+        let mut s = format!(
+            "# sprung report: an install under way; the next run into this folder finishes it\n\
+             stage {}\n",
+            self.stage
+        );
+        for f in &self.write {
+            let _ = writeln!(s, "write {f}");
+        }
+        for f in &self.delete {
+            let _ = writeln!(s, "delete {f}");
+        }
+        s
+    }
+
+    /// Reads a journal, accepting only what this code writes: a staging folder's name and
+    /// report paths.
+    fn read(path: &Path) -> R<Journal> {
+        let bad = |why: String| ReportError::Journal {
+            path: path.to_path_buf(),
+            why,
+        };
+        let m = std::fs::symlink_metadata(path).map_err(io(path, "read"))?;
+        if !m.is_file() {
+            return Err(bad("not a regular file".into()));
+        }
+        let text = std::fs::read_to_string(path).map_err(io(path, "read"))?;
+        let mut j = Journal {
+            stage: String::new(),
+            write: Vec::new(),
+            delete: Vec::new(),
+        };
+        for line in text.lines().filter(|l| !l.starts_with('#') && !l.is_empty()) {
+            match line.split_once(' ') {
+                Some(("stage", n))
+                    if j.stage.is_empty()
+                        && sprung_write::is_temp_name(n.as_ref(), STAGE_PREFIX) =>
+                {
+                    j.stage = n.to_string();
+                }
+                Some(("write", f)) if report_path(f) => j.write.push(f.to_string()),
+                Some(("delete", f)) if report_path(f) => j.delete.push(f.to_string()),
+                _ => return Err(bad(format!("line `{line}`"))),
+            }
+        }
+        if j.stage.is_empty() {
+            return Err(bad("no staging folder".into()));
+        }
+        Ok(j)
+    }
+
+    /// Carries out the install (step 6 of the module docs); every step may be done again,
+    /// so a run killed in the middle is finished by the next.
+    fn apply(&self, out: &Path) -> R<()> {
+        check_subfolders(out)?;
+        let stage = out.join(&self.stage);
+        for sub in SUBFOLDERS {
+            match std::fs::create_dir(out.join(sub)) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+                Err(e) => return Err(io(&out.join(sub), "create")(e)),
+            }
+        }
+        check_subfolders(out)?;
+        for f in &self.write {
+            let from = stage.join(f);
+            if std::fs::symlink_metadata(&from).is_ok_and(|m| m.is_file()) {
+                sprung_write::place(&from, &out.join(f), true)?;
+            }
+        }
+        for f in &self.delete {
+            let p = out.join(f);
+            if std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_file()) {
+                std::fs::remove_file(&p).map_err(io(&p, "delete"))?;
+            }
+        }
+        sprung_write::write(&out.join(MARKER), marker_text(&self.write).as_bytes(), true)?;
+        if std::fs::symlink_metadata(&stage).is_ok_and(|m| m.is_dir()) {
+            std::fs::remove_dir_all(&stage).map_err(io(&stage, "delete"))?;
+        }
+        let journal = out.join(JOURNAL);
+        std::fs::remove_file(&journal).map_err(io(&journal, "delete"))?;
+        sprung_write::sync_folder(out);
+        Ok(())
+    }
+}
+
+/// Under the lock, before anything else: finishes the install of a killed run (its
+/// journal), then deletes the leftovers of killed runs (this code's staging folders and
+/// temporary files, by their names' pattern, in the folder itself).
+fn recover(out: &Path) -> R<()> {
+    let journal = out.join(JOURNAL);
+    if std::fs::symlink_metadata(&journal).is_ok() {
+        Journal::read(&journal)?.apply(out)?;
+    }
+    for e in std::fs::read_dir(out).map_err(io(out, "read"))? {
+        let e = e.map_err(io(out, "read"))?;
+        let (name, path) = (e.file_name(), e.path());
+        let Ok(t) = e.file_type() else { continue };
+        if t.is_dir() && sprung_write::is_temp_name(&name, STAGE_PREFIX) {
+            std::fs::remove_dir_all(&path).map_err(io(&path, "delete"))?;
+        } else if t.is_file() && sprung_write::is_temp_name(&name, sprung_write::TEMP_PREFIX) {
+            std::fs::remove_file(&path).map_err(io(&path, "delete"))?;
+        }
+    }
+    Ok(())
+}
+
+/// The install of the files built in `stage`: refuses a file in the way that the
+/// previous report did not write (or any report file of a `legacy` report), and a link
+/// or special file where a file goes; lists the previous report's files that this one
+/// does not write again for deletion.
+fn plan(out: &Path, stage: &Path, files: &[String], previous: &Previous) -> R<Journal> {
+    let ours = |f: &String| (previous.legacy || previous.files.contains(f)) && report_path(f);
     let taken: Vec<&String> = files
         .iter()
         .filter(|f| !ours(f) && std::fs::symlink_metadata(out.join(f)).is_ok())
@@ -1181,104 +1403,95 @@ fn install(tmp: &Path, out: &Path, files: &[String], previous: &[String], legacy
             one: taken.len() == 1,
         });
     }
-    let werr = |p: &Path, e: std::io::Error| io(p, "write")(e);
-    // First list everything that may be ours once this run is done, so that an
-    // interrupted run leaves a marker that covers it.
-    let mut union: Vec<String> = previous
-        .iter()
-        .filter(|f| report_path(f))
-        .cloned()
-        .collect();
     for f in files {
-        if !union.contains(f) {
-            union.push(f.clone());
-        }
+        sprung_write::check(&out.join(f), true)?;
     }
-    let marker = out.join(MARKER);
-    plot::write_atomic(&marker, marker_text(&union).as_bytes())?;
-    for f in previous
-        .iter()
-        .filter(|f| report_path(f) && !files.contains(f))
-    {
-        let p = out.join(f);
-        if std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_file()) {
-            std::fs::remove_file(&p).map_err(io(&p, "delete"))?;
-        }
-    }
-    for f in files {
-        let to = out.join(f);
-        if let Some(dir) = to.parent() {
-            std::fs::create_dir_all(dir).map_err(|e| werr(dir, e))?;
-        }
-        let from = tmp.join(f);
-        // Across file systems (the folder is a link elsewhere) a rename cannot work.
-        std::fs::rename(&from, &to)
-            .or_else(|_| std::fs::copy(&from, &to).map(|_| ()))
-            .map_err(|e| werr(&to, e))?;
-    }
-    plot::write_atomic(&marker, marker_text(files).as_bytes()).map_err(ReportError::from)
+    let stage = stage
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or_default()
+        .to_string();
+    Ok(Journal {
+        stage,
+        write: files.to_vec(),
+        delete: previous
+            .files
+            .iter()
+            .filter(|f| report_path(f) && !files.contains(f))
+            .cloned()
+            .collect(),
+    })
 }
 
-/// Runs the study and writes the folder.
-///
-/// The report is built in a temporary sibling folder first, so that a failing run (a bad
-/// model, an I/O error) leaves the output folder as it was. A new folder is then renamed
-/// into place; into an existing one (empty, a previous report, or with
-/// [`ReportOptions::force`] any folder) the files are moved one by one, after the files
-/// of the previous report that this one does not write again are deleted. Only files
-/// listed in the previous [`MARKER`] are ever deleted or overwritten.
+/// Runs the study and writes the folder, by the install protocol of the module docs: the
+/// report is built in a staging folder inside the output folder, under the folder's lock,
+/// and moved into place through a journal, so that a failing run (a bad model, an I/O
+/// error) leaves the folder as it was and a killed one leaves the previous report whole
+/// or an install the next run finishes. Only files listed in the previous [`MARKER`] are
+/// ever deleted or overwritten.
 ///
 /// # Errors
 /// A missing or invalid model, an I/O error, an output path that is a file, a non-empty
 /// folder that is not a report (without `force`), a file in the way that the report did
-/// not write; the output folder is then left as it was.
+/// not write, a linked `figures/` or `tables/`, another run holding the folder
+/// ([`sprung_write::WriteError::Locked`]); the output folder is then left as it was.
 pub fn run(o: &ReportOptions) -> Result<ReportSummary, ReportError> {
     if !(o.dt > 0.0 && o.dt <= 0.01) {
         return Err(ReportError::Dt(o.dt));
     }
     let out = &o.out;
-    let target = inspect(out, o.force)?;
-    let parent = out
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."))
-        .to_path_buf();
-    std::fs::create_dir_all(&parent).map_err(io(&parent, "create"))?;
-    let name = out
-        .file_name()
-        .and_then(|f| f.to_str())
-        .unwrap_or("report")
-        .to_string();
-    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
-    for sub in ["figures", "tables"] {
-        std::fs::create_dir_all(tmp.join(sub)).map_err(io(&tmp, "create"))?;
+    inspect(out, o.force)?;
+    let created = match std::fs::symlink_metadata(out) {
+        Ok(_) => false,
+        Err(_) => {
+            let parent = sprung_write::folder_of(out);
+            std::fs::create_dir_all(parent).map_err(io(parent, "create"))?;
+            match std::fs::create_dir(out) {
+                Ok(()) => true,
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => false,
+                Err(e) => return Err(io(out, "create")(e)),
+            }
+        }
+    };
+    let res = sprung_write::FolderLock::acquire(out, LOCK)
+        .map_err(ReportError::from)
+        .and_then(|lock| {
+            let res = locked(o);
+            lock.release();
+            res
+        });
+    if res.is_err() && created {
+        // Empty again (the staging folder and the lock are gone): the folder this run
+        // made, and nothing else, is removed.
+        let _ = std::fs::remove_dir(out);
+    }
+    res
+}
+
+/// [`run`] once the folder is locked.
+fn locked(o: &ReportOptions) -> R<ReportSummary> {
+    let out = &o.out;
+    recover(out)?;
+    let previous = inspect(out, o.force)?;
+    let stage = sprung_write::TempDir::new_in(out, STAGE_PREFIX)?;
+    for sub in SUBFOLDERS {
+        let p = stage.path().join(sub);
+        std::fs::create_dir(&p).map_err(io(&p, "create"))?;
     }
     let mut w = Writer {
-        dir: tmp.clone(),
+        dir: stage.path().to_path_buf(),
         md: String::new(),
         files: Vec::new(),
     };
-    let res = build(&mut w, o).and_then(|claims| {
-        plot::write_atomic(&tmp.join("index.md"), w.md.as_bytes())?;
-        w.files.insert(0, "index.md".into());
-        Ok(claims)
-    });
-    let claims = match res {
-        Ok(c) => c,
-        Err(e) => {
-            let _ = std::fs::remove_dir_all(&tmp);
-            return Err(e);
-        }
-    };
-    let installed = match target {
-        Target::New => plot::write_atomic(&tmp.join(MARKER), marker_text(&w.files).as_bytes())
-            .map_err(ReportError::from)
-            .and_then(|()| std::fs::rename(&tmp, out).map_err(io(out, "write"))),
-        Target::Folder { previous, legacy } => install(&tmp, out, &w.files, &previous, legacy),
-    };
-    let _ = std::fs::remove_dir_all(&tmp);
-    installed?;
+    let claims = build(&mut w, o)?;
+    sprung_write::write(&stage.path().join("index.md"), w.md.as_bytes(), false)?;
+    w.files.insert(0, "index.md".into());
+    let journal = plan(out, stage.path(), &w.files, &previous)?;
+    // The commit point: from here the staging folder is the journal's, and the next run
+    // finishes the install if this one is killed.
+    sprung_write::write(&out.join(JOURNAL), journal.text().as_bytes(), false)?;
+    let _ = stage.keep();
+    journal.apply(out)?;
     Ok(ReportSummary {
         files: w.files,
         claims,

@@ -55,9 +55,14 @@ pub struct Args {
     /// Spectral figures only: no time simulation (no VDV, MTVV, crest factor, peaks).
     #[arg(long)]
     pub no_time: bool,
-    /// Draw the acceleration PSD with the weighting into this file (`.svg` or `.png`).
+    /// Draw the acceleration PSD with the weighting into this file (`.svg` or `.png`; an
+    /// existing file only with --force).
     #[arg(long, value_name = "FILE.svg|FILE.png")]
     pub plot: Option<PathBuf>,
+    /// Overwrite an existing `--plot` file (a link, a folder or a special file such as a
+    /// FIFO there is refused even so).
+    #[arg(long)]
+    pub force: bool,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
@@ -65,6 +70,7 @@ pub struct Args {
 
 /// Runs `comfort`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
+    super::check_output(a.plot.as_deref(), a.force)?;
     let spec = road::parse(&a.road).map_err(|e| Failure::input(e.to_string()))?;
     let weighting = Weighting::parse(&a.weighting).map_err(|e| Failure::usage(e.message))?;
     let tracks = match &a.tracks {
@@ -96,7 +102,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let c = comfort::comfort(&car, &spec, &opt)
         .map_err(|e| Failure::input(crate::common::in_file(&ev.model.file, &e.to_string())))?;
     if let Some(path) = &a.plot {
-        analysis::figures::psd_plot(&c, path).map_err(|e| Failure::input(e.message))?;
+        analysis::figures::psd_plot(&c, path, a.force).map_err(|e| Failure::input(e.message))?;
     }
     Ok(match a.format {
         Format::Text => c.to_text(),

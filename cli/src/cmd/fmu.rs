@@ -2,7 +2,8 @@
 //! Co-Simulation, its binary compiled by the local `rustc` (see the `sprung-fmu` crate).
 //!
 //! `--set name=value` makes the overridden values the parameters' start values (they stay
-//! tunable in the FMU). An existing file is kept unless `--force` is given.
+//! tunable in the FMU). An existing file is kept unless `--force` is given; a link, a
+//! folder or a special file at `--out` is refused even with it ([`sprung_write`]).
 
 use std::path::PathBuf;
 
@@ -34,7 +35,8 @@ pub struct Args {
     /// Co-Simulation step follows the importer's communication step whatever this is.
     #[arg(long, allow_negative_numbers = true)]
     pub sample_time: Option<f64>,
-    /// Overwrite `--out` if it exists.
+    /// Overwrite `--out` if it exists (a link, a folder or a special file such as a FIFO
+    /// there is refused even so).
     #[arg(long)]
     pub force: bool,
 }
@@ -49,18 +51,9 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         }
     }
     let out = &a.out;
-    if out.exists() && !a.force {
-        return Err(Failure::input(format!(
-            "{}: error: the file exists; pass --force to overwrite it",
-            out.display()
-        )));
-    }
-    if out.is_dir() {
-        return Err(Failure::input(format!(
-            "{}: error: is a folder: expected a file name such as model.fmu",
-            out.display()
-        )));
-    }
+    // Refused before the build: an existing file without --force; a folder, a link or a
+    // special file (a FIFO, a device) even with it.
+    super::check_output(Some(out), a.force)?;
     let model = load_model(&a.model.model, ctx)?.with_defaults(&a.model.set)?;
     let opts = sprung_fmu::Options {
         fmi: match a.fmi {
@@ -72,13 +65,11 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     };
     let fmu = sprung_fmu::export(&model, &opts)
         .map_err(|e| Failure::input(in_file(&model.file, &e.to_string())))?;
-    // Written beside the target and moved into place: a failed write leaves no partial FMU.
-    let tmp = out.with_extension(format!("fmu.tmp{}", std::process::id()));
-    let written = std::fs::write(&tmp, &fmu.bytes).and_then(|()| std::fs::rename(&tmp, out));
-    if let Err(e) = written {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Failure::input(format!("{}: error: {e}", out.display())));
+    for note in &fmu.notes {
+        ctx.warn(note);
     }
+    // The one write path: a new file beside the target, synced and renamed into place.
+    sprung_write::write(out, &fmu.bytes, a.force).map_err(|e| Failure::input(e.to_string()))?;
     ctx.warn(&format!(
         "wrote {} (FMI {}, {}{})",
         out.display(),

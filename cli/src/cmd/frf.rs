@@ -44,9 +44,14 @@ pub struct Args {
     /// One curve per value of a parameter, `name=v1,v2,...` (SI units).
     #[arg(long, value_name = "NAME=V1,V2,...")]
     pub vary: Option<String>,
-    /// Draw a Bode plot into this file (`.svg` or `.png`).
+    /// Draw a Bode plot into this file (`.svg` or `.png`; an existing file only with
+    /// --force).
     #[arg(long, value_name = "FILE.svg|FILE.png")]
     pub plot: Option<PathBuf>,
+    /// Overwrite an existing `--plot` file (a link, a folder or a special file such as a
+    /// FIFO there is refused even so).
+    #[arg(long)]
+    pub force: bool,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
@@ -77,6 +82,7 @@ fn parse_vary(s: &str) -> Result<(String, Vec<f64>), Failure> {
 
 /// Runs `frf`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
+    super::check_output(a.plot.as_deref(), a.force)?;
     let grid = frf::log_grid(a.fmin, a.fmax, a.points).map_err(|e| Failure::usage(e.message))?;
     if a.points > 100_000 {
         return Err(Failure::usage(format!(
@@ -129,7 +135,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
                 frf: f,
             })
             .collect();
-        figures::bode_plot(path, &title, &cs).map_err(|e| Failure::input(e.message))?;
+        figures::bode_plot(path, &title, &cs, a.force).map_err(|e| Failure::input(e.message))?;
     }
     let single = a.vary.is_none();
     Ok(match a.format {

@@ -19,20 +19,26 @@ pub struct Args {
     /// Seed of the random phases.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Also plot the profile to this file (.svg or .png).
+    /// Also plot the profile to this file (.svg or .png; an existing file only with
+    /// --force).
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Overwrite an existing `--plot` file (a link, a folder or a special file such as a
+    /// FIFO there is refused even so).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Runs `road`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
+    super::check_output(a.plot.as_deref(), a.force)?;
     let spec = analysis::road::parse(&a.spec).map_err(|e| Failure::input(e.to_string()))?;
     let (x, z) = analysis::road::profile_points(&spec, a.length, a.dx, a.seed)
         .map_err(|e| Failure::input(e.to_string()))?;
     if let Some(p) = &a.plot {
         let c = analysis::plot::Chart::new(&format!("road {}", a.spec), "x (m)", "z (m)")
             .line(&a.spec, &x, &z);
-        analysis::plot::save(&[c], p).map_err(|e| Failure::input(e.to_string()))?;
+        analysis::plot::save(&[c], p, a.force).map_err(|e| Failure::input(e.to_string()))?;
         ctx.warn(&format!("wrote {}", p.display()));
     }
     let mut s = String::with_capacity(x.len() * 24);

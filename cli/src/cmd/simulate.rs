@@ -115,16 +115,23 @@ pub struct Args {
     /// for a single-track model).
     #[arg(long, value_enum)]
     pub tracks: Option<TracksArg>,
-    /// Write the CSV to this file instead of stdout.
+    /// Write the CSV to this file instead of stdout (an existing file only with --force).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Plot the response (and the road under each input) to this file (.svg or .png).
+    /// Plot the response (and the road under each input) to this file (.svg or .png; an
+    /// existing file only with --force).
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Overwrite an existing `--out` or `--plot` file (a link, a folder or a special file
+    /// such as a FIFO there is refused even so).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Runs `simulate`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
+    super::check_output(a.out.as_deref(), a.force)?;
+    super::check_output(a.plot.as_deref(), a.force)?;
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
     let file = ev.model.file.clone();
     let fail = |e: String| Failure::input(crate::common::in_file(&file, &e));
@@ -209,7 +216,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             &r,
             Some(&heights),
         );
-        analysis::plot::save(&charts, p).map_err(|e| fail(e.to_string()))?;
+        analysis::plot::save(&charts, p, a.force).map_err(|e| fail(e.to_string()))?;
         ctx.warn(&format!("wrote {}", p.display()));
     }
     let text = match a.format {
@@ -230,7 +237,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     };
     match &a.out {
         Some(p) => {
-            analysis::plot::write_atomic(p, text.as_bytes()).map_err(|e| fail(e.to_string()))?;
+            sprung_write::write(p, text.as_bytes(), a.force).map_err(|e| fail(e.to_string()))?;
             ctx.warn(&format!("wrote {}", p.display()));
             Ok(String::new())
         }
