@@ -106,9 +106,8 @@ pub fn save_plot(
             sprung_write::check(path, replace).map_err(werr)?;
             let mut rgb = crate::plot::rgb_buffer(PLOT_SIZE);
             png(&mut rgb)?;
-            crate::plot::png_bytes(&rgb, PLOT_SIZE).map_err(|e| {
-                FreqError::new(format!("cannot write `{}`: {e}", path.display()))
-            })?
+            crate::plot::png_bytes(&rgb, PLOT_SIZE)
+                .map_err(|e| FreqError::new(format!("cannot write `{}`: {e}", path.display())))?
         }
         _ => {
             return Err(FreqError::new(format!(

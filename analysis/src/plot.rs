@@ -298,8 +298,11 @@ pub fn save(charts: &[Chart], path: &Path, replace: bool) -> Result<(), PlotErro
     } else {
         let px = size(charts.len());
         let mut buf = rgb_buffer(px);
-        draw_all(BitMapBackend::with_buffer(&mut buf, px).into_drawing_area(), charts)
-            .and_then(|()| png_bytes(&buf, px))
+        draw_all(
+            BitMapBackend::with_buffer(&mut buf, px).into_drawing_area(),
+            charts,
+        )
+        .and_then(|()| png_bytes(&buf, px))
     };
     let bytes = bytes.map_err(|e| PlotError::InFile {
         path: path.to_path_buf(),

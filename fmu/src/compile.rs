@@ -140,7 +140,12 @@ fn from_cache(lib: &Path, record: &Path) -> Result<Option<Vec<u8>>, String> {
     };
     let want = match std::fs::read_to_string(record) {
         Ok(t) => t.trim().to_string(),
-        Err(_) => return Err(format!("it has no record of its SHA-256 (`{}`)", record.display())),
+        Err(_) => {
+            return Err(format!(
+                "it has no record of its SHA-256 (`{}`)",
+                record.display()
+            ))
+        }
     };
     let got = digest(&bytes);
     if got != want {
@@ -222,8 +227,7 @@ pub fn build(source: &str, name: &str, cache: &Path) -> Result<Built, Error> {
             tmp.keep().display()
         )));
     }
-    let bytes = std::fs::read(&out)
-        .map_err(|e| Error::Build(format!("{}: {e}", out.display())))?;
+    let bytes = std::fs::read(&out).map_err(|e| Error::Build(format!("{}: {e}", out.display())))?;
     match std::fs::create_dir(&entry) {
         Ok(()) => {}
         Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
@@ -238,8 +242,7 @@ pub fn build(source: &str, name: &str, cache: &Path) -> Result<Built, Error> {
     // The library before its record: a reader in between sees a mismatch and rebuilds.
     sprung_write::write(&entry.join("lib.rs"), source.as_bytes(), true).map_err(werr)?;
     sprung_write::write(&lib, &bytes, true).map_err(werr)?;
-    sprung_write::write(&record, format!("{}\n", digest(&bytes)).as_bytes(), true)
-        .map_err(werr)?;
+    sprung_write::write(&record, format!("{}\n", digest(&bytes)).as_bytes(), true).map_err(werr)?;
     Ok(Built {
         bytes,
         cached: false,

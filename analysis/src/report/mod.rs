@@ -1306,7 +1306,10 @@ impl Journal {
             write: Vec::new(),
             delete: Vec::new(),
         };
-        for line in text.lines().filter(|l| !l.starts_with('#') && !l.is_empty()) {
+        for line in text
+            .lines()
+            .filter(|l| !l.starts_with('#') && !l.is_empty())
+        {
             match line.split_once(' ') {
                 Some(("stage", n))
                     if j.stage.is_empty()

@@ -139,7 +139,12 @@ fn special_kind(t: fs::FileType) -> &'static str {
 fn standing(path: &Path, replace: bool) -> Result<bool, WriteError> {
     let m = match fs::symlink_metadata(path) {
         Ok(m) => m,
-        Err(e) if matches!(e.kind(), io::ErrorKind::NotFound | io::ErrorKind::NotADirectory) => {
+        Err(e)
+            if matches!(
+                e.kind(),
+                io::ErrorKind::NotFound | io::ErrorKind::NotADirectory
+            ) =>
+        {
             return Ok(false)
         }
         Err(e) => return Err(ioe(path, "read")(e)),
@@ -574,8 +579,7 @@ mod tests {
     }
 
     fn fifo(p: &Path) {
-        rustix::fs::mkfifoat(rustix::fs::CWD, p, rustix::fs::Mode::from_raw_mode(0o600))
-            .unwrap();
+        rustix::fs::mkfifoat(rustix::fs::CWD, p, rustix::fs::Mode::from_raw_mode(0o600)).unwrap();
     }
 
     fn names(d: &Path) -> Vec<String> {
@@ -636,7 +640,10 @@ mod tests {
             }
         }
         assert_eq!(fs::read_to_string(&victim).unwrap(), "precious");
-        assert!(fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+        assert!(fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
         assert!(!d.join("nowhere").exists());
         assert_eq!(names(&d), ["dangling.csv", "out.csv", "victim.txt"]);
         fs::remove_dir_all(&d).unwrap();
@@ -675,11 +682,7 @@ mod tests {
         for n in &planted {
             symlink(&victim, d.join(n)).unwrap();
         }
-        let tries = planted
-            .iter()
-            .cloned()
-            .chain(["free".to_string()])
-            .map(Ok);
+        let tries = planted.iter().cloned().chain(["free".to_string()]).map(Ok);
         let p = d.join("out.csv");
         write_named(&p, b"data", false, tries).unwrap();
         assert_eq!(fs::read_to_string(&p).unwrap(), "data");
@@ -730,7 +733,9 @@ mod tests {
                 Some(d)
             }
             _ => {
-                println!("note: no /dev/shm on another file system than the temporary folder; skipped");
+                println!(
+                    "note: no /dev/shm on another file system than the temporary folder; skipped"
+                );
                 None
             }
         }

@@ -20,8 +20,9 @@ pub(crate) fn check_output(
     force: bool,
 ) -> Result<(), crate::common::Failure> {
     match path {
-        Some(p) => sprung_write::check(p, force)
-            .map_err(|e| crate::common::Failure::input(e.to_string())),
+        Some(p) => {
+            sprung_write::check(p, force).map_err(|e| crate::common::Failure::input(e.to_string()))
+        }
         None => Ok(()),
     }
 }

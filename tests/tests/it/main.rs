@@ -13,3 +13,4 @@ mod generated;
 mod nonlinear;
 mod random_models;
 mod report;
+mod writes;
