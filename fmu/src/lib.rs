@@ -36,9 +36,10 @@
 //! let p = sprung_fmu::parts(&model, &sprung_fmu::Options::default()).unwrap();
 //! assert!(p.model_description.contains("fmiVersion=\"3.0\""));
 //! assert!(p.model_description.contains("name=\"ms\""));
-//! // Builds the cdylib with the local rustc (cached) and zips the FMU.
+//! // Builds the cdylib with the local rustc (cached) and zips the FMU, then writes it by
+//! // the commands' write path (no link or existing file at the target is written over).
 //! let fmu = sprung_fmu::export(&model, &sprung_fmu::Options::default()).unwrap();
-//! std::fs::write("qcm.fmu", &fmu.bytes).unwrap();
+//! sprung_write::write(std::path::Path::new("qcm.fmu"), &fmu.bytes, false).unwrap();
 //! ```
 //!
 //! ## Why hand-written glue rather than `fmi-export`

@@ -1,7 +1,7 @@
 //! The one write path of every file a `sprung` command writes: the CLI's `simulate --out`,
 //! every `--plot`, `fmu --out`, the report's files and the FMU cache's entries.
 //!
-//! [`write`] creates a new file exclusively (`OpenOptions::create_new`: `O_CREAT | O_EXCL`,
+//! [`write()`] creates a new file exclusively (`OpenOptions::create_new`: `O_CREAT | O_EXCL`,
 //! which never follows a link and never opens an existing file) under an unpredictable name
 //! ([`TEMP_PREFIX`] and 16 letters and digits from the operating system's random source) in
 //! the target's own folder, writes it, syncs it, and renames it onto the target
@@ -166,12 +166,12 @@ fn standing(path: &Path, replace: bool) -> Result<bool, WriteError> {
     }
 }
 
-/// Whether [`write`] or [`place`] would accept the target `path` now: nothing there, or a
+/// Whether [`write()`] or [`place`] would accept the target `path` now: nothing there, or a
 /// regular file when `replace`. A command calls it before its work; the write checks
 /// again.
 ///
 /// # Errors
-/// The refusals of [`write`].
+/// The refusals of [`write()`].
 pub fn check(path: &Path, replace: bool) -> Result<(), WriteError> {
     standing(path, replace).map(drop)
 }
@@ -310,11 +310,11 @@ pub fn sync_folder(dir: &Path) {
 
 /// Moves the finished file `from` onto `to` (in the same file system: `from` is a
 /// temporary file beside `to`, or in a folder of the same file system) with the checks of
-/// [`write`], then syncs `to`'s folder. A target that appears or changes meanwhile is
+/// [`write()`], then syncs `to`'s folder. A target that appears or changes meanwhile is
 /// looked at again.
 ///
 /// # Errors
-/// The refusals of [`write`], or the rename's failure.
+/// The refusals of [`write()`], or the rename's failure.
 pub fn place(from: &Path, to: &Path, replace: bool) -> Result<(), WriteError> {
     for _ in 0..ATTEMPTS {
         let res = if standing(to, replace)? {
