@@ -362,3 +362,54 @@ fn a_users_folder_named_like_a_temporary_one_is_never_deleted() {
     );
     std::fs::remove_dir_all(&d).ok();
 }
+
+#[test]
+fn a_report_on_another_file_system_is_installed_and_a_link_at_its_files_refused() {
+    let Some(far) = other_fs("report") else {
+        return;
+    };
+    let near = scratch("report-cross");
+    let models = root().join("models");
+    // `--out` a link here to a folder there.
+    let there = far.join("report");
+    std::fs::create_dir_all(&there).unwrap();
+    let out = near.join("report");
+    symlink(&there, &out).unwrap();
+    let o = report(&out, &models, &[]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let marker = std::fs::read_to_string(there.join(".sprung-report")).unwrap();
+    let listed: Vec<&str> = marker.lines().filter(|l| !l.starts_with('#')).collect();
+    assert!(listed.contains(&"figures/qcm_step.svg"));
+    for f in &listed {
+        assert!(there.join(f).is_file(), "{f}");
+    }
+    // Only the report: no staging folder, no temporary file, no lock.
+    assert_eq!(
+        names(&there),
+        [".sprung-report", "figures", "index.md", "tables"]
+    );
+    // A link where a listed file goes, to a file here: refused (naming it) before
+    // anything moves; the link's target and the report stay as they were.
+    let victim = near.join("victim.svg");
+    std::fs::write(&victim, "precious").unwrap();
+    let fig = there.join("figures/qcm_step.svg");
+    std::fs::remove_file(&fig).unwrap();
+    symlink(&victim, &fig).unwrap();
+    let index = std::fs::read(there.join("index.md")).unwrap();
+    let o = report(&out, &models, &["--force"]);
+    assert_eq!(o.code, 1, "{}", o.stderr);
+    assert!(
+        o.stderr.contains("qcm_step.svg: is a symbolic link"),
+        "{}",
+        o.stderr
+    );
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+    assert!(is_link(&fig));
+    assert_eq!(std::fs::read(there.join("index.md")).unwrap(), index);
+    assert_eq!(
+        names(&there),
+        [".sprung-report", "figures", "index.md", "tables"]
+    );
+    std::fs::remove_dir_all(&far).ok();
+    std::fs::remove_dir_all(&near).ok();
+}
