@@ -36,9 +36,10 @@
 //! let p = sprung_fmu::parts(&model, &sprung_fmu::Options::default()).unwrap();
 //! assert!(p.model_description.contains("fmiVersion=\"3.0\""));
 //! assert!(p.model_description.contains("name=\"ms\""));
-//! // Builds the cdylib with the local rustc (cached) and zips the FMU.
+//! // Builds the cdylib with the local rustc (cached) and zips the FMU, then writes it by
+//! // the commands' write path (no link or existing file at the target is written over).
 //! let fmu = sprung_fmu::export(&model, &sprung_fmu::Options::default()).unwrap();
-//! std::fs::write("qcm.fmu", &fmu.bytes).unwrap();
+//! sprung_write::write(std::path::Path::new("qcm.fmu"), &fmu.bytes, false).unwrap();
 //! ```
 //!
 //! ## Why hand-written glue rather than `fmi-export`
@@ -176,6 +177,8 @@ pub struct Fmu {
     pub binary_path: String,
     /// Whether the binary came from the cache.
     pub cached: bool,
+    /// Notes for stderr: a cache entry that failed its check and was rebuilt.
+    pub notes: Vec<String>,
 }
 
 /// The parts of an FMU before the build: layout, description, glue source.
@@ -251,7 +254,8 @@ pub fn export(model: &model_dsl::Model, opts: &Options) -> Result<Fmu, Error> {
     let p = parts(model, opts)?;
     let platform = platform(opts.fmi)?;
     let cache = opts.cache.clone().unwrap_or_else(compile::default_cache);
-    let (lib, cached) = compile::build(&p.source, &p.layout.name, &cache)?;
+    let built = compile::build(&p.source, &p.layout.name, &cache)?;
+    let lib = built.bytes;
     let binary_path = format!(
         "binaries/{platform}/{}{}",
         p.layout.name,
@@ -266,6 +270,7 @@ pub fn export(model: &model_dsl::Model, opts: &Options) -> Result<Fmu, Error> {
         bytes,
         model_description: p.model_description,
         binary_path,
-        cached,
+        cached: built.cached,
+        notes: built.note.into_iter().collect(),
     })
 }
