@@ -9,7 +9,7 @@
 
 use std::ops::Deref;
 
-use model_dsl::{Diagnostics, Loc, Model, PExpr, Param, ParamKind};
+use model_dsl::{Diagnostics, Loc, Model, PExpr, Param, ParamKind, ValueCheck};
 
 use crate::lagrange::{Derivation, DeriveError};
 
@@ -68,6 +68,9 @@ pub struct ModelInfo {
     pub elements: Vec<ElementInfo>,
     /// Named outputs, in order.
     pub outputs: Vec<OutputInfo>,
+    /// The value checks ([`Model::value_checks`]): what the emitted `Params::validate`
+    /// checks, the same rules as [`Model::check_values`].
+    pub checks: Vec<ValueCheck>,
 }
 
 /// A coordinate: its name and its mass or moment of inertia.
@@ -169,6 +172,7 @@ impl ModelInfo {
                     loc: o.loc,
                 })
                 .collect(),
+            checks: model.value_checks(),
         }
     }
 

@@ -454,6 +454,70 @@ pub enum Law {
     },
 }
 
+/// What a value check asks of its value. Every rule implies a finite value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ValueRule {
+    /// A finite number.
+    Finite,
+    /// A finite number greater than zero.
+    Positive,
+    /// A finite number of zero or more.
+    NonNegative,
+    /// A finite number other than zero.
+    NonZero,
+}
+
+impl ValueRule {
+    /// Whether `x` satisfies the rule.
+    pub fn holds(self, x: f64) -> bool {
+        x.is_finite()
+            && match self {
+                ValueRule::Finite => true,
+                ValueRule::Positive => x > 0.0,
+                ValueRule::NonNegative => x >= 0.0,
+                ValueRule::NonZero => x != 0.0,
+            }
+    }
+}
+
+/// Which value of the model a check is about (indices into [`Model::params`],
+/// [`Model::coords`], [`Model::elements`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ValueOf {
+    /// A parameter, base or derived.
+    Param(usize),
+    /// A coordinate's mass or moment of inertia.
+    Inertia(usize),
+    /// An anti-roll bar's track width.
+    TrackWidth(usize),
+    /// An element's stiffness.
+    Stiffness(usize),
+    /// An element's damping.
+    Damping(usize),
+    /// A stop's gap.
+    StopGap(usize),
+    /// A stop's stiffness once engaged.
+    StopStiffness(usize),
+    /// An asymmetric damper's coefficient in compression.
+    CompressionDamping(usize),
+    /// An asymmetric damper's coefficient in rebound.
+    ReboundDamping(usize),
+    /// The gravitational acceleration.
+    Gravity,
+}
+
+/// One value check: a value of the model, in parameters, and the rule it must satisfy
+/// (see [`Model::value_checks`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValueCheck {
+    /// What the value is.
+    pub of: ValueOf,
+    /// The value over the parameters.
+    pub value: PExpr,
+    /// What it must satisfy.
+    pub rule: ValueRule,
+}
+
 impl Law {
     /// The slope of a table at the origin as defined in [`Law::Table`].
     pub fn table_slope(points: &[(Rational, Rational)]) -> Option<Rational> {
@@ -755,67 +819,170 @@ impl Model {
         out
     }
 
-    /// Checks parameter values before any number is produced: every value finite, every
-    /// mass and inertia positive, every stiffness non-negative, every anti-roll bar's track
-    /// width non-zero.
+    /// The value checks of the model, in the order they are reported: every parameter
+    /// (base and derived) finite; then each coordinate's mass or moment of inertia
+    /// positive; each element's anti-roll bar track width non-zero, stiffness non-negative
+    /// and damping finite; each law's constants (a stop's gap and stiffness non-negative, an
+    /// asymmetric damper's coefficients finite); gravity positive. The one definition of
+    /// what a parameter value must satisfy: [`Model::check_values`] (the CLI's `--set`)
+    /// reports from it, and the emitter writes the emitted `Params::validate` from it.
+    /// Every rule implies a finite value.
+    pub fn value_checks(&self) -> Vec<ValueCheck> {
+        let mut out: Vec<ValueCheck> = (0..self.params.len())
+            .map(|i| ValueCheck {
+                of: ValueOf::Param(i),
+                value: PExpr::Param(i),
+                rule: ValueRule::Finite,
+            })
+            .collect();
+        for (i, c) in self.coords.iter().enumerate() {
+            out.push(ValueCheck {
+                of: ValueOf::Inertia(i),
+                value: c.inertia.clone(),
+                rule: ValueRule::Positive,
+            });
+        }
+        for (i, e) in self.elements.iter().enumerate() {
+            if let Some(t) = &e.track {
+                out.push(ValueCheck {
+                    of: ValueOf::TrackWidth(i),
+                    value: t.clone(),
+                    rule: ValueRule::NonZero,
+                });
+            }
+            if let Some(k) = &e.stiffness {
+                out.push(ValueCheck {
+                    of: ValueOf::Stiffness(i),
+                    value: k.clone(),
+                    rule: ValueRule::NonNegative,
+                });
+            }
+            if let Some(c) = &e.damping {
+                out.push(ValueCheck {
+                    of: ValueOf::Damping(i),
+                    value: c.clone(),
+                    rule: ValueRule::Finite,
+                });
+            }
+        }
+        for (i, e) in self.elements.iter().enumerate() {
+            match &e.law {
+                Some(Law::Stop { gap, k, .. }) => {
+                    out.push(ValueCheck {
+                        of: ValueOf::StopGap(i),
+                        value: gap.clone(),
+                        rule: ValueRule::NonNegative,
+                    });
+                    out.push(ValueCheck {
+                        of: ValueOf::StopStiffness(i),
+                        value: k.clone(),
+                        rule: ValueRule::NonNegative,
+                    });
+                }
+                Some(Law::Asymmetric {
+                    compression,
+                    rebound,
+                }) => {
+                    out.push(ValueCheck {
+                        of: ValueOf::CompressionDamping(i),
+                        value: compression.clone(),
+                        rule: ValueRule::Finite,
+                    });
+                    out.push(ValueCheck {
+                        of: ValueOf::ReboundDamping(i),
+                        value: rebound.clone(),
+                        rule: ValueRule::Finite,
+                    });
+                }
+                _ => {}
+            }
+        }
+        if let Some((g, _)) = &self.gravity {
+            out.push(ValueCheck {
+                of: ValueOf::Gravity,
+                value: g.clone(),
+                rule: ValueRule::Positive,
+            });
+        }
+        out
+    }
+
+    /// Checks parameter values before any number is produced: every check of
+    /// [`Model::value_checks`] (every value finite, every mass and inertia positive, every
+    /// stiffness non-negative, every anti-roll bar's track width non-zero, ...).
     ///
     /// # Errors
-    /// All violations, each at the place in the file that needs the value.
+    /// All violations, each at the place in the file that needs the value (when a
+    /// parameter is not finite, only those: the other checks would repeat them).
     pub fn check_values(&self, v: &[f64]) -> Result<(), Diagnostics> {
         let mut diags = Diagnostics::new(&self.file, &self.source);
         let names = self.param_names();
-        for (i, p) in self.params.iter().enumerate() {
-            if !v.get(i).is_some_and(|x| x.is_finite()) {
-                diags.push(Diagnostic::error(
-                    p.loc,
-                    format!(
-                        "parameter `{}` = {}: expected a finite number ({})",
-                        p.name,
-                        v.get(i).copied().unwrap_or(f64::NAN),
-                        p.unit
-                    ),
-                ));
+        let checks = self.value_checks();
+        let (params, rest): (Vec<&ValueCheck>, Vec<&ValueCheck>) = checks
+            .iter()
+            .partition(|c| matches!(c.of, ValueOf::Param(_)));
+        for c in params {
+            if let ValueOf::Param(i) = c.of {
+                let x = v.get(i).copied().unwrap_or(f64::NAN);
+                if !c.rule.holds(x) {
+                    if let Some(p) = self.params.get(i) {
+                        diags.push(Diagnostic::error(
+                            p.loc,
+                            format!(
+                                "parameter `{}` = {x}: expected a finite number ({})",
+                                p.name, p.unit
+                            ),
+                        ));
+                    }
+                }
             }
         }
         if diags.has_errors() {
             return Err(diags);
         }
-        for c in &self.coords {
-            let x = c.inertia.eval(v);
-            let what = match c.kind {
-                DofKind::Heave => "mass",
-                DofKind::Roll => "roll moment of inertia",
-                DofKind::Pitch => "pitch moment of inertia",
-            };
-            let positive = x.is_finite() && x > 0.0;
-            if !positive {
-                diags.push(Diagnostic::error(
-                    c.loc,
-                    format!(
-                        "the {what} of `{}` is `{}` = {x}: expected a positive value",
-                        c.name,
-                        c.inertia.show(&names)
-                    ),
-                ));
+        for c in rest {
+            let x = c.value.eval(v);
+            if c.rule.holds(x) {
+                continue;
             }
-        }
-        for e in &self.elements {
-            if let Some(t) = &e.track {
-                let x = t.eval(v);
-                if x == 0.0 || !x.is_finite() {
-                    diags.push(Diagnostic::error(
-                        e.loc,
-                        format!(
-                            "anti-roll bar `{}`: track width `{}` = {x}: expected a non-zero width (m)",
-                            e.name,
-                            t.show(&names)
-                        ),
-                    ));
+            let shown = c.value.show(&names);
+            let element = |i: usize| self.elements.get(i);
+            match c.of {
+                ValueOf::Param(_) => {}
+                ValueOf::Inertia(i) => {
+                    if let Some(co) = self.coords.get(i) {
+                        let what = match co.kind {
+                            DofKind::Heave => "mass",
+                            DofKind::Roll => "roll moment of inertia",
+                            DofKind::Pitch => "pitch moment of inertia",
+                        };
+                        diags.push(Diagnostic::error(
+                            co.loc,
+                            format!(
+                                "the {what} of `{}` is `{shown}` = {x}: expected a positive value",
+                                co.name
+                            ),
+                        ));
+                    }
                 }
-            }
-            for (what, k) in [("stiffness", &e.stiffness), ("damping", &e.damping)] {
-                if let Some(k) = k {
-                    let x = k.eval(v);
+                ValueOf::TrackWidth(i) => {
+                    if let Some(e) = element(i) {
+                        diags.push(Diagnostic::error(
+                            e.loc,
+                            format!(
+                                "anti-roll bar `{}`: track width `{shown}` = {x}: expected a non-zero width (m)",
+                                e.name
+                            ),
+                        ));
+                    }
+                }
+                ValueOf::Stiffness(i) | ValueOf::Damping(i) => {
+                    let Some(e) = element(i) else { continue };
+                    let what = if matches!(c.of, ValueOf::Stiffness(_)) {
+                        "stiffness"
+                    } else {
+                        "damping"
+                    };
                     if what == "stiffness" && x < 0.0 {
                         let unit = if e.stretch_dim == crate::units::Dim::ONE {
                             "N m/rad".to_string()
@@ -825,10 +992,9 @@ impl Model {
                         diags.push(Diagnostic::error(
                             e.loc,
                             format!(
-                                "{} `{}`: stiffness `{}` = {x}: expected a non-negative value ({unit}); a negative stiffness makes the model statically unstable",
+                                "{} `{}`: stiffness `{shown}` = {x}: expected a non-negative value ({unit}); a negative stiffness makes the model statically unstable",
                                 e.kind.keyword(),
                                 e.name,
-                                k.show(&names)
                             ),
                         ));
                     }
@@ -836,32 +1002,25 @@ impl Model {
                         diags.push(Diagnostic::error(
                             e.loc,
                             format!(
-                                "{} `{}`: {what} `{}` = {x}: expected a finite value",
+                                "{} `{}`: {what} `{shown}` = {x}: expected a finite value",
                                 e.kind.keyword(),
                                 e.name,
-                                k.show(&names)
                             ),
                         ));
                     }
                 }
-            }
-        }
-        for e in &self.elements {
-            let checks: Vec<(&str, &PExpr, bool)> = match &e.law {
-                Some(Law::Stop { gap, k, .. }) => vec![("gap", gap, true), ("stiffness", k, true)],
-                Some(Law::Asymmetric {
-                    compression,
-                    rebound,
-                }) => vec![
-                    ("compression damping", compression, false),
-                    ("rebound damping", rebound, false),
-                ],
-                _ => Vec::new(),
-            };
-            for (what, p, non_negative) in checks {
-                let x = p.eval(v);
-                if !x.is_finite() || (non_negative && x < 0.0) {
-                    let want = if non_negative {
+                ValueOf::StopGap(i)
+                | ValueOf::StopStiffness(i)
+                | ValueOf::CompressionDamping(i)
+                | ValueOf::ReboundDamping(i) => {
+                    let Some(e) = element(i) else { continue };
+                    let what = match c.of {
+                        ValueOf::StopGap(_) => "gap",
+                        ValueOf::StopStiffness(_) => "stiffness",
+                        ValueOf::CompressionDamping(_) => "compression damping",
+                        _ => "rebound damping",
+                    };
+                    let want = if c.rule == ValueRule::NonNegative {
                         "a finite value of zero or more"
                     } else {
                         "a finite value"
@@ -869,25 +1028,22 @@ impl Model {
                     diags.push(Diagnostic::error(
                         e.loc,
                         format!(
-                            "{} `{}`: {what} `{}` = {x}: expected {want}",
+                            "{} `{}`: {what} `{shown}` = {x}: expected {want}",
                             e.kind.keyword(),
                             e.name,
-                            p.show(&names)
                         ),
                     ));
                 }
-            }
-        }
-        if let Some((g, at)) = &self.gravity {
-            let x = g.eval(v);
-            if !(x.is_finite() && x > 0.0) {
-                diags.push(Diagnostic::error(
-                    *at,
-                    format!(
-                        "gravity `{}` = {x}: expected a positive acceleration (m/s^2)",
-                        g.show(&names)
-                    ),
-                ));
+                ValueOf::Gravity => {
+                    if let Some((_, at)) = &self.gravity {
+                        diags.push(Diagnostic::error(
+                            *at,
+                            format!(
+                                "gravity `{shown}` = {x}: expected a positive acceleration (m/s^2)"
+                            ),
+                        ));
+                    }
+                }
             }
         }
         if diags.has_errors() {

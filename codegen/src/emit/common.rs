@@ -57,7 +57,24 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             api::PARAM_ERROR,
         ]
         .map(ident);
+    let gravity_variant = quote! {
+        /// The gravitational acceleration is not a finite positive number.
+        InvalidGravity,
+    };
+    let gravity_arm = quote! {
+        ParamError::InvalidGravity => {
+            f.write_str("the gravitational acceleration is not a finite positive number")
+        }
+    };
     let (nl_consts, nl_variants, nl_arms) = match &plan.nl {
+        // A linear model may declare gravity (its static deflection): checked all the same.
+        None if info
+            .checks
+            .iter()
+            .any(|c| c.of == model_dsl::ValueOf::Gravity) =>
+        {
+            (quote!(), gravity_variant, gravity_arm)
+        }
         None => (quote!(), quote!(), quote!()),
         Some(nl) => {
             let names: Vec<String> = nl.elems.iter().map(|e| e.name.clone()).collect();
@@ -78,13 +95,13 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                     /// unique solution (the stiffness matrix is singular: a rigid-body
                     /// mode), so the static loads are not defined.
                     NoEquilibrium,
-                    /// A stop's gap or stiffness is negative or not finite.
+                    /// A law's constant is out of range: a stop's gap or stiffness negative
+                    /// or not finite, an asymmetric damper's coefficient not finite.
                     InvalidLaw {
                         /// The element.
                         element: &'static str,
                     },
-                    /// The gravitational acceleration is not a finite positive number.
-                    InvalidGravity,
+                    #gravity_variant
                 },
                 quote! {
                     ParamError::NoEquilibrium => f.write_str(
@@ -92,12 +109,10 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                     ),
                     ParamError::InvalidLaw { element } => ::core::write!(
                         f,
-                        "stop `{}` has a negative or non-finite gap or stiffness",
+                        "element `{}` has a law constant out of range: expected a stop's gap and stiffness finite and zero or more, an asymmetric damper's coefficients finite",
                         element
                     ),
-                    ParamError::InvalidGravity => {
-                        f.write_str("the gravitational acceleration is not a finite positive number")
-                    }
+                    #gravity_arm
                 },
             )
         }
@@ -178,6 +193,12 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                 /// The element.
                 element: &'static str,
             },
+            /// An element's stiffness is negative (it would make the model statically
+            /// unstable).
+            NegativeStiffness {
+                /// The element.
+                element: &'static str,
+            },
             /// The mass matrix is singular or not positive definite (to working precision).
             SingularMass,
             /// A matrix entry overflowed to a non-finite number.
@@ -209,6 +230,11 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                     ParamError::NonFiniteCoefficient { element } => ::core::write!(
                         f,
                         "element `{}` has a non-finite stiffness or damping",
+                        element
+                    ),
+                    ParamError::NegativeStiffness { element } => ::core::write!(
+                        f,
+                        "element `{}` has a negative stiffness: expected zero or more (a negative stiffness makes the model statically unstable)",
                         element
                     ),
                     ParamError::SingularMass => {

@@ -501,7 +501,9 @@ pub(super) fn plan(
             note(g, names, shared, used, d);
         }
     }
-    if let Some(g) = &d.g_accel {
+    // Gravity is read only by the static loads (`Params::validate` checks its value).
+    let loaded = needs_static && d.gravity.iter().any(|g| !g.is_zero());
+    if let Some(g) = d.g_accel.as_ref().filter(|_| loaded) {
         note(g, names, shared, used, d);
     }
     let mut locals = BTreeMap::new();
@@ -727,29 +729,9 @@ pub(super) fn new_body(
     let n = d.dof();
     let ex = |e: &Expr| expr(e, p, pid, sh);
     let mut body = TokenStream::new();
-    // The laws' constants must be valid: gaps and stop stiffnesses of zero or more,
-    // gravity positive (the model file's checks, at run time).
-    for e in &nl.elems {
-        if let NlLaw::Stop { gap, k, .. } = &e.law {
-            let (g, k) = (ex(gap), ex(k));
-            let name = &e.name;
-            body.extend(quote! {
-                if !(#g >= 0.0 && #k >= 0.0) {
-                    return ::core::result::Result::Err(ParamError::InvalidLaw { element: #name });
-                }
-            });
-        }
-    }
+    // The laws' constants and gravity were checked by `Params::validate`, which
+    // `Model::new` calls first (the model file's checks, `ModelInfo::checks`).
     let (stiff, q0, gv) = (nl.get("stiffness"), nl.get("q_static"), nl.get("gravity"));
-    if let Some(g) = &d.g_accel {
-        let g = ex(g);
-        body.extend(quote! {
-            let #gv = #g;
-            if !positive(#gv) {
-                return ::core::result::Result::Err(ParamError::InvalidGravity);
-            }
-        });
-    }
     if nl.needs_static {
         let mut sets = TokenStream::new();
         for j in 0..n {
@@ -771,6 +753,10 @@ pub(super) fn new_body(
                     loads.extend(quote!(#q0[#ii] = #gv * #v;));
                 }
             }
+        }
+        if let Some(g) = d.g_accel.as_ref().filter(|_| !loads.is_empty()) {
+            let g = ex(g);
+            body.extend(quote!(let #gv = #g;));
         }
         let tiny = p.lit(p.singular_ratio());
         let solve = ident(api::SOLVE_PIVOTED);

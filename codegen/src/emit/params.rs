@@ -4,7 +4,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use model_dsl::ParamKind;
+use model_dsl::{ParamKind, ValueOf, ValueRule};
 use proc_macro2::{Ident, TokenStream};
 use quote::quote;
 
@@ -176,68 +176,132 @@ pub(super) fn items(plan: &Plan, p: Prec) -> TokenStream {
     }
 }
 
-/// `Params::validate`: every value finite, inertias positive, track widths non-zero,
-/// coefficients finite; each distinct expression checked once.
+/// `Params::validate`: the model's value checks ([`ModelInfo::checks`], the rules of
+/// `Model::check_values` that the CLI applies to `--set`), in their order, each as the
+/// `ParamError` that names what failed. A check of a constant (a literal stiffness, a table
+/// damper's slope) is decided here: one that holds needs no code, one that fails is written
+/// over a typed local and always refuses, as the CLI does. Each distinct test is written
+/// once, and a value already known finite (a parameter, a checked expression) is not tested
+/// for finiteness again.
+///
+/// [`ModelInfo::checks`]: crate::info::ModelInfo::checks
 fn validate(plan: &Plan, p: Prec) -> TokenStream {
     let info = plan.info;
+    let mut names = Names::new(plan.d);
+    let (track, value) = (names.fresh("track"), names.fresh("value"));
     let mut checks = TokenStream::new();
-    for (i, prm) in info.params.iter().enumerate() {
-        let id = &plan.pid[i];
-        let name = &prm.name;
-        checks.extend(quote! {
-            if !#id.is_finite() {
-                return ::core::result::Result::Err(ParamError::NonFinite { name: #name });
-            }
-        });
-    }
-    let mut seen = BTreeSet::new();
-    for c in &info.coords {
-        let e = pexpr(&c.inertia, p, &plan.pid);
-        let cname = &c.name;
-        if seen.insert(e.to_string()) {
-            checks.extend(quote! {
-                if !positive(#e) {
-                    return ::core::result::Result::Err(ParamError::NonPositiveInertia { coordinate: #cname });
-                }
-            });
+    // Expressions (as tokens) known finite at this point, and the tests already written.
+    let mut finite: BTreeSet<String> = BTreeSet::new();
+    let mut written: BTreeSet<String> = BTreeSet::new();
+    // Expressions known to be zero or more, and known positive.
+    let mut non_negative: BTreeSet<String> = BTreeSet::new();
+    let mut positives: BTreeSet<String> = BTreeSet::new();
+    let mut emit = |checks: &mut TokenStream, t: TokenStream| {
+        if written.insert(t.to_string()) {
+            checks.extend(t);
         }
-    }
-    // Parameters themselves are checked finite above.
-    let mut seen_coef: BTreeSet<String> = plan.pid.iter().map(|i| i.to_string()).collect();
-    let track = Names::new(plan.d).fresh("track");
-    for el in &info.elements {
-        let ename = &el.name;
-        if let Some(t) = &el.track {
-            let e = pexpr(t, p, &plan.pid);
-            checks.extend(quote! {
-                let #track = #e;
-                if #track == 0.0 || !#track.is_finite() {
-                    return ::core::result::Result::Err(ParamError::ZeroTrackWidth { element: #ename });
-                }
-            });
-        }
-        for k in [&el.stiffness, &el.damping].into_iter().flatten() {
-            // A coefficient without parameters (a table damper's slope, a literal) is a
-            // finite constant, checked when the file was read (and an unsuffixed literal
-            // has no `is_finite` to call).
-            let mut ps = Vec::new();
-            k.params(&mut ps);
-            if ps.is_empty() {
+    };
+    let element = |i: usize| info.elements.get(i).map_or("?", |e| e.name.as_str());
+    for c in &info.checks {
+        let mut ps = Vec::new();
+        c.value.params(&mut ps);
+        // The value as tokens: a constant that holds is never tested; one that fails is
+        // bound to a typed local (an unsuffixed literal has no `is_finite` to call).
+        let (bound, atom, whole) = if ps.is_empty() {
+            if c.rule.holds(c.value.eval(&[])) {
                 continue;
             }
-            let e = pexpr_atom(k, p, &plan.pid);
-            if seen_coef.insert(e.to_string()) {
-                checks.extend(quote! {
-                    if !#e.is_finite() {
-                        return ::core::result::Result::Err(ParamError::NonFiniteCoefficient { element: #ename });
-                    }
-                });
-            }
+            let e = pexpr(&c.value, p, &plan.pid);
+            (
+                quote!(let #value: Real = #e;),
+                quote!(#value),
+                quote!(#value),
+            )
+        } else {
+            (
+                quote!(),
+                pexpr_atom(&c.value, p, &plan.pid),
+                pexpr(&c.value, p, &plan.pid),
+            )
+        };
+        let key = atom.to_string();
+        let known = finite.contains(&key);
+        let known_non_negative = non_negative.contains(&key);
+        if c.rule == ValueRule::Positive && positives.contains(&key) {
+            continue;
         }
+        let fail = |err: TokenStream| quote!(return ::core::result::Result::Err(ParamError::#err););
+        let not_finite = quote!(!#atom.is_finite());
+        let t = match c.of {
+            ValueOf::Param(i) => {
+                let name = &info.params[i].name;
+                let e = fail(quote!(NonFinite { name: #name }));
+                quote!(if #not_finite { #e })
+            }
+            ValueOf::Inertia(i) => {
+                let cname = &info.coords[i].name;
+                let e = fail(quote!(NonPositiveInertia { coordinate: #cname }));
+                quote!(#bound if !positive(#whole) { #e })
+            }
+            ValueOf::TrackWidth(i) => {
+                let ename = element(i);
+                let e = fail(quote!(ZeroTrackWidth { element: #ename }));
+                quote! {
+                    #bound
+                    let #track = #whole;
+                    if #track == 0.0 || !#track.is_finite() { #e }
+                }
+            }
+            ValueOf::Stiffness(i) | ValueOf::Damping(i) => {
+                let ename = element(i);
+                let mut t = bound;
+                if !known {
+                    let e = fail(quote!(NonFiniteCoefficient { element: #ename }));
+                    t.extend(quote!(if #not_finite { #e }));
+                }
+                if matches!(c.of, ValueOf::Stiffness(_)) && !known_non_negative {
+                    let e = fail(quote!(NegativeStiffness { element: #ename }));
+                    t.extend(quote!(if #atom < 0.0 { #e }));
+                }
+                t
+            }
+            ValueOf::StopGap(i)
+            | ValueOf::StopStiffness(i)
+            | ValueOf::CompressionDamping(i)
+            | ValueOf::ReboundDamping(i) => {
+                let ename = element(i);
+                let e = fail(quote!(InvalidLaw { element: #ename }));
+                let test = match (c.rule == ValueRule::NonNegative, known) {
+                    (true, true) => quote!(#atom < 0.0),
+                    (true, false) => quote!(#atom < 0.0 || #not_finite),
+                    (false, _) => quote!(#not_finite),
+                };
+                if !known || (c.rule == ValueRule::NonNegative && !known_non_negative) {
+                    quote!(#bound if #test { #e })
+                } else {
+                    continue;
+                }
+            }
+            ValueOf::Gravity => {
+                let e = fail(quote!(InvalidGravity));
+                quote!(#bound if !positive(#whole) { #e })
+            }
+        };
+        emit(&mut checks, t);
+        if ps.is_empty() {
+            continue;
+        }
+        if c.rule == ValueRule::Positive {
+            positives.insert(key.clone());
+        }
+        if c.rule != ValueRule::Finite && c.rule != ValueRule::NonZero {
+            non_negative.insert(key.clone());
+        }
+        finite.insert(key);
     }
     let all: BTreeSet<usize> = (0..info.params.len()).collect();
     let b = bind(plan, &all, quote!(self), p);
-    let vdoc = docs("Checks the values before any number is produced: every parameter (base and derived) finite, every mass and moment of inertia positive, every anti-roll bar track width non-zero, every stiffness and damping finite.\n\n# Errors\nThe first violation found, as a `ParamError`.");
+    let vdoc = docs("Checks the values before any number is produced, as the model file's checks do (`sprung --set` refuses the same values): every parameter (base and derived) finite, every mass and moment of inertia positive, every anti-roll bar track width non-zero, every stiffness finite and non-negative, every damping finite, the laws' constants (a stop's gap and stiffness non-negative, an asymmetric damper's coefficients finite) and gravity positive.\n\n# Errors\nThe first violation found, as a `ParamError`.");
     let validate = ident(api::VALIDATE);
     quote! {
         #vdoc
@@ -358,6 +422,31 @@ mod tests {
         assert!(t.contains("out[0][1] = -ks;"), "{t}");
         // No road rate: G is all zeros, written without a binding.
         assert!(t.contains("pub fn road_rate_matrix(&self) -> [[Real; DOF]; ROADS] {\n        [[0.0; DOF]; ROADS]"), "{t}");
+    }
+
+    /// `validate` checks what `Model::check_values` checks: a negative stiffness is refused
+    /// (the CLI's `--set ks=-5` is), a negative damping is not (the CLI warns), each
+    /// inertia once.
+    #[test]
+    fn validate_follows_the_model_file_checks() {
+        let t = text("qcm.sprung", Prec::F64);
+        let v = &t[t.find("pub fn validate").unwrap()..];
+        let v = &v[..v.find("::core::result::Result::Ok(())").unwrap()];
+        for k in ["ks", "kt"] {
+            assert!(v.contains(&format!("if {k} < 0.0 {{")), "{v}");
+        }
+        let flat: String = v.split_whitespace().collect::<Vec<_>>().join(" ");
+        assert!(
+            flat.contains("if ks < 0.0 { return ::core::result::Result::Err(ParamError::NegativeStiffness { element: \"susp\", }); }"),
+            "{v}"
+        );
+        assert!(!v.contains("cs < 0.0"), "{v}");
+        // A parameter is checked finite once, as a parameter.
+        assert_eq!(v.matches("ks.is_finite()").count(), 1, "{v}");
+        // fcm: the front corners share `mf`, checked once.
+        let t = text("fcm.sprung", Prec::F32);
+        let v = &t[t.find("pub fn validate").unwrap()..];
+        assert_eq!(v.matches("if !positive(mf)").count(), 1, "{v}");
     }
 
     #[test]
