@@ -1,7 +1,8 @@
 // ---- core.rs: the model behind both FMI versions (no FMI types here) ----
 
 use model::{
-    Model, Params, INPUTS, OUTPUTS, PARAMETERS, PARAMETER_NAMES, ROADS, ROAD_RATES, STATES,
+    Model, Params, INPUTS, OUTPUTS, OUTPUT_NAMES, PARAMETERS, PARAMETER_NAMES, ROADS, ROAD_RATES,
+    STATES, STATE_NAMES,
 };
 
 /// A state vector (the held state `x~ = x - B_v y` when the model has road velocities).
@@ -73,6 +74,19 @@ fn rate_columns(m: &Model) -> [State; ROADS] {
         }
     }
     bv
+}
+
+/// `Ok(v)` when every value is finite, else the message naming the first that is not
+/// (`what` and its name): never a NaN or an infinity with an OK status.
+fn finite<const N: usize>(v: [f64; N], what: &str, names: &[&str]) -> Result<[f64; N], String> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(v),
+        Some(i) => Err(format!(
+            "the {what} `{}` is {}: the model overflows at this state, input and parameters (a parameter too large, a state or input too large, or an unstable run that has diverged)",
+            names.get(i).copied().unwrap_or("?"),
+            v.get(i).copied().unwrap_or(f64::NAN)
+        )),
+    }
 }
 
 /// The model's state and inputs, with its discretisation cached.
@@ -215,23 +229,34 @@ impl Core {
             .outputs(&self.physical_of(x, w), &Core::full_input_of(w))
     }
 
+    /// The state derivative at the current state and inputs, every entry finite.
+    fn derivatives(&self) -> Result<State, String> {
+        finite(
+            self.derivative_at(&self.x, &self.w),
+            "derivative of state",
+            STATE_NAMES,
+        )
+    }
+
+    /// The outputs at the current state and inputs, every entry finite.
+    fn outputs(&self) -> Result<[f64; OUTPUTS], String> {
+        finite(self.outputs_at(&self.x, &self.w), "output", OUTPUT_NAMES)
+    }
+
+    /// The (held) state, every entry finite.
+    fn states(&self) -> Result<State, String> {
+        finite(self.x, "state", STATE_NAMES)
+    }
+
     fn get(&self, vr: u32) -> Result<f64, String> {
         let missing = || unknown_vr(vr);
         match var(vr) {
             Some(Var::Time) => Ok(self.time),
             Some(Var::Param(i)) => self.params.to_array().get(i).copied().ok_or_else(missing),
             Some(Var::Input(i)) => self.w.get(i).copied().ok_or_else(missing),
-            Some(Var::Output(i)) => self
-                .outputs_at(&self.x, &self.w)
-                .get(i)
-                .copied()
-                .ok_or_else(missing),
-            Some(Var::State(i)) => self.x.get(i).copied().ok_or_else(missing),
-            Some(Var::Der(i)) => self
-                .derivative_at(&self.x, &self.w)
-                .get(i)
-                .copied()
-                .ok_or_else(missing),
+            Some(Var::Output(i)) => self.outputs()?.get(i).copied().ok_or_else(missing),
+            Some(Var::State(i)) => self.states()?.get(i).copied().ok_or_else(missing),
+            Some(Var::Der(i)) => self.derivatives()?.get(i).copied().ok_or_else(missing),
             None => Err(missing()),
         }
     }
@@ -252,11 +277,9 @@ impl Core {
                 d
             }
         };
-        let x = d.step(&self.x, &self.w);
-        if x.iter().any(|v| !v.is_finite()) {
-            return Err(format!("the state is not finite after a step of {h} s"));
-        }
-        self.x = x;
+        // A state that overflows is refused and the step not taken.
+        self.x = finite(d.step(&self.x, &self.w), "state", STATE_NAMES)
+            .map_err(|e| format!("step of {h} s: {e}"))?;
         self.time += h;
         Ok(())
     }
@@ -309,7 +332,13 @@ impl Core {
                 }
                 None => return Err(unknown_vr(*vr)),
             };
-            *o = v.ok_or_else(|| unknown_vr(*vr))?;
+            let v = v.ok_or_else(|| unknown_vr(*vr))?;
+            if !v.is_finite() {
+                return Err(format!(
+                    "the directional derivative of value reference {vr} is {v}: the seed or a parameter is too large"
+                ));
+            }
+            *o = v;
         }
         Ok(())
     }

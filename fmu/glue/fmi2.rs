@@ -636,7 +636,7 @@ pub unsafe extern "C" fn fmi2GetDerivatives(c: *mut c_void, out: *mut f64, n: us
         const F: &str = "fmi2GetDerivatives";
         i.require_kind(F, Kind::ModelExchange)?;
         i.require_mode(F, STATE_MODES)?;
-        let d = i.core.derivative_at(&i.core.x, &i.core.w);
+        let d = i.core.derivatives().map_err(|e| i.fail(F, &e))?;
         write_states(i, F, &d, out, n)
     })
 }
@@ -651,7 +651,7 @@ pub unsafe extern "C" fn fmi2GetContinuousStates(
         const F: &str = "fmi2GetContinuousStates";
         i.require_kind(F, Kind::ModelExchange)?;
         i.require_mode(F, STATE_MODES)?;
-        let x = i.core.x;
+        let x = i.core.states().map_err(|e| i.fail(F, &e))?;
         write_states(i, F, &x, out, n)
     })
 }

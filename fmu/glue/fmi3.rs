@@ -715,7 +715,7 @@ pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
         const F: &str = "fmi3GetContinuousStateDerivatives";
         i.require_kind(F, Kind::ModelExchange)?;
         i.require_mode(F, STATE_MODES)?;
-        let d = i.core.derivative_at(&i.core.x, &i.core.w);
+        let d = i.core.derivatives().map_err(|e| i.fail(F, &e))?;
         write_states(i, F, &d, out, n)
     })
 }
@@ -730,7 +730,7 @@ pub unsafe extern "C" fn fmi3GetContinuousStates(
         const F: &str = "fmi3GetContinuousStates";
         i.require_kind(F, Kind::ModelExchange)?;
         i.require_mode(F, STATE_MODES)?;
-        let x = i.core.x;
+        let x = i.core.states().map_err(|e| i.fail(F, &e))?;
         write_states(i, F, &x, out, n)
     })
 }

@@ -1,0 +1,438 @@
+//! The FMU's parameter values and numerical extremes, through the glue itself: the glue
+//! source of `sprung_fmu::parts` with a driver `main` appended is compiled by `rustc` into a
+//! program (the glue's `Core` and its FMI functions called in-process, as an importer calls
+//! them, with no `unsafe` in this crate) and run; its report is checked here.
+//!
+//! - Every base parameter of the quarter car, set to values across the range, is refused by
+//!   the FMU exactly when `--set` refuses it (`Model::values_with`, the CLI's check), with a
+//!   message naming the parameter and the rule; the previous value stays. (The FMU may
+//!   refuse more: a value whose matrices overflow, which `Model::new` finds.)
+//! - FMI 3.0 and 2.0: `ks = -5` returns the error status, logs (3.0) the message, keeps
+//!   21000; `cs = -100` is accepted, as by the CLI (a warning there: an active damper).
+//! - A parameter that passes the checks but overflows (`ks = 1e308`, `ms = 1` with the body
+//!   2 m up) makes Model Exchange's derivatives and outputs an error status, never NaN or an
+//!   infinity with OK; a Co-Simulation step whose state would overflow is refused and not
+//!   taken.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use sprung_fmu::{Fmi, Options};
+
+fn qcm() -> model_dsl::Model {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/qcm.sprung");
+    model_dsl::load(&p).unwrap()
+}
+
+/// Values tried for every parameter.
+const VALUES: &[f64] = &[
+    -1e308,
+    -100.0,
+    -5.0,
+    -1e-300,
+    0.0,
+    1e-300,
+    1.0,
+    1e300,
+    1e308,
+    f64::NAN,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+];
+
+/// The part of the driver both FMI versions share: the parameter sweep through `Core`.
+const SWEEP: &str = r#"
+fn sweep() {
+    for (i, name) in PARAMETER_NAMES.iter().enumerate() {
+        for v in VALUES {
+            let mut c = match Core::new() {
+                Ok(c) => c,
+                Err(e) => {
+                    println!("fatal\t{e}");
+                    return;
+                }
+            };
+            let before = c.get(VR_PARAM + i as u32).unwrap_or(f64::NAN);
+            let r = c.set_param(i, *v);
+            let after = c.get(VR_PARAM + i as u32).unwrap_or(f64::NAN);
+            let (ok, msg) = match r {
+                Ok(()) => ("ok", String::new()),
+                Err(e) => ("err", e),
+            };
+            println!("set\t{name}\t{v:e}\t{ok}\t{msg}\t{before:e}\t{after:e}");
+        }
+    }
+}
+
+fn vr_of(name: &str) -> u32 {
+    let p = PARAMETER_NAMES.iter().position(|n| *n == name).unwrap_or(0);
+    VR_PARAM + p as u32
+}
+"#;
+
+/// The FMI 3.0 driver: a logger that prints every message, then the calls.
+const FMI3_MAIN: &str = r#"
+unsafe extern "C" fn logger(_env: *mut c_void, status: Status, _c: *const c_char, m: *const c_char) {
+    let m = std::ffi::CStr::from_ptr(m).to_string_lossy();
+    println!("log\t{status}\t{m}");
+}
+
+unsafe fn instance(cs: bool) -> *mut c_void {
+    let name = c"values";
+    let token = std::ffi::CString::new(INSTANTIATION_TOKEN).unwrap_or_default();
+    if cs {
+        fmi3InstantiateCoSimulation(name.as_ptr(), token.as_ptr(), std::ptr::null(), false, false,
+            false, false, std::ptr::null(), 0, std::ptr::null_mut(), Some(logger), std::ptr::null())
+    } else {
+        fmi3InstantiateModelExchange(name.as_ptr(), token.as_ptr(), std::ptr::null(), false, false,
+            std::ptr::null_mut(), Some(logger))
+    }
+}
+
+unsafe fn set(i: *mut c_void, vr: u32, v: f64) -> Status {
+    fmi3SetFloat64(i, &vr, 1, &v, 1)
+}
+
+unsafe fn get(i: *mut c_void, vr: u32) -> (Status, f64) {
+    let mut v = f64::NAN;
+    let s = fmi3GetFloat64(i, &vr, 1, &mut v, 1);
+    (s, v)
+}
+
+pub fn main() {
+    sweep();
+    unsafe {
+        let cs = instance(true);
+        println!("status\tks=-5\t{}", set(cs, vr_of("ks"), -5.0));
+        println!("value\tks\t{:e}", get(cs, vr_of("ks")).1);
+        println!("status\tcs=-100\t{}", set(cs, vr_of("cs"), -100.0));
+        println!("value\tcs\t{:e}", get(cs, vr_of("cs")).1);
+        // A state that overflows in one step: far up, moving up fast.
+        for (k, v) in [1.7976e308, 1.7976e308, 1e308, 1e308].iter().enumerate() {
+            println!("status\tstate {k}\t{}", set(cs, VR_STATE + k as u32, *v));
+        }
+        fmi3EnterInitializationMode(cs, false, 0.0, 0.0, false, 0.0);
+        fmi3ExitInitializationMode(cs);
+        let mut t = f64::NAN;
+        let s = fmi3DoStep(cs, 0.0, 1e-3, false, std::ptr::null_mut(), std::ptr::null_mut(),
+            std::ptr::null_mut(), &mut t);
+        println!("status\tdoStep\t{s}");
+        println!("value\ttime\t{:e}", get(cs, VR_TIME).1);
+        println!("value\txs\t{:e}", get(cs, VR_STATE).1);
+        fmi3FreeInstance(cs);
+
+        let me = instance(false);
+        println!("status\tks=1e308\t{}", set(me, vr_of("ks"), 1e308));
+        println!("status\tms=1\t{}", set(me, vr_of("ms"), 1.0));
+        println!("status\txs=2\t{}", set(me, VR_STATE, 2.0));
+        fmi3EnterInitializationMode(me, false, 0.0, 0.0, false, 0.0);
+        fmi3ExitInitializationMode(me);
+        fmi3EnterContinuousTimeMode(me);
+        let mut d = [f64::NAN; STATES];
+        let s = fmi3GetContinuousStateDerivatives(me, d.as_mut_ptr(), STATES);
+        println!("status\tderivatives\t{s}");
+        let mut x = [f64::NAN; STATES];
+        let s = fmi3GetContinuousStates(me, x.as_mut_ptr(), STATES);
+        println!("status\tstates\t{s}\t{:?}", x);
+        let (s, v) = get(me, VR_OUTPUT);
+        println!("status\toutput 0\t{s}\t{v:e}");
+        let (s, v) = get(me, VR_DER + 2);
+        println!("status\tderivative 2\t{s}\t{v:e}");
+        // Back to a value that does not overflow (tunable in event mode): OK and finite again.
+        fmi3EnterEventMode(me);
+        println!("status\tks=21000\t{}", set(me, vr_of("ks"), 21000.0));
+        let s = fmi3GetContinuousStateDerivatives(me, d.as_mut_ptr(), STATES);
+        println!("status\tderivatives again\t{s}\t{:?}", d);
+        fmi3FreeInstance(me);
+    }
+}
+"#;
+
+/// The FMI 2.0 driver (its logger is variadic, which stable Rust cannot define: statuses
+/// only here; FMPy checks the messages).
+const FMI2_MAIN: &str = r#"
+unsafe fn instance(kind: c_int) -> *mut c_void {
+    let name = c"values";
+    let token = std::ffi::CString::new(INSTANTIATION_TOKEN).unwrap_or_default();
+    let f = CallbackFunctions {
+        logger: None,
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: std::ptr::null_mut(),
+    };
+    // The callbacks must outlive the instance: leaked, the driver is short-lived.
+    let f = Box::leak(Box::new(f));
+    fmi2Instantiate(name.as_ptr(), kind, token.as_ptr(), std::ptr::null(), f, 0, 0)
+}
+
+unsafe fn set(i: *mut c_void, vr: u32, v: f64) -> Status {
+    fmi2SetReal(i, &vr, 1, &v)
+}
+
+unsafe fn get(i: *mut c_void, vr: u32) -> (Status, f64) {
+    let mut v = f64::NAN;
+    let s = fmi2GetReal(i, &vr, 1, &mut v);
+    (s, v)
+}
+
+pub fn main() {
+    unsafe {
+        let cs = instance(1);
+        println!("status\tks=-5\t{}", set(cs, vr_of("ks"), -5.0));
+        println!("value\tks\t{:e}", get(cs, vr_of("ks")).1);
+        println!("status\tcs=-100\t{}", set(cs, vr_of("cs"), -100.0));
+        println!("value\tcs\t{:e}", get(cs, vr_of("cs")).1);
+        for (k, v) in [1.7976e308, 1.7976e308, 1e308, 1e308].iter().enumerate() {
+            println!("status\tstate {k}\t{}", set(cs, VR_STATE + k as u32, *v));
+        }
+        fmi2SetupExperiment(cs, 0, 0.0, 0.0, 0, 0.0);
+        fmi2EnterInitializationMode(cs);
+        fmi2ExitInitializationMode(cs);
+        println!("status\tdoStep\t{}", fmi2DoStep(cs, 0.0, 1e-3, 1));
+        println!("value\ttime\t{:e}", get(cs, VR_TIME).1);
+        println!("value\txs\t{:e}", get(cs, VR_STATE).1);
+        fmi2FreeInstance(cs);
+
+        let me = instance(0);
+        println!("status\tks=1e308\t{}", set(me, vr_of("ks"), 1e308));
+        println!("status\tms=1\t{}", set(me, vr_of("ms"), 1.0));
+        println!("status\txs=2\t{}", set(me, VR_STATE, 2.0));
+        fmi2SetupExperiment(me, 0, 0.0, 0.0, 0, 0.0);
+        fmi2EnterInitializationMode(me);
+        fmi2ExitInitializationMode(me);
+        let mut d = [f64::NAN; STATES];
+        let s = fmi2GetDerivatives(me, d.as_mut_ptr(), STATES);
+        println!("status\tderivatives\t{s}");
+        let mut x = [f64::NAN; STATES];
+        let s = fmi2GetContinuousStates(me, x.as_mut_ptr(), STATES);
+        println!("status\tstates\t{s}\t{:?}", x);
+        let (s, v) = get(me, VR_OUTPUT);
+        println!("status\toutput 0\t{s}\t{v:e}");
+        let (s, v) = get(me, VR_DER + 2);
+        println!("status\tderivative 2\t{s}\t{v:e}");
+        println!("status\tks=21000\t{}", set(me, vr_of("ks"), 21000.0));
+        let s = fmi2GetDerivatives(me, d.as_mut_ptr(), STATES);
+        println!("status\tderivatives again\t{s}\t{:?}", d);
+        fmi2FreeInstance(me);
+    }
+}
+"#;
+
+/// A fresh temporary folder of this test process.
+fn temp(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sprung-fmu-values-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Compiles the glue of `m` with `main` appended and runs it: its standard output.
+fn drive(m: &model_dsl::Model, fmi: Fmi, main: &str, dir: &Path) -> String {
+    let glue = sprung_fmu::parts(
+        m,
+        &Options {
+            fmi,
+            ..Options::default()
+        },
+    )
+    .unwrap()
+    .source;
+    let values: Vec<String> = VALUES
+        .iter()
+        .map(|v| {
+            if v.is_nan() {
+                "f64::NAN".to_string()
+            } else if v.is_infinite() {
+                format!("{}f64::INFINITY", if *v < 0.0 { "-" } else { "" })
+            } else {
+                format!("{v:?}")
+            }
+        })
+        .collect();
+    let src = format!(
+        "{glue}\n// ---- the test's driver ----\n\nfn main() {{\n    driver::main()\n}}\n\nmod driver {{\nuse super::*;\n\nconst VALUES: &[f64] = &[{}];\n{SWEEP}\n{main}\n}}\n",
+        values.join(", ")
+    );
+    let file = dir.join("driver.rs");
+    std::fs::write(&file, src).unwrap();
+    let exe = dir.join("driver");
+    let out = Command::new("rustc")
+        .args(["--edition=2021", "--crate-type=bin", "-Cpanic=abort", "-o"])
+        .arg(&exe)
+        .arg(&file)
+        .output()
+        .expect("rustc runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let run = Command::new(&exe).output().unwrap();
+    assert!(run.status.success(), "{run:?}");
+    String::from_utf8(run.stdout).unwrap()
+}
+
+/// The lines of a report whose first field is `kind`, split at tabs.
+fn lines<'a>(report: &'a str, kind: &str) -> Vec<Vec<&'a str>> {
+    report
+        .lines()
+        .map(|l| l.split('\t').collect::<Vec<_>>())
+        .filter(|f| f.first() == Some(&kind))
+        .collect()
+}
+
+/// The status line named `what`: its status and the rest.
+fn status<'a>(report: &'a str, what: &str) -> (i32, Vec<&'a str>) {
+    let l = lines(report, "status")
+        .into_iter()
+        .find(|f| f.get(1) == Some(&what))
+        .unwrap_or_else(|| panic!("no status {what} in\n{report}"));
+    (l[2].parse().unwrap(), l[3..].to_vec())
+}
+
+fn value(report: &str, what: &str) -> f64 {
+    let l = lines(report, "value")
+        .into_iter()
+        .find(|f| f.get(1) == Some(&what))
+        .unwrap_or_else(|| panic!("no value {what} in\n{report}"));
+    l[2].parse().unwrap()
+}
+
+/// The statuses and values both FMI versions must give.
+fn check_fmi_calls(report: &str, fmi: Fmi) {
+    // ks = -5: refused, as by --set, and 21000 kept; cs = -100 accepted, as by --set.
+    assert_eq!(status(report, "ks=-5").0, 3, "{fmi:?}\n{report}");
+    assert_eq!(value(report, "ks"), 21000.0, "{fmi:?}\n{report}");
+    assert_eq!(status(report, "cs=-100").0, 0, "{fmi:?}\n{report}");
+    assert_eq!(value(report, "cs"), -100.0, "{fmi:?}\n{report}");
+    // A step whose state overflows: refused, the time and the state unchanged.
+    for k in 0..4 {
+        assert_eq!(status(report, &format!("state {k}")).0, 0, "{report}");
+    }
+    assert_eq!(status(report, "doStep").0, 3, "{fmi:?}\n{report}");
+    assert_eq!(value(report, "time"), 0.0, "{fmi:?}\n{report}");
+    assert_eq!(value(report, "xs"), 1.7976e308, "{fmi:?}\n{report}");
+    // ks = 1e308 with ms = 1 passes the checks; 2 m up, the derivatives overflow.
+    for s in ["ks=1e308", "ms=1", "xs=2"] {
+        assert_eq!(status(report, s).0, 0, "{fmi:?} {s}\n{report}");
+    }
+    for s in ["derivatives", "output 0", "derivative 2"] {
+        assert_eq!(status(report, s).0, 3, "{fmi:?} {s}\n{report}");
+    }
+    // The states themselves are finite, and a usable stiffness gives finite derivatives.
+    assert_eq!(status(report, "states").0, 0, "{fmi:?}\n{report}");
+    assert_eq!(status(report, "ks=21000").0, 0, "{fmi:?}\n{report}");
+    let (s, rest) = status(report, "derivatives again");
+    assert_eq!(s, 0, "{fmi:?}\n{report}");
+    assert!(
+        !rest[0].contains("NaN") && !rest[0].contains("inf"),
+        "{report}"
+    );
+}
+
+#[test]
+fn fmi3_refuses_what_set_refuses_and_never_returns_non_finite_numbers() {
+    let m = qcm();
+    // The premises: --set refuses ks = -5 and accepts cs = -100 (with a warning) and
+    // ks = 1e308 with ms = 1.
+    assert!(m.values_with(&[("ks".into(), -5.0)]).is_err());
+    assert!(m.values_with(&[("cs".into(), -100.0)]).is_ok());
+    assert!(m
+        .values_with(&[("ks".into(), 1e308), ("ms".into(), 1.0)])
+        .is_ok());
+    let dir = temp("fmi3");
+    let report = drive(&m, Fmi::V3, FMI3_MAIN, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+
+    // The sweep: the FMU refuses what --set refuses, keeps the previous value, names the
+    // parameter and the rule.
+    let sets = lines(&report, "set");
+    assert_eq!(
+        sets.len(),
+        m.params
+            .iter()
+            .filter(|p| matches!(p.kind, model_dsl::ParamKind::Base { .. }))
+            .count()
+            * VALUES.len(),
+        "{report}"
+    );
+    for f in &sets {
+        let (name, v, ok, msg, before, after) = (f[1], f[2], f[3], f[4], f[5], f[6]);
+        let x: f64 = v.parse().unwrap();
+        let cli = m.values_with(&[(name.to_string(), x)]);
+        let what = format!("{name} = {v}: FMU {ok} `{msg}`, --set {:?}", cli.is_ok());
+        if cli.is_err() {
+            assert_eq!(ok, "err", "{what}");
+            assert!(msg.contains(&format!("parameter `{name}`")), "{what}");
+            assert!(
+                [
+                    "finite number",
+                    "negative stiffness",
+                    "mass or moment of inertia",
+                ]
+                .iter()
+                .any(|r| msg.contains(r)),
+                "{what}"
+            );
+            assert_eq!(after, before, "{what}: the previous value stays");
+        } else if ok == "err" {
+            // Only the numbers may refuse more than the checks.
+            assert!(
+                msg.contains("matrix entry is not finite") || msg.contains("singular"),
+                "{what}"
+            );
+        } else {
+            assert_eq!(after.parse::<f64>().unwrap(), x, "{what}");
+        }
+    }
+    // Negative stiffness and negative mass are among the refusals the emitted validate
+    // did not make before it followed the model file's checks.
+    assert!(
+        sets.iter()
+            .any(|f| f[1] == "ks" && f[2] == "-5e0" && f[4].contains("negative stiffness")),
+        "{report}"
+    );
+
+    check_fmi_calls(&report, Fmi::V3);
+    // Each refusal was logged at the error status, naming the parameter and the rule, or
+    // the variable that is not finite.
+    let logs: Vec<String> = lines(&report, "log")
+        .iter()
+        .map(|f| f[1..].join(" "))
+        .collect();
+    let logged = |what: &[&str]| {
+        logs.iter()
+            .any(|l| l.starts_with("3 ") && what.iter().all(|w| l.contains(w)))
+    };
+    assert!(
+        logged(&[
+            "fmi3SetFloat64",
+            "parameter `ks` = -5",
+            "negative stiffness"
+        ]),
+        "{logs:#?}"
+    );
+    assert!(logged(&["fmi3DoStep", "the state `xs", "inf"]), "{logs:#?}");
+    assert!(
+        logged(&[
+            "fmi3GetContinuousStateDerivatives",
+            "derivative of state `xs'`",
+            "inf"
+        ]),
+        "{logs:#?}"
+    );
+    assert!(
+        logged(&["fmi3GetFloat64", "the output `body_acc`"]),
+        "{logs:#?}"
+    );
+    assert!(!logs.iter().any(|l| l.contains("cs")), "{logs:#?}");
+}
+
+#[test]
+fn fmi2_refuses_what_set_refuses_and_never_returns_non_finite_numbers() {
+    let m = qcm();
+    let dir = temp("fmi2");
+    let report = drive(&m, Fmi::V2, FMI2_MAIN, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    check_fmi_calls(&report, Fmi::V2);
+}
