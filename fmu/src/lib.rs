@@ -206,6 +206,7 @@ pub fn parts(model: &model_dsl::Model, opts: &Options) -> Result<Parts, Error> {
             names.join(", ")
         )));
     }
+    xml::check_text(model).map_err(Error::Model)?;
     let layout = Layout::of(model, &d)?;
     let module = codegen::emit::module(
         &d,

@@ -1,11 +1,33 @@
 //! `modelDescription.xml` for FMI 3.0 and 2.0.
+//!
+//! # Characters XML cannot carry
+//! XML 1.0 forbids U+0000 to U+0008, U+000B, U+000C, U+000E to U+001F, U+FFFE and U+FFFF
+//! anywhere in a document, even written as character references (lone surrogates cannot
+//! occur in a Rust string), and discourages the C1 controls U+007F to U+009F. A doc comment
+//! that holds one (a stray control character, mojibake) is **refused** at export by
+//! [`check_text`], with a located error at the character in the model file
+//! (`file:line:col`), rather than replaced by U+FFFD with a warning: the description is the
+//! user's text, a silent change would ship an FMU whose documentation differs from the file,
+//! and the fix is one character in the file. The C1 range is refused too: some importers
+//! reject it, and in a doc comment it is never meant. [`escape`] still writes U+FFFD for
+//! such a character (never an invalid document), for text that did not come through
+//! `check_text`.
 
 use std::fmt::Write;
 
 use crate::layout::{Layout, Role};
 use crate::Fmi;
 
-/// Text escaped for an XML attribute value.
+/// Whether XML 1.0 forbids `c` in a document (`Char` excludes it) or this export refuses
+/// it as a C1 control (U+007F to U+009F). Tab, line feed and carriage return are allowed.
+pub fn forbidden(c: char) -> bool {
+    matches!(
+        c,
+        '\u{0}'..='\u{8}' | '\u{b}' | '\u{c}' | '\u{e}'..='\u{1f}' | '\u{7f}'..='\u{9f}' | '\u{fffe}' | '\u{ffff}'
+    )
+}
+
+/// Text escaped for an XML attribute value; a [`forbidden`] character becomes U+FFFD.
 pub fn escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for c in s.chars() {
@@ -17,11 +39,86 @@ pub fn escape(s: &str) -> String {
             '\'' => out.push_str("&apos;"),
             '\n' => out.push_str("&#10;"),
             '\r' | '\t' => out.push(' '),
-            c if (c as u32) < 0x20 => {}
+            c if forbidden(c) => out.push('\u{fffd}'),
             c => out.push(c),
         }
     }
     out
+}
+
+/// Refuses a model whose exported text (its doc, and the docs of its base parameters,
+/// roads, actuators, outputs and coordinates: the descriptions of `modelDescription.xml`)
+/// holds a [`forbidden`] character: every such doc, one error each, at the character in the
+/// model file.
+///
+/// # Errors
+/// The located diagnostics, rendered.
+pub fn check_text(model: &model_dsl::Model) -> Result<(), String> {
+    use model_dsl::{Diagnostic, Diagnostics, Loc, ParamKind};
+    let mut docs: Vec<(String, &str, Option<Loc>)> =
+        vec![(format!("model `{}`", model.name), model.doc.as_str(), None)];
+    for p in &model.params {
+        if matches!(p.kind, ParamKind::Base { .. }) {
+            docs.push((format!("parameter `{}`", p.name), &p.doc, Some(p.loc)));
+        }
+    }
+    for r in &model.roads {
+        docs.push((format!("road `{}`", r.name), &r.doc, Some(r.loc)));
+    }
+    for &e in &model.actuators() {
+        let el = &model.elements[e];
+        docs.push((format!("actuator `{}`", el.name), &el.doc, Some(el.loc)));
+    }
+    for o in &model.outputs {
+        docs.push((format!("output `{}`", o.name), &o.doc, Some(o.loc)));
+    }
+    for c in &model.coords {
+        docs.push((format!("coordinate `{}`", c.name), &c.doc, Some(c.loc)));
+    }
+    let mut diags = Diagnostics::new(&model.file, &model.source);
+    for (what, doc, at) in docs {
+        let Some(c) = doc.chars().find(|&c| forbidden(c)) else {
+            continue;
+        };
+        let loc = locate(&model.source, c, at).or(at);
+        let message = format!(
+            "the doc comment of {what} holds the character U+{:04X}, which XML 1.0 does not allow in modelDescription.xml; expected printable text (remove the character)",
+            c as u32
+        );
+        diags.push(match loc {
+            Some(l) => Diagnostic::error(l, message),
+            None => Diagnostic::global(message),
+        });
+    }
+    if diags.has_errors() {
+        Err(diags.to_string())
+    } else {
+        Ok(())
+    }
+}
+
+/// Where character `c` of a doc comment is in `source`: on the last line before the
+/// declaration at `at` that holds it (doc comments precede what they document), or on the
+/// first line that holds it for the model's own doc (`at` is `None`).
+fn locate(source: &str, c: char, at: Option<model_dsl::Loc>) -> Option<model_dsl::Loc> {
+    let found = |(i, line): (usize, &str)| {
+        let col = line.chars().position(|x| x == c)?;
+        Some(model_dsl::Loc {
+            line: u32::try_from(i + 1).ok()?,
+            col: u32::try_from(col + 1).ok()?,
+            len: 1,
+        })
+    };
+    let lines = source.lines().enumerate();
+    match at {
+        None => lines.filter_map(found).next(),
+        Some(at) => {
+            let before: Vec<(usize, &str)> = lines
+                .take(usize::try_from(at.line).ok()?.saturating_sub(1))
+                .collect();
+            before.into_iter().rev().find_map(found)
+        }
+    }
 }
 
 /// Exponents of kg, m, s and rad of a unit as sprung spells it (`N s/m`, `kg m^2`,

@@ -436,3 +436,83 @@ fn fmi2_refuses_what_set_refuses_and_never_returns_non_finite_numbers() {
     let _ = std::fs::remove_dir_all(&dir);
     check_fmi_calls(&report, Fmi::V2);
 }
+
+/// A character XML 1.0 forbids in the model's doc, a parameter's doc or an output's doc:
+/// `parts` (hence `sprung fmu`) refuses the model with an error at the character's
+/// `file:line:col`; the same model without it exports a description roxmltree parses; and
+/// `escape` alone, for text that did not come through the check, writes U+FFFD.
+#[test]
+fn characters_xml_forbids_in_docs_are_refused_at_their_place() {
+    let src = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/qcm.sprung"),
+    )
+    .unwrap();
+    // (what, the doc line to put the character in, the text before which it goes: inside
+    // the text, since a doc is trimmed and U+0085 is white space)
+    let places = [
+        ("model `qcm`", "//! Quarter car", "car ("),
+        (
+            "parameter `ks`",
+            "/// Suspension spring stiffness.",
+            "stiffness.",
+        ),
+        ("output `travel`", "/// Suspension travel", "travel"),
+    ];
+    for c in ['\u{ffff}', '\u{1}', '\u{fffe}', '\u{85}'] {
+        for (what, line, before) in places {
+            let (li, text) = src
+                .lines()
+                .enumerate()
+                .find(|(_, l)| l.starts_with(line))
+                .unwrap();
+            let col = text.find(before).unwrap();
+            let bad_line = format!("{}{c}{}", &text[..col], &text[col..]);
+            let bad = src.replacen(text, &bad_line, 1);
+            let m = model_dsl::parse(&bad, "bad.sprung")
+                .unwrap_or_else(|e| panic!("{c:?} in {what}: the file does not parse: {e}"));
+            for fmi in [Fmi::V3, Fmi::V2] {
+                let e = sprung_fmu::parts(
+                    &m,
+                    &Options {
+                        fmi,
+                        ..Options::default()
+                    },
+                )
+                .unwrap_err()
+                .to_string();
+                let at = format!(
+                    "bad.sprung:{}:{}: error: the doc comment of {what} holds the character U+{:04X}",
+                    li + 1,
+                    text[..col].chars().count() + 1,
+                    c as u32
+                );
+                assert!(e.contains(&at), "{c:?} {what}: {e}\nexpected {at}");
+                assert_eq!(e.matches("error:").count(), 1, "{e}");
+            }
+            let xml = format!("<a b=\"{}\"/>", sprung_fmu::xml::escape(&bad_line));
+            let doc = roxmltree::Document::parse(&xml).unwrap_or_else(|e| panic!("{e}: {xml}"));
+            let b = doc.root_element().attribute("b").unwrap();
+            assert!(b.contains('\u{fffd}') && !b.contains(c), "{b:?}");
+        }
+    }
+    // Allowed: tabs, and characters beyond the BMP and private use.
+    let fine = src.replacen(
+        "Suspension spring stiffness.",
+        "Suspension\tspring \u{1F697} \u{E000} stiffness.",
+        1,
+    );
+    let m = model_dsl::parse(&fine, "fine.sprung").unwrap();
+    for fmi in [Fmi::V3, Fmi::V2] {
+        let p = sprung_fmu::parts(
+            &m,
+            &Options {
+                fmi,
+                ..Options::default()
+            },
+        )
+        .unwrap();
+        let doc = roxmltree::Document::parse(&p.model_description).unwrap();
+        assert!(doc.descendants().any(|n| n.attribute("description")
+            == Some("Suspension spring \u{1F697} \u{E000} stiffness.")));
+    }
+}
