@@ -14,7 +14,13 @@ For qcm, qcm-tyre-damping, fcm (and qcm-active, with an actuator input), in FMI 
   - the README's FMPy example prints what `sprung simulate` gives;
   - bad calls through ctypes (unknown value references, calls out of order, a NaN
     parameter, a null instance) return the error status and log a message, and the
-    process lives on to simulate again.
+    process lives on to simulate again;
+  - qcm's extreme values: `ks = -5` (refused by `--set`) is refused with the error status
+    and a logged message naming `ks` and the rule, keeping 21000; `cs = -100` is accepted,
+    as `--set` accepts it (with a warning: an active damper); `ks = 1e308` with `ms = 1`
+    passes the checks but, with the body 2 m up, overflows the derivatives: a Model
+    Exchange run raises FMPy's error (status 3, a logged message), never NaN with OK; a
+    Co-Simulation step whose state would overflow raises too.
 
 Usage: check_fmpy.py SPRUNG_BINARY OUT_DIR
 """
@@ -96,7 +102,7 @@ def error(fmu_result, names, ref, units):
     return worst, where
 
 
-def run(path, kind, inputs, duration, start_values=None):
+def run(path, kind, inputs, duration, start_values=None, logger=None):
     signal = np.array([(0.0, *inputs.values()), (duration, *inputs.values())],
                       dtype=[("time", np.float64)] + [(k, np.float64) for k in inputs])
     md = read_model_description(path)
@@ -104,7 +110,7 @@ def run(path, kind, inputs, duration, start_values=None):
                if v.causality == "output" or (v.causality == "local" and v.derivative is None
                                               and not v.name.endswith("'") and not v.name.endswith("~"))]
     opts = dict(fmi_type=kind, stop_time=duration, output_interval=DT, input=signal,
-                output=outputs, start_values=start_values or {})
+                output=outputs, start_values=start_values or {}, logger=logger)
     if kind == "ModelExchange":
         opts.update(solver="CVode", relative_tolerance=1e-10)
     return simulate_fmu(path, **opts)
@@ -216,6 +222,74 @@ def bad_calls(path, fmi):
         me.terminate()
         me.freeInstance()
     shutil.rmtree(unzipped, ignore_errors=True)
+
+
+def extreme_values(path, fmi):
+    """qcm's extreme parameter values, as `--set` judges them, and a run that overflows."""
+    from fmpy import instantiate_fmu
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    messages = []
+    if fmi == 3:
+        def logger(env, status, category, message):
+            messages.append((status, message.decode()))
+    else:
+        def logger(env, name, status, category, message):
+            messages.append((status, message.decode()))
+    # The premises, from the CLI: ks = -5 refused, cs = -100 accepted with a warning, and
+    # ks = 1e308 with ms = 1 accepted.
+    model = f"{ROOT}/models/qcm.sprung"
+    refused = subprocess.run([SPRUNG, "derive", model, "--set", "ks=-5"], capture_output=True, text=True)
+    warned = subprocess.run([SPRUNG, "derive", model, "--set", "cs=-100"], capture_output=True, text=True)
+    large = subprocess.run([SPRUNG, "derive", model, "--numeric", "--set", "ks=1e308", "--set", "ms=1"],
+                           capture_output=True, text=True)
+    check(refused.returncode == 1 and warned.returncode == 0 and "warning" in warned.stderr
+          and large.returncode == 0,
+          f"FMI {fmi}: sprung --set refuses ks=-5 ({refused.returncode}), accepts cs=-100 with a warning "
+          f"({warned.returncode}) and ks=1e308 with ms=1 ({large.returncode})")
+
+    fmu = instantiate_fmu(extract(path), md, fmi_type="CoSimulation", logger=logger)
+    get, set_ = (fmu.getFloat64, fmu.setFloat64) if fmi == 3 else (fmu.getReal, fmu.setReal)
+    before = len(messages)
+    try:
+        set_([vr["ks"]], [-5.0])
+        status = 0
+    except FMICallException as e:
+        status = e.status
+    logged = [m for s, m in messages[before:] if s == 3]
+    check(status == 3 and get([vr["ks"]])[0] == 21000.0
+          and any("parameter `ks` = -5" in m and "negative stiffness" in m for m in logged),
+          f"FMI {fmi}: ks = -5 refused with status {status}, ks kept at {get([vr['ks']])[0]}, logged {logged}")
+    set_([vr["cs"]], [-100.0])
+    check(get([vr["cs"]])[0] == -100.0, f"FMI {fmi}: cs = -100 accepted, as by --set")
+    # Far up and moving up fast: the step's new state overflows.
+    set_([vr[n] for n in ("xs", "xu", "xs'", "xu'")], [1.7976e308, 1.7976e308, 1e308, 1e308])
+    if fmi == 2:
+        fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    before = len(messages)
+    try:
+        fmu.doStep(0.0, DT)
+        status = 0
+    except FMICallException as e:
+        status = e.status
+    logged = [m for s, m in messages[before:] if s == 3]
+    check(status == 3 and get([0])[0] == 0.0 and get([vr["xs"]])[0] == 1.7976e308
+          and any("the state `xs` is inf" in m for m in logged),
+          f"FMI {fmi}: an overflowing step is refused (status {status}) and not taken, logged {logged}")
+    fmu.terminate()
+    fmu.freeInstance()
+
+    before = len(messages)
+    try:
+        r = run(path, "ModelExchange", {"y": 0.0}, 0.01, {"ks": 1e308, "ms": 1.0, "xs": 2.0}, logger)
+        outcome = f"no error: {len(r)} samples, body_acc {r['body_acc'][:3]}"
+    except FMICallException as e:
+        outcome = f"{e.function} status {e.status}"
+    logged = [m for s, m in messages[before:] if s == 3]
+    check(outcome.endswith("status 3") and any(" is -inf: the model overflows" in m for m in logged),
+          f"FMI {fmi}: Model Exchange with ks = 1e308, ms = 1, xs = 2 m: {outcome}, logged {logged[:2]}")
 
 
 def variable_step(path, fmi, model, road, inputs):
@@ -405,6 +479,8 @@ def main():
                 tunable(path, fmi, model, inputs, pname, pvalue)
                 if model == "qcm-tyre-damping":
                     held_continuity(path, fmi)
+                if model == "qcm":
+                    extreme_values(path, fmi)
             units = {v.name: v.unit for v in read_model_description(path).modelVariables}
             names, ref = reference(model, road, duration)
             cs = run(path, "CoSimulation", inputs, duration)
