@@ -56,7 +56,9 @@
 //! which only writes the glue's text. Every entry point checks its instance (null, or not a
 //! live instance: a marker cleared on free), its arrays (null with a non-zero length), the
 //! value references, the counts, the interface and the mode the instance is in, and refuses
-//! non-finite values; each failure returns the FMI error status and logs a message through
+//! non-finite values, parameter values the model file's checks refuse (`Model::new`, through
+//! the emitted `Params::validate`), and any derivative, output, state or step result that
+//! is not finite; each failure returns the FMI error status and logs a message through
 //! the importer's logger (a null instance has no logger: the status alone; a pointer that is
 //! neither null nor an instance is undefined behaviour by the standard and cannot be
 //! detected in general). The glue denies clippy's `indexing_slicing`, `unwrap_used`,
@@ -66,6 +68,10 @@
 //! ## Proof
 //! `tests/it.rs` parses the model descriptions of every bundled model and checks the
 //! exported symbols of a built library against the headers' function lists;
+//! `tests/values.rs` compiles the glue with a driver and checks that a parameter is refused
+//! exactly when `--set` refuses it (the emitted `Params::validate`, written from
+//! `Model::value_checks`), that no derivative, output or step returns a non-finite number
+//! with OK, and that doc comments with characters XML forbids are refused at their place;
 //! `tests/check_fmpy.py` (run by `.ci/run`) validates the FMUs with FMPy, compares Model
 //! Exchange and Co-Simulation with `sprung simulate`, `start_values` with `--set`, the
 //! directional derivatives with `sprung derive --numeric`, and makes bad calls through ctypes.
