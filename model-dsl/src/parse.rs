@@ -20,6 +20,18 @@
 //! Expressions use a small precedence-climbing parser (syn's own expression grammar gives
 //! `^` the precedence of Rust's xor, which is not what a formula means). Nesting depth and
 //! expression length are bounded, so no input can exhaust the stack.
+//!
+//! The nesting bound ([`MAX_NESTING`]) is robust by construction: it is counted over the
+//! token trees, the very groups the parser would descend into, by a walk with its own
+//! stack, at the start of [`parse_tokens`], the one entry of every recursive reader
+//! (syn's token buffer, this parser, the resolver). No literal or comment can hide a
+//! level from it, since the tokens are the result of reading them; it covers a file's
+//! tokens and a macro's alike. What comes before it does not recurse: outside a
+//! procedural macro `proc_macro2`'s lexer keeps its stack of open groups on the heap and
+//! its token trees drop without recursion, so lexing any depth is safe (tested on a
+//! 256 KiB stack with every literal kind in front of 100 000 levels). A raw-text scan
+//! mirrors the lexer's literals and comments only to choose the better message for a text
+//! that does not tokenise at all (50 000 unclosed `{` are nested too deeply first).
 
 use std::fmt::Write as _;
 
@@ -62,9 +74,10 @@ pub const MAX_DEPTH: u32 = 64;
 /// Most operators accepted in one expression. Later stages walk expression trees
 /// recursively, so this also bounds their stack use.
 pub const MAX_OPERATORS: u32 = 256;
-/// Deepest nesting of `(`, `[` and `{` accepted anywhere in a file, checked on the raw
-/// text before tokenising, so that no input builds a token tree deep enough to exhaust
-/// the stack (a body block plus an expression at [`MAX_DEPTH`] fit well within it).
+/// Deepest nesting of `(`, `[` and `{` accepted anywhere in a model, checked by
+/// [`parse_tokens`] over the token trees before anything recursive reads them, so that no
+/// input exhausts the stack (a body block plus an expression at [`MAX_DEPTH`] fit well
+/// within it).
 pub const MAX_NESTING: u32 = MAX_DEPTH + 8;
 
 /// What [`parse_tokens`] read: the statements that parsed, the errors of the rest, and
@@ -82,32 +95,52 @@ pub struct Statements {
 /// The warning for a doc comment that documents nothing.
 const DOCUMENTS_NOTHING: &str = "this doc comment documents nothing: expected a statement on the next line (a blank line or the end of the file ends it); write `//` for a plain comment";
 
-/// A file's text as tokens, after the nesting check ([`MAX_NESTING`]): the error, placed,
-/// when the text is nested too deeply or does not tokenise. `proc_macro2` turns `///` and
-/// `//!` comments into `#[doc = ".."]` and `#![doc = ".."]` attributes.
+/// A file's text as tokens: the error, placed, when the text does not tokenise.
+/// `proc_macro2` turns `///` and `//!` comments into `#[doc = ".."]` and `#![doc = ".."]`
+/// attributes.
+///
+/// Nesting is not bounded here but in [`parse_tokens`], over the tokens themselves (see
+/// [`MAX_NESTING`]): outside a procedural macro, `proc_macro2`'s lexer and its token
+/// trees' `Drop` keep their own stacks on the heap, so lexing a text of any depth is safe.
+/// When the text does not tokenise, a raw-text scan ([`too_deep_text`]) decides whether
+/// "nested too deeply" is the better message (a file of 50 000 unclosed `{` is nested too
+/// deeply before it is unclosed); that scan chooses a message only and guards nothing.
 ///
 /// # Errors
 /// One diagnostic, at the place where the text stops being readable.
 pub fn lex(source: &str) -> Result<TokenStream, Diagnostic> {
-    if let Some(loc) = too_deep(source) {
-        return Err(Diagnostic::error(
-            loc,
-            format!(
-                "nested too deeply: more than {MAX_NESTING} levels of `(`, `[` or `{{`; expected a flatter expression"
-            ),
-        ));
-    }
     source.parse().map_err(|e: proc_macro2::LexError| {
         let loc = Loc::of(e.span());
-        Diagnostic::error(loc, lex_message(source, loc))
+        match too_deep_text(source) {
+            Some(deep) if (deep.line, deep.col) <= (loc.line, loc.col) => too_deep_error(deep),
+            _ => Diagnostic::error(loc, lex_message(source, loc)),
+        }
     })
+}
+
+/// The one "nested too deeply" diagnostic, at the first delimiter past [`MAX_NESTING`].
+fn too_deep_error(loc: Loc) -> Diagnostic {
+    Diagnostic::error(
+        loc,
+        format!(
+            "nested too deeply: more than {MAX_NESTING} levels of `(`, `[` or `{{`; expected a flatter expression"
+        ),
+    )
 }
 
 /// Parses a model's tokens, a file's (see [`lex`]) or a macro's input: every statement on
 /// its own, so that one bad statement does not hide the errors of the next.
+///
+/// Tokens nested deeper than [`MAX_NESTING`] are refused first, with one error at the
+/// first group past the limit, before anything recursive (syn's token buffer, this
+/// parser, the resolver) sees them.
 pub fn parse_tokens(tokens: TokenStream) -> Statements {
-    let mut docs = Docs::default();
     let mut out = Statements::default();
+    if let Some(span) = too_deep_tokens(&tokens) {
+        out.errors.push(too_deep_error(Loc::of(span)));
+        return out;
+    }
+    let mut docs = Docs::default();
     for stmt in split_statements(tokens, &mut docs) {
         if let Some(item) = parse_statement(stmt, &mut out.errors, &mut docs) {
             out.items.push(item);
@@ -131,76 +164,192 @@ pub fn parse_tokens(tokens: TokenStream) -> Statements {
     out
 }
 
-/// The place where delimiter nesting first exceeds [`MAX_NESTING`], skipping comments,
-/// strings and character literals the way the tokeniser does (approximately: the scan
-/// only has to be conservative about depth, the tokeniser reports the rest).
-fn too_deep(source: &str) -> Option<Loc> {
+/// The opening span of the first group nested deeper than [`MAX_NESTING`], found by a
+/// walk over the token trees with its own stack (the walk cannot overflow, and the
+/// tokens are what the parser would read, so no literal or comment can hide a level).
+/// Invisible groups (`Delimiter::None`, from macro expansion) count as levels too.
+fn too_deep_tokens(tokens: &TokenStream) -> Option<Span> {
+    let limit = usize::try_from(MAX_NESTING).unwrap_or(usize::MAX);
+    let mut stack = vec![tokens.clone().into_iter()];
+    while let Some(top) = stack.last_mut() {
+        match top.next() {
+            Some(TokenTree::Group(g)) => {
+                // `g` is at depth `stack.len()`.
+                if stack.len() > limit {
+                    return Some(g.span_open());
+                }
+                stack.push(g.stream().into_iter());
+            }
+            Some(_) => {}
+            None => {
+                stack.pop();
+            }
+        }
+    }
+    None
+}
+
+/// The place where delimiter nesting first exceeds [`MAX_NESTING`] in a text that does
+/// not tokenise, read the way `proc_macro2`'s lexer reads it: line comments, block
+/// comments (nested), strings, byte and C strings with their escapes, raw strings
+/// (`r".."`, `r#".."#`, `br".."`, `cr".."`), character and byte literals (`'"'`,
+/// `b'('`, `'\''`, `'\u{28}'`), and a `'` that starts no character literal (a lifetime
+/// or label such as `'a`) are skipped, so that no delimiter inside them counts. It only
+/// chooses the message of [`lex`]; the bound that protects the parser is
+/// [`too_deep_tokens`].
+fn too_deep_text(source: &str) -> Option<Loc> {
     let b = source.as_bytes();
-    let (mut i, mut depth, mut line, mut line_start) = (0usize, 0u32, 1u32, 0usize);
-    let loc_at = |i: usize, line: u32, line_start: usize| Loc {
-        line,
-        col: u32::try_from(source[line_start..i].chars().count() + 1).unwrap_or(u32::MAX),
-        len: 1,
-    };
+    let (mut i, mut depth) = (0usize, 0u32);
+    let ident_start = |c: u8| c == b'_' || c.is_ascii_alphabetic() || c >= 0x80;
+    let ident_continue = |c: u8| c == b'_' || c.is_ascii_alphanumeric() || c >= 0x80;
     while i < b.len() {
         match b[i] {
-            b'\n' => {
-                line += 1;
-                line_start = i + 1;
-            }
             b'/' if b.get(i + 1) == Some(&b'/') => {
-                while i < b.len() && b[i] != b'\n' {
-                    i += 1;
-                }
-                continue;
+                i = source[i..].find('\n').map_or(b.len(), |n| i + n);
             }
-            b'/' if b.get(i + 1) == Some(&b'*') => {
-                let mut nest = 0u32;
-                while i < b.len() {
-                    if b[i] == b'/' && b.get(i + 1) == Some(&b'*') {
-                        nest += 1;
-                        i += 2;
-                    } else if b[i] == b'*' && b.get(i + 1) == Some(&b'/') {
-                        nest -= 1;
-                        i += 2;
-                        if nest == 0 {
-                            break;
-                        }
-                    } else {
-                        if b[i] == b'\n' {
-                            line += 1;
-                            line_start = i + 1;
-                        }
-                        i += 1;
-                    }
-                }
-                continue;
-            }
-            b'"' => {
-                i += 1;
-                while i < b.len() && b[i] != b'"' {
-                    if b[i] == b'\\' {
-                        i += 1;
-                    }
-                    if b.get(i) == Some(&b'\n') {
-                        line += 1;
-                        line_start = i + 1;
-                    }
-                    i += 1;
-                }
-            }
+            b'/' if b.get(i + 1) == Some(&b'*') => i = block_comment_end(b, i),
+            b'"' => i = cooked_end(b, i + 1),
+            b'\'' => i = char_end(b, i).unwrap_or(i + 1),
             b'(' | b'[' | b'{' => {
                 depth += 1;
                 if depth > MAX_NESTING {
-                    return Some(loc_at(i, line, line_start));
+                    return Some(loc_of_offset(source, i));
+                }
+                i += 1;
+            }
+            b')' | b']' | b'}' => {
+                depth = depth.saturating_sub(1);
+                i += 1;
+            }
+            c if ident_start(c) || c.is_ascii_digit() => {
+                // A literal's prefix counts only where a token starts.
+                let rest = &b[i..];
+                let prefix = match rest {
+                    [b'b' | b'c', b'r', ..] => 2,
+                    [b'r', ..] => 1,
+                    _ => 0,
+                };
+                if prefix > 0 && matches!(rest.get(prefix), Some(b'"' | b'#')) {
+                    if let Some(end) = raw_end(b, i + prefix) {
+                        i = end;
+                        continue;
+                    }
+                }
+                match rest {
+                    [b'b' | b'c', b'"', ..] => i = cooked_end(b, i + 2),
+                    [b'b', b'\'', ..] => i = char_end(b, i + 1).unwrap_or(i + 2),
+                    _ => {
+                        i += 1;
+                        while i < b.len() && ident_continue(b[i]) {
+                            i += 1;
+                        }
+                    }
                 }
             }
-            b')' | b']' | b'}' => depth = depth.saturating_sub(1),
-            _ => {}
+            _ => i += 1,
         }
-        i += 1;
     }
     None
+}
+
+/// The end of the block comment opening at `i` (nested comments count), or of the text.
+fn block_comment_end(b: &[u8], mut i: usize) -> usize {
+    let mut nest = 0u32;
+    while i + 1 < b.len() {
+        if b[i] == b'/' && b[i + 1] == b'*' {
+            nest += 1;
+            i += 2;
+        } else if b[i] == b'*' && b[i + 1] == b'/' {
+            nest -= 1;
+            i += 2;
+            if nest == 0 {
+                return i;
+            }
+        } else {
+            i += 1;
+        }
+    }
+    b.len()
+}
+
+/// The end of a cooked string whose text starts at `i` (after its `"`): a `\` escapes
+/// the next character.
+fn cooked_end(b: &[u8], mut i: usize) -> usize {
+    while i < b.len() {
+        match b[i] {
+            b'"' => return i + 1,
+            b'\\' => i += 2,
+            _ => i += 1,
+        }
+    }
+    b.len()
+}
+
+/// The end of a raw string whose hashes (or `"`) start at `i`, if one starts there.
+fn raw_end(b: &[u8], i: usize) -> Option<usize> {
+    let hashes = b[i..].iter().take_while(|&&c| c == b'#').count();
+    if b.get(i + hashes) != Some(&b'"') {
+        return None;
+    }
+    let mut j = i + hashes + 1;
+    while j < b.len() {
+        if b[j] == b'"'
+            && b[j + 1..]
+                .iter()
+                .take(hashes)
+                .filter(|&&c| c == b'#')
+                .count()
+                == hashes
+        {
+            return Some(j + 1 + hashes);
+        }
+        j += 1;
+    }
+    Some(b.len())
+}
+
+/// The end of the character literal whose `'` is at `i`: one character or one escape
+/// (`\n`, `\x41`, `\u{..}`), then `'`. `None` when no literal starts there (a lifetime,
+/// a label or a stray quote: only the `'` is skipped).
+fn char_end(b: &[u8], i: usize) -> Option<usize> {
+    let body = i + 1;
+    let after = match *b.get(body)? {
+        b'\\' => match *b.get(body + 1)? {
+            b'x' => body + 4,
+            b'u' => {
+                body + 2
+                    + b.get(body + 2..)?
+                        .iter()
+                        .take(12)
+                        .position(|&c| c == b'}')?
+                    + 1
+            }
+            _ => body + 2,
+        },
+        c => body + utf8_len(c),
+    };
+    (b.get(after) == Some(&b'\'')).then_some(after + 1)
+}
+
+/// The length of the UTF-8 sequence that `lead` starts.
+fn utf8_len(lead: u8) -> usize {
+    match lead {
+        0xf0.. => 4,
+        0xe0.. => 3,
+        0xc0.. => 2,
+        _ => 1,
+    }
+}
+
+/// The line and column (in characters, from 1) of byte `i` of `source`.
+fn loc_of_offset(source: &str, i: usize) -> Loc {
+    let before = &source[..i];
+    let line_start = before.rfind('\n').map_or(0, |n| n + 1);
+    Loc {
+        line: u32::try_from(before.matches('\n').count() + 1).unwrap_or(u32::MAX),
+        col: u32::try_from(source[line_start..i].chars().count() + 1).unwrap_or(u32::MAX),
+        len: 1,
+    }
 }
 
 fn lex_message(source: &str, loc: Loc) -> String {
@@ -1534,5 +1683,142 @@ mod tests {
         // Any other attribute is an error, at the attribute.
         assert_eq!(r.errors.len(), 1, "{:?}", r.errors);
         assert_eq!(r.errors[0].loc.map(|l| l.line), Some(8));
+    }
+
+    /// Runs `f` on a thread with a 256 KiB stack: a recursion over 100 000 levels
+    /// overflows there, so a regression aborts the test instead of passing.
+    fn on_small_stack<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+        std::thread::Builder::new()
+            .stack_size(256 * 1024)
+            .spawn(f)
+            .expect("spawns")
+            .join()
+            .expect("no overflow, no panic")
+    }
+
+    /// Every literal and comment kind the lexer knows, each one that the old raw-text
+    /// scan misread (it took a `"` inside a character literal for the start of a string).
+    const LITERALS: &[&str] = &[
+        "'\"'",
+        "b'\"'",
+        "'\\''",
+        "'\\\"'",
+        "'\\u{22}'",
+        "'\\x22'",
+        "b'\\x22'",
+        "'('",
+        "'a",
+        "'label: 'b",
+        "\"\\\"\"",
+        "b\"\\\"\"",
+        "c\"\\\"\"",
+        "r\"\\\"",
+        "r#\"\"\"#",
+        "r##\"\"#\"##",
+        "br\"\\\"",
+        "br#\"\"\"#",
+        "cr#\"\"\"#",
+        "x\"\"",
+        "// \"\n",
+        "/* \" */",
+        "/* /* \" */ \" */",
+        "/// \"\n",
+        "/** \" */",
+    ];
+
+    #[test]
+    fn every_literal_kind_before_deep_nesting_is_refused_at_its_place() {
+        on_small_stack(|| {
+            let levels = 100_000;
+            for lit in LITERALS {
+                for (open, close) in [('(', ')'), ('[', ']'), ('{', '}')] {
+                    // Balanced (the tokens are deep), and unclosed (the text does not
+                    // tokenise): both are nested too deeply at the 73rd opener.
+                    for closed in [true, false] {
+                        let tail = if closed {
+                            close.to_string().repeat(levels)
+                        } else {
+                            String::new()
+                        };
+                        let head = format!("output z = {lit} ");
+                        let src =
+                            format!("{head}{}1{tail} {lit};\n", open.to_string().repeat(levels));
+                        let d = crate::parse(&src, "deep.sprung").expect_err("refused");
+                        let e = d.errors().next().expect("one error");
+                        assert!(
+                            e.message.starts_with("nested too deeply"),
+                            "{lit:?} {open} closed={closed}: {}",
+                            e.message
+                        );
+                        let lines = head.matches('\n').count();
+                        let col = head.rsplit('\n').next().unwrap_or("").chars().count();
+                        let want = (
+                            u32::try_from(lines + 1).unwrap(),
+                            u32::try_from(col + 1).unwrap() + MAX_NESTING,
+                        );
+                        let got = e.loc.map(|l| (l.line, l.col));
+                        assert_eq!(got, Some(want), "{lit:?} {open} closed={closed}");
+                    }
+                }
+            }
+        });
+    }
+
+    #[test]
+    fn the_token_walk_bounds_nesting_whatever_the_text_scan_thinks() {
+        // Tokens made without any text: the bound is over the trees themselves.
+        on_small_stack(|| {
+            let mut t =
+                TokenStream::from(TokenTree::Literal(proc_macro2::Literal::u8_unsuffixed(1)));
+            for i in 0..100_000 {
+                let d = [
+                    Delimiter::Parenthesis,
+                    Delimiter::Bracket,
+                    Delimiter::Brace,
+                    Delimiter::None,
+                ][i % 4];
+                t = TokenStream::from(TokenTree::Group(proc_macro2::Group::new(d, t)));
+            }
+            let r = parse_tokens(t);
+            assert!(r.items.is_empty());
+            assert_eq!(r.errors.len(), 1, "{:?}", r.errors);
+            assert!(r.errors[0].message.starts_with("nested too deeply"));
+            // At the limit itself, the walk lets the tokens through to the parser.
+            let mut t: TokenStream = "1".parse().unwrap();
+            for _ in 0..MAX_NESTING {
+                t = TokenStream::from(TokenTree::Group(proc_macro2::Group::new(
+                    Delimiter::Parenthesis,
+                    t,
+                )));
+            }
+            let r = parse_tokens(t);
+            assert!(
+                !r.errors
+                    .iter()
+                    .any(|e| e.message.starts_with("nested too deeply")),
+                "{:?}",
+                r.errors
+            );
+        });
+    }
+
+    #[test]
+    fn files_with_literals_and_comments_still_parse() {
+        // Quotes, apostrophes and unbalanced delimiters inside comments and doc strings
+        // count for nothing.
+        let src = "//! The car's model (front \"axle\"\n/* a ( /* nested ' ) */ [ */\n#[doc = r#\"raw \"( text\"#]\nparam m: kg = 500; // don't (\n/// the body's mass {\nmass x = m;\n#[doc = \"esc \\\" ( [\"]\nspring s: x -- ground = ((((20000))));\n";
+        let m = on_small_stack(move || crate::parse(src, "ok.sprung").map_err(|d| d.render()));
+        let m = m.expect("parses");
+        assert_eq!(m.params.len(), 1);
+        // A file nested exactly to the limit in an expression is refused by the
+        // expression's own bound, not by the nesting guard.
+        let src = format!("param a: m = {}1{};\n", "(".repeat(70), ")".repeat(70));
+        let d = crate::parse(&src, "d.sprung").expect_err("too deep for an expression");
+        assert!(
+            d.errors()
+                .all(|e| !e.message.starts_with("nested too deeply")),
+            "{}",
+            d.render()
+        );
     }
 }
