@@ -77,13 +77,15 @@ pub enum SimError {
         /// The most values a run stores.
         max: usize,
     },
-    /// A road run of no step or too many.
-    #[error("--duration {duration} --dt {dt}: expected at least one and at most {max} steps")]
+    /// A road run of no step or too many, refused before the road is realised.
+    #[error("--duration {duration} --dt {dt}: {steps} steps; expected at least one and at most {max} steps")]
     Steps {
         /// The duration, s.
         duration: f64,
         /// The time step, s.
         dt: f64,
+        /// The steps asked for.
+        steps: f64,
         /// The most steps.
         max: usize,
     },
@@ -511,6 +513,21 @@ pub fn simulate_road(
     }
     let nr = place.delay.len();
     let wheelbase = place.delay.iter().copied().fold(0.0, f64::max);
+    // The grid is checked before the road is realised: a random road realised over a
+    // huge duration is itself too large to build.
+    let dt = run.grid.dt;
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(SimError::Step(dt));
+    }
+    let steps = (run.grid.duration / run.grid.dt).round();
+    if !(steps >= 1.0 && steps * (nr.max(1) as f64) < MAX_VALUES as f64) {
+        return Err(SimError::Steps {
+            duration: run.grid.duration,
+            dt: run.grid.dt,
+            steps,
+            max: MAX_VALUES,
+        });
+    }
     let tracks = road.realise(&Realise {
         seed: run.seed,
         tracks: run.tracks,
@@ -519,19 +536,7 @@ pub fn simulate_road(
     })?;
     // Heights on a half-step grid (what ZOH, FOH and RK4 read), sampled fast; rates
     // only where an output reads a road velocity.
-    let dt = run.grid.dt;
-    if !(dt > 0.0 && dt.is_finite()) {
-        return Err(SimError::Step(dt));
-    }
     let half = 0.5 * dt;
-    let steps = (run.grid.duration / run.grid.dt).round();
-    if !(steps >= 1.0 && steps * (nr.max(1) as f64) < MAX_VALUES as f64) {
-        return Err(SimError::Steps {
-            duration: run.grid.duration,
-            dt: run.grid.dt,
-            max: MAX_VALUES,
-        });
-    }
     let count = 2 * steps as usize + 1;
     let realise = Realise {
         seed: run.seed,

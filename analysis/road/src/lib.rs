@@ -24,6 +24,8 @@
 //! A spec is `KIND` or `KIND:ARGS`, with `ARGS` a comma list of `key=value` (a bare first
 //! value is the height). Lengths in m. Every obstacle starts at `x0` (default 0) and is
 //! zero before it. `track=left|right|both` (default both) puts it on one wheel track only.
+//! [`KINDS`] is the one list of the kinds and their keys: the parser, its messages
+//! ([`spec_help`]) and `sprung road --help` ([`help`]) read it.
 //!
 //! | spec | profile |
 //! |---|---|
@@ -38,7 +40,7 @@
 //! | `sine:a=A,wl=W` | `A sin(2 pi s/W)` for `x >= x0` |
 //! | `bumps:n=N,spacing=S,h=H,l=L[,shape=...]` | `N` equal bumps, their starts `S` apart |
 //! | `iso8608:C[,nmin=0.011,nmax=2.83,length=L,nc=0.1]` | ISO 8608 random road, class A-H (see below) |
-//! | `file:PATH.csv` | measured profile, columns `x,z` (header optional), linear between points, end values held |
+//! | `file:PATH.csv[,x0=X][,track=T]` | measured profile, columns `x,z` (header optional), linear between points, end values held, shifted by `x0`; the file's format in [`CSV_HELP`]; a path holding commas is read as written up to a trailing `,x0=`/`,track=` item |
 //!
 //! # ISO 8608 random roads
 //! Harmonic superposition (Agostinacchio et al. 2014, eq. 8) at the class *mean*
@@ -125,14 +127,47 @@ pub enum RoadError {
         x: f64,
     },
     /// A profile line that is not two numbers.
-    #[error("{}:{line}:1: expected two numbers `x,z` (m), found `{text}`", path.display())]
+    #[error("{}:{line}:{col}: {problem}; expected two numbers `x,z` (m), found `{text}`", path.display())]
     BadLine {
         /// The file.
         path: PathBuf,
         /// 1-based line.
         line: usize,
+        /// 1-based column (in characters) of the field at fault, or 1 for the whole line.
+        col: usize,
+        /// What is wrong with it.
+        problem: String,
         /// The line as written.
         text: String,
+    },
+    /// A profile path that names something other than a regular file (a folder, a FIFO, a
+    /// device), refused before it is opened.
+    #[error("{}: is {what}, not a file; expected a CSV file with `x,z` columns", path.display())]
+    NotAFile {
+        /// The path.
+        path: PathBuf,
+        /// What it names ("a folder", "a FIFO (named pipe)", ...).
+        what: &'static str,
+    },
+    /// A profile file larger than [`MAX_PROFILE_BYTES`].
+    #[error("{}: {bytes} bytes; expected a road profile of at most {max} bytes (256 MiB)", path.display())]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Its size, or what was read of it when it grew while read, bytes.
+        bytes: u64,
+        /// The limit, bytes.
+        max: u64,
+    },
+    /// A profile file that is not UTF-8 text.
+    #[error("{}:{line}:{col}: not UTF-8 text; expected a CSV text file with `x,z` columns", path.display())]
+    NotText {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line of the first invalid byte.
+        line: usize,
+        /// 1-based column (in characters) of the first invalid byte.
+        col: usize,
     },
     /// A profile with fewer than two points.
     #[error("{}: expected at least two points `x,z`", .0.display())]
@@ -155,17 +190,50 @@ pub enum RoadError {
     /// A bad `--length`.
     #[error("--length {0}: expected a positive length (m)")]
     Length(f64),
-    /// Too many profile points.
-    #[error("--length {length} --dx {dx}: {count} points; expected at most 2e7")]
+    /// Too many profile points, refused before any is computed.
+    #[error("--length {length} --dx {dx}: {} points; expected at most 2e7", count_text(*count))]
     TooManyPoints {
         /// Length, m.
         length: f64,
         /// Step, m.
         dx: f64,
-        /// Points asked for.
-        count: usize,
+        /// Points asked for (`u128::MAX`: beyond counting).
+        count: u128,
+    },
+    /// A random road realised over so long a run that its harmonics would not fit in
+    /// memory, refused before any is drawn.
+    #[error("road `{spec}`: {count} harmonics over {length} m; expected at most {max} (a shorter run, or a narrower band)")]
+    TooManyHarmonics {
+        /// The spec.
+        spec: String,
+        /// The harmonics the band and the length make.
+        count: f64,
+        /// The length the profile must cover without repeating, m.
+        length: f64,
+        /// The most harmonics.
+        max: f64,
     },
 }
+
+/// The number of points of [`RoadError::TooManyPoints`] as written in its message.
+fn count_text(count: u128) -> String {
+    if count == u128::MAX {
+        "more than 1e36".to_string()
+    } else {
+        count.to_string()
+    }
+}
+
+/// Largest road profile file read, bytes (256 MiB): checked on the file's metadata before
+/// it is opened, and again on what is read, so a file that grows while read stops there.
+pub const MAX_PROFILE_BYTES: u64 = 256 << 20;
+
+/// Most harmonics of a realised random road ([`RoadSpec::realise`]; the spec's own
+/// `length=` is held to the same bound when it is parsed).
+pub const MAX_HARMONICS: f64 = 2.0e6;
+
+/// Most points [`profile_points`] samples.
+pub const MAX_POINTS: u128 = 20_000_000;
 
 /// What is wrong with a road spec (see [`RoadError::Spec`]).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -203,7 +271,7 @@ pub enum SpecProblem {
         value: f64,
     },
     /// An argument the kind does not take.
-    #[error("`{item}` is not an argument of {kind}; {SPEC_HELP}")]
+    #[error("`{item}` is not an argument of {kind}; {}", spec_help())]
     Unused {
         /// The item as written.
         item: String,
@@ -211,7 +279,7 @@ pub enum SpecProblem {
         kind: String,
     },
     /// `file:` without a path.
-    #[error("expected file:PATH.csv")]
+    #[error("expected file:PATH.csv[,x0=X][,track=left|right|both]")]
     NoPath,
     /// A `track=` word that does not exist.
     #[error("track={0}: expected left, right or both")]
@@ -238,11 +306,11 @@ pub enum SpecProblem {
         /// Band end, cycle/m.
         nmax: f64,
     },
-    /// Too many harmonics.
+    /// Too many harmonics (more than [`MAX_HARMONICS`]).
     #[error("{0} harmonics; expected at most 2e6 (shorten length or the band)")]
     Harmonics(f64),
     /// A kind that does not exist.
-    #[error("unknown kind `{0}`; {SPEC_HELP}")]
+    #[error("unknown kind `{0}`; {help}", help = spec_help())]
     UnknownKind(String),
 }
 
@@ -448,8 +516,184 @@ pub struct RoadSpec {
     pub side: Side,
 }
 
-/// The syntax reminder used in error messages.
-pub const SPEC_HELP: &str = "expected one of: step:H, cleat:h=H,l=L, pulse:h=H,l=L, halfsine:h=H,l=L, harmonic:h=H,l=L, bump:h=H,l=L[,shape=circular|harmonic|halfsine|cycloidal], cycloidal:h=H,l=L, irc, pothole:d=D,l=L, sine:a=A,wl=W, bumps:n=N,spacing=S,h=H,l=L, iso8608:A..H, file:PATH.csv (optional x0=X, track=left|right|both)";
+/// One road kind of a spec: its names, its arguments and what it draws. [`KINDS`] is the
+/// one list, read by the parser (which names exist), its messages (the list of
+/// [`spec_help`], each kind's example) and `sprung road --help` ([`help`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Kind {
+    /// Every name the kind is written with, the main one first.
+    pub names: &'static [&'static str],
+    /// How many of `names` the one-line list of [`spec_help`] shows.
+    pub shown: usize,
+    /// Its arguments in short, as the one-line list shows them (`h=H,l=L`; empty: none).
+    pub args: &'static str,
+    /// Every key it takes besides `track=`, with their other names and defaults.
+    pub keys: &'static str,
+    /// The profile it draws.
+    pub profile: &'static str,
+    /// A complete spec of it.
+    pub example: &'static str,
+}
+
+/// Every road kind, in the order the messages and the help list them.
+pub const KINDS: &[Kind] = &[
+    Kind {
+        names: &["step"],
+        shown: 1,
+        args: "H",
+        keys: "h=H (or height=, or a bare first value), x0=X (or start=, default 0)",
+        profile: "H for x >= x0",
+        example: "step:0.1",
+    },
+    Kind {
+        names: &["cleat", "pulse", "rect"],
+        shown: 2,
+        args: "h=H,l=L",
+        keys: "h=H (or height=, or bare), l=L (or length=), x0=X (default 0)",
+        profile: "a rectangular cleat, H on x0 <= x < x0 + L (thesis eq. 4.1)",
+        example: "cleat:h=0.05,l=0.5",
+    },
+    Kind {
+        names: &["halfsine"],
+        shown: 1,
+        args: "h=H,l=L",
+        keys: "h=H (or height=, or bare), l=L (or length=), x0=X (default 0)",
+        profile: "H sin(pi s/L) on 0 <= s <= L, s = x - x0",
+        example: "halfsine:h=0.05,l=2",
+    },
+    Kind {
+        names: &["harmonic", "cosine"],
+        shown: 1,
+        args: "h=H,l=L",
+        keys: "h=H (or height=, or bare), l=L (or length=), x0=X (default 0)",
+        profile: "(H/2)(1 - cos(2 pi s/L)) on 0 <= s <= L",
+        example: "harmonic:h=0.05,l=2",
+    },
+    Kind {
+        names: &["bump"],
+        shown: 1,
+        args: "h=H,l=L[,shape=circular|harmonic|halfsine|cycloidal]",
+        keys: "h=H (or height=, or bare), l=L (or length=), x0=X (default 0), shape=circular|harmonic|halfsine|cycloidal|cleat (default circular)",
+        profile: "a bump; circular: the arc of radius R = (L^2/4 + H^2)/(2H) through the ends and the crest",
+        example: "bump:h=0.1,l=3.7",
+    },
+    Kind {
+        names: &["cycloidal"],
+        shown: 1,
+        args: "h=H,l=L",
+        keys: "h=H (or height=, or bare), l=L (or length=), x0=X (default 0)",
+        profile: "H (2s/L - sin(4 pi s/L)/(2 pi)) rising to the crest at L/2, mirrored after",
+        example: "cycloidal:h=0.1,l=3.7",
+    },
+    Kind {
+        names: &["irc"],
+        shown: 1,
+        args: "",
+        keys: "x0=X (default 0)",
+        profile: "the IRC:99-1988 speed breaker, bump:h=0.1,l=3.7 (circular, R about 17 m)",
+        example: "irc",
+    },
+    Kind {
+        names: &["pothole"],
+        shown: 1,
+        args: "d=D,l=L",
+        keys: "d=D (or depth=, h=, or bare; positive), l=L (or length=), x0=X (default 0), shape=cleat|harmonic|halfsine|cycloidal|circular (default cleat)",
+        profile: "a dip of depth D, a negative cleat by default",
+        example: "pothole:d=0.05,l=0.5",
+    },
+    Kind {
+        names: &["sine"],
+        shown: 1,
+        args: "a=A,wl=W",
+        keys: "a=A (or amplitude=, or bare), wl=W (or wavelength=, l=), x0=X (default 0)",
+        profile: "A sin(2 pi s/W) for x >= x0",
+        example: "sine:a=0.01,wl=5",
+    },
+    Kind {
+        names: &["bumps"],
+        shown: 1,
+        args: "n=N,spacing=S,h=H,l=L",
+        keys: "n=N (or count=; whole, up to 10000), spacing=S (or s=; S >= L), h=H (or height=, or bare), l=L (or length=), x0=X (default 0), shape=... (as bump:, default harmonic)",
+        profile: "N equal bumps, their starts S apart",
+        example: "bumps:n=3,spacing=10,h=0.05,l=1",
+    },
+    Kind {
+        names: &["iso8608", "iso"],
+        shown: 1,
+        args: "A..H",
+        keys: "the class A..H (bare, or class=), nmin= (default 0.011 cycle/m), nmax= (default 2.83 cycle/m), length= (or l=; the profile repeats after it, default 250 m or the run), nc= (coherence corner of --tracks coherent, default 0.1 cycle/m)",
+        profile: "an ISO 8608 random road of the class's mean PSD Gd(n0) (n/n0)^-2, faded in over its first 5 m",
+        example: "iso8608:C",
+    },
+    Kind {
+        names: &["file"],
+        shown: 1,
+        args: "PATH.csv",
+        keys: "the path, then x0=X (or start=; the profile's x is shifted by X, default 0); a path holding commas is read as written up to a trailing `,x0=`, `,start=`, `,track=` or `,side=` item",
+        profile: "a measured profile, linear between points, end values held",
+        example: "file:profile.csv",
+    },
+];
+
+/// The key every kind takes.
+pub const TRACK_KEY: &str = "track=left|right|both (or side=; default both)";
+
+/// The one-line list of the kinds used in error messages: `expected one of: step:H, ...`.
+pub fn spec_help() -> String {
+    let items: Vec<String> = KINDS
+        .iter()
+        .flat_map(|k| {
+            k.names[..k.shown].iter().map(move |n| {
+                if k.args.is_empty() {
+                    (*n).to_string()
+                } else {
+                    format!("{n}:{}", k.args)
+                }
+            })
+        })
+        .collect();
+    format!(
+        "expected one of: {} (optional x0=X, track=left|right|both)",
+        items.join(", ")
+    )
+}
+
+/// The format of a measured profile file, for the help.
+pub const CSV_HELP: &str = "A profile file is UTF-8 text (a byte-order mark is dropped) of at most 256 MiB, a regular file (not a folder, FIFO or device): one point `x,z` (m) a line, the two numbers separated by `,`, `;` or a tab, x strictly increasing, at least two points; blank lines and lines starting with `#` are skipped. The first line may be a header of two names (`x,z`, `distance;height`); a first line that is neither two names nor two numbers is an error. Numbers take a decimal point: `0,5;0,01` (a decimal comma) is an error at its place, never read as other numbers, and so is a third column.";
+
+/// Every road kind with its keys, for `sprung road --help` and the `--road` arguments.
+pub fn help() -> String {
+    let mut s = String::from(
+        "A road spec is KIND or KIND:ARGS, ARGS a comma list of key=value (a bare first value is the height, or the class of iso8608). Lengths in m. Every obstacle starts at x0 (default 0) and is zero before it. Every kind takes ",
+    );
+    s.push_str(TRACK_KEY);
+    s.push_str(", to put it on one wheel track only.\n");
+    for k in KINDS {
+        s.push_str("\n  ");
+        s.push_str(k.names[0]);
+        if !k.args.is_empty() {
+            s.push(':');
+            s.push_str(k.args);
+        }
+        if k.names.len() > 1 {
+            s.push_str(" (also ");
+            s.push_str(&k.names[1..].join(":, "));
+            s.push_str(":)");
+        }
+        s.push_str(&format!(
+            "\n      {}\n      keys: {}\n      e.g. {}\n",
+            k.profile, k.keys, k.example
+        ));
+    }
+    s.push('\n');
+    s.push_str(CSV_HELP);
+    s
+}
+
+/// The kind a spec's name means.
+fn kind_named(name: &str) -> Option<&'static Kind> {
+    KINDS.iter().find(|k| k.names.contains(&name))
+}
 
 struct Args<'a> {
     kind: &'a str,
@@ -531,7 +775,7 @@ impl<'a> Args<'a> {
         }
     }
 
-    fn finish(self) -> Result<(), RoadError> {
+    fn finish_ref(&self) -> Result<(), RoadError> {
         for (i, (k, v)) in self.pairs.iter().enumerate() {
             if !self.used[i] {
                 let item = if k.is_empty() {
@@ -558,20 +802,20 @@ impl<'a> Args<'a> {
 /// What was expected, with the spec quoted.
 pub fn parse(spec: &str) -> Result<RoadSpec, RoadError> {
     let spec_t = spec.trim();
-    let (kind, rest) = spec_t.split_once(':').unwrap_or((spec_t, ""));
-    let kind = kind.trim();
-    if kind == "file" {
-        let path = PathBuf::from(rest.trim());
-        if rest.trim().is_empty() {
+    let (name, rest) = spec_t.split_once(':').unwrap_or((spec_t, ""));
+    let Some(k) = kind_named(name.trim()) else {
+        return spec_err(spec, SpecProblem::UnknownKind(name.trim().to_string()));
+    };
+    let kind = k.names[0];
+    let (path, rest) = if kind == "file" {
+        let (path, keys) = split_file_args(rest);
+        if path.is_empty() {
             return spec_err(spec, SpecProblem::NoPath);
         }
-        let (x, z) = read_csv(&path)?;
-        return Ok(RoadSpec {
-            text: spec.to_string(),
-            shape: Shape::Table { path, x, z },
-            side: Side::Both,
-        });
-    }
+        (Some(PathBuf::from(path)), keys)
+    } else {
+        (None, rest)
+    };
     let mut a = Args::new(spec_t, kind, rest)?;
     let side = match a.raw(&["track", "side"]).as_deref() {
         None | Some("both") => Side::Both,
@@ -597,13 +841,24 @@ pub fn parse(spec: &str) -> Result<RoadSpec, RoadError> {
         })
     };
     let shape = match kind {
+        "file" => {
+            let x0 = a.num(&["x0", "start"], Some(0.0))?;
+            // Checked before the file is read.
+            a.finish_ref()?;
+            let path = path.unwrap_or_default();
+            let (mut x, z) = read_csv(&path)?;
+            if x0 != 0.0 {
+                x.iter_mut().for_each(|v| *v += x0);
+            }
+            Shape::Table { path, x, z }
+        }
         "step" => Shape::Step {
             h: a.num(&["h", "height", ""], None)?,
             x0: a.num(&["x0", "start"], Some(0.0))?,
         },
-        "cleat" | "pulse" | "rect" => bump(&mut a, BumpShape::Cleat, 1.0)?,
+        "cleat" => bump(&mut a, BumpShape::Cleat, 1.0)?,
         "halfsine" => bump(&mut a, BumpShape::HalfSine, 1.0)?,
-        "harmonic" | "cosine" => bump(&mut a, BumpShape::Harmonic, 1.0)?,
+        "harmonic" => bump(&mut a, BumpShape::Harmonic, 1.0)?,
         "cycloidal" => bump(&mut a, BumpShape::Cycloidal, 1.0)?,
         "bump" => {
             let s = match a.raw(&["shape"]) {
@@ -660,7 +915,7 @@ pub fn parse(spec: &str) -> Result<RoadSpec, RoadError> {
             wl: a.positive(&["wl", "wavelength", "l"], None)?,
             x0: a.num(&["x0", "start"], Some(0.0))?,
         },
-        "iso8608" | "iso" => {
+        "iso8608" => {
             let c = a.raw(&["", "class"]).unwrap_or_default();
             let class = match c.to_ascii_uppercase().as_str() {
                 s if s.len() == 1 && ("A"..="H").contains(&s) => (s.as_bytes()[0] - b'A') as usize,
@@ -672,7 +927,7 @@ pub fn parse(spec: &str) -> Result<RoadSpec, RoadError> {
                 return spec_err(spec, SpecProblem::Band { nmin, nmax });
             }
             let length = a.positive(&["length", "l"], Some(250.0))?;
-            if length * (nmax - nmin) > 2.0e6 {
+            if length * (nmax - nmin) > MAX_HARMONICS {
                 return spec_err(spec, SpecProblem::Harmonics(length * (nmax - nmin)));
             }
             let nc = a.positive(&["nc"], Some(0.1))?;
@@ -686,7 +941,7 @@ pub fn parse(spec: &str) -> Result<RoadSpec, RoadError> {
         }
         _ => return spec_err(spec, SpecProblem::UnknownKind(kind.to_string())),
     };
-    a.finish()?;
+    a.finish_ref()?;
     Ok(RoadSpec {
         text: spec.to_string(),
         shape,
@@ -695,44 +950,55 @@ pub fn parse(spec: &str) -> Result<RoadSpec, RoadError> {
 }
 
 /// Reads a measured profile: CSV with columns `x,z` (m), an optional header line, `#`
-/// comments; `x` strictly increasing.
+/// comments; `x` strictly increasing (the format in [`CSV_HELP`]).
+///
+/// The path must name a regular file of at most [`MAX_PROFILE_BYTES`], checked on its
+/// metadata before it is opened (a FIFO would block the open, a device would never end),
+/// and the file is read through a bounded reader, so one that grows while read stops at
+/// the limit. A UTF-8 byte-order mark is dropped.
+///
+/// Every line is read or refused: the first line is a header only when it is two names
+/// (each starting with a letter, none a number: `x,z`, `distance (m);height (m)`), so a
+/// mistyped first point (`0.O,0.1`) is an error at its place, not a dropped header. A
+/// decimal comma is an error with a hint rather than a guess: `0,5,0,01` could be four
+/// numbers or two, and reading `0,5;0,01` but not the other would make the format
+/// depend on the separator.
 ///
 /// # Errors
-/// A missing file, a bad number (with `file:line`), too few points, `x` not increasing.
+/// A missing file, something other than a regular file, a file too large, text that is
+/// not UTF-8, a bad field (with `file:line:col`), too few points, `x` not increasing.
 pub fn read_csv(path: &Path) -> Result<(Vec<f64>, Vec<f64>), RoadError> {
-    let text = std::fs::read_to_string(path).map_err(|source| RoadError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = read_profile_text(path)?;
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let (mut xs, mut zs) = (Vec::new(), Vec::new());
-    for (i, line) in text.lines().enumerate() {
-        let line = line.trim();
+    let mut first = true;
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let mut it = line.split([',', ';', '\t']).map(str::trim);
-        let (a, b) = (it.next().unwrap_or(""), it.next().unwrap_or(""));
-        match (a.parse::<f64>(), b.parse::<f64>()) {
-            (Ok(x), Ok(z)) if x.is_finite() && z.is_finite() => {
-                if xs.last().is_some_and(|&p| x <= p) {
-                    return Err(RoadError::NotIncreasing {
-                        path: path.to_path_buf(),
-                        line: i + 1,
-                        x,
-                    });
-                }
-                xs.push(x);
-                zs.push(z);
-            }
-            _ if xs.is_empty() && i == first_data_line(&text) => {} // header
-            _ => {
-                return Err(RoadError::BadLine {
-                    path: path.to_path_buf(),
-                    line: i + 1,
-                    text: line.to_string(),
-                })
-            }
+        let was_first = std::mem::replace(&mut first, false);
+        let fields = split_fields(raw);
+        if was_first && is_header(&fields) {
+            continue;
         }
+        let bad = |col: usize, problem: String| RoadError::BadLine {
+            path: path.to_path_buf(),
+            line: i + 1,
+            col,
+            problem,
+            text: line.to_string(),
+        };
+        let (x, z) = point(&fields).map_err(|(col, problem)| bad(col, problem))?;
+        if xs.last().is_some_and(|&p| x <= p) {
+            return Err(RoadError::NotIncreasing {
+                path: path.to_path_buf(),
+                line: i + 1,
+                x,
+            });
+        }
+        xs.push(x);
+        zs.push(z);
     }
     if xs.len() < 2 {
         return Err(RoadError::TooFewPoints(path.to_path_buf()));
@@ -740,10 +1006,156 @@ pub fn read_csv(path: &Path) -> Result<(Vec<f64>, Vec<f64>), RoadError> {
     Ok((xs, zs))
 }
 
-fn first_data_line(text: &str) -> usize {
-    text.lines()
-        .position(|l| !l.trim().is_empty() && !l.trim().starts_with('#'))
-        .unwrap_or(0)
+/// The text of a profile file: a regular file of at most [`MAX_PROFILE_BYTES`], checked
+/// before it is opened, read through `Read::take`.
+fn read_profile_text(path: &Path) -> Result<String, RoadError> {
+    use std::io::Read as _;
+    let read_err = |source| RoadError::Read {
+        path: path.to_path_buf(),
+        source,
+    };
+    let not_a_file = |t: std::fs::FileType| RoadError::NotAFile {
+        path: path.to_path_buf(),
+        what: file_kind(t),
+    };
+    let too_large = |bytes| RoadError::TooLarge {
+        path: path.to_path_buf(),
+        bytes,
+        max: MAX_PROFILE_BYTES,
+    };
+    let meta = std::fs::metadata(path).map_err(read_err)?;
+    if !meta.is_file() {
+        return Err(not_a_file(meta.file_type()));
+    }
+    if meta.len() > MAX_PROFILE_BYTES {
+        return Err(too_large(meta.len()));
+    }
+    let file = std::fs::File::open(path).map_err(read_err)?;
+    // What was opened is what was checked (not a FIFO swapped in since).
+    let meta = file.metadata().map_err(read_err)?;
+    if !meta.is_file() {
+        return Err(not_a_file(meta.file_type()));
+    }
+    let mut bytes = Vec::with_capacity(usize::try_from(meta.len()).unwrap_or(0));
+    file.take(MAX_PROFILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(read_err)?;
+    let read = u64::try_from(bytes.len()).unwrap_or(u64::MAX);
+    if read > MAX_PROFILE_BYTES {
+        return Err(too_large(read));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        // Valid by construction: the prefix `from_utf8` accepted.
+        let good = std::str::from_utf8(good).unwrap_or("");
+        let line_start = good.rfind('\n').map_or(0, |n| n + 1);
+        RoadError::NotText {
+            path: path.to_path_buf(),
+            line: good.matches('\n').count() + 1,
+            col: good[line_start..].chars().count() + 1,
+        }
+    })
+}
+
+/// What a file type that is not a regular file is, for [`RoadError::NotAFile`].
+fn file_kind(t: std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt as _;
+        if t.is_fifo() {
+            return "a FIFO (named pipe)";
+        }
+        if t.is_char_device() {
+            return "a character device";
+        }
+        if t.is_block_device() {
+            return "a block device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    if t.is_dir() {
+        "a folder"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// A line's fields, trimmed, with the 1-based column of each (in characters): split at
+/// `;` when the line has one, else at tabs when it has one, else at `,`.
+fn split_fields(line: &str) -> Vec<(usize, &str)> {
+    let sep = if line.contains(';') {
+        ';'
+    } else if line.contains('\t') {
+        '\t'
+    } else {
+        ','
+    };
+    let mut out = Vec::new();
+    let mut start = 0;
+    for piece in line.split(sep) {
+        let lead = piece.len() - piece.trim_start().len();
+        let col = line[..start + lead].chars().count() + 1;
+        out.push((col, piece.trim()));
+        start += piece.len() + sep.len_utf8();
+    }
+    out
+}
+
+/// Whether a first line is a header: two names, each starting with a letter and neither
+/// a number nor holding a decimal fraction (`O.5` is a mistyped number, not a name).
+fn is_header(fields: &[(usize, &str)]) -> bool {
+    fields.len() == 2
+        && fields.iter().all(|(_, f)| {
+            f.chars().next().is_some_and(char::is_alphabetic)
+                && f.parse::<f64>().is_err()
+                && !f
+                    .as_bytes()
+                    .windows(2)
+                    .any(|w| w[0] == b'.' && w[1].is_ascii_digit())
+        })
+}
+
+/// The point `(x, z)` of a data line's fields, or the column and the problem.
+fn point(fields: &[(usize, &str)]) -> Result<(f64, f64), (usize, String)> {
+    let digits = |f: &str| {
+        let f = f.strip_prefix(['-', '+']).unwrap_or(f);
+        !f.is_empty() && f.bytes().all(|b| b.is_ascii_digit())
+    };
+    match fields {
+        [_] => return Err((1, "one field".to_string())),
+        [_, _] => {}
+        [a, b, c, d] if [a, b, c, d].iter().all(|f| digits(f.1)) => {
+            return Err((
+                1,
+                format!(
+                    "four whole numbers, as if written with decimal commas; write `{}.{},{}.{}`",
+                    a.1, b.1, c.1, d.1
+                ),
+            ))
+        }
+        [_, _, third, ..] => {
+            return Err((third.0, format!("a third field `{}`", third.1)));
+        }
+        [] => return Err((1, "no field".to_string())),
+    }
+    let num = |&(col, f): &(usize, &str)| -> Result<f64, (usize, String)> {
+        match f.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            Ok(_) => Err((col, format!("`{f}` is not a finite number"))),
+            Err(_) if f.is_empty() => Err((col, "an empty field".to_string())),
+            Err(_) if f.replacen(',', ".", 1).parse::<f64>().is_ok() => Err((
+                col,
+                format!(
+                    "`{f}` has a decimal comma; write `{}`",
+                    f.replacen(',', ".", 1)
+                ),
+            )),
+            Err(_) => Err((col, format!("`{f}` is not a number"))),
+        }
+    };
+    Ok((num(&fields[0])?, num(&fields[1])?))
 }
 
 /// The workspace's one seeded generator, which draws the random phases.
@@ -1255,6 +1667,18 @@ impl RoadSpec {
                 let dn = 1.0 / len;
                 let nyq = 0.5 / o.dx;
                 let top = iso.nmax.min(nyq * (1.0 - 1e-9));
+                // Counted in floating point before any harmonic is drawn: a long run
+                // (`length` from a huge duration) must be refused, not allocated.
+                // (An infinite length makes no number: refused too.)
+                let harmonics = (top / dn).floor() - (iso.nmin / dn).ceil().max(1.0) + 1.0;
+                if harmonics.is_nan() || harmonics > MAX_HARMONICS {
+                    return Err(RoadError::TooManyHarmonics {
+                        spec: self.text.clone(),
+                        count: harmonics,
+                        length: len,
+                        max: MAX_HARMONICS,
+                    });
+                }
                 let i0 = (iso.nmin / dn).ceil().max(1.0) as usize;
                 let i1 = (top / dn).floor() as usize;
                 if i1 < i0 {
@@ -1398,10 +1822,18 @@ pub fn profile_points(
     if !(length > 0.0 && length.is_finite()) {
         return Err(RoadError::Length(length));
     }
-    let count = (length / dx).round() as usize + 1;
-    if count > 20_000_000 {
+    // Counted in floating point and refused before anything is sampled: `as usize`
+    // saturates, and a count of `usize::MAX + 1` wrapped to none (a header alone).
+    let ratio = (length / dx).round();
+    if ratio >= MAX_POINTS as f64 {
+        let count = if ratio < 1e36 {
+            ratio as u128 + 1
+        } else {
+            u128::MAX
+        };
         return Err(RoadError::TooManyPoints { length, dx, count });
     }
+    let count = ratio as usize + 1;
     let tp = spec.realise(&Realise {
         seed,
         tracks: Tracks::Identical,
@@ -1419,20 +1851,24 @@ pub fn profile_points(
 
 /// A complete example of a road kind, for messages.
 fn example(kind: &str) -> &'static str {
-    match kind {
-        "step" => "step:0.1",
-        "cleat" | "pulse" => "cleat:h=0.05,l=0.5",
-        "halfsine" => "halfsine:h=0.05,l=2",
-        "harmonic" => "harmonic:h=0.05,l=2",
-        "bump" => "bump:h=0.1,l=3.7",
-        "cycloidal" => "cycloidal:h=0.1,l=3.7",
-        "pothole" => "pothole:d=0.05,l=0.5",
-        "sine" => "sine:a=0.01,wl=5",
-        "bumps" => "bumps:n=3,spacing=10,h=0.05,l=1",
-        "iso8608" => "iso8608:C",
-        "file" => "file:profile.csv",
-        _ => "bump:h=0.1,l=3.7",
+    kind_named(kind).map_or("bump:h=0.1,l=3.7", |k| k.example)
+}
+
+/// The path of a `file:` spec and its trailing `key=value` items: the items are peeled
+/// off the end while their key is one a file takes (`x0`, `start`, `track`, `side`), so
+/// a path may hold commas (`file:a,b.csv,x0=2` reads `a,b.csv`).
+fn split_file_args(rest: &str) -> (&str, &str) {
+    let mut cut = rest.len();
+    while let Some(i) = rest[..cut].rfind(',') {
+        let item = &rest[i + 1..cut];
+        let key = item.split_once('=').map(|(k, _)| k.trim());
+        if !matches!(key, Some("x0" | "start" | "track" | "side")) {
+            break;
+        }
+        cut = i;
     }
+    let keys = rest.get(cut + 1..).unwrap_or("");
+    (rest[..cut].trim(), keys)
 }
 
 #[cfg(test)]
@@ -1628,8 +2064,225 @@ mod tests {
             "{e:?}"
         );
         let e = e.to_string();
-        assert!(e.contains(":3:1: expected two numbers"), "{e}");
+        assert!(
+            e.contains(":3:1: `zero` is not a number; expected two numbers"),
+            "{e}"
+        );
         std::fs::remove_file(&p).ok();
+    }
+
+    /// A fresh folder of this test's own under the system's temporary folder.
+    fn temp_dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("sprung-road-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn read(dir: &Path, text: &[u8]) -> Result<(Vec<f64>, Vec<f64>), String> {
+        let p = dir.join("road.csv");
+        std::fs::write(&p, text).unwrap();
+        read_csv(&p).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn csv_every_row_is_read_or_refused_at_its_place() {
+        let d = temp_dir("rows");
+        // A byte-order mark is dropped: the header is a header, the first point a point.
+        let (x, z) = read(&d, "\u{feff}x,z\n0,0.5\n1,0.25\n".as_bytes()).unwrap();
+        assert_eq!((x, z), (vec![0.0, 1.0], vec![0.5, 0.25]));
+        let (x, _) = read(&d, "\u{feff}0,0.5\n1,0.25\n".as_bytes()).unwrap();
+        assert_eq!(x, [0.0, 1.0]);
+        // No header: the first row is a point; headers of names with units pass.
+        for text in [
+            "0;0.01\n1;0.02\n",
+            "# measured\n\ndistance (m)\theight (m)\n0\t0.01\n1\t0.02\n",
+            "x;z\n0;0.01\n1;0.02\n",
+        ] {
+            let (x, z) = read(&d, text.as_bytes()).unwrap();
+            assert_eq!((x, z), (vec![0.0, 1.0], vec![0.01, 0.02]), "{text:?}");
+        }
+        for (text, want) in [
+            // A decimal comma, with either separator.
+            (
+                "x;z\n0,5;0,01\n1,5;0,02\n",
+                ":2:1: `0,5` has a decimal comma; write `0.5`",
+            ),
+            (
+                "0;0\n1;0,02\n",
+                ":2:3: `0,02` has a decimal comma; write `0.02`",
+            ),
+            (
+                "0,5,0,01\n1,5,0,02\n",
+                ":1:1: four whole numbers, as if written with decimal commas; write `0.5,0.01`",
+            ),
+            // A typo in the first row is not a header.
+            ("0.O,0.1\n1,0.2\n2,0\n", ":1:1: `0.O` is not a number"),
+            ("O.5,O.1\n1,0.2\n2,0\n", ":1:1: `O.5` is not a number"),
+            ("x,0.1\n1,0.2\n2,0\n", ":1:1: `x` is not a number"),
+            // Anywhere else, at the bad field's column.
+            ("x,z\n0,0\n1, 2x\n", ":3:4: `2x` is not a number"),
+            ("x,z\n0,0\n1,2,3\n", ":3:5: a third field `3`"),
+            ("x,z\n0,0\n1\n", ":3:1: one field"),
+            ("x,z\n0,0\n1,\n", ":3:3: an empty field"),
+            ("x,z\n0,0\n1,inf\n", ":3:3: `inf` is not a finite number"),
+            ("x,z\n0,0\n", "expected at least two points"),
+        ] {
+            let e = read(&d, text.as_bytes()).unwrap_err();
+            assert!(e.contains(want), "{text:?}: {e}");
+        }
+        let e = read(&d, b"x,z\n0,0\n1,\xff\n").unwrap_err();
+        assert!(e.contains(":3:3: not UTF-8 text"), "{e}");
+        std::fs::remove_dir_all(&d).ok();
+    }
+
+    #[test]
+    fn profile_paths_must_be_regular_files_of_bounded_size() {
+        let d = temp_dir("kinds");
+        // A FIFO: refused on its metadata, never opened (an open would block this test).
+        let fifo = d.join("pipe.csv");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if made.is_ok_and(|s| s.success()) {
+            let e = read_csv(&fifo).unwrap_err().to_string();
+            assert!(
+                e.contains("pipe.csv: is a FIFO (named pipe), not a file"),
+                "{e}"
+            );
+            let e = parse(&format!("file:{}", fifo.display()))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("FIFO"), "{e}");
+        }
+        let e = read_csv(&d).unwrap_err().to_string();
+        assert!(e.contains(": is a folder, not a file"), "{e}");
+        // Larger than the limit: sparse, so no disk is used.
+        let big = d.join("big.csv");
+        let f = std::fs::File::create(&big).unwrap();
+        f.set_len(MAX_PROFILE_BYTES + 1).unwrap();
+        let e = read_csv(&big).unwrap_err();
+        assert!(
+            matches!(e, RoadError::TooLarge { bytes, max, .. } if bytes == MAX_PROFILE_BYTES + 1 && max == MAX_PROFILE_BYTES),
+            "{e:?}"
+        );
+        assert!(e
+            .to_string()
+            .contains("expected a road profile of at most 268435456 bytes"));
+        std::fs::remove_dir_all(&d).ok();
+    }
+
+    #[test]
+    fn file_specs_take_x0_and_track_and_paths_with_commas() {
+        let d = temp_dir("keys");
+        let p = d.join("a,b.csv");
+        std::fs::write(&p, "x,z\n0,0\n1,0.1\n").unwrap();
+        let path = p.display().to_string();
+        let spec = parse(&format!("file:{path},x0=2,track=left")).unwrap();
+        let Shape::Table { path: got, x, .. } = &spec.shape else {
+            panic!("{spec:?}")
+        };
+        assert_eq!(got, &p);
+        assert_eq!(x, &[2.0, 3.0]);
+        assert_eq!(spec.side, Side::Left);
+        let tp = spec.realise(&Realise::default()).unwrap();
+        assert_relative_eq!(tp.left.z(2.5), 0.05, epsilon = 1e-15);
+        assert_eq!(tp.right, Profile::Zero);
+        // A path with a comma and no keys is read as written.
+        let spec = parse(&format!("file:{path}")).unwrap();
+        assert_eq!(spec.side, Side::Both);
+        let spec = parse(&format!("file:{path}, start = -1 ,side=right")).unwrap();
+        assert_eq!(spec.side, Side::Right);
+        assert!(matches!(&spec.shape, Shape::Table { x, .. } if x == &[-1.0, 0.0]));
+        for (s, want) in [
+            (
+                format!("file:{path},x0=abc"),
+                "`x0=abc`: expected a finite number",
+            ),
+            (
+                format!("file:{path},track=up"),
+                "track=up: expected left, right or both",
+            ),
+            ("file:,x0=1".to_string(), "expected file:PATH.csv"),
+        ] {
+            let e = parse(&s).unwrap_err().to_string();
+            assert!(e.contains(want), "{s}: {e}");
+        }
+        std::fs::remove_dir_all(&d).ok();
+    }
+
+    #[test]
+    fn one_list_of_kinds_for_the_parser_the_messages_and_the_help() {
+        // The one-line list is what the messages have always said (the bad-input
+        // snapshots quote it).
+        assert_eq!(
+            spec_help(),
+            "expected one of: step:H, cleat:h=H,l=L, pulse:h=H,l=L, halfsine:h=H,l=L, harmonic:h=H,l=L, bump:h=H,l=L[,shape=circular|harmonic|halfsine|cycloidal], cycloidal:h=H,l=L, irc, pothole:d=D,l=L, sine:a=A,wl=W, bumps:n=N,spacing=S,h=H,l=L, iso8608:A..H, file:PATH.csv (optional x0=X, track=left|right|both)"
+        );
+        let help = help();
+        let docs = include_str!("lib.rs");
+        for k in KINDS {
+            // Every name parses (the examples with the name swapped in), and the help
+            // and the crate docs list it.
+            for n in k.names {
+                let ex = k.example.replacen(k.names[0], n, 1);
+                if k.names[0] != "file" {
+                    parse(&ex).unwrap_or_else(|e| panic!("{ex}: {e}"));
+                    parse(&format!(
+                        "{ex}{}track=right",
+                        if ex.contains(':') { "," } else { ":" }
+                    ))
+                    .unwrap_or_else(|e| panic!("{ex} with a track: {e}"));
+                }
+                assert!(
+                    help.contains(&format!("{n}:")) || help.contains(&format!("  {n}\n")),
+                    "{n}"
+                );
+                assert!(docs.contains(&format!("`{n}")), "crate docs lack {n}");
+            }
+            assert!(
+                help.contains(k.keys) && help.contains(k.profile),
+                "{}",
+                k.names[0]
+            );
+        }
+        assert!(help.contains(TRACK_KEY) && help.contains(CSV_HELP));
+        let e = parse("nosuch:1").unwrap_err().to_string();
+        assert!(e.ends_with(&spec_help()), "{e}");
+    }
+
+    #[test]
+    fn sizes_are_refused_before_anything_is_allocated() {
+        let spec = parse("step:0.1").unwrap();
+        for (length, dx, want) in [
+            (1e19, 0.05, "--length 10000000000000000000 --dx 0.05: 200000000000000000001 points; expected at most 2e7"),
+            (1e12, 1e-6, "1000000000000000001 points"),
+            (1.0, 1e-300, "more than 1e36 points"),
+            (2e7 * 0.05, 0.05, "20000001 points"),
+        ] {
+            let e = profile_points(&spec, length, dx, 1).unwrap_err().to_string();
+            assert!(e.contains(want), "{length} {dx}: {e}");
+        }
+        // A random road over a run of 1e9 s at 20 m/s: counted, not drawn.
+        let iso = parse("iso8608:C").unwrap();
+        let e = iso
+            .realise(&Realise {
+                length: 2e10,
+                dx: 0.04,
+                ..Realise::default()
+            })
+            .unwrap_err();
+        let inf = iso.realise(&Realise {
+            length: f64::INFINITY,
+            ..Realise::default()
+        });
+        assert!(
+            matches!(inf, Err(RoadError::TooManyHarmonics { .. })),
+            "{inf:?}"
+        );
+        assert!(
+            matches!(e, RoadError::TooManyHarmonics { count, .. } if count > 1e10),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains("expected at most 2000000"), "{e}");
     }
 
     /// Welch estimate of the one-sided PSD of `z` (step `dx`) at `n`, Hann windows of

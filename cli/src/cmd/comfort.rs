@@ -25,7 +25,7 @@ pub enum Format {
 pub struct Args {
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Random road, `iso8608:A..H[,nmin=..,nmax=..,nc=..]`.
+    /// Random road, `iso8608:A..H[,nmin=..,nmax=..,nc=..]` (its keys: `sprung road --help`).
     #[arg(long)]
     pub road: String,
     /// Vehicle speed, m/s.

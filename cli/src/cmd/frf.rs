@@ -77,13 +77,14 @@ fn parse_vary(s: &str) -> Result<(String, Vec<f64>), Failure> {
 
 /// Runs `frf`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
-    let grid = frf::log_grid(a.fmin, a.fmax, a.points).map_err(|e| Failure::usage(e.message))?;
+    // Checked before the grid is allocated.
     if a.points > 100_000 {
         return Err(Failure::usage(format!(
             "--points {}: expected at most 100000",
             a.points
         )));
     }
+    let grid = frf::log_grid(a.fmin, a.fmax, a.points).map_err(|e| Failure::usage(e.message))?;
     let runs: Vec<(String, Vec<(String, f64)>)> = match &a.vary {
         None => vec![(String::new(), a.model.set.clone())],
         Some(s) => {

@@ -8,9 +8,10 @@ use crate::common::{Ctx, Failure};
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Road spec, e.g. `iso8608:C`, `step:0.1`, `bump:h=0.1,l=3.7`, `irc`,
-    /// `pothole:d=0.05,l=0.5`, `file:PATH.csv` (see `analysis::road`).
+    /// `pothole:d=0.05,l=0.5`, `file:PATH.csv` (every kind and its keys: `--help`).
+    #[arg(long_help = spec_long_help())]
     pub spec: String,
-    /// Length of road to sample, m.
+    /// Length of road to sample, m (at most 2e7 points: `length/dx + 1`).
     #[arg(long, default_value_t = 100.0)]
     pub length: f64,
     /// Sampling step, m (random roads keep only wavenumbers below 1/(2 dx)).
@@ -22,6 +23,15 @@ pub struct Args {
     /// Also plot the profile to this file (.svg or .png).
     #[arg(long)]
     pub plot: Option<PathBuf>,
+}
+
+/// The long help of the spec: every kind and its keys, from the one list of the road
+/// crate ([`analysis::road::KINDS`]).
+fn spec_long_help() -> String {
+    format!(
+        "Road spec, e.g. `iso8608:C`, `step:0.1`, `bump:h=0.1,l=3.7`, `file:PATH.csv,x0=2`.\n\n{}",
+        analysis::road::help()
+    )
 }
 
 /// Runs `road`.

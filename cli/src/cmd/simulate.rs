@@ -79,7 +79,7 @@ impl From<TracksArg> for analysis::road::Tracks {
 pub struct Args {
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Road spec, e.g. `irc`, `step:0.1`, `iso8608:C` (see `sprung road`).
+    /// Road spec, e.g. `irc`, `step:0.1`, `iso8608:C` (every kind and its keys: `sprung road --help`).
     #[arg(long)]
     pub road: String,
     /// Vehicle speed, m/s.

@@ -751,7 +751,7 @@ fn command_cases(dir: &Path) -> Vec<Case> {
                 &["road", &format!("file:{}", s(&csv))],
                 Expect::Input,
             )
-            .contains(":2:1:"),
+            .contains(":2:3:"),
             Case::new(
                 "road_csv_backwards",
                 &["road", &format!("file:{}", s(&back))],

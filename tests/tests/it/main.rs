@@ -10,6 +10,7 @@ mod emit_nonlinear;
 mod fmu;
 mod frequency;
 mod generated;
+mod hostile_inputs;
 mod nonlinear;
 mod random_models;
 mod report;
