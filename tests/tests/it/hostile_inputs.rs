@@ -243,3 +243,112 @@ fn road_help_lists_every_kind_and_its_keys() {
     assert!(help.contains("track=left|right|both"), "{help}");
     assert!(help.contains("decimal comma"), "{help}");
 }
+
+/// The body of the fuzz target (`fuzz/src/pipeline.rs`), the one definition the target
+/// and this test run.
+mod fuzz_pipeline {
+    include!(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../fuzz/src/pipeline.rs"
+    ));
+}
+
+/// The entries of a libFuzzer dictionary: `"..."` lines with `\\`, `\"` and `\xNN`.
+fn dictionary(text: &str) -> Vec<Vec<u8>> {
+    let mut out = Vec::new();
+    for line in text.lines().map(str::trim) {
+        let Some(body) = line.strip_prefix('"').and_then(|l| l.strip_suffix('"')) else {
+            assert!(line.is_empty() || line.starts_with('#'), "bad line {line}");
+            continue;
+        };
+        let (mut bytes, mut it) = (Vec::new(), body.bytes());
+        while let Some(b) = it.next() {
+            if b != b'\\' {
+                bytes.push(b);
+                continue;
+            }
+            match it.next() {
+                Some(b'x') => {
+                    let hex: Vec<u8> = it.by_ref().take(2).collect();
+                    let hex = std::str::from_utf8(&hex).expect("hex");
+                    bytes.push(u8::from_str_radix(hex, 16).expect("hex escape"));
+                }
+                Some(c) => bytes.push(c),
+                None => panic!("trailing backslash in {line}"),
+            }
+        }
+        out.push(bytes);
+    }
+    out
+}
+
+#[test]
+fn fuzz_seeds_and_dictionary_run_through_the_fuzz_targets_body() {
+    let root = crate::common::root().join("fuzz");
+    let dict = dictionary(&std::fs::read_to_string(root.join("pipeline.dict")).expect("dict"));
+    assert!(dict.len() > 100, "{}", dict.len());
+    let mut inputs: Vec<Vec<u8>> = Vec::new();
+    let mut seeds: Vec<_> = std::fs::read_dir(root.join("seeds"))
+        .expect("seeds")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    seeds.sort();
+    for p in &seeds {
+        inputs.push(std::fs::read(p).expect("seed"));
+    }
+    // Every token as a parameter's value, and in front of nesting past the limit.
+    let qcm = std::fs::read_to_string(crate::common::model_path("qcm.sprung")).expect("qcm");
+    for tok in &dict {
+        let tok = String::from_utf8_lossy(tok);
+        inputs.push(qcm.replace("= 21000;", &format!("= {tok};")).into_bytes());
+        inputs.push(
+            format!(
+                "output z = {tok} {}1{};\n",
+                "(".repeat(200),
+                ")".repeat(200)
+            )
+            .into_bytes(),
+        );
+    }
+    // The extreme numbers: refused at their place, or accepted with finite numbers (the
+    // body asserts that every matrix it gets is finite).
+    for (v, refused) in [
+        ("1e999", true),
+        ("1e-999", true),
+        (&"9".repeat(450)[..], true),
+        ("4.9e-324", false),
+        ("-0", false),
+    ] {
+        let text = qcm.replace("= 21000;", &format!("= {v};"));
+        let r = model_dsl::parse(&text, "qcm.sprung");
+        if refused {
+            let d = r.expect_err(v);
+            let e = d.errors().next().expect("an error");
+            assert_eq!(e.loc.map(|l| l.line), Some(10), "{v}: {}", d.render());
+        }
+    }
+    let n = inputs.len();
+    std::thread::Builder::new()
+        .stack_size(8 << 20)
+        .spawn(move || {
+            for input in &inputs {
+                fuzz_pipeline::run(input);
+            }
+            // Every extreme value on every parameter of every reference model, as the
+            // body sets one from an input's bytes.
+            for name in ["qcm.sprung", "hcm.sprung", "fcm-nonlinear.sprung"] {
+                let text = std::fs::read_to_string(crate::common::model_path(name)).expect("model");
+                let model = model_dsl::parse(&text, name).expect("parses");
+                let ir = codegen::lower(&model).expect("derives");
+                for p in &model.params {
+                    for &x in fuzz_pipeline::EXTREMES {
+                        fuzz_pipeline::values(&model, &ir.derivation, &[(p.name.clone(), x)]);
+                    }
+                }
+            }
+        })
+        .expect("spawns")
+        .join()
+        .expect("no input panics the pipeline");
+    assert!(n > 2 * dict.len());
+}
