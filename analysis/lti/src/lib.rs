@@ -1,6 +1,7 @@
 //! # sprung-lti: the LTI toolbox
 //!
-//! Continuous state spaces and their exact discretisation (ZOH, FOH) and RK4 ([`lti`]),
+//! Continuous state spaces and their exact discretisation (ZOH, FOH) and RK4 ([`lti`]), by
+//! the one guarded matrix exponential ([`expm`]),
 //! time responses to sampled or road inputs ([`sim`]), step metrics computed exactly
 //! ([`stepinfo`]) and an adaptive Dormand–Prince integrator with located events for
 //! piecewise-smooth systems ([`ode`]). It knows no vehicles: a state space has names for
@@ -25,6 +26,7 @@
 //! assert!((last - (1.0 - (-2.0f64).exp())).abs() < 1e-12);
 //! ```
 
+pub mod expm;
 pub mod kernel;
 pub mod lti;
 pub mod ode;

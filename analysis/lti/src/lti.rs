@@ -24,13 +24,18 @@
 //! # Discretisation
 //! [`Lti::zoh`] is the exact zero-order-hold map `Phi = e^(A dt)`,
 //! `Gamma = int_0^dt e^(A s) ds B`, both read off one exponential of the augmented matrix
-//! `[[A, B], [0, 0]] dt` (nalgebra's Padé `exp`). [`Lti::foh`] is the exact first-order
+//! `[[A, B], [0, 0]] dt` ([`crate::expm::zoh_matrices`]: nalgebra's Padé `exp` behind the
+//! guards of [`crate::expm`], which refuse a matrix so large that no exponential of it
+//! means anything). [`Lti::foh`] is the exact first-order
 //! hold (inputs linear between samples), from `[[A, B, 0], [0, 0, I/dt], [0, 0, 0]] dt`.
 //! [`Lti::rk4_step`] is the classical Runge-Kutta alternative, stable only for steps that
 //! keep every `lambda dt` inside its stability region ([`Lti::rk4_stable`],
 //! [`Lti::rk4_max_dt`]).
 
+use exact::fmt::num;
 use nalgebra::{Complex, DMatrix, DVector};
+
+use crate::expm::{expm, zoh_matrices, ExpmError};
 
 /// A continuous linear state space with names.
 #[derive(Clone, Debug, PartialEq)]
@@ -88,6 +93,16 @@ pub enum LtiError {
     /// A computed number is not finite.
     #[error("{0} is not finite")]
     NonFinite(String),
+    /// A matrix exponential was refused ([`crate::expm::expm`]): which one, at which step.
+    #[error("{what} at dt = {} s cannot be computed: {cause}; expected a smaller step dt, or check the parameters (a stiffness, damping or mass far out of scale makes the state matrix this large)", num(*.dt))]
+    Exponential {
+        /// Which matrix, e.g. `the zero-order-hold discretisation e^(A dt)`.
+        what: String,
+        /// The step, s.
+        dt: f64,
+        /// Why it was refused.
+        cause: ExpmError,
+    },
 }
 
 /// An exact discrete map `x[k+1] = phi x[k] + gamma0 u[k] + gamma1 u[k+1]`.
@@ -269,17 +284,19 @@ impl Lti {
     /// Exact zero-order-hold discretisation at step `dt`.
     ///
     /// # Errors
-    /// [`LtiError::BadStep`] for a non-positive or non-finite `dt`.
+    /// [`LtiError::BadStep`] for a non-positive or non-finite `dt`;
+    /// [`LtiError::Exponential`] when `A dt` is too large for any exponential to mean
+    /// something ([`crate::expm`]).
     pub fn zoh(&self, dt: f64) -> Result<Discrete, LtiError> {
         check_dt(dt)?;
         let n = self.n();
         let m = self.b.ncols();
-        let mut aug = DMatrix::zeros(n + m, n + m);
-        aug.view_mut((0, 0), (n, n)).copy_from(&(&self.a * dt));
-        aug.view_mut((0, n), (n, m)).copy_from(&(&self.b * dt));
-        let e = aug.exp();
-        let phi = e.view((0, 0), (n, n)).into_owned();
-        let gamma0 = e.view((0, n), (n, m)).into_owned();
+        let (phi, gamma0) =
+            zoh_matrices(&self.a, &self.b, dt).map_err(|cause| LtiError::Exponential {
+                what: "the zero-order-hold discretisation e^(A dt)".into(),
+                dt,
+                cause,
+            })?;
         finite(&phi, "e^(A dt)")?;
         finite(&gamma0, "the ZOH input matrix")?;
         Ok(Discrete {
@@ -293,7 +310,8 @@ impl Lti {
     /// Exact first-order-hold (triangle-hold) discretisation: inputs linear between samples.
     ///
     /// # Errors
-    /// [`LtiError::BadStep`] for a non-positive or non-finite `dt`.
+    /// [`LtiError::BadStep`] for a non-positive or non-finite `dt`;
+    /// [`LtiError::Exponential`] as for [`Lti::zoh`].
     pub fn foh(&self, dt: f64) -> Result<Discrete, LtiError> {
         check_dt(dt)?;
         let n = self.n();
@@ -304,7 +322,11 @@ impl Lti {
         for i in 0..m {
             aug[(n + i, n + m + i)] = 1.0;
         }
-        let e = aug.exp();
+        let e = expm(&aug).map_err(|cause| LtiError::Exponential {
+            what: "the first-order-hold discretisation e^(A dt)".into(),
+            dt,
+            cause,
+        })?;
         let phi = e.view((0, 0), (n, n)).into_owned();
         // e = [[Phi, G1, G2], ...]: x+ = Phi x + G1 u0 + G2 (u1 - u0).
         let g1 = e.view((0, n), (n, m)).into_owned();

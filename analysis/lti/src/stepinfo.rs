@@ -45,6 +45,7 @@ use std::fmt;
 
 use nalgebra::{DMatrix, DVector};
 
+use crate::expm::expm;
 use crate::lti::{Lti, LtiError};
 
 /// Options of [`stepinfo`].
@@ -535,7 +536,11 @@ impl Exact {
             return d;
         }
         let n = x0s.len();
-        let e = (&self.aug * s).exp();
+        // `s` is below the sample step, whose exponential was computed (by the same guard),
+        // so this one is too; a refusal anyway gives NaN, which the metrics' finiteness
+        // check reports.
+        let e = expm(&(&self.aug * s))
+            .unwrap_or_else(|_| DMatrix::from_element(n + 1, n + 1, f64::NAN));
         let phi = e.view((0, 0), (n, n));
         let g = e.view((0, n), (n, 1));
         let x = phi * x0 + g.column(0);
@@ -681,7 +686,14 @@ pub fn stepinfo(
         let mut aug = DMatrix::zeros(n + 1, n + 1);
         aug.view_mut((0, 0), (n, n)).copy_from(&red.a);
         aug.view_mut((0, n), (n, 1)).copy_from(&b);
-        let e = (&aug * dt).exp();
+        let e = expm(&(&aug * dt)).map_err(|cause| LtiError::Exponential {
+            what: format!(
+                "the exact step response of `{}` (its sampling e^(A dt))",
+                lti.outputs[output]
+            ),
+            dt,
+            cause,
+        })?;
         let phi = e.view((0, 0), (n, n)).into_owned();
         let gam: DVector<f64> = e.view((0, n), (n, 1)).column(0).into_owned();
         // The samples x_(k+1) = Phi x_k + gamma from rest, written straight into the

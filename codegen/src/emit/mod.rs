@@ -119,6 +119,10 @@ pub enum Error {
     /// The build-time discretisation gave non-finite numbers.
     #[error("{0} is not finite at the default parameters and sample time: expected a finite discretisation")]
     NonFinite(String),
+    /// The build-time discretisation was refused: the state matrix at the default values is
+    /// too large for its exponential at the sample time to mean anything.
+    #[error("at the default parameter values: {0}")]
+    Discretisation(#[source] sprung_lti::lti::LtiError),
     /// The emitted tokens did not parse (a bug in the emitter).
     #[error("internal error: emitted code does not parse: {0}")]
     Syntax(String),
@@ -308,24 +312,26 @@ pub fn module(d: &Ir, opts: &Options) -> Result<String, Error> {
     Ok(head + &body)
 }
 
-/// `Phi = e^(A dt)` and `Gamma = int_0^dt e^(A s) ds B` by the exponential of the augmented
-/// matrix `[[A, B], [0, 0]] dt` (nalgebra, scaling and squaring with Padé).
+/// `Phi = e^(A dt)` and `Gamma = int_0^dt e^(A s) ds B`: the zero-order hold of
+/// `sprung_lti` ([`sprung_lti::expm::zoh_matrices`], the one guarded exponential of the
+/// workspace, which refuses a state matrix so large that no exponential of it means
+/// anything, rather than squaring forever).
 ///
 /// # Errors
-/// A non-finite result.
+/// A refused exponential ([`Error::Discretisation`]) or a non-finite result.
 pub fn zoh(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
     dt: f64,
 ) -> Result<(DMatrix<f64>, DMatrix<f64>), Error> {
-    let ns = a.nrows();
-    let ni = b.ncols();
-    let mut aug = DMatrix::<f64>::zeros(ns + ni, ns + ni);
-    aug.view_mut((0, 0), (ns, ns)).copy_from(&(a * dt));
-    aug.view_mut((0, ns), (ns, ni)).copy_from(&(b * dt));
-    let e = aug.exp();
-    let phi = e.view((0, 0), (ns, ns)).into_owned();
-    let gamma = e.view((0, ns), (ns, ni)).into_owned();
+    let (phi, gamma) = sprung_lti::expm::zoh_matrices(a, b, dt).map_err(|cause| {
+        Error::Discretisation(sprung_lti::lti::LtiError::Exponential {
+            what: "the emitted module's build-time discretisation (PHI = e^(A dt), GAMMA)"
+                .into(),
+            dt,
+            cause,
+        })
+    })?;
     if phi.iter().any(|v| !v.is_finite()) {
         return Err(Error::NonFinite("Phi".into()));
     }

@@ -12,6 +12,8 @@
 //! - [`names::did_you_mean`]: the typo suggestion of every "unknown name" message (the one
 //!   thing here that is not algebra: it must sit below both the language and the numeric
 //!   crates);
+//! - [`fmt::num`]: the one formatter of numbers in messages (4 significant digits, plain
+//!   or scientific), below every crate that writes a message;
 //! - [`rng::SplitMix64`]: the one seeded generator of the workspace (road phases, generic
 //!   points, the tests' random parameters).
 //!
@@ -26,6 +28,7 @@
 //! ```
 
 pub mod expr;
+pub mod fmt;
 pub mod modp;
 pub mod names;
 pub mod rational;
