@@ -224,7 +224,7 @@ fn real_mode(
 }
 
 /// Inverse iteration for the eigenvector of `a` at eigenvalue `lambda`.
-fn eigenvector(a: &CMat, lambda: Complex<f64>, scale: f64) -> CVec {
+pub(crate) fn eigenvector(a: &CMat, lambda: Complex<f64>, scale: f64) -> CVec {
     let n = a.nrows();
     let eps = 1e-10 * lambda.norm().max(scale * 1e-3).max(1e-300);
     let sigma = lambda + Complex::new(eps, eps);

@@ -158,7 +158,80 @@ pub enum NlError {
     /// From the integrator.
     #[error(transparent)]
     Ode(#[from] OdeError),
+    /// The model is too stiff for the explicit Dormand–Prince integrator over this run.
+    #[error("{}", stiff_message(.0))]
+    Stiff(Box<Stiffness>),
 }
+
+/// What makes a run too stiff for Dormand–Prince: its fastest pole and the steps it forces.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stiffness {
+    /// The fastest eigenvalue of the linear part, 1/s.
+    pub eigenvalue: nalgebra::Complex<f64>,
+    /// The coordinate (or state) its eigenvector moves most.
+    pub moves: String,
+    /// The largest step Dormand–Prince can take for it (see [`Plant::stiffness`]), s.
+    pub h_stable: f64,
+    /// Steps that the run would take at that step.
+    pub steps: f64,
+    /// The most steps allowed.
+    pub max_steps: usize,
+    /// Where the integrator stopped, when it ran into the limit (else it was not started).
+    pub stopped_at: Option<f64>,
+    /// Whether the model is linear (then `--method zoh` is exact at any step).
+    pub linear: bool,
+    /// The largest stable RK4 step for the linear part, s.
+    pub rk4_dt: Option<f64>,
+}
+
+/// The message of [`NlError::Stiff`].
+fn stiff_message(s: &Stiffness) -> String {
+    use exact::fmt::num;
+    let l = s.eigenvalue;
+    let hz = l.norm() / (2.0 * std::f64::consts::PI);
+    let what = if l.im == 0.0 {
+        format!("a real pole at {} 1/s ({} Hz)", num(l.re), num(hz))
+    } else {
+        format!(
+            "a mode at {} Hz (eigenvalue {} {} {}i 1/s)",
+            num(hz),
+            num(l.re),
+            if l.im < 0.0 { '-' } else { '+' },
+            num(l.im.abs())
+        )
+    };
+    let at = match s.stopped_at {
+        Some(t) => format!(
+            "it stopped at the limit of {} steps at t = {} s",
+            num(s.max_steps as f64),
+            num(t)
+        ),
+        None => format!(
+            "about {} steps, more than the limit of {}, so it was not started",
+            num(s.steps.ceil()),
+            num(s.max_steps as f64)
+        ),
+    };
+    let rk4 = s
+        .rk4_dt
+        .map(|h| format!("--method rk4 with --dt at most {} s", num(h)));
+    let fix = match (s.linear, rk4) {
+        (true, Some(r)) => {
+            format!("use --method zoh (exact at any --dt for this linear model) or {r}")
+        }
+        (true, None) => "use --method zoh (exact at any --dt for this linear model)".to_string(),
+        (false, Some(r)) => format!("use {r}"),
+        (false, None) => "use --method rk4 with a small --dt".to_string(),
+    };
+    format!(
+        "stiff: the fastest mode of the model, {what}, mostly `{}`, limits Dormand-Prince (--method dopri) to steps of about {} s: {at}; {fix}, or check the parameters that make this mode so fast",
+        s.moves,
+        num(s.h_stable),
+    )
+}
+
+/// Dormand–Prince 5(4)'s stability limit `|h lambda|` on the negative real axis.
+const DOPRI_STABLE: f64 = 3.3;
 
 /// A sparse vector: (index, value) pairs.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -223,6 +296,17 @@ impl Csr {
             c.start.push(c.col.len());
         }
         c
+    }
+
+    /// The dense matrix with `ncols` columns.
+    fn dense(&self, ncols: usize) -> DMatrix<f64> {
+        let mut m = DMatrix::zeros(self.start.len() - 1, ncols);
+        for r in 0..self.start.len() - 1 {
+            for k in self.start[r]..self.start[r + 1] {
+                m[(r, self.col[k])] = self.val[k];
+            }
+        }
+        m
     }
 
     /// `y = M x` (`add`: `y += M x`).
@@ -557,6 +641,8 @@ pub struct Plant {
     velocity_of: Vec<Option<usize>>,
     /// `B_v` columns by source input: the state jump per unit jump of the source.
     jump: Vec<(usize, Vec<f64>)>,
+    /// State names (those of the [`Lti`]).
+    states: Vec<String>,
     /// Output names and units (those of the [`Lti`]).
     pub outputs: Vec<String>,
     /// Output units.
@@ -825,6 +911,7 @@ impl Plant {
             switches: sw,
             velocity_of: lti.velocity_of.clone(),
             jump,
+            states: lti.states.clone(),
             outputs: lti.outputs.clone(),
             output_units: lti.output_units.clone(),
             sources,
@@ -835,6 +922,62 @@ impl Plant {
             groups,
             feed,
             out_elems,
+        })
+    }
+
+    /// The stiffness of a Dormand–Prince run of `duration` s at relative tolerance `rtol`
+    /// and at most `max_steps` steps: the pole of the linear part that forces the smallest
+    /// step, the state its eigenvector moves most, and the steps it forces. Every pole
+    /// limits the step to Dormand–Prince's stability limit `3.3 / |lambda|`; a lightly
+    /// damped pair (damping ratio below 0.5, which a step or a road keeps ringing) also to
+    /// the accuracy limit `3 rtol^(1/5) / |lambda|` (the error per step grows as
+    /// `(h |lambda|)^5`; the factor 3 is measured on a quarter car with a tyre of 1e16 N/m).
+    pub fn stiffness(&self, duration: f64, rtol: f64, max_steps: usize) -> Option<Stiffness> {
+        let lti = Lti::new(
+            self.a.dense(self.n),
+            DMatrix::zeros(self.n, 0),
+            DMatrix::zeros(0, self.n),
+            DMatrix::zeros(0, 0),
+        )
+        .ok()?;
+        let limit = |&(re, im): &(f64, f64)| {
+            let mag = re.hypot(im);
+            let ringing = im != 0.0 && -re < 0.5 * mag;
+            let h = DOPRI_STABLE / mag;
+            if ringing {
+                h.min(3.0 * rtol.powf(0.2) / mag)
+            } else {
+                h
+            }
+        };
+        let ev = lti.eigenvalues();
+        let worst = ev
+            .iter()
+            .filter(|e| e.0.hypot(e.1) > 0.0)
+            .min_by(|x, y| limit(x).total_cmp(&limit(y)))?;
+        let h_stable = limit(worst);
+        let (re, im) = *worst;
+        let lambda = nalgebra::Complex::new(re, im.abs());
+        let mag = lambda.norm();
+        if !(mag.is_finite() && mag > 0.0) {
+            return None;
+        }
+        let ac = lti.a.map(|x| nalgebra::Complex::new(x, 0.0));
+        let v = crate::modes::eigenvector(&ac, lambda, mag);
+        let k = (0..v.len())
+            .max_by(|&i, &j| v[i].norm().total_cmp(&v[j].norm()))
+            .unwrap_or(0);
+        let name = self.states.get(k).cloned().unwrap_or_default();
+        let moves = name.strip_suffix('\'').unwrap_or(&name).to_string();
+        Some(Stiffness {
+            eigenvalue: lambda,
+            moves,
+            h_stable,
+            steps: duration / h_stable,
+            max_steps,
+            stopped_at: None,
+            linear: !self.is_nonlinear(),
+            rk4_dt: lti.rk4_max_dt(),
         })
     }
 
@@ -1717,9 +1860,28 @@ fn run_src(
                 atol: vec![atol],
                 ..Options::default()
             };
-            ode::dopri(
+            // A run that the fastest mode's stability limit alone makes longer than the
+            // step limit is refused at once, with the mode and what to do instead.
+            if let Some(st) = plant.stiffness(t_end, rtol, opts.max_steps) {
+                if st.steps > opts.max_steps as f64 {
+                    return Err(NlError::Stiff(Box::new(st)));
+                }
+            }
+            match ode::dopri(
                 &mut sys, &mut x, 0.0, t_end, &cuts, &opts, &mut ws, &mut obs,
-            )?
+            ) {
+                Ok(s) => s,
+                Err(OdeError::TooManySteps { t, max }) => {
+                    return Err(match plant.stiffness(t_end, rtol, max) {
+                        Some(st) => NlError::Stiff(Box::new(Stiffness {
+                            stopped_at: Some(t),
+                            ..st
+                        })),
+                        None => OdeError::TooManySteps { t, max }.into(),
+                    })
+                }
+                Err(e) => return Err(e.into()),
+            }
         }
         NlMethod::Rk4 => {
             ode::rk4(&mut sys, &mut x, 0.0, dt, steps, &cuts, &mut ws, &mut obs)?;

@@ -326,8 +326,7 @@ pub fn zoh(
 ) -> Result<(DMatrix<f64>, DMatrix<f64>), Error> {
     let (phi, gamma) = sprung_lti::expm::zoh_matrices(a, b, dt).map_err(|cause| {
         Error::Discretisation(sprung_lti::lti::LtiError::Exponential {
-            what: "the emitted module's build-time discretisation (PHI = e^(A dt), GAMMA)"
-                .into(),
+            what: "the emitted module's build-time discretisation (PHI = e^(A dt), GAMMA)".into(),
             dt,
             cause,
         })
