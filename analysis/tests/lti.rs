@@ -109,7 +109,7 @@ fn negative_damping_is_unstable() {
     let ev = codegen::evaluate_file(std::path::Path::new(p), &[("cs".into(), -3000.0)]).unwrap();
     let l = Lti::from_evaluated(&ev);
     match l.check_stable() {
-        Err(LtiError::Unstable { real_part }) => assert!(real_part > 0.0),
+        Err(LtiError::Unstable { real_part, .. }) => assert!(real_part > 0.0),
         other => panic!("expected unstable, got {other:?}"),
     }
     assert!(Lti::from_evaluated(&qcm()).check_stable().is_ok());

@@ -69,14 +69,25 @@ pub enum LtiError {
     #[error("state-space shapes do not agree: {0}")]
     Shape(String),
     /// An eigenvalue of `A` has a positive real part.
-    #[error("unstable: eigenvalue with real part {real_part:.6} > 0 (1/s); expected a stable model (check the signs of stiffness and damping parameters)")]
+    #[error("unstable: eigenvalue {} with real part {} > 0 (1/s; above the rounding bound {}); expected a stable model (check the signs of stiffness and damping parameters)", eigen_text(*.real_part, *.imag_part), num(*.real_part), num(*.bound))]
     Unstable {
         /// The largest real part, 1/s.
         real_part: f64,
+        /// The imaginary part of that eigenvalue (non-negative), 1/s.
+        imag_part: f64,
+        /// The bound it exceeds ([`Lti::check_stable`]), 1/s.
+        bound: f64,
     },
     /// `A` is singular (a rigid-body mode or an integrator): no finite steady state.
     #[error("the state matrix A is singular (a rigid-body mode or a free coordinate): the model has no finite steady state; expected every coordinate held by a spring")]
     Singular,
+    /// `A` is regular but so close to singular (relative to its own, balanced, scales)
+    /// that its static gain cannot be trusted.
+    #[error("ill-conditioned: the state matrix A is singular to rounding (condition estimate {}, the ratio of its largest entry to its smallest pivot, balanced; above 1e12 fewer than four digits of the static gain survive double-precision rounding); check the parameters: a stiffness, damping or mass far out of scale with the others (or a coordinate that only a very soft spring holds)", num(*.condition))]
+    IllConditioned {
+        /// The estimate: largest entry over smallest pivot of the balanced `A`.
+        condition: f64,
+    },
     /// A name that is not an input or output.
     #[error("unknown {what} `{name}`; expected one of: {}{}", .expected.join(", "), suggestion(.name, .expected))]
     UnknownName {
@@ -221,16 +232,27 @@ impl Lti {
             })
     }
 
-    /// Eigenvalues of `A` as `(re, im)` pairs.
+    /// Eigenvalues of `A` as `(re, im)` pairs, computed on the balanced matrix
+    /// ([`balance`]), so that their rounding error is of the order of
+    /// [`Lti::eigen_tolerance`], whatever the scales of the model.
     pub fn eigenvalues(&self) -> Vec<(f64, f64)> {
         if self.n() == 0 {
             return Vec::new();
         }
-        self.a
+        balance(&self.a)
+            .0
             .complex_eigenvalues()
             .iter()
             .map(|z| (z.re, z.im))
             .collect()
+    }
+
+    /// The rounding bound of the eigenvalues of `A`, 1/s: `1000 n eps ||A_b||_1` with `A_b`
+    /// the balanced `A` ([`balance`]). A real part smaller in magnitude than this cannot
+    /// be told from zero; it is relative to the model's own scales (a stiffness of 1e18
+    /// N/m or a mass of 1e-6 kg moves it with them), where a fixed tolerance is not.
+    pub fn eigen_tolerance(&self) -> f64 {
+        eigen_tolerance(&self.a)
     }
 
     /// The largest real part of the eigenvalues of `A` (1/s); `-inf` without states.
@@ -242,19 +264,28 @@ impl Lti {
     }
 
     /// Checks that no eigenvalue has a real part above `STABILITY_TOL` times the spectral
-    /// scale (marginal modes, e.g. rigid-body ones, pass).
+    /// scale or the rounding bound [`Lti::eigen_tolerance`], whichever is larger (marginal
+    /// modes, e.g. rigid-body ones, pass; so does a real part that rounding alone made
+    /// positive in a model of extreme scales).
     ///
     /// # Errors
     /// [`LtiError::Unstable`] with the largest real part.
     pub fn check_stable(&self) -> Result<(), LtiError> {
         let ev = self.eigenvalues();
         let scale = ev.iter().map(|(r, i)| r.hypot(*i)).fold(1.0, f64::max);
-        let worst = ev.iter().map(|e| e.0).fold(f64::NEG_INFINITY, f64::max);
-        if !worst.is_finite() && !ev.is_empty() {
+        let Some(&(re, im)) = ev.iter().max_by(|x, y| x.0.total_cmp(&y.0)) else {
+            return Ok(());
+        };
+        if !re.is_finite() {
             return Err(LtiError::NonFinite("an eigenvalue of A".into()));
         }
-        if worst > STABILITY_TOL * scale {
-            return Err(LtiError::Unstable { real_part: worst });
+        let bound = (STABILITY_TOL * scale).max(self.eigen_tolerance());
+        if re > bound {
+            return Err(LtiError::Unstable {
+                real_part: re,
+                imag_part: im.abs(),
+                bound,
+            });
         }
         Ok(())
     }
@@ -262,21 +293,33 @@ impl Lti {
     /// The DC gain `-C A^-1 B + D` (p x m).
     ///
     /// # Errors
-    /// [`LtiError::Singular`] when `A` is singular.
+    /// [`LtiError::Singular`] when `A` is singular, [`LtiError::IllConditioned`] when it is
+    /// singular to rounding.
     pub fn dc_gain(&self) -> Result<DMatrix<f64>, LtiError> {
-        let lu = self.a.clone().lu();
-        let x = lu.solve(&self.b).ok_or(LtiError::Singular)?;
+        // Solved on the balanced A_b = D^-1 A D (`balance`): A^-1 B = D A_b^-1 D^-1 B, so
+        // that the singularity test below compares pivots with the model's own scales
+        // (a tyre of 1e18 N/m or of 1e-12 N/m is not a singular matrix).
+        let (ab, d) = balance(&self.a);
+        let lu = ab.clone().lu();
+        let db = DMatrix::from_fn(self.b.nrows(), self.b.ncols(), |i, j| self.b[(i, j)] / d[i]);
+        let xb = lu.solve(&db).ok_or(LtiError::Singular)?;
+        let x = DMatrix::from_fn(xb.nrows(), xb.ncols(), |i, j| xb[(i, j)] * d[i]);
         let g = &self.d - &self.c * x;
         // A nearly singular A gives huge, meaningless gains.
-        let scale = self.a.amax().max(1e-300);
+        let scale = ab.amax().max(1e-300);
         let piv = lu
             .u()
             .diagonal()
             .iter()
             .map(|v| v.abs())
             .fold(f64::INFINITY, f64::min);
-        if piv < scale * 1e-12 || g.iter().any(|v| !v.is_finite()) {
+        if piv == 0.0 || g.iter().any(|v| !v.is_finite()) {
             return Err(LtiError::Singular);
+        }
+        if piv < scale * 1e-12 {
+            return Err(LtiError::IllConditioned {
+                condition: scale / piv,
+            });
         }
         Ok(g)
     }
@@ -557,6 +600,81 @@ impl Lti {
         }
         x
     }
+}
+
+/// An eigenvalue as messages print it: `-1.175 + 6.02i` (the `+` pair member), or the real
+/// number alone.
+pub fn eigen_text(re: f64, im: f64) -> String {
+    if im == 0.0 {
+        num(re).to_string()
+    } else {
+        format!("{} {} {}i", num(re), if im < 0.0 { '-' } else { '+' }, num(im.abs()))
+    }
+}
+
+/// Balances a square matrix by an exact diagonal similarity `A_b = D^-1 A D` with powers
+/// of two in `D` (Parlett and Reinsch, as LAPACK's `dgebal` without permutations), so that
+/// each row and column have comparable norms: returns `(A_b, d)`. The eigenvalues are
+/// those of `A`, but computed on `A_b` their rounding error is `eps ||A_b||` instead of
+/// `eps ||A||`: for a state space `[[0, I], [-M^-1 K, -M^-1 C]]` of a stiff model these
+/// differ by the ratio of a stiffness-to-mass to its square root (a 1e18 N/m tyre: ~1e9).
+/// An eigenvector `v_b` of `A_b` is `D^-1 v` for the eigenvector `v` of `A`. nalgebra has
+/// no balancing, hence this one (twenty lines, no rounding: powers of two are exact).
+pub fn balance(a: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {
+    let n = a.nrows();
+    let mut m = a.clone();
+    let mut d = vec![1.0; n];
+    if m.iter().any(|x| !x.is_finite()) {
+        return (m, d);
+    }
+    for _sweep in 0..64 {
+        let mut done = true;
+        for i in 0..n {
+            let mut c = 0.0;
+            let mut r = 0.0;
+            for j in 0..n {
+                if j != i {
+                    c += m[(j, i)].abs();
+                    r += m[(i, j)].abs();
+                }
+            }
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let s = c + r;
+            let mut f = 1.0;
+            let mut g = r / 2.0;
+            while c < g {
+                f *= 2.0;
+                c *= 4.0;
+                g /= 4.0;
+            }
+            g = r * 2.0;
+            while c > g {
+                f /= 2.0;
+                c /= 4.0;
+                g *= 4.0;
+            }
+            if (c + r) / f < 0.95 * s {
+                done = false;
+                d[i] *= f;
+                for j in 0..n {
+                    m[(i, j)] /= f;
+                    m[(j, i)] *= f;
+                }
+            }
+        }
+        if done {
+            break;
+        }
+    }
+    (m, d)
+}
+
+/// The rounding bound of the eigenvalues of `a` (see [`Lti::eigen_tolerance`]).
+pub fn eigen_tolerance(a: &DMatrix<f64>) -> f64 {
+    let n = a.nrows().max(1) as f64;
+    1e3 * n * f64::EPSILON * crate::expm::norm1(&balance(a).0)
 }
 
 fn check_dt(dt: f64) -> Result<(), LtiError> {

@@ -45,6 +45,8 @@ use std::fmt;
 
 use nalgebra::{DMatrix, DVector};
 
+use exact::fmt::num;
+
 use crate::expm::expm;
 use crate::lti::{Lti, LtiError};
 
@@ -319,20 +321,23 @@ pub enum StepError {
         /// Its road displacement.
         road: String,
     },
-    /// An undamped mode: the response never settles.
-    #[error("marginally stable: an undamped mode at {hz:.4} Hz (eigenvalue {re:.3e} {im:+.4}i) never decays, so the step response of `{output}` does not settle; expected damping on every mode")]
+    /// An undamped mode (or one so lightly damped that it rings for more than a billion
+    /// of the fastest oscillation's periods): the response does not settle.
+    #[error("marginally stable: {} at {} Hz (eigenvalue {} 1/s{}), so the step response of `{output}` does not settle; expected damping on every mode", if *.undamped { "an undamped mode" } else { "a mode damped too lightly to settle" }, num(*.hz), crate::lti::eigen_text(*.re, *.im), if *.undamped { ": a real part within the rounding of the eigenvalues, it never decays".to_string() } else { format!(", damping ratio {}: it rings for about {} s", num(-*.re / re.hypot(*.im)), num(4.0 / -*.re)) })]
     Marginal {
         /// Its frequency, Hz.
         hz: f64,
         /// Real part of its eigenvalue.
         re: f64,
-        /// Imaginary part.
+        /// Imaginary part (non-negative).
         im: f64,
+        /// Whether the real part is zero to rounding (else it is only very small).
+        undamped: bool,
         /// The output.
         output: String,
     },
     /// The response has not settled within the longest horizon tried.
-    #[error("the step response of `{output}` does not settle within {horizon:.3} s")]
+    #[error("the step response of `{output}` does not settle within {} s", num(*.horizon))]
     NoSettling {
         /// The output.
         output: String,
@@ -669,12 +674,26 @@ pub fn stepinfo(
         .fold(0.0, f64::max)
         .max(slow);
     // A pole on the imaginary axis (an undamped mode) never decays: say so at once
-    // rather than searching ever longer horizons for a settling that cannot come.
-    if let Some(e) = ev.iter().find(|e| -e.0 <= 1e-9 * fast && e.1 != 0.0) {
+    // rather than searching ever longer horizons for a settling that cannot come. On the
+    // axis means a real part within the rounding of the eigenvalues (relative to the
+    // model's own scales); a real part beyond it that is still below 1e-9 of the fastest
+    // oscillation is a mode that decays, but over more than a billion of its periods:
+    // said as such, with its damping ratio.
+    let tol = red.eigen_tolerance();
+    let ring = ev
+        .iter()
+        .filter(|e| e.1 != 0.0)
+        .map(|e| e.0.hypot(e.1))
+        .fold(0.0, f64::max);
+    if let Some(e) = ev
+        .iter()
+        .find(|e| e.1 != 0.0 && (-e.0 <= tol || -e.0 <= 1e-9 * ring))
+    {
         return Err(StepError::Marginal {
             hz: e.1.abs() / (2.0 * std::f64::consts::PI),
             re: e.0,
-            im: e.1,
+            im: e.1.abs(),
+            undamped: -e.0 <= tol,
             output: lti.outputs[output].clone(),
         });
     }
