@@ -133,10 +133,17 @@ impl Text for crate::modes::Modes {
                 Some(_) if m.real_pole => format!("{:.4}*", m.damping_ratio.unwrap_or(1.0)),
                 Some(z) => format!("{z:.4}"),
             };
+            // Four decimals up to 1 MHz (the table's layout); beyond, the message
+            // notation (`2.387e8`), never a frequency of hundreds of digits.
+            let f = if m.frequency_hz.abs() < 1e6 || !m.frequency_hz.is_finite() {
+                format!("{:.4}", m.frequency_hz)
+            } else {
+                exact::fmt::num(m.frequency_hz).to_string()
+            };
             s.push_str(&format!(
-                "{:>3}  {:>10.4}  {:>8}  {:<lw$}",
+                "{:>3}  {:>10}  {:>8}  {:<lw$}",
                 i + 1,
-                m.frequency_hz,
+                f,
                 z,
                 m.label
             ));

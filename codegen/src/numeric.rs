@@ -115,14 +115,18 @@ impl Numeric {
             }
         }
         let chol = m.clone().cholesky().ok_or(NumericError::SingularMass)?;
-        // Relative conditioning guard: a positive definite but numerically singular M.
-        let diag_max = (0..n).map(|i| m[(i, i)].abs()).fold(0.0, f64::max);
+        // Conditioning guard, scale-aware: each pivot against its own diagonal entry,
+        // `L_ii^2 / M_ii`, the pivots of the equilibrated `D^-1/2 M D^-1/2`: the share of
+        // coordinate i's inertia that the coordinates before it do not already carry.
+        // A body of 1e17 kg beside a wheel of 50 kg is no singular matrix (the old test
+        // compared every pivot with the largest diagonal entry); a coordinate whose
+        // inertia is all coupling, to rounding, is.
         // Only the diagonal is read: the factor in place, without a copy.
         let l = chol.l_dirty();
         let piv_min = (0..n)
-            .map(|i| l[(i, i)] * l[(i, i)])
+            .map(|i| l[(i, i)] * l[(i, i)] / m[(i, i)])
             .fold(f64::INFINITY, f64::min);
-        if piv_min.is_nan() || piv_min <= diag_max * 1e-14 {
+        if piv_min.is_nan() || piv_min <= 1e-14 {
             return Err(NumericError::SingularMass);
         }
         let nr = d.roads.len();

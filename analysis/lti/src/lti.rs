@@ -608,7 +608,12 @@ pub fn eigen_text(re: f64, im: f64) -> String {
     if im == 0.0 {
         num(re).to_string()
     } else {
-        format!("{} {} {}i", num(re), if im < 0.0 { '-' } else { '+' }, num(im.abs()))
+        format!(
+            "{} {} {}i",
+            num(re),
+            if im < 0.0 { '-' } else { '+' },
+            num(im.abs())
+        )
     }
 }
 

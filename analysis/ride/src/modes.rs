@@ -18,16 +18,29 @@
 //! `M = L L^T`, and the symmetric eigenproblem of `L^-1 K L^-T` (nalgebra
 //! `SymmetricEigen`), then `v = L^-T u`.
 //!
-//! **Rigid-body modes** (a coordinate set that no spring holds) have zero stiffness:
-//! they are the eigenvalues of `L^-1 K L^-T` below `1e-9` of the largest. They are
-//! reported once each, with frequency `0`, no damping ratio and their undamped shape;
-//! the corresponding zero poles of `A` are left out of the damped list.
+//! **Rigid-body modes** (a coordinate set that no spring holds) have zero stiffness. How
+//! many there are is structure, not rounding: for a [`Vehicle`], `n` minus the rank of
+//! the stretches of its elements that have a stiffness (geometry only, whatever the
+//! stiffness values); for raw matrices ([`modes_of`]), the eigenvalues of `S = L^-1 K L^-T`
+//! within its rounding bound `64 n eps ||S||` (relative to the model's own scales, never
+//! to a fixed ratio: a wheel of 1 mg beside a body of 500 kg is no rigid-body mode). The
+//! `r` smallest eigenvalues of `S` are the rigid ones; when more than `r` are within the
+//! rounding bound, the stiffness-held modes cannot be told from rigid-body ones at double
+//! precision and [`ModesError::IllConditioned`] says so, with the condition estimate
+//! (largest over smallest held `omega^2`), rather than print a NaN or a wrong class. They
+//! are reported once each, with frequency `0`, no damping ratio and their undamped
+//! shape; of the poles of `A` exactly `r + r0` are left out of the damped list, the
+//! smallest ones, with `r0` the rigid modes that no damper holds either (a double pole
+//! at zero): so the list accounts for every one of the `2 n` poles, and a 2-DOF model
+//! never shows a third oscillating mode. The eigenvalues of `A` are those of its balanced
+//! form ([`sprung_lti::lti::balance`]), accurate to the model's own scales.
 //!
 //! Each mode is labelled by what moves ([`crate::labels`]), from the kinetic-energy share
 //! of each coordinate, `Re(conj(v_i) (M v)_i) / v^H M v`.
 
 use std::f64::consts::PI;
 
+use exact::fmt::num;
 use nalgebra::{Complex, DMatrix, DVector};
 
 use crate::labels::{coord_labels, mode_label, CoordLabel};
@@ -101,13 +114,63 @@ pub enum ModesError {
     /// The Schur iteration did not converge.
     #[error("the eigenvalue iteration did not converge for this state matrix")]
     NoConvergence,
+    /// Some stiffness-held modes are within the rounding of the largest: no number for
+    /// them can be trusted.
+    #[error("ill-conditioned: springs hold {held} mode(s), but {lost} of them have omega^2 within the rounding bound {} 1/s^2 of the largest omega^2, {} 1/s^2 (a condition beyond 1/eps = 4.5e15): at double precision they cannot be told from rigid-body modes, so no frequency is printed; check the parameters{}", num(*.bound), num(*.largest), .extremes.as_deref().map(|e| format!(": {e}")).unwrap_or_else(|| ": a stiffness or mass far out of scale with the others".into()))]
+    IllConditioned {
+        /// Modes that the structure says springs hold.
+        held: usize,
+        /// How many of them are lost in rounding.
+        lost: usize,
+        /// The rounding bound on `omega^2`, 1/s^2.
+        bound: f64,
+        /// The largest `omega^2`, 1/s^2.
+        largest: f64,
+        /// The extreme values that cause it, when known (e.g. the stiffnesses' span).
+        extremes: Option<String>,
+    },
 }
 
 type CMat = DMatrix<Complex<f64>>;
 type CVec = DVector<Complex<f64>>;
 
-/// Relative size below which an undamped eigenvalue `omega^2` counts as zero.
-const RIGID_TOL: f64 = 1e-9;
+/// The rounding bound of the eigenvalues of `S = L^-1 K L^-T`, as a multiple of
+/// `n eps ||S||`.
+const RIGID_BOUND: f64 = 64.0;
+
+/// The number of rigid-body modes from the structure of a vehicle: `n` minus the rank of
+/// the coordinate parts of the stretches of its elements with a stiffness (stops, dampers
+/// and actuators add none to `K`). Each stretch is scaled to unit length (only geometry
+/// decides), and the rank counts singular values above `1e-9` of the largest.
+pub fn structural_rigid(ev: &Vehicle) -> usize {
+    let n = ev.dof();
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    for e in &ev.elements {
+        if e.kind == crate::vehicle::ElementKind::Stop || !e.stiffness.is_some_and(|k| k != 0.0) {
+            continue;
+        }
+        let mut r = vec![0.0; n];
+        for (v, a) in &e.stretch {
+            if let crate::vehicle::Var::Coord(i) = v {
+                if *i < n {
+                    r[*i] += a;
+                }
+            }
+        }
+        let len = r.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if len > 0.0 && len.is_finite() {
+            rows.push(r.iter().map(|x| x / len).collect());
+        }
+    }
+    if rows.is_empty() || n == 0 {
+        return n;
+    }
+    let j = DMatrix::from_fn(rows.len(), n, |i, c| rows[i][c]);
+    let sv = j.singular_values();
+    let top = sv.iter().fold(0.0f64, |a, &b| a.max(b));
+    let rank = sv.iter().filter(|&&x| x > 1e-9 * top).count();
+    n - rank.min(n)
+}
 
 fn finite(name: &'static str, m: &DMatrix<f64>) -> Result<(), ModesError> {
     if m.iter().all(|x| x.is_finite()) {
@@ -261,39 +324,104 @@ pub fn modes_of(
     labels: &[CoordLabel],
     undamped: bool,
 ) -> Result<Vec<Mode>, ModesError> {
+    modes_with(m, k, None, a, labels, undamped, None)
+}
+
+/// [`modes_of`] with the damping matrix `c` (which tells a rigid-body mode that a damper
+/// holds, a single pole at zero, from a free one, a double pole) and the number of
+/// rigid-body modes from the structure, when known ([`structural_rigid`]).
+///
+/// # Errors
+/// As [`modes_of`], and [`ModesError::IllConditioned`] when more eigenvalues of `S` are
+/// within its rounding than the structure has rigid-body modes.
+pub fn modes_with(
+    m: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    c: Option<&DMatrix<f64>>,
+    a: &DMatrix<f64>,
+    labels: &[CoordLabel],
+    undamped: bool,
+    structural: Option<usize>,
+) -> Result<Vec<Mode>, ModesError> {
     let n = m.nrows();
     let (w2, shapes) = undamped_eigen(m, k)?;
     let w2max = w2.iter().fold(0.0f64, |s, x| s.max(x.abs()));
-    let is_rigid = |x: f64| x.abs() <= RIGID_TOL * w2max || w2max == 0.0;
-    let mut out = Vec::new();
-    let mut rigid = 0usize;
-    for (i, &x) in w2.iter().enumerate() {
-        let r = is_rigid(x);
-        if r {
-            rigid += 1;
+    let bound = RIGID_BOUND * n as f64 * f64::EPSILON * w2max;
+    // `w2` is sorted: the numerically zero ones come first.
+    let zero = w2.iter().filter(|x| x.abs() <= bound).count();
+    let rigid = match structural {
+        Some(r) if zero > r => {
+            return Err(ModesError::IllConditioned {
+                held: n - r,
+                lost: zero - r,
+                bound,
+                largest: w2max,
+                extremes: None,
+            })
         }
+        Some(r) => r.min(n),
+        None => zero,
+    };
+    let mut out = Vec::new();
+    for (i, &x) in w2.iter().enumerate() {
+        let r = i < rigid;
         if r || undamped {
             out.push(real_mode(m, labels, x, shapes.column(i).into_owned(), r));
         }
     }
+    // Rigid-body modes that no damper holds either: the rank deficit of `V^T C V` over
+    // the rigid shapes `V` (a double pole at zero each); without `C`, as before, every
+    // rigid mode whose poles are both near zero.
+    let free = c.map(|c| {
+        if rigid == 0 {
+            return 0;
+        }
+        let v = shapes.columns(0, rigid).into_owned();
+        let cr = v.transpose() * c * &v;
+        let cr = (&cr + cr.transpose()) * 0.5;
+        let scale = c.amax() * v.amax().powi(2) * n as f64;
+        let e = nalgebra::SymmetricEigen::new(cr);
+        e.eigenvalues
+            .iter()
+            .filter(|x| x.abs() <= 1e-9 * scale || scale == 0.0)
+            .count()
+    });
     if !undamped {
         finite("A", a)?;
-        let schur = nalgebra::linalg::Schur::try_new(a.clone(), f64::EPSILON, 100_000)
+        let (ab, d) = sprung_lti::lti::balance(a);
+        let schur = nalgebra::linalg::Schur::try_new(ab.clone(), f64::EPSILON, 100_000)
             .ok_or(ModesError::NoConvergence)?;
         let mut ev: Vec<Complex<f64>> = schur.complex_eigenvalues().iter().copied().collect();
-        let scale = ev.iter().fold(0.0f64, |s, x| s.max(x.norm()));
-        // The rigid-body modes account for the poles closest to zero: drop as many of
-        // them as there are rigid coordinates sets with zero frequency, two per mode
-        // when no damper holds it either (a double pole at zero), else one.
-        ev.sort_by(|x, y| x.norm().total_cmp(&y.norm()));
-        let zero_tol = 1e-6 * scale;
-        let mut skip = 0;
-        while skip < ev.len() && skip < 2 * rigid && ev[skip].norm() <= zero_tol {
-            skip += 1;
+        if ev.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
+            return Err(ModesError::NonFinite("eigenvalue of A"));
         }
-        let ac: CMat = a.map(|x| Complex::new(x, 0.0));
+        let scale = ev.iter().fold(0.0f64, |s, x| s.max(x.norm()));
+        // The rigid-body modes account for the poles closest to zero: one per rigid mode,
+        // two when no damper holds it either (a double pole at zero).
+        ev.sort_by(|x, y| x.norm().total_cmp(&y.norm()));
+        let skip = match free {
+            Some(f) => (rigid + f).min(ev.len()),
+            None => {
+                let zero_tol = 1e-6 * scale;
+                let mut skip = 0;
+                while skip < ev.len() && skip < 2 * rigid && ev[skip].norm() <= zero_tol {
+                    skip += 1;
+                }
+                skip
+            }
+        };
+        // Eigenvectors of the balanced matrix, mapped back: v = D v_b.
+        let ac: CMat = ab.map(|x| Complex::new(x, 0.0));
         let mc = m;
+        let re_tol = sprung_lti::lti::eigen_tolerance(a);
         for &lambda in &ev[skip..] {
+            // A real part within the rounding of the eigenvalues is zero (an undamped
+            // mode), not a damping ratio of -0.0000.
+            let lambda = if lambda.re.abs() <= re_tol && lambda.im != 0.0 {
+                Complex::new(0.0, lambda.im)
+            } else {
+                lambda
+            };
             let mag = lambda.norm();
             let is_real = lambda.im.abs() <= 1e-9 * mag.max(scale * 1e-12);
             if !is_real && lambda.im < 0.0 {
@@ -304,14 +432,19 @@ pub fn modes_of(
             } else {
                 lambda
             };
-            let x = eigenvector(&ac, lambda, scale);
-            let disp = CVec::from_fn(n, |i, _| x[i]);
+            let xb = eigenvector(&ac, lambda, scale);
+            let disp = CVec::from_fn(n, |i, _| xb[i] * d[i]);
             let (w, shape, phase) = normalise(&disp);
             let energy = energy_shares(mc, &w);
             let label = mode_label(labels, &energy, &phase);
             out.push(Mode {
                 frequency_hz: mag / (2.0 * PI),
-                damping_ratio: Some(if mag > 0.0 { -lambda.re / mag } else { 1.0 }),
+                // `+ 0.0`: a zero real part gives a damping ratio of 0, not -0.
+                damping_ratio: Some(if mag > 0.0 {
+                    -lambda.re / mag + 0.0
+                } else {
+                    1.0
+                }),
                 eigenvalue: lambda,
                 damped_frequency_hz: lambda.im.abs() / (2.0 * PI),
                 rigid: false,
@@ -339,12 +472,76 @@ pub fn modes_of(
 pub fn modes(ev: &Vehicle, undamped: bool) -> Result<Modes, ModesError> {
     let num = ev;
     let labels = coord_labels(ev);
-    let modes = modes_of(&num.m, &num.k, &num.a, &labels, undamped)?;
+    let modes = modes_with(
+        &num.m,
+        &num.k,
+        Some(&num.c),
+        &num.a,
+        &labels,
+        undamped,
+        Some(structural_rigid(ev)),
+    )
+    .map_err(|e| match e {
+        ModesError::IllConditioned {
+            held,
+            lost,
+            bound,
+            largest,
+            ..
+        } => ModesError::IllConditioned {
+            held,
+            lost,
+            bound,
+            largest,
+            extremes: extremes(ev),
+        },
+        e => e,
+    })?;
     Ok(Modes {
         coordinates: ev.coords.iter().map(|c| c.name.clone()).collect(),
         modes,
         undamped,
     })
+}
+
+/// The span of a vehicle's stiffnesses and of its masses (the diagonal of `M`), for a
+/// message: `stiffnesses from tyre = 1.5e5 to susp = 1e300 (a ratio of 6.667e294); ...`.
+fn extremes(ev: &Vehicle) -> Option<String> {
+    let span = |what: &str, v: Vec<(String, f64)>| {
+        let lo = v.iter().min_by(|a, b| a.1.total_cmp(&b.1))?;
+        let hi = v.iter().max_by(|a, b| a.1.total_cmp(&b.1))?;
+        (lo.1 > 0.0 && hi.1 / lo.1 > 1e3).then(|| {
+            format!(
+                "{what} from `{}` = {} to `{}` = {} (a ratio of {})",
+                lo.0,
+                num(lo.1),
+                hi.0,
+                num(hi.1),
+                num(hi.1 / lo.1)
+            )
+        })
+    };
+    let k: Vec<(String, f64)> = ev
+        .elements
+        .iter()
+        .filter(|e| e.kind != crate::vehicle::ElementKind::Stop)
+        .filter_map(|e| {
+            e.stiffness
+                .filter(|k| *k > 0.0)
+                .map(|k| (e.name.clone(), k))
+        })
+        .collect();
+    let m: Vec<(String, f64)> = ev
+        .coords
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (c.name.clone(), ev.m[(i, i)]))
+        .collect();
+    let parts: Vec<String> = [span("stiffnesses", k), span("masses and inertias", m)]
+        .into_iter()
+        .flatten()
+        .collect();
+    (!parts.is_empty()).then(|| parts.join("; "))
 }
 
 impl Modes {

@@ -113,3 +113,130 @@ fn a_stiff_dopri_run_is_refused_at_once_naming_the_fast_mode_and_what_to_use() {
     }
     assert!(!o.stderr.contains("--method zoh"), "{}", o.stderr);
 }
+
+/// `sprung modes --format json` of qcm with overrides: the modes' array.
+fn qcm_modes(set: &[&str]) -> Vec<serde_json::Value> {
+    let mut args = vec!["modes", "models/qcm.sprung", "--format", "json"];
+    for s in set {
+        args.extend(["--set", s]);
+    }
+    let o = sprung_within_a_minute(&args);
+    assert_eq!(o.code, 0, "{set:?}: {}", o.stderr);
+    let v: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
+    v["modes"].as_array().unwrap().clone()
+}
+
+#[test]
+fn a_wheel_of_one_milligram_leaves_the_body_mode_at_0_976_hz_not_rigid() {
+    // Direct computation: the root near -1 + 6i of the characteristic polynomial
+    // det(M s^2 + C s + K) of the quarter car, by Newton's method in complex numbers.
+    use nalgebra::Complex;
+    let (ms, mu, ks, cs, kt) = (500.0, 1e-6, 21000.0, 1500.0, 150000.0);
+    let c = |x: f64| Complex::new(x, 0.0);
+    let p = |s: Complex<f64>| {
+        (c(ms) * s * s + c(cs) * s + c(ks)) * (c(mu) * s * s + c(cs) * s + c(ks + kt))
+            - (c(cs) * s + c(ks)) * (c(cs) * s + c(ks))
+    };
+    let mut s = Complex::new(-1.0, 6.0);
+    for _ in 0..100 {
+        let h = 1e-7 * s.norm();
+        let dp = (p(s + c(h)) - p(s - c(h))) / c(2.0 * h);
+        s -= p(s) / dp;
+    }
+    let hz = s.norm() / (2.0 * std::f64::consts::PI);
+    let zeta = -s.re / s.norm();
+    assert!(
+        (hz - 0.976).abs() < 1e-3 && (zeta - 0.19).abs() < 0.005,
+        "{hz} {zeta}"
+    );
+    let modes = qcm_modes(&["mu=1e-6"]);
+    assert!(modes.iter().all(|m| m["rigid"] == false), "{modes:?}");
+    let body = &modes[0];
+    let f = body["frequency_hz"].as_f64().unwrap();
+    let z = body["damping_ratio"].as_f64().unwrap();
+    assert!((f - hz).abs() < 1e-6 * hz, "{f} vs {hz}");
+    assert!((z - zeta).abs() < 1e-6, "{z} vs {zeta}");
+}
+
+#[test]
+fn a_2_dof_model_has_2_modes_however_stiff_its_spring() {
+    for ks in ["ks=1e14", "ks=1e17"] {
+        let modes = qcm_modes(&[ks]);
+        assert_eq!(modes.len(), 2, "{ks}: {modes:?}");
+        assert!(modes.iter().all(|m| m["rigid"] == false), "{ks}");
+        // The body on the tyre, the two masses locked: sqrt(kt / (ms + mu)).
+        let f = modes[0]["frequency_hz"].as_f64().unwrap();
+        let want = (150000.0f64 / 550.0).sqrt() / (2.0 * std::f64::consts::PI);
+        assert!((f - want).abs() < 1e-3 * want, "{ks}: {f} vs {want}");
+    }
+}
+
+#[test]
+fn a_spring_of_1e300_is_ill_conditioned_not_nan() {
+    let o = sprung_within_a_minute(&["modes", "models/qcm.sprung", "--set", "ks=1e300"]);
+    assert_eq!(o.code, 1, "{}", o.stderr);
+    assert!(!o.stdout.contains("NaN") && !o.stderr.contains("NaN"));
+    for want in [
+        "ill-conditioned:",
+        "cannot be told from rigid-body modes",
+        "`susp` = 1e300",
+        "`tyre` = 150000",
+    ] {
+        assert!(o.stderr.contains(want), "{want}: {}", o.stderr);
+    }
+    // No table cell of hundreds of digits either, where the numbers are trusted.
+    let o = sprung_within_a_minute(&["modes", "models/qcm.sprung", "--set", "mu=1e-6"]);
+    assert!(o.stdout.contains("2.387e8"), "{}", o.stdout);
+    assert!(o.stdout.lines().all(|l| l.len() < 100), "{}", o.stdout);
+}
+
+#[test]
+fn a_passive_model_is_never_called_unstable_at_extreme_values() {
+    // A tyre of 1e18 N/m: rounding in the unbalanced state matrix made a real part +2.19.
+    for (model, set) in [
+        ("models/qcm.sprung", "kt=1e18"),
+        ("models/qcm.sprung", "kt=1e-12"),
+        ("models/qcm.sprung", "mu=1e-6"),
+    ] {
+        let o =
+            sprung_within_a_minute(&["frf", model, "--input", "y", "--output", "xs", "--set", set]);
+        assert_eq!(o.code, 0, "{set}: {}", o.stderr);
+        assert!(!o.stderr.contains("unstable"), "{set}: {}", o.stderr);
+    }
+}
+
+#[test]
+fn stepinfo_measures_a_mode_with_real_part_minus_1_175() {
+    // The body mode of qcm with a wheel of 1 mg: -1.175 + 6.02i, beside a real pole at
+    // -1.5e9 1/s; a fixed 1e-9 of the fastest pole called it "never decays".
+    let o = sprung_within_a_minute(&["stepinfo", "models/qcm.sprung", "--set", "mu=1e-6"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(o.stdout.contains("settling_time"), "{}", o.stdout);
+    // A truly undamped model is still refused, at once, as it was.
+    let o = sprung_within_a_minute(&["stepinfo", "models/qcm.sprung", "--set", "cs=0"]);
+    assert_eq!(o.code, 1);
+    assert!(
+        o.stderr.contains("an undamped mode at 9.315 Hz"),
+        "{}",
+        o.stderr
+    );
+    assert!(o.stderr.contains("never decays"), "{}", o.stderr);
+    // One that decays over billions of periods says so, with its damping ratio.
+    let o = sprung_within_a_minute(&["stepinfo", "models/qcm.sprung", "--set", "ms=1e12"]);
+    assert_eq!(o.code, 1);
+    assert!(
+        o.stderr.contains("damped too lightly to settle")
+            && o.stderr.contains("damping ratio 4.25"),
+        "{}",
+        o.stderr
+    );
+}
+
+#[test]
+fn a_body_of_1e17_kg_is_no_singular_mass_matrix() {
+    // The Cholesky test compared every pivot with the largest mass; each against its own
+    // diagonal entry is scale-aware.
+    let o = sprung_within_a_minute(&["codegen", "models/qcm.sprung", "--set", "ms=1e17"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(!o.stderr.contains("positive definite"), "{}", o.stderr);
+}
