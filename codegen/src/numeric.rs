@@ -81,7 +81,7 @@ pub enum NumericError {
     #[error("the mass matrix is singular or not positive definite at these parameter values: expected positive masses and inertias")]
     SingularMass,
     /// Some matrix entry evaluated to a non-finite number.
-    #[error("{0} has a non-finite entry at these parameter values")]
+    #[error("{0} has a non-finite entry at these parameter values (a sum or product of them overflows): expected values well inside the double-precision range (magnitudes below about 1e300)")]
     NonFinite(String),
     /// A static load is needed but `K` has no unique equilibrium under gravity.
     #[error("the static loads under gravity are not defined: the stiffness matrix is singular (a rigid-body mode); expected springs or tyres that hold every coordinate")]
@@ -123,10 +123,13 @@ impl Numeric {
         // inertia is all coupling, to rounding, is.
         // Only the diagonal is read: the factor in place, without a copy.
         let l = chol.l_dirty();
+        // A pivot below the smallest normal number (a mass of 1e-320 kg) has lost its
+        // digits to underflow and its inverse overflows: singular at double precision.
+        let underflow = (0..n).any(|i| l[(i, i)] * l[(i, i)] < f64::MIN_POSITIVE);
         let piv_min = (0..n)
             .map(|i| l[(i, i)] * l[(i, i)] / m[(i, i)])
             .fold(f64::INFINITY, f64::min);
-        if piv_min.is_nan() || piv_min <= 1e-14 {
+        if underflow || piv_min.is_nan() || piv_min <= 1e-14 {
             return Err(NumericError::SingularMass);
         }
         let nr = d.roads.len();

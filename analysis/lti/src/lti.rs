@@ -69,7 +69,7 @@ pub enum LtiError {
     #[error("state-space shapes do not agree: {0}")]
     Shape(String),
     /// An eigenvalue of `A` has a positive real part.
-    #[error("unstable: eigenvalue {} with real part {} > 0 (1/s; above the rounding bound {}); expected a stable model (check the signs of stiffness and damping parameters)", eigen_text(*.real_part, *.imag_part), num(*.real_part), num(*.bound))]
+    #[error("unstable: eigenvalue with real part {} > 0 (1/s; the eigenvalue {}, above the tolerance {} of rounding and scale); expected a stable model (check the signs of stiffness and damping parameters)", num(*.real_part), eigen_text(*.real_part, *.imag_part), num(*.bound))]
     Unstable {
         /// The largest real part, 1/s.
         real_part: f64,

@@ -596,6 +596,10 @@ fn cli_cases(dir: &Path) -> Vec<Case> {
             "ms=1e308",
             "--set",
             "kt=1e308",
+            // ks + kt overflows in K (ms = 1e308 beside mu = 50 alone is a regular mass
+            // matrix since the scale-aware Cholesky test of issue 27).
+            "--set",
+            "ks=1e308",
         ],
         Expect::Input,
     ));
