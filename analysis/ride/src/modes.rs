@@ -18,16 +18,16 @@
 //! `M = L L^T`, and the symmetric eigenproblem of `L^-1 K L^-T` (nalgebra
 //! `SymmetricEigen`), then `v = L^-T u`.
 //!
-//! **Rigid-body modes** (a coordinate set that no spring holds) have zero stiffness. How
-//! many there are is structure, not rounding: for a [`Vehicle`], `n` minus the rank of
-//! the stretches of its elements that have a stiffness (geometry only, whatever the
-//! stiffness values); for raw matrices ([`modes_of`]), the eigenvalues of `S = L^-1 K L^-T`
-//! within its rounding bound `64 n eps ||S||` (relative to the model's own scales, never
-//! to a fixed ratio: a wheel of 1 mg beside a body of 500 kg is no rigid-body mode). The
-//! `r` smallest eigenvalues of `S` are the rigid ones; when more than `r` are within the
-//! rounding bound, the stiffness-held modes cannot be told from rigid-body ones at double
-//! precision and [`ModesError::IllConditioned`] says so, with the condition estimate
-//! (largest over smallest held `omega^2`), rather than print a NaN or a wrong class. They
+//! **Rigid-body modes** (a coordinate set that no spring holds) have zero stiffness: the
+//! eigenvalues of `S = L^-1 K L^-T` within its rounding bound `64 n eps ||S||` (relative
+//! to the model's own scales, never to a fixed ratio: a wheel of 1 mg beside a body of
+//! 500 kg is no rigid-body mode). For a [`Vehicle`] the structure says how many there
+//! can be: `n` minus the rank of the stretches of its elements that have a stiffness
+//! (geometry only, whatever the stiffness values, [`structural_rigid`]). When more
+//! eigenvalues than that are within the rounding bound, the stiffness-held modes cannot
+//! be told from rigid-body ones at double precision and [`ModesError::IllConditioned`]
+//! says so, with the span of stiffnesses and masses that causes it, rather than print a
+//! NaN or a wrong class. They
 //! are reported once each, with frequency `0`, no damping ratio and their undamped
 //! shape; of the poles of `A` exactly `r + r0` are left out of the damped list, the
 //! smallest ones, with `r0` the rigid modes that no damper holds either (a double pole
@@ -359,8 +359,9 @@ pub fn modes_with(
                 extremes: None,
             })
         }
-        Some(r) => r.min(n),
-        None => zero,
+        // Fewer than the structure says (a vehicle whose element list leaves out some
+        // of the springs of its `K`): the numbers decide.
+        _ => zero,
     };
     let mut out = Vec::new();
     for (i, &x) in w2.iter().enumerate() {
