@@ -45,6 +45,9 @@ use std::fmt;
 
 use nalgebra::{DMatrix, DVector};
 
+use exact::fmt::num;
+
+use crate::expm::expm;
 use crate::lti::{Lti, LtiError};
 
 /// Options of [`stepinfo`].
@@ -318,20 +321,23 @@ pub enum StepError {
         /// Its road displacement.
         road: String,
     },
-    /// An undamped mode: the response never settles.
-    #[error("marginally stable: an undamped mode at {hz:.4} Hz (eigenvalue {re:.3e} {im:+.4}i) never decays, so the step response of `{output}` does not settle; expected damping on every mode")]
+    /// An undamped mode (or one so lightly damped that it rings for more than a billion
+    /// of the fastest oscillation's periods): the response does not settle.
+    #[error("marginally stable: {} at {} Hz (eigenvalue {} 1/s{}), so the step response of `{output}` does not settle; expected damping on every mode", if *.undamped { "an undamped mode" } else { "a mode damped too lightly to settle" }, num(*.hz), crate::lti::eigen_text(*.re, *.im), if *.undamped { ": a real part within the rounding of the eigenvalues, it never decays".to_string() } else { format!(", damping ratio {}: it rings for about {} s", num(-*.re / re.hypot(*.im)), num(4.0 / -*.re)) })]
     Marginal {
         /// Its frequency, Hz.
         hz: f64,
         /// Real part of its eigenvalue.
         re: f64,
-        /// Imaginary part.
+        /// Imaginary part (non-negative).
         im: f64,
+        /// Whether the real part is zero to rounding (else it is only very small).
+        undamped: bool,
         /// The output.
         output: String,
     },
     /// The response has not settled within the longest horizon tried.
-    #[error("the step response of `{output}` does not settle within {horizon:.3} s")]
+    #[error("the step response of `{output}` does not settle within {} s", num(*.horizon))]
     NoSettling {
         /// The output.
         output: String,
@@ -535,7 +541,11 @@ impl Exact {
             return d;
         }
         let n = x0s.len();
-        let e = (&self.aug * s).exp();
+        // `s` is below the sample step, whose exponential was computed (by the same guard),
+        // so this one is too; a refusal anyway gives NaN, which the metrics' finiteness
+        // check reports.
+        let e = expm(&(&self.aug * s))
+            .unwrap_or_else(|_| DMatrix::from_element(n + 1, n + 1, f64::NAN));
         let phi = e.view((0, 0), (n, n));
         let g = e.view((0, n), (n, 1));
         let x = phi * x0 + g.column(0);
@@ -664,12 +674,26 @@ pub fn stepinfo(
         .fold(0.0, f64::max)
         .max(slow);
     // A pole on the imaginary axis (an undamped mode) never decays: say so at once
-    // rather than searching ever longer horizons for a settling that cannot come.
-    if let Some(e) = ev.iter().find(|e| -e.0 <= 1e-9 * fast && e.1 != 0.0) {
+    // rather than searching ever longer horizons for a settling that cannot come. On the
+    // axis means a real part within the rounding of the eigenvalues (relative to the
+    // model's own scales); a real part beyond it that is still below 1e-9 of the fastest
+    // oscillation is a mode that decays, but over more than a billion of its periods:
+    // said as such, with its damping ratio.
+    let tol = red.eigen_tolerance();
+    let ring = ev
+        .iter()
+        .filter(|e| e.1 != 0.0)
+        .map(|e| e.0.hypot(e.1))
+        .fold(0.0, f64::max);
+    if let Some(e) = ev
+        .iter()
+        .find(|e| e.1 != 0.0 && (-e.0 <= tol || -e.0 <= 1e-9 * ring))
+    {
         return Err(StepError::Marginal {
             hz: e.1.abs() / (2.0 * std::f64::consts::PI),
             re: e.0,
-            im: e.1,
+            im: e.1.abs(),
+            undamped: -e.0 <= tol,
             output: lti.outputs[output].clone(),
         });
     }
@@ -681,7 +705,14 @@ pub fn stepinfo(
         let mut aug = DMatrix::zeros(n + 1, n + 1);
         aug.view_mut((0, 0), (n, n)).copy_from(&red.a);
         aug.view_mut((0, n), (n, 1)).copy_from(&b);
-        let e = (&aug * dt).exp();
+        let e = expm(&(&aug * dt)).map_err(|cause| LtiError::Exponential {
+            what: format!(
+                "the exact step response of `{}` (its sampling e^(A dt))",
+                lti.outputs[output]
+            ),
+            dt,
+            cause,
+        })?;
         let phi = e.view((0, 0), (n, n)).into_owned();
         let gam: DVector<f64> = e.view((0, n), (n, 1)).column(0).into_owned();
         // The samples x_(k+1) = Phi x_k + gamma from rest, written straight into the
