@@ -151,6 +151,13 @@ impl Numeric {
         // Solved in place (what `solve` does on a copy).
         chol.solve_mut(&mut rhs);
         let sol = rhs;
+        // A positive mass far below the stiffnesses (1e-308 kg on a spring of 21 kN/m)
+        // factors, but `M^-1 K` overflows.
+        if sol.iter().any(|v| !v.is_finite()) {
+            return Err(NumericError::NonFinite(
+                "the state matrix `A` (`M^-1 K`, `M^-1 C`) or the input matrix `B`".into(),
+            ));
+        }
         let mut a = DMatrix::<f64>::zeros(2 * n, 2 * n);
         let mut b = DMatrix::<f64>::zeros(2 * n, ni);
         for i in 0..n {
@@ -189,6 +196,11 @@ impl Numeric {
                 }
                 dy[(o, j)] = acc;
             }
+        }
+        if cy.iter().chain(dy.iter()).any(|v| !v.is_finite()) {
+            return Err(NumericError::NonFinite(
+                "the output matrices `C`, `D`".into(),
+            ));
         }
         let (nl, y0, q_static) = nonlinear(d, values, &chol, ni, no, &k)?;
         let clamp = d

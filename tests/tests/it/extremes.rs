@@ -240,3 +240,30 @@ fn a_body_of_1e17_kg_is_no_singular_mass_matrix() {
     assert_eq!(o.code, 0, "{}", o.stderr);
     assert!(!o.stderr.contains("positive definite"), "{}", o.stderr);
 }
+
+#[test]
+fn a_mass_that_factors_but_whose_state_matrix_overflows_is_refused() {
+    // 2.2e-308 kg is a positive, normal mass and M factors; ks / ms overflows.
+    let qcm = model_path("qcm.sprung").display().to_string();
+    let set = "ms=2.2250738585072014e-308";
+    for args in [
+        vec!["modes", &qcm, "--set", set],
+        vec![
+            "stepinfo", &qcm, "--input", "y", "--output", "xs", "--set", set,
+        ],
+    ] {
+        let cmd = args[0];
+        let o = sprung_within_a_minute(&args);
+        assert_eq!(o.code, 1, "{cmd}: {}", o.stderr);
+        assert!(
+            o.stderr.contains("the state matrix `A`") && o.stderr.contains("non-finite"),
+            "{cmd}: {}",
+            o.stderr
+        );
+        assert!(
+            !o.stdout.contains("NaN") && !o.stdout.contains("inf"),
+            "{}",
+            o.stdout
+        );
+    }
+}
