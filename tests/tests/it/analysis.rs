@@ -1,14 +1,7 @@
 //! `sprung road`, `simulate`, `stepinfo`, `sweep` and `report` end to end.
 
-use crate::common::{root, sprung, sprung_ok};
+use crate::common::{root, scratch, sprung, sprung_ok};
 use analysis::FromEvaluated;
-
-fn temp(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("sprung-it-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn csv(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
     let mut lines = text.lines();
@@ -156,7 +149,7 @@ fn simulate_methods_agree_and_files_are_written() {
         .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
         .fold(0.0f64, f64::max);
     assert!(diff < 1e-4 * scale, "{diff} vs {scale}");
-    let d = temp("sim");
+    let d = scratch("analysis", "sim");
     let csv_path = d.join("r.csv");
     let svg_path = d.join("r.svg");
     let o = sprung(&[
@@ -413,7 +406,7 @@ fn sweep_is_cartesian_ordered_and_deterministic() {
 
 #[test]
 fn report_writes_the_study() {
-    let d = temp("report");
+    let d = scratch("analysis", "report");
     let out = d.join("report");
     let models = root().join("models");
     let args = [
@@ -572,7 +565,7 @@ fn report(out: &std::path::Path, models: &std::path::Path, extra: &[&str]) -> sp
 
 #[test]
 fn report_out_never_deletes_a_file_it_did_not_write() {
-    let d = temp("report-safety");
+    let d = scratch("analysis", "report-safety");
     let models = root().join("models");
     let out = d.join("mine");
     std::fs::create_dir_all(&out).unwrap();
@@ -691,7 +684,7 @@ fn after_quarter(index: &str) -> &str {
 
 #[test]
 fn report_reads_its_models() {
-    let d = temp("report-models");
+    let d = scratch("analysis", "report-models");
     let models = d.join("models");
     std::fs::create_dir_all(&models).unwrap();
     for e in std::fs::read_dir(root().join("models")).unwrap() {

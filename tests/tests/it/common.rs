@@ -36,3 +36,12 @@ pub fn sprung_ok(args: &[&str]) -> String {
     assert_eq!(out.code, 0, "sprung {args:?} failed: {}", out.stderr);
     out.stdout
 }
+
+/// A fresh, empty temporary folder of this test run: `sprung-it-AREA-NAME-PID` in the
+/// system's temporary folder, emptied first (a test's name makes it its own).
+pub fn scratch(area: &str, name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sprung-it-{area}-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("a temporary folder");
+    d
+}

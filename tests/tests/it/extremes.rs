@@ -4,7 +4,7 @@
 use std::sync::mpsc;
 use std::time::Duration;
 
-use crate::common::{model_path, sprung};
+use crate::common::{model_path, scratch, sprung};
 
 /// Runs `sprung` on a thread and waits at most 60 s, so that a regression to a hang fails
 /// the test instead of hanging the suite (the thread is left behind in that case).
@@ -20,24 +20,10 @@ fn sprung_within_a_minute(args: &[&str]) -> sprung_cli::Outcome {
         .unwrap_or_else(|_| panic!("`sprung {shown}` did not return within 60 s"))
 }
 
-/// A fresh temporary folder of this test run.
-fn temp_folder(tag: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!(
-        "sprung-extremes-{tag}-{}-{:?}",
-        std::process::id(),
-        std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.as_nanos())
-            .unwrap_or(0)
-    ));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 #[test]
 fn codegen_and_fmu_refuse_a_stiffness_of_1e85_and_1e100_promptly() {
     let qcm = model_path("qcm.sprung").display().to_string();
-    let dir = temp_folder("fmu");
+    let dir = scratch("extremes", "fmu");
     for ks in ["ks=1e85", "ks=1e100"] {
         let o = sprung_within_a_minute(&["codegen", &qcm, "--set", ks]);
         assert_eq!(o.code, 1, "{ks}: {}", o.stderr);

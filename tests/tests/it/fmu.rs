@@ -1,18 +1,10 @@
 //! `sprung fmu`: what it writes and what it refuses.
 
-use crate::common::{root, sprung};
-
-/// A fresh folder for one test's files.
-fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("sprung-it-fmu-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use crate::common::{root, scratch, sprung};
 
 #[test]
 fn writes_an_fmu_and_keeps_it_without_force() {
-    let d = scratch("write");
+    let d = scratch("fmu", "write");
     let out = d.join("qcm.fmu");
     let o = out.to_str().unwrap();
     let first = sprung(&["fmu", "models/qcm.sprung", "--out", o, "--fmi", "2"]);
@@ -43,7 +35,7 @@ fn writes_an_fmu_and_keeps_it_without_force() {
 
 #[test]
 fn refusals() {
-    let d = scratch("refuse");
+    let d = scratch("fmu", "refuse");
     let out = d.join("x.fmu");
     let o = out.to_str().unwrap();
     let dir = d.to_str().unwrap();

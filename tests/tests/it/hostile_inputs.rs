@@ -3,17 +3,9 @@
 //! wrong. Each case is refused with a message and an exit code, before anything large is
 //! allocated or anything blocking is opened; none may hang, abort or print a wrong road.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use crate::common::sprung;
-
-/// A fresh folder of this test's own under the system's temporary folder.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("sprung-hostile-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("scratch folder");
-    d
-}
+use crate::common::{scratch, sprung};
 
 fn s(p: &Path) -> String {
     p.display().to_string()
@@ -38,7 +30,7 @@ fn refused(args: &[&str], code: u8, want: &str) -> String {
 
 #[test]
 fn literals_before_deep_nesting_are_refused_not_overflowed() {
-    let d = scratch("deep");
+    let d = scratch("hostile", "deep");
     let levels = 100_000;
     // The probe's input, and its kin: a literal in front of the parentheses hid them from
     // the old raw-text scan, and the parser overflowed the stack (exit 134).
@@ -112,7 +104,7 @@ fn sizes_are_refused_before_they_are_allocated() {
 
 #[test]
 fn road_paths_that_are_not_regular_files_are_refused_unopened() {
-    let d = scratch("paths");
+    let d = scratch("hostile", "paths");
     // A FIFO: opening it would block this test forever; it is refused on its metadata.
     let fifo = d.join("road.csv");
     let made = std::process::Command::new("mkfifo").arg(&fifo).status();
@@ -154,7 +146,7 @@ fn road_paths_that_are_not_regular_files_are_refused_unopened() {
 
 #[test]
 fn road_csvs_read_right_or_refuse_at_the_line() {
-    let d = scratch("csv");
+    let d = scratch("hostile", "csv");
     let p = d.join("road.csv");
     let spec = format!("file:{}", s(&p));
     let road = |text: &[u8], extra: &[&str]| {
@@ -184,7 +176,7 @@ fn road_csvs_read_right_or_refuse_at_the_line() {
 
 #[test]
 fn file_specs_take_the_keys_the_help_lists() {
-    let d = scratch("keys");
+    let d = scratch("hostile", "keys");
     // A path holding a comma, then the keys.
     let p = d.join("a,b.csv");
     std::fs::write(&p, "x,z\n0,0\n1,0.1\n").expect("csv");

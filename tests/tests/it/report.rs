@@ -1,18 +1,11 @@
 //! `sprung report`: a snapshot of each section's tables on the bundled models, and the
 //! same bytes on two runs.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use analysis::report::{run, ReportOptions};
 
-use crate::common::root;
-
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("sprung-it-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use crate::common::{root, scratch};
 
 /// The tables of each section of a report (`## N ...`), in the order of `index.md`:
 /// each table's caption and its Markdown, the tables only linked from `index.md` read
@@ -62,7 +55,7 @@ fn tables_by_section(out: &Path) -> Vec<(String, String)> {
 
 #[test]
 fn report_tables_of_each_section() {
-    let d = temp("report-tables");
+    let d = scratch("report", "report-tables");
     let out = d.join("report");
     run(&ReportOptions::new(root().join("models"), &out)).expect("report");
     let sections = tables_by_section(&out);
@@ -87,7 +80,7 @@ fn report_tables_of_each_section() {
 
 #[test]
 fn report_is_deterministic() {
-    let d = temp("report-twice");
+    let d = scratch("report", "report-twice");
     let models = root().join("models");
     let mut runs = Vec::new();
     for name in ["a", "b"] {

@@ -5,15 +5,7 @@
 use std::os::unix::fs::{symlink, FileTypeExt};
 use std::path::{Path, PathBuf};
 
-use crate::common::{root, sprung};
-
-/// A fresh folder for one test's files.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("sprung-it-writes-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use crate::common::{root, scratch, sprung};
 
 fn fifo(p: &Path) {
     rustix::fs::mkfifoat(rustix::fs::CWD, p, rustix::fs::Mode::from_raw_mode(0o600)).unwrap();
@@ -112,7 +104,7 @@ fn run(args: &[String]) -> sprung_cli::Outcome {
 
 #[test]
 fn an_existing_file_is_kept_without_force_and_replaced_with_it() {
-    let d = scratch("existing");
+    let d = scratch("writes", "existing");
     for (i, cmd) in writers().iter().enumerate() {
         let (args, target) = args_at(cmd, &d.join(format!("out{i}")), false);
         std::fs::write(&target, "my data").unwrap();
@@ -133,7 +125,7 @@ fn an_existing_file_is_kept_without_force_and_replaced_with_it() {
 
 #[test]
 fn a_link_or_a_fifo_at_the_target_is_refused_even_with_force() {
-    let d = scratch("hostile");
+    let d = scratch("writes", "hostile");
     let victim = d.join("victim.txt");
     std::fs::write(&victim, "precious").unwrap();
     for (i, cmd) in writers().iter().enumerate() {
@@ -206,7 +198,7 @@ fn a_target_on_another_file_system_is_written_and_a_link_there_refused() {
     let Some(far) = other_fs("cross") else {
         return;
     };
-    let near = scratch("cross");
+    let near = scratch("writes", "cross");
     let victim = near.join("victim.txt");
     std::fs::write(&victim, "precious").unwrap();
     for (i, cmd) in writers().iter().enumerate() {
@@ -244,7 +236,7 @@ fn report(out: &Path, models: &Path, extra: &[&str]) -> sprung_cli::Outcome {
 
 #[test]
 fn a_linked_report_subfolder_is_refused_and_never_followed() {
-    let d = scratch("linked-sub");
+    let d = scratch("writes", "linked-sub");
     let models = root().join("models");
     // A previous report (a marker listing a figure) whose `figures/` is a link to a folder
     // of the user's holding a file of that name.
@@ -296,7 +288,7 @@ fn a_linked_report_subfolder_is_refused_and_never_followed() {
 
 #[test]
 fn a_second_run_while_the_folder_is_locked_is_refused() {
-    let d = scratch("locked");
+    let d = scratch("writes", "locked");
     let out = d.join("report");
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join(".sprung-report"), "index.md\n").unwrap();
@@ -323,7 +315,7 @@ fn a_second_run_while_the_folder_is_locked_is_refused() {
 
 #[test]
 fn a_users_folder_named_like_a_temporary_one_is_never_deleted() {
-    let d = scratch("lookalike");
+    let d = scratch("writes", "lookalike");
     let pid = std::process::id();
     // The names the report's temporary folders had (beside and inside the folder), and
     // a name close to the pattern of today's staging folders: all the user's.
@@ -368,7 +360,7 @@ fn a_report_on_another_file_system_is_installed_and_a_link_at_its_files_refused(
     let Some(far) = other_fs("report") else {
         return;
     };
-    let near = scratch("report-cross");
+    let near = scratch("writes", "report-cross");
     let models = root().join("models");
     // `--out` a link here to a folder there.
     let there = far.join("report");
