@@ -151,11 +151,12 @@ fn draw_bode<DB: plotters::prelude::DrawingBackend>(
         plo -= 10.0;
         phi += 10.0;
     }
+    crate::plot::fonts().map_err(|e| FreqError::new(e.to_string()))?;
     {
         let root = backend.into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&e))?;
         let root = root
-            .titled(title, ("sans-serif", 20))
+            .titled(title, (crate::plot::FONT_FAMILY, 20))
             .map_err(|e| err(&e))?;
         let (top, bottom) = root.split_vertically(420);
         let mut mag = ChartBuilder::on(&top)
@@ -276,6 +277,7 @@ fn draw_psd<DB: plotters::prelude::DrawingBackend>(
     let hi = c.psd.iter().chain(&weighted).fold(0.0f64, |m, &v| m.max(v));
     let hi = if hi > 0.0 { hi * 2.0 } else { 1.0 };
     let lo = hi * 1e-8;
+    crate::plot::fonts().map_err(|e| FreqError::new(e.to_string()))?;
     {
         let root = backend.into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&e))?;
@@ -284,7 +286,7 @@ fn draw_psd<DB: plotters::prelude::DrawingBackend>(
             c.model, c.output, c.road, c.speed, c.a_w
         );
         let root = root
-            .titled(&title, ("sans-serif", 18))
+            .titled(&title, (crate::plot::FONT_FAMILY, 18))
             .map_err(|e| err(&e))?;
         let (top, bottom) = root.split_vertically(460);
         let mut ch = ChartBuilder::on(&top)

@@ -8,12 +8,46 @@
 //! a link or a special file at the target is refused (an existing file is replaced only
 //! with `replace`, the commands' `--force`). Long series are thinned to at most [`MAX_POINTS`] points per line
 //! (a min/max pair per bucket, so peaks survive) to keep SVG files small.
+//!
+//! Text is measured (for the layout of both SVG and PNG) and, in PNG, drawn with the font
+//! compiled into this crate, DejaVu Sans (`analysis/fonts/DejaVuSans.ttf`, unmodified,
+//! its licence in `analysis/fonts/LICENSE-DejaVu`), through plotters' `ab_glyph` backend:
+//! no system font library (fontconfig, freetype) and no installed font is needed. It is
+//! registered once, as the family [`FONT_FAMILY`], by [`fonts`], which every drawing
+//! function of this crate calls before it draws.
 
 use std::fmt;
 use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+
+/// The font family every plot's text is set in (an SVG names it in `font-family`).
+pub const FONT_FAMILY: &str = "sans-serif";
+
+/// DejaVu Sans, the font of every plot's text (see the module docs for its licence).
+static DEJAVU_SANS: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
+
+/// Registers the compiled-in font as [`FONT_FAMILY`] with plotters, once per process
+/// (later calls return the first call's outcome). Every drawing function here and in
+/// [`crate::figures`] calls it first; a caller drawing its own plotters charts in this
+/// crate's font may too.
+///
+/// # Errors
+/// The font's bytes do not parse (they are compiled in, so this would be a broken build).
+pub fn fonts() -> Result<(), PlotError> {
+    static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, DEJAVU_SANS).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(PlotError::Draw(
+            "the compiled-in font DejaVu Sans could not be loaded".into(),
+        ))
+    }
+}
 
 /// Most points drawn per series.
 pub const MAX_POINTS: usize = 2000;
@@ -184,7 +218,7 @@ where
     let (x0, x1) = range(chart.series.iter().flat_map(|s| s.x.iter().copied()));
     let (y0, y1) = range(chart.series.iter().flat_map(|s| s.y.iter().copied()));
     let mut c = ChartBuilder::on(area)
-        .caption(&chart.title, ("sans-serif", 18))
+        .caption(&chart.title, (FONT_FAMILY, 18))
         .margin(10)
         .x_label_area_size(40)
         .y_label_area_size(70)
@@ -222,6 +256,7 @@ fn draw_all<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
+    fonts()?;
     root.fill(&WHITE).map_err(perr)?;
     let areas = root.split_evenly((charts.len().max(1), 1));
     for (a, ch) in areas.iter().zip(charts) {
@@ -269,6 +304,17 @@ pub fn rgb_buffer(size: (u32, u32)) -> Vec<u8> {
     vec![0; size.0 as usize * size.1 as usize * 3]
 }
 
+/// A stack of panels drawn as an RGB buffer (8 bits a channel) and its size in pixels.
+fn bitmap(charts: &[Chart]) -> Result<(Vec<u8>, (u32, u32)), PlotError> {
+    let px = size(charts.len());
+    let mut buf = rgb_buffer(px);
+    draw_all(
+        BitMapBackend::with_buffer(&mut buf, px).into_drawing_area(),
+        charts,
+    )?;
+    Ok((buf, px))
+}
+
 /// Writes a stack of panels to `path` (`.svg` or `.png`), drawn in memory, then written
 /// by [`sprung_write::write`]. `replace`: an existing regular file at `path` may be
 /// replaced (`--force`); a link or a special file there is refused anyway.
@@ -296,13 +342,7 @@ pub fn save(charts: &[Chart], path: &Path, replace: bool) -> Result<(), PlotErro
     let bytes = if ext == "svg" {
         svg(charts).map(String::into_bytes)
     } else {
-        let px = size(charts.len());
-        let mut buf = rgb_buffer(px);
-        draw_all(
-            BitMapBackend::with_buffer(&mut buf, px).into_drawing_area(),
-            charts,
-        )
-        .and_then(|()| png_bytes(&buf, px))
+        bitmap(charts).and_then(|(buf, px)| png_bytes(&buf, px))
     };
     let bytes = bytes.map_err(|e| PlotError::InFile {
         path: path.to_path_buf(),
@@ -337,6 +377,45 @@ mod tests {
         assert!(s.starts_with("<svg"));
         assert!(s.contains("t (s)") && s.contains("xs (m)") && s.contains("ms = 500 kg"));
         assert!(s.contains("<polyline"));
+    }
+
+    /// The PNG's text is drawn with the compiled-in font: a title and the same number
+    /// of spaces lay the chart out identically (the caption's height is the font's,
+    /// and it is centred), so every pixel that differs between the two renderings is
+    /// the title's ink. It must be there, dark, and only in the title band at the top.
+    #[test]
+    fn the_font_is_registered_and_draws_text() {
+        let title = "Heave of the body";
+        let x = [0.0, 1.0, 2.0];
+        let y = [0.0, 1.0, 0.5];
+        let with = Chart::new(title, "t (s)", "xs (m)").line("", &x, &y);
+        let blank = Chart::new(&" ".repeat(title.len()), "t (s)", "xs (m)").line("", &x, &y);
+        let (a, px) = bitmap(&[with]).unwrap();
+        let (b, _) = bitmap(&[blank]).unwrap();
+        let w = px.0 as usize;
+        let mut ink = 0;
+        let (mut rows, mut cols) = ((usize::MAX, 0), (usize::MAX, 0));
+        for (i, (pa, pb)) in a.chunks(3).zip(b.chunks(3)).enumerate() {
+            if pa != pb {
+                let (r, c) = (i / w, i % w);
+                rows = (rows.0.min(r), rows.1.max(r));
+                cols = (cols.0.min(c), cols.1.max(c));
+                // Antialiased black text on white: grey levels, no colour.
+                assert!(pa[0] == pa[1] && pa[1] == pa[2], "{pa:?} at {r},{c}");
+                if pa[0] < 128 {
+                    ink += 1;
+                }
+            }
+        }
+        assert!(ink > 200, "only {ink} dark pixels of title text");
+        assert!(rows.1 < 40, "the title's ink reaches row {}", rows.1);
+        // Centred, about 8 px a character at size 18: a few hundred pixels wide.
+        assert!(
+            cols.0 > 300 && cols.1 < 600 && cols.1 - cols.0 > 100,
+            "{cols:?}"
+        );
+        // Every white pixel of the blank title band stays white.
+        assert!(b[..3 * w * rows.0].iter().all(|&v| v == 255));
     }
 
     #[test]
