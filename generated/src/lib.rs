@@ -34,8 +34,10 @@
 //!
 //! # Stack use
 //! Measured on the full car (`fcm`, x86_64, release) by `examples/stack_use.rs`, to one
-//! frame of 576 bytes; `tests/stack.rs` runs every discretisation of the largest models on
-//! threads of exactly 32 KiB (`f64`) and 16 KiB (`f32`) in every CI run.
+//! frame of 576 bytes; `tests/stack.rs` measures, in every CI run, the stack every
+//! discretisation of the largest models touches (to about 250 bytes, result included) and
+//! holds it within 32 KiB (`f64`) and 16 KiB (`f32`): 18,816 B and 9,520 B for `fcm`'s
+//! `discretize`.
 //!
 //! | function | `f64` | `f32` |
 //! |---|---|---|
