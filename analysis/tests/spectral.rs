@@ -8,6 +8,8 @@ use analysis::road::{Shape, Tracks};
 use analysis::sim::{simulate, Grid, Method};
 use analysis::spectral::*;
 use analysis::{vehicle::Vehicle, FromEvaluated};
+use nalgebra::Complex as C64;
+use std::f64::consts::PI;
 
 fn eval(name: &str) -> Vehicle {
     let path = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
@@ -102,13 +104,73 @@ fn quarter_car_spectral_rms_matches_a_time_simulation() {
 
 #[test]
 fn wheelbase_delay_enters_the_cross_spectra() {
-    // The pitch of a bicycle car depends on the phase between front and rear inputs:
-    // with the delay it is excited, without it (zero wheelbase) much less.
+    // The rear wheel of a bicycle car meets the front wheel's road `L / V` later, so the
+    // cross-spectrum of rear and front inputs is G e^(-j w L / V), and an output's PSD
+    // is G |H_front + H_rear e^(-j w L / V)|^2 where the same car with no wheelbase
+    // (both contacts at the front's x, the dynamics unchanged) has G |H_front + H_rear|^2.
+    // The responses H come from `frf`, one input at a time, not from the spectra's code.
     let ev = eval("bcm");
     let spec = "iso8608:B,nmax=1,length=300";
+    let v = 15.0;
+    let road = RandomRoad::from_spec(&parse(spec).unwrap(), v, Tracks::Identical).unwrap();
+    let place = ev.placement();
+    let wheelbase = ev.roads[0].x - ev.roads[1].x;
+    assert!(wheelbase > 2.0, "{wheelbase}");
+    let mut flat = ev.clone();
+    flat.roads[1].x = flat.roads[0].x;
+    let flat_place = flat.placement();
+    let freqs = analysis::frf::log_grid(0.3, 15.0, 40).unwrap();
+    let wrap = |p: f64| (p + PI).rem_euclid(2.0 * PI) - PI;
+    for &f in &freqs {
+        let w = 2.0 * PI * f;
+        let g = road.temporal_psd(f);
+        let s = road.input_csd(&place, f);
+        assert!((s[(1, 0)].norm() / g - 1.0).abs() < 1e-12, "{f} Hz");
+        let dphase = wrap(s[(1, 0)].arg() - (-w * wheelbase / v));
+        assert!(dphase.abs() < 1e-9, "{f} Hz: phase off by {dphase}");
+        assert!((s[(0, 1)] - s[(1, 0)].conj()).norm() < 1e-12 * g);
+        let s0 = road.input_csd(&flat_place, f);
+        assert!((s0[(1, 0)] - C64::new(g, 0.0)).norm() < 1e-12 * g, "{f} Hz");
+    }
+    for out in ["pitch_acc", "body_acc"] {
+        let p = probe(&ev, out).unwrap();
+        let with = output_spectra(&ev, &[&p], &road, &freqs).unwrap();
+        let without = output_spectra(&flat, &[&p], &road, &freqs).unwrap();
+        let hf = analysis::frf::frf(&ev, "y1", out, &freqs).unwrap();
+        let hr = analysis::frf::frf(&ev, "y2", out, &freqs).unwrap();
+        let mut moved = 0;
+        for (k, &f) in freqs.iter().enumerate() {
+            let w = 2.0 * PI * f;
+            let g = road.temporal_psd(f);
+            let delayed = hf.h[k] + hr.h[k] * C64::from_polar(1.0, -w * wheelbase / v);
+            let want = g * delayed.norm_sqr();
+            let want0 = g * (hf.h[k] + hr.h[k]).norm_sqr();
+            let (got, got0) = (with.psd[0][k], without.psd[0][k]);
+            let scale = want.max(want0);
+            assert!(
+                (got - want).abs() <= 1e-9 * scale,
+                "{out} {f} Hz: {got} vs {want}"
+            );
+            assert!(
+                (got0 - want0).abs() <= 1e-9 * scale,
+                "{out} {f} Hz: {got0} vs {want0}"
+            );
+            if (got - got0).abs() > 0.1 * scale {
+                moved += 1;
+            }
+        }
+        // The delay moves the spectrum at most frequencies, not at a few by rounding.
+        assert!(
+            moved > freqs.len() / 2,
+            "{out}: {moved} of {} moved",
+            freqs.len()
+        );
+    }
+    // And the spectral r.m.s. with the delay is what a time simulation of the delayed
+    // road gives.
     let outs = ["pitch_acc", "body_acc", "travel_r"];
-    let s = spectral_rms(&ev, spec, 15.0, Tracks::Identical, &outs);
-    let t = time_rms(&ev, spec, 15.0, Tracks::Identical, &outs, 0.004, 5.0);
+    let s = spectral_rms(&ev, spec, v, Tracks::Identical, &outs);
+    let t = time_rms(&ev, spec, v, Tracks::Identical, &outs, 0.004, 5.0);
     agree(&s, &t, 0.01, "bcm");
 }
 
