@@ -274,34 +274,67 @@ fn distance(src: &str, file: &str, ov: &[(String, f64)], r: &Mats) -> f64 {
     .fold(0.0, f64::max)
 }
 
+/// The smallest distance from the reference over five generic parameter sets of the
+/// mutant `edits` of `file` (seeded by `i`), the unmutated text checked to agree at each.
+fn mutant_distance(i: usize, file: &str, edits: &[(&str, &str)]) -> f64 {
+    let original = source(file);
+    let mut src = original.clone();
+    for (from, to) in edits.iter() {
+        assert_eq!(
+            src.matches(from).count(),
+            1,
+            "{file}: `{from}` must occur exactly once"
+        );
+        src = src.replacen(from, to, 1);
+    }
+    let mut least = f64::INFINITY;
+    for seed in 0..5u64 {
+        let mut r = Rng::new(1000 + 10 * i as u64 + seed);
+        let (reference, ov) = reference(file, &mut r);
+        let clean = distance(&original, file, &ov, &reference);
+        assert!(clean <= 1e-12, "{file}: the original differs by {clean:e}");
+        least = least.min(distance(&src, file, &ov, &reference));
+    }
+    least
+}
+
+/// Caught: the mutant differs from the reference far beyond the comparison's tolerance
+/// at every parameter set.
+fn caught(d: f64) -> bool {
+    d > 1e-6
+}
+
 #[test]
 fn every_mutant_is_caught_by_the_reference_comparison() {
-    let mut caught = Vec::new();
-    for (i, (file, what, edits)) in MUTANTS.iter().enumerate() {
-        let original = source(file);
-        let mut src = original.clone();
-        for (from, to) in edits.iter() {
-            assert_eq!(
-                src.matches(from).count(),
-                1,
-                "{file}: `{from}` must occur exactly once"
-            );
-            src = src.replacen(from, to, 1);
-        }
-        for seed in 0..5u64 {
-            let mut r = Rng::new(1000 + 10 * i as u64 + seed);
-            let (reference, ov) = reference(file, &mut r);
-            let clean = distance(&original, file, &ov, &reference);
-            assert!(clean <= 1e-12, "{file}: the original differs by {clean:e}");
-            let d = distance(&src, file, &ov, &reference);
-            assert!(
-                d > 1e-6,
-                "{file}: mutant `{what}` is not caught (distance {d:e})"
-            );
-        }
-        caught.push(format!("{file}: {what}"));
+    let survivors: Vec<String> = MUTANTS
+        .iter()
+        .enumerate()
+        .filter_map(|(i, (file, what, edits))| {
+            let d = mutant_distance(i, file, edits);
+            (!caught(d)).then(|| format!("{file}: `{what}` (distance {d:e})"))
+        })
+        .collect();
+    assert!(survivors.is_empty(), "mutants not caught: {survivors:#?}");
+}
+
+/// The check can fail: an edit that changes nothing the equations see (spacing,
+/// parentheses) survives the comparison that catches every mutant above.
+#[test]
+fn a_mutant_that_changes_nothing_survives() {
+    let harmless: &[(&str, &[(&str, &str)])] = &[
+        ("qcm.sprung", &[("mass xs = ms;", "mass xs = ms ;")]),
+        (
+            "bcm.sprung",
+            &[("point rear at (-a2, 0);", "point rear at (-(a2), 0);")],
+        ),
+    ];
+    for (i, (file, edits)) in harmless.iter().enumerate() {
+        let d = mutant_distance(i, file, edits);
+        assert!(
+            !caught(d),
+            "{file}: {edits:?} changes nothing, yet distance {d:e}"
+        );
     }
-    assert_eq!(caught.len(), MUTANTS.len());
 }
 
 #[test]
