@@ -44,6 +44,55 @@ fn cm<const R: usize, const C: usize>(m: &[[f64; R]; C]) -> DMatrix<f64> {
     DMatrix::from_fn(R, C, |i, j| m[j][i])
 }
 
+/// `Phi = e^(A dt)` and `Gamma = int_0^dt e^(A s) ds B` from the Taylor series of the
+/// augmented matrix `[[A, B], [0, 0]] dt`, scaled by `2^-s` to a norm below 1/2, summed
+/// until the terms vanish, then squared `s` times: independent of nalgebra's `exp`.
+fn zoh_by_series(a: &DMatrix<f64>, b: &DMatrix<f64>, dt: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+    let (n, m) = (a.nrows(), b.ncols());
+    let mut aug = DMatrix::<f64>::zeros(n + m, n + m);
+    aug.view_mut((0, 0), (n, n)).copy_from(&(a * dt));
+    aug.view_mut((0, n), (n, m)).copy_from(&(b * dt));
+    let norm = aug.row_iter().map(|r| r.abs().sum()).fold(0.0, f64::max);
+    let mut s = 0;
+    while norm / f64::from(1u32 << s) > 0.5 {
+        s += 1;
+    }
+    let x = aug / f64::from(1u32 << s);
+    let mut sum = DMatrix::<f64>::identity(n + m, n + m);
+    let mut term = sum.clone();
+    for k in 1..60 {
+        term = &term * &x / f64::from(k);
+        sum += &term;
+        if term.amax() < 1e-20 {
+            break;
+        }
+    }
+    for _ in 0..s {
+        sum = &sum * &sum;
+    }
+    (
+        sum.view((0, 0), (n, n)).into_owned(),
+        sum.view((0, n), (n, m)).into_owned(),
+    )
+}
+
+#[test]
+fn the_series_exponential_is_the_exponential() {
+    // A harmonic oscillator x'' = -w^2 x + u: Phi and Gamma in closed form.
+    let (w, dt) = (30.0f64, 0.01);
+    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -w * w, 0.0]);
+    let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+    let (phi, gamma) = zoh_by_series(&a, &b, dt);
+    let (c, sn) = ((w * dt).cos(), (w * dt).sin());
+    let want = DMatrix::from_row_slice(2, 2, &[c, sn / w, -w * sn, c]);
+    assert!((&phi - &want).amax() < 1e-13 * want.amax(), "{phi} {want}");
+    let want_g = DMatrix::from_row_slice(2, 1, &[(1.0 - c) / (w * w), sn / w]);
+    assert!(
+        (&gamma - &want_g).amax() < 1e-13 * want_g.amax(),
+        "{gamma} {want_g}"
+    );
+}
+
 fn vec_of(v: &[f64]) -> DMatrix<f64> {
     DMatrix::from_column_slice(v.len(), 1, v)
 }
@@ -202,6 +251,19 @@ macro_rules! check_model {
             let (phi, gamma) = codegen::emit::zoh(&num.a, &num.b, model.sample_time).unwrap();
             assert_eq!(cm(&g::PHI), phi, "PHI is not the build-time value");
             assert_eq!(cm(&g::GAMMA), gamma, "GAMMA is not the build-time value");
+            // And both are the exponential: a Taylor series with scaling and squaring,
+            // computed here, not nalgebra's Pade approximant that produced them.
+            let (phi_t, gamma_t) = zoh_by_series(&num.a, &num.b, model.sample_time);
+            let series = |x: &DMatrix<f64>, y: &DMatrix<f64>, what: &str| {
+                let scale = y.amax().max(1.0);
+                let e = (x - y).amax();
+                assert!(
+                    e <= 1e-12 * scale,
+                    "{what} differs from the series by {e:e}"
+                );
+            };
+            series(&cm(&g::PHI), &phi_t, "PHI");
+            series(&cm(&g::GAMMA), &gamma_t, "GAMMA");
             assert_eq!(g::DISCRETE.dt, model.sample_time);
 
             let mut rng = Rng::new(0x5EED ^ (g::DOF as u64) << 8 ^ g::OUTPUTS as u64);
