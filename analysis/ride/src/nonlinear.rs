@@ -1948,10 +1948,28 @@ mod tests {
                     (f - want).abs() <= 1e-9 * want.abs().max(1.0),
                     "{law:?} at ({c}, {cd}): {f} vs {want}"
                 );
-                // The derivation's switching functions change sign at the same places.
+                // The laws' switching functions (`sprung_laws::Law::switches`, which
+                // `codegen::numeric` locates) change sign at the same places: each of ours
+                // is one of theirs, the same affine function up to the sign convention
+                // (ours is positive on the branch: airborne for a lift-off tyre, where
+                // theirs is the contact force). A table's also mark its end knots,
+                // which are no kinks (the table is extended linearly): ours skip them.
                 let mut theirs = Vec::new();
                 law.switches(c, cd, &mut theirs);
-                assert!(theirs.iter().all(|v| v.is_finite()));
+                assert_eq!(theirs.len(), law.switch_count());
+                let (first, sign) = match law {
+                    Law::LiftOff { .. } => (0, -1.0),
+                    Law::Table { .. } => (1, 1.0),
+                    _ => (0, 1.0),
+                };
+                for (i, gi) in g.iter().enumerate() {
+                    let t = sign * theirs[first + i];
+                    assert!(
+                        (gi - t).abs() <= 1e-12 * gi.abs().max(1.0),
+                        "{law:?} switch {i} at ({c}, {cd}): ours {gi}, theirs {t}"
+                    );
+                    assert_eq!(*gi > 0.0, t > 0.0, "{law:?} switch {i}: sides differ");
+                }
             }
             // Each branch continued across its kink is the linear extension: the force is
             // continuous there (no jump when a branch flips at a located root).
