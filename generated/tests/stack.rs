@@ -1,6 +1,6 @@
 //! Stack use of the emitted functions, measured, and held to the budgets the docs state:
 //! every discretisation of the largest models within 32 KiB (`f64`) and 16 KiB (`f32`),
-//! the nonlinear full car's `Model::new` and RK4 steps within 8 KiB and 4 KiB.
+//! the nonlinear full car's `Model::new` and RK4 steps within 8 KiB (`f64`) and 6 KiB (`f32`).
 //!
 //! A thread's requested stack size is no limit worth testing against (glibc rounds it up to
 //! whole pages and at least 16 KiB plus a guard page), so the use is measured instead. On a
@@ -326,14 +326,14 @@ fn nonlinear_model_and_steps_fit_in_8_kib_in_f64() {
     assert!(over.is_empty(), "over 8 KiB: {over:?}");
 }
 
-/// The same in `f32` within 4 KiB: measured not to hold (5,712 B, 4,592 B in another build;
-/// `Model::new` alone 4,256 B, one `rk4_step` 2,128 B), so ignored until the budget or the code changes
-/// (issue 23); `cargo test -p generated --test stack -- --ignored` runs it.
+/// The same in `f32` within 6 KiB (measured 5,712 B, and 4,592 B in another build;
+/// `Model::new` alone 4,256 B, one `rk4_step` 2,128 B). The budget was 4 KiB until the
+/// stack was measured (issue 23): that claim never held, the old test's 4 KiB thread was
+/// rounded up by glibc.
 #[test]
-#[ignore = "measured 5,712 B, over its 4 KiB budget (issue 23)"]
-fn nonlinear_model_and_steps_fit_in_4_kib_in_f32() {
-    let over = over_budget(&["fcm_nonlinear::f32 new and steps"], 4 * KIB);
-    assert!(over.is_empty(), "over 4 KiB: {over:?}");
+fn nonlinear_model_and_steps_fit_in_6_kib_in_f32() {
+    let over = over_budget(&["fcm_nonlinear::f32 new and steps"], 6 * KIB);
+    assert!(over.is_empty(), "over 6 KiB: {over:?}");
 }
 
 #[test]

@@ -76,8 +76,8 @@
 //! No heap, no `unsafe`, no panic path, nothing beyond `core`; no warning when included in
 //! a private module. The build-time tables are `static`s. The discretisations run in one
 //! `Workspace` of four `AUG x AUG` matrices (`Workspace::BYTES`); the emitted docs state
-//! its size per model, and `generated`'s tests run them on threads with 32 KiB (`f64`) and
-//! 16 KiB (`f32`) of stack in an optimised build.
+//! its size per model, and `generated`'s tests measure their stack use (`tests/stack.rs`)
+//! and hold them to 32 KiB (`f64`) and 16 KiB (`f32`).
 //!
 //! # Exactness of literals
 //! Every float literal is the shortest decimal that round-trips (Rust's `{:?}`) of the value
