@@ -7,9 +7,30 @@ use std::path::{Path, PathBuf};
 pub struct Ctx {
     /// Text for stderr.
     pub stderr: String,
+    /// The command running (`modes`, `simulate`, ...), for the notes of its refusals.
+    pub command: &'static str,
+    /// The `--set` values in force, once the model is evaluated with them.
+    pub set: Vec<(String, f64)>,
 }
 
 impl Ctx {
+    /// The note a refusal of the numeric path carries: the command and the `--set` values
+    /// in force, `` in `sprung modes` with --set ms=1e300 (the other parameters as in the
+    /// file) ``.
+    pub fn in_force(&self) -> String {
+        let values = if self.set.is_empty() {
+            "the parameters as in the file".to_string()
+        } else {
+            let set: Vec<String> = self
+                .set
+                .iter()
+                .map(|(n, v)| format!("--set {n}={}", model_dsl::exact::fmt::num(*v)))
+                .collect();
+            format!("{} (the other parameters as in the file)", set.join(" "))
+        };
+        format!("in `sprung {}` with {values}", self.command)
+    }
+
     /// Adds a warning or note for stderr.
     pub fn warn(&mut self, s: &str) {
         self.stderr.push_str(s);
@@ -56,6 +77,16 @@ pub fn in_file(file: &str, message: &str) -> String {
     }
 }
 
+/// A refusal of the numeric path (a mass matrix that cannot be factored, an unstable or
+/// ill-conditioned model, a step limit): the message in its file ([`in_file`]), with the
+/// note `in_force` (see [`Ctx::in_force`]) rendered as diagnostics render their notes.
+pub fn refused(file: &str, message: &str, in_force: &str) -> Failure {
+    let mut m = in_file(file, message).trim_end().to_string();
+    m.push('\n');
+    m.push_str(&model_dsl::diag::note_line(in_force));
+    Failure::input(m)
+}
+
 /// Whether a message's first line already reads like a compiler message.
 fn has_headline(message: &str) -> bool {
     let first = message.lines().next().unwrap_or_default();
@@ -97,12 +128,31 @@ pub fn parse_set(s: &str) -> Result<(String, f64), String> {
             "expected a parameter name before `=`, found `{name}`"
         ));
     }
-    // NaN and infinities are numbers, so they pass here; they are bad values, not bad
-    // usage, and the model rejects them (exit 1) with the parameter's place and unit.
-    let v: f64 = value
-        .trim()
+    // NaN and infinities spelled as such are numbers, so they pass here; they are bad
+    // values, not bad usage, and the model rejects them (exit 1) with the parameter's place
+    // and unit. A decimal that rounds to an infinity (`1e999`) or to zero (`1e-999`) is
+    // not the number written: refused here, naming the text, never echoed as `inf` or `0`.
+    let text = value.trim();
+    let v: f64 = text
         .parse()
         .map_err(|_| format!("`{name}={value}`: expected a number after `=`, found `{value}`"))?;
+    let spelled_infinite = {
+        let t = text.trim_start_matches(['+', '-']).to_ascii_lowercase();
+        t == "inf" || t == "infinity"
+    };
+    if v.is_infinite() && !spelled_infinite {
+        return Err(format!(
+            "`{name}={value}`: `{text}` overflows double precision (magnitudes up to {}); expected a finite number",
+            model_dsl::exact::fmt::num(f64::MAX)
+        ));
+    }
+    let mantissa = text.split(['e', 'E']).next().unwrap_or_default();
+    if v == 0.0 && mantissa.chars().any(|c| matches!(c, '1'..='9')) {
+        return Err(format!(
+            "`{name}={value}`: `{text}` underflows to zero at double precision (magnitudes from {}); expected a number within that range, or 0",
+            model_dsl::exact::fmt::num(f64::from_bits(1))
+        ));
+    }
     Ok((name.to_string(), v))
 }
 
@@ -124,7 +174,19 @@ pub fn evaluate(
     ctx: &mut Ctx,
 ) -> Result<codegen::Evaluated, Failure> {
     let m = load_model(path, ctx)?;
-    let ev = codegen::evaluate(m, set)?;
+    ctx.set = set.to_vec();
+    let ev = codegen::evaluate(m, set).map_err(|e| {
+        let file = match &e {
+            // The values pass every rule, but the numbers refuse them: say where and how.
+            codegen::Error::Numeric(file, _) => Some(file.clone()),
+            codegen::Error::Values(d) => Some(d.file.clone()),
+            _ => None,
+        };
+        match file {
+            Some(file) => refused(&file, &e.to_string(), &ctx.in_force()),
+            None => Failure::from(e),
+        }
+    })?;
     warn_values(&ev.model, &ev.numeric.values, ctx);
     Ok(ev)
 }

@@ -86,7 +86,22 @@ where
             };
         }
     };
-    let mut ctx = Ctx::default();
+    let mut ctx = Ctx {
+        command: match &cli.command {
+            Command::Derive(_) => "derive",
+            Command::Report(_) => "report",
+            Command::Road(_) => "road",
+            Command::Simulate(_) => "simulate",
+            Command::Stepinfo(_) => "stepinfo",
+            Command::Sweep(_) => "sweep",
+            Command::Codegen(_) => "codegen",
+            Command::Fmu(_) => "fmu",
+            Command::Modes(_) => "modes",
+            Command::Frf(_) => "frf",
+            Command::Comfort(_) => "comfort",
+        },
+        ..Ctx::default()
+    };
     let result = match cli.command {
         Command::Derive(a) => cmd::derive::run(a, &mut ctx),
         Command::Report(a) => cmd::report::run(a, &mut ctx),

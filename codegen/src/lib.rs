@@ -48,6 +48,11 @@ pub enum Error {
     /// The numeric evaluation failed (the file, the cause).
     #[error("{0}: error: {1}")]
     Numeric(String, #[source] NumericError),
+    /// The values pass every rule of [`Model::check_values`], but the numbers refuse them
+    /// at a place in the file: a mass matrix that cannot be factored at double precision,
+    /// located at the coordinate whose pivot fails.
+    #[error("{}", .0.render().trim_end())]
+    Values(Diagnostics),
 }
 
 /// A model carried from text to numbers: the typed model, its exact derivation, and the
@@ -98,13 +103,66 @@ pub fn evaluate_source(
 pub fn evaluate(model: Model, overrides: &[(String, f64)]) -> Result<Evaluated, Error> {
     let values = model.values_with(overrides)?;
     let derivation = derive(&model)?;
-    let numeric =
-        Numeric::new(&derivation, &values).map_err(|e| Error::Numeric(model.file.clone(), e))?;
+    let numeric = Numeric::new(&derivation, &values).map_err(|e| match e {
+        NumericError::SingularMass => mass_failure(&model, &derivation, &values)
+            .map(Error::Values)
+            .unwrap_or_else(|| Error::Numeric(model.file.clone(), e)),
+        e => Error::Numeric(model.file.clone(), e),
+    })?;
     Ok(Evaluated {
         model,
         derivation,
         numeric,
     })
+}
+
+/// Why the mass matrix of `model` cannot be factored at `values`, at the declaration of the
+/// coordinate whose pivot fails (see [`numeric::factor_mass`]): its mass or inertia, and
+/// the span of all of them when they are far apart. `None` when it can be factored.
+fn mass_failure(model: &Model, d: &Derivation, values: &[f64]) -> Option<Diagnostics> {
+    let m = d.m.eval(values);
+    let pivot = numeric::factor_mass(&m).err()?;
+    let i = pivot.coord;
+    let co = model.coords.get(i)?;
+    let num = exact::fmt::num;
+    let names = model.param_names();
+    let what = match co.kind {
+        model_dsl::DofKind::Heave => "mass",
+        model_dsl::DofKind::Roll => "roll moment of inertia",
+        model_dsl::DofKind::Pitch => "pitch moment of inertia",
+    };
+    let x = m[(i, i)];
+    let message = if x < f64::MIN_POSITIVE {
+        format!(
+            "the {what} of `{}`, `{}` = {}, is positive but below the smallest normal double-precision number, {}: its pivot in the mass matrix has lost its digits and its inverse overflows, so M cannot be factored; expected masses and inertias within double precision of each other",
+            co.name,
+            co.inertia.show(&names),
+            num(co.inertia.eval(values)),
+            num(f64::MIN_POSITIVE)
+        )
+    } else {
+        format!(
+            "the mass matrix cannot be factored at double precision at `{}` (its {what} `{}` = {}): the coordinates before it already carry all but a share {} of its diagonal entry {} (at or below 1e-14), so its pivot vanishes to rounding; expected a {what} not swamped by its coupling to the others (a moment of inertia far below mass x offset^2, or masses far out of scale)",
+            co.name,
+            co.inertia.show(&names),
+            num(co.inertia.eval(values)),
+            num(pivot.share.max(0.0)),
+            num(x)
+        )
+    };
+    let all: Vec<(&str, f64)> = model
+        .coords
+        .iter()
+        .enumerate()
+        .map(|(j, c)| (c.name.as_str(), m[(j, j)]))
+        .collect();
+    let mut diag = model_dsl::Diagnostic::error(co.loc, message);
+    if let Some(span) = exact::fmt::span("masses and inertias", &all) {
+        diag = diag.note(span);
+    }
+    let mut out = Diagnostics::new(&model.file, &model.source);
+    out.push(diag);
+    Some(out)
 }
 
 /// Reads a model file and evaluates it.

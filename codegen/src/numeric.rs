@@ -78,7 +78,7 @@ pub struct Numeric {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum NumericError {
     /// `M` is singular or not positive definite.
-    #[error("the mass matrix is singular or not positive definite at these parameter values: expected positive masses and inertias")]
+    #[error("the mass matrix cannot be factored at double precision at these parameter values (a pivot of its Cholesky factor vanishes to rounding or underflows): expected masses and inertias within double precision of each other and of their couplings")]
     SingularMass,
     /// Some matrix entry evaluated to a non-finite number.
     #[error("{0} has a non-finite entry at these parameter values (a sum or product of them overflows): expected values well inside the double-precision range (magnitudes below about 1e300)")]
@@ -86,6 +86,72 @@ pub enum NumericError {
     /// A static load is needed but `K` has no unique equilibrium under gravity.
     #[error("the static loads under gravity are not defined: the stiffness matrix is singular (a rigid-body mode); expected springs or tyres that hold every coordinate")]
     NoEquilibrium,
+}
+
+/// The Cholesky factor of a mass matrix, or the index of the first coordinate whose pivot
+/// fails: the one test of whether `M` can be factored at double precision.
+///
+/// Scale-aware: each pivot against its own diagonal entry, `L_ii^2 / M_ii`, the pivots of
+/// the equilibrated `D^-1/2 M D^-1/2`: the share of coordinate i's inertia that the
+/// coordinates before it do not already carry. A body of 1e17 kg beside a wheel of 50 kg
+/// is no singular matrix (the old test compared every pivot with the largest diagonal
+/// entry); a coordinate whose inertia is all coupling, to rounding, is (a share at or below
+/// 1e-14). A pivot below the smallest normal number (a mass of 1e-320 kg) has lost its
+/// digits to underflow and its inverse overflows: singular at double precision too.
+///
+/// # Errors
+/// The index of the coordinate whose pivot fails, with its share (0 or `NaN` when the
+/// factorisation itself breaks down there).
+pub fn factor_mass(m: &DMatrix<f64>) -> Result<nalgebra::Cholesky<f64, nalgebra::Dyn>, MassPivot> {
+    let n = m.nrows();
+    let Some(chol) = m.clone().cholesky() else {
+        return Err(first_failed_pivot(m));
+    };
+    // Only the diagonal is read: the factor in place, without a copy.
+    let l = chol.l_dirty();
+    for i in 0..n {
+        let p = l[(i, i)] * l[(i, i)];
+        let share = p / m[(i, i)];
+        if p < f64::MIN_POSITIVE || share.is_nan() || share <= 1e-14 {
+            return Err(MassPivot { coord: i, share });
+        }
+    }
+    Ok(chol)
+}
+
+/// The coordinate whose Cholesky pivot fails (see [`factor_mass`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MassPivot {
+    /// Index of the coordinate (in the order of `q`).
+    pub coord: usize,
+    /// The share `L_ii^2 / M_ii` of its inertia left in its pivot (at or below 1e-14, or
+    /// `NaN`, or a pivot below the smallest normal number).
+    pub share: f64,
+}
+
+/// Where nalgebra's factorisation broke down: the first pivot that is not positive, by the
+/// same recurrence (an error path only; `n` is small).
+fn first_failed_pivot(m: &DMatrix<f64>) -> MassPivot {
+    let n = m.nrows();
+    let mut l = DMatrix::<f64>::zeros(n, n);
+    for j in 0..n {
+        let d = m[(j, j)] - (0..j).map(|k| l[(j, k)] * l[(j, k)]).sum::<f64>();
+        if !(d > 0.0 && d.is_finite()) {
+            return MassPivot {
+                coord: j,
+                share: d / m[(j, j)],
+            };
+        }
+        l[(j, j)] = d.sqrt();
+        for i in j + 1..n {
+            let s = m[(i, j)] - (0..j).map(|k| l[(i, k)] * l[(j, k)]).sum::<f64>();
+            l[(i, j)] = s / l[(j, j)];
+        }
+    }
+    MassPivot {
+        coord: n.saturating_sub(1),
+        share: f64::NAN,
+    }
 }
 
 impl Numeric {
@@ -114,24 +180,7 @@ impl Numeric {
                 return Err(NumericError::NonFinite(name.to_string()));
             }
         }
-        let chol = m.clone().cholesky().ok_or(NumericError::SingularMass)?;
-        // Conditioning guard, scale-aware: each pivot against its own diagonal entry,
-        // `L_ii^2 / M_ii`, the pivots of the equilibrated `D^-1/2 M D^-1/2`: the share of
-        // coordinate i's inertia that the coordinates before it do not already carry.
-        // A body of 1e17 kg beside a wheel of 50 kg is no singular matrix (the old test
-        // compared every pivot with the largest diagonal entry); a coordinate whose
-        // inertia is all coupling, to rounding, is.
-        // Only the diagonal is read: the factor in place, without a copy.
-        let l = chol.l_dirty();
-        // A pivot below the smallest normal number (a mass of 1e-320 kg) has lost its
-        // digits to underflow and its inverse overflows: singular at double precision.
-        let underflow = (0..n).any(|i| l[(i, i)] * l[(i, i)] < f64::MIN_POSITIVE);
-        let piv_min = (0..n)
-            .map(|i| l[(i, i)] * l[(i, i)] / m[(i, i)])
-            .fold(f64::INFINITY, f64::min);
-        if underflow || piv_min.is_nan() || piv_min <= 1e-14 {
-            return Err(NumericError::SingularMass);
-        }
+        let chol = factor_mass(&m).map_err(|_| NumericError::SingularMass)?;
         let nr = d.roads.len();
         let nv = d.vel_inputs.len();
         let na = d.actuators.len();

@@ -236,8 +236,15 @@ fn render_one(out: &mut String, file: &str, source: &str, d: &Diagnostic) {
         None => out.push_str(&format!("{file}: {kind}: {}\n", d.message)),
     }
     for n in &d.notes {
-        out.push_str(&format!("  = note: {n}\n"));
+        out.push_str(&note_line(n));
     }
+}
+
+/// A note as a rendered diagnostic ends with it, `  = note: ...` and a newline: for a
+/// caller that adds a note to a message a lower layer has already rendered (the CLI's
+/// command and `--set` values in force).
+pub fn note_line(note: &str) -> String {
+    format!("  = note: {note}\n")
 }
 
 impl fmt::Display for Diagnostics {

@@ -7,6 +7,7 @@
 use crate::ast::DofKind;
 use crate::diag::{Diagnostic, Diagnostics, Loc};
 use crate::units::Dim;
+use exact::fmt::num;
 use exact::Rational;
 
 /// An expression of parameters with exact rational numbers.
@@ -692,7 +693,8 @@ impl Model {
             match self.param_index(name) {
                 None => diags.push(
                     Diagnostic::global(format!(
-                        "--set {name}={value}: unknown parameter `{name}`; expected one of: {}",
+                        "--set {name}={}: unknown parameter `{name}`; expected one of: {}",
+                        num(*value),
                         self.param_names().join(", ")
                     ))
                     .suggest(name, self.param_names()),
@@ -702,7 +704,8 @@ impl Model {
                         Diagnostic::error(
                             self.params[i].loc,
                             format!(
-                                "--set {name}={value}: `{name}` is derived (`{name} = {}`): expected one of the parameters it is computed from ({})",
+                                "--set {name}={}: `{name}` is derived (`{name} = {}`): expected one of the parameters it is computed from ({})",
+                                num(*value),
                                 expr.show(&self.param_names()),
                                 {
                                     let mut used = Vec::new();
@@ -718,7 +721,8 @@ impl Model {
                     ParamKind::Base { .. } if !value.is_finite() => diags.push(Diagnostic::error(
                         self.params[i].loc,
                         format!(
-                            "--set {name}={value}: expected a finite number ({})",
+                            "--set {name}={}: expected a finite number ({})",
+                            num(*value),
                             self.params[i].unit
                         ),
                     )),
@@ -807,10 +811,11 @@ impl Model {
                     out.push(Diagnostic::warning(
                         e.loc,
                         format!(
-                            "{} `{}`: damping `{}` = {x} is negative: the model is not passive and may be unstable",
+                            "{} `{}`: damping `{}` = {} is negative: the model is not passive and may be unstable",
                             e.kind.keyword(),
                             e.name,
-                            c.show(&names)
+                            c.show(&names),
+                            num(x)
                         ),
                     ));
                 }
@@ -929,8 +934,10 @@ impl Model {
                         diags.push(Diagnostic::error(
                             p.loc,
                             format!(
-                                "parameter `{}` = {x}: expected a finite number ({})",
-                                p.name, p.unit
+                                "parameter `{}` = {}: expected a finite number ({})",
+                                p.name,
+                                num(x),
+                                p.unit
                             ),
                         ));
                     }
@@ -959,8 +966,9 @@ impl Model {
                         diags.push(Diagnostic::error(
                             co.loc,
                             format!(
-                                "the {what} of `{}` is `{shown}` = {x}: expected a positive value",
-                                co.name
+                                "the {what} of `{}` is `{shown}` = {}: expected a positive value",
+                                co.name,
+                                num(x)
                             ),
                         ));
                     }
@@ -970,8 +978,9 @@ impl Model {
                         diags.push(Diagnostic::error(
                             e.loc,
                             format!(
-                                "anti-roll bar `{}`: track width `{shown}` = {x}: expected a non-zero width (m)",
-                                e.name
+                                "anti-roll bar `{}`: track width `{shown}` = {}: expected a non-zero width (m)",
+                                e.name,
+                                num(x)
                             ),
                         ));
                     }
@@ -992,9 +1001,10 @@ impl Model {
                         diags.push(Diagnostic::error(
                             e.loc,
                             format!(
-                                "{} `{}`: stiffness `{shown}` = {x}: expected a non-negative value ({unit}); a negative stiffness makes the model statically unstable",
+                                "{} `{}`: stiffness `{shown}` = {}: expected a non-negative value ({unit}); a negative stiffness makes the model statically unstable",
                                 e.kind.keyword(),
                                 e.name,
+                                num(x),
                             ),
                         ));
                     }
@@ -1002,9 +1012,10 @@ impl Model {
                         diags.push(Diagnostic::error(
                             e.loc,
                             format!(
-                                "{} `{}`: {what} `{shown}` = {x}: expected a finite value",
+                                "{} `{}`: {what} `{shown}` = {}: expected a finite value",
                                 e.kind.keyword(),
                                 e.name,
+                                num(x),
                             ),
                         ));
                     }
@@ -1028,9 +1039,10 @@ impl Model {
                     diags.push(Diagnostic::error(
                         e.loc,
                         format!(
-                            "{} `{}`: {what} `{shown}` = {x}: expected {want}",
+                            "{} `{}`: {what} `{shown}` = {}: expected {want}",
                             e.kind.keyword(),
                             e.name,
+                            num(x),
                         ),
                     ));
                 }
@@ -1039,7 +1051,8 @@ impl Model {
                         diags.push(Diagnostic::error(
                             *at,
                             format!(
-                                "gravity `{shown}` = {x}: expected a positive acceleration (m/s^2)"
+                                "gravity `{shown}` = {}: expected a positive acceleration (m/s^2)",
+                                num(x)
                             ),
                         ));
                     }

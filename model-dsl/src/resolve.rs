@@ -12,6 +12,7 @@ use crate::ast::{self, Attach, BinOp, BodyItem, DofKind, Path, Stmt};
 use crate::diag::{Diagnostic, Loc};
 use crate::model::*;
 use crate::units::Dim;
+use exact::fmt::num;
 use exact::modp::{self, Fp};
 use exact::Rational;
 
@@ -398,7 +399,7 @@ impl Resolver<'_> {
                     if !(v > 0.0 && v.is_finite()) {
                         self.err(
                             e.loc(),
-                            format!("sample time {v}: expected a positive time in s"),
+                            format!("sample time {}: expected a positive time in s", num(v)),
                         );
                     } else {
                         self.m.sample_time = v;
@@ -468,7 +469,7 @@ impl Resolver<'_> {
                     if !(v > 0.0 && v.is_finite()) {
                         self.err(
                             e.loc(),
-                            format!("gravity {v}: expected a positive acceleration in m/s^2 (9.81 on Earth)"),
+                            format!("gravity {}: expected a positive acceleration in m/s^2 (9.81 on Earth)", num(v)),
                         );
                     }
                     self.m.gravity = Some((g, e.loc()));
@@ -497,7 +498,7 @@ impl Resolver<'_> {
                     if !(v >= 0.0 && v.is_finite()) {
                         self.err(
                             gap.loc(),
-                            format!("stop `{}`: gap {v}: expected a gap of zero or more ({unit}) from static equilibrium", name.text),
+                            format!("stop `{}`: gap {}: expected a gap of zero or more ({unit}) from static equilibrium", name.text, num(v)),
                         );
                     }
                 }
@@ -764,14 +765,14 @@ impl Resolver<'_> {
             if w[1].0 <= w[0].0 {
                 self.err(
                     at,
-                    format!("damper `{}`: velocity {} after {}: expected strictly increasing velocities", name.text, w[1].0.to_f64(), w[0].0.to_f64()),
+                    format!("damper `{}`: velocity {} after {}: expected strictly increasing velocities", name.text, num(w[1].0.to_f64()), num(w[0].0.to_f64())),
                 );
                 return None;
             }
             if w[1].1 < w[0].1 {
                 self.err(
                     at,
-                    format!("damper `{}`: the force falls from {} N to {} N: expected a monotone (non-decreasing) table", name.text, w[0].1.to_f64(), w[1].1.to_f64()),
+                    format!("damper `{}`: the force falls from {} N to {} N: expected a monotone (non-decreasing) table", name.text, num(w[0].1.to_f64()), num(w[1].1.to_f64())),
                 );
                 return None;
             }
@@ -797,7 +798,7 @@ impl Resolver<'_> {
         if at_zero != Some(zero) {
             let msg = match at_zero {
                 None => "its velocities do not reach v = 0".to_string(),
-                Some(f) => format!("it gives {} N at v = 0", f.to_f64()),
+                Some(f) => format!("it gives {} N at v = 0", num(f.to_f64())),
             };
             self.err(
                 loc,

@@ -359,7 +359,7 @@ impl fmt::Display for Error {
             Error::Model(d) => f.write_str(d.render().trim_end()),
             Error::Derive(e) => {
                 let file = match e {
-                    codegen::Error::Model(d) => d.file.as_str(),
+                    codegen::Error::Model(d) | codegen::Error::Values(d) => d.file.as_str(),
                     codegen::Error::Derive(file, _) | codegen::Error::Numeric(file, _) => file,
                 };
                 in_file(f, file, &e.to_string())

@@ -509,18 +509,8 @@ pub fn modes(ev: &Vehicle, undamped: bool) -> Result<Modes, ModesError> {
 /// message: `stiffnesses from tyre = 1.5e5 to susp = 1e300 (a ratio of 6.667e294); ...`.
 fn extremes(ev: &Vehicle) -> Option<String> {
     let span = |what: &str, v: Vec<(String, f64)>| {
-        let lo = v.iter().min_by(|a, b| a.1.total_cmp(&b.1))?;
-        let hi = v.iter().max_by(|a, b| a.1.total_cmp(&b.1))?;
-        (lo.1 > 0.0 && hi.1 / lo.1 > 1e3).then(|| {
-            format!(
-                "{what} from `{}` = {} to `{}` = {} (a ratio of {})",
-                lo.0,
-                num(lo.1),
-                hi.0,
-                num(hi.1),
-                num(hi.1 / lo.1)
-            )
-        })
+        let v: Vec<(&str, f64)> = v.iter().map(|(n, x)| (n.as_str(), *x)).collect();
+        exact::fmt::span(what, &v)
     };
     let k: Vec<(String, f64)> = ev
         .elements

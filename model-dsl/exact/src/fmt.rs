@@ -79,9 +79,34 @@ impl fmt::Display for Num {
     }
 }
 
+/// The span of named positive values for a message, when the largest is more than 1e3
+/// times the smallest: `` masses and inertias from `xu` = 50 to `xs` = 1e300 (a ratio of
+/// 2e298) ``. `None` for fewer than two positive values or a narrower span. The one form
+/// of "from ... to ..." in messages (the modes' ill-conditioned message, the mass matrix's).
+pub fn span(what: &str, values: &[(&str, f64)]) -> Option<String> {
+    let pos = values.iter().filter(|v| v.1 > 0.0 && v.1.is_finite());
+    let lo = pos.clone().min_by(|a, b| a.1.total_cmp(&b.1))?;
+    let hi = pos.max_by(|a, b| a.1.total_cmp(&b.1))?;
+    let ratio = hi.1 / lo.1;
+    (ratio > 1e3).then(|| {
+        let ratio = if ratio.is_finite() {
+            format!("a ratio of {}", num(ratio))
+        } else {
+            format!("a ratio above {}, beyond double precision", num(f64::MAX))
+        };
+        format!(
+            "{what} from `{}` = {} to `{}` = {} ({ratio})",
+            lo.0,
+            num(lo.1),
+            hi.0,
+            num(hi.1),
+        )
+    })
+}
+
 #[cfg(test)]
 mod tests {
-    use super::num;
+    use super::{num, span};
 
     #[test]
     fn four_significant_digits_plain_or_scientific() {
@@ -113,6 +138,21 @@ mod tests {
         ] {
             assert_eq!(num(x).to_string(), s, "{x:e}");
         }
+    }
+
+    #[test]
+    fn spans_name_the_extremes() {
+        assert_eq!(
+            span("masses", &[("xu", 50.0), ("xs", 1e300), ("z", 0.0)]).as_deref(),
+            Some("masses from `xu` = 50 to `xs` = 1e300 (a ratio of 2e298)")
+        );
+        // A ratio beyond f64 prints as such, not as a 325-digit number.
+        assert_eq!(
+            span("masses", &[("xs", 5e-324), ("xu", 50.0)]).as_deref(),
+            Some("masses from `xs` = 4.941e-324 to `xu` = 50 (a ratio above 1.798e308, beyond double precision)")
+        );
+        assert_eq!(span("masses", &[("a", 1.0), ("b", 999.0)]), None);
+        assert_eq!(span("masses", &[("a", 1.0)]), None);
     }
 
     #[test]
