@@ -99,7 +99,7 @@ pub enum LtiError {
         expected: Vec<String>,
     },
     /// A time step or horizon that is not a positive finite number.
-    #[error("time step or duration {0}: expected a positive finite number of seconds")]
+    #[error("time step or duration {v0}: expected a positive finite number of seconds", v0 = num(*.0))]
     BadStep(f64),
     /// A computed number is not finite.
     #[error("{0} is not finite")]

@@ -41,6 +41,8 @@
 //! [`System::begin_piece`] tells the system the open interval it is being evaluated on,
 //! so that stage evaluations at a piece's end read the input's left limit.
 
+use exact::fmt::num;
+
 /// A right-hand side with switching functions.
 pub trait System {
     /// Number of states.
@@ -206,7 +208,7 @@ pub enum OdeError {
     #[error("bad integration settings: {0}")]
     Settings(String),
     /// The step size fell below the resolution of `t`.
-    #[error("step size {h:e} s too small at t = {t} s (a singularity, or tolerances the arithmetic cannot meet)")]
+    #[error("step size {h_n} s too small at t = {t_n} s (a singularity, or tolerances the arithmetic cannot meet)", h_n = num(*.h), t_n = num(*.t))]
     StepTooSmall {
         /// Time, s.
         t: f64,
@@ -214,7 +216,7 @@ pub enum OdeError {
         h: f64,
     },
     /// More steps than [`Options::max_steps`].
-    #[error("more than {max} steps before t = {t} s")]
+    #[error("more than {max} steps before t = {t_n} s", t_n = num(*.t))]
     TooManySteps {
         /// Time reached, s.
         t: f64,
@@ -222,7 +224,7 @@ pub enum OdeError {
         max: usize,
     },
     /// The state is not finite.
-    #[error("the state is not finite at t = {0} s")]
+    #[error("the state is not finite at t = {v0} s", v0 = num(*.0))]
     NonFinite(f64),
 }
 

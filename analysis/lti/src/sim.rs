@@ -17,6 +17,7 @@
 //! A model with an eigenvalue in the right half plane is an error, never a response
 //! growing to infinity; a response that is not finite is an error too.
 
+use exact::fmt::num;
 use std::sync::{Arc, Mutex};
 
 use nalgebra::DMatrix;
@@ -58,13 +59,13 @@ pub enum SimError {
     #[error("--method {0}: expected zoh, foh or rk4")]
     Method(String),
     /// A time step that is not positive and finite, s.
-    #[error("--dt {0}: expected a positive time step (s)")]
+    #[error("--dt {v0}: expected a positive time step (s)", v0 = num(*.0))]
     Step(f64),
     /// A duration that is not positive and finite, s.
-    #[error("--duration {0}: expected a positive duration (s)")]
+    #[error("--duration {v0}: expected a positive duration (s)", v0 = num(*.0))]
     Duration(f64),
     /// More values than a run may store.
-    #[error("--duration {duration} --dt {dt}: {steps} steps of {outputs} outputs; expected at most {max} values in all")]
+    #[error("--duration {duration_n} --dt {dt_n}: {steps_n} steps of {outputs} outputs; expected at most {max} values in all", duration_n = num(*.duration), dt_n = num(*.dt), steps_n = num(*.steps))]
     TooManyValues {
         /// The duration, s.
         duration: f64,
@@ -78,7 +79,7 @@ pub enum SimError {
         max: usize,
     },
     /// A road run of no step or too many, refused before the road is realised.
-    #[error("--duration {duration} --dt {dt}: {steps} steps; expected at least one and at most {max} steps")]
+    #[error("--duration {duration_n} --dt {dt_n}: {steps_n} steps; expected at least one and at most {max} steps", duration_n = num(*.duration), dt_n = num(*.dt), steps_n = num(*.steps))]
     Steps {
         /// The duration, s.
         duration: f64,
@@ -90,7 +91,7 @@ pub enum SimError {
         max: usize,
     },
     /// Road heights asked for on a grid that is not positive or too long.
-    #[error("--duration {duration} --dt {dt}: expected positive values and at most {max} samples")]
+    #[error("--duration {duration_n} --dt {dt_n}: expected positive values and at most {max} samples", duration_n = num(*.duration), dt_n = num(*.dt))]
     Samples {
         /// The duration, s.
         duration: f64,
@@ -100,10 +101,10 @@ pub enum SimError {
         max: usize,
     },
     /// A speed that is not positive and finite, m/s.
-    #[error("--speed {0}: expected a positive speed (m/s)")]
+    #[error("--speed {v0}: expected a positive speed (m/s)", v0 = num(*.0))]
     Speed(f64),
     /// The response overflowed at a time, s.
-    #[error("the response is not finite at t = {0} s; expected a stable model and a finite road")]
+    #[error("the response is not finite at t = {v0} s; expected a stable model and a finite road", v0 = num(*.0))]
     NonFiniteAt(f64),
     /// The response overflowed.
     #[error("the response is not finite; expected a stable model and a finite road")]

@@ -305,7 +305,7 @@ pub enum StepError {
     #[error(transparent)]
     Lti(#[from] LtiError),
     /// A step height that is zero or not finite.
-    #[error("--amplitude {0}: expected a finite non-zero step height")]
+    #[error("--amplitude {v0}: expected a finite non-zero step height", v0 = num(*.0))]
     Amplitude(f64),
     /// Rise limits or settling threshold out of range.
     #[error("expected rise limits 0 <= lo < hi <= 1 and a settling threshold in (0, 1)")]

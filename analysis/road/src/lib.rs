@@ -77,6 +77,7 @@
 //! longitudinal position `x_i` sees it delayed by `(x_front - x_i)/v`, i.e. `z(v t - d_i)`
 //! with `d_i = x_front - x_i` (the wheelbase for the rear axle of a car).
 
+use exact::fmt::num;
 use std::path::{Path, PathBuf};
 
 /// Mean `Gd(n0)` of the ISO 8608 classes A..H, m^3 (`n0 = 0.1` cycle/m).
@@ -117,7 +118,7 @@ pub enum RoadError {
         source: std::io::Error,
     },
     /// A profile whose `x` does not increase.
-    #[error("{}:{line}:1: x = {x} does not increase; expected strictly increasing x", path.display())]
+    #[error("{}:{line}:1: x = {x_n} does not increase; expected strictly increasing x", path.display(), x_n = num(*.x))]
     NotIncreasing {
         /// The file.
         path: PathBuf,
@@ -173,7 +174,7 @@ pub enum RoadError {
     #[error("{}: expected at least two points `x,z`", .0.display())]
     TooFewPoints(PathBuf),
     /// A random road sampled too coarsely for its band.
-    #[error("road `{spec}`: sampling step {dx} m has Nyquist {nyquist} cycle/m, below the band start {nmin} cycle/m; expected a finer step")]
+    #[error("road `{spec}`: sampling step {dx_n} m has Nyquist {nyquist_n} cycle/m, below the band start {nmin_n} cycle/m; expected a finer step", dx_n = num(*.dx), nyquist_n = num(*.nyquist), nmin_n = num(*.nmin))]
     Coarse {
         /// The spec.
         spec: String,
@@ -185,13 +186,13 @@ pub enum RoadError {
         nmin: f64,
     },
     /// A bad `--dx`.
-    #[error("--dx {0}: expected a positive step (m)")]
+    #[error("--dx {v0}: expected a positive step (m)", v0 = num(*.0))]
     Dx(f64),
     /// A bad `--length`.
-    #[error("--length {0}: expected a positive length (m)")]
+    #[error("--length {v0}: expected a positive length (m)", v0 = num(*.0))]
     Length(f64),
     /// Too many profile points, refused before any is computed.
-    #[error("--length {length} --dx {dx}: {} points; expected at most 2e7", count_text(*count))]
+    #[error("--length {length_n} --dx {dx_n}: {} points; expected at most 2e7", count_text(*count), length_n = num(*.length), dx_n = num(*.dx))]
     TooManyPoints {
         /// Length, m.
         length: f64,
@@ -202,7 +203,7 @@ pub enum RoadError {
     },
     /// A random road realised over so long a run that its harmonics would not fit in
     /// memory, refused before any is drawn.
-    #[error("road `{spec}`: {count} harmonics over {length} m; expected at most {max} (a shorter run, or a narrower band)")]
+    #[error("road `{spec}`: {count_n} harmonics over {length_n} m; expected at most {max} (a shorter run, or a narrower band)", count_n = num(*.count), length_n = num(*.length))]
     TooManyHarmonics {
         /// The spec.
         spec: String,
@@ -263,7 +264,7 @@ pub enum SpecProblem {
         example: String,
     },
     /// A value that must be positive.
-    #[error("`{key}={value}`: expected a positive number")]
+    #[error("`{key}={value_n}`: expected a positive number", value_n = num(*.value))]
     NotPositive {
         /// The key.
         key: String,
@@ -288,7 +289,7 @@ pub enum SpecProblem {
     #[error("n={0}: expected a whole number of bumps up to 10000")]
     Count(f64),
     /// Bumps that overlap.
-    #[error("spacing={spacing} is shorter than the bump length l={l}; expected spacing >= l")]
+    #[error("spacing={spacing_n} is shorter than the bump length l={l_n}; expected spacing >= l", spacing_n = num(*.spacing), l_n = num(*.l))]
     Spacing {
         /// Spacing, m.
         spacing: f64,
@@ -299,7 +300,7 @@ pub enum SpecProblem {
     #[error("class `{0}`: expected one letter A to H (e.g. iso8608:C)")]
     Class(String),
     /// An empty wavenumber band.
-    #[error("nmin={nmin} >= nmax={nmax}: expected nmin < nmax (cycle/m)")]
+    #[error("nmin={nmin_n} >= nmax={nmax_n}: expected nmin < nmax (cycle/m)", nmin_n = num(*.nmin), nmax_n = num(*.nmax))]
     Band {
         /// Band start, cycle/m.
         nmin: f64,

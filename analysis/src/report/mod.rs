@@ -115,7 +115,7 @@ impl ReportOptions {
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
     /// `--dt` out of range.
-    #[error("time step {0}: expected 0 < dt <= 0.01 s")]
+    #[error("time step {v0}: expected 0 < dt <= 0.01 s", v0 = exact::fmt::num(*.0))]
     Dt(f64),
     /// A model file or its parameter values are bad (rendered with their places).
     #[error("{}", .0.render())]

@@ -100,7 +100,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         }),
     };
     let c = comfort::comfort(&car, &spec, &opt)
-        .map_err(|e| Failure::input(crate::common::in_file(&ev.model.file, &e.to_string())))?;
+        .map_err(|e| crate::common::refused(&ev.model.file, &e.to_string(), &ctx.in_force()))?;
     if let Some(path) = &a.plot {
         analysis::figures::psd_plot(&c, path, a.force).map_err(|e| Failure::input(e.message))?;
     }

@@ -120,7 +120,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             ));
         }
         let r = frf::frf(&car, &a.input, &a.output, &grid)
-            .map_err(|e| Failure::input(crate::common::in_file(&ev.model.file, &e.to_string())))?;
+            .map_err(|e| crate::common::refused(&ev.model.file, &e.to_string(), &ctx.in_force()))?;
         title = format!("{}: {} -> {}", ev.model.name, r.input, r.output);
         curves.push((label, r));
     }

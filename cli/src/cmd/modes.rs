@@ -33,7 +33,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
     crate::common::note_linearised(&ev.model, "modes", ctx);
     let md = analysis::modes::modes(&Vehicle::from_evaluated(&ev), a.undamped)
-        .map_err(|e| Failure::input(crate::common::in_file(&ev.model.file, &e.to_string())))?;
+        .map_err(|e| crate::common::refused(&ev.model.file, &e.to_string(), &ctx.in_force()))?;
     Ok(match a.format {
         Format::Text => md.to_text(),
         Format::Json => {

@@ -135,6 +135,8 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
     let file = ev.model.file.clone();
     let fail = |e: String| Failure::input(crate::common::in_file(&file, &e));
+    let in_force = ctx.in_force();
+    let refused = |e: String| crate::common::refused(&file, &e, &in_force);
     let road = analysis::road::parse(&a.road).map_err(|e| fail(e.to_string()))?;
     crate::common::warn_road_placement(&ev.model, ctx);
     let lti = <analysis::lti::Lti as analysis::FromEvaluated>::from_evaluated(&ev);
@@ -188,7 +190,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         };
         let nr =
             analysis::nonlinear::simulate_road(&ev.model, values, &plant, &road, &outs, &run, m)
-                .map_err(|e| fail(e.to_string()))?;
+                .map_err(|e| refused(e.to_string()))?;
         if nonlinear {
             summary = Some(nr.summary);
         }
@@ -201,7 +203,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             &outs,
             &run,
         )
-        .map_err(|e| fail(e.to_string()))?
+        .map_err(|e| refused(e.to_string()))?
     };
     if let Some(p) = &a.plot {
         let heights = analysis::sim::road_heights(

@@ -43,6 +43,8 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
     let file = ev.model.file.clone();
     let fail = |e: String| Failure::input(crate::common::in_file(&file, &e));
+    let in_force = ctx.in_force();
+    let refused = |e: String| crate::common::refused(&file, &e, &in_force);
     let lti = Lti::from_evaluated(&ev);
     let input = match &a.input {
         Some(n) => lti
@@ -69,9 +71,9 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         let plant = analysis::nonlinear::Plant::from_evaluated(&ev, &lti)
             .map_err(|e| fail(e.to_string()))?;
         analysis::nlstep::step_metrics(&plant, &lti, input, output, &o)
-            .map_err(|e| fail(e.to_string()))?
+            .map_err(|e| refused(e.to_string()))?
     } else {
-        analysis::stepinfo::stepinfo(&lti, input, output, &o).map_err(|e| fail(e.to_string()))?
+        analysis::stepinfo::stepinfo(&lti, input, output, &o).map_err(|e| refused(e.to_string()))?
     };
     Ok(match a.format {
         Format::Text => analysis::present::stepinfo_text(

@@ -493,9 +493,9 @@ fn cli_cases(dir: &Path) -> Vec<Case> {
         Case::new(
             "set_overflow",
             &["derive", qcm, "--set", "kt=1e999"],
-            Expect::Input,
+            Expect::Usage,
         )
-        .contains("finite"),
+        .contains("`1e999` overflows"),
     );
     v.push(
         Case::new(
