@@ -2254,12 +2254,18 @@ mod tests {
     fn sizes_are_refused_before_anything_is_allocated() {
         let spec = parse("step:0.1").unwrap();
         for (length, dx, want) in [
-            (1e19, 0.05, "--length 10000000000000000000 --dx 0.05: 200000000000000000001 points; expected at most 2e7"),
+            (
+                1e19,
+                0.05,
+                "--length 1e19 --dx 0.05: 200000000000000000001 points; expected at most 2e7",
+            ),
             (1e12, 1e-6, "1000000000000000001 points"),
             (1.0, 1e-300, "more than 1e36 points"),
             (2e7 * 0.05, 0.05, "20000001 points"),
         ] {
-            let e = profile_points(&spec, length, dx, 1).unwrap_err().to_string();
+            let e = profile_points(&spec, length, dx, 1)
+                .unwrap_err()
+                .to_string();
             assert!(e.contains(want), "{length} {dx}: {e}");
         }
         // A random road over a run of 1e9 s at 20 m/s: counted, not drawn.
