@@ -199,6 +199,13 @@ impl Numeric {
         rhs.view_mut((0, 2 * n + nr + nv), (n, na)).copy_from(&e);
         // Solved in place (what `solve` does on a copy).
         chol.solve_mut(&mut rhs);
+        // A factorable M whose inverse times K overflows (a mass of 2.2e-308 kg beside a
+        // spring of 21000 N/m): refused, never returned as an infinite state matrix.
+        if rhs.iter().any(|v| !v.is_finite()) {
+            return Err(NumericError::NonFinite(
+                "the state matrix A (M^-1 K, M^-1 C and the input columns)".into(),
+            ));
+        }
         let sol = rhs;
         let mut a = DMatrix::<f64>::zeros(2 * n, 2 * n);
         let mut b = DMatrix::<f64>::zeros(2 * n, ni);

@@ -73,7 +73,7 @@ fn sizes_are_refused_before_they_are_allocated() {
     refused(
         &["road", "step:0.1", "--length", "1e19"],
         1,
-        "error: --length 10000000000000000000 --dx 0.05: 200000000000000000001 points; expected at most 2e7",
+        "error: --length 1e19 --dx 0.05: 200000000000000000001 points; expected at most 2e7",
     );
     // The random road was realised over the whole run (5.6e10 harmonics) before the
     // step limit was checked.
@@ -90,7 +90,7 @@ fn sizes_are_refused_before_they_are_allocated() {
                 "0.002",
             ],
             1,
-            "--duration 1000000000 --dt 0.002: 500000000000 steps; expected at least one and at most 50000000 steps",
+            "--duration 1e9 --dt 0.002: 5e11 steps; expected at least one and at most 50000000 steps",
         );
     }
     // The frequency grid was allocated before its bound was checked.
