@@ -199,13 +199,6 @@ impl Numeric {
         rhs.view_mut((0, 2 * n + nr + nv), (n, na)).copy_from(&e);
         // Solved in place (what `solve` does on a copy).
         chol.solve_mut(&mut rhs);
-        // A factorable M whose inverse times K overflows (a mass of 2.2e-308 kg beside a
-        // spring of 21000 N/m): refused, never returned as an infinite state matrix.
-        if rhs.iter().any(|v| !v.is_finite()) {
-            return Err(NumericError::NonFinite(
-                "the state matrix A (M^-1 K, M^-1 C and the input columns)".into(),
-            ));
-        }
         let sol = rhs;
         // A positive mass far below the stiffnesses (1e-308 kg on a spring of 21 kN/m)
         // factors, but `M^-1 K` overflows.
