@@ -70,9 +70,21 @@
 //! velocity under every road input from [`Placement::at`]. Its edges (a step, the start
 //! and end of each bump, per wheel with its wheelbase delay, [`Profile::breakpoints`](crate::road::Profile::breakpoints)) are
 //! hard breakpoints: no step crosses one, and a stage at a piece's end reads the
-//! left limit of the road (the piece's own formula). A jump of a road whose velocity is an
-//! input (tyre damping) moves the state by `B_v dh` at the edge, as the linear path does
-//! ([`Lti::eliminate_velocity_inputs`]).
+//! left limit of the road (the piece's own formula).
+//!
+//! # Road edges
+//! A jump `dh` of a road whose velocity is an input (a damper or a damped tyre touches
+//! it) is the limit of ever steeper ramps, and it moves the velocities at once by the
+//! impulse that each element's law allows (derived in `sprung_laws`, "Road edges"):
+//! `B_v dh` of the linear part (the linearisation's damping, as the linear path does,
+//! [`Lti::eliminate_velocity_inputs`]) plus, for every nonlinear element, `w_e`
+//! times [`Law::correction_impulse`] of `s_e = cdu_e . dh` (its compression's change
+//! through the road velocities). Through a damped tyre that lifts off, a step up pushes
+//! with `d s` and a step down pulls with nothing (the linear `B_v dh` alone would pull
+//! the wheel down through a tyre carrying 0 N); an asymmetric damper gives the
+//! coefficient of the branch the edge drives; a table its end slope. A start from rest on
+//! a raised road is the same edge at `t = 0`. A kink of the road (its slope jumps, its
+//! height does not) is a breakpoint only: `dh = 0`, no jump.
 //!
 //! # Methods
 //! [`NlMethod::Dopri`] (the default, `--method dopri`): adaptive Dormand–Prince 5(4)
@@ -557,6 +569,9 @@ pub struct Plant {
     velocity_of: Vec<Option<usize>>,
     /// `B_v` columns by source input: the state jump per unit jump of the source.
     jump: Vec<(usize, Vec<f64>)>,
+    /// Per group whose rate reads a road velocity: the group and its rate's terms
+    /// `(source index, coefficient)`, `s = sum coefficient dh[source]` at an edge.
+    edge: Vec<(usize, Vec<(usize, f64)>)>,
     /// Output names and units (those of the [`Lti`]).
     pub outputs: Vec<String>,
     /// Output units.
@@ -800,6 +815,22 @@ impl Plant {
             .enumerate()
             .filter_map(|(j, v)| v.map(|src| (src, lti.b.column(j).iter().copied().collect())))
             .collect();
+        let edge = groups
+            .iter()
+            .enumerate()
+            .filter_map(|(gi, g)| {
+                let terms: Vec<(usize, f64)> = g
+                    .cdu
+                    .pairs
+                    .iter()
+                    .filter_map(|&(j, c)| {
+                        let src = lti.velocity_of[j]?;
+                        sources.iter().position(|&s| s == src).map(|k| (k, c))
+                    })
+                    .collect();
+                (!terms.is_empty()).then_some((gi, terms))
+            })
+            .collect();
         let y0 = if y0.is_empty() { vec![0.0; p] } else { y0 };
         // The load of a lift-off tyre (its static load plus its force, the whole
         // correction) is `max(0, ...)` exactly; in the air its terms cancel to rounding,
@@ -825,6 +856,7 @@ impl Plant {
             switches: sw,
             velocity_of: lti.velocity_of.clone(),
             jump,
+            edge,
             outputs: lti.outputs.clone(),
             output_units: lti.output_units.clone(),
             sources,
@@ -1059,6 +1091,40 @@ impl Plant {
             };
         }
     }
+
+    /// The state jump at a road edge where the sources jump by `dh` (right limit minus
+    /// left limit, one per source): `B_v dh` plus each nonlinear element's
+    /// [`Law::correction_impulse`] along its weights (see "Road edges" above).
+    pub fn edge_jump(&self, dh: &[f64], x: &mut [f64]) {
+        for (src, col) in &self.jump {
+            if let Some(k) = self.sources.iter().position(|s| s == src) {
+                let h = dh.get(k).copied().unwrap_or(0.0);
+                if h != 0.0 {
+                    for (xi, bi) in x.iter_mut().zip(col) {
+                        *xi += bi * h;
+                    }
+                }
+            }
+        }
+        for (gi, terms) in &self.edge {
+            let s: f64 = terms
+                .iter()
+                .map(|&(k, c)| c * dh.get(k).copied().unwrap_or(0.0))
+                .sum();
+            if s == 0.0 {
+                continue;
+            }
+            let g = &self.groups[*gi];
+            let p: f64 = g
+                .members
+                .iter()
+                .map(|&e| self.elements[e].law.correction_impulse(s))
+                .sum();
+            if p != 0.0 {
+                g.w.axpy(p, x);
+            }
+        }
+    }
 }
 
 /// Half-width of the band at a piece's ends inside which inputs are read at the band's
@@ -1248,22 +1314,26 @@ impl System for Driven<'_> {
         if p.jump.is_empty() {
             return;
         }
-        // The jump of each source across t: right limit minus left limit.
+        // The jump of each source across t: right limit minus left limit (each read
+        // EDGE away and carried to t along its rate). At a kink the two limits agree to
+        // rounding of the height: a difference within that is no jump.
         let m = p.sources.len();
         let (mut v0, mut r0) = (vec![0.0; m], vec![0.0; m]);
         let (mut v1, mut r1) = (vec![0.0; m], vec![0.0; m]);
         self.inp.raw(t - EDGE, &mut v0, &mut r0);
         self.inp.raw(t + EDGE, &mut v1, &mut r1);
-        for (src, col) in &p.jump {
-            if let Some(k) = p.sources.iter().position(|s| s == src) {
-                let dh = (v1[k] - EDGE * r1[k]) - (v0[k] + EDGE * r0[k]);
-                if dh != 0.0 {
-                    for (xi, bi) in x.iter_mut().zip(col) {
-                        *xi += bi * dh;
-                    }
+        let dh: Vec<f64> = (0..m)
+            .map(|k| {
+                let (a, b) = (v0[k] + EDGE * r0[k], v1[k] - EDGE * r1[k]);
+                let round = 8.0 * f64::EPSILON * (v0[k].abs() + v1[k].abs());
+                if (b - a).abs() <= round {
+                    0.0
+                } else {
+                    b - a
                 }
-            }
-        }
+            })
+            .collect();
+        p.edge_jump(&dh, x);
     }
 }
 
@@ -1689,18 +1759,12 @@ fn run_src(
             fold: plant.folded(),
         }),
     };
-    // From rest: x = B_v u(0+) (the impulse of a road that starts raised).
+    // From rest: the edge from a flat road to u(0+) (a road that starts raised).
     let mut x = vec![0.0; plant.n];
     {
         let (mut v, mut r) = (vec![0.0; m], vec![0.0; m]);
         inp.raw(0.0, &mut v, &mut r);
-        for (src, col) in &plant.jump {
-            if let Some(k) = plant.sources.iter().position(|s| s == src) {
-                for (xi, bi) in x.iter_mut().zip(col) {
-                    *xi += bi * v[k];
-                }
-            }
-        }
+        plant.edge_jump(&v, &mut x);
     }
     let mut obs = Collect::new(&inp, cuts.clone(), t_end, dt, steps, outputs, extremes);
     let mut ws = ode::Workspace::default();
@@ -1923,6 +1987,145 @@ mod tests {
                 slope: 0.5 * (5000.0 + 2000.0),
             },
         ]
+    }
+
+    /// A quarter car as numbers (500 kg on 50 kg) on a damped tyre that lifts off:
+    /// state `[xs, xu, xs', xu']`, inputs `[y, y']`.
+    fn damped_quarter_car(ct: f64) -> Plant {
+        let (ms, mu, ks, cs, kt) = (500.0, 50.0, 2e4, 2e3, 2e5);
+        let a = DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                0.0,
+                0.0,
+                1.0,
+                0.0, //
+                0.0,
+                0.0,
+                0.0,
+                1.0, //
+                -ks / ms,
+                ks / ms,
+                -cs / ms,
+                cs / ms, //
+                ks / mu,
+                -(ks + kt) / mu,
+                cs / mu,
+                -(cs + ct) / mu,
+            ],
+        );
+        let b = DMatrix::from_row_slice(4, 2, &[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, kt / mu, ct / mu]);
+        let mut lti = Lti::new(a, b, DMatrix::identity(4, 4), DMatrix::zeros(4, 2)).unwrap();
+        lti.velocity_of = vec![None, Some(0)];
+        let tyre = ElementData {
+            name: "tyre".into(),
+            law: Law::LiftOff {
+                ft0: (ms + mu) * 9.81,
+                k: kt,
+                d: ct,
+            },
+            cx: vec![0.0, -1.0, 0.0, 0.0],
+            cu: vec![1.0, 0.0],
+            cdx: vec![0.0, 0.0, 0.0, -1.0],
+            cdu: vec![0.0, 1.0],
+            w: vec![0.0, 0.0, 0.0, 1.0 / mu],
+            dy: vec![0.0; 4],
+        };
+        Plant::new(&lti, vec![tyre], vec![]).unwrap()
+    }
+
+    /// By hand: a 0.05 m step under the damped tyre (300 N s/m on 50 kg) moves the
+    /// wheel up at 0.3 m/s (the push `ct dh / mu`, the linear jump), and a step down
+    /// moves nothing (the linear jump would pull it down at 0.3 m/s through a tyre
+    /// carrying 0 N). Positions never jump.
+    #[test]
+    fn a_road_edge_through_a_lift_off_tyre_pushes_and_never_pulls() {
+        let p = damped_quarter_car(300.0);
+        let mut x = vec![0.0; 4];
+        p.edge_jump(&[0.05], &mut x);
+        assert_eq!(&x[..3], &[0.0, 0.0, 0.0]);
+        assert!((x[3] - 0.3).abs() < 1e-15, "{x:?}");
+        let mut x = vec![0.0; 4];
+        p.edge_jump(&[-0.05], &mut x);
+        assert!(x.iter().all(|v| v.abs() < 1e-15), "{x:?}");
+        // From any state: the jump adds to the velocities only, and a kink (no height
+        // jump) adds nothing.
+        let mut x = vec![0.01, -0.02, 0.5, -1.5];
+        p.edge_jump(&[0.0], &mut x);
+        assert_eq!(x, vec![0.01, -0.02, 0.5, -1.5]);
+    }
+
+    /// The step is the limit of ramps: runs over ramps of 1e-3, 1e-4 and 1e-5 s
+    /// converge to the run over the step. Down by 0.05 m the tyre leaves the road at the
+    /// ramp's first instant (its damper's pull outweighs the static load) and the wheel
+    /// flies free over the whole ramp: every ramp is the step to the integrator's
+    /// tolerance, and the wheel falls from rest (the linear jump would have thrown it down
+    /// at 0.3 m/s). Up by 0.05 m the ramps approach the step's push as the ramp shortens.
+    #[test]
+    fn ramps_converge_to_the_step_through_a_lift_off_tyre() {
+        let p = damped_quarter_car(300.0);
+        let t0 = 0.01;
+        let run = |dh: f64, tau: f64| {
+            let road = move |t: f64, v: &mut [f64], r: &mut [f64]| {
+                let f = if tau > 0.0 {
+                    ((t - t0) / tau).clamp(0.0, 1.0)
+                } else if t >= t0 {
+                    1.0
+                } else {
+                    0.0
+                };
+                v[0] = dh * f;
+                r[0] = if tau > 0.0 && t >= t0 && t < t0 + tau {
+                    dh / tau
+                } else {
+                    0.0
+                };
+            };
+            let breaks = if tau > 0.0 {
+                vec![t0, t0 + tau]
+            } else {
+                vec![t0]
+            };
+            let m = NlMethod::Dopri {
+                rtol: 1e-10,
+                atol: 1e-13,
+            };
+            simulate(&p, &road, &breaks, &[0, 1], 1e-3, 0.3, m).unwrap()
+        };
+        for dh in [-0.05, 0.05] {
+            let step = run(dh, 0.0);
+            let peak = step.response.y[1]
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()));
+            let err = |r: &NlResponse| {
+                r.response.y[1]
+                    .iter()
+                    .zip(&step.response.y[1])
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+                    / peak
+            };
+            let errs: Vec<f64> = [1e-3, 1e-4, 1e-5]
+                .iter()
+                .map(|&tau| err(&run(dh, tau)))
+                .collect();
+            eprintln!("step {dh}: ramp errors relative to the wheel's peak {errs:?}");
+            if dh < 0.0 {
+                assert!(errs.iter().all(|e| *e < 1e-8), "{errs:?}");
+                // 1 ms after the edge the wheel has fallen from rest under its static
+                // load, 108 m/s^2: 54 um (thrown down at 0.3 m/s it would be 0.35 mm).
+                let xu = step.response.y[1][11];
+                assert!(xu < 0.0 && xu > -1e-4, "{xu}");
+                let first = step.summary.elements[0].intervals[0];
+                assert!((first.0 - t0).abs() < 1e-9, "{first:?}");
+            } else {
+                assert!(
+                    errs[0] > 5.0 * errs[1] && errs[1] > 5.0 * errs[2],
+                    "{errs:?}"
+                );
+                assert!(errs[2] < 1e-3, "{errs:?}");
+            }
+        }
     }
 
     #[test]

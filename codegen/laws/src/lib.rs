@@ -23,6 +23,58 @@
 //! let t = Law::LiftOff { ft0: 5000.0, k: 2e5, d: 0.0 };
 //! assert_eq!(t.force(-0.03, 0.0), -5000.0);
 //! ```
+//!
+//! # Road edges: the impulse of a step
+//! A road that steps by `dh` at an instant (a kerb, a pothole's or a cleat's edge) is
+//! the limit of ever steeper ramps: a ramp of duration `tau` moves the road at `dh / tau`.
+//! Over it an element whose stretch runs to that road has the rate `c' = s / tau +
+//! O(1)`, with `s = (dc/dy) dh` the change of its compression through the road (the
+//! masses' velocities stay bounded and their positions move by `O(tau)`), while `c`
+//! stays bounded. The impulse of its force is `P = lim_{tau -> 0} integral_0^tau F(c(t),
+//! c'(t)) dt`. A term of `F` bounded in `c'` gives `O(tau)`, so only the growth of the
+//! law at an infinite rate survives: `P = lim_{r -> +-inf} tau F(c, s / tau)`, the law's
+//! slope at infinity in the direction the edge drives it, times `s`
+//! ([`Law::impulse`]):
+//!
+//! - a linear damper (or the damping of a tyre without `liftoff`): `d s`;
+//! - [`Law::LiftOff`], `max(0, ft0 + k c + d c') - ft0`: `tau max(0, ft0 + k c + d (s /
+//!   tau + O(1))) -> max(0, d s)`. A push (`s > 0`, a step up) gives `d s`, a pull (`s <
+//!   0`, a step down) gives nothing: the argument goes to minus infinity, the tyre
+//!   carries 0 N over the whole edge, and the linear `d s` would be a pull that a tyre
+//!   off the road cannot give. The contact of this law is the sign of the whole argument
+//!   (spring plus damper), not a geometric gap: over a steep enough ramp `d s / tau`
+//!   outweighs any bounded `ft0 + k c`, so the sign over the whole edge is that of `d s`,
+//!   and contact neither opens nor closes inside the edge in the limit. A step up under
+//!   a wheel in the air therefore pushes it with the full `d s` (a law with a geometric
+//!   contact would give `d max(0, s - gap)`; this one is not that law). After the edge
+//!   the contact is read afresh at the new compression and velocity: a step up too small
+//!   to close a gap pushes, then leaves the wheel in the air again;
+//! - [`Law::Stop`]: its force does not depend on `c'`: `0`;
+//! - [`Law::Bilinear`]: the coefficient of the branch the edge drives: `comp s` for `s >
+//!   0`, `reb s` for `s < 0`;
+//! - [`Law::Table`], extended linearly past its ends: beyond the last knot `F = f_n +
+//!   m_+ (c' - v_n)`, so `tau F(s / tau) -> m_+ s` for `s > 0` (the last segment's
+//!   slope) and `m_- s` for `s < 0` (the first segment's); a table whose end is flat
+//!   gives no impulse.
+//!
+//! The language has no element in series with another (each joins two points), and its
+//! stops are undamped, so these are all the cases. The linear part of a model (`C` and
+//! the road-velocity columns `B_v` of its state space) already holds `d_lin s`, the
+//! impulse of the linearisation; what a nonlinear element adds at an edge is
+//! [`Law::correction_impulse`], `P - d_lin s`, along the same weights as its
+//! correction. The masses' velocities jump by `M^-1 J^T P`; positions do not jump.
+//! A slope jump of the road (a kink: `y'` jumps, `y` does not) has `s = 0` and moves
+//! nothing.
+//!
+//! ```
+//! use sprung_laws::Law;
+//! // A damped tyre that lifts off: a 0.05 m step up pushes with 300 * 0.05 N s,
+//! // a step down pulls nothing (the linearisation would pull with -15 N s).
+//! let t = Law::LiftOff { ft0: 5000.0, k: 2e5, d: 300.0 };
+//! assert_eq!(t.impulse(0.05), 15.0);
+//! assert_eq!(t.impulse(-0.05), 0.0);
+//! assert_eq!(t.correction_impulse(-0.05), 15.0);
+//! ```
 
 /// A nonlinear force law at parameter values, along an element's compression `c`
 /// (positive when its ends close; `cd` is `c'`). Every force is the deviation from
@@ -119,6 +171,35 @@ impl Law {
         }
     }
 
+    /// The impulse (N s, or N m s) of the force over a road edge that changes the
+    /// compression by `s` through the element's rate, in the limit of a ramp of vanishing
+    /// duration: `lim_{tau -> 0} tau F(c, s / tau)` (see the crate docs, "Road edges"):
+    /// `max(0, d s)` for a lift-off tyre, `0` for a stop, `comp s` or `reb s` for an
+    /// asymmetric damper, the end slope times `s` for a table.
+    #[must_use]
+    pub fn impulse(&self, s: f64) -> f64 {
+        match self {
+            Law::LiftOff { d, .. } => (d * s).max(0.0),
+            Law::Stop { .. } => 0.0,
+            Law::Bilinear { .. } => self.force(0.0, s),
+            Law::Table { v, f, .. } => {
+                let n = v.len().min(f.len());
+                if n < 2 || s == 0.0 {
+                    return 0.0;
+                }
+                let (a, b) = if s > 0.0 { (n - 2, n - 1) } else { (0, 1) };
+                s * (f[b] - f[a]) / (v[b] - v[a])
+            }
+        }
+    }
+
+    /// [`Law::impulse`] minus the impulse `d_lin s` of the linearisation (which the
+    /// linear part of a model applies): what the element adds to a road edge's jump.
+    #[must_use]
+    pub fn correction_impulse(&self, s: f64) -> f64 {
+        self.impulse(s) - self.linear().1 * s
+    }
+
     /// Switching functions: each changes sign where the force has a kink (contact,
     /// a stop's gap, a damper's change of branch, a table's knots).
     pub fn switches(&self, c: f64, cd: f64, out: &mut Vec<f64>) {
@@ -154,4 +235,87 @@ fn table(v: &[f64], f: &[f64], x: f64) -> f64 {
     let i = v[1..n - 1].partition_point(|&vi| vi <= x);
     let (v0, v1, f0, f1) = (v[i], v[i + 1], f[i], f[i + 1]);
     f0 + (x - v0) * (f1 - f0) / (v1 - v0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Law;
+
+    fn laws() -> Vec<Law> {
+        vec![
+            Law::LiftOff {
+                ft0: 5000.0,
+                k: 2e5,
+                d: 300.0,
+            },
+            Law::LiftOff {
+                ft0: 5000.0,
+                k: 2e5,
+                d: 0.0,
+            },
+            Law::Stop {
+                compression: true,
+                gap: 0.06,
+                k: 2e5,
+            },
+            Law::Stop {
+                compression: false,
+                gap: 0.08,
+                k: 1e5,
+            },
+            Law::Bilinear {
+                comp: 1000.0,
+                reb: 2500.0,
+            },
+            Law::Table {
+                v: vec![-1.0, -0.2, 0.0, 0.3, 1.5],
+                f: vec![-3000.0, -1000.0, 0.0, 600.0, 1200.0],
+                slope: 3500.0,
+            },
+            // A flat end: no impulse past it.
+            Law::Table {
+                v: vec![-0.5, 0.0, 0.5],
+                f: vec![-800.0, 0.0, 800.0],
+                slope: 1600.0,
+            },
+        ]
+    }
+
+    /// The impulse is the limit of `tau F(c, s / tau + r)` (a ramp of duration `tau`
+    /// at any bounded compression `c` and rate `r`), computed from `force` alone, with
+    /// an error that shrinks as `tau`.
+    #[test]
+    fn impulse_is_the_limit_of_steeper_ramps_of_the_force() {
+        for law in laws() {
+            for s in [-0.08, -0.03, -1e-4, 0.0, 1e-4, 0.02, 0.1] {
+                let want = law.impulse(s);
+                for (c, r) in [(0.0, 0.0), (-0.04, 0.7), (0.09, -1.3)] {
+                    let mut last = f64::INFINITY;
+                    for tau in [1e-4, 1e-6, 1e-8] {
+                        let got = tau * law.force(c, s / tau + r);
+                        let e = (got - want).abs();
+                        // Bounded terms (a static load, a spring, a knot) times tau.
+                        assert!(
+                            e <= 2e4 * tau + 1e-12,
+                            "{law:?} s {s} tau {tau}: {got} vs {want}"
+                        );
+                        assert!(e <= last + 1e-12, "{law:?}: not converging");
+                        last = e;
+                    }
+                }
+                assert!((law.correction_impulse(s) - (want - law.linear().1 * s)).abs() < 1e-12);
+            }
+        }
+        // The cases by hand.
+        let t = &laws()[0];
+        assert_eq!(t.impulse(0.05), 15.0);
+        assert_eq!(t.impulse(-0.05), 0.0);
+        let b = &laws()[4];
+        assert_eq!(b.impulse(0.01), 10.0);
+        assert_eq!(b.impulse(-0.01), -25.0);
+        let tb = &laws()[5];
+        assert!((tb.impulse(0.1) - 50.0).abs() < 1e-12);
+        assert!((tb.impulse(-0.1) + 250.0).abs() < 1e-12);
+        assert_eq!(laws()[2].impulse(0.1), 0.0);
+    }
 }
