@@ -123,6 +123,7 @@ names! {
     OUTPUTS_OF = "outputs" in Method;
     RK4_STEP = "rk4_step" in Method;
     CORRECTIONS = "corrections" in Method;
+    ROAD_EDGE = "road_edge" in Method;
     STATE_MATRIX = "state_matrix" in Method;
     INPUT_MATRIX = "input_matrix" in Method;
     OUTPUT_MATRIX = "output_matrix" in Method;

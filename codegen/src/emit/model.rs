@@ -890,7 +890,10 @@ fn nl_tokens(
         let xa = if reads_x { quote!(x) } else { quote!(_x) };
         let ua = if reads_u { quote!(u) } else { quote!(_u) };
         let name = ident(api::CORRECTIONS);
+        let road_edge = super::nonlinear::road_edge_method(plan, nl, p);
         quote! {
+            #road_edge
+
             /// The force corrections `delta_e` of the nonlinear elements (N, or N*m for an
             /// angle) at state `x` and input `u`, in the order of `NONLINEAR_ELEMENTS`: each
             /// law's force minus its linearisation (see [`Model`]). Branch-free: `ramp` is a

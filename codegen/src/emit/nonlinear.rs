@@ -605,6 +605,132 @@ pub(super) fn table_terms(points: &[(Rational, Rational)], slope: Rational) -> O
     Some((a, b, knees))
 }
 
+/// `Model::road_edge` (emitted when a damper or a damped tyre touches a road): the state
+/// just after the roads' heights jump, with the impulse each law allows (see
+/// `sprung_laws`, "Road edges"): `B_v dh` of the linearisation plus, per kinematic
+/// group, `M^-1 J^T` times the correction impulse of its laws at `s = cdu . dh` (a
+/// lift-off tyre `ramp(-d s)`, an asymmetric damper `(comp - reb)/2 |s|`, a table
+/// `b s + (sum of its knees) ramp(s)` in hinge form, a stop nothing). What
+/// `sprung_ride::nonlinear::Plant::edge_jump` applies at a road edge.
+pub(super) fn road_edge_method(plan: &super::plan::Plan, nl: &NlPlan, p: Prec) -> TokenStream {
+    let d = plan.d;
+    let (n, nr, nv) = (plan.n, plan.nr, plan.nv);
+    if nv == 0 {
+        return quote!();
+    }
+    let (dh, j, l, b, w, out) = (
+        ident("dh"),
+        ident("j"),
+        ident("l"),
+        ident("b"),
+        ident("w"),
+        ident("out"),
+    );
+    let ramp = ident(api::RAMP);
+    let mut body = TokenStream::new();
+    let mut reads = [false; 4]; // jac, law, b, w
+                                // B_v dh: the entries of B on the road velocities.
+    for (k, &(i, col)) in plan.xnz.iter().enumerate() {
+        if col >= 2 * n + nr && col < 2 * n + nr + nv {
+            let road = int(d.vel_inputs[col - 2 * n - nr]);
+            let (kk, row) = (int(plan.xpos[k]), int(n + i));
+            body.extend(quote!(#out[#row] += #b[#kk] * #dh[#road];));
+            reads[2] = true;
+        }
+    }
+    for (gi, g) in nl.groups.iter().enumerate() {
+        let first = &nl.elems[g[0]];
+        // The rate's terms on the road velocities, as terms of dh.
+        let terms: Vec<(usize, Coef)> = first
+            .cdu
+            .iter()
+            .filter(|(i, _)| *i >= nr && *i < nr + nv)
+            .map(|(i, c)| (d.vel_inputs[i - nr], c.clone()))
+            .collect();
+        if terms.is_empty() {
+            continue;
+        }
+        let mut imps = Vec::new();
+        for &k in g {
+            let e = &nl.elems[k];
+            let at = |i: usize| int(e.law_at + i);
+            let sg = quote::format_ident!("s{}", gi);
+            match &e.law {
+                NlLaw::LiftOff { d, .. } if !d.is_zero() => {
+                    let dd = at(2);
+                    reads[1] = true;
+                    imps.push(quote!(#ramp(-(#l[#dd] * #sg))));
+                }
+                NlLaw::Asymmetric { .. } => {
+                    let h = at(0);
+                    reads[1] = true;
+                    imps.push(quote!(#l[#h] * #sg.abs()));
+                }
+                NlLaw::Table { points, slope } => {
+                    let (bb, knees) = match table_terms(points, *slope) {
+                        Some((_, bb, k)) => (
+                            bb.to_f64(),
+                            k.iter().map(|(_, dd)| dd.to_f64()).sum::<f64>(),
+                        ),
+                        None => {
+                            let v: Vec<(f64, f64)> = points
+                                .iter()
+                                .map(|(v, f)| (v.to_f64(), f.to_f64()))
+                                .collect();
+                            let sl = |i: usize| (v[i + 1].1 - v[i].1) / (v[i + 1].0 - v[i].0);
+                            let last = v.len().saturating_sub(2);
+                            (sl(0) - slope.to_f64(), sl(last) - sl(0))
+                        }
+                    };
+                    let (bl, kl) = (p.lit(bb), p.lit(knees));
+                    imps.push(quote!(#bl * #sg + #kl * #ramp(#sg)));
+                }
+                _ => {}
+            }
+        }
+        if imps.is_empty() {
+            continue;
+        }
+        if terms.iter().any(|(_, c)| matches!(c, Coef::Stored(_))) {
+            reads[0] = true;
+        }
+        let sg = quote::format_ident!("s{}", gi);
+        let pg = quote::format_ident!("p{}", gi);
+        let sv = lin(&terms, &dh, &j, p);
+        body.extend(quote! {
+            let #sg = #sv;
+            let #pg = #(#imps)+*;
+        });
+        for &(i, k) in &first.w {
+            let (row, k) = (int(n + i), int(k));
+            body.extend(quote!(#out[#row] += #w[#k] * #pg;));
+            reads[3] = true;
+        }
+    }
+    let mut binds = TokenStream::new();
+    for (r, (name, field)) in reads
+        .iter()
+        .zip([(&j, "jac"), (&l, "law"), (&b, "b"), (&w, "w")])
+    {
+        if *r {
+            let f = ident(field);
+            binds.extend(quote!(let #name = &self.#f;));
+        }
+    }
+    let name = ident(api::ROAD_EDGE);
+    let docs = doc("The state just after the roads' heights jump by `dh` (m, in `ROAD_NAMES` order: right limit minus left limit) at one instant: a step, a pothole's or a cleat's edge. Positions do not move; velocities move by the impulse each element's law allows, the limit of ever steeper ramps: a damped lift-off tyre pushes with `ct dh` on a step up and never pulls on a step down, an asymmetric damper gives the coefficient of the branch the edge drives, a table its end slope, the linear dampers `B_v dh`. What `sprung simulate` applies at a road edge.\n\nHow to step over a road with edges: pass `y` (right-continuous: the new height from the edge's instant on) and `y'` (zero on a flat piece; never the edge's `dh / dt`) to `rk4_step`, and at a sample instant where a road jumps call `x = road_edge(&x, &dh)` before the step that starts there. An edge between two samples is best moved to a sample instant (as `sprung simulate --method rk4` does when the edge falls on its grid).");
+    quote! {
+        #docs
+        #[must_use]
+        pub fn #name(&self, x: &State, #dh: &[Real; ROADS]) -> State {
+            #binds
+            let mut #out = *x;
+            #body
+            #out
+        }
+    }
+}
+
 /// The body of `Model::corrections`: one `delta` per element, branch-free.
 pub(super) fn corrections_body(nl: &NlPlan, p: Prec) -> TokenStream {
     let (x, u, j, l) = (ident("x"), ident("u"), ident("j"), ident("l"));

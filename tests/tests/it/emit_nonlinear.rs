@@ -302,3 +302,99 @@ fn fmu_refuses_nonlinear_models_and_codegen_emits_them() {
     assert!(text.contains("pub fn corrections(&self, x: &State, u: &Input) -> [Real; NONLINEAR]"));
     assert!(text.contains("fn solve_pivoted<const N: usize>"));
 }
+
+/// A road edge in the emitted code is the runtime's: on a pothole under the damped,
+/// lift-off front tyres of the coupled fixture, the firmware's loop (`road_edge` at each
+/// edge, then `rk4_step` with the right-continuous heights and zero road rates, as
+/// `Model::road_edge` documents) gives the states of `sprung simulate --method rk4`'s
+/// library path to rounding. Its down edge moves nothing (the tyres' damping cannot
+/// pull), its far edge pushes with `ct dh`; a loop that skips `road_edge` misses that
+/// push and is far off.
+#[test]
+fn emitted_road_edge_and_rk4_step_match_sprung_simulate_rk4_on_a_pothole() {
+    use analysis::nonlinear::{self as nl, NlMethod, Plant};
+    use analysis::{FromEvaluated, PlantFromEvaluated};
+    use generated::fixture_nonlinear_coupled as g;
+    let path = root().join("generated/fixtures/nonlinear-coupled.sprung");
+    let ev = codegen::evaluate_file(&path, &[]).unwrap();
+    let lti = analysis::lti::Lti::from_evaluated(&ev);
+    let plant = Plant::from_evaluated(&ev, &lti).unwrap();
+    let (dt, duration, speed, x0, depth, len) = (1e-3, 0.2, 10.0, 0.1, 0.04, 0.5);
+    let outs: Vec<usize> = (0..g::DOF).collect();
+    assert!(lti.outputs[..g::DOF]
+        .iter()
+        .zip(g::STATE_NAMES)
+        .all(|(a, b)| a == b));
+    let rr = analysis::sim::RoadRun {
+        grid: analysis::sim::Grid {
+            dt,
+            duration,
+            method: analysis::sim::Method::Rk4,
+        },
+        speed,
+        seed: 1,
+        tracks: analysis::road::Tracks::Identical,
+    };
+    let spec = analysis::road::parse(&format!("pothole:d={depth},l={len},x0={x0}")).unwrap();
+    let values = ev.numeric.values.clone();
+    let run =
+        nl::simulate_road(&ev.model, &values, &plant, &spec, &outs, &rr, NlMethod::Rk4).unwrap();
+    // The firmware's loop. Each road's delay behind the front axle (the rear wheels
+    // reach the pothole after 0.29 s, beyond the run).
+    let xs: Vec<f64> = ev.model.roads.iter().map(|r| r.x.eval(&values)).collect();
+    let front = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let heights = |t: f64| -> [f64; g::ROADS] {
+        core::array::from_fn(|r| {
+            let s = speed * t - (front - xs[r]);
+            if (x0..x0 + len).contains(&s) {
+                -depth
+            } else {
+                0.0
+            }
+        })
+    };
+    let gm = g::Model::new(&g::Params::DEFAULT).unwrap();
+    let steps = (duration / dt).round() as usize;
+    let mut worst = [0.0f64; 2];
+    for (variant, with_edges) in [(0, true), (1, false)] {
+        let mut x = [0.0; g::STATES];
+        let mut y_prev = heights(0.0);
+        for k in 0..=steps {
+            let t = k as f64 * dt;
+            let y = heights(t);
+            let dh: [f64; g::ROADS] = core::array::from_fn(|r| y[r] - y_prev[r]);
+            if with_edges && dh.iter().any(|v| *v != 0.0) {
+                x = gm.road_edge(&x, &dh);
+            }
+            y_prev = y;
+            for (i, col) in run.response.y.iter().enumerate() {
+                let scale = col.iter().fold(1e-3f64, |m, v| m.max(v.abs()));
+                worst[variant] = worst[variant].max((x[i] - col[k]).abs() / scale);
+            }
+            if k == steps {
+                break;
+            }
+            let mut u = [0.0; g::INPUTS];
+            u[..g::ROADS].copy_from_slice(&y);
+            x = gm.rk4_step(&x, &u, dt);
+        }
+    }
+    eprintln!(
+        "emitted loop vs sprung rk4: {:e} with road_edge, {:e} without",
+        worst[0], worst[1]
+    );
+    assert!(worst[0] < 1e-10, "{worst:?}");
+    assert!(worst[1] > 1e-3, "{worst:?}");
+    // The jump itself: down by `depth` moves nothing, up by `depth` pushes each front
+    // wheel (its velocity rises).
+    let down: [f64; g::ROADS] = core::array::from_fn(|r| if xs[r] == front { -depth } else { 0.0 });
+    let still = gm.road_edge(&[0.0; g::STATES], &down);
+    assert!(still.iter().all(|v| v.abs() < 1e-12), "{still:?}");
+    let up = down.map(|v| -v);
+    let pushed = gm.road_edge(&[0.0; g::STATES], &up);
+    assert!(pushed[..g::DOF].iter().all(|v| *v == 0.0));
+    assert!(
+        pushed[g::DOF..].iter().any(|v| v.abs() > 1e-3),
+        "{pushed:?}"
+    );
+}
