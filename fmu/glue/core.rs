@@ -400,5 +400,35 @@ unsafe fn rust_str(p: *const std::ffi::c_char) -> Option<String> {
     }
 }
 
-/// Marks a live instance; cleared when it is freed.
-const MAGIC: u64 = 0x5350_5255_4e47_464d;
+/// The addresses of the live instances: an entry point looks its instance up here before it
+/// touches it, so that a freed (or never instantiated) instance is refused without reading
+/// its memory.
+static LIVE: std::sync::Mutex<Vec<usize>> = std::sync::Mutex::new(Vec::new());
+
+/// The registry, even if a thread panicked while holding it (the list stays consistent:
+/// every change is a single push or swap_remove).
+fn live() -> std::sync::MutexGuard<'static, Vec<usize>> {
+    LIVE.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Records a new instance as live.
+fn register(p: *mut std::ffi::c_void) {
+    live().push(p as usize);
+}
+
+/// Whether `p` is a live instance.
+fn is_live(p: *mut std::ffi::c_void) -> bool {
+    !p.is_null() && live().contains(&(p as usize))
+}
+
+/// Removes `p` from the live instances: `true` when it was live (the caller frees it).
+fn unregister(p: *mut std::ffi::c_void) -> bool {
+    let mut l = live();
+    match l.iter().position(|a| *a == p as usize) {
+        Some(k) => {
+            l.swap_remove(k);
+            true
+        }
+        None => false,
+    }
+}

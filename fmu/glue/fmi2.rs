@@ -47,7 +47,6 @@ enum Mode {
 }
 
 struct Instance {
-    magic: u64,
     kind: Kind,
     mode: Mode,
     core: Core,
@@ -125,12 +124,8 @@ impl Instance {
 /// # Safety
 /// A non-null `p` must come from `fmi2Instantiate` (the FMI standard's rule).
 unsafe fn instance<'a>(p: *mut c_void) -> Option<&'a mut Instance> {
-    if p.is_null() {
-        return None;
-    }
-    let i = &mut *(p as *mut Instance);
-    if i.magic == MAGIC {
-        Some(i)
+    if is_live(p) {
+        Some(&mut *(p as *mut Instance))
     } else {
         None
     }
@@ -221,7 +216,6 @@ pub unsafe extern "C" fn fmi2Instantiate(
         Err(e) => return fail(&e),
     };
     let i = Box::new(Instance {
-        magic: MAGIC,
         kind,
         mode: Mode::Instantiated,
         core,
@@ -230,13 +224,15 @@ pub unsafe extern "C" fn fmi2Instantiate(
         log,
         logging: logging_on != 0,
     });
-    Box::into_raw(i) as *mut c_void
+    let p = Box::into_raw(i) as *mut c_void;
+    register(p);
+    p
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: *mut c_void) {
-    if let Some(i) = instance(c) {
-        i.magic = 0;
+    // A freed or unknown instance is not touched (a no-op, as for null).
+    if unregister(c) {
         drop(Box::from_raw(c as *mut Instance));
     }
 }

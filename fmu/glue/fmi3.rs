@@ -25,7 +25,6 @@ enum Mode {
 }
 
 struct Instance {
-    magic: u64,
     kind: Kind,
     mode: Mode,
     core: Core,
@@ -85,12 +84,8 @@ impl Instance {
 /// # Safety
 /// A non-null `p` must come from `fmi3Instantiate*` (the FMI standard's rule).
 unsafe fn instance<'a>(p: *mut c_void) -> Option<&'a mut Instance> {
-    if p.is_null() {
-        return None;
-    }
-    let i = &mut *(p as *mut Instance);
-    if i.magic == MAGIC {
-        Some(i)
+    if is_live(p) {
+        Some(&mut *(p as *mut Instance))
     } else {
         None
     }
@@ -150,7 +145,6 @@ unsafe fn instantiate(
         }
     };
     let i = Box::new(Instance {
-        magic: MAGIC,
         kind,
         mode: Mode::Instantiated,
         core,
@@ -159,7 +153,9 @@ unsafe fn instantiate(
         log,
         logging,
     });
-    Box::into_raw(i) as *mut c_void
+    let p = Box::into_raw(i) as *mut c_void;
+    register(p);
+    p
 }
 
 #[no_mangle]
@@ -242,8 +238,8 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeInstance(inst: *mut c_void) {
-    if let Some(i) = instance(inst) {
-        i.magic = 0;
+    // A freed or unknown instance is not touched (a no-op, as for null).
+    if unregister(inst) {
         drop(Box::from_raw(inst as *mut Instance));
     }
 }

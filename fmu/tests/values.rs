@@ -13,6 +13,9 @@
 //!   2 m up) makes Model Exchange's derivatives and outputs an error status, never NaN or an
 //!   infinity with OK; a Co-Simulation step whose state would overflow is refused and not
 //!   taken.
+//! - A freed instance (and an address that never was one): `getFloat64`/`getReal`,
+//!   `doStep` and a second `freeInstance` return the error status (free: nothing) without
+//!   touching its memory.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -144,6 +147,18 @@ pub fn main() {
         let s = fmi3GetContinuousStateDerivatives(me, d.as_mut_ptr(), STATES);
         println!("status\tderivatives again\t{s}\t{:?}", d);
         fmi3FreeInstance(me);
+        // Freed instances: every call an error status, nothing read from their memory, and
+        // a second free a no-op.
+        println!("status\tfreed get\t{}", get(me, VR_TIME).0);
+        let s = fmi3DoStep(cs, 0.0, 1e-3, false, std::ptr::null_mut(), std::ptr::null_mut(),
+            std::ptr::null_mut(), std::ptr::null_mut());
+        println!("status\tfreed doStep\t{s}");
+        fmi3FreeInstance(me);
+        fmi3FreeInstance(cs);
+        let other = 8usize as *mut c_void;
+        println!("status\tunknown get\t{}", get(other, VR_TIME).0);
+        fmi3FreeInstance(other);
+        println!("status\tafter frees\t0");
     }
 }
 "#;
@@ -215,6 +230,14 @@ pub fn main() {
         let s = fmi2GetDerivatives(me, d.as_mut_ptr(), STATES);
         println!("status\tderivatives again\t{s}\t{:?}", d);
         fmi2FreeInstance(me);
+        println!("status\tfreed get\t{}", get(me, VR_TIME).0);
+        println!("status\tfreed doStep\t{}", fmi2DoStep(cs, 0.0, 1e-3, 1));
+        fmi2FreeInstance(me);
+        fmi2FreeInstance(cs);
+        let other = 8usize as *mut c_void;
+        println!("status\tunknown get\t{}", get(other, VR_TIME).0);
+        fmi2FreeInstance(other);
+        println!("status\tafter frees\t0");
     }
 }
 "#;
@@ -267,8 +290,26 @@ fn drive(m: &model_dsl::Model, fmi: Fmi, main: &str, dir: &Path) -> String {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let run = Command::new(&exe).output().unwrap();
-    assert!(run.status.success(), "{run:?}");
+    // Under valgrind when it is installed: a read of freed memory (a call on a freed
+    // instance) or any other invalid access fails the run, not just a crash.
+    let valgrind = Command::new("valgrind")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    let run = if valgrind {
+        Command::new("valgrind")
+            .args(["--error-exitcode=1", "--quiet", "--leak-check=no"])
+            .arg(&exe)
+            .output()
+            .unwrap()
+    } else {
+        Command::new(&exe).output().unwrap()
+    };
+    assert!(
+        run.status.success(),
+        "{run:?}\n{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     String::from_utf8(run.stdout).unwrap()
 }
 
@@ -328,6 +369,12 @@ fn check_fmi_calls(report: &str, fmi: Fmi) {
         !rest[0].contains("NaN") && !rest[0].contains("inf"),
         "{report}"
     );
+    // A freed instance and a pointer that was never an instance: the error status, no
+    // crash (the driver ran to its end), a second free a no-op.
+    for s in ["freed get", "freed doStep", "unknown get"] {
+        assert_eq!(status(report, s).0, 3, "{fmi:?} {s}\n{report}");
+    }
+    assert_eq!(status(report, "after frees").0, 0, "{fmi:?}\n{report}");
 }
 
 #[test]
