@@ -194,8 +194,12 @@ pub struct Parts {
     pub layout: Layout,
     /// `modelDescription.xml`.
     pub model_description: String,
-    /// The glue crate's source.
+    /// The binary's source ([`glue::source`]).
     pub source: String,
+    /// The emitted `f64` module it holds (`mod model`).
+    pub module: String,
+    /// The model's constants it holds (`mod constants`, [`glue::constants`]).
+    pub constants: String,
 }
 
 /// The description and glue source of a model (no compiler needed).
@@ -245,11 +249,14 @@ pub fn parts(model: &model_dsl::Model, opts: &Options) -> Result<Parts, Error> {
         h2 & 0xffff_ffff_ffff
     );
     let model_description = xml::model_description(&layout, opts.fmi, &token, dt);
-    let source = glue::source(&layout, &module, opts.fmi, &token);
+    let constants = glue::constants(&layout, &token);
+    let source = glue::source(&layout, &module, &constants, opts.fmi);
     Ok(Parts {
         layout,
         model_description,
         source,
+        module,
+        constants,
     })
 }
 

@@ -571,3 +571,42 @@ fn binaries_export_every_fmi_function() {
     }
     let _ = std::fs::remove_dir_all(&cache);
 }
+
+/// The lints every exported source declares (`glue::LINTS`) are the glue crate's own
+/// (`fmu/glue/Cargo.toml`), which clippy checks in the workspace: one list in two forms.
+#[test]
+fn exported_lints_are_the_glue_crates() {
+    let toml =
+        std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("glue/Cargo.toml"))
+            .unwrap();
+    let mut section = String::new();
+    let mut crate_lints = BTreeSet::new();
+    for line in toml.lines().map(str::trim) {
+        if line.starts_with('[') {
+            section = line.to_string();
+        } else if let Some((name, level)) = line.split_once(" = ") {
+            let prefix = match section.as_str() {
+                "[lints.rust]" => "",
+                "[lints.clippy]" => "clippy::",
+                _ => continue,
+            };
+            crate_lints.insert((
+                level.trim_matches('"').to_string(),
+                format!("{prefix}{name}"),
+            ));
+        }
+    }
+    let exported: BTreeSet<(String, String)> = sprung_fmu::glue::LINTS
+        .iter()
+        .map(|(l, n)| (l.to_string(), n.to_string()))
+        .collect();
+    assert_eq!(exported, crate_lints);
+    assert!(crate_lints.contains(&("deny".into(), "clippy::indexing_slicing".into())));
+    let source = parts(&load("qcm.sprung"), Fmi::V3).source;
+    for (level, lint) in sprung_fmu::glue::LINTS {
+        assert!(source.contains(&format!("#![{level}({lint})]")), "{lint}");
+    }
+    // The glue's files, unchanged, as the bodies of their modules.
+    assert!(source.contains(&format!("mod common {{\n{}\n}}", sprung_fmu::glue::COMMON)));
+    assert!(source.contains(&format!("mod fmi3 {{\n{}\n}}", sprung_fmu::glue::FMI3)));
+}

@@ -273,8 +273,12 @@ fn drive(m: &model_dsl::Model, fmi: Fmi, main: &str, dir: &Path) -> String {
         })
         .collect();
     let src = format!(
-        "{glue}\n// ---- the test's driver ----\n\nfn main() {{\n    driver::main()\n}}\n\nmod driver {{\nuse super::*;\n\nconst VALUES: &[f64] = &[{}];\n{SWEEP}\n{main}\n}}\n",
-        values.join(", ")
+        "{glue}\n// ---- the test's driver ----\n\nfn main() {{\n    driver::main()\n}}\n\nmod driver {{\n#![allow(unused_imports, unused_unsafe, unsafe_op_in_unsafe_fn)]\nuse super::common::*;\nuse super::{shim}::*;\nuse super::constants::INSTANTIATION_TOKEN;\nuse super::model::{{PARAMETER_NAMES, STATES}};\nuse std::ffi::{{c_char, c_int, c_void}};\n\nconst VALUES: &[f64] = &[{}];\n{SWEEP}\n{main}\n}}\n",
+        values.join(", "),
+        shim = match fmi {
+            Fmi::V3 => "fmi3",
+            Fmi::V2 => "fmi2",
+        },
     );
     let file = dir.join("driver.rs");
     std::fs::write(&file, src).unwrap();
