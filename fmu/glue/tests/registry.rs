@@ -2,6 +2,7 @@
 //! (the quarter car with tyre damping): a freed, unknown or null instance is the error
 //! status and never touched, a slot used again does not revive an old handle, and a call
 //! from the importer's logger into its own instance is refused rather than aliased.
+#![allow(clippy::unwrap_used)]
 
 use std::ffi::{c_char, c_void, CString};
 use std::sync::atomic::{AtomicI32, AtomicUsize, Ordering};
