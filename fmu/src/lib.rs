@@ -47,24 +47,33 @@
 //! crate download: the glue crate has no dependency at all, only `std`, and is compiled by
 //! `rustc` directly. `fmi-export` (rust-fmi) would pull its crates (and their FMI header
 //! bindings) into every build, for a model that is plain `core` arithmetic with a dozen
-//! states. The glue is written once per FMI version over the standard headers (`fmu/glue/`:
-//! about 350 lines shared, 700 to 800 per version after rustfmt); the model-specific part is
-//! a handful of constants.
+//! states. The glue is the crate `sprung-fmi` (`fmu/glue/`): one FMI-independent core
+//! (`common.rs`) and a thin shim of the C signatures per version (`fmi3.rs`, `fmi2.rs`),
+//! which cargo and clippy check in the workspace against the quarter car with tyre damping;
+//! [`glue::source`] includes those files unchanged, beside the emitted module and the
+//! model's constants ([`glue::constants`]), in the one file rustc compiles.
 //!
 //! ## The C boundary
 //! The glue needs `unsafe` (raw pointers from the importer, `extern "C"` entry points, FMI
 //! 2.0's variadic logger); the workspace's `unsafe_code = "forbid"` holds for this crate,
-//! which only writes the glue's text. Every entry point checks its instance (null, or not a
-//! live instance: a marker cleared on free), its arrays (null with a non-zero length), the
+//! which only writes the glue's text, and `sprung-fmi` opts out of it in its own lints,
+//! with `unsafe_op_in_unsafe_fn` denied. An instance is a handle into a process-wide
+//! registry (a slot index and a generation, never a pointer): every entry point looks its
+//! instance up there, so that a null, freed or unknown instance returns the error status
+//! without any memory being read through it (`freeInstance` of one is a no-op), and an
+//! instance is checked out for the length of a call, so that a call into it from the
+//! importer's logger is refused rather than aliased. Every entry point also checks its
+//! arrays (null with a non-zero length), the
 //! value references, the counts, the interface and the mode the instance is in, and refuses
 //! non-finite values, parameter values the model file's checks refuse (`Model::new`, through
 //! the emitted `Params::validate`), and any derivative, output, state or step result that
 //! is not finite; each failure returns the FMI error status and logs a message through
-//! the importer's logger (a null instance has no logger: the status alone; a pointer that is
-//! neither null nor an instance is undefined behaviour by the standard and cannot be
-//! detected in general). The glue denies clippy's `indexing_slicing`, `unwrap_used`,
-//! `expect_used`, `panic`, `unreachable` and `arithmetic_side_effects` in its own source, which
-//! the tests check with `clippy-driver`; the binary is built with `panic = abort` besides.
+//! the importer's logger (an instance that is not live has no logger: the status alone).
+//! The glue denies clippy's `indexing_slicing`, `unwrap_used`,
+//! `expect_used`, `panic`, `unreachable` and `arithmetic_side_effects` ([`glue::LINTS`], the
+//! same as `sprung-fmi`'s `[lints]`), which the workspace's clippy checks on the crate and
+//! the tests check with `clippy-driver` on exported sources; the binary is built with
+//! `panic = abort` besides.
 //!
 //! ## Proof
 //! `tests/it.rs` parses the model descriptions of every bundled model and checks the

@@ -387,7 +387,7 @@ fn fits<T>(n: usize) -> bool {
 /// A mutable slice from a C array; `None` for a null pointer with a non-zero length.
 ///
 /// # Safety
-/// As [`slice`], and the values must not be aliased during the call.
+/// As [`slice()`], and the values must not be aliased during the call.
 pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
         Some(&mut [])

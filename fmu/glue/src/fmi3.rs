@@ -268,7 +268,7 @@ fn scalars(i: &Instance, f: &str, n_vrs: usize, n_values: usize) -> Result<(), S
 /// The first of `n` value references, for a message.
 ///
 /// # Safety
-/// As [`slice`].
+/// As [`slice()`].
 unsafe fn first(vrs: *const u32, n: usize) -> Option<u32> {
     // SAFETY: the caller's promise.
     unsafe { slice(vrs, n) }.and_then(|v| v.first().copied())
