@@ -989,3 +989,44 @@ pub fn with(h: *mut c_void, body: impl FnOnce(&mut Instance) -> Result<Status, S
     }
     status
 }
+
+// ---- the entry points of the same shape in both versions ----
+
+/// Functions that take the instance alone, and the shared [`Instance`] method each calls.
+macro_rules! instance_only {
+    ($($f:ident => $m:ident;)*) => {$(
+        #[no_mangle]
+        pub extern "C" fn $f(inst: *mut ::std::ffi::c_void) -> $crate::common::Status {
+            $crate::common::with(inst, |i| i.$m(stringify!($f)))
+        }
+    )*};
+}
+pub(crate) use instance_only;
+
+/// Functions of capabilities this FMU does not declare: an error and a message.
+macro_rules! unsupported {
+    ($($f:ident($($a:ident: $t:ty),*) $why:literal;)*) => {$(
+        #[no_mangle]
+        pub extern "C" fn $f(inst: *mut ::std::ffi::c_void $(, $a: $t)*) -> $crate::common::Status {
+            $(let _ = $a;)*
+            $crate::common::with(inst, |i| i.unsupported(stringify!($f), $why))
+        }
+    )*};
+}
+pub(crate) use unsupported;
+
+/// The per-state vectors of Model Exchange, read into the importer's array.
+macro_rules! state_vectors {
+    ($($f:ident => $which:ident;)*) => {$(
+        #[no_mangle]
+        pub unsafe extern "C" fn $f(inst: *mut ::std::ffi::c_void, out: *mut f64, n: usize) -> $crate::common::Status {
+            // SAFETY: the importer's array of the length it gives (the standard's rule).
+            let out = unsafe { $crate::common::slice_mut(out, n) };
+            $crate::common::with(inst, |i| {
+                let v = i.state_vector(stringify!($f), $crate::common::StateVector::$which)?;
+                i.write_states(stringify!($f), &v, out, n)
+            })
+        }
+    )*};
+}
+pub(crate) use state_vectors;

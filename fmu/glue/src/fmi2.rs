@@ -6,8 +6,9 @@ use std::ffi::{c_char, c_int, c_void, CString};
 
 use crate::common::{
     cstring, free, instance_name, register, rust_str, slice, slice_mut, with, Api, Env, Instance,
-    Kind, Log, StateVector, Status, ERROR, OK,
+    Kind, Log, Status, ERROR, OK,
 };
+use crate::common::{instance_only, state_vectors, unsupported};
 
 /// `fmi2Boolean`.
 pub type Boolean = c_int;
@@ -155,17 +156,7 @@ pub extern "C" fn fmi2SetupExperiment(
     with(c, |i| i.set_start_time("fmi2SetupExperiment", start_time))
 }
 
-/// Functions that take the instance alone, and the shared function each calls.
-macro_rules! component_only {
-    ($($f:ident => $m:ident;)*) => {$(
-        #[no_mangle]
-        pub extern "C" fn $f(c: *mut c_void) -> Status {
-            with(c, |i| i.$m(stringify!($f)))
-        }
-    )*};
-}
-
-component_only! {
+instance_only! {
     fmi2EnterInitializationMode => enter_initialization;
     fmi2ExitInitializationMode => exit_initialization;
     fmi2EnterEventMode => enter_event_mode;
@@ -227,17 +218,6 @@ no_variables! {
     fmi2GetInteger, fmi2SetInteger, c_int;
     fmi2GetBoolean, fmi2SetBoolean, Boolean;
     fmi2GetString, fmi2SetString, *const c_char;
-}
-
-/// Functions of capabilities this FMU does not declare: an error and a message.
-macro_rules! unsupported {
-    ($($f:ident($($a:ident: $t:ty),*) $why:literal;)*) => {$(
-        #[no_mangle]
-        pub extern "C" fn $f(c: *mut c_void $(, $a: $t)*) -> Status {
-            $(let _ = $a;)*
-            with(c, |i| i.unsupported(stringify!($f), $why))
-        }
-    )*};
 }
 
 unsupported! {
@@ -373,21 +353,6 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(
     // SAFETY: the importer's array of the length it gives (the standard's rule).
     let x = unsafe { slice(x, n) };
     with(c, |i| i.set_states("fmi2SetContinuousStates", x, "x"))
-}
-
-/// The per-state vectors of Model Exchange, read into the importer's array.
-macro_rules! state_vectors {
-    ($($f:ident => $which:ident;)*) => {$(
-        #[no_mangle]
-        pub unsafe extern "C" fn $f(c: *mut c_void, out: *mut f64, n: usize) -> Status {
-            // SAFETY: the importer's array of the length it gives (the standard's rule).
-            let out = unsafe { slice_mut(out, n) };
-            with(c, |i| {
-                let v = i.state_vector(stringify!($f), StateVector::$which)?;
-                i.write_states(stringify!($f), &v, out, n)
-            })
-        }
-    )*};
 }
 
 state_vectors! {

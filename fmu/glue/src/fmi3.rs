@@ -6,8 +6,9 @@ use std::ffi::{c_char, c_void};
 
 use crate::common::{
     cstring, free, instance_name, register, rust_str, slice, slice_mut, with, Api, Env, Instance,
-    Kind, Log, Mode, StateVector, Status, ERROR, OK,
+    Kind, Log, Mode, Status, ERROR, OK,
 };
+use crate::common::{instance_only, state_vectors, unsupported};
 use crate::model::STATES;
 
 /// `fmi3LogMessageCallback`.
@@ -188,16 +189,6 @@ pub extern "C" fn fmi3EnterInitializationMode(
     })
 }
 
-/// Functions that take the instance alone, and the shared function each calls.
-macro_rules! instance_only {
-    ($($f:ident => $m:ident;)*) => {$(
-        #[no_mangle]
-        pub extern "C" fn $f(inst: *mut c_void) -> Status {
-            with(inst, |i| i.$m(stringify!($f)))
-        }
-    )*};
-}
-
 instance_only! {
     fmi3ExitInitializationMode => exit_initialization;
     fmi3EnterEventMode => enter_event_mode;
@@ -327,17 +318,6 @@ no_variables_of! {
     fmi3SetClock(_v: *const bool);
 }
 
-/// Functions of capabilities this FMU does not declare: an error and a message.
-macro_rules! unsupported {
-    ($($f:ident($($a:ident: $t:ty),*) $why:literal;)*) => {$(
-        #[no_mangle]
-        pub extern "C" fn $f(inst: *mut c_void $(, $a: $t)*) -> Status {
-            $(let _ = $a;)*
-            with(inst, |i| i.unsupported(stringify!($f), $why))
-        }
-    )*};
-}
-
 unsupported! {
     fmi3GetNumberOfVariableDependencies(_vr: u32, _n: *mut usize) "variable dependencies are in modelDescription.xml";
     fmi3GetVariableDependencies(_d: u32, _e: *mut usize, _i: *mut u32, _ei: *mut usize, _k: *mut i32, _n: usize) "variable dependencies are in modelDescription.xml";
@@ -454,21 +434,6 @@ pub unsafe extern "C" fn fmi3SetContinuousStates(
     with(inst, |i| {
         i.set_states("fmi3SetContinuousStates", x, "continuousStates")
     })
-}
-
-/// The per-state vectors of Model Exchange, read into the importer's array.
-macro_rules! state_vectors {
-    ($($f:ident => $which:ident;)*) => {$(
-        #[no_mangle]
-        pub unsafe extern "C" fn $f(inst: *mut c_void, out: *mut f64, n: usize) -> Status {
-            with(inst, |i| {
-                let v = i.state_vector(stringify!($f), StateVector::$which)?;
-                // SAFETY: the importer's array of the length it gives (the standard's rule).
-                let out = unsafe { slice_mut(out, n) };
-                i.write_states(stringify!($f), &v, out, n)
-            })
-        }
-    )*};
 }
 
 state_vectors! {
