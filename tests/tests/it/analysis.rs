@@ -214,7 +214,18 @@ fn unstable_models_are_refused_without_numbers() {
             "{}",
             o.stderr
         );
-        assert!(!o.stderr.contains("NaN") && !o.stderr.contains("inf"));
+        // No number that is not one (the command `stepinfo` contains the letters `inf`).
+        let words: Vec<&str> = o
+            .stderr
+            .split(|c: char| !(c.is_alphanumeric() || c == '.'))
+            .collect();
+        assert!(
+            !words
+                .iter()
+                .any(|w| ["NaN", "inf", "Inf", "infinity"].contains(w)),
+            "{}",
+            o.stderr
+        );
     }
 }
 
