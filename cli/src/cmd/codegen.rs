@@ -17,6 +17,9 @@ pub struct Args {
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     // Validates the overrides (unknown or derived names, non-physical values).
     let model = load_model(&a.model.model, ctx)?.with_defaults(&a.model.set)?;
+    // The numbers at these defaults first, by the one evaluation of every command: a
+    // refusal (a mass matrix that cannot be factored) is located at its declaration.
+    codegen::evaluate(model.clone(), &[])?;
     let d = codegen::lower(&model)?;
     codegen::emit::module(&d, &codegen::emit::Options::default())
         .map_err(|e| Failure::input(crate::common::in_file(&model.file, &e.to_string())))

@@ -3,7 +3,7 @@
 //! numeric path's refusals located at the declaration responsible, with the command and
 //! the `--set` values in force.
 
-use crate::common::{model_path, sprung};
+use crate::common::{model_path, scratch, sprung};
 
 fn qcm() -> String {
     model_path("qcm.sprung").display().to_string()
@@ -138,4 +138,33 @@ fn unstable_and_step_limits_name_the_command_and_the_values() {
             o.stderr
         );
     }
+}
+
+#[test]
+fn codegen_and_fmu_locate_a_mass_matrix_refusal_like_every_command() {
+    let dir = scratch("messages", "codegen-fmu-mass");
+    let out = dir.join("q.fmu").display().to_string();
+    for args in [
+        vec!["codegen", "models/qcm.sprung", "--set", "ms=1e-320"],
+        vec![
+            "fmu",
+            "models/qcm.sprung",
+            "--set",
+            "ms=1e-320",
+            "--out",
+            &out,
+        ],
+    ] {
+        let o = sprung(&args);
+        assert_eq!(o.code, 1, "{args:?}: {}", o.stderr);
+        assert!(o.stdout.is_empty());
+        assert!(
+            o.stderr
+                .contains("qcm.sprung:17:6: error: the mass of `xs`"),
+            "{args:?}: {}",
+            o.stderr
+        );
+    }
+    assert!(!dir.join("q.fmu").exists());
+    std::fs::remove_dir_all(&dir).ok();
 }
