@@ -472,14 +472,6 @@ enum Feed {
     Zero,
 }
 
-/// Number of switching functions of a law.
-fn switch_count(law: &Law) -> usize {
-    match law {
-        Law::LiftOff { .. } | Law::Stop { .. } | Law::Bilinear { .. } => 1,
-        Law::Table { v, .. } => v.len().saturating_sub(2),
-    }
-}
-
 /// What an element is, for summaries.
 fn kind(law: &Law) -> &'static str {
     match law {
@@ -489,103 +481,6 @@ fn kind(law: &Law) -> &'static str {
         } => "bump_stop",
         Law::Stop { .. } => "rebound_stop",
         Law::Bilinear { .. } | Law::Table { .. } => "damper",
-    }
-}
-
-/// Switching functions of a law at `(c, c')`: the branch is `g > 0`. Lift-off: `g > 0`
-/// while airborne; stop: while engaged; bilinear damper: compressing; table: above each
-/// inner knot. (The integration uses their affine form, [`law_switch_affine`].)
-#[cfg(test)]
-fn law_switches(law: &Law, c: f64, cd: f64, g: &mut [f64]) {
-    match law {
-        Law::LiftOff { ft0, k, d } => g[0] = -(ft0 + k * c + d * cd),
-        Law::Stop {
-            compression: true,
-            gap,
-            ..
-        } => g[0] = c - gap,
-        Law::Stop { gap, .. } => g[0] = -c - gap,
-        Law::Bilinear { .. } => g[0] = cd,
-        Law::Table { v, .. } => {
-            for (gj, vj) in g.iter_mut().zip(&v[1..v.len() - 1]) {
-                *gj = cd - vj;
-            }
-        }
-    }
-}
-
-/// Force of a law on the branch `side` (its switching functions' sides), extended
-/// linearly beyond the branch.
-#[inline]
-fn law_force_on(law: &Law, c: f64, cd: f64, side: &[bool]) -> f64 {
-    match law {
-        Law::LiftOff { ft0, k, d } => {
-            if side[0] {
-                -ft0
-            } else {
-                k * c + d * cd
-            }
-        }
-        Law::Stop {
-            compression,
-            gap,
-            k,
-            ..
-        } => {
-            if !side[0] {
-                0.0
-            } else if *compression {
-                k * (c - gap)
-            } else {
-                k * (c + gap)
-            }
-        }
-        Law::Bilinear { comp, reb } => {
-            if side[0] {
-                comp * cd
-            } else {
-                reb * cd
-            }
-        }
-        Law::Table { v, f, .. } => {
-            let s = side.iter().filter(|b| **b).count();
-            let slope = (f[s + 1] - f[s]) / (v[s + 1] - v[s]);
-            f[s] + slope * (cd - v[s])
-        }
-    }
-}
-
-/// The force of a law on the branch `side` as an affine function of `(c, c')`:
-/// `(f0, fc, fd)` with force `f0 + fc c + fd c'` (what [`law_force_on`] computes).
-#[inline]
-fn law_affine_on(law: &Law, side: &[bool]) -> (f64, f64, f64) {
-    match law {
-        Law::LiftOff { ft0, k, d } => {
-            if side[0] {
-                (-ft0, 0.0, 0.0)
-            } else {
-                (0.0, *k, *d)
-            }
-        }
-        Law::Stop {
-            compression,
-            gap,
-            k,
-        } => {
-            if !side[0] {
-                (0.0, 0.0, 0.0)
-            } else if *compression {
-                (-k * gap, *k, 0.0)
-            } else {
-                (k * gap, *k, 0.0)
-            }
-        }
-        Law::Bilinear { comp, reb } => (0.0, 0.0, if side[0] { *comp } else { *reb }),
-        Law::Table { v, f, .. } => {
-            let s = side.iter().filter(|b| **b).count();
-            let slope = (f[s + 1] - f[s]) / (v[s + 1] - v[s]);
-            (f[s] - slope * v[s], 0.0, slope)
-        }
     }
 }
 
@@ -706,7 +601,7 @@ impl SwitchRows {
         for el in elements {
             let g = &groups[el.group];
             for k in 0..el.ns {
-                let (s0, sc, sd) = law_switch_affine(&el.law, k);
+                let (s0, sc, sd) = el.law.switch_affine(k);
                 let r = el.sw0 + k;
                 s.g0[r] = s0;
                 g.scatter(sc, sd, r, m, &mut s.gx, &mut s.gu);
@@ -748,22 +643,6 @@ impl SwitchRows {
 
 /// Nonzero terms of a row: (index, coefficient).
 type Terms = Vec<(usize, f64)>;
-
-/// Switching function `k` of a law as `(s0, sc, sd)`: `g = s0 + sc c + sd c'` (what
-/// `law_switches` computes).
-fn law_switch_affine(law: &Law, k: usize) -> (f64, f64, f64) {
-    match law {
-        Law::LiftOff { ft0, k, d } => (-ft0, -k, -d),
-        Law::Stop {
-            compression: true,
-            gap,
-            ..
-        } => (-gap, 1.0, 0.0),
-        Law::Stop { gap, .. } => (-gap, -1.0, 0.0),
-        Law::Bilinear { .. } => (0.0, 0.0, 1.0),
-        Law::Table { v, .. } => (-v[k + 1], 0.0, 1.0),
-    }
-}
 
 /// Data of one nonlinear element in the state space's coordinates (dense vectors).
 #[derive(Clone, Debug, PartialEq)]
@@ -823,7 +702,7 @@ impl Plant {
                     ));
                 }
             }
-            let ns = switch_count(&e.law);
+            let ns = e.law.switch_count();
             out.push(Element {
                 ns,
                 group: 0,
@@ -1045,7 +924,7 @@ impl Plant {
         let mut corr = 0.0;
         for &e in &g.members {
             let el = &self.elements[e];
-            let f = law_force_on(&el.law, c, cd, &side[el.sw0..el.sw0 + el.ns]);
+            let f = el.law.force_on(c, cd, &side[el.sw0..el.sw0 + el.ns]);
             corr += f - (el.lin.0 * c + el.lin.1 * cd);
         }
         corr
@@ -1109,7 +988,7 @@ impl Plant {
             let (mut f0, mut fc, mut fd) = (0.0, 0.0, 0.0);
             for &e in &g.members {
                 let el = &self.elements[e];
-                let (a0, ac, ad) = law_affine_on(&el.law, &side[el.sw0..el.sw0 + el.ns]);
+                let (a0, ac, ad) = el.law.affine_on(&side[el.sw0..el.sw0 + el.ns]);
                 f0 += a0;
                 fc += ac - el.lin.0;
                 fd += ad - el.lin.1;
@@ -1972,7 +1851,7 @@ fn run_src(
         } else {
             (f64::NAN, f64::NAN)
         };
-        let iv = if switch_count(&el.law) == 1 {
+        let iv = if el.law.switch_count() == 1 {
             obs.history
                 .get(el.sw0)
                 .map_or_else(Vec::new, |h| intervals(h, t_end))
@@ -2121,36 +2000,6 @@ pub fn method_of(m: Method, plant: &Plant) -> Result<NlMethod, NlError> {
 mod tests {
     use super::*;
 
-    fn laws() -> Vec<Law> {
-        vec![
-            Law::LiftOff {
-                ft0: 5000.0,
-                k: 2e5,
-                d: 300.0,
-            },
-            Law::Stop {
-                compression: true,
-                gap: 0.06,
-                k: 2e5,
-            },
-            Law::Stop {
-                compression: false,
-                gap: 0.08,
-                k: 1e5,
-            },
-            Law::Bilinear {
-                comp: 1000.0,
-                reb: 2500.0,
-            },
-            // A knee, a knot at the origin, blow-off.
-            Law::Table {
-                v: vec![-1.0, -0.2, 0.0, 0.3, 1.5],
-                f: vec![-3000.0, -1000.0, 0.0, 600.0, 1200.0],
-                slope: 0.5 * (5000.0 + 2000.0),
-            },
-        ]
-    }
-
     /// A quarter car as numbers (500 kg on 50 kg) on a damped tyre that lifts off:
     /// state `[xs, xu, xs', xu']`, inputs `[y, y']`.
     fn damped_quarter_car(ct: f64) -> Plant {
@@ -2286,66 +2135,6 @@ mod tests {
                     "{errs:?}"
                 );
                 assert!(errs[2] < 1e-3, "{errs:?}");
-            }
-        }
-    }
-
-    #[test]
-    fn frozen_branches_agree_with_the_laws_on_their_own_side() {
-        let mut rng = crate::road::SplitMix64::new(7);
-        for law in laws() {
-            let ns = switch_count(&law);
-            let mut g = vec![0.0; ns];
-            let mut side = vec![false; ns];
-            for _ in 0..2000 {
-                let c = 0.3 * (rng.next_f64() - 0.5);
-                let cd = 4.0 * (rng.next_f64() - 0.5);
-                law_switches(&law, c, cd, &mut g);
-                for i in 0..ns {
-                    side[i] = g[i] > 0.0;
-                    let (s0, sc, sd) = law_switch_affine(&law, i);
-                    let a = s0 + sc * c + sd * cd;
-                    assert!((a - g[i]).abs() <= 1e-9 * g[i].abs().max(1.0), "{law:?}");
-                }
-                let f = law_force_on(&law, c, cd, &side);
-                let want = law.force(c, cd);
-                assert!(
-                    (f - want).abs() <= 1e-9 * want.abs().max(1.0),
-                    "{law:?} at ({c}, {cd}): {f} vs {want}"
-                );
-                // The laws' switching functions (`sprung_laws::Law::switches`, which
-                // `codegen::numeric` locates) change sign at the same places: each of ours
-                // is one of theirs, the same affine function up to the sign convention
-                // (ours is positive on the branch: airborne for a lift-off tyre, where
-                // theirs is the contact force). A table's also mark its end knots,
-                // which are no kinks (the table is extended linearly): ours skip them.
-                let mut theirs = Vec::new();
-                law.switches(c, cd, &mut theirs);
-                assert_eq!(theirs.len(), law.switch_count());
-                let (first, sign) = match law {
-                    Law::LiftOff { .. } => (0, -1.0),
-                    Law::Table { .. } => (1, 1.0),
-                    _ => (0, 1.0),
-                };
-                for (i, gi) in g.iter().enumerate() {
-                    let t = sign * theirs[first + i];
-                    assert!(
-                        (gi - t).abs() <= 1e-12 * gi.abs().max(1.0),
-                        "{law:?} switch {i} at ({c}, {cd}): ours {gi}, theirs {t}"
-                    );
-                    assert_eq!(*gi > 0.0, t > 0.0, "{law:?} switch {i}: sides differ");
-                }
-            }
-            // Each branch continued across its kink is the linear extension: the force is
-            // continuous there (no jump when a branch flips at a located root).
-            if let Law::Stop {
-                gap, compression, ..
-            } = law
-            {
-                let at = if compression { gap } else { -gap };
-                let a = law_force_on(&law, at, 0.0, &[true]);
-                let b = law_force_on(&law, at, 0.0, &[false]);
-                assert!((a - b).abs() < 1e-9);
             }
         }
     }

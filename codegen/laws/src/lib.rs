@@ -200,27 +200,122 @@ impl Law {
         self.impulse(s) - self.linear().1 * s
     }
 
-    /// Switching functions: each changes sign where the force has a kink (contact,
-    /// a stop's gap, a damper's change of branch, a table's knots).
-    pub fn switches(&self, c: f64, cd: f64, out: &mut Vec<f64>) {
+    /// How many switching functions the law has ([`Law::switch_affine`]): one for a tyre,
+    /// a stop or an asymmetric damper; a table's inner knots (its end knots are no kinks,
+    /// the table being extended linearly past them).
+    #[must_use]
+    pub fn switch_count(&self) -> usize {
         match self {
-            Law::LiftOff { ft0, k, d } => out.push(ft0 + k * c + d * cd),
+            Law::Table { v, .. } => v.len().saturating_sub(2),
+            _ => 1,
+        }
+    }
+
+    /// Switching function `k` as an affine function of `(c, c')`: `(s0, sc, sd)` with
+    /// `g = s0 + sc c + sd c'`, positive on the branch it names: a lift-off tyre airborne
+    /// (its contact force `ft0 + k c + d c'` negative), a stop engaged, an asymmetric
+    /// damper compressing, a table above its inner knot `k + 1`. Each changes sign where
+    /// the force has a kink; `sprung_lti::ode` locates the changes.
+    #[must_use]
+    pub fn switch_affine(&self, k: usize) -> (f64, f64, f64) {
+        match self {
+            Law::LiftOff { ft0, k, d } => (-ft0, -k, -d),
             Law::Stop {
                 compression: true,
                 gap,
                 ..
-            } => out.push(c - gap),
-            Law::Stop { gap, .. } => out.push(-c - gap),
-            Law::Bilinear { .. } => out.push(cd),
-            Law::Table { v, .. } => out.extend(v.iter().map(|x| cd - x)),
+            } => (-gap, 1.0, 0.0),
+            Law::Stop { gap, .. } => (-gap, -1.0, 0.0),
+            Law::Bilinear { .. } => (0.0, 0.0, 1.0),
+            Law::Table { v, .. } => (-v[k + 1], 0.0, 1.0),
         }
     }
 
-    /// How many values [`Law::switches`] writes.
-    pub fn switch_count(&self) -> usize {
+    /// The switching functions at `(c, c')` ([`Law::switch_affine`] evaluated), into the
+    /// first [`Law::switch_count`] entries of `g`.
+    pub fn switches(&self, c: f64, cd: f64, g: &mut [f64]) {
+        for (k, gk) in g.iter_mut().take(self.switch_count()).enumerate() {
+            let (s0, sc, sd) = self.switch_affine(k);
+            *gk = s0 + sc * c + sd * cd;
+        }
+    }
+
+    /// The force on the branch `side` (the sides of its switching functions, `true` where
+    /// positive) as an affine function of `(c, c')`: `(f0, fc, fd)` with force
+    /// `f0 + fc c + fd c'`, the branch extended linearly past its kinks. On the side
+    /// where `(c, c')` lies it is [`Law::force`].
+    #[inline]
+    #[must_use]
+    pub fn affine_on(&self, side: &[bool]) -> (f64, f64, f64) {
         match self {
-            Law::Table { v, .. } => v.len(),
-            _ => 1,
+            Law::LiftOff { ft0, k, d } => {
+                if side[0] {
+                    (-ft0, 0.0, 0.0)
+                } else {
+                    (0.0, *k, *d)
+                }
+            }
+            Law::Stop {
+                compression,
+                gap,
+                k,
+            } => {
+                if !side[0] {
+                    (0.0, 0.0, 0.0)
+                } else if *compression {
+                    (-k * gap, *k, 0.0)
+                } else {
+                    (k * gap, *k, 0.0)
+                }
+            }
+            Law::Bilinear { comp, reb } => (0.0, 0.0, if side[0] { *comp } else { *reb }),
+            Law::Table { v, f, .. } => {
+                let s = side.iter().filter(|b| **b).count();
+                let slope = (f[s + 1] - f[s]) / (v[s + 1] - v[s]);
+                (f[s] - slope * v[s], 0.0, slope)
+            }
+        }
+    }
+
+    /// [`Law::affine_on`] at `(c, c')`, written as each piece rounds best (a stop's
+    /// `k (c - gap)`, a table's segment from its knot): the sparse reference of the
+    /// frozen-branch field.
+    #[inline]
+    #[must_use]
+    pub fn force_on(&self, c: f64, cd: f64, side: &[bool]) -> f64 {
+        match self {
+            Law::LiftOff { ft0, k, d } => {
+                if side[0] {
+                    -ft0
+                } else {
+                    k * c + d * cd
+                }
+            }
+            Law::Stop {
+                compression,
+                gap,
+                k,
+            } => {
+                if !side[0] {
+                    0.0
+                } else if *compression {
+                    k * (c - gap)
+                } else {
+                    k * (c + gap)
+                }
+            }
+            Law::Bilinear { comp, reb } => {
+                if side[0] {
+                    comp * cd
+                } else {
+                    reb * cd
+                }
+            }
+            Law::Table { v, f, .. } => {
+                let s = side.iter().filter(|b| **b).count();
+                let slope = (f[s + 1] - f[s]) / (v[s + 1] - v[s]);
+                f[s] + slope * (cd - v[s])
+            }
         }
     }
 }
@@ -279,6 +374,66 @@ mod tests {
                 slope: 1600.0,
             },
         ]
+    }
+
+    /// The frozen-branch forms against the law itself, on a grid of `(c, c')` in every
+    /// regime: the force on the side where `(c, c')` lies is [`Law::force`], in both of its
+    /// forms; each switching function is positive exactly on the branch it names; a
+    /// branch continued across its kink is the linear extension (no jump at a located
+    /// root).
+    #[test]
+    fn frozen_branches_agree_with_the_law_on_their_own_side() {
+        for law in laws() {
+            let ns = law.switch_count();
+            let mut g = vec![0.0; ns];
+            let mut side = vec![false; ns];
+            for i in 0..=40 {
+                for j in 0..=40 {
+                    // Off the grid of knots and gaps (an irrational-ish step).
+                    let c = -0.15 + 0.3 * f64::from(i) / 40.0 + 1.1e-4;
+                    let cd = -2.0 + 4.0 * f64::from(j) / 40.0 + 3.7e-3;
+                    law.switches(c, cd, &mut g);
+                    for k in 0..ns {
+                        side[k] = g[k] > 0.0;
+                    }
+                    let want = law.force(c, cd);
+                    let f = law.force_on(c, cd, &side);
+                    assert!(
+                        (f - want).abs() <= 1e-9 * want.abs().max(1.0),
+                        "{law:?} at ({c}, {cd}): {f} vs {want}"
+                    );
+                    let (f0, fc, fd) = law.affine_on(&side);
+                    let a = f0 + fc * c + fd * cd;
+                    assert!(
+                        (a - f).abs() <= 1e-9 * f.abs().max(1.0),
+                        "{law:?}: {a} vs {f}"
+                    );
+                    // What each side means.
+                    match &law {
+                        Law::LiftOff { ft0, k, d } => {
+                            assert_eq!(side[0], ft0 + k * c + d * cd < 0.0, "{law:?}")
+                        }
+                        Law::Stop { .. } => assert_eq!(side[0], want != 0.0, "{law:?}"),
+                        Law::Bilinear { .. } => assert_eq!(side[0], cd > 0.0),
+                        Law::Table { v, .. } => {
+                            assert_eq!(ns, v.len() - 2);
+                            for k in 0..ns {
+                                assert_eq!(side[k], cd > v[k + 1], "{law:?} knot {k}");
+                            }
+                        }
+                    }
+                }
+            }
+            if let Law::Stop {
+                gap, compression, ..
+            } = law
+            {
+                let at = if compression { gap } else { -gap };
+                let a = law.force_on(at, 0.0, &[true]);
+                let b = law.force_on(at, 0.0, &[false]);
+                assert!((a - b).abs() < 1e-9);
+            }
+        }
     }
 
     /// The impulse is the limit of `tau F(c, s / tau + r)` (a ramp of duration `tau`
