@@ -1,6 +1,6 @@
 //! `sprung road`, `simulate`, `stepinfo`, `sweep` and `report` end to end.
 
-use crate::common::{root, scratch, sprung, sprung_ok};
+use crate::common::{report, root, scratch, sprung, sprung_ok};
 use analysis::FromEvaluated;
 
 fn csv(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
@@ -556,22 +556,6 @@ fn undamped_step_is_refused_at_once_as_marginally_stable() {
         "{}",
         o.stderr
     );
-}
-
-/// Runs `sprung report` into `out` from `models` at a coarse step (quick), with extra
-/// arguments.
-fn report(out: &std::path::Path, models: &std::path::Path, extra: &[&str]) -> sprung_cli::Outcome {
-    let mut args = vec![
-        "report",
-        "--out",
-        out.to_str().unwrap(),
-        "--models",
-        models.to_str().unwrap(),
-        "--dt",
-        "0.01",
-    ];
-    args.extend_from_slice(extra);
-    sprung(&args)
 }
 
 #[test]

@@ -45,3 +45,23 @@ pub fn scratch(area: &str, name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).expect("a temporary folder");
     d
 }
+
+/// Runs `sprung report` into `out` from `models` at a coarse step (quick), with extra
+/// arguments.
+pub fn report(
+    out: &std::path::Path,
+    models: &std::path::Path,
+    extra: &[&str],
+) -> sprung_cli::Outcome {
+    let mut args = vec![
+        "report",
+        "--out",
+        out.to_str().unwrap(),
+        "--models",
+        models.to_str().unwrap(),
+        "--dt",
+        "0.01",
+    ];
+    args.extend_from_slice(extra);
+    sprung(&args)
+}

@@ -5,7 +5,7 @@
 use std::os::unix::fs::{symlink, FileTypeExt};
 use std::path::{Path, PathBuf};
 
-use crate::common::{root, scratch, sprung};
+use crate::common::{report, root, scratch, sprung};
 
 fn fifo(p: &Path) {
     rustix::fs::mkfifoat(rustix::fs::CWD, p, rustix::fs::Mode::from_raw_mode(0o600)).unwrap();
@@ -217,21 +217,6 @@ fn a_target_on_another_file_system_is_written_and_a_link_there_refused() {
     assert_eq!(names(&far).len(), 2 * writers().len());
     std::fs::remove_dir_all(&far).ok();
     std::fs::remove_dir_all(&near).ok();
-}
-
-/// `report --out` into `out` (coarse step), with extra arguments.
-fn report(out: &Path, models: &Path, extra: &[&str]) -> sprung_cli::Outcome {
-    let mut args = vec![
-        "report",
-        "--out",
-        out.to_str().unwrap(),
-        "--models",
-        models.to_str().unwrap(),
-        "--dt",
-        "0.01",
-    ];
-    args.extend_from_slice(extra);
-    sprung(&args)
 }
 
 #[test]
