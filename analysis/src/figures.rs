@@ -90,30 +90,21 @@ pub fn save_plot(
     svg: impl FnOnce(&mut String) -> Result<(), FreqError>,
     png: impl FnOnce(&mut [u8]) -> Result<(), FreqError>,
 ) -> Result<(), FreqError> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
+    let format = crate::plot::ImageFormat::of(path).map_err(|e| FreqError::new(e.to_string()))?;
     let werr = |e: sprung_write::WriteError| FreqError::new(e.to_string());
-    let bytes = match ext.as_deref() {
-        Some("svg") => {
+    let bytes = match format {
+        crate::plot::ImageFormat::Svg => {
             sprung_write::check(path, replace).map_err(werr)?;
             let mut s = String::new();
             svg(&mut s)?;
             s.into_bytes()
         }
-        Some("png") => {
+        crate::plot::ImageFormat::Png => {
             sprung_write::check(path, replace).map_err(werr)?;
             let mut rgb = crate::plot::rgb_buffer(PLOT_SIZE);
             png(&mut rgb)?;
             crate::plot::png_bytes(&rgb, PLOT_SIZE)
                 .map_err(|e| FreqError::new(format!("cannot write `{}`: {e}", path.display())))?
-        }
-        _ => {
-            return Err(FreqError::new(format!(
-                "plot file `{}`: expected a name ending in .svg or .png",
-                path.display()
-            )))
         }
     };
     sprung_write::write(path, &bytes, replace).map_err(werr)

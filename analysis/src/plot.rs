@@ -315,6 +315,35 @@ fn bitmap(charts: &[Chart]) -> Result<(Vec<u8>, (u32, u32)), PlotError> {
     Ok((buf, px))
 }
 
+/// The image format of a plot file, chosen by its extension (case-insensitive): the one
+/// rule that [`save`], [`crate::figures::save_plot`] and the commands' early checks read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageFormat {
+    /// `.svg`: vector, text in the file.
+    Svg,
+    /// `.png`: a bitmap.
+    Png,
+}
+
+impl ImageFormat {
+    /// The format of `path` by its extension.
+    ///
+    /// # Errors
+    /// [`PlotError::Extension`] for a name ending neither in `.svg` nor `.png`.
+    pub fn of(path: &Path) -> Result<ImageFormat, PlotError> {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("svg") => Ok(ImageFormat::Svg),
+            Some("png") => Ok(ImageFormat::Png),
+            _ => Err(PlotError::Extension(path.to_path_buf())),
+        }
+    }
+}
+
 /// Writes a stack of panels to `path` (`.svg` or `.png`), drawn in memory, then written
 /// by [`sprung_write::write`]. `replace`: an existing regular file at `path` may be
 /// replaced (`--force`); a link or a special file there is refused anyway.
@@ -323,11 +352,6 @@ fn bitmap(charts: &[Chart]) -> Result<(Vec<u8>, (u32, u32)), PlotError> {
 /// A missing folder, an unknown extension, a refused target, a drawing failure, or an
 /// I/O error.
 pub fn save(charts: &[Chart], path: &Path, replace: bool) -> Result<(), PlotError> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        .unwrap_or_default();
     let dir = sprung_write::folder_of(path);
     if !dir.is_dir() {
         return Err(PlotError::NoFolder {
@@ -335,11 +359,9 @@ pub fn save(charts: &[Chart], path: &Path, replace: bool) -> Result<(), PlotErro
             dir: dir.to_path_buf(),
         });
     }
-    if ext != "svg" && ext != "png" {
-        return Err(PlotError::Extension(path.to_path_buf()));
-    }
+    let format = ImageFormat::of(path)?;
     sprung_write::check(path, replace)?;
-    let bytes = if ext == "svg" {
+    let bytes = if format == ImageFormat::Svg {
         svg(charts).map(String::into_bytes)
     } else {
         bitmap(charts).and_then(|(buf, px)| png_bytes(&buf, px))

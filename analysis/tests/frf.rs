@@ -39,6 +39,38 @@ fn one_dof_base_excitation_matches_the_closed_form() {
     assert!((fp - fn_hz).abs() < 0.15 * fn_hz, "peak {fp} vs {fn_hz}");
 }
 
+/// The peak is the response's, not the grid's: the transmissibility of a mass on a
+/// spring and a damper to the road peaks at `w^2 = wn^2 (sqrt(1 + 8 z^2) - 1) / (4 z^2)`
+/// with the height `|H|` there. A grid of 8 points over three decades (the largest
+/// sample is at 1.93 Hz, far from the 3.03 Hz resonance) reports it to 1e-9.
+#[test]
+fn the_peak_is_located_between_the_grid_points() {
+    let src = "model one; param m: kg = 100; param k: N/m = 40000; param c: N*s/m = 800;\n\
+               mass x = m; road y; tyre t: x -- y = k, damping c;\n";
+    let ev = Vehicle::from_evaluated(
+        &codegen::evaluate_source(src, "one.sprung", &[]).expect("evaluates"),
+    );
+    let (m, k, c) = (100.0f64, 40000.0f64, 800.0f64);
+    let wn = (k / m).sqrt();
+    let z = c / (2.0 * (k * m).sqrt());
+    let wp = wn * (((1.0 + 8.0 * z * z).sqrt() - 1.0) / (4.0 * z * z)).sqrt();
+    let height = |w: f64| (C64::new(k, c * w) / C64::new(k - m * w * w, c * w)).norm();
+    for points in [8, 61, 400] {
+        let r = frf(&ev, "y", "x", &log_grid(0.1, 100.0, points).unwrap()).unwrap();
+        let peaks = r.peaks();
+        assert_eq!(peaks.len(), 1, "{points}: {peaks:?}");
+        let (fp, hp) = peaks[0];
+        assert_relative_eq!(fp, wp / (2.0 * PI), max_relative = 1e-9);
+        assert_relative_eq!(hp, height(wp), max_relative = 1e-12);
+        // Never below the largest sample.
+        let top = r.magnitude.iter().copied().fold(0.0, f64::max);
+        assert!(hp >= top, "{points}: {hp} < {top}");
+    }
+    // A response still rising at the end of the range has no peak inside it.
+    let r = frf(&ev, "y", "x", &log_grid(0.1, 1.0, 20).unwrap()).unwrap();
+    assert!(r.peaks().is_empty(), "{:?}", r.peaks());
+}
+
 #[test]
 fn quarter_car_transmissibility() {
     let ev = eval("qcm");

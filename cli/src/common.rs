@@ -238,3 +238,23 @@ pub struct ModelArgs {
     #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_set)]
     pub set: Vec<(String, f64)>,
 }
+
+/// The step height of `stepinfo` and `sweep`: as given, else 1 in the input's unit for a
+/// linear model (the unit step, whose metrics scale with the height). A nonlinear
+/// model's response depends on the height (a 1 m step lifts its wheels off the road and
+/// closes its stops), so it has no default there: a usage error names the flag and a
+/// typical value.
+pub fn step_amplitude(
+    m: &model_dsl::Model,
+    given: Option<f64>,
+    command: &str,
+) -> Result<f64, Failure> {
+    match given {
+        Some(a) => Ok(a),
+        None if !m.is_nonlinear() => Ok(1.0),
+        None => Err(Failure::usage(format!(
+            "`sprung {command}` on `{}`: expected --amplitude: the step response of a model with nonlinear elements depends on the step's height (a unit step of 1 m lifts wheels off the road and closes stops); give it in the input's unit, for example --amplitude 0.05 for a 5 cm kerb",
+            m.file
+        ))),
+    }
+}

@@ -161,6 +161,49 @@ impl Quadratic {
         self.hessian_signed(i, j, false)
     }
 
+    /// LaTeX form, `\frac{m}{2} \dot{x}^{2} + ...` (`c v_i v_j` terms; a variable `x'`
+    /// is `\dot{x}`, names spelled by [`crate::expr::latex_name`]).
+    pub fn latex(&self, names: &[&str]) -> String {
+        let var = |v: &str| -> String {
+            match v.strip_suffix('\'') {
+                Some(base) => {
+                    let l = crate::expr::latex_name(base);
+                    match l.split_once("_{") {
+                        Some((head, rest)) => format!("\\dot{{{head}}}_{{{rest}"),
+                        None => format!("\\dot{{{l}}}"),
+                    }
+                }
+                None => crate::expr::latex_name(v),
+            }
+        };
+        let mut parts = Vec::new();
+        for ((i, j), c) in self.terms() {
+            let vars = if i == j {
+                format!("{}^{{2}}", var(&self.vars[i]))
+            } else {
+                format!("{} {}", var(&self.vars[i]), var(&self.vars[j]))
+            };
+            let c = c.latex(names).to_string();
+            let c = match c.as_str() {
+                "1" => String::new(),
+                "-1" => "-".to_string(),
+                _ if c
+                    .get(1..)
+                    .is_some_and(|t| t.contains(" + ") || t.contains(" - ")) =>
+                {
+                    format!("\\left({c}\\right) ")
+                }
+                _ => format!("{c} "),
+            };
+            parts.push(format!("{c}{vars}"));
+        }
+        if parts.is_empty() {
+            "0".to_string()
+        } else {
+            parts.join(" + ").replace("+ -", "- ")
+        }
+    }
+
     /// Plain-text form, `1/2*m*x'^2 + ...` style (`c * v_i * v_j` terms).
     pub fn display(&self, names: &[&str]) -> String {
         let mut parts = Vec::new();

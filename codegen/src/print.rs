@@ -718,6 +718,16 @@ pub fn latex(
         .map(|c| crate::expr::latex_name(c))
         .collect();
     out.push_str(&format!("% q = [{}]\n", q.join(", ")));
+    if num.is_none() {
+        // The energies whose Lagrange equations are the matrices below.
+        let names = d.names();
+        out.push_str(&format!(
+            "\\[\n\\begin{{aligned}}\n  T &= {} \\\\\n  V &= {} \\\\\n  D &= {}\n\\end{{aligned}}\n\\]\n",
+            d.t.latex(&names),
+            d.v.latex(&names),
+            d.d.latex(&names)
+        ));
+    }
     for l in nonlinear_lines(d, num) {
         out.push_str(&format!("% {l}\n"));
     }

@@ -331,6 +331,88 @@ pub struct Frf {
     pub db: Vec<Option<f64>>,
     /// Phase, degrees, unwrapped along the grid.
     pub phase_deg: Vec<f64>,
+    /// The local maxima of `|H|` strictly inside the grid's range, `(frequency Hz,
+    /// magnitude)`, largest first: located on the continuous response, not on the grid
+    /// (see [`Frf::peaks`]).
+    pub peaks: Vec<(f64, f64)>,
+}
+
+/// Points per decade of the scan that finds the peaks of a response between the points
+/// of its grid: a resonance of damping ratio `z` is `2 z` wide (relative, at half
+/// power), so this resolves every resonance down to `z` of about 0.002.
+const PEAK_SCAN_PER_DECADE: f64 = 400.0;
+
+/// The local maxima of `mag(f)` strictly inside `[grid[0], grid[last]]`, largest first.
+/// A dense logarithmic scan (at least [`PEAK_SCAN_PER_DECADE`], and every grid point)
+/// brackets each maximum between two neighbours; a golden-section search on `ln f`
+/// inside the bracket locates it to a relative `1e-10` in frequency. A grid of a few
+/// points then reports the response's true peak, not its largest sample. A grid that is
+/// not increasing keeps the interior maxima of its samples.
+fn refined_peaks(
+    grid: &[f64],
+    sampled: &[f64],
+    mag: impl Fn(f64) -> Result<f64, FreqError>,
+) -> Result<Vec<(f64, f64)>, FreqError> {
+    let grid_maxima = || -> Vec<(f64, f64)> {
+        (1..sampled.len().saturating_sub(1))
+            .filter(|&i| sampled[i] > sampled[i - 1] && sampled[i] >= sampled[i + 1])
+            .map(|i| (grid[i], sampled[i]))
+            .collect()
+    };
+    let increasing = grid.windows(2).all(|w| w[0] < w[1]) && grid.first().is_some_and(|&f| f > 0.0);
+    let mut peaks = if grid.len() < 3 || !increasing {
+        grid_maxima()
+    } else {
+        let (lo, hi) = (grid[0].ln(), grid[grid.len() - 1].ln());
+        let n = (((hi - lo) / std::f64::consts::LN_10 * PEAK_SCAN_PER_DECADE).ceil() as usize)
+            .clamp(2, 100_000);
+        let mut scan: Vec<(f64, f64)> = (0..=n)
+            .map(|k| (lo + (hi - lo) * k as f64 / n as f64).exp())
+            .map(|f| mag(f).map(|m| (f, m)))
+            .collect::<Result<_, _>>()?;
+        scan.extend(grid.iter().copied().zip(sampled.iter().copied()));
+        scan.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // A grid point within rounding of a scan point is that point (its magnitude may
+        // differ in the last bits, which would make a false maximum).
+        scan.dedup_by(|a, b| (a.0 - b.0).abs() <= 1e-9 * b.0);
+        let mut out = Vec::new();
+        for i in 1..scan.len() - 1 {
+            if !(scan[i].1 > scan[i - 1].1 && scan[i].1 >= scan[i + 1].1) {
+                continue;
+            }
+            // Golden section on ln f over the bracket, keeping the best point seen.
+            let g = (5f64.sqrt() - 1.0) / 2.0;
+            let (mut a, mut b) = (scan[i - 1].0.ln(), scan[i + 1].0.ln());
+            let mut best = scan[i];
+            let mut c = b - g * (b - a);
+            let mut d = a + g * (b - a);
+            let (mut fc, mut fd) = (mag(c.exp())?, mag(d.exp())?);
+            while b - a > 1e-10 {
+                if fc >= fd {
+                    b = d;
+                    d = c;
+                    fd = fc;
+                    c = b - g * (b - a);
+                    fc = mag(c.exp())?;
+                } else {
+                    a = c;
+                    c = d;
+                    fc = fd;
+                    d = a + g * (b - a);
+                    fd = mag(d.exp())?;
+                }
+                for (x, m) in [(c, fc), (d, fd)] {
+                    if m > best.1 {
+                        best = (x.exp(), m);
+                    }
+                }
+            }
+            out.push(best);
+        }
+        out
+    };
+    peaks.sort_by(|a, b| b.1.total_cmp(&a.1));
+    Ok(peaks)
 }
 
 /// A peak of a frequency response.
@@ -410,6 +492,11 @@ pub fn frf(ev: &Vehicle, input: &str, output: &str, freq_hz: &[f64]) -> Result<F
         .map(|&m| (m > 0.0).then(|| 20.0 * m.log10()))
         .collect();
     let raw: Vec<f64> = h.iter().map(|z| z.arg().to_degrees()).collect();
+    let peaks = refined_peaks(freq_hz, &magnitude, |f| {
+        let w = 2.0 * PI * f;
+        let u = DMatrix::from_column_slice(ni, 1, ex.vector(ni, w).as_slice());
+        Ok(responses(ev, &[&pr], &u, w)?[(0, 0)].norm())
+    })?;
     Ok(Frf {
         input: ex.name.clone(),
         output: pr.name.clone(),
@@ -423,19 +510,18 @@ pub fn frf(ev: &Vehicle, input: &str, output: &str, freq_hz: &[f64]) -> Result<F
         magnitude,
         db,
         phase_deg: unwrap_deg(&raw),
+        peaks,
     })
 }
 
 impl Frf {
-    /// Interior local maxima of the magnitude, `(frequency Hz, magnitude)`, largest first.
+    /// The local maxima of the continuous magnitude strictly inside the grid's range,
+    /// `(frequency Hz, magnitude)`, largest first: a dense scan brackets each one and a
+    /// golden-section search locates it to `1e-10` relative in frequency, so that a coarse
+    /// grid reports the response's true peak rather than its largest sample. A peak at
+    /// an end of the range (a response still rising there) is not one.
     pub fn peaks(&self) -> Vec<(f64, f64)> {
-        let m = &self.magnitude;
-        let mut p: Vec<(f64, f64)> = (1..m.len().saturating_sub(1))
-            .filter(|&i| m[i] > m[i - 1] && m[i] >= m[i + 1])
-            .map(|i| (self.freq_hz[i], m[i]))
-            .collect();
-        p.sort_by(|a, b| b.1.total_cmp(&a.1));
-        p
+        self.peaks.clone()
     }
 
     /// JSON: input, output, unit, the grid and the response, and the peaks (its

@@ -70,7 +70,7 @@ pub struct Args {
 
 /// Runs `comfort`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
-    super::check_output(a.plot.as_deref(), a.force)?;
+    super::check_plot(a.plot.as_deref(), a.force)?;
     let spec = road::parse(&a.road).map_err(|e| Failure::input(e.to_string()))?;
     let weighting = Weighting::parse(&a.weighting).map_err(|e| Failure::usage(e.message))?;
     let tracks = match &a.tracks {

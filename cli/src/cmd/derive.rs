@@ -11,7 +11,9 @@ pub enum Format {
     Text,
     /// JSON, keys in docs/json.md (contract).
     Json,
-    /// LaTeX `bmatrix` blocks.
+    /// LaTeX: the energies and the nonlinear laws as equations, the matrices as
+    /// `bmatrix` blocks (also `tex`).
+    #[value(alias = "tex")]
     Latex,
     /// Markdown tables.
     Markdown,

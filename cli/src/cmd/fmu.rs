@@ -45,7 +45,7 @@ pub struct Args {
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     if let Some(dt) = a.sample_time {
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(Failure::input(format!(
+            return Err(Failure::usage(format!(
                 "--sample-time {dt}: expected a finite positive number of seconds"
             )));
         }
@@ -54,6 +54,16 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     // Refused before the build: an existing file without --force; a folder, a link or a
     // special file (a FIFO, a device) even with it.
     super::check_output(Some(out), a.force)?;
+    if !out
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("fmu"))
+    {
+        return Err(Failure::usage(format!(
+            "--out {}: expected a file name ending in .fmu (FMI's extension; importers look for it)",
+            out.display()
+        )));
+    }
     let model = load_model(&a.model.model, ctx)?.with_defaults(&a.model.set)?;
     // A refusal of the numbers (a mass matrix that cannot be factored) located at its
     // declaration, as every other command gives it.

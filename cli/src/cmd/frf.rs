@@ -41,9 +41,10 @@ pub struct Args {
     /// Number of log-spaced frequencies.
     #[arg(long, default_value_t = 200)]
     pub points: usize,
-    /// One curve per value of a parameter, `name=v1,v2,...` (SI units).
-    #[arg(long, value_name = "NAME=V1,V2,...")]
-    pub vary: Option<String>,
+    /// One curve per value of a parameter, `name=v1,v2,...` or `name=from:to:count` (SI
+    /// units; the grammar of `sweep --vary`).
+    #[arg(long, value_name = "NAME=VALUES", value_parser = analysis::sweep::parse_vary)]
+    pub vary: Option<analysis::sweep::Vary>,
     /// Draw a Bode plot into this file (`.svg` or `.png`; an existing file only with
     /// --force).
     #[arg(long, value_name = "FILE.svg|FILE.png")]
@@ -57,32 +58,9 @@ pub struct Args {
     pub format: Format,
 }
 
-/// Parses `name=v1,v2,...`.
-fn parse_vary(s: &str) -> Result<(String, Vec<f64>), Failure> {
-    let usage = || {
-        Failure::usage(format!(
-            "--vary {s}: expected NAME=V1,V2,... (for example `ks=15000,21000,30000`)"
-        ))
-    };
-    let (name, vals) = s.split_once('=').ok_or_else(usage)?;
-    let name = name.trim();
-    if name.is_empty() {
-        return Err(usage());
-    }
-    let mut v = Vec::new();
-    for x in vals.split(',') {
-        let x: f64 = x.trim().parse().map_err(|_| usage())?;
-        if !x.is_finite() {
-            return Err(usage());
-        }
-        v.push(x);
-    }
-    Ok((name.to_string(), v))
-}
-
 /// Runs `frf`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
-    super::check_output(a.plot.as_deref(), a.force)?;
+    super::check_plot(a.plot.as_deref(), a.force)?;
     // Checked before the grid is allocated.
     if a.points > 100_000 {
         return Err(Failure::usage(format!(
@@ -93,12 +71,13 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let grid = frf::log_grid(a.fmin, a.fmax, a.points).map_err(|e| Failure::usage(e.message))?;
     let runs: Vec<(String, Vec<(String, f64)>)> = match &a.vary {
         None => vec![(String::new(), a.model.set.clone())],
-        Some(s) => {
-            let (name, vals) = parse_vary(s)?;
-            vals.iter()
+        Some(v) => {
+            let name = &v.name;
+            v.values
+                .iter()
                 .map(|v| {
                     let mut set = a.model.set.clone();
-                    set.retain(|(n, _)| *n != name);
+                    set.retain(|(n, _)| n != name);
                     set.push((name.clone(), *v));
                     (format!("{name}={v}"), set)
                 })

@@ -41,7 +41,7 @@ fn spec_long_help() -> String {
 
 /// Runs `road`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
-    super::check_output(a.plot.as_deref(), a.force)?;
+    super::check_plot(a.plot.as_deref(), a.force)?;
     let spec = analysis::road::parse(&a.spec).map_err(|e| Failure::input(e.to_string()))?;
     let (x, z) = analysis::road::profile_points(&spec, a.length, a.dx, a.seed)
         .map_err(|e| Failure::input(e.to_string()))?;

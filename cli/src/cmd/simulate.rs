@@ -131,7 +131,7 @@ pub struct Args {
 /// Runs `simulate`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     super::check_output(a.out.as_deref(), a.force)?;
-    super::check_output(a.plot.as_deref(), a.force)?;
+    super::check_plot(a.plot.as_deref(), a.force)?;
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
     let file = ev.model.file.clone();
     let fail = |e: String| Failure::input(crate::common::in_file(&file, &e));

@@ -27,9 +27,11 @@ pub struct Args {
     /// (default the first coordinate).
     #[arg(long)]
     pub output: Option<String>,
-    /// Step height in the input's unit (m for roads, N for actuators).
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub amplitude: f64,
+    /// Step height in the input's unit (m for roads, N for actuators). Default 1 for a
+    /// linear model (its metrics scale with the height); required for a nonlinear one,
+    /// whose response depends on it.
+    #[arg(long, allow_negative_numbers = true)]
+    pub amplitude: Option<f64>,
     /// Settling band as a fraction of |yfinal - yinit|.
     #[arg(long, default_value_t = 0.02)]
     pub settling_threshold: f64,
@@ -61,8 +63,9 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     if lti.inputs.is_empty() || lti.outputs.is_empty() {
         return Err(fail("the model has no input or no output".into()));
     }
+    let amplitude = crate::common::step_amplitude(&ev.model, a.amplitude, "stepinfo")?;
     let o = analysis::stepinfo::StepOptions {
-        amplitude: a.amplitude,
+        amplitude,
         settling_threshold: a.settling_threshold,
         ..Default::default()
     };
@@ -82,7 +85,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             &lti.input_units[input],
             &lti.outputs[output],
             &lti.output_units[output],
-            a.amplitude,
+            amplitude,
         ),
         Format::Json => {
             let mut v = s.to_json();
@@ -90,7 +93,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
                 m.insert("input".into(), lti.inputs[input].clone().into());
                 m.insert("output".into(), lti.outputs[output].clone().into());
                 m.insert("unit".into(), lti.output_units[output].clone().into());
-                m.insert("amplitude".into(), a.amplitude.into());
+                m.insert("amplitude".into(), amplitude.into());
             }
             let mut t = serde_json::to_string_pretty(&v).map_err(|e| fail(e.to_string()))?;
             t.push('\n');

@@ -78,9 +78,11 @@ pub struct Args {
     /// The output measured (default the first coordinate).
     #[arg(long)]
     pub output: Option<String>,
-    /// Step height in the input's unit.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub amplitude: f64,
+    /// Step height in the input's unit. Default 1 for a linear model or `--linearised`
+    /// (the metrics scale with the height); required for step metrics of a nonlinear
+    /// model, whose response depends on it.
+    #[arg(long, allow_negative_numbers = true)]
+    pub amplitude: Option<f64>,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
@@ -180,6 +182,11 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     } else {
         step_metrics
     };
+    let amplitude = if metrics.is_empty() || a.linearised {
+        a.amplitude.unwrap_or(1.0)
+    } else {
+        crate::common::step_amplitude(&model, a.amplitude, "sweep")?
+    };
     let spec = analysis::sweep::SweepSpec {
         linearised: a.linearised,
         vary: a.vary,
@@ -188,7 +195,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         input,
         output,
         options: analysis::stepinfo::StepOptions {
-            amplitude: a.amplitude,
+            amplitude,
             ..Default::default()
         },
     };

@@ -402,13 +402,28 @@ pub struct Display<'a> {
     latex: bool,
 }
 
-/// The LaTeX spelling of a parameter or coordinate name: `kR` -> `k_{R}`, `phi` -> `\phi`.
+/// The LaTeX spelling of a parameter or coordinate name: the first letter (or the part
+/// before `_`) is the symbol, the rest its subscript. A Greek name is its letter; a
+/// subscript or symbol of several letters is a label, set upright (`\mathrm`), as ISO
+/// 80000-2 sets descriptive indices; one letter or digits stay as they are: `kR` ->
+/// `k_{R}`, `ktf` -> `k_{\mathrm{tf}}`, `m_seat` -> `m_{\mathrm{seat}}`, `gap_bump` ->
+/// `\mathrm{gap}_{\mathrm{bump}}`, `x12` -> `x_{12}`, `phi` -> `\phi`, `theta_f` ->
+/// `\theta_{f}`.
 pub fn latex_name(name: &str) -> String {
     const GREEK: &[&str] = &[
         "alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "theta", "iota", "kappa",
         "lambda", "mu", "nu", "xi", "pi", "rho", "sigma", "tau", "upsilon", "phi", "chi", "psi",
         "omega",
     ];
+    let part = |p: &str| -> String {
+        if GREEK.contains(&p) {
+            format!("\\{p}")
+        } else if p.chars().count() <= 1 || p.chars().all(|c| c.is_ascii_digit()) {
+            p.to_string()
+        } else {
+            format!("\\mathrm{{{}}}", p.replace('_', "\\_"))
+        }
+    };
     if GREEK.contains(&name) {
         return format!("\\{name}");
     }
@@ -420,15 +435,10 @@ pub fn latex_name(name: &str) -> String {
             (first, cs.collect())
         }
     };
-    let head = if GREEK.contains(&head.as_str()) {
-        format!("\\{head}")
-    } else {
-        head
-    };
     if tail.is_empty() {
-        head
+        part(&head)
     } else {
-        format!("{head}_{{{}}}", tail.replace('_', "\\_"))
+        format!("{}_{{{}}}", part(&head), part(&tail))
     }
 }
 
@@ -613,7 +623,7 @@ mod tests {
         assert_eq!(e.display(&names).to_string(), "kf + ktf + kR/w^2");
         assert_eq!(
             e.latex(&names).to_string(),
-            "k_{f} + k_{tf} + \\frac{k_{R}}{w^{2}}"
+            "k_{f} + k_{\\mathrm{tf}} + \\frac{k_{R}}{w^{2}}"
         );
         // (kf - ktf) * (kf + ktf) = kf^2 - ktf^2, the cross terms cancel exactly.
         let d = p(0)

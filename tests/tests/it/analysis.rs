@@ -1093,3 +1093,83 @@ fn a_nonlinear_sweep_simulates_the_nonlinear_model() {
     assert!((peak - sim).abs() <= 1e-9 * sim, "{peak} against {sim}");
     assert!(v["rows"][1]["road_peak"].as_f64().unwrap() > peak);
 }
+
+/// A nonlinear model's step response depends on the step's height (a 1 m step, the
+/// linear default, lifts its wheel off the road and closes its stops): `stepinfo` and a
+/// step-metric `sweep` ask for `--amplitude` (a usage error, exit 2); a linear model and
+/// `--linearised` keep the unit step, whose metrics scale.
+#[test]
+fn a_nonlinear_step_needs_its_height() {
+    let nl = "models/qcm-nonlinear.sprung";
+    for args in [
+        vec!["stepinfo", nl],
+        vec![
+            "sweep",
+            nl,
+            "--vary",
+            "gap_bump=0.03,0.05",
+            "--metric",
+            "peak",
+        ],
+    ] {
+        let r = sprung(&args);
+        assert_eq!(r.code, 2, "{args:?}: {}", r.stderr);
+        assert!(r.stderr.contains("expected --amplitude"), "{}", r.stderr);
+        assert!(r.stdout.is_empty());
+    }
+    let lin = sprung_ok(&["stepinfo", "models/qcm.sprung", "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_str(&lin).unwrap();
+    assert_eq!(v["amplitude"], 1.0);
+    let r = sprung(&[
+        "sweep",
+        nl,
+        "--vary",
+        "gap_bump=0.03,0.05",
+        "--metric",
+        "peak",
+        "--linearised",
+    ]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let given = sprung_ok(&["stepinfo", nl, "--amplitude", "0.05", "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_str(&given).unwrap();
+    assert_eq!(v["amplitude"], 0.05);
+}
+
+/// `frf --vary` reads the grammar of `sweep --vary`: a range `from:to:count` gives the
+/// curves of the list it stands for.
+#[test]
+fn frf_vary_takes_the_sweep_grammar() {
+    let run = |vary: &str| -> serde_json::Value {
+        let out = sprung_ok(&[
+            "frf",
+            "models/qcm.sprung",
+            "--input",
+            "y",
+            "--output",
+            "xs",
+            "--points",
+            "20",
+            "--vary",
+            vary,
+            "--format",
+            "json",
+        ]);
+        serde_json::from_str(&out).unwrap()
+    };
+    let range = run("ks=15000:30000:3");
+    let list = run("ks=15000,22500,30000");
+    assert_eq!(range["curves"].as_array().unwrap().len(), 3);
+    assert_eq!(range, list);
+    let bad = sprung(&[
+        "frf",
+        "models/qcm.sprung",
+        "--input",
+        "y",
+        "--output",
+        "xs",
+        "--vary",
+        "ks=1:2",
+    ]);
+    assert_eq!(bad.code, 2, "{}", bad.stderr);
+    assert!(bad.stderr.contains("FROM:TO:COUNT"), "{}", bad.stderr);
+}

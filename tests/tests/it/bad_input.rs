@@ -765,7 +765,7 @@ fn command_cases(dir: &Path) -> Vec<Case> {
             Case::new(
                 "road_plot_extension",
                 &["road", "step:0.1", "--plot", &s(&txt)],
-                Expect::Input,
+                Expect::Usage,
             )
             .output(&txt),
             Case::new(
@@ -877,7 +877,7 @@ fn command_cases(dir: &Path) -> Vec<Case> {
                     "--plot",
                     &s(&bmp),
                 ],
-                Expect::Input,
+                Expect::Usage,
             )
             .output(&out)
             .output(&bmp),

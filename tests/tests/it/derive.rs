@@ -413,6 +413,22 @@ fn text_latex_and_markdown_are_readable() {
     let l = sprung_ok(&["derive", "models/fcm.sprung", "--format", "latex"]);
     assert!(l.contains("\\frac{k_{R}}{w^{2}}"), "{l}");
     assert!(l.contains("\\begin{bmatrix}"));
+    // The energies come first, as equations: the quarter car's, term by term.
+    let q = sprung_ok(&["derive", "models/qcm.sprung", "--format", "tex"]);
+    assert!(
+        q.contains(
+            "  T &= \\frac{m_{s}}{2} \\dot{x}_{s}^{2} + \\frac{\\mu}{2} \\dot{x}_{u}^{2} \\\\\n"
+        ),
+        "{q}"
+    );
+    assert!(q.contains("  D &= \\frac{c_{s}}{2} \\dot{x}_{s}^{2} - c_{s} \\dot{x}_{s} \\dot{x}_{u} + \\frac{c_{s}}{2} \\dot{x}_{u}^{2}\n"), "{q}");
+    // A subscript of several letters is a label, set upright; one letter stays italic.
+    let n = sprung_ok(&["derive", "models/qcm-nonlinear.sprung", "--format", "latex"]);
+    assert!(
+        n.contains("c_{\\mathrm{comp}}") && n.contains("k_{s}"),
+        "{n}"
+    );
+    assert!(!n.contains("c_{comp}"), "{n}");
     let m = sprung_ok(&[
         "derive",
         "models/bcm.sprung",

@@ -39,10 +39,17 @@ fn refusals() {
     let out = d.join("x.fmu");
     let o = out.to_str().unwrap();
     let dir = d.to_str().unwrap();
+    let zip = d.join("x.zip").to_str().unwrap().to_string();
     let bad_model = root().join("tests/bad/add_different_units.sprung");
     let bad_model = bad_model.to_str().unwrap().to_string();
     let cases: &[(&[&str], u8, &str)] = &[
         (&["fmu", "models/qcm.sprung"], 2, "--out"),
+        // FMI's extension: an importer looks for `.fmu` (a usage error, before the build).
+        (
+            &["fmu", "models/qcm.sprung", "--out", &zip],
+            2,
+            "ending in .fmu",
+        ),
         (
             &["fmu", "models/qcm.sprung", "--out", o, "--fmi", "4"],
             2,
@@ -57,7 +64,7 @@ fn refusals() {
                 "--sample-time",
                 "-1",
             ],
-            1,
+            2,
             "--sample-time -1",
         ),
         (
@@ -69,7 +76,7 @@ fn refusals() {
                 "--sample-time",
                 "nan",
             ],
-            1,
+            2,
             "--sample-time NaN",
         ),
         (

@@ -348,10 +348,11 @@ fn frf_errors() {
         "--plot",
         "p.txt",
     ]);
-    assert_eq!(out.code, 1);
+    // A usage error, as `--fmin 0` is: found before any number is computed.
+    assert_eq!(out.code, 2, "{}", out.stderr);
     assert!(out
         .stderr
-        .contains("expected a name ending in .svg or .png"));
+        .contains("expected a plot file ending in .svg or .png"));
 }
 
 #[test]
