@@ -1817,6 +1817,22 @@ pub fn profile_points(
     dx: f64,
     seed: u64,
 ) -> Result<(Vec<f64>, Vec<f64>), RoadError> {
+    profile_points_from(spec, 0, length, dx, seed)
+}
+
+/// [`profile_points`] with `lead` more points before `x = 0`, at `-lead dx, .., -dx`:
+/// the level road ahead of an obstacle that starts at 0, so that a plot of a step or a
+/// cleat at the origin shows its edge instead of starting on it.
+///
+/// # Errors
+/// As [`profile_points`], and a `lead` that makes too many points.
+pub fn profile_points_from(
+    spec: &RoadSpec,
+    lead: usize,
+    length: f64,
+    dx: f64,
+    seed: u64,
+) -> Result<(Vec<f64>, Vec<f64>), RoadError> {
     if !(dx > 0.0 && dx.is_finite()) {
         return Err(RoadError::Dx(dx));
     }
@@ -1835,6 +1851,13 @@ pub fn profile_points(
         return Err(RoadError::TooManyPoints { length, dx, count });
     }
     let count = ratio as usize + 1;
+    if (lead as u128).saturating_add(count as u128) >= MAX_POINTS {
+        return Err(RoadError::TooManyPoints {
+            length,
+            dx,
+            count: (count + lead) as u128,
+        });
+    }
     let tp = spec.realise(&Realise {
         seed,
         tracks: Tracks::Identical,
@@ -1845,8 +1868,17 @@ pub fn profile_points(
         Side::Right => &tp.right,
         _ => &tp.left,
     };
-    let z = p.sample(0.0, dx, count);
-    let x = (0..count).map(|k| k as f64 * dx).collect();
+    let start = -(lead as f64) * dx;
+    // The samples at 0, dx, .. sampled from 0: the same numbers as without the lead.
+    let mut z = if lead > 0 {
+        p.sample(start, dx, lead)
+    } else {
+        Vec::new()
+    };
+    z.extend(p.sample(0.0, dx, count));
+    let x = (0..lead + count)
+        .map(|k| (k as f64 - lead as f64) * dx)
+        .collect();
     Ok((x, z))
 }
 
@@ -1875,6 +1907,24 @@ fn split_file_args(rest: &str) -> (&str, &str) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A lead before a step at the origin: level road, then the edge at 0, and the
+    /// samples from 0 on exactly those without the lead.
+    #[test]
+    fn a_lead_shows_the_edge_at_the_origin() {
+        let spec = parse("step:0.1").unwrap();
+        let (x, z) = profile_points(&spec, 2.0, 0.5, 1).unwrap();
+        let (lx, lz) = profile_points_from(&spec, 3, 2.0, 0.5, 1).unwrap();
+        assert_eq!(lx[..3], [-1.5, -1.0, -0.5]);
+        assert_eq!(lz[..3], [0.0; 3]);
+        assert_eq!(lx[3..], x[..]);
+        assert_eq!(lz[3..], z[..]);
+        assert_eq!(z[0], 0.1);
+        let iso = parse("iso8608:C").unwrap();
+        let (_, a) = profile_points(&iso, 50.0, 0.1, 7).unwrap();
+        let (_, b) = profile_points_from(&iso, 20, 50.0, 0.1, 7).unwrap();
+        assert_eq!(b[20..], a[..]);
+    }
     use approx::assert_relative_eq;
 
     #[test]

@@ -46,8 +46,13 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let (x, z) = analysis::road::profile_points(&spec, a.length, a.dx, a.seed)
         .map_err(|e| Failure::input(e.to_string()))?;
     if let Some(p) = &a.plot {
+        // The plot (not the CSV) starts 5 % of the length before 0, so that an obstacle
+        // at the origin (a step at x0 = 0) shows its edge rather than a flat line.
+        let lead = ((0.05 * a.length / a.dx).round() as usize).max(1);
+        let (px, pz) = analysis::road::profile_points_from(&spec, lead, a.length, a.dx, a.seed)
+            .map_err(|e| Failure::input(e.to_string()))?;
         let c = analysis::plot::Chart::new(&format!("road {}", a.spec), "x (m)", "z (m)")
-            .line(&a.spec, &x, &z);
+            .line(&a.spec, &px, &pz);
         analysis::plot::save(&[c], p, a.force).map_err(|e| Failure::input(e.to_string()))?;
         ctx.warn(&format!("wrote {}", p.display()));
     }
