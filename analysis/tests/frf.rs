@@ -15,15 +15,18 @@ fn eval(name: &str) -> Vehicle {
     )
 }
 
+/// A mass `m = 100` on a spring `k = 40000` and a damper `c = 800` to the road.
+fn one_dof() -> Vehicle {
+    let src = "model one; param m: kg = 100; param k: N/m = 40000; param c: N*s/m = 800;\n\
+               mass x = m; road y; tyre t: x -- y = k, damping c;\n";
+    Vehicle::from_evaluated(&codegen::evaluate_source(src, "one.sprung", &[]).expect("evaluates"))
+}
+
 #[test]
 fn one_dof_base_excitation_matches_the_closed_form() {
     // A mass on a spring and damper to the road: |X/Y| = sqrt((k^2 + (c w)^2) /
     // ((k - m w^2)^2 + (c w)^2)); the damper makes the road velocity an input.
-    let src = "model one; param m: kg = 100; param k: N/m = 40000; param c: N*s/m = 800;\n\
-               mass x = m; road y; tyre t: x -- y = k, damping c;\n";
-    let ev = Vehicle::from_evaluated(
-        &codegen::evaluate_source(src, "one.sprung", &[]).expect("evaluates"),
-    );
+    let ev = one_dof();
     assert_eq!(input_names(&ev), ["y", "y'"]);
     let grid = log_grid(0.1, 100.0, 61).unwrap();
     let r = frf(&ev, "y", "x", &grid).unwrap();
@@ -45,11 +48,7 @@ fn one_dof_base_excitation_matches_the_closed_form() {
 /// sample is at 1.93 Hz, far from the 3.03 Hz resonance) reports it to 1e-9.
 #[test]
 fn the_peak_is_located_between_the_grid_points() {
-    let src = "model one; param m: kg = 100; param k: N/m = 40000; param c: N*s/m = 800;\n\
-               mass x = m; road y; tyre t: x -- y = k, damping c;\n";
-    let ev = Vehicle::from_evaluated(
-        &codegen::evaluate_source(src, "one.sprung", &[]).expect("evaluates"),
-    );
+    let ev = one_dof();
     let (m, k, c) = (100.0f64, 40000.0f64, 800.0f64);
     let wn = (k / m).sqrt();
     let z = c / (2.0 * (k * m).sqrt());
