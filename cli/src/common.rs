@@ -41,6 +41,12 @@ impl Ctx {
 }
 
 /// A command's failure: the message for stderr and the exit code.
+///
+/// The message is rendered here, at the edge, from typed values: a model's
+/// [`model_dsl::Diagnostics`] (its `file:line:col` and carets), a `codegen::Error` through
+/// its diagnostics, a message in a file ([`in_file`]), or a plain message, which gets the
+/// `error:` headline of a compiler message. Which is which is decided by the value's type,
+/// never by reading the text.
 #[derive(Debug)]
 pub struct Failure {
     /// Rendered message.
@@ -49,69 +55,125 @@ pub struct Failure {
     pub code: u8,
 }
 
+/// The text of a [`Failure`]: a plain message (a `String` or `&str`, rendered
+/// `error: message`), or one already rendered from diagnostics ([`in_file`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Text {
+    /// A message without a file or place.
+    Plain(String),
+    /// Diagnostics, rendered by [`model_dsl::Diagnostics::render`].
+    Rendered(String),
+}
+
+impl Text {
+    fn render(self) -> String {
+        match self {
+            Text::Plain(m) => format!("error: {m}"),
+            Text::Rendered(m) => m,
+        }
+    }
+}
+
+impl From<String> for Text {
+    fn from(m: String) -> Self {
+        Text::Plain(m)
+    }
+}
+
+impl From<&str> for Text {
+    fn from(m: &str) -> Self {
+        Text::Plain(m.to_string())
+    }
+}
+
+impl From<&model_dsl::Diagnostics> for Text {
+    fn from(d: &model_dsl::Diagnostics) -> Self {
+        Text::Rendered(d.render())
+    }
+}
+
 impl Failure {
     /// Bad input (exit code 1).
-    pub fn input(message: impl Into<String>) -> Failure {
+    pub fn input(message: impl Into<Text>) -> Failure {
         Failure {
-            message: headline(message.into()),
+            message: message.into().render(),
             code: 1,
         }
     }
 
     /// Bad usage (exit code 2).
-    pub fn usage(message: impl Into<String>) -> Failure {
+    pub fn usage(message: impl Into<Text>) -> Failure {
         Failure {
-            message: headline(message.into()),
+            message: message.into().render(),
             code: 2,
         }
     }
 }
 
-/// `file: error: message`, unless the message already has its own `error:` headline (a
-/// rendered diagnostic, or an error of a lower layer that names the file).
-pub fn in_file(file: &str, message: &str) -> String {
-    if has_headline(message) {
-        message.to_string()
-    } else {
-        format!("{file}: error: {message}")
-    }
+/// `message` as an error of the model file `file`, `file: error: message`: one diagnostic
+/// without a place, rendered.
+pub fn in_file(file: &str, message: &str) -> Text {
+    Text::from(&model_dsl::Diagnostics::single(file, message))
 }
 
 /// A refusal of the numeric path (a mass matrix that cannot be factored, an unstable or
-/// ill-conditioned model, a step limit): the message in its file ([`in_file`]), with the
-/// note `in_force` (see [`Ctx::in_force`]) rendered as diagnostics render their notes.
+/// ill-conditioned model, a step limit) in the file `file`, with the note `in_force` (see
+/// [`Ctx::in_force`]).
 pub fn refused(file: &str, message: &str, in_force: &str) -> Failure {
-    let mut m = in_file(file, message).trim_end().to_string();
-    m.push('\n');
-    m.push_str(&model_dsl::diag::note_line(in_force));
-    Failure::input(m)
+    refusal(model_dsl::Diagnostics::single(file, message), in_force)
 }
 
-/// Whether a message's first line already reads like a compiler message.
-fn has_headline(message: &str) -> bool {
-    let first = message.lines().next().unwrap_or_default();
-    first.contains("error:") || first.contains("warning:")
-}
-
-/// Every failure reads like a compiler message: a message that does not already carry an
-/// `error:` headline (rendered diagnostics do, with their `file:line:col`) gets one.
-fn headline(message: String) -> String {
-    if has_headline(&message) {
-        message
-    } else {
-        format!("error: {message}")
-    }
+/// Diagnostics of a refusal of the numbers, with the note `in_force` on their error.
+fn refusal(d: model_dsl::Diagnostics, in_force: &str) -> Failure {
+    Failure::input(&d.noted(in_force))
 }
 
 impl From<codegen::Error> for Failure {
     fn from(e: codegen::Error) -> Self {
-        Failure::input(e.to_string())
+        Failure::from(e.into_diagnostics())
     }
 }
 
 impl From<model_dsl::Diagnostics> for Failure {
     fn from(d: model_dsl::Diagnostics) -> Self {
-        Failure::input(d.render())
+        Failure::input(&d)
+    }
+}
+
+/// A failed sweep of the model file `file`: the model's own error (its derivation, a
+/// combination's values) as its diagnostics, any other as a message in the file.
+pub fn sweep_failure(file: &str, e: &analysis::sweep::SweepError) -> Failure {
+    match model_error(e) {
+        Some(m) => Failure::from(m.diagnostics()),
+        None => Failure::input(in_file(file, &e.to_string())),
+    }
+}
+
+/// The `codegen::Error` inside a sweep's error, when it is the model's.
+fn model_error(e: &analysis::sweep::SweepError) -> Option<&codegen::Error> {
+    let analysis::sweep::SweepError::Model(b) = e else {
+        return None;
+    };
+    match b.downcast_ref::<analysis::sweep::MemberError>() {
+        Some(analysis::sweep::MemberError::Model(m)) => Some(m),
+        Some(_) => None,
+        None => b.downcast_ref::<codegen::Error>(),
+    }
+}
+
+/// A failed report: the model's errors as their diagnostics, the study's own refusals of
+/// a model (which name their file) as they render, anything else as a plain message.
+pub fn report_failure(e: analysis::report::ReportError) -> Failure {
+    use analysis::report::ReportError as R;
+    match e {
+        R::Model(d) => Failure::from(d),
+        R::Derive(e) => Failure::from(e),
+        R::NoParam { .. } | R::NoCoord { .. } => Failure::input(Text::Rendered(e.to_string())),
+        R::Sweep(s) => match model_error(&s) {
+            Some(m) => Failure::from(m.diagnostics()),
+            None => Failure::input(s.to_string()),
+        },
+        e => Failure::input(e.to_string()),
     }
 }
 
@@ -176,15 +238,11 @@ pub fn evaluate(
     let m = load_model(path, ctx)?;
     ctx.set = set.to_vec();
     let ev = codegen::evaluate(m, set).map_err(|e| {
-        let file = match &e {
+        if e.is_refusal() {
             // The values pass every rule, but the numbers refuse them: say where and how.
-            codegen::Error::Numeric(file, _) => Some(file.clone()),
-            codegen::Error::Values(d) => Some(d.file.clone()),
-            _ => None,
-        };
-        match file {
-            Some(file) => refused(&file, &e.to_string(), &ctx.in_force()),
-            None => Failure::from(e),
+            refusal(e.into_diagnostics(), &ctx.in_force())
+        } else {
+            Failure::from(e)
         }
     })?;
     warn_values(&ev.model, &ev.numeric.values, ctx);

@@ -20,7 +20,10 @@
 //!
 //! # Errors
 //! [`Error`] gathers what can go wrong from text to numbers: model diagnostics,
-//! overflow of the exact arithmetic, and non-physical parameter values.
+//! overflow of the exact arithmetic, and non-physical parameter values. Each is a
+//! [`Diagnostics`] of the model file ([`Error::diagnostics`]), the one diagnostic type of
+//! every stage, located where the stage knows a place; its `Display` is that list
+//! rendered, for callers that only print it.
 
 pub mod emit;
 pub use exact::expr;
@@ -33,26 +36,86 @@ pub mod structure;
 pub use expr::Expr;
 pub use info::{Ir, ModelInfo};
 pub use lagrange::{Derivation, DeriveError, OutputRow, Quadratic, SymMatrix, SymStateSpace};
-pub use model_dsl::{Diagnostics, Model};
+pub use model_dsl::{Diagnostic, Diagnostics, Model};
 pub use numeric::{Numeric, NumericError};
 
 /// Anything that stops a model from becoming numbers.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug)]
 pub enum Error {
     /// The model file or the parameter values are invalid.
-    #[error("{}", .0.render().trim_end())]
-    Model(#[from] Diagnostics),
+    Model(Diagnostics),
     /// The exact derivation failed (the file, the cause).
-    #[error("{0}: error: {1}")]
-    Derive(String, #[source] DeriveError),
+    Derive(String, DeriveError),
     /// The numeric evaluation failed (the file, the cause).
-    #[error("{0}: error: {1}")]
-    Numeric(String, #[source] NumericError),
+    Numeric(String, NumericError),
     /// The values pass every rule of [`Model::check_values`], but the numbers refuse them
     /// at a place in the file: a mass matrix that cannot be factored at double precision,
     /// located at the coordinate whose pivot fails.
-    #[error("{}", .0.render().trim_end())]
     Values(Diagnostics),
+}
+
+impl Error {
+    /// The model file the error is about.
+    pub fn file(&self) -> &str {
+        match self {
+            Error::Model(d) | Error::Values(d) => &d.file,
+            Error::Derive(file, _) | Error::Numeric(file, _) => file,
+        }
+    }
+
+    /// Whether the numbers refused values that pass every rule of the model (a mass matrix
+    /// that cannot be factored, a state matrix that overflows): a caller that chose the
+    /// values (the command line's `--set`) says which were in force.
+    pub fn is_refusal(&self) -> bool {
+        matches!(self, Error::Numeric(..) | Error::Values(_))
+    }
+
+    /// The error as diagnostics of its file: the model's own, or one error without a place
+    /// for a failure of the derivation or of the numbers that has none.
+    pub fn diagnostics(&self) -> Diagnostics {
+        match self {
+            Error::Model(d) | Error::Values(d) => d.clone(),
+            Error::Derive(file, e) => Diagnostics::single(file, e.to_string()),
+            Error::Numeric(file, e) => Diagnostics::single(file, e.to_string()),
+        }
+    }
+
+    /// [`Error::diagnostics`], without a copy.
+    pub fn into_diagnostics(self) -> Diagnostics {
+        match self {
+            Error::Model(d) | Error::Values(d) => d,
+            e => e.diagnostics(),
+        }
+    }
+}
+
+impl From<Diagnostics> for Error {
+    fn from(d: Diagnostics) -> Self {
+        Error::Model(d)
+    }
+}
+
+impl From<Error> for Diagnostics {
+    fn from(e: Error) -> Self {
+        e.into_diagnostics()
+    }
+}
+
+/// The diagnostics rendered ([`Diagnostics::render`]), without the final newline.
+impl std::fmt::Display for Error {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.diagnostics().render().trim_end())
+    }
+}
+
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Error::Model(_) | Error::Values(_) => None,
+            Error::Derive(_, e) => Some(e),
+            Error::Numeric(_, e) => Some(e),
+        }
+    }
 }
 
 /// A model carried from text to numbers: the typed model, its exact derivation, and the

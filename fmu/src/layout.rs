@@ -365,8 +365,8 @@ impl Layout {
         for v in &variables {
             if !seen.insert(v.name.as_str()) {
                 return Err(Error::Model(format!(
-                    "{}: error: two FMU variables would be named `{}`: rename the output or parameter",
-                    model.file, v.name
+                    "two FMU variables would be named `{}`: rename the output or parameter",
+                    v.name
                 )));
             }
         }

@@ -126,10 +126,13 @@ pub struct Options {
 /// Why an export failed.
 #[derive(Debug)]
 pub enum Error {
-    /// The model does not derive or evaluate (message with its place).
+    /// The model cannot be exported (the message, without the file: a nonlinear model, a
+    /// clash of variable names, text that XML forbids).
     Model(String),
     /// The emitter refused the model.
     Emit(codegen::emit::Error),
+    /// The model does not derive.
+    Derive(codegen::Error),
     /// The host has no FMI platform name (only 64-bit Linux, macOS and Windows do).
     Platform(String),
     /// The binary did not build.
@@ -143,6 +146,7 @@ impl fmt::Display for Error {
         match self {
             Error::Model(m) | Error::Platform(m) | Error::Build(m) => f.write_str(m),
             Error::Emit(e) => write!(f, "{e}"),
+            Error::Derive(e) => write!(f, "{e}"),
             Error::Io(e) => write!(f, "{e}"),
         }
     }
@@ -216,7 +220,7 @@ pub struct Parts {
 /// # Errors
 /// See [`Error`].
 pub fn parts(model: &model_dsl::Model, opts: &Options) -> Result<Parts, Error> {
-    let d = codegen::lower(model).map_err(|e| Error::Model(e.to_string()))?;
+    let d = codegen::lower(model).map_err(Error::Derive)?;
     if !d.nl.is_empty() {
         // The emitted module integrates the nonlinear model, but the FMU's Model Exchange
         // Jacobians and its Co-Simulation zero-order hold would be the linearisation's,

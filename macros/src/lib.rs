@@ -22,12 +22,14 @@
 //! and an editor's "go to definition" land in the model. Other tokens have the call site.
 //!
 //! # Errors
-//! Every error of the model is reported at once: each becomes a `syn::Error` at the span
-//! of the input token where it was found, all combined into one (`syn::Error::combine`)
-//! and emitted as `compile_error!`s, which the compiler shows at those tokens with their
-//! file, line and column. The message is the parser's, with its notes; errors without a
-//! place (from the derivation or the emitter: default parameters that give no usable
-//! model, a name that is a Rust keyword) are spanned at the whole invocation. The macro
+//! Every error of the model is reported at once: each stage (the parser, the derivation,
+//! the emitter) hands back its diagnostics as values (`model_dsl::Diagnostics`), and each
+//! error becomes a `syn::Error` at the span of the input token where it was found, all
+//! combined into one (`syn::Error::combine`) and emitted as `compile_error!`s, which the
+//! compiler shows at those tokens with their file, line and column. The message is the
+//! stage's, with its notes; a name that clashes with the emitted API is spanned at its
+//! declaration, and errors without a place (default parameters that give no usable model)
+//! at the whole invocation. The macro
 //! never panics. Warnings of the model (unused parameters, say) are dropped: a procedural
 //! macro cannot emit warnings on stable Rust; run `sprung derive` on the same text in a
 //! file to see them.
@@ -66,22 +68,26 @@ fn expand(input: TokenStream) -> TokenStream {
     let places = Places::of(&input);
     let model = match model_dsl::parse_tokens(input, FILE) {
         Ok(m) => m,
-        Err(d) => {
-            let errors = d.errors().map(|e| {
-                let span = e.loc.and_then(|l| places.at(l));
-                let mut msg = e.message.clone();
-                for n in &e.notes {
-                    msg.push_str(&format!("\nnote: {n}"));
-                }
-                (span, msg)
-            });
-            return compile_errors(errors.collect());
-        }
+        Err(d) => return located(&d, &places),
     };
     match emit(&model) {
         Ok((name, text)) => module(&model, &name, &text, &places),
-        Err(msg) => compile_errors(vec![(None, msg)]),
+        Err(d) => located(&d, &places),
     }
+}
+
+/// The errors of `d`, each at the span of its place among the input tokens, with its
+/// notes: the rendering of diagnostics at this edge.
+fn located(d: &model_dsl::Diagnostics, places: &Places) -> TokenStream {
+    let errors = d.errors().map(|e| {
+        let span = e.loc.and_then(|l| places.at(l));
+        let mut msg = e.message.clone();
+        for n in &e.notes {
+            msg.push_str(&format!("\nnote: {n}"));
+        }
+        (span, msg)
+    });
+    compile_errors(errors.collect())
 }
 
 /// The module: the emitter's text as tokens, re-spanned at the model's declarations.
@@ -125,17 +131,18 @@ fn module(model: &model_dsl::Model, name: &str, text: &str, places: &Places) -> 
     }
 }
 
-/// Derives and emits: `(module name, module text)`, or the message.
-fn emit(model: &model_dsl::Model) -> Result<(String, String), String> {
+/// Derives and emits: `(module name, module text)`, or the diagnostics.
+fn emit(model: &model_dsl::Model) -> Result<(String, String), model_dsl::Diagnostics> {
     if model.name == FILE {
-        return Err(
-            "an inline model has no file to take its name from: expected `model NAME;`".into(),
-        );
+        return Err(model_dsl::Diagnostics::single(
+            FILE,
+            "an inline model has no file to take its name from: expected `model NAME;`",
+        ));
     }
-    let d = codegen::lower(model).map_err(|e| e.to_string())?;
-    let name = codegen::emit::module_name(&d).map_err(|e| e.to_string())?;
-    let text =
-        codegen::emit::module(&d, &codegen::emit::Options::default()).map_err(|e| e.to_string())?;
+    let d = codegen::lower(model).map_err(codegen::Error::into_diagnostics)?;
+    let emit_error = |e: codegen::emit::Error| e.diagnostics(FILE);
+    let name = codegen::emit::module_name(&d).map_err(emit_error)?;
+    let text = codegen::emit::module(&d, &codegen::emit::Options::default()).map_err(emit_error)?;
     Ok((name, text))
 }
 
@@ -402,6 +409,28 @@ mod tests {
             }
         }
         assert!(found > 2, "{found}");
+    }
+
+    #[test]
+    fn an_emitter_refusal_is_spanned_at_its_declaration() {
+        // `get` clashes with the emitted API: the emitter's diagnostic has the place of the
+        // declaration (line 4, column 7, 0-based 6), and the message is the emitter's
+        // alone, without a rendered `file: error:` in front.
+        let src = "model t;\nparam m: kg = 1;\nparam k: N/m = 1;\nparam get: N/m = 2 * k;\nmass x = m;\nroad y;\ntyre t: x -- y = get;\n";
+        let out = expand(tokens(src));
+        let text = out.to_string();
+        assert!(text.contains("parameter `get`"), "{text}");
+        assert!(!text.contains("error:"), "{text}");
+        let spans: Vec<(usize, usize)> = out
+            .into_iter()
+            .filter_map(|t| match t {
+                TokenTree::Ident(i) if i == "compile_error" => {
+                    Some((i.span().start().line, i.span().start().column))
+                }
+                _ => None,
+            })
+            .collect();
+        assert_eq!(spans, [(4, 6)], "{text}");
     }
 
     #[test]

@@ -5,6 +5,14 @@
 //! mistake of a file in one run. Each diagnostic renders like a compiler message: the
 //! `file:line:col`, what was expected, a "did you mean" where a name is close, and the
 //! source line with a caret under the offending span.
+//!
+//! [`Diagnostics`] is the one diagnostic type of the workspace: the file, and for each
+//! problem its severity, place ([`Loc`], when it has one), message and notes. Every stage
+//! hands it on as a value (the parser and the resolver here, the derivation and the
+//! numbers in `codegen::Error::diagnostics`, the emitter in `codegen::emit::Error`), and
+//! only the edges render it: [`Diagnostics::render`] for the command line and the build
+//! script, and the procedural macro, which places each item at its token. No caller
+//! reads a place out of a rendered text.
 
 use std::fmt;
 
@@ -167,6 +175,22 @@ impl Diagnostics {
     /// Adds one.
     pub fn push(&mut self, d: Diagnostic) {
         self.items.push(d);
+    }
+
+    /// The list with `note` added to its last error (to its last item when it has no
+    /// error): for a caller that knows more about the circumstances of a refusal than the
+    /// layer that found it (the command line's command and `--set` values in force). An
+    /// empty list has nothing to note and stays empty.
+    pub fn noted(mut self, note: impl Into<String>) -> Diagnostics {
+        let last = self
+            .items
+            .iter()
+            .rposition(|d| d.severity == Severity::Error)
+            .or(self.items.len().checked_sub(1));
+        if let Some(i) = last {
+            self.items[i].notes.push(note.into());
+        }
+        self
     }
 
     /// Whether any item is an error.

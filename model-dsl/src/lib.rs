@@ -38,7 +38,9 @@ pub use diag::{Diagnostic, Diagnostics, Loc, Severity};
 pub use exact;
 pub use exact::Rational;
 pub use model::*;
-pub use parse::{BODY_KEYWORDS, KEYWORDS};
+pub use parse::{
+    all_keywords, BODY_KEYWORDS, CLAUSE_KEYWORDS, KEYWORDS, OUTPUT_FUNCTIONS, RESERVED,
+};
 
 /// Largest model file accepted, in bytes.
 pub const MAX_FILE_BYTES: u64 = 1 << 20;

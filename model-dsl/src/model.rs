@@ -643,6 +643,27 @@ pub struct Model {
     pub warnings: Vec<Diagnostic>,
 }
 
+/// Where a parameter override comes from, which decides how a message names it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum OverrideFrom {
+    /// The command line's `--set name=value`.
+    #[default]
+    CommandLine,
+    /// A build script's override (`sprung_build::Config::set`), which has no flag.
+    BuildScript,
+}
+
+impl OverrideFrom {
+    /// The override as a message names it: `--set ms=550`, or `the parameter override
+    /// ms=550`.
+    pub fn show(self, name: &str, value: f64) -> String {
+        match self {
+            OverrideFrom::CommandLine => format!("--set {name}={}", num(value)),
+            OverrideFrom::BuildScript => format!("the parameter override {name}={}", num(value)),
+        }
+    }
+}
+
 impl Model {
     /// Parameter names, indexed like [`Model::params`].
     pub fn param_names(&self) -> Vec<&str> {
@@ -687,14 +708,26 @@ impl Model {
     /// # Errors
     /// An unknown or derived parameter name, or values that are not physical.
     pub fn values_with(&self, overrides: &[(String, f64)]) -> Result<Vec<f64>, Diagnostics> {
+        self.values_from(overrides, OverrideFrom::CommandLine)
+    }
+
+    /// [`Model::values_with`], its messages naming each override as `from` spells it.
+    ///
+    /// # Errors
+    /// As [`Model::values_with`].
+    pub fn values_from(
+        &self,
+        overrides: &[(String, f64)],
+        from: OverrideFrom,
+    ) -> Result<Vec<f64>, Diagnostics> {
         let mut v = self.defaults();
         let mut diags = Diagnostics::new(&self.file, &self.source);
         for (name, value) in overrides {
+            let set = from.show(name, *value);
             match self.param_index(name) {
                 None => diags.push(
                     Diagnostic::global(format!(
-                        "--set {name}={}: unknown parameter `{name}`; expected one of: {}",
-                        num(*value),
+                        "{set}: unknown parameter `{name}`; expected one of: {}",
                         self.param_names().join(", ")
                     ))
                     .suggest(name, self.param_names()),
@@ -704,8 +737,7 @@ impl Model {
                         Diagnostic::error(
                             self.params[i].loc,
                             format!(
-                                "--set {name}={}: `{name}` is derived (`{name} = {}`): expected one of the parameters it is computed from ({})",
-                                num(*value),
+                                "{set}: `{name}` is derived (`{name} = {}`): expected one of the parameters it is computed from ({})",
                                 expr.show(&self.param_names()),
                                 {
                                     let mut used = Vec::new();
@@ -721,8 +753,7 @@ impl Model {
                     ParamKind::Base { .. } if !value.is_finite() => diags.push(Diagnostic::error(
                         self.params[i].loc,
                         format!(
-                            "--set {name}={}: expected a finite number ({})",
-                            num(*value),
+                            "{set}: expected a finite number ({})",
                             self.params[i].unit
                         ),
                     )),
@@ -763,7 +794,19 @@ impl Model {
     /// # Errors
     /// As [`Model::values_with`].
     pub fn with_defaults(&self, overrides: &[(String, f64)]) -> Result<Model, Diagnostics> {
-        self.values_with(overrides)?;
+        self.defaults_from(overrides, OverrideFrom::CommandLine)
+    }
+
+    /// [`Model::with_defaults`], its messages naming each override as `from` spells it.
+    ///
+    /// # Errors
+    /// As [`Model::values_with`].
+    pub fn defaults_from(
+        &self,
+        overrides: &[(String, f64)],
+        from: OverrideFrom,
+    ) -> Result<Model, Diagnostics> {
+        self.values_from(overrides, from)?;
         let mut m = self.clone();
         for (name, value) in overrides {
             if let Some(i) = m.param_index(name) {

@@ -67,6 +67,82 @@ pub const KEYWORDS: &[&str] = &[
 /// The keywords inside a `body { ... }` block.
 pub const BODY_KEYWORDS: &[&str] = &["mass", "heave", "roll", "pitch", "point", "cg"];
 
+/// The words of the clauses inside a statement or body line: `road y at (x, y)`, `point
+/// fl at (x, y)`, `heave z, inertia m`, `stop s: a -- b, compression GAP = k`, `damper
+/// d: a -- b = compression C1, rebound C2` or `= table [(v, F), ...]`, `tyre t: x -- y =
+/// k, damping c, liftoff`, `antiroll r: roll phi, a -- b, track w = k`. The parser reads
+/// each through this list (a word missing from it is a bug that the parser's own
+/// `debug_assert` catches in every test that reads it).
+pub const CLAUSE_KEYWORDS: &[&str] = &[
+    "at",
+    "inertia",
+    "compression",
+    "extension",
+    "rebound",
+    "table",
+    "damping",
+    "liftoff",
+    "roll",
+    "track",
+];
+
+/// The functions of an `output NAME = f(..);` statement.
+pub const OUTPUT_FUNCTIONS: &[&str] = &["disp", "vel", "accel", "deflection", "force", "load"];
+
+/// The names a model may not declare: `ground` (the fixed reference) and the output
+/// functions.
+pub const RESERVED: &[&str] = &[
+    "ground",
+    "disp",
+    "vel",
+    "accel",
+    "deflection",
+    "force",
+    "load",
+];
+
+/// Every keyword of the language, each once, in the order of the lists above
+/// ([`KEYWORDS`], [`BODY_KEYWORDS`], [`CLAUSE_KEYWORDS`], [`OUTPUT_FUNCTIONS`],
+/// [`RESERVED`]): what the language reference must document (a test reads it).
+pub fn all_keywords() -> Vec<&'static str> {
+    let mut all: Vec<&'static str> = Vec::new();
+    for list in [
+        KEYWORDS,
+        BODY_KEYWORDS,
+        CLAUSE_KEYWORDS,
+        OUTPUT_FUNCTIONS,
+        RESERVED,
+    ] {
+        for w in list {
+            if !all.contains(w) {
+                all.push(w);
+            }
+        }
+    }
+    all
+}
+
+/// `words` quoted and joined as a sentence lists them: `` `a`, `b` and `c` `` (with
+/// `quote`), `a, b or c` (without, and `last` = "or").
+pub fn join_words(words: &[&str], quote: bool, last: &str) -> String {
+    let q = |w: &&str| {
+        if quote {
+            format!("`{w}`")
+        } else {
+            (*w).to_string()
+        }
+    };
+    match words.split_last() {
+        None => String::new(),
+        Some((only, [])) => q(&only),
+        Some((end, rest)) => format!(
+            "{} {last} {}",
+            rest.iter().map(q).collect::<Vec<_>>().join(", "),
+            q(&end)
+        ),
+    }
+}
+
 /// Longest name accepted, in characters (names end up in tables, code and plots).
 pub const MAX_NAME_CHARS: usize = 64;
 /// Deepest parenthesis nesting accepted in an expression.
@@ -808,6 +884,10 @@ fn keyword_name(input: ParseStream, words: &[&'static str], what: &str) -> syn::
 
 /// One of a few option words, reported at the word itself when it is another one.
 fn one_of(input: ParseStream, words: &[&'static str], what: &str) -> syn::Result<Keyword> {
+    debug_assert!(
+        words.iter().all(|w| CLAUSE_KEYWORDS.contains(w)),
+        "{words:?}: a clause keyword missing from CLAUSE_KEYWORDS"
+    );
     let Some(id) = try_ident(input)? else {
         return Err(input.error(format!("expected {what}")));
     };
@@ -828,6 +908,10 @@ fn one_of(input: ParseStream, words: &[&'static str], what: &str) -> syn::Result
 }
 
 fn keyword(input: ParseStream, kw: &str) -> syn::Result<Loc> {
+    debug_assert!(
+        CLAUSE_KEYWORDS.contains(&kw),
+        "`{kw}`: a clause keyword missing from CLAUSE_KEYWORDS"
+    );
     let Some(id) = try_ident(input)? else {
         return Err(input.error(format!("expected `{kw}`")));
     };

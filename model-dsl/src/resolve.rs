@@ -71,15 +71,7 @@ struct Resolver<'a> {
     needs_gravity: Vec<(Loc, String)>,
 }
 
-const RESERVED: &[&str] = &[
-    "ground",
-    "disp",
-    "vel",
-    "accel",
-    "deflection",
-    "force",
-    "load",
-];
+use crate::parse::{join_words, OUTPUT_FUNCTIONS, RESERVED};
 
 /// Resolves parsed statements into a model, or returns every problem found.
 pub fn resolve(
@@ -150,7 +142,11 @@ impl Resolver<'_> {
         if RESERVED.contains(&name.text.as_str()) {
             self.err(
                 name.loc,
-                format!("`{}` is reserved: expected another name (`ground`, `disp`, `vel`, `accel`, `deflection` and `force` have a meaning of their own)", name.text),
+                format!(
+                    "`{}` is reserved: expected another name ({} have a meaning of their own)",
+                    name.text,
+                    join_words(RESERVED, true, "and")
+                ),
             );
             return false;
         }
@@ -1180,9 +1176,12 @@ impl Resolver<'_> {
             other => {
                 let d = Diagnostic::error(
                     func.loc,
-                    format!("unknown output function `{other}`: expected disp, vel, accel, deflection, force or load"),
+                    format!(
+                        "unknown output function `{other}`: expected {}",
+                        join_words(OUTPUT_FUNCTIONS, false, "or")
+                    ),
                 )
-                .suggest(other, ["disp", "vel", "accel", "deflection", "force", "load"]);
+                .suggest(other, OUTPUT_FUNCTIONS.iter().copied());
                 self.errors.push(d);
                 return;
             }

@@ -26,21 +26,24 @@
 //! }
 //! ```
 //!
-//! Each file goes through the pipeline of the `sprung` tools: [`model_dsl::load`], the
-//! parameter overrides ([`model_dsl::Model::with_defaults`], as `--set` does), the exact
-//! derivation ([`codegen::lower`]) and the emitter ([`codegen::emit::module`]). A file is
+//! Each file goes through the pipeline of the `sprung` tools: the parser, the parameter
+//! overrides (checked as the command line's `--set` checks them), the exact derivation and
+//! the emitter. A file is
 //! rewritten only when its content changed, so that an unchanged model does not recompile the
 //! crate, and Cargo is told to rerun the build script when a model file changes
 //! (`cargo:rerun-if-changed`). Only the `<model name>.rs` files are written; nothing else in
 //! the output folder is touched.
 //!
 //! # Errors in a build script
-//! Errors come back as an [`Error`] value, never as a panic. Its `Display` is the message the
-//! `sprung` command line prints, `file:line:col: error: ...` with the offending line and a
-//! caret under the place. The recommended form is the one above: print the error with
-//! `eprintln!("{e}")` and exit with code 1, so that Cargo shows exactly the located message.
-//! Returning it from `fn main() -> Result<(), Box<dyn std::error::Error>>` works too (its
-//! `Debug` is the same message), with Rust's `Error: ` in front.
+//! Errors come back as an [`Error`] value, never as a panic. A problem of a model file (it
+//! does not parse, an override is refused, it does not derive or emit) is
+//! [`Error::Model`], a [`ModelError`]: the file and each [`Problem`] with its line, column,
+//! message and notes, as values. Its `Display` is the message the `sprung` command line
+//! prints, `file:line:col: error: ...` with the offending line and a caret under the place.
+//! The recommended form is the one above: print the error with `eprintln!("{e}")` and exit
+//! with code 1, so that Cargo shows exactly the located message. Returning it from
+//! `fn main() -> Result<(), Box<dyn std::error::Error>>` prints its `Debug` instead, the
+//! structure (variant, file, problems), with Rust's `Error: ` in front.
 //!
 //! # Options
 //! ```
@@ -62,7 +65,13 @@
 //!
 //! // A parameter the model does not have is refused, with the names it does have.
 //! let e = Config::new().set("mss", 550.0).emit("../models/qcm.sprung").unwrap_err();
-//! assert!(e.to_string().starts_with("../models/qcm.sprung: error: --set mss=550: unknown parameter `mss`"));
+//! assert!(e.to_string().starts_with(
+//!     "../models/qcm.sprung: error: the parameter override mss=550: unknown parameter `mss`"
+//! ));
+//! let sprung_build::Error::Model(m) = &e else { unreachable!() };
+//! assert_eq!(m.file(), "../models/qcm.sprung");
+//! assert_eq!(m.problems()[0].line, None); // an override has no place in the file
+//! assert_eq!(m.problems()[0].notes, ["did you mean `ms`?"]);
 //! # std::fs::remove_dir_all(&out).unwrap();
 //! # Ok::<(), sprung_build::Error>(())
 //! ```
@@ -76,7 +85,7 @@ use std::path::{Path, PathBuf};
 
 use codegen::emit::Options;
 pub use codegen::emit::Precision;
-use model_dsl::Diagnostics;
+use model_dsl::{Diagnostics, OverrideFrom, Severity};
 
 /// Compiles model files with the default [`Config`]: both precisions, the models' own
 /// sample times and defaults, into `$OUT_DIR`; prints the `cargo:` directives.
@@ -120,10 +129,11 @@ impl Config {
         self
     }
 
-    /// Overrides the default of the base parameter `name` (SI units), exactly like the
-    /// command line's `--set name=value`: the emitted `Params::DEFAULT` and the build-time
-    /// discretisation use it, derived parameters follow. Unknown and derived names and
-    /// non-physical values are errors ([`Error::Model`]). The same override applies to every
+    /// Overrides the default of the base parameter `name` (SI units), checked exactly like
+    /// the command line's `--set name=value`: the emitted `Params::DEFAULT` and the
+    /// build-time discretisation use it, derived parameters follow. Unknown and derived
+    /// names and non-physical values are errors ([`Error::Model`], which names it "the
+    /// parameter override `name=value`"). The same override applies to every
     /// file of the compilation; a later `set` of the same name wins.
     pub fn set(&mut self, name: impl Into<String>, value: f64) -> &mut Config {
         self.overrides.push((name.into(), value));
@@ -209,10 +219,10 @@ impl Config {
     /// writing anything (the output folder is not needed).
     ///
     /// # Errors
-    /// An invalid sample time ([`Error::SampleTime`]), a file that cannot be read or is not a
-    /// valid model, a refused override ([`Error::Model`]), a failed derivation
-    /// ([`Error::Derive`]), a model that cannot be emitted ([`Error::Emit`]: a name that is
-    /// not a Rust identifier, defaults that do not give a usable model).
+    /// An invalid sample time ([`Error::SampleTime`]); a file that cannot be read or is not
+    /// a valid model, a refused override, a failed derivation, or a model that cannot be
+    /// emitted (a name that is not a Rust identifier, defaults that do not give a usable
+    /// model): [`Error::Model`].
     pub fn emit(&self, file: impl AsRef<Path>) -> Result<Emitted, Error> {
         let path = file.as_ref();
         if let Some(dt) = self.sample_time {
@@ -221,13 +231,11 @@ impl Config {
             }
         }
         let model = model_dsl::load(path)
-            .and_then(|m| m.with_defaults(&self.overrides))
-            .map_err(Error::Model)?;
-        let d = codegen::lower(&model).map_err(Error::Derive)?;
-        let emit_error = |error| Error::Emit {
-            file: model.file.clone(),
-            error,
-        };
+            .and_then(|m| m.defaults_from(&self.overrides, OverrideFrom::BuildScript))
+            .map_err(ModelError::of)?;
+        let d = codegen::lower(&model).map_err(|e| ModelError::of(e.into_diagnostics()))?;
+        let emit_error =
+            |error: codegen::emit::Error| ModelError::of(error.diagnostics(&model.file));
         let name = codegen::emit::module_name(&d).map_err(emit_error)?;
         let options = Options {
             precision: self.precision,
@@ -301,23 +309,15 @@ pub struct WrittenFile {
 
 /// Why a compilation failed.
 ///
-/// `Display` (and `Debug`, so that `main` returning it prints the same) gives a compiler-style
-/// message, `file:line:col: error: ...` with the source line and a caret where the error has
-/// a place in a model file, `file: error: ...` otherwise.
+/// `Display` gives a compiler-style message, `file:line:col: error: ...` with the source
+/// line and a caret where the error has a place in a model file, `file: error: ...`
+/// otherwise; `Debug` gives the structure.
+#[derive(Debug)]
 #[non_exhaustive]
 pub enum Error {
-    /// The file cannot be read or is not a valid model, or an override was refused (unknown
-    /// or derived name, non-physical value).
-    Model(Diagnostics),
-    /// The exact derivation failed (arithmetic overflow, say).
-    Derive(codegen::Error),
-    /// The module could not be emitted.
-    Emit {
-        /// The model file.
-        file: String,
-        /// What the emitter said.
-        error: codegen::emit::Error,
-    },
+    /// A model file cannot be read, is not a valid model, does not derive or cannot be
+    /// emitted, or an override was refused (unknown or derived name, non-physical value).
+    Model(ModelError),
     /// Two files of one compilation declare the same model name, so both would be
     /// `<name>.rs`.
     DuplicateModel {
@@ -342,29 +342,83 @@ pub enum Error {
     },
 }
 
-/// `message` as it is when it already reads like a compiler message, else prefixed with
-/// `file: error: `.
-fn in_file(f: &mut fmt::Formatter<'_>, file: &str, message: &str) -> fmt::Result {
-    let first = message.lines().next().unwrap_or_default();
-    if first.contains("error:") {
-        f.write_str(message)
-    } else {
-        write!(f, "{file}: error: {message}")
+/// The problems of one model file, each with its place when it has one: what the parser,
+/// the value checks, the derivation or the emitter found. `Display` renders them as the
+/// `sprung` command line does, with the source lines and carets.
+#[derive(Clone, PartialEq)]
+pub struct ModelError {
+    /// The diagnostics, kept private: the public view is [`ModelError::problems`].
+    diagnostics: Diagnostics,
+}
+
+impl ModelError {
+    fn of(diagnostics: Diagnostics) -> ModelError {
+        ModelError { diagnostics }
+    }
+
+    /// The model file, as given.
+    pub fn file(&self) -> &str {
+        &self.diagnostics.file
+    }
+
+    /// Every problem, errors and warnings, in the order of the file.
+    pub fn problems(&self) -> Vec<Problem> {
+        self.diagnostics
+            .items
+            .iter()
+            .map(|d| Problem {
+                error: d.severity == Severity::Error,
+                line: d.loc.map(|l| l.line),
+                column: d.loc.map(|l| l.col),
+                message: d.message.clone(),
+                notes: d.notes.clone(),
+            })
+            .collect()
     }
 }
+
+impl From<ModelError> for Error {
+    fn from(e: ModelError) -> Self {
+        Error::Model(e)
+    }
+}
+
+/// One problem of a model file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Problem {
+    /// An error (`false`: a warning).
+    pub error: bool,
+    /// The 1-based line, when the problem has a place in the file.
+    pub line: Option<u32>,
+    /// The 1-based column, in characters, when the problem has a place in the file.
+    pub column: Option<u32>,
+    /// What is wrong and what was expected.
+    pub message: String,
+    /// Further notes ("did you mean", "first defined here", ...).
+    pub notes: Vec<String>,
+}
+
+impl fmt::Debug for ModelError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("ModelError")
+            .field("file", &self.file())
+            .field("problems", &self.problems())
+            .finish()
+    }
+}
+
+impl fmt::Display for ModelError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.diagnostics.render().trim_end())
+    }
+}
+
+impl std::error::Error for ModelError {}
 
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Error::Model(d) => f.write_str(d.render().trim_end()),
-            Error::Derive(e) => {
-                let file = match e {
-                    codegen::Error::Model(d) | codegen::Error::Values(d) => d.file.as_str(),
-                    codegen::Error::Derive(file, _) | codegen::Error::Numeric(file, _) => file,
-                };
-                in_file(f, file, &e.to_string())
-            }
-            Error::Emit { file, error } => in_file(f, file, &error.to_string()),
+            Error::Model(m) => fmt::Display::fmt(m, f),
             Error::DuplicateModel {
                 name,
                 first,
@@ -389,18 +443,10 @@ impl fmt::Display for Error {
     }
 }
 
-impl fmt::Debug for Error {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        fmt::Display::fmt(self, f)
-    }
-}
-
 impl std::error::Error for Error {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
-            Error::Model(d) => Some(d),
-            Error::Derive(e) => Some(e),
-            Error::Emit { error, .. } => Some(error),
+            Error::Model(m) => Some(m),
             Error::Io { error, .. } => Some(error),
             Error::DuplicateModel { .. } | Error::SampleTime(_) | Error::NoOutDir => None,
         }

@@ -51,10 +51,21 @@ fn a_bad_model_gives_a_located_message_with_the_caret() {
     assert_eq!(lines[1], "  |");
     assert_eq!(lines[2], "4 | mass x = mass_of_x;");
     assert_eq!(lines[3], "  |          ^^^^^^^^^");
-    // `Debug` is the same message (for `main` returning the error), `source` the diagnostics.
-    assert_eq!(format!("{e:?}"), text);
+    // The problems as values: the place is read from them, never from the text.
+    let Error::Model(m) = &e else { unreachable!() };
+    assert_eq!(m.file(), bad.display().to_string());
+    let problems = m.problems();
+    assert_eq!(problems.len(), 1, "{problems:?}");
+    assert!(problems[0].error);
+    assert_eq!((problems[0].line, problems[0].column), (Some(4), Some(10)));
+    assert!(lines[0].ends_with(&problems[0].message), "{text}");
+    // `Debug` is the structure, not the message; `source` is the model's problems.
+    let debug = format!("{e:?}");
+    assert_ne!(debug, text);
+    assert!(debug.starts_with("Model(ModelError { file: "), "{debug}");
+    assert!(debug.contains("line: Some(4), column: Some(10)"), "{debug}");
     let source = std::error::Error::source(&e).expect("a source");
-    assert_eq!(source.to_string().trim_end(), text);
+    assert_eq!(source.to_string(), text);
     // Nothing was written.
     assert!(!out.exists());
     // A missing file names the file.
@@ -105,19 +116,29 @@ fn bad_overrides_are_refused() {
     let text = e.to_string();
     assert!(text.starts_with(&format!("{file}:")), "{text}");
     assert!(text.contains("ms"), "{text}");
+    // A build script has no `--set` flag: the message names the override as what it is.
     let e = Config::new().set("nope", 1.0).emit(qcm()).unwrap_err();
     assert!(
         e.to_string().starts_with(&format!(
-            "{file}: error: --set nope=1: unknown parameter `nope`"
+            "{file}: error: the parameter override nope=1: unknown parameter `nope`"
         )),
         "{e}"
     );
     let e = Config::new().set("ks", f64::NAN).emit(qcm()).unwrap_err();
-    assert!(e.to_string().contains("expected a finite number"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("the parameter override ks=NaN: expected a finite number"),
+        "{e}"
+    );
     // A derived parameter is computed, not set.
     let fcm = root().join("models/fcm.sprung");
     let e = Config::new().set("w", 2.0).emit(&fcm).unwrap_err();
-    assert!(e.to_string().contains("`w` is derived"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("the parameter override w=2: `w` is derived"),
+        "{e}"
+    );
+    assert!(!e.to_string().contains("--set"), "{e}");
     // Through `write`, nothing is written.
     let out = scratch("bad-override");
     let e = Config::new()
@@ -288,7 +309,8 @@ fn emit_errors_without_a_place_name_the_file() {
         "model thin;\nparam m: kg = 100;\nparam I: kg*m^2 = 1e-30;\nparam k: N/m = 1000;\nparam yc: m = 0.5;\nbody b {\n    mass m;\n    cg at (0, yc);\n    heave z;\n    roll r, inertia I;\n    point p at (0, 1);\n    point q at (0, -1);\n}\nspring s1: b.p -- ground = k;\nspring s2: b.q -- ground = k;\n",
     );
     let e = Config::new().emit(&path).unwrap_err();
-    assert!(matches!(e, Error::Emit { .. }), "{e}");
+    let Error::Model(m) = &e else { panic!("{e}") };
+    assert_eq!(m.problems()[0].line, None, "{e}");
     assert!(
         e.to_string().starts_with(&format!(
             "{}: error: at the default parameter values",

@@ -22,5 +22,5 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     codegen::evaluate(model.clone(), &[])?;
     let d = codegen::lower(&model)?;
     codegen::emit::module(&d, &codegen::emit::Options::default())
-        .map_err(|e| Failure::input(crate::common::in_file(&model.file, &e.to_string())))
+        .map_err(|e| Failure::from(e.diagnostics(&model.file)))
 }

@@ -66,8 +66,11 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         sample_time: a.sample_time,
         cache: None,
     };
-    let fmu = sprung_fmu::export(&model, &opts)
-        .map_err(|e| Failure::input(in_file(&model.file, &e.to_string())))?;
+    let fmu = sprung_fmu::export(&model, &opts).map_err(|e| match e {
+        sprung_fmu::Error::Derive(e) => Failure::from(e),
+        sprung_fmu::Error::Emit(e) => Failure::from(e.diagnostics(&model.file)),
+        e => Failure::input(in_file(&model.file, &e.to_string())),
+    })?;
     for note in &fmu.notes {
         ctx.warn(note);
     }

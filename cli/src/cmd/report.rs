@@ -46,7 +46,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     o.seed = a.seed;
     o.force = a.force;
     let t0 = std::time::Instant::now();
-    let s = analysis::report::run(&o).map_err(|e| Failure::input(e.to_string()))?;
+    let s = analysis::report::run(&o).map_err(crate::common::report_failure)?;
     ctx.warn(&format!(
         "wrote {} files to {} in {:.2} s",
         s.files.len(),

@@ -137,7 +137,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         .collect();
     if !road_metrics.is_empty() && a.road.is_none() {
         return Err(Failure::usage(
-            "error: road_peak and road_rms need --road SPEC (e.g. --road iso8608:C)",
+            "road_peak and road_rms need --road SPEC (e.g. --road iso8608:C)",
         ));
     }
     let road = match &a.road {
@@ -201,7 +201,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         road.as_ref(),
         tick.as_ref().map(|t| t as &(dyn Fn() + Sync)),
     )
-    .map_err(|e| fail(e.to_string()))?;
+    .map_err(|e| crate::common::sweep_failure(&file, &e))?;
     if let Some(p) = pb {
         p.finish_and_clear();
     }

@@ -133,6 +133,15 @@ impl Error {
     pub fn is_located(&self) -> bool {
         matches!(self, Error::Name(_))
     }
+
+    /// The error as diagnostics of the model file `file`: the located clashes of names as
+    /// they are, any other refusal as one error without a place.
+    pub fn diagnostics(&self, file: &str) -> Diagnostics {
+        match self {
+            Error::Name(d) => d.clone(),
+            e => Diagnostics::single(file, e.to_string()),
+        }
+    }
 }
 
 /// Which precisions a module holds.
