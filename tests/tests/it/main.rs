@@ -12,6 +12,7 @@ mod fmu;
 mod frequency;
 mod generated;
 mod hostile_inputs;
+mod language;
 mod messages;
 mod nonlinear;
 mod random_models;
