@@ -134,11 +134,11 @@ pub fn join_words(words: &[&str], quote: bool, last: &str) -> String {
     };
     match words.split_last() {
         None => String::new(),
-        Some((only, [])) => q(&only),
+        Some((only, [])) => q(only),
         Some((end, rest)) => format!(
             "{} {last} {}",
             rest.iter().map(q).collect::<Vec<_>>().join(", "),
-            q(&end)
+            q(end)
         ),
     }
 }
