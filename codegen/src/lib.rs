@@ -239,3 +239,32 @@ pub fn evaluate_file(
     let model = model_dsl::load(path)?;
     evaluate(model, overrides)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_refusal_of_the_numbers_is_a_located_diagnostic_of_its_file() {
+        // Positive inertia, so accepted by the value rules, but swamped at double precision.
+        let src = "model thin;\nparam m: kg = 100;\nparam I: kg*m^2 = 1e-30;\nparam k: N/m = 1000;\nparam yc: m = 0.5;\nbody b {\n    mass m;\n    cg at (0, yc);\n    heave z;\n    roll r, inertia I;\n    point p at (0, 1);\n    point q at (0, -1);\n}\nspring s1: b.p -- ground = k;\nspring s2: b.q -- ground = k;\n";
+        let e = evaluate_source(src, "thin.sprung", &[]).unwrap_err();
+        assert!(e.is_refusal(), "{e}");
+        assert_eq!(e.file(), "thin.sprung");
+        let d = e.diagnostics();
+        let errors: Vec<&Diagnostic> = d.errors().collect();
+        assert_eq!(errors.len(), 1, "{e}");
+        // At the coordinate whose pivot fails, `roll r` (line 10, column 10).
+        assert_eq!(
+            errors[0].loc.map(|l| (l.line, l.col)),
+            Some((10, 10)),
+            "{e}"
+        );
+        // `Display` is the rendering of the same diagnostics, nothing of its own.
+        assert_eq!(e.to_string(), d.render().trim_end());
+        // A model error is not a refusal of the numbers.
+        let bad = evaluate_source("model b;\nmass x = m;\n", "b.sprung", &[]).unwrap_err();
+        assert!(!bad.is_refusal());
+        assert_eq!(bad.diagnostics().file, "b.sprung");
+    }
+}

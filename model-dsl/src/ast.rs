@@ -298,7 +298,8 @@ pub enum Stmt {
     Output {
         /// Its name.
         name: Name,
-        /// `disp`, `vel`, `accel`, `deflection` or `force`.
+        /// One of [`crate::OUTPUT_FUNCTIONS`]: `disp`, `vel`, `accel`, `deflection`, `force` or
+        /// `load`.
         func: Name,
         /// The argument.
         arg: Expr,

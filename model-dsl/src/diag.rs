@@ -284,6 +284,28 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_note_goes_to_the_last_error() {
+        let at = Loc {
+            line: 2,
+            col: 1,
+            len: 1,
+        };
+        let mut d = Diagnostics::new("f.sprung", "a\nb\n");
+        d.push(Diagnostic::error(at, "first"));
+        d.push(Diagnostic::error(at, "second"));
+        d.push(Diagnostic::warning(at, "a warning"));
+        let d = d.noted("in force");
+        let notes: Vec<usize> = d.items.iter().map(|i| i.notes.len()).collect();
+        assert_eq!(notes, [0, 1, 0]);
+        assert_eq!(d.items[1].notes, ["in force"]);
+        // Without errors, the last item; an empty list stays empty.
+        let mut w = Diagnostics::new("f.sprung", "");
+        w.push(Diagnostic::warning(at, "only"));
+        assert_eq!(w.noted("n").items[0].notes, ["n"]);
+        assert!(Diagnostics::new("f.sprung", "").noted("n").items.is_empty());
+    }
+
+    #[test]
     fn identifier_locations_match_span_locations() {
         let src = "param  kf: N/m = 1;\n\tmass x\u{e9}t\u{e9} = r#type + caf\u{e9}_2;\n /* \u{1f697} */ a";
         let tokens: proc_macro2::TokenStream = src.parse().unwrap();

@@ -1172,11 +1172,26 @@ fn parse_item(input: ParseStream, docs: &mut Docs) -> syn::Result<Parsed> {
         }
         "output" => {
             let n = name(input, "the output's name")?;
-            expect_eq(
-                input,
-                "`disp(..)`, `vel(..)`, `accel(..)`, `deflection(..)` or `force(..)`",
-            )?;
-            let func = name(input, "`disp`, `vel`, `accel`, `deflection` or `force`")?;
+            // The messages list the functions from the one list, built only when needed.
+            if !input.peek(Token![=]) || input.peek(Token![==]) {
+                let calls: Vec<String> = OUTPUT_FUNCTIONS
+                    .iter()
+                    .map(|f| format!("{f}(..)"))
+                    .collect();
+                let calls: Vec<&str> = calls.iter().map(String::as_str).collect();
+                return Err(input.error(format!(
+                    "expected `=` and {}",
+                    join_words(&calls, true, "or")
+                )));
+            }
+            input.parse::<Token![=]>()?;
+            if !input.peek(Ident::peek_any) {
+                return Err(input.error(format!(
+                    "expected {}",
+                    join_words(OUTPUT_FUNCTIONS, true, "or")
+                )));
+            }
+            let func = name(input, "an output function")?;
             if !input.peek(token::Paren) {
                 return Err(input.error(format!("expected `(` after `{}`", func.text)));
             }

@@ -119,3 +119,21 @@ fn every_reserved_word_is_refused_with_the_whole_list() {
         }
     }
 }
+
+/// The parser's and the resolver's messages about output functions list the one list.
+#[test]
+fn output_function_messages_list_every_function() {
+    for (src, at) in [
+        ("model o;\nmass x = 1;\noutput a accel(x);\n", (3, 10)),
+        // At the `=`: the statement ends too early after it.
+        ("model o;\nmass x = 1;\noutput a = ;\n", (3, 10)),
+        ("model o;\nmass x = 1;\noutput a = speed(x);\n", (3, 12)),
+    ] {
+        let e = model_dsl::parse(src, "o.sprung").unwrap_err();
+        let d = e.errors().next().unwrap();
+        assert_eq!(d.loc.map(|l| (l.line, l.col)), Some(at), "{e}");
+        for f in model_dsl::OUTPUT_FUNCTIONS {
+            assert!(d.message.contains(f), "`{f}` missing: {}", d.message);
+        }
+    }
+}
