@@ -5,6 +5,14 @@
 //! mistake of a file in one run. Each diagnostic renders like a compiler message: the
 //! `file:line:col`, what was expected, a "did you mean" where a name is close, and the
 //! source line with a caret under the offending span.
+//!
+//! [`Diagnostics`] is the one diagnostic type of the workspace: the file, and for each
+//! problem its severity, place ([`Loc`], when it has one), message and notes. Every stage
+//! hands it on as a value (the parser and the resolver here, the derivation and the
+//! numbers in `codegen::Error::diagnostics`, the emitter in `codegen::emit::Error`), and
+//! only the edges render it: [`Diagnostics::render`] for the command line and the build
+//! script, and the procedural macro, which places each item at its token. No caller
+//! reads a place out of a rendered text.
 
 use std::fmt;
 
@@ -169,6 +177,22 @@ impl Diagnostics {
         self.items.push(d);
     }
 
+    /// The list with `note` added to its last error (to its last item when it has no
+    /// error): for a caller that knows more about the circumstances of a refusal than the
+    /// layer that found it (the command line's command and `--set` values in force). An
+    /// empty list has nothing to note and stays empty.
+    pub fn noted(mut self, note: impl Into<String>) -> Diagnostics {
+        let last = self
+            .items
+            .iter()
+            .rposition(|d| d.severity == Severity::Error)
+            .or(self.items.len().checked_sub(1));
+        if let Some(i) = last {
+            self.items[i].notes.push(note.into());
+        }
+        self
+    }
+
     /// Whether any item is an error.
     pub fn has_errors(&self) -> bool {
         self.items.iter().any(|d| d.severity == Severity::Error)
@@ -258,6 +282,28 @@ impl std::error::Error for Diagnostics {}
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_note_goes_to_the_last_error() {
+        let at = Loc {
+            line: 2,
+            col: 1,
+            len: 1,
+        };
+        let mut d = Diagnostics::new("f.sprung", "a\nb\n");
+        d.push(Diagnostic::error(at, "first"));
+        d.push(Diagnostic::error(at, "second"));
+        d.push(Diagnostic::warning(at, "a warning"));
+        let d = d.noted("in force");
+        let notes: Vec<usize> = d.items.iter().map(|i| i.notes.len()).collect();
+        assert_eq!(notes, [0, 1, 0]);
+        assert_eq!(d.items[1].notes, ["in force"]);
+        // Without errors, the last item; an empty list stays empty.
+        let mut w = Diagnostics::new("f.sprung", "");
+        w.push(Diagnostic::warning(at, "only"));
+        assert_eq!(w.noted("n").items[0].notes, ["n"]);
+        assert!(Diagnostics::new("f.sprung", "").noted("n").items.is_empty());
+    }
 
     #[test]
     fn identifier_locations_match_span_locations() {
