@@ -68,6 +68,11 @@ pub struct ModelInfo {
     pub elements: Vec<ElementInfo>,
     /// Named outputs, in order.
     pub outputs: Vec<OutputInfo>,
+    /// Roads, in the order of the road inputs: names and docs (the emitted index
+    /// constants' docs).
+    pub roads: Vec<InputInfo>,
+    /// Actuators, in the order of the force inputs: names, docs and units.
+    pub actuators: Vec<InputInfo>,
     /// The value checks ([`Model::value_checks`]): what the emitted `Params::validate`
     /// checks, the same rules as [`Model::check_values`].
     pub checks: Vec<ValueCheck>,
@@ -78,6 +83,10 @@ pub struct ModelInfo {
 pub struct CoordInfo {
     /// The coordinate's name.
     pub name: String,
+    /// Its doc comment.
+    pub doc: String,
+    /// Its SI unit, `m` or `rad`.
+    pub unit: &'static str,
     /// Its mass (heave) or moment of inertia (roll, pitch) in parameters.
     pub inertia: PExpr,
 }
@@ -104,6 +113,19 @@ pub struct ElementInfo {
     pub k: Option<crate::expr::Expr>,
     /// See `row`.
     pub c: Option<crate::expr::Expr>,
+}
+
+/// A road or an actuator: one input of the state space (an actuator's force, a road's
+/// displacement and, when a damper touches it, its velocity).
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputInfo {
+    /// Its name.
+    pub name: String,
+    /// Its doc comment.
+    pub doc: String,
+    /// Its SI unit: `m` for a road (its velocity is in `m/s`), `N` or `N*m` for an
+    /// actuator.
+    pub unit: &'static str,
 }
 
 /// A named output.
@@ -136,6 +158,8 @@ impl ModelInfo {
                 .iter()
                 .map(|c| CoordInfo {
                     name: c.name.clone(),
+                    doc: c.doc.clone(),
+                    unit: c.unit(),
                     inertia: c.inertia.clone(),
                 })
                 .collect(),
@@ -170,6 +194,29 @@ impl ModelInfo {
                     unit: o.unit.clone(),
                     doc: o.doc.clone(),
                     loc: o.loc,
+                })
+                .collect(),
+            roads: model
+                .roads
+                .iter()
+                .map(|r| InputInfo {
+                    name: r.name.clone(),
+                    doc: r.doc.clone(),
+                    unit: "m",
+                })
+                .collect(),
+            actuators: model
+                .actuators()
+                .into_iter()
+                .filter_map(|i| model.elements.get(i))
+                .map(|e| InputInfo {
+                    name: e.name.clone(),
+                    doc: e.doc.clone(),
+                    unit: if e.stretch_dim == model_dsl::units::Dim::ONE {
+                        "N*m"
+                    } else {
+                        "N"
+                    },
                 })
                 .collect(),
             checks: model.value_checks(),

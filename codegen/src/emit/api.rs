@@ -35,6 +35,11 @@ pub enum Scope {
     Params,
     /// A method of `Model`, `Discrete`, `HeldDiscrete` or a workspace.
     Method,
+    /// A module of index constants at the top of the model's module (`state`, `input`,
+    /// ...). Its constants are named after the model's own names ([`index_names`]); the
+    /// module's name never reaches the precision modules, where parameters become locals,
+    /// so a parameter may share it.
+    Index,
 }
 
 macro_rules! names {
@@ -66,6 +71,12 @@ names! {
     PARAMETER_NAMES = "PARAMETER_NAMES" in Item;
     PARAMETER_UNITS = "PARAMETER_UNITS" in Item;
     PARAM_ERROR = "ParamError" in Item;
+    DISCRETIZATION_ERROR = "DiscretizationError" in Item;
+    STATE_INDEX = "state" in Index;
+    INPUT_INDEX = "input" in Index;
+    HELD_INPUT_INDEX = "held_input" in Index;
+    OUTPUT_INDEX = "output" in Index;
+    PARAM_INDEX = "param" in Index;
     F64 = "f64" in Item;
     F32 = "f32" in Item;
     REAL = "Real" in Item;
@@ -95,7 +106,7 @@ names! {
     SCALE_DOWN = "scale_down" in Item;
     CHOLESKY_SOLVE = "cholesky_solve" in Item;
     SQRT = "sqrt" in Item;
-    NONLINEAR = "NONLINEAR" in Item;
+    NONLINEAR_ELEMENT_COUNT = "NONLINEAR_ELEMENT_COUNT" in Item;
     NONLINEAR_ELEMENTS = "NONLINEAR_ELEMENTS" in Item;
     RAMP = "ramp" in Item;
     SOLVE_PIVOTED = "solve_pivoted" in Item;
@@ -217,6 +228,60 @@ pub const KEYWORDS: &[&str] = &[
 /// An identifier of the emitted API.
 pub fn ident(name: &str) -> Ident {
     Ident::new(name, Span::call_site())
+}
+
+/// `name` in upper snake case: each letter in upper case, with a `_` where a lower-case
+/// letter or a digit meets an upper-case one (`kR` is `K_R`, `Iy` is `IY`, `xs` is `XS`).
+pub fn screaming(name: &str) -> String {
+    let mut out = String::with_capacity(name.len() + 2);
+    let mut prev_lower = false;
+    for c in name.chars() {
+        if c.is_uppercase() && prev_lower {
+            out.push('_');
+        }
+        prev_lower = c.is_lowercase() || c.is_ascii_digit();
+        out.extend(c.to_uppercase());
+    }
+    out
+}
+
+/// The names of the index constants of one index module (`state::XS`, `output::SEAT_ACC`),
+/// one per model name given, in order: each name in upper snake case ([`screaming`]: `xs`
+/// is `XS`, `kR` is `K_R`; a raw identifier's `r#` dropped; a name with no upper-case form that is an
+/// identifier becomes `{fallback}_{i}`, `i` its index). Two names that meet in upper case
+/// (`a1` and `A1`, or a coordinate `x_dot` and the velocity of `x`) are told apart
+/// deterministically: the first in order keeps the name, each later one gets the first free
+/// `_2`, `_3`, ... that is no other name's own. Upper-case names are never Rust keywords, so
+/// none is refused.
+pub fn index_names(names: &[String], fallback: &str) -> Vec<String> {
+    let natural: Vec<String> = names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            let upper = screaming(n.strip_prefix("r#").unwrap_or(n));
+            if upper != "_" && syn::parse_str::<Ident>(&upper).is_ok() {
+                upper
+            } else {
+                format!("{fallback}_{i}")
+            }
+        })
+        .collect();
+    let own: std::collections::BTreeSet<&str> = natural.iter().map(String::as_str).collect();
+    let mut used: std::collections::BTreeSet<String> = std::collections::BTreeSet::new();
+    let mut out = Vec::with_capacity(natural.len());
+    for n in &natural {
+        let name = if used.contains(n) {
+            (2..)
+                .map(|k| format!("{n}_{k}"))
+                .find(|c| !used.contains(c) && !own.contains(c.as_str()))
+                .unwrap_or_default()
+        } else {
+            n.clone()
+        };
+        used.insert(name.clone());
+        out.push(name);
+    }
+    out
 }
 
 fn scope_of(name: &str) -> Option<Scope> {
@@ -344,6 +409,24 @@ mod tests {
         assert_eq!(scope_of(GET), Some(Scope::Params));
         assert_eq!(scope_of(DOF), Some(Scope::Item));
         assert_eq!(scope_of("ks"), None);
+    }
+
+    #[test]
+    fn index_names_are_upper_case_and_told_apart_in_order() {
+        let v = |names: &[&str]| {
+            let names: Vec<String> = names.iter().map(|s| s.to_string()).collect();
+            index_names(&names, "STATE")
+        };
+        assert_eq!(
+            v(&["xs", "Iy", "r#type", "_x", "kr", "kR", "a1B"]),
+            ["XS", "IY", "TYPE", "_X", "KR", "K_R", "A1_B"]
+        );
+        // `X` first keeps its name; the later `x` skips `X_2`, another name's own.
+        assert_eq!(v(&["X", "x", "X_2"]), ["X", "X_3", "X_2"]);
+        assert_eq!(v(&["a", "A", "a"]), ["A", "A_2", "A_3"]);
+        assert_eq!(v(&["x_dot", "X_DOT"]), ["X_DOT", "X_DOT_2"]);
+        // Deterministic: the same names, the same constants.
+        assert_eq!(v(&["b", "B"]), v(&["b", "B"]));
     }
 
     #[test]

@@ -1,11 +1,229 @@
-//! The items both precisions share: sizes, names, units and `ParamError`.
+//! The items both precisions share: sizes, names, units, the index modules (`state`,
+//! `input`, `held_input`, `output`, `param`) and the error types `ParamError` and
+//! `DiscretizationError`.
 
 use proc_macro2::TokenStream;
 use quote::quote;
 
 use super::api::{self, ident};
 use super::plan::Plan;
-use super::tokens::{doc, int, str_list};
+use super::tokens::{doc, docs, escape_doc, int, str_list};
+
+/// One index constant: its model name (as `STATE_NAMES` etc. spell it), its unit and what
+/// it is, in prose.
+struct Entry {
+    name: String,
+    unit: String,
+    what: String,
+}
+
+/// `doc` as the end of a sentence, or `none` when empty.
+fn prose(doc: &str, none: String) -> String {
+    let d = doc.trim();
+    if d.is_empty() {
+        none
+    } else {
+        escape_doc(d.trim_end_matches('.'))
+    }
+}
+
+/// One index module: `pub mod NAME { pub const X: usize = 0; ... }`, the constants named by
+/// [`api::index_names`] from `keys` (the name each is made from), each documented with
+/// its model name, unit and meaning.
+fn index_module(
+    module: &str,
+    module_doc: &str,
+    entries: &[(String, Entry)],
+    fallback: &str,
+) -> TokenStream {
+    let keys: Vec<String> = entries.iter().map(|(k, _)| k.clone()).collect();
+    let names = api::index_names(&keys, fallback);
+    let mut consts = TokenStream::new();
+    for (i, ((key, e), konst)) in entries.iter().zip(&names).enumerate() {
+        let upper = api::screaming(key.strip_prefix("r#").unwrap_or(key));
+        let renamed = if *konst != upper && !konst.starts_with(&format!("{fallback}_")) {
+            format!(" (`{konst}`: an earlier name is `{upper}` in upper case)")
+        } else {
+            String::new()
+        };
+        let d = docs(&format!("`{}`, {}: {}.{renamed}", e.name, e.unit, e.what));
+        let id = ident(konst);
+        let i = int(i);
+        consts.extend(quote! {
+            #d
+            pub const #id: usize = #i;
+        });
+    }
+    let m = ident(module);
+    let mdoc = docs(module_doc);
+    quote! {
+        #mdoc
+        #[allow(dead_code)]
+        pub mod #m {
+            #consts
+        }
+    }
+}
+
+/// The index modules: `state`, `input`, `held_input` (with road velocities only),
+/// `output`, `param`.
+fn index_modules(plan: &Plan) -> TokenStream {
+    let d = plan.d;
+    let info = plan.info;
+    let coord = |i: usize| info.coords.get(i);
+    let mut states: Vec<(String, Entry)> = Vec::new();
+    for (i, name) in d.coords.iter().enumerate() {
+        let (doc, unit) = coord(i).map_or(("", "m"), |c| (c.doc.as_str(), c.unit));
+        states.push((
+            name.clone(),
+            Entry {
+                name: name.clone(),
+                unit: unit.to_string(),
+                what: prose(doc, format!("coordinate `{name}`")),
+            },
+        ));
+    }
+    for (i, name) in d.coords.iter().enumerate() {
+        let unit = coord(i).map_or("m", |c| c.unit);
+        states.push((
+            format!("{name}_dot"),
+            Entry {
+                name: format!("{name}'"),
+                unit: format!("{unit}/s"),
+                what: format!("the rate of `{name}`"),
+            },
+        ));
+    }
+    let road = |r: usize| {
+        let name = d.roads.get(r).cloned().unwrap_or_default();
+        let doc = info
+            .roads
+            .get(r)
+            .filter(|x| x.name == name)
+            .map_or("", |x| x.doc.as_str());
+        let what = match prose(doc, String::new()) {
+            w if w.is_empty() => format!("the displacement of road `{name}`"),
+            w => format!("the displacement of road `{name}`. {w}"),
+        };
+        (
+            name.clone(),
+            Entry {
+                name,
+                unit: "m".to_string(),
+                what,
+            },
+        )
+    };
+    let actuator = |k: usize| {
+        let name = d.actuators.get(k).cloned().unwrap_or_default();
+        let a = info.actuators.get(k).filter(|x| x.name == name);
+        let doc = a.map_or("", |x| x.doc.as_str());
+        let what = match prose(doc, String::new()) {
+            w if w.is_empty() => format!("the force of actuator `{name}`"),
+            w => format!("the force of actuator `{name}`. {w}"),
+        };
+        (
+            name.clone(),
+            Entry {
+                name,
+                unit: a.map_or("N", |x| x.unit).to_string(),
+                what,
+            },
+        )
+    };
+    let mut inputs: Vec<(String, Entry)> = (0..plan.nr).map(road).collect();
+    for &r in &d.vel_inputs {
+        let name = d.roads.get(r).cloned().unwrap_or_default();
+        inputs.push((
+            format!("{name}_dot"),
+            Entry {
+                name: format!("{name}'"),
+                unit: "m/s".to_string(),
+                what: format!("the velocity of road `{name}` (a damper touches it)"),
+            },
+        ));
+    }
+    inputs.extend((0..plan.na).map(actuator));
+    let outputs: Vec<(String, Entry)> = info
+        .outputs
+        .iter()
+        .map(|o| {
+            (
+                o.name.clone(),
+                Entry {
+                    name: o.name.clone(),
+                    unit: if o.unit.is_empty() {
+                        "1".to_string()
+                    } else {
+                        o.unit.clone()
+                    },
+                    what: prose(&o.doc, format!("output `{}`", o.name)),
+                },
+            )
+        })
+        .collect();
+    let params: Vec<(String, Entry)> = info
+        .base_params()
+        .map(|(_, p)| {
+            let default = match &p.kind {
+                model_dsl::ParamKind::Base { default } => format!(" (default {default})"),
+                model_dsl::ParamKind::Derived { .. } => String::new(),
+            };
+            (
+                p.name.clone(),
+                Entry {
+                    name: p.name.clone(),
+                    unit: if p.unit.is_empty() {
+                        "1".to_string()
+                    } else {
+                        p.unit.clone()
+                    },
+                    what: format!(
+                        "{}{default}",
+                        prose(&p.doc, format!("parameter `{}`", p.name))
+                    ),
+                },
+            )
+        })
+        .collect();
+    let mut out = index_module(
+        api::STATE_INDEX,
+        "Indices into the state `x = [q; q']` (`State`, `STATE_NAMES`): the coordinates, then their rates (`_DOT`).\n\nEach constant is named after the model's name in upper case; two names that meet in upper case are told apart by `_2`, `_3`, ... in the order of the vector.",
+        &states,
+        "STATE",
+    );
+    out.extend(index_module(
+        api::INPUT_INDEX,
+        "Indices into the input `u` (`Input`, `INPUT_NAMES`): road displacements, road velocities (`_DOT`, only for the roads a damper touches), actuator forces.",
+        &inputs,
+        "INPUT",
+    ));
+    if plan.nv > 0 {
+        let held: Vec<(String, Entry)> = (0..plan.nr)
+            .map(road)
+            .chain((0..plan.na).map(actuator))
+            .collect();
+        out.extend(index_module(
+            api::HELD_INPUT_INDEX,
+            "Indices into the input `w` of `HeldDiscrete` (`HeldInput`): road displacements, then actuator forces; no road velocities.",
+            &held,
+            "INPUT",
+        ));
+    }
+    out.extend(index_module(
+        api::OUTPUT_INDEX,
+        "Indices into the outputs `y` (`Output`, `OUTPUT_NAMES`).",
+        &outputs,
+        "OUTPUT",
+    ));
+    out.extend(index_module(
+        api::PARAM_INDEX,
+        "Indices into the base parameters in the order of `PARAMETER_NAMES`, `PARAMETER_UNITS`, `Params::to_array` and `Params::from_array`.",
+        &params,
+        "PARAM",
+    ));
+    out
+}
 
 /// Sizes, name lists and the error type, at the top of the model's module.
 pub(super) fn items(plan: &Plan) -> TokenStream {
@@ -57,6 +275,8 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             api::PARAM_ERROR,
         ]
         .map(ident);
+    let k_derr = ident(api::DISCRETIZATION_ERROR);
+    let indices = index_modules(plan);
     let gravity_variant = quote! {
         /// The gravitational acceleration is not a finite positive number.
         InvalidGravity,
@@ -80,10 +300,13 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             let names: Vec<String> = nl.elems.iter().map(|e| e.name.clone()).collect();
             let list = str_list(&names);
             let count = int(names.len());
-            let (k_nl, k_nle) = (ident(api::NONLINEAR), ident(api::NONLINEAR_ELEMENTS));
+            let (k_nl, k_nle) = (
+                ident(api::NONLINEAR_ELEMENT_COUNT),
+                ident(api::NONLINEAR_ELEMENTS),
+            );
             (
                 quote! {
-                    /// Number of nonlinear elements: the length of `Model::corrections`.
+                    /// Number of nonlinear elements: the length of `NONLINEAR_ELEMENTS` and of `Model::corrections`.
                     #[allow(dead_code)]
                     pub const #k_nl: usize = #count;
                     /// Names of the nonlinear elements, the order of `Model::corrections`.
@@ -203,10 +426,6 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             SingularMass,
             /// A matrix entry overflowed to a non-finite number.
             NonFiniteMatrix,
-            /// The sample time is not a finite positive number of seconds.
-            InvalidSampleTime,
-            /// The discretisation overflowed to non-finite numbers.
-            NonFiniteDiscretisation,
             /// `Params::set` was given a name that is not a base parameter.
             UnknownParameter,
             #nl_variants
@@ -243,12 +462,6 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                     ParamError::NonFiniteMatrix => {
                         f.write_str("a matrix entry is not finite at these parameter values")
                     }
-                    ParamError::InvalidSampleTime => {
-                        f.write_str("the sample time is not a finite positive number")
-                    }
-                    ParamError::NonFiniteDiscretisation => {
-                        f.write_str("the discretisation is not finite at this sample time")
-                    }
                     ParamError::UnknownParameter => {
                         f.write_str("unknown parameter name: expected one of `PARAMETER_NAMES`")
                     }
@@ -256,6 +469,42 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                 }
             }
         }
+
+        #[automatically_derived]
+        impl ::core::error::Error for #k_err {}
+
+        /// A sample time that gives no discrete model: what `Model::discretize`,
+        /// `rk4_discretize` and `discretize_held` refuse (the parameters were checked by
+        /// `Model::new`; these are errors of the sample time at these parameters).
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        #[non_exhaustive]
+        #[allow(dead_code)]
+        pub enum #k_derr {
+            /// The sample time is not a finite positive number of seconds.
+            InvalidSampleTime,
+            /// The discrete matrices overflowed to non-finite numbers: the sample time is
+            /// too long for the model's fastest dynamics in this precision.
+            NonFinite,
+        }
+
+        #[automatically_derived]
+        impl ::core::fmt::Display for #k_derr {
+            fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
+                match self {
+                    DiscretizationError::InvalidSampleTime => {
+                        f.write_str("the sample time is not a finite positive number of seconds")
+                    }
+                    DiscretizationError::NonFinite => f.write_str(
+                        "the discrete model is not finite at this sample time: expected a shorter sample time",
+                    ),
+                }
+            }
+        }
+
+        #[automatically_derived]
+        impl ::core::error::Error for #k_derr {}
+
+        #indices
     }
 }
 

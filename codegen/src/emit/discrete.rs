@@ -79,6 +79,13 @@ pub(super) fn items(plan: &Plan, p: Prec, phi: &DMatrix<f64>, gamma: &DMatrix<f6
         ]
         .map(ident);
     let held = if plan.nv > 0 { held(plan) } else { quote!() };
+    // With road velocities, `Discrete` needs `y'` fed, which firmware sampling road heights
+    // does not have: the held form is the one to step.
+    let held_note = if plan.nv > 0 {
+        docs("# Road velocities\nThis model has road velocity inputs (`y'`, a damper touches a road). Stepping this `Discrete` with `y' = 0` loses the impulse a step of the road gives through the damper (the body moves late); a road known only by its sampled heights is stepped by [`Model::discretize_held`], which eliminates `y'` exactly.")
+    } else {
+        quote!()
+    };
     quote! {
         #ws_doc
         #[derive(Clone, Copy, Debug, PartialEq)]
@@ -112,10 +119,11 @@ pub(super) fn items(plan: &Plan, p: Prec, phi: &DMatrix<f64>, gamma: &DMatrix<f6
             /// see [`Model::discretize_with`].
             ///
             /// # Errors
-            /// `InvalidSampleTime` unless `dt` is finite and positive;
-            /// `NonFiniteDiscretisation` if the result overflows.
+            /// `DiscretizationError::InvalidSampleTime` unless `dt` is finite and positive;
+            /// `DiscretizationError::NonFinite` if the result overflows.
+            #held_note
             #lin
-            pub fn #discretize(&self, dt: Real) -> ::core::result::Result<Discrete, ParamError> {
+            pub fn #discretize(&self, dt: Real) -> ::core::result::Result<Discrete, DiscretizationError> {
                 let mut ws = Workspace::new();
                 self.discretize_with(dt, &mut ws)
             }
@@ -124,14 +132,14 @@ pub(super) fn items(plan: &Plan, p: Prec, phi: &DMatrix<f64>, gamma: &DMatrix<f6
             ///
             /// # Errors
             /// As [`Model::discretize`].
-            pub fn #discretize_with(&self, dt: Real, ws: &mut Workspace) -> ::core::result::Result<Discrete, ParamError> {
+            pub fn #discretize_with(&self, dt: Real, ws: &mut Workspace) -> ::core::result::Result<Discrete, DiscretizationError> {
                 if !positive(dt) {
-                    return ::core::result::Result::Err(ParamError::InvalidSampleTime);
+                    return ::core::result::Result::Err(DiscretizationError::InvalidSampleTime);
                 }
                 let [m, t1, t2, t3] = &mut ws.m;
                 self.augmented(dt, m);
                 if !expm(m, t1, t2, t3) {
-                    return ::core::result::Result::Err(ParamError::NonFiniteDiscretisation);
+                    return ::core::result::Result::Err(DiscretizationError::NonFinite);
                 }
                 ::core::result::Result::Ok(Discrete::from_augmented(m, dt))
             }
@@ -151,10 +159,10 @@ pub(super) fn items(plan: &Plan, p: Prec, phi: &DMatrix<f64>, gamma: &DMatrix<f6
             /// Puts a `Workspace` on the stack; see [`Model::rk4_discretize_with`].
             ///
             /// # Errors
-            /// `InvalidSampleTime` unless `dt` is finite and positive;
-            /// `NonFiniteDiscretisation` if the result overflows.
+            /// `DiscretizationError::InvalidSampleTime` unless `dt` is finite and positive;
+            /// `DiscretizationError::NonFinite` if the result overflows.
             #lin
-            pub fn #rk4_discretize(&self, dt: Real) -> ::core::result::Result<Discrete, ParamError> {
+            pub fn #rk4_discretize(&self, dt: Real) -> ::core::result::Result<Discrete, DiscretizationError> {
                 let mut ws = Workspace::new();
                 self.rk4_discretize_with(dt, &mut ws)
             }
@@ -163,9 +171,9 @@ pub(super) fn items(plan: &Plan, p: Prec, phi: &DMatrix<f64>, gamma: &DMatrix<f6
             ///
             /// # Errors
             /// As [`Model::rk4_discretize`].
-            pub fn #rk4_discretize_with(&self, dt: Real, ws: &mut Workspace) -> ::core::result::Result<Discrete, ParamError> {
+            pub fn #rk4_discretize_with(&self, dt: Real, ws: &mut Workspace) -> ::core::result::Result<Discrete, DiscretizationError> {
                 if !positive(dt) {
-                    return ::core::result::Result::Err(ParamError::InvalidSampleTime);
+                    return ::core::result::Result::Err(DiscretizationError::InvalidSampleTime);
                 }
                 let [m, t, p, _] = &mut ws.m;
                 self.augmented(dt, m);
@@ -180,7 +188,7 @@ pub(super) fn items(plan: &Plan, p: Prec, phi: &DMatrix<f64>, gamma: &DMatrix<f6
                 }
                 let d = Discrete::from_augmented(t, dt);
                 if !d.phi.iter().chain(d.gamma.iter()).all(|c| all_finite(c)) {
-                    return ::core::result::Result::Err(ParamError::NonFiniteDiscretisation);
+                    return ::core::result::Result::Err(DiscretizationError::NonFinite);
                 }
                 ::core::result::Result::Ok(d)
             }
@@ -305,7 +313,7 @@ fn held(plan: &Plan) -> TokenStream {
             /// # Errors
             /// As [`Model::discretize`].
             #lin
-            pub fn #discretize_held(&self, dt: Real) -> ::core::result::Result<HeldDiscrete, ParamError> {
+            pub fn #discretize_held(&self, dt: Real) -> ::core::result::Result<HeldDiscrete, DiscretizationError> {
                 let mut ws = Workspace::new();
                 self.discretize_held_with(dt, &mut ws)
             }
@@ -314,9 +322,9 @@ fn held(plan: &Plan) -> TokenStream {
             ///
             /// # Errors
             /// As [`Model::discretize`].
-            pub fn #discretize_held_with(&self, dt: Real, ws: &mut Workspace) -> ::core::result::Result<HeldDiscrete, ParamError> {
+            pub fn #discretize_held_with(&self, dt: Real, ws: &mut Workspace) -> ::core::result::Result<HeldDiscrete, DiscretizationError> {
                 if !positive(dt) {
-                    return ::core::result::Result::Err(ParamError::InvalidSampleTime);
+                    return ::core::result::Result::Err(DiscretizationError::InvalidSampleTime);
                 }
                 let a = self.state_matrix();
                 let b = self.input_matrix();
@@ -341,7 +349,7 @@ fn held(plan: &Plan) -> TokenStream {
                     }
                 }
                 if !expm(m, t1, t2, t3) {
-                    return ::core::result::Result::Err(ParamError::NonFiniteDiscretisation);
+                    return ::core::result::Result::Err(DiscretizationError::NonFinite);
                 }
                 let mut phi = [[0.0; STATES]; STATES];
                 let mut gamma = [[0.0; STATES]; HELD_INPUTS];

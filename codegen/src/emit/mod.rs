@@ -31,7 +31,12 @@
 //! # What the emitted module holds
 //! - `NAME`, `DOF`, `STATES`, `INPUTS`, `OUTPUTS`, `ROADS`, `ROAD_RATES`, `ACTUATORS`,
 //!   `HELD_INPUTS` and the name lists `COORDINATES`, `STATE_NAMES`, `INPUT_NAMES`,
-//!   `OUTPUT_NAMES`, `PARAMETER_NAMES`, `PARAMETER_UNITS`, and `ParamError`;
+//!   `OUTPUT_NAMES`, `PARAMETER_NAMES`, `PARAMETER_UNITS`; the index modules `state`,
+//!   `input`, `held_input` (with road velocities), `output` and `param`, one documented
+//!   `usize` constant per entry named after the model's name in upper case
+//!   ([`api::index_names`]: `state::XS_DOT`, `output::SEAT_ACC`); the error types
+//!   `ParamError` (parameter values) and `DiscretizationError` (a sample time), both
+//!   `core::error::Error`; the page for firmware engineers is `docs/emitted-api.md`;
 //! - the numeric code in the precisions asked for, `f64` and/or `f32` (each with
 //!   `type Real`; the first is re-exported at the top): `Params` (one documented field per
 //!   base parameter, `Params::DEFAULT`, `validate()`, one method per derived parameter,
@@ -42,7 +47,7 @@
 //!   `HeldDiscrete` (the road velocities eliminated), and the build-time statics
 //!   `DISCRETE`, `PHI`, `GAMMA` of the default parameters at `SAMPLE_TIME`.
 //! - for a nonlinear model (tyre lift-off, stops, asymmetric or tabulated dampers; see
-//!   `nonlinear.rs`): `NONLINEAR`, `NONLINEAR_ELEMENTS`, the `ParamError` variants
+//!   `nonlinear.rs`): `NONLINEAR_ELEMENT_COUNT`, `NONLINEAR_ELEMENTS`, the `ParamError` variants
 //!   `NoEquilibrium`, `InvalidLaw`, `InvalidGravity`, and `Model::corrections` (each
 //!   element's force minus its linearisation, branch-free); `Model::new` also solves the
 //!   static equilibrium `K q0 = g * gravity` by a fixed-size elimination with partial
@@ -122,7 +127,7 @@ pub enum Error {
     /// The build-time discretisation was refused: the state matrix at the default values is
     /// too large for its exponential at the sample time to mean anything.
     #[error("at the default parameter values: {0}")]
-    Discretisation(#[source] sprung_lti::lti::LtiError),
+    Discretization(#[source] sprung_lti::lti::LtiError),
     /// The emitted tokens did not parse (a bug in the emitter).
     #[error("internal error: emitted code does not parse: {0}")]
     Syntax(String),
@@ -209,11 +214,11 @@ fn precision(
         quote!()
     };
     let nonlinear = match &plan.nl {
-        Some(nl) if !nl.elems.is_empty() => quote!(NONLINEAR,),
+        Some(nl) if !nl.elems.is_empty() => quote!(NONLINEAR_ELEMENT_COUNT,),
         _ => quote!(),
     };
     quote! {
-        use super::{ParamError, ACTUATORS, DOF, #held INPUTS, #nonlinear OUTPUTS, PARAMETERS, ROADS, STATES};
+        use super::{DiscretizationError, ParamError, ACTUATORS, DOF, #held INPUTS, #nonlinear OUTPUTS, PARAMETERS, ROADS, STATES};
 
         /// The scalar type of this module.
         pub type Real = #real;
@@ -318,14 +323,14 @@ pub fn module(d: &Ir, opts: &Options) -> Result<String, Error> {
 /// anything, rather than squaring forever).
 ///
 /// # Errors
-/// A refused exponential ([`Error::Discretisation`]) or a non-finite result.
+/// A refused exponential ([`Error::Discretization`]) or a non-finite result.
 pub fn zoh(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
     dt: f64,
 ) -> Result<(DMatrix<f64>, DMatrix<f64>), Error> {
     let (phi, gamma) = sprung_lti::expm::zoh_matrices(a, b, dt).map_err(|cause| {
-        Error::Discretisation(sprung_lti::lti::LtiError::Exponential {
+        Error::Discretization(sprung_lti::lti::LtiError::Exponential {
             what: "the emitted module's build-time discretisation (PHI = e^(A dt), GAMMA)".into(),
             dt,
             cause,
@@ -386,7 +391,11 @@ mod tests {
                     }
                     syn::Item::Mod(m) => {
                         out.insert(m.ident.to_string());
-                        if let Some((_, items)) = &m.content {
+                        // The index modules' constants are the model's own names.
+                        let index = api::ALL
+                            .iter()
+                            .any(|&(n, s)| s == api::Scope::Index && m.ident == n);
+                        if let Some((_, items)) = m.content.as_ref().filter(|_| !index) {
                             walk(items, out);
                         }
                     }

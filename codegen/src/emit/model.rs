@@ -900,7 +900,7 @@ fn nl_tokens(
             /// select, `abs` a bit operation.
             #[inline(always)]
             #[must_use]
-            pub fn #name(&self, #xa: &State, #ua: &Input) -> [Real; NONLINEAR] {
+            pub fn #name(&self, #xa: &State, #ua: &Input) -> [Real; NONLINEAR_ELEMENT_COUNT] {
                 #body
             }
         }

@@ -301,7 +301,7 @@ fn validate(plan: &Plan, p: Prec) -> TokenStream {
     }
     let all: BTreeSet<usize> = (0..info.params.len()).collect();
     let b = bind(plan, &all, quote!(self), p);
-    let vdoc = docs("Checks the values before any number is produced, as the model file's checks do (`sprung --set` refuses the same values): every parameter (base and derived) finite, every mass and moment of inertia positive, every anti-roll bar track width non-zero, every stiffness finite and non-negative, every damping finite, the laws' constants (a stop's gap and stiffness non-negative, an asymmetric damper's coefficients finite) and gravity positive.\n\n# Errors\nThe first violation found, as a `ParamError`.");
+    let vdoc = docs(&validate_doc(plan));
     let validate = ident(api::VALIDATE);
     quote! {
         #vdoc
@@ -311,6 +311,64 @@ fn validate(plan: &Plan, p: Prec) -> TokenStream {
             ::core::result::Result::Ok(())
         }
     }
+}
+
+/// The doc of `validate`, written from the model's value checks (the ones `validate`
+/// tests): what it checks of this model, by element, with the `ParamError` of each rule.
+fn validate_doc(plan: &Plan) -> String {
+    let info = plan.info;
+    let mut groups: [(Vec<String>, &str); 7] = Default::default();
+    let phrases = [
+        "the masses and moments of inertia of {} positive (`NonPositiveInertia`)",
+        "the track widths of the anti-roll bars {} finite and non-zero (`ZeroTrackWidth`)",
+        "the stiffnesses of {} finite (`NonFiniteCoefficient`) and zero or more (`NegativeStiffness`)",
+        "the damping coefficients of {} finite (`NonFiniteCoefficient`); a negative one is allowed, as `sprung` allows it with a warning",
+        "the gaps and stiffnesses of the stops {} finite and zero or more (`InvalidLaw`)",
+        "the compression and rebound coefficients of the asymmetric dampers {} finite (`InvalidLaw`)",
+        "the gravitational acceleration finite and positive (`InvalidGravity`)",
+    ];
+    for (g, p) in groups.iter_mut().zip(phrases) {
+        g.1 = p;
+    }
+    let mut push = |k: usize, name: String| {
+        let g = &mut groups[k].0;
+        if !g.contains(&name) {
+            g.push(name);
+        }
+    };
+    let element = |i: usize| {
+        format!(
+            "`{}`",
+            info.elements.get(i).map_or("?", |e| e.name.as_str())
+        )
+    };
+    for c in &info.checks {
+        match c.of {
+            ValueOf::Param(_) => {}
+            ValueOf::Inertia(i) => push(
+                0,
+                format!("`{}`", info.coords.get(i).map_or("?", |c| c.name.as_str())),
+            ),
+            ValueOf::TrackWidth(i) => push(1, element(i)),
+            ValueOf::Stiffness(i) => push(2, element(i)),
+            ValueOf::Damping(i) => push(3, element(i)),
+            ValueOf::StopGap(i) | ValueOf::StopStiffness(i) => push(4, element(i)),
+            ValueOf::CompressionDamping(i) | ValueOf::ReboundDamping(i) => push(5, element(i)),
+            ValueOf::Gravity => push(6, String::new()),
+        }
+    }
+    let mut items =
+        vec!["every parameter, base and derived, a finite number (`NonFinite`)".to_string()];
+    for (names, phrase) in &groups {
+        if !names.is_empty() {
+            items.push(phrase.replace("{}", &names.join(", ")));
+        }
+    }
+    let list: String = items.iter().map(|i| format!("- {i};\n")).collect();
+    let list = list.trim_end_matches(";\n").to_string() + ".";
+    format!(
+        "Checks the values before any number is produced, by the rules of the model file's checks (`sprung --set` refuses the same values):\n{list}\n\nA value of the model file that is a constant and satisfies its rule is not tested again.\n\n# Errors\nThe first violation found, as a `ParamError`."
+    )
 }
 
 /// `mass_matrix` .. `actuator_matrix`: the exact entries over the parameters.

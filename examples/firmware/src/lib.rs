@@ -21,34 +21,16 @@ pub const BLOCK: usize = 500;
 /// The sample time the model was compiled for, s (set in `build.rs`).
 pub const SAMPLE_TIME: f64 = truck::f64::SAMPLE_TIME;
 
-/// Where `name` is in `names` (`names.len()` when it is not there), at compile time.
-const fn position(names: &[&str], name: &str) -> usize {
-    let mut i = 0;
-    while i < names.len() {
-        let (a, b) = (names[i].as_bytes(), name.as_bytes());
-        if a.len() == b.len() {
-            let mut j = 0;
-            while j < a.len() && a[j] == b[j] {
-                j += 1;
-            }
-            if j == a.len() {
-                return i;
-            }
-        }
-        i += 1;
-    }
-    names.len()
-}
-
-/// The seat acceleration's place among the model's outputs, found by name.
-const SEAT_ACC: usize = position(truck::OUTPUT_NAMES, "seat_acc");
-const _: () = assert!(SEAT_ACC < OUTPUTS, "the model has no output `seat_acc`");
+/// The seat acceleration's place among the model's outputs: the emitted index constant of
+/// the output `seat_acc` (a model without that output fails to compile here).
+const SEAT_ACC: usize = truck::output::SEAT_ACC;
 
 /// Returned when the parameters are refused (not finite, a mass or inertia not positive, a
 /// stiffness negative, a singular mass matrix).
 pub const BAD_PARAMS: i32 = 1;
 
-/// Returned when the sample time is refused (not finite or not positive).
+/// Returned when the sample time is refused (not finite, not positive, or so long that the
+/// discrete model overflows).
 pub const BAD_SAMPLE_TIME: i32 = 2;
 
 /// Simulates one block of road samples in single precision and writes the seat's vertical

@@ -253,6 +253,12 @@ fn corpus() -> Vec<Case> {
     v
 }
 
+/// `rustc` (`RUSTC` when set), for the tests that compile emitted code: this one and the
+/// examples of `docs/emitted-api.md` (`emitted_api.rs`).
+pub(crate) fn rustc() -> std::process::Command {
+    std::process::Command::new(std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into()))
+}
+
 #[test]
 fn emitted_modules_compile_or_are_refused_at_the_declaration() {
     let dir = std::env::temp_dir().join(format!("sprung-emit-compile-{}", std::process::id()));
@@ -314,8 +320,7 @@ fn emitted_modules_compile_or_are_refused_at_the_declaration() {
     );
     let lib_path = dir.join("lib.rs");
     std::fs::write(&lib_path, &lib).unwrap();
-    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
-    let out = std::process::Command::new(rustc)
+    let out = rustc()
         .args([
             "--edition",
             "2021",

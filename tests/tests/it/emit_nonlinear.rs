@@ -30,7 +30,7 @@ macro_rules! check_nonlinear {
             let path = $path;
             let model = model_dsl::load(&path).unwrap();
             let d = codegen::derive(&model).unwrap();
-            assert_eq!(g::NONLINEAR, d.nl.len());
+            assert_eq!(g::NONLINEAR_ELEMENT_COUNT, d.nl.len());
             let nl_names: Vec<&str> = d.nl.iter().map(|e| e.name.as_str()).collect();
             assert_eq!(g::NONLINEAR_ELEMENTS, nl_names.as_slice());
             let loads: Vec<usize> = d
@@ -226,7 +226,7 @@ fn emitted_static_loads_are_the_contracts() {
     // Every correction is zero at rest: the static equilibrium is an equilibrium.
     assert_eq!(
         m.corrections(&[0.0; f::STATES], &[0.0; f::INPUTS]),
-        [0.0; f::NONLINEAR]
+        [0.0; f::NONLINEAR_ELEMENT_COUNT]
     );
     assert!(m
         .derivative(&[0.0; f::STATES], &[0.0; f::INPUTS])
@@ -299,7 +299,9 @@ fn fmu_refuses_nonlinear_models_and_codegen_emits_them() {
     );
     assert!(!out.exists());
     let text = crate::common::sprung_ok(&["codegen", "models/fcm-nonlinear.sprung"]);
-    assert!(text.contains("pub fn corrections(&self, x: &State, u: &Input) -> [Real; NONLINEAR]"));
+    assert!(text.contains(
+        "pub fn corrections(&self, x: &State, u: &Input) -> [Real; NONLINEAR_ELEMENT_COUNT]"
+    ));
     assert!(text.contains("fn solve_pivoted<const N: usize>"));
 }
 

@@ -424,7 +424,10 @@ macro_rules! check_model {
             ));
             let gm = g::Model::new(&g::Params::DEFAULT).unwrap();
             for dt in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
-                assert_eq!(gm.discretize(dt), Err(g::ParamError::InvalidSampleTime));
+                assert_eq!(
+                    gm.discretize(dt),
+                    Err(g::DiscretizationError::InvalidSampleTime)
+                );
             }
             assert_eq!(gm.discretize(g::SAMPLE_TIME).unwrap().dt, g::SAMPLE_TIME);
         }

@@ -7,6 +7,7 @@ mod derive;
 mod docs;
 mod emit_compile;
 mod emit_nonlinear;
+mod emitted_api;
 mod extremes;
 mod fmu;
 mod frequency;
