@@ -188,7 +188,7 @@ fn index_modules(plan: &Plan) -> TokenStream {
         .collect();
     let mut out = index_module(
         api::STATE_INDEX,
-        "Indices into the state `x = [q; q']` (`State`, `STATE_NAMES`): the coordinates, then their rates (`_DOT`).\n\nEach constant is named after the model's name in upper case; two names that meet in upper case are told apart by `_2`, `_3`, ... in the order of the vector.",
+        "Indices into the state `x = [q; q']` (`State`, `STATE_NAMES`): the coordinates, then their rates (`_DOT`).\n\nEach constant is named after the model's name in upper snake case (`kR` is `K_R`); two names that still meet are told apart by `_2`, `_3`, ... in the order of the vector.",
         &states,
         "STATE",
     );
@@ -482,8 +482,8 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
         pub enum #k_derr {
             /// The sample time is not a finite positive number of seconds.
             InvalidSampleTime,
-            /// The discrete matrices overflowed to non-finite numbers: the sample time is
-            /// too long for the model's fastest dynamics in this precision.
+            /// The discrete matrices overflowed to non-finite numbers: a sample time too
+            /// long for an unstable model (a negative damping, say) in this precision.
             NonFinite,
         }
 
@@ -527,5 +527,35 @@ mod tests {
             "{text}"
         );
         assert!(text.contains("pub enum ParamError"), "{text}");
+    }
+
+    #[test]
+    fn index_modules_and_both_error_types() {
+        let text = super::super::tests::emitted("qcm-tyre-damping.sprung", items);
+        let flat: String = text.split_whitespace().collect::<Vec<_>>().join(" ");
+        for want in [
+            "pub mod state {",
+            "/// `xs'`, m/s: the rate of `xs`. pub const XS_DOT: usize = 2;",
+            "pub const Y_DOT: usize = 1;",
+            "pub mod held_input { /// `y`, m: the displacement of road `y`. Road height under the tyre. pub const Y: usize = 0; }",
+            "/// `tyre_force`, N: Dynamic tyre load (spring and damper), compression positive. pub const TYRE_FORCE: usize = 3;",
+            "/// `ks`, N/m: Suspension spring stiffness (default 21000). pub const KS: usize = 2;",
+            "impl ::core::error::Error for ParamError {}",
+            "impl ::core::error::Error for DiscretizationError {}",
+        ] {
+            assert!(flat.contains(want), "{want}\n{text}");
+        }
+        // Sample-time errors are no parameter errors any more.
+        let param_error = &flat[flat.find("pub enum ParamError").unwrap()..];
+        let param_error = &param_error[..param_error.find('}').unwrap()];
+        assert!(!param_error.contains("SampleTime"), "{param_error}");
+        let text = super::super::tests::emitted("qcm.sprung", items);
+        assert!(!text.contains("pub mod held_input"), "{text}");
+        assert!(!text.contains("NONLINEAR"), "{text}");
+        let text = super::super::tests::emitted("qcm-nonlinear.sprung", items);
+        assert!(
+            text.contains("pub const NONLINEAR_ELEMENT_COUNT: usize = 4;"),
+            "{text}"
+        );
     }
 }

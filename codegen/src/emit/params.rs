@@ -515,4 +515,38 @@ mod tests {
         assert!(t.contains("let w = b1 + b2;"), "{t}");
         assert!(t.contains("ParamError::ZeroTrackWidth"), "{t}");
     }
+
+    /// `validate`'s doc lists what this model's `validate` checks, element by element.
+    #[test]
+    fn validate_says_what_it_checks_of_this_model() {
+        let doc_of = |file: &str| {
+            let t = text(file, Prec::F64);
+            let end = t.find("pub fn validate").unwrap();
+            let start = t[..end].rfind("/// Checks the values").unwrap();
+            t[start..end]
+                .split_whitespace()
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        let q = doc_of("qcm.sprung");
+        assert!(q.contains("the stiffnesses of `susp`, `tyre` finite (`NonFiniteCoefficient`) and zero or more (`NegativeStiffness`)"), "{q}");
+        assert!(
+            q.contains("the damping coefficients of `shock` finite"),
+            "{q}"
+        );
+        assert!(q.contains("inertia of `xs`, `xu` positive"), "{q}");
+        assert!(
+            !q.contains("anti-roll") && !q.contains("gravitational") && !q.contains("stops"),
+            "{q}"
+        );
+        let f = doc_of("fcm.sprung");
+        assert!(f.contains("the track widths of the anti-roll bars"), "{f}");
+        let n = doc_of("qcm-nonlinear.sprung");
+        assert!(n.contains("the stops `bump`, `rebound`"), "{n}");
+        assert!(n.contains("the asymmetric dampers `shock`"), "{n}");
+        assert!(
+            n.contains("gravitational acceleration finite and positive (`InvalidGravity`)"),
+            "{n}"
+        );
+    }
 }
