@@ -8,8 +8,12 @@
 //!
 //! Every model module has the sizes and names (`DOF`, `STATES`, `INPUTS`, `OUTPUTS`,
 //! `ROADS`, `ROAD_RATES`, `ACTUATORS`, `PARAMETERS`, `COORDINATES`, `STATE_NAMES`,
-//! `INPUT_NAMES`, `OUTPUT_NAMES`, `PARAMETER_NAMES`, `PARAMETER_UNITS`), `ParamError`, and
-//! two precisions, `f64` (re-exported at the top of the module) and `f32`, each with:
+//! `INPUT_NAMES`, `OUTPUT_NAMES`, `PARAMETER_NAMES`, `PARAMETER_UNITS`), the index
+//! constants of every vector (`fcm::state::X`, `fcm::output::TRAVEL_FL`,
+//! `qcm_tyre_damping::input::Y_DOT`, `qcm::param::KS`, in the modules `state`, `input`,
+//! `held_input`, `output`, `param`), the error types `ParamError` (parameter values) and
+//! `DiscretizationError` (a sample time), both `core::error::Error`, and two precisions,
+//! `f64` (re-exported at the top of the module) and `f32`, each with:
 //! - `Params`: one field per base parameter (SI units), `Params::DEFAULT`, `from_array`,
 //!   `to_array`, `set`/`get` by name, `validate`, one method per derived parameter, and the
 //!   matrices `mass_matrix`, `damping_matrix`, `stiffness_matrix`, `road_matrix` (F),
@@ -26,7 +30,7 @@
 //!   feeds road displacements and actuator forces only.
 //!
 //! The nonlinear models (`qcm_nonlinear`, `fcm_nonlinear`: tyres that leave the road, bump
-//! and rebound stops, asymmetric dampers) have the same items, and also `NONLINEAR`,
+//! and rebound stops, asymmetric dampers) have the same items, and also `NONLINEAR_ELEMENT_COUNT`,
 //! `NONLINEAR_ELEMENTS` and `Model::corrections`; `Model::new` solves their static
 //! equilibrium under gravity (the static tyre loads), `derivative`, `outputs` and `rk4_step`
 //! are the nonlinear model's, and the matrices, `discretize`, `rk4_discretize` and
@@ -47,6 +51,9 @@
 //!
 //! The `_with` forms take the workspace from the caller (`Workspace::new()` is `const`, for
 //! a `static`); each emitted `Workspace` states its size for its model.
+//!
+//! Every item, vector order and matrix layout is described for firmware engineers in
+//! `docs/emitted-api.md` (its examples compiled and run by `tests/tests/it/emitted_api.rs`).
 //!
 //! Matrices are column-major nested arrays (`[[Real; ROWS]; COLS]`, entry (row `i`, column
 //! `j`) at `m[j][i]`), as nalgebra stores them.
@@ -74,6 +81,9 @@
 //! // Parameters are checked before any number is produced.
 //! let bad = fcm::Params { m: -1.0, ..fcm::Params::DEFAULT };
 //! assert!(fcm::Model::new(&bad).is_err());
+//! // Entries by name, checked by the compiler.
+//! assert_eq!(fcm::OUTPUT_NAMES[fcm::output::TRAVEL_FL], "travel_fl");
+//! assert_eq!(x[fcm::state::X], x[0]);
 //! ```
 #![no_std]
 #![forbid(unsafe_code)]

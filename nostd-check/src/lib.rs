@@ -80,7 +80,8 @@ pub extern "C" fn fcm_simulate(steps: u32, out: &mut [f64; 2]) {
         r = rk4.step(&r, &u);
     }
     let y = model.outputs(&x, &u);
-    *out = [z[0] + r[0], x[0] + y[3]];
+    let heave = fcm::state::X;
+    *out = [z[heave] + r[heave], x[heave] + y[fcm::output::TRAVEL_FL]];
 }
 
 /// The same in single precision.
@@ -101,7 +102,7 @@ pub extern "C" fn fcm_simulate_f32(steps: u32, out: &mut [f32; 2]) {
         z = disc.step(&z, &u);
         x = model.rk4_step(&x, &u, fcm::f32::SAMPLE_TIME);
     }
-    *out = [z[0], x[0]];
+    *out = [z[fcm::state::X], x[fcm::state::X]];
 }
 
 /// One RK4 step of the nonlinear full car with run-time parameters.
@@ -145,5 +146,10 @@ pub extern "C" fn fcm_nonlinear_simulate(
     for _ in 0..steps {
         x32 = m32.rk4_step(&x32, &u32_, fnl::f32::SAMPLE_TIME);
     }
-    *out = [x[0], y[7], f64::from(x32[0])];
+    let heave = fnl::state::X;
+    *out = [
+        x[heave],
+        y[fnl::output::TYRE_LOAD_FL],
+        f64::from(x32[heave]),
+    ];
 }

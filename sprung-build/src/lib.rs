@@ -26,6 +26,15 @@
 //! }
 //! ```
 //!
+//! The module holds the model's sizes and name lists, index constants for every vector
+//! (`truck::state::ZS_DOT`, `truck::input::Y1`, `truck::output::SEAT_ACC`,
+//! `truck::param::KS`), `Params`, `Model` (derivative, outputs, RK4, the exact
+//! zero-order hold `discretize` and, when a damper touches a road, `discretize_held`),
+//! `Discrete`, the build-time `DISCRETE`, and two error types, `ParamError` and
+//! `DiscretizationError`, in `f64` and `f32`. The page for firmware engineers,
+//! `docs/emitted-api.md` in sprung's repository, describes every item, the order of every
+//! vector and the layout of every matrix, with examples that a test compiles and runs.
+//!
 //! Each file goes through the pipeline of the `sprung` tools: [`model_dsl::load`], the
 //! parameter overrides ([`model_dsl::Model::with_defaults`], as `--set` does), the exact
 //! derivation ([`codegen::lower`]) and the emitter ([`codegen::emit::module`]). A file is

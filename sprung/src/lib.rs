@@ -32,6 +32,11 @@
 //! assert_eq!(sprung::qcm::DOF, 2);
 //! ```
 //!
+//! The module's items (sizes and name lists, the index constants `bounce::state::X_DOT`,
+//! `bounce::output::ACC`, `bounce::param::K`, `Params`, `Model`, `Discrete`, the error
+//! types `ParamError` and `DiscretizationError`) are described for firmware engineers in
+//! `docs/emitted-api.md` in sprung's repository.
+//!
 //! # Errors in an inline model
 //! A mistake in the model does not compile: it is a `compile_error!` at the offending token
 //! with the compiler-style message of the model language, `model!:LINE:COL: error: ...`,

@@ -299,8 +299,9 @@ fn fmu_refuses_nonlinear_models_and_codegen_emits_them() {
     );
     assert!(!out.exists());
     let text = crate::common::sprung_ok(&["codegen", "models/fcm-nonlinear.sprung"]);
-    assert!(text.contains(
-        "pub fn corrections(&self, x: &State, u: &Input) -> [Real; NONLINEAR_ELEMENT_COUNT]"
+    let flat = text.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(flat.contains(
+        "pub fn corrections( &self, x: &State, u: &Input, ) -> [Real; NONLINEAR_ELEMENT_COUNT]"
     ));
     assert!(text.contains("fn solve_pivoted<const N: usize>"));
 }
