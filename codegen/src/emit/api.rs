@@ -16,6 +16,9 @@
 //!   and the derived traits' `clone`, `eq`, `fmt`, `default`).
 //! - Outputs, coordinates, roads and elements appear only as strings and in locals the
 //!   emitter names itself: any name the language accepts works.
+//! - Coordinates, roads, actuators, outputs and base parameters also name the constants of
+//!   the index modules (`state::XS_DOT`, `output::SEAT_ACC`): in upper snake case, told
+//!   apart in order when two meet ([`index_names`]), so none is refused for them.
 //!
 //! Names are refused (a located error at the declaration), never renamed: a field of
 //! `Params` is part of the user's API, and a silent rename would surprise.
