@@ -80,6 +80,7 @@ fn road_of(edges: &[(f64, f64)], eps: f64) -> Option<RoadSpec> {
             z,
         },
         side: Side::Both,
+        in_time: false,
     })
 }
 

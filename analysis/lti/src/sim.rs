@@ -109,6 +109,14 @@ pub enum SimError {
     /// The response overflowed.
     #[error("the response is not finite; expected a stable model and a finite road")]
     NonFinite,
+    /// An initial state of the wrong length or not finite.
+    #[error("initial state of {found} values; expected {expected} finite values, one per state")]
+    InitialState {
+        /// The states of the model.
+        expected: usize,
+        /// The values given.
+        found: usize,
+    },
     /// A step asked of a road velocity input.
     #[error("input `{0}` is a road velocity; step the road displacement instead (its velocity impulse is included)")]
     VelocityInput(String),
@@ -229,6 +237,31 @@ pub fn simulate(
     outputs: &[usize],
     grid: &Grid,
 ) -> Result<Response, SimError> {
+    simulate_from(lti, &[], u, outputs, grid).map(|(r, _)| r)
+}
+
+/// As [`simulate`], from the state `x0` (`[q; q']` in the order of [`Lti::states`];
+/// empty: rest) and with the final state: `x0` is the state at `t = 0-`, before the
+/// inputs' values at `t = 0` act (a road that starts raised under a damper is an edge
+/// at `t = 0` as from rest: its impulse `B_v h(0)` adds to `x0`), and the final state is
+/// the physical state at the last sample (the road-velocity impulses included,
+/// [`Lti::restore_state`]).
+///
+/// # Errors
+/// As [`simulate`], and an `x0` of the wrong length or not finite.
+pub fn simulate_from(
+    lti: &Lti,
+    x0: &[f64],
+    u: Signals<'_>,
+    outputs: &[usize],
+    grid: &Grid,
+) -> Result<(Response, Vec<f64>), SimError> {
+    if !x0.is_empty() && (x0.len() != lti.n() || x0.iter().any(|v| !v.is_finite())) {
+        return Err(SimError::InitialState {
+            expected: lti.n(),
+            found: x0.len(),
+        });
+    }
     lti.check_stable()?;
     let Grid {
         dt,
@@ -292,7 +325,11 @@ pub fn simulate(
         (None, _) => Vec::new(),
     };
     let (a, b) = (red.a.as_slice(), red.b.as_slice());
-    let mut x = vec![0.0; n];
+    let mut x = if x0.is_empty() {
+        vec![0.0; n]
+    } else {
+        x0.to_vec()
+    };
     let mut xn = vec![0.0; n];
     let (mut u0, mut r0) = (vec![0.0; m], vec![0.0; m]);
     let (mut u1, mut r1) = (vec![0.0; m], vec![0.0; m]);
@@ -376,15 +413,29 @@ pub fn simulate(
     if y.iter().any(|col| col.iter().any(|v| !v.is_finite())) {
         return Err(SimError::NonFinite);
     }
-    Ok(Response {
-        t,
-        names: outputs.iter().map(|&o| lti.outputs[o].clone()).collect(),
-        units: outputs
-            .iter()
-            .map(|&o| lti.output_units[o].clone())
-            .collect(),
-        y,
-    })
+    // `u0` holds the inputs at the last sample (the loop ends before the swap).
+    let last = lti
+        .restore_state(
+            &nalgebra::DVector::from_column_slice(&x),
+            &nalgebra::DVector::from_column_slice(&u0),
+        )
+        .as_slice()
+        .to_vec();
+    if last.iter().any(|v| !v.is_finite()) {
+        return Err(SimError::NonFinite);
+    }
+    Ok((
+        Response {
+            t,
+            names: outputs.iter().map(|&o| lti.outputs[o].clone()).collect(),
+            units: outputs
+                .iter()
+                .map(|&o| lti.output_units[o].clone())
+                .collect(),
+            y,
+        },
+        last,
+    ))
 }
 
 /// Why a classical RK4 run of `lti` at step `dt` will blow up, or `None` when it will not:

@@ -73,6 +73,7 @@
 
 pub mod comfort;
 pub mod frf;
+pub mod inputs;
 pub mod labels;
 pub mod modes;
 pub mod nlstep;

@@ -1101,6 +1101,12 @@ impl Plant {
         self.output_with(o, x, u, &corr)
     }
 
+    /// The number of sources: the inputs that are not road velocities (road
+    /// displacements, then actuators), the values and rates a signal writes.
+    pub fn source_count(&self) -> usize {
+        self.sources.len()
+    }
+
     /// The full input vector (velocity inputs from the rates of their sources) from the
     /// values and rates of the non-velocity inputs.
     #[inline]
@@ -1408,6 +1414,9 @@ pub struct NlResponse {
     pub response: Response,
     /// Events and extremes.
     pub summary: Summary,
+    /// The state at the last sample (`[q; q']`, deviations from static equilibrium), the
+    /// initial state of a run that continues this one ([`simulate_from`]).
+    pub final_state: Vec<f64>,
 }
 
 /// Collects samples on the uniform grid and the branch history.
@@ -1724,6 +1733,7 @@ pub fn simulate_with(
 ) -> Result<NlResponse, NlError> {
     run_src(
         plant,
+        &[],
         Src::Signals(u),
         breaks,
         outputs,
@@ -1734,10 +1744,49 @@ pub fn simulate_with(
     )
 }
 
-/// [`simulate_with`] on any source of inputs.
+/// As [`simulate_with`], from the state `x0` (`[q; q']`, deviations from static
+/// equilibrium; empty: rest) at `t = 0-`: the inputs' jump from zero to their values at
+/// `t = 0` (a road that starts raised) acts on it as on rest ([`Plant::edge_jump`]).
+///
+/// # Errors
+/// As [`simulate`], and an `x0` of the wrong length or not finite.
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_from(
+    plant: &Plant,
+    x0: &[f64],
+    u: Signals<'_>,
+    breaks: &[f64],
+    outputs: &[usize],
+    dt: f64,
+    duration: f64,
+    method: NlMethod,
+    extremes: bool,
+) -> Result<NlResponse, NlError> {
+    if !x0.is_empty() && (x0.len() != plant.n || x0.iter().any(|v| !v.is_finite())) {
+        return Err(SimError::InitialState {
+            expected: plant.n,
+            found: x0.len(),
+        }
+        .into());
+    }
+    run_src(
+        plant,
+        x0,
+        Src::Signals(u),
+        breaks,
+        outputs,
+        dt,
+        duration,
+        method,
+        extremes,
+    )
+}
+
+/// [`simulate_with`] on any source of inputs, from `x0` (empty: rest).
 #[allow(clippy::too_many_arguments)]
 fn run_src(
     plant: &Plant,
+    x0: &[f64],
     u: Src<'_>,
     breaks: &[f64],
     outputs: &[usize],
@@ -1781,8 +1830,12 @@ fn run_src(
             fold: plant.folded(),
         }),
     };
-    // From rest: the edge from a flat road to u(0+) (a road that starts raised).
-    let mut x = vec![0.0; plant.n];
+    // From rest (or x0): the edge from a flat road to u(0+) (a road that starts raised).
+    let mut x = if x0.is_empty() {
+        vec![0.0; plant.n]
+    } else {
+        x0.to_vec()
+    };
     {
         let (mut v, mut r) = (vec![0.0; m], vec![0.0; m]);
         inp.raw(0.0, &mut v, &mut r);
@@ -1893,6 +1946,7 @@ fn run_src(
             y: obs.y,
         },
         summary,
+        final_state: x,
     })
 }
 
@@ -1973,6 +2027,7 @@ pub fn simulate_road_with(
     };
     run_src(
         plant,
+        &[],
         Src::Road(&src),
         &breaks,
         outputs,

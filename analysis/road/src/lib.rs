@@ -40,7 +40,7 @@
 //! | `sine:a=A,wl=W` | `A sin(2 pi s/W)` for `x >= x0` |
 //! | `bumps:n=N,spacing=S,h=H,l=L[,shape=...]` | `N` equal bumps, their starts `S` apart |
 //! | `iso8608:C[,nmin=0.011,nmax=2.83,length=L,nc=0.1]` | ISO 8608 random road, class A-H (see below) |
-//! | `file:PATH.csv[,x0=X][,track=T]` | measured profile, columns `x,z` (header optional), linear between points, end values held, shifted by `x0`; the file's format in [`CSV_HELP`]; a path holding commas is read as written up to a trailing `,x0=`/`,track=` item |
+//! | `file:PATH.csv[,x0=X][,track=T]` | measured profile, columns `x,z` (header optional), linear between points, end values held, shifted by `x0`; a header `t,z` makes it a profile in time ([`RoadSpec::in_time`], read at a speed by [`RoadSpec::at_speed`]); the file's format in [`CSV_HELP`]; a path holding commas is read as written up to a trailing `,x0=`/`,track=` item |
 //!
 //! # ISO 8608 random roads
 //! Harmonic superposition (Agostinacchio et al. 2014, eq. 8) at the class *mean*
@@ -188,6 +188,13 @@ pub enum RoadError {
     /// A bad `--dx`.
     #[error("--dx {v0}: expected a positive step (m)", v0 = num(*.0))]
     Dx(f64),
+    /// A profile in time (its header names the first column `t`) where no speed turns it
+    /// into distance.
+    #[error("road `{0}`: the profile is in time (its header names the first column `t`); only `sprung simulate` reads a profile in time (at its --speed); expected a profile in distance (header `x,z`, or none)")]
+    InTime(String),
+    /// A speed that is not positive and finite, for a profile in time.
+    #[error("--speed {v0}: expected a positive speed (m/s) to read a road profile in time", v0 = num(*.0))]
+    Speed(f64),
     /// A bad `--length`.
     #[error("--length {v0}: expected a positive length (m)", v0 = num(*.0))]
     Length(f64),
@@ -515,6 +522,10 @@ pub struct RoadSpec {
     pub shape: Shape,
     /// Which tracks it is on.
     pub side: Side,
+    /// Whether the profile is in time: a [`Shape::Table`] read from a file whose header
+    /// names its first column `t` or `time` (seconds, not metres). It is read at a speed
+    /// ([`RoadSpec::at_speed`]: `x = v t`); [`RoadSpec::realise`] refuses it before.
+    pub in_time: bool,
 }
 
 /// One road kind of a spec: its names, its arguments and what it draws. [`KINDS`] is the
@@ -631,7 +642,7 @@ pub const KINDS: &[Kind] = &[
         shown: 1,
         args: "PATH.csv",
         keys: "the path, then x0=X (or start=; the profile's x is shifted by X, default 0); a path holding commas is read as written up to a trailing `,x0=`, `,start=`, `,track=` or `,side=` item",
-        profile: "a measured profile, linear between points, end values held",
+        profile: "a measured profile, linear between points, end values held; in distance, or in time when the header's first name is `t` or `time`",
         example: "file:profile.csv",
     },
 ];
@@ -660,7 +671,7 @@ pub fn spec_help() -> String {
 }
 
 /// The format of a measured profile file, for the help.
-pub const CSV_HELP: &str = "A profile file is UTF-8 text (a byte-order mark is dropped) of at most 256 MiB, a regular file (not a folder, FIFO or device): one point `x,z` (m) a line, the two numbers separated by `,`, `;` or a tab, x strictly increasing, at least two points; blank lines and lines starting with `#` are skipped. The first line may be a header of two names (`x,z`, `distance;height`); a first line that is neither two names nor two numbers is an error. Numbers take a decimal point: `0,5;0,01` (a decimal comma) is an error at its place, never read as other numbers, and so is a third column.";
+pub const CSV_HELP: &str = "A profile file is UTF-8 text (a byte-order mark is dropped) of at most 256 MiB, a regular file (not a folder, FIFO or device): one point `x,z` (m) a line, the two numbers separated by `,`, `;` or a tab, x strictly increasing, at least two points; blank lines and lines starting with `#` are skipped. The first line may be a header of two names (`x,z`, `distance;height`); a first line that is neither two names nor two numbers is an error. A header whose first name is `t` or `time` (`t,z`, `time (s);height`) makes the profile one in time, `t` in s, which `sprung simulate` reads at its --speed (every other command refuses it); without a header or with any other first name the profile is in distance. Numbers take a decimal point: `0,5;0,01` (a decimal comma) is an error at its place, never read as other numbers, and so is a third column.";
 
 /// Every road kind with its keys, for `sprung road --help` and the `--road` arguments.
 pub fn help() -> String {
@@ -841,13 +852,16 @@ pub fn parse(spec: &str) -> Result<RoadSpec, RoadError> {
             spacing: 0.0,
         })
     };
+    let mut in_time = false;
     let shape = match kind {
         "file" => {
             let x0 = a.num(&["x0", "start"], Some(0.0))?;
             // Checked before the file is read.
             a.finish_ref()?;
             let path = path.unwrap_or_default();
-            let (mut x, z) = read_csv(&path)?;
+            let t = read_table(&path)?;
+            in_time = t.in_time;
+            let (mut x, z) = (t.x, t.z);
             if x0 != 0.0 {
                 x.iter_mut().for_each(|v| *v += x0);
             }
@@ -947,7 +961,28 @@ pub fn parse(spec: &str) -> Result<RoadSpec, RoadError> {
         text: spec.to_string(),
         shape,
         side,
+        in_time,
     })
+}
+
+/// A profile file as read: its points and whether its first column is time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Table {
+    /// The first column, strictly increasing (m, or s when `in_time`).
+    pub x: Vec<f64>,
+    /// The second column.
+    pub z: Vec<f64>,
+    /// Whether the header names the first column `t` or `time` ([`is_time_name`]); a file
+    /// without a header is in distance.
+    pub in_time: bool,
+}
+
+/// Whether a header's first name says time: `t` or `time`, alone or followed by a unit
+/// (`t (s)`, `time[s]`, `t_s`), in any case.
+pub fn is_time_name(name: &str) -> bool {
+    let n = name.trim().to_ascii_lowercase();
+    let word: String = n.chars().take_while(|c| c.is_ascii_alphabetic()).collect();
+    word == "t" || word == "time"
 }
 
 /// Reads a measured profile: CSV with columns `x,z` (m), an optional header line, `#`
@@ -969,10 +1004,22 @@ pub fn parse(spec: &str) -> Result<RoadSpec, RoadError> {
 /// A missing file, something other than a regular file, a file too large, text that is
 /// not UTF-8, a bad field (with `file:line:col`), too few points, `x` not increasing.
 pub fn read_csv(path: &Path) -> Result<(Vec<f64>, Vec<f64>), RoadError> {
+    let t = read_table(path)?;
+    Ok((t.x, t.z))
+}
+
+/// Reads a profile file as [`read_csv`] does, and whether its header names the first
+/// column time ([`Table::in_time`]): the one reader of road profiles in distance or in
+/// time and of the time series of `sprung simulate --force`.
+///
+/// # Errors
+/// As [`read_csv`].
+pub fn read_table(path: &Path) -> Result<Table, RoadError> {
     let text = read_profile_text(path)?;
     let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let (mut xs, mut zs) = (Vec::new(), Vec::new());
     let mut first = true;
+    let mut in_time = false;
     for (i, raw) in text.lines().enumerate() {
         let line = raw.trim();
         if line.is_empty() || line.starts_with('#') {
@@ -981,6 +1028,7 @@ pub fn read_csv(path: &Path) -> Result<(Vec<f64>, Vec<f64>), RoadError> {
         let was_first = std::mem::replace(&mut first, false);
         let fields = split_fields(raw);
         if was_first && is_header(&fields) {
+            in_time = is_time_name(fields[0].1);
             continue;
         }
         let bad = |col: usize, problem: String| RoadError::BadLine {
@@ -1004,7 +1052,11 @@ pub fn read_csv(path: &Path) -> Result<(Vec<f64>, Vec<f64>), RoadError> {
     if xs.len() < 2 {
         return Err(RoadError::TooFewPoints(path.to_path_buf()));
     }
-    Ok((xs, zs))
+    Ok(Table {
+        x: xs,
+        z: zs,
+        in_time,
+    })
 }
 
 /// The text of a profile file: a regular file of at most [`MAX_PROFILE_BYTES`], checked
@@ -1657,11 +1709,34 @@ pub struct TrackPair {
 }
 
 impl RoadSpec {
+    /// The profile at a speed: a profile in time ([`RoadSpec::in_time`]) becomes the
+    /// profile in distance `x = v t` it is at `v` m/s; any other is itself.
+    ///
+    /// # Errors
+    /// A speed that is not positive and finite, for a profile in time.
+    pub fn at_speed(&self, v: f64) -> Result<RoadSpec, RoadError> {
+        if !self.in_time {
+            return Ok(self.clone());
+        }
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(RoadError::Speed(v));
+        }
+        let mut out = self.clone();
+        if let Shape::Table { x, .. } = &mut out.shape {
+            x.iter_mut().for_each(|t| *t *= v);
+        }
+        out.in_time = false;
+        Ok(out)
+    }
+
     /// Fixes the random phases and the band of a random road.
     ///
     /// # Errors
     /// A sampling step too coarse for any harmonic of the band.
     pub fn realise(&self, o: &Realise) -> Result<TrackPair, RoadError> {
+        if self.in_time {
+            return Err(RoadError::InTime(self.text.clone()));
+        }
         let (left, right) = match &self.shape {
             Shape::Iso(iso) => {
                 let len = iso.length.max(o.length);

@@ -1,4 +1,11 @@
-//! `sprung simulate`: the time response to a road at constant speed, as CSV (or JSON).
+//! `sprung simulate`: the time response to a road at constant speed and to any input
+//! signals, as CSV (or JSON).
+//!
+//! Every input takes its own signal ([`analysis::inputs`], the library's [`Drive`] that
+//! this command builds and nothing more): `--road SPEC` drives every road input with its
+//! wheelbase delay and track, `--road NAME=SPEC` one road input with its own profile,
+//! `--actuator NAME=SIGNAL` an actuator's force, `--x0 NAME=V` or `--x0 RUN.json` the
+//! initial state; an input no signal drives is zero, and a note on stderr names it.
 //!
 //! A linear model runs on the exact ZOH map by default (or FOH, RK4). A model with
 //! nonlinear elements (tyre lift-off, stops, asymmetric or tabulated dampers) runs on
@@ -14,6 +21,7 @@ use std::path::PathBuf;
 use clap::ValueEnum;
 
 use crate::common::{evaluate, Ctx, Failure, ModelArgs};
+use analysis::inputs::{Drive, InputError, InputNames};
 use analysis::sim::{Grid, Method, RoadRun};
 use analysis::PlantFromEvaluated;
 
@@ -79,9 +87,29 @@ impl From<TracksArg> for analysis::road::Tracks {
 pub struct Args {
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Road spec, e.g. `irc`, `step:0.1`, `iso8608:C` (every kind and its keys: `sprung road --help`).
-    #[arg(long)]
-    pub road: String,
+    /// A road: `SPEC` drives every road input (each with its wheelbase delay and its
+    /// track), `NAME=SPEC` one road input `NAME` with its own profile at x = v t (no
+    /// delay, no track=); repeatable, a plain SPEC at most once (it drives the inputs not
+    /// named). SPEC as `sprung road --help` lists (`irc`, `step:0.1`, `iso8608:C`,
+    /// `file:PATH.csv`: in distance, or in time when the file's header names its first
+    /// column `t` or `time`, read at --speed).
+    #[arg(long, value_name = "ROAD", required_unless_present_any = ["forces", "x0"])]
+    pub road: Vec<String>,
+    /// An actuator's force: `NAME=SIGNAL`, NAME an `actuator` of the model (`--force`
+    /// stays the overwrite flag of every command that writes), SIGNAL one of:
+    /// V (a constant, N), step:V[,t0=T], sine:a=A,f=F[,t0=T],
+    /// chirp:a=A,f0=F0,f1=F1[,t0=T][,t1=T1] (linear in frequency, zero outside [t0, t1],
+    /// t1 default the run's end), file:PATH.csv (columns t,F; linear between points, end
+    /// values held). Repeatable, once per actuator.
+    #[arg(long = "actuator", id = "forces", value_name = "NAME=SIGNAL")]
+    pub forces: Vec<String>,
+    /// The initial state at t = 0-: `NAME=V` for a coordinate (`xs`) or its rate (`xs'`),
+    /// the state names of `--format json`'s `final_state` (the others zero), or the path
+    /// of an earlier run's JSON (`--format json`: its `final_state`); repeatable, later
+    /// ones override. For a model with nonlinear elements the state is the deviation from
+    /// static equilibrium, as every coordinate (docs/conventions.md).
+    #[arg(long, value_name = "NAME=V|RUN.json", allow_hyphen_values = true)]
+    pub x0: Vec<String>,
     /// Vehicle speed, m/s.
     #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     pub speed: f64,
@@ -137,9 +165,49 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let fail = |e: String| Failure::input(crate::common::in_file(&file, &e));
     let in_force = ctx.in_force();
     let refused = |e: String| crate::common::refused(&file, &e, &in_force);
-    let road = analysis::road::parse(&a.road).map_err(|e| fail(e.to_string()))?;
-    crate::common::warn_road_placement(&ev.model, ctx);
     let lti = <analysis::lti::Lti as analysis::FromEvaluated>::from_evaluated(&ev);
+    let values = &ev.numeric.values;
+    let place = analysis::placement(&ev.model, values);
+    let names = InputNames::of(&lti, ev.model.roads.len());
+    let input = |e: InputError| {
+        if e.is_usage() {
+            Failure::usage(e.to_string())
+        } else {
+            fail(e.to_string())
+        }
+    };
+    let mut drive = Drive::default();
+    for r in &a.road {
+        drive.add_road(r, &names).map_err(input)?;
+    }
+    for f in &a.forces {
+        drive.add_force(f, &names).map_err(input)?;
+    }
+    for x in &a.x0 {
+        drive.add_state(x, &names).map_err(input)?;
+    }
+    if drive.road.is_some() {
+        crate::common::warn_road_placement(&ev.model, ctx);
+    }
+    let undriven = drive.undriven(&names);
+    if !undriven.is_empty() {
+        ctx.warn(&format!(
+            "note: {file}: no signal drives {}, held at zero (give it one with {})",
+            undriven
+                .iter()
+                .map(|n| format!("`{n}`"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            match (
+                undriven.iter().any(|n| names.roads.contains(n)),
+                undriven.iter().any(|n| names.actuators.contains(n)),
+            ) {
+                (true, true) => "--road NAME=SPEC or --actuator NAME=SIGNAL",
+                (true, false) => "--road SPEC or --road NAME=SPEC",
+                _ => "--actuator NAME=SIGNAL",
+            }
+        ));
+    }
     let outs = analysis::sim::output_indices(&lti, &a.outputs).map_err(|e| fail(e.to_string()))?;
     let dt = a.dt.unwrap_or(ev.model.sample_time);
     let nonlinear = ev.numeric.is_nonlinear();
@@ -170,11 +238,10 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         },
         speed: a.speed,
         seed: a.seed,
-        tracks: tracks_or_default(a.tracks, &ev.model, &ev.numeric.values),
+        tracks: tracks_or_default(a.tracks, &ev.model, values),
     };
-    let values = &ev.numeric.values;
     let mut summary = None;
-    let r = if nonlinear || method == MethodArg::Dopri {
+    let (r, final_state) = if nonlinear || method == MethodArg::Dopri {
         let plant = analysis::nonlinear::Plant::from_evaluated(&ev, &lti)
             .map_err(|e| fail(e.to_string()))?;
         let m = match method {
@@ -188,35 +255,35 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             _ => analysis::nonlinear::method_of(run.grid.method, &plant)
                 .map_err(|e| fail(e.to_string()))?,
         };
-        let nr =
-            analysis::nonlinear::simulate_road(&ev.model, values, &plant, &road, &outs, &run, m)
-                .map_err(|e| refused(e.to_string()))?;
+        let nr = analysis::inputs::simulate_nonlinear(&plant, &place, &drive, &outs, &run, m, true)
+            .map_err(|e| refused(e.to_string()))?;
         if nonlinear {
             summary = Some(nr.summary);
         }
-        nr.response
+        (nr.response, nr.final_state)
     } else {
-        analysis::sim::simulate_road(
-            &analysis::placement(&ev.model, values),
-            &lti,
-            &road,
-            &outs,
-            &run,
-        )
-        .map_err(|e| refused(e.to_string()))?
+        let lr = analysis::inputs::simulate_linear(&lti, &place, &drive, &outs, &run)
+            .map_err(|e| refused(e.to_string()))?;
+        (lr.response, lr.final_state)
     };
     if let Some(p) = &a.plot {
-        let heights = analysis::sim::road_heights(
-            &analysis::placement(&ev.model, values),
-            &analysis::road_names(&ev.model),
-            &road,
-            &run,
-        )
-        .map_err(|e| fail(e.to_string()))?;
+        let signals = analysis::inputs::input_signals(&place, &drive, &names, &run)
+            .map_err(|e| fail(e.to_string()))?;
+        let mut driven: Vec<String> = a.road.clone();
+        driven.extend(a.forces.iter().cloned());
         let charts = response_charts(
-            &format!("{} on {} at {} m/s", ev.model.name, a.road, a.speed),
+            &format!(
+                "{} on {} at {} m/s",
+                ev.model.name,
+                if driven.is_empty() {
+                    "a flat road".to_string()
+                } else {
+                    driven.join(", ")
+                },
+                a.speed
+            ),
             &r,
-            Some(&heights),
+            Some(&signals).filter(|s| !s.names.is_empty()),
         );
         analysis::plot::save(&charts, p, a.force).map_err(|e| fail(e.to_string()))?;
         ctx.warn(&format!("wrote {}", p.display()));
@@ -230,9 +297,14 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
                 MethodArg::Rk4 => "rk4",
                 MethodArg::Dopri => "dopri",
             };
-            let mut s =
-                serde_json::to_string_pretty(&to_json(&ev.model.name, name, &r, summary.as_ref()))
-                    .map_err(|e| fail(e.to_string()))?;
+            let mut s = serde_json::to_string_pretty(&to_json(
+                &ev.model.name,
+                name,
+                &r,
+                summary.as_ref(),
+                (&lti.states, &final_state),
+            ))
+            .map_err(|e| fail(e.to_string()))?;
             s.push('\n');
             s
         }
@@ -304,6 +376,7 @@ struct ResponseView<'a> {
     units: Keyed<'a, String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     summary: Option<SummaryView<'a>>,
+    final_state: Keyed<'a, f64>,
 }
 
 /// The JSON of a response (keys in docs/json.md).
@@ -312,6 +385,7 @@ pub fn to_json(
     method: &str,
     r: &analysis::sim::Response,
     summary: Option<&analysis::nonlinear::Summary>,
+    final_state: (&[String], &[f64]),
 ) -> serde_json::Value {
     let summary = summary.map(|s| SummaryView {
         elements: s
@@ -344,6 +418,7 @@ pub fn to_json(
         outputs: Keyed(&r.names, &r.y),
         units: Keyed(&r.names, &r.units),
         summary,
+        final_state: Keyed(final_state.0, final_state.1),
     })
     .unwrap_or_default()
 }
