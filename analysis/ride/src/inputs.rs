@@ -1,5 +1,5 @@
 //! Every input driven by its own signal, and an initial state: what `sprung simulate`
-//! builds from its `--road`, `--force` and `--x0` arguments, for a linear model
+//! builds from its `--road`, `--actuator` and `--x0` arguments, for a linear model
 //! ([`simulate_linear`]) and a model with nonlinear elements ([`simulate_nonlinear`]).
 //!
 //! # Roads
@@ -114,7 +114,7 @@ pub enum InputError {
         what: &'static str,
     },
     /// A name that is not an input (or state) of the model.
-    #[error("{flag} {name}=...: the model has no {what} `{name}`{hint}; its {what}s are {list}")]
+    #[error("{flag} {name}=...: the model has no {what} `{name}`{hint}; expected one of its {what}s: {list}")]
     Unknown {
         /// The flag.
         flag: &'static str,
@@ -128,7 +128,7 @@ pub enum InputError {
         list: String,
     },
     /// A name given to the wrong flag.
-    #[error("{flag} {name}=...: `{name}` is {is}; {instead}")]
+    #[error("{flag} {name}=...: `{name}` is {is}, expected {expected}; {instead}")]
     Misplaced {
         /// The flag.
         flag: &'static str,
@@ -136,6 +136,8 @@ pub enum InputError {
         name: String,
         /// What it is.
         is: &'static str,
+        /// What the flag takes.
+        expected: &'static str,
         /// What to write instead.
         instead: String,
     },
@@ -143,7 +145,7 @@ pub enum InputError {
     #[error("{0}")]
     Twice(String),
     /// `track=` on the profile of one named road input.
-    #[error("--road {name}={spec}: `track=` places a plain road on the model's tracks; a named road input reads its own profile (drop `track=`)")]
+    #[error("--road {name}={spec}: `track=` places a plain road on the model's tracks; expected a profile without `track=` (a named road input reads its own profile)")]
     NamedTrack {
         /// The input.
         name: String,
@@ -445,7 +447,7 @@ pub struct Drive {
     /// Road inputs with their own profile: (index among the road inputs, profile), read
     /// at `x = v t` (`--road NAME=SPEC`).
     pub roads: Vec<(usize, RoadSpec)>,
-    /// Actuator forces: (index among the actuators, signal) (`--force NAME=SPEC`).
+    /// Actuator forces: (index among the actuators, signal) (`--actuator NAME=SIGNAL`).
     pub forces: Vec<(usize, Signal)>,
     /// The state at `t = 0-` (`[q; q']`; empty: rest).
     pub x0: Vec<f64>,
@@ -487,7 +489,7 @@ impl Drive {
         let Some((name, spec)) = named(arg) else {
             if let Some(r) = &self.road {
                 return Err(InputError::Twice(format!(
-                    "--road {arg}: a second road for every input (the first is `{}`); give each road input its own with --road NAME=SPEC",
+                    "--road {arg}: a second road for every input (the first is `{}`); expected at most one plain --road SPEC, and --road NAME=SPEC for each road input with its own profile",
                     r.text
                 )));
             }
@@ -500,7 +502,8 @@ impl Drive {
                     flag: "--road",
                     name: name.into(),
                     is: "an actuator",
-                    instead: format!("drive it with --force {name}=SIGNAL"),
+                    expected: "a road input",
+                    instead: format!("drive it with --actuator {name}=SIGNAL"),
                 });
             }
             return Err(InputError::Unknown {
@@ -513,7 +516,7 @@ impl Drive {
         };
         if self.roads.iter().any(|(j, _)| *j == i) {
             return Err(InputError::Twice(format!(
-                "--road {name}=...: road input `{name}` is given two profiles"
+                "--road {name}=...: road input `{name}` is given two profiles; expected one --road {name}=SPEC"
             )));
         }
         let r = crate::road::parse(spec)?;
@@ -527,7 +530,7 @@ impl Drive {
         Ok(())
     }
 
-    /// Adds one `--force NAME=SIGNAL` ([`Signal::parse`]).
+    /// Adds one `--actuator NAME=SIGNAL` ([`Signal::parse`]).
     ///
     /// # Errors
     /// Not `NAME=SIGNAL` (usage), an unknown or misplaced name, a name twice (usage), a
@@ -535,7 +538,7 @@ impl Drive {
     pub fn add_force(&mut self, arg: &str, names: &InputNames) -> Result<(), InputError> {
         let Some((name, spec)) = named(arg) else {
             return Err(InputError::Form {
-                flag: "--force",
+                flag: "--actuator",
                 arg: arg.into(),
                 what: "SIGNAL, NAME an actuator of the model",
             });
@@ -543,14 +546,15 @@ impl Drive {
         let Some(i) = names.actuators.iter().position(|n| n == name) else {
             if names.roads.iter().any(|n| n == name) {
                 return Err(InputError::Misplaced {
-                    flag: "--force",
+                    flag: "--actuator",
                     name: name.into(),
                     is: "a road input",
+                    expected: "an actuator",
                     instead: format!("give it a profile with --road {name}=SPEC"),
                 });
             }
             return Err(InputError::Unknown {
-                flag: "--force",
+                flag: "--actuator",
                 name: name.into(),
                 what: "actuator",
                 hint: suggestion(name, &names.actuators),
@@ -559,7 +563,7 @@ impl Drive {
         };
         if self.forces.iter().any(|(j, _)| *j == i) {
             return Err(InputError::Twice(format!(
-                "--force {name}=...: actuator `{name}` is given two signals"
+                "--actuator {name}=...: actuator `{name}` is given two signals; expected one --actuator {name}=SIGNAL"
             )));
         }
         let s = Signal::parse(spec).map_err(|e| match e {
@@ -1006,11 +1010,11 @@ mod tests {
         assert_eq!(d.roads[0].0, 1);
         assert!(d.add_road("step:0.2", &names).unwrap_err().is_usage());
         assert!(d.add_road("y2=irc", &names).unwrap_err().is_usage());
-        let e = d.add_road("y3=irc", &names).unwrap_err();
+        let e = d.add_road("Y1=irc", &names).unwrap_err();
         assert!(!e.is_usage());
         assert!(e.to_string().contains("did you mean `y1`"), "{e}");
         let e = d.add_road("u=irc", &names).unwrap_err().to_string();
-        assert!(e.contains("--force u=SIGNAL"), "{e}");
+        assert!(e.contains("--actuator u=SIGNAL"), "{e}");
         let e = d.add_road("y1=step:0.1,track=left", &names).unwrap_err();
         assert!(matches!(e, InputError::NamedTrack { .. }), "{e}");
         assert!(d.add_force("100", &names).unwrap_err().is_usage());

@@ -2247,6 +2247,38 @@ mod tests {
     }
 
     #[test]
+    fn a_header_naming_time_makes_a_profile_in_time_read_at_a_speed() {
+        let d = temp_dir("time");
+        let (pt, px, pn) = (d.join("t.csv"), d.join("x.csv"), d.join("n.csv"));
+        std::fs::write(&pt, "t (s),z\n0,0\n0.5,0.1\n1,0\n").unwrap();
+        std::fs::write(&px, "x,z\n0,0\n0.5,0.1\n1,0\n").unwrap();
+        std::fs::write(&pn, "0,0\n0.5,0.1\n1,0\n").unwrap();
+        for name in ["t", "time", "T", "t_s", "Time [s]"] {
+            assert!(is_time_name(name), "{name}");
+        }
+        for name in ["x", "distance", "tx", "times2", "height"] {
+            assert!(!is_time_name(name), "{name}");
+        }
+        let t = parse(&format!("file:{},x0=0.25", pt.display())).unwrap();
+        assert!(t.in_time);
+        assert!(!parse(&format!("file:{}", px.display())).unwrap().in_time);
+        assert!(!parse(&format!("file:{}", pn.display())).unwrap().in_time);
+        // Refused where no speed makes it a distance.
+        let e = t.realise(&Realise::default()).unwrap_err().to_string();
+        assert!(e.contains("the profile is in time"), "{e}");
+        // At 20 m/s the peak at t = 0.75 s (0.5 s shifted by x0 = 0.25 s) is at 15 m.
+        let at = t.at_speed(20.0).unwrap();
+        assert!(!at.in_time);
+        let tp = at.realise(&Realise::default()).unwrap();
+        assert_eq!(tp.left.z(15.0), 0.1);
+        assert_relative_eq!(tp.left.z(10.0), 0.05, epsilon = 1e-15);
+        assert!(t.at_speed(0.0).is_err());
+        // A profile in distance is itself at any speed.
+        let x = parse(&format!("file:{}", px.display())).unwrap();
+        assert_eq!(x.at_speed(20.0).unwrap(), x);
+    }
+
+    #[test]
     fn file_specs_take_x0_and_track_and_paths_with_commas() {
         let d = temp_dir("keys");
         let p = d.join("a,b.csv");
