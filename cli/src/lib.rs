@@ -31,7 +31,8 @@ enum Command {
     Report(cmd::report::Args),
     /// A road profile as CSV `x,z`: ISO 8608 random roads, bumps, steps, potholes, files.
     Road(cmd::road::Args),
-    /// Time response to a road at constant speed, as CSV (and a plot).
+    /// Time response to a road at constant speed and to each input's own signal, from rest
+    /// or an initial state, as CSV or JSON (and a plot).
     Simulate(cmd::simulate::Args),
     /// Step-response metrics (rise, settling, overshoot, peak) as MATLAB's stepinfo.
     Stepinfo(cmd::stepinfo::Args),

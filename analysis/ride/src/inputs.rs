@@ -114,7 +114,7 @@ pub enum InputError {
         what: &'static str,
     },
     /// A name that is not an input (or state) of the model.
-    #[error("{flag} {name}=...: the model has no {what} `{name}`{hint}; expected one of its {what}s: {list}")]
+    #[error("{flag} {name}=...: the model has no {what} `{name}`; expected one of its {what}s: {list}{hint}")]
     Unknown {
         /// The flag.
         flag: &'static str,
@@ -166,6 +166,18 @@ pub enum InputError {
         /// The file.
         path: PathBuf,
         /// What is wrong.
+        problem: String,
+    },
+    /// A run's JSON that is not JSON, at its place.
+    #[error("{}:{line}:{col}: not JSON ({problem}); expected the JSON of `sprung simulate --format json`", path.display())]
+    StateJson {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        col: usize,
+        /// The parser's message.
         problem: String,
     },
     /// From the road.
@@ -653,13 +665,13 @@ impl Drive {
         }
         let text =
             std::fs::read_to_string(path).map_err(|e| fail(format!("cannot read it ({e})")))?;
-        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
-            fail(format!(
-                "line {}, column {}: not JSON ({e})",
-                e.line(),
-                e.column()
-            ))
-        })?;
+        let v: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| InputError::StateJson {
+                path: path.to_path_buf(),
+                line: e.line(),
+                col: e.column().max(1),
+                problem: e.to_string(),
+            })?;
         let Some(fs) = v.get("final_state").and_then(|f| f.as_object()) else {
             return Err(fail("no `final_state` object".into()));
         };

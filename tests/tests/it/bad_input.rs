@@ -895,6 +895,105 @@ fn command_cases(dir: &Path) -> Vec<Case> {
             )
             .vague(),
         ]);
+        // Every input its own signal (issue 24): names, specs and initial states.
+        let hcm = "models/hcm.sprung";
+        let active = "models/qcm-active.sprung";
+        let other_run = file("other_run.json");
+        std::fs::write(&other_run, r#"{"final_state": {"zs": 1.0}}"#).expect("json");
+        let not_json = file("not_run.json");
+        std::fs::write(&not_json, "{\"final_state\": [1,\n").expect("json");
+        let force_x = file("force_x.csv");
+        std::fs::write(&force_x, "x,F\n0,0\n1,10\n").expect("csv");
+        v.extend([
+            Case::new(
+                "simulate_unknown_road_input",
+                &["simulate", hcm, "--road", "Y1=irc"],
+                Expect::Input,
+            )
+            .file("models/hcm.sprung")
+            .suggest("y1"),
+            Case::new(
+                "simulate_two_plain_roads",
+                &["simulate", hcm, "--road", "irc", "--road", "step:0.1"],
+                Expect::Usage,
+            ),
+            Case::new(
+                "simulate_road_input_twice",
+                &["simulate", hcm, "--road", "y1=irc", "--road", "y1=step:0.1"],
+                Expect::Usage,
+            ),
+            Case::new(
+                "simulate_named_road_with_track",
+                &["simulate", hcm, "--road", "y1=step:0.1,track=left"],
+                Expect::Input,
+            ),
+            Case::new(
+                "simulate_road_on_an_actuator",
+                &["simulate", active, "--road", "u=irc"],
+                Expect::Input,
+            )
+            .contains("--actuator u="),
+            Case::new(
+                "simulate_unknown_actuator",
+                &["simulate", active, "--actuator", "uu=100"],
+                Expect::Input,
+            )
+            .suggest("u"),
+            Case::new(
+                "simulate_actuator_without_name",
+                &["simulate", active, "--actuator", "100"],
+                Expect::Usage,
+            ),
+            Case::new(
+                "simulate_bad_signal",
+                &["simulate", active, "--actuator", "u=chirp:a=1,f0=2"],
+                Expect::Input,
+            )
+            .contains("f1="),
+            Case::new(
+                "simulate_force_file_in_distance",
+                &[
+                    "simulate",
+                    active,
+                    "--actuator",
+                    &format!("u=file:{}", s(&force_x)),
+                ],
+                Expect::Input,
+            ),
+            Case::new(
+                "simulate_unknown_state",
+                &["simulate", active, "--road", "irc", "--x0", "xss=0.1"],
+                Expect::Input,
+            )
+            .suggest("xs"),
+            Case::new(
+                "simulate_bad_state_value",
+                &["simulate", active, "--road", "irc", "--x0", "xs=fast"],
+                Expect::Input,
+            ),
+            Case::new(
+                "simulate_x0_of_another_model",
+                &["simulate", active, "--road", "irc", "--x0", &s(&other_run)],
+                Expect::Input,
+            ),
+            Case::new(
+                "simulate_x0_not_json",
+                &["simulate", active, "--road", "irc", "--x0", &s(&not_json)],
+                Expect::Input,
+            ),
+            Case::new(
+                "simulate_x0_missing_file",
+                &[
+                    "simulate",
+                    active,
+                    "--road",
+                    "irc",
+                    "--x0",
+                    &s(&file("no-run.json")),
+                ],
+                Expect::Input,
+            ),
+        ]);
     }
     if has("stepinfo") {
         v.extend([

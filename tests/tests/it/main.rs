@@ -12,6 +12,7 @@ mod fmu;
 mod frequency;
 mod generated;
 mod hostile_inputs;
+mod inputs;
 mod messages;
 mod nonlinear;
 mod random_models;
