@@ -66,7 +66,7 @@ fn worst(got: &sim::Response, want: &Value, peak: &Value, every: usize) -> f64 {
     for (name, col) in want.as_object().unwrap() {
         let g = got.column(name).unwrap();
         let want = f64s(col);
-        assert_eq!((g.len() + every - 1) / every, want.len(), "{name}");
+        assert_eq!(g.len().div_ceil(every), want.len(), "{name}");
         let p = peak[name].as_f64().unwrap();
         for (k, v) in want.iter().enumerate() {
             w = w.max((g[k * every] - v).abs() / p);

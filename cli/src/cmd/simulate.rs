@@ -271,20 +271,42 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             .map_err(|e| fail(e.to_string()))?;
         let mut driven: Vec<String> = a.road.clone();
         driven.extend(a.forces.iter().cloned());
-        let charts = response_charts(
-            &format!(
-                "{} on {} at {} m/s",
-                ev.model.name,
-                if driven.is_empty() {
-                    "a flat road".to_string()
-                } else {
-                    driven.join(", ")
-                },
-                a.speed
-            ),
-            &r,
-            Some(&signals).filter(|s| !s.names.is_empty()),
+        let title = format!(
+            "{} on {} at {} m/s",
+            ev.model.name,
+            if driven.is_empty() {
+                "a flat road".to_string()
+            } else {
+                driven.join(", ")
+            },
+            a.speed
         );
+        // The roads (m) above the response, the actuator forces (N) in a panel of their own.
+        let pick = |unit: &str| {
+            let keep: Vec<usize> = (0..signals.names.len())
+                .filter(|&i| signals.units[i] == unit)
+                .collect();
+            analysis::sim::Response {
+                t: signals.t.clone(),
+                names: keep.iter().map(|&i| signals.names[i].clone()).collect(),
+                units: keep.iter().map(|&i| signals.units[i].clone()).collect(),
+                y: keep.iter().map(|&i| signals.y[i].clone()).collect(),
+            }
+        };
+        let (roads, forces) = (pick("m"), pick("N"));
+        let mut charts =
+            response_charts(&title, &r, Some(&roads).filter(|s| !s.names.is_empty()));
+        if !forces.names.is_empty() {
+            let mut c = analysis::plot::Chart::new(
+                &format!("{title}: actuators"),
+                "t (s)",
+                "actuator force (N)",
+            );
+            for (n, y) in forces.names.iter().zip(&forces.y) {
+                c = c.line(n, &forces.t, y);
+            }
+            charts.insert(usize::from(!roads.names.is_empty()), c);
+        }
         analysis::plot::save(&charts, p, a.force).map_err(|e| fail(e.to_string()))?;
         ctx.warn(&format!("wrote {}", p.display()));
     }
