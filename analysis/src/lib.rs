@@ -51,5 +51,5 @@ pub use bridge::{
     lti_from_parts, placement, road_names, vehicle_from_parts, FromEvaluated, PlantFromEvaluated,
 };
 pub use sprung_lti::{kernel, lti, ode, sim, stepinfo};
-pub use sprung_ride::{comfort, frf, inputs, labels, modes, nlstep, spectral, vehicle};
+pub use sprung_ride::{comfort, frf, inputs, labels, modes, nlcomfort, nlstep, spectral, vehicle};
 pub use sprung_road as road;

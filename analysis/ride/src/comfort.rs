@@ -893,7 +893,8 @@ impl fmt::Display for Weighting {
     }
 }
 
-fn tracks_name(t: Tracks) -> &'static str {
+/// The word of a track relation in the JSON.
+pub(crate) fn tracks_name(t: Tracks) -> &'static str {
     match t {
         Tracks::Identical => "identical",
         Tracks::Independent => "independent",

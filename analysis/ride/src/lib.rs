@@ -76,6 +76,7 @@ pub mod frf;
 pub mod inputs;
 pub mod labels;
 pub mod modes;
+pub mod nlcomfort;
 pub mod nlstep;
 pub mod nonlinear;
 pub mod spectral;

@@ -1,5 +1,10 @@
 //! `sprung comfort`: ISO 2631-1 ride comfort, suspension working space and dynamic tyre
 //! load on a random road.
+//!
+//! A model with nonlinear elements is simulated on one realisation of the road and its
+//! acceleration weighted in the time domain ([`analysis::nlcomfort`]: a_w, VDV, MTVV,
+//! each tyre's time in the air and peak load, each stop's engagements); `--linearised`
+//! keeps the spectral method of its linearisation, and says so.
 
 use analysis::present::*;
 use analysis::{vehicle::Vehicle, FromEvaluated};
@@ -66,6 +71,12 @@ pub struct Args {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
+    /// For a model with nonlinear elements: the spectral method on its linearisation at
+    /// static equilibrium (tyres in contact, stops open) instead of the simulation of the
+    /// nonlinear model (the default for it: a_w, VDV, MTVV from the simulated acceleration,
+    /// time in the air, peak tyre load, stop engagements).
+    #[arg(long)]
+    pub linearised: bool,
 }
 
 /// Runs `comfort`.
@@ -85,7 +96,29 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     }
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
     crate::common::warn_road_placement(&ev.model, ctx);
-    crate::common::note_linearised(&ev.model, "comfort (a spectral analysis)", ctx);
+    let nonlinear = ev.numeric.is_nonlinear() && !a.linearised;
+    if nonlinear && a.no_time {
+        return Err(Failure::usage(
+            "--no-time: the comfort of a nonlinear model comes from its simulation; expected --linearised with it (the spectral figures of the linearisation)",
+        ));
+    }
+    if nonlinear && a.plot.is_some() {
+        return Err(Failure::usage(
+            "--plot draws the acceleration PSD of the spectral method; expected --linearised with it for a model with nonlinear elements",
+        ));
+    }
+    if nonlinear {
+        ctx.warn(&format!(
+            "note: {}: comfort simulates the nonlinear model on one realisation of the road (seed {}) and weights its acceleration in the time domain; --linearised gives the spectral figures of its linearisation\n",
+            ev.model.file, a.seed
+        ));
+    } else {
+        crate::common::note_linearised(
+            &ev.model,
+            "comfort (a spectral analysis, --linearised)",
+            ctx,
+        );
+    }
     let car = Vehicle::from_evaluated(&ev);
     let tracks = tracks.unwrap_or_else(|| road::default_tracks(&car.placement()));
     let opt = ComfortOptions {
@@ -99,6 +132,29 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             seed: a.seed,
         }),
     };
+    if nonlinear {
+        let plant = <analysis::nonlinear::Plant as analysis::PlantFromEvaluated>::from_evaluated(
+            &ev, &car.lti,
+        )
+        .map_err(|e| Failure::input(crate::common::in_file(&ev.model.file, &e.to_string())))?;
+        let c = analysis::nlcomfort::comfort_nonlinear(
+            &car,
+            &plant,
+            &spec,
+            &opt,
+            analysis::nonlinear::NlMethod::default(),
+        )
+        .map_err(|e| crate::common::refused(&ev.model.file, &e.to_string(), &ctx.in_force()))?;
+        return Ok(match a.format {
+            Format::Text => c.to_text(),
+            Format::Json => {
+                let mut s = serde_json::to_string_pretty(&c.to_json())
+                    .map_err(|e| Failure::input(e.to_string()))?;
+                s.push('\n');
+                s
+            }
+        });
+    }
     let c = comfort::comfort(&car, &spec, &opt)
         .map_err(|e| crate::common::refused(&ev.model.file, &e.to_string(), &ctx.in_force()))?;
     if let Some(path) = &a.plot {

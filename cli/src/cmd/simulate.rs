@@ -294,8 +294,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             }
         };
         let (roads, forces) = (pick("m"), pick("N"));
-        let mut charts =
-            response_charts(&title, &r, Some(&roads).filter(|s| !s.names.is_empty()));
+        let mut charts = response_charts(&title, &r, Some(&roads).filter(|s| !s.names.is_empty()));
         if !forces.names.is_empty() {
             let mut c = analysis::plot::Chart::new(
                 &format!("{title}: actuators"),

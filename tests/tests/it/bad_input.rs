@@ -982,6 +982,18 @@ fn command_cases(dir: &Path) -> Vec<Case> {
                 Expect::Input,
             ),
             Case::new(
+                "comfort_nonlinear_no_time",
+                &[
+                    "comfort",
+                    "models/qcm-nonlinear.sprung",
+                    "--road",
+                    "iso8608:C",
+                    "--no-time",
+                ],
+                Expect::Usage,
+            )
+            .contains("--linearised"),
+            Case::new(
                 "simulate_x0_missing_file",
                 &[
                     "simulate",
