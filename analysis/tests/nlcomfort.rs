@@ -54,7 +54,10 @@ fn with_nothing_engaged_it_is_the_linear_time_domain_comfort() {
         ("mtvv", nl.time.mtvv, t.mtvv),
         ("a_rms", nl.a_rms, lin.a_rms_time.unwrap()),
     ] {
-        eprintln!("{what}: nonlinear {a}, linear {b}, relative {:e}", (a - b).abs() / b);
+        eprintln!(
+            "{what}: nonlinear {a}, linear {b}, relative {:e}",
+            (a - b).abs() / b
+        );
         assert!((a - b).abs() < 1e-3 * b, "{what}: {a} vs {b}");
     }
     // The static load and the contact force: F0 = (ms + mu) g.
