@@ -13,6 +13,7 @@ mod fmu;
 mod frequency;
 mod generated;
 mod hostile_inputs;
+mod inputs;
 mod language;
 mod messages;
 mod nonlinear;
