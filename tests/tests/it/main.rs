@@ -14,6 +14,7 @@ mod generated;
 mod hostile_inputs;
 mod messages;
 mod nonlinear;
+mod random_evaluators;
 mod random_models;
 mod report;
 mod writes;

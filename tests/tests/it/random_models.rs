@@ -54,8 +54,80 @@ struct End {
     owner: String,
 }
 
-/// A random valid model.
+/// A random valid linear model (the stream of draws of this generator's first version,
+/// unchanged: `emit_compile` compiles some of them).
 pub(crate) fn model_text(v: &[u32]) -> String {
+    generate(v, false)
+}
+
+/// A random valid nonlinear model: the linear generator's bodies, masses, roads,
+/// elements and outputs, with, among the elements, every nonlinear law on random
+/// placements: lift-off tyres (damped or not) from any movable end to any road, bump and
+/// rebound stops between any two ends (a road and the ground included), asymmetric
+/// dampers and tabulated dampers ([`table_text`]), and `load` outputs of tyres. At least
+/// one nonlinear element. Gravity in most models (always with a lift-off tyre or a `load`
+/// output); with gravity the coordinates are held (a spring to the ground at every
+/// movable end when the drawn springs leave a rigid-body mode), so that the static loads
+/// exist. Bodies have at least three points, so that springs at their points hold them.
+pub(crate) fn nonlinear_model_text(v: &[u32]) -> String {
+    generate(v, true)
+}
+
+/// A damper table through the origin, as the language's text `[(v, F), ...]`: 2 to 6
+/// knots, velocities strictly increasing by 0.05 to 1.55 m/s, slopes 100 to 4100 N s/m
+/// (or flat, 0, one segment in seven), non-decreasing forces; the origin is a knot, or
+/// lies inside the segment that straddles it (its two knots on one line through the
+/// origin). Exact decimals (thousandths of m/s and of newtons), so the language's exact
+/// rationals and the evaluators' doubles are the same numbers.
+fn table_text(d: &mut Draw) -> String {
+    let slope = |d: &mut Draw| -> i64 {
+        if d.chance(14) {
+            0
+        } else {
+            100 + d.pick(4000) as i64
+        }
+    };
+    let step = |d: &mut Draw| 50 + d.pick(1500) as i64;
+    // Knots in thousandths of m/s and of newtons (slope [N s/m] x mm/s = mN).
+    let (mut neg, mut pos) = (d.pick(3), d.pick(3));
+    let mut knots: Vec<(i64, i64)> = Vec::new();
+    if d.chance(65) || neg == 0 || pos == 0 {
+        if neg + pos == 0 {
+            pos = 1;
+        }
+        knots.push((0, 0));
+    } else {
+        let s = 100 + d.pick(4000) as i64;
+        let (a, b) = (step(d), step(d));
+        knots.push((-a, -s * a));
+        knots.push((b, s * b));
+        neg -= 1;
+        pos -= 1;
+    }
+    for _ in 0..neg {
+        let (v0, f0) = knots[0];
+        let dv = step(d);
+        knots.insert(0, (v0 - dv, f0 - slope(d) * dv));
+    }
+    for _ in 0..pos {
+        let (v1, f1) = knots[knots.len() - 1];
+        let dv = step(d);
+        knots.push((v1 + dv, f1 + slope(d) * dv));
+    }
+    let milli = |x: i64| {
+        let sign = if x < 0 { "-" } else { "" };
+        format!("{sign}{}.{:03}", x.abs() / 1000, x.abs() % 1000)
+    };
+    let pts: Vec<String> = knots
+        .iter()
+        .map(|&(v, f)| format!("({}, {})", milli(v), milli(f)))
+        .collect();
+    format!("table [{}]", pts.join(", "))
+}
+
+/// The generator: `nl` adds gravity, the nonlinear laws and `load` outputs (see
+/// [`nonlinear_model_text`]); without it the draws are those of [`model_text`].
+fn generate(v: &[u32], nl: bool) -> String {
     let mut d = Draw { v, i: 0, uniq: 0 };
     let mut params = String::new();
     let mut body = String::new();
@@ -66,6 +138,10 @@ pub(crate) fn model_text(v: &[u32]) -> String {
         params.push_str(&format!("param {name}: {unit} = {};\n", d.value(lo, hi)));
         name
     };
+    let gravity = nl && d.chance(85);
+    if gravity {
+        body.push_str("gravity = g;\n");
+    }
     let mut movable: Vec<End> = Vec::new();
     let mut rolls: Vec<String> = Vec::new();
     let nb = d.pick(3);
@@ -96,7 +172,8 @@ pub(crate) fn model_text(v: &[u32]) -> String {
             let i = param(&mut d, "kg*m^2", 50.0, 3000.0);
             body.push_str(&format!("    pitch t{b}, inertia {i};\n"));
         }
-        for p in 0..1 + d.pick(4) {
+        let points = if nl { 3 + d.pick(2) } else { 1 + d.pick(4) };
+        for p in 0..points {
             let mut coord = |d: &mut Draw| {
                 let sign = if d.chance(50) { "-" } else { "" };
                 if d.chance(50) {
@@ -155,11 +232,31 @@ pub(crate) fn model_text(v: &[u32]) -> String {
             .collect();
         cands[d.pick(cands.len())].clone()
     };
-    let mut elements: Vec<(String, bool)> = Vec::new();
-    for e in 0..1 + d.pick(8) {
+    // (name, passive, a tyre)
+    let mut elements: Vec<(String, bool, bool)> = Vec::new();
+    let mut n_nonlinear = 0;
+    let count = 1 + d.pick(8);
+    for e in 0..count + 1 {
         let name = format!("e{e}");
+        let last = e == count;
+        if last && (!nl || n_nonlinear > 0) {
+            break;
+        }
         let a = movable[d.pick(movable.len())].clone();
-        match d.pick(5) {
+        // The kind: the linear ones (0 to 4), then the nonlinear ones (5 to 8); the
+        // extra element of a nonlinear model that drew none is a nonlinear one.
+        let kind = if last {
+            if gravity {
+                5 + d.pick(4)
+            } else {
+                6 + d.pick(3)
+            }
+        } else if nl {
+            d.pick(9)
+        } else {
+            d.pick(5)
+        };
+        match kind {
             0 | 1 => {
                 let damper = d.chance(40);
                 let b = other(&mut d, &a, &movable, &fixed);
@@ -169,18 +266,24 @@ pub(crate) fn model_text(v: &[u32]) -> String {
                     ("spring", param(&mut d, "N/m", 1000.0, 50000.0))
                 };
                 body.push_str(&format!("{kw} {name}: {} -- {} = {k};\n", a.text, b.text));
-                elements.push((name, true));
+                elements.push((name, true, false));
             }
-            2 => {
+            2 | 5 => {
+                let liftoff = kind == 5 && gravity;
                 let r = &roads[d.pick(roads.len())];
                 let k = param(&mut d, "N/m", 50000.0, 300000.0);
-                let damping = if d.chance(30) {
+                let damping = if d.chance(if liftoff { 50 } else { 30 }) {
                     format!(", damping {}", param(&mut d, "N*s/m", 0.0, 500.0))
                 } else {
                     String::new()
                 };
-                body.push_str(&format!("tyre {name}: {} -- {r} = {k}{damping};\n", a.text));
-                elements.push((name, true));
+                let lift = if liftoff { ", liftoff" } else { "" };
+                body.push_str(&format!(
+                    "tyre {name}: {} -- {r} = {k}{damping}{lift};\n",
+                    a.text
+                ));
+                n_nonlinear += usize::from(liftoff);
+                elements.push((name, true, true));
             }
             3 if !rolls.is_empty() => {
                 let roll = rolls[d.pick(rolls.len())].clone();
@@ -198,27 +301,62 @@ pub(crate) fn model_text(v: &[u32]) -> String {
                 } else {
                     body.push_str(&format!("antiroll {name}: roll {roll} = {k};\n"));
                 }
-                elements.push((name, true));
+                elements.push((name, true, false));
+            }
+            6 => {
+                let b = other(&mut d, &a, &movable, &fixed);
+                let side = if d.chance(50) {
+                    "compression"
+                } else {
+                    "extension"
+                };
+                let gap = param(&mut d, "m", 0.0, 0.05);
+                let k = param(&mut d, "N/m", 50000.0, 300000.0);
+                body.push_str(&format!(
+                    "stop {name}: {} -- {}, {side} {gap} = {k};\n",
+                    a.text, b.text
+                ));
+                n_nonlinear += 1;
+                elements.push((name, true, false));
+            }
+            7 => {
+                let b = other(&mut d, &a, &movable, &fixed);
+                let c = param(&mut d, "N*s/m", 200.0, 2000.0);
+                let r = param(&mut d, "N*s/m", 1000.0, 4000.0);
+                body.push_str(&format!(
+                    "damper {name}: {} -- {} = compression {c}, rebound {r};\n",
+                    a.text, b.text
+                ));
+                n_nonlinear += 1;
+                elements.push((name, true, false));
+            }
+            8 => {
+                let b = other(&mut d, &a, &movable, &fixed);
+                let t = table_text(&mut d);
+                body.push_str(&format!("damper {name}: {} -- {} = {t};\n", a.text, b.text));
+                n_nonlinear += 1;
+                elements.push((name, true, false));
             }
             _ => {
                 let b = other(&mut d, &a, &movable, &fixed);
                 body.push_str(&format!("actuator {name}: {} -- {};\n", a.text, b.text));
-                elements.push((name, false));
+                elements.push((name, false, false));
             }
         }
     }
-    for o in 0..d.pick(5) {
+    let n_out = if nl { 1 + d.pick(6) } else { d.pick(5) };
+    for o in 0..n_out {
         let e = &movable[d.pick(movable.len())].text;
-        let line = match d.pick(4) {
+        let line = match d.pick(if gravity { 5 } else { 4 }) {
             0 => format!("disp({e})"),
             1 => format!("vel({e})"),
             2 => format!("accel({e})"),
-            _ => {
-                let passive: Vec<&(String, bool)> = elements.iter().filter(|x| x.1).collect();
+            3 => {
+                let passive: Vec<_> = elements.iter().filter(|x| x.1).collect();
                 if passive.is_empty() {
                     format!("disp({e})")
                 } else {
-                    let (n, _) = passive[d.pick(passive.len())];
+                    let (n, _, _) = passive[d.pick(passive.len())];
                     if d.chance(50) {
                         format!("force({n})")
                     } else {
@@ -226,10 +364,37 @@ pub(crate) fn model_text(v: &[u32]) -> String {
                     }
                 }
             }
+            _ => {
+                let tyres: Vec<_> = elements.iter().filter(|x| x.2).collect();
+                if tyres.is_empty() {
+                    format!("accel({e})")
+                } else {
+                    format!("load({})", tyres[d.pick(tyres.len())].0)
+                }
+            }
         };
         body.push_str(&format!("output o{o} = {line};\n"));
     }
-    format!("{params}{body}")
+    if gravity {
+        // Static loads need a unique equilibrium: hold every movable end when the drawn
+        // springs leave a rigid-body mode (the language warns exactly then).
+        let text = format!("param g: m/s^2 = 9.81;\n{params}{body}");
+        let rigid =
+            model_dsl::parse(&text, "random.sprung").map_or(true, |m| !m.warnings.is_empty());
+        let mut holds = String::new();
+        if rigid {
+            for (i, end) in movable.iter().enumerate() {
+                let k = d.value(1000.0, 50000.0);
+                holds.push_str(&format!(
+                    "param k_hold{i}: N/m = {k};\nspring hold{i}: {} -- ground = k_hold{i};\n",
+                    end.text
+                ));
+            }
+        }
+        format!("{text}{holds}")
+    } else {
+        format!("{params}{body}")
+    }
 }
 
 fn max_abs(m: &DMatrix<f64>) -> f64 {
@@ -349,6 +514,15 @@ proptest! {
         let src = model_text(&v);
         check_model(&src);
     }
+
+    /// The nonlinear generator's models hold the same invariants (`K` and `C` hold the
+    /// laws' linearisations, so they stay symmetric semidefinite, and the rigid-body
+    /// warning still means a singular `K`).
+    #[test]
+    fn random_nonlinear_models_derive_consistently(v in prop::collection::vec(any::<u32>(), 48..200)) {
+        let src = nonlinear_model_text(&v);
+        check_model(&src);
+    }
 }
 
 /// The generator's choices cover every kind of statement (so the property above is
@@ -377,4 +551,65 @@ fn generator_covers_every_statement() {
         }
     }
     assert_eq!(seen.len(), 17, "{seen:?}");
+}
+
+/// The nonlinear generator's choices cover every law and every variant of it (so the
+/// properties over its models are not vacuously about one law).
+#[test]
+fn nonlinear_generator_covers_every_law() {
+    let mut seen = std::collections::BTreeSet::new();
+    let mut state = 0x2545_f491_u32;
+    let keys = [
+        ", liftoff",
+        "damping",
+        "stop",
+        ", compression",
+        ", extension",
+        "= compression",
+        "rebound",
+        "table [",
+        "table [(0.000, 0.000)",
+        "table [(-",
+        "load(",
+        "force(",
+        "deflection(",
+        "gravity",
+        "hold",
+        "cg at",
+        "pitch",
+        "roll",
+        "actuator",
+    ];
+    for _ in 0..300 {
+        let v: Vec<u32> = (0..200)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 17;
+                state ^= state << 5;
+                state
+            })
+            .collect();
+        let src = nonlinear_model_text(&v);
+        let model = model_dsl::parse(&src, "random.sprung")
+            .unwrap_or_else(|d| panic!("{}\n{src}", d.render()));
+        assert!(model.elements.iter().any(|e| e.law.is_some()), "{src}");
+        for kw in keys {
+            if src.contains(kw) {
+                seen.insert(kw);
+            }
+        }
+        // A table with a flat segment: two equal forces in a row.
+        if let Some(t) = src.find("table [") {
+            let line = &src[t..src[t..].find(';').map_or(src.len(), |e| t + e)];
+            let forces: Vec<&str> = line
+                .split("), (")
+                .filter_map(|p| p.split(", ").nth(1))
+                .map(|f| f.trim_end_matches(")]"))
+                .collect();
+            if forces.windows(2).any(|w| w[0] == w[1]) {
+                seen.insert("a flat table segment");
+            }
+        }
+    }
+    assert_eq!(seen.len(), keys.len() + 1, "{seen:?}");
 }
