@@ -9,7 +9,8 @@
 //! open and engaged, an asymmetric damper compressing and rebounding, a table on each of
 //! its segments and past both of its ends (each state is a random state moved along the
 //! element's own row until its compression and rate reach a target well inside the
-//! branch), plus the rest state and random states.
+//! branch), states beside every kink on both sides (its switching function at 1e-9 of
+//! its largest term), the rest state and random states.
 //!
 //! The evaluators, each against the reference `codegen::Numeric` (`rhs`, `outputs_at`,
 //! `NlElement::correction_at`, and the laws' `switches` at `compression_at`):
@@ -184,22 +185,54 @@ fn states(case: &Case, rng: &mut Rng) -> Vec<(Vec<f64>, Vec<f64>)> {
         out.push(random(rng));
     }
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(a, b)| a * b).sum::<f64>();
+    // x += a cx + b cdx, the least change that moves (c, c') to (tc, tcd):
+    // [cx.cx, cx.cdx; cdx.cx, cdx.cdx] [a; b] = [tc - c; tcd - cd].
+    let moved = |e: &codegen::numeric::NlElement, x: &mut [f64], u: &[f64], tc: f64, tcd: f64| {
+        let (c, cd) = e.compression_at(x, u);
+        let (cx, cdx) = (e.cx.as_slice(), e.cdx.as_slice());
+        let (p, q, s) = (dot(cx, cx), dot(cx, cdx), dot(cdx, cdx));
+        let det = p * s - q * q;
+        let (dc, dcd) = (tc - c, tcd - cd);
+        let a = (s * dc - q * dcd) / det;
+        let b = (p * dcd - q * dc) / det;
+        for (xi, (ci, di)) in x.iter_mut().zip(cx.iter().zip(cdx)) {
+            *xi += a * ci + b * di;
+        }
+    };
+    let big = |a: &[f64], v: &[f64]| {
+        a.iter()
+            .zip(v)
+            .fold(0.0f64, |m, (a, b)| m.max((a * b).abs()))
+    };
     for e in &num.nl {
         for r in 0..regime_count(&e.law) {
             let (mut x, u) = random(rng);
             let (c, cd) = e.compression_at(&x, &u);
             let (tc, tcd) = target(&e.law, r, c, cd, rng);
-            // x += a cx + b cdx with [cx.cx, cx.cdx; cdx.cx, cdx.cdx] [a; b] = [dc; dcd].
-            let (cx, cdx) = (e.cx.as_slice(), e.cdx.as_slice());
-            let (p, q, s) = (dot(cx, cx), dot(cx, cdx), dot(cdx, cdx));
-            let det = p * s - q * q;
-            let (dc, dcd) = (tc - c, tcd - cd);
-            let a = (s * dc - q * dcd) / det;
-            let b = (p * dcd - q * dc) / det;
-            for (xi, (ci, di)) in x.iter_mut().zip(cx.iter().zip(cdx)) {
-                *xi += a * ci + b * di;
-            }
+            moved(e, &mut x, &u, tc, tcd);
             out.push((x, u));
+        }
+        // Beside each kink, on both sides: the switching function at 1e-9 of its
+        // largest term, a thousand times the sign comparison's threshold, so that the
+        // evaluators must place every kink at the same compression or rate to 1e-9.
+        for k in 0..e.law.switch_count() {
+            for side in [-1.0, 1.0] {
+                let (mut x, u) = random(rng);
+                let (c, cd) = e.compression_at(&x, &u);
+                let (s0, sc, sd) = e.law.switch_affine(k);
+                let terms = s0
+                    .abs()
+                    .max(sc.abs() * big(e.cx.as_slice(), &x).max(big(e.cu.as_slice(), &u)))
+                    .max(sd.abs() * big(e.cdx.as_slice(), &x).max(big(e.cdu.as_slice(), &u)));
+                let g = side * 1e-9 * terms.max(1.0);
+                let (tc, tcd) = if sc != 0.0 {
+                    ((g - s0 - sd * cd) / sc, cd)
+                } else {
+                    (c, (g - s0) / sd)
+                };
+                moved(e, &mut x, &u, tc, tcd);
+                out.push((x, u));
+            }
         }
     }
     out
