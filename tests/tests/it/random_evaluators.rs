@@ -21,7 +21,9 @@
 //! - the emitted module (`Model::derivative`, `outputs`, `corrections`), `f64` and `f32`,
 //!   compiled once for the whole corpus into one program that prints its evaluations at
 //!   the chosen states as JSON lines ([`HARNESS`]);
-//! - the FMU: see [`FMU_MODELS`].
+//! - the FMU's core on the linear models (see [`fmu_models`], [`FMU_HARNESS`]): its
+//!   derivatives and outputs at the FMU's held state, at zero road velocities (the FMU's
+//!   inputs have none).
 //!
 //! The norm: each entry's difference relative to the largest term of its row in the
 //! reference (`|A_ij x_j|`, `|B_ij u_j|`, `|w_ie| s_e`, `|y0_i|`, at least 1, with `s_e` the
@@ -33,8 +35,8 @@
 //! targeted states are far from every kink; the count of the others is printed).
 //!
 //! Adding an evaluator is one line: the emitted switching functions are one more field in
-//! [`HARNESS`] (`"sw"`), read wherever present; nonlinear FMUs are one filter in
-//! [`FMU_MODELS`].
+//! [`HARNESS`] (`"sw"`), read wherever present; nonlinear FMUs are one filter,
+//! [`fmu_models`].
 
 use analysis::nonlinear::Plant;
 use analysis::{FromEvaluated, PlantFromEvaluated};
@@ -112,6 +114,9 @@ fn target(law: &Law, r: usize, c: f64, cd: f64, rng: &mut Rng) -> (f64, f64) {
 /// One model of the corpus with everything the comparisons need.
 struct Case {
     text: String,
+    /// Whether the model has nonlinear elements (the corpus has a few linear ones, for
+    /// the FMU).
+    nonlinear: bool,
     ev: codegen::Evaluated,
     plant: Plant,
     /// Per named output, its index among the plant's outputs.
@@ -124,7 +129,7 @@ impl Case {
     fn new(text: String) -> Case {
         let ev = codegen::evaluate_source(&text, "random.sprung", &[])
             .unwrap_or_else(|e| panic!("a valid random model was refused: {e}\n{text}"));
-        assert!(!ev.numeric.nl.is_empty(), "no nonlinear element:\n{text}");
+        let nonlinear = !ev.numeric.nl.is_empty();
         let lti = analysis::lti::Lti::from_evaluated(&ev);
         let plant = Plant::from_evaluated(&ev, &lti).unwrap_or_else(|e| panic!("{e}\n{text}"));
         let plant_out = ev
@@ -135,6 +140,7 @@ impl Case {
             .collect();
         Case {
             text,
+            nonlinear,
             ev,
             plant,
             plant_out,
@@ -151,6 +157,8 @@ impl Case {
 /// every regime of its law a random state moved along the element's rows (the least
 /// change of `x` that sets its compression and rate) into that regime.
 fn states(case: &Case, rng: &mut Rng) -> Vec<(Vec<f64>, Vec<f64>)> {
+    // The FMU's inputs have no road velocities (its state is held: see `fmu_state`).
+    let rates = !fmu_models(case);
     let num = case.num();
     let n = num.a.nrows();
     let nq = n / 2;
@@ -172,7 +180,11 @@ fn states(case: &Case, rng: &mut Rng) -> Vec<(Vec<f64>, Vec<f64>)> {
                 if j < nr {
                     rng.range(-0.05, 0.05)
                 } else if j < nr + nv {
-                    rng.range(-1.0, 1.0)
+                    if rates {
+                        rng.range(-1.0, 1.0)
+                    } else {
+                        0.0
+                    }
                 } else {
                     rng.range(-2000.0, 2000.0)
                 }
@@ -468,13 +480,18 @@ fn mark(num: &codegen::Numeric, r: &Reference, seen: &mut [bool; 9]) {
     }
 }
 
-/// The corpus: nonlinear models of a fixed seed, with their states.
-fn corpus(models: usize, seed: u64) -> Vec<Case> {
+/// The corpus: `nonlinear` nonlinear models and `linear` linear ones
+/// ([`crate::random_models::model_text`]) of a fixed seed, with their states.
+fn corpus(nonlinear: usize, linear: usize, seed: u64) -> Vec<Case> {
     let mut rng = Rng::new(seed);
-    (0..models)
-        .map(|_| {
+    (0..nonlinear + linear)
+        .map(|k| {
             let draws: Vec<u32> = (0..200).map(|_| rng.next_u64() as u32).collect();
-            let mut case = Case::new(nonlinear_model_text(&draws));
+            let mut case = Case::new(if k < nonlinear {
+                nonlinear_model_text(&draws)
+            } else {
+                crate::random_models::model_text(&draws)
+            });
             case.states = states(&case, &mut rng);
             case
         })
@@ -531,9 +548,11 @@ proptest! {
 }
 
 /// The emitted module's part of the harness (per model, `{k}` its index): its
-/// evaluations at the states `XS`, `US`, one JSON line per evaluator and state. A
-/// quantity is compared wherever its key is present: the emitted switching functions
-/// (`Model::switches`) are one more key here, `"sw"`.
+/// evaluations at the states `XS`, `US`, one JSON line per evaluator and state, each
+/// quantity a key. A quantity is compared wherever its key is present; lines marked
+/// `{NL}` are only for nonlinear models. The emitted switching functions
+/// (`Model::switches`, not on this branch yet) are one more line of each precision:
+/// `{NL}line += &format!(",\"sw\":{}", j(&m.switches(x, u)));`.
 const HARNESS: &str = r#"
 fn run_{k}() {
     use m{k} as g;
@@ -546,19 +565,44 @@ fn run_{k}() {
         Err(e) => return println!("{{\"model\":{k},\"error\":{:?}}}", e.to_string()),
     };
     for (s, (x, u)) in XS_{k}.iter().zip(US_{k}.iter()).enumerate() {
-        println!(
-            "{{\"model\":{k},\"state\":{s},\"who\":\"emitted f64\",\"dx\":{},\"y\":{},\"corr\":{}}}",
-            j(&m.derivative(x, u)),
-            j(&m.outputs(x, u)),
-            j(&m.corrections(x, u)),
-        );
-        let (x, u) = (x.map(|v| v as f32), u.map(|v| v as f32));
-        println!(
-            "{{\"model\":{k},\"state\":{s},\"who\":\"emitted f32\",\"dx\":{},\"y\":{},\"corr\":{}}}",
-            j32(&m32.derivative(&x, &u)),
-            j32(&m32.outputs(&x, &u)),
-            j32(&m32.corrections(&x, &u)),
-        );
+        let mut line = format!("{{\"model\":{k},\"state\":{s},\"who\":\"emitted f64\"");
+        line += &format!(",\"dx\":{}", j(&m.derivative(x, u)));
+        line += &format!(",\"y\":{}", j(&m.outputs(x, u)));
+        {NL}line += &format!(",\"corr\":{}", j(&m.corrections(x, u)));
+        println!("{line}}}");
+        let (x, u) = (&x.map(|v| v as f32), &u.map(|v| v as f32));
+        let mut line = format!("{{\"model\":{k},\"state\":{s},\"who\":\"emitted f32\"");
+        line += &format!(",\"dx\":{}", j32(&m32.derivative(x, u)));
+        line += &format!(",\"y\":{}", j32(&m32.outputs(x, u)));
+        {NL}line += &format!(",\"corr\":{}", j32(&m32.corrections(x, u)));
+        println!("{line}}}");
+    }
+}
+"#;
+
+/// The FMU's part of the harness: the FMU's own core (`sprung-fmi`'s `common.rs`, the
+/// FMI-independent part every FMI 3.0 and 2.0 call goes to, with the FMU's emitted
+/// module and constants, the texts `sprung_fmu::parts` puts in its binary) driven at the
+/// held states `FX` and the inputs `FW`: `Core::set_states`, `set_input`, `derivatives`,
+/// `outputs`. The thin C shims are left out (their `#[no_mangle]` symbols would clash
+/// between the models of one program; `fmu/tests` drive them).
+const FMU_HARNESS: &str = r#"
+fn fmu_run_{k}() {
+    use fmu_{k}::common::Core;
+    let mut c = match Core::new() {
+        Ok(c) => c,
+        Err(e) => return println!("{{\"model\":{k},\"error\":{:?}}}", e),
+    };
+    for (s, (x, w)) in FX_{k}.iter().zip(FW_{k}.iter()).enumerate() {
+        let set = c.set_states(x).and_then(|_| (0..w.len()).try_for_each(|i| c.set_input(i, w[i])));
+        match (set, c.derivatives(), c.outputs()) {
+            (Ok(()), Ok(d), Ok(y)) => println!(
+                "{{\"model\":{k},\"state\":{s},\"who\":\"fmu core\",\"dx\":{},\"y\":{}}}",
+                j(&d),
+                j(&y)
+            ),
+            (a, b, c) => println!("{{\"model\":{k},\"error\":{:?}}}", format!("{a:?} {b:?} {c:?}")),
+        }
     }
 }
 "#;
@@ -580,12 +624,29 @@ fn j32(v: &[f32]) -> String {
 }
 "#;
 
-/// The models the FMU is compared on: none yet. `sprung fmu` refuses nonlinear models
-/// on this branch (helper h-nlfmu adds them), and every model here is nonlinear; once
-/// nonlinear FMUs exist, the FMU joins the compiled evaluators by this filter becoming
-/// `|_| true` and an FMU driver beside [`HARNESS`].
-fn fmu_models(_case: &Case) -> bool {
-    false
+/// The models the FMU is compared on: the linear ones. `sprung fmu` refuses nonlinear
+/// models on this branch (helper h-nlfmu adds them); once it exports them, this filter
+/// becomes `true` and the FMU is compared on every model (if their FMU state is no longer
+/// the held `x - B_v y`, [`fmu_state`] follows it).
+fn fmu_models(case: &Case) -> bool {
+    !case.nonlinear
+}
+
+/// The FMU's state of a physical state `x` at road heights `u`: the held `x~ = x - B_v y`
+/// (`sprung-fmi`'s `common.rs`; its derivative is `x'` at zero road velocities), and its
+/// inputs, the road heights and then the actuator forces.
+fn fmu_state(case: &Case, x: &[f64], u: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let d = &case.ev.derivation;
+    let (nr, nv) = (d.roads.len(), d.vel_inputs.len());
+    let b = &case.num().b;
+    let mut held = x.to_vec();
+    for (v, &road) in d.vel_inputs.iter().enumerate() {
+        for (i, h) in held.iter_mut().enumerate() {
+            *h -= b[(i, nr + v)] * u[road];
+        }
+    }
+    let w = u[..nr].iter().chain(&u[nr + nv..]).copied().collect();
+    (held, w)
 }
 
 /// A `[[f64; N]; S]` literal of the rows.
@@ -628,8 +689,42 @@ fn emitted(cases: &[Case], dir: &std::path::Path) -> Vec<Vec<Vec<Eval>>> {
             rows(&xs, n),
             rows(&us, ni)
         ));
-        main.push_str(&HARNESS.replace("{k}", &k.to_string()));
+        let harness = HARNESS.replace("{k}", &k.to_string());
+        let harness = if case.nonlinear {
+            harness.replace("{NL}", "")
+        } else {
+            harness
+                .lines()
+                .filter(|l| !l.contains("{NL}"))
+                .map(|l| format!("{l}\n"))
+                .collect()
+        };
+        main.push_str(&harness);
         calls.push_str(&format!("    run_{k}();\n"));
+        if fmu_models(case) {
+            let parts = sprung_fmu::parts(&case.ev.model, &sprung_fmu::Options::default())
+                .unwrap_or_else(|e| panic!("model {k}: the FMU: {e}\n{}", case.text));
+            let (fx, fw): (Vec<Vec<f64>>, Vec<Vec<f64>>) = case
+                .states
+                .iter()
+                .map(|(x, u)| fmu_state(case, x, u))
+                .unzip();
+            let nw = fw.first().map_or(0, Vec::len);
+            let inner = |t: &str| {
+                t.replace("crate::model", "super::model")
+                    .replace("crate::constants", "super::constants")
+            };
+            main.push_str(&format!(
+                "mod fmu_{k} {{\npub mod model {{\n{}\n}}\npub mod constants {{\n{}\n}}\npub mod common {{\n{}\n}}\n}}\nstatic FX_{k}: {};\nstatic FW_{k}: {};\n",
+                parts.module,
+                inner(&parts.constants),
+                inner(sprung_fmu::glue::COMMON),
+                rows(&fx, n),
+                rows(&fw, nw)
+            ));
+            main.push_str(&FMU_HARNESS.replace("{k}", &k.to_string()));
+            calls.push_str(&format!("    fmu_run_{k}();\n"));
+        }
     }
     main.push_str(&format!("\nfn main() {{\n{calls}}}\n"));
     let src = dir.join("main.rs");
@@ -653,6 +748,7 @@ fn emitted(cases: &[Case], dir: &std::path::Path) -> Vec<Vec<Vec<Eval>>> {
         .output()
         .expect("the harness runs");
     assert!(run.status.success(), "{run:?}");
+    let mut fmu_lines = 0;
     let mut evals: Vec<Vec<Vec<Eval>>> = cases
         .iter()
         .map(|c| (0..c.states.len()).map(|_| Vec::new()).collect())
@@ -678,6 +774,9 @@ fn emitted(cases: &[Case], dir: &std::path::Path) -> Vec<Vec<Vec<Eval>>> {
         let s = v["state"].as_u64().unwrap() as usize;
         let who = v["who"].as_str().unwrap().to_string();
         let tol = if who.contains("f32") { TOL_F32 } else { TOL };
+        if who.contains("fmu") {
+            fmu_lines += 1;
+        }
         evals[k][s].push(Eval {
             who,
             tol,
@@ -687,14 +786,20 @@ fn emitted(cases: &[Case], dir: &std::path::Path) -> Vec<Vec<Vec<Eval>>> {
             sw: vec_of(&v, "sw"),
         });
     }
+    let fmu_states: usize = cases
+        .iter()
+        .filter(|c| fmu_models(c))
+        .map(|c| c.states.len())
+        .sum();
+    assert_eq!(fmu_lines, fmu_states, "FMU evaluations");
     evals
 }
 
-/// The fixed corpus: 24 random nonlinear models, each at its states in every regime,
-/// through every evaluator.
+/// The fixed corpus: 24 random nonlinear models, each at its states in every regime, and
+/// 6 linear ones (for the FMU), through every evaluator.
 #[test]
 fn random_nonlinear_models_agree_in_every_evaluator() {
-    let cases = corpus(24, 0x5EED_0022);
+    let cases = corpus(24, 6, 0x5EED_0022);
     let dir = crate::common::scratch("random-evaluators", "emitted");
     let emitted = emitted(&cases, &dir);
     let mut t = Tally::default();
@@ -705,7 +810,7 @@ fn random_nonlinear_models_agree_in_every_evaluator() {
             let evals = &emitted[k][s];
             assert_eq!(
                 evals.len(),
-                2,
+                2 + usize::from(fmu_models(case)),
                 "model {k} state {s}: {} emitted evaluations\n{}",
                 evals.len(),
                 case.text
@@ -715,7 +820,6 @@ fn random_nonlinear_models_agree_in_every_evaluator() {
             }
             states += 1;
         }
-        assert!(!fmu_models(case));
     }
     let _ = std::fs::remove_dir_all(&dir);
     eprintln!(
