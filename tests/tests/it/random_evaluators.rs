@@ -26,13 +26,16 @@
 //!   inputs have none).
 //!
 //! The norm: each entry's difference relative to the largest term of its row in the
-//! reference (`|A_ij x_j|`, `|B_ij u_j|`, `|w_ie| s_e`, `|y0_i|`, at least 1, with `s_e` the
-//! largest term of element `e`'s correction, such as `|ft0|`, `k |cx_j x_j|`, `d |cdx_j
-//! x_j|` for a lift-off tyre): at most 1e-12 for double precision, 1e-5 for single
-//! precision (the parameters, the states and `Model::new`'s elimination of the static
-//! loads all rounded to `f32`). A switching function's sign must be the reference's
-//! wherever the reference is farther from zero than 1e-12 of its largest term (the
-//! targeted states are far from every kink; the count of the others is printed).
+//! reference (`|A_ij x_j|`, `|B_ij u_j|`, `|w_ie| s_e`, a static load's `|k J_j q0_j|`, at
+//! least 1, with `s_e` the largest term of element `e`'s correction, such as `|ft0|`,
+//! `k |J_j q0_j|`, `k |cx_j x_j|`, `d |cdx_j x_j|` for a lift-off tyre): at most 1e-12 for
+//! double precision (measured: 1.4e-15 on this corpus, 1.7e-14 on 220 models), 1e-4 for
+//! single precision (the parameters, the states and `Model::new`'s eliminations, the
+//! static loads and a coupled mass matrix, all rounded to `f32`; measured: 4e-7 here,
+//! 8e-6 on 220 models). A switching function's sign must be the reference's wherever the
+//! reference is farther from zero than 1e-12 of its largest term: everywhere but at the
+//! rest state, where an asymmetric damper's or a table's switch at `c' = 0` is exactly
+//! zero (the test asserts that no other state comes that near).
 //!
 //! Adding an evaluator is one line: the emitted switching functions are one more field in
 //! [`HARNESS`] (`"sw"`), read wherever present; nonlinear FMUs are one filter,
@@ -49,7 +52,7 @@ use crate::random_models::nonlinear_model_text;
 /// Tolerance of a double-precision evaluator, relative to the largest term of each row.
 const TOL: f64 = 1e-12;
 /// Tolerance of a single-precision evaluator (the emitted `f32` module).
-const TOL_F32: f64 = 1e-5;
+const TOL_F32: f64 = 1e-4;
 
 /// The regimes of a law: a tyre in contact (0) or in the air (1), a stop open (0) or
 /// engaged (1), an asymmetric damper rebounding (0) or compressing (1), a table of `n`
@@ -264,8 +267,16 @@ struct Reference {
     regimes: Vec<usize>,
 }
 
-fn reference(num: &codegen::Numeric, x: &[f64], u: &[f64]) -> Reference {
+fn reference(case: &Case, x: &[f64], u: &[f64]) -> Reference {
+    let num = case.num();
     let n = num.a.nrows();
+    let nq = n / 2;
+    // The static equilibrium's terms: a static load (of a lift-off tyre's law, of a `load`
+    // output) sums `k J_i q0_i`, which cancel where a tyre carries nothing at rest.
+    let q0: Vec<f64> = num
+        .q_static
+        .as_ref()
+        .map_or(vec![0.0; nq], |q| q.iter().copied().collect());
     let no = num.cy.nrows();
     let mut dx = vec![0.0; n];
     num.rhs(x, u, &mut dx);
@@ -289,7 +300,9 @@ fn reference(num: &codegen::Numeric, x: &[f64], u: &[f64]) -> Reference {
         let sc = big(&e.cx, x).max(big(&e.cu, u));
         let sd = big(&e.cdx, x).max(big(&e.cdu, u));
         corr_scale.push(match &e.law {
-            Law::LiftOff { ft0, k, d } => ft0.abs().max(k * sc).max(d * sd),
+            Law::LiftOff { ft0, k, d } => {
+                ft0.abs().max(k * big(&e.cx, &q0)).max(k * sc).max(d * sd)
+            }
             Law::Stop { gap, k, .. } => k * sc.max(*gap),
             Law::Bilinear { comp, reb } => comp.max(*reb) * sd,
             Law::Table { v, f, slope } => {
@@ -326,6 +339,16 @@ fn reference(num: &codegen::Numeric, x: &[f64], u: &[f64]) -> Reference {
                 .max(1.0)
         })
         .collect();
+    let d = &case.ev.derivation;
+    let static_terms = |o: usize| -> f64 {
+        let r = &d.out_rows[o];
+        if r.static_load.is_none() {
+            return 0.0;
+        }
+        (0..nq).fold(0.0f64, |m, i| {
+            m.max((r.q[i].eval(&num.values) * q0[i]).abs())
+        })
+    };
     let y_scale = (0..no)
         .map(|o| {
             num.nl
@@ -335,6 +358,7 @@ fn reference(num: &codegen::Numeric, x: &[f64], u: &[f64]) -> Reference {
                     s.max(e.dy[o].abs() * c)
                 })
                 .max(num.y0[o].abs())
+                .max(static_terms(o))
                 .max(1.0)
         })
         .collect();
@@ -405,7 +429,7 @@ fn in_process(case: &Case, x: &[f64], u: &[f64]) -> Vec<Eval> {
 struct Tally {
     /// Worst relative difference per tolerance class (double, single).
     worst: [f64; 2],
-    /// Switching functions compared, and those too near zero to have a sign.
+    /// Switching functions compared, and those at rest too near zero to have a sign.
     signs: usize,
     near: usize,
     /// Per law kind and regime (`LiftOff` 0..2, `Stop` 2..4, `Bilinear` 4..6, tables:
@@ -445,6 +469,11 @@ fn compare(case: &Case, s: usize, r: &Reference, e: &Eval, t: &mut Tally) {
         assert_eq!(sw.len(), r.sw.len(), "switches: length\n{}", ctx());
         for (k, (a, b)) in sw.iter().zip(&r.sw).enumerate() {
             if b.abs() <= e.tol * r.sw_scale[k] {
+                assert!(
+                    s == 0,
+                    "switch {k}: the reference's {b} is within rounding of zero away from rest\n{}",
+                    ctx()
+                );
                 t.near += 1;
                 continue;
             }
@@ -509,7 +538,7 @@ fn check_in_process(case: &Case, t: &mut Tally) -> Vec<Reference> {
         .collect();
     let mut refs = Vec::new();
     for (s, (x, u)) in case.states.iter().enumerate() {
-        let r = reference(num, x, u);
+        let r = reference(case, x, u);
         for (m, &g) in met.iter_mut().zip(&r.regimes) {
             m[g] = true;
         }
@@ -823,7 +852,7 @@ fn random_nonlinear_models_agree_in_every_evaluator() {
     }
     let _ = std::fs::remove_dir_all(&dir);
     eprintln!(
-        "{} models, {states} states: worst {:e} (f64), {:e} (f32) of the largest term; {} switch signs, {} too near zero",
+        "{} models, {states} states: worst {:e} (f64), {:e} (f32) of the largest term; {} switch signs, {} exactly zero at rest",
         cases.len(),
         t.worst[0],
         t.worst[1],

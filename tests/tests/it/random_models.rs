@@ -5,15 +5,19 @@
 //! gravity away from the reference point (a coupled mass matrix), point masses, road
 //! inputs (some with a contact point), and springs, dampers, tyres (some damped),
 //! anti-roll bars (simple and with ends) and actuators between random attachments, with
-//! random outputs. For each it checks: no panic, the text parses and validates, the
-//! derivation and the numeric evaluation succeed, `M` is symmetric positive definite,
-//! `K` and `C` are symmetric positive semidefinite, the state space agrees with the
-//! second-order form (`M A_lower = [-K, -C]`, `M B_lower = [F, G_v, E]`, upper block
-//! `[0, I]`), and the rigid-body warning is given exactly when `K` is singular.
+//! random outputs. The nonlinear generator ([`nonlinear_model_text`]) adds gravity and
+//! every nonlinear law on random placements: lift-off tyres (damped or not), bump and
+//! rebound stops, asymmetric and tabulated dampers, and `load` outputs. For each it
+//! checks: no panic, the text parses and validates, the derivation and the numeric
+//! evaluation succeed, `M` is symmetric positive definite, `K` and `C` are symmetric
+//! positive semidefinite, the state space agrees with the second-order form (`M A_lower =
+//! [-K, -C]`, `M B_lower = [F, G_v, E]`, upper block `[0, I]`), and the rigid-body
+//! warning is given exactly when `K` is singular.
 //!
-//! Agreement between the runtime path and the *generated* code can only be checked for
-//! models compiled into the `generated` crate, that is `models/*.sprung`; random models
-//! exist only at run time, so that comparison is the generated crate's test, not this one.
+//! The generated code of random models is compiled at test time: `emit_compile` compiles
+//! some of these models, and `random_evaluators` compiles a fixed corpus of nonlinear ones
+//! with a harness and compares every evaluator (the emitted code, `Numeric`, the runtime
+//! plant, the FMU's core) at states in every regime.
 //!
 //! The generator draws from a stream of integers (proptest shrinks the stream, which
 //! shrinks the model). Parameter values carry a unique trailing digit group, so that no
