@@ -126,6 +126,8 @@ struct Case {
     plant_out: Vec<usize>,
     /// The states and inputs: `(x, u)`.
     states: Vec<(Vec<f64>, Vec<f64>)>,
+    /// Per state, a jump of the road heights (m, one per road) for `road_edge`.
+    edges: Vec<Vec<f64>>,
 }
 
 impl Case {
@@ -148,11 +150,35 @@ impl Case {
             plant,
             plant_out,
             states: Vec::new(),
+            edges: Vec::new(),
         }
     }
 
     fn num(&self) -> &codegen::Numeric {
         &self.ev.numeric
+    }
+
+    /// Draws the states ([`states`]) and a road edge for each: every road steps up or
+    /// down by 5 mm to 8 cm, or not at all.
+    fn draw(&mut self, rng: &mut Rng) {
+        self.states = states(self, rng);
+        let nr = self.ev.derivation.roads.len();
+        self.edges = (0..self.states.len())
+            .map(|_| {
+                (0..nr)
+                    .map(|_| match rng.next_u64() % 3 {
+                        0 => 0.0,
+                        1 => rng.range(0.005, 0.08),
+                        _ => -rng.range(0.005, 0.08),
+                    })
+                    .collect()
+            })
+            .collect();
+    }
+
+    /// Whether the emitted module has `road_edge` (a nonlinear model with road velocities).
+    fn has_edge(&self) -> bool {
+        self.nonlinear && !self.ev.derivation.vel_inputs.is_empty()
     }
 }
 
@@ -263,11 +289,16 @@ struct Reference {
     y_scale: Vec<f64>,
     corr_scale: Vec<f64>,
     sw_scale: Vec<f64>,
+    /// The state just after the road edge `dh` (the plant's `edge_jump`: `Numeric` has
+    /// none), and its scale: `|x_i|`, `|B_v dh|`, `|w_ie|` times the largest slope of the
+    /// law times the edge's largest term of `s = cdu . dh`, at least 1.
+    edge: Vec<f64>,
+    edge_scale: Vec<f64>,
     /// Per element, its regime.
     regimes: Vec<usize>,
 }
 
-fn reference(case: &Case, x: &[f64], u: &[f64]) -> Reference {
+fn reference(case: &Case, x: &[f64], u: &[f64], dh: &[f64]) -> Reference {
     let num = case.num();
     let n = num.a.nrows();
     let nq = n / 2;
@@ -362,8 +393,49 @@ fn reference(case: &Case, x: &[f64], u: &[f64]) -> Reference {
                 .max(1.0)
         })
         .collect();
+    // The road edge: the sources are the roads, then the actuators (no jump).
+    let nr = d.roads.len();
+    let mut src = dh.to_vec();
+    src.resize(num.b.ncols() - d.vel_inputs.len(), 0.0);
+    let mut edge = x.to_vec();
+    case.plant.edge_jump(&src, &mut edge);
+    let rate_terms: Vec<(usize, f64)> = d
+        .vel_inputs
+        .iter()
+        .enumerate()
+        .map(|(v, &r)| (nr + v, dh[r]))
+        .collect();
+    let edge_scale = (0..n)
+        .map(|i| {
+            let lin = rate_terms
+                .iter()
+                .fold(x[i].abs(), |m, &(j, h)| m.max((num.b[(i, j)] * h).abs()));
+            num.nl
+                .iter()
+                .fold(lin, |m, e| {
+                    let s = rate_terms
+                        .iter()
+                        .fold(0.0f64, |m, &(j, h)| m.max((e.cdu[j] * h).abs()));
+                    let slope = match &e.law {
+                        Law::LiftOff { d, .. } => d.abs(),
+                        Law::Stop { .. } => 0.0,
+                        Law::Bilinear { comp, reb } => comp.abs().max(reb.abs()),
+                        Law::Table { v, f, slope } => v
+                            .windows(2)
+                            .zip(f.windows(2))
+                            .fold(slope.abs(), |m, (v, f)| {
+                                m.max((f[1] - f[0]) / (v[1] - v[0]))
+                            }),
+                    };
+                    m.max(e.w[i].abs() * slope * s)
+                })
+                .max(1.0)
+        })
+        .collect();
     let corr_scale = corr_scale.iter().map(|s| s.max(1.0)).collect();
     Reference {
+        edge,
+        edge_scale,
         dx,
         y,
         corr,
@@ -385,6 +457,7 @@ struct Eval {
     y: Option<Vec<f64>>,
     corr: Option<Vec<f64>>,
     sw: Option<Vec<f64>>,
+    edge: Option<Vec<f64>>,
 }
 
 /// The in-process evaluators: the runtime plant, in its two forms.
@@ -409,6 +482,8 @@ fn in_process(case: &Case, x: &[f64], u: &[f64]) -> Vec<Eval> {
         y: Some(y),
         corr: Some(corr),
         sw: Some(sw.clone()),
+        // The plant's `edge_jump` is the reference's road edge.
+        edge: None,
     };
     let side: Vec<bool> = sw.iter().map(|g| *g > 0.0).collect();
     let mut dx = vec![0.0; n];
@@ -432,6 +507,8 @@ struct Tally {
     /// Switching functions compared, and those at rest too near zero to have a sign.
     signs: usize,
     near: usize,
+    /// Road edges compared (states of models with `road_edge`, times evaluators).
+    edges: usize,
     /// Per law kind and regime (`LiftOff` 0..2, `Stop` 2..4, `Bilinear` 4..6, tables:
     /// below, inside, above 6..9), whether met.
     seen: [bool; 9],
@@ -465,6 +542,8 @@ fn compare(case: &Case, s: usize, r: &Reference, e: &Eval, t: &mut Tally) {
     check("derivative", &e.dx, &r.dx, &r.dx_scale);
     check("outputs", &e.y, &r.y, &r.y_scale);
     check("corrections", &e.corr, &r.corr, &r.corr_scale);
+    check("road_edge", &e.edge, &r.edge, &r.edge_scale);
+    t.edges += usize::from(e.edge.is_some());
     if let Some(sw) = &e.sw {
         assert_eq!(sw.len(), r.sw.len(), "switches: length\n{}", ctx());
         for (k, (a, b)) in sw.iter().zip(&r.sw).enumerate() {
@@ -521,7 +600,7 @@ fn corpus(nonlinear: usize, linear: usize, seed: u64) -> Vec<Case> {
             } else {
                 crate::random_models::model_text(&draws)
             });
-            case.states = states(&case, &mut rng);
+            case.draw(&mut rng);
             case
         })
         .collect()
@@ -538,7 +617,7 @@ fn check_in_process(case: &Case, t: &mut Tally) -> Vec<Reference> {
         .collect();
     let mut refs = Vec::new();
     for (s, (x, u)) in case.states.iter().enumerate() {
-        let r = reference(case, x, u);
+        let r = reference(case, x, u, &case.edges[s]);
         for (m, &g) in met.iter_mut().zip(&r.regimes) {
             m[g] = true;
         }
@@ -560,7 +639,7 @@ fn check_in_process(case: &Case, t: &mut Tally) -> Vec<Reference> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(ProptestConfig::with_cases(256))]
 
     /// The runtime plant against `Numeric` on random nonlinear models (in-process, so many
     /// of them; the emitted code on a fixed corpus below).
@@ -570,8 +649,7 @@ proptest! {
         seed in any::<u64>(),
     ) {
         let mut case = Case::new(nonlinear_model_text(&v));
-        let mut rng = Rng::new(seed);
-        case.states = states(&case, &mut rng);
+        case.draw(&mut Rng::new(seed));
         check_in_process(&case, &mut Tally::default());
     }
 }
@@ -579,7 +657,8 @@ proptest! {
 /// The emitted module's part of the harness (per model, `{k}` its index): its
 /// evaluations at the states `XS`, `US`, one JSON line per evaluator and state, each
 /// quantity a key. A quantity is compared wherever its key is present; lines marked
-/// `{NL}` are only for nonlinear models. The emitted switching functions
+/// `{NL}` are only for nonlinear models, `{EDGE}` only for those with `road_edge` (road
+/// velocities). The emitted switching functions
 /// (`Model::switches`, not on this branch yet) are one more line of each precision:
 /// `{NL}line += &format!(",\"sw\":{}", j(&m.switches(x, u)));`.
 const HARNESS: &str = r#"
@@ -598,12 +677,14 @@ fn run_{k}() {
         line += &format!(",\"dx\":{}", j(&m.derivative(x, u)));
         line += &format!(",\"y\":{}", j(&m.outputs(x, u)));
         {NL}line += &format!(",\"corr\":{}", j(&m.corrections(x, u)));
+        {EDGE}line += &format!(",\"edge\":{}", j(&m.road_edge(x, &DH_{k}[s])));
         println!("{line}}}");
         let (x, u) = (&x.map(|v| v as f32), &u.map(|v| v as f32));
         let mut line = format!("{{\"model\":{k},\"state\":{s},\"who\":\"emitted f32\"");
         line += &format!(",\"dx\":{}", j32(&m32.derivative(x, u)));
         line += &format!(",\"y\":{}", j32(&m32.outputs(x, u)));
         {NL}line += &format!(",\"corr\":{}", j32(&m32.corrections(x, u)));
+        {EDGE}line += &format!(",\"edge\":{}", j32(&m32.road_edge(x, &DH_{k}[s].map(|v| v as f32))));
         println!("{line}}}");
     }
 }
@@ -713,21 +794,21 @@ fn emitted(cases: &[Case], dir: &std::path::Path) -> Vec<Vec<Vec<Eval>>> {
         let xs: Vec<Vec<f64>> = case.states.iter().map(|s| s.0.clone()).collect();
         let us: Vec<Vec<f64>> = case.states.iter().map(|s| s.1.clone()).collect();
         main.push_str(&format!(
-            "mod m{k} {{\n    include!({:?});\n}}\nstatic XS_{k}: {};\nstatic US_{k}: {};\n",
+            "mod m{k} {{\n    include!({:?});\n}}\nstatic XS_{k}: {};\nstatic US_{k}: {};\nstatic DH_{k}: {};\n",
             path.display().to_string(),
             rows(&xs, n),
-            rows(&us, ni)
+            rows(&us, ni),
+            rows(&case.edges, case.ev.derivation.roads.len())
         ));
         let harness = HARNESS.replace("{k}", &k.to_string());
-        let harness = if case.nonlinear {
-            harness.replace("{NL}", "")
-        } else {
-            harness
-                .lines()
-                .filter(|l| !l.contains("{NL}"))
-                .map(|l| format!("{l}\n"))
-                .collect()
+        let keep = |l: &&str| {
+            (case.nonlinear || !l.contains("{NL}")) && (case.has_edge() || !l.contains("{EDGE}"))
         };
+        let harness: String = harness
+            .lines()
+            .filter(keep)
+            .map(|l| format!("{}\n", l.replace("{NL}", "").replace("{EDGE}", "")))
+            .collect();
         main.push_str(&harness);
         calls.push_str(&format!("    run_{k}();\n"));
         if fmu_models(case) {
@@ -813,6 +894,7 @@ fn emitted(cases: &[Case], dir: &std::path::Path) -> Vec<Vec<Vec<Eval>>> {
             y: vec_of(&v, "y"),
             corr: vec_of(&v, "corr"),
             sw: vec_of(&v, "sw"),
+            edge: vec_of(&v, "edge"),
         });
     }
     let fmu_states: usize = cases
@@ -852,13 +934,15 @@ fn random_nonlinear_models_agree_in_every_evaluator() {
     }
     let _ = std::fs::remove_dir_all(&dir);
     eprintln!(
-        "{} models, {states} states: worst {:e} (f64), {:e} (f32) of the largest term; {} switch signs, {} exactly zero at rest",
+        "{} models, {states} states: worst {:e} (f64), {:e} (f32) of the largest term; {} switch signs, {} exactly zero at rest; {} road edges",
         cases.len(),
         t.worst[0],
         t.worst[1],
         t.signs,
-        t.near
+        t.near,
+        t.edges
     );
+    assert!(t.edges > 0, "no road edge compared");
     // Every law in every regime somewhere in the corpus.
     assert!(t.seen.iter().all(|b| *b), "{:?}", t.seen);
 }
