@@ -29,13 +29,15 @@
 //! reference (`|A_ij x_j|`, `|B_ij u_j|`, `|w_ie| s_e`, a static load's `|k J_j q0_j|`, at
 //! least 1, with `s_e` the largest term of element `e`'s correction, such as `|ft0|`,
 //! `k |J_j q0_j|`, `k |cx_j x_j|`, `d |cdx_j x_j|` for a lift-off tyre): at most 1e-12 for
-//! double precision (measured: 1.4e-15 on this corpus, 1.7e-14 on 220 models), 1e-4 for
-//! single precision (the parameters, the states and `Model::new`'s eliminations, the
-//! static loads and a coupled mass matrix, all rounded to `f32`; measured: 4e-7 here,
-//! 8e-6 on 220 models). A switching function's sign must be the reference's wherever the
-//! reference is farther from zero than 1e-12 of its largest term: everywhere but at the
-//! rest state, where an asymmetric damper's or a table's switch at `c' = 0` is exactly
-//! zero (the test asserts that no other state comes that near).
+//! double precision (measured on this corpus: 1.5e-15; on three corpora of 220 models:
+//! up to 3.5e-13), and for single precision 1e-5 times the condition number of `K` in a
+//! model with static loads ([`Case::tol_f32`]: the parameters, the states and
+//! `Model::new`'s eliminations are all rounded to `f32`, and the static loads carry the
+//! conditioning of `K`; measured: at most a tenth of that). A switching function's sign
+//! must be the reference's wherever the reference is farther from zero than 1e-12 of its
+//! largest term: everywhere but at the rest state, where an asymmetric damper's or a
+//! table's switch at `c' = 0` is exactly zero (the test asserts that no other state
+//! comes that near).
 //!
 //! Adding an evaluator is one line: the emitted switching functions are one more field in
 //! [`HARNESS`] (`"sw"`), read wherever present; nonlinear FMUs are one filter,
@@ -51,8 +53,9 @@ use crate::random_models::nonlinear_model_text;
 
 /// Tolerance of a double-precision evaluator, relative to the largest term of each row.
 const TOL: f64 = 1e-12;
-/// Tolerance of a single-precision evaluator (the emitted `f32` module).
-const TOL_F32: f64 = 1e-4;
+/// Tolerance of a single-precision evaluator (the emitted `f32` module), times the
+/// condition number of `K` in a model with static loads ([`Case::tol_f32`]).
+const TOL_F32: f64 = 1e-5;
 
 /// The regimes of a law: a tyre in contact (0) or in the air (1), a stop open (0) or
 /// engaged (1), an asymmetric damper rebounding (0) or compressing (1), a table of `n`
@@ -128,6 +131,10 @@ struct Case {
     states: Vec<(Vec<f64>, Vec<f64>)>,
     /// Per state, a jump of the road heights (m, one per road) for `road_edge`.
     edges: Vec<Vec<f64>>,
+    /// The tolerance of single precision: [`TOL_F32`], times the condition number of `K`
+    /// when the model has static loads (`Model::new` solves `K q0 = g * gravity` in
+    /// `f32`, and a lift-off tyre's or a `load` output's static load carries its error).
+    tol_f32: f64,
 }
 
 impl Case {
@@ -135,6 +142,15 @@ impl Case {
         let ev = codegen::evaluate_source(&text, "random.sprung", &[])
             .unwrap_or_else(|e| panic!("a valid random model was refused: {e}\n{text}"));
         let nonlinear = !ev.numeric.nl.is_empty();
+        let kappa = if ev.numeric.q_static.is_some() {
+            let e = ev.numeric.k.clone().symmetric_eigen().eigenvalues;
+            let (lo, hi) = e.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+                (lo.min(v.abs()), hi.max(v.abs()))
+            });
+            (hi / lo).max(1.0)
+        } else {
+            1.0
+        };
         let lti = analysis::lti::Lti::from_evaluated(&ev);
         let plant = Plant::from_evaluated(&ev, &lti).unwrap_or_else(|e| panic!("{e}\n{text}"));
         let plant_out = ev
@@ -151,6 +167,7 @@ impl Case {
             plant_out,
             states: Vec::new(),
             edges: Vec::new(),
+            tol_f32: TOL_F32 * kappa,
         }
     }
 
@@ -532,11 +549,12 @@ fn compare(case: &Case, s: usize, r: &Reference, e: &Eval, t: &mut Tally) {
             let d = (a - b).abs() / sc;
             assert!(
                 d <= e.tol,
-                "{what}[{i}]: {a} vs the reference's {b}: {d:e} of its largest term {sc} > {:e}\n{}",
+                "{what}[{i}]: {a} vs the reference's {b}: {d:e} of its largest term {sc} > {:e} (single precision: {:e})\n{}",
                 e.tol,
+                case.tol_f32,
                 ctx()
             );
-            t.worst[class] = t.worst[class].max(d);
+            t.worst[class] = t.worst[class].max(d / e.tol);
         }
     };
     check("derivative", &e.dx, &r.dx, &r.dx_scale);
@@ -883,7 +901,11 @@ fn emitted(cases: &[Case], dir: &std::path::Path) -> Vec<Vec<Vec<Eval>>> {
         }
         let s = v["state"].as_u64().unwrap() as usize;
         let who = v["who"].as_str().unwrap().to_string();
-        let tol = if who.contains("f32") { TOL_F32 } else { TOL };
+        let tol = if who.contains("f32") {
+            cases[k].tol_f32
+        } else {
+            TOL
+        };
         if who.contains("fmu") {
             fmu_lines += 1;
         }
@@ -934,7 +956,7 @@ fn random_nonlinear_models_agree_in_every_evaluator() {
     }
     let _ = std::fs::remove_dir_all(&dir);
     eprintln!(
-        "{} models, {states} states: worst {:e} (f64), {:e} (f32) of the largest term; {} switch signs, {} exactly zero at rest; {} road edges",
+        "{} models, {states} states: worst {:e} (f64), {:e} (f32) of the tolerance; {} switch signs, {} exactly zero at rest; {} road edges",
         cases.len(),
         t.worst[0],
         t.worst[1],
