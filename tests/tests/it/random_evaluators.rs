@@ -521,6 +521,9 @@ fn in_process(case: &Case, x: &[f64], u: &[f64]) -> Vec<Eval> {
 struct Tally {
     /// Worst relative difference per tolerance class (double, single).
     worst: [f64; 2],
+    /// Where each worst difference is: quantity, evaluator, model's first line of
+    /// elements, state.
+    worst_at: [String; 2],
     /// Switching functions compared, and those at rest too near zero to have a sign.
     signs: usize,
     near: usize,
@@ -554,7 +557,10 @@ fn compare(case: &Case, s: usize, r: &Reference, e: &Eval, t: &mut Tally) {
                 case.tol_f32,
                 ctx()
             );
-            t.worst[class] = t.worst[class].max(d / e.tol);
+            if d / e.tol > t.worst[class] {
+                t.worst[class] = d / e.tol;
+                t.worst_at[class] = format!("{what}[{i}] of {} at state {s}", e.who);
+            }
         }
     };
     check("derivative", &e.dx, &r.dx, &r.dx_scale);
@@ -964,6 +970,7 @@ fn random_nonlinear_models_agree_in_every_evaluator() {
         t.near,
         t.edges
     );
+    eprintln!("worst at: {:?}", t.worst_at);
     assert!(t.edges > 0, "no road edge compared");
     // Every law in every regime somewhere in the corpus.
     assert!(t.seen.iter().all(|b| *b), "{:?}", t.seen);
