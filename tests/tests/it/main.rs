@@ -17,6 +17,7 @@ mod inputs;
 mod language;
 mod messages;
 mod nonlinear;
+mod random_evaluators;
 mod random_models;
 mod report;
 mod writes;
