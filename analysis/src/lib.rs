@@ -12,7 +12,8 @@
 //!
 //! Its own modules sit on top: [`sweep`] over a model's parameters, the nonlinear runs of
 //! a model read from its file ([`nonlinear::simulate_road`] at its placement; the plant by
-//! [`PlantFromEvaluated`]), plots ([`plot`]) and the thesis study ([`report`]).
+//! [`PlantFromEvaluated`]), plots ([`plot`]). The reports (the thesis study, the study of
+//! any model) are the crate above, `sprung-report`.
 //!
 //! A road, a simulation over it and the step metrics of the quarter car:
 //!
@@ -44,7 +45,6 @@ pub mod figures;
 pub mod nonlinear;
 pub mod plot;
 pub mod present;
-pub mod report;
 pub mod sweep;
 
 pub use bridge::{

@@ -41,12 +41,12 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             }
         }
     };
-    let mut o = analysis::report::ReportOptions::new(models, a.out.clone());
+    let mut o = sprung_report::ReportOptions::new(models, a.out.clone());
     o.dt = a.dt;
     o.seed = a.seed;
     o.force = a.force;
     let t0 = std::time::Instant::now();
-    let s = analysis::report::run(&o).map_err(|e| Failure::input(e.to_string()))?;
+    let s = sprung_report::run(&o).map_err(|e| Failure::input(e.to_string()))?;
     ctx.warn(&format!(
         "wrote {} files to {} in {:.2} s",
         s.files.len(),

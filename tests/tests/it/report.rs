@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use analysis::report::{run, ReportOptions};
+use sprung_report::{run, ReportOptions};
 
 use crate::common::{root, scratch};
 

@@ -2,7 +2,7 @@
 //! in the run, and its verdict follows from which of them hold by one rule
 //! ([`ClaimSpec::decide`]), never written in advance.
 
-use super::{Claim, Verdict};
+use crate::{Claim, Verdict};
 
 /// A predicate over computed figures.
 #[derive(Clone, Debug, PartialEq)]

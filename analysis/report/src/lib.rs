@@ -21,7 +21,7 @@
 //! compute, read back by parameter and figure). The claims are data
 //! (`claims::ClaimSpec`): predicates over computed figures (`claims::Check`), and one
 //! rule turns the predicates that hold into the verdict, never written in advance. Modes
-//! are named by what moves ([`crate::labels::mode_name`]).
+//! are named by what moves ([`analysis::labels::mode_name`]).
 //!
 //! Writing the folder (the install protocol). Every file goes through the one write
 //! path, [`sprung_write`]; the folder is written by one run at a time:
@@ -64,21 +64,17 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::lti::Lti;
-use crate::plot::{self, Chart};
-use crate::road::{self, Tracks};
-use crate::sim::{self, Grid, Method, Response, RoadRun};
-use crate::stepinfo::{self, Metric, StepInfo, StepOptions};
-use crate::sweep::{self, SweepSpec, Vary};
+use analysis::lti::Lti;
+use analysis::plot::{self, Chart};
+use analysis::road::{self, Tracks};
+use analysis::sim::{self, Grid, Method, Response, RoadRun};
+use analysis::stepinfo::{self, Metric, StepInfo, StepOptions};
+use analysis::sweep::{self, SweepSpec, Vary};
 
-mod beyond;
-mod bicycle;
-mod claims;
-mod full;
-mod half;
-mod quarter;
-mod study;
-use claims::{Check, ClaimSpec};
+mod install;
+mod thesis;
+use install::TITLE;
+pub use install::{JOURNAL, LOCK, MARKER};
 
 /// Options of the study.
 #[derive(Clone, Debug, PartialEq)]
@@ -157,7 +153,7 @@ pub enum ReportError {
         file: String,
         /// The cause.
         #[source]
-        source: crate::modes::ModesError,
+        source: analysis::modes::ModesError,
     },
     /// No mode moves the coordinate the study asks about.
     #[error("{file}: no mode moves `{coord}` (every mode is a rigid-body one)")]
@@ -169,22 +165,22 @@ pub enum ReportError {
     },
     /// An analysis of the study failed.
     #[error(transparent)]
-    Lti(#[from] crate::lti::LtiError),
+    Lti(#[from] analysis::lti::LtiError),
     /// Step metrics failed.
     #[error(transparent)]
-    Step(#[from] crate::stepinfo::StepError),
+    Step(#[from] analysis::stepinfo::StepError),
     /// A simulation failed.
     #[error(transparent)]
-    Sim(#[from] crate::sim::SimError),
+    Sim(#[from] analysis::sim::SimError),
     /// A sweep failed.
     #[error(transparent)]
-    Sweep(#[from] crate::sweep::SweepError),
+    Sweep(#[from] analysis::sweep::SweepError),
     /// A road spec failed.
     #[error(transparent)]
-    Road(#[from] crate::road::RoadError),
+    Road(#[from] analysis::road::RoadError),
     /// A nonlinear simulation failed.
     #[error(transparent)]
-    Nonlinear(#[from] crate::nonlinear::NlError),
+    Nonlinear(#[from] analysis::nonlinear::NlError),
     /// A figure or a file could not be written.
     #[error(transparent)]
     Plot(#[from] plot::PlotError),
@@ -287,6 +283,27 @@ pub struct ReportSummary {
     pub claims: Vec<Claim>,
 }
 
+/// Runs the thesis study and writes the folder `o.out`, by the install protocol of the
+/// crate docs: the report is built in a staging folder inside the output folder, under
+/// the folder's lock, and moved into place through a journal, so that a failing run (a
+/// bad model, an I/O error) leaves the folder as it was and a killed one leaves the
+/// previous report whole or an install the next run finishes. Only files listed in the
+/// previous [`MARKER`] are ever deleted or overwritten.
+///
+/// # Errors
+/// A time step out of range, a missing or invalid model, an I/O error, an output path
+/// that is a file, a non-empty folder that is not a report (without `force`), a file in
+/// the way that the report did not write, a linked `figures/` or `tables/`, another run
+/// holding the folder ([`sprung_write::WriteError::Locked`]); the output folder is then
+/// left as it was.
+pub fn run(o: &ReportOptions) -> Result<ReportSummary, ReportError> {
+    if !(o.dt > 0.0 && o.dt <= 0.01) {
+        return Err(ReportError::Dt(o.dt));
+    }
+    let (files, claims) = install::install(&o.out, o.force, |w| thesis::build(w, o))?;
+    Ok(ReportSummary { files, claims })
+}
+
 /// 4 significant digits, plain.
 pub fn sig(v: f64) -> String {
     if !v.is_finite() {
@@ -312,7 +329,7 @@ pub fn sig(v: f64) -> String {
 /// A parameter value as a model file writes it (`500`, `0.75`, `21000`): up to 6
 /// significant digits, no trailing zeros.
 fn num(v: f64) -> String {
-    crate::stepinfo::fmt_g(v)
+    analysis::stepinfo::fmt_g(v)
 }
 
 fn opt(v: Option<f64>) -> String {
@@ -396,7 +413,7 @@ impl Study {
         let num = self.numeric(set)?;
         Ok((
             num.values.clone(),
-            crate::lti_from_parts(&self.model, &self.d, &num),
+            analysis::lti_from_parts(&self.model, &self.d, &num),
         ))
     }
 
@@ -439,18 +456,18 @@ impl Study {
 
     /// The static tyre load at the model's values, N: the static deflection under gravity
     /// solves `K q0 = g * gravity` (the model's own gravitational acceleration when it
-    /// declares `gravity = ...`, else standard gravity [`crate::comfort::G`]), and each
+    /// declares `gravity = ...`, else standard gravity [`analysis::comfort::G`]), and each
     /// tyre carries its stiffness times its static compression; the loads of all the
     /// model's tyres summed (the wheel load of a quarter car, which has one tyre).
     fn static_tyre_load(&self) -> R<f64> {
-        use crate::vehicle::{ElementKind, Var};
+        use analysis::vehicle::{ElementKind, Var};
         let num = self.numeric(&[])?;
         let g = self
             .d
             .g_accel
             .as_ref()
-            .map_or(crate::comfort::G, |g| g.eval(&num.values));
-        let car = crate::vehicle_from_parts(&self.model, &self.d, &num);
+            .map_or(analysis::comfort::G, |g| g.eval(&num.values));
+        let car = analysis::vehicle_from_parts(&self.model, &self.d, &num);
         let q0 = car
             .static_deflection(g)
             .ok_or_else(|| ReportError::Numeric {
@@ -480,7 +497,7 @@ impl Study {
     /// The distance from the front-most to the rear-most road input at the model's
     /// values (the wheelbase the road delays use), m.
     fn wheelbase(&self) -> f64 {
-        crate::placement(&self.model, &self.model.defaults())
+        analysis::placement(&self.model, &self.model.defaults())
             .delay
             .iter()
             .copied()
@@ -498,17 +515,19 @@ impl Study {
     }
 
     /// The damped modes at the overrides `set`, rigid-body ones left out.
-    fn modes(&self, set: &[(&str, f64)]) -> R<Vec<crate::modes::Mode>> {
+    fn modes(&self, set: &[(&str, f64)]) -> R<Vec<analysis::modes::Mode>> {
         let num = self.numeric(set)?;
-        let labels =
-            crate::labels::coord_labels(&crate::vehicle_from_parts(&self.model, &self.d, &num));
-        let modes =
-            crate::modes::modes_of(&num.m, &num.k, &num.a, &labels, false).map_err(|source| {
-                ReportError::Modes {
-                    file: self.model.file.clone(),
-                    source,
-                }
-            })?;
+        let labels = analysis::labels::coord_labels(&analysis::vehicle_from_parts(
+            &self.model,
+            &self.d,
+            &num,
+        ));
+        let modes = analysis::modes::modes_of(&num.m, &num.k, &num.a, &labels, false).map_err(
+            |source| ReportError::Modes {
+                file: self.model.file.clone(),
+                source,
+            },
+        )?;
         Ok(modes.into_iter().filter(|m| !m.rigid).collect())
     }
 
@@ -523,7 +542,7 @@ impl Study {
         self.modes(set)?
             .iter()
             .max_by(|a, b| {
-                let e = |m: &crate::modes::Mode| m.energy.get(c).copied().unwrap_or(0.0);
+                let e = |m: &analysis::modes::Mode| m.energy.get(c).copied().unwrap_or(0.0);
                 e(a).total_cmp(&e(b))
             })
             .map(|m| (m.frequency_hz, m.damping_ratio.unwrap_or(f64::NAN)))
@@ -534,15 +553,15 @@ impl Study {
     }
 
     /// The modes table at the model's values: each mode named by what moves
-    /// ([`crate::labels::mode_name`]), its frequency and damping ratio (MATLAB `damp`),
+    /// ([`analysis::labels::mode_name`]), its frequency and damping ratio (MATLAB `damp`),
     /// and the coordinates holding most of its kinetic energy.
     fn modes_table(&self) -> R<String> {
-        let car = crate::vehicle_from_parts(&self.model, &self.d, &self.numeric(&[])?);
+        let car = analysis::vehicle_from_parts(&self.model, &self.d, &self.numeric(&[])?);
         let rows: Vec<Vec<String>> = self
             .modes(&[])?
             .iter()
             .map(|m| {
-                let name = crate::labels::mode_name(&car, &m.energy, &m.shape, &m.phase_deg);
+                let name = analysis::labels::mode_name(&car, &m.energy, &m.shape, &m.phase_deg);
                 vec![
                     if m.real_pole {
                         format!("{name} (real pole, no oscillation)")
@@ -790,7 +809,7 @@ fn road_resp(
     let run = road_run(o, speed, duration, tracks);
     let oi = idx(lti, outs)?;
     Ok(sim::simulate_road(
-        &crate::placement(&st.model, values),
+        &analysis::placement(&st.model, values),
         lti,
         &r,
         &oi,
@@ -814,9 +833,9 @@ fn road_resp_heights(
     let r = road::parse(spec)?;
     let run = road_run(o, speed, duration, tracks);
     let oi = idx(lti, outs)?;
-    let place = crate::placement(&st.model, values);
+    let place = analysis::placement(&st.model, values);
     let resp = sim::simulate_road(&place, lti, &r, &oi, &run)?;
-    let h = sim::road_heights(&place, &crate::road_names(&st.model), &r, &run)?;
+    let h = sim::road_heights(&place, &analysis::road_names(&st.model), &r, &run)?;
     Ok((resp, h))
 }
 
@@ -1036,7 +1055,7 @@ fn metric_head(m: Metric, output_unit: &str) -> String {
 /// writes them, the metrics to 4 significant digits, the reason of a combination
 /// without metrics in a last column.
 fn sweep_table(res: &sweep::SweepResult) -> String {
-    let mut head = crate::present::param_heads(res);
+    let mut head = analysis::present::param_heads(res);
     head.extend(
         res.metrics
             .iter()
@@ -1094,413 +1113,6 @@ fn list(v: &[f64]) -> String {
     v.iter().map(|x| sig(*x)).collect::<Vec<_>>().join(", ")
 }
 
-/// The file that marks a folder as a report and lists, one a line, the files the report
-/// wrote there (relative paths; lines starting with `#` are comments). A rerun deletes
-/// the files of that list and no other.
-pub const MARKER: &str = ".sprung-report";
-
-/// The title of `index.md`.
-const TITLE: &str = "Vibration of vehicle suspension models: the thesis study on corrected models";
-
-/// The lock file inside the report folder ([`sprung_write::FolderLock`]): held by the run
-/// that writes the folder, deleted when it ends.
-pub const LOCK: &str = ".sprung-report.lock";
-
-/// The journal of an install under way (see the module docs): the staging folder, the
-/// files to move in (`write NAME`) and the previous report's files to delete
-/// (`delete NAME`), one a line.
-pub const JOURNAL: &str = ".sprung-report.journal";
-
-/// The start of a staging folder's name; 16 random letters and digits follow.
-const STAGE_PREFIX: &str = ".sprung-report-stage-";
-
-/// The report's subfolders.
-const SUBFOLDERS: [&str; 2] = ["figures", "tables"];
-
-/// What a previous report in the folder wrote.
-#[derive(Default)]
-struct Previous {
-    /// The files its marker lists.
-    files: Vec<String>,
-    /// A report written before reports had a marker (only `index.md` with the report's
-    /// title, `tables/`, `figures/`), whose report files this report may overwrite.
-    legacy: bool,
-}
-
-/// Whether an entry of the report folder is one of this code's own: the lock, the
-/// journal, a staging folder or a temporary file.
-fn own_entry(name: &std::ffi::OsStr) -> bool {
-    name == LOCK
-        || name == JOURNAL
-        || sprung_write::is_temp_name(name, STAGE_PREFIX)
-        || sprung_write::is_temp_name(name, sprung_write::TEMP_PREFIX)
-}
-
-/// Whether a folder without a marker is a report of an earlier version: nothing but
-/// `index.md` (starting with the report's title), `tables/` and `figures/` (and this
-/// code's own entries).
-fn legacy_report(out: &Path) -> bool {
-    let Ok(entries) = std::fs::read_dir(out) else {
-        return false;
-    };
-    let mut has_index = false;
-    for e in entries {
-        let Ok(e) = e else { return false };
-        if own_entry(&e.file_name()) {
-            continue;
-        }
-        match e.file_name().to_str() {
-            Some("index.md") => has_index = true,
-            Some("tables" | "figures") if e.path().is_dir() => {}
-            _ => return false,
-        }
-    }
-    has_index
-        && std::fs::read_to_string(out.join("index.md"))
-            .is_ok_and(|t| t.starts_with(&format!("# {TITLE}\n")))
-}
-
-/// Whether a path read from a marker is one a report writes (`index.md`,
-/// `tables/NAME.md`, `figures/NAME.svg`): anything else in a marker is ignored, never
-/// deleted.
-fn report_path(p: &str) -> bool {
-    let plain = |name: &str| {
-        !name.is_empty()
-            && !name.starts_with('.')
-            && name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
-    };
-    if p == "index.md" {
-        return true;
-    }
-    match p.split_once('/') {
-        Some(("tables", n)) => plain(n) && n.ends_with(".md"),
-        Some(("figures", n)) => plain(n) && n.ends_with(".svg"),
-        _ => false,
-    }
-}
-
-fn marker_text(files: &[String]) -> String {
-    let mut s = String::from(
-        "# sprung report: the files below were written by `sprung report`; a rerun deletes\n\
-         # these and no other file of this folder.\n",
-    );
-    for f in files {
-        s.push_str(f);
-        s.push('\n');
-    }
-    s
-}
-
-/// Refuses a subfolder `figures/` or `tables/` that is a link or not a folder.
-fn check_subfolders(out: &Path) -> R<()> {
-    for sub in SUBFOLDERS {
-        let path = out.join(sub);
-        match std::fs::symlink_metadata(&path) {
-            Ok(m) if m.file_type().is_symlink() => {
-                return Err(ReportError::Subfolder {
-                    path,
-                    what: "a symbolic link",
-                })
-            }
-            Ok(m) if !m.is_dir() => {
-                return Err(ReportError::Subfolder {
-                    path,
-                    what: "not a folder",
-                })
-            }
-            Ok(_) => {}
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => return Err(io(&path, "read")(e)),
-        }
-    }
-    Ok(())
-}
-
-/// Looks at the output path, read-only: refuses a file, a non-empty folder that is not a
-/// previous report unless `force`, and a linked subfolder. Nothing there: no previous
-/// report.
-fn inspect(out: &Path, force: bool) -> R<Previous> {
-    match std::fs::symlink_metadata(out) {
-        Ok(_) => {}
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Previous::default()),
-        Err(e) => return Err(io(out, "read")(e)),
-    }
-    // A link to a folder is that folder (the user named it); a dangling link is in the
-    // way like a file.
-    let meta = std::fs::metadata(out).map_err(io(out, "read"))?;
-    if !meta.is_dir() {
-        return Err(ReportError::NotAFolder(out.to_path_buf()));
-    }
-    let marker = out.join(MARKER);
-    if marker.is_file() {
-        check_subfolders(out)?;
-        let text = std::fs::read_to_string(&marker).map_err(io(&marker, "read"))?;
-        let files = text
-            .lines()
-            .map(str::trim)
-            .filter(|l| !l.is_empty() && !l.starts_with('#'))
-            .map(str::to_string)
-            .collect();
-        return Ok(Previous {
-            files,
-            legacy: false,
-        });
-    }
-    if legacy_report(out) {
-        check_subfolders(out)?;
-        return Ok(Previous {
-            files: Vec::new(),
-            legacy: true,
-        });
-    }
-    let mut entries = std::fs::read_dir(out).map_err(io(out, "read"))?;
-    let other = entries.any(|e| e.map_or(true, |e| !own_entry(&e.file_name())));
-    if other && !force {
-        return Err(ReportError::NotAReport(out.to_path_buf()));
-    }
-    check_subfolders(out)?;
-    Ok(Previous::default())
-}
-
-/// An install: the staging folder (its name in the report folder), the files to move
-/// from it into the folder, and the previous report's files to delete.
-#[derive(Debug, PartialEq)]
-struct Journal {
-    stage: String,
-    write: Vec<String>,
-    delete: Vec<String>,
-}
-
-impl Journal {
-    fn text(&self) -> String {
-        let mut s = format!(
-            "# sprung report: an install under way; the next run into this folder finishes it\n\
-             stage {}\n",
-            self.stage
-        );
-        for f in &self.write {
-            let _ = writeln!(s, "write {f}");
-        }
-        for f in &self.delete {
-            let _ = writeln!(s, "delete {f}");
-        }
-        s
-    }
-
-    /// Reads a journal, accepting only what this code writes: a staging folder's name and
-    /// report paths.
-    fn read(path: &Path) -> R<Journal> {
-        let bad = |why: String| ReportError::Journal {
-            path: path.to_path_buf(),
-            why,
-        };
-        let m = std::fs::symlink_metadata(path).map_err(io(path, "read"))?;
-        if !m.is_file() {
-            return Err(bad("not a regular file".into()));
-        }
-        let text = std::fs::read_to_string(path).map_err(io(path, "read"))?;
-        let mut j = Journal {
-            stage: String::new(),
-            write: Vec::new(),
-            delete: Vec::new(),
-        };
-        for line in text
-            .lines()
-            .filter(|l| !l.starts_with('#') && !l.is_empty())
-        {
-            match line.split_once(' ') {
-                Some(("stage", n))
-                    if j.stage.is_empty()
-                        && sprung_write::is_temp_name(n.as_ref(), STAGE_PREFIX) =>
-                {
-                    j.stage = n.to_string();
-                }
-                Some(("write", f)) if report_path(f) => j.write.push(f.to_string()),
-                Some(("delete", f)) if report_path(f) => j.delete.push(f.to_string()),
-                _ => return Err(bad(format!("line `{line}`"))),
-            }
-        }
-        if j.stage.is_empty() {
-            return Err(bad("no staging folder".into()));
-        }
-        Ok(j)
-    }
-
-    /// Carries out the install (step 6 of the module docs); every step may be done again,
-    /// so a run killed in the middle is finished by the next.
-    fn apply(&self, out: &Path) -> R<()> {
-        check_subfolders(out)?;
-        let stage = out.join(&self.stage);
-        for sub in SUBFOLDERS {
-            match std::fs::create_dir(out.join(sub)) {
-                Ok(()) => {}
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
-                Err(e) => return Err(io(&out.join(sub), "create")(e)),
-            }
-        }
-        check_subfolders(out)?;
-        for f in &self.write {
-            let from = stage.join(f);
-            if std::fs::symlink_metadata(&from).is_ok_and(|m| m.is_file()) {
-                sprung_write::place(&from, &out.join(f), true)?;
-            }
-        }
-        for f in &self.delete {
-            let p = out.join(f);
-            if std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_file()) {
-                std::fs::remove_file(&p).map_err(io(&p, "delete"))?;
-            }
-        }
-        sprung_write::write(&out.join(MARKER), marker_text(&self.write).as_bytes(), true)?;
-        if std::fs::symlink_metadata(&stage).is_ok_and(|m| m.is_dir()) {
-            std::fs::remove_dir_all(&stage).map_err(io(&stage, "delete"))?;
-        }
-        let journal = out.join(JOURNAL);
-        std::fs::remove_file(&journal).map_err(io(&journal, "delete"))?;
-        sprung_write::sync_folder(out);
-        Ok(())
-    }
-}
-
-/// Under the lock, before anything else: finishes the install of a killed run (its
-/// journal), then deletes the leftovers of killed runs (this code's staging folders and
-/// temporary files, by their names' pattern, in the folder itself).
-fn recover(out: &Path) -> R<()> {
-    let journal = out.join(JOURNAL);
-    if std::fs::symlink_metadata(&journal).is_ok() {
-        Journal::read(&journal)?.apply(out)?;
-    }
-    for e in std::fs::read_dir(out).map_err(io(out, "read"))? {
-        let e = e.map_err(io(out, "read"))?;
-        let (name, path) = (e.file_name(), e.path());
-        let Ok(t) = e.file_type() else { continue };
-        if t.is_dir() && sprung_write::is_temp_name(&name, STAGE_PREFIX) {
-            std::fs::remove_dir_all(&path).map_err(io(&path, "delete"))?;
-        } else if t.is_file() && sprung_write::is_temp_name(&name, sprung_write::TEMP_PREFIX) {
-            std::fs::remove_file(&path).map_err(io(&path, "delete"))?;
-        }
-    }
-    Ok(())
-}
-
-/// The install of the files built in `stage`: refuses a file in the way that the
-/// previous report did not write (or any report file of a `legacy` report), and a link
-/// or special file where a file goes; lists the previous report's files that this one
-/// does not write again for deletion.
-fn plan(out: &Path, stage: &Path, files: &[String], previous: &Previous) -> R<Journal> {
-    let ours = |f: &String| (previous.legacy || previous.files.contains(f)) && report_path(f);
-    let taken: Vec<&String> = files
-        .iter()
-        .filter(|f| !ours(f) && std::fs::symlink_metadata(out.join(f)).is_ok())
-        .collect();
-    if !taken.is_empty() {
-        let mut names: Vec<String> = taken.iter().take(5).map(|f| format!("`{f}`")).collect();
-        if taken.len() > 5 {
-            names.push(format!("and {} more", taken.len() - 5));
-        }
-        return Err(ReportError::Taken {
-            out: out.to_path_buf(),
-            names: names.join(", "),
-            one: taken.len() == 1,
-        });
-    }
-    for f in files {
-        sprung_write::check(&out.join(f), true)?;
-    }
-    let stage = stage
-        .file_name()
-        .and_then(|n| n.to_str())
-        .unwrap_or_default()
-        .to_string();
-    Ok(Journal {
-        stage,
-        write: files.to_vec(),
-        delete: previous
-            .files
-            .iter()
-            .filter(|f| report_path(f) && !files.contains(f))
-            .cloned()
-            .collect(),
-    })
-}
-
-/// Runs the study and writes the folder, by the install protocol of the module docs: the
-/// report is built in a staging folder inside the output folder, under the folder's lock,
-/// and moved into place through a journal, so that a failing run (a bad model, an I/O
-/// error) leaves the folder as it was and a killed one leaves the previous report whole
-/// or an install the next run finishes. Only files listed in the previous [`MARKER`] are
-/// ever deleted or overwritten.
-///
-/// # Errors
-/// A missing or invalid model, an I/O error, an output path that is a file, a non-empty
-/// folder that is not a report (without `force`), a file in the way that the report did
-/// not write, a linked `figures/` or `tables/`, another run holding the folder
-/// ([`sprung_write::WriteError::Locked`]); the output folder is then left as it was.
-pub fn run(o: &ReportOptions) -> Result<ReportSummary, ReportError> {
-    if !(o.dt > 0.0 && o.dt <= 0.01) {
-        return Err(ReportError::Dt(o.dt));
-    }
-    let out = &o.out;
-    inspect(out, o.force)?;
-    let created = match std::fs::symlink_metadata(out) {
-        Ok(_) => false,
-        Err(_) => {
-            let parent = sprung_write::folder_of(out);
-            std::fs::create_dir_all(parent).map_err(io(parent, "create"))?;
-            match std::fs::create_dir(out) {
-                Ok(()) => true,
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => false,
-                Err(e) => return Err(io(out, "create")(e)),
-            }
-        }
-    };
-    let res = sprung_write::FolderLock::acquire(out, LOCK)
-        .map_err(ReportError::from)
-        .and_then(|lock| {
-            let res = locked(o);
-            lock.release();
-            res
-        });
-    if res.is_err() && created {
-        // Empty again (the staging folder and the lock are gone): the folder this run
-        // made, and nothing else, is removed.
-        let _ = std::fs::remove_dir(out);
-    }
-    res
-}
-
-/// [`run`] once the folder is locked.
-fn locked(o: &ReportOptions) -> R<ReportSummary> {
-    let out = &o.out;
-    recover(out)?;
-    let previous = inspect(out, o.force)?;
-    let stage = sprung_write::TempDir::new_in(out, STAGE_PREFIX)?;
-    for sub in SUBFOLDERS {
-        let p = stage.path().join(sub);
-        std::fs::create_dir(&p).map_err(io(&p, "create"))?;
-    }
-    let mut w = Writer {
-        dir: stage.path().to_path_buf(),
-        md: String::new(),
-        files: Vec::new(),
-    };
-    let claims = build(&mut w, o)?;
-    sprung_write::write(&stage.path().join("index.md"), w.md.as_bytes(), false)?;
-    w.files.insert(0, "index.md".into());
-    let journal = plan(out, stage.path(), &w.files, &previous)?;
-    // The commit point: from here the staging folder is the journal's, and the next run
-    // finishes the install if this one is killed.
-    sprung_write::write(&out.join(JOURNAL), journal.text().as_bytes(), false)?;
-    let _ = stage.keep();
-    journal.apply(out)?;
-    Ok(ReportSummary {
-        files: w.files,
-        claims,
-    })
-}
-
 const STEP: f64 = 0.1;
 /// The vehicle speed of the road runs unless a speed is given, m/s.
 const V_ROAD: f64 = 10.0;
@@ -1522,100 +1134,6 @@ fn irc_size() -> R<(f64, f64)> {
     })
 }
 
-fn build(w: &mut Writer, o: &ReportOptions) -> R<Vec<Claim>> {
-    let qcm = Study::load(&o.models, "qcm.sprung")?;
-    let qtd = Study::load(&o.models, "qcm-tyre-damping.sprung")?;
-    let bcm = Study::load(&o.models, "bcm.sprung")?;
-    let hcm = Study::load(&o.models, "hcm.sprung")?;
-    let fcm = Study::load(&o.models, "fcm.sprung")?;
-    let qnl = Study::load(&o.models, "qcm-nonlinear.sprung")?;
-    let fnl = Study::load(&o.models, "fcm-nonlinear.sprung")?;
-    let mut claims = Vec::new();
-    let (irc_h, irc_l) = irc_size()?;
-    w.h(1, TITLE);
-    w.p(&format!(
-        "Generated by `sprung report` from the model files in `{}`: every number and figure \
-         below is computed in this run from the exact Lagrange derivation of each model \
-         (never from the thesis's printed matrices, which have misprints). Conventions: \
-         ISO 8855 axes (z up), displacements from static equilibrium, road steps of {STEP} m \
-         at t = 0 from rest, metrics as MATLAB `stepinfo` defines them (rise 10-90 %, \
-         settling within 2 % of the final value, overshoot in % of the final value, peak = \
-         max |y|), simulations by the exact zero-order-hold discretisation at dt = {} s, \
-         vehicle speed {V_ROAD} m/s unless stated, the IRC:99 speed breaker (circular, {} m long, \
-         {} m high) at its design speed {IRC_KMH} km/h, ISO 8608 roads at the class mean PSD with \
-         seed {}. Rear wheels see the road of the front wheels delayed by wheelbase / speed. \
-         Every r.m.s. value is taken over the whole run, from rest at t = 0 to its end (the \
-         run is stated with each table: {T_RANDOM} s on the random roads, so their r.m.s. \
-         values include the start from rest). \
-         Peaks and r.m.s. values below {ROUNDING:e} (the rounding of exact zeros, e.g. roll on a \
-         symmetric road) are shown as 0. Numbers: parameter values (and the values swept) \
-         as a model file writes them, every computed figure to 4 significant digits, \
-         headers in words with the unit in parentheses.",
-        o.models.display(),
-        o.dt,
-        num(irc_l),
-        num(irc_h),
-        o.seed
-    ));
-    w.p(
-        "Every tyre is a point contact, in sections 1-4 as in the thesis and in section 6: \
-         the road is felt at one point under the wheel, not averaged over the contact \
-         patch, so obstacles not much longer than a contact patch (the cleats, the \
-         pothole) excite the wheel more sharply than they would excite a real tyre; the \
-         responses to them are upper bounds.",
-    );
-    w.p(
-        "Sections: [1 Quarter car](#1-quarter-car) · [2 Bicycle model](#2-bicycle-model) · \
-         [3 Roll half car](#3-roll-half-car) · [4 Full car](#4-full-car) · \
-         [5 The thesis's claims against the numbers](#5-the-thesiss-claims-against-the-numbers) · \
-         [6 Beyond the linear model](#6-beyond-the-linear-model)",
-    );
-    quarter::quarter(w, o, &qcm, &qtd, &fcm, &mut claims)?;
-    bicycle::bicycle(w, o, &bcm, &mut claims)?;
-    half::half(w, o, &hcm, &mut claims)?;
-    full::full(w, o, &fcm, &mut claims)?;
-    full::inputs_across(w, &fcm, &[&bcm, &hcm])?;
-    w.h(2, "5 The thesis's claims against the numbers");
-    w.p(
-        "The thesis's chapter 5 (results) is not available; the claims tested are its \
-         general statements in chapters 1-4 and the common qualitative rules of ride \
-         analysis that its study sets out to show. Each verdict is decided in this run by \
-         comparing the figures quoted.",
-    );
-    let rows: Vec<Vec<String>> = claims
-        .iter()
-        .enumerate()
-        .map(|(i, c)| {
-            vec![
-                format!("C{}", i + 1),
-                c.claim.clone(),
-                c.source.clone(),
-                c.evidence.clone(),
-                c.verdict.word().to_string(),
-            ]
-        })
-        .collect();
-    let t = md_table(
-        &["#", "claim", "source", "evidence (this run)", "verdict"],
-        &rows,
-    )
-    .replacen(
-        "|:---|---:|---:|---:|---:|",
-        "|:---|:---|:---|:---|:---|",
-        1,
-    );
-    w.table("claims", "Claims and verdicts", &t, true)?;
-    let n = |v: Verdict| claims.iter().filter(|c| c.verdict == v).count();
-    w.p(&format!(
-        "In all: {} confirmed, {} qualified, {} contradicted.",
-        n(Verdict::Confirmed),
-        n(Verdict::Qualified),
-        n(Verdict::Contradicted)
-    ));
-    beyond::beyond(w, o, &qnl, &fnl)?;
-    Ok(claims)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1631,13 +1149,13 @@ mod tests {
 
     #[test]
     fn static_tyre_load_is_the_models_equilibrium() {
-        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../models"));
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models"));
         // No gravity declared: standard gravity carries both masses.
         let q = Study::load(dir, "qcm.sprung").unwrap();
         let (ms, mu) = (q.param("ms").unwrap(), q.param("mu").unwrap());
         let load = q.static_tyre_load().unwrap();
         assert!(
-            (load - (ms + mu) * crate::comfort::G).abs() < 1e-9 * load,
+            (load - (ms + mu) * analysis::comfort::G).abs() < 1e-9 * load,
             "{load}"
         );
         // Its own `g`: the same load as the lift-off tyre's threshold.

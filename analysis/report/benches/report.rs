@@ -1,15 +1,15 @@
-//! The thesis report end to end: `analysis::report::run` on `models/` (load and derive
+//! The thesis report end to end: `sprung_report::run` on `models/` (load and derive
 //! five models, step metrics, sweeps, road responses, plots, the claims), written into a
 //! folder under the system temporary directory (removed at the end). Rayon uses its
 //! default pool (all cores), as `sprung report` does.
 //!
-//! Run with `cargo bench -p analysis --bench report` (see BENCHMARKS.md).
+//! Run with `cargo bench -p sprung-report --bench report` (see BENCHMARKS.md).
 
-use analysis::report::{run, ReportOptions};
 use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
+use sprung_report::{run, ReportOptions};
 
 fn bench(c: &mut Criterion) {
-    let models = format!("{}/../models", env!("CARGO_MANIFEST_DIR"));
+    let models = format!("{}/../../models", env!("CARGO_MANIFEST_DIR"));
     let out = std::env::temp_dir().join(format!("sprung-bench-report-{}", std::process::id()));
     let o = ReportOptions::new(&models, &out);
     let first = run(&o).expect("report");

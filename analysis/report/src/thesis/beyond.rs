@@ -2,7 +2,7 @@
 
 #[allow(clippy::wildcard_imports)]
 use super::*;
-use crate::PlantFromEvaluated;
+use analysis::PlantFromEvaluated;
 
 /// Which nonlinear elements a run keeps: the linearisation keeps none, each step adds
 /// one kind, the last keeps all.
@@ -41,23 +41,23 @@ impl Keep {
 
 /// The model with the nonlinear elements that `keep` keeps (the others at their
 /// linearisation, which the linear part holds already).
-fn plant(st: &Study, keep: Keep) -> R<(Vec<f64>, Lti, crate::nonlinear::Plant)> {
+fn plant(st: &Study, keep: Keep) -> R<(Vec<f64>, Lti, analysis::nonlinear::Plant)> {
     let mut num = st.numeric(&[])?;
     num.nl.retain(|e| keep.keeps(&e.law));
-    let lti = crate::lti_from_parts(&st.model, &st.d, &num);
+    let lti = analysis::lti_from_parts(&st.model, &st.d, &num);
     let ev = codegen::Evaluated {
         model: st.model.clone(),
         derivation: st.d.clone(),
         numeric: num,
     };
-    let p = crate::nonlinear::Plant::from_evaluated(&ev, &lti)?;
+    let p = analysis::nonlinear::Plant::from_evaluated(&ev, &lti)?;
     Ok((ev.numeric.values, lti, p))
 }
 
 /// The figures of one nonlinear run.
 struct NlRun {
     r: Response,
-    s: crate::nonlinear::Summary,
+    s: analysis::nonlinear::Summary,
 }
 
 impl NlRun {
@@ -121,14 +121,14 @@ fn nl_road(
     let r = road::parse(spec)?;
     let run = road_run(o, speed, duration, Tracks::Identical);
     let oi = idx(&lti, outs)?;
-    let res = crate::nonlinear::simulate_road(
+    let res = analysis::nonlinear::simulate_road(
         &st.model,
         &values,
         &p,
         &r,
         &oi,
         &run,
-        crate::nonlinear::NlMethod::default(),
+        analysis::nonlinear::NlMethod::default(),
     )?;
     Ok(NlRun {
         r: res.response,
@@ -185,7 +185,7 @@ pub(super) fn beyond(w: &mut Writer, o: &ReportOptions, q: &Study, f: &Study) ->
         q.quote("gap_reb")?,
         q.quote("k_rebstop")?,
         sig(f0),
-        crate::nonlinear::DEFAULT_RTOL,
+        analysis::nonlinear::DEFAULT_RTOL,
         o.dt
     ));
 
