@@ -154,6 +154,7 @@ fn ms(v: f64) -> String {
 }
 
 /// Section 6: the nonlinear quarter and full car against their linearisations.
+/// Section 6: the nonlinear quarter and full car against their linearisations, one function per subsection.
 pub(super) fn beyond(w: &mut Writer, o: &ReportOptions, q: &Study, f: &Study) -> R<()> {
     w.h(2, "6 Beyond the linear model");
     let nq = q.numeric(&[])?;
@@ -188,7 +189,13 @@ pub(super) fn beyond(w: &mut Writer, o: &ReportOptions, q: &Study, f: &Study) ->
         analysis::nonlinear::DEFAULT_RTOL,
         o.dt
     ));
+    quarter_steps(w, o, q)?;
+    full_roads(w, o, f)?;
+    Ok(())
+}
 
+/// 6.1 Quarter car: a step up and a drop.
+fn quarter_steps(w: &mut Writer, o: &ReportOptions, q: &Study) -> R<()> {
     // 6.1 The quarter car on a step up and a drop.
     w.h(3, "6.1 Quarter car: a step up and a drop");
     let outs = [
@@ -288,7 +295,11 @@ pub(super) fn beyond(w: &mut Writer, o: &ReportOptions, q: &Study, f: &Study) ->
             100.0 * (peak_nl - peak_lin) / peak_lin
         ));
     }
+    Ok(())
+}
 
+/// 6.2 Full car: a bump and a pothole at speed.
+fn full_roads(w: &mut Writer, o: &ReportOptions, f: &Study) -> R<()> {
     // 6.2 The full car over a bump and a pothole.
     w.h(3, "6.2 Full car: a bump and a pothole at speed");
     let corners = ["fl", "fr", "rl", "rr"];

@@ -3,7 +3,7 @@
 #[allow(clippy::wildcard_imports)]
 use super::*;
 
-#[allow(clippy::too_many_lines)]
+/// Section 2: the model and its modes, then one function per subsection.
 pub(super) fn bicycle(
     w: &mut Writer,
     o: &ReportOptions,
@@ -19,14 +19,23 @@ pub(super) fn bicycle(
         num(wb)
     ));
     w.p(&st.defaults_table());
-    let (values, l) = st.at(&[])?;
     w.table(
         "bcm_modes",
         "Bicycle model: modes",
         &st.modes_table()?,
         true,
     )?;
+    steps(w, o, st, claims)?;
+    roads(w, o, st)?;
+    speeds(w, o, st, claims)?;
+    sweeps(w, o, st)?;
+    Ok(())
+}
 
+/// 2.1 Symmetric and delayed steps, and the claim on the wheelbase delay.
+fn steps(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) -> R<()> {
+    let wb = st.wheelbase();
+    let (values, l) = st.at(&[])?;
     w.h(3, "2.1 Symmetric and delayed steps");
     let outs = ["x", "theta", "x1", "x2", "body_acc", "pitch_acc"];
     let sym = step_resp(&l, &["y1", "y2"], STEP, &outs, 3.0, o.dt)?;
@@ -98,7 +107,11 @@ pub(super) fn bicycle(
         }
         .decided(),
     );
+    Ok(())
+}
 
+/// 2.2 Pulses, sines and random roads.
+fn roads(w: &mut Writer, o: &ReportOptions, st: &Study) -> R<()> {
     w.h(3, "2.2 Pulses, sines and random roads");
     let cases = [
         RoadCase {
@@ -160,7 +173,12 @@ pub(super) fn bicycle(
         "Bicycle model: heave and pitch over the road inputs",
         &charts,
     )?;
+    Ok(())
+}
 
+/// 2.3 A bump at several speeds, and the claim on speed.
+fn speeds(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) -> R<()> {
+    let wb = st.wheelbase();
     w.h(3, "2.3 A bump at several speeds");
     let cases = bump_speeds(wb)?;
     let cols = [
@@ -214,7 +232,11 @@ pub(super) fn bicycle(
         }
         .decided(),
     );
+    Ok(())
+}
 
+/// 2.4 Step metrics over masses and front/rear suspension.
+fn sweeps(w: &mut Writer, o: &ReportOptions, st: &Study) -> R<()> {
     w.h(3, "2.4 Step metrics over masses and front/rear suspension");
     let step_spec = |vary: Vec<Vary>, out: &str| SweepSpec {
         linearised: false,

@@ -118,7 +118,7 @@ pub(super) fn inputs_across(w: &mut Writer, fcm: &Study, parts: &[&Study]) -> R<
     Ok(())
 }
 
-#[allow(clippy::too_many_lines)]
+/// Section 4 (4.1-4.3): the model and its modes, then one function per subsection.
 pub(super) fn full(
     w: &mut Writer,
     o: &ReportOptions,
@@ -126,19 +126,25 @@ pub(super) fn full(
     claims: &mut Vec<Claim>,
 ) -> R<()> {
     w.h(2, "4 Full car");
-    let wb = st.wheelbase();
     w.p(
         "Model `fcm` (thesis section 3.3, front anti-roll bar with the better model): body \
          heave `x`, roll `phi`, pitch `theta`; wheels `x1` front-left, `x2` front-right, \
          `x3` rear-left, `x4` rear-right on roads `y1..y4`. Parameters:",
     );
     w.p(&st.defaults_table());
-    let (_, l) = st.at(&[])?;
     w.table("fcm_modes", "Full car: modes", &st.modes_table()?, true)?;
+    let left_roll = steps(w, o, st)?;
+    roads(w, o, st)?;
+    speeds(w, o, st, left_roll, claims)
+}
+
+/// 4.1 Symmetric and one-sided steps; returns the peak roll after the step under the
+/// left side, rad.
+fn steps(w: &mut Writer, o: &ReportOptions, st: &Study) -> R<f64> {
+    let (_, l) = st.at(&[])?;
     let body = ["x", "phi", "theta"];
     let wheels = WHEELS;
     let all: Vec<&str> = body.iter().chain(&wheels).copied().collect();
-
     w.h(3, "4.1 Symmetric and one-sided steps");
     let sym = step_resp(&l, &["y1", "y2", "y3", "y4"], STEP, &all, 3.0, o.dt)?;
     let left = step_resp(&l, &["y1", "y3"], STEP, &all, 3.0, o.dt)?;
@@ -172,7 +178,12 @@ pub(super) fn full(
         &t,
         true,
     )?;
+    Ok(peak(&left, "phi"))
+}
 
+/// 4.2 Pulses, bumps and random roads.
+fn roads(w: &mut Writer, o: &ReportOptions, st: &Study) -> R<()> {
+    let body = ["x", "phi", "theta"];
     w.h(3, "4.2 Pulses, bumps and random roads");
     let cases = [
         RoadCase {
@@ -240,7 +251,20 @@ pub(super) fn full(
         "Full car: heave, roll and pitch over the road inputs",
         &charts,
     )?;
+    Ok(())
+}
 
+/// 4.3 A single bump at several speeds, and the claim that a symmetric input does not
+/// roll (against the peak roll `left_roll` of the step under the left side).
+fn speeds(
+    w: &mut Writer,
+    o: &ReportOptions,
+    st: &Study,
+    left_roll: f64,
+    claims: &mut Vec<Claim>,
+) -> R<()> {
+    let wb = st.wheelbase();
+    let (_, l) = st.at(&[])?;
     w.h(3, "4.3 A single bump at several speeds");
     let cases = bump_speeds(wb)?;
     let cols = [
@@ -281,9 +305,9 @@ pub(super) fn full(
             "step under all four wheels: peak heave {} m, peak roll {} rad; under the left side: peak roll {} rad",
             sig(s_heave.peak),
             sig(s_roll.peak),
-            sig(peak(&left, "phi"))
+            sig(left_roll)
         ),
-        required: vec![Check::less(s_roll.peak, 1e-9), Check::less(1e-3, peak(&left, "phi"))],
+        required: vec![Check::less(s_roll.peak, 1e-9), Check::less(1e-3, left_roll)],
         supporting: vec![],
         if_none: Verdict::Contradicted,
     }

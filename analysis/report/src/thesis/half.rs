@@ -21,7 +21,7 @@ const FINAL_ROLL: Measure = Measure::Step("phi", Metric::SteadyState);
 /// The r.m.s. roll on class C with independent tracks, rad.
 const RMS_ROLL: Measure = Measure::Rms(&CLASS_C_INDEPENDENT, "phi");
 
-#[allow(clippy::too_many_lines)]
+/// Section 3: the model and its modes, then one function per subsection.
 pub(super) fn half(
     w: &mut Writer,
     o: &ReportOptions,
@@ -35,13 +35,20 @@ pub(super) fn half(
          `y1`, right wheel `x2` on `y2`. Parameters:",
     );
     w.p(&st.defaults_table());
-    let (_, l) = st.at(&[])?;
     w.table(
         "hcm_modes",
         "Roll half car: modes",
         &st.modes_table()?,
         true,
     )?;
+    steps(w, o, st)?;
+    let bar = anti_roll_bar(w, o, st)?;
+    tracks(w, o, st, &bar, claims)
+}
+
+/// 3.1 Symmetric and one-sided steps.
+fn steps(w: &mut Writer, o: &ReportOptions, st: &Study) -> R<()> {
+    let (_, l) = st.at(&[])?;
     w.h(3, "3.1 Symmetric and one-sided steps");
     let outs = ["x", "phi", "x1", "x2", "body_acc", "roll_acc"];
     let sym = step_resp(&l, &["y1", "y2"], STEP, &outs, 3.0, o.dt)?;
@@ -77,6 +84,11 @@ pub(super) fn half(
         &t,
         true,
     )?;
+    Ok(())
+}
+
+/// 3.2 Anti-roll bar; returns its study, which a claim of 3.3 reads.
+fn anti_roll_bar(w: &mut Writer, o: &ReportOptions, st: &Study) -> R<study::OneAtATimeRun> {
     w.h(3, "3.2 Anti-roll bar");
     let bar = OneAtATime {
         params: vec![("kR", &BAR_FACTORS)],
@@ -103,6 +115,18 @@ pub(super) fn half(
             true,
         )?;
     }
+    Ok(bar)
+}
+
+/// 3.3 Random road: identical, independent and coherent tracks, and the claims on tracks
+/// and on the anti-roll bar (its study `bar`, from 3.2).
+fn tracks(
+    w: &mut Writer,
+    o: &ReportOptions,
+    st: &Study,
+    bar: &study::OneAtATimeRun,
+    claims: &mut Vec<Claim>,
+) -> R<()> {
     w.h(
         3,
         "3.3 Random road: identical, independent and coherent tracks",

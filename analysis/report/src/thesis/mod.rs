@@ -14,6 +14,7 @@ mod quarter;
 mod study;
 use claims::{Check, ClaimSpec};
 
+/// The thesis study into `w`: sections 1-6; returns the claims and their verdicts.
 pub(crate) fn build(w: &mut Writer, o: &ReportOptions) -> R<Vec<Claim>> {
     let qcm = Study::load(&o.models, "qcm.sprung")?;
     let qtd = Study::load(&o.models, "qcm-tyre-damping.sprung")?;
@@ -67,6 +68,13 @@ pub(crate) fn build(w: &mut Writer, o: &ReportOptions) -> R<Vec<Claim>> {
     half::half(w, o, &hcm, &mut claims)?;
     full::full(w, o, &fcm, &mut claims)?;
     full::inputs_across(w, &fcm, &[&bcm, &hcm])?;
+    verdicts(w, &claims)?;
+    beyond::beyond(w, o, &qnl, &fnl)?;
+    Ok(claims)
+}
+
+/// Section 5: the claims collected by sections 1-4 and their verdicts.
+fn verdicts(w: &mut Writer, claims: &[Claim]) -> R<()> {
     w.h(2, "5 The thesis's claims against the numbers");
     w.p(
         "The thesis's chapter 5 (results) is not available; the claims tested are its \
@@ -104,6 +112,5 @@ pub(crate) fn build(w: &mut Writer, o: &ReportOptions) -> R<Vec<Claim>> {
         n(Verdict::Qualified),
         n(Verdict::Contradicted)
     ));
-    beyond::beyond(w, o, &qnl, &fnl)?;
-    Ok(claims)
+    Ok(())
 }

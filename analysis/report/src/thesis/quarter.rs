@@ -69,7 +69,7 @@ const RMS_ACC: Measure = Measure::Rms(&CLASS_C, "body_acc");
 /// The r.m.s. dynamic tyre force on class C, N.
 const RMS_TYRE_FORCE: Measure = Measure::Rms(&CLASS_C, "tyre_force");
 
-#[allow(clippy::too_many_lines)]
+/// Section 1: the model and its modes, then one function per subsection.
 pub(super) fn quarter(
     w: &mut Writer,
     o: &ReportOptions,
@@ -78,6 +78,15 @@ pub(super) fn quarter(
     fcm: &Study,
     claims: &mut Vec<Claim>,
 ) -> R<()> {
+    model(w, st, fcm)?;
+    let static_load = step(w, o, st)?;
+    masses(w, o, st, static_load, claims)?;
+    one_at_a_time(w, o, st, claims)?;
+    roads(w, o, st, qtd, static_load, claims)
+}
+
+/// The model, its parameters, how its body compares with the full car's, its modes.
+fn model(w: &mut Writer, st: &Study, fcm: &Study) -> R<()> {
     w.h(2, "1 Quarter car");
     w.p(
         "Model `qcm` (thesis section 3.1): sprung mass `ms` on the suspension spring `ks` and \
@@ -103,7 +112,6 @@ pub(super) fn quarter(
             }
         ));
     }
-    let (_, l) = st.at(&[])?;
     let t = st.modes_table()?;
     w.table(
         "qcm_modes",
@@ -112,7 +120,12 @@ pub(super) fn quarter(
         true,
     )?;
 
-    // 1.1 Step response.
+    Ok(())
+}
+
+/// 1.1 Step response; returns the static tyre load, N.
+fn step(w: &mut Writer, o: &ReportOptions, st: &Study) -> R<f64> {
+    let (_, l) = st.at(&[])?;
     w.h(3, "1.1 Step response");
     let r = step_resp(&l, &["y"], STEP, &STEP_OUTPUTS, 3.0, o.dt)?;
     w.figure(
@@ -134,7 +147,6 @@ pub(super) fn quarter(
         true,
     )?;
     // The tyre's load at the static equilibrium under gravity.
-    let (ms0, mu0) = (st.param("ms")?, st.param("mu")?);
     let static_load = st.static_tyre_load()?;
     let tf_peak = info(&l, &["y"], STEP, "tyre_force")?.peak;
     // Lift-off depends on the minimum of the contact force, not on its peak: on a step
@@ -168,7 +180,18 @@ pub(super) fn quarter(
         verdict(down_min, "drop (the same response, negated)"),
     ));
 
-    // 1.2 ms x mu sweep: declared, computed, then written and read by the claims.
+    Ok(static_load)
+}
+
+/// 1.2 Step metrics over sprung and unsprung mass, and the claims on masses.
+fn masses(
+    w: &mut Writer,
+    o: &ReportOptions,
+    st: &Study,
+    static_load: f64,
+    claims: &mut Vec<Claim>,
+) -> R<()> {
+    let (ms0, mu0) = (st.param("ms")?, st.param("mu")?);
     w.h(3, "1.2 Step metrics over sprung and unsprung mass");
     let xs_metrics = vec![
         Metric::RiseTime,
@@ -349,7 +372,11 @@ pub(super) fn quarter(
     .decided(),
     );
 
-    // 1.3 One at a time: declared, computed, then written and read by the claims.
+    Ok(())
+}
+
+/// 1.3 Suspension stiffness, damping and tyre stiffness one at a time, and their claims.
+fn one_at_a_time(w: &mut Writer, o: &ReportOptions, st: &Study, claims: &mut Vec<Claim>) -> R<()> {
     w.h(
         3,
         "1.3 Suspension stiffness, damping and tyre stiffness, one at a time",
@@ -472,7 +499,18 @@ pub(super) fn quarter(
     .decided(),
     );
 
-    // 1.4 Road inputs.
+    Ok(())
+}
+
+/// 1.4 Road inputs, and the claims on classes, bump lengths and tyre damping.
+fn roads(
+    w: &mut Writer,
+    o: &ReportOptions,
+    st: &Study,
+    qtd: &Study,
+    static_load: f64,
+    claims: &mut Vec<Claim>,
+) -> R<()> {
     w.h(
         3,
         "1.4 Road inputs: pulse, sine, random road, single and double bump",
