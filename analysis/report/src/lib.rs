@@ -71,8 +71,10 @@ use analysis::sim::{self, Grid, Method, Response, RoadRun};
 use analysis::stepinfo::{self, Metric, StepInfo, StepOptions};
 use analysis::sweep::{self, SweepSpec, Vary};
 
+mod any;
 mod install;
 mod thesis;
+pub use any::{run_models, ModelsOptions, ACTUATOR_STEP, DEFAULT_SPEED, SENSITIVITY};
 use install::TITLE;
 pub use install::{JOURNAL, LOCK, MARKER};
 
@@ -116,6 +118,20 @@ pub enum ReportError {
     /// A model file or its parameter values are bad (rendered with their places).
     #[error("{}", .0.render())]
     Model(model_dsl::Diagnostics),
+    /// A vehicle speed that is not positive.
+    #[error("speed {v0}: expected a positive speed (m/s)", v0 = exact::fmt::num(*.0))]
+    Speed(f64),
+    /// A study of models with no model.
+    #[error("no model given; expected one or more model files")]
+    NoModels,
+    /// An analysis of a model refused it (a frequency response, comfort).
+    #[error("{file}: error: {message}")]
+    Analysis {
+        /// The model file.
+        file: String,
+        /// The cause.
+        message: String,
+    },
     /// A model's derivation failed.
     #[error(transparent)]
     Derive(#[from] codegen::Error),
@@ -372,6 +388,15 @@ impl Writer {
         Ok(())
     }
 
+    /// A figure drawn elsewhere as SVG text (a Bode plot, a PSD), written and linked.
+    fn svg(&mut self, name: &str, caption: &str, svg: &str) -> R<()> {
+        let rel = format!("figures/{name}.svg");
+        sprung_write::write(&self.dir.join(&rel), svg.as_bytes(), false)?;
+        let _ = writeln!(self.md, "![{caption}]({rel})\n\n*{caption}*\n");
+        self.files.push(rel);
+        Ok(())
+    }
+
     fn table(&mut self, name: &str, caption: &str, table: &str, inline: bool) -> R<()> {
         let rel = format!("tables/{name}.md");
         let text = format!("{caption}\n\n{table}");
@@ -394,8 +419,12 @@ struct Study {
 
 impl Study {
     fn load(dir: &Path, file: &str) -> R<Study> {
-        let path = dir.join(file);
-        let model = model_dsl::load(&path).map_err(ReportError::Model)?;
+        Study::load_path(&dir.join(file))
+    }
+
+    /// A model file, loaded and derived.
+    fn load_path(path: &Path) -> R<Study> {
+        let model = model_dsl::load(path).map_err(ReportError::Model)?;
         let d = codegen::derive(&model)?;
         Ok(Study { model, d })
     }
