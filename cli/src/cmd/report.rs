@@ -27,7 +27,7 @@ pub struct Args {
     #[arg(long)]
     pub models: Option<PathBuf>,
     /// Vehicle speed of the random and nonlinear road runs of a study of MODELs, m/s
-    /// (the thesis study states its own speeds).
+    /// (default 20, as `comfort`; the thesis study states its own speeds).
     #[arg(long, requires = "files", value_name = "M/S")]
     pub speed: Option<f64>,
     /// Time step of the simulations, s.
@@ -77,6 +77,11 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
 fn run_models(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let mut o = sprung_report::ModelsOptions::new(a.files.clone(), a.out.clone());
     if let Some(v) = a.speed {
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(Failure::usage(format!(
+                "--speed {v}: expected a positive speed (m/s)"
+            )));
+        }
         o.speed = v;
     }
     o.dt = a.dt;

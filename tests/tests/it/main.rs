@@ -16,4 +16,5 @@ mod messages;
 mod nonlinear;
 mod random_models;
 mod report;
+mod report_models;
 mod writes;
