@@ -444,7 +444,7 @@ mod tests {
     use super::*;
 
     fn qcm() -> Study {
-        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../models"));
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models"));
         Study::load(dir, "qcm.sprung").unwrap()
     }
 
