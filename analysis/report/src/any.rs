@@ -2,7 +2,7 @@
 //!
 //! [`run_models`] loads the model files a user gives, derives each once and writes one
 //! section per model into the folder, through the same install protocol as the thesis
-//! study ([`crate::install`]): named modes, the frequency responses from every input to
+//! study (module `install`): named modes, the frequency responses from every input to
 //! every output, step responses with their metrics, ISO 8608 classes B-D at a stated
 //! speed with ISO 2631 comfort, the nonlinear road cases when the model has nonlinear
 //! elements, and a sensitivity table (each base parameter at -10 % and +10 %). Every

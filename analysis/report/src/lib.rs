@@ -1,19 +1,34 @@
-//! The thesis study, reproduced on the corrected models: `sprung report`.
+//! # sprung-report: the reports of `sprung report`, written into a folder
 //!
-//! [`run`] loads `qcm`, `qcm-tyre-damping`, `bcm`, `hcm` and `fcm` from a models folder,
-//! derives each once, and writes into a folder:
-//! - `index.md`: the study, section by section (quarter car, bicycle, roll half car,
-//!   full car and the other models' inputs against it), with every table inline and
-//!   every figure linked, a section that states the qualitative claims tested and what
-//!   the numbers say about each, and the nonlinear models against their linearisations;
-//! - `tables/*.md`: the tables (and the long sweep tables only linked from `index.md`);
-//! - `figures/*.svg`: step responses, road responses, overlays of sweeps;
+//! Two studies, one install protocol (module `install`, below):
+//! - [`run`], the thesis study on the corrected models (`sprung report`): it loads
+//!   `qcm`, `qcm-tyre-damping`, `bcm`, `hcm`, `fcm` and the two nonlinear models from a
+//!   models folder, derives each once, and writes the study (module `thesis`);
+//! - [`run_models`], the study of any model (`sprung report MODEL...`): one section per
+//!   model file with its named modes, frequency responses from every input to every
+//!   output, step responses and their metrics, ISO 8608 classes B-D and ISO 2631
+//!   comfort at a stated speed, the nonlinear road cases of a model with nonlinear
+//!   elements and a sensitivity table (module `any`), every name read from the model.
+//!
+//! The crate sits above `analysis` (which keeps the analyses) and draws nothing of its
+//! own: the figures are `analysis::plot` charts and `analysis::figures` Bode and PSD
+//! plots. A report folder holds:
+//! - `index.md`: the study, section by section, with every table inline (or linked when
+//!   long) and every figure linked;
+//! - `tables/*.md`: the tables;
+//! - `figures/*.svg`: the figures;
 //! - `.sprung-report` ([`MARKER`]): the list of the files above, which marks the folder
 //!   as a report.
 //!
-//! Every number in the text is computed in the run from the models read (parameter
+//! A new section of the thesis study is a function in `thesis/` called from
+//! `thesis::build`, itself one function per subsection; a new subsection of the study of
+//! any model is a function in `any.rs` called from its `section`. Shared here: the
+//! `Writer` of tables and figures, `Study` (a model derived once, evaluated at any
+//! overrides), the step and road-run helpers and the number formats ([`sig`]).
+//!
+//! The thesis study: every number in the text is computed in the run from the models read (parameter
 //! values by name from each model's defaults, outputs by name). One file per section
-//! (`quarter`, `bicycle`, `half`, `full`, `beyond`); the road-input tables declare their
+//! (`quarter`, `bicycle`, `half`, `full`, `beyond`), one function per subsection; the road-input tables declare their
 //! cases (`RoadCase`) and the figures their columns show (`Fig`), run them all, then
 //! render the table and figures from the runs; the parameter studies (a grid over two
 //! parameters, parameters one at a time, step-response overlays) are declared the same
