@@ -193,10 +193,12 @@ fn section(w: &mut Writer, o: &ModelsOptions, st: &Study, n: usize) -> R<()> {
     frequency_responses(w, st, &car, n)?;
     steps(w, o, st, &car, &base, n)?;
     random_roads(w, o, st, &car, n)?;
+    let mut sub = 5;
     if numeric.is_nonlinear() {
         nonlinear_roads(w, o, st, &car, n)?;
+        sub += 1;
     }
-    sensitivity(w, o, st, &base, n)
+    sensitivity(w, o, st, &base, n, sub)
 }
 
 /// The model: what it is, its parameters, coordinates, inputs and outputs.
@@ -906,19 +908,20 @@ enum Figure {
     Comfort(String),
 }
 
-/// The sensitivity table: each base parameter (nonzero) at -10 % and +10 %, the relative
-/// change of each mode frequency and of a_w on class C of each acceleration output; the
-/// figure that moves most.
+/// The sensitivity table (subsection `sub` of section `n`): each base parameter
+/// (nonzero) at -10 % and +10 %, the relative change of each mode frequency and of a_w on
+/// class C of each acceleration output; the figure that moves most.
 fn sensitivity(
     w: &mut Writer,
     o: &ModelsOptions,
     st: &Study,
     base: &[modes::Mode],
     n: usize,
+    sub: usize,
 ) -> R<()> {
     w.h(
         3,
-        &format!("{n}.6 Sensitivity: each parameter at -10 % and +10 %"),
+        &format!("{n}.{sub} Sensitivity: each parameter at -10 % and +10 %"),
     );
     let numeric = st.numeric(&[])?;
     let car = analysis::vehicle_from_parts(&st.model, &st.d, &numeric);
