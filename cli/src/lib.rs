@@ -27,7 +27,8 @@ pub struct Cli {
 enum Command {
     /// Exact equations of motion M, C, K, F, G and the state space A, B.
     Derive(cmd::derive::Args),
-    /// The thesis study: every model, road inputs, step metrics, sweeps, plots, into a folder.
+    /// The thesis study (every model, road inputs, step metrics, sweeps, plots), or with
+    /// MODEL files the study of those models, into a folder.
     Report(cmd::report::Args),
     /// A road profile as CSV `x,z`: ISO 8608 random roads, bumps, steps, potholes, files.
     Road(cmd::road::Args),
