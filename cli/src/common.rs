@@ -163,8 +163,8 @@ fn model_error(e: &analysis::sweep::SweepError) -> Option<&codegen::Error> {
 
 /// A failed report: the model's errors as their diagnostics, the study's own refusals of
 /// a model (which name their file) as they render, anything else as a plain message.
-pub fn report_failure(e: analysis::report::ReportError) -> Failure {
-    use analysis::report::ReportError as R;
+pub fn report_failure(e: sprung_report::ReportError) -> Failure {
+    use sprung_report::ReportError as R;
     match e {
         R::Model(d) => Failure::from(d),
         R::Derive(e) => Failure::from(e),

@@ -20,4 +20,5 @@ mod nonlinear;
 mod random_evaluators;
 mod random_models;
 mod report;
+mod report_models;
 mod writes;

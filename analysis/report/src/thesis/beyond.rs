@@ -2,7 +2,7 @@
 
 #[allow(clippy::wildcard_imports)]
 use super::*;
-use crate::PlantFromEvaluated;
+use analysis::PlantFromEvaluated;
 
 /// Which nonlinear elements a run keeps: the linearisation keeps none, each step adds
 /// one kind, the last keeps all.
@@ -41,23 +41,23 @@ impl Keep {
 
 /// The model with the nonlinear elements that `keep` keeps (the others at their
 /// linearisation, which the linear part holds already).
-fn plant(st: &Study, keep: Keep) -> R<(Vec<f64>, Lti, crate::nonlinear::Plant)> {
+fn plant(st: &Study, keep: Keep) -> R<(Vec<f64>, Lti, analysis::nonlinear::Plant)> {
     let mut num = st.numeric(&[])?;
     num.nl.retain(|e| keep.keeps(&e.law));
-    let lti = crate::lti_from_parts(&st.model, &st.d, &num);
+    let lti = analysis::lti_from_parts(&st.model, &st.d, &num);
     let ev = codegen::Evaluated {
         model: st.model.clone(),
         derivation: st.d.clone(),
         numeric: num,
     };
-    let p = crate::nonlinear::Plant::from_evaluated(&ev, &lti)?;
+    let p = analysis::nonlinear::Plant::from_evaluated(&ev, &lti)?;
     Ok((ev.numeric.values, lti, p))
 }
 
 /// The figures of one nonlinear run.
 struct NlRun {
     r: Response,
-    s: crate::nonlinear::Summary,
+    s: analysis::nonlinear::Summary,
 }
 
 impl NlRun {
@@ -121,14 +121,14 @@ fn nl_road(
     let r = road::parse(spec)?;
     let run = road_run(o, speed, duration, Tracks::Identical);
     let oi = idx(&lti, outs)?;
-    let res = crate::nonlinear::simulate_road(
+    let res = analysis::nonlinear::simulate_road(
         &st.model,
         &values,
         &p,
         &r,
         &oi,
         &run,
-        crate::nonlinear::NlMethod::default(),
+        analysis::nonlinear::NlMethod::default(),
     )?;
     Ok(NlRun {
         r: res.response,
@@ -154,6 +154,7 @@ fn ms(v: f64) -> String {
 }
 
 /// Section 6: the nonlinear quarter and full car against their linearisations.
+/// Section 6: the nonlinear quarter and full car against their linearisations, one function per subsection.
 pub(super) fn beyond(w: &mut Writer, o: &ReportOptions, q: &Study, f: &Study) -> R<()> {
     w.h(2, "6 Beyond the linear model");
     let nq = q.numeric(&[])?;
@@ -185,10 +186,16 @@ pub(super) fn beyond(w: &mut Writer, o: &ReportOptions, q: &Study, f: &Study) ->
         q.quote("gap_reb")?,
         q.quote("k_rebstop")?,
         sig(f0),
-        crate::nonlinear::DEFAULT_RTOL,
+        analysis::nonlinear::DEFAULT_RTOL,
         o.dt
     ));
+    quarter_steps(w, o, q)?;
+    full_roads(w, o, f)?;
+    Ok(())
+}
 
+/// 6.1 Quarter car: a step up and a drop.
+fn quarter_steps(w: &mut Writer, o: &ReportOptions, q: &Study) -> R<()> {
     // 6.1 The quarter car on a step up and a drop.
     w.h(3, "6.1 Quarter car: a step up and a drop");
     let outs = [
@@ -288,7 +295,11 @@ pub(super) fn beyond(w: &mut Writer, o: &ReportOptions, q: &Study, f: &Study) ->
             100.0 * (peak_nl - peak_lin) / peak_lin
         ));
     }
+    Ok(())
+}
 
+/// 6.2 Full car: a bump and a pothole at speed.
+fn full_roads(w: &mut Writer, o: &ReportOptions, f: &Study) -> R<()> {
     // 6.2 The full car over a bump and a pothole.
     w.h(3, "6.2 Full car: a bump and a pothole at speed");
     let corners = ["fl", "fr", "rl", "rr"];
