@@ -427,7 +427,7 @@ impl System for Energy<'_> {
             let (c, cd) = self.plant.stretch(k, &x[..n], &u[..nu]);
             let corr = e.law.correction(c, cd);
             match e.law {
-                Law::Bilinear { .. } | Law::Table { .. } => p_d += corr * cd,
+                Law::Asymmetric { .. } | Law::Table { .. } => p_d += corr * cd,
                 _ => {
                     let road_rate: f64 = (0..num.f.ncols()).map(|j| e.cu[j] * r[j]).sum();
                     p_in += corr * road_rate;

@@ -155,9 +155,9 @@ fn qcm(r: &Value) -> (Plant, Vec<String>) {
                 "damper".into(),
                 d.clone(),
                 vec![0.0],
-                Law::Bilinear {
-                    comp: g("c_comp"),
-                    reb: g("c_reb"),
+                Law::Asymmetric {
+                    compression: g("c_comp"),
+                    rebound: g("c_reb"),
                 },
             ),
             (
@@ -245,9 +245,9 @@ fn fcm(r: &Value) -> (Plant, Vec<String>) {
             format!("damper_{}", wheels[i]),
             d.clone(),
             vec![0.0; 4],
-            Law::Bilinear {
-                comp: pick("cf_comp", "cr_comp"),
-                reb: pick("cf_reb", "cr_reb"),
+            Law::Asymmetric {
+                compression: pick("cf_comp", "cr_comp"),
+                rebound: pick("cf_reb", "cr_reb"),
             },
         ));
         let mut tj = vec![0.0; 7];

@@ -227,40 +227,10 @@ pub struct NlRow {
     pub u: Vec<Expr>,
 }
 
-/// A nonlinear law with exact coefficients (see `model_dsl::Law`).
-#[derive(Clone, Debug, PartialEq)]
-pub enum NlLaw {
-    /// Unilateral tyre: `max(0, F0 + k c + d c') - F0`, `F0` the static load.
-    LiftOff {
-        /// Stiffness.
-        k: Expr,
-        /// Damping (zero when none is given).
-        d: Expr,
-    },
-    /// Bump (`compression`) or rebound stop: `k max(0, c - gap)` or `-k max(0, -c - gap)`.
-    Stop {
-        /// Whether it acts in compression.
-        compression: bool,
-        /// Gap.
-        gap: Expr,
-        /// Stiffness.
-        k: Expr,
-    },
-    /// `comp c'` for `c' > 0`, `reb c'` otherwise; linearised at `(comp + reb)/2`.
-    Asymmetric {
-        /// Compression coefficient.
-        comp: Expr,
-        /// Rebound coefficient.
-        reb: Expr,
-    },
-    /// Piecewise-linear force against `c'` through the points, extended linearly.
-    Table {
-        /// `(v, F)`, exact.
-        points: Vec<(Rational, Rational)>,
-        /// The linearised slope (the damping coefficient in `C`).
-        slope: Rational,
-    },
-}
+/// A nonlinear law with exact coefficients: `sprung_laws::Law`, the one definition of each
+/// law, over the derivation's Laurent polynomials, a tyre's static load not yet known
+/// (`Numeric` solves the static equilibrium and fills it in with `Law::with_load`).
+pub type NlLaw = sprung_laws::Law<Expr, ()>;
 
 /// Something went wrong in the derivation.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -482,37 +452,15 @@ impl Derivation {
                     u[i - n] = a;
                 }
             }
-            let law = match law {
-                model_dsl::Law::LiftOff => NlLaw::LiftOff {
-                    k: match &el.stiffness {
-                        Some(k) => coefficient(k, what)?,
-                        None => Expr::zero(),
-                    },
-                    d: match &el.damping {
-                        Some(c) => coefficient(c, what)?,
-                        None => Expr::zero(),
-                    },
-                },
-                model_dsl::Law::Stop {
-                    compression,
-                    gap,
-                    k,
-                } => NlLaw::Stop {
-                    compression: *compression,
-                    gap: coefficient(gap, what)?,
-                    k: coefficient(k, what)?,
-                },
-                model_dsl::Law::Asymmetric {
-                    compression,
-                    rebound,
-                } => NlLaw::Asymmetric {
-                    comp: coefficient(compression, what)?,
-                    reb: coefficient(rebound, what)?,
-                },
-                model_dsl::Law::Table { points } => NlLaw::Table {
-                    points: points.clone(),
-                    slope: model_dsl::Law::table_slope(points).unwrap_or(Rational::ZERO),
-                },
+            let mut refused = None;
+            let mapped = law.try_map(
+                |p| coefficient(p, what).map_err(|e| refused = Some(e)).ok(),
+                |_| Some(()),
+            );
+            let law = match (mapped, refused) {
+                (Some(law), _) => law,
+                (None, Some(e)) => return Err(e),
+                (None, None) => return Err(DeriveError::NotLaurent(what())),
             };
             nl.push(NlRow {
                 element: ei,

@@ -404,37 +404,21 @@ fn nonlinear(
         for (v, &j) in d.vel_inputs.iter().enumerate() {
             cdu[nr + v] = -ju[j];
         }
-        let law = match &e.law {
-            NlLaw::LiftOff { k, d: damp } => {
-                let k = k.eval(values);
+        // The law at the values; a static load (a tyre's `ft0`) is the linearised
+        // stiffness times the static compression `c0 = -(J q0)`.
+        let law = e
+            .law
+            .try_map(|c| Some(c.eval(values)), |_| Some(()))
+            .map(|l| {
+                let k = l.linearisation().map_or(0.0, |x| x.0);
                 let c0 = q_static
                     .as_ref()
                     .map(|q0| -(0..n).map(|i| jq[i] * q0[i]).sum::<f64>())
                     .unwrap_or(0.0);
-                Law::LiftOff {
-                    ft0: k * c0,
-                    k,
-                    d: damp.eval(values),
-                }
-            }
-            NlLaw::Stop {
-                compression,
-                gap,
-                k,
-            } => Law::Stop {
-                compression: *compression,
-                gap: gap.eval(values),
-                k: k.eval(values),
-            },
-            NlLaw::Asymmetric { comp, reb } => Law::Bilinear {
-                comp: comp.eval(values),
-                reb: reb.eval(values),
-            },
-            NlLaw::Table { points, slope } => Law::Table {
-                v: points.iter().map(|p| p.0.to_f64()).collect(),
-                f: points.iter().map(|p| p.1.to_f64()).collect(),
-                slope: slope.to_f64(),
-            },
+                l.with_load(k * c0)
+            });
+        let Some(law) = law else {
+            return Err(NumericError::NonFinite(format!("the law of `{}`", e.name)));
         };
         // q'' += M^-1 J^T delta.
         let mut minv_jt = DVector::from_vec(jq.clone());

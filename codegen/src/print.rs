@@ -462,7 +462,7 @@ pub fn nonlinear(d: &Derivation, num: Option<&Numeric>) -> Vec<NlText> {
             }
         };
         let (kind, rate, force, linearised) = match &e.law {
-            NlLaw::LiftOff { k, d: damp } => {
+            NlLaw::LiftOff { k, d: damp, .. } => {
                 let p = if damp.is_zero() {
                     format!("F0 + {}*c", show(k))
                 } else {
@@ -493,16 +493,25 @@ pub fn nonlinear(d: &Derivation, num: Option<&Numeric>) -> Vec<NlText> {
                 },
                 "open (no force)".to_string(),
             ),
-            NlLaw::Asymmetric { comp, reb } => (
+            NlLaw::Asymmetric {
+                compression: comp,
+                rebound: reb,
+            } => (
                 "asymmetric damper",
                 true,
                 format!("{}*c' for c' > 0, {}*c' for c' <= 0", show(comp), show(reb)),
                 format!("the mean coefficient ({} + {})/2", show(comp), show(reb)),
             ),
             NlLaw::Table { points, slope } => {
+                // The points are exact numbers, shown as rationals.
+                let r = |e: &Expr| {
+                    e.as_constant()
+                        .map_or_else(|| e.display(&names).to_string(), |r| r.to_string())
+                };
+                let slope = r(slope);
                 let pts: Vec<String> = points
                     .iter()
-                    .map(|(v, f)| format!("({}, {})", v, f))
+                    .map(|(v, f)| format!("({}, {})", r(v), r(f)))
                     .collect();
                 (
                     "table damper",

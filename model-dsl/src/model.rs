@@ -415,44 +415,46 @@ pub struct Element {
 }
 
 /// A nonlinear force law along an element's *compression* `c = -s` (positive when the
-/// ends close), as a deviation from static equilibrium. The linear part of the model
-/// (`stiffness`, `damping`, hence `K`, `C`, `A`) holds the law's linearisation at
-/// equilibrium; the difference is applied through the element's stretch row.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Law {
-    /// A tyre that can leave the road: contact force `max(0, F0 + k c + d c')`, with
-    /// `F0` its static load (from the linear model's equilibrium under `gravity`).
-    /// Linearised: in contact (`k`, `d` as written).
-    LiftOff,
-    /// A spring that acts only beyond `gap` of compression (a bump stop,
-    /// `k max(0, c - gap)`) or of extension (a rebound stop, `-k max(0, -c - gap)`).
-    /// Linearised: open (no stiffness).
-    Stop {
-        /// Whether it acts in compression (else in extension).
-        compression: bool,
-        /// The gap from static equilibrium, m (or rad).
-        gap: PExpr,
-        /// Its stiffness once engaged.
-        k: PExpr,
-    },
-    /// A damper with one coefficient in compression (`c' > 0`) and another in rebound.
-    /// Linearised: the mean of the two, the equivalent linear damper of a harmonic
-    /// motion (it dissipates the same energy per cycle).
-    Asymmetric {
-        /// Coefficient in compression.
-        compression: PExpr,
-        /// Coefficient in rebound.
-        rebound: PExpr,
-    },
-    /// A piecewise-linear force against compression velocity through `points`
-    /// (`(v, F)`, m/s and N, `v` strictly increasing, `F` non-decreasing, through the
-    /// origin), extended linearly beyond its ends. Linearised: the mean of the slopes
-    /// of the two segments that meet at `v = 0` (the slope of the one segment that
-    /// crosses it, when `0` is not a point).
-    Table {
-        /// The points, exact.
-        points: Vec<(Rational, Rational)>,
-    },
+/// ends close), as a deviation from static equilibrium: `sprung_laws::Law`, the one
+/// definition of each law, with the language's parameter expressions as coefficients and
+/// a tyre's static load not yet known (`()`: the static equilibrium is solved from the
+/// numbers). The linear part of the model (`stiffness`, `damping`, hence `K`, `C`, `A`)
+/// holds the law's linearisation at equilibrium (`Law::linearisation`); the difference is
+/// applied through the element's stretch row. A table's points are exact numbers
+/// (`PExpr::Num`), `v` strictly increasing, `F` non-decreasing, through the origin.
+pub type Law = sprung_laws::Law<PExpr, ()>;
+
+/// Parameter expressions as coefficients of a law: each operation builds the expression
+/// (`a / 2` as written, `Div(a, 2)`), so a law's linearisation reads as the model would
+/// write it.
+impl sprung_laws::Coef for PExpr {
+    fn zero() -> PExpr {
+        PExpr::Num(Rational::ZERO)
+    }
+    fn one() -> PExpr {
+        PExpr::one()
+    }
+    fn add(&self, o: &PExpr) -> Option<PExpr> {
+        Some(PExpr::Add(Box::new(self.clone()), Box::new(o.clone())))
+    }
+    fn neg(&self) -> Option<PExpr> {
+        Some(PExpr::Neg(Box::new(self.clone())))
+    }
+    fn mul(&self, o: &PExpr) -> Option<PExpr> {
+        Some(PExpr::Mul(Box::new(self.clone()), Box::new(o.clone())))
+    }
+    fn div(&self, o: &PExpr) -> Option<PExpr> {
+        Some(PExpr::Div(Box::new(self.clone()), Box::new(o.clone())))
+    }
+    fn is_zero(&self) -> bool {
+        matches!(self, PExpr::Num(r) if r.is_zero())
+    }
+    fn sub(&self, o: &PExpr) -> Option<PExpr> {
+        Some(PExpr::Sub(Box::new(self.clone()), Box::new(o.clone())))
+    }
+    fn half(&self) -> Option<PExpr> {
+        self.div(&PExpr::Num(Rational::int(2)))
+    }
 }
 
 /// What a value check asks of its value. Every rule implies a finite value.
@@ -519,30 +521,30 @@ pub struct ValueCheck {
     pub rule: ValueRule,
 }
 
-impl Law {
-    /// The slope of a table at the origin as defined in [`Law::Table`].
-    pub fn table_slope(points: &[(Rational, Rational)]) -> Option<Rational> {
-        let slope = |i: usize| -> Option<Rational> {
-            let (v0, f0) = points.get(i)?;
-            let (v1, f1) = points.get(i + 1)?;
-            f1.checked_sub(*f0)?.checked_div(v1.checked_sub(*v0)?)
-        };
-        let n = points.len();
-        if n < 2 {
-            return None;
+/// The slope of a table of exact points at the origin, its linearisation (see [`Law`]):
+/// the mean of the slopes of the two segments that meet at `v = 0`, or the slope of the
+/// one that crosses it.
+pub fn table_slope(points: &[(Rational, Rational)]) -> Option<Rational> {
+    let slope = |i: usize| -> Option<Rational> {
+        let (v0, f0) = points.get(i)?;
+        let (v1, f1) = points.get(i + 1)?;
+        f1.checked_sub(*f0)?.checked_div(v1.checked_sub(*v0)?)
+    };
+    let n = points.len();
+    if n < 2 {
+        return None;
+    }
+    // Index of the last segment start at or left of 0.
+    let zero = Rational::ZERO;
+    let i = points.iter().rposition(|(v, _)| *v <= zero);
+    match i {
+        None => slope(0),
+        Some(i) if i + 1 >= n => slope(n - 2),
+        Some(i) if points[i].0 == zero && i > 0 => {
+            let s = slope(i - 1)?.checked_add(slope(i)?)?;
+            s.checked_div(Rational::int(2))
         }
-        // Index of the last segment start at or left of 0.
-        let zero = Rational::ZERO;
-        let i = points.iter().rposition(|(v, _)| *v <= zero);
-        match i {
-            None => slope(0),
-            Some(i) if i + 1 >= n => slope(n - 2),
-            Some(i) if points[i].0 == zero && i > 0 => {
-                let s = slope(i - 1)?.checked_add(slope(i)?)?;
-                s.checked_div(Rational::int(2))
-            }
-            Some(i) => slope(i),
-        }
+        Some(i) => slope(i),
     }
 }
 

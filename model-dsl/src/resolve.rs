@@ -556,25 +556,26 @@ impl Resolver<'_> {
                             self.declare(&name, Sym::Element(usize::MAX));
                             return;
                         };
-                        let mean = PExpr::Div(
-                            Box::new(PExpr::Add(Box::new(c1.clone()), Box::new(c2.clone()))),
-                            Box::new(PExpr::Num(Rational::int(2))),
-                        );
-                        (
-                            Some(mean),
-                            Some(Law::Asymmetric {
-                                compression: c1,
-                                rebound: c2,
-                            }),
-                        )
+                        let law = Law::Asymmetric {
+                            compression: c1,
+                            rebound: c2,
+                        };
+                        (law.linearisation().map(|l| l.1), Some(law))
                     }
                     Some(ast::DamperLaw::Table { loc, points }) => {
                         let Some(pts) = self.table(&name, loc, &points) else {
                             self.declare(&name, Sym::Element(usize::MAX));
                             return;
                         };
-                        let slope = Law::table_slope(&pts).unwrap_or(Rational::ZERO);
-                        (Some(PExpr::Num(slope)), Some(Law::Table { points: pts }))
+                        let slope = table_slope(&pts).unwrap_or(Rational::ZERO);
+                        let law = Law::Table {
+                            points: pts
+                                .iter()
+                                .map(|(v, f)| (PExpr::Num(*v), PExpr::Num(*f)))
+                                .collect(),
+                            slope: PExpr::Num(slope),
+                        };
+                        (law.linearisation().map(|l| l.1), Some(law))
                     }
                 };
                 let (stiffness, damping) = if damper { (None, k) } else { (k, None) };
@@ -617,7 +618,12 @@ impl Resolver<'_> {
                     self.needs_gravity
                         .push((at, format!("tyre `{}` with `liftoff`", name.text)));
                 }
-                let law = liftoff.map(|_| Law::LiftOff);
+                let zero = || PExpr::Num(Rational::ZERO);
+                let law = liftoff.map(|_| Law::LiftOff {
+                    ft0: (),
+                    k: ks.clone().unwrap_or_else(zero),
+                    d: cs.clone().unwrap_or_else(zero),
+                });
                 self.element(
                     name,
                     doc,

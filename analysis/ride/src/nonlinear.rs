@@ -480,7 +480,7 @@ fn kind(law: &Law) -> &'static str {
             compression: true, ..
         } => "bump_stop",
         Law::Stop { .. } => "rebound_stop",
-        Law::Bilinear { .. } | Law::Table { .. } => "damper",
+        Law::Asymmetric { .. } | Law::Table { .. } => "damper",
     }
 }
 
@@ -690,11 +690,11 @@ impl Plant {
                     format!("vectors do not fit {n} states, {nu} inputs, {p} outputs"),
                 ));
             }
-            if let Law::Table { v, f, .. } = &e.law {
-                if v.len() < 2
-                    || v.len() != f.len()
-                    || v.windows(2)
-                        .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+            if let Law::Table { points, .. } = &e.law {
+                if points.len() < 2
+                    || points
+                        .windows(2)
+                        .any(|w| w[1].0.partial_cmp(&w[0].0) != Some(std::cmp::Ordering::Greater))
                 {
                     return Err(NlError::Shape(
                         e.name,

@@ -19,7 +19,7 @@ impl Keep {
 
     fn keeps(self, law: &codegen::numeric::Law) -> bool {
         use codegen::numeric::Law;
-        let damper = matches!(law, Law::Bilinear { .. } | Law::Table { .. });
+        let damper = matches!(law, Law::Asymmetric { .. } | Law::Table { .. });
         let stop = matches!(law, Law::Stop { .. });
         match self {
             Keep::Linear => false,

@@ -217,6 +217,17 @@ impl<C: Coef> Affine<C> {
     }
 }
 
+impl<C> Affine<C> {
+    /// The coefficients mapped by `f`, in the order `a`, `b`, `d`.
+    pub fn try_map<D>(&self, mut f: impl FnMut(&C) -> Option<D>) -> Option<Affine<D>> {
+        Some(Affine {
+            a: f(&self.a)?,
+            b: f(&self.b)?,
+            d: f(&self.d)?,
+        })
+    }
+}
+
 impl Affine<f64> {
     /// Its value at `(c, c')`.
     #[inline]
@@ -246,6 +257,26 @@ pub enum Form<C> {
         /// The switching function.
         g: Affine<C>,
     },
+}
+
+impl<C> Form<C> {
+    /// The coefficients mapped by `f`, in a fixed order (the affine part, then each ramp's
+    /// scale and switching function; an absolute value's scale, then its function).
+    pub fn try_map<D>(&self, mut f: impl FnMut(&C) -> Option<D>) -> Option<Form<D>> {
+        Some(match self {
+            Form::Hinge { affine, ramps } => Form::Hinge {
+                affine: affine.try_map(&mut f)?,
+                ramps: ramps
+                    .iter()
+                    .map(|(s, g)| Some((f(s)?, g.try_map(&mut f)?)))
+                    .collect::<Option<_>>()?,
+            },
+            Form::Abs { scale, g } => Form::Abs {
+                scale: f(scale)?,
+                g: g.try_map(&mut f)?,
+            },
+        })
+    }
 }
 
 impl<C: Coef> Form<C> {

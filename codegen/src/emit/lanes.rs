@@ -25,10 +25,10 @@ use model_dsl::Rational;
 use proc_macro2::{Ident, TokenStream};
 use quote::{format_ident, quote};
 
-use super::api::{self, ident};
-use super::nonlinear::{Coef, EfPlan, NlElem, NlPlan};
+use super::api::ident;
+use super::nonlinear::{form_terms, CTok, Coef, EfPlan, Kt, NlElem, NlPlan};
 use super::tokens::{int, sum_tree, Prec, Term};
-use crate::lagrange::NlLaw;
+use sprung_laws::Form;
 
 /// Where an entry of a lane array comes from in `Model::new`.
 #[derive(Clone, Debug, PartialEq)]
@@ -41,6 +41,8 @@ pub(super) enum Src {
     Ef(usize),
     /// An exact constant.
     Lit(Rational),
+    /// A number (a law's literal).
+    Num(f64),
     /// No contribution in this lane.
     Zero,
 }
@@ -58,25 +60,39 @@ pub(super) struct Lanes {
     pub(super) needs_corrections: bool,
 }
 
-/// The shape of a law, what lanes must share.
+/// A coefficient of a law's emitted form across lanes: what the rows of a set must share.
 #[derive(Clone, Debug, PartialEq)]
-enum Kind {
-    LiftOff { damped: bool },
-    Stop { compression: bool },
-    Asymmetric,
+enum Pat {
+    /// A literal zero.
+    Zero,
+    /// `+1` or `-1` (negated).
+    One(bool),
+    /// One value per lane (negated when the flag is set).
+    Var(bool),
 }
 
-fn kind(law: &NlLaw) -> Option<Kind> {
-    match law {
-        NlLaw::LiftOff { d, .. } => Some(Kind::LiftOff {
-            damped: !d.is_zero(),
-        }),
-        NlLaw::Stop { compression, .. } => Some(Kind::Stop {
-            compression: *compression,
-        }),
-        NlLaw::Asymmetric { .. } => Some(Kind::Asymmetric),
-        NlLaw::Table { .. } => None,
+fn pat(k: &Kt) -> Pat {
+    match k {
+        Kt::Lit(v) if *v == 0.0 => Pat::Zero,
+        Kt::Lit(v) if v.abs() == 1.0 => Pat::One(*v < 0.0),
+        Kt::Lit(v) => Pat::Var(*v < 0.0),
+        Kt::Law(_, neg) => Pat::Var(*neg),
     }
+}
+
+/// The shape of a law's correction form, what lanes must share.
+type Kind = Form<Pat>;
+
+fn kind(e: &NlElem) -> Option<Kind> {
+    e.form.try_map(|k| Some(pat(k)))
+}
+
+/// A law's coefficient in a set: as its [`Pat`], a `Var` in lane array `slot`.
+#[derive(Clone, Debug, PartialEq)]
+enum LawCoef {
+    Zero,
+    One(bool),
+    Slot(usize, bool),
 }
 
 /// What rows of one set must share (`None`: a row that is never a lane).
@@ -87,7 +103,7 @@ fn signature(ef: &EfPlan, elems: &[NlElem], g: usize) -> Option<Signature> {
     let kinds = gr
         .nl
         .iter()
-        .map(|&e| kind(&elems[e].law))
+        .map(|&e| kind(&elems[e]))
         .collect::<Option<Vec<_>>>()?;
     Some((
         gr.at_k.is_some(),
@@ -175,8 +191,8 @@ struct Set {
     cd_state: usize,
     k: Option<usize>,
     d: Option<usize>,
-    /// Per law of the row: its shape and the slots of its constants.
-    laws: Vec<(Kind, Vec<usize>)>,
+    /// Per law of the row: its correction form, each coefficient a lane slot.
+    laws: Vec<Form<LawCoef>>,
 }
 
 /// The lanes of a nonlinear model in element form, or `None` when no two rows share a
@@ -234,18 +250,40 @@ pub(super) fn plan(nl: &NlPlan, ef: &EfPlan, n: usize, p: Prec) -> Option<Lanes>
             let mut laws = Vec::new();
             for m in 0..grs[0].nl.len() {
                 let es: Vec<&NlElem> = grs.iter().map(|g| &elems[g.nl[m]]).collect();
-                let Some(kd) = kind(&es[0].law) else {
+                // Coefficient `i` of the form in every lane: a lane array of the values.
+                let cols: Vec<Vec<Kt>> = es
+                    .iter()
+                    .map(|e| {
+                        let mut v = Vec::new();
+                        e.form.try_map(|k| {
+                            v.push(k.clone());
+                            Some(())
+                        });
+                        v
+                    })
+                    .collect();
+                let mut i = 0;
+                let Some(form) = es[0].form.try_map(|k| {
+                    let c = match pat(k) {
+                        Pat::Zero => LawCoef::Zero,
+                        Pat::One(neg) => LawCoef::One(neg),
+                        Pat::Var(neg) => {
+                            let v = cols
+                                .iter()
+                                .map(|col| match &col[i] {
+                                    Kt::Lit(x) => Src::Num(x.abs()),
+                                    Kt::Law(k, _) => Src::Law(*k),
+                                })
+                                .collect();
+                            LawCoef::Slot(b.slot(v), neg)
+                        }
+                    };
+                    i += 1;
+                    Some(c)
+                }) else {
                     continue;
                 };
-                let count = match kd {
-                    Kind::LiftOff { damped: true } => 3,
-                    Kind::LiftOff { damped: false } | Kind::Stop { .. } => 2,
-                    Kind::Asymmetric => 1,
-                };
-                let slots = (0..count)
-                    .map(|i| b.slot(es.iter().map(|e| Src::Law(e.law_at + i)).collect()))
-                    .collect();
-                laws.push((kd, slots));
+                laws.push(form);
             }
             sets.push(Set {
                 groups: chunk.to_vec(),
@@ -285,7 +323,6 @@ fn drives(from: &[From], s: usize, l: usize) -> Option<usize> {
 fn emit(ef: &EfPlan, n: usize, p: Prec, mut b: Builder, sets: &[Set]) -> Lanes {
     let width = b.width;
     let (x, u, e, ln, l) = (ident("x"), ident("u"), ident("ef"), ident("ln"), ident("l"));
-    let ramp = ident(api::RAMP);
     let in_lane: BTreeMap<usize, (usize, usize)> = sets
         .iter()
         .enumerate()
@@ -333,16 +370,23 @@ fn emit(ef: &EfPlan, n: usize, p: Prec, mut b: Builder, sets: &[Set]) -> Lanes {
     // The forces of each set, lane by lane.
     for (s, set) in sets.iter().enumerate() {
         let pl = format_ident!("pl{}", s);
-        let reads_c = set.k.is_some()
-            || set
-                .laws
-                .iter()
-                .any(|(k, _)| matches!(k, Kind::LiftOff { .. } | Kind::Stop { .. }));
-        let reads_cd = set.d.is_some()
-            || set
-                .laws
-                .iter()
-                .any(|(k, _)| matches!(k, Kind::LiftOff { damped: true } | Kind::Asymmetric));
+        let reads = |f: &Form<LawCoef>| {
+            let mut r = (false, false);
+            let mut or = |g: &sprung_laws::Affine<LawCoef>| {
+                r.0 |= g.b != LawCoef::Zero;
+                r.1 |= g.d != LawCoef::Zero;
+            };
+            match f {
+                Form::Hinge { affine, ramps } => {
+                    or(affine);
+                    ramps.iter().for_each(|(_, g)| or(g));
+                }
+                Form::Abs { g, .. } => or(g),
+            }
+            r
+        };
+        let reads_c = set.k.is_some() || set.laws.iter().any(|f| reads(f).0);
+        let reads_cd = set.d.is_some() || set.laws.iter().any(|f| reads(f).1);
         let mut body = TokenStream::new();
         let stretch = |ts: &[(Col, LCoef)], nx: usize| {
             let terms = ts
@@ -369,31 +413,19 @@ fn emit(ef: &EfPlan, n: usize, p: Prec, mut b: Builder, sets: &[Set]) -> Lanes {
             let d = a(d);
             terms.push(Term::leaf(false, 1, quote!(#d * cd)));
         }
-        for (kd, slots) in &set.laws {
-            let t = match kd {
-                Kind::LiftOff { damped } => {
-                    let (f0, k) = (a(slots[0]), a(slots[1]));
-                    if *damped {
-                        let d = a(slots[2]);
-                        Term::leaf(false, 3, quote!(#ramp(-(#f0 + #k * c + #d * cd))))
-                    } else {
-                        Term::leaf(false, 3, quote!(#ramp(-(#f0 + #k * c))))
-                    }
-                }
-                Kind::Stop { compression } => {
-                    let (gap, k) = (a(slots[0]), a(slots[1]));
-                    if *compression {
-                        Term::leaf(false, 3, quote!(#k * #ramp(c - #gap)))
-                    } else {
-                        Term::leaf(true, 3, quote!(#k * #ramp(-c - #gap)))
-                    }
-                }
-                Kind::Asymmetric => {
-                    let h = a(slots[0]);
-                    Term::leaf(false, 3, quote!(#h * abs(cd)))
-                }
-            };
-            terms.push(t);
+        let coef = |k: &LawCoef| -> CTok {
+            match k {
+                LawCoef::Zero => None,
+                LawCoef::One(neg) => Some((*neg, None)),
+                LawCoef::Slot(s, neg) => Some((*neg, Some(a(*s)))),
+            }
+        };
+        let abs = |x: TokenStream| quote!(abs(#x));
+        let (cv, cdv) = (quote!(c), quote!(cd));
+        for f in &set.laws {
+            for (neg, depth, t) in form_terms(f, &cv, &cdv, &coef, &abs, p) {
+                terms.push(Term::leaf(neg, depth, t));
+            }
         }
         let v = sum_tree(terms).unwrap_or_else(|| zero.clone());
         lets.extend(quote! {
@@ -574,6 +606,7 @@ pub(super) fn init(lanes: &Lanes, nl: &NlPlan, p: Prec) -> TokenStream {
                 quote!(#ef[#k])
             }
             Src::Lit(r) => p.lit(r.to_f64()),
+            Src::Num(v) => p.lit(*v),
             Src::Zero => p.lit(0.0),
         });
         quote!([#(#v),*])

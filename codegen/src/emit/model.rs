@@ -10,7 +10,6 @@ use super::api::{self, ident};
 use super::params::bind;
 use super::plan::{Entry, OutEntry, Plan};
 use super::tokens::{doc, docs, expr, int, mono_factors, paren_if_sum, quotient, Prec};
-use crate::lagrange::NlLaw;
 use model_dsl::Rational;
 
 fn pairs(it: impl Iterator<Item = (usize, usize)>) -> String {
@@ -766,20 +765,8 @@ fn nl_tokens(
     // The laws' parameters with their units.
     let mut used = std::collections::BTreeSet::new();
     for e in &nl.elems {
-        match &e.law {
-            NlLaw::LiftOff { k, d } => {
-                used.extend(k.params());
-                used.extend(d.params());
-            }
-            NlLaw::Stop { gap, k, .. } => {
-                used.extend(gap.params());
-                used.extend(k.params());
-            }
-            NlLaw::Asymmetric { comp, reb } => {
-                used.extend(comp.params());
-                used.extend(reb.params());
-            }
-            NlLaw::Table { .. } => {}
+        for c in e.law.coefficients() {
+            used.extend(c.params());
         }
     }
     if let Some(g) = &plan.d.g_accel {

@@ -32,12 +32,381 @@ use super::plan::{note, Names};
 use super::tokens::{doc, expr, int, paren_if_sum, Prec};
 use crate::expr::{Expr, Mono};
 use crate::lagrange::{Derivation, NlLaw};
+use sprung_laws::{Affine, Form};
 
 /// A coefficient of a compression row: an exact constant, or entry `k` of `jac`.
 #[derive(Clone, Debug, PartialEq)]
 pub(super) enum Coef {
     Const(Rational),
     Stored(usize),
+}
+
+/// A law's coefficient while the emitter walks its pieces: `load * F0(elem) + e`, exact
+/// (`F0` the static load of element `elem`, known only once `Model::new` has solved the
+/// static equilibrium), or a number (the fallback when exact arithmetic overflows on a
+/// law whose coefficients are all constants).
+#[derive(Clone, Debug, PartialEq)]
+pub(super) enum Sym {
+    Exact {
+        load: Rational,
+        elem: usize,
+        e: Expr,
+    },
+    Num(f64),
+}
+
+impl Sym {
+    fn exact(e: Expr) -> Sym {
+        Sym::Exact {
+            load: Rational::ZERO,
+            elem: 0,
+            e,
+        }
+    }
+
+    /// The exact constant, when it is one.
+    fn constant(&self) -> Option<Rational> {
+        match self {
+            Sym::Exact { load, e, .. } if load.is_zero() => e.as_constant(),
+            _ => None,
+        }
+    }
+
+    /// As a number, when it is one (an exact constant or a number).
+    fn number(&self) -> Option<f64> {
+        match self {
+            Sym::Num(v) => Some(*v),
+            _ => self.constant().map(Rational::to_f64),
+        }
+    }
+
+    fn scale(&self, r: Rational) -> Option<Sym> {
+        match self {
+            Sym::Exact { load, elem, e } => Some(Sym::Exact {
+                load: load.checked_mul(r)?,
+                elem: *elem,
+                e: e.scale(r).ok()?,
+            }),
+            Sym::Num(v) => Some(Sym::Num(v * r.to_f64())),
+        }
+    }
+}
+
+impl sprung_laws::Coef for Sym {
+    fn zero() -> Sym {
+        Sym::exact(Expr::zero())
+    }
+    fn one() -> Sym {
+        Sym::exact(Expr::one())
+    }
+    fn add(&self, o: &Sym) -> Option<Sym> {
+        match (self, o) {
+            (
+                Sym::Exact { load, elem, e },
+                Sym::Exact {
+                    load: l2,
+                    elem: m2,
+                    e: e2,
+                },
+            ) => {
+                if !load.is_zero() && !l2.is_zero() && elem != m2 {
+                    return None;
+                }
+                Some(Sym::Exact {
+                    load: load.checked_add(*l2)?,
+                    elem: if load.is_zero() { *m2 } else { *elem },
+                    e: e.add(e2).ok()?,
+                })
+            }
+            _ => Some(Sym::Num(self.number()? + o.number()?)),
+        }
+    }
+    fn neg(&self) -> Option<Sym> {
+        self.scale(Rational::int(-1))
+    }
+    fn mul(&self, o: &Sym) -> Option<Sym> {
+        if let (Sym::Num(_), _) | (_, Sym::Num(_)) = (self, o) {
+            return Some(Sym::Num(self.number()? * o.number()?));
+        }
+        if let Some(r) = self.constant() {
+            return o.scale(r);
+        }
+        if let Some(r) = o.constant() {
+            return self.scale(r);
+        }
+        match (self, o) {
+            (
+                Sym::Exact { load, e, .. },
+                Sym::Exact {
+                    load: l2, e: e2, ..
+                },
+            ) if load.is_zero() && l2.is_zero() => Some(Sym::exact(e.mul(e2).ok()?)),
+            _ => None,
+        }
+    }
+    fn div(&self, o: &Sym) -> Option<Sym> {
+        if let (Sym::Num(_), _) | (_, Sym::Num(_)) = (self, o) {
+            return Some(Sym::Num(self.number()? / o.number()?));
+        }
+        if let Some(r) = o.constant() {
+            return self.scale(r.checked_recip()?);
+        }
+        match (self, o) {
+            (
+                Sym::Exact { load, e, .. },
+                Sym::Exact {
+                    load: l2, e: e2, ..
+                },
+            ) if load.is_zero() && l2.is_zero() => Some(Sym::exact(e.div(e2).ok()??)),
+            _ => None,
+        }
+    }
+    fn is_zero(&self) -> bool {
+        match self {
+            Sym::Exact { load, e, .. } => load.is_zero() && e.is_zero(),
+            Sym::Num(v) => *v == 0.0,
+        }
+    }
+}
+
+/// A coefficient of an emitted law: a literal, or entry `k` of `law` (negated when the
+/// flag is set: `law` holds each value once, with a positive leading term).
+#[derive(Clone, Debug, PartialEq)]
+pub(super) enum Kt {
+    Lit(f64),
+    Law(usize, bool),
+}
+
+/// The emitted forms of one law from its exact data: the correction, the impulse and the
+/// switching functions, each coefficient a literal or an entry of `law` (interned into
+/// `stored`). Exact first; should the exact arithmetic overflow, with the law's constant
+/// coefficients as numbers.
+fn law_forms(
+    law: &NlLaw,
+    elem: usize,
+    stored: &mut Vec<Sym>,
+) -> Option<(Form<Kt>, Form<Kt>, Vec<Affine<Kt>>)> {
+    let load = || {
+        Some(Sym::Exact {
+            load: Rational::ONE,
+            elem,
+            e: Expr::zero(),
+        })
+    };
+    let exact = law.try_map(|e| Some(Sym::exact(e.clone())), |_| load())?;
+    let numbers = law.try_map(
+        |e| {
+            Some(match e.as_constant() {
+                Some(r) => Sym::Num(r.to_f64()),
+                None => Sym::exact(e.clone()),
+            })
+        },
+        |_| load(),
+    )?;
+    let forms = |l: &sprung_laws::Law<Sym>| {
+        let sw = (0..l.switch_count())
+            .map(|k| l.switch(k))
+            .collect::<Option<Vec<_>>>()?;
+        Some((l.correction_form()?, l.impulse_form()?, sw))
+    };
+    let (f, i, sw) = forms(&exact).or_else(|| forms(&numbers))?;
+    let mut intern = |s: &Sym| -> Option<Kt> {
+        if let Some(v) = s.number() {
+            return Some(Kt::Lit(v));
+        }
+        let Sym::Exact { load, e, .. } = s else {
+            return None;
+        };
+        let lead = if load.is_zero() {
+            e.terms().first().map(|t| t.1)?
+        } else {
+            *load
+        };
+        let (v, neg) = if lead.numer() < 0 {
+            (sprung_laws::Coef::neg(s)?, true)
+        } else {
+            (s.clone(), false)
+        };
+        let k = match stored.iter().position(|x| *x == v) {
+            Some(k) => k,
+            None => {
+                stored.push(v);
+                stored.len() - 1
+            }
+        };
+        Some(Kt::Law(k, neg))
+    };
+    let f = f.try_map(&mut intern)?;
+    let i = i.try_map(&mut intern)?;
+    let sw = sw
+        .iter()
+        .map(|g| g.try_map(&mut intern))
+        .collect::<Option<Vec<_>>>()?;
+    Some((f, i, sw))
+}
+
+/// A coefficient as tokens: `None` for zero, `(negated, None)` for one, `(negated,
+/// Some(factor))` otherwise.
+pub(super) type CTok = Option<(bool, Option<TokenStream>)>;
+
+/// A scalar coefficient: a literal, or `l[k]`.
+fn scalar_coef(k: &Kt, l: &Ident, p: Prec) -> CTok {
+    match k {
+        Kt::Lit(v) if *v == 0.0 => None,
+        Kt::Lit(v) if v.abs() == 1.0 => Some((*v < 0.0, None)),
+        Kt::Lit(v) => Some((*v < 0.0, Some(p.lit(v.abs())))),
+        Kt::Law(k, neg) => {
+            let k = int(*k);
+            Some((*neg, Some(quote!(#l[#k]))))
+        }
+    }
+}
+
+/// The signed terms of `a + b c + d c'` (in that order).
+pub(super) fn affine_terms<X>(
+    g: &Affine<X>,
+    c: &TokenStream,
+    cd: &TokenStream,
+    coef: &dyn Fn(&X) -> CTok,
+    p: Prec,
+) -> Vec<(bool, TokenStream)> {
+    let mut out = Vec::new();
+    if let Some((neg, f)) = coef(&g.a) {
+        out.push((neg, f.unwrap_or_else(|| p.lit(1.0))));
+    }
+    for (x, v) in [(&g.b, c), (&g.d, cd)] {
+        if let Some((neg, f)) = coef(x) {
+            out.push((neg, f.map_or_else(|| v.clone(), |f| quote!(#f * #v))));
+        }
+    }
+    out
+}
+
+/// A signed sum: `(true, s)` when every term is negative (the value is `-s`), else the
+/// first positive term first. `None` for no terms.
+pub(super) fn signed_sum(mut terms: Vec<(bool, TokenStream)>) -> Option<(bool, TokenStream)> {
+    if terms.is_empty() {
+        return None;
+    }
+    let all_neg = terms.iter().all(|(n, _)| *n);
+    if all_neg {
+        terms.iter_mut().for_each(|t| t.0 = false);
+    } else if let Some(i) = terms.iter().position(|(n, _)| !n) {
+        let t = terms.remove(i);
+        terms.insert(0, t);
+    }
+    let mut out = TokenStream::new();
+    for (i, (neg, t)) in terms.iter().enumerate() {
+        out.extend(match (i, neg) {
+            (0, _) => quote!(#t),
+            (_, false) => quote!(+ #t),
+            (_, true) => quote!(- #t),
+        });
+    }
+    let out = if terms.len() > 1 && all_neg {
+        quote!((#out))
+    } else {
+        out
+    };
+    Some((all_neg, out))
+}
+
+/// A signed sum as a value: `-s` when every term is negative, `0.0` for no terms.
+pub(super) fn value_of(terms: Vec<(bool, TokenStream)>, p: Prec) -> TokenStream {
+    match signed_sum(terms) {
+        None => p.lit(0.0),
+        Some((true, s)) => quote!(-#s),
+        Some((false, s)) => s,
+    }
+}
+
+/// The signed terms of a hinge form: its affine part (each a term of depth 1), then each
+/// `scale ramp(g)` or `scale abs(g)` (a term of depth 3), `abs` as `abs(x)` gives it.
+pub(super) fn form_terms<X>(
+    f: &Form<X>,
+    c: &TokenStream,
+    cd: &TokenStream,
+    coef: &dyn Fn(&X) -> CTok,
+    abs: &dyn Fn(TokenStream) -> TokenStream,
+    p: Prec,
+) -> Vec<(bool, u32, TokenStream)> {
+    let ramp = ident(api::RAMP);
+    let scaled = |s: &X, v: TokenStream| -> Option<(bool, u32, TokenStream)> {
+        let (neg, f) = coef(s)?;
+        Some((neg, 3, f.map_or_else(|| v.clone(), |f| quote!(#f * #v))))
+    };
+    match f {
+        Form::Hinge { affine, ramps } => {
+            let mut out: Vec<(bool, u32, TokenStream)> = affine_terms(affine, c, cd, coef, p)
+                .into_iter()
+                .map(|(n, t)| (n, 1, t))
+                .collect();
+            for (s, g) in ramps {
+                let arg = value_of(affine_terms(g, c, cd, coef, p), p);
+                out.extend(scaled(s, quote!(#ramp(#arg))));
+            }
+            out
+        }
+        Form::Abs { scale, g } => {
+            // `|-x| = |x|`: the sum without its overall sign.
+            let arg = match signed_sum(affine_terms(g, c, cd, coef, p)) {
+                Some((_, s)) => s,
+                None => p.lit(0.0),
+            };
+            scaled(scale, abs(arg)).into_iter().collect()
+        }
+    }
+}
+
+/// Whether a coefficient is a literal zero.
+fn kt_zero(k: &Kt) -> bool {
+    matches!(k, Kt::Lit(v) if *v == 0.0)
+}
+
+/// Whether an affine function reads the compression, and its rate.
+pub(super) fn affine_reads(g: &Affine<Kt>) -> (bool, bool) {
+    (!kt_zero(&g.b), !kt_zero(&g.d))
+}
+
+/// Whether a form reads the compression, and its rate.
+pub(super) fn form_reads(f: &Form<Kt>) -> (bool, bool) {
+    let or = |x: (bool, bool), g: &Affine<Kt>| {
+        let y = affine_reads(g);
+        (x.0 || y.0, x.1 || y.1)
+    };
+    match f {
+        Form::Hinge { affine, ramps } => ramps
+            .iter()
+            .fold(or((false, false), affine), |x, (_, g)| or(x, g)),
+        Form::Abs { g, .. } => or((false, false), g),
+    }
+}
+
+/// Whether a form reads an entry of `law`.
+pub(super) fn uses_law(f: &Form<Kt>) -> bool {
+    let mut any = false;
+    f.try_map(|k| {
+        any |= matches!(k, Kt::Law(..));
+        Some(())
+    });
+    any
+}
+
+/// A form as one scalar value with `l` the law constants.
+fn form_value(f: &Form<Kt>, c: &TokenStream, cd: &TokenStream, l: &Ident, p: Prec) -> TokenStream {
+    let abs = |x: TokenStream| {
+        let simple = x.clone().into_iter().count() == 1;
+        if simple {
+            quote!(#x.abs())
+        } else {
+            quote!((#x).abs())
+        }
+    };
+    let terms = form_terms(f, c, cd, &|k| scalar_coef(k, l, p), &abs, p)
+        .into_iter()
+        .map(|(n, _, t)| (n, t))
+        .collect();
+    value_of(terms, p)
 }
 
 /// One nonlinear element.
@@ -55,8 +424,14 @@ pub(super) struct NlElem {
     /// Terms of `c'` over the state (velocities) and the inputs (road velocities).
     pub(super) cdx: Vec<(usize, Coef)>,
     pub(super) cdu: Vec<(usize, Coef)>,
-    /// First index of its constants in `law`.
-    pub(super) law_at: usize,
+    /// Its correction (force minus linearisation) in hinge form, each coefficient a
+    /// literal or an entry of `law` (from `sprung_laws::Law::correction_form`).
+    pub(super) form: Form<Kt>,
+    /// The correction's impulse at a road edge over `s`, in hinge form
+    /// (`sprung_laws::Law::impulse_form`).
+    pub(super) imp: Form<Kt>,
+    /// Its switching functions (`sprung_laws::Law::switch`), in the laws' order.
+    pub(super) sw: Vec<Affine<Kt>>,
     /// Structural non-zeros of `M^-1 J^T`: `(coordinate, index in w)`, shared by the
     /// elements of its group.
     pub(super) w: Vec<(usize, usize)>,
@@ -66,29 +441,17 @@ pub(super) struct NlElem {
 }
 
 impl NlElem {
-    /// Whether the law reads the compression, and its rate.
+    /// Whether the correction reads the compression, and its rate.
     pub(super) fn reads(&self) -> (bool, bool) {
-        match &self.law {
-            NlLaw::LiftOff { d, .. } => (true, !d.is_zero()),
-            NlLaw::Stop { .. } => (true, false),
-            NlLaw::Asymmetric { .. } | NlLaw::Table { .. } => (false, true),
-        }
+        form_reads(&self.form)
     }
 
-    /// How many constants of `law` it has.
-    fn n_law(&self) -> usize {
-        match &self.law {
-            NlLaw::LiftOff { d, .. } => {
-                if d.is_zero() {
-                    2
-                } else {
-                    3
-                }
-            }
-            NlLaw::Stop { .. } => 2,
-            NlLaw::Asymmetric { .. } => 1,
-            NlLaw::Table { .. } => 0,
-        }
+    /// Whether the switching functions read the compression, and its rate.
+    pub(super) fn switch_reads(&self) -> (bool, bool) {
+        self.sw.iter().fold((false, false), |(c, cd), g| {
+            let (a, b) = affine_reads(g);
+            (c || a, cd || b)
+        })
     }
 }
 
@@ -115,6 +478,9 @@ pub(super) struct NlPlan {
     pub(super) ef: Option<EfPlan>,
     /// The expressions of `jac`.
     pub(super) jac: Vec<Expr>,
+    /// The values of `law`: the laws' coefficients that are no literal, each once.
+    pub(super) law: Vec<Sym>,
+    /// Length of `law`.
     pub(super) n_law: usize,
     pub(super) n_w: usize,
     pub(super) dy: Vec<DyEntry>,
@@ -174,9 +540,6 @@ pub(super) struct EfPlan {
 /// A row of the element form while it is gathered: `J`, stiffness, damping, nonlinear
 /// elements.
 type Row = (Vec<(usize, Expr)>, Expr, Expr, Vec<usize>);
-
-/// A table's hinge form: constant, slope, and `(knot, change of slope)` at each interior knot.
-type Hinges = (Rational, Rational, Vec<(Rational, Rational)>);
 
 /// The element form, when it applies (see [`EfPlan`]).
 fn element_form(
@@ -339,7 +702,8 @@ pub(super) fn plan(
             }
         }
     };
-    let (mut n_law, mut n_w) = (0, 0);
+    let mut n_w = 0;
+    let mut stored: Vec<Sym> = Vec::new();
     let mut elems: Vec<NlElem> = Vec::new();
     let mut groups: Vec<Vec<usize>> = Vec::new();
     for row in &d.nl {
@@ -388,6 +752,27 @@ pub(super) fn plan(
                 (w, groups.len() - 1)
             }
         };
+        // Unreachable in practice (the exact arithmetic of a negation, a difference or a
+        // half overflowing on a validated law; a table falls back to numbers): a law whose
+        // forms cannot be written corrects nothing.
+        let (form, imp, sw) = law_forms(&row.law, elems.len(), &mut stored).unwrap_or_else(|| {
+            let zero = Form::Hinge {
+                affine: Affine {
+                    a: Kt::Lit(0.0),
+                    b: Kt::Lit(0.0),
+                    d: Kt::Lit(0.0),
+                },
+                ramps: Vec::new(),
+            };
+            let sw = (0..row.law.switch_count())
+                .map(|_| Affine {
+                    a: Kt::Lit(0.0),
+                    b: Kt::Lit(0.0),
+                    d: Kt::Lit(0.0),
+                })
+                .collect();
+            (zero.clone(), zero, sw)
+        });
         let e = NlElem {
             group,
             name: row.name.clone(),
@@ -397,10 +782,11 @@ pub(super) fn plan(
             cu,
             cdx,
             cdu,
-            law_at: n_law,
+            form,
+            imp,
+            sw,
             w,
         };
-        n_law += e.n_law();
         elems.push(e);
     }
     let ef = element_form(d, info, diagonal, &elems, &mut |e| coef(e, &mut jac));
@@ -420,20 +806,16 @@ pub(super) fn plan(
         for (_, j) in &e.jq {
             note(j, names, shared, used, d);
         }
-        match &e.law {
-            NlLaw::LiftOff { k, d: damp } => {
-                note(k, names, shared, used, d);
-                note(damp, names, shared, used, d);
+    }
+    // The laws' stored constants, and the stiffness of each static load they read.
+    for s in &stored {
+        if let Sym::Exact { load, elem, e } = s {
+            note(e, names, shared, used, d);
+            if !load.is_zero() {
+                if let Some((k, _)) = elems[*elem].law.linearisation() {
+                    note(&k, names, shared, used, d);
+                }
             }
-            NlLaw::Stop { gap, k, .. } => {
-                note(gap, names, shared, used, d);
-                note(k, names, shared, used, d);
-            }
-            NlLaw::Asymmetric { comp, reb } => {
-                note(comp, names, shared, used, d);
-                note(reb, names, shared, used, d);
-            }
-            NlLaw::Table { .. } => {}
         }
     }
     // Output weights of the corrections.
@@ -489,8 +871,10 @@ pub(super) fn plan(
             }
         }
     }
-    let needs_static =
-        elems.iter().any(|e| matches!(e.law, NlLaw::LiftOff { .. })) || !y0.is_empty();
+    let reads_load = stored
+        .iter()
+        .any(|s| matches!(s, Sym::Exact { load, .. } if !load.is_zero()));
+    let needs_static = reads_load || !y0.is_empty();
     if needs_static {
         for j in 0..n {
             for i in 0..n {
@@ -526,7 +910,8 @@ pub(super) fn plan(
         groups,
         ef,
         jac,
-        n_law,
+        n_law: stored.len(),
+        law: stored,
         n_w,
         dy,
         n_dy,
@@ -578,33 +963,6 @@ fn plus(a: TokenStream, b: TokenStream, p: Prec) -> TokenStream {
     }
 }
 
-/// The terms of a table's correction `F(v) - slope v` in hinge form:
-/// `a + b v + sum_i d_i max(0, v - v_i)` over the interior knots, exact.
-pub(super) fn table_terms(points: &[(Rational, Rational)], slope: Rational) -> Option<Hinges> {
-    let s = |i: usize| -> Option<Rational> {
-        let (v0, f0) = points.get(i)?;
-        let (v1, f1) = points.get(i + 1)?;
-        f1.checked_sub(*f0)?.checked_div(v1.checked_sub(*v0)?)
-    };
-    let (v0, f0) = *points.first()?;
-    let s0 = s(0)?;
-    let a = f0.checked_sub(s0.checked_mul(v0)?)?;
-    let b = s0.checked_sub(slope)?;
-    let mut knees = Vec::new();
-    for (i, (v, _)) in points
-        .iter()
-        .enumerate()
-        .take(points.len().saturating_sub(1))
-        .skip(1)
-    {
-        let dd = s(i)?.checked_sub(s(i - 1)?)?;
-        if !dd.is_zero() {
-            knees.push((*v, dd));
-        }
-    }
-    Some((a, b, knees))
-}
-
 /// `Model::road_edge` (emitted when a damper or a damped tyre touches a road): the state
 /// just after the roads' heights jump, with the impulse each law allows (see
 /// `sprung_laws`, "Road edges"): `B_v dh` of the linearisation plus, per kinematic
@@ -626,7 +984,6 @@ pub(super) fn road_edge_method(plan: &super::plan::Plan, nl: &NlPlan, p: Prec) -
         ident("w"),
         ident("out"),
     );
-    let ramp = ident(api::RAMP);
     let mut body = TokenStream::new();
     let mut reads = [false; 4]; // jac, law, b, w
                                 // B_v dh: the entries of B on the road velocities.
@@ -651,42 +1008,15 @@ pub(super) fn road_edge_method(plan: &super::plan::Plan, nl: &NlPlan, p: Prec) -
             continue;
         }
         let mut imps = Vec::new();
+        let sg = quote::format_ident!("s{}", gi);
+        let none = quote!();
         for &k in g {
             let e = &nl.elems[k];
-            let at = |i: usize| int(e.law_at + i);
-            let sg = quote::format_ident!("s{}", gi);
-            match &e.law {
-                NlLaw::LiftOff { d, .. } if !d.is_zero() => {
-                    let dd = at(2);
-                    reads[1] = true;
-                    imps.push(quote!(#ramp(-(#l[#dd] * #sg))));
-                }
-                NlLaw::Asymmetric { .. } => {
-                    let h = at(0);
-                    reads[1] = true;
-                    imps.push(quote!(#l[#h] * #sg.abs()));
-                }
-                NlLaw::Table { points, slope } => {
-                    let (bb, knees) = match table_terms(points, *slope) {
-                        Some((_, bb, k)) => (
-                            bb.to_f64(),
-                            k.iter().map(|(_, dd)| dd.to_f64()).sum::<f64>(),
-                        ),
-                        None => {
-                            let v: Vec<(f64, f64)> = points
-                                .iter()
-                                .map(|(v, f)| (v.to_f64(), f.to_f64()))
-                                .collect();
-                            let sl = |i: usize| (v[i + 1].1 - v[i].1) / (v[i + 1].0 - v[i].0);
-                            let last = v.len().saturating_sub(2);
-                            (sl(0) - slope.to_f64(), sl(last) - sl(0))
-                        }
-                    };
-                    let (bl, kl) = (p.lit(bb), p.lit(knees));
-                    imps.push(quote!(#bl * #sg + #kl * #ramp(#sg)));
-                }
-                _ => {}
+            if !form_reads(&e.imp).1 {
+                continue;
             }
+            reads[1] |= uses_law(&e.imp);
+            imps.push(form_value(&e.imp, &none, &quote!(#sg), &l, p));
         }
         if imps.is_empty() {
             continue;
@@ -694,7 +1024,6 @@ pub(super) fn road_edge_method(plan: &super::plan::Plan, nl: &NlPlan, p: Prec) -
         if terms.iter().any(|(_, c)| matches!(c, Coef::Stored(_))) {
             reads[0] = true;
         }
-        let sg = quote::format_ident!("s{}", gi);
         let pg = quote::format_ident!("p{}", gi);
         let sv = lin(&terms, &dh, &j, p);
         body.extend(quote! {
@@ -734,7 +1063,6 @@ pub(super) fn road_edge_method(plan: &super::plan::Plan, nl: &NlPlan, p: Prec) -
 /// The body of `Model::corrections`: one `delta` per element, branch-free.
 pub(super) fn corrections_body(nl: &NlPlan, p: Prec) -> TokenStream {
     let (x, u, j, l) = (ident("x"), ident("u"), ident("j"), ident("l"));
-    let ramp = ident(api::RAMP);
     let mut body = TokenStream::new();
     let mut outs = Vec::new();
     let reads_jac = !nl.jac.is_empty();
@@ -760,83 +1088,13 @@ pub(super) fn corrections_body(nl: &NlPlan, p: Prec) -> TokenStream {
             let v = plus(lin(&e.cdx, &x, &j, p), lin(&e.cdu, &u, &j, p), p);
             body.extend(quote!(let #cd = #v;));
         }
-        let at = |i: usize| int(e.law_at + i);
-        let v = match &e.law {
-            NlLaw::LiftOff { d, .. } => {
-                let (ft0, kk) = (at(0), at(1));
-                if d.is_zero() {
-                    quote!(#ramp(-(#l[#ft0] + #l[#kk] * #c)))
-                } else {
-                    let dd = at(2);
-                    quote!(#ramp(-(#l[#ft0] + #l[#kk] * #c + #l[#dd] * #cd)))
-                }
-            }
-            NlLaw::Stop { compression, .. } => {
-                let (gap, kk) = (at(0), at(1));
-                if *compression {
-                    quote!(#l[#kk] * #ramp(#c - #l[#gap]))
-                } else {
-                    quote!(-#l[#kk] * #ramp(-#c - #l[#gap]))
-                }
-            }
-            NlLaw::Asymmetric { .. } => {
-                let h = at(0);
-                quote!(#l[#h] * #cd.abs())
-            }
-            NlLaw::Table { points, slope } => table_tokens(points, *slope, &cd, p),
-        };
+        let v = form_value(&e.form, &quote!(#c), &quote!(#cd), &l, p);
         body.extend(quote!(let #f = #v;));
         outs.push(f);
     }
     quote! {
         #body
         [#(#outs),*]
-    }
-}
-
-/// A table's correction at `cd`, from the exact hinge form (or, should the exact
-/// arithmetic overflow, the same form in floating point).
-fn table_tokens(
-    points: &[(Rational, Rational)],
-    slope: Rational,
-    cd: &Ident,
-    p: Prec,
-) -> TokenStream {
-    let ramp = ident(api::RAMP);
-    let (a, b, knees): (f64, f64, Vec<(f64, f64)>) = match table_terms(points, slope) {
-        Some((a, b, k)) => (
-            a.to_f64(),
-            b.to_f64(),
-            k.iter().map(|(v, d)| (v.to_f64(), d.to_f64())).collect(),
-        ),
-        None => {
-            let v: Vec<(f64, f64)> = points
-                .iter()
-                .map(|(v, f)| (v.to_f64(), f.to_f64()))
-                .collect();
-            let s = |i: usize| (v[i + 1].1 - v[i].1) / (v[i + 1].0 - v[i].0);
-            let knees = (1..v.len().saturating_sub(1))
-                .map(|i| (v[i].0, s(i) - s(i - 1)))
-                .collect();
-            (v[0].1 - s(0) * v[0].0, s(0) - slope.to_f64(), knees)
-        }
-    };
-    let mut terms: Vec<TokenStream> = Vec::new();
-    if a != 0.0 {
-        terms.push(p.lit(a));
-    }
-    if b != 0.0 {
-        let bl = p.lit(b);
-        terms.push(quote!(#bl * #cd));
-    }
-    for (v, dd) in knees {
-        let (vl, dl) = (p.lit(v), p.lit(dd));
-        terms.push(quote!(#dl * #ramp(#cd - #vl)));
-    }
-    if terms.is_empty() {
-        p.lit(0.0)
-    } else {
-        quote!(#(#terms)+*)
     }
 }
 
@@ -907,47 +1165,55 @@ pub(super) fn new_body(
         nl.get("y0"),
     );
     body.extend(quote!(let #jac = [#(#jac_v),*];));
-    // law
+    // law: each stored coefficient, `load * F0 + e`; a static load `F0 = k c0` with
+    // `c0 = -(J q0)` the static compression and `k` the law's linearised stiffness.
+    let ft0 = |x: usize| -> TokenStream {
+        let e = &nl.elems[x];
+        let k = e.law.linearisation().map_or_else(Expr::zero, |(k, _)| k);
+        let terms = e.jq.iter().enumerate().map(|(t, (i, j))| {
+            let ii = int(*i);
+            let v = quote!(#q0[#ii]);
+            let (neg, v) = match j.as_constant() {
+                Some(c) if c == Rational::ONE => (false, v),
+                Some(c) if c == Rational::int(-1) => (true, v),
+                _ => {
+                    let jt = paren_if_sum(j, ex(j));
+                    (false, quote!(#jt * #v))
+                }
+            };
+            match (t, neg) {
+                (0, false) => v,
+                (0, true) => quote!(-#v),
+                (_, false) => quote!(+ #v),
+                (_, true) => quote!(- #v),
+            }
+        });
+        let kt = paren_if_sum(&k, ex(&k));
+        quote!(#kt * -(#(#terms)*))
+    };
     let mut law_v = Vec::new();
-    for e in &nl.elems {
-        match &e.law {
-            NlLaw::LiftOff { k, d: damp } => {
-                // ft0 = k c0, c0 = -(J q0).
-                let terms = e.jq.iter().enumerate().map(|(t, (i, j))| {
-                    let ii = int(*i);
-                    let v = quote!(#q0[#ii]);
-                    let (neg, v) = match j.as_constant() {
-                        Some(c) if c == Rational::ONE => (false, v),
-                        Some(c) if c == Rational::int(-1) => (true, v),
-                        _ => {
-                            let jt = paren_if_sum(j, ex(j));
-                            (false, quote!(#jt * #v))
-                        }
-                    };
-                    match (t, neg) {
-                        (0, false) => v,
-                        (0, true) => quote!(-#v),
-                        (_, false) => quote!(+ #v),
-                        (_, true) => quote!(- #v),
+    for s in &nl.law {
+        law_v.push(match s {
+            Sym::Exact { load, elem, e } => {
+                let f = if load.is_zero() {
+                    None
+                } else if *load == Rational::ONE {
+                    Some(ft0(*elem))
+                } else {
+                    let (r, f) = (p.lit(load.to_f64()), ft0(*elem));
+                    Some(quote!(#r * #f))
+                };
+                match (f, e.is_zero()) {
+                    (Some(f), true) => f,
+                    (Some(f), false) => {
+                        let e = ex(e);
+                        quote!(#f + #e)
                     }
-                });
-                let kt = paren_if_sum(k, ex(k));
-                law_v.push(quote!(#kt * -(#(#terms)*)));
-                law_v.push(ex(k));
-                if !damp.is_zero() {
-                    law_v.push(ex(damp));
+                    (None, _) => ex(e),
                 }
             }
-            NlLaw::Stop { gap, k, .. } => {
-                law_v.push(ex(gap));
-                law_v.push(ex(k));
-            }
-            NlLaw::Asymmetric { comp, reb } => {
-                let (c, r) = (paren_if_sum(comp, ex(comp)), paren_if_sum(reb, ex(reb)));
-                law_v.push(quote!(0.5 * (#c - #r)));
-            }
-            NlLaw::Table { .. } => {}
-        }
+            Sym::Num(v) => p.lit(*v),
+        });
     }
     body.extend(quote!(let #law = [#(#law_v),*];));
     // w
@@ -1067,7 +1333,7 @@ pub(super) fn law_doc(e: &NlElem, names: &[&str]) -> String {
         }
     };
     match &e.law {
-        NlLaw::LiftOff { k, d } => {
+        NlLaw::LiftOff { k, d, .. } => {
             let damp = if d.is_zero() {
                 String::new()
             } else {
@@ -1093,23 +1359,27 @@ pub(super) fn law_doc(e: &NlElem, names: &[&str]) -> String {
             show(k),
             show(gap)
         ),
-        NlLaw::Asymmetric { comp, reb } => format!(
+        NlLaw::Asymmetric {
+            compression,
+            rebound,
+        } => format!(
             "asymmetric damper: `{} c'` for `c' > 0` (compression), `{} c'` otherwise, linearised at the mean; correction `({} - {}) / 2 |c'|`",
-            show(comp),
-            show(reb),
-            show(comp),
-            show(reb)
+            show(compression),
+            show(rebound),
+            show(compression),
+            show(rebound)
         ),
         NlLaw::Table { points, slope } => {
+            let num = |e: &Expr| e.as_constant().map_or(f64::NAN, Rational::to_f64);
             let pts: Vec<String> = points
                 .iter()
-                .map(|(v, f)| format!("({}, {})", v.to_f64(), f.to_f64()))
+                .map(|(v, f)| format!("({}, {})", num(v), num(f)))
                 .collect();
             format!(
                 "tabulated damper: `F(c')` piecewise linear through `[{}]` (m/s, N), extended linearly, linearised at slope {} N*s/m; correction `F(c') - {} c'`",
                 pts.join(", "),
-                slope.to_f64(),
-                slope.to_f64()
+                num(slope),
+                num(slope)
             )
         }
     }
@@ -1292,39 +1562,6 @@ pub(super) fn helpers(nl: &NlPlan) -> TokenStream {
 mod tests {
     use super::super::plan::Plan;
     use super::*;
-
-    fn r(n: i128, d: i128) -> Rational {
-        Rational::new(n, d).unwrap()
-    }
-
-    #[test]
-    fn table_in_hinge_form_is_the_interpolation_minus_the_slope() {
-        // Slopes 6000 and 1000 meet at the origin (mean 3500), 500 beyond 0.2.
-        let pts = [
-            (r(-1, 1), r(-3000, 1)),
-            (r(-1, 10), r(-600, 1)),
-            (r(0, 1), r(0, 1)),
-            (r(1, 5), r(200, 1)),
-            (r(1, 1), r(600, 1)),
-        ];
-        let (a, b, knees) = table_terms(&pts, r(3500, 1)).unwrap();
-        let f = |v: f64| {
-            a.to_f64()
-                + b.to_f64() * v
-                + knees
-                    .iter()
-                    .map(|(k, d)| d.to_f64() * (v - k.to_f64()).max(0.0))
-                    .sum::<f64>()
-        };
-        for (v, want) in [
-            (0.1, 100.0),
-            (0.6, 400.0),
-            (-0.05, -300.0),
-            (-2.0, -3000.0 - 2400.0 / 0.9),
-        ] {
-            assert!((f(v) - (want - 3500.0 * v)).abs() < 1e-9, "{v}");
-        }
-    }
 
     #[test]
     fn quarter_car_corrections_are_branch_free_and_loads_clamped() {

@@ -29,6 +29,7 @@
 
 pub mod expr;
 pub mod fmt;
+mod laws;
 pub mod modp;
 pub mod names;
 pub mod rational;

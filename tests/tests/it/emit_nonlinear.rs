@@ -97,7 +97,7 @@ macro_rules! check_nonlinear {
                         assert!(err <= 1e-12, "{}: correction {} vs {want}", e.name, f[k]);
                         let (_, cd) = e.compression_at(&x, &u);
                         let regime = match e.law {
-                            codegen::numeric::Law::Bilinear { .. }
+                            codegen::numeric::Law::Asymmetric { .. }
                             | codegen::numeric::Law::Table { .. } => cd > 0.0,
                             _ => want != 0.0,
                         };
