@@ -81,6 +81,10 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
             let list = str_list(&names);
             let count = int(names.len());
             let (k_nl, k_nle) = (ident(api::NONLINEAR), ident(api::NONLINEAR_ELEMENTS));
+            let (k_sw, n_sw) = (
+                ident(api::SWITCHES),
+                int(super::nonlinear::switch_count(nl)),
+            );
             (
                 quote! {
                     /// Number of nonlinear elements: the length of `Model::corrections`.
@@ -89,6 +93,12 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                     /// Names of the nonlinear elements, the order of `Model::corrections`.
                     #[allow(dead_code)]
                     pub const #k_nle: &[&str] = #list;
+                    /// Number of switching functions of the nonlinear elements: the length
+                    /// of `Model::switches` (each element's in the order of
+                    /// `NONLINEAR_ELEMENTS`; one per tyre, stop or asymmetric damper, one per
+                    /// inner knot of a table).
+                    #[allow(dead_code)]
+                    pub const #k_sw: usize = #n_sw;
                 },
                 quote! {
                     /// The static equilibrium under gravity, `K q0 = g * gravity`, has no

@@ -209,7 +209,7 @@ fn precision(
         quote!()
     };
     let nonlinear = match &plan.nl {
-        Some(nl) if !nl.elems.is_empty() => quote!(NONLINEAR,),
+        Some(nl) if !nl.elems.is_empty() => quote!(NONLINEAR, SWITCHES,),
         _ => quote!(),
     };
     quote! {

@@ -878,8 +878,10 @@ fn nl_tokens(
         let ua = if reads_u { quote!(u) } else { quote!(_u) };
         let name = ident(api::CORRECTIONS);
         let road_edge = super::nonlinear::road_edge_method(plan, nl, p);
+        let switches = super::nonlinear::switches_method(nl, p);
         quote! {
             #road_edge
+            #switches
 
             /// The force corrections `delta_e` of the nonlinear elements (N, or N*m for an
             /// angle) at state `x` and input `u`, in the order of `NONLINEAR_ELEMENTS`: each

@@ -1062,24 +1062,28 @@ pub(super) fn road_edge_method(plan: &super::plan::Plan, nl: &NlPlan, p: Prec) -
 
 /// The body of `Model::corrections`: one `delta` per element, branch-free.
 pub(super) fn corrections_body(nl: &NlPlan, p: Prec) -> TokenStream {
+    per_element(nl, p, NlElem::reads, &|e, c, cd, l| {
+        vec![form_value(&e.form, c, cd, l, p)]
+    })
+}
+
+/// A body over the elements: each group's compression and rate computed once, where its
+/// first element that `reads` them needs them; then `values` of each element, returned
+/// as one array in element order (`jac` and `law` bound only when read).
+fn per_element(
+    nl: &NlPlan,
+    p: Prec,
+    reads: fn(&NlElem) -> (bool, bool),
+    values: &dyn Fn(&NlElem, &TokenStream, &TokenStream, &Ident) -> Vec<TokenStream>,
+) -> TokenStream {
     let (x, u, j, l) = (ident("x"), ident("u"), ident("j"), ident("l"));
     let mut body = TokenStream::new();
     let mut outs = Vec::new();
-    let reads_jac = !nl.jac.is_empty();
-    let reads_law = nl.n_law > 0;
-    if reads_jac {
-        body.extend(quote!(let #j = &self.jac;));
-    }
-    if reads_law {
-        body.extend(quote!(let #l = &self.law;));
-    }
-    // A group's compression and rate, computed once, where its first element needs them.
     let (mut have_c, mut have_cd) = (BTreeSet::new(), BTreeSet::new());
     for (k, e) in nl.elems.iter().enumerate() {
-        let (rc, rcd) = e.reads();
+        let (rc, rcd) = reads(e);
         let c = quote::format_ident!("c{}", e.group);
         let cd = quote::format_ident!("cd{}", e.group);
-        let f = quote::format_ident!("f{}", k);
         if rc && have_c.insert(e.group) {
             let v = plus(lin(&e.cx, &x, &j, p), lin(&e.cu, &u, &j, p), p);
             body.extend(quote!(let #c = #v;));
@@ -1088,14 +1092,83 @@ pub(super) fn corrections_body(nl: &NlPlan, p: Prec) -> TokenStream {
             let v = plus(lin(&e.cdx, &x, &j, p), lin(&e.cdu, &u, &j, p), p);
             body.extend(quote!(let #cd = #v;));
         }
-        let v = form_value(&e.form, &quote!(#c), &quote!(#cd), &l, p);
-        body.extend(quote!(let #f = #v;));
-        outs.push(f);
+        let vs = values(e, &quote!(#c), &quote!(#cd), &l);
+        let many = vs.len() > 1;
+        for (i, v) in vs.into_iter().enumerate() {
+            let f = if many {
+                quote::format_ident!("f{}_{}", k, i)
+            } else {
+                quote::format_ident!("f{}", k)
+            };
+            body.extend(quote!(let #f = #v;));
+            outs.push(f);
+        }
+    }
+    let mut bind = TokenStream::new();
+    for (name, field) in [(&j, "jac"), (&l, "law")] {
+        if token_reads(&body, &name.to_string()) {
+            let f = ident(field);
+            bind.extend(quote!(let #name = &self.#f;));
+        }
     }
     quote! {
+        #bind
         #body
         [#(#outs),*]
     }
+}
+
+/// Whether `tokens` read the identifier `name`.
+pub(super) fn token_reads(tokens: &TokenStream, name: &str) -> bool {
+    tokens.clone().into_iter().any(|t| match t {
+        proc_macro2::TokenTree::Ident(i) => i == name,
+        proc_macro2::TokenTree::Group(g) => token_reads(&g.stream(), name),
+        _ => false,
+    })
+}
+
+/// `Model::switches`: the switching functions of every nonlinear element at `(x, u)`, in
+/// `NONLINEAR_ELEMENTS` order and each law's order (`sprung_laws::Law::switch`), positive
+/// on the branch they name: the FMU's event indicators. Empty for no elements.
+pub(super) fn switches_method(nl: &NlPlan, p: Prec) -> TokenStream {
+    if nl.elems.is_empty() {
+        return quote!();
+    }
+    let body = per_element(nl, p, NlElem::switch_reads, &|e, c, cd, l| {
+        e.sw.iter()
+            .map(|g| value_of(affine_terms(g, c, cd, &|k| scalar_coef(k, l, p), p), p))
+            .collect()
+    });
+    let xa = if token_reads(&body, "x") {
+        quote!(x)
+    } else {
+        quote!(_x)
+    };
+    let ua = if token_reads(&body, "u") {
+        quote!(u)
+    } else {
+        quote!(_u)
+    };
+    let name = ident(api::SWITCHES_OF);
+    quote! {
+        /// The switching functions of the nonlinear elements at state `x` and input `u`
+        /// (`SWITCHES` of them): each element's in the order of `NONLINEAR_ELEMENTS`, one
+        /// for a lift-off tyre (positive while airborne: its contact force `F0 + k c + d
+        /// c'` negative), a stop (positive while engaged) and an asymmetric damper
+        /// (positive in compression, `c' > 0`), one per inner knot of a table (positive
+        /// above the knot's rate). Each changes sign where its law has a kink: the event
+        /// indicators of a simulation that locates them. Branch-free.
+        #[inline]
+        #[must_use]
+        pub fn #name(&self, #xa: &State, #ua: &Input) -> [Real; SWITCHES] {
+            #body
+        }
+    }
+}
+
+/// The number of switching functions (`SWITCHES`).
+pub(super) fn switch_count(nl: &NlPlan) -> usize {
+    nl.elems.iter().map(|e| e.sw.len()).sum()
 }
 
 /// `Model::new`'s nonlinear part: validity of the laws, the static equilibrium, the

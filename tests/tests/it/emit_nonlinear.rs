@@ -191,6 +191,117 @@ check_nonlinear!(
     60
 );
 
+/// `Model::switches` (the FMU's event indicators) against `sprung_laws::Law::switches` of
+/// the runtime path's laws (`Numeric`, the laws the runtime plant integrates): their count
+/// `SWITCHES`, their values to 1e-12 of each function's terms and their signs, at random
+/// states in every regime and along an RK4 run through a kerb drop (wheels in the air and
+/// landing, stops engaging), in f64 and, to f32 rounding, in f32.
+macro_rules! check_switches {
+    ($test:ident, $module:ident, $path:expr) => {
+        #[test]
+        fn $test() {
+            use generated::$module as g;
+            let model = model_dsl::load(&$path).unwrap();
+            let d = codegen::derive(&model).unwrap();
+            let num = codegen::Numeric::new(&d, &model.defaults()).unwrap();
+            let count: usize = num.nl.iter().map(|e| e.law.switch_count()).sum();
+            assert_eq!(g::SWITCHES, count);
+            let gm = g::Model::new(&g::Params::DEFAULT).unwrap();
+            let m32 = g::f32::Model::new(&g::f32::Params::from_array(
+                g::Params::DEFAULT.to_array().map(|v| v as f32),
+            ))
+            .unwrap();
+            // The laws' switching functions and the scale of their terms.
+            let want = |x: &[f64], u: &[f64]| -> (Vec<f64>, Vec<f64>) {
+                let (mut v, mut s) = (Vec::new(), Vec::new());
+                for e in &num.nl {
+                    let (c, cd) = e.compression_at(x, u);
+                    let mut gk = vec![0.0; e.law.switch_count()];
+                    e.law.switches(c, cd, &mut gk);
+                    for (k, gv) in gk.into_iter().enumerate() {
+                        let (a, b, dd) = e.law.switch_affine(k);
+                        v.push(gv);
+                        s.push(a.abs() + (b * c).abs() + (dd * cd).abs());
+                    }
+                }
+                (v, s)
+            };
+            let mut states: Vec<([f64; g::STATES], [f64; g::INPUTS])> = Vec::new();
+            let mut rng = Rng::new(0x5357 ^ g::STATES as u64);
+            for _ in 0..200 {
+                let mut x = [0.0; g::STATES];
+                let mut u = [0.0; g::INPUTS];
+                for (i, v) in x.iter_mut().enumerate() {
+                    *v = rng.range(-0.12, 0.12) * if i < g::DOF { 1.0 } else { 20.0 };
+                }
+                for (j, v) in u.iter_mut().enumerate() {
+                    *v = rng.range(-0.12, 0.12) * if j < g::ROADS { 1.0 } else { 20.0 };
+                }
+                states.push((x, u));
+            }
+            let mut u = [0.0; g::INPUTS];
+            for v in u.iter_mut().take(g::ROADS) {
+                *v = -0.1;
+            }
+            let mut x = [0.0; g::STATES];
+            for _ in 0..300 {
+                x = gm.rk4_step(&x, &u, 1e-3);
+                states.push((x, u));
+            }
+            let mut signs = vec![[false; 2]; g::SWITCHES];
+            for (x, u) in &states {
+                let got = gm.switches(x, u);
+                let (w, s) = want(x, u);
+                let g32 = m32.switches(&x.map(|v| v as f32), &u.map(|v| v as f32));
+                for k in 0..g::SWITCHES {
+                    let tol = 1e-12 * s[k].max(1.0);
+                    assert!(
+                        (got[k] - w[k]).abs() <= tol,
+                        "switch {k}: {} vs {}",
+                        got[k],
+                        w[k]
+                    );
+                    if w[k].abs() > tol {
+                        assert_eq!(got[k] > 0.0, w[k] > 0.0, "switch {k}: sign");
+                        signs[k][usize::from(w[k] > 0.0)] = true;
+                    }
+                    assert!(
+                        (f64::from(g32[k]) - w[k]).abs() <= 1e-4 * s[k].max(1.0),
+                        "f32 switch {k}: {} vs {}",
+                        g32[k],
+                        w[k]
+                    );
+                }
+            }
+            // Every switching function is met on both sides.
+            for (k, s) in signs.iter().enumerate() {
+                assert!(s[0] && s[1], "switch {k} never changes sign: {s:?}");
+            }
+        }
+    };
+}
+
+check_switches!(
+    emitted_switches_of_qcm_nonlinear_are_the_laws,
+    qcm_nonlinear,
+    model_path("qcm-nonlinear.sprung")
+);
+check_switches!(
+    emitted_switches_of_fcm_nonlinear_are_the_laws,
+    fcm_nonlinear,
+    model_path("fcm-nonlinear.sprung")
+);
+check_switches!(
+    emitted_switches_of_the_bicycle_fixture_are_the_laws,
+    fixture_nonlinear_bicycle,
+    root().join("generated/fixtures/nonlinear-bicycle.sprung")
+);
+check_switches!(
+    emitted_switches_of_the_coupled_fixture_are_the_laws,
+    fixture_nonlinear_coupled,
+    root().join("generated/fixtures/nonlinear-coupled.sprung")
+);
+
 /// The static loads of the emitted models are the contract's closed forms
 /// (`../shared/peers/nonlinear/models_nl.py`): the quarter car's `(ms + mu) g`, the full
 /// car's `m g a2 / (a1 + a2) / 2 + mf g` in front and `m g a1 / (a1 + a2) / 2 + mr g` at
