@@ -18,6 +18,13 @@
 //! lanes; a run of consecutive coordinates driven lane by lane (the wheels) is itself
 //! computed in a loop. Everything else is written as before, so a model without two rows
 //! of one shape has the same code as without this module.
+//!
+//! A law's terms in a lane are the same walk over its correction form
+//! (`sprung_laws::Law::correction_form`, [`super::nonlinear::form_terms`]) as the general
+//! form's, each coefficient a lane array: rows are lanes of one set when their laws' forms
+//! have the same shape (the same terms, the same signs). To benchmark the general form
+//! against the lanes, set [`ENABLED`] to `false` and rebuild: every model is then emitted
+//! row by row (the lanes' one switch).
 
 use std::collections::BTreeMap;
 
@@ -195,9 +202,16 @@ struct Set {
     laws: Vec<Form<LawCoef>>,
 }
 
+/// Whether the emitter writes lanes at all: `false` emits every model row by row (the
+/// general element form), for benchmarking the lanes against it.
+pub(super) const ENABLED: bool = true;
+
 /// The lanes of a nonlinear model in element form, or `None` when no two rows share a
-/// shape (then the rows are written one by one).
+/// shape (then the rows are written one by one) or lanes are off ([`ENABLED`]).
 pub(super) fn plan(nl: &NlPlan, ef: &EfPlan, n: usize, p: Prec) -> Option<Lanes> {
+    if !ENABLED {
+        return None;
+    }
     let elems = &nl.elems;
     // Rows by shape, in the order of their first row.
     let mut classes: Vec<(Signature, Vec<usize>)> = Vec::new();
