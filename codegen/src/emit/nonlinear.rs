@@ -177,6 +177,9 @@ pub(super) enum Kt {
     Law(usize, bool),
 }
 
+/// A law's emitted forms: its correction, its impulse, its switching functions.
+type LawForms = (Form<Kt>, Form<Kt>, Vec<Affine<Kt>>);
+
 /// The emitted forms of one law from its exact data: the correction, the impulse and the
 /// switching functions, each coefficient a literal or an entry of `law` (interned into
 /// `stored`). Exact first; should the exact arithmetic overflow, with the law's constant
@@ -185,7 +188,7 @@ fn law_forms(
     law: &NlLaw,
     elem: usize,
     stored: &mut Vec<Sym>,
-) -> Option<(Form<Kt>, Form<Kt>, Vec<Affine<Kt>>)> {
+) -> Option<LawForms> {
     let load = || {
         Some(Sym::Exact {
             load: Rational::ONE,
