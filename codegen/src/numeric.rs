@@ -7,7 +7,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::lagrange::{Derivation, NlLaw};
+use crate::lagrange::Derivation;
 
 pub use sprung_laws::Law;
 
@@ -256,10 +256,8 @@ impl Numeric {
             .out_rows
             .iter()
             .map(|row| {
-                row.static_load.is_some_and(|ei| {
-                    d.nl.iter()
-                        .any(|e| e.element == ei && matches!(e.law, NlLaw::LiftOff { .. }))
-                })
+                row.static_load
+                    .is_some_and(|ei| d.nl.iter().any(|e| e.element == ei && e.law.has_load()))
             })
             .collect();
         Ok(Numeric {
@@ -380,8 +378,8 @@ fn nonlinear(
         }
         None => None,
     };
-    let needs_static = d.nl.iter().any(|e| matches!(e.law, NlLaw::LiftOff { .. }))
-        || d.out_rows.iter().any(|o| o.static_load.is_some());
+    let needs_static =
+        d.nl.iter().any(|e| e.law.has_load()) || d.out_rows.iter().any(|o| o.static_load.is_some());
     if needs_static && q_static.is_none() {
         return Err(NumericError::NoEquilibrium);
     }

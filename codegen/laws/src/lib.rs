@@ -398,6 +398,15 @@ impl<C, L> Law<C, L> {
         }
     }
 
+    /// Whether the law carries a static load (a tyre's `ft0`, filled in by
+    /// [`Law::with_load`] once the static equilibrium is solved): its total force, static
+    /// load plus deviation, is a contact force that never pulls, so a `load` output of it
+    /// is clamped at zero.
+    #[must_use]
+    pub fn has_load(&self) -> bool {
+        matches!(self, Law::LiftOff { .. })
+    }
+
     /// The law with its coefficients mapped by `f` and its static load by `load`.
     pub fn try_map<D, M>(
         &self,

@@ -184,11 +184,7 @@ type LawForms = (Form<Kt>, Form<Kt>, Vec<Affine<Kt>>);
 /// switching functions, each coefficient a literal or an entry of `law` (interned into
 /// `stored`). Exact first; should the exact arithmetic overflow, with the law's constant
 /// coefficients as numbers.
-fn law_forms(
-    law: &NlLaw,
-    elem: usize,
-    stored: &mut Vec<Sym>,
-) -> Option<LawForms> {
+fn law_forms(law: &NlLaw, elem: usize, stored: &mut Vec<Sym>) -> Option<LawForms> {
     let load = || {
         Some(Sym::Exact {
             load: Rational::ONE,
@@ -866,10 +862,7 @@ pub(super) fn plan(
                 note(q, names, shared, used, d);
             }
             y0.push((o, y0.len()));
-            if d.nl
-                .iter()
-                .any(|e| e.element == ei && matches!(e.law, NlLaw::LiftOff { .. }))
-            {
+            if d.nl.iter().any(|e| e.element == ei && e.law.has_load()) {
                 clamp.insert(o);
             }
         }
