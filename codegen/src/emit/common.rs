@@ -304,6 +304,10 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                 ident(api::NONLINEAR_ELEMENT_COUNT),
                 ident(api::NONLINEAR_ELEMENTS),
             );
+            let (k_sw, n_sw) = (
+                ident(api::SWITCHES),
+                int(super::nonlinear::switch_count(nl)),
+            );
             (
                 quote! {
                     /// Number of nonlinear elements: the length of `NONLINEAR_ELEMENTS` and of `Model::corrections`.
@@ -312,6 +316,12 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
                     /// Names of the nonlinear elements, the order of `Model::corrections`.
                     #[allow(dead_code)]
                     pub const #k_nle: &[&str] = #list;
+                    /// Number of switching functions of the nonlinear elements: the length
+                    /// of `Model::switches` (each element's in the order of
+                    /// `NONLINEAR_ELEMENTS`; one per tyre, stop or asymmetric damper, one per
+                    /// inner knot of a table).
+                    #[allow(dead_code)]
+                    pub const #k_sw: usize = #n_sw;
                 },
                 quote! {
                     /// The static equilibrium under gravity, `K q0 = g * gravity`, has no

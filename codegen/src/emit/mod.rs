@@ -223,7 +223,7 @@ fn precision(
         quote!()
     };
     let nonlinear = match &plan.nl {
-        Some(nl) if !nl.elems.is_empty() => quote!(NONLINEAR_ELEMENT_COUNT,),
+        Some(nl) if !nl.elems.is_empty() => quote!(NONLINEAR_ELEMENT_COUNT, SWITCHES,),
         _ => quote!(),
     };
     quote! {

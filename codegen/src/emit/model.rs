@@ -10,7 +10,6 @@ use super::api::{self, ident};
 use super::params::bind;
 use super::plan::{Entry, OutEntry, Plan};
 use super::tokens::{doc, docs, expr, int, mono_factors, paren_if_sum, quotient, Prec};
-use crate::lagrange::NlLaw;
 use model_dsl::Rational;
 
 fn pairs(it: impl Iterator<Item = (usize, usize)>) -> String {
@@ -766,20 +765,8 @@ fn nl_tokens(
     // The laws' parameters with their units.
     let mut used = std::collections::BTreeSet::new();
     for e in &nl.elems {
-        match &e.law {
-            NlLaw::LiftOff { k, d } => {
-                used.extend(k.params());
-                used.extend(d.params());
-            }
-            NlLaw::Stop { gap, k, .. } => {
-                used.extend(gap.params());
-                used.extend(k.params());
-            }
-            NlLaw::Asymmetric { comp, reb } => {
-                used.extend(comp.params());
-                used.extend(reb.params());
-            }
-            NlLaw::Table { .. } => {}
+        for c in e.law.coefficients() {
+            used.extend(c.params());
         }
     }
     if let Some(g) = &plan.d.g_accel {
@@ -891,8 +878,10 @@ fn nl_tokens(
         let ua = if reads_u { quote!(u) } else { quote!(_u) };
         let name = ident(api::CORRECTIONS);
         let road_edge = super::nonlinear::road_edge_method(plan, nl, p);
+        let switches = super::nonlinear::switches_method(nl, p);
         quote! {
             #road_edge
+            #switches
 
             /// The force corrections `delta_e` of the nonlinear elements (N, or N*m for an
             /// angle) at state `x` and input `u`, in the order of `NONLINEAR_ELEMENTS`: each

@@ -62,7 +62,7 @@ const TOL_F32: f64 = 1e-5;
 /// knots below its first knot (0), on segment `i` (`i + 1`) or above its last knot (`n`).
 fn regime_count(law: &Law) -> usize {
     match law {
-        Law::Table { v, .. } => v.len() + 1,
+        Law::Table { points, .. } => points.len() + 1,
         _ => 2,
     }
 }
@@ -74,8 +74,8 @@ fn regime(law: &Law, c: f64, cd: f64) -> usize {
         Law::Stop {
             compression, gap, ..
         } => usize::from(if *compression { c > *gap } else { -c > *gap }),
-        Law::Bilinear { .. } => usize::from(cd > 0.0),
-        Law::Table { v, .. } => v.partition_point(|&vi| vi <= cd),
+        Law::Asymmetric { .. } => usize::from(cd > 0.0),
+        Law::Table { points, .. } => points.partition_point(|&(vi, _)| vi <= cd),
     }
 }
 
@@ -99,11 +99,12 @@ fn target(law: &Law, r: usize, c: f64, cd: f64, rng: &mut Rng) -> (f64, f64) {
             let at = gap + into;
             (if *compression { at } else { -at }, cd)
         }
-        Law::Bilinear { .. } => {
+        Law::Asymmetric { .. } => {
             let s = rng.range(0.02, 2.5);
             (c, if r == 1 { s } else { -s })
         }
-        Law::Table { v, .. } => {
+        Law::Table { points, .. } => {
+            let v: Vec<f64> = points.iter().map(|p| p.0).collect();
             let n = v.len();
             let cd = if r == 0 {
                 v[0] - rng.range(0.02, 1.5)
@@ -352,8 +353,13 @@ fn reference(case: &Case, x: &[f64], u: &[f64], dh: &[f64]) -> Reference {
                 ft0.abs().max(k * big(&e.cx, &q0)).max(k * sc).max(d * sd)
             }
             Law::Stop { gap, k, .. } => k * sc.max(*gap),
-            Law::Bilinear { comp, reb } => comp.max(*reb) * sd,
-            Law::Table { v, f, slope } => {
+            Law::Asymmetric {
+                compression,
+                rebound,
+            } => compression.max(*rebound) * sd,
+            Law::Table { points, slope } => {
+                let v: Vec<f64> = points.iter().map(|p| p.0).collect();
+                let f: Vec<f64> = points.iter().map(|p| p.1).collect();
                 let fmax = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                 let vmax = v.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                 let smax = v
@@ -436,13 +442,15 @@ fn reference(case: &Case, x: &[f64], u: &[f64], dh: &[f64]) -> Reference {
                     let slope = match &e.law {
                         Law::LiftOff { d, .. } => d.abs(),
                         Law::Stop { .. } => 0.0,
-                        Law::Bilinear { comp, reb } => comp.abs().max(reb.abs()),
-                        Law::Table { v, f, slope } => v
-                            .windows(2)
-                            .zip(f.windows(2))
-                            .fold(slope.abs(), |m, (v, f)| {
-                                m.max((f[1] - f[0]) / (v[1] - v[0]))
-                            }),
+                        Law::Asymmetric {
+                            compression,
+                            rebound,
+                        } => compression.abs().max(rebound.abs()),
+                        Law::Table { points, slope } => {
+                            points.windows(2).fold(slope.abs(), |m, p| {
+                                m.max((p[1].1 - p[0].1) / (p[1].0 - p[0].0))
+                            })
+                        }
                     };
                     m.max(e.w[i].abs() * slope * s)
                 })
@@ -597,11 +605,11 @@ fn mark(num: &codegen::Numeric, r: &Reference, seen: &mut [bool; 9]) {
         let k = match &e.law {
             Law::LiftOff { .. } => g,
             Law::Stop { .. } => 2 + g,
-            Law::Bilinear { .. } => 4 + g,
-            Law::Table { v, .. } => {
+            Law::Asymmetric { .. } => 4 + g,
+            Law::Table { points, .. } => {
                 6 + if g == 0 {
                     0
-                } else if g == v.len() {
+                } else if g == points.len() {
                     2
                 } else {
                     1
