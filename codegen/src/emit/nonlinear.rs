@@ -1285,7 +1285,110 @@ pub(super) fn helpers(nl: &NlPlan) -> TokenStream {
             }
         });
     }
+    out.extend(switches_items(nl));
     out
+}
+
+/// `SWITCHES` and `Model::switches`: every nonlinear element's switching functions (in
+/// declaration order, each law's in `sprung_laws::Law::switches` order), positive on the
+/// branch they name: a lift-off tyre airborne `-(F0 + k c + d c')`, a stop engaged
+/// `c - gap` (`-c - gap` in extension), an asymmetric damper compressing `c'`, a table
+/// above an inner knot `c' - v_k`. Their sign changes are the kinks of the forces: the
+/// event indicators of an FMU. Nothing for a model without nonlinear elements.
+fn switches_items(nl: &NlPlan) -> TokenStream {
+    if nl.elems.is_empty() {
+        return quote!();
+    }
+    let (x, u, j, l) = (ident("x"), ident("u"), ident("j"), ident("l"));
+    let lit = |v: f64| {
+        let a = proc_macro2::Literal::f64_unsuffixed(v.abs());
+        if v < 0.0 {
+            quote!(-#a)
+        } else {
+            quote!(#a)
+        }
+    };
+    let mut body = quote!(let _ = (&#x, &#u););
+    if !nl.jac.is_empty() {
+        body.extend(quote!(let #j = &self.jac;));
+    }
+    if nl.n_law > 0 {
+        body.extend(quote!(let #l = &self.law;));
+    }
+    let (mut have_c, mut have_cd) = (BTreeSet::new(), BTreeSet::new());
+    let mut outs = Vec::new();
+    for e in &nl.elems {
+        let c = quote::format_ident!("c{}", e.group);
+        let cd = quote::format_ident!("cd{}", e.group);
+        let needs_c = matches!(e.law, NlLaw::LiftOff { .. } | NlLaw::Stop { .. });
+        let needs_cd = match &e.law {
+            NlLaw::LiftOff { d, .. } => !d.is_zero(),
+            NlLaw::Stop { .. } => false,
+            NlLaw::Asymmetric { .. } | NlLaw::Table { .. } => true,
+        };
+        if needs_c && have_c.insert(e.group) {
+            let v = plus(
+                lin(&e.cx, &x, &j, Prec::F64),
+                lin(&e.cu, &u, &j, Prec::F64),
+                Prec::F64,
+            );
+            body.extend(quote!(let #c: Real = #v;));
+        }
+        if needs_cd && have_cd.insert(e.group) {
+            let v = plus(
+                lin(&e.cdx, &x, &j, Prec::F64),
+                lin(&e.cdu, &u, &j, Prec::F64),
+                Prec::F64,
+            );
+            body.extend(quote!(let #cd: Real = #v;));
+        }
+        let at = |i: usize| int(e.law_at + i);
+        match &e.law {
+            NlLaw::LiftOff { d, .. } => {
+                let (ft0, kk) = (at(0), at(1));
+                outs.push(if d.is_zero() {
+                    quote!(-(#l[#ft0] + #l[#kk] * #c))
+                } else {
+                    let dd = at(2);
+                    quote!(-(#l[#ft0] + #l[#kk] * #c + #l[#dd] * #cd))
+                });
+            }
+            NlLaw::Stop { compression, .. } => {
+                let gap = at(0);
+                outs.push(if *compression {
+                    quote!(#c - #l[#gap])
+                } else {
+                    quote!(-#c - #l[#gap])
+                });
+            }
+            NlLaw::Asymmetric { .. } => outs.push(quote!(#cd)),
+            NlLaw::Table { points, .. } => {
+                for (v, _) in points.iter().take(points.len().saturating_sub(1)).skip(1) {
+                    let vl = lit(v.to_f64());
+                    outs.push(quote!(#cd - #vl));
+                }
+            }
+        }
+    }
+    let count = int(outs.len());
+    quote! {
+        /// Number of switching functions of the nonlinear elements: the length of
+        /// `Model::switches`.
+        pub const SWITCHES: usize = #count;
+
+        impl Model {
+            /// The switching functions of the nonlinear elements at state `x` and input
+            /// `u`: per element in the order of `NONLINEAR_ELEMENTS`, each law's in the
+            /// order of `sprung_laws::Law::switches`, positive on the branch it names (a
+            /// lift-off tyre airborne, a stop engaged, an asymmetric damper compressing, a
+            /// table above an inner knot). Each changes sign where its force has a kink.
+            #[must_use]
+            pub fn switches(&self, x: &State, u: &Input) -> [Real; SWITCHES] {
+                #body
+                [#(#outs),*]
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -1342,5 +1445,19 @@ mod tests {
         // A linear model has no nonlinear plan.
         let lin = super::super::tests::derivation("qcm.sprung");
         assert!(Plan::new(&lin).nl.is_none());
+    }
+
+    #[test]
+    fn switches_are_one_per_law_positive_on_the_branch() {
+        let d = super::super::tests::derivation("qcm-nonlinear.sprung");
+        let plan = Plan::new(&d);
+        let text = switches_items(plan.nl.as_ref().unwrap()).to_string();
+        // shock, bump, rebound, tyre: one each.
+        assert!(text.contains("SWITCHES : usize = 4"), "{text}");
+        // The damper compressing, the stops engaged, the tyre airborne.
+        assert!(
+            text.contains("[cd0 , c0 - l [1] , - c0 - l [3] , - (l [5] + l [6] * c1)]"),
+            "{text}"
+        );
     }
 }
