@@ -2,12 +2,18 @@
 //!
 //! Value references: `0` time, then the base parameters (`PARAMETER_NAMES` order), the inputs
 //! (road displacements, then actuator forces), the outputs, the continuous states, the state
-//! derivatives. The FMI 2.0 index of a variable is its value reference plus one.
+//! derivatives, then the road velocities `NAME'` (inputs, one per road a damper touches) and
+//! the switching functions of the nonlinear elements (locals, FMI 3.0's event indicators).
+//! The FMI 2.0 index of a variable is its value reference plus one.
 //!
-//! Road velocities are never inputs: for a model with `y'` inputs the FMU integrates the held
-//! state `x~ = x - B_v y` of the emitted `HeldDiscrete`, whose equations `x~' = A x~ +
-//! (B_y + A B_v) y + B_f f` need no `y'`; the physical state is `x~ + B_v y`. The velocity
-//! components that differ (structurally non-zero rows of `B_v`) are named `NAME'~`.
+//! For a model with road velocities the FMU integrates the held state `x~ = x - B_v y` of
+//! the emitted `HeldDiscrete`, whose linear equations `x~' = A x~ + (B_y + A B_v) y + B_f f`
+//! need no `y'`; the physical state is `x~ + B_v y`. The velocity components that differ
+//! (structurally non-zero rows of `B_v`) are named `NAME'~`. The road velocity inputs
+//! `NAME'` (start 0) enter what reads `y'` itself: the outputs (a damped tyre's force
+//! `ct y'`) and, in a nonlinear model, the laws (a damped tyre's contact force decides its
+//! lift-off). An importer connects them to the road's rate; left at 0, the states of a
+//! linear model stay exact and only those output terms are missing.
 //!
 //! Dependencies (the non-zeros of the held `A`, `B`, `C`, `D`, and which parameters each
 //! row depends on) are read from exact evaluations in the prime field of `exact::modp`
@@ -53,6 +59,11 @@ pub enum Role {
     State,
     /// The derivative of the state at value reference `.0`, with its dependencies.
     Derivative(u32, Vec<u32>),
+    /// The velocity of the road at value reference `.0` (an input, start 0).
+    RoadRate(u32),
+    /// A switching function of a nonlinear element, positive on the branch it names (an
+    /// event indicator).
+    Switch,
 }
 
 /// All variables, indexed by value reference, and what the initial unknowns depend on.
@@ -71,6 +82,12 @@ pub struct Layout {
     pub rate_columns: Vec<Option<usize>>,
     /// Number of inputs (roads, then actuators).
     pub inputs: usize,
+    /// Number of road velocity inputs.
+    pub rates: usize,
+    /// Number of switching functions (event indicators).
+    pub switches: usize,
+    /// Whether the model has nonlinear elements.
+    pub nonlinear: bool,
 }
 
 /// The held-form matrices at one parameter point: `A`, `B_h` (over roads then actuators),
@@ -81,6 +98,8 @@ struct Held {
     c: DMatrix<f64>,
     d: DMatrix<f64>,
     bv: DMatrix<f64>,
+    /// `D_v`: the outputs over the road velocities.
+    dv: DMatrix<f64>,
 }
 
 /// The held matrices at a point of the prime field, computed there exactly, then each
@@ -128,6 +147,7 @@ fn held(d: &Derivation, s: &StateSpaceFp) -> Held {
         c: dm(&s.cy, ns),
         d: dm(&dd, roads + acts),
         bv: dm(&bv, roads),
+        dv: DMatrix::from_fn(ny, rates, |i, k| s.dy[i][roads + k].value() as f64),
     }
 }
 
@@ -255,8 +275,21 @@ impl Layout {
                 role: Role::Input,
             });
         }
+        let rates = d.vel_inputs.len();
+        let nonlinear = !d.nl.is_empty();
+        let vr_rate = vr_der + ns as u32;
+        // Every state and input: what a row of a nonlinear model depends on (a law reads its
+        // element's compression and rate, and its correction reaches every acceleration).
+        let all: Vec<u32> = (0..ns as u32)
+            .map(|j| vr_state + j)
+            .chain((0..nw as u32).map(|j| vr_input + j))
+            .chain((0..rates as u32).map(|k| vr_rate + k))
+            .collect();
         // Dependencies of a row of [M | N] (states, inputs) over the points.
         let deps = |m: Rows, i: usize| -> Vec<u32> {
+            if nonlinear {
+                return all.clone();
+            }
             let ms: Vec<&DMatrix<f64>> = points.iter().map(|h| m(h).0).collect();
             let ns_: Vec<&DMatrix<f64>> = points.iter().map(|h| m(h).1).collect();
             let mut v: Vec<u32> = (0..ns)
@@ -276,6 +309,7 @@ impl Layout {
             let (m0, n0) = m(&at_default);
             (0..np)
                 .filter(|&k| match &singles[k] {
+                    _ if nonlinear => true,
                     None => true,
                     Some(h) => {
                         let (m1, n1) = m(h);
@@ -286,8 +320,17 @@ impl Layout {
                 .collect()
         };
         let mut initial = Vec::new();
+        let dvs: Vec<&DMatrix<f64>> = points.iter().map(|h| &h.dv).collect();
         for (i, o) in model.outputs.iter().enumerate() {
-            let dep = deps(out_m, i);
+            let mut dep = deps(out_m, i);
+            if !nonlinear {
+                // The road velocities an output reads (`D_v`).
+                dep.extend(
+                    (0..rates)
+                        .filter(|&k| nonzero(&dvs, i, k))
+                        .map(|k| vr_rate + k as u32),
+                );
+            }
             let mut init = param_deps(out_m, i);
             init.extend(&dep);
             init.sort_unstable();
@@ -361,6 +404,59 @@ impl Layout {
                 role: Role::Derivative(vr_state + i as u32, dep),
             });
         }
+        for &r in &d.vel_inputs {
+            let road = &model.roads[r];
+            variables.push(Variable {
+                name: format!("{}'", road.name),
+                description: format!(
+                    "Velocity of the road `{}` (its time derivative; 0 for a road held still): what a damper to it reads",
+                    road.name
+                ),
+                unit: "m/s".into(),
+                role: Role::RoadRate(vr_input + r as u32),
+            });
+        }
+        let mut switches = 0;
+        for e in &d.nl {
+            let branches: Vec<(String, String)> = match &e.law {
+                codegen::lagrange::NlLaw::LiftOff { .. } => vec![(
+                    format!("{}.airborne", e.name),
+                    "airborne (its contact force would be negative)".into(),
+                )],
+                codegen::lagrange::NlLaw::Stop { .. } => {
+                    vec![(
+                        format!("{}.engaged", e.name),
+                        "engaged (its gap closed)".into(),
+                    )]
+                }
+                codegen::lagrange::NlLaw::Asymmetric { .. } => vec![(
+                    format!("{}.compressing", e.name),
+                    "compressing (the compression coefficient acts)".into(),
+                )],
+                codegen::lagrange::NlLaw::Table { points, .. } => {
+                    (1..points.len().saturating_sub(1))
+                        .map(|k| {
+                            (
+                                format!("{}.above{k}", e.name),
+                                format!("above its knot {k} (the velocity of point {k}, from 0)"),
+                            )
+                        })
+                        .collect()
+                }
+            };
+            for (name, what) in branches {
+                switches += 1;
+                variables.push(Variable {
+                    name,
+                    description: format!(
+                        "Switching function of `{}`: positive while it is {what}; its sign changes are the kinks of the force (an event indicator)",
+                        e.name
+                    ),
+                    unit: String::new(),
+                    role: Role::Switch,
+                });
+            }
+        }
         let mut seen = std::collections::BTreeSet::new();
         for v in &variables {
             if !seen.insert(v.name.as_str()) {
@@ -381,6 +477,9 @@ impl Layout {
             initial,
             rate_columns,
             inputs: nw,
+            rates,
+            switches,
+            nonlinear,
         })
     }
 

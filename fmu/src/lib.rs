@@ -217,17 +217,6 @@ pub struct Parts {
 /// See [`Error`].
 pub fn parts(model: &model_dsl::Model, opts: &Options) -> Result<Parts, Error> {
     let d = codegen::lower(model).map_err(|e| Error::Model(e.to_string()))?;
-    if !d.nl.is_empty() {
-        // The emitted module integrates the nonlinear model, but the FMU's Model Exchange
-        // Jacobians and its Co-Simulation zero-order hold would be the linearisation's,
-        // and the kinks need event indicators: refused rather than half right.
-        let names: Vec<String> = d.nl.iter().map(|e| format!("`{}`", e.name)).collect();
-        return Err(Error::Model(format!(
-            "`sprung fmu` does not export nonlinear models: `{}` has nonlinear elements ({}), and its FMU's Model Exchange Jacobians and Co-Simulation zero-order hold would be the linearisation's; expected a linear model (`sprung codegen` emits the nonlinear model's no_std Rust, and `sprung simulate` integrates it)",
-            model.name,
-            names.join(", ")
-        )));
-    }
     xml::check_text(model).map_err(Error::Model)?;
     let layout = Layout::of(model, &d)?;
     let module = codegen::emit::module(

@@ -230,13 +230,14 @@ fn header(l: &Layout, version: &str, token_attr: &str, token: &str, extra: &str)
 fn fmi3(l: &Layout, token: &str, dt: f64) -> String {
     let id = escape(&l.name);
     let mut s = header(l, "3.0", "instantiationToken", token, "");
+    let dd = !l.nonlinear;
     let _ = writeln!(
         s,
-        "  <ModelExchange modelIdentifier=\"{id}\" needsCompletedIntegratorStep=\"false\" providesDirectionalDerivatives=\"true\"/>"
+        "  <ModelExchange modelIdentifier=\"{id}\" needsCompletedIntegratorStep=\"false\" providesDirectionalDerivatives=\"{dd}\" canGetAndSetFMUState=\"true\"/>"
     );
     let _ = writeln!(
         s,
-        "  <CoSimulation modelIdentifier=\"{id}\" canHandleVariableCommunicationStepSize=\"true\" providesDirectionalDerivatives=\"true\"/>"
+        "  <CoSimulation modelIdentifier=\"{id}\" canHandleVariableCommunicationStepSize=\"true\" providesDirectionalDerivatives=\"{dd}\" canGetAndSetFMUState=\"true\"/>"
     );
     units(l, &mut s);
     s.push_str(LOG_CATEGORIES);
@@ -262,6 +263,8 @@ fn fmi3(l: &Layout, token: &str, dt: f64) -> String {
             Role::Output(_) => "causality=\"output\"".to_string(),
             Role::State => "causality=\"local\" initial=\"exact\" start=\"0.0\"".to_string(),
             Role::Derivative(state, _) => format!("causality=\"local\" derivative=\"{state}\""),
+            Role::RoadRate(_) => "causality=\"input\" start=\"0.0\"".to_string(),
+            Role::Switch => "causality=\"local\" variability=\"continuous\"".to_string(),
         };
         let _ = writeln!(
             s,
@@ -296,20 +299,25 @@ fn fmi3(l: &Layout, token: &str, dt: f64) -> String {
             list(dep, 0)
         );
     }
+    for (vr, _) in l.of_role(|r| matches!(r, Role::Switch)) {
+        let _ = writeln!(s, "    <EventIndicator valueReference=\"{vr}\"/>");
+    }
     s.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
     s
 }
 
 fn fmi2(l: &Layout, token: &str, dt: f64) -> String {
     let id = escape(&l.name);
-    let mut s = header(l, "2.0", "guid", token, " numberOfEventIndicators=\"0\"");
+    let events = format!(" numberOfEventIndicators=\"{}\"", l.switches);
+    let mut s = header(l, "2.0", "guid", token, &events);
+    let dd = !l.nonlinear;
     let _ = writeln!(
         s,
-        "  <ModelExchange modelIdentifier=\"{id}\" completedIntegratorStepNotNeeded=\"true\" providesDirectionalDerivative=\"true\"/>"
+        "  <ModelExchange modelIdentifier=\"{id}\" completedIntegratorStepNotNeeded=\"true\" providesDirectionalDerivative=\"{dd}\" canGetAndSetFMUstate=\"true\"/>"
     );
     let _ = writeln!(
         s,
-        "  <CoSimulation modelIdentifier=\"{id}\" canHandleVariableCommunicationStepSize=\"true\" providesDirectionalDerivative=\"true\"/>"
+        "  <CoSimulation modelIdentifier=\"{id}\" canHandleVariableCommunicationStepSize=\"true\" providesDirectionalDerivative=\"{dd}\" canGetAndSetFMUstate=\"true\"/>"
     );
     units(l, &mut s);
     s.push_str(LOG_CATEGORIES);
@@ -349,6 +357,14 @@ fn fmi2(l: &Layout, token: &str, dt: f64) -> String {
             Role::Derivative(state, _) => (
                 "causality=\"local\" variability=\"continuous\"".to_string(),
                 format!(" derivative=\"{}\"", state + 1),
+            ),
+            Role::RoadRate(_) => (
+                "causality=\"input\" variability=\"continuous\"".to_string(),
+                " start=\"0.0\"".to_string(),
+            ),
+            Role::Switch => (
+                "causality=\"local\" variability=\"continuous\"".to_string(),
+                String::new(),
             ),
         };
         let _ = writeln!(

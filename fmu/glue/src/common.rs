@@ -11,7 +11,8 @@ use std::ffi::{c_char, c_void};
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
 use crate::constants::{
-    discretize, Disc, INPUT_NAMES_HELD, INSTANTIATION_TOKEN, MODEL_IDENTIFIER, RATE_COLUMN, W,
+    discretize, switches, Disc, INPUT_NAMES_HELD, INSTANTIATION_TOKEN, MODEL_IDENTIFIER, NONLINEAR,
+    RATE_COLUMN, SWITCHES, W,
 };
 use crate::model::{
     Model, Params, INPUTS, OUTPUTS, OUTPUT_NAMES, PARAMETERS, PARAMETER_NAMES, ROADS, ROAD_RATES,
@@ -35,8 +36,20 @@ pub const VR_OUTPUT: u32 = VR_INPUT + W as u32;
 pub const VR_STATE: u32 = VR_OUTPUT + OUTPUTS as u32;
 /// First value reference of the state derivatives.
 pub const VR_DER: u32 = VR_STATE + STATES as u32;
+/// First value reference of the road velocities (inputs).
+pub const VR_RATE: u32 = VR_DER + STATES as u32;
+/// First value reference of the switching functions (event indicators).
+pub const VR_SWITCH: u32 = VR_RATE + ROAD_RATES as u32;
 /// One past the last value reference.
-pub const VR_END: u32 = VR_DER + STATES as u32;
+pub const VR_END: u32 = VR_SWITCH + SWITCHES as u32;
+
+/// The road velocities, in `RATE_COLUMN`'s order (the columns of `B` after the roads).
+pub type Rates = [f64; ROAD_RATES];
+
+/// The longest Co-Simulation substep of a nonlinear model, s: RK4 of this length errs by
+/// about `(w h)^4 / 120` per unit time at a frequency `w` (the bisection on the switching
+/// functions keeps each substep on one branch).
+pub const SUBSTEP: f64 = 1e-4;
 
 /// What a value reference names.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -47,6 +60,8 @@ pub enum Var {
     Output(usize),
     State(usize),
     Der(usize),
+    Rate(usize),
+    Switch(usize),
 }
 
 /// The variable of a value reference, `None` for one this FMU does not have.
@@ -62,8 +77,12 @@ pub fn var(vr: u32) -> Option<Var> {
         Some(Var::Output(i(VR_OUTPUT)))
     } else if vr < VR_DER {
         Some(Var::State(i(VR_STATE)))
-    } else if vr < VR_END {
+    } else if vr < VR_RATE {
         Some(Var::Der(i(VR_DER)))
+    } else if vr < VR_SWITCH {
+        Some(Var::Rate(i(VR_RATE)))
+    } else if vr < VR_END {
+        Some(Var::Switch(i(VR_SWITCH)))
     } else {
         None
     }
@@ -102,13 +121,16 @@ fn finite<const N: usize>(v: [f64; N], what: &str, names: &[&str]) -> Result<[f6
     }
 }
 
-/// The model's state and inputs, with its discretisation cached.
+/// The model's state and inputs, with its discretisation cached (a snapshot of it is an
+/// FMU state).
+#[derive(Clone)]
 pub struct Core {
     params: Params,
     model: Model,
     bv: [State; ROADS],
     x: State,
     w: Held,
+    v: Rates,
     /// The time, s.
     pub time: f64,
     /// The last discretisation, for the communication step it was made for.
@@ -126,6 +148,7 @@ impl Core {
             model,
             x: [0.0; STATES],
             w: [0.0; W],
+            v: [0.0; ROAD_RATES],
             time: 0.0,
             disc: None,
         })
@@ -169,6 +192,17 @@ impl Core {
         Ok(())
     }
 
+    pub fn set_rate(&mut self, i: usize, v: f64) -> Result<(), String> {
+        if !v.is_finite() {
+            return Err(format!("road velocity {i} = {v}: expected a finite number"));
+        }
+        match self.v.get_mut(i) {
+            Some(s) => *s = v,
+            None => return Err(format!("road velocity {i} does not exist")),
+        }
+        Ok(())
+    }
+
     pub fn set_state(&mut self, i: usize, v: f64) -> Result<(), String> {
         if !v.is_finite() {
             return Err(format!("state {i} = {v}: expected a finite number"));
@@ -193,8 +227,8 @@ impl Core {
         Ok(())
     }
 
-    /// The full input `u` of the inputs: road velocities zero (they are eliminated).
-    fn full_input_of(w: &Held) -> [f64; INPUTS] {
+    /// The full input `u` of the inputs `w` and the road velocities `v`.
+    fn full_input_of(w: &Held, v: &Rates) -> [f64; INPUTS] {
         let mut u = [0.0; INPUTS];
         for (i, wi) in w.iter().enumerate() {
             // Roads keep their place; actuators come after the road velocities.
@@ -205,6 +239,11 @@ impl Core {
             };
             if let Some(s) = j.and_then(|j| u.get_mut(j)) {
                 *s = *wi;
+            }
+        }
+        for (k, vk) in v.iter().enumerate() {
+            if let Some(s) = k.checked_add(ROADS).and_then(|j| u.get_mut(j)) {
+                *s = *vk;
             }
         }
         u
@@ -232,21 +271,48 @@ impl Core {
         out
     }
 
-    /// `x~' = A x~ + (B_y + A B_v) y + B_f f`, as the emitted derivative of the physical state.
-    fn derivative_at(&self, x: &State, w: &Held) -> State {
-        self.model
-            .derivative(&self.physical_of(x, w), &Core::full_input_of(w))
+    /// The held derivative `x~' = x' - B_v y'`: for a linear model `A x~ + (B_y + A B_v) y
+    /// + B_f f` (the emitted derivative of the physical state with `y' = 0`, which it does
+    /// not read), for a nonlinear one the emitted derivative at the road velocities `v`
+    /// (its laws read them) minus `B_v v`.
+    fn derivative_at(&self, x: &State, w: &Held, v: &Rates) -> State {
+        let v = if NONLINEAR { *v } else { [0.0; ROAD_RATES] };
+        let mut d = self
+            .model
+            .derivative(&self.physical_of(x, w), &Core::full_input_of(w, &v));
+        for (col, rate) in self.bv.iter().zip(RATE_COLUMN.iter()) {
+            let Some(vk) = rate
+                .and_then(|c| c.checked_sub(ROADS))
+                .and_then(|k| v.get(k))
+            else {
+                continue;
+            };
+            for (o, b) in d.iter_mut().zip(col) {
+                *o -= b * vk;
+            }
+        }
+        d
     }
 
-    fn outputs_at(&self, x: &State, w: &Held) -> [f64; OUTPUTS] {
+    /// The outputs of the physical state, the road velocities included.
+    fn outputs_at(&self, x: &State, w: &Held, v: &Rates) -> [f64; OUTPUTS] {
         self.model
-            .outputs(&self.physical_of(x, w), &Core::full_input_of(w))
+            .outputs(&self.physical_of(x, w), &Core::full_input_of(w, v))
+    }
+
+    /// The switching functions at the physical state.
+    fn switches_at(&self, x: &State, w: &Held, v: &Rates) -> [f64; SWITCHES] {
+        switches(
+            &self.model,
+            &self.physical_of(x, w),
+            &Core::full_input_of(w, v),
+        )
     }
 
     /// The state derivative at the current state and inputs, every entry finite.
     pub fn derivatives(&self) -> Result<State, String> {
         finite(
-            self.derivative_at(&self.x, &self.w),
+            self.derivative_at(&self.x, &self.w, &self.v),
             "derivative of state",
             STATE_NAMES,
         )
@@ -254,7 +320,21 @@ impl Core {
 
     /// The outputs at the current state and inputs, every entry finite.
     pub fn outputs(&self) -> Result<[f64; OUTPUTS], String> {
-        finite(self.outputs_at(&self.x, &self.w), "output", OUTPUT_NAMES)
+        finite(
+            self.outputs_at(&self.x, &self.w, &self.v),
+            "output",
+            OUTPUT_NAMES,
+        )
+    }
+
+    /// The switching functions (event indicators) at the current state and inputs, every
+    /// entry finite.
+    pub fn switches(&self) -> Result<[f64; SWITCHES], String> {
+        finite(
+            self.switches_at(&self.x, &self.w, &self.v),
+            "event indicator",
+            &[],
+        )
     }
 
     /// The (held) state, every entry finite.
@@ -271,6 +351,8 @@ impl Core {
             Some(Var::Output(i)) => self.outputs()?.get(i).copied().ok_or_else(missing),
             Some(Var::State(i)) => self.states()?.get(i).copied().ok_or_else(missing),
             Some(Var::Der(i)) => self.derivatives()?.get(i).copied().ok_or_else(missing),
+            Some(Var::Rate(i)) => self.v.get(i).copied().ok_or_else(missing),
+            Some(Var::Switch(i)) => self.switches()?.get(i).copied().ok_or_else(missing),
             None => Err(missing()),
         }
     }
@@ -282,6 +364,12 @@ impl Core {
             return Err(format!(
                 "communication step size {h}: expected a finite positive number of seconds"
             ));
+        }
+        if NONLINEAR {
+            self.x = finite(self.integrate(h), "state", STATE_NAMES)
+                .map_err(|e| format!("step of {h} s: {e}"))?;
+            self.time += h;
+            return Ok(());
         }
         let d = match self.disc {
             Some(d) if d.dt == h => d,
@@ -298,8 +386,77 @@ impl Core {
         Ok(())
     }
 
+    /// One RK4 step of `dt` of the held state, the inputs held.
+    fn rk4(&self, x: &State, dt: f64) -> State {
+        let f = |x: &State| self.derivative_at(x, &self.w, &self.v);
+        let along = |k: &State, a: f64| {
+            let mut y = *x;
+            for (y, k) in y.iter_mut().zip(k) {
+                *y += a * k;
+            }
+            y
+        };
+        let k1 = f(x);
+        let k2 = f(&along(&k1, 0.5 * dt));
+        let k3 = f(&along(&k2, 0.5 * dt));
+        let k4 = f(&along(&k3, dt));
+        let mut y = *x;
+        for ((((y, a), b), c), d) in y.iter_mut().zip(&k1).zip(&k2).zip(&k3).zip(&k4) {
+            *y += dt / 6.0 * (a + 2.0 * (b + c) + d);
+        }
+        y
+    }
+
+    /// The sides of the switching functions at `x` (`true` where positive).
+    fn sides(&self, x: &State) -> [bool; SWITCHES] {
+        self.switches_at(x, &self.w, &self.v).map(|g| g > 0.0)
+    }
+
+    /// The nonlinear model integrated over `h` seconds, the inputs held: RK4 substeps of at
+    /// most [`SUBSTEP`], each ended early where a switching function changes sign (located
+    /// by bisection to 1e-13 s), so that every RK4 step lies on one branch of every law and
+    /// keeps its fourth order.
+    fn integrate(&self, h: f64) -> State {
+        let mut x = self.x;
+        let mut left = h;
+        // A bound on the located events of one step (chattering at a kink): past it, the
+        // substeps go on without locating.
+        let mut events = 0u32;
+        while left > 0.0 {
+            let dt = left.min(SUBSTEP);
+            let side = self.sides(&x);
+            let mut y = self.rk4(&x, dt);
+            let mut taken = dt;
+            if events < 10_000 && self.sides(&y) != side {
+                events = events.saturating_add(1);
+                let (mut lo, mut hi) = (0.0, dt);
+                while hi - lo > 1e-13 {
+                    let mid = 0.5 * (lo + hi);
+                    if mid <= lo || mid >= hi {
+                        break;
+                    }
+                    if self.sides(&self.rk4(&x, mid)) == side {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                taken = hi;
+                y = self.rk4(&x, hi);
+            }
+            if !y.iter().all(|v| v.is_finite()) {
+                return y;
+            }
+            x = y;
+            left = if taken >= left { 0.0 } else { left - taken };
+        }
+        x
+    }
+
     /// Directional derivatives of outputs and state derivatives with respect to states and
     /// inputs: the maps are linear, so the derivative along `seed` is the map at `seed`.
+    /// A nonlinear model has none (`providesDirectionalDerivatives` is false): its maps are
+    /// not linear, and the linearisation at equilibrium is not their derivative elsewhere.
     pub fn directional(
         &self,
         unknowns: &[u32],
@@ -316,12 +473,17 @@ impl Core {
                 unknowns.len()
             ));
         }
+        if NONLINEAR {
+            return Err("providesDirectionalDerivatives is false: the model is nonlinear (its laws have kinks), so its derivatives are not the linearisation's".to_string());
+        }
         let mut x = [0.0; STATES];
         let mut w = [0.0; W];
+        let mut v = [0.0; ROAD_RATES];
         for (vr, s) in knowns.iter().zip(seed) {
             let slot = match var(*vr) {
                 Some(Var::State(i)) => x.get_mut(i),
                 Some(Var::Input(i)) => w.get_mut(i),
+                Some(Var::Rate(i)) => v.get_mut(i),
                 Some(_) => {
                     return Err(format!(
                         "known value reference {vr}: expected a continuous state or an input"
@@ -333,8 +495,8 @@ impl Core {
                 *v += s;
             }
         }
-        let der = self.derivative_at(&x, &w);
-        let y = self.outputs_at(&x, &w);
+        let der = self.derivative_at(&x, &w, &v);
+        let y = self.outputs_at(&x, &w, &v);
         for (vr, o) in unknowns.iter().zip(out.iter_mut()) {
             let v = match var(*vr) {
                 Some(Var::Der(i)) => der.get(i).copied(),
@@ -517,6 +679,8 @@ pub struct Instance {
     /// Whether messages below the error status are logged.
     pub logging: bool,
     api: Api,
+    /// The FMU states of this instance, by handle (slot and generation, as instances).
+    states: Vec<(usize, Option<Box<Core>>)>,
 }
 
 impl Instance {
@@ -546,6 +710,7 @@ impl Instance {
                 log,
                 logging,
                 api,
+                states: Vec::new(),
             }),
             Err(e) => Err((log, e)),
         }
@@ -694,7 +859,7 @@ impl Instance {
                     self.require_mode(f, &[Mode::Instantiated, Mode::Initialization, tunable_now])?;
                     self.core.set_param(p, *v)
                 }
-                Some(Var::Input(k)) => {
+                Some(Var::Input(_)) | Some(Var::Rate(_)) => {
                     self.require_mode(
                         f,
                         &[
@@ -705,7 +870,11 @@ impl Instance {
                             Mode::Step,
                         ],
                     )?;
-                    self.core.set_input(k, *v)
+                    match var(*vr) {
+                        Some(Var::Rate(k)) => self.core.set_rate(k, *v),
+                        Some(Var::Input(k)) => self.core.set_input(k, *v),
+                        _ => Err(unknown_vr(*vr)),
+                    }
                 }
                 Some(Var::State(k)) => {
                     self.require_mode(f, &[Mode::Instantiated, Mode::Initialization])?;
@@ -715,7 +884,7 @@ impl Instance {
                     "value reference 0 is `time`, which is set by {} or the step",
                     self.api.set_time
                 )),
-                Some(Var::Output(_)) | Some(Var::Der(_)) => Err(format!(
+                Some(Var::Output(_)) | Some(Var::Der(_)) | Some(Var::Switch(_)) => Err(format!(
                     "value reference {vr} is calculated by the FMU and cannot be set"
                 )),
                 None => Err(unknown_vr(*vr)),
@@ -827,15 +996,82 @@ impl Instance {
         Ok(OK)
     }
 
-    /// Event indicators: this model has none, so only `n = 0` is right.
-    pub fn event_indicators(&self, f: &str, n: usize) -> Result<Status, Status> {
-        if n != 0 {
+    /// The event indicators (the switching functions of the nonlinear elements, none for
+    /// a linear model) into the importer's array (`None` for null) of `n` values.
+    pub fn event_indicators(
+        &self,
+        f: &str,
+        out: Option<&mut [f64]>,
+        n: usize,
+    ) -> Result<Status, Status> {
+        if n != SWITCHES {
             return Err(self.fail(
                 f,
-                &format!("{n} event indicators asked for: this model has none"),
+                &format!("{n} event indicators asked for: this model has {SWITCHES}"),
             ));
         }
+        if n == 0 {
+            return Ok(OK);
+        }
+        self.require_kind(f, Kind::ModelExchange)?;
+        self.require_mode(f, STATE_MODES)?;
+        let g = self.core.switches().map_err(|e| self.fail(f, &e))?;
+        let Some(out) = out else {
+            return Err(self.fail(f, "the array is null"));
+        };
+        for (o, x) in out.iter_mut().zip(g.iter()) {
+            *o = *x;
+        }
         Ok(OK)
+    }
+
+    /// `fmi*GetFMUState`: a snapshot of the model's state, inputs, parameters and time into
+    /// `existing` (a state of this instance, overwritten) or a new one; its handle.
+    pub fn get_fmu_state(&mut self, f: &str, existing: *mut c_void) -> Result<*mut c_void, Status> {
+        let snapshot = Box::new(self.core.clone());
+        if existing.is_null() {
+            return store(&mut self.states, snapshot)
+                .ok_or_else(|| self.fail(f, "too many FMU states"));
+        }
+        match lookup(&mut self.states, existing) {
+            Some(slot) => {
+                *slot = snapshot;
+                Ok(existing)
+            }
+            None => Err(self.fail(
+                f,
+                "the FMU state is not one of this instance's (freed, or never made)",
+            )),
+        }
+    }
+
+    /// `fmi*SetFMUState`: the model back to a snapshot (the mode is kept).
+    pub fn set_fmu_state(&mut self, f: &str, state: *mut c_void) -> Result<Status, Status> {
+        match lookup(&mut self.states, state) {
+            Some(slot) => {
+                self.core = (**slot).clone();
+                Ok(OK)
+            }
+            None => Err(self.fail(
+                f,
+                "the FMU state is not one of this instance's (null, freed, or never made)",
+            )),
+        }
+    }
+
+    /// `fmi*FreeFMUState`: frees a snapshot; a null one is a no-op.
+    pub fn free_fmu_state(&mut self, f: &str, state: *mut c_void) -> Result<Status, Status> {
+        if state.is_null() {
+            return Ok(OK);
+        }
+        if release(&mut self.states, state) {
+            Ok(OK)
+        } else {
+            Err(self.fail(
+                f,
+                "the FMU state is not one of this instance's (freed, or never made)",
+            ))
+        }
     }
 
     /// One Co-Simulation step of `step` seconds from `current` (the FMU's time).
@@ -918,6 +1154,45 @@ fn parse(h: *mut c_void) -> Option<(usize, usize)> {
     let h = h as usize;
     let index = (h & MASK).checked_sub(1)?;
     Some((index, h.wrapping_shr(HALF) & MASK))
+}
+
+/// Stores an FMU state in an instance's slots; its handle (never null), `None` when full.
+fn store(slots: &mut Vec<(usize, Option<Box<Core>>)>, c: Box<Core>) -> Option<*mut c_void> {
+    let index = match slots.iter().position(|(_, s)| s.is_none()) {
+        Some(k) => k,
+        None if slots.len() < MASK => {
+            slots.push((0, None));
+            slots.len().checked_sub(1)?
+        }
+        None => return None,
+    };
+    let (generation, slot) = slots.get_mut(index)?;
+    *slot = Some(c);
+    Some(handle(index, *generation))
+}
+
+/// The live FMU state of handle `h`, `None` for a null, freed or unknown one.
+fn lookup(slots: &mut [(usize, Option<Box<Core>>)], h: *mut c_void) -> Option<&mut Box<Core>> {
+    let (index, generation) = parse(h)?;
+    match slots.get_mut(index) {
+        Some((g, Some(c))) if *g == generation => Some(c),
+        _ => None,
+    }
+}
+
+/// Frees the FMU state of handle `h`; `false` for a freed or unknown one.
+fn release(slots: &mut [(usize, Option<Box<Core>>)], h: *mut c_void) -> bool {
+    let Some((index, generation)) = parse(h) else {
+        return false;
+    };
+    match slots.get_mut(index) {
+        Some((g, slot)) if *g == generation && slot.is_some() => {
+            *slot = None;
+            *g = g.wrapping_add(1) & MASK;
+            true
+        }
+        _ => false,
+    }
 }
 
 /// Records a new instance; its handle, or null when the registry is full.
@@ -1030,3 +1305,55 @@ macro_rules! state_vectors {
     )*};
 }
 pub(crate) use state_vectors;
+
+/// The FMU state functions (the same shapes in both versions): get into `*state` (a new
+/// state when it is null, else the one it names, overwritten), set from `state`, free
+/// `*state` (then set to null; a null one is a no-op).
+macro_rules! fmu_states {
+    ($get:ident, $set:ident, $free:ident) => {
+        #[no_mangle]
+        pub unsafe extern "C" fn $get(
+            inst: *mut ::std::ffi::c_void,
+            state: *mut *mut ::std::ffi::c_void,
+        ) -> $crate::common::Status {
+            $crate::common::with(inst, |i| {
+                if state.is_null() {
+                    return Err(i.fail(stringify!($get), "the FMU state pointer is null"));
+                }
+                // SAFETY: not null, the importer's in-out parameter (the standard's rule).
+                let existing = unsafe { *state };
+                let h = i.get_fmu_state(stringify!($get), existing)?;
+                // SAFETY: as above.
+                unsafe { *state = h };
+                Ok($crate::common::OK)
+            })
+        }
+
+        #[no_mangle]
+        pub extern "C" fn $set(
+            inst: *mut ::std::ffi::c_void,
+            state: *mut ::std::ffi::c_void,
+        ) -> $crate::common::Status {
+            $crate::common::with(inst, |i| i.set_fmu_state(stringify!($set), state))
+        }
+
+        #[no_mangle]
+        pub unsafe extern "C" fn $free(
+            inst: *mut ::std::ffi::c_void,
+            state: *mut *mut ::std::ffi::c_void,
+        ) -> $crate::common::Status {
+            $crate::common::with(inst, |i| {
+                if state.is_null() {
+                    return Ok($crate::common::OK);
+                }
+                // SAFETY: not null, the importer's in-out parameter (the standard's rule).
+                let h = unsafe { *state };
+                i.free_fmu_state(stringify!($free), h)?;
+                // SAFETY: as above.
+                unsafe { *state = ::std::ptr::null_mut() };
+                Ok($crate::common::OK)
+            })
+        }
+    };
+}
+pub(crate) use fmu_states;

@@ -8,7 +8,7 @@ use crate::common::{
     cstring, free, instance_name, register, rust_str, slice, slice_mut, with, Api, Env, Instance,
     Kind, Log, Status, ERROR, OK,
 };
-use crate::common::{instance_only, state_vectors, unsupported};
+use crate::common::{fmu_states, instance_only, state_vectors, unsupported};
 
 /// `fmi2Boolean`.
 pub type Boolean = c_int;
@@ -221,9 +221,6 @@ no_variables! {
 }
 
 unsupported! {
-    fmi2GetFMUstate(_s: *mut *mut c_void) "canGetAndSetFMUstate is false";
-    fmi2SetFMUstate(_s: *mut c_void) "canGetAndSetFMUstate is false";
-    fmi2FreeFMUstate(_s: *mut *mut c_void) "canGetAndSetFMUstate is false";
     fmi2SerializedFMUstateSize(_s: *mut c_void, _n: *mut usize) "canSerializeFMUstate is false";
     fmi2SerializeFMUstate(_s: *mut c_void, _b: *mut u8, _n: usize) "canSerializeFMUstate is false";
     fmi2DeSerializeFMUstate(_b: *const u8, _n: usize, _s: *mut *mut c_void) "canSerializeFMUstate is false";
@@ -362,8 +359,10 @@ state_vectors! {
 }
 
 #[no_mangle]
-pub extern "C" fn fmi2GetEventIndicators(c: *mut c_void, _out: *mut f64, n: usize) -> Status {
-    with(c, |i| i.event_indicators("fmi2GetEventIndicators", n))
+pub unsafe extern "C" fn fmi2GetEventIndicators(c: *mut c_void, out: *mut f64, n: usize) -> Status {
+    // SAFETY: the importer's array of the length it gives (the standard's rule).
+    let out = unsafe { slice_mut(out, n) };
+    with(c, |i| i.event_indicators("fmi2GetEventIndicators", out, n))
 }
 
 #[no_mangle]
@@ -375,3 +374,5 @@ pub extern "C" fn fmi2DoStep(
 ) -> Status {
     with(c, |i| i.do_step("fmi2DoStep", current, step))
 }
+
+fmu_states!(fmi2GetFMUstate, fmi2SetFMUstate, fmi2FreeFMUstate);

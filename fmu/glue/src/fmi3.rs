@@ -8,7 +8,8 @@ use crate::common::{
     cstring, free, instance_name, register, rust_str, slice, slice_mut, with, Api, Env, Instance,
     Kind, Log, Mode, Status, ERROR, OK,
 };
-use crate::common::{instance_only, state_vectors, unsupported};
+use crate::common::{fmu_states, instance_only, state_vectors, unsupported};
+use crate::constants::SWITCHES;
 use crate::model::STATES;
 
 /// `fmi3LogMessageCallback`.
@@ -321,9 +322,6 @@ no_variables_of! {
 unsupported! {
     fmi3GetNumberOfVariableDependencies(_vr: u32, _n: *mut usize) "variable dependencies are in modelDescription.xml";
     fmi3GetVariableDependencies(_d: u32, _e: *mut usize, _i: *mut u32, _ei: *mut usize, _k: *mut i32, _n: usize) "variable dependencies are in modelDescription.xml";
-    fmi3GetFMUState(_s: *mut *mut c_void) "canGetAndSetFMUState is false";
-    fmi3SetFMUState(_s: *mut c_void) "canGetAndSetFMUState is false";
-    fmi3FreeFMUState(_s: *mut *mut c_void) "canGetAndSetFMUState is false";
     fmi3SerializedFMUStateSize(_s: *mut c_void, _n: *mut usize) "canSerializeFMUState is false";
     fmi3SerializeFMUState(_s: *mut c_void, _b: *mut u8, _n: usize) "canSerializeFMUState is false";
     fmi3DeserializeFMUState(_b: *const u8, _n: usize, _s: *mut *mut c_void) "canSerializeFMUState is false";
@@ -443,11 +441,19 @@ state_vectors! {
 }
 
 #[no_mangle]
-pub extern "C" fn fmi3GetEventIndicators(inst: *mut c_void, _out: *mut f64, n: usize) -> Status {
-    with(inst, |i| i.event_indicators("fmi3GetEventIndicators", n))
+pub unsafe extern "C" fn fmi3GetEventIndicators(
+    inst: *mut c_void,
+    out: *mut f64,
+    n: usize,
+) -> Status {
+    // SAFETY: the importer's array of the length it gives (the standard's rule).
+    let out = unsafe { slice_mut(out, n) };
+    with(inst, |i| {
+        i.event_indicators("fmi3GetEventIndicators", out, n)
+    })
 }
 
-/// The counts of event indicators (none) and continuous states.
+/// The counts of event indicators and continuous states.
 macro_rules! counts {
     ($($f:ident => $n:expr;)*) => {$(
         #[no_mangle]
@@ -465,7 +471,7 @@ macro_rules! counts {
 }
 
 counts! {
-    fmi3GetNumberOfEventIndicators => 0;
+    fmi3GetNumberOfEventIndicators => SWITCHES;
     fmi3GetNumberOfContinuousStates => STATES;
 }
 
@@ -493,3 +499,5 @@ pub unsafe extern "C" fn fmi3DoStep(
         Ok(OK)
     })
 }
+
+fmu_states!(fmi3GetFMUState, fmi3SetFMUState, fmi3FreeFMUState);
