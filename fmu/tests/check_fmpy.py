@@ -22,6 +22,19 @@ For qcm, qcm-tyre-damping, fcm (and qcm-active, with an actuator input), in FMI 
     Exchange run raises FMPy's error (status 3, a logged message), never NaN with OK; a
     Co-Simulation step whose state would overflow raises too.
 
+For the nonlinear quarter car (qcm-nonlinear on a 0.1 m step down: the tyre lifts off, the
+rebound and bump stops engage), in FMI 3.0 and 2.0:
+  - validate_fmu reports no problem;
+  - Model Exchange (CVode, relative tolerance 1e-10, state events on the switching functions)
+    matches `sprung simulate` (Dormand-Prince, rtol 1e-12) to 1e-6 of the peak at every sample,
+    and every start and end of a lift-off or stop interval is an event of the run to 1e-5 s;
+  - Co-Simulation at 1 ms (RK4 substeps with events located) matches it to 1e-4 of the peak;
+  - there are no directional derivatives (the call is refused).
+For every exported model: FMU state get/set (a run rolled back and run again gives the same
+numbers, bit for bit). For qcm-tyre-damping: outputs read the road velocity input `y'` (every
+output is `Cy x + Dy u` of `sprung derive --numeric` with `u = [y, y']`, the tyre's `cu y'`
+included).
+
 Usage: check_fmpy.py SPRUNG_BINARY OUT_DIR
 """
 
@@ -48,7 +61,8 @@ DT = 0.001
 # 10 m/s), so a run of 0.25 s sees a constant input on each wheel.
 CASES = [
     ("qcm", "step:0.1", {"y": 0.1}, 1.0, ("ks", 30000.0)),
-    ("qcm-tyre-damping", "step:0.1", {"y": 0.1}, 1.0, ("cu", 900.0)),
+    # The road velocity y' is an input too, 0 on a step (held still after its edge).
+    ("qcm-tyre-damping", "step:0.1", {"y": 0.1, "y'": 0.0}, 1.0, ("cu", 900.0)),
     # An actuator force is an input too (zero here: sprung simulate drives roads only; its
     # column of B is checked by the directional derivatives).
     ("qcm-active", "step:0.1", {"y": 0.1, "u": 0.0}, 1.0, ("cs", 500.0)),
@@ -410,7 +424,10 @@ def jacobian(path, fmi, model):
     for k, v in enumerate(inputs):
         j = cols.index(v.name)
         bh[:, k], dh[:, k] = b[:, j], dd[:, j]
-        if v.name + "'" in cols:
+        if v.name.endswith("'"):
+            # A road velocity: the held state's derivative does not read it, the outputs do.
+            bh[:, k] = 0.0
+        elif v.name + "'" in cols:
             jv = cols.index(v.name + "'")
             bh[:, k] += a @ b[:, jv]
             dh[:, k] += c @ b[:, jv]
@@ -441,6 +458,149 @@ def jacobian(path, fmi, model):
           f"FMI {fmi} {model}: directional derivatives are [[A, B_h], [C, D_h]] to {max(e, e2):.1e}")
 
 
+def reference_nl(model, road, duration):
+    """`sprung simulate` of a nonlinear model at a tight tolerance: the samples and the summary
+    (the elements' active intervals)."""
+    args = ["simulate", f"{ROOT}/models/{model}.sprung", "--road", road, "--rtol", "1e-12",
+            "--dt", str(DT), "--duration", str(duration)]
+    rows = list(csv.reader(io.StringIO(sprung(*args).stdout)))
+    data = np.array([[float(x) for x in r] for r in rows[1:]])
+    summary = json.loads(sprung(*args, "--format", "json").stdout)["summary"]
+    return rows[0], data, summary
+
+
+def on_grid(result):
+    """The samples of a result at the output grid (FMPy adds a row before and after each event)."""
+    t = result["time"]
+    keep = np.abs(t / DT - np.round(t / DT)) < 1e-6
+    _, first = np.unique(np.round(t[keep] / DT), return_index=True)
+    return result[keep][first]
+
+
+def nonlinear(path, fmi, model, road, inputs, duration):
+    """A nonlinear FMU against `sprung simulate`: Model Exchange with state events, and
+    Co-Simulation at 1 ms. Returns (ME error, worst event time error, CS error)."""
+    md = read_model_description(path)
+    units = {v.name: v.unit for v in md.modelVariables}
+    names, ref, summary = reference_nl(model, road, duration)
+    me = run(path, "ModelExchange", inputs, duration)
+    e_me, w_me = error(on_grid(me), names, ref, units)
+    check(e_me < 1e-6, f"FMI {fmi} {model} {road}: Model Exchange (CVode, state events) against sprung simulate: {e_me:.1e} ({w_me})")
+    t = me["time"]
+    events = t[np.abs(t / DT - np.round(t / DT)) > 1e-6]
+    want = sorted({x for e in summary["elements"] for iv in e["intervals_s"] for x in iv
+                   if 0.0 < x < duration})
+    worst = max(np.min(np.abs(events - x)) if len(events) else float("inf") for x in want)
+    check(len(want) >= 6 and worst < 1e-5,
+          f"FMI {fmi} {model} {road}: the {len(want)} lift-off and stop times are Model Exchange events to {worst:.1e} s")
+    cs = run(path, "CoSimulation", inputs, duration)
+    e_cs, w_cs = error(cs, names, ref, units)
+    check(e_cs < 1e-4, f"FMI {fmi} {model} {road}: Co-Simulation at 1 ms against sprung simulate: {e_cs:.1e} ({w_cs})")
+    from fmpy import instantiate_fmu
+    messages = []
+    if fmi == 3:
+        def logger(env, status, category, message):
+            messages.append(message.decode())
+    else:
+        def logger(env, name, status, category, message):
+            messages.append(message.decode())
+    fmu = instantiate_fmu(extract(path), md, fmi_type="ModelExchange", logger=logger)
+    if fmi == 2:
+        fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    der = next(v for v in md.modelVariables if v.derivative is not None).valueReference
+    state = next(v for v in md.modelVariables if v.derivative is not None).derivative.valueReference
+    try:
+        fmu.getDirectionalDerivative([der], [state], [1.0])
+        status = 0
+    except FMICallException as e:
+        status = e.status
+    check(status == 3 and any("providesDirectionalDerivative" in m for m in messages),
+          f"FMI {fmi} {model}: no directional derivatives for a nonlinear model (status {status}, {messages})")
+    fmu.exitInitializationMode()
+    fmu.terminate()
+    fmu.freeInstance()
+    return e_me, worst, e_cs
+
+
+def fmu_state(path, fmi, inputs):
+    """FMU state get/set in Co-Simulation: 50 steps, the state taken, 50 steps recorded, the
+    state set back, the same 50 steps again: the same outputs bit for bit (and they moved)."""
+    from fmpy import instantiate_fmu
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    fmu = instantiate_fmu(extract(path), md, fmi_type="CoSimulation")
+    get, set_ = (fmu.getFloat64, fmu.setFloat64) if fmi == 3 else (fmu.getReal, fmu.setReal)
+    set_([vr[k] for k in inputs], list(inputs.values()))
+    if fmi == 2:
+        fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    for k in range(50):
+        fmu.doStep(k * DT, DT)
+    state = fmu.getFMUState() if fmi == 3 else fmu.getFMUstate()
+    at = get(outputs)
+
+    def fifty():
+        rows = []
+        for k in range(50, 100):
+            fmu.doStep(k * DT, DT)
+            rows.append(get(outputs))
+        return rows
+    first = fifty()
+    (fmu.setFMUState if fmi == 3 else fmu.setFMUstate)(state)
+    back = get(outputs) == at and get([0])[0] == 50 * DT
+    second = fifty()
+    (fmu.freeFMUState if fmi == 3 else fmu.freeFMUstate)(state)
+    fmu.terminate()
+    fmu.freeInstance()
+    check(back and first == second and first[-1] != at,
+          f"FMI {fmi} {md.modelName}: FMU state set back gives the same run bit for bit ({back}, {first == second})")
+
+
+def road_velocity(path, fmi):
+    """qcm-tyre-damping's outputs read the road velocity input y': after 20 steps on a 0.1 m
+    road moving at 0.3 m/s, every output is `Cy x + Dy u` of `sprung derive --numeric` at the
+    physical state x = x~ + B_v y and u = [y, y'] (to 1e-12 of the largest output), the
+    term Dy y' (the tyre's damping force cu y') being more than 1 % of the tyre force."""
+    from fmpy import instantiate_fmu
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+    check(inputs == ["y", "y'"], f"FMI {fmi} qcm-tyre-damping: the road velocity is an input ({inputs})")
+    d = json.loads(sprung("derive", "--numeric", "--format", "json", f"{ROOT}/models/qcm-tyre-damping.sprung").stdout)
+    b, c, dd = (np.array(d[k]) for k in ("B", "Cy", "Dy"))
+    cols = d["state_inputs"]
+    fmu = instantiate_fmu(extract(path), md, fmi_type="CoSimulation")
+    get, set_ = (fmu.getFloat64, fmu.setFloat64) if fmi == 3 else (fmu.getReal, fmu.setReal)
+    y, yd = 0.1, 0.3
+    set_([vr["y"], vr["y'"]], [y, yd])
+    if fmi == 2:
+        fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    for k in range(20):
+        fmu.doStep(k * DT, DT)
+    states = [v for v in md.modelVariables if v.derivative is not None]
+    held = np.array(get([v.derivative.valueReference for v in states]))
+    outputs = [v for v in md.modelVariables if v.causality == "output"]
+    got = np.array(get([v.valueReference for v in outputs]))
+    fmu.terminate()
+    fmu.freeInstance()
+    u = np.zeros(len(cols))
+    u[cols.index("y")], u[cols.index("y'")] = y, yd
+    x = held + b[:, cols.index("y'")] * y
+    want = c @ x + dd @ u
+    rate = dd[:, cols.index("y'")] * yd
+    e = np.max(np.abs(got - want)) / np.max(np.abs(want))
+    tyre = [v.name for v in outputs].index("tyre_force")
+    share = abs(rate[tyre]) / abs(want[tyre])
+    check(e < 1e-12 and share > 0.01,
+          f"FMI {fmi} qcm-tyre-damping: outputs include the road velocity ({e:.1e} from Cy x + Dy u; cu y' is {100 * share:.1f} % of the tyre force)")
+    return e
+
+
 def readme_example(out):
     """The README's FMPy example runs on `sprung fmu models/fcm.sprung --out fcm.fmu` and prints
     the peak that `sprung simulate` gives."""
@@ -462,6 +622,7 @@ def main():
     SPRUNG, out = sys.argv[1], sys.argv[2]
     os.makedirs(out, exist_ok=True)
     figures = []
+    nl_figures = []
     readme_example(out)
     for fmi in (3, 2):
         exported = {}
@@ -497,9 +658,22 @@ def main():
                   f"FMI {fmi} {model} {road}: start_values {pname}={pvalue} against --set: {e_p:.1e} ({w_p}); "
                   f"{moved:.1e} away from the default run")
             figures.append((fmi, model, road, e_cs, e_me, e_p, exported[model]))
+            if model == "qcm-tyre-damping" and road == "step:0.1":
+                road_velocity(path, fmi)
+            fmu_state(path, fmi, inputs)
+        model, road, inputs, duration = "qcm-nonlinear", "step:-0.1", {"y": -0.1}, 1.0
+        path = os.path.join(out, f"{model}-fmi{fmi}.fmu")
+        sprung("fmu", f"{ROOT}/models/{model}.sprung", "--out", path, "--fmi", str(fmi), "--force")
+        problems = validate_fmu(path)
+        check(problems == [], f"FMI {fmi} {model}: validate_fmu: {problems or 'no problem'}")
+        fmu_state(path, fmi, inputs)
+        nl_figures.append((fmi, model, road, *nonlinear(path, fmi, model, road, inputs, duration)))
     print("\nFMI  model             road                      CS error  ME error  start_values  export s")
     for fmi, model, road, e_cs, e_me, e_p, t in figures:
         print(f"{fmi}.0  {model:17} {road:25} {e_cs:8.1e}  {e_me:8.1e}  {e_p:12.1e}  {t:7.2f}")
+    print("\nFMI  nonlinear model     road        ME error  event times  CS error (1 ms)")
+    for fmi, model, road, e_me, e_t, e_cs in nl_figures:
+        print(f"{fmi}.0  {model:17} {road:11} {e_me:8.1e}  {e_t:9.1e} s  {e_cs:8.1e}")
     if failures:
         print(f"\n{len(failures)} check(s) failed", file=sys.stderr)
         sys.exit(1)
