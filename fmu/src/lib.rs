@@ -13,19 +13,39 @@
 //!   ([`glue`]), compiled into a `cdylib` by the local `rustc` ([`compile`]) with
 //!   `panic = abort`, cached by a hash of its source.
 //!
-//! Model Exchange gives the state derivatives, the outputs and exact directional
-//! derivatives (the maps are linear, so the derivative along a seed is the map at the seed:
+//! Model Exchange gives the state derivatives, the outputs and, for a linear model, exact
+//! directional derivatives (the maps are linear, so the derivative along a seed is the map at the seed:
 //! the exact `A`, `B`, `C`, `D` of the emitted module, to rounding). Co-Simulation steps by the
 //! exact zero-order hold (`Model::discretize`, or `discretize_held` for a model with road
 //! velocities), made again only when the communication step size or a parameter changes.
 //!
-//! Road velocities `y'` are never inputs: a model that has them (a damped tyre) runs in the
-//! held state `x~ = x - B_v y` of the emitted `HeldDiscrete`, which needs only the road
-//! displacements and is exact for a road held over each step; the velocities it changes are
-//! named `NAME'~` ([`layout`]). Outputs that read `y'` itself (a damped tyre's force) leave
-//! out its impulse, as the emitted module documents. A parameter changed mid-run keeps the
-//! physical state (the held state follows the new `B_v`), so a damping change moves no
-//! velocity.
+//! A model with road velocities `y'` (a damped tyre) runs in the held state `x~ = x - B_v y`
+//! of the emitted `HeldDiscrete`, whose linear part needs only the road displacements and is
+//! exact for a road held over each step; the velocities it changes are named `NAME'~`
+//! ([`layout`]). The road velocities are inputs of their own, `NAME'` (start 0, value
+//! references after the derivatives): the outputs that read `y'` itself (a damped tyre's
+//! force `ct y'`) and the laws of a nonlinear model read them. A parameter changed mid-run
+//! keeps the physical state (the held state follows the new `B_v`), so a damping change
+//! moves no velocity.
+//!
+//! ## Nonlinear models
+//! Model Exchange has the switching functions of the laws (the emitted `Model::switches`,
+//! positive on the branch each names) as event indicators: FMI 3.0 `EventIndicator`
+//! variables, FMI 2.0 `numberOfEventIndicators` (they are readable locals in both). The
+//! forces are continuous across a kink, so an event changes no state. There are no
+//! directional derivatives (`providesDirectionalDerivatives` is false), and every output
+//! and derivative is declared to depend on every state and input. Co-Simulation integrates
+//! inside the FMU: classical RK4 substeps of at most 0.1 ms (`SUBSTEP` of the glue), each
+//! cut short where a switching function changes sign (bisection to 1e-13 s), so that every
+//! RK4 step lies on one branch of every law; the inputs are held over the step. On the
+//! nonlinear quarter car over a 0.1 m step down, a 1 ms communication step is within 2e-11
+//! of the peak of `sprung simulate` at rtol 1e-12 (`tests/check_fmpy.py`).
+//!
+//! ## FMU state
+//! `fmi3GetFMUState`, `fmi3SetFMUState`, `fmi3FreeFMUState` (and FMI 2.0's) for every
+//! model: a snapshot of the parameters, state, inputs and time, held by the instance under
+//! a handle (slot and generation, as instances), so that a freed or foreign handle is an
+//! error; setting one keeps the instance's mode. Not serialised.
 //!
 //! The description and glue of the quarter car (no compiler needed), then, with
 //! [`export`], the archive itself:
@@ -86,9 +106,9 @@
 //! Exchange and Co-Simulation with `sprung simulate`, `start_values` with `--set`, the
 //! directional derivatives with `sprung derive --numeric`, and makes bad calls through ctypes.
 //!
-//! Not provided: event indicators (the models are linear: they have no events), FMU state
-//! get/set and serialisation, derived parameters as calculated parameters, `f32` binaries,
-//! platforms other than the host.
+//! Not provided: FMU state serialisation, directional derivatives of nonlinear models,
+//! derived parameters as calculated parameters, `f32` binaries, platforms other than the
+//! host.
 
 pub mod compile;
 pub mod glue;

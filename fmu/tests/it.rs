@@ -55,29 +55,71 @@ fn children<'a, 'i>(
         .filter(move |c| c.is_element() && c.tag_name().name() == tag)
 }
 
-/// A nonlinear model's FMU would have the linearisation's Jacobians and zero-order hold:
-/// `parts` (hence `export`) refuses it with a message naming its nonlinear elements.
+/// A nonlinear model exports: its switching functions are event indicators (FMI 3.0
+/// `EventIndicator` variables, FMI 2.0 `numberOfEventIndicators`), one per law (a table's
+/// inner knots), no directional derivatives are claimed, every row depends on every state
+/// and input, and the FMU state can be got and set; the constants call the emitted
+/// `Model::switches`.
 #[test]
-fn nonlinear_models_are_refused() {
-    for name in ["qcm-nonlinear.sprung", "fcm-nonlinear.sprung"] {
+fn nonlinear_models_have_event_indicators_and_no_jacobians() {
+    for (name, switches) in [("qcm-nonlinear.sprung", 4), ("fcm-nonlinear.sprung", 16)] {
         let m = load(name);
-        for fmi in [Fmi::V3, Fmi::V2] {
-            let e = sprung_fmu::parts(
-                &m,
-                &Options {
-                    fmi,
-                    ..Options::default()
-                },
-            )
-            .unwrap_err();
-            let text = e.to_string();
-            assert!(matches!(e, sprung_fmu::Error::Model(_)), "{text}");
-            assert!(
-                text.contains("does not export nonlinear models") && text.contains("`tyre"),
-                "{text}"
+        let p3 = parts(&m, Fmi::V3);
+        let doc = roxmltree::Document::parse(&p3.model_description).unwrap();
+        let root = doc.root_element();
+        let me = children(root, "ModelExchange").next().unwrap();
+        assert_eq!(attr(me, "providesDirectionalDerivatives"), "false");
+        assert_eq!(attr(me, "canGetAndSetFMUState"), "true");
+        let structure = children(root, "ModelStructure").next().unwrap();
+        let indicators: Vec<_> = children(structure, "EventIndicator").collect();
+        assert_eq!(indicators.len(), switches, "{name}");
+        let vars: Vec<_> =
+            children(children(root, "ModelVariables").next().unwrap(), "Float64").collect();
+        for e in &indicators {
+            let vr = attr(*e, "valueReference");
+            let v = vars
+                .iter()
+                .find(|v| attr(**v, "valueReference") == vr)
+                .unwrap();
+            assert_eq!(attr(*v, "causality"), "local", "{name}");
+        }
+        let inputs_and_states = vars
+            .iter()
+            .filter(|v| {
+                v.attribute("causality") == Some("input")
+                    || v.attribute("derivative").is_none()
+                        && v.attribute("initial") == Some("exact")
+            })
+            .count();
+        for o in children(structure, "Output") {
+            assert_eq!(
+                attr(o, "dependencies").split(' ').count(),
+                inputs_and_states,
+                "{name}"
             );
         }
+        assert!(p3
+            .constants
+            .contains(&format!("pub const SWITCHES: usize = {switches};")));
+        assert!(p3.constants.contains("m.switches(x, u)"));
+        assert!(p3.constants.contains("pub const NONLINEAR: bool = true;"));
+        let p2 = parts(&m, Fmi::V2);
+        assert!(p2
+            .model_description
+            .contains(&format!("numberOfEventIndicators=\"{switches}\"")));
+        assert!(p2
+            .model_description
+            .contains("providesDirectionalDerivative=\"false\" canGetAndSetFMUstate=\"true\""));
     }
+    // A linear model: none, and its Jacobians.
+    let p = parts(&load("qcm.sprung"), Fmi::V2);
+    assert!(p
+        .model_description
+        .contains("numberOfEventIndicators=\"0\""));
+    assert!(p
+        .model_description
+        .contains("providesDirectionalDerivative=\"true\" canGetAndSetFMUstate=\"true\""));
+    assert!(p.constants.contains("pub const NONLINEAR: bool = false;"));
 }
 
 #[test]
@@ -119,9 +161,11 @@ fn fmi3_descriptions_of_every_model() {
                 .filter(|v| v.attribute("causality") == Some(c))
                 .count()
         };
+        // Roads, their velocities (one per road a damper touches), actuators.
+        let rates = codegen::derive(&m).unwrap().vel_inputs.len();
         assert_eq!(
             count("input"),
-            m.roads.len() + m.actuators().len(),
+            m.roads.len() + rates + m.actuators().len(),
             "{}",
             m.name
         );
@@ -133,10 +177,14 @@ fn fmi3_descriptions_of_every_model() {
             .filter(|v| v.attribute("derivative").is_some())
             .collect();
         assert_eq!(ders.len(), states);
-        // No road velocity is an input.
-        assert!(vars.iter().all(
-            |v| v.attribute("causality") != Some("input") || !attr(*v, "name").ends_with('\'')
-        ));
+        // The road velocity inputs are the roads a damper touches, named `NAME'`.
+        let rate_inputs = vars
+            .iter()
+            .filter(|v| {
+                v.attribute("causality") == Some("input") && attr(**v, "name").ends_with('\'')
+            })
+            .count();
+        assert_eq!(rate_inputs, rates, "{}", m.name);
         // Every unit used is defined.
         let units: BTreeSet<&str> =
             children(children(root, "UnitDefinitions").next().unwrap(), "Unit")
@@ -233,17 +281,34 @@ fn fmi2_descriptions_of_every_model() {
 }
 
 #[test]
-fn held_velocities_are_named_and_road_velocities_are_not_inputs() {
+fn held_velocities_are_named_and_road_velocities_are_inputs_of_their_own() {
     let p = parts(&load("qcm-tyre-damping.sprung"), Fmi::V3);
     let names: Vec<&str> = p.layout.variables.iter().map(|v| v.name.as_str()).collect();
     assert!(
         names.contains(&"xu'~") && names.contains(&"der(xu'~)"),
         "{names:?}"
     );
-    assert!(
-        names.contains(&"xs'") && !names.contains(&"y'"),
-        "{names:?}"
+    assert!(names.contains(&"xs'"), "{names:?}");
+    // The road velocity is an input after the derivatives (the other references unmoved),
+    // and the tyre force output depends on it.
+    let (vr, rate) = p
+        .layout
+        .of_role(|r| matches!(r, sprung_fmu::layout::Role::RoadRate(_)))
+        .next()
+        .unwrap();
+    assert_eq!(rate.name, "y'");
+    assert_eq!(rate.role, sprung_fmu::layout::Role::RoadRate(1 + 6));
+    assert_eq!(
+        vr as usize,
+        names.iter().position(|n| *n == "der(xu'~)").unwrap() + 1
     );
+    let force = p
+        .layout
+        .variables
+        .iter()
+        .find(|v| v.name == "tyre_force")
+        .unwrap();
+    assert!(matches!(&force.role, sprung_fmu::layout::Role::Output(d) if d.contains(&vr)));
     assert_eq!(p.layout.rate_columns, vec![Some(1)]);
     let plain = parts(&load("qcm.sprung"), Fmi::V3);
     assert!(plain.layout.variables.iter().all(|v| !v.name.contains('~')));

@@ -567,3 +567,137 @@ fn characters_xml_forbids_in_docs_are_refused_at_their_place() {
             == Some("Suspension spring \u{1F697} \u{E000} stiffness.")));
     }
 }
+
+/// The FMI 3.0 driver of the nonlinear quarter car: event indicators and FMU states.
+const NL3_MAIN: &str = r#"
+unsafe extern "C" fn logger(_env: *mut c_void, status: Status, _c: *const c_char, m: *const c_char) {
+    let m = std::ffi::CStr::from_ptr(m).to_string_lossy();
+    println!("log\t{status}\t{m}");
+}
+
+unsafe fn step(i: *mut c_void, k: u32) -> Status {
+    let mut t = f64::NAN;
+    fmi3DoStep(i, f64::from(k) * 1e-3, 1e-3, false, std::ptr::null_mut(), std::ptr::null_mut(),
+        std::ptr::null_mut(), &mut t)
+}
+
+pub fn main() {
+    unsafe {
+        let name = c"nl";
+        let token = std::ffi::CString::new(INSTANTIATION_TOKEN).unwrap_or_default();
+        let me = fmi3InstantiateModelExchange(name.as_ptr(), token.as_ptr(), std::ptr::null(),
+            false, false, std::ptr::null_mut(), Some(logger));
+        // The road 0.1 m down: the tyre is airborne at once.
+        let (vr, y) = (VR_INPUT, -0.1);
+        println!("status\tset y\t{}", fmi3SetFloat64(me, &vr, 1, &y, 1));
+        fmi3EnterInitializationMode(me, false, 0.0, 0.0, false, 0.0);
+        let mut n = 0usize;
+        let s = fmi3GetNumberOfEventIndicators(me, &mut n);
+        println!("status\tcount\t{s}\t{n}");
+        let mut g = [f64::NAN; 4];
+        let s = fmi3GetEventIndicators(me, g.as_mut_ptr(), 4);
+        println!("status\tindicators\t{s}\t{:?}", g);
+        let s = fmi3GetEventIndicators(me, g.as_mut_ptr(), 3);
+        println!("status\tthree indicators\t{s}");
+        let mut st: *mut c_void = std::ptr::null_mut();
+        println!("status\tget state\t{}", fmi3GetFMUState(me, &mut st));
+        let flat = 0.0;
+        fmi3SetFloat64(me, &vr, 1, &flat, 1);
+        let s = fmi3GetEventIndicators(me, g.as_mut_ptr(), 4);
+        println!("status\ton the road\t{s}\t{:?}", g);
+        println!("status\tset state\t{}", fmi3SetFMUState(me, st));
+        let mut back = f64::NAN;
+        fmi3GetFloat64(me, &vr, 1, &mut back, 1);
+        println!("value\ty back\t{back:e}");
+        let copy = st;
+        println!("status\tfree state\t{}", fmi3FreeFMUState(me, &mut st));
+        println!("value\tnulled\t{}", if st.is_null() { 1.0 } else { 0.0 });
+        println!("status\tset freed\t{}", fmi3SetFMUState(me, copy));
+        let mut again = copy;
+        println!("status\tfree freed\t{}", fmi3FreeFMUState(me, &mut again));
+        let mut d = [0.0f64; 2];
+        let (u, k) = (VR_DER, VR_STATE);
+        let seed = 1.0;
+        let s = fmi3GetDirectionalDerivative(me, &u, 1, &k, 1, &seed, 1, d.as_mut_ptr(), 1);
+        println!("status\tdirectional\t{s}");
+        fmi3ExitInitializationMode(me);
+        fmi3Terminate(me);
+        fmi3FreeInstance(me);
+
+        // Co-Simulation: 20 steps, the state taken, 20 steps, set back, the same 20 steps.
+        let cs = fmi3InstantiateCoSimulation(name.as_ptr(), token.as_ptr(), std::ptr::null(),
+            false, false, false, false, std::ptr::null(), 0, std::ptr::null_mut(), Some(logger),
+            std::ptr::null());
+        fmi3SetFloat64(cs, &vr, 1, &y, 1);
+        fmi3EnterInitializationMode(cs, false, 0.0, 0.0, false, 0.0);
+        fmi3ExitInitializationMode(cs);
+        for k in 0..20 {
+            step(cs, k);
+        }
+        let mut st: *mut c_void = std::ptr::null_mut();
+        fmi3GetFMUState(cs, &mut st);
+        let xu = VR_STATE + 1;
+        let mut run = [f64::NAN; 2];
+        for r in run.iter_mut() {
+            for k in 20..40 {
+                step(cs, k);
+            }
+            fmi3GetFloat64(cs, &xu, 1, r, 1);
+            println!("status\trollback\t{}", fmi3SetFMUState(cs, st));
+        }
+        println!("value\trun 1\t{:e}", run[0]);
+        println!("value\trun 2\t{:e}", run[1]);
+        // Left for the instance to free.
+        fmi3FreeInstance(cs);
+    }
+}
+"#;
+
+/// The nonlinear quarter car through the FMI 3.0 glue, under valgrind when installed: its
+/// four event indicators are the switching functions (on a 0.1 m step down: the damper at
+/// rest on its kink, both stops open by their gaps, the tyre airborne by its static load
+/// minus `kt 0.1`); a wrong count is refused. An FMU state set back restores the inputs,
+/// and a Co-Simulation run rolled back by it runs again to the same number; a freed state
+/// is refused (set, and freed again) and the importer's pointer nulled; no directional
+/// derivatives.
+#[test]
+fn nonlinear_event_indicators_and_fmu_states_through_the_glue() {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/qcm-nonlinear.sprung");
+    let m = model_dsl::load(&p).unwrap();
+    let dir = temp("nl3");
+    let report = drive(&m, Fmi::V3, NL3_MAIN, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    let (s, rest) = status(&report, "count");
+    assert_eq!((s, rest[0]), (0, "4"), "{report}");
+    let floats = |t: &str| -> Vec<f64> {
+        t.trim_matches(['[', ']'])
+            .split(", ")
+            .map(|x| x.parse().unwrap())
+            .collect()
+    };
+    let (s, rest) = status(&report, "indicators");
+    assert_eq!(s, 0, "{report}");
+    // static load (ms + mu) g = 550 * 9.81 N; airborne by kt 0.1 minus it.
+    let airborne = 150000.0 * 0.1 - 550.0 * 9.81;
+    let got = floats(rest[0]);
+    assert_eq!(got.len(), 4, "{report}");
+    assert_eq!(&got[..3], &[0.0, -0.06, -0.08], "{report}");
+    assert!((got[3] - airborne).abs() < 1e-9 * airborne, "{report}");
+    let (s, rest) = status(&report, "on the road");
+    let flat = floats(rest[0]);
+    assert!(s == 0 && (flat[3] + 550.0 * 9.81).abs() < 1e-9, "{report}");
+    for s in ["three indicators", "set freed", "free freed", "directional"] {
+        assert_eq!(status(&report, s).0, 3, "{s}\n{report}");
+    }
+    for s in ["set y", "get state", "set state", "free state", "rollback"] {
+        assert_eq!(status(&report, s).0, 0, "{s}\n{report}");
+    }
+    assert_eq!(value(&report, "y back"), -0.1, "{report}");
+    assert_eq!(value(&report, "nulled"), 1.0, "{report}");
+    let (a, b) = (value(&report, "run 1"), value(&report, "run 2"));
+    assert!(a == b && a < -0.01, "{a} {b}\n{report}");
+    assert!(
+        report.contains("providesDirectionalDerivatives is false"),
+        "{report}"
+    );
+}

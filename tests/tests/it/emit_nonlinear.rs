@@ -281,23 +281,18 @@ fn emitted_nonlinear_refusals_are_typed() {
     assert_eq!(m32, Err(q::ParamError::NoEquilibrium));
 }
 
-/// `sprung fmu` refuses a nonlinear model (its Jacobians and zero-order hold would be the
-/// linearisation's) with a located message and exit code 1; `sprung codegen` emits it.
+/// `sprung fmu` exports a nonlinear model (its event indicators are the laws' switching
+/// functions; `fmu/tests/check_fmpy.py` runs it); `sprung codegen` emits it.
 #[test]
-fn fmu_refuses_nonlinear_models_and_codegen_emits_them() {
-    let out = std::env::temp_dir().join(format!("sprung-nl-{}.fmu", std::process::id()));
+fn fmu_exports_nonlinear_models_and_codegen_emits_them() {
+    let dir = std::env::temp_dir().join(format!("sprung-nl-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("qcm-nonlinear.fmu");
     let out_s = out.display().to_string();
     let r = crate::common::sprung(&["fmu", "models/qcm-nonlinear.sprung", "--out", &out_s]);
-    assert_eq!(r.code, 1, "{}", r.stderr);
-    assert!(
-        r.stderr
-            .contains("qcm-nonlinear.sprung: error: `sprung fmu` does not export nonlinear models")
-            && r.stderr.contains("`shock`, `bump`, `rebound`, `tyre`")
-            && r.stderr.contains("linearisation"),
-        "{}",
-        r.stderr
-    );
-    assert!(!out.exists());
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(std::fs::metadata(&out).unwrap().len() > 0);
+    std::fs::remove_dir_all(&dir).unwrap();
     let text = crate::common::sprung_ok(&["codegen", "models/fcm-nonlinear.sprung"]);
     assert!(text.contains("pub fn corrections(&self, x: &State, u: &Input) -> [Real; NONLINEAR]"));
     assert!(text.contains("fn solve_pivoted<const N: usize>"));
