@@ -45,7 +45,10 @@
 //! `fmi3GetFMUState`, `fmi3SetFMUState`, `fmi3FreeFMUState` (and FMI 2.0's) for every
 //! model: a snapshot of the parameters, state, inputs and time, held by the instance under
 //! a handle (slot and generation, as instances), so that a freed or foreign handle is an
-//! error; setting one keeps the instance's mode. Not serialised.
+//! error; setting one keeps the instance's mode. Serialised (`canSerializeFMUState`) as the
+//! instantiation token, then the time, parameters, state, inputs and road velocities as
+//! little-endian `f64`s; bytes of another length or token, a value that is not finite, or
+//! parameters `Model::new` refuses are refused when read back.
 //!
 //! The description and glue of the quarter car (no compiler needed), then, with
 //! [`export`], the archive itself:
@@ -106,7 +109,7 @@
 //! Exchange and Co-Simulation with `sprung simulate`, `start_values` with `--set`, the
 //! directional derivatives with `sprung derive --numeric`, and makes bad calls through ctypes.
 //!
-//! Not provided: FMU state serialisation, directional derivatives of nonlinear models,
+//! Not provided: directional derivatives of nonlinear models,
 //! derived parameters as calculated parameters, `f32` binaries, platforms other than the
 //! host.
 

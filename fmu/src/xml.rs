@@ -233,11 +233,11 @@ fn fmi3(l: &Layout, token: &str, dt: f64) -> String {
     let dd = !l.nonlinear;
     let _ = writeln!(
         s,
-        "  <ModelExchange modelIdentifier=\"{id}\" needsCompletedIntegratorStep=\"false\" providesDirectionalDerivatives=\"{dd}\" canGetAndSetFMUState=\"true\"/>"
+        "  <ModelExchange modelIdentifier=\"{id}\" needsCompletedIntegratorStep=\"false\" providesDirectionalDerivatives=\"{dd}\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\"/>"
     );
     let _ = writeln!(
         s,
-        "  <CoSimulation modelIdentifier=\"{id}\" canHandleVariableCommunicationStepSize=\"true\" providesDirectionalDerivatives=\"{dd}\" canGetAndSetFMUState=\"true\"/>"
+        "  <CoSimulation modelIdentifier=\"{id}\" canHandleVariableCommunicationStepSize=\"true\" providesDirectionalDerivatives=\"{dd}\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\"/>"
     );
     units(l, &mut s);
     s.push_str(LOG_CATEGORIES);
@@ -313,11 +313,11 @@ fn fmi2(l: &Layout, token: &str, dt: f64) -> String {
     let dd = !l.nonlinear;
     let _ = writeln!(
         s,
-        "  <ModelExchange modelIdentifier=\"{id}\" completedIntegratorStepNotNeeded=\"true\" providesDirectionalDerivative=\"{dd}\" canGetAndSetFMUstate=\"true\"/>"
+        "  <ModelExchange modelIdentifier=\"{id}\" completedIntegratorStepNotNeeded=\"true\" providesDirectionalDerivative=\"{dd}\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\"/>"
     );
     let _ = writeln!(
         s,
-        "  <CoSimulation modelIdentifier=\"{id}\" canHandleVariableCommunicationStepSize=\"true\" providesDirectionalDerivative=\"{dd}\" canGetAndSetFMUstate=\"true\"/>"
+        "  <CoSimulation modelIdentifier=\"{id}\" canHandleVariableCommunicationStepSize=\"true\" providesDirectionalDerivative=\"{dd}\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\"/>"
     );
     units(l, &mut s);
     s.push_str(LOG_CATEGORIES);

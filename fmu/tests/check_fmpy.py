@@ -30,8 +30,8 @@ rebound and bump stops engage), in FMI 3.0 and 2.0:
     and every start and end of a lift-off or stop interval is an event of the run to 1e-5 s;
   - Co-Simulation at 1 ms (RK4 substeps with events located) matches it to 1e-4 of the peak;
   - there are no directional derivatives (the call is refused).
-For every exported model: FMU state get/set (a run rolled back and run again gives the same
-numbers, bit for bit). For qcm-tyre-damping: outputs read the road velocity input `y'` (every
+For every exported model: FMU state get/set and serialisation (a run rolled back and run again
+gives the same numbers, bit for bit). For qcm-tyre-damping: outputs read the road velocity input `y'` (every
 output is `Cy x + Dy u` of `sprung derive --numeric` with `u = [y, y']`, the tyre's `cu y'`
 included).
 
@@ -525,7 +525,8 @@ def nonlinear(path, fmi, model, road, inputs, duration):
 
 def fmu_state(path, fmi, inputs):
     """FMU state get/set in Co-Simulation: 50 steps, the state taken, 50 steps recorded, the
-    state set back, the same 50 steps again: the same outputs bit for bit (and they moved)."""
+    state set back, the same 50 steps again, then the state serialised, freed, de-serialised
+    and set, the same 50 steps a third time: the same outputs bit for bit (and they moved)."""
     from fmpy import instantiate_fmu
     md = read_model_description(path)
     vr = {v.name: v.valueReference for v in md.modelVariables}
@@ -552,11 +553,17 @@ def fmu_state(path, fmi, inputs):
     (fmu.setFMUState if fmi == 3 else fmu.setFMUstate)(state)
     back = get(outputs) == at and get([0])[0] == 50 * DT
     second = fifty()
+    # Serialised, freed, de-serialised into a new state: the same run again.
+    blob = fmu.serializeFMUState(state) if fmi == 3 else fmu.serializeFMUstate(state)
+    (fmu.freeFMUState if fmi == 3 else fmu.freeFMUstate)(state)
+    state = fmu.deserializeFMUState(blob) if fmi == 3 else fmu.deSerializeFMUstate(blob)
+    (fmu.setFMUState if fmi == 3 else fmu.setFMUstate)(state)
+    third = fifty()
     (fmu.freeFMUState if fmi == 3 else fmu.freeFMUstate)(state)
     fmu.terminate()
     fmu.freeInstance()
-    check(back and first == second and first[-1] != at,
-          f"FMI {fmi} {md.modelName}: FMU state set back gives the same run bit for bit ({back}, {first == second})")
+    check(back and first == second == third and first[-1] != at,
+          f"FMI {fmi} {md.modelName}: FMU state set back (and serialised, {len(blob)} bytes) gives the same run bit for bit ({back}, {first == second}, {first == third})")
 
 
 def road_velocity(path, fmi):

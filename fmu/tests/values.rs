@@ -609,6 +609,18 @@ pub fn main() {
         let mut back = f64::NAN;
         fmi3GetFloat64(me, &vr, 1, &mut back, 1);
         println!("value\ty back\t{back:e}");
+        let mut size = 0usize;
+        println!("status\tsize\t{}", fmi3SerializedFMUStateSize(me, st, &mut size));
+        let mut buf = vec![0u8; size];
+        println!("status\tserialize\t{}", fmi3SerializeFMUState(me, st, buf.as_mut_ptr(), size));
+        let mut st2: *mut c_void = std::ptr::null_mut();
+        println!("status\tdeserialize\t{}", fmi3DeserializeFMUState(me, buf.as_ptr(), size, &mut st2));
+        println!("status\tset deserialized\t{}", fmi3SetFMUState(me, st2));
+        let mut st3: *mut c_void = std::ptr::null_mut();
+        println!("status\tshort\t{}", fmi3DeserializeFMUState(me, buf.as_ptr(), 3, &mut st3));
+        buf[0] ^= 1;
+        println!("status\tforeign\t{}", fmi3DeserializeFMUState(me, buf.as_ptr(), size, &mut st3));
+        println!("value\tstill null\t{}", if st3.is_null() { 1.0 } else { 0.0 });
         let copy = st;
         println!("status\tfree state\t{}", fmi3FreeFMUState(me, &mut st));
         println!("value\tnulled\t{}", if st.is_null() { 1.0 } else { 0.0 });
@@ -656,7 +668,8 @@ pub fn main() {
 /// The nonlinear quarter car through the FMI 3.0 glue, under valgrind when installed: its
 /// four event indicators are the switching functions (on a 0.1 m step down: the damper at
 /// rest on its kink, both stops open by their gaps, the tyre airborne by its static load
-/// minus `kt 0.1`); a wrong count is refused. An FMU state set back restores the inputs,
+/// minus `kt 0.1`); a wrong count is refused. An FMU state set back restores the inputs
+/// (and serialised, de-serialised and set; bytes too short or of another FMU are refused),
 /// and a Co-Simulation run rolled back by it runs again to the same number; a freed state
 /// is refused (set, and freed again) and the importer's pointer nulled; no directional
 /// derivatives.
@@ -686,14 +699,32 @@ fn nonlinear_event_indicators_and_fmu_states_through_the_glue() {
     let (s, rest) = status(&report, "on the road");
     let flat = floats(rest[0]);
     assert!(s == 0 && (flat[3] + 550.0 * 9.81).abs() < 1e-9, "{report}");
-    for s in ["three indicators", "set freed", "free freed", "directional"] {
+    for s in [
+        "three indicators",
+        "set freed",
+        "free freed",
+        "directional",
+        "short",
+        "foreign",
+    ] {
         assert_eq!(status(&report, s).0, 3, "{s}\n{report}");
     }
-    for s in ["set y", "get state", "set state", "free state", "rollback"] {
+    for s in [
+        "set y",
+        "get state",
+        "set state",
+        "free state",
+        "rollback",
+        "size",
+        "serialize",
+        "deserialize",
+        "set deserialized",
+    ] {
         assert_eq!(status(&report, s).0, 0, "{s}\n{report}");
     }
     assert_eq!(value(&report, "y back"), -0.1, "{report}");
     assert_eq!(value(&report, "nulled"), 1.0, "{report}");
+    assert_eq!(value(&report, "still null"), 1.0, "{report}");
     let (a, b) = (value(&report, "run 1"), value(&report, "run 2"));
     assert!(a == b && a < -0.01, "{a} {b}\n{report}");
     assert!(

@@ -357,6 +357,74 @@ impl Core {
         }
     }
 
+    /// The serialised form of this snapshot: the instantiation token, then the time, the
+    /// parameters, the (held) state, the inputs and the road velocities as little-endian
+    /// `f64`s.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut out = INSTANTIATION_TOKEN.as_bytes().to_vec();
+        let values = std::iter::once(self.time)
+            .chain(self.params.to_array())
+            .chain(self.x)
+            .chain(self.w)
+            .chain(self.v);
+        for v in values {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out
+    }
+
+    /// A snapshot from [`Core::to_bytes`]; refused when the bytes are not one of this
+    /// FMU's (length, token), a value is not finite, or the parameters do not give a model.
+    pub fn from_bytes(b: &[u8]) -> Result<Core, String> {
+        let token = INSTANTIATION_TOKEN.as_bytes();
+        let n = 1 + PARAMETERS + STATES + W + ROAD_RATES;
+        let want = n.checked_mul(8).and_then(|k| k.checked_add(token.len()));
+        if Some(b.len()) != want || !b.starts_with(token) {
+            return Err(format!(
+                "{} bytes that are not a serialised state of this FMU (expected {want:?} bytes starting with its instantiation token)",
+                b.len()
+            ));
+        }
+        let mut values = b
+            .get(token.len()..)
+            .unwrap_or_default()
+            .chunks_exact(8)
+            .map(|c| {
+                let mut a = [0u8; 8];
+                a.copy_from_slice(c);
+                f64::from_le_bytes(a)
+            });
+        if values.clone().any(|v| !v.is_finite()) {
+            return Err("a value of the serialised state is not finite".to_string());
+        }
+        let mut next = || values.next().unwrap_or(f64::NAN);
+        let time = next();
+        let mut p = [0.0; PARAMETERS];
+        let mut x = [0.0; STATES];
+        let mut w = [0.0; W];
+        let mut v = [0.0; ROAD_RATES];
+        for slot in p
+            .iter_mut()
+            .chain(x.iter_mut())
+            .chain(w.iter_mut())
+            .chain(v.iter_mut())
+        {
+            *slot = next();
+        }
+        let params = Params::from_array(p);
+        let model = Model::new(&params).map_err(|e| format!("the serialised parameters: {e}"))?;
+        Ok(Core {
+            params,
+            bv: rate_columns(&model),
+            model,
+            x,
+            w,
+            v,
+            time,
+            disc: None,
+        })
+    }
+
     /// One exact zero-order-hold step of `h` seconds, the inputs held; the discretisation
     /// is made again only when `h` (or a parameter) changed since the last step.
     pub fn step(&mut self, h: f64) -> Result<(), String> {
@@ -1059,6 +1127,68 @@ impl Instance {
         }
     }
 
+    /// `fmi*SerializedFMUStateSize`.
+    pub fn serialized_size(&mut self, f: &str, state: *mut c_void) -> Result<usize, Status> {
+        match lookup(&mut self.states, state) {
+            Some(c) => Ok(c.to_bytes().len()),
+            None => Err(self.fail(f, "the FMU state is not one of this instance's")),
+        }
+    }
+
+    /// `fmi*SerializeFMUState` into the importer's buffer (`None` for null) of its size.
+    pub fn serialize(
+        &mut self,
+        f: &str,
+        state: *mut c_void,
+        out: Option<&mut [u8]>,
+    ) -> Result<Status, Status> {
+        let Some(bytes) = lookup(&mut self.states, state).map(|c| c.to_bytes()) else {
+            return Err(self.fail(f, "the FMU state is not one of this instance's"));
+        };
+        let Some(out) = out else {
+            return Err(self.fail(f, "the buffer is null"));
+        };
+        if out.len() != bytes.len() {
+            return Err(self.fail(
+                f,
+                &format!(
+                    "a buffer of {} bytes: the state takes {} (its SerializedFMUStateSize)",
+                    out.len(),
+                    bytes.len()
+                ),
+            ));
+        }
+        out.copy_from_slice(&bytes);
+        Ok(OK)
+    }
+
+    /// `fmi*DeserializeFMUState`: the FMU state of these bytes (`None` for null), into
+    /// `existing` (a state of this instance, overwritten) or a new one; its handle.
+    pub fn deserialize(
+        &mut self,
+        f: &str,
+        b: Option<&[u8]>,
+        existing: *mut c_void,
+    ) -> Result<*mut c_void, Status> {
+        let Some(b) = b else {
+            return Err(self.fail(f, "the serialised state is null"));
+        };
+        let c = Box::new(Core::from_bytes(b).map_err(|e| self.fail(f, &e))?);
+        if existing.is_null() {
+            return store(&mut self.states, c).ok_or_else(|| self.fail(f, "too many FMU states"));
+        }
+        match lookup(&mut self.states, existing) {
+            Some(slot) => {
+                *slot = c;
+                Ok(existing)
+            }
+            None => Err(self.fail(
+                f,
+                "the FMU state is not one of this instance's (freed, or never made)",
+            )),
+        }
+    }
+
     /// `fmi*FreeFMUState`: frees a snapshot; a null one is a no-op.
     pub fn free_fmu_state(&mut self, f: &str, state: *mut c_void) -> Result<Status, Status> {
         if state.is_null() {
@@ -1357,3 +1487,60 @@ macro_rules! fmu_states {
     };
 }
 pub(crate) use fmu_states;
+
+/// The FMU state serialisation functions (the same shapes in both versions).
+macro_rules! fmu_state_bytes {
+    ($size:ident, $ser:ident, $de:ident) => {
+        #[no_mangle]
+        pub unsafe extern "C" fn $size(
+            inst: *mut ::std::ffi::c_void,
+            state: *mut ::std::ffi::c_void,
+            size: *mut usize,
+        ) -> $crate::common::Status {
+            $crate::common::with(inst, |i| {
+                let n = i.serialized_size(stringify!($size), state)?;
+                if size.is_null() {
+                    return Err(i.fail(stringify!($size), "the size pointer is null"));
+                }
+                // SAFETY: not null, the importer's out-parameter (the standard's rule).
+                unsafe { *size = n };
+                Ok($crate::common::OK)
+            })
+        }
+
+        #[no_mangle]
+        pub unsafe extern "C" fn $ser(
+            inst: *mut ::std::ffi::c_void,
+            state: *mut ::std::ffi::c_void,
+            bytes: *mut u8,
+            size: usize,
+        ) -> $crate::common::Status {
+            // SAFETY: the importer's buffer of the size it gives (the standard's rule).
+            let out = unsafe { $crate::common::slice_mut(bytes, size) };
+            $crate::common::with(inst, |i| i.serialize(stringify!($ser), state, out))
+        }
+
+        #[no_mangle]
+        pub unsafe extern "C" fn $de(
+            inst: *mut ::std::ffi::c_void,
+            bytes: *const u8,
+            size: usize,
+            state: *mut *mut ::std::ffi::c_void,
+        ) -> $crate::common::Status {
+            // SAFETY: the importer's buffer of the size it gives (the standard's rule).
+            let b = unsafe { $crate::common::slice(bytes, size) };
+            $crate::common::with(inst, |i| {
+                if state.is_null() {
+                    return Err(i.fail(stringify!($de), "the FMU state pointer is null"));
+                }
+                // SAFETY: not null, the importer's in-out parameter (the standard's rule).
+                let existing = unsafe { *state };
+                let h = i.deserialize(stringify!($de), b, existing)?;
+                // SAFETY: not null, the importer's out-parameter (the standard's rule).
+                unsafe { *state = h };
+                Ok($crate::common::OK)
+            })
+        }
+    };
+}
+pub(crate) use fmu_state_bytes;

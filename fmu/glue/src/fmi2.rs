@@ -8,7 +8,7 @@ use crate::common::{
     cstring, free, instance_name, register, rust_str, slice, slice_mut, with, Api, Env, Instance,
     Kind, Log, Status, ERROR, OK,
 };
-use crate::common::{fmu_states, instance_only, state_vectors, unsupported};
+use crate::common::{fmu_state_bytes, fmu_states, instance_only, state_vectors, unsupported};
 
 /// `fmi2Boolean`.
 pub type Boolean = c_int;
@@ -221,9 +221,6 @@ no_variables! {
 }
 
 unsupported! {
-    fmi2SerializedFMUstateSize(_s: *mut c_void, _n: *mut usize) "canSerializeFMUstate is false";
-    fmi2SerializeFMUstate(_s: *mut c_void, _b: *mut u8, _n: usize) "canSerializeFMUstate is false";
-    fmi2DeSerializeFMUstate(_b: *const u8, _n: usize, _s: *mut *mut c_void) "canSerializeFMUstate is false";
     fmi2SetRealInputDerivatives(_v: *const u32, _n: usize, _o: *const c_int, _x: *const f64) "canInterpolateInputs is false";
     fmi2GetRealOutputDerivatives(_v: *const u32, _n: usize, _o: *const c_int, _x: *mut f64) "maxOutputDerivativeOrder is 0";
     fmi2CancelStep() "canRunAsynchronuously is false: there is no pending step";
@@ -376,3 +373,8 @@ pub extern "C" fn fmi2DoStep(
 }
 
 fmu_states!(fmi2GetFMUstate, fmi2SetFMUstate, fmi2FreeFMUstate);
+fmu_state_bytes!(
+    fmi2SerializedFMUstateSize,
+    fmi2SerializeFMUstate,
+    fmi2DeSerializeFMUstate
+);

@@ -8,7 +8,7 @@ use crate::common::{
     cstring, free, instance_name, register, rust_str, slice, slice_mut, with, Api, Env, Instance,
     Kind, Log, Mode, Status, ERROR, OK,
 };
-use crate::common::{fmu_states, instance_only, state_vectors, unsupported};
+use crate::common::{fmu_state_bytes, fmu_states, instance_only, state_vectors, unsupported};
 use crate::constants::SWITCHES;
 use crate::model::STATES;
 
@@ -322,9 +322,6 @@ no_variables_of! {
 unsupported! {
     fmi3GetNumberOfVariableDependencies(_vr: u32, _n: *mut usize) "variable dependencies are in modelDescription.xml";
     fmi3GetVariableDependencies(_d: u32, _e: *mut usize, _i: *mut u32, _ei: *mut usize, _k: *mut i32, _n: usize) "variable dependencies are in modelDescription.xml";
-    fmi3SerializedFMUStateSize(_s: *mut c_void, _n: *mut usize) "canSerializeFMUState is false";
-    fmi3SerializeFMUState(_s: *mut c_void, _b: *mut u8, _n: usize) "canSerializeFMUState is false";
-    fmi3DeserializeFMUState(_b: *const u8, _n: usize, _s: *mut *mut c_void) "canSerializeFMUState is false";
     fmi3GetAdjointDerivative(_u: *const u32, _nu: usize, _k: *const u32, _nk: usize, _s: *const f64, _ns: usize, _o: *mut f64, _no: usize) "providesAdjointDerivatives is false";
     fmi3EnterConfigurationMode() "this FMU has no structural parameters";
     fmi3ExitConfigurationMode() "this FMU has no structural parameters";
@@ -501,3 +498,8 @@ pub unsafe extern "C" fn fmi3DoStep(
 }
 
 fmu_states!(fmi3GetFMUState, fmi3SetFMUState, fmi3FreeFMUState);
+fmu_state_bytes!(
+    fmi3SerializedFMUStateSize,
+    fmi3SerializeFMUState,
+    fmi3DeserializeFMUState
+);
