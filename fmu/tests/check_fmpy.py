@@ -23,7 +23,8 @@ For qcm, qcm-tyre-damping, fcm (and qcm-active, with an actuator input), in FMI 
     Co-Simulation step whose state would overflow raises too.
 
 For the nonlinear quarter car (qcm-nonlinear on a 0.1 m step down: the tyre lifts off, the
-rebound and bump stops engage), in FMI 3.0 and 2.0:
+rebound and bump stops engage) and the quarter car with a damped lift-off tyre
+(analysis/tests/data/qcm-damped-liftoff on a 0.05 m step up), in FMI 3.0 and 2.0:
   - validate_fmu reports no problem;
   - Model Exchange (CVode, relative tolerance 1e-10, state events on the switching functions)
     matches `sprung simulate` (Dormand-Prince, rtol 1e-12) to 1e-6 of the peak at every sample,
@@ -68,6 +69,16 @@ CASES = [
     ("qcm-active", "step:0.1", {"y": 0.1, "u": 0.0}, 1.0, ("cs", 500.0)),
     ("fcm", "step:0.1", {"y1": 0.1, "y2": 0.1, "y3": 0.0, "y4": 0.0}, 0.25, ("kf", 26000.0)),
     ("fcm", "step:h=0.1,track=left", {"y1": 0.1, "y2": 0.0, "y3": 0.0, "y4": 0.0}, 0.25, ("cf", 2500.0)),
+]
+
+# Nonlinear models: name, file, road, inputs, duration, how many starts and ends of lift-off
+# and stop intervals `sprung simulate` finds. qcm-nonlinear on a step down: the tyre airborne
+# at once, its touchdown, the rebound stop, the bump stop; qcm-damped-liftoff (a damped tyre:
+# its road velocity y' is an input, 0 on a held step) on a step up.
+NL_CASES = [
+    ("qcm-nonlinear", f"{ROOT}/models/qcm-nonlinear.sprung", "step:-0.1", {"y": -0.1}, 1.0, 10),
+    ("qcm-damped-liftoff", f"{ROOT}/analysis/tests/data/qcm-damped-liftoff.sprung", "step:0.05",
+     {"y": 0.05, "y'": 0.0}, 1.0, 5),
 ]
 
 failures = []
@@ -458,10 +469,10 @@ def jacobian(path, fmi, model):
           f"FMI {fmi} {model}: directional derivatives are [[A, B_h], [C, D_h]] to {max(e, e2):.1e}")
 
 
-def reference_nl(model, road, duration):
+def reference_nl(file, road, duration):
     """`sprung simulate` of a nonlinear model at a tight tolerance: the samples and the summary
     (the elements' active intervals)."""
-    args = ["simulate", f"{ROOT}/models/{model}.sprung", "--road", road, "--rtol", "1e-12",
+    args = ["simulate", file, "--road", road, "--rtol", "1e-12",
             "--dt", str(DT), "--duration", str(duration)]
     rows = list(csv.reader(io.StringIO(sprung(*args).stdout)))
     data = np.array([[float(x) for x in r] for r in rows[1:]])
@@ -477,12 +488,12 @@ def on_grid(result):
     return result[keep][first]
 
 
-def nonlinear(path, fmi, model, road, inputs, duration):
+def nonlinear(path, fmi, model, file, road, inputs, duration, n_events):
     """A nonlinear FMU against `sprung simulate`: Model Exchange with state events, and
     Co-Simulation at 1 ms. Returns (ME error, worst event time error, CS error)."""
     md = read_model_description(path)
     units = {v.name: v.unit for v in md.modelVariables}
-    names, ref, summary = reference_nl(model, road, duration)
+    names, ref, summary = reference_nl(file, road, duration)
     me = run(path, "ModelExchange", inputs, duration)
     e_me, w_me = error(on_grid(me), names, ref, units)
     check(e_me < 1e-6, f"FMI {fmi} {model} {road}: Model Exchange (CVode, state events) against sprung simulate: {e_me:.1e} ({w_me})")
@@ -491,7 +502,7 @@ def nonlinear(path, fmi, model, road, inputs, duration):
     want = sorted({x for e in summary["elements"] for iv in e["intervals_s"] for x in iv
                    if 0.0 < x < duration})
     worst = max(np.min(np.abs(events - x)) if len(events) else float("inf") for x in want)
-    check(len(want) >= 6 and worst < 1e-5,
+    check(len(want) == n_events and worst < 1e-5,
           f"FMI {fmi} {model} {road}: the {len(want)} lift-off and stop times are Model Exchange events to {worst:.1e} s")
     cs = run(path, "CoSimulation", inputs, duration)
     e_cs, w_cs = error(cs, names, ref, units)
@@ -668,19 +679,19 @@ def main():
             if model == "qcm-tyre-damping" and road == "step:0.1":
                 road_velocity(path, fmi)
             fmu_state(path, fmi, inputs)
-        model, road, inputs, duration = "qcm-nonlinear", "step:-0.1", {"y": -0.1}, 1.0
-        path = os.path.join(out, f"{model}-fmi{fmi}.fmu")
-        sprung("fmu", f"{ROOT}/models/{model}.sprung", "--out", path, "--fmi", str(fmi), "--force")
-        problems = validate_fmu(path)
-        check(problems == [], f"FMI {fmi} {model}: validate_fmu: {problems or 'no problem'}")
-        fmu_state(path, fmi, inputs)
-        nl_figures.append((fmi, model, road, *nonlinear(path, fmi, model, road, inputs, duration)))
+        for model, file, road, inputs, duration, n_events in NL_CASES:
+            path = os.path.join(out, f"{model}-fmi{fmi}.fmu")
+            sprung("fmu", file, "--out", path, "--fmi", str(fmi), "--force")
+            problems = validate_fmu(path)
+            check(problems == [], f"FMI {fmi} {model}: validate_fmu: {problems or 'no problem'}")
+            fmu_state(path, fmi, inputs)
+            nl_figures.append((fmi, model, road, *nonlinear(path, fmi, model, file, road, inputs, duration, n_events)))
     print("\nFMI  model             road                      CS error  ME error  start_values  export s")
     for fmi, model, road, e_cs, e_me, e_p, t in figures:
         print(f"{fmi}.0  {model:17} {road:25} {e_cs:8.1e}  {e_me:8.1e}  {e_p:12.1e}  {t:7.2f}")
-    print("\nFMI  nonlinear model     road        ME error  event times  CS error (1 ms)")
+    print("\nFMI  nonlinear model       road        ME error  event times  CS error (1 ms)")
     for fmi, model, road, e_me, e_t, e_cs in nl_figures:
-        print(f"{fmi}.0  {model:17} {road:11} {e_me:8.1e}  {e_t:9.1e} s  {e_cs:8.1e}")
+        print(f"{fmi}.0  {model:19} {road:11} {e_me:8.1e}  {e_t:9.1e} s  {e_cs:8.1e}")
     if failures:
         print(f"\n{len(failures)} check(s) failed", file=sys.stderr)
         sys.exit(1)
