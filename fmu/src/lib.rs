@@ -39,7 +39,10 @@
 //! cut short where a switching function changes sign (bisection to 1e-13 s), so that every
 //! RK4 step lies on one branch of every law; the inputs are held over the step. On the
 //! nonlinear quarter car over a 0.1 m step down, a 1 ms communication step is within 2e-11
-//! of the peak of `sprung simulate` at rtol 1e-12 (`tests/check_fmpy.py`).
+//! of the peak of `sprung simulate` at rtol 1e-12 (`tests/check_fmpy.py`). A road
+//! displacement changed between steps moves the physical state by the held state's linear
+//! jump `B_v dh`, which through a damped lift-off tyre pulls on a step down (`sprung
+//! simulate`'s road edge does not): such a road is best given as a ramp.
 //!
 //! ## FMU state
 //! `fmi3GetFMUState`, `fmi3SetFMUState`, `fmi3FreeFMUState` (and FMI 2.0's) for every
