@@ -299,8 +299,18 @@ fn fmi3(l: &Layout, token: &str, dt: f64) -> String {
             list(dep, 0)
         );
     }
+    // A switching function reads its element's compression and rate: declared, like every
+    // row of a nonlinear model, to depend on every state and input.
+    let knowns: Vec<u32> = l
+        .of_role(|r| matches!(r, Role::State | Role::Input | Role::RoadRate(_)))
+        .map(|(vr, _)| vr)
+        .collect();
     for (vr, _) in l.of_role(|r| matches!(r, Role::Switch)) {
-        let _ = writeln!(s, "    <EventIndicator valueReference=\"{vr}\"/>");
+        let _ = writeln!(
+            s,
+            "    <EventIndicator valueReference=\"{vr}\" dependencies=\"{}\"/>",
+            list(&knowns, 0)
+        );
     }
     s.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
     s

@@ -8,15 +8,13 @@ use std::path::PathBuf;
 use model_dsl::ParamKind;
 use sprung_fmu::{Fmi, Options};
 
-/// Every linear bundled model (the nonlinear ones are refused, see
-/// `nonlinear_models_are_refused`).
+/// Every bundled model, linear and nonlinear.
 fn models() -> Vec<PathBuf> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models");
     let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "sprung"))
-        .filter(|p| !model_dsl::load(p).unwrap().is_nonlinear())
         .collect();
     v.sort();
     assert!(v.len() >= 10, "{} models", v.len());
@@ -551,7 +549,13 @@ fn dynamic_symbols(elf: &[u8]) -> BTreeSet<String> {
 fn glue_has_no_panic_path() {
     let dir = std::env::temp_dir().join(format!("sprung-fmu-clippy-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    for name in ["qcm-tyre-damping.sprung", "qcm-active.sprung", "fcm.sprung"] {
+    for name in [
+        "qcm-tyre-damping.sprung",
+        "qcm-active.sprung",
+        "fcm.sprung",
+        "qcm-nonlinear.sprung",
+        "fcm-nonlinear.sprung",
+    ] {
         for fmi in [Fmi::V3, Fmi::V2] {
             let src = dir.join("lib.rs");
             std::fs::write(&src, parts(&load(name), fmi).source).unwrap();
