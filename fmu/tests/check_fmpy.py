@@ -24,7 +24,8 @@ For qcm, qcm-tyre-damping, fcm (and qcm-active, with an actuator input), in FMI 
 
 For the nonlinear quarter car (qcm-nonlinear on a 0.1 m step down: the tyre lifts off, the
 rebound and bump stops engage) and the quarter car with a damped lift-off tyre
-(analysis/tests/data/qcm-damped-liftoff on a 0.05 m step up), in FMI 3.0 and 2.0:
+(analysis/tests/data/qcm-damped-liftoff on a 0.05 m step up) and the nonlinear full car
+(fcm-nonlinear, its front wheels on a 0.08 m step down), in FMI 3.0 and 2.0:
   - validate_fmu reports no problem;
   - Model Exchange (CVode, relative tolerance 1e-10, state events on the switching functions)
     matches `sprung simulate` (Dormand-Prince, rtol 1e-12) to 1e-6 of the peak at every sample,
@@ -79,6 +80,9 @@ NL_CASES = [
     ("qcm-nonlinear", f"{ROOT}/models/qcm-nonlinear.sprung", "step:-0.1", {"y": -0.1}, 1.0, 10),
     ("qcm-damped-liftoff", f"{ROOT}/analysis/tests/data/qcm-damped-liftoff.sprung", "step:0.05",
      {"y": 0.05, "y'": 0.0}, 1.0, 5),
+    # The full car, its front wheels over a 0.08 m step down (the rear ones meet it at 0.28 s).
+    ("fcm-nonlinear", f"{ROOT}/models/fcm-nonlinear.sprung", "step:-0.08",
+     {"y1": -0.08, "y2": -0.08, "y3": 0.0, "y4": 0.0}, 0.25, 3),
 ]
 
 failures = []
