@@ -97,6 +97,7 @@ names! {
     SQRT = "sqrt" in Item;
     NONLINEAR = "NONLINEAR" in Item;
     NONLINEAR_ELEMENTS = "NONLINEAR_ELEMENTS" in Item;
+    SWITCHES = "SWITCHES" in Item;
     RAMP = "ramp" in Item;
     SOLVE_PIVOTED = "solve_pivoted" in Item;
     DEFAULT = "DEFAULT" in Params;
@@ -124,6 +125,7 @@ names! {
     RK4_STEP = "rk4_step" in Method;
     CORRECTIONS = "corrections" in Method;
     ROAD_EDGE = "road_edge" in Method;
+    SWITCHES_OF = "switches" in Method;
     STATE_MATRIX = "state_matrix" in Method;
     INPUT_MATRIX = "input_matrix" in Method;
     OUTPUT_MATRIX = "output_matrix" in Method;
