@@ -438,7 +438,7 @@ impl Layout {
                         .map(|k| {
                             (
                                 format!("{}.above{k}", e.name),
-                                format!("above its knot {k} (the velocity of point {k}, from 0)"),
+                                format!("above the velocity of its point {k} (counted from 0)"),
                             )
                         })
                         .collect()

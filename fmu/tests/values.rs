@@ -657,6 +657,12 @@ pub fn main() {
             fmi3GetFloat64(cs, &xu, 1, r, 1);
             println!("status\trollback\t{}", fmi3SetFMUState(cs, st));
         }
+        let (tv, mut now) = (VR_TIME, f64::NAN);
+        fmi3GetFloat64(cs, &tv, 1, &mut now, 1);
+        let mut t = f64::NAN;
+        let s = fmi3DoStep(cs, now, 1e4, false, std::ptr::null_mut(), std::ptr::null_mut(),
+            std::ptr::null_mut(), &mut t);
+        println!("status\tlong step\t{s}");
         println!("value\trun 1\t{:e}", run[0]);
         println!("value\trun 2\t{:e}", run[1]);
         // Left for the instance to free.
@@ -672,7 +678,7 @@ pub fn main() {
 /// (and serialised, de-serialised and set; bytes too short or of another FMU are refused),
 /// and a Co-Simulation run rolled back by it runs again to the same number; a freed state
 /// is refused (set, and freed again) and the importer's pointer nulled; no directional
-/// derivatives.
+/// derivatives; a Co-Simulation step longer than 1000 s is refused.
 #[test]
 fn nonlinear_event_indicators_and_fmu_states_through_the_glue() {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/qcm-nonlinear.sprung");
@@ -706,6 +712,7 @@ fn nonlinear_event_indicators_and_fmu_states_through_the_glue() {
         "directional",
         "short",
         "foreign",
+        "long step",
     ] {
         assert_eq!(status(&report, s).0, 3, "{s}\n{report}");
     }
@@ -728,7 +735,8 @@ fn nonlinear_event_indicators_and_fmu_states_through_the_glue() {
     let (a, b) = (value(&report, "run 1"), value(&report, "run 2"));
     assert!(a == b && a < -0.01, "{a} {b}\n{report}");
     assert!(
-        report.contains("providesDirectionalDerivatives is false"),
+        report.contains("providesDirectionalDerivatives is false")
+            && report.contains("expected at most 1000 s"),
         "{report}"
     );
 }

@@ -51,6 +51,10 @@ pub type Rates = [f64; ROAD_RATES];
 /// functions keeps each substep on one branch).
 pub const SUBSTEP: f64 = 1e-4;
 
+/// The longest Co-Simulation step of a nonlinear model, s (ten million substeps), so that
+/// no call runs for hours.
+pub const LONGEST_STEP: f64 = 1e3;
+
 /// What a value reference names.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Var {
@@ -434,6 +438,11 @@ impl Core {
             ));
         }
         if NONLINEAR {
+            if h > LONGEST_STEP {
+                return Err(format!(
+                    "communication step size {h} s: a nonlinear model is integrated in substeps of at most {SUBSTEP} s; expected at most {LONGEST_STEP} s"
+                ));
+            }
             self.x = finite(self.integrate(h), "state", STATE_NAMES)
                 .map_err(|e| format!("step of {h} s: {e}"))?;
             self.time += h;
