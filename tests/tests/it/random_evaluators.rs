@@ -37,11 +37,11 @@
 //! must be the reference's wherever the reference is farther from zero than 1e-12 of its
 //! largest term: everywhere but at the rest state, where an asymmetric damper's or a
 //! table's switch at `c' = 0` is exactly zero (the test asserts that no other state
-//! comes that near).
+//! comes that near in double precision; in single precision the states placed 1e-9 either
+//! side of a kink are within rounding, and no sign is asked there). The emitted switching
+//! functions (`"sw"` in [`HARNESS`]) are compared in value too.
 //!
-//! Adding an evaluator is one line: the emitted switching functions are one more field in
-//! [`HARNESS`] (`"sw"`), read wherever present; nonlinear FMUs are one filter,
-//! [`fmu_models`].
+//! The FMU's core is compared on every model, nonlinear ones included ([`fmu_models`]).
 
 use analysis::nonlinear::Plant;
 use analysis::{FromEvaluated, PlantFromEvaluated};
@@ -575,13 +575,19 @@ fn compare(case: &Case, s: usize, r: &Reference, e: &Eval, t: &mut Tally) {
     check("outputs", &e.y, &r.y, &r.y_scale);
     check("corrections", &e.corr, &r.corr, &r.corr_scale);
     check("road_edge", &e.edge, &r.edge, &r.edge_scale);
+    // Their values too, against their largest term floored at 1 as every row is.
+    let sw_scale: Vec<f64> = r.sw_scale.iter().map(|v| v.max(1.0)).collect();
+    check("switches", &e.sw, &r.sw, &sw_scale);
     t.edges += usize::from(e.edge.is_some());
     if let Some(sw) = &e.sw {
         assert_eq!(sw.len(), r.sw.len(), "switches: length\n{}", ctx());
         for (k, (a, b)) in sw.iter().zip(&r.sw).enumerate() {
             if b.abs() <= e.tol * r.sw_scale[k] {
+                // In double precision only the rest state (a damper's switch at c' = 0)
+                // comes this near; the states placed 1e-9 either side of a kink are
+                // within single precision's rounding, where no sign is asked.
                 assert!(
-                    s == 0,
+                    s == 0 || class == 1,
                     "switch {k}: the reference's {b} is within rounding of zero away from rest\n{}",
                     ctx()
                 );
@@ -709,6 +715,7 @@ fn run_{k}() {
         line += &format!(",\"dx\":{}", j(&m.derivative(x, u)));
         line += &format!(",\"y\":{}", j(&m.outputs(x, u)));
         {NL}line += &format!(",\"corr\":{}", j(&m.corrections(x, u)));
+        {NL}line += &format!(",\"sw\":{}", j(&m.switches(x, u)));
         {EDGE}line += &format!(",\"edge\":{}", j(&m.road_edge(x, &DH_{k}[s])));
         println!("{line}}}");
         let (x, u) = (&x.map(|v| v as f32), &u.map(|v| v as f32));
@@ -716,6 +723,7 @@ fn run_{k}() {
         line += &format!(",\"dx\":{}", j32(&m32.derivative(x, u)));
         line += &format!(",\"y\":{}", j32(&m32.outputs(x, u)));
         {NL}line += &format!(",\"corr\":{}", j32(&m32.corrections(x, u)));
+        {NL}line += &format!(",\"sw\":{}", j32(&m32.switches(x, u)));
         {EDGE}line += &format!(",\"edge\":{}", j32(&m32.road_edge(x, &DH_{k}[s].map(|v| v as f32))));
         println!("{line}}}");
     }
@@ -766,12 +774,10 @@ fn j32(v: &[f32]) -> String {
 }
 "#;
 
-/// The models the FMU is compared on: the linear ones. `sprung fmu` refuses nonlinear
-/// models on this branch (helper h-nlfmu adds them); once it exports them, this filter
-/// becomes `true` and the FMU is compared on every model (if their FMU state is no longer
-/// the held `x - B_v y`, [`fmu_state`] follows it).
-fn fmu_models(case: &Case) -> bool {
-    !case.nonlinear
+/// The models the FMU is compared on: every one, linear and nonlinear (`sprung fmu`
+/// exports both; a nonlinear FMU's state is the held `x - B_v y` too, [`fmu_state`]).
+fn fmu_models(_case: &Case) -> bool {
+    true
 }
 
 /// The FMU's state of a physical state `x` at road heights `u`: the held `x~ = x - B_v y`
