@@ -4,7 +4,7 @@
 //! 0.01 s, the rear 0.14 s later).
 //!
 //! Groups:
-//! - `nl_sim_10s/*`: `analysis::nonlinear::simulate_road` end to end over 10 s, output every
+//! - `nl_sim_10s/*`: `sprung_analysis::nonlinear::simulate_road` end to end over 10 s, output every
 //!   1 ms (as scipy's `t_eval` in the peer's timing): adaptive Dormand–Prince at rtol 1e-6,
 //!   atol 1e-9 (the peer's loose `solve_ivp`, 0.378 s) with the 7 coordinates
 //!   (`dopri_1e-6_coordinates`) and with every output and the summary's extremes
@@ -21,18 +21,18 @@
 //! Before timing, the 1e-6 run is checked against the bundled reference
 //! (`verify/data/reference_nl.json`) and its error printed.
 //!
-//! Run with `cargo bench -p analysis --bench nonlinear`.
+//! Run with `cargo bench -p sprung-analysis --bench nonlinear`.
 
-use analysis::lti::Lti;
-use analysis::nonlinear::{self, NlMethod, Plant};
-use analysis::road::{self, Tracks};
-use analysis::sim::{Grid, Method, RoadRun};
-use analysis::{FromEvaluated, PlantFromEvaluated};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use sprung_analysis::lti::Lti;
+use sprung_analysis::nonlinear::{self, NlMethod, Plant};
+use sprung_analysis::road::{self, Tracks};
+use sprung_analysis::sim::{Grid, Method, RoadRun};
+use sprung_analysis::{FromEvaluated, PlantFromEvaluated};
 
-fn model() -> codegen::Evaluated {
+fn model() -> sprung_derivation::Evaluated {
     let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/fcm-nonlinear.sprung");
-    codegen::evaluate_file(&p, &[]).expect("fcm-nonlinear")
+    sprung_derivation::evaluate_file(&p, &[]).expect("fcm-nonlinear")
 }
 
 const LOOSE: NlMethod = NlMethod::Dopri {
@@ -66,7 +66,7 @@ fn run_for(duration: f64) -> RoadRun {
     }
 }
 
-fn check_accuracy(ev: &codegen::Evaluated, lti: &Lti, plant: &Plant) {
+fn check_accuracy(ev: &sprung_derivation::Evaluated, lti: &Lti, plant: &Plant) {
     let p = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../verify/data/reference_nl.json"

@@ -5,22 +5,22 @@
 //!
 //! Groups:
 //! - `runtime_step/*`: `x+ = Phi x + Gamma u` by two `DMatrix` `gemv`s (`zoh_dmatrix`), and by
-//!   the fixed-size kernel `simulate` steps with (`zoh_fixed`, `analysis::kernel::affine`,
+//!   the fixed-size kernel `simulate` steps with (`zoh_fixed`, `sprung_analysis::kernel::affine`,
 //!   the same sums); the
 //!   library's `Lti::rk4_step` (`rk4_lti`, which allocates its stage vectors); and RK4 on
 //!   `DMatrix` A, B with preallocated stages (`rk4_dmatrix_noalloc`).
-//! - `sim_10s/*`: `analysis::sim::simulate` end to end (ZOH discretisation by the matrix
+//! - `sim_10s/*`: `sprung_analysis::sim::simulate` end to end (ZOH discretisation by the matrix
 //!   exponential, the stepping, every output stored), with all 18 outputs, with the 7
 //!   coordinates, and by RK4; and the bare `gemv` loop without outputs (`zoh_dmatrix_loop`,
 //!   what the C driver times).
 //!
-//! Run with `cargo bench -p analysis --bench sim` (see BENCHMARKS.md).
+//! Run with `cargo bench -p sprung-analysis --bench sim` (see BENCHMARKS.md).
 
-use analysis::lti::Lti;
-use analysis::sim::{output_indices, simulate, Grid, Method};
-use analysis::FromEvaluated;
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{DMatrix, DVector};
+use sprung_analysis::lti::Lti;
+use sprung_analysis::sim::{output_indices, simulate, Grid, Method};
+use sprung_analysis::FromEvaluated;
 
 const DT: f64 = 1e-3;
 const STEPS: usize = 10_000;
@@ -28,7 +28,7 @@ const AMP: f64 = 0.1;
 
 fn fcm() -> Lti {
     let p = format!("{}/../models/fcm.sprung", env!("CARGO_MANIFEST_DIR"));
-    let ev = codegen::evaluate_file(std::path::Path::new(&p), &[]).expect("fcm");
+    let ev = sprung_derivation::evaluate_file(std::path::Path::new(&p), &[]).expect("fcm");
     Lti::from_evaluated(&ev)
 }
 
@@ -101,7 +101,7 @@ fn steps(c: &mut Criterion) {
             std::mem::swap(&mut x, &mut xn);
         })
     });
-    let step = analysis::kernel::affine(n);
+    let step = sprung_analysis::kernel::affine(n);
     let (phi, gam) = (z.phi.as_slice(), z.gamma0.as_slice());
     let (mut xs, mut xsn) = (vec![0.0; n], vec![0.0; n]);
     let us = vec![AMP; lti.b.ncols()];

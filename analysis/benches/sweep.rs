@@ -1,20 +1,20 @@
-//! Sweep throughput: step metrics per second through `analysis::sweep::sweep`, on one
+//! Sweep throughput: step metrics per second through `sprung_analysis::sweep::sweep`, on one
 //! rayon thread and on two (the machine's cores), for the quarter car (the model of the
 //! peers' python-control `step_info` timing) and the full car.
 //!
 //! Each combination evaluates the numeric state space from the parameters and computes all
-//! ten step metrics of one output exactly (`analysis::stepinfo`). Criterion's throughput
+//! ten step metrics of one output exactly (`sprung_analysis::stepinfo`). Criterion's throughput
 //! is in combinations ("elements") per second; the ids are `sweep/<model>_<n>x<n>/threads<k>`.
 //!
-//! Run with `cargo bench -p analysis --bench sweep` (see BENCHMARKS.md).
+//! Run with `cargo bench -p sprung-analysis --bench sweep` (see BENCHMARKS.md).
 
-use analysis::stepinfo::{Metric, StepOptions};
-use analysis::sweep::{sweep, SweepSpec, Vary};
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use sprung_analysis::stepinfo::{Metric, StepOptions};
+use sprung_analysis::sweep::{sweep, SweepSpec, Vary};
 
-fn load(name: &str) -> model_dsl::Model {
+fn load(name: &str) -> sprung_dsl::Model {
     let p = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
-    model_dsl::load(std::path::Path::new(&p)).expect("model")
+    sprung_dsl::load(std::path::Path::new(&p)).expect("model")
 }
 
 fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {

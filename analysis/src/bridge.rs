@@ -1,11 +1,11 @@
 //! The bridge from the symbolic front end to the numeric analyses: a derived and
-//! evaluated model ([`codegen::Evaluated`]) becomes the numeric [`Vehicle`] and [`Lti`]
+//! evaluated model ([`sprung_derivation::Evaluated`]) becomes the numeric [`Vehicle`] and [`Lti`]
 //! that `sprung-ride` and `sprung-lti` read. This is the only place where the analyses
 //! meet the language's types.
 
-use codegen::{Derivation, Evaluated, Numeric};
-use model_dsl::Model;
 use nalgebra::{DMatrix, DVector};
+use sprung_derivation::{Derivation, Evaluated, Numeric};
+use sprung_dsl::Model;
 
 use crate::lti::Lti;
 use crate::nonlinear::{ElementData, NlError, Plant};
@@ -154,14 +154,14 @@ pub fn lti_from_parts(model: &Model, d: &Derivation, num: &Numeric) -> Lti {
     }
 }
 
-fn var(v: &model_dsl::Var) -> Var {
+fn var(v: &sprung_dsl::Var) -> Var {
     match *v {
-        model_dsl::Var::Coord(i) => Var::Coord(i),
-        model_dsl::Var::Road(r) => Var::Road(r),
+        sprung_dsl::Var::Coord(i) => Var::Coord(i),
+        sprung_dsl::Var::Road(r) => Var::Road(r),
     }
 }
 
-fn lin(l: &model_dsl::Lin, values: &[f64]) -> Vec<(Var, f64)> {
+fn lin(l: &sprung_dsl::Lin, values: &[f64]) -> Vec<(Var, f64)> {
     l.terms
         .iter()
         .map(|(v, c)| (var(v), c.eval(values)))
@@ -177,13 +177,13 @@ pub fn vehicle_from_parts(model: &Model, d: &Derivation, num: &Numeric) -> Vehic
         .map(|c| Coord {
             name: c.name.clone(),
             kind: match c.kind {
-                model_dsl::DofKind::Heave => DofKind::Heave,
-                model_dsl::DofKind::Roll => DofKind::Roll,
-                model_dsl::DofKind::Pitch => DofKind::Pitch,
+                sprung_dsl::DofKind::Heave => DofKind::Heave,
+                sprung_dsl::DofKind::Roll => DofKind::Roll,
+                sprung_dsl::DofKind::Pitch => DofKind::Pitch,
             },
             owner: match c.owner {
-                model_dsl::Owner::Body(b) => Owner::Body(b),
-                model_dsl::Owner::Mass(m) => Owner::Mass(m),
+                sprung_dsl::Owner::Body(b) => Owner::Body(b),
+                sprung_dsl::Owner::Mass(m) => Owner::Mass(m),
             },
         })
         .collect();
@@ -213,17 +213,17 @@ pub fn vehicle_from_parts(model: &Model, d: &Derivation, num: &Numeric) -> Vehic
         .map(|e| Element {
             name: e.name.clone(),
             kind: match e.kind {
-                model_dsl::ElementKind::Spring => ElementKind::Spring,
-                model_dsl::ElementKind::Damper => ElementKind::Damper,
-                model_dsl::ElementKind::Tyre => ElementKind::Tyre,
-                model_dsl::ElementKind::AntiRollSimple | model_dsl::ElementKind::AntiRoll => {
+                sprung_dsl::ElementKind::Spring => ElementKind::Spring,
+                sprung_dsl::ElementKind::Damper => ElementKind::Damper,
+                sprung_dsl::ElementKind::Tyre => ElementKind::Tyre,
+                sprung_dsl::ElementKind::AntiRollSimple | sprung_dsl::ElementKind::AntiRoll => {
                     ElementKind::AntiRoll
                 }
-                model_dsl::ElementKind::Actuator => ElementKind::Actuator,
-                model_dsl::ElementKind::Stop => ElementKind::Stop,
+                sprung_dsl::ElementKind::Actuator => ElementKind::Actuator,
+                sprung_dsl::ElementKind::Stop => ElementKind::Stop,
             },
             stretch: lin(&e.stretch, v),
-            angular: e.stretch_dim == model_dsl::units::Dim::ONE,
+            angular: e.stretch_dim == sprung_dsl::units::Dim::ONE,
             stiffness: e.stiffness.as_ref().map(|k| k.eval(v)),
             damping: e.damping.as_ref().map(|c| c.eval(v)),
         })
@@ -235,7 +235,7 @@ pub fn vehicle_from_parts(model: &Model, d: &Derivation, num: &Numeric) -> Vehic
             name: o.name.clone(),
             unit: o.unit.clone(),
             kind: match &o.kind {
-                model_dsl::OutputKind::Accel(l) => OutputKind::Accel(lin(l, v)),
+                sprung_dsl::OutputKind::Accel(l) => OutputKind::Accel(lin(l, v)),
                 _ => OutputKind::Other,
             },
         })

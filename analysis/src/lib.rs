@@ -1,7 +1,7 @@
 //! # analysis: what a suspension engineer runs every day
 //!
 //! The analyses of a model written in the language: this crate turns a derived and
-//! evaluated model ([`codegen::Evaluated`]) into the numeric vehicle ([`FromEvaluated`])
+//! evaluated model ([`sprung_derivation::Evaluated`]) into the numeric vehicle ([`FromEvaluated`])
 //! that the numeric crates read, and re-exports them under one roof:
 //! - [`road`] (`sprung-road`): road profiles, ISO 8608 random roads;
 //! - [`lti`], [`sim`], [`stepinfo`], [`ode`] (`sprung-lti`): the LTI toolbox, which knows
@@ -18,9 +18,9 @@
 //! A road, a simulation over it and the step metrics of the quarter car:
 //!
 //! ```
-//! use analysis::{lti::Lti, road, sim, stepinfo, vehicle::Vehicle, FromEvaluated};
+//! use sprung_analysis::{lti::Lti, road, sim, stepinfo, vehicle::Vehicle, FromEvaluated};
 //! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/qcm.sprung");
-//! let ev = codegen::evaluate_file(std::path::Path::new(path), &[]).unwrap();
+//! let ev = sprung_derivation::evaluate_file(std::path::Path::new(path), &[]).unwrap();
 //! let car = Vehicle::from_evaluated(&ev);
 //! let lti = &car.lti;
 //!

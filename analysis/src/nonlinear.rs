@@ -13,7 +13,7 @@ use crate::sim::RoadRun;
 /// # Errors
 /// As [`sprung_ride::nonlinear::simulate_road`].
 pub fn simulate_road(
-    model: &model_dsl::Model,
+    model: &sprung_dsl::Model,
     values: &[f64],
     plant: &Plant,
     road: &RoadSpec,
@@ -31,7 +31,7 @@ pub fn simulate_road(
 /// As [`simulate_road`].
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_road_with(
-    model: &model_dsl::Model,
+    model: &sprung_dsl::Model,
     values: &[f64],
     plant: &Plant,
     road: &RoadSpec,

@@ -3,7 +3,7 @@
 //! CLI and the report call it. JSON is each result's `Serialize` (`docs/json.md`), plots
 //! are in [`crate::figures`].
 //!
-//! Bring the traits into scope to call them as methods: `use analysis::present::*;`.
+//! Bring the traits into scope to call them as methods: `use sprung_analysis::present::*;`.
 
 #![allow(clippy::format_push_string)]
 
@@ -138,7 +138,7 @@ impl Text for crate::modes::Modes {
             let f = if m.frequency_hz.abs() < 1e6 || !m.frequency_hz.is_finite() {
                 format!("{:.4}", m.frequency_hz)
             } else {
-                exact::fmt::num(m.frequency_hz).to_string()
+                sprung_exact::fmt::num(m.frequency_hz).to_string()
             };
             s.push_str(&format!(
                 "{:>3}  {:>10}  {:>8}  {:<lw$}",

@@ -3,7 +3,7 @@
 //! [`Family`] by deriving it once, exactly, and evaluating only the numbers for each
 //! combination.
 
-use model_dsl::Model;
+use sprung_dsl::Model;
 
 use crate::lti::Lti;
 use crate::nonlinear::{NlError, Plant};
@@ -13,14 +13,14 @@ pub use sprung_ride::sweep::*;
 /// A model derived once: a [`Family`] whose members are its evaluations.
 pub struct Derived<'a> {
     model: &'a Model,
-    derivation: codegen::Derivation,
+    derivation: sprung_derivation::Derivation,
 }
 
 impl Derived<'_> {
     /// The numbers and the state space at `values`.
-    fn evaluate(&self, values: &[f64]) -> Result<(codegen::Numeric, Lti), MemberError> {
-        let num = codegen::Numeric::new(&self.derivation, values)
-            .map_err(|e| codegen::Error::Numeric(self.model.file.clone(), e))?;
+    fn evaluate(&self, values: &[f64]) -> Result<(sprung_derivation::Numeric, Lti), MemberError> {
+        let num = sprung_derivation::Numeric::new(&self.derivation, values)
+            .map_err(|e| sprung_derivation::Error::Numeric(self.model.file.clone(), e))?;
         let lti = crate::lti_from_parts(self.model, &self.derivation, &num);
         Ok((num, lti))
     }
@@ -31,10 +31,10 @@ impl<'a> Derived<'a> {
     ///
     /// # Errors
     /// The model does not derive.
-    pub fn new(model: &'a Model) -> Result<Derived<'a>, codegen::Error> {
+    pub fn new(model: &'a Model) -> Result<Derived<'a>, sprung_derivation::Error> {
         Ok(Derived {
             model,
-            derivation: codegen::derive(model)?,
+            derivation: sprung_derivation::derive(model)?,
         })
     }
 }
@@ -44,7 +44,7 @@ impl<'a> Derived<'a> {
 pub enum MemberError {
     /// The numbers do not evaluate (a singular mass matrix, a bad value).
     #[error(transparent)]
-    Model(#[from] codegen::Error),
+    Model(#[from] sprung_derivation::Error),
     /// The nonlinear plant does not fit its state space.
     #[error("{0}: {1}")]
     Plant(String, #[source] NlError),
@@ -67,7 +67,7 @@ impl Family for Derived<'_> {
     fn values(&self, overrides: &[(String, f64)]) -> Result<Vec<f64>, MemberError> {
         self.model
             .values_with(overrides)
-            .map_err(|e| codegen::Error::Model(e).into())
+            .map_err(|e| sprung_derivation::Error::Model(e).into())
     }
 
     fn at(&self, values: &[f64]) -> Result<(Lti, Placement), MemberError> {

@@ -1,17 +1,18 @@
 //! Tests of `sprung_ride::comfort` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-use analysis::comfort::*;
-use analysis::present::*;
-use analysis::road::parse;
-use analysis::road::Tracks;
-use analysis::{vehicle::Vehicle, FromEvaluated};
+use sprung_analysis::comfort::*;
+use sprung_analysis::present::*;
+use sprung_analysis::road::parse;
+use sprung_analysis::road::Tracks;
+use sprung_analysis::{vehicle::Vehicle, FromEvaluated};
 use std::f64::consts::PI;
 
 fn eval(name: &str) -> Vehicle {
     let path = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
     Vehicle::from_evaluated(
-        &codegen::evaluate_file(std::path::Path::new(&path), &[]).expect("model evaluates"),
+        &sprung_derivation::evaluate_file(std::path::Path::new(&path), &[])
+            .expect("model evaluates"),
     )
 }
 
@@ -245,7 +246,9 @@ fn quarter_car_comfort_spectral_and_time_agree() {
     let j = c.to_json();
     assert!(j["a_w"].is_f64() && j["time"]["vdv"].is_f64());
     assert!(!j.to_string().contains("NaN"));
-    assert!(analysis::figures::psd_svg(&c).unwrap().starts_with("<svg"));
+    assert!(sprung_analysis::figures::psd_svg(&c)
+        .unwrap()
+        .starts_with("<svg"));
 }
 
 #[test]

@@ -1,17 +1,17 @@
 //! Tests of `sprung_ride::frf` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-use analysis::figures::{bode_svg, Curve};
-use analysis::frf::*;
-use analysis::{vehicle::Vehicle, FromEvaluated};
 use approx::assert_relative_eq;
+use sprung_analysis::figures::{bode_svg, Curve};
+use sprung_analysis::frf::*;
+use sprung_analysis::{vehicle::Vehicle, FromEvaluated};
 use std::f64::consts::PI;
 use std::path::Path;
 
 fn eval(name: &str) -> Vehicle {
     let path = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
     Vehicle::from_evaluated(
-        &codegen::evaluate_file(Path::new(&path), &[]).expect("model evaluates"),
+        &sprung_derivation::evaluate_file(Path::new(&path), &[]).expect("model evaluates"),
     )
 }
 
@@ -19,7 +19,9 @@ fn eval(name: &str) -> Vehicle {
 fn one_dof() -> Vehicle {
     let src = "model one; param m: kg = 100; param k: N/m = 40000; param c: N*s/m = 800;\n\
                mass x = m; road y; tyre t: x -- y = k, damping c;\n";
-    Vehicle::from_evaluated(&codegen::evaluate_source(src, "one.sprung", &[]).expect("evaluates"))
+    Vehicle::from_evaluated(
+        &sprung_derivation::evaluate_source(src, "one.sprung", &[]).expect("evaluates"),
+    )
 }
 
 #[test]
@@ -79,7 +81,7 @@ fn quarter_car_transmissibility() {
     assert_relative_eq!(r.magnitude[0], 1.0, epsilon = 1e-5);
     assert!(r.phase_deg[0].abs() < 0.1);
     // Peaks near the damped natural frequencies of the modes.
-    let md = analysis::modes::modes(&ev, false).unwrap();
+    let md = sprung_analysis::modes::modes(&ev, false).unwrap();
     let body = md.modes[0].frequency_hz;
     let peaks = r.peaks();
     assert!(

@@ -1,4 +1,4 @@
-//! Every input driven by its own signal ([`analysis::inputs`]), against independent
+//! Every input driven by its own signal ([`sprung_analysis::inputs`]), against independent
 //! references vendored in `tests/data` (no Python needed here):
 //! - linear: `inputs_linear.py`, `scipy.signal.lsim` (ZOH: `interp=False`, FOH:
 //!   `interp=True`; `control.forced_response` agrees with the FOH run to 8e-15 of the
@@ -15,12 +15,12 @@
 //! And: a plain road through a [`Drive`] is the road simulation it always was, bit for
 //! bit (linear and nonlinear); a run continued from its final state is the longer run.
 
-use analysis::inputs::{self, Drive, InputNames};
-use analysis::lti::Lti;
-use analysis::nonlinear::{NlMethod, Plant};
-use analysis::sim::{self, Grid, Method, RoadRun};
-use analysis::{FromEvaluated, PlantFromEvaluated};
 use serde_json::Value;
+use sprung_analysis::inputs::{self, Drive, InputNames};
+use sprung_analysis::lti::Lti;
+use sprung_analysis::nonlinear::{NlMethod, Plant};
+use sprung_analysis::sim::{self, Grid, Method, RoadRun};
+use sprung_analysis::{FromEvaluated, PlantFromEvaluated};
 
 fn data(name: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -78,13 +78,13 @@ fn worst(got: &sim::Response, want: &Value, peak: &Value, every: usize) -> f64 {
 #[test]
 fn linear_signals_match_lsim_with_two_road_profiles_a_chirp_and_an_initial_state() {
     let r = json("inputs_linear.json");
-    let ev = codegen::evaluate_file(&data("hcm-active.sprung"), &[]).unwrap();
+    let ev = sprung_derivation::evaluate_file(&data("hcm-active.sprung"), &[]).unwrap();
     for (k, v) in r["params"].as_object().unwrap() {
         let i = ev.model.params.iter().position(|p| &p.name == k).unwrap();
         assert_eq!(ev.numeric.values[i], v.as_f64().unwrap(), "{k}");
     }
     let lti = Lti::from_evaluated(&ev);
-    let place = analysis::placement(&ev.model, &ev.numeric.values);
+    let place = sprung_analysis::placement(&ev.model, &ev.numeric.values);
     let names = InputNames::of(&lti, ev.model.roads.len());
     assert_eq!(names.roads, ["y1", "y2"]);
     assert_eq!(names.actuators, ["u"]);
@@ -136,14 +136,14 @@ fn linear_signals_match_lsim_with_two_road_profiles_a_chirp_and_an_initial_state
 #[test]
 fn nonlinear_signals_match_solve_ivp_with_a_road_in_time_a_chirp_and_an_initial_state() {
     let r = json("inputs_nonlinear.json");
-    let ev = codegen::evaluate_file(&data("qcm-active-liftoff.sprung"), &[]).unwrap();
+    let ev = sprung_derivation::evaluate_file(&data("qcm-active-liftoff.sprung"), &[]).unwrap();
     for (k, v) in r["params"].as_object().unwrap() {
         let i = ev.model.params.iter().position(|p| &p.name == k).unwrap();
         assert_eq!(ev.numeric.values[i], v.as_f64().unwrap(), "{k}");
     }
     let lti = Lti::from_evaluated(&ev);
     let plant = Plant::from_evaluated(&ev, &lti).unwrap();
-    let place = analysis::placement(&ev.model, &ev.numeric.values);
+    let place = sprung_analysis::placement(&ev.model, &ev.numeric.values);
     let names = InputNames::of(&lti, ev.model.roads.len());
     let mut drive = Drive::default();
     drive
@@ -208,9 +208,10 @@ fn a_plain_road_through_a_drive_is_the_road_simulation_bit_for_bit() {
         ("qcm-tyre-damping.sprung", "bump:h=0.05,l=2", Method::Foh),
         ("fcm.sprung", "step:h=0.05,track=left", Method::Rk4),
     ] {
-        let ev = codegen::evaluate_file(&data(&format!("../../../models/{model}")), &[]).unwrap();
+        let ev = sprung_derivation::evaluate_file(&data(&format!("../../../models/{model}")), &[])
+            .unwrap();
         let lti = Lti::from_evaluated(&ev);
-        let place = analysis::placement(&ev.model, &ev.numeric.values);
+        let place = sprung_analysis::placement(&ev.model, &ev.numeric.values);
         let names = InputNames::of(&lti, ev.model.roads.len());
         let mut drive = Drive::default();
         drive.add_road(road, &names).unwrap();
@@ -221,18 +222,19 @@ fn a_plain_road_through_a_drive_is_the_road_simulation_bit_for_bit() {
                 duration: 1.5,
                 method,
             },
-            tracks: analysis::road::Tracks::Coherent,
+            tracks: sprung_analysis::road::Tracks::Coherent,
             ..RoadRun::default()
         };
-        let spec = analysis::road::parse(road).unwrap();
+        let spec = sprung_analysis::road::parse(road).unwrap();
         let want = sim::simulate_road(&place, &lti, &spec, &outs, &run).unwrap();
         let got = inputs::simulate_linear(&lti, &place, &drive, &outs, &run).unwrap();
         assert_eq!(got.response, want, "{model} on {road}");
     }
-    let ev = codegen::evaluate_file(&data("../../../models/fcm-nonlinear.sprung"), &[]).unwrap();
+    let ev = sprung_derivation::evaluate_file(&data("../../../models/fcm-nonlinear.sprung"), &[])
+        .unwrap();
     let lti = Lti::from_evaluated(&ev);
     let plant = Plant::from_evaluated(&ev, &lti).unwrap();
-    let place = analysis::placement(&ev.model, &ev.numeric.values);
+    let place = sprung_analysis::placement(&ev.model, &ev.numeric.values);
     let names = InputNames::of(&lti, ev.model.roads.len());
     let road = "bump:h=0.1,l=1,track=left";
     let mut drive = Drive::default();
@@ -246,8 +248,8 @@ fn a_plain_road_through_a_drive_is_the_road_simulation_bit_for_bit() {
         },
         ..RoadRun::default()
     };
-    let spec = analysis::road::parse(road).unwrap();
-    let want = analysis::nonlinear::simulate_road(
+    let spec = sprung_analysis::road::parse(road).unwrap();
+    let want = sprung_analysis::nonlinear::simulate_road(
         &ev.model,
         &ev.numeric.values,
         &plant,
@@ -274,9 +276,10 @@ fn a_plain_road_through_a_drive_is_the_road_simulation_bit_for_bit() {
 fn a_run_continued_from_its_final_state_is_the_longer_run() {
     // Time-invariant inputs (a constant force, a flat road), so the second second of a
     // two-second run is a one-second run from the first second's final state.
-    let ev = codegen::evaluate_file(&data("../../../models/qcm-active.sprung"), &[]).unwrap();
+    let ev =
+        sprung_derivation::evaluate_file(&data("../../../models/qcm-active.sprung"), &[]).unwrap();
     let lti = Lti::from_evaluated(&ev);
-    let place = analysis::placement(&ev.model, &ev.numeric.values);
+    let place = sprung_analysis::placement(&ev.model, &ev.numeric.values);
     let names = InputNames::of(&lti, ev.model.roads.len());
     let mut drive = Drive::default();
     drive.add_force("u=800", &names).unwrap();

@@ -1,12 +1,13 @@
 //! Tests of `sprung_ride::labels` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-use analysis::labels::*;
-use analysis::{vehicle::Vehicle, FromEvaluated};
+use sprung_analysis::labels::*;
+use sprung_analysis::{vehicle::Vehicle, FromEvaluated};
 
 fn load(name: &str) -> Vehicle {
     let path = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
-    let ev = codegen::evaluate_file(std::path::Path::new(&path), &[]).expect("model evaluates");
+    let ev = sprung_derivation::evaluate_file(std::path::Path::new(&path), &[])
+        .expect("model evaluates");
     Vehicle::from_evaluated(&ev)
 }
 
@@ -76,7 +77,7 @@ fn mode_labels_join_without_repeating_the_group() {
 fn names(model: &str) -> Vec<String> {
     let m = load(model);
     let labels = coord_labels(&m);
-    analysis::modes::modes_of(&m.m, &m.k, &m.a, &labels, false)
+    sprung_analysis::modes::modes_of(&m.m, &m.k, &m.a, &labels, false)
         .expect("modes")
         .iter()
         .map(|x| mode_name(&m, &x.energy, &x.shape, &x.phase_deg))

@@ -1,14 +1,14 @@
 //! Tests of `sprung_lti::lti` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-use analysis::lti::*;
-use analysis::FromEvaluated;
 use approx::assert_relative_eq;
 use nalgebra::{DMatrix, DVector};
+use sprung_analysis::lti::*;
+use sprung_analysis::FromEvaluated;
 
-fn qcm() -> codegen::Evaluated {
+fn qcm() -> sprung_derivation::Evaluated {
     let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/qcm.sprung");
-    codegen::evaluate_file(std::path::Path::new(p), &[]).unwrap()
+    sprung_derivation::evaluate_file(std::path::Path::new(p), &[]).unwrap()
 }
 
 #[test]
@@ -106,7 +106,8 @@ fn zoh_matches_closed_form_first_order() {
 #[test]
 fn negative_damping_is_unstable() {
     let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/qcm.sprung");
-    let ev = codegen::evaluate_file(std::path::Path::new(p), &[("cs".into(), -3000.0)]).unwrap();
+    let ev = sprung_derivation::evaluate_file(std::path::Path::new(p), &[("cs".into(), -3000.0)])
+        .unwrap();
     let l = Lti::from_evaluated(&ev);
     match l.check_stable() {
         Err(LtiError::Unstable { real_part, .. }) => assert!(real_part > 0.0),
@@ -126,7 +127,7 @@ fn tf_canonical_form_has_the_right_dc_gain() {
 #[test]
 fn combined_inputs_add_up() {
     let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/bcm.sprung");
-    let ev = codegen::evaluate_file(std::path::Path::new(p), &[]).unwrap();
+    let ev = sprung_derivation::evaluate_file(std::path::Path::new(p), &[]).unwrap();
     let l = Lti::from_evaluated(&ev);
     let both = l.combine_inputs(&[(0, 1.0), (1, 1.0)], "y").unwrap();
     let g = l.dc_gain().unwrap();
@@ -146,7 +147,7 @@ fn velocity_inputs_are_eliminated_exactly() {
         env!("CARGO_MANIFEST_DIR"),
         "/../models/qcm-tyre-damping.sprung"
     );
-    let ev = codegen::evaluate_file(std::path::Path::new(p), &[]).unwrap();
+    let ev = sprung_derivation::evaluate_file(std::path::Path::new(p), &[]).unwrap();
     let l = Lti::from_evaluated(&ev);
     assert_eq!(l.inputs, ["y", "y'"]);
     let (r, dv) = l.eliminate_velocity_inputs();

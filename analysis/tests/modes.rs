@@ -1,18 +1,19 @@
 //! Tests of `sprung_ride::modes` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-use analysis::modes::*;
 use nalgebra::{Complex, DMatrix, DVector};
+use sprung_analysis::modes::*;
 use std::f64::consts::PI;
 type CVec = nalgebra::DVector<Complex<f64>>;
-use analysis::{vehicle::Vehicle, FromEvaluated};
 use approx::assert_relative_eq;
+use sprung_analysis::{vehicle::Vehicle, FromEvaluated};
 
 fn eval(name: &str, set: &[(&str, f64)]) -> Vehicle {
     let path = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
     let set: Vec<(String, f64)> = set.iter().map(|(n, v)| (n.to_string(), *v)).collect();
     Vehicle::from_evaluated(
-        &codegen::evaluate_file(std::path::Path::new(&path), &set).expect("model evaluates"),
+        &sprung_derivation::evaluate_file(std::path::Path::new(&path), &set)
+            .expect("model evaluates"),
     )
 }
 
@@ -215,7 +216,7 @@ fn rigid_body_modes_are_reported_once_with_zero_frequency() {
     let src = "model free; param m: kg = 10; param k: N/m = 1000; param c: N*s/m = 5;\n\
                mass a = m; mass b = m; spring s: a -- b = k; damper d: a -- b = c;\n";
     let ev = Vehicle::from_evaluated(
-        &codegen::evaluate_source(src, "free.sprung", &[]).expect("evaluates"),
+        &sprung_derivation::evaluate_source(src, "free.sprung", &[]).expect("evaluates"),
     );
     let md = modes(&ev, false).unwrap();
     assert_eq!(md.modes.len(), 2, "{:?}", md.modes);

@@ -1,4 +1,4 @@
-//! The comfort of a nonlinear model from its simulation ([`analysis::nlcomfort`]), on the
+//! The comfort of a nonlinear model from its simulation ([`sprung_analysis::nlcomfort`]), on the
 //! quarter car of `data/qcm-active-liftoff.sprung` (a tyre that lifts off, a bump stop,
 //! a linear damper): on a smooth road where the tyre stays down and the stop open it is
 //! the linear model's time-domain comfort on the same realisation (the same weighting
@@ -6,16 +6,16 @@
 //! tyre leaves the road and the stop engages, located, and the figures part from the
 //! linearisation's.
 
-use analysis::comfort::{self, ComfortOptions, TimeOptions, Weighting};
-use analysis::nonlinear::{NlMethod, Plant};
-use analysis::road::{self, Tracks};
-use analysis::vehicle::Vehicle;
-use analysis::{FromEvaluated, PlantFromEvaluated};
+use sprung_analysis::comfort::{self, ComfortOptions, TimeOptions, Weighting};
+use sprung_analysis::nonlinear::{NlMethod, Plant};
+use sprung_analysis::road::{self, Tracks};
+use sprung_analysis::vehicle::Vehicle;
+use sprung_analysis::{FromEvaluated, PlantFromEvaluated};
 
 fn setup() -> (Vehicle, Plant) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/data/qcm-active-liftoff.sprung");
-    let ev = codegen::evaluate_file(&path, &[]).unwrap();
+    let ev = sprung_derivation::evaluate_file(&path, &[]).unwrap();
     let car = Vehicle::from_evaluated(&ev);
     let plant = Plant::from_evaluated(&ev, &car.lti).unwrap();
     (car, plant)
@@ -40,8 +40,14 @@ fn with_nothing_engaged_it_is_the_linear_time_domain_comfort() {
     let (car, plant) = setup();
     let spec = road::parse("iso8608:A").unwrap();
     let opt = options(10.0);
-    let nl = analysis::nlcomfort::comfort_nonlinear(&car, &plant, &spec, &opt, NlMethod::default())
-        .unwrap();
+    let nl = sprung_analysis::nlcomfort::comfort_nonlinear(
+        &car,
+        &plant,
+        &spec,
+        &opt,
+        NlMethod::default(),
+    )
+    .unwrap();
     assert_eq!(nl.output, "body_acc");
     assert_eq!(nl.tyres.len(), 1);
     assert_eq!(nl.tyres[0].lift_offs, 0, "{:?}", nl.tyres);
@@ -70,8 +76,14 @@ fn on_a_rough_road_the_tyre_leaves_it_and_the_stop_engages() {
     let (car, plant) = setup();
     let spec = road::parse("iso8608:F").unwrap();
     let opt = options(25.0);
-    let nl = analysis::nlcomfort::comfort_nonlinear(&car, &plant, &spec, &opt, NlMethod::default())
-        .unwrap();
+    let nl = sprung_analysis::nlcomfort::comfort_nonlinear(
+        &car,
+        &plant,
+        &spec,
+        &opt,
+        NlMethod::default(),
+    )
+    .unwrap();
     let tyre = &nl.tyres[0];
     assert!(tyre.lift_offs > 0 && tyre.airborne_s > 0.0, "{tyre:?}");
     assert_eq!(tyre.min_load_n, 0.0);
@@ -86,7 +98,7 @@ fn on_a_rough_road_the_tyre_leaves_it_and_the_stop_engages() {
         t.vdv
     );
     // No duration: refused, saying what it needs.
-    let e = analysis::nlcomfort::comfort_nonlinear(
+    let e = sprung_analysis::nlcomfort::comfort_nonlinear(
         &car,
         &plant,
         &spec,

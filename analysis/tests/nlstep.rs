@@ -2,17 +2,17 @@
 //! (`sprung_ride::nlstep`), on the bundled models (moved here from the module's unit
 //! tests, which must not read model files: the numeric crates know no `codegen`).
 
-use analysis::lti::Lti;
-use analysis::nlstep::step_metrics;
-use analysis::nonlinear::Plant;
-use analysis::stepinfo::{self, StepOptions};
-use analysis::{FromEvaluated, PlantFromEvaluated};
+use sprung_analysis::lti::Lti;
+use sprung_analysis::nlstep::step_metrics;
+use sprung_analysis::nonlinear::Plant;
+use sprung_analysis::stepinfo::{self, StepOptions};
+use sprung_analysis::{FromEvaluated, PlantFromEvaluated};
 
 fn plant(file: &str) -> (Lti, Plant) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../models")
         .join(file);
-    let ev = codegen::evaluate_file(&path, &[]).unwrap();
+    let ev = sprung_derivation::evaluate_file(&path, &[]).unwrap();
     let lti = Lti::from_evaluated(&ev);
     let p = Plant::from_evaluated(&ev, &lti).unwrap();
     (lti, p)

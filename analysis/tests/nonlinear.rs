@@ -9,21 +9,21 @@
 //! - the first lift-off time against a bisection on a fine RK4 reference;
 //! - RK4 at 1 ms against the figures of the peer's RK4.
 
-use analysis::lti::Lti;
-use analysis::nonlinear::{self, Law, NlMethod, Plant};
-use analysis::ode::{self, Observer, System};
-use analysis::road::{self, Tracks};
-use analysis::sim::{self, Grid, Method, Response, RoadRun};
-use analysis::{FromEvaluated, PlantFromEvaluated};
 use serde_json::Value;
+use sprung_analysis::lti::Lti;
+use sprung_analysis::nonlinear::{self, Law, NlMethod, Plant};
+use sprung_analysis::ode::{self, Observer, System};
+use sprung_analysis::road::{self, Tracks};
+use sprung_analysis::sim::{self, Grid, Method, Response, RoadRun};
+use sprung_analysis::{FromEvaluated, PlantFromEvaluated};
 
 fn model_path(name: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../models/{name}.sprung"))
 }
 
-fn load(name: &str, set: &[(&str, f64)]) -> codegen::Evaluated {
+fn load(name: &str, set: &[(&str, f64)]) -> sprung_derivation::Evaluated {
     let set: Vec<(String, f64)> = set.iter().map(|(k, v)| (k.to_string(), *v)).collect();
-    codegen::evaluate_file(&model_path(name), &set).unwrap()
+    sprung_derivation::evaluate_file(&model_path(name), &set).unwrap()
 }
 
 fn reference() -> Value {
@@ -63,7 +63,7 @@ fn our_name(r: &str) -> String {
 }
 
 struct Run {
-    ev: codegen::Evaluated,
+    ev: sprung_derivation::Evaluated,
     plant: Plant,
     res: nonlinear::NlResponse,
 }
@@ -264,7 +264,7 @@ fn linear_vs_nonlinear(model: &str, set: &[(&str, f64)], spec: &str, speed: f64)
     let road = road::parse(spec).unwrap();
     let values = ev.numeric.values.clone();
     let lin = sim::simulate_road(
-        &analysis::placement(&ev.model, &values),
+        &sprung_analysis::placement(&ev.model, &values),
         &lti,
         &road,
         &outs,
@@ -344,7 +344,7 @@ type PieceRoad<'a> = dyn Fn(f64, f64, &mut [f64], &mut [f64]) + 'a;
 /// dissipated energy.
 struct Energy<'a> {
     plant: &'a Plant,
-    num: &'a codegen::Numeric,
+    num: &'a sprung_derivation::Numeric,
     road: &'a PieceRoad<'a>,
     piece: (f64, f64),
     nq: usize,

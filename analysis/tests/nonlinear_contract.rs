@@ -2,10 +2,10 @@
 //! formulas of `models_nl.py`, independent of the derivation), against the vendored
 //! scipy reference (`verify/data/reference_nl.json`).
 
-use analysis::lti::Lti;
-use analysis::nonlinear::{simulate, ElementData, Law, NlMethod, Plant};
 use nalgebra::DMatrix;
 use serde_json::Value;
+use sprung_analysis::lti::Lti;
+use sprung_analysis::nonlinear::{simulate, ElementData, Law, NlMethod, Plant};
 
 fn reference() -> Value {
     let p = concat!(
@@ -349,7 +349,7 @@ fn bump_case(starts: [Option<f64>; 4]) -> impl Fn(f64, &mut [f64], &mut [f64]) {
 fn compare_intervals(
     r: &Value,
     case: &str,
-    summary: &analysis::nonlinear::Summary,
+    summary: &sprung_analysis::nonlinear::Summary,
     tol: f64,
 ) -> f64 {
     let mut worst: f64 = 0.0;
@@ -402,7 +402,7 @@ fn compare(
     case: &str,
     plant: &Plant,
     names: &[String],
-    res: &analysis::sim::Response,
+    res: &sprung_analysis::sim::Response,
     tol: f64,
 ) -> f64 {
     let series = &r["cases"][case]["series"];

@@ -13,12 +13,12 @@
 //! 1e-6 of their peaks and its lift-off and touchdown times to 1e-6 s, on the steps and
 //! on the ramps; and sprung's ramps must converge to its step.
 
-use analysis::lti::Lti;
-use analysis::nonlinear::{self, NlMethod, NlResponse, Plant};
-use analysis::road::{self, RoadSpec, Shape, Side, Tracks};
-use analysis::sim::{self, Grid, Method, RoadRun};
-use analysis::{FromEvaluated, PlantFromEvaluated};
 use serde_json::Value;
+use sprung_analysis::lti::Lti;
+use sprung_analysis::nonlinear::{self, NlMethod, NlResponse, Plant};
+use sprung_analysis::road::{self, RoadSpec, Shape, Side, Tracks};
+use sprung_analysis::sim::{self, Grid, Method, RoadRun};
+use sprung_analysis::{FromEvaluated, PlantFromEvaluated};
 
 fn data(name: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -85,13 +85,13 @@ fn road_of(edges: &[(f64, f64)], eps: f64) -> Option<RoadSpec> {
 }
 
 struct Setup {
-    ev: codegen::Evaluated,
+    ev: sprung_derivation::Evaluated,
     lti: Lti,
     plant: Plant,
 }
 
 fn setup(r: &Value) -> Setup {
-    let ev = codegen::evaluate_file(&data("qcm-damped-liftoff.sprung"), &[]).unwrap();
+    let ev = sprung_derivation::evaluate_file(&data("qcm-damped-liftoff.sprung"), &[]).unwrap();
     // The reference's parameters are the model's.
     for (k, v) in r["params"].as_object().unwrap() {
         let i = ev.model.params.iter().position(|p| &p.name == k).unwrap();

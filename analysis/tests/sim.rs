@@ -1,16 +1,16 @@
 //! Tests of `sprung_lti::sim` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-use analysis::lti::{Lti, LtiError};
-use analysis::present::*;
-use analysis::road;
-use analysis::sim::*;
-use analysis::FromEvaluated;
 use nalgebra::DMatrix;
+use sprung_analysis::lti::{Lti, LtiError};
+use sprung_analysis::present::*;
+use sprung_analysis::road;
+use sprung_analysis::sim::*;
+use sprung_analysis::FromEvaluated;
 
-fn load(name: &str, set: &[(String, f64)]) -> codegen::Evaluated {
+fn load(name: &str, set: &[(String, f64)]) -> sprung_derivation::Evaluated {
     let p = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
-    codegen::evaluate_file(std::path::Path::new(&p), set).unwrap()
+    sprung_derivation::evaluate_file(std::path::Path::new(&p), set).unwrap()
 }
 
 fn run_road(name: &str, spec: &str, method: Method, dt: f64) -> Response {
@@ -28,7 +28,7 @@ fn run_road(name: &str, spec: &str, method: Method, dt: f64) -> Response {
         ..RoadRun::default()
     };
     simulate_road(
-        &analysis::placement(&ev.model, &values),
+        &sprung_analysis::placement(&ev.model, &values),
         &lti,
         &road,
         &outs,

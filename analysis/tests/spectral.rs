@@ -1,20 +1,21 @@
 //! Tests of `sprung_ride::spectral` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-use analysis::frf::probe;
-use analysis::frf::Probe;
-use analysis::road::{parse, Realise};
-use analysis::road::{Shape, Tracks};
-use analysis::sim::{simulate, Grid, Method};
-use analysis::spectral::*;
-use analysis::{vehicle::Vehicle, FromEvaluated};
 use nalgebra::Complex as C64;
+use sprung_analysis::frf::probe;
+use sprung_analysis::frf::Probe;
+use sprung_analysis::road::{parse, Realise};
+use sprung_analysis::road::{Shape, Tracks};
+use sprung_analysis::sim::{simulate, Grid, Method};
+use sprung_analysis::spectral::*;
+use sprung_analysis::{vehicle::Vehicle, FromEvaluated};
 use std::f64::consts::PI;
 
 fn eval(name: &str) -> Vehicle {
     let path = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
     Vehicle::from_evaluated(
-        &codegen::evaluate_file(std::path::Path::new(&path), &[]).expect("model evaluates"),
+        &sprung_derivation::evaluate_file(std::path::Path::new(&path), &[])
+            .expect("model evaluates"),
     )
 }
 
@@ -119,7 +120,7 @@ fn wheelbase_delay_enters_the_cross_spectra() {
     let mut flat = ev.clone();
     flat.roads[1].x = flat.roads[0].x;
     let flat_place = flat.placement();
-    let freqs = analysis::frf::log_grid(0.3, 15.0, 40).unwrap();
+    let freqs = sprung_analysis::frf::log_grid(0.3, 15.0, 40).unwrap();
     let wrap = |p: f64| (p + PI).rem_euclid(2.0 * PI) - PI;
     for &f in &freqs {
         let w = 2.0 * PI * f;
@@ -136,8 +137,8 @@ fn wheelbase_delay_enters_the_cross_spectra() {
         let p = probe(&ev, out).unwrap();
         let with = output_spectra(&ev, &[&p], &road, &freqs).unwrap();
         let without = output_spectra(&flat, &[&p], &road, &freqs).unwrap();
-        let hf = analysis::frf::frf(&ev, "y1", out, &freqs).unwrap();
-        let hr = analysis::frf::frf(&ev, "y2", out, &freqs).unwrap();
+        let hf = sprung_analysis::frf::frf(&ev, "y1", out, &freqs).unwrap();
+        let hr = sprung_analysis::frf::frf(&ev, "y2", out, &freqs).unwrap();
         let mut moved = 0;
         for (k, &f) in freqs.iter().enumerate() {
             let w = 2.0 * PI * f;

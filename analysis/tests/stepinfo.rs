@@ -1,10 +1,10 @@
 //! Tests of `sprung_lti::stepinfo` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-use analysis::lti::tf;
-use analysis::lti::Lti;
-use analysis::stepinfo::*;
-use analysis::FromEvaluated;
+use sprung_analysis::lti::tf;
+use sprung_analysis::lti::Lti;
+use sprung_analysis::stepinfo::*;
+use sprung_analysis::FromEvaluated;
 
 /// Rounds to 4 significant digits.
 fn sig4(v: f64) -> String {
@@ -14,7 +14,7 @@ fn sig4(v: f64) -> String {
 /// Brute force: the response on a fine ZOH grid, crossings by linear interpolation
 /// (independent of the root finding above).
 fn brute(l: &Lti, dt: f64, horizon: f64) -> (f64, f64, f64, f64) {
-    use analysis::sim::{step_response, Grid, Method};
+    use sprung_analysis::sim::{step_response, Grid, Method};
     let g = Grid {
         dt,
         duration: horizon,
@@ -148,7 +148,7 @@ fn first_order_rise_time_is_ln9_tau() {
 
 fn qcm(set: &[(String, f64)], file: &str) -> Lti {
     let p = format!("{}/../models/{file}.sprung", env!("CARGO_MANIFEST_DIR"));
-    Lti::from_evaluated(&codegen::evaluate_file(std::path::Path::new(&p), set).unwrap())
+    Lti::from_evaluated(&sprung_derivation::evaluate_file(std::path::Path::new(&p), set).unwrap())
 }
 
 #[test]
@@ -175,7 +175,9 @@ fn zero_final_value_is_reported_not_nan() {
 #[test]
 fn an_output_the_input_does_not_reach_is_zero() {
     let p = format!("{}/../models/hcm.sprung", env!("CARGO_MANIFEST_DIR"));
-    let l = Lti::from_evaluated(&codegen::evaluate_file(std::path::Path::new(&p), &[]).unwrap());
+    let l = Lti::from_evaluated(
+        &sprung_derivation::evaluate_file(std::path::Path::new(&p), &[]).unwrap(),
+    );
     let both = l.combine_inputs(&[(0, 1.0), (1, 1.0)], "y").unwrap();
     let phi = l.output_index("phi").unwrap();
     let s = stepinfo(&both, 0, phi, &StepOptions::default()).unwrap();

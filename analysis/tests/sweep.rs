@@ -1,16 +1,16 @@
 //! Tests of `sprung_ride::sweep` on the bundled models (they read model files, which the numeric
 //! crates cannot: `sprung-lti` and `sprung-ride` do not depend on the language).
 
-use analysis::lti::Lti;
-use analysis::present::*;
-use analysis::sim::{simulate_road, RoadRun};
-use analysis::stepinfo::{stepinfo, Metric, StepOptions};
-use analysis::sweep::*;
-use analysis::FromEvaluated;
+use sprung_analysis::lti::Lti;
+use sprung_analysis::present::*;
+use sprung_analysis::sim::{simulate_road, RoadRun};
+use sprung_analysis::stepinfo::{stepinfo, Metric, StepOptions};
+use sprung_analysis::sweep::*;
+use sprung_analysis::FromEvaluated;
 
-fn model(name: &str) -> model_dsl::Model {
+fn model(name: &str) -> sprung_dsl::Model {
     let p = format!("{}/../models/{name}.sprung", env!("CARGO_MANIFEST_DIR"));
-    model_dsl::load(std::path::Path::new(&p)).unwrap()
+    sprung_dsl::load(std::path::Path::new(&p)).unwrap()
 }
 
 #[test]
@@ -65,7 +65,7 @@ fn rows_match_single_runs_in_order_and_are_deterministic() {
     let r = sweep(&m, &s, None).unwrap();
     assert_eq!(r.rows.len(), 4);
     for row in &r.rows {
-        let ev = codegen::evaluate(
+        let ev = sprung_derivation::evaluate(
             m.clone(),
             &[("ms".into(), row.values[0]), ("cs".into(), row.values[1])],
         )
@@ -102,7 +102,7 @@ fn unstable_rows_and_bad_values() {
     let e = sweep(&m, &spec(vec![parse_vary("ms=500,-1").unwrap()]), None).unwrap_err();
     // A typed cause: the model's located diagnostics.
     assert!(
-        matches!(&e, SweepError::Model(b) if matches!(b.downcast_ref::<analysis::sweep::MemberError>(), Some(analysis::sweep::MemberError::Model(codegen::Error::Model(_))))),
+        matches!(&e, SweepError::Model(b) if matches!(b.downcast_ref::<sprung_analysis::sweep::MemberError>(), Some(sprung_analysis::sweep::MemberError::Model(sprung_derivation::Error::Model(_))))),
         "{e:?}"
     );
     assert!(e.to_string().contains("expected a positive value"), "{e}");
@@ -112,7 +112,7 @@ fn unstable_rows_and_bad_values() {
 
 #[test]
 fn road_metrics_match_single_simulations() {
-    use analysis::sim::{output_indices, Grid, Method};
+    use sprung_analysis::sim::{output_indices, Grid, Method};
     let m = model("qcm");
     let mut s = spec(vec![parse_vary("cs=1000,2000").unwrap()]);
     s.metrics = vec![Metric::Overshoot];
@@ -126,7 +126,7 @@ fn road_metrics_match_single_simulations() {
         ..RoadRun::default()
     };
     let road = RoadSweep {
-        road: analysis::road::parse("irc").unwrap(),
+        road: sprung_analysis::road::parse("irc").unwrap(),
         run,
         metrics: vec![RoadMetric::Peak, RoadMetric::Rms],
     };
@@ -135,11 +135,11 @@ fn road_metrics_match_single_simulations() {
         .to_csv()
         .starts_with("cs,overshoot,road_peak,road_rms,error\n"));
     for row in &r.rows {
-        let ev = codegen::evaluate(m.clone(), &[("cs".into(), row.values[0])]).unwrap();
+        let ev = sprung_derivation::evaluate(m.clone(), &[("cs".into(), row.values[0])]).unwrap();
         let l = Lti::from_evaluated(&ev);
         let o = output_indices(&l, &["body_acc".into()]).unwrap();
         let resp = simulate_road(
-            &analysis::placement(&ev.model, &ev.numeric.values),
+            &sprung_analysis::placement(&ev.model, &ev.numeric.values),
             &l,
             &road.road,
             &o,

@@ -24,7 +24,7 @@ impl Ctx {
             let set: Vec<String> = self
                 .set
                 .iter()
-                .map(|(n, v)| format!("--set {n}={}", model_dsl::exact::fmt::num(*v)))
+                .map(|(n, v)| format!("--set {n}={}", sprung_dsl::exact::fmt::num(*v)))
                 .collect();
             format!("{} (the other parameters as in the file)", set.join(" "))
         };
@@ -43,7 +43,7 @@ impl Ctx {
 /// A command's failure: the message for stderr and the exit code.
 ///
 /// The message is rendered here, at the edge, from typed values: a model's
-/// [`model_dsl::Diagnostics`] (its `file:line:col` and carets), a `codegen::Error` through
+/// [`sprung_dsl::Diagnostics`] (its `file:line:col` and carets), a `sprung_derivation::Error` through
 /// its diagnostics, a message in a file ([`in_file`]), or a plain message, which gets the
 /// `error:` headline of a compiler message. Which is which is decided by the value's type,
 /// never by reading the text.
@@ -61,7 +61,7 @@ pub struct Failure {
 pub enum Text {
     /// A message without a file or place.
     Plain(String),
-    /// Diagnostics, rendered by [`model_dsl::Diagnostics::render`].
+    /// Diagnostics, rendered by [`sprung_dsl::Diagnostics::render`].
     Rendered(String),
 }
 
@@ -86,8 +86,8 @@ impl From<&str> for Text {
     }
 }
 
-impl From<&model_dsl::Diagnostics> for Text {
-    fn from(d: &model_dsl::Diagnostics) -> Self {
+impl From<&sprung_dsl::Diagnostics> for Text {
+    fn from(d: &sprung_dsl::Diagnostics) -> Self {
         Text::Rendered(d.render())
     }
 }
@@ -113,51 +113,51 @@ impl Failure {
 /// `message` as an error of the model file `file`, `file: error: message`: one diagnostic
 /// without a place, rendered.
 pub fn in_file(file: &str, message: &str) -> Text {
-    Text::from(&model_dsl::Diagnostics::single(file, message))
+    Text::from(&sprung_dsl::Diagnostics::single(file, message))
 }
 
 /// A refusal of the numeric path (a mass matrix that cannot be factored, an unstable or
 /// ill-conditioned model, a step limit) in the file `file`, with the note `in_force` (see
 /// [`Ctx::in_force`]).
 pub fn refused(file: &str, message: &str, in_force: &str) -> Failure {
-    refusal(model_dsl::Diagnostics::single(file, message), in_force)
+    refusal(sprung_dsl::Diagnostics::single(file, message), in_force)
 }
 
 /// Diagnostics of a refusal of the numbers, with the note `in_force` on their error.
-fn refusal(d: model_dsl::Diagnostics, in_force: &str) -> Failure {
+fn refusal(d: sprung_dsl::Diagnostics, in_force: &str) -> Failure {
     Failure::input(&d.noted(in_force))
 }
 
-impl From<codegen::Error> for Failure {
-    fn from(e: codegen::Error) -> Self {
+impl From<sprung_derivation::Error> for Failure {
+    fn from(e: sprung_derivation::Error) -> Self {
         Failure::from(e.into_diagnostics())
     }
 }
 
-impl From<model_dsl::Diagnostics> for Failure {
-    fn from(d: model_dsl::Diagnostics) -> Self {
+impl From<sprung_dsl::Diagnostics> for Failure {
+    fn from(d: sprung_dsl::Diagnostics) -> Self {
         Failure::input(&d)
     }
 }
 
 /// A failed sweep of the model file `file`: the model's own error (its derivation, a
 /// combination's values) as its diagnostics, any other as a message in the file.
-pub fn sweep_failure(file: &str, e: &analysis::sweep::SweepError) -> Failure {
+pub fn sweep_failure(file: &str, e: &sprung_analysis::sweep::SweepError) -> Failure {
     match model_error(e) {
         Some(m) => Failure::from(m.diagnostics()),
         None => Failure::input(in_file(file, &e.to_string())),
     }
 }
 
-/// The `codegen::Error` inside a sweep's error, when it is the model's.
-fn model_error(e: &analysis::sweep::SweepError) -> Option<&codegen::Error> {
-    let analysis::sweep::SweepError::Model(b) = e else {
+/// The `sprung_derivation::Error` inside a sweep's error, when it is the model's.
+fn model_error(e: &sprung_analysis::sweep::SweepError) -> Option<&sprung_derivation::Error> {
+    let sprung_analysis::sweep::SweepError::Model(b) = e else {
         return None;
     };
-    match b.downcast_ref::<analysis::sweep::MemberError>() {
-        Some(analysis::sweep::MemberError::Model(m)) => Some(m),
+    match b.downcast_ref::<sprung_analysis::sweep::MemberError>() {
+        Some(sprung_analysis::sweep::MemberError::Model(m)) => Some(m),
         Some(_) => None,
-        None => b.downcast_ref::<codegen::Error>(),
+        None => b.downcast_ref::<sprung_derivation::Error>(),
     }
 }
 
@@ -205,24 +205,24 @@ pub fn parse_set(s: &str) -> Result<(String, f64), String> {
     if v.is_infinite() && !spelled_infinite {
         return Err(format!(
             "`{name}={value}`: `{text}` overflows double precision (magnitudes up to {}); expected a finite number",
-            model_dsl::exact::fmt::num(f64::MAX)
+            sprung_dsl::exact::fmt::num(f64::MAX)
         ));
     }
     let mantissa = text.split(['e', 'E']).next().unwrap_or_default();
     if v == 0.0 && mantissa.chars().any(|c| matches!(c, '1'..='9')) {
         return Err(format!(
             "`{name}={value}`: `{text}` underflows to zero at double precision (magnitudes from {}); expected a number within that range, or 0",
-            model_dsl::exact::fmt::num(f64::from_bits(1))
+            sprung_dsl::exact::fmt::num(f64::from_bits(1))
         ));
     }
     Ok((name.to_string(), v))
 }
 
 /// Reads a model file; its warnings go to stderr.
-pub fn load_model(path: &Path, ctx: &mut Ctx) -> Result<model_dsl::Model, Failure> {
-    let m = model_dsl::load(path)?;
+pub fn load_model(path: &Path, ctx: &mut Ctx) -> Result<sprung_dsl::Model, Failure> {
+    let m = sprung_dsl::load(path)?;
     if !m.warnings.is_empty() {
-        let mut d = model_dsl::Diagnostics::new(&m.file, &m.source);
+        let mut d = sprung_dsl::Diagnostics::new(&m.file, &m.source);
         d.items = m.warnings.clone();
         ctx.warn(&d.render());
     }
@@ -234,10 +234,10 @@ pub fn evaluate(
     path: &Path,
     set: &[(String, f64)],
     ctx: &mut Ctx,
-) -> Result<codegen::Evaluated, Failure> {
+) -> Result<sprung_derivation::Evaluated, Failure> {
     let m = load_model(path, ctx)?;
     ctx.set = set.to_vec();
-    let ev = codegen::evaluate(m, set).map_err(|e| {
+    let ev = sprung_derivation::evaluate(m, set).map_err(|e| {
         if e.is_refusal() {
             // The values pass every rule, but the numbers refuse them: say where and how.
             refusal(e.into_diagnostics(), &ctx.in_force())
@@ -251,9 +251,9 @@ pub fn evaluate(
 
 /// Writes the warning about roads without positions (no wheelbase delay) to stderr, for the
 /// commands that drive a model over a road at a speed.
-pub fn warn_road_placement(m: &model_dsl::Model, ctx: &mut Ctx) {
+pub fn warn_road_placement(m: &sprung_dsl::Model, ctx: &mut Ctx) {
     if let Some(w) = m.road_placement_warning() {
-        let mut d = model_dsl::Diagnostics::new(&m.file, &m.source);
+        let mut d = sprung_dsl::Diagnostics::new(&m.file, &m.source);
         d.items = vec![w];
         ctx.warn(&d.render());
     }
@@ -261,7 +261,7 @@ pub fn warn_road_placement(m: &model_dsl::Model, ctx: &mut Ctx) {
 
 /// Says on stderr that a linear analysis of a nonlinear model uses its linearisation at
 /// static equilibrium (tyres in contact, stops open, dampers at their mean slope).
-pub fn note_linearised(m: &model_dsl::Model, what: &str, ctx: &mut Ctx) {
+pub fn note_linearised(m: &sprung_dsl::Model, what: &str, ctx: &mut Ctx) {
     if m.is_nonlinear() {
         let names: Vec<&str> = m
             .elements
@@ -278,10 +278,10 @@ pub fn note_linearised(m: &model_dsl::Model, what: &str, ctx: &mut Ctx) {
 }
 
 /// Writes the warnings about parameter values (negative damping, ...) to stderr.
-pub fn warn_values(m: &model_dsl::Model, values: &[f64], ctx: &mut Ctx) {
+pub fn warn_values(m: &sprung_dsl::Model, values: &[f64], ctx: &mut Ctx) {
     let w = m.value_warnings(values);
     if !w.is_empty() {
-        let mut d = model_dsl::Diagnostics::new(&m.file, &m.source);
+        let mut d = sprung_dsl::Diagnostics::new(&m.file, &m.source);
         d.items = w;
         ctx.warn(&d.render());
     }
@@ -303,7 +303,7 @@ pub struct ModelArgs {
 /// closes its stops), so it has no default there: a usage error names the flag and a
 /// typical value.
 pub fn step_amplitude(
-    m: &model_dsl::Model,
+    m: &sprung_dsl::Model,
     given: Option<f64>,
     command: &str,
 ) -> Result<f64, Failure> {

@@ -9,7 +9,7 @@
 
 use std::ops::Deref;
 
-use model_dsl::{Diagnostics, Loc, Model, PExpr, Param, ParamKind, ValueCheck};
+use sprung_dsl::{Diagnostics, Loc, Model, PExpr, Param, ParamKind, ValueCheck};
 
 use crate::lagrange::{Derivation, DeriveError};
 
@@ -212,7 +212,7 @@ impl ModelInfo {
                 .map(|e| InputInfo {
                     name: e.name.clone(),
                     doc: e.doc.clone(),
-                    unit: if e.stretch_dim == model_dsl::units::Dim::ONE {
+                    unit: if e.stretch_dim == sprung_dsl::units::Dim::ONE {
                         "N*m"
                     } else {
                         "N"
@@ -238,7 +238,7 @@ impl ModelInfo {
 
     /// The default values, derived ones computed in their order.
     pub fn defaults(&self) -> Vec<f64> {
-        model_dsl::default_values(&self.params, &self.derived_order)
+        sprung_dsl::default_values(&self.params, &self.derived_order)
     }
 
     /// An empty set of diagnostics for this model's file.

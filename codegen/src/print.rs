@@ -1,8 +1,8 @@
 //! Printers for `sprung derive`: aligned text for people, JSON (the contract of
 //! docs/json.md), LaTeX and Markdown.
 
-use model_dsl::{Model, ParamKind, Rational};
 use serde_json::{json, Map, Value};
+use sprung_dsl::{Model, ParamKind, Rational};
 
 use crate::expr::Expr;
 use crate::lagrange::{Derivation, NlLaw, SymMatrix, SymStateSpace};

@@ -23,7 +23,7 @@ fn run() -> Result<(), String> {
     let file = manifest.join("../../models/qcm-tyre-damping.sprung");
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-changed={}", file.display());
-    let model = model_dsl::load(&file).map_err(|e| e.to_string())?;
+    let model = sprung_dsl::load(&file).map_err(|e| e.to_string())?;
     let p = sprung_fmu::parts(&model, &sprung_fmu::Options::default())
         .map_err(|e| format!("{}: {e}", file.display()))?;
     for (name, text) in [("model.rs", &p.module), ("constants.rs", &p.constants)] {

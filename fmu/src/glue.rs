@@ -13,11 +13,11 @@ use crate::Fmi;
 
 /// The FMI-independent part: the model behind the value references, the ZOH step cache,
 /// the instances' modes and calls, the registry of live instances.
-pub const COMMON: &str = include_str!("../glue/src/common.rs");
+pub const COMMON: &str = include_str!("glue/common.rs");
 /// The FMI 3.0 functions.
-pub const FMI3: &str = include_str!("../glue/src/fmi3.rs");
+pub const FMI3: &str = include_str!("glue/fmi3.rs");
 /// The FMI 2.0 functions.
-pub const FMI2: &str = include_str!("../glue/src/fmi2.rs");
+pub const FMI2: &str = include_str!("glue/fmi2.rs");
 
 /// The lints of the glue, as the crate attributes of every exported source: the same as
 /// `fmu/glue/Cargo.toml`'s `[lints]` (a test checks that they agree). No panic path

@@ -16,18 +16,18 @@
 //! linear model stay exact and only those output terms are missing.
 //!
 //! Dependencies (the non-zeros of the held `A`, `B`, `C`, `D`, and which parameters each
-//! row depends on) are read from exact evaluations in the prime field of `exact::modp`
-//! (`codegen::structure`): at a point in general position, with each base parameter moved
+//! row depends on) are read from exact evaluations in the prime field of `sprung_exact::modp`
+//! (`sprung_derivation::structure`): at a point in general position, with each base parameter moved
 //! on its own, and with all of them moved. There is no rounding: an entry that is
 //! identically zero is exactly zero, and one that is not is non-zero at such a point unless
 //! it lies on the entry's zero set (probability about `degree / 2^61`); zeros that the
 //! defaults make by symmetry (a left and right track equal) do not hide a dependency.
 
-use codegen::structure::{state_space_fp, StateSpaceFp};
-use codegen::Derivation;
-use model_dsl::exact::modp::{self, Fp};
-use model_dsl::{DofKind, Model, ParamKind};
 use nalgebra::DMatrix;
+use sprung_derivation::structure::{state_space_fp, StateSpaceFp};
+use sprung_derivation::Derivation;
+use sprung_dsl::exact::modp::{self, Fp};
+use sprung_dsl::{DofKind, Model, ParamKind};
 
 use crate::Error;
 
@@ -185,7 +185,7 @@ impl Layout {
     /// A model whose derivation or numbers fail at the defaults, or whose FMU variable names
     /// would clash.
     pub fn of(model: &Model, d: &Derivation) -> Result<Layout, Error> {
-        let base: Vec<(usize, &model_dsl::Param)> = model
+        let base: Vec<(usize, &sprung_dsl::Param)> = model
             .params
             .iter()
             .enumerate()
@@ -419,21 +419,21 @@ impl Layout {
         let mut switches = 0;
         for e in &d.nl {
             let branches: Vec<(String, String)> = match &e.law {
-                codegen::lagrange::NlLaw::LiftOff { .. } => vec![(
+                sprung_derivation::lagrange::NlLaw::LiftOff { .. } => vec![(
                     format!("{}.airborne", e.name),
                     "airborne (its contact force would be negative)".into(),
                 )],
-                codegen::lagrange::NlLaw::Stop { .. } => {
+                sprung_derivation::lagrange::NlLaw::Stop { .. } => {
                     vec![(
                         format!("{}.engaged", e.name),
                         "engaged (its gap closed)".into(),
                     )]
                 }
-                codegen::lagrange::NlLaw::Asymmetric { .. } => vec![(
+                sprung_derivation::lagrange::NlLaw::Asymmetric { .. } => vec![(
                     format!("{}.compressing", e.name),
                     "compressing (the compression coefficient acts)".into(),
                 )],
-                codegen::lagrange::NlLaw::Table { points, .. } => {
+                sprung_derivation::lagrange::NlLaw::Table { points, .. } => {
                     (1..points.len().saturating_sub(1))
                         .map(|k| {
                             (

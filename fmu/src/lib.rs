@@ -9,7 +9,7 @@
 //!   with units, the continuous states and their derivatives, the model's doc as the
 //!   description, unit definitions, and a `ModelStructure` whose dependencies are the
 //!   non-zeros of the exact matrices ([`layout`]).
-//! - The binary: the emitted `#![no_std]` `f64` module (`codegen::emit::module`) and FMI glue
+//! - The binary: the emitted `#![no_std]` `f64` module (`sprung_codegen::emit::module`) and FMI glue
 //!   ([`glue`]), compiled into a `cdylib` by the local `rustc` ([`compile`]) with
 //!   `panic = abort`, cached by a hash of its source.
 //!
@@ -58,7 +58,7 @@
 //!
 //! ```no_run
 //! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/qcm.sprung");
-//! let model = model_dsl::load(std::path::Path::new(path)).unwrap();
+//! let model = sprung_dsl::load(std::path::Path::new(path)).unwrap();
 //! let p = sprung_fmu::parts(&model, &sprung_fmu::Options::default()).unwrap();
 //! assert!(p.model_description.contains("fmiVersion=\"3.0\""));
 //! assert!(p.model_description.contains("name=\"ms\""));
@@ -156,9 +156,9 @@ pub enum Error {
     /// clash of variable names, text that XML forbids).
     Model(String),
     /// The emitter refused the model.
-    Emit(codegen::emit::Error),
+    Emit(sprung_codegen::emit::Error),
     /// The model does not derive.
-    Derive(codegen::Error),
+    Derive(sprung_derivation::Error),
     /// The host has no FMI platform name (only 64-bit Linux, macOS and Windows do).
     Platform(String),
     /// The binary did not build.
@@ -245,14 +245,14 @@ pub struct Parts {
 ///
 /// # Errors
 /// See [`Error`].
-pub fn parts(model: &model_dsl::Model, opts: &Options) -> Result<Parts, Error> {
-    let d = codegen::lower(model).map_err(Error::Derive)?;
+pub fn parts(model: &sprung_dsl::Model, opts: &Options) -> Result<Parts, Error> {
+    let d = sprung_codegen::lower(model).map_err(Error::Derive)?;
     xml::check_text(model).map_err(Error::Model)?;
     let layout = Layout::of(model, &d)?;
-    let module = codegen::emit::module(
+    let module = sprung_codegen::emit::module(
         &d,
-        &codegen::emit::Options {
-            precision: codegen::emit::Precision::F64,
+        &sprung_codegen::emit::Options {
+            precision: sprung_codegen::emit::Precision::F64,
             sample_time: opts.sample_time,
         },
     )
@@ -292,7 +292,7 @@ pub fn parts(model: &model_dsl::Model, opts: &Options) -> Result<Parts, Error> {
 ///
 /// # Errors
 /// See [`Error`].
-pub fn export(model: &model_dsl::Model, opts: &Options) -> Result<Fmu, Error> {
+pub fn export(model: &sprung_dsl::Model, opts: &Options) -> Result<Fmu, Error> {
     let p = parts(model, opts)?;
     let platform = platform(opts.fmi)?;
     let cache = opts.cache.clone().unwrap_or_else(compile::default_cache);

@@ -53,8 +53,8 @@ pub fn escape(s: &str) -> String {
 ///
 /// # Errors
 /// The located diagnostics, rendered.
-pub fn check_text(model: &model_dsl::Model) -> Result<(), String> {
-    use model_dsl::{Diagnostic, Diagnostics, Loc, ParamKind};
+pub fn check_text(model: &sprung_dsl::Model) -> Result<(), String> {
+    use sprung_dsl::{Diagnostic, Diagnostics, Loc, ParamKind};
     let mut docs: Vec<(String, &str, Option<Loc>)> =
         vec![(format!("model `{}`", model.name), model.doc.as_str(), None)];
     for p in &model.params {
@@ -100,10 +100,10 @@ pub fn check_text(model: &model_dsl::Model) -> Result<(), String> {
 /// Where character `c` of a doc comment is in `source`: on the last line before the
 /// declaration at `at` that holds it (doc comments precede what they document), or on the
 /// first line that holds it for the model's own doc (`at` is `None`).
-fn locate(source: &str, c: char, at: Option<model_dsl::Loc>) -> Option<model_dsl::Loc> {
+fn locate(source: &str, c: char, at: Option<sprung_dsl::Loc>) -> Option<sprung_dsl::Loc> {
     let found = |(i, line): (usize, &str)| {
         let col = line.chars().position(|x| x == c)?;
-        Some(model_dsl::Loc {
+        Some(sprung_dsl::Loc {
             line: u32::try_from(i + 1).ok()?,
             col: u32::try_from(col + 1).ok()?,
             len: 1,
@@ -142,7 +142,7 @@ pub fn base_unit(unit: &str) -> Option<[i32; 4]> {
                 e[3] += sign * pow;
                 continue;
             }
-            let d = model_dsl::units::symbol(sym)?;
+            let d = sprung_dsl::units::symbol(sym)?;
             e[0] += sign * pow * i32::from(d.kg);
             e[1] += sign * pow * i32::from(d.m);
             e[2] += sign * pow * i32::from(d.s);

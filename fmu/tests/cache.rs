@@ -9,11 +9,11 @@ use std::path::{Path, PathBuf};
 
 use sprung_fmu::{Fmi, Options};
 
-fn load(name: &str) -> model_dsl::Model {
+fn load(name: &str) -> sprung_dsl::Model {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../models")
         .join(name);
-    model_dsl::load(&p).unwrap()
+    sprung_dsl::load(&p).unwrap()
 }
 
 /// A fresh folder for one test's files.

@@ -5,7 +5,7 @@
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 
-use model_dsl::ParamKind;
+use sprung_dsl::ParamKind;
 use sprung_fmu::{Fmi, Options};
 
 /// Every bundled model, linear and nonlinear.
@@ -21,14 +21,14 @@ fn models() -> Vec<PathBuf> {
     v
 }
 
-fn load(name: &str) -> model_dsl::Model {
+fn load(name: &str) -> sprung_dsl::Model {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../models")
         .join(name);
-    model_dsl::load(&p).unwrap()
+    sprung_dsl::load(&p).unwrap()
 }
 
-fn parts(m: &model_dsl::Model, fmi: Fmi) -> sprung_fmu::Parts {
+fn parts(m: &sprung_dsl::Model, fmi: Fmi) -> sprung_fmu::Parts {
     sprung_fmu::parts(
         m,
         &Options {
@@ -123,7 +123,7 @@ fn nonlinear_models_have_event_indicators_and_no_jacobians() {
 #[test]
 fn fmi3_descriptions_of_every_model() {
     for path in models() {
-        let m = model_dsl::load(&path).unwrap();
+        let m = sprung_dsl::load(&path).unwrap();
         let p = parts(&m, Fmi::V3);
         let doc = roxmltree::Document::parse(&p.model_description)
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -160,7 +160,7 @@ fn fmi3_descriptions_of_every_model() {
                 .count()
         };
         // Roads, their velocities (one per road a damper touches), actuators.
-        let rates = codegen::derive(&m).unwrap().vel_inputs.len();
+        let rates = sprung_derivation::derive(&m).unwrap().vel_inputs.len();
         assert_eq!(
             count("input"),
             m.roads.len() + rates + m.actuators().len(),
@@ -234,7 +234,7 @@ fn fmi3_descriptions_of_every_model() {
 #[test]
 fn fmi2_descriptions_of_every_model() {
     for path in models() {
-        let m = model_dsl::load(&path).unwrap();
+        let m = sprung_dsl::load(&path).unwrap();
         let p = parts(&m, Fmi::V2);
         let doc = roxmltree::Document::parse(&p.model_description)
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));

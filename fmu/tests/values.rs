@@ -22,9 +22,9 @@ use std::process::Command;
 
 use sprung_fmu::{Fmi, Options};
 
-fn qcm() -> model_dsl::Model {
+fn qcm() -> sprung_dsl::Model {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/qcm.sprung");
-    model_dsl::load(&p).unwrap()
+    sprung_dsl::load(&p).unwrap()
 }
 
 /// Values tried for every parameter.
@@ -250,7 +250,7 @@ fn temp(tag: &str) -> PathBuf {
 }
 
 /// Compiles the glue of `m` with `main` appended and runs it: its standard output.
-fn drive(m: &model_dsl::Model, fmi: Fmi, main: &str, dir: &Path) -> String {
+fn drive(m: &sprung_dsl::Model, fmi: Fmi, main: &str, dir: &Path) -> String {
     let glue = sprung_fmu::parts(
         m,
         &Options {
@@ -402,7 +402,7 @@ fn fmi3_refuses_what_set_refuses_and_never_returns_non_finite_numbers() {
         sets.len(),
         m.params
             .iter()
-            .filter(|p| matches!(p.kind, model_dsl::ParamKind::Base { .. }))
+            .filter(|p| matches!(p.kind, sprung_dsl::ParamKind::Base { .. }))
             .count()
             * VALUES.len(),
         "{report}"
@@ -519,7 +519,7 @@ fn characters_xml_forbids_in_docs_are_refused_at_their_place() {
             let col = text.find(before).unwrap();
             let bad_line = format!("{}{c}{}", &text[..col], &text[col..]);
             let bad = src.replacen(text, &bad_line, 1);
-            let m = model_dsl::parse(&bad, "bad.sprung")
+            let m = sprung_dsl::parse(&bad, "bad.sprung")
                 .unwrap_or_else(|e| panic!("{c:?} in {what}: the file does not parse: {e}"));
             for fmi in [Fmi::V3, Fmi::V2] {
                 let e = sprung_fmu::parts(
@@ -552,7 +552,7 @@ fn characters_xml_forbids_in_docs_are_refused_at_their_place() {
         "Suspension\tspring \u{1F697} \u{E000} stiffness.",
         1,
     );
-    let m = model_dsl::parse(&fine, "fine.sprung").unwrap();
+    let m = sprung_dsl::parse(&fine, "fine.sprung").unwrap();
     for fmi in [Fmi::V3, Fmi::V2] {
         let p = sprung_fmu::parts(
             &m,
@@ -682,7 +682,7 @@ pub fn main() {
 #[test]
 fn nonlinear_event_indicators_and_fmu_states_through_the_glue() {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/qcm-nonlinear.sprung");
-    let m = model_dsl::load(&p).unwrap();
+    let m = sprung_dsl::load(&p).unwrap();
     let dir = temp("nl3");
     let report = drive(&m, Fmi::V3, NL3_MAIN, &dir);
     let _ = std::fs::remove_dir_all(&dir);

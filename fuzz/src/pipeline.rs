@@ -2,20 +2,20 @@
 // pipeline. Included (`include!`) by the target (`fuzz_targets/pipeline.rs`) and by an
 // ordinary test of the main workspace (`tests/tests/it/hostile_inputs.rs`), which runs
 // the seed corpus and the dictionary's tokens through it, so the one body is what both
-// exercise. It names only `model_dsl` and `codegen`.
+// exercise. It names only `sprung_dsl` and `codegen`.
 
 /// Runs one input through decoding, parsing, the derivation, printing, emission and the
 /// numeric evaluation; panics (the fuzzer's finding) when a stage panics, a failed parse
 /// carries no error, or a returned matrix is not finite.
 pub fn run(data: &[u8]) {
-    let text = match model_dsl::decode(data, "fuzz.sprung") {
+    let text = match sprung_dsl::decode(data, "fuzz.sprung") {
         Ok(t) => t,
         Err(d) => {
             let _ = d.render();
             return;
         }
     };
-    let model = match model_dsl::parse(&text, "fuzz.sprung") {
+    let model = match sprung_dsl::parse(&text, "fuzz.sprung") {
         Ok(m) => m,
         Err(d) => {
             assert!(d.has_errors(), "a failed parse must carry an error");
@@ -23,7 +23,7 @@ pub fn run(data: &[u8]) {
             return;
         }
     };
-    let ir = match codegen::lower(&model) {
+    let ir = match sprung_codegen::lower(&model) {
         Ok(d) => d,
         Err(e) => {
             let _ = e.to_string();
@@ -33,9 +33,9 @@ pub fn run(data: &[u8]) {
     let derivation = &ir.derivation;
     let ss = derivation.symbolic_state_space().ok().flatten();
     // What `sprung derive` and `sprung codegen` print.
-    let _ = codegen::print::text(derivation, &model, ss.as_ref(), None);
-    let _ = codegen::print::latex(derivation, &model, ss.as_ref(), None);
-    if let Err(e) = codegen::emit::module(&ir, &codegen::emit::Options::default()) {
+    let _ = sprung_codegen::print::text(derivation, &model, ss.as_ref(), None);
+    let _ = sprung_codegen::print::latex(derivation, &model, ss.as_ref(), None);
+    if let Err(e) = sprung_codegen::emit::module(&ir, &sprung_codegen::emit::Options::default()) {
         let _ = e.to_string();
     }
     let scale = match data.last() {
@@ -45,7 +45,7 @@ pub fn run(data: &[u8]) {
     let base: Vec<&str> = model
         .params
         .iter()
-        .filter(|p| matches!(p.kind, model_dsl::ParamKind::Base { .. }))
+        .filter(|p| matches!(p.kind, sprung_dsl::ParamKind::Base { .. }))
         .map(|p| p.name.as_str())
         .collect();
     let overrides: Vec<(String, f64)> = base
@@ -90,7 +90,7 @@ pub const EXTREMES: &[f64] = &[
 /// The model's values with `set` over its defaults, their warnings and the numeric
 /// evaluation, printed as `sprung derive --format markdown|json` prints it; asserts that
 /// a returned matrix is finite.
-pub fn values(model: &model_dsl::Model, derivation: &codegen::Derivation, set: &[(String, f64)]) {
+pub fn values(model: &sprung_dsl::Model, derivation: &sprung_derivation::Derivation, set: &[(String, f64)]) {
     let values = match model.values_with(set) {
         Ok(v) => v,
         Err(d) => {
@@ -99,11 +99,11 @@ pub fn values(model: &model_dsl::Model, derivation: &codegen::Derivation, set: &
         }
     };
     let _ = model.value_warnings(&values);
-    if let Ok(n) = codegen::Numeric::new(derivation, &values) {
+    if let Ok(n) = sprung_derivation::Numeric::new(derivation, &values) {
         for m in [&n.m, &n.c, &n.k, &n.f, &n.a, &n.b] {
             assert!(m.iter().all(|x| x.is_finite()), "non-finite entry returned at {set:?}");
         }
-        let _ = codegen::print::markdown(derivation, model, None, Some(&n));
-        let _ = codegen::print::json(derivation, model, None, Some(&n));
+        let _ = sprung_codegen::print::markdown(derivation, model, None, Some(&n));
+        let _ = sprung_codegen::print::json(derivation, model, None, Some(&n));
     }
 }

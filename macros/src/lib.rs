@@ -1,9 +1,9 @@
 //! # sprung-macros: the inline form of the `.sprung` language
 //!
 //! [`model!`] takes a model written in the `.sprung` language, as tokens, and expands to
-//! `pub mod <model name> { ... }` holding exactly the module that `codegen::emit::module`
+//! `pub mod <model name> { ... }` holding exactly the module that `sprung_codegen::emit::module`
 //! writes for a model file (the `generated` crate's modules): the same parser
-//! (`model_dsl::parse_tokens`, which also reads model files once they are lexed), the same
+//! (`sprung_dsl::parse_tokens`, which also reads model files once they are lexed), the same
 //! exact derivation, the same emitter. Use it through the facade, `sprung::model! { ... }`.
 //!
 //! # Tokens in, tokens out
@@ -23,7 +23,7 @@
 //!
 //! # Errors
 //! Every error of the model is reported at once: each stage (the parser, the derivation,
-//! the emitter) hands back its diagnostics as values (`model_dsl::Diagnostics`), and each
+//! the emitter) hands back its diagnostics as values (`sprung_dsl::Diagnostics`), and each
 //! error becomes a `syn::Error` at the span of the input token where it was found, all
 //! combined into one (`syn::Error::combine`) and emitted as `compile_error!`s, which the
 //! compiler shows at those tokens with their file, line and column. The message is the
@@ -66,7 +66,7 @@ pub fn model(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
 /// The macro's implementation over `proc_macro2` tokens (testable outside a macro).
 fn expand(input: TokenStream) -> TokenStream {
     let places = Places::of(&input);
-    let model = match model_dsl::parse_tokens(input, FILE) {
+    let model = match sprung_dsl::parse_tokens(input, FILE) {
         Ok(m) => m,
         Err(d) => return located(&d, &places),
     };
@@ -78,7 +78,7 @@ fn expand(input: TokenStream) -> TokenStream {
 
 /// The errors of `d`, each at the span of its place among the input tokens, with its
 /// notes: the rendering of diagnostics at this edge.
-fn located(d: &model_dsl::Diagnostics, places: &Places) -> TokenStream {
+fn located(d: &sprung_dsl::Diagnostics, places: &Places) -> TokenStream {
     let errors = d.errors().map(|e| {
         let span = e.loc.and_then(|l| places.at(l));
         let mut msg = e.message.clone();
@@ -91,7 +91,7 @@ fn located(d: &model_dsl::Diagnostics, places: &Places) -> TokenStream {
 }
 
 /// The module: the emitter's text as tokens, re-spanned at the model's declarations.
-fn module(model: &model_dsl::Model, name: &str, text: &str, places: &Places) -> TokenStream {
+fn module(model: &sprung_dsl::Model, name: &str, text: &str, places: &Places) -> TokenStream {
     let tokens = match text.parse::<TokenStream>() {
         Ok(t) => t,
         Err(e) => {
@@ -132,17 +132,18 @@ fn module(model: &model_dsl::Model, name: &str, text: &str, places: &Places) -> 
 }
 
 /// Derives and emits: `(module name, module text)`, or the diagnostics.
-fn emit(model: &model_dsl::Model) -> Result<(String, String), model_dsl::Diagnostics> {
+fn emit(model: &sprung_dsl::Model) -> Result<(String, String), sprung_dsl::Diagnostics> {
     if model.name == FILE {
-        return Err(model_dsl::Diagnostics::single(
+        return Err(sprung_dsl::Diagnostics::single(
             FILE,
             "an inline model has no file to take its name from: expected `model NAME;`",
         ));
     }
-    let d = codegen::lower(model).map_err(codegen::Error::into_diagnostics)?;
-    let emit_error = |e: codegen::emit::Error| e.diagnostics(FILE);
-    let name = codegen::emit::module_name(&d).map_err(emit_error)?;
-    let text = codegen::emit::module(&d, &codegen::emit::Options::default()).map_err(emit_error)?;
+    let d = sprung_codegen::lower(model).map_err(sprung_derivation::Error::into_diagnostics)?;
+    let emit_error = |e: sprung_codegen::emit::Error| e.diagnostics(FILE);
+    let name = sprung_codegen::emit::module_name(&d).map_err(emit_error)?;
+    let text = sprung_codegen::emit::module(&d, &sprung_codegen::emit::Options::default())
+        .map_err(emit_error)?;
     Ok((name, text))
 }
 
@@ -162,8 +163,8 @@ fn compile_errors(list: Vec<(Option<Span>, String)>) -> TokenStream {
 }
 
 /// The names the model declares, each with the span of its declaration's identifier.
-fn declarations(model: &model_dsl::Model, places: &Places) -> HashMap<String, Span> {
-    let mut names: Vec<(&str, model_dsl::Loc)> = Vec::new();
+fn declarations(model: &sprung_dsl::Model, places: &Places) -> HashMap<String, Span> {
+    let mut names: Vec<(&str, sprung_dsl::Loc)> = Vec::new();
     names.extend(model.params.iter().map(|p| (p.name.as_str(), p.loc)));
     names.extend(model.coords.iter().map(|c| (c.name.as_str(), c.loc)));
     names.extend(model.bodies.iter().map(|b| (b.name.as_str(), b.loc)));
@@ -263,7 +264,7 @@ impl Places {
 
     /// The span of the token at a place, or of the last one before it (`None` before the
     /// first token).
-    fn at(&self, loc: model_dsl::Loc) -> Option<Span> {
+    fn at(&self, loc: sprung_dsl::Loc) -> Option<Span> {
         let key = (loc.line, loc.col);
         let i = self.marks.partition_point(|m| (m.0, m.1) <= key);
         self.marks.get(i.checked_sub(1)?).map(|m| m.2)
@@ -271,7 +272,7 @@ impl Places {
 
     /// The span of the identifier `name` at a place, or of the first one after it on the
     /// next few tokens (a declaration's place may be its keyword's).
-    fn ident(&self, loc: model_dsl::Loc, name: &str) -> Option<Span> {
+    fn ident(&self, loc: sprung_dsl::Loc, name: &str) -> Option<Span> {
         let key = (loc.line, loc.col);
         let i = self.marks.partition_point(|m| (m.0, m.1) < key);
         self.marks
@@ -311,7 +312,7 @@ mod tests {
 
     #[test]
     fn tokens_parse_with_docs_and_units() {
-        let m = model_dsl::parse_tokens(tokens(QCM), FILE).expect("the model parses");
+        let m = sprung_dsl::parse_tokens(tokens(QCM), FILE).expect("the model parses");
         assert_eq!(m.name, "q");
         assert_eq!(m.doc, "A quarter car.");
         let p = |n: &str| m.params.iter().find(|p| p.name == n).expect("param");
@@ -327,7 +328,7 @@ mod tests {
     #[test]
     fn docs_without_places_attach_to_the_next_statement() {
         // Tokens built by `quote!` have no place: a doc attribute goes with what follows.
-        let m = model_dsl::parse_tokens(
+        let m = sprung_dsl::parse_tokens(
             quote! {
                 model t;
                 param k: N/m = 1; param m: kg = 1; mass a = m; mass b = m;

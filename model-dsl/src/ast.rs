@@ -5,7 +5,7 @@
 
 use crate::diag::Loc;
 use crate::units::Dim;
-use exact::Rational;
+use sprung_exact::Rational;
 
 /// A name as written, with its place.
 #[derive(Clone, Debug, PartialEq)]

@@ -9,7 +9,7 @@
 //! [`Diagnostics`] is the one diagnostic type of the workspace: the file, and for each
 //! problem its severity, place ([`Loc`], when it has one), message and notes. Every stage
 //! hands it on as a value (the parser and the resolver here, the derivation and the
-//! numbers in `codegen::Error::diagnostics`, the emitter in `codegen::emit::Error`), and
+//! numbers in `sprung_derivation::Error::diagnostics`, the emitter in `sprung_codegen::emit::Error`), and
 //! only the edges render it: [`Diagnostics::render`] for the command line and the build
 //! script, and the procedural macro, which places each item at its token. No caller
 //! reads a place out of a rendered text.
@@ -138,9 +138,9 @@ impl Diagnostic {
 }
 
 /// The candidate closest to `name`, when it is close enough to be a likely typo (it
-/// lives below the language, in `exact::names`, so that the numeric crates' messages
+/// lives below the language, in `sprung_exact::names`, so that the numeric crates' messages
 /// suggest names the same way).
-pub use exact::names::did_you_mean;
+pub use sprung_exact::names::did_you_mean;
 
 /// All the problems of one model file.
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -17,7 +17,7 @@
 //!     tyre tyre: xu -- y = kt;
 //!     output travel = disp(xs - xu);
 //! ";
-//! let model = model_dsl::parse(src, "qcm.sprung").unwrap();
+//! let model = sprung_dsl::parse(src, "qcm.sprung").unwrap();
 //! assert_eq!(model.coords.len(), 2);
 //! assert_eq!(model.elements.len(), 3);
 //! ```
@@ -35,12 +35,12 @@ pub mod units;
 
 pub use ast::DofKind;
 pub use diag::{Diagnostic, Diagnostics, Loc, Severity};
-pub use exact;
-pub use exact::Rational;
 pub use model::*;
 pub use parse::{
     all_keywords, BODY_KEYWORDS, CLAUSE_KEYWORDS, KEYWORDS, OUTPUT_FUNCTIONS, RESERVED,
 };
+pub use sprung_exact as exact;
+pub use sprung_exact::Rational;
 
 /// Largest model file accepted, in bytes.
 pub const MAX_FILE_BYTES: u64 = 1 << 20;

@@ -7,8 +7,8 @@
 use crate::ast::DofKind;
 use crate::diag::{Diagnostic, Diagnostics, Loc};
 use crate::units::Dim;
-use exact::fmt::num;
-use exact::Rational;
+use sprung_exact::fmt::num;
+use sprung_exact::Rational;
 
 /// An expression of parameters with exact rational numbers.
 #[derive(Clone, Debug, PartialEq)]
@@ -56,8 +56,8 @@ impl PExpr {
     ///
     /// # Errors
     /// Overflow of the exact arithmetic.
-    pub fn to_expr(&self) -> Result<Option<exact::Expr>, exact::Overflow> {
-        use exact::Expr;
+    pub fn to_expr(&self) -> Result<Option<sprung_exact::Expr>, sprung_exact::Overflow> {
+        use sprung_exact::Expr;
         Ok(Some(match self {
             PExpr::Num(r) => Expr::constant(*r),
             PExpr::Param(i) => Expr::param(*i)?,
@@ -89,10 +89,10 @@ impl PExpr {
         }))
     }
 
-    /// The exact value in the prime field of `exact::modp` at a point (`None` when it
+    /// The exact value in the prime field of `sprung_exact::modp` at a point (`None` when it
     /// divides by zero there, which a point in general position avoids).
-    pub fn eval_fp(&self, at: &[exact::modp::Fp]) -> Option<exact::modp::Fp> {
-        use exact::modp::Fp;
+    pub fn eval_fp(&self, at: &[sprung_exact::modp::Fp]) -> Option<sprung_exact::modp::Fp> {
+        use sprung_exact::modp::Fp;
         Some(match self {
             PExpr::Num(r) => Fp::rational(*r)?,
             PExpr::Param(i) => *at.get(*i)?,
@@ -774,9 +774,12 @@ impl Model {
     /// Parameter values in the prime field: the base ones from `base` (indexed like
     /// [`Model::params`]; the entries of derived parameters are ignored), the derived ones
     /// computed from them exactly. `None` when a derived one divides by zero there.
-    pub fn values_fp(&self, base: &[exact::modp::Fp]) -> Option<Vec<exact::modp::Fp>> {
-        let mut v: Vec<exact::modp::Fp> = base.to_vec();
-        v.resize(self.params.len(), exact::modp::Fp::ZERO);
+    pub fn values_fp(
+        &self,
+        base: &[sprung_exact::modp::Fp],
+    ) -> Option<Vec<sprung_exact::modp::Fp>> {
+        let mut v: Vec<sprung_exact::modp::Fp> = base.to_vec();
+        v.resize(self.params.len(), sprung_exact::modp::Fp::ZERO);
         for &i in &self.derived_order {
             if let ParamKind::Derived { expr } = &self.params[i].kind {
                 let x = expr.eval_fp(&v)?;

@@ -44,7 +44,7 @@ use syn::{token, Attribute, Ident, LitInt, Token};
 use crate::ast::*;
 use crate::diag::{did_you_mean, Diagnostic, Loc};
 use crate::units::{self, Dim};
-use exact::Rational;
+use sprung_exact::Rational;
 
 /// The statement keywords of the language.
 pub const KEYWORDS: &[&str] = &[

@@ -12,9 +12,9 @@ use crate::ast::{self, Attach, BinOp, BodyItem, DofKind, Path, Stmt};
 use crate::diag::{Diagnostic, Loc};
 use crate::model::*;
 use crate::units::Dim;
-use exact::fmt::num;
-use exact::modp::{self, Fp};
-use exact::Rational;
+use sprung_exact::fmt::num;
+use sprung_exact::modp::{self, Fp};
+use sprung_exact::Rational;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Sym {
@@ -1716,7 +1716,7 @@ impl Resolver<'_> {
     /// space. A graph of "who is connected to whom" is not enough: one spring under a
     /// body with heave and pitch connects both coordinates to the ground, yet holds only
     /// one combination of them. The rows are evaluated exactly in the prime field of
-    /// `exact::modp` at a point in general position, so the check is structural, does not
+    /// `sprung_exact::modp` at a point in general position, so the check is structural, does not
     /// depend on the file's numbers, and has no rounding or tolerance.
     fn check_outputs_and_paths(&mut self) {
         if !self.errors.is_empty() {

@@ -92,9 +92,9 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use codegen::emit::Options;
-pub use codegen::emit::Precision;
-use model_dsl::{Diagnostics, OverrideFrom, Severity};
+use sprung_codegen::emit::Options;
+pub use sprung_codegen::emit::Precision;
+use sprung_dsl::{Diagnostics, OverrideFrom, Severity};
 
 /// Compiles model files with the default [`Config`]: both precisions, the models' own
 /// sample times and defaults, into `$OUT_DIR`; prints the `cargo:` directives.
@@ -239,18 +239,18 @@ impl Config {
                 return Err(Error::SampleTime(dt));
             }
         }
-        let model = model_dsl::load(path)
+        let model = sprung_dsl::load(path)
             .and_then(|m| m.defaults_from(&self.overrides, OverrideFrom::BuildScript))
             .map_err(ModelError::of)?;
-        let d = codegen::lower(&model).map_err(|e| ModelError::of(e.into_diagnostics()))?;
+        let d = sprung_codegen::lower(&model).map_err(|e| ModelError::of(e.into_diagnostics()))?;
         let emit_error =
-            |error: codegen::emit::Error| ModelError::of(error.diagnostics(&model.file));
-        let name = codegen::emit::module_name(&d).map_err(emit_error)?;
+            |error: sprung_codegen::emit::Error| ModelError::of(error.diagnostics(&model.file));
+        let name = sprung_codegen::emit::module_name(&d).map_err(emit_error)?;
         let options = Options {
             precision: self.precision,
             sample_time: self.sample_time,
         };
-        let text = codegen::emit::module(&d, &options).map_err(emit_error)?;
+        let text = sprung_codegen::emit::module(&d, &options).map_err(emit_error)?;
         let mut warnings = Diagnostics::new(&model.file, &model.source);
         warnings.items = model.warnings.clone();
         warnings

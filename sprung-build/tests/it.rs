@@ -91,12 +91,12 @@ fn overrides_change_the_emitted_defaults() {
     assert!(set.text.contains("ms: 550.0,"));
     assert!(!set.text.contains("ks: 21000.0,"));
     // The same text as `sprung codegen --set`, which emits through the same pipeline.
-    let model = model_dsl::load(&qcm())
+    let model = sprung_dsl::load(&qcm())
         .unwrap()
         .with_defaults(&[("ks".into(), 25000.0), ("ms".into(), 550.0)])
         .unwrap();
-    let d = codegen::lower(&model).unwrap();
-    let want = codegen::emit::module(&d, &codegen::emit::Options::default()).unwrap();
+    let d = sprung_codegen::lower(&model).unwrap();
+    let want = sprung_codegen::emit::module(&d, &sprung_codegen::emit::Options::default()).unwrap();
     assert_eq!(set.text, want);
     // A later `set` of the same name wins.
     let twice = Config::new()

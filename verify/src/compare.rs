@@ -53,9 +53,9 @@ pub fn differing(printed: &DMatrix<f64>, derived: &DMatrix<f64>) -> Vec<(usize, 
     out
 }
 
-/// The workspace's seeded generator (`exact::rng::SplitMix64`): deterministic generic
+/// The workspace's seeded generator (`sprung_exact::rng::SplitMix64`): deterministic generic
 /// parameter values for tests that must not depend on a seed file (the errata tests).
-pub use exact::rng::SplitMix64 as Rng;
+pub use sprung_exact::rng::SplitMix64 as Rng;
 
 #[cfg(test)]
 mod tests {

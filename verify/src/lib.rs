@@ -14,7 +14,7 @@
 //! - [`compare`]: the comparison helpers the tests use (relative distance, differing
 //!   entries, random generic parameters).
 //!
-//! The tests in `verify/tests/` compare the runtime path (`codegen::evaluate_file`) with
+//! The tests in `verify/tests/` compare the runtime path (`sprung_derivation::evaluate_file`) with
 //! the references at thousands of random parameter sets, check closed forms and
 //! invariants on every model in `models/`, snapshot the symbolic matrices, and show that
 //! mutated models are caught.
@@ -28,7 +28,7 @@
 //!
 //! Nothing here needs a crate beyond `nalgebra`: the references are plain arithmetic, and
 //! the pseudo-random generator of [`compare::Rng`] is the workspace's one seeded
-//! SplitMix64 (`exact::rng`), so that the errata tests are deterministic.
+//! SplitMix64 (`sprung_exact::rng`), so that the errata tests are deterministic.
 
 pub mod compare;
 pub mod printed;

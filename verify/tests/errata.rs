@@ -469,7 +469,7 @@ fn fcm_eq_3_40_rear_bar_misprint() {
 fn bcm_kt1_equals_2_is_a_misprint_for_kt1_equals_kt2() {
     let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/bcm.sprung");
     let sink = |kt1: f64| {
-        let ev = codegen::evaluate_file(
+        let ev = sprung_derivation::evaluate_file(
             std::path::Path::new(file),
             &[("kt1".into(), kt1), ("kt2".into(), 200000.0)],
         )
@@ -492,7 +492,7 @@ fn bcm_kt1_equals_2_is_a_misprint_for_kt1_equals_kt2() {
 #[test]
 fn qcm_output_matrix_is_correct() {
     let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/qcm.sprung");
-    let ev = codegen::evaluate_file(std::path::Path::new(file), &[]).unwrap();
+    let ev = sprung_derivation::evaluate_file(std::path::Path::new(file), &[]).unwrap();
     let travel = ev
         .derivation
         .outputs
@@ -690,7 +690,8 @@ fn fcm_prose_before_eq_3_39_bar_torque_sign_misprint() {
         "/../models/hcm-simple-bar.sprung"
     );
     let k_at = |kr: f64| {
-        let ev = codegen::evaluate_file(std::path::Path::new(file), &[("kR".into(), kr)]).unwrap();
+        let ev = sprung_derivation::evaluate_file(std::path::Path::new(file), &[("kR".into(), kr)])
+            .unwrap();
         let phi = ev
             .derivation
             .coords

@@ -16,10 +16,10 @@
 
 use std::path::PathBuf;
 
-use codegen::{Derivation, Numeric};
-use model_dsl::{DofKind, Model};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
+use sprung_derivation::{Derivation, Numeric};
+use sprung_dsl::{DofKind, Model};
 use verify::reference::generic;
 use verify::{rel_dist, Rng};
 
@@ -41,7 +41,7 @@ fn all_models() -> Vec<(String, Model, Derivation)> {
     files
         .iter()
         .map(|p| {
-            let model = model_dsl::load(p).unwrap_or_else(|d| panic!("{}", d.render()));
+            let model = sprung_dsl::load(p).unwrap_or_else(|d| panic!("{}", d.render()));
             let d = Derivation::new(&model).unwrap();
             let name = p.file_stem().unwrap().to_string_lossy().into_owned();
             (name, model, d)
@@ -55,7 +55,7 @@ fn base_params(model: &Model) -> Vec<(String, f64)> {
         .params
         .iter()
         .zip(model.defaults())
-        .filter(|(p, _)| matches!(p.kind, model_dsl::model::ParamKind::Base { .. }))
+        .filter(|(p, _)| matches!(p.kind, sprung_dsl::model::ParamKind::Base { .. }))
         .map(|(p, v)| (p.name.clone(), v))
         .collect()
 }
@@ -290,7 +290,7 @@ proptest! {
             ("qcm-tyre-damping.sprung", true),
             ("qcm-active.sprung", false),
         ] {
-        let ev = codegen::evaluate_file(&models_dir().join(file), &p.overrides(td)).unwrap();
+        let ev = sprung_derivation::evaluate_file(&models_dir().join(file), &p.overrides(td)).unwrap();
         let mut w: Vec<f64> = ev
             .numeric
             .a
@@ -318,7 +318,7 @@ proptest! {
             ("qcm-tyre-damping.sprung", true),
             ("qcm-active.sprung", false),
         ] {
-            let ev = codegen::evaluate_file(&models_dir().join(file), &p.overrides(td)).unwrap();
+            let ev = sprung_derivation::evaluate_file(&models_dir().join(file), &p.overrides(td)).unwrap();
             let v = &ev.numeric.values;
             let load = DVector::from_iterator(
                 2,

@@ -260,7 +260,7 @@ fn reference(file: &str, r: &mut Rng) -> (Mats, Vec<(String, f64)>) {
 
 /// The largest relative distance over `M, C, K, F, G` (infinite on a shape change).
 fn distance(src: &str, file: &str, ov: &[(String, f64)], r: &Mats) -> f64 {
-    let ev = codegen::evaluate_source(src, file, ov)
+    let ev = sprung_derivation::evaluate_source(src, file, ov)
         .unwrap_or_else(|e| panic!("{file}: the mutant must be a valid model: {e}"));
     let n = &ev.numeric;
     [
@@ -345,7 +345,7 @@ fn unit_mix_ups_are_rejected_by_the_dsl() {
             assert_eq!(src.matches(from).count(), 1, "{file}: `{from}`");
             src = src.replacen(from, to, 1);
         }
-        let err = codegen::evaluate_source(&src, file, &[])
+        let err = sprung_derivation::evaluate_source(&src, file, &[])
             .err()
             .unwrap_or_else(|| panic!("{file}: `{what}` was accepted"))
             .to_string();

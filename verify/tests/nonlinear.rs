@@ -14,14 +14,14 @@
 
 use std::path::PathBuf;
 
-use codegen::numeric::Law;
-use codegen::Evaluated;
+use sprung_derivation::numeric::Law;
+use sprung_derivation::Evaluated;
 use verify::Rng;
 
 fn model(name: &str, set: &[(&str, f64)]) -> Evaluated {
     let path = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../models")).join(name);
     let set: Vec<(String, f64)> = set.iter().map(|(n, v)| (n.to_string(), *v)).collect();
-    codegen::evaluate_file(&path, &set).unwrap()
+    sprung_derivation::evaluate_file(&path, &set).unwrap()
 }
 
 fn damper(v: f64, comp: f64, reb: f64) -> f64 {
@@ -363,7 +363,7 @@ fn table_damper_interpolates_and_is_linearised_at_the_mean_slope_at_the_origin()
                spring s: x -- y = k;\n\
                damper d: x -- y = table [(-1, -3000), (-0.1, -600), (0, 0), (0.2, 200), (1, 600)];\n\
                output f = force(d);";
-    let ev = codegen::evaluate_source(src, "table.sprung", &[]).unwrap();
+    let ev = sprung_derivation::evaluate_source(src, "table.sprung", &[]).unwrap();
     let n = &ev.numeric;
     // Slopes 6000 (rebound side) and 1000 (compression side) meet at 0: mean 3500.
     assert!((n.c[(0, 0)] - 3500.0).abs() < 1e-12);
@@ -410,7 +410,7 @@ fn physically_invalid_nonlinear_values_are_refused_before_any_number() {
             "gravity `g` = 0: expected a positive acceleration",
         ),
     ] {
-        let err = codegen::evaluate_file(&path, &[(name.to_string(), value)])
+        let err = sprung_derivation::evaluate_file(&path, &[(name.to_string(), value)])
             .err()
             .unwrap_or_else(|| panic!("{name} = {value} accepted"));
         let text = err.to_string();

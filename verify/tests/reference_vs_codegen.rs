@@ -6,7 +6,7 @@
 //! with `verify::reference::generic` (ranges there: masses, inertias, rates, dampings,
 //! lever arms and half-tracks over realistic spans, left/right and front/rear distinct).
 //! The model file is parsed and derived once per model; each case then runs exactly
-//! what `codegen::evaluate` runs after parsing (`Model::values_with` with the overrides,
+//! what `sprung_derivation::evaluate` runs after parsing (`Model::values_with` with the overrides,
 //! then `Numeric::new`), 2000 cases per model. `evaluate_file` itself (read, parse,
 //! derive, evaluate) runs at 500 more random sets for every model in
 //! `evaluate_file_matches_reference`.
@@ -14,9 +14,9 @@
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use codegen::{Derivation, Numeric};
-use model_dsl::Model;
 use proptest::prelude::*;
+use sprung_derivation::{Derivation, Numeric};
+use sprung_dsl::Model;
 use verify::reference::{generic, Bar, FcmVariant, Mats, StateSpace};
 use verify::{rel_dist, Rng};
 
@@ -42,7 +42,7 @@ fn loaded(file: &'static str) -> &'static Loaded {
     if let Some((_, l)) = v.iter().find(|(f, _)| *f == file) {
         return l;
     }
-    let model = model_dsl::load(&path(file)).unwrap_or_else(|d| panic!("{}", d.render()));
+    let model = sprung_dsl::load(&path(file)).unwrap_or_else(|d| panic!("{}", d.render()));
     let d = Derivation::new(&model).unwrap();
     let l: &'static Loaded = Box::leak(Box::new(Loaded { model, d }));
     v.push((file, l));
@@ -169,7 +169,7 @@ proptest! {
             ("fcm-no-bar.sprung", f0.overrides(), f0.matrices(), f0.state_space()),
         ];
         for (file, ov, m, ss) in &cases {
-            let ev = codegen::evaluate_file(&path(file), ov).unwrap();
+            let ev = sprung_derivation::evaluate_file(&path(file), ov).unwrap();
             assert_close(file, &ev.numeric, m, ss);
         }
     }
@@ -232,7 +232,7 @@ fn defaults_match_the_model_files() {
         ),
     ];
     for (file, m, ss) in &cases {
-        let ev = codegen::evaluate_file(&path(file), &[]).unwrap();
+        let ev = sprung_derivation::evaluate_file(&path(file), &[]).unwrap();
         assert_close(file, &ev.numeric, m, ss);
     }
 }

@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use codegen::{Derivation, SymMatrix};
+use sprung_derivation::{Derivation, SymMatrix};
 
 /// A matrix as an aligned table with row and column labels.
 fn table(title: &str, m: &SymMatrix, rows: &[String], cols: &[String], names: &[&str]) -> String {
@@ -87,7 +87,7 @@ fn symbolic_matrices_of_every_model() {
     files.sort();
     assert!(!files.is_empty());
     for p in files {
-        let model = model_dsl::load(&p).unwrap_or_else(|d| panic!("{}", d.render()));
+        let model = sprung_dsl::load(&p).unwrap_or_else(|d| panic!("{}", d.render()));
         let d = Derivation::new(&model).unwrap();
         let stem = p.file_stem().unwrap().to_string_lossy().into_owned();
         insta::with_settings!({

@@ -21,7 +21,7 @@
 
 use nalgebra::DMatrix;
 
-use exact::fmt::num;
+use sprung_exact::fmt::num;
 
 /// The largest 1-norm of a matrix whose exponential [`expm`] computes: `2^50`.
 pub const MAX_NORM: f64 = 1_125_899_906_842_624.0;

@@ -32,8 +32,8 @@
 //! keep every `lambda dt` inside its stability region ([`Lti::rk4_stable`],
 //! [`Lti::rk4_max_dt`]).
 
-use exact::fmt::num;
 use nalgebra::{Complex, DMatrix, DVector};
+use sprung_exact::fmt::num;
 
 use crate::expm::{expm, zoh_matrices, ExpmError};
 
@@ -742,7 +742,7 @@ pub fn tf(num: &[f64], den: &[f64]) -> Result<Lti, LtiError> {
 /// `"; did you mean `x`?"` when a name is close to one of `names`, else empty: the
 /// tail of every unknown-input and unknown-output message.
 pub fn suggestion(name: &str, names: &[String]) -> String {
-    match exact::names::did_you_mean(name, names.iter().map(String::as_str)) {
+    match sprung_exact::names::did_you_mean(name, names.iter().map(String::as_str)) {
         Some(s) => format!("; did you mean `{s}`?"),
         None => String::new(),
     }

@@ -41,7 +41,7 @@
 //! [`System::begin_piece`] tells the system the open interval it is being evaluated on,
 //! so that stage evaluations at a piece's end read the input's left limit.
 
-use exact::fmt::num;
+use sprung_exact::fmt::num;
 
 /// A right-hand side with switching functions.
 pub trait System {

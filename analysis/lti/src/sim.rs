@@ -17,7 +17,7 @@
 //! A model with an eigenvalue in the right half plane is an error, never a response
 //! growing to infinity; a response that is not finite is an error too.
 
-use exact::fmt::num;
+use sprung_exact::fmt::num;
 use std::sync::{Arc, Mutex};
 
 use nalgebra::DMatrix;

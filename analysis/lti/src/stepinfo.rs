@@ -45,7 +45,7 @@ use std::fmt;
 
 use nalgebra::{DMatrix, DVector};
 
-use exact::fmt::num;
+use sprung_exact::fmt::num;
 
 use crate::expm::expm;
 use crate::lti::{Lti, LtiError};

@@ -16,14 +16,14 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use analysis::comfort::{self, ComfortOptions, TimeOptions, Weighting};
-use analysis::frf;
-use analysis::lti::Lti;
-use analysis::modes;
-use analysis::road;
-use analysis::sim::{self, Response};
-use analysis::stepinfo::Metric;
-use analysis::vehicle::{OutputKind, Vehicle};
+use sprung_analysis::comfort::{self, ComfortOptions, TimeOptions, Weighting};
+use sprung_analysis::frf;
+use sprung_analysis::lti::Lti;
+use sprung_analysis::modes;
+use sprung_analysis::road;
+use sprung_analysis::sim::{self, Response};
+use sprung_analysis::stepinfo::Metric;
+use sprung_analysis::vehicle::{OutputKind, Vehicle};
 
 use crate::{
     chart_of, combined, idx, info, largest_finals, md_table, metric_head, num, opt, overshoot,
@@ -187,7 +187,7 @@ fn stem(st: &Study, n: usize) -> String {
 /// The section of one model: one function per subsection.
 fn section(w: &mut Writer, o: &ModelsOptions, st: &Study, n: usize) -> R<()> {
     let numeric = st.numeric(&[])?;
-    let car = analysis::vehicle_from_parts(&st.model, &st.d, &numeric);
+    let car = sprung_analysis::vehicle_from_parts(&st.model, &st.d, &numeric);
     about(w, st, &car, n)?;
     let base = modes(w, st, &car, n)?;
     frequency_responses(w, st, &car, n)?;
@@ -312,7 +312,8 @@ fn modes(w: &mut Writer, st: &Study, car: &Vehicle, n: usize) -> R<Vec<modes::Mo
             let name = if m.rigid {
                 "rigid-body mode".to_string()
             } else {
-                let name = analysis::labels::mode_name(car, &m.energy, &m.shape, &m.phase_deg);
+                let name =
+                    sprung_analysis::labels::mode_name(car, &m.energy, &m.shape, &m.phase_deg);
                 if m.real_pole {
                     format!("{name} (real pole, no oscillation)")
                 } else {
@@ -382,16 +383,16 @@ fn frequency_responses(w: &mut Writer, st: &Study, car: &Vehicle, n: usize) -> R
             }
         }
         for (k, unit) in units.iter().enumerate() {
-            let cs: Vec<analysis::figures::Curve<'_>> = curves
+            let cs: Vec<sprung_analysis::figures::Curve<'_>> = curves
                 .iter()
                 .filter(|c| c.unit == *unit)
-                .map(|c| analysis::figures::Curve {
+                .map(|c| sprung_analysis::figures::Curve {
                     label: c.output.clone(),
                     frf: c,
                 })
                 .collect();
             let title = format!("{}: {input} -> outputs in {unit}", st.model.name);
-            let svg = analysis::figures::bode_svg(&title, &cs).map_err(freq(st))?;
+            let svg = sprung_analysis::figures::bode_svg(&title, &cs).map_err(freq(st))?;
             w.svg(
                 &format!("{}_frf_{}_{}", stem(st, n), file_part(input), k + 1),
                 &format!(
@@ -708,7 +709,7 @@ fn random_roads(w: &mut Writer, o: &ModelsOptions, st: &Study, car: &Vehicle, n:
         true,
     )?;
     if let Some((_, _, c)) = comforts.iter().find(|e| e.0 == SENSITIVITY_CLASS && e.1) {
-        let svg = analysis::figures::psd_svg(c).map_err(freq(st))?;
+        let svg = sprung_analysis::figures::psd_svg(c).map_err(freq(st))?;
         w.svg(
             &format!("{}_psd", stem(st, n)),
             &format!(
@@ -752,14 +753,16 @@ fn nonlinear_roads(
     ];
     let ro = o.run();
     let numeric = st.numeric(&[])?;
-    let lti = analysis::lti_from_parts(&st.model, &st.d, &numeric);
-    let ev = codegen::Evaluated {
+    let lti = sprung_analysis::lti_from_parts(&st.model, &st.d, &numeric);
+    let ev = sprung_derivation::Evaluated {
         model: st.model.clone(),
         derivation: st.d.clone(),
         numeric,
     };
     let plant =
-        <analysis::nonlinear::Plant as analysis::PlantFromEvaluated>::from_evaluated(&ev, &lti)?;
+        <sprung_analysis::nonlinear::Plant as sprung_analysis::PlantFromEvaluated>::from_evaluated(
+            &ev, &lti,
+        )?;
     let values = &ev.numeric.values;
     let outs: Vec<&str> = lti.outputs.iter().map(String::as_str).collect();
     let oi = idx(&lti, &outs)?;
@@ -776,16 +779,22 @@ fn nonlinear_roads(
         };
         let r = road::parse(spec)?;
         let run = road_run(&ro, o.speed, duration, tracks);
-        let nl = analysis::nonlinear::simulate_road(
+        let nl = sprung_analysis::nonlinear::simulate_road(
             &st.model,
             values,
             &plant,
             &r,
             &oi,
             &run,
-            analysis::nonlinear::NlMethod::default(),
+            sprung_analysis::nonlinear::NlMethod::default(),
         )?;
-        let lin = sim::simulate_road(&analysis::placement(&st.model, values), &lti, &r, &oi, &run)?;
+        let lin = sim::simulate_road(
+            &sprung_analysis::placement(&st.model, values),
+            &lti,
+            &r,
+            &oi,
+            &run,
+        )?;
         for out in &outs {
             let (pn, pl) = (deviation(&nl.response, out), deviation(&lin, out));
             rows.push(vec![
@@ -924,14 +933,14 @@ fn sensitivity(
         &format!("{n}.{sub} Sensitivity: each parameter at -10 % and +10 %"),
     );
     let numeric = st.numeric(&[])?;
-    let car = analysis::vehicle_from_parts(&st.model, &st.d, &numeric);
+    let car = sprung_analysis::vehicle_from_parts(&st.model, &st.d, &numeric);
     let mut figures: Vec<(String, Figure)> = base
         .iter()
         .map(|m| {
             (
                 format!(
                     "{} f",
-                    analysis::labels::mode_name(&car, &m.energy, &m.shape, &m.phase_deg)
+                    sprung_analysis::labels::mode_name(&car, &m.energy, &m.shape, &m.phase_deg)
                 ),
                 Figure::Mode(m.energy.clone()),
             )
@@ -951,7 +960,7 @@ fn sensitivity(
     }
     let at = |set: &[(&str, f64)]| -> R<Vec<f64>> {
         let changed = st.numeric(set)?;
-        let car = analysis::vehicle_from_parts(&st.model, &st.d, &changed);
+        let car = sprung_analysis::vehicle_from_parts(&st.model, &st.d, &changed);
         let ms: Vec<modes::Mode> = modes::modes(&car, false)
             .map_err(|source| ReportError::Modes {
                 file: st.model.file.clone(),
@@ -976,7 +985,7 @@ fn sensitivity(
     let mut most = Vec::new();
     let mut skipped = Vec::new();
     for (p, v) in st.model.params.iter().zip(st.model.defaults()) {
-        if !matches!(p.kind, model_dsl::ParamKind::Base { .. }) {
+        if !matches!(p.kind, sprung_dsl::ParamKind::Base { .. }) {
             continue;
         }
         if v == 0.0 || !v.is_finite() {

@@ -11,7 +11,7 @@
 //!   elements and a sensitivity table (module `any`), every name read from the model.
 //!
 //! The crate sits above `analysis` (which keeps the analyses) and draws nothing of its
-//! own: the figures are `analysis::plot` charts and `analysis::figures` Bode and PSD
+//! own: the figures are `sprung_analysis::plot` charts and `sprung_analysis::figures` Bode and PSD
 //! plots. A report folder holds:
 //! - `index.md`: the study, section by section, with every table inline (or linked when
 //!   long) and every figure linked;
@@ -36,7 +36,7 @@
 //! compute, read back by parameter and figure). The claims are data
 //! (`claims::ClaimSpec`): predicates over computed figures (`claims::Check`), and one
 //! rule turns the predicates that hold into the verdict, never written in advance. Modes
-//! are named by what moves ([`analysis::labels::mode_name`]).
+//! are named by what moves ([`sprung_analysis::labels::mode_name`]).
 //!
 //! Writing the folder (the install protocol). Every file goes through the one write
 //! path, [`sprung_write`]; the folder is written by one run at a time:
@@ -79,12 +79,12 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use analysis::lti::Lti;
-use analysis::plot::{self, Chart};
-use analysis::road::{self, Tracks};
-use analysis::sim::{self, Grid, Method, Response, RoadRun};
-use analysis::stepinfo::{self, Metric, StepInfo, StepOptions};
-use analysis::sweep::{self, SweepSpec, Vary};
+use sprung_analysis::lti::Lti;
+use sprung_analysis::plot::{self, Chart};
+use sprung_analysis::road::{self, Tracks};
+use sprung_analysis::sim::{self, Grid, Method, Response, RoadRun};
+use sprung_analysis::stepinfo::{self, Metric, StepInfo, StepOptions};
+use sprung_analysis::sweep::{self, SweepSpec, Vary};
 
 mod any;
 mod install;
@@ -128,13 +128,13 @@ impl ReportOptions {
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
     /// `--dt` out of range.
-    #[error("time step {v0}: expected 0 < dt <= 0.01 s", v0 = exact::fmt::num(*.0))]
+    #[error("time step {v0}: expected 0 < dt <= 0.01 s", v0 = sprung_exact::fmt::num(*.0))]
     Dt(f64),
     /// A model file or its parameter values are bad (rendered with their places).
     #[error("{}", .0.render())]
-    Model(model_dsl::Diagnostics),
+    Model(sprung_dsl::Diagnostics),
     /// A vehicle speed that is not positive.
-    #[error("speed {v0}: expected a positive speed (m/s)", v0 = exact::fmt::num(*.0))]
+    #[error("speed {v0}: expected a positive speed (m/s)", v0 = sprung_exact::fmt::num(*.0))]
     Speed(f64),
     /// A study of models with no model.
     #[error("no model given; expected one or more model files")]
@@ -149,7 +149,7 @@ pub enum ReportError {
     },
     /// A model's derivation failed.
     #[error(transparent)]
-    Derive(#[from] codegen::Error),
+    Derive(#[from] sprung_derivation::Error),
     /// A model's numbers are unusable.
     #[error("{file}: {source}")]
     Numeric {
@@ -157,7 +157,7 @@ pub enum ReportError {
         file: String,
         /// The cause.
         #[source]
-        source: codegen::NumericError,
+        source: sprung_derivation::NumericError,
     },
     /// The study needs a parameter the model does not have.
     #[error("{file}: error: the study needs a parameter `{name}`; expected one of: {known}")]
@@ -184,7 +184,7 @@ pub enum ReportError {
         file: String,
         /// The cause.
         #[source]
-        source: analysis::modes::ModesError,
+        source: sprung_analysis::modes::ModesError,
     },
     /// No mode moves the coordinate the study asks about.
     #[error("{file}: no mode moves `{coord}` (every mode is a rigid-body one)")]
@@ -196,22 +196,22 @@ pub enum ReportError {
     },
     /// An analysis of the study failed.
     #[error(transparent)]
-    Lti(#[from] analysis::lti::LtiError),
+    Lti(#[from] sprung_analysis::lti::LtiError),
     /// Step metrics failed.
     #[error(transparent)]
-    Step(#[from] analysis::stepinfo::StepError),
+    Step(#[from] sprung_analysis::stepinfo::StepError),
     /// A simulation failed.
     #[error(transparent)]
-    Sim(#[from] analysis::sim::SimError),
+    Sim(#[from] sprung_analysis::sim::SimError),
     /// A sweep failed.
     #[error(transparent)]
-    Sweep(#[from] analysis::sweep::SweepError),
+    Sweep(#[from] sprung_analysis::sweep::SweepError),
     /// A road spec failed.
     #[error(transparent)]
-    Road(#[from] analysis::road::RoadError),
+    Road(#[from] sprung_analysis::road::RoadError),
     /// A nonlinear simulation failed.
     #[error(transparent)]
-    Nonlinear(#[from] analysis::nonlinear::NlError),
+    Nonlinear(#[from] sprung_analysis::nonlinear::NlError),
     /// A figure or a file could not be written.
     #[error(transparent)]
     Plot(#[from] plot::PlotError),
@@ -360,7 +360,7 @@ pub fn sig(v: f64) -> String {
 /// A parameter value as a model file writes it (`500`, `0.75`, `21000`): up to 6
 /// significant digits, no trailing zeros.
 fn num(v: f64) -> String {
-    analysis::stepinfo::fmt_g(v)
+    sprung_analysis::stepinfo::fmt_g(v)
 }
 
 fn opt(v: Option<f64>) -> String {
@@ -428,8 +428,8 @@ impl Writer {
 
 /// A model derived once, evaluated at any overrides.
 struct Study {
-    model: model_dsl::Model,
-    d: codegen::Derivation,
+    model: sprung_dsl::Model,
+    d: sprung_derivation::Derivation,
 }
 
 impl Study {
@@ -439,15 +439,15 @@ impl Study {
 
     /// A model file, loaded and derived.
     fn load_path(path: &Path) -> R<Study> {
-        let model = model_dsl::load(path).map_err(ReportError::Model)?;
-        let d = codegen::derive(&model)?;
+        let model = sprung_dsl::load(path).map_err(ReportError::Model)?;
+        let d = sprung_derivation::derive(&model)?;
         Ok(Study { model, d })
     }
 
-    fn numeric(&self, set: &[(&str, f64)]) -> R<codegen::Numeric> {
+    fn numeric(&self, set: &[(&str, f64)]) -> R<sprung_derivation::Numeric> {
         let ov: Vec<(String, f64)> = set.iter().map(|(k, v)| (k.to_string(), *v)).collect();
         let values = self.model.values_with(&ov).map_err(ReportError::Model)?;
-        codegen::Numeric::new(&self.d, &values).map_err(|source| ReportError::Numeric {
+        sprung_derivation::Numeric::new(&self.d, &values).map_err(|source| ReportError::Numeric {
             file: self.model.file.clone(),
             source,
         })
@@ -457,7 +457,7 @@ impl Study {
         let num = self.numeric(set)?;
         Ok((
             num.values.clone(),
-            analysis::lti_from_parts(&self.model, &self.d, &num),
+            sprung_analysis::lti_from_parts(&self.model, &self.d, &num),
         ))
     }
 
@@ -500,23 +500,23 @@ impl Study {
 
     /// The static tyre load at the model's values, N: the static deflection under gravity
     /// solves `K q0 = g * gravity` (the model's own gravitational acceleration when it
-    /// declares `gravity = ...`, else standard gravity [`analysis::comfort::G`]), and each
+    /// declares `gravity = ...`, else standard gravity [`sprung_analysis::comfort::G`]), and each
     /// tyre carries its stiffness times its static compression; the loads of all the
     /// model's tyres summed (the wheel load of a quarter car, which has one tyre).
     fn static_tyre_load(&self) -> R<f64> {
-        use analysis::vehicle::{ElementKind, Var};
+        use sprung_analysis::vehicle::{ElementKind, Var};
         let num = self.numeric(&[])?;
         let g = self
             .d
             .g_accel
             .as_ref()
-            .map_or(analysis::comfort::G, |g| g.eval(&num.values));
-        let car = analysis::vehicle_from_parts(&self.model, &self.d, &num);
+            .map_or(sprung_analysis::comfort::G, |g| g.eval(&num.values));
+        let car = sprung_analysis::vehicle_from_parts(&self.model, &self.d, &num);
         let q0 = car
             .static_deflection(g)
             .ok_or_else(|| ReportError::Numeric {
                 file: self.model.file.clone(),
-                source: codegen::NumericError::NoEquilibrium,
+                source: sprung_derivation::NumericError::NoEquilibrium,
             })?;
         Ok(car
             .elements
@@ -541,7 +541,7 @@ impl Study {
     /// The distance from the front-most to the rear-most road input at the model's
     /// values (the wheelbase the road delays use), m.
     fn wheelbase(&self) -> f64 {
-        analysis::placement(&self.model, &self.model.defaults())
+        sprung_analysis::placement(&self.model, &self.model.defaults())
             .delay
             .iter()
             .copied()
@@ -559,19 +559,18 @@ impl Study {
     }
 
     /// The damped modes at the overrides `set`, rigid-body ones left out.
-    fn modes(&self, set: &[(&str, f64)]) -> R<Vec<analysis::modes::Mode>> {
+    fn modes(&self, set: &[(&str, f64)]) -> R<Vec<sprung_analysis::modes::Mode>> {
         let num = self.numeric(set)?;
-        let labels = analysis::labels::coord_labels(&analysis::vehicle_from_parts(
+        let labels = sprung_analysis::labels::coord_labels(&sprung_analysis::vehicle_from_parts(
             &self.model,
             &self.d,
             &num,
         ));
-        let modes = analysis::modes::modes_of(&num.m, &num.k, &num.a, &labels, false).map_err(
-            |source| ReportError::Modes {
+        let modes = sprung_analysis::modes::modes_of(&num.m, &num.k, &num.a, &labels, false)
+            .map_err(|source| ReportError::Modes {
                 file: self.model.file.clone(),
                 source,
-            },
-        )?;
+            })?;
         Ok(modes.into_iter().filter(|m| !m.rigid).collect())
     }
 
@@ -586,7 +585,7 @@ impl Study {
         self.modes(set)?
             .iter()
             .max_by(|a, b| {
-                let e = |m: &analysis::modes::Mode| m.energy.get(c).copied().unwrap_or(0.0);
+                let e = |m: &sprung_analysis::modes::Mode| m.energy.get(c).copied().unwrap_or(0.0);
                 e(a).total_cmp(&e(b))
             })
             .map(|m| (m.frequency_hz, m.damping_ratio.unwrap_or(f64::NAN)))
@@ -597,15 +596,16 @@ impl Study {
     }
 
     /// The modes table at the model's values: each mode named by what moves
-    /// ([`analysis::labels::mode_name`]), its frequency and damping ratio (MATLAB `damp`),
+    /// ([`sprung_analysis::labels::mode_name`]), its frequency and damping ratio (MATLAB `damp`),
     /// and the coordinates holding most of its kinetic energy.
     fn modes_table(&self) -> R<String> {
-        let car = analysis::vehicle_from_parts(&self.model, &self.d, &self.numeric(&[])?);
+        let car = sprung_analysis::vehicle_from_parts(&self.model, &self.d, &self.numeric(&[])?);
         let rows: Vec<Vec<String>> = self
             .modes(&[])?
             .iter()
             .map(|m| {
-                let name = analysis::labels::mode_name(&car, &m.energy, &m.shape, &m.phase_deg);
+                let name =
+                    sprung_analysis::labels::mode_name(&car, &m.energy, &m.shape, &m.phase_deg);
                 vec![
                     if m.real_pole {
                         format!("{name} (real pole, no oscillation)")
@@ -853,7 +853,7 @@ fn road_resp(
     let run = road_run(o, speed, duration, tracks);
     let oi = idx(lti, outs)?;
     Ok(sim::simulate_road(
-        &analysis::placement(&st.model, values),
+        &sprung_analysis::placement(&st.model, values),
         lti,
         &r,
         &oi,
@@ -877,9 +877,9 @@ fn road_resp_heights(
     let r = road::parse(spec)?;
     let run = road_run(o, speed, duration, tracks);
     let oi = idx(lti, outs)?;
-    let place = analysis::placement(&st.model, values);
+    let place = sprung_analysis::placement(&st.model, values);
     let resp = sim::simulate_road(&place, lti, &r, &oi, &run)?;
-    let h = sim::road_heights(&place, &analysis::road_names(&st.model), &r, &run)?;
+    let h = sim::road_heights(&place, &sprung_analysis::road_names(&st.model), &r, &run)?;
     Ok((resp, h))
 }
 
@@ -1099,7 +1099,7 @@ fn metric_head(m: Metric, output_unit: &str) -> String {
 /// writes them, the metrics to 4 significant digits, the reason of a combination
 /// without metrics in a last column.
 fn sweep_table(res: &sweep::SweepResult) -> String {
-    let mut head = analysis::present::param_heads(res);
+    let mut head = sprung_analysis::present::param_heads(res);
     head.extend(
         res.metrics
             .iter()
@@ -1199,7 +1199,7 @@ mod tests {
         let (ms, mu) = (q.param("ms").unwrap(), q.param("mu").unwrap());
         let load = q.static_tyre_load().unwrap();
         assert!(
-            (load - (ms + mu) * analysis::comfort::G).abs() < 1e-9 * load,
+            (load - (ms + mu) * sprung_analysis::comfort::G).abs() < 1e-9 * load,
             "{load}"
         );
         // Its own `g`: the same load as the lift-off tyre's threshold.
@@ -1210,7 +1210,7 @@ mod tests {
             .nl
             .iter()
             .find_map(|e| match e.law {
-                codegen::numeric::Law::LiftOff { ft0, .. } => Some(ft0),
+                sprung_derivation::numeric::Law::LiftOff { ft0, .. } => Some(ft0),
                 _ => None,
             })
             .unwrap();

@@ -12,8 +12,8 @@
 //! coordinate under its own name (its displacement), and, for the comfort indices, the
 //! stretch and force of any element.
 //!
-//! Bode plots of these responses are drawn at the presentation edge (`analysis::figures`),
-//! their text and CSV in `analysis::present`.
+//! Bode plots of these responses are drawn at the presentation edge (`sprung_analysis::figures`),
+//! their text and CSV in `sprung_analysis::present`.
 
 use std::f64::consts::PI;
 

@@ -41,7 +41,7 @@ use crate::lti::{suggestion, Lti};
 use crate::nonlinear::{self, NlError, NlMethod, NlResponse, Plant};
 use crate::road::{Placement, Profile, Realise, RoadError, RoadSpec};
 use crate::sim::{self, Response, RoadRun, SimError, MAX_VALUES};
-use exact::fmt::num;
+use sprung_exact::fmt::num;
 
 /// The signal specs of [`Signal::parse`], for messages and `simulate --help`.
 pub const SIGNAL_HELP: &str = "V (a constant), step:V[,t0=T], sine:a=A,f=F[,t0=T], chirp:a=A,f0=F0,f1=F1[,t0=T][,t1=T1] (linear in frequency from f0 at t0 to f1 at t1, default the run's end; zero outside), file:PATH.csv (columns t,F; linear between points, end values held)";

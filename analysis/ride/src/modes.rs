@@ -40,8 +40,8 @@
 
 use std::f64::consts::PI;
 
-use exact::fmt::num;
 use nalgebra::{Complex, DMatrix, DVector};
+use sprung_exact::fmt::num;
 
 use crate::labels::{coord_labels, mode_label, CoordLabel};
 use crate::vehicle::Vehicle;
@@ -510,7 +510,7 @@ pub fn modes(ev: &Vehicle, undamped: bool) -> Result<Modes, ModesError> {
 fn extremes(ev: &Vehicle) -> Option<String> {
     let span = |what: &str, v: Vec<(String, f64)>| {
         let v: Vec<(&str, f64)> = v.iter().map(|(n, x)| (n.as_str(), *x)).collect();
-        exact::fmt::span(what, &v)
+        sprung_exact::fmt::span(what, &v)
     };
     let k: Vec<(String, f64)> = ev
         .elements

@@ -21,7 +21,7 @@ use crate::nonlinear::{self, NlMethod, Plant};
 use crate::road::{RoadSpec, Tracks};
 use crate::sim::{output_indices, Grid, Method, RoadRun};
 use crate::vehicle::Vehicle;
-use exact::fmt::num;
+use sprung_exact::fmt::num;
 
 /// One tyre that can lift off, over the run.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]

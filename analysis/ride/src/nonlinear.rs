@@ -198,7 +198,7 @@ pub struct Stiffness {
 
 /// The message of [`NlError::Stiff`].
 fn stiff_message(s: &Stiffness) -> String {
-    use exact::fmt::num;
+    use sprung_exact::fmt::num;
     let l = s.eigenvalue;
     let hz = l.norm() / (2.0 * std::f64::consts::PI);
     let what = if l.im == 0.0 {

@@ -3,7 +3,7 @@
 //! stretch, outputs), all as numbers at one set of parameter values.
 //!
 //! It is the boundary between the symbolic front end and the analyses: `analysis`
-//! builds it from a derived model (`analysis::FromEvaluated`), a user's crate can build
+//! builds it from a derived model (`sprung_analysis::FromEvaluated`), a user's crate can build
 //! it from any source, and nothing below it knows the language, the derivation or the
 //! emitter (`cargo tree -p sprung-ride` has no `syn`, `quote` or `prettyplease`).
 

@@ -49,7 +49,7 @@
 //! `z(x) = sum_i sqrt(2 Gd(n_i) dn) cos(2 pi n_i x + phi_i)`, `n_i = i dn`, `dn = 1/length`,
 //! for `nmin <= n_i <= nmax` (default band 0.011-2.83 cycle/m, length 250 m, or longer
 //! when the run needs it: the profile repeats after `length`). Phases are uniform, drawn
-//! from the workspace's seeded SplitMix64 generator (`exact::rng`, written by hand
+//! from the workspace's seeded SplitMix64 generator (`sprung_exact::rng`, written by hand
 //! because a random crate's streams are not promised stable across versions and profiles
 //! must be reproducible from `--seed` forever). Harmonics at or above the Nyquist wavenumber `1/(2 dx)` of
 //! the sampling are dropped, so there is no aliasing. The first `TAPER` metres are faded
@@ -77,7 +77,7 @@
 //! longitudinal position `x_i` sees it delayed by `(x_front - x_i)/v`, i.e. `z(v t - d_i)`
 //! with `d_i = x_front - x_i` (the wheelbase for the rear axle of a car).
 
-use exact::fmt::num;
+use sprung_exact::fmt::num;
 use std::path::{Path, PathBuf};
 
 /// Mean `Gd(n0)` of the ISO 8608 classes A..H, m^3 (`n0 = 0.1` cycle/m).
@@ -1212,7 +1212,7 @@ fn point(fields: &[(usize, &str)]) -> Result<(f64, f64), (usize, String)> {
 }
 
 /// The workspace's one seeded generator, which draws the random phases.
-pub use exact::rng::SplitMix64;
+pub use sprung_exact::rng::SplitMix64;
 
 /// A sum of cosines `sum a_i cos(2 pi n_i x + phi_i)`.
 #[derive(Clone, Debug, PartialEq)]
@@ -2072,7 +2072,7 @@ mod tests {
         assert!(t.right.breakpoints(-1.0, 1.0).is_empty());
         // Exactly at a bump's end the profile still reads the bump's formula (its slope is
         // the left limit); just after, the flat road: which is why a time integration reads
-        // one-sided limits inside each piece (analysis::nonlinear) rather than the edge.
+        // one-sided limits inside each piece (sprung_analysis::nonlinear) rather than the edge.
         let t = parse("halfsine:h=0.08,l=0.5")
             .unwrap()
             .realise(&Realise::default())

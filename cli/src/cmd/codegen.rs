@@ -19,8 +19,8 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let model = load_model(&a.model.model, ctx)?.with_defaults(&a.model.set)?;
     // The numbers at these defaults first, by the one evaluation of every command: a
     // refusal (a mass matrix that cannot be factored) is located at its declaration.
-    codegen::evaluate(model.clone(), &[])?;
-    let d = codegen::lower(&model)?;
-    codegen::emit::module(&d, &codegen::emit::Options::default())
+    sprung_derivation::evaluate(model.clone(), &[])?;
+    let d = sprung_codegen::lower(&model)?;
+    sprung_codegen::emit::module(&d, &sprung_codegen::emit::Options::default())
         .map_err(|e| Failure::from(e.diagnostics(&model.file)))
 }

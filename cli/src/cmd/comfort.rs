@@ -2,17 +2,17 @@
 //! load on a random road.
 //!
 //! A model with nonlinear elements is simulated on one realisation of the road and its
-//! acceleration weighted in the time domain ([`analysis::nlcomfort`]: a_w, VDV, MTVV,
+//! acceleration weighted in the time domain ([`sprung_analysis::nlcomfort`]: a_w, VDV, MTVV,
 //! each tyre's time in the air and peak load, each stop's engagements); `--linearised`
 //! keeps the spectral method of its linearisation, and says so.
 
-use analysis::present::*;
-use analysis::{vehicle::Vehicle, FromEvaluated};
+use sprung_analysis::present::*;
+use sprung_analysis::{vehicle::Vehicle, FromEvaluated};
 use std::path::PathBuf;
 
-use analysis::comfort::{self, ComfortOptions, TimeOptions, Weighting};
-use analysis::road::{self, Tracks};
 use clap::ValueEnum;
+use sprung_analysis::comfort::{self, ComfortOptions, TimeOptions, Weighting};
+use sprung_analysis::road::{self, Tracks};
 
 use crate::common::{evaluate, Ctx, Failure, ModelArgs};
 
@@ -133,16 +133,16 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         }),
     };
     if nonlinear {
-        let plant = <analysis::nonlinear::Plant as analysis::PlantFromEvaluated>::from_evaluated(
+        let plant = <sprung_analysis::nonlinear::Plant as sprung_analysis::PlantFromEvaluated>::from_evaluated(
             &ev, &car.lti,
         )
         .map_err(|e| Failure::input(crate::common::in_file(&ev.model.file, &e.to_string())))?;
-        let c = analysis::nlcomfort::comfort_nonlinear(
+        let c = sprung_analysis::nlcomfort::comfort_nonlinear(
             &car,
             &plant,
             &spec,
             &opt,
-            analysis::nonlinear::NlMethod::default(),
+            sprung_analysis::nonlinear::NlMethod::default(),
         )
         .map_err(|e| crate::common::refused(&ev.model.file, &e.to_string(), &ctx.in_force()))?;
         return Ok(match a.format {
@@ -158,7 +158,8 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let c = comfort::comfort(&car, &spec, &opt)
         .map_err(|e| crate::common::refused(&ev.model.file, &e.to_string(), &ctx.in_force()))?;
     if let Some(path) = &a.plot {
-        analysis::figures::psd_plot(&c, path, a.force).map_err(|e| Failure::input(e.message))?;
+        sprung_analysis::figures::psd_plot(&c, path, a.force)
+            .map_err(|e| Failure::input(e.message))?;
     }
     Ok(match a.format {
         Format::Text => c.to_text(),

@@ -42,7 +42,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         // Values are checked even for symbolic output, so `--set` typos are caught.
         let values = model.values_with(&a.model.set)?;
         crate::common::warn_values(&model, &values, ctx);
-        let d = codegen::derive(&model)?;
+        let d = sprung_derivation::derive(&model)?;
         (model, d, None)
     };
     let ss = if num.is_none() {
@@ -53,15 +53,15 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     };
     let n = num.as_ref();
     Ok(match a.format {
-        Format::Text => codegen::print::text(&d, &model, ss.as_ref(), n),
+        Format::Text => sprung_codegen::print::text(&d, &model, ss.as_ref(), n),
         Format::Json => {
-            let v = codegen::print::json(&d, &model, ss.as_ref(), n);
+            let v = sprung_codegen::print::json(&d, &model, ss.as_ref(), n);
             let mut s =
                 serde_json::to_string_pretty(&v).map_err(|e| Failure::input(e.to_string()))?;
             s.push('\n');
             s
         }
-        Format::Latex => codegen::print::latex(&d, &model, ss.as_ref(), n),
-        Format::Markdown => codegen::print::markdown(&d, &model, ss.as_ref(), n),
+        Format::Latex => sprung_codegen::print::latex(&d, &model, ss.as_ref(), n),
+        Format::Markdown => sprung_codegen::print::markdown(&d, &model, ss.as_ref(), n),
     })
 }

@@ -67,7 +67,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let model = load_model(&a.model.model, ctx)?.with_defaults(&a.model.set)?;
     // A refusal of the numbers (a mass matrix that cannot be factored) located at its
     // declaration, as every other command gives it.
-    codegen::evaluate(model.clone(), &[])?;
+    sprung_derivation::evaluate(model.clone(), &[])?;
     let opts = sprung_fmu::Options {
         fmi: match a.fmi {
             FmiArg::V3 => sprung_fmu::Fmi::V3,

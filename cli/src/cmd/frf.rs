@@ -1,12 +1,12 @@
 //! `sprung frf`: frequency response (Bode) from one input to one output.
 
-use analysis::present::*;
-use analysis::{vehicle::Vehicle, FromEvaluated};
+use sprung_analysis::present::*;
+use sprung_analysis::{vehicle::Vehicle, FromEvaluated};
 use std::path::PathBuf;
 
-use analysis::figures::{self, Curve};
-use analysis::frf::{self, Frf};
 use clap::ValueEnum;
+use sprung_analysis::figures::{self, Curve};
+use sprung_analysis::frf::{self, Frf};
 
 use crate::common::{evaluate, Ctx, Failure, ModelArgs};
 
@@ -43,8 +43,8 @@ pub struct Args {
     pub points: usize,
     /// One curve per value of a parameter, `name=v1,v2,...` or `name=from:to:count` (SI
     /// units; the grammar of `sweep --vary`).
-    #[arg(long, value_name = "NAME=VALUES", value_parser = analysis::sweep::parse_vary)]
-    pub vary: Option<analysis::sweep::Vary>,
+    #[arg(long, value_name = "NAME=VALUES", value_parser = sprung_analysis::sweep::parse_vary)]
+    pub vary: Option<sprung_analysis::sweep::Vary>,
     /// Draw a Bode plot into this file (`.svg` or `.png`; an existing file only with
     /// --force).
     #[arg(long, value_name = "FILE.svg|FILE.png")]

@@ -22,7 +22,7 @@ pub(crate) fn check_plot(
     force: bool,
 ) -> Result<(), crate::common::Failure> {
     if let Some(p) = path {
-        analysis::plot::ImageFormat::of(p)
+        sprung_analysis::plot::ImageFormat::of(p)
             .map_err(|e| crate::common::Failure::usage(e.to_string()))?;
     }
     check_output(path, force)

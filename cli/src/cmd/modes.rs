@@ -1,8 +1,8 @@
 //! `sprung modes`: natural frequencies, damping ratios and mode shapes.
 
-use analysis::present::*;
-use analysis::{vehicle::Vehicle, FromEvaluated};
 use clap::ValueEnum;
+use sprung_analysis::present::*;
+use sprung_analysis::{vehicle::Vehicle, FromEvaluated};
 
 use crate::common::{evaluate, Ctx, Failure, ModelArgs};
 
@@ -32,7 +32,7 @@ pub struct Args {
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let ev = evaluate(&a.model.model, &a.model.set, ctx)?;
     crate::common::note_linearised(&ev.model, "modes", ctx);
-    let md = analysis::modes::modes(&Vehicle::from_evaluated(&ev), a.undamped)
+    let md = sprung_analysis::modes::modes(&Vehicle::from_evaluated(&ev), a.undamped)
         .map_err(|e| crate::common::refused(&ev.model.file, &e.to_string(), &ctx.in_force()))?;
     Ok(match a.format {
         Format::Text => md.to_text(),

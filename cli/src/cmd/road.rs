@@ -31,29 +31,30 @@ pub struct Args {
 }
 
 /// The long help of the spec: every kind and its keys, from the one list of the road
-/// crate ([`analysis::road::KINDS`]).
+/// crate ([`sprung_analysis::road::KINDS`]).
 fn spec_long_help() -> String {
     format!(
         "Road spec, e.g. `iso8608:C`, `step:0.1`, `bump:h=0.1,l=3.7`, `file:PATH.csv,x0=2`.\n\n{}",
-        analysis::road::help()
+        sprung_analysis::road::help()
     )
 }
 
 /// Runs `road`.
 pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     super::check_plot(a.plot.as_deref(), a.force)?;
-    let spec = analysis::road::parse(&a.spec).map_err(|e| Failure::input(e.to_string()))?;
-    let (x, z) = analysis::road::profile_points(&spec, a.length, a.dx, a.seed)
+    let spec = sprung_analysis::road::parse(&a.spec).map_err(|e| Failure::input(e.to_string()))?;
+    let (x, z) = sprung_analysis::road::profile_points(&spec, a.length, a.dx, a.seed)
         .map_err(|e| Failure::input(e.to_string()))?;
     if let Some(p) = &a.plot {
         // The plot (not the CSV) starts 5 % of the length before 0, so that an obstacle
         // at the origin (a step at x0 = 0) shows its edge rather than a flat line.
         let lead = ((0.05 * a.length / a.dx).round() as usize).max(1);
-        let (px, pz) = analysis::road::profile_points_from(&spec, lead, a.length, a.dx, a.seed)
-            .map_err(|e| Failure::input(e.to_string()))?;
-        let c = analysis::plot::Chart::new(&format!("road {}", a.spec), "x (m)", "z (m)")
+        let (px, pz) =
+            sprung_analysis::road::profile_points_from(&spec, lead, a.length, a.dx, a.seed)
+                .map_err(|e| Failure::input(e.to_string()))?;
+        let c = sprung_analysis::plot::Chart::new(&format!("road {}", a.spec), "x (m)", "z (m)")
             .line(&a.spec, &px, &pz);
-        analysis::plot::save(&[c], p, a.force).map_err(|e| Failure::input(e.to_string()))?;
+        sprung_analysis::plot::save(&[c], p, a.force).map_err(|e| Failure::input(e.to_string()))?;
         ctx.warn(&format!("wrote {}", p.display()));
     }
     let mut s = String::with_capacity(x.len() * 24);
@@ -61,8 +62,8 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     for (xi, zi) in x.iter().zip(&z) {
         s.push_str(&format!(
             "{},{}\n",
-            analysis::sim::fmt_csv(*xi),
-            analysis::sim::fmt_csv(*zi)
+            sprung_analysis::sim::fmt_csv(*xi),
+            sprung_analysis::sim::fmt_csv(*zi)
         ));
     }
     Ok(s)

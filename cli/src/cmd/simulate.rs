@@ -1,7 +1,7 @@
 //! `sprung simulate`: the time response to a road at constant speed and to any input
 //! signals, as CSV (or JSON).
 //!
-//! Every input takes its own signal ([`analysis::inputs`], the library's [`Drive`] that
+//! Every input takes its own signal ([`sprung_analysis::inputs`], the library's [`Drive`] that
 //! this command builds and nothing more): `--road SPEC` drives every road input with its
 //! wheelbase delay and track, `--road NAME=SPEC` one road input with its own profile,
 //! `--actuator NAME=SIGNAL` an actuator's force, `--x0 NAME=V` or `--x0 RUN.json` the
@@ -11,19 +11,19 @@
 //! nonlinear elements (tyre lift-off, stops, asymmetric or tabulated dampers) runs on
 //! adaptive Dormand–Prince with event location (`--method dopri`, the default for it,
 //! `--rtol`, `--atol`) or RK4 at `--dt`; ZOH and FOH are exact only for the linearisation
-//! and are refused ([`analysis::nonlinear`]). `--format json` adds, for a nonlinear model,
+//! and are refused ([`sprung_analysis::nonlinear`]). `--format json` adds, for a nonlinear model,
 //! the summary of each element: time in the air or engaged from the located events,
 //! extreme forces, peak body acceleration (keys in docs/json.md).
 
-use analysis::present::*;
+use sprung_analysis::present::*;
 use std::path::PathBuf;
 
 use clap::ValueEnum;
 
 use crate::common::{evaluate, Ctx, Failure, ModelArgs};
-use analysis::inputs::{Drive, InputError, InputNames};
-use analysis::sim::{Grid, Method, RoadRun};
-use analysis::PlantFromEvaluated;
+use sprung_analysis::inputs::{Drive, InputError, InputNames};
+use sprung_analysis::sim::{Grid, Method, RoadRun};
+use sprung_analysis::PlantFromEvaluated;
 
 /// Integration methods.
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -60,24 +60,24 @@ pub enum TracksArg {
 }
 
 /// `--tracks` as given, else the default for the model: `coherent` when its road inputs
-/// sit on both a left and a right track ([`analysis::road::default_tracks`]).
+/// sit on both a left and a right track ([`sprung_analysis::road::default_tracks`]).
 pub fn tracks_or_default(
     t: Option<TracksArg>,
-    model: &model_dsl::Model,
+    model: &sprung_dsl::Model,
     values: &[f64],
-) -> analysis::road::Tracks {
+) -> sprung_analysis::road::Tracks {
     t.map_or_else(
-        || analysis::road::default_tracks(&analysis::placement(model, values)),
-        analysis::road::Tracks::from,
+        || sprung_analysis::road::default_tracks(&sprung_analysis::placement(model, values)),
+        sprung_analysis::road::Tracks::from,
     )
 }
 
-impl From<TracksArg> for analysis::road::Tracks {
+impl From<TracksArg> for sprung_analysis::road::Tracks {
     fn from(t: TracksArg) -> Self {
         match t {
-            TracksArg::Identical => analysis::road::Tracks::Identical,
-            TracksArg::Independent => analysis::road::Tracks::Independent,
-            TracksArg::Coherent => analysis::road::Tracks::Coherent,
+            TracksArg::Identical => sprung_analysis::road::Tracks::Identical,
+            TracksArg::Independent => sprung_analysis::road::Tracks::Independent,
+            TracksArg::Coherent => sprung_analysis::road::Tracks::Coherent,
         }
     }
 }
@@ -165,9 +165,9 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let fail = |e: String| Failure::input(crate::common::in_file(&file, &e));
     let in_force = ctx.in_force();
     let refused = |e: String| crate::common::refused(&file, &e, &in_force);
-    let lti = <analysis::lti::Lti as analysis::FromEvaluated>::from_evaluated(&ev);
+    let lti = <sprung_analysis::lti::Lti as sprung_analysis::FromEvaluated>::from_evaluated(&ev);
     let values = &ev.numeric.values;
-    let place = analysis::placement(&ev.model, values);
+    let place = sprung_analysis::placement(&ev.model, values);
     let names = InputNames::of(&lti, ev.model.roads.len());
     let input = |e: InputError| {
         if e.is_usage() {
@@ -208,7 +208,8 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             }
         ));
     }
-    let outs = analysis::sim::output_indices(&lti, &a.outputs).map_err(|e| fail(e.to_string()))?;
+    let outs =
+        sprung_analysis::sim::output_indices(&lti, &a.outputs).map_err(|e| fail(e.to_string()))?;
     let dt = a.dt.unwrap_or(ev.model.sample_time);
     let nonlinear = ev.numeric.is_nonlinear();
     let method = a.method.unwrap_or(if nonlinear {
@@ -222,7 +223,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         ));
     }
     if method == MethodArg::Rk4 {
-        if let Some(w) = analysis::sim::rk4_warning(&lti, dt) {
+        if let Some(w) = sprung_analysis::sim::rk4_warning(&lti, dt) {
             ctx.warn(&format!("{file}: warning: {w}"));
         }
     }
@@ -242,32 +243,36 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     };
     let mut summary = None;
     let (r, final_state) = if nonlinear || method == MethodArg::Dopri {
-        let plant = analysis::nonlinear::Plant::from_evaluated(&ev, &lti)
+        let plant = sprung_analysis::nonlinear::Plant::from_evaluated(&ev, &lti)
             .map_err(|e| fail(e.to_string()))?;
         let m = match method {
             MethodArg::Dopri => {
-                let rtol = a.rtol.unwrap_or(analysis::nonlinear::DEFAULT_RTOL);
-                analysis::nonlinear::NlMethod::Dopri {
+                let rtol = a.rtol.unwrap_or(sprung_analysis::nonlinear::DEFAULT_RTOL);
+                sprung_analysis::nonlinear::NlMethod::Dopri {
                     rtol,
-                    atol: a.atol.unwrap_or(rtol * analysis::nonlinear::ATOL_SCALE),
+                    atol: a
+                        .atol
+                        .unwrap_or(rtol * sprung_analysis::nonlinear::ATOL_SCALE),
                 }
             }
-            _ => analysis::nonlinear::method_of(run.grid.method, &plant)
+            _ => sprung_analysis::nonlinear::method_of(run.grid.method, &plant)
                 .map_err(|e| fail(e.to_string()))?,
         };
-        let nr = analysis::inputs::simulate_nonlinear(&plant, &place, &drive, &outs, &run, m, true)
-            .map_err(|e| refused(e.to_string()))?;
+        let nr = sprung_analysis::inputs::simulate_nonlinear(
+            &plant, &place, &drive, &outs, &run, m, true,
+        )
+        .map_err(|e| refused(e.to_string()))?;
         if nonlinear {
             summary = Some(nr.summary);
         }
         (nr.response, nr.final_state)
     } else {
-        let lr = analysis::inputs::simulate_linear(&lti, &place, &drive, &outs, &run)
+        let lr = sprung_analysis::inputs::simulate_linear(&lti, &place, &drive, &outs, &run)
             .map_err(|e| refused(e.to_string()))?;
         (lr.response, lr.final_state)
     };
     if let Some(p) = &a.plot {
-        let signals = analysis::inputs::input_signals(&place, &drive, &names, &run)
+        let signals = sprung_analysis::inputs::input_signals(&place, &drive, &names, &run)
             .map_err(|e| fail(e.to_string()))?;
         let mut driven: Vec<String> = a.road.clone();
         driven.extend(a.forces.iter().cloned());
@@ -286,7 +291,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             let keep: Vec<usize> = (0..signals.names.len())
                 .filter(|&i| signals.units[i] == unit)
                 .collect();
-            analysis::sim::Response {
+            sprung_analysis::sim::Response {
                 t: signals.t.clone(),
                 names: keep.iter().map(|&i| signals.names[i].clone()).collect(),
                 units: keep.iter().map(|&i| signals.units[i].clone()).collect(),
@@ -296,7 +301,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         let (roads, forces) = (pick("m"), pick("N"));
         let mut charts = response_charts(&title, &r, Some(&roads).filter(|s| !s.names.is_empty()));
         if !forces.names.is_empty() {
-            let mut c = analysis::plot::Chart::new(
+            let mut c = sprung_analysis::plot::Chart::new(
                 &format!("{title}: actuators"),
                 "t (s)",
                 "actuator force (N)",
@@ -306,7 +311,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
             }
             charts.insert(usize::from(!roads.names.is_empty()), c);
         }
-        analysis::plot::save(&charts, p, a.force).map_err(|e| fail(e.to_string()))?;
+        sprung_analysis::plot::save(&charts, p, a.force).map_err(|e| fail(e.to_string()))?;
         ctx.warn(&format!("wrote {}", p.display()));
     }
     let text = match a.format {
@@ -404,8 +409,8 @@ struct ResponseView<'a> {
 pub fn to_json(
     model: &str,
     method: &str,
-    r: &analysis::sim::Response,
-    summary: Option<&analysis::nonlinear::Summary>,
+    r: &sprung_analysis::sim::Response,
+    summary: Option<&sprung_analysis::nonlinear::Summary>,
     final_state: (&[String], &[f64]),
 ) -> serde_json::Value {
     let summary = summary.map(|s| SummaryView {
@@ -447,10 +452,10 @@ pub fn to_json(
 /// One panel per unit (outputs of the same unit overlaid), the road first when given.
 pub fn response_charts(
     title: &str,
-    r: &analysis::sim::Response,
-    road: Option<&analysis::sim::Response>,
-) -> Vec<analysis::plot::Chart> {
-    use analysis::plot::Chart;
+    r: &sprung_analysis::sim::Response,
+    road: Option<&sprung_analysis::sim::Response>,
+) -> Vec<sprung_analysis::plot::Chart> {
+    use sprung_analysis::plot::Chart;
     let mut charts = Vec::new();
     if let Some(h) = road {
         let mut c = Chart::new(&format!("{title}: road"), "t (s)", "road height (m)");

@@ -1,7 +1,7 @@
 //! `sprung stepinfo`: step-response metrics as MATLAB's `stepinfo` defines them.
 
-use analysis::{lti::Lti, FromEvaluated, PlantFromEvaluated};
 use clap::ValueEnum;
+use sprung_analysis::{lti::Lti, FromEvaluated, PlantFromEvaluated};
 
 use crate::common::{evaluate, Ctx, Failure, ModelArgs};
 
@@ -64,22 +64,23 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
         return Err(fail("the model has no input or no output".into()));
     }
     let amplitude = crate::common::step_amplitude(&ev.model, a.amplitude, "stepinfo")?;
-    let o = analysis::stepinfo::StepOptions {
+    let o = sprung_analysis::stepinfo::StepOptions {
         amplitude,
         settling_threshold: a.settling_threshold,
         ..Default::default()
     };
     // A nonlinear model's metrics come from its simulation; a linear one's are exact.
     let s = if ev.model.is_nonlinear() {
-        let plant = analysis::nonlinear::Plant::from_evaluated(&ev, &lti)
+        let plant = sprung_analysis::nonlinear::Plant::from_evaluated(&ev, &lti)
             .map_err(|e| fail(e.to_string()))?;
-        analysis::nlstep::step_metrics(&plant, &lti, input, output, &o)
+        sprung_analysis::nlstep::step_metrics(&plant, &lti, input, output, &o)
             .map_err(|e| refused(e.to_string()))?
     } else {
-        analysis::stepinfo::stepinfo(&lti, input, output, &o).map_err(|e| refused(e.to_string()))?
+        sprung_analysis::stepinfo::stepinfo(&lti, input, output, &o)
+            .map_err(|e| refused(e.to_string()))?
     };
     Ok(match a.format {
-        Format::Text => analysis::present::stepinfo_text(
+        Format::Text => sprung_analysis::present::stepinfo_text(
             &s,
             &lti.inputs[input],
             &lti.input_units[input],

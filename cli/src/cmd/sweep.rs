@@ -1,11 +1,11 @@
 //! `sprung sweep`: step metrics over the Cartesian product of parameter lists.
 
-use analysis::present::*;
 use clap::ValueEnum;
+use sprung_analysis::present::*;
 
 use crate::common::{load_model, Ctx, Failure, ModelArgs};
-use analysis::stepinfo::Metric;
-use analysis::sweep::{parse_vary, RoadMetric, Vary};
+use sprung_analysis::stepinfo::Metric;
+use sprung_analysis::sweep::{parse_vary, RoadMetric, Vary};
 
 /// A step metric or a road metric.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -144,13 +144,13 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     }
     let road = match &a.road {
         None => None,
-        Some(spec) => Some(analysis::sweep::RoadSweep {
-            road: analysis::road::parse(spec).map_err(|e| fail(e.to_string()))?,
-            run: analysis::sim::RoadRun {
-                grid: analysis::sim::Grid {
+        Some(spec) => Some(sprung_analysis::sweep::RoadSweep {
+            road: sprung_analysis::road::parse(spec).map_err(|e| fail(e.to_string()))?,
+            run: sprung_analysis::sim::RoadRun {
+                grid: sprung_analysis::sim::Grid {
                     dt: a.dt.unwrap_or(model.sample_time),
                     duration: a.duration,
-                    method: analysis::sim::Method::Zoh,
+                    method: sprung_analysis::sim::Method::Zoh,
                 },
                 speed: a.speed,
                 seed: a.seed,
@@ -187,14 +187,14 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     } else {
         crate::common::step_amplitude(&model, a.amplitude, "sweep")?
     };
-    let spec = analysis::sweep::SweepSpec {
+    let spec = sprung_analysis::sweep::SweepSpec {
         linearised: a.linearised,
         vary: a.vary,
         base: a.model.set.clone(),
         metrics,
         input,
         output,
-        options: analysis::stepinfo::StepOptions {
+        options: sprung_analysis::stepinfo::StepOptions {
             amplitude,
             ..Default::default()
         },
@@ -202,7 +202,7 @@ pub fn run(a: Args, ctx: &mut Ctx) -> Result<String, Failure> {
     let total: usize = spec.vary.iter().map(|v| v.values.len()).product();
     let pb = terminal_progress(total, 200);
     let tick = pb.clone().map(|p| move || p.inc(1));
-    let r = analysis::sweep::sweep_with_road(
+    let r = sprung_analysis::sweep::sweep_with_road(
         &model,
         &spec,
         road.as_ref(),

@@ -4,9 +4,9 @@
 //! damper: each law is a force along an element's compression `c` (positive when its ends
 //! close) and its rate `c'`, as a deviation from static equilibrium. Each is defined here
 //! once, as data generic over its coefficient ([`Coef`]): the language's parameter
-//! expressions (`model_dsl::Law`), the derivation's exact Laurent polynomials
-//! (`codegen::lagrange::NlLaw`), the emitter's symbolic constants, and `f64` for the
-//! runtime evaluation (`codegen::numeric`) and the simulation (`sprung_ride::nonlinear`).
+//! expressions (`sprung_dsl::Law`), the derivation's exact Laurent polynomials
+//! (`sprung_derivation::lagrange::NlLaw`), the emitter's symbolic constants, and `f64` for the
+//! runtime evaluation (`sprung_derivation::numeric`) and the simulation (`sprung_ride::nonlinear`).
 //!
 //! A law is piecewise affine in `(c, c')`. Its data ([`Law`]'s methods, each one `match`
 //! over the variants) are:
@@ -25,7 +25,7 @@
 //! Everything else is derived from those by one generic walk: the force, the correction
 //! (force minus linearisation), the frozen-branch forms, the impulse at a road edge, and
 //! the branch-free hinge form that the emitter writes as tokens ([`Law::correction_form`],
-//! [`Law::impulse_form`]). A new law is a variant here plus its syntax in `model_dsl`.
+//! [`Law::impulse_form`]). A new law is a variant here plus its syntax in `sprung_dsl`.
 //!
 //! This crate depends on nothing (the exact types implement [`Coef`] where they live),
 //! so that the numeric crates read it without the front end.

@@ -23,8 +23,8 @@
 //! Names are refused (a located error at the declaration), never renamed: a field of
 //! `Params` is part of the user's API, and a silent rename would surprise.
 
-use model_dsl::{Diagnostic, Diagnostics, ParamKind};
 use proc_macro2::{Ident, Span};
+use sprung_dsl::{Diagnostic, Diagnostics, ParamKind};
 
 use crate::info::ModelInfo;
 
@@ -389,7 +389,7 @@ pub fn check(info: &ModelInfo) -> Result<(), Diagnostics> {
 mod tests {
     use super::*;
 
-    fn loc_of(info: &ModelInfo, name: &str) -> model_dsl::Loc {
+    fn loc_of(info: &ModelInfo, name: &str) -> sprung_dsl::Loc {
         info.params
             .iter()
             .find(|p| p.name == name)
@@ -398,7 +398,7 @@ mod tests {
     }
 
     fn info(src: &str) -> ModelInfo {
-        let m = model_dsl::parse(src, "t.sprung").unwrap();
+        let m = sprung_dsl::parse(src, "t.sprung").unwrap();
         ModelInfo::of(&m)
     }
 

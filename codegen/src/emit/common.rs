@@ -166,8 +166,8 @@ fn index_modules(plan: &Plan) -> TokenStream {
         .base_params()
         .map(|(_, p)| {
             let default = match &p.kind {
-                model_dsl::ParamKind::Base { default } => format!(" (default {default})"),
-                model_dsl::ParamKind::Derived { .. } => String::new(),
+                sprung_dsl::ParamKind::Base { default } => format!(" (default {default})"),
+                sprung_dsl::ParamKind::Derived { .. } => String::new(),
             };
             (
                 p.name.clone(),
@@ -246,7 +246,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
     let states = str_list(&d.states());
     let inputs = str_list(&d.inputs());
     let outputs = str_list(&d.outputs);
-    let base: Vec<&model_dsl::Param> = info.base_params().map(|(_, p)| p).collect();
+    let base: Vec<&sprung_dsl::Param> = info.base_params().map(|(_, p)| p).collect();
     let pnames = str_list(&base.iter().map(|p| p.name.clone()).collect::<Vec<_>>());
     let punits = str_list(&base.iter().map(|p| p.unit.clone()).collect::<Vec<_>>());
     let npar = int(base.len());
@@ -291,7 +291,7 @@ pub(super) fn items(plan: &Plan) -> TokenStream {
         None if info
             .checks
             .iter()
-            .any(|c| c.of == model_dsl::ValueOf::Gravity) =>
+            .any(|c| c.of == sprung_dsl::ValueOf::Gravity) =>
         {
             (quote!(), gravity_variant, gravity_arm)
         }

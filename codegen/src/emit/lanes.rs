@@ -28,9 +28,9 @@
 
 use std::collections::BTreeMap;
 
-use model_dsl::Rational;
 use proc_macro2::{Ident, TokenStream};
 use quote::{format_ident, quote};
+use sprung_dsl::Rational;
 
 use super::api::ident;
 use super::nonlinear::{form_terms, CTok, Coef, EfPlan, Kt, NlElem, NlPlan};

@@ -10,7 +10,7 @@ use super::api::{self, ident};
 use super::params::bind;
 use super::plan::{Entry, OutEntry, Plan};
 use super::tokens::{doc, docs, expr, int, mono_factors, paren_if_sum, quotient, Prec};
-use model_dsl::Rational;
+use sprung_dsl::Rational;
 
 fn pairs(it: impl Iterator<Item = (usize, usize)>) -> String {
     let v: Vec<String> = it.map(|(i, j)| format!("({i}, {j})")).collect();

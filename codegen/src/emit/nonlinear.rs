@@ -23,9 +23,9 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use model_dsl::Rational;
 use proc_macro2::{Ident, TokenStream};
 use quote::quote;
+use sprung_dsl::Rational;
 
 use super::api::{self, ident};
 use super::plan::{note, Names};

@@ -4,9 +4,9 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use model_dsl::{ParamKind, ValueOf, ValueRule};
 use proc_macro2::{Ident, TokenStream};
 use quote::quote;
+use sprung_dsl::{ParamKind, ValueOf, ValueRule};
 
 use super::api::{self, ident};
 use super::plan::{Names, Plan};

@@ -14,8 +14,8 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use model_dsl::{ParamKind, Rational};
 use proc_macro2::{Ident, Span};
+use sprung_dsl::{ParamKind, Rational};
 
 use super::nonlinear::NlPlan;
 use super::tokens::is_shared;
@@ -423,7 +423,7 @@ mod tests {
 
     fn plan_of(file: &str) -> Ir {
         let path = format!("{}/../models/{file}", env!("CARGO_MANIFEST_DIR"));
-        let m = model_dsl::load(std::path::Path::new(&path)).unwrap();
+        let m = sprung_dsl::load(std::path::Path::new(&path)).unwrap();
         Ir::new(&m).unwrap()
     }
 
@@ -509,7 +509,7 @@ mod tests {
             "{}/../generated/fixtures/clash.sprung",
             env!("CARGO_MANIFEST_DIR")
         );
-        let m = model_dsl::load(std::path::Path::new(&path)).unwrap();
+        let m = sprung_dsl::load(std::path::Path::new(&path)).unwrap();
         let d = Ir::new(&m).unwrap();
         let p = Plan::new(&d);
         let params: BTreeSet<&str> = d.params.iter().map(String::as_str).collect();

@@ -8,9 +8,9 @@
 
 use std::collections::BTreeMap;
 
-use model_dsl::PExpr;
 use proc_macro2::{Ident, Literal, TokenStream};
 use quote::{format_ident, quote};
+use sprung_dsl::PExpr;
 
 use crate::expr::{Expr, Mono};
 
@@ -282,7 +282,7 @@ pub(super) fn str_list(v: &[String]) -> TokenStream {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use model_dsl::Rational;
+    use sprung_dsl::Rational;
 
     fn ids(names: &[&str]) -> Vec<Ident> {
         names.iter().map(|n| format_ident!("{}", n)).collect()

@@ -36,6 +36,9 @@ pub mod constants {
     include!(concat!(env!("OUT_DIR"), "/constants.rs"));
 }
 
+#[path = "../../src/glue/common.rs"]
 pub mod common;
+#[path = "../../src/glue/fmi2.rs"]
 pub mod fmi2;
+#[path = "../../src/glue/fmi3.rs"]
 pub mod fmi3;

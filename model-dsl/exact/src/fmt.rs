@@ -19,7 +19,7 @@
 //! `codegen` in their trees, and `sprung-exact` depends on none of them).
 //!
 //! ```
-//! use exact::fmt::num;
+//! use sprung_exact::fmt::num;
 //! assert_eq!(num(-1.1750001).to_string(), "-1.175");
 //! assert_eq!(num(4.5448e282).to_string(), "4.545e282");
 //! assert_eq!(num(9.0909e-13).to_string(), "9.091e-13");

@@ -1,7 +1,7 @@
 //! # exact: the one exact algebra of sprung
 //!
 //! Below the language (`model-dsl`) and the derivation (`codegen`), so that both use the
-//! same numbers and nothing before `codegen::Numeric` uses floating point:
+//! same numbers and nothing before `sprung_derivation::Numeric` uses floating point:
 //! - [`Rational`]: exact rationals on `i128` with checked arithmetic ([`rational`]);
 //! - [`Expr`]: Laurent polynomials in the parameters with rational coefficients, the
 //!   entries of every exact matrix ([`expr`]);
@@ -18,7 +18,7 @@
 //!   points, the tests' random parameters).
 //!
 //! ```
-//! use exact::{Expr, Rational};
+//! use sprung_exact::{Expr, Rational};
 //! // kR / w^2 + 2 kR / w^2 - 3 kR / w^2 is exactly zero.
 //! let kr = Expr::param(0).unwrap();
 //! let w2 = Expr::param(1).unwrap().mul(&Expr::param(1).unwrap()).unwrap();

@@ -10,7 +10,7 @@
 /// stream on every platform and in every version.
 ///
 /// ```
-/// use exact::rng::SplitMix64;
+/// use sprung_exact::rng::SplitMix64;
 /// let mut a = SplitMix64::new(1);
 /// let mut b = SplitMix64::new(1);
 /// assert_eq!(a.next_u64(), b.next_u64());

@@ -1,7 +1,7 @@
 //! `sprung road`, `simulate`, `stepinfo`, `sweep` and `report` end to end.
 
 use crate::common::{report, root, scratch, sprung, sprung_ok};
-use analysis::FromEvaluated;
+use sprung_analysis::FromEvaluated;
 
 fn csv(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
     let mut lines = text.lines();
@@ -798,8 +798,8 @@ fn rk4_warns_outside_its_stability_region() {
         .unwrap();
     let named: f64 = tail.split(' ').next().unwrap().parse().unwrap();
     // The step named is stable and 1 % more is not, by the stability polynomial.
-    let ev = codegen::evaluate_file(&root().join("models/fcm.sprung"), &[]).unwrap();
-    let lti = analysis::lti::Lti::from_evaluated(&ev);
+    let ev = sprung_derivation::evaluate_file(&root().join("models/fcm.sprung"), &[]).unwrap();
+    let lti = sprung_analysis::lti::Lti::from_evaluated(&ev);
     assert!(lti.rk4_stable(named), "{named}");
     assert!(!lti.rk4_stable(1.01 * named), "{named}");
     // The default step and the named one: no warning, a bounded response.

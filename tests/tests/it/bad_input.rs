@@ -326,7 +326,7 @@ fn bad_files_through_every_command() {
         let reference = sprung(&["derive", &p]);
         // Files the loader refuses fail identically everywhere; files with bad values
         // may meet a command's own checks first (`--input y` of a model without `y`).
-        let loaded = model_dsl::load(&f);
+        let loaded = sprung_dsl::load(&f);
         let load_fails = loaded.is_err();
         // Structural warnings come with the model and every command prints them; value
         // warnings (negative damping) come from the commands that evaluate numbers.
@@ -1307,15 +1307,15 @@ fn no_non_finite_number_is_printed() {
     let cmds = model_commands();
     for name in ["qcm", "qcm-tyre-damping", "hcm", "fcm"] {
         let path = root().join("models").join(format!("{name}.sprung"));
-        let model = model_dsl::load(&path).expect("reference model");
+        let model = sprung_dsl::load(&path).expect("reference model");
         let p = path.display().to_string();
-        let damping = model_dsl::units::Dim { kg: 1, m: 0, s: -1 };
-        let stiffness = model_dsl::units::Dim { kg: 1, m: 0, s: -2 };
-        let base = |pred: &dyn Fn(&model_dsl::Param) -> bool, value: &str| -> Vec<String> {
+        let damping = sprung_dsl::units::Dim { kg: 1, m: 0, s: -1 };
+        let stiffness = sprung_dsl::units::Dim { kg: 1, m: 0, s: -2 };
+        let base = |pred: &dyn Fn(&sprung_dsl::Param) -> bool, value: &str| -> Vec<String> {
             model
                 .params
                 .iter()
-                .filter(|q| matches!(q.kind, model_dsl::ParamKind::Base { .. }) && pred(q))
+                .filter(|q| matches!(q.kind, sprung_dsl::ParamKind::Base { .. }) && pred(q))
                 .flat_map(|q| ["--set".to_string(), format!("{}={value}", q.name)])
                 .collect()
         };

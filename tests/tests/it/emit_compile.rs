@@ -4,7 +4,7 @@
 //! `#![no_std]`, `#![deny(warnings)]` crate that includes it in a *private* module (the
 //! strictest place for dead-code and unused-import warnings).
 //!
-//! The corpus: every emitted item and method name ([`codegen::emit::api::ALL`]), every
+//! The corpus: every emitted item and method name ([`sprung_codegen::emit::api::ALL`]), every
 //! Rust keyword and prelude name, a raw identifier, one-letter and 200-character names,
 //! each used as the model name, a base parameter, a derived parameter and an output; a
 //! 1-DOF model and a 32-DOF chain; 24 random models. Nonlinear models too: every name as
@@ -16,7 +16,7 @@
 
 use std::path::Path;
 
-use codegen::emit::{api, Options, Precision};
+use sprung_codegen::emit::{api, Options, Precision};
 
 /// One case: the text, and the line of the name under test (where a refusal must point).
 struct Case {
@@ -279,7 +279,7 @@ fn emitted_modules_compile_or_are_refused_at_the_declaration() {
             );
             assert!(msg.contains("^"), "case {k}: no caret:\n{msg}");
         };
-        let model = match model_dsl::parse(&case.text, &file) {
+        let model = match sprung_dsl::parse(&case.text, &file) {
             Ok(m) => m,
             Err(d) => {
                 refusal(d.render());
@@ -287,9 +287,10 @@ fn emitted_modules_compile_or_are_refused_at_the_declaration() {
                 continue;
             }
         };
-        let d = codegen::lower(&model).unwrap_or_else(|e| panic!("case {k}: {e}\n{}", case.text));
+        let d = sprung_codegen::lower(&model)
+            .unwrap_or_else(|e| panic!("case {k}: {e}\n{}", case.text));
         let precision = [Precision::Both, Precision::F32, Precision::F64][k % 3];
-        match codegen::emit::module(
+        match sprung_codegen::emit::module(
             &d,
             &Options {
                 precision,

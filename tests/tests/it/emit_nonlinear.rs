@@ -1,6 +1,6 @@
 //! The emitted code of the nonlinear models (`generated::qcm_nonlinear`,
 //! `generated::fcm_nonlinear` and the fixture with every law through a coupled mass matrix)
-//! against the runtime path's reference semantics (`codegen::Numeric::rhs`,
+//! against the runtime path's reference semantics (`sprung_derivation::Numeric::rhs`,
 //! `outputs_at`, `NlElement::correction_at`), at random valid parameters and at random
 //! states wide enough to put every element in every regime (stops open and engaged, wheels
 //! on the road and in the air, dampers in compression and rebound, tables on every
@@ -28,8 +28,8 @@ macro_rules! check_nonlinear {
         fn $test() {
             use generated::$module as g;
             let path = $path;
-            let model = model_dsl::load(&path).unwrap();
-            let d = codegen::derive(&model).unwrap();
+            let model = sprung_dsl::load(&path).unwrap();
+            let d = sprung_derivation::derive(&model).unwrap();
             assert_eq!(g::NONLINEAR_ELEMENT_COUNT, d.nl.len());
             let nl_names: Vec<&str> = d.nl.iter().map(|e| e.name.as_str()).collect();
             assert_eq!(g::NONLINEAR_ELEMENTS, nl_names.as_slice());
@@ -52,7 +52,7 @@ macro_rules! check_nonlinear {
                     random_overrides(&model, &mut rng)
                 };
                 let values = model.values_with(&set).unwrap();
-                let num = codegen::Numeric::new(&d, &values).unwrap();
+                let num = sprung_derivation::Numeric::new(&d, &values).unwrap();
                 let p = if trial == 0 {
                     g::Params::DEFAULT
                 } else {
@@ -97,8 +97,8 @@ macro_rules! check_nonlinear {
                         assert!(err <= 1e-12, "{}: correction {} vs {want}", e.name, f[k]);
                         let (_, cd) = e.compression_at(&x, &u);
                         let regime = match e.law {
-                            codegen::numeric::Law::Asymmetric { .. }
-                            | codegen::numeric::Law::Table { .. } => cd > 0.0,
+                            sprung_derivation::numeric::Law::Asymmetric { .. }
+                            | sprung_derivation::numeric::Law::Table { .. } => cd > 0.0,
                             _ => want != 0.0,
                         };
                         seen[k][usize::from(regime)] = true;
@@ -144,7 +144,7 @@ macro_rules! check_nonlinear {
 
             // A trajectory: 300 RK4 steps of 1 ms through a 0.1 m kerb drop under every
             // wheel from static equilibrium, emitted against RK4 over `Numeric::rhs`.
-            let num = codegen::Numeric::new(&d, &model.defaults()).unwrap();
+            let num = sprung_derivation::Numeric::new(&d, &model.defaults()).unwrap();
             let gm = g::Model::new(&g::Params::DEFAULT).unwrap();
             let mut u = [0.0; g::INPUTS];
             for v in u.iter_mut().take(g::ROADS) {
@@ -201,9 +201,9 @@ macro_rules! check_switches {
         #[test]
         fn $test() {
             use generated::$module as g;
-            let model = model_dsl::load(&$path).unwrap();
-            let d = codegen::derive(&model).unwrap();
-            let num = codegen::Numeric::new(&d, &model.defaults()).unwrap();
+            let model = sprung_dsl::load(&$path).unwrap();
+            let d = sprung_derivation::derive(&model).unwrap();
+            let num = sprung_derivation::Numeric::new(&d, &model.defaults()).unwrap();
             let count: usize = num.nl.iter().map(|e| e.law.switch_count()).sum();
             assert_eq!(g::SWITCHES, count);
             let gm = g::Model::new(&g::Params::DEFAULT).unwrap();
@@ -421,12 +421,12 @@ fn fmu_exports_nonlinear_models_and_codegen_emits_them() {
 /// push and is far off.
 #[test]
 fn emitted_road_edge_and_rk4_step_match_sprung_simulate_rk4_on_a_pothole() {
-    use analysis::nonlinear::{self as nl, NlMethod, Plant};
-    use analysis::{FromEvaluated, PlantFromEvaluated};
     use generated::fixture_nonlinear_coupled as g;
+    use sprung_analysis::nonlinear::{self as nl, NlMethod, Plant};
+    use sprung_analysis::{FromEvaluated, PlantFromEvaluated};
     let path = root().join("generated/fixtures/nonlinear-coupled.sprung");
-    let ev = codegen::evaluate_file(&path, &[]).unwrap();
-    let lti = analysis::lti::Lti::from_evaluated(&ev);
+    let ev = sprung_derivation::evaluate_file(&path, &[]).unwrap();
+    let lti = sprung_analysis::lti::Lti::from_evaluated(&ev);
     let plant = Plant::from_evaluated(&ev, &lti).unwrap();
     let (dt, duration, speed, x0, depth, len) = (1e-3, 0.2, 10.0, 0.1, 0.04, 0.5);
     let outs: Vec<usize> = (0..g::DOF).collect();
@@ -434,17 +434,17 @@ fn emitted_road_edge_and_rk4_step_match_sprung_simulate_rk4_on_a_pothole() {
         .iter()
         .zip(g::STATE_NAMES)
         .all(|(a, b)| a == b));
-    let rr = analysis::sim::RoadRun {
-        grid: analysis::sim::Grid {
+    let rr = sprung_analysis::sim::RoadRun {
+        grid: sprung_analysis::sim::Grid {
             dt,
             duration,
-            method: analysis::sim::Method::Rk4,
+            method: sprung_analysis::sim::Method::Rk4,
         },
         speed,
         seed: 1,
-        tracks: analysis::road::Tracks::Identical,
+        tracks: sprung_analysis::road::Tracks::Identical,
     };
-    let spec = analysis::road::parse(&format!("pothole:d={depth},l={len},x0={x0}")).unwrap();
+    let spec = sprung_analysis::road::parse(&format!("pothole:d={depth},l={len},x0={x0}")).unwrap();
     let values = ev.numeric.values.clone();
     let run =
         nl::simulate_road(&ev.model, &values, &plant, &spec, &outs, &rr, NlMethod::Rk4).unwrap();

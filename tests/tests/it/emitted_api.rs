@@ -73,7 +73,7 @@ fn index_constants_are_the_positions_in_the_name_lists() {
                     doc.starts_with(&format!("`{name}`, ")),
                     "{model}::{module}::{konst}: {doc}"
                 );
-                let plain = codegen::emit::api::screaming(name.trim_end_matches('\''));
+                let plain = sprung_codegen::emit::api::screaming(name.trim_end_matches('\''));
                 let want = if name.ends_with('\'') {
                     format!("{plain}_DOT")
                 } else {
@@ -144,9 +144,10 @@ fn compile_and_run(dir: &std::path::Path, name: &str, main: &str) -> Result<(), 
 fn colliding_names_get_distinct_constants_in_order() {
     let dir = scratch("emitted-api", "collide");
     let src = "model collide;\nparam m: kg = 1;\nparam M: kg = 2;\nparam k: N/m = 100;\nmass x = m;\nmass X = M;\nmass x_dot = m;\nroad y;\ntyre t1: x -- y = k;\ntyre t2: X -- y = k;\ntyre t3: x_dot -- y = k;\noutput acc = accel(x);\noutput ACC = accel(X);\n";
-    let model = model_dsl::parse(src, "collide.sprung").unwrap();
-    let ir = codegen::lower(&model).unwrap();
-    let text = codegen::emit::module(&ir, &codegen::emit::Options::default()).unwrap();
+    let model = sprung_dsl::parse(src, "collide.sprung").unwrap();
+    let ir = sprung_codegen::lower(&model).unwrap();
+    let text =
+        sprung_codegen::emit::module(&ir, &sprung_codegen::emit::Options::default()).unwrap();
     std::fs::write(dir.join("collide.rs"), &text).unwrap();
     let main = r#"mod collide {
     include!(concat!(env!("OUT_DIR"), "/collide.rs"));
@@ -178,15 +179,15 @@ macro_rules! validate_matches_check_values {
         #[test]
         fn $test() {
             use generated::$module as g;
-            let model = model_dsl::load(&model_path($file)).unwrap();
+            let model = sprung_dsl::load(&model_path($file)).unwrap();
             assert!(g::Params::DEFAULT.validate().is_ok());
             let mut refused = 0;
             for (i, name) in g::PARAMETER_NAMES.iter().enumerate() {
                 for bad in [f64::NAN, f64::INFINITY, -1.0, 0.0, -1e-3] {
                     let mut params = model.params.clone();
                     let k = model.param_index(name).unwrap();
-                    params[k].kind = model_dsl::ParamKind::Base { default: bad };
-                    let values = model_dsl::default_values(&params, &model.derived_order);
+                    params[k].kind = sprung_dsl::ParamKind::Base { default: bad };
+                    let values = sprung_dsl::default_values(&params, &model.derived_order);
                     let want = model.check_values(&values).is_ok();
                     let mut p = g::Params::DEFAULT.to_array();
                     p[i] = bad;

@@ -1,5 +1,5 @@
 //! The generated path (`generated::<model>`, compiled in) against the runtime path
-//! (`codegen::Numeric`, evaluated at run time), for every model and many random parameter
+//! (`sprung_derivation::Numeric`, evaluated at run time), for every model and many random parameter
 //! sets; determinism of the emission; snapshots of every emitted module.
 //!
 //! Tolerances: matrices, derivative, outputs and RK4 agree to 1e-12 relative to the largest
@@ -8,13 +8,13 @@
 //! the emitted Padé (6, 6) with scaling to norm 1/2 and nalgebra's `exp` square a different
 //! number of times, and each squaring doubles the rounding error.
 
-use analysis::FromEvaluated;
 use nalgebra::{DMatrix, DVector};
+use sprung_analysis::FromEvaluated;
 
 use crate::common::{model_path, sprung_ok};
 
 /// The workspace's seeded generator: the same parameter sets on every run.
-pub(crate) use exact::rng::SplitMix64 as Rng;
+pub(crate) use sprung_exact::rng::SplitMix64 as Rng;
 
 /// Largest absolute difference relative to the reference's largest entry.
 fn rel_err(what: &str, got: &DMatrix<f64>, want: &DMatrix<f64>) -> f64 {
@@ -120,7 +120,12 @@ fn rk4_reference(
 /// The classical RK4 step over the runtime path's full right-hand side
 /// (`Numeric::rhs`: the linear part plus, in a nonlinear model, the corrections), the
 /// input held.
-pub(crate) fn rk4_numeric(num: &codegen::Numeric, x: &[f64], u: &[f64], h: f64) -> Vec<f64> {
+pub(crate) fn rk4_numeric(
+    num: &sprung_derivation::Numeric,
+    x: &[f64],
+    u: &[f64],
+    h: f64,
+) -> Vec<f64> {
     let f = |x: &[f64]| {
         let mut dx = vec![0.0; x.len()];
         num.rhs(x, u, &mut dx);
@@ -143,7 +148,11 @@ pub(crate) fn rk4_numeric(num: &codegen::Numeric, x: &[f64], u: &[f64], h: f64) 
 /// scale of the rounding of that entry. A nonlinear output can cancel exactly (the load
 /// of a wheel in the air is `F0 + k c + delta = 0` from terms of thousands of newtons), so
 /// its rounding is relative to its terms, not to its value.
-pub(crate) fn term_scales(num: &codegen::Numeric, x: &[f64], u: &[f64]) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn term_scales(
+    num: &sprung_derivation::Numeric,
+    x: &[f64],
+    u: &[f64],
+) -> (Vec<f64>, Vec<f64>) {
     let deltas: Vec<f64> = num.nl.iter().map(|e| e.correction_at(x, u)).collect();
     let row = |m: &DMatrix<f64>, n: &DMatrix<f64>, i: usize| -> f64 {
         let a: f64 = x
@@ -199,12 +208,12 @@ pub(crate) fn close_terms(what: &str, got: &[f64], want: &[f64], scale: &[f64], 
 
 /// Random physical values for the base parameters: each default scaled by 0.5 to 1.5
 /// (a zero default, an optional damper, becomes 0 to 1000).
-pub(crate) fn random_overrides(model: &model_dsl::Model, rng: &mut Rng) -> Vec<(String, f64)> {
+pub(crate) fn random_overrides(model: &sprung_dsl::Model, rng: &mut Rng) -> Vec<(String, f64)> {
     model
         .params
         .iter()
         .filter_map(|p| match p.kind {
-            model_dsl::ParamKind::Base { default } => {
+            sprung_dsl::ParamKind::Base { default } => {
                 let v = if default == 0.0 {
                     rng.range(0.0, 1000.0)
                 } else {
@@ -212,7 +221,7 @@ pub(crate) fn random_overrides(model: &model_dsl::Model, rng: &mut Rng) -> Vec<(
                 };
                 Some((p.name.clone(), v))
             }
-            model_dsl::ParamKind::Derived { .. } => None,
+            sprung_dsl::ParamKind::Derived { .. } => None,
         })
         .collect()
 }
@@ -225,8 +234,8 @@ macro_rules! check_model {
         #[test]
         fn $test() {
             use generated::$module as g;
-            let model = model_dsl::load(&$path).unwrap();
-            let d = codegen::derive(&model).unwrap();
+            let model = sprung_dsl::load(&$path).unwrap();
+            let d = sprung_derivation::derive(&model).unwrap();
             assert_eq!(g::NAME, model.name);
             assert_eq!(g::DOF, d.dof());
             assert_eq!(g::STATES, 2 * d.dof());
@@ -238,17 +247,18 @@ macro_rules! check_model {
 
             // The defaults and the build-time discretisation, bit for bit (literals round-trip).
             let defaults = model.defaults();
-            let num = codegen::Numeric::new(&d, &defaults).unwrap();
+            let num = sprung_derivation::Numeric::new(&d, &defaults).unwrap();
             let base: Vec<f64> = model
                 .params
                 .iter()
                 .zip(&defaults)
-                .filter(|(p, _)| matches!(p.kind, model_dsl::ParamKind::Base { .. }))
+                .filter(|(p, _)| matches!(p.kind, sprung_dsl::ParamKind::Base { .. }))
                 .map(|(_, v)| *v)
                 .collect();
             assert_eq!(g::Params::DEFAULT.to_array().as_slice(), base.as_slice());
             assert_eq!(g::SAMPLE_TIME, model.sample_time);
-            let (phi, gamma) = codegen::emit::zoh(&num.a, &num.b, model.sample_time).unwrap();
+            let (phi, gamma) =
+                sprung_codegen::emit::zoh(&num.a, &num.b, model.sample_time).unwrap();
             assert_eq!(cm(&g::PHI), phi, "PHI is not the build-time value");
             assert_eq!(cm(&g::GAMMA), gamma, "GAMMA is not the build-time value");
             // And both are the exponential: a Taylor series with scaling and squaring,
@@ -274,7 +284,7 @@ macro_rules! check_model {
                     random_overrides(&model, &mut rng)
                 };
                 let values = model.values_with(&set).unwrap();
-                let num = codegen::Numeric::new(&d, &values).unwrap();
+                let num = sprung_derivation::Numeric::new(&d, &values).unwrap();
                 let arr: Vec<f64> = set.iter().map(|(_, v)| *v).collect();
                 let p = if trial == 0 {
                     g::Params::DEFAULT
@@ -373,7 +383,7 @@ macro_rules! check_model {
                 );
 
                 let disc = gm.discretize(dt).unwrap();
-                let (phi, gamma) = codegen::emit::zoh(&num.a, &num.b, dt).unwrap();
+                let (phi, gamma) = sprung_codegen::emit::zoh(&num.a, &num.b, dt).unwrap();
                 close(&what("Phi"), &cm(&disc.phi), &phi, 1e-10);
                 close(&what("Gamma"), &cm(&disc.gamma), &gamma, 1e-10);
                 let step = &phi * &xv + &gamma * &uv;
@@ -413,7 +423,7 @@ macro_rules! check_model {
             let first_mass = model
                 .params
                 .iter()
-                .filter(|p| matches!(p.kind, model_dsl::ParamKind::Base { .. }))
+                .filter(|p| matches!(p.kind, sprung_dsl::ParamKind::Base { .. }))
                 .position(|p| p.unit == "kg")
                 .unwrap();
             let mut bad = g::Params::DEFAULT.to_array();
@@ -548,12 +558,12 @@ fn generated_covers_every_model() {
 fn generated_emission_is_deterministic_and_snapshotted() {
     for (name, compiled) in generated::SOURCES {
         let file = format!("{}.sprung", name.replace('_', "-"));
-        let model = model_dsl::load(&model_path(&file)).unwrap();
-        let d = codegen::lower(&model).unwrap();
-        let opts = codegen::emit::Options::default();
-        let first = codegen::emit::module(&d, &opts).unwrap();
-        let again = codegen::emit::module(
-            &codegen::lower(&model_dsl::load(&model_path(&file)).unwrap()).unwrap(),
+        let model = sprung_dsl::load(&model_path(&file)).unwrap();
+        let d = sprung_codegen::lower(&model).unwrap();
+        let opts = sprung_codegen::emit::Options::default();
+        let first = sprung_codegen::emit::module(&d, &opts).unwrap();
+        let again = sprung_codegen::emit::module(
+            &sprung_codegen::lower(&sprung_dsl::load(&model_path(&file)).unwrap()).unwrap(),
             &opts,
         )
         .unwrap();
@@ -610,12 +620,12 @@ fn generated_codegen_set_overrides_defaults() {
 fn generated_coupled_mass_matrix_uses_cholesky() {
     use generated::fixture_coupled_fcm as g;
     let model =
-        model_dsl::load(&crate::common::root().join("generated/fixtures/coupled.sprung")).unwrap();
-    let d = codegen::derive(&model).unwrap();
+        sprung_dsl::load(&crate::common::root().join("generated/fixtures/coupled.sprung")).unwrap();
+    let d = sprung_derivation::derive(&model).unwrap();
     // The derivation is not diagonal, so the Cholesky path was emitted: heave-roll,
     // heave-pitch and roll-pitch are all coupled.
     assert!(!d.m.is_diagonal());
-    let num = codegen::Numeric::new(&d, &model.defaults()).unwrap();
+    let num = sprung_derivation::Numeric::new(&d, &model.defaults()).unwrap();
     for (i, j) in [(0, 1), (0, 2), (1, 2)] {
         assert!(num.m[(i, j)] != 0.0, "M[{i}][{j}] is zero");
         assert_eq!(g::Params::DEFAULT.mass_matrix()[j][i], num.m[(i, j)]);
@@ -624,7 +634,7 @@ fn generated_coupled_mass_matrix_uses_cholesky() {
     for trial in 0..30 {
         let set = random_overrides(&model, &mut rng);
         let values = model.values_with(&set).unwrap();
-        let num = codegen::Numeric::new(&d, &values).unwrap();
+        let num = sprung_derivation::Numeric::new(&d, &values).unwrap();
         let arr: Vec<f64> = set.iter().map(|(_, v)| *v).collect();
         let p = g::Params::from_array(arr.as_slice().try_into().unwrap());
         close(
@@ -671,8 +681,8 @@ fn generated_coupled_mass_matrix_uses_cholesky() {
     // The runtime path refuses it too.
     let values = model.values_with(&[("Ix".into(), 1e-20)]).unwrap();
     assert!(matches!(
-        codegen::Numeric::new(&d, &values),
-        Err(codegen::NumericError::SingularMass)
+        sprung_derivation::Numeric::new(&d, &values),
+        Err(sprung_derivation::NumericError::SingularMass)
     ));
 }
 
@@ -726,9 +736,9 @@ fn generated_rk4_step_map_equals_rk4_step() {
 #[test]
 fn generated_held_discretisation_is_the_exact_elimination() {
     use generated::qcm_tyre_damping as g;
-    let model = model_dsl::load(&model_path("qcm-tyre-damping.sprung")).unwrap();
-    let ev = codegen::evaluate(model, &[]).unwrap();
-    let lti = analysis::lti::Lti::from_evaluated(&ev);
+    let model = sprung_dsl::load(&model_path("qcm-tyre-damping.sprung")).unwrap();
+    let ev = sprung_derivation::evaluate(model, &[]).unwrap();
+    let lti = sprung_analysis::lti::Lti::from_evaluated(&ev);
     let (red, _dv) = lti.eliminate_velocity_inputs();
     let dt = 1e-3;
     let want = red.zoh(dt).unwrap();

@@ -217,7 +217,7 @@ fn road_help_lists_every_kind_and_its_keys() {
     let out = sprung(&["road", "--help"]);
     assert_eq!(out.code, 0, "{}", out.stderr);
     let help = out.stdout;
-    for k in analysis::road::KINDS {
+    for k in sprung_analysis::road::KINDS {
         for n in k.names {
             assert!(
                 help.contains(&format!("{n}:")) || help.contains(&format!("  {n}\n")),
@@ -312,7 +312,7 @@ fn fuzz_seeds_and_dictionary_run_through_the_fuzz_targets_body() {
         ("-0", false),
     ] {
         let text = qcm.replace("= 21000;", &format!("= {v};"));
-        let r = model_dsl::parse(&text, "qcm.sprung");
+        let r = sprung_dsl::parse(&text, "qcm.sprung");
         if refused {
             let d = r.expect_err(v);
             let e = d.errors().next().expect("an error");
@@ -330,8 +330,8 @@ fn fuzz_seeds_and_dictionary_run_through_the_fuzz_targets_body() {
             // body sets one from an input's bytes.
             for name in ["qcm.sprung", "hcm.sprung", "fcm-nonlinear.sprung"] {
                 let text = std::fs::read_to_string(crate::common::model_path(name)).expect("model");
-                let model = model_dsl::parse(&text, name).expect("parses");
-                let ir = codegen::lower(&model).expect("derives");
+                let model = sprung_dsl::parse(&text, name).expect("parses");
+                let ir = sprung_codegen::lower(&model).expect("derives");
                 for p in &model.params {
                     for &x in fuzz_pipeline::EXTREMES {
                         fuzz_pipeline::values(&model, &ir.derivation, &[(p.name.clone(), x)]);

@@ -38,18 +38,18 @@ fn language_examples_are_valid_models() {
     let text = reference();
     let blocks = examples(&text);
     assert!(
-        blocks.len() >= model_dsl::KEYWORDS.len(),
+        blocks.len() >= sprung_dsl::KEYWORDS.len(),
         "{}",
         blocks.len()
     );
     for (i, (heading, body)) in blocks.iter().enumerate() {
         let file = format!("language.md#{}", i + 1);
-        if let Err(d) = model_dsl::parse(body, &file) {
+        if let Err(d) = sprung_dsl::parse(body, &file) {
             panic!("the example under `{heading}` is not a valid model:\n{d}\n{body}");
         }
     }
     // Every statement has an example under its own heading that uses it.
-    for kw in model_dsl::KEYWORDS {
+    for kw in sprung_dsl::KEYWORDS {
         let title = format!("`{kw}`");
         let used = blocks.iter().any(|(h, body)| {
             *h == title
@@ -66,14 +66,14 @@ fn language_examples_are_valid_models() {
 #[test]
 fn language_reference_documents_every_keyword() {
     let text = reference();
-    let all = model_dsl::all_keywords();
+    let all = sprung_dsl::all_keywords();
     // The lists the parser reads, together.
     for list in [
-        model_dsl::KEYWORDS,
-        model_dsl::BODY_KEYWORDS,
-        model_dsl::CLAUSE_KEYWORDS,
-        model_dsl::OUTPUT_FUNCTIONS,
-        model_dsl::RESERVED,
+        sprung_dsl::KEYWORDS,
+        sprung_dsl::BODY_KEYWORDS,
+        sprung_dsl::CLAUSE_KEYWORDS,
+        sprung_dsl::OUTPUT_FUNCTIONS,
+        sprung_dsl::RESERVED,
     ] {
         assert!(list.iter().all(|w| all.contains(w)), "{list:?}");
     }
@@ -83,13 +83,13 @@ fn language_reference_documents_every_keyword() {
         .filter(|w| !text.contains(&format!("`{w}`")))
         .collect();
     assert!(missing.is_empty(), "undocumented keywords: {missing:?}");
-    for f in model_dsl::OUTPUT_FUNCTIONS {
+    for f in sprung_dsl::OUTPUT_FUNCTIONS {
         assert!(
             text.contains(&format!("| `{f}(..)` |")),
             "`{f}` has no row in the output table"
         );
     }
-    let units: Vec<&str> = model_dsl::units::UNIT_SYMBOLS
+    let units: Vec<&str> = sprung_dsl::units::UNIT_SYMBOLS
         .iter()
         .map(|(s, _)| *s)
         .filter(|s| !text.contains(&format!("| `{s}` |")))
@@ -100,9 +100,9 @@ fn language_reference_documents_every_keyword() {
 /// Each reserved word is refused as a name, with the one list in the message.
 #[test]
 fn every_reserved_word_is_refused_with_the_whole_list() {
-    for w in model_dsl::RESERVED {
+    for w in sprung_dsl::RESERVED {
         let src = format!("model r;\nparam {w}: m = 1;\nmass x = 1;\nspring s: x -- ground = 1;\n");
-        let e = model_dsl::parse(&src, "r.sprung").unwrap_err();
+        let e = sprung_dsl::parse(&src, "r.sprung").unwrap_err();
         let d = e.errors().next().unwrap();
         assert_eq!(d.loc.map(|l| (l.line, l.col)), Some((2, 7)), "{w}: {e}");
         assert!(
@@ -110,7 +110,7 @@ fn every_reserved_word_is_refused_with_the_whole_list() {
             "{w}: {}",
             d.message
         );
-        for r in model_dsl::RESERVED {
+        for r in sprung_dsl::RESERVED {
             assert!(
                 d.message.contains(&format!("`{r}`")),
                 "{r} missing: {}",
@@ -129,10 +129,10 @@ fn output_function_messages_list_every_function() {
         ("model o;\nmass x = 1;\noutput a = ;\n", (3, 10)),
         ("model o;\nmass x = 1;\noutput a = speed(x);\n", (3, 12)),
     ] {
-        let e = model_dsl::parse(src, "o.sprung").unwrap_err();
+        let e = sprung_dsl::parse(src, "o.sprung").unwrap_err();
         let d = e.errors().next().unwrap();
         assert_eq!(d.loc.map(|l| (l.line, l.col)), Some(at), "{e}");
-        for f in model_dsl::OUTPUT_FUNCTIONS {
+        for f in sprung_dsl::OUTPUT_FUNCTIONS {
             assert!(d.message.contains(f), "`{f}` missing: {}", d.message);
         }
     }

@@ -1,5 +1,5 @@
 //! Messages (issue 27, deliverable 7): numbers in engineering notation through
-//! `exact::fmt::num`, `--set` text that is not the number written refused as such, and the
+//! `sprung_exact::fmt::num`, `--set` text that is not the number written refused as such, and the
 //! numeric path's refusals located at the declaration responsible, with the command and
 //! the `--set` values in force.
 

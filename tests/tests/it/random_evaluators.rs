@@ -12,9 +12,9 @@
 //! branch), states beside every kink on both sides (its switching function at 1e-9 of
 //! its largest term), the rest state and random states.
 //!
-//! The evaluators, each against the reference `codegen::Numeric` (`rhs`, `outputs_at`,
+//! The evaluators, each against the reference `sprung_derivation::Numeric` (`rhs`, `outputs_at`,
 //! `NlElement::correction_at`, and the laws' `switches` at `compression_at`):
-//! - the runtime plant of `sprung-ride` (`Plant` built by `analysis::PlantFromEvaluated`),
+//! - the runtime plant of `sprung-ride` (`Plant` built by `sprung_analysis::PlantFromEvaluated`),
 //!   in two forms: `rhs_actual`, `output`, its elements' corrections at its own
 //!   `stretch`, `switches`; and `rhs` on the branches its own switching functions give,
 //!   with `switch_one`;
@@ -43,10 +43,10 @@
 //!
 //! The FMU's core is compared on every model, nonlinear ones included ([`fmu_models`]).
 
-use analysis::nonlinear::Plant;
-use analysis::{FromEvaluated, PlantFromEvaluated};
-use codegen::numeric::Law;
 use proptest::prelude::*;
+use sprung_analysis::nonlinear::Plant;
+use sprung_analysis::{FromEvaluated, PlantFromEvaluated};
+use sprung_derivation::numeric::Law;
 
 use crate::generated::Rng;
 use crate::random_models::nonlinear_model_text;
@@ -124,7 +124,7 @@ struct Case {
     /// Whether the model has nonlinear elements (the corpus has a few linear ones, for
     /// the FMU).
     nonlinear: bool,
-    ev: codegen::Evaluated,
+    ev: sprung_derivation::Evaluated,
     plant: Plant,
     /// Per named output, its index among the plant's outputs.
     plant_out: Vec<usize>,
@@ -140,7 +140,7 @@ struct Case {
 
 impl Case {
     fn new(text: String) -> Case {
-        let ev = codegen::evaluate_source(&text, "random.sprung", &[])
+        let ev = sprung_derivation::evaluate_source(&text, "random.sprung", &[])
             .unwrap_or_else(|e| panic!("a valid random model was refused: {e}\n{text}"));
         let nonlinear = !ev.numeric.nl.is_empty();
         let kappa = if ev.numeric.q_static.is_some() {
@@ -152,7 +152,7 @@ impl Case {
         } else {
             1.0
         };
-        let lti = analysis::lti::Lti::from_evaluated(&ev);
+        let lti = sprung_analysis::lti::Lti::from_evaluated(&ev);
         let plant = Plant::from_evaluated(&ev, &lti).unwrap_or_else(|e| panic!("{e}\n{text}"));
         let plant_out = ev
             .model
@@ -172,7 +172,7 @@ impl Case {
         }
     }
 
-    fn num(&self) -> &codegen::Numeric {
+    fn num(&self) -> &sprung_derivation::Numeric {
         &self.ev.numeric
     }
 
@@ -246,18 +246,19 @@ fn states(case: &Case, rng: &mut Rng) -> Vec<(Vec<f64>, Vec<f64>)> {
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(a, b)| a * b).sum::<f64>();
     // x += a cx + b cdx, the least change that moves (c, c') to (tc, tcd):
     // [cx.cx, cx.cdx; cdx.cx, cdx.cdx] [a; b] = [tc - c; tcd - cd].
-    let moved = |e: &codegen::numeric::NlElement, x: &mut [f64], u: &[f64], tc: f64, tcd: f64| {
-        let (c, cd) = e.compression_at(x, u);
-        let (cx, cdx) = (e.cx.as_slice(), e.cdx.as_slice());
-        let (p, q, s) = (dot(cx, cx), dot(cx, cdx), dot(cdx, cdx));
-        let det = p * s - q * q;
-        let (dc, dcd) = (tc - c, tcd - cd);
-        let a = (s * dc - q * dcd) / det;
-        let b = (p * dcd - q * dc) / det;
-        for (xi, (ci, di)) in x.iter_mut().zip(cx.iter().zip(cdx)) {
-            *xi += a * ci + b * di;
-        }
-    };
+    let moved =
+        |e: &sprung_derivation::numeric::NlElement, x: &mut [f64], u: &[f64], tc: f64, tcd: f64| {
+            let (c, cd) = e.compression_at(x, u);
+            let (cx, cdx) = (e.cx.as_slice(), e.cdx.as_slice());
+            let (p, q, s) = (dot(cx, cx), dot(cx, cdx), dot(cdx, cdx));
+            let det = p * s - q * q;
+            let (dc, dcd) = (tc - c, tcd - cd);
+            let a = (s * dc - q * dcd) / det;
+            let b = (p * dcd - q * dc) / det;
+            for (xi, (ci, di)) in x.iter_mut().zip(cx.iter().zip(cdx)) {
+                *xi += a * ci + b * di;
+            }
+        };
     let big = |a: &[f64], v: &[f64]| {
         a.iter()
             .zip(v)
@@ -606,7 +607,7 @@ fn compare(case: &Case, s: usize, r: &Reference, e: &Eval, t: &mut Tally) {
 }
 
 /// Marks the regimes met at a state in `seen`.
-fn mark(num: &codegen::Numeric, r: &Reference, seen: &mut [bool; 9]) {
+fn mark(num: &sprung_derivation::Numeric, r: &Reference, seen: &mut [bool; 9]) {
     for (e, &g) in num.nl.iter().zip(&r.regimes) {
         let k = match &e.law {
             Law::LiftOff { .. } => g,
@@ -812,12 +813,12 @@ fn rows(v: &[Vec<f64>], n: usize) -> String {
 /// Emits every model of the corpus, compiles them with the harness into one program,
 /// runs it and parses its lines: per model, per state, the evaluations.
 fn emitted(cases: &[Case], dir: &std::path::Path) -> Vec<Vec<Vec<Eval>>> {
-    use codegen::emit::{Options, Precision};
+    use sprung_codegen::emit::{Options, Precision};
     let mut main = String::from(HARNESS_MAIN);
     let mut calls = String::new();
     for (k, case) in cases.iter().enumerate() {
-        let ir = codegen::lower(&case.ev.model).unwrap();
-        let text = codegen::emit::module(
+        let ir = sprung_codegen::lower(&case.ev.model).unwrap();
+        let text = sprung_codegen::emit::module(
             &ir,
             &Options {
                 precision: Precision::Both,

@@ -384,7 +384,7 @@ fn generate(v: &[u32], nl: bool) -> String {
         // springs leave a rigid-body mode (the language warns exactly then).
         let text = format!("param g: m/s^2 = 9.81;\n{params}{body}");
         let rigid =
-            model_dsl::parse(&text, "random.sprung").map_or(true, |m| !m.warnings.is_empty());
+            sprung_dsl::parse(&text, "random.sprung").map_or(true, |m| !m.warnings.is_empty());
         let mut holds = String::new();
         if rigid {
             for (i, end) in movable.iter().enumerate() {
@@ -422,13 +422,13 @@ fn eig_range(m: &DMatrix<f64>) -> (f64, f64) {
 }
 
 fn check_model(src: &str) {
-    let model = match model_dsl::parse(src, "random.sprung") {
+    let model = match sprung_dsl::parse(src, "random.sprung") {
         Ok(m) => m,
         Err(d) => panic!("a valid random model was refused:\n{}\n{src}", d.render()),
     };
     let values = model.values_with(&[]).expect("default values are valid");
-    let d = codegen::derive(&model).unwrap_or_else(|e| panic!("{e}\n{src}"));
-    let n = codegen::Numeric::new(&d, &values).unwrap_or_else(|e| panic!("{e}\n{src}"));
+    let d = sprung_derivation::derive(&model).unwrap_or_else(|e| panic!("{e}\n{src}"));
+    let n = sprung_derivation::Numeric::new(&d, &values).unwrap_or_else(|e| panic!("{e}\n{src}"));
     let nq = model.coords.len();
     assert_eq!(n.m.shape(), (nq, nq));
     assert_symmetric("M", &n.m, src);
@@ -594,7 +594,7 @@ fn nonlinear_generator_covers_every_law() {
             })
             .collect();
         let src = nonlinear_model_text(&v);
-        let model = model_dsl::parse(&src, "random.sprung")
+        let model = sprung_dsl::parse(&src, "random.sprung")
             .unwrap_or_else(|d| panic!("{}\n{src}", d.render()));
         assert!(model.elements.iter().any(|e| e.law.is_some()), "{src}");
         for kw in keys {

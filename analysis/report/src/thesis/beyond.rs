@@ -2,7 +2,7 @@
 
 #[allow(clippy::wildcard_imports)]
 use super::*;
-use analysis::PlantFromEvaluated;
+use sprung_analysis::PlantFromEvaluated;
 
 /// Which nonlinear elements a run keeps: the linearisation keeps none, each step adds
 /// one kind, the last keeps all.
@@ -17,8 +17,8 @@ enum Keep {
 impl Keep {
     const LADDER: [Keep; 4] = [Keep::Linear, Keep::Dampers, Keep::Stops, Keep::All];
 
-    fn keeps(self, law: &codegen::numeric::Law) -> bool {
-        use codegen::numeric::Law;
+    fn keeps(self, law: &sprung_derivation::numeric::Law) -> bool {
+        use sprung_derivation::numeric::Law;
         let damper = matches!(law, Law::Asymmetric { .. } | Law::Table { .. });
         let stop = matches!(law, Law::Stop { .. });
         match self {
@@ -41,23 +41,23 @@ impl Keep {
 
 /// The model with the nonlinear elements that `keep` keeps (the others at their
 /// linearisation, which the linear part holds already).
-fn plant(st: &Study, keep: Keep) -> R<(Vec<f64>, Lti, analysis::nonlinear::Plant)> {
+fn plant(st: &Study, keep: Keep) -> R<(Vec<f64>, Lti, sprung_analysis::nonlinear::Plant)> {
     let mut num = st.numeric(&[])?;
     num.nl.retain(|e| keep.keeps(&e.law));
-    let lti = analysis::lti_from_parts(&st.model, &st.d, &num);
-    let ev = codegen::Evaluated {
+    let lti = sprung_analysis::lti_from_parts(&st.model, &st.d, &num);
+    let ev = sprung_derivation::Evaluated {
         model: st.model.clone(),
         derivation: st.d.clone(),
         numeric: num,
     };
-    let p = analysis::nonlinear::Plant::from_evaluated(&ev, &lti)?;
+    let p = sprung_analysis::nonlinear::Plant::from_evaluated(&ev, &lti)?;
     Ok((ev.numeric.values, lti, p))
 }
 
 /// The figures of one nonlinear run.
 struct NlRun {
     r: Response,
-    s: analysis::nonlinear::Summary,
+    s: sprung_analysis::nonlinear::Summary,
 }
 
 impl NlRun {
@@ -121,14 +121,14 @@ fn nl_road(
     let r = road::parse(spec)?;
     let run = road_run(o, speed, duration, Tracks::Identical);
     let oi = idx(&lti, outs)?;
-    let res = analysis::nonlinear::simulate_road(
+    let res = sprung_analysis::nonlinear::simulate_road(
         &st.model,
         &values,
         &p,
         &r,
         &oi,
         &run,
-        analysis::nonlinear::NlMethod::default(),
+        sprung_analysis::nonlinear::NlMethod::default(),
     )?;
     Ok(NlRun {
         r: res.response,
@@ -162,7 +162,7 @@ pub(super) fn beyond(w: &mut Writer, o: &ReportOptions, q: &Study, f: &Study) ->
         .nl
         .iter()
         .find_map(|e| match e.law {
-            codegen::numeric::Law::LiftOff { ft0, .. } => Some(ft0),
+            sprung_derivation::numeric::Law::LiftOff { ft0, .. } => Some(ft0),
             _ => None,
         })
         .unwrap_or(f64::NAN);
@@ -186,7 +186,7 @@ pub(super) fn beyond(w: &mut Writer, o: &ReportOptions, q: &Study, f: &Study) ->
         q.quote("gap_reb")?,
         q.quote("k_rebstop")?,
         sig(f0),
-        analysis::nonlinear::DEFAULT_RTOL,
+        sprung_analysis::nonlinear::DEFAULT_RTOL,
         o.dt
     ));
     quarter_steps(w, o, q)?;

@@ -15,7 +15,7 @@
 //! `1/2 c s'^2`) where its stretch `s` is a linear form of coordinates and inputs; a body
 //! point at `(x, y)` moves by `z = heave + y*roll - x*pitch` (ISO 8855, docs/conventions.md).
 
-use model_dsl::{DofKind, ElementKind, Model, OutputKind, Owner, Rational, Var};
+use sprung_dsl::{DofKind, ElementKind, Model, OutputKind, Owner, Rational, Var};
 
 use crate::expr::{Expr, Overflow};
 
@@ -365,7 +365,7 @@ fn ctx<T>(r: Result<T, Overflow>, what: impl FnOnce() -> String) -> Result<T, De
 /// error message (built only on error).
 pub(crate) fn stretch_coeffs(
     model: &Model,
-    lin: &model_dsl::Lin,
+    lin: &sprung_dsl::Lin,
     what: impl Fn() -> String,
 ) -> Result<Vec<(usize, Expr)>, DeriveError> {
     let n = model.coords.len();
@@ -386,7 +386,7 @@ pub(crate) fn stretch_coeffs(
 }
 
 pub(crate) fn coefficient(
-    p: &model_dsl::PExpr,
+    p: &sprung_dsl::PExpr,
     what: impl Fn() -> String,
 ) -> Result<Expr, DeriveError> {
     ctx(p.to_expr(), &what)?.ok_or_else(|| DeriveError::NotLaurent(what()))

@@ -1,5 +1,5 @@
 //! The exact structure of a model's state space: `A`, `B`, `Cy`, `Dy` evaluated exactly in
-//! the prime field of `exact::modp` at parameter values in general position.
+//! the prime field of `sprung_exact::modp` at parameter values in general position.
 //!
 //! An entry that is not identically zero as a function of the parameters is non-zero there
 //! unless the point lies on its zero set (probability below `degree / 2^61` at a random
@@ -7,7 +7,7 @@
 //! rounding, no threshold. Used where the *pattern* matters (the dependencies an FMU
 //! declares); the numbers themselves come from [`crate::Numeric`].
 
-use exact::modp::{self, Fp};
+use sprung_exact::modp::{self, Fp};
 
 use crate::lagrange::Derivation;
 
@@ -25,7 +25,7 @@ pub struct StateSpaceFp {
 }
 
 /// The state space at parameter values `v` (all parameters, derived ones included, as
-/// [`model_dsl::Model::values_fp`] gives them). `None` when the mass matrix is singular at
+/// [`sprung_dsl::Model::values_fp`] gives them). `None` when the mass matrix is singular at
 /// that point or an entry divides by zero there.
 pub fn state_space_fp(d: &Derivation, v: &[Fp]) -> Option<StateSpaceFp> {
     let n = d.dof();
@@ -128,9 +128,9 @@ mod tests {
 
     /// A bundled model, its derivation, its state space in the prime field at a point in
     /// general position, and its numbers at the defaults.
-    fn both(file: &str) -> (model_dsl::Model, Derivation, StateSpaceFp, crate::Numeric) {
+    fn both(file: &str) -> (sprung_dsl::Model, Derivation, StateSpaceFp, crate::Numeric) {
         let path = format!("{}/../models/{file}", env!("CARGO_MANIFEST_DIR"));
-        let m = model_dsl::load(std::path::Path::new(&path)).unwrap();
+        let m = sprung_dsl::load(std::path::Path::new(&path)).unwrap();
         let d = Derivation::new(&m).unwrap();
         let at = m.values_fp(&modp::generic_point(m.params.len())).unwrap();
         let s = state_space_fp(&d, &at).unwrap();

@@ -2,14 +2,14 @@
 //! chain of N masses (generated DSL), phase by phase.
 //!
 //! Groups (ids are `derive/<phase>/<model or N>`):
-//! - `parse`: `model_dsl::parse` of the text (syn tokenising, resolving, units);
-//! - `lagrange_mckfg`: `codegen::Derivation::new` on a parsed model (exact M, C, K, F, G);
+//! - `parse`: `sprung_dsl::parse` of the text (syn tokenising, resolving, units);
+//! - `lagrange_mckfg`: `sprung_derivation::Derivation::new` on a parsed model (exact M, C, K, F, G);
 //! - `state_space`: `symbolic_state_space` (exact A, B) and `Numeric::new` (float A, B) on
 //!   a finished derivation;
 //! - `text_to_symbolic_and_numeric_ab`, `chain_text_to_ab`: everything from text to both the
 //!   exact and the numeric A, B (the figure compared with SymPy's and symplex's totals).
 //!
-//! Run with `cargo bench -p codegen --bench derive` (see BENCHMARKS.md).
+//! Run with `cargo bench -p sprung-derivation --bench derive` (see BENCHMARKS.md).
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
 
@@ -44,25 +44,25 @@ pub fn chain(n: usize) -> String {
     s
 }
 
-fn parse(src: &str) -> model_dsl::Model {
-    model_dsl::parse(src, "bench.sprung").expect("model")
+fn parse(src: &str) -> sprung_dsl::Model {
+    sprung_dsl::parse(src, "bench.sprung").expect("model")
 }
 
 fn state_space(
-    m: &model_dsl::Model,
-    d: &codegen::Derivation,
-) -> (codegen::SymStateSpace, codegen::Numeric) {
+    m: &sprung_dsl::Model,
+    d: &sprung_derivation::Derivation,
+) -> (sprung_derivation::SymStateSpace, sprung_derivation::Numeric) {
     let ss = d
         .symbolic_state_space()
         .expect("exact")
         .expect("diagonal M");
-    let n = codegen::Numeric::new(d, &m.defaults()).expect("numeric");
+    let n = sprung_derivation::Numeric::new(d, &m.defaults()).expect("numeric");
     (ss, n)
 }
 
-fn text_to_ab(src: &str) -> (codegen::SymStateSpace, codegen::Numeric) {
+fn text_to_ab(src: &str) -> (sprung_derivation::SymStateSpace, sprung_derivation::Numeric) {
     let m = parse(src);
-    let d = codegen::Derivation::new(&m).expect("derivation");
+    let d = sprung_derivation::Derivation::new(&m).expect("derivation");
     state_space(&m, &d)
 }
 
@@ -77,9 +77,9 @@ fn phases(
     });
     let m = parse(src);
     g.bench_function(BenchmarkId::new("lagrange_mckfg", id), |b| {
-        b.iter(|| codegen::Derivation::new(black_box(&m)).expect("derivation"))
+        b.iter(|| sprung_derivation::Derivation::new(black_box(&m)).expect("derivation"))
     });
-    let d = codegen::Derivation::new(&m).expect("derivation");
+    let d = sprung_derivation::Derivation::new(&m).expect("derivation");
     g.bench_function(BenchmarkId::new("state_space", id), |b| {
         b.iter(|| state_space(black_box(&m), black_box(&d)))
     });
