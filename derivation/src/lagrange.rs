@@ -363,7 +363,7 @@ fn ctx<T>(r: Result<T, Overflow>, what: impl FnOnce() -> String) -> Result<T, De
 /// A stretch as a dense list of `(variable index, coefficient)`: coordinates `0..n`, roads
 /// `n..n+r`, coefficients summed exactly and zeros dropped. `what` names the part in an
 /// error message (built only on error).
-pub(crate) fn stretch_coeffs(
+pub fn stretch_coeffs(
     model: &Model,
     lin: &sprung_dsl::Lin,
     what: impl Fn() -> String,
@@ -385,10 +385,9 @@ pub(crate) fn stretch_coeffs(
     Ok(acc)
 }
 
-pub(crate) fn coefficient(
-    p: &sprung_dsl::PExpr,
-    what: impl Fn() -> String,
-) -> Result<Expr, DeriveError> {
+/// A parameter expression as an exact Laurent polynomial in the parameters, or
+/// [`DeriveError::NotLaurent`] naming `what` (built only on error).
+pub fn coefficient(p: &sprung_dsl::PExpr, what: impl Fn() -> String) -> Result<Expr, DeriveError> {
     ctx(p.to_expr(), &what)?.ok_or_else(|| DeriveError::NotLaurent(what()))
 }
 

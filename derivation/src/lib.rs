@@ -1,11 +1,15 @@
-//! # codegen: exact derivation, numeric evaluation, and emission of Rust
+//! # sprung-derivation: the exact derivation of a model and its numbers
 //!
 //! The second stage of the workspace. It takes a typed [`sprung_dsl::Model`] and
 //! 1. builds the energies `T`, `V`, `D` and applies the Lagrange equations exactly
 //!    ([`lagrange`]), with the hand-written exact algebra of [`expr`];
 //! 2. evaluates the result at parameter values, forming the state space by a Cholesky
 //!    solve ([`numeric`]): the *runtime path*;
-//! 3. prints it for people and tools ([`print`](mod@print)).
+//! 3. checks the structure of the state space exactly, in the prime field ([`structure`]).
+//!
+//! It compiles neither quote nor prettyplease (the language's parser below it uses syn for
+//! parsing only): the emitter and the printers of the derivation are `sprung-codegen`, the
+//! crate above this one.
 //!
 //! ```
 //! let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../models/fcm.sprung")).unwrap();

@@ -803,8 +803,8 @@ fn attr_docs(attrs: &[Attribute]) -> syn::Result<String> {
     let mut out = Vec::new();
     for a in attrs {
         if !a.path().is_ident("doc") {
-            return Err(syn::Error::new_spanned(
-                a,
+            return Err(syn::Error::new(
+                attr_span(a),
                 "unexpected attribute: expected a statement, or a doc comment (`///` or `//!`) before one",
             ));
         }
@@ -818,9 +818,18 @@ fn attr_docs(attrs: &[Attribute]) -> syn::Result<String> {
                 continue;
             }
         }
-        return Err(syn::Error::new_spanned(a, "expected a doc comment"));
+        return Err(syn::Error::new(attr_span(a), "expected a doc comment"));
     }
     Ok(out.join("\n").trim().to_string())
+}
+
+/// An attribute's span from `#` to `]`, the span `syn::Error::new_spanned` gives it (which
+/// needs syn's `printing` feature, and with it quote, that the parser does without).
+fn attr_span(a: &Attribute) -> Span {
+    a.pound_token
+        .span
+        .join(a.bracket_token.span.close())
+        .unwrap_or(a.pound_token.span)
 }
 
 /// The next token when it is an identifier (raw or not, keywords included), taken;

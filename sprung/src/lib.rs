@@ -1,10 +1,9 @@
 //! # sprung: vehicle-vibration models as `no_std` Rust
 //!
-//! The facade for Rust users: [`model!`] writes a model in the `.sprung` language inline,
-//! and [`generated`] (also re-exported at the top: `sprung::fcm`, `sprung::qcm`, ...) holds
-//! the models of `models/*.sprung`, emitted at build time. Both give the same kind of
-//! module, from the same parser, exact derivation and emitter, and need nothing beyond
-//! `core`.
+//! The facade for Rust users: [`model!`] writes a model in the `.sprung` language inline.
+//! A build script does the same for model files with `sprung-build` (into `OUT_DIR`). Both
+//! give the same kind of module, from the same parser, exact derivation and emitter, and it
+//! needs nothing beyond `core`.
 //!
 //! ```
 //! sprung::model! {
@@ -28,8 +27,6 @@
 //! let model = bounce::Model::new(&bounce::Params::default()).unwrap();
 //! // Natural frequency sqrt(k/m) = 10 rad/s: A[1][0] = -k/m.
 //! assert_eq!(model.state_matrix()[0][1], -100.0);
-//! // The build-time models are here too.
-//! assert_eq!(sprung::qcm::DOF, 2);
 //! ```
 //!
 //! The module's items (sizes and name lists, the index constants `bounce::state::X_DOT`,
@@ -59,6 +56,4 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
-pub use generated;
-pub use generated::*;
 pub use sprung_macros::model;

@@ -420,25 +420,25 @@ macro_rules! same_model {
 
 #[test]
 fn inline_quarter_car_is_the_generated_one_exactly() {
-    same_names!(inline::qcm, sprung::qcm);
-    same_model!(inline::qcm, sprung::qcm);
-    same_model!(inline::qcm::f32, sprung::qcm::f32);
+    same_names!(inline::qcm, generated::qcm);
+    same_model!(inline::qcm, generated::qcm);
+    same_model!(inline::qcm::f32, generated::qcm::f32);
 }
 
 #[test]
 fn inline_full_car_is_the_generated_one_exactly() {
-    same_names!(inline::fcm, sprung::generated::fcm);
-    same_model!(inline::fcm, sprung::generated::fcm);
-    same_model!(inline::fcm::f32, sprung::generated::fcm::f32);
+    same_names!(inline::fcm, generated::fcm);
+    same_model!(inline::fcm, generated::fcm);
+    same_model!(inline::fcm::f32, generated::fcm::f32);
 }
 
 #[test]
 fn inline_coupled_mass_matrix_and_fixtures_are_the_generated_ones_exactly() {
-    same_names!(more::bcm_front_reference, sprung::bcm_front_reference);
-    same_model!(more::bcm_front_reference, sprung::bcm_front_reference);
+    same_names!(more::bcm_front_reference, generated::bcm_front_reference);
+    same_model!(more::bcm_front_reference, generated::bcm_front_reference);
     same_model!(
         more::bcm_front_reference::f32,
-        sprung::bcm_front_reference::f32
+        generated::bcm_front_reference::f32
     );
     // The mass matrix is not diagonal: the solve path is the one compared.
     let p = more::bcm_front_reference::Params::default();
