@@ -5,7 +5,7 @@
 //! tyres, anti-roll bars, actuators and named outputs. This crate parses it (with `syn`
 //! over `proc_macro2` tokens, so that every error names `file:line:col`), resolves every
 //! name, checks every unit, and returns a typed [`Model`]. It does no algebra: that is the
-//! `codegen` crate's job.
+//! `sprung-derivation` crate's job.
 //!
 //! ```
 //! let src = "

@@ -6,7 +6,7 @@
 //!
 //! ```toml
 //! [build-dependencies]
-//! sprung-build = { path = "path/to/sprung/sprung-build" }
+//! sprung-build = "0.1" # or, from a clone: { path = "path/to/sprung/sprung-build" }
 //! ```
 //!
 //! ```no_run

@@ -1,6 +1,6 @@
 //! # exact: the one exact algebra of sprung
 //!
-//! Below the language (`model-dsl`) and the derivation (`codegen`), so that both use the
+//! Below the language (`sprung-dsl`) and the derivation (`sprung-derivation`), so that both use the
 //! same numbers and nothing before `sprung_derivation::Numeric` uses floating point:
 //! - [`Rational`]: exact rationals on `i128` with checked arithmetic ([`rational`]);
 //! - [`Expr`]: Laurent polynomials in the parameters with rational coefficients, the
