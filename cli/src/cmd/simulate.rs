@@ -97,10 +97,10 @@ pub struct Args {
     pub road: Vec<String>,
     /// An actuator's force: `NAME=SIGNAL`, NAME an `actuator` of the model (`--force`
     /// stays the overwrite flag of every command that writes), SIGNAL one of:
-    /// V (a constant, N), step:V[,t0=T], sine:a=A,f=F[,t0=T],
-    /// chirp:a=A,f0=F0,f1=F1[,t0=T][,t1=T1] (linear in frequency, zero outside [t0, t1],
-    /// t1 default the run's end), file:PATH.csv (columns t,F; linear between points, end
-    /// values held). Repeatable, once per actuator.
+    /// `V` (a constant, N), `step:V[,t0=T]`, `sine:a=A,f=F[,t0=T]`,
+    /// `chirp:a=A,f0=F0,f1=F1[,t0=T][,t1=T1]` (linear in frequency, zero outside
+    /// `t0..t1`, t1 default the run's end), `file:PATH.csv` (columns t,F; linear between
+    /// points, end values held). Repeatable, once per actuator.
     #[arg(long = "actuator", id = "forces", value_name = "NAME=SIGNAL")]
     pub forces: Vec<String>,
     /// The initial state at t = 0-: `NAME=V` for a coordinate (`xs`) or its rate (`xs'`),
