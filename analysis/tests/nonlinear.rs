@@ -755,3 +755,53 @@ fn zoh_and_foh_are_refused_for_nonlinear_models() {
     let e = nonlinear::simulate(&plant, &u, &[], &outs, -1.0, 0.1, NlMethod::Rk4).unwrap_err();
     assert!(matches!(e, nonlinear::NlError::Sim(_)), "{e:?}");
 }
+
+/// The load of a lift-off tyre in the air is the law's exact 0 (its terms, static load,
+/// spring and damper, cancel only to rounding, a few 1e-13 N), and in contact never
+/// below 0: on the kerb drop, every sample strictly inside a located interval in the air
+/// is 0.0, and the load is positive just before lift-off and just after touchdown.
+#[test]
+fn an_airborne_tyre_carries_exactly_nothing() {
+    let r = run(
+        "qcm_drop",
+        NlMethod::Dopri {
+            rtol: 1e-9,
+            atol: 1e-12,
+        },
+        1e-3,
+    );
+    let load = r
+        .res
+        .response
+        .column("tyre_load")
+        .expect("a tyre_load output");
+    let tyre = r
+        .res
+        .summary
+        .elements
+        .iter()
+        .find(|e| e.name == "tyre")
+        .unwrap();
+    assert!(!tyre.intervals.is_empty());
+    let t = &r.res.response.t;
+    let (mut inside, mut around) = (0, 0);
+    for (k, &tk) in t.iter().enumerate() {
+        let air = tyre
+            .intervals
+            .iter()
+            .any(|&(a, b)| tk > a + 1e-9 && tk < b - 1e-9);
+        assert!(load[k] >= 0.0, "t = {tk}: {}", load[k]);
+        if air {
+            assert_eq!(load[k], 0.0, "t = {tk}: in the air, {:e} N", load[k]);
+            inside += 1;
+        } else if tyre
+            .intervals
+            .iter()
+            .any(|&(a, b)| (tk - a).abs() < 3e-3 || (tk - b).abs() < 3e-3)
+        {
+            around += usize::from(load[k] > 0.0);
+        }
+    }
+    assert!(inside > 10, "{inside} samples in the air");
+    assert!(around > 0);
+}

@@ -740,6 +740,13 @@ pub fn latex(
     for l in nonlinear_lines(d, num) {
         out.push_str(&format!("% {l}\n"));
     }
+    if num.is_none() {
+        for row in &d.nl {
+            if let Some(eq) = law_latex(d, row) {
+                out.push_str(&eq);
+            }
+        }
+    }
     for t in tables(d, ss, num) {
         let name = match t.name {
             "Cy" => "C_y".to_string(),
@@ -761,6 +768,87 @@ pub fn latex(
         out.push_str("\n\\end{bmatrix}\n\\]\n");
     }
     out
+}
+
+/// A nonlinear element's law as LaTeX equations, from the law's own data
+/// (`sprung_laws::Law`: its base piece, switching functions and slope jumps): its
+/// compression `c = -(J q + J_u u)` and `F = base + sum_k jump_k max(0, g_k)`, the hinge
+/// form every consumer reads, with the coefficients exact and a tyre's static load
+/// written `F_0`. `None` when the exact arithmetic overflows (the `%` lines still say it).
+fn law_latex(d: &Derivation, row: &crate::lagrange::NlRow) -> Option<String> {
+    let mut names = d.names();
+    names.push("F0");
+    let f0 = Expr::param(names.len() - 1).ok()?;
+    let law: sprung_laws::Law<Expr> = row.law.with_load(f0);
+    let sub = crate::expr::latex_name(&row.name);
+    let sub = match sub.split_once("_{") {
+        Some(_) => format!("\\mathrm{{{}}}", row.name.replace('_', "\\_")),
+        None if row.name.chars().count() > 1 => format!("\\mathrm{{{}}}", row.name),
+        None => sub,
+    };
+    // `sum_i coef_i * var_i` with exact coefficients.
+    let sum = |terms: Vec<(Expr, String)>| -> String {
+        let mut parts: Vec<String> = Vec::new();
+        for (c, v) in terms {
+            if c.is_zero() {
+                continue;
+            }
+            let t = c.latex(&names).to_string();
+            let multi = t.get(1..).is_some_and(|r| r.contains(" + ") || r.contains(" - "));
+            parts.push(match (t.as_str(), v.is_empty()) {
+                (_, true) => t,
+                ("1", false) => v,
+                ("-1", false) => format!("-{v}"),
+                _ if multi => format!("\\left({t}\\right) {v}"),
+                _ => format!("{t} {v}"),
+            });
+        }
+        if parts.is_empty() {
+            "0".to_string()
+        } else {
+            parts.join(" + ").replace("+ -", "- ")
+        }
+    };
+    let affine = |a: &sprung_laws::Affine<Expr>| {
+        sum(vec![
+            (a.a.clone(), String::new()),
+            (a.b.clone(), format!("c_{{{sub}}}")),
+            (a.d.clone(), format!("\\dot{{c}}_{{{sub}}}")),
+        ])
+    };
+    let mut stretch = Vec::new();
+    for (j, q) in row.q.iter().enumerate() {
+        stretch.push((q.neg().ok()?, crate::expr::latex_name(&d.coords[j])));
+    }
+    for (j, u) in row.u.iter().enumerate() {
+        stretch.push((u.neg().ok()?, crate::expr::latex_name(&d.roads[j])));
+    }
+    let mut f = affine(&law.base()?);
+    for k in 0..law.switch_count() {
+        let jump = law.jump(k)?;
+        if jump.is_zero() {
+            continue;
+        }
+        let g = affine(&law.switch(k)?);
+        let hinge = format!("\\max\\left(0,\\ {g}\\right)");
+        let j = jump.latex(&names).to_string();
+        let multi = j.get(1..).is_some_and(|r| r.contains(" + ") || r.contains(" - "));
+        let term = match j.as_str() {
+            "1" => hinge,
+            "-1" => format!("-{hinge}"),
+            _ if multi => format!("\\left({j}\\right) {hinge}"),
+            _ => format!("{j} {hinge}"),
+        };
+        f = if f == "0" {
+            term
+        } else {
+            format!("{f} + {term}").replace("+ -", "- ")
+        };
+    }
+    Some(format!(
+        "\\[\n\\begin{{aligned}}\n  c_{{{sub}}} &= {} \\\\\n  F_{{{sub}}} &= {f}\n\\end{{aligned}}\n\\]\n",
+        sum(stretch)
+    ))
 }
 
 /// Markdown: one table per matrix, entries in code spans.

@@ -567,8 +567,10 @@ pub struct Plant {
     feed: Vec<Feed>,
     /// Per output: the elements whose correction it reads, with their weights.
     out_elems: Vec<Vec<(usize, f64)>>,
-    /// Per output: whether it is the contact force of a lift-off tyre (clamped at 0).
-    clamp: Vec<bool>,
+    /// Per output that is the contact force of a lift-off tyre: the tyre's switching
+    /// function (its row in `switch_rows`, positive in the air), where the output is
+    /// exactly 0; in contact it is clamped at 0.
+    clamp: Vec<Option<usize>>,
     /// Per switching function: its element and its index among the element's.
     owner: Vec<(usize, usize)>,
     /// The rows of `A`, `B` that the elements act on, for [`Plant::fold`].
@@ -798,14 +800,19 @@ impl Plant {
             .collect();
         let y0 = if y0.is_empty() { vec![0.0; p] } else { y0 };
         // The load of a lift-off tyre (its static load plus its force, the whole
-        // correction) is `max(0, ...)` exactly; in the air its terms cancel to rounding,
-        // which would print as a tiny negative force: clamped at zero.
+        // correction) is `max(0, ...)` exactly; in the air its terms cancel only to
+        // rounding (a few 1e-13 N), so there it is the exact 0 the law gives, read from
+        // the tyre's own switching function (the one the integrator locates lift-off
+        // by); in contact it is clamped at zero.
         let clamp = (0..p)
             .map(|o| {
-                y0[o] != 0.0
-                    && out_elems[o].iter().any(|&(k, w)| {
-                        matches!(out[k].law, Law::LiftOff { .. }) && (w - 1.0).abs() < 1e-12
-                    })
+                if y0[o] == 0.0 {
+                    return None;
+                }
+                out_elems[o].iter().find_map(|&(k, w)| {
+                    (out[k].law.has_load() && out[k].ns == 1 && (w - 1.0).abs() < 1e-12)
+                        .then_some(out[k].sw0)
+                })
             })
             .collect();
         Ok(Plant {
@@ -1086,10 +1093,10 @@ impl Plant {
         for &(e, w) in &self.out_elems[o] {
             y += w * corr[e];
         }
-        if self.clamp[o] {
-            y.max(0.0)
-        } else {
-            y
+        match self.clamp[o] {
+            Some(r) if self.switch_rows.one(r, x, u) >= 0.0 => 0.0,
+            Some(_) => y.max(0.0),
+            None => y,
         }
     }
 
