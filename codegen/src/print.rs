@@ -794,7 +794,9 @@ fn law_latex(d: &Derivation, row: &crate::lagrange::NlRow) -> Option<String> {
                 continue;
             }
             let t = c.latex(&names).to_string();
-            let multi = t.get(1..).is_some_and(|r| r.contains(" + ") || r.contains(" - "));
+            let multi = t
+                .get(1..)
+                .is_some_and(|r| r.contains(" + ") || r.contains(" - "));
             parts.push(match (t.as_str(), v.is_empty()) {
                 (_, true) => t,
                 ("1", false) => v,
@@ -832,7 +834,9 @@ fn law_latex(d: &Derivation, row: &crate::lagrange::NlRow) -> Option<String> {
         let g = affine(&law.switch(k)?);
         let hinge = format!("\\max\\left(0,\\ {g}\\right)");
         let j = jump.latex(&names).to_string();
-        let multi = j.get(1..).is_some_and(|r| r.contains(" + ") || r.contains(" - "));
+        let multi = j
+            .get(1..)
+            .is_some_and(|r| r.contains(" + ") || r.contains(" - "));
         let term = match j.as_str() {
             "1" => hinge,
             "-1" => format!("-{hinge}"),

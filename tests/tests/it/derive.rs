@@ -429,6 +429,16 @@ fn text_latex_and_markdown_are_readable() {
         "{n}"
     );
     assert!(!n.contains("c_{comp}"), "{n}");
+    // The nonlinear laws as equations, written from the laws' own data (base piece,
+    // switching functions, slope jumps): the tyre's hinge form with its static load F_0.
+    assert!(
+        n.contains("  c_{\\mathrm{tyre}} &= -x_{u} + y \\\\\n  F_{\\mathrm{tyre}} &= k_{t} c_{\\mathrm{tyre}} + \\max\\left(0,\\ -F_{0} - k_{t} c_{\\mathrm{tyre}}\\right)\n"),
+        "{n}"
+    );
+    assert!(
+        n.contains("F_{\\mathrm{shock}} &= c_{\\mathrm{reb}} \\dot{c}_{\\mathrm{shock}} + \\left(c_{\\mathrm{comp}} - c_{\\mathrm{reb}}\\right) \\max\\left(0,\\ \\dot{c}_{\\mathrm{shock}}\\right)"),
+        "{n}"
+    );
     let m = sprung_ok(&[
         "derive",
         "models/bcm.sprung",
