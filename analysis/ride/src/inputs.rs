@@ -490,6 +490,83 @@ fn list(names: &[String]) -> String {
     }
 }
 
+/// The two kinds of named input a drive gives a signal: road inputs (`--road NAME=SPEC`)
+/// and actuators (`--actuator NAME=SIGNAL`), each the other's misplaced name.
+#[derive(Clone, Copy)]
+enum Kind {
+    Road,
+    Actuator,
+}
+
+impl Kind {
+    /// Its flag, what it names, what one signal of it is, its `NAME=` form.
+    fn words(self) -> (&'static str, &'static str, &'static str, &'static str) {
+        match self {
+            Kind::Road => ("--road", "road input", "profiles", "SPEC"),
+            Kind::Actuator => ("--actuator", "actuator", "signals", "SIGNAL"),
+        }
+    }
+
+    /// Its names, and the other kind's.
+    fn names(self, names: &InputNames) -> (&[String], &[String]) {
+        match self {
+            Kind::Road => (&names.roads, &names.actuators),
+            Kind::Actuator => (&names.actuators, &names.roads),
+        }
+    }
+
+    /// The index of `name` among this kind's inputs, not one of `given` already.
+    ///
+    /// # Errors
+    /// The other kind's name ([`InputError::Misplaced`]), an unknown one with a
+    /// suggestion, a name given twice.
+    fn resolve(
+        self,
+        name: &str,
+        names: &InputNames,
+        mut given: impl Iterator<Item = usize>,
+    ) -> Result<usize, InputError> {
+        let (flag, what, signals, form) = self.words();
+        let (own, other) = self.names(names);
+        let Some(i) = own.iter().position(|n| n == name) else {
+            if other.iter().any(|n| n == name) {
+                let (is, expected, instead) = match self {
+                    Kind::Road => (
+                        "an actuator",
+                        "a road input",
+                        format!("drive it with --actuator {name}=SIGNAL"),
+                    ),
+                    Kind::Actuator => (
+                        "a road input",
+                        "an actuator",
+                        format!("give it a profile with --road {name}=SPEC"),
+                    ),
+                };
+                return Err(InputError::Misplaced {
+                    flag,
+                    name: name.into(),
+                    is,
+                    expected,
+                    instead,
+                });
+            }
+            return Err(InputError::Unknown {
+                flag,
+                name: name.into(),
+                what,
+                hint: suggestion(name, own),
+                list: list(own),
+            });
+        };
+        if given.any(|j| j == i) {
+            return Err(InputError::Twice(format!(
+                "{flag} {name}=...: {what} `{name}` is given two {signals}; expected one {flag} {name}={form}"
+            )));
+        }
+        Ok(i)
+    }
+}
+
 impl Drive {
     /// Adds one `--road` argument: `SPEC` (the road of every input not named; at most
     /// once) or `NAME=SPEC` (road input `NAME`'s own profile; once per input).
@@ -508,29 +585,7 @@ impl Drive {
             self.road = Some(crate::road::parse(arg)?);
             return Ok(());
         };
-        let Some(i) = names.roads.iter().position(|n| n == name) else {
-            if names.actuators.iter().any(|n| n == name) {
-                return Err(InputError::Misplaced {
-                    flag: "--road",
-                    name: name.into(),
-                    is: "an actuator",
-                    expected: "a road input",
-                    instead: format!("drive it with --actuator {name}=SIGNAL"),
-                });
-            }
-            return Err(InputError::Unknown {
-                flag: "--road",
-                name: name.into(),
-                what: "road input",
-                hint: suggestion(name, &names.roads),
-                list: list(&names.roads),
-            });
-        };
-        if self.roads.iter().any(|(j, _)| *j == i) {
-            return Err(InputError::Twice(format!(
-                "--road {name}=...: road input `{name}` is given two profiles; expected one --road {name}=SPEC"
-            )));
-        }
+        let i = Kind::Road.resolve(name, names, self.roads.iter().map(|(j, _)| *j))?;
         let r = crate::road::parse(spec)?;
         if r.side != crate::road::Side::Both {
             return Err(InputError::NamedTrack {
@@ -555,29 +610,7 @@ impl Drive {
                 what: "SIGNAL, NAME an actuator of the model",
             });
         };
-        let Some(i) = names.actuators.iter().position(|n| n == name) else {
-            if names.roads.iter().any(|n| n == name) {
-                return Err(InputError::Misplaced {
-                    flag: "--actuator",
-                    name: name.into(),
-                    is: "a road input",
-                    expected: "an actuator",
-                    instead: format!("give it a profile with --road {name}=SPEC"),
-                });
-            }
-            return Err(InputError::Unknown {
-                flag: "--actuator",
-                name: name.into(),
-                what: "actuator",
-                hint: suggestion(name, &names.actuators),
-                list: list(&names.actuators),
-            });
-        };
-        if self.forces.iter().any(|(j, _)| *j == i) {
-            return Err(InputError::Twice(format!(
-                "--actuator {name}=...: actuator `{name}` is given two signals; expected one --actuator {name}=SIGNAL"
-            )));
-        }
+        let i = Kind::Actuator.resolve(name, names, self.forces.iter().map(|(j, _)| *j))?;
         let s = Signal::parse(spec).map_err(|e| match e {
             InputError::Signal { problem, .. } => InputError::Signal {
                 spec: arg.into(),
