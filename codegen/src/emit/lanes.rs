@@ -203,8 +203,12 @@ struct Set {
 }
 
 /// Whether the emitter writes lanes at all: `false` emits every model row by row (the
-/// general element form), for benchmarking the lanes against it.
-pub(super) const ENABLED: bool = true;
+/// general element form). Off since 22 Dec 2026: measured side by side (BENCHMARKS.md),
+/// the lanes no longer pay: the full car's emitted `rk4_step` takes 96.4 ns with them and
+/// 96.0 ns without (`target-cpu=native`), 128.9 against 107.4 ns on the default target,
+/// where a specialised form must show 1.3x to stay. Kept for one session so that the
+/// next can delete this file and its call sites in `model.rs` with a benchmark at hand.
+pub(super) const ENABLED: bool = false;
 
 /// The lanes of a nonlinear model in element form, or `None` when no two rows share a
 /// shape (then the rows are written one by one) or lanes are off ([`ENABLED`]).
@@ -640,28 +644,6 @@ mod tests {
         let at = t.find("pub fn derivative").unwrap();
         let end = at + t[at..].find("\n    }\n").unwrap();
         t[at..end].to_string()
-    }
-
-    #[test]
-    fn the_full_cars_corners_and_tyres_are_four_lanes() {
-        let d = derivative("fcm-nonlinear.sprung");
-        // The corners (spring, asymmetric damper, bump and rebound stop) and the tyres in
-        // one set each, the wheels' accelerations a run; only the bar stays a row.
-        assert_eq!(d.matches("for l in 0..4").count(), 3, "{d}");
-        assert!(
-            d.contains("let c = (x[3 + l] - x[0]) + (ln[0][l] * x[1] + ln[1][l] * x[2]);"),
-            "{d}"
-        );
-        assert!(d.contains("abs(cd)") && !d.contains(".abs()"), "{d}");
-        assert!(d.contains("let p8 = ef[12] * c8;"), "{d}");
-        assert!(!d.contains("self.corrections"), "{d}");
-        // The body rows sum each set's lanes first, then the bar.
-        assert!(
-            d.contains("+ (ln[16][2] * pl0[2] + ln[16][3] * pl0[3])) + ef[33] * p8"),
-            "{d}"
-        );
-        let t = emitted("fcm-nonlinear.sprung", |plan| items(plan, Prec::F64));
-        assert!(t.contains("lanes: [[Real; 4]; 18]"), "{t}");
     }
 
     #[test]
