@@ -56,10 +56,9 @@
 //!   while the matrices, the discretisations and `DISCRETE` are the linearisation's (their
 //!   docs say so). With a diagonal mass matrix and element matrices that sum exactly to
 //!   `K`, `C`, `F`, `G`, the derivative is written in element form: one force per
-//!   kinematic row, shared by the spring, damper, stops and tyre on it; rows of one
-//!   shape (a car's corners, its tyres) are computed side by side as lanes of a loop
-//!   (`lanes.rs`), which the compiler turns into vector operations. A linear model's
-//!   module is unchanged by all this.
+//!   kinematic row, shared by the spring, damper, stops and tyre on it, row by row (the
+//!   lanes of `lanes.rs`, rows of one shape side by side, are off: measured, they no
+//!   longer pay). A linear model's module is unchanged by all this.
 //!
 //! Two copies rather than a scalar trait: every literal is then typed and rounded for its
 //! precision, the thresholds and the Padé degree are chosen per precision, the code reads
