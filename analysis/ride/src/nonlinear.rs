@@ -1738,10 +1738,10 @@ pub fn simulate_with(
     method: NlMethod,
     extremes: bool,
 ) -> Result<NlResponse, NlError> {
-    run_src(
+    simulate_from(
         plant,
         &[],
-        Src::Signals(u),
+        u,
         breaks,
         outputs,
         dt,
