@@ -793,16 +793,10 @@ fn law_latex(d: &Derivation, row: &crate::lagrange::NlRow) -> Option<String> {
             if c.is_zero() {
                 continue;
             }
-            let t = c.latex(&names).to_string();
-            let multi = t
-                .get(1..)
-                .is_some_and(|r| r.contains(" + ") || r.contains(" - "));
-            parts.push(match (t.as_str(), v.is_empty()) {
-                (_, true) => t,
-                ("1", false) => v,
-                ("-1", false) => format!("-{v}"),
-                _ if multi => format!("\\left({t}\\right) {v}"),
-                _ => format!("{t} {v}"),
+            parts.push(if v.is_empty() {
+                c.latex(&names).to_string()
+            } else {
+                crate::expr::latex_term(&c, &names, &v)
             });
         }
         if parts.is_empty() {
@@ -833,16 +827,7 @@ fn law_latex(d: &Derivation, row: &crate::lagrange::NlRow) -> Option<String> {
         }
         let g = affine(&law.switch(k)?);
         let hinge = format!("\\max\\left(0,\\ {g}\\right)");
-        let j = jump.latex(&names).to_string();
-        let multi = j
-            .get(1..)
-            .is_some_and(|r| r.contains(" + ") || r.contains(" - "));
-        let term = match j.as_str() {
-            "1" => hinge,
-            "-1" => format!("-{hinge}"),
-            _ if multi => format!("\\left({j}\\right) {hinge}"),
-            _ => format!("{j} {hinge}"),
-        };
+        let term = crate::expr::latex_term(&jump, &names, &hinge);
         f = if f == "0" {
             term
         } else {

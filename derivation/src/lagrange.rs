@@ -183,19 +183,7 @@ impl Quadratic {
             } else {
                 format!("{} {}", var(&self.vars[i]), var(&self.vars[j]))
             };
-            let c = c.latex(names).to_string();
-            let c = match c.as_str() {
-                "1" => String::new(),
-                "-1" => "-".to_string(),
-                _ if c
-                    .get(1..)
-                    .is_some_and(|t| t.contains(" + ") || t.contains(" - ")) =>
-                {
-                    format!("\\left({c}\\right) ")
-                }
-                _ => format!("{c} "),
-            };
-            parts.push(format!("{c}{vars}"));
+            parts.push(crate::expr::latex_term(c, names, &vars));
         }
         if parts.is_empty() {
             "0".to_string()

@@ -442,6 +442,24 @@ pub fn latex_name(name: &str) -> String {
     }
 }
 
+/// The LaTeX of `coef` times the factor `v` (a variable or a product of them, already in
+/// LaTeX): `v` for 1, `-v` for -1, a sum in `\left( \right)`, else `coef v`: the one
+/// spelling of a term that the energies and the nonlinear laws share.
+pub fn latex_term(coef: &Expr, names: &[&str], v: &str) -> String {
+    let t = coef.latex(names).to_string();
+    match t.as_str() {
+        "1" => v.to_string(),
+        "-1" => format!("-{v}"),
+        _ if t
+            .get(1..)
+            .is_some_and(|r| r.contains(" + ") || r.contains(" - ")) =>
+        {
+            format!("\\left({t}\\right) {v}")
+        }
+        _ => format!("{t} {v}"),
+    }
+}
+
 impl fmt::Display for Display<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if self.e.terms.is_empty() {
